@@ -1,0 +1,8 @@
+# Source me (bash): puts the venv and the colcon install space of this workspace on the paths.
+_ws_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+# shellcheck disable=SC1091
+. "$_ws_root/.venv/bin/activate"
+export AMENT_PREFIX_PATH=$VIRTUAL_ENV CMAKE_PREFIX_PATH=$VIRTUAL_ENV
+# shellcheck disable=SC1091
+. "$_ws_root/install/setup.bash" 2>/dev/null
+unset _ws_root

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Run the test suite in the set-up workspace. Fails when any test fails and when no test ran
+# (pytest's exit status 5 is turned into a failure). Extra arguments go to pytest.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck disable=SC1091
+. tools/env.sh
+python -m pytest tests "$@"
+rc=$?
+if [ "$rc" -eq 5 ]; then
+  echo "run_tests: pytest collected no tests: failing" >&2
+  exit 1
+fi
+exit "$rc"
