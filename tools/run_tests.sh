@@ -5,7 +5,8 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 . tools/env.sh
-python -m pytest tests "$@"
+# pytest.ini names tests/ as the test path, so extra arguments may narrow the run.
+python -m pytest "$@"
 rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "run_tests: pytest collected no tests: failing" >&2
