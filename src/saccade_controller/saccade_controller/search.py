@@ -1,0 +1,489 @@
+"""Minimum value search of the paper (Forssén 2007, sec. 5.1) over pan-tilt states.
+
+Each iteration samples the objective on a 3x3 grid ``centre + step * {-1, 0, +1}^2`` (degrees;
+initial ``step`` 30°), fits ``f(u, v) = c0 + c1 u + c2 v + c3 u² + c4 uv + c5 v²`` to the 9 values by
+least squares (``u, v`` are the grid offsets in units of ``step``) and
+
+* moves the box centre to the fitted minimum and shrinks the box by ``shrink`` (2/3), unless
+* the move is larger than ``max_move`` (1/2) of the box side ``2 * step`` in either coordinate
+  (the fitted minimum lies outside the sampled box): then the box stays and grows by ``grow`` (1.1).
+
+The paper leaves the rest open; this module decides it as follows (documented, counted):
+
+* **Fallback.** A fit that is not positive definite (saddle, maximum, plane, flat), or a grid that
+  clipping to the bounds squeezed so that a coordinate has fewer than three distinct values, gives
+  no minimum. Then the search takes a compass step: it moves to the best grid point keeping the box
+  size, or, when the centre is the best point (ties go to the centre), shrinks the box in place.
+* **Bounds.** Grid points are clipped to the bounds before they are evaluated and the fit uses the
+  clipped positions; the box centre is clipped too. A search that converges onto a bound reports
+  ``OUT_OF_BOUNDS``: the minimum lies at or beyond the limit.
+* **Result.** ``x`` is the evaluated state with the lowest objective value (so ``fun`` is a real
+  evaluation, ``x`` lies within the bounds, and it is never worse than the start ``x0``); at
+  convergence it lies within the final grid spacing of the final box centre. ``nfev`` is always a
+  multiple of 9: no extra evaluation is spent on the final centre.
+
+:func:`minimum_search` evaluates the 9 points of an iteration in one call of the objective and fits
+with a precomputed pseudo-inverse; :func:`minimum_search_loop` is the same algorithm evaluated one
+point at a time with the fit in plain Python loops (the paper's Matlab style), for benchmarks and
+equivalence tests. Both share every update rule.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+import numpy.typing as npt
+
+from saccade_learner.head import HeadLimits
+
+__all__ = [
+    "DEFAULT_RESOLUTION",
+    "GridObjective",
+    "MinimumSearchResult",
+    "SearchHistory",
+    "SearchStatus",
+    "SearchStep",
+    "minimum_search",
+    "minimum_search_loop",
+]
+
+FloatArray = npt.NDArray[np.float64]
+GridObjective = Callable[[FloatArray], npt.ArrayLike]
+"""Objective ``fun(points (M, 2) degrees) -> (M,)`` values (e.g. predicted centring error, px)."""
+Bounds = HeadLimits | Sequence[tuple[float, float]]
+
+DEFAULT_RESOLUTION = 0.0129  # degrees: PTU-D46-17.5 position step (the paper's unit)
+
+# Grid order: tilt offset major, pan offset minor; index 4 is the centre.
+_OFFSETS = np.array([(i, j) for j in (-1.0, 0.0, 1.0) for i in (-1.0, 0.0, 1.0)])
+_CENTRE = 4
+_DISTINCT = 0.1  # clipped grid values closer than this many steps count as one (degenerate fit)
+
+
+def _design(u: FloatArray, v: FloatArray) -> FloatArray:
+    """Design matrix ``(9, 6)`` of the quadratic for the tensor grid ``u (3,) x v (3,)``."""
+    uu, vv = np.tile(u, 3), np.repeat(v, 3)
+    return np.column_stack([np.ones(9), uu, vv, uu * uu, uu * vv, vv * vv])
+
+
+_PINV = np.linalg.pinv(_design(np.array([-1.0, 0.0, 1.0]), np.array([-1.0, 0.0, 1.0])))
+
+
+class SearchStatus(IntEnum):
+    """Why the search stopped; only the ``CONVERGED_*`` ones are a success."""
+
+    CONVERGED_RESOLUTION = 0  # grid spacing below the PTU resolution
+    CONVERGED_ACCURACY = 1  # grid spacing below xtol (the model's local accuracy)
+    MAXITER = 2  # iteration budget spent
+    MAXFEV = 3  # evaluation budget spent (another iteration would exceed it)
+    OUT_OF_BOUNDS = 4  # converged onto a bound: the minimum lies at or beyond the limits
+    DIVERGED_GROWTH = 5  # the box grew past max_step
+    NO_DECREASE = 6  # the box grew `patience` times in a row without finding a lower value
+    ERROR_TOO_LARGE = 7  # converged, but the objective at x is above max_error
+
+
+class SearchStep(IntEnum):
+    """What one iteration did with the box."""
+
+    MOVE = 0  # moved to the fitted minimum, shrank
+    GROW = 1  # fitted minimum outside the box: stayed, grew
+    FALLBACK_MOVE = 2  # no fitted minimum: moved to the best grid point, same size
+    FALLBACK_SHRINK = 3  # no fitted minimum, centre best: shrank in place
+
+
+@dataclass(frozen=True)
+class SearchHistory:
+    """Per-iteration record (``n = nit``) for plots like the paper's Fig. 5; angles in degrees."""
+
+    centres: FloatArray  # (n, 2) box centre of each evaluated grid
+    steps: FloatArray  # (n,) grid spacing (half the box side) of each grid
+    points: FloatArray  # (n, 9, 2) evaluated (clipped) grid points
+    values: FloatArray  # (n, 9) objective values at the points
+    actions: npt.NDArray[np.int64]  # (n,) SearchStep of each iteration
+
+
+@dataclass(frozen=True)
+class MinimumSearchResult:
+    """Outcome of a minimum search, in the style of ``scipy.optimize.OptimizeResult``."""
+
+    x: FloatArray  # (2,) best evaluated state (pan, tilt), degrees; always finite and within bounds
+    fun: float  # objective at x
+    nit: int  # iterations (grids evaluated)
+    nfev: int  # objective evaluations (points), 9 * nit
+    success: bool  # status is CONVERGED_RESOLUTION or CONVERGED_ACCURACY
+    status: SearchStatus
+    message: str
+    centre: FloatArray  # (2,) final box centre, degrees
+    step: float  # final grid spacing, degrees
+    n_fallback: int  # iterations without a positive-definite fit
+    n_grow: int  # iterations that grew the box
+    history: SearchHistory = field(repr=False)
+
+
+@dataclass
+class _Progress:
+    """Mutable search state shared by both evaluation strategies."""
+
+    centre: FloatArray
+    step: float
+    x_best: FloatArray
+    f_best: float = math.inf
+    nit: int = 0
+    nfev: int = 0
+    n_fallback: int = 0
+    n_grow: int = 0
+    stall: int = 0
+    log: list[tuple[FloatArray, float, FloatArray, FloatArray, int]] = field(default_factory=list)
+
+
+def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
+    if isinstance(bounds, HeadLimits):
+        pairs: object = ((bounds.pan_min, bounds.pan_max), (bounds.tilt_min, bounds.tilt_max))
+    else:
+        pairs = bounds
+    try:
+        arr = np.asarray(pairs, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"bounds must be ((pan_min, pan_max), (tilt_min, tilt_max)) degrees, got {bounds!r}") from exc
+    if arr.shape != (2, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
+        raise ValueError(f"bounds must be finite ((pan_min, pan_max), (tilt_min, tilt_max)) with min < max, got {bounds!r}")
+    return arr[:, 0].copy(), arr[:, 1].copy()
+
+
+def _positive(name: str, value: float, *, allow_zero: bool = False, allow_inf: bool = False) -> float:
+    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+    number = float(value) if ok else math.nan
+    if not ok or math.isnan(number) or (number == math.inf and not allow_inf) or number < 0 or (number == 0 and not allow_zero):
+        raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} number, got {value!r}")
+    return number
+
+
+def _count(name: str, value: int | None, minimum: int) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _fit_numpy(u: FloatArray, v: FloatArray, values: FloatArray, regular: bool) -> Sequence[float]:
+    """Least-squares quadratic coefficients ``c0..c5``: pseudo-inverse on the regular grid."""
+    if regular:
+        return (_PINV @ values).tolist()
+    design = _design(u, v)
+    return np.linalg.solve(design.T @ design, design.T @ values).tolist()
+
+
+def _fit_loops(u: FloatArray, v: FloatArray, values: FloatArray, regular: bool) -> Sequence[float]:
+    """The same fit by normal equations and Gaussian elimination in plain Python loops."""
+    rows = []
+    for j in range(3):
+        for i in range(3):
+            a, b = float(u[i]), float(v[j])
+            rows.append([1.0, a, b, a * a, a * b, b * b])
+    n = 6
+    aug = [[0.0] * (n + 1) for _ in range(n)]
+    for r in range(n):
+        for c in range(n):
+            aug[r][c] = sum(rows[k][r] * rows[k][c] for k in range(9))
+        aug[r][n] = sum(rows[k][r] * float(values[k]) for k in range(9))
+    for col in range(n):
+        pivot = max(range(col, n), key=lambda r: abs(aug[r][col]))
+        aug[col], aug[pivot] = aug[pivot], aug[col]
+        for r in range(col + 1, n):
+            factor = aug[r][col] / aug[col][col]
+            for c in range(col, n + 1):
+                aug[r][c] -= factor * aug[col][c]
+    coef = [0.0] * n
+    for r in range(n - 1, -1, -1):
+        coef[r] = (aug[r][n] - sum(aug[r][c] * coef[c] for c in range(r + 1, n))) / aug[r][r]
+    return coef
+
+
+def _fitted_minimum(coef: Sequence[float], spread: float) -> tuple[float, float] | None:
+    """Vertex ``(u, v)`` of a positive-definite quadratic, or ``None`` (saddle, maximum, flat)."""
+    _, c1, c2, c3, c4, c5 = coef
+    a, b, d = 2.0 * c3, c4, 2.0 * c5
+    lam_min = 0.5 * (a + d) - math.hypot(0.5 * (a - d), b)
+    if not lam_min > 1e-9 * max(spread, 1e-300):
+        return None
+    det = a * d - b * b
+    return (-(d * c1 - b * c2) / det, -(a * c2 - b * c1) / det)
+
+
+def _iterate(
+    prog: _Progress,
+    evaluate: Callable[[FloatArray], FloatArray],
+    fit: Callable[[FloatArray, FloatArray, FloatArray, bool], Sequence[float]],
+    lo: FloatArray,
+    hi: FloatArray,
+    shrink: float,
+    grow: float,
+    max_move: float,
+) -> None:
+    """One iteration: evaluate the grid, fit, and move, grow or fall back."""
+    c, h = prog.centre, prog.step
+    pan = np.clip(c[0] + h * np.array([-1.0, 0.0, 1.0]), lo[0], hi[0])
+    tilt = np.clip(c[1] + h * np.array([-1.0, 0.0, 1.0]), lo[1], hi[1])
+    points = np.column_stack([np.tile(pan, 3), np.repeat(tilt, 3)])
+    values = evaluate(points)
+    prog.nit += 1
+    prog.nfev += 9
+    k = int(np.argmin(values))
+    improved = bool(values[k] < prog.f_best)
+    if improved:
+        prog.f_best, prog.x_best = float(values[k]), points[k].copy()
+    regular = bool(np.all(points == c + h * _OFFSETS))
+    u, v = (pan - c[0]) / h, (tilt - c[1]) / h
+    distinct = min(np.diff(u).min(), np.diff(v).min()) >= _DISTINCT
+    vertex = None
+    if distinct:
+        coef = fit(u, v, values, regular)
+        vertex = _fitted_minimum(coef, float(values.max() - values.min()))
+    if vertex is None:
+        prog.n_fallback += 1
+        best = k if values[k] < values[_CENTRE] else _CENTRE
+        if best == _CENTRE:
+            action, prog.step = SearchStep.FALLBACK_SHRINK, h * shrink
+        else:
+            action, prog.centre = SearchStep.FALLBACK_MOVE, points[best].copy()
+    elif max(abs(vertex[0]), abs(vertex[1])) > 2.0 * max_move:
+        action, prog.step = SearchStep.GROW, h * grow
+        prog.n_grow += 1
+    else:
+        action = SearchStep.MOVE
+        prog.centre = np.clip(c + h * np.asarray(vertex), lo, hi)
+        prog.step = h * shrink
+    prog.stall = prog.stall + 1 if action == SearchStep.GROW and not improved else 0
+    prog.log.append((c.copy(), h, points, values, int(action)))
+
+
+def _on_bound(x: FloatArray, lo: FloatArray, hi: FloatArray, tol: float) -> str | None:
+    names = ("pan", "tilt")
+    for axis in range(2):
+        if x[axis] - lo[axis] <= tol:
+            return f"{names[axis]} lower limit {lo[axis]:g}°"
+        if hi[axis] - x[axis] <= tol:
+            return f"{names[axis]} upper limit {hi[axis]:g}°"
+    return None
+
+
+def _search(
+    evaluate: Callable[[FloatArray], FloatArray],
+    fit: Callable[[FloatArray, FloatArray, FloatArray, bool], Sequence[float]],
+    x0: npt.ArrayLike,
+    bounds: Bounds,
+    initial_step: float,
+    resolution: float | None,
+    xtol: float,
+    maxiter: int,
+    maxfev: int | None,
+    max_error: float,
+    max_step: float | None,
+    patience: int | None,
+    shrink: float,
+    grow: float,
+    max_move: float,
+) -> MinimumSearchResult:
+    lo, hi = _bounds_array(bounds)
+    try:
+        start = np.asarray(x0, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}") from exc
+    if start.shape != (2,) or not np.all(np.isfinite(start)):
+        raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}")
+    if resolution is None:
+        resolution = bounds.resolution if isinstance(bounds, HeadLimits) else DEFAULT_RESOLUTION
+    h0 = _positive("initial_step", initial_step)
+    resolution = _positive("resolution", resolution)
+    xtol = _positive("xtol", xtol, allow_zero=True)
+    max_error = _positive("max_error", max_error, allow_inf=True)
+    h_max = 2.0 * h0 if max_step is None else _positive("max_step", max_step, allow_inf=True)
+    if h_max < h0:
+        raise ValueError(f"max_step must be >= initial_step {h0!r}, got {max_step!r}")
+    shrink = _positive("shrink", shrink)
+    grow = _positive("grow", grow)
+    max_move = _positive("max_move", max_move)
+    if not (shrink < 1.0 < grow):
+        raise ValueError(f"need shrink < 1 < grow, got shrink={shrink!r}, grow={grow!r}")
+    iters = _count("maxiter", maxiter, 1)
+    fevs = _count("maxfev", maxfev, 9)
+    stall_limit = _count("patience", patience, 1)
+    assert iters is not None
+    fevs = 9 * iters if fevs is None else fevs
+
+    centre = np.clip(start, lo, hi)
+    prog = _Progress(centre=centre, step=h0, x_best=centre.copy())
+    status: SearchStatus
+    while True:
+        if prog.nit >= iters:
+            status, why = SearchStatus.MAXITER, f"iteration budget maxiter={iters} spent"
+            break
+        if prog.nfev + 9 > fevs:
+            status, why = SearchStatus.MAXFEV, f"evaluation budget maxfev={fevs} spent ({prog.nfev} used)"
+            break
+        _iterate(prog, evaluate, fit, lo, hi, shrink, grow, max_move)
+        if prog.step > h_max:
+            status, why = SearchStatus.DIVERGED_GROWTH, f"diverged: box grew to step {prog.step:.4g}° > max_step {h_max:g}°"
+            break
+        if stall_limit is not None and prog.stall >= stall_limit:
+            status = SearchStatus.NO_DECREASE
+            why = f"no decrease: the box grew {prog.stall} times in a row without a lower value"
+            break
+        if prog.step < resolution:
+            status = SearchStatus.CONVERGED_RESOLUTION
+            why = f"converged: grid step {prog.step:.3g}° below the resolution {resolution:g}°"
+            break
+        if prog.step < xtol:
+            status = SearchStatus.CONVERGED_ACCURACY
+            why = f"converged: grid step {prog.step:.3g}° below the accuracy xtol {xtol:g}°"
+            break
+    if status in (SearchStatus.CONVERGED_RESOLUTION, SearchStatus.CONVERGED_ACCURACY):
+        bound = _on_bound(prog.centre, lo, hi, resolution)
+        if bound is not None:
+            status, why = SearchStatus.OUT_OF_BOUNDS, f"minimum at or beyond the {bound}"
+        elif prog.f_best > max_error:
+            status, why = SearchStatus.ERROR_TOO_LARGE, f"objective {prog.f_best:.4g} above max_error {max_error:g}"
+    message = (
+        f"{why}; best value {prog.f_best:.4g} at ({prog.x_best[0]:.4f}, {prog.x_best[1]:.4f})° "
+        f"after {prog.nit} iterations, {prog.nfev} evaluations, {prog.n_fallback} fallbacks, {prog.n_grow} growths"
+    )
+    n = len(prog.log)
+    history = SearchHistory(
+        centres=np.array([e[0] for e in prog.log]).reshape(n, 2),
+        steps=np.array([e[1] for e in prog.log], dtype=np.float64),
+        points=np.array([e[2] for e in prog.log]).reshape(n, 9, 2),
+        values=np.array([e[3] for e in prog.log]).reshape(n, 9),
+        actions=np.array([e[4] for e in prog.log], dtype=np.int64),
+    )
+    for arr in (history.centres, history.steps, history.points, history.values, history.actions, prog.x_best, prog.centre):
+        arr.flags.writeable = False
+    return MinimumSearchResult(
+        x=prog.x_best,
+        fun=prog.f_best,
+        nit=prog.nit,
+        nfev=prog.nfev,
+        success=status in (SearchStatus.CONVERGED_RESOLUTION, SearchStatus.CONVERGED_ACCURACY),
+        status=status,
+        message=message,
+        centre=prog.centre,
+        step=prog.step,
+        n_fallback=prog.n_fallback,
+        n_grow=prog.n_grow,
+        history=history,
+    )
+
+
+def _checked(values: npt.ArrayLike, points: FloatArray) -> FloatArray:
+    """Objective values as a finite ``(9,)`` array; errors name the offending point."""
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.shape != (points.shape[0],):
+        raise ValueError(f"objective must return shape ({points.shape[0]},) for points {points.shape}, got {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"objective returned {arr[i]!r} at (pan, tilt) = ({points[i, 0]!r}, {points[i, 1]!r})°")
+    return arr
+
+
+def minimum_search(
+    fun: GridObjective,
+    x0: npt.ArrayLike,
+    bounds: Bounds,
+    *,
+    initial_step: float = 30.0,
+    resolution: float | None = None,
+    xtol: float = 0.0,
+    maxiter: int = 100,
+    maxfev: int | None = None,
+    max_error: float = math.inf,
+    max_step: float | None = None,
+    patience: int | None = 10,
+    shrink: float = 2.0 / 3.0,
+    grow: float = 1.1,
+    max_move: float = 0.5,
+) -> MinimumSearchResult:
+    """Minimise ``fun`` over pan-tilt states by the paper's 3x3-grid quadratic search (sec. 5.1).
+
+    Parameters
+    ----------
+    fun
+        ``fun(points (9, 2)) -> (9,)``: the objective on a batch of states (degrees), e.g. a
+        :class:`~saccade_controller.objective.CentringObjective` (values in px). Called once per
+        iteration with the whole grid; must return finite values.
+    x0
+        Start and first box centre ``(pan, tilt)``, degrees (usually the current state); clipped
+        into ``bounds``.
+    bounds
+        A :class:`~saccade_learner.head.HeadLimits` or ``((pan_min, pan_max), (tilt_min, tilt_max))``
+        degrees. States outside are never evaluated nor returned.
+    initial_step
+        First grid spacing (offsets ``-h, 0, +h``), degrees [30].
+    resolution
+        Stop when the grid spacing drops below this, degrees [``bounds.resolution`` of a
+        ``HeadLimits``, else 0.0129, the PTU-D46 step].
+    xtol
+        Stop earlier when the spacing drops below the model's local accuracy, degrees [0: off].
+    maxiter, maxfev
+        Iteration budget [100] and evaluation budget [``9 * maxiter``]; ``nfev <= maxfev`` always.
+    max_error
+        A converged search whose best value exceeds this reports ``ERROR_TOO_LARGE`` [inf].
+    max_step
+        A box grown beyond this grid spacing reports ``DIVERGED_GROWTH``, degrees
+        [``2 * initial_step``].
+    patience
+        Growths in a row without a lower value before ``NO_DECREASE`` [10; ``None``: off].
+    shrink, grow, max_move
+        The paper's box factors (2/3, 1.1) and largest accepted move as a fraction of the box side
+        (1/2, per coordinate).
+
+    Returns
+    -------
+    MinimumSearchResult
+        ``success`` only for the ``CONVERGED_*`` statuses; ``x`` is always finite and within bounds.
+
+    Raises
+    ------
+    ValueError
+        For malformed inputs or budgets (the message quotes the value) and for an objective that
+        returns a wrong shape or a non-finite value (the message names the state).
+    """
+    return _search(
+        lambda points: _checked(fun(points), points),
+        _fit_numpy, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
+        max_error, max_step, patience, shrink, grow, max_move,
+    )  # fmt: skip
+
+
+def minimum_search_loop(
+    fun: GridObjective,
+    x0: npt.ArrayLike,
+    bounds: Bounds,
+    *,
+    initial_step: float = 30.0,
+    resolution: float | None = None,
+    xtol: float = 0.0,
+    maxiter: int = 100,
+    maxfev: int | None = None,
+    max_error: float = math.inf,
+    max_step: float | None = None,
+    patience: int | None = 10,
+    shrink: float = 2.0 / 3.0,
+    grow: float = 1.1,
+    max_move: float = 0.5,
+) -> MinimumSearchResult:
+    """:func:`minimum_search` evaluated one point at a time (``fun`` on ``(1, 2)`` arrays) with the
+    quadratic fit in Python loops: the straightforward reference for benchmarks and equivalence
+    tests. Same parameters, rules and result."""
+
+    def evaluate(points: FloatArray) -> FloatArray:
+        return np.array([_checked(fun(points[i : i + 1]), points[i : i + 1])[0] for i in range(points.shape[0])])
+
+    return _search(
+        evaluate, _fit_loops, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
+        max_error, max_step, patience, shrink, grow, max_move,
+    )  # fmt: skip
