@@ -1,3 +1,26 @@
 """Saccade control from the learned forward model: minimum search, verified centring, life-long learning."""
 
-__all__: list[str] = []
+from saccade_controller.baselines import GeometricBaseline, pinhole_target
+from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
+from saccade_controller.search import (
+    MinimumSearchResult,
+    SearchHistory,
+    SearchStatus,
+    SearchStep,
+    minimum_search,
+    minimum_search_loop,
+)
+
+__all__: list[str] = [
+    "CentringObjective",
+    "ForwardPredictor",
+    "GeometricBaseline",
+    "MinimumSearchResult",
+    "SearchHistory",
+    "SearchStatus",
+    "SearchStep",
+    "centring_error",
+    "minimum_search",
+    "minimum_search_loop",
+    "pinhole_target",
+]

@@ -1,0 +1,140 @@
+"""The centring error of the paper (eq. 2) predicted by a forward model (eq. 3), as a search objective.
+
+For a feature seen at centred pixels ``p_l(t), p_r(t)`` at the current state ``s(t)``, a candidate
+state ``s(t+1)`` is scored by the predicted ``||p_l(t+1) + p_r(t+1)||`` (px): zero when the feature
+is centred, or placed symmetrically about the image centre, in the two images. One call scores a
+whole batch of candidates with one ``model.predict`` call.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["CentringObjective", "ForwardPredictor", "centring_error"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@runtime_checkable
+class ForwardPredictor(Protocol):
+    """What the objective needs of a forward model (``saccade_learner.forward_model.ForwardModel``)."""
+
+    def predict(self, inputs: FloatArray) -> FloatArray:
+        """``inputs (M, 8) = [s(t), s(t+1), p_l(t), p_r(t)]`` (deg, deg, px, px) to
+        ``(M, 4) = [p_l(t+1), p_r(t+1)]`` centred px."""
+        ...
+
+
+def centring_error(p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
+    """Eq. 2: ``||p_l + p_r||`` (px) for centred pixels ``(..., 2)``."""
+    total = np.asarray(p_left, dtype=np.float64) + np.asarray(p_right, dtype=np.float64)
+    return np.sqrt(np.sum(total * total, axis=-1))
+
+
+def _pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None) -> FloatArray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a centred pixel (x, y) in px, got {value!r}") from exc
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
+    if image_size is not None:
+        half = 0.5 * (np.asarray(image_size, dtype=np.float64) - 1.0)
+        if np.any(np.abs(arr) > half):
+            raise ValueError(
+                f"{name} {tuple(arr.tolist())} px lies outside the {image_size[0]}x{image_size[1]} image "
+                f"(centred x in [-{half[0]:g}, {half[0]:g}], y in [-{half[1]:g}, {half[1]:g}])"
+            )
+    return arr
+
+
+class CentringObjective:
+    """``fun(points (M, 2) deg) -> (M,)`` predicted centring error (px) of a feature, for the search.
+
+    Parameters
+    ----------
+    model
+        Anything with ``predict(inputs (M, 8)) -> (M, 4)`` (duck-typed :class:`ForwardPredictor`).
+    state
+        Current state ``s(t) = (pan, tilt)``, degrees.
+    p_left, p_right
+        The feature in the left and right image at ``s(t)``, centred px (origin at the image
+        centre, x right, y down; :mod:`saccade_learner.pixels`).
+    image_size
+        ``(width, height)`` px; when given, pixels outside the image are rejected.
+
+    Raises
+    ------
+    ValueError
+        For a non-finite state or pixel, or a pixel outside the image (quoting the value).
+    """
+
+    def __init__(
+        self,
+        model: ForwardPredictor,
+        state: npt.ArrayLike,
+        p_left: npt.ArrayLike,
+        p_right: npt.ArrayLike,
+        *,
+        image_size: tuple[int, int] | None = None,
+    ) -> None:
+        if not callable(getattr(model, "predict", None)):
+            raise TypeError(f"model must have predict(inputs (M, 8)) -> (M, 4), got {type(model).__name__}")
+        if image_size is not None:
+            if len(image_size) != 2 or any(isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s <= 0 for s in image_size):
+                raise ValueError(f"image_size must be positive integers (width, height), got {image_size!r}")
+        try:
+            s = np.asarray(state, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"state must be a finite (pan, tilt) in degrees, got {state!r}") from exc
+        if s.shape != (2,) or not np.all(np.isfinite(s)):
+            raise ValueError(f"state must be a finite (pan, tilt) in degrees, got {state!r}")
+        self._model = model
+        self._prefix = np.concatenate([s, np.zeros(2), _pixel("p_left", p_left, image_size), _pixel("p_right", p_right, image_size)])
+        self.image_size = image_size
+
+    @property
+    def state(self) -> FloatArray:
+        """The current state ``s(t)``, degrees."""
+        return self._prefix[0:2].copy()
+
+    @property
+    def p_left(self) -> FloatArray:
+        """The feature in the left image at ``s(t)``, centred px."""
+        return self._prefix[4:6].copy()
+
+    @property
+    def p_right(self) -> FloatArray:
+        """The feature in the right image at ``s(t)``, centred px."""
+        return self._prefix[6:8].copy()
+
+    def predict_pixels(self, points: npt.ArrayLike) -> FloatArray:
+        """Predicted ``[p_l(t+1), p_r(t+1)]`` ``(M, 4)`` centred px for candidate states ``(M, 2)`` deg."""
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"points must have shape (M, 2) (pan, tilt degrees), got {pts.shape}")
+        inputs = np.empty((pts.shape[0], 8))
+        inputs[:] = self._prefix
+        inputs[:, 2:4] = pts
+        out = np.asarray(self._model.predict(inputs), dtype=np.float64)
+        if out.shape != (pts.shape[0], 4):
+            raise ValueError(f"model.predict returned shape {out.shape} for inputs {inputs.shape}; expected ({pts.shape[0]}, 4)")
+        return out
+
+    def __call__(self, points: npt.ArrayLike) -> FloatArray:
+        """Predicted centring error ``||p_l(t+1) + p_r(t+1)||`` (px) ``(M,)`` at states ``(M, 2)`` deg."""
+        out = self.predict_pixels(points)
+        sx = out[:, 0] + out[:, 2]
+        sy = out[:, 1] + out[:, 3]
+        return np.sqrt(sx * sx + sy * sy)
+
+    def __repr__(self) -> str:
+        s, pl, pr = self.state, self.p_left, self.p_right
+        return (
+            f"CentringObjective(state=({s[0]:g}, {s[1]:g}), p_left=({pl[0]:g}, {pl[1]:g}), "
+            f"p_right=({pr[0]:g}, {pr[1]:g}), model={type(self._model).__name__})"
+        )
+
