@@ -234,6 +234,8 @@ def _iterate(
     prog.nit += 1
     prog.nfev += 9
     k = int(np.argmin(values))
+    if values[_CENTRE] <= values[k]:
+        k = _CENTRE  # ties go to the centre
     improved = bool(values[k] < prog.f_best)
     if improved:
         prog.f_best, prog.x_best = float(values[k]), points[k].copy()
@@ -246,11 +248,10 @@ def _iterate(
         vertex = _fitted_minimum(coef, float(values.max() - values.min()))
     if vertex is None:
         prog.n_fallback += 1
-        best = k if values[k] < values[_CENTRE] else _CENTRE
-        if best == _CENTRE:
+        if k == _CENTRE:
             action, prog.step = SearchStep.FALLBACK_SHRINK, h * shrink
         else:
-            action, prog.centre = SearchStep.FALLBACK_MOVE, points[best].copy()
+            action, prog.centre = SearchStep.FALLBACK_MOVE, points[k].copy()
     elif max(abs(vertex[0]), abs(vertex[1])) > 2.0 * max_move:
         action, prog.step = SearchStep.GROW, h * grow
         prog.n_grow += 1
@@ -302,7 +303,7 @@ def _search(
     resolution = _positive("resolution", resolution)
     xtol = _positive("xtol", xtol, allow_zero=True)
     max_error = _positive("max_error", max_error, allow_inf=True)
-    h_max = 2.0 * h0 if max_step is None else _positive("max_step", max_step, allow_inf=True)
+    h_max = 3.0 * h0 if max_step is None else _positive("max_step", max_step, allow_inf=True)
     if h_max < h0:
         raise ValueError(f"max_step must be >= initial_step {h0!r}, got {max_step!r}")
     shrink = _positive("shrink", shrink)
@@ -386,7 +387,7 @@ def _checked(values: npt.ArrayLike, points: FloatArray) -> FloatArray:
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"objective returned {arr[i]!r} at (pan, tilt) = ({points[i, 0]!r}, {points[i, 1]!r})°")
+        raise ValueError(f"objective returned {float(arr[i])!r} at (pan, tilt) = ({float(points[i, 0])!r}, {float(points[i, 1])!r})°")
     return arr
 
 
@@ -434,7 +435,7 @@ def minimum_search(
         A converged search whose best value exceeds this reports ``ERROR_TOO_LARGE`` [inf].
     max_step
         A box grown beyond this grid spacing reports ``DIVERGED_GROWTH``, degrees
-        [``2 * initial_step``].
+        [``3 * initial_step``: 90°, half the pan range].
     patience
         Growths in a row without a lower value before ``NO_DECREASE`` [10; ``None``: off].
     shrink, grow, max_move
