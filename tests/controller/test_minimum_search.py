@@ -185,8 +185,27 @@ def test_growth_without_decrease_is_reported() -> None:
 
     res = minimum_search(adversarial, (0.0, 0.0), ((-170.0, 170.0), (-170.0, 170.0)), patience=3)
     assert res.status is SearchStatus.NO_DECREASE and not res.success
+    assert "3 iterations without a lower value" in res.message and "outside the box" in res.message
     assert res.nit == 4 and list(res.history.actions) == [SearchStep.GROW] * 4
     assert np.array_equal(res.x, [0.0, 0.0])
+
+
+def test_objective_rough_at_small_scale_stalls_or_stops_at_accuracy() -> None:
+    """Like a learned model whose neighbour set switches: a cone plus steps at a 0.05° scale."""
+    target = np.array([12.34, -5.67])
+    smooth = cone((12.34, -5.67))
+
+    def rough(points: FloatArray) -> FloatArray:
+        q = np.round(points / 0.05)
+        return smooth(points) + 0.3 * (1.0 + np.sin(1e3 * q[:, 0] + 7e2 * q[:, 1]))
+
+    stalled = minimum_search(rough, (0.0, 0.0), LIMITS)
+    assert stalled.status is SearchStatus.NO_DECREASE and not stalled.success
+    assert "not smooth at this scale" in stalled.message and stalled.nit < 60
+    assert np.max(np.abs(stalled.x - target)) < 0.05
+    stopped = minimum_search(rough, (0.0, 0.0), LIMITS, xtol=0.2)
+    assert stopped.status is SearchStatus.CONVERGED_ACCURACY and stopped.success
+    assert np.max(np.abs(stopped.x - target)) < 0.2 and stopped.nit < stalled.nit
 
 
 def test_final_error_above_bound_is_a_failure() -> None:

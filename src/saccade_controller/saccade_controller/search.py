@@ -82,7 +82,7 @@ class SearchStatus(IntEnum):
     MAXFEV = 3  # evaluation budget spent (another iteration would exceed it)
     OUT_OF_BOUNDS = 4  # converged onto a bound: the minimum lies at or beyond the limits
     DIVERGED_GROWTH = 5  # the box grew past max_step
-    NO_DECREASE = 6  # the box grew `patience` times in a row without finding a lower value
+    NO_DECREASE = 6  # `patience` iterations in a row without a lower value or a box shrunk by `shrink`
     ERROR_TOO_LARGE = 7  # converged, but the objective at x is above max_error
 
 
@@ -128,16 +128,17 @@ class MinimumSearchResult:
 class _Progress:
     """Mutable search state shared by both evaluation strategies."""
 
-    centre: FloatArray
-    step: float
-    x_best: FloatArray
+    centre: tuple[float, float]  # degrees
+    step: float  # grid spacing, degrees
+    x_best: tuple[float, float]
     f_best: float = math.inf
     nit: int = 0
     nfev: int = 0
     n_fallback: int = 0
     n_grow: int = 0
-    stall: int = 0
-    log: list[tuple[FloatArray, float, FloatArray, FloatArray, int]] = field(default_factory=list)
+    stall: int = 0  # iterations since the last progress
+    ref_step: float = math.inf  # grid spacing at the last shrink progress
+    log: list[tuple[tuple[float, float], float, FloatArray, FloatArray, int]] = field(default_factory=list)
 
 
 def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
@@ -170,15 +171,15 @@ def _count(name: str, value: int | None, minimum: int) -> int | None:
     return int(value)
 
 
-def _fit_numpy(u: FloatArray, v: FloatArray, values: FloatArray, regular: bool) -> Sequence[float]:
+def _fit_numpy(u: Sequence[float], v: Sequence[float], values: FloatArray, regular: bool) -> Sequence[float]:
     """Least-squares quadratic coefficients ``c0..c5``: pseudo-inverse on the regular grid."""
     if regular:
         return (_PINV @ values).tolist()
-    design = _design(u, v)
+    design = _design(np.asarray(u), np.asarray(v))
     return np.linalg.solve(design.T @ design, design.T @ values).tolist()
 
 
-def _fit_loops(u: FloatArray, v: FloatArray, values: FloatArray, regular: bool) -> Sequence[float]:
+def _fit_loops(u: Sequence[float], v: Sequence[float], values: FloatArray, regular: bool) -> Sequence[float]:
     """The same fit by normal equations and Gaussian elimination in plain Python loops."""
     rows = []
     for j in range(3):
@@ -218,52 +219,56 @@ def _fitted_minimum(coef: Sequence[float], spread: float) -> tuple[float, float]
 def _iterate(
     prog: _Progress,
     evaluate: Callable[[FloatArray], FloatArray],
-    fit: Callable[[FloatArray, FloatArray, FloatArray, bool], Sequence[float]],
-    lo: FloatArray,
-    hi: FloatArray,
+    fit: Callable[[Sequence[float], Sequence[float], FloatArray, bool], Sequence[float]],
+    lo: tuple[float, float],
+    hi: tuple[float, float],
     shrink: float,
     grow: float,
     max_move: float,
 ) -> None:
-    """One iteration: evaluate the grid, fit, and move, grow or fall back."""
-    c, h = prog.centre, prog.step
-    pan = np.clip(c[0] + h * np.array([-1.0, 0.0, 1.0]), lo[0], hi[0])
-    tilt = np.clip(c[1] + h * np.array([-1.0, 0.0, 1.0]), lo[1], hi[1])
-    points = np.column_stack([np.tile(pan, 3), np.repeat(tilt, 3)])
+    """One iteration: evaluate the grid, fit, and move, grow or fall back (scalar maths: it is hot)."""
+    (c0, c1), h = prog.centre, prog.step
+    nominal_pan, nominal_tilt = (c0 - h, c0, c0 + h), (c1 - h, c1, c1 + h)
+    pan = tuple(min(max(p, lo[0]), hi[0]) for p in nominal_pan)
+    tilt = tuple(min(max(t, lo[1]), hi[1]) for t in nominal_tilt)
+    points = np.array([(p, t) for t in tilt for p in pan])
     values = evaluate(points)
     prog.nit += 1
     prog.nfev += 9
-    k = int(np.argmin(values))
-    if values[_CENTRE] <= values[k]:
+    vals = values.tolist()
+    k = min(range(9), key=vals.__getitem__)
+    if vals[_CENTRE] <= vals[k]:
         k = _CENTRE  # ties go to the centre
-    improved = bool(values[k] < prog.f_best)
+    best = (pan[k % 3], tilt[k // 3])
+    improved = vals[k] < prog.f_best
     if improved:
-        prog.f_best, prog.x_best = float(values[k]), points[k].copy()
-    regular = bool(np.all(points == c + h * _OFFSETS))
-    u, v = (pan - c[0]) / h, (tilt - c[1]) / h
-    distinct = min(np.diff(u).min(), np.diff(v).min()) >= _DISTINCT
+        prog.f_best, prog.x_best = vals[k], best
+    u = tuple((p - c0) / h for p in pan)
+    v = tuple((t - c1) / h for t in tilt)
     vertex = None
-    if distinct:
-        coef = fit(u, v, values, regular)
-        vertex = _fitted_minimum(coef, float(values.max() - values.min()))
+    if min(u[1] - u[0], u[2] - u[1], v[1] - v[0], v[2] - v[1]) >= _DISTINCT:
+        coef = fit(u, v, values, pan == nominal_pan and tilt == nominal_tilt)
+        vertex = _fitted_minimum(coef, max(vals) - min(vals))
     if vertex is None:
         prog.n_fallback += 1
         if k == _CENTRE:
             action, prog.step = SearchStep.FALLBACK_SHRINK, h * shrink
         else:
-            action, prog.centre = SearchStep.FALLBACK_MOVE, points[k].copy()
+            action, prog.centre = SearchStep.FALLBACK_MOVE, best
     elif max(abs(vertex[0]), abs(vertex[1])) > 2.0 * max_move:
         action, prog.step = SearchStep.GROW, h * grow
         prog.n_grow += 1
     else:
-        action = SearchStep.MOVE
-        prog.centre = np.clip(c + h * np.asarray(vertex), lo, hi)
-        prog.step = h * shrink
-    prog.stall = prog.stall + 1 if action == SearchStep.GROW and not improved else 0
-    prog.log.append((c.copy(), h, points, values, int(action)))
+        action, prog.step = SearchStep.MOVE, h * shrink
+        prog.centre = (min(max(c0 + h * vertex[0], lo[0]), hi[0]), min(max(c1 + h * vertex[1], lo[1]), hi[1]))
+    shrunk = prog.step <= shrink * prog.ref_step * (1.0 + 1e-12)
+    if shrunk:
+        prog.ref_step = prog.step
+    prog.stall = 0 if improved or shrunk else prog.stall + 1
+    prog.log.append(((c0, c1), h, points, values, int(action)))
 
 
-def _on_bound(x: FloatArray, lo: FloatArray, hi: FloatArray, tol: float) -> str | None:
+def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float) -> str | None:
     names = ("pan", "tilt")
     for axis in range(2):
         if x[axis] - lo[axis] <= tol:
@@ -275,7 +280,7 @@ def _on_bound(x: FloatArray, lo: FloatArray, hi: FloatArray, tol: float) -> str 
 
 def _search(
     evaluate: Callable[[FloatArray], FloatArray],
-    fit: Callable[[FloatArray, FloatArray, FloatArray, bool], Sequence[float]],
+    fit: Callable[[Sequence[float], Sequence[float], FloatArray, bool], Sequence[float]],
     x0: npt.ArrayLike,
     bounds: Bounds,
     initial_step: float,
@@ -317,8 +322,9 @@ def _search(
     assert iters is not None
     fevs = 9 * iters if fevs is None else fevs
 
-    centre = np.clip(start, lo, hi)
-    prog = _Progress(centre=centre, step=h0, x_best=centre.copy())
+    first = np.clip(start, lo, hi)
+    box_lo, box_hi = (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
+    prog = _Progress(centre=(float(first[0]), float(first[1])), step=h0, x_best=(float(first[0]), float(first[1])), ref_step=h0)
     status: SearchStatus
     while True:
         if prog.nit >= iters:
@@ -327,13 +333,18 @@ def _search(
         if prog.nfev + 9 > fevs:
             status, why = SearchStatus.MAXFEV, f"evaluation budget maxfev={fevs} spent ({prog.nfev} used)"
             break
-        _iterate(prog, evaluate, fit, lo, hi, shrink, grow, max_move)
+        _iterate(prog, evaluate, fit, box_lo, box_hi, shrink, grow, max_move)
         if prog.step > h_max:
             status, why = SearchStatus.DIVERGED_GROWTH, f"diverged: box grew to step {prog.step:.4g}° > max_step {h_max:g}°"
             break
         if stall_limit is not None and prog.stall >= stall_limit:
             status = SearchStatus.NO_DECREASE
-            why = f"no decrease: the box grew {prog.stall} times in a row without a lower value"
+            hint = (
+                "the objective is not smooth at this scale: set xtol to the model's accuracy"
+                if prog.step < h0
+                else "the fitted minimum keeps lying outside the box"
+            )
+            why = f"no decrease: {prog.stall} iterations without a lower value or a smaller box (grid step {prog.step:.3g}°); {hint}"
             break
         if prog.step < resolution:
             status = SearchStatus.CONVERGED_RESOLUTION
@@ -361,17 +372,18 @@ def _search(
         values=np.array([e[3] for e in prog.log]).reshape(n, 9),
         actions=np.array([e[4] for e in prog.log], dtype=np.int64),
     )
-    for arr in (history.centres, history.steps, history.points, history.values, history.actions, prog.x_best, prog.centre):
+    x, centre = np.array(prog.x_best), np.array(prog.centre)
+    for arr in (history.centres, history.steps, history.points, history.values, history.actions, x, centre):
         arr.flags.writeable = False
     return MinimumSearchResult(
-        x=prog.x_best,
+        x=x,
         fun=prog.f_best,
         nit=prog.nit,
         nfev=prog.nfev,
         success=status in (SearchStatus.CONVERGED_RESOLUTION, SearchStatus.CONVERGED_ACCURACY),
         status=status,
         message=message,
-        centre=prog.centre,
+        centre=centre,
         step=prog.step,
         n_fallback=prog.n_fallback,
         n_grow=prog.n_grow,
@@ -437,7 +449,10 @@ def minimum_search(
         A box grown beyond this grid spacing reports ``DIVERGED_GROWTH``, degrees
         [``3 * initial_step``: 90°, half the pan range].
     patience
-        Growths in a row without a lower value before ``NO_DECREASE`` [10; ``None``: off].
+        Iterations in a row that neither find a lower value nor shrink the box by ``shrink`` below
+        its last shrunk size before ``NO_DECREASE`` [10; ``None``: off]. Catches boxes that keep
+        growing and grow/shrink limit cycles on objectives that are not smooth at the scale of the
+        box (a learned model's neighbour switches).
     shrink, grow, max_move
         The paper's box factors (2/3, 1.1) and largest accepted move as a fraction of the box side
         (1/2, per coordinate).
