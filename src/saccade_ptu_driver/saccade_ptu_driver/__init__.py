@@ -1,3 +1,24 @@
 """PTU-D46 serial protocol, transport-agnostic driver and ROS 2 driver node."""
 
-__all__: list[str] = []
+from .driver import PtuDriver
+from .errors import PtuCommandError, PtuConnectionError, PtuError, PtuLimitError, PtuProtocolError, PtuTimeout
+from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
+from .transport import LineReader, SerialTransport, Transport
+
+__all__: list[str] = [
+    "AxisInfo",
+    "LineReader",
+    "PtuCommandError",
+    "PtuConnectionError",
+    "PtuDriver",
+    "PtuError",
+    "PtuLimitError",
+    "PtuLimits",
+    "PtuProtocolError",
+    "PtuResolution",
+    "PtuState",
+    "PtuStats",
+    "PtuTimeout",
+    "SerialTransport",
+    "Transport",
+]

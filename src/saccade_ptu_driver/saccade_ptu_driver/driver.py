@@ -1,0 +1,630 @@
+"""PTU-D46 driver: degrees in, degrees out, over any :class:`~saccade_ptu_driver.transport.Transport`.
+
+What it mends in the flir_ptu driver (see ``PTU_D46.md``):
+
+* limits (``PN PX TN TX``), speed bounds (``PL PU TL TU``) and resolution (``PR TR``) are read from
+  the unit at every (re)connection and all conversions use them; nothing is hard-coded;
+* a target outside the limits, or a speed outside the bounds, raises :class:`PtuLimitError`
+  naming the value and the bound *before anything is sent*; a speed of 0 is refused the same way;
+* real motion-done detection (:mod:`saccade_ptu_driver.tracking`): exact step target reached, or
+  no change for a settle time; :meth:`PtuDriver.wait_until_done` never hangs;
+* every reply is read with a deadline: silence gives :class:`PtuTimeout` naming the command;
+* echo, verbose or terse feedback, unsolicited lines, noise and asynchronous ``!P``/``!T``
+  (also inside a reply) are tolerated and counted instead of crashing the parser; input is
+  drained (and parsed for events) rather than blindly flushed before each command;
+* a vanished port (unplug, power cycle, emulator stopped) gives :class:`PtuConnectionError`;
+  the next call reopens the same path/URL, re-initialises the unit and re-applies the speeds and
+  accelerations set through the driver;
+* one lock around every command/reply exchange: safe to share between threads;
+* ``invert_pan`` / ``invert_tilt`` map the unit's direction onto ours (``CONVENTIONS.md``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+
+from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProtocolError, PtuTimeout
+from .protocol import Axis, Command, ErrorReply, Expect, OkReply, OtherLine, axis_command, encode, error_from_reply
+from .protocol import parse_line, unit
+from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
+from .tracking import AxisTracker
+from .transport import LineReader, SerialTransport, Transport
+
+__all__ = ["PtuDriver"]
+
+_log = logging.getLogger(__name__)
+_AXES = (Axis.PAN, Axis.TILT)
+Pair = tuple[float | None, float | None]
+
+
+@dataclass
+class _Counters:
+    exchanges: int = 0
+    unit_errors: int = 0
+    timeouts: int = 0
+    protocol_errors: int = 0
+    connection_errors: int = 0
+    reconnects: int = 0
+    ignored_lines: int = 0
+    stale_lines: int = 0
+    limit_events_pan: int = 0
+    limit_events_tilt: int = 0
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+class PtuDriver:
+    """A PTU-D46 (or anything speaking its protocol) in degrees and degrees/s.
+
+    ``transport``: a :class:`Transport`, or a device path / pyserial URL opened with
+    :class:`SerialTransport` at ``baudrate``. ``timeout`` (s): longest wait for each reply;
+    ``reset_timeout`` (s): for ``R``. ``default_speed`` (deg/s, both axes) is set at every
+    connection; ``None`` keeps the unit's speed, and 0 or less is refused here (the unit cannot
+    move at 0). ``poll_interval`` (s): between position polls while waiting for a motion;
+    ``settle`` (s): how long an axis must report the same position to count as stopped short of
+    its target. ``on_limit_hit(axis_label)`` is called (under the driver's lock, it must not
+    block) when the unit reports ``!P``/``!T``. ``connect=False`` defers opening the port to the
+    first call.
+    """
+
+    def __init__(
+        self,
+        transport: Transport | str,
+        *,
+        timeout: float = 1.0,
+        baudrate: int = 9600,
+        reset_timeout: float = 30.0,
+        auto_reconnect: bool = True,
+        invert_pan: bool = False,
+        invert_tilt: bool = False,
+        default_speed: float | None = None,
+        poll_interval: float = 0.02,
+        settle: float = 0.1,
+        on_limit_hit: Callable[[str], None] | None = None,
+        connect: bool = True,
+    ) -> None:
+        for name, value in (("timeout", timeout), ("reset_timeout", reset_timeout), ("poll_interval", poll_interval)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number of seconds > 0, got {value!r}")
+        if default_speed is not None and not (math.isfinite(default_speed) and default_speed > 0):
+            raise ValueError(
+                f"default_speed must be > 0 deg/s, or None to keep the unit's speed; got {default_speed!r}"
+            )
+        self._transport: Transport = SerialTransport(transport, baudrate=baudrate) if isinstance(transport, str) else transport
+        self._reader = LineReader(self._transport)
+        self._timeout = float(timeout)
+        self._reset_timeout = float(reset_timeout)
+        self._auto_reconnect = bool(auto_reconnect)
+        self._signs = {Axis.PAN: -1 if invert_pan else 1, Axis.TILT: -1 if invert_tilt else 1}
+        self._poll = float(poll_interval)
+        self._on_limit_hit = on_limit_hit
+        self._lock = threading.RLock()
+        self._counters = _Counters()
+        self._connected = False
+        self._ever_connected = False
+        self._resync = False
+        self._info: dict[Axis, AxisInfo] = {}
+        self._trackers = {ax: AxisTracker(settle) for ax in _AXES}
+        self._speed_wish: dict[Axis, float] = {ax: default_speed for ax in _AXES} if default_speed else {}
+        self._accel_wish: dict[Axis, float] = {}
+        self._accel_positions: dict[Axis, float] = {}
+        self._eta = 0.0  # monotonic time by which the last commanded motion should be over
+        self._last_state: PtuState | None = None
+        if connect:
+            self.connect()
+
+    # -- connection -------------------------------------------------------------------------
+    @property
+    def description(self) -> str:
+        """The port's path or URL."""
+        return self._transport.description
+
+    @property
+    def connected(self) -> bool:
+        """Whether the port is open and the unit initialised."""
+        return self._connected
+
+    def connect(self) -> None:
+        """Open the port and initialise the unit (``ED FT CI I``, then read limits and resolution).
+
+        :class:`PtuConnectionError` if the port cannot be opened or the unit does not answer
+        the initialisation properly; :class:`PtuLimitError` if ``default_speed`` is outside the
+        unit's bounds.
+        """
+        with self._lock:
+            self._connected = False
+            self._transport.close()
+            self._reader.clear()
+            try:
+                self._transport.open()
+            except PtuConnectionError:
+                self._counters.connection_errors += 1
+                raise
+            try:
+                self._initialise()
+            except PtuLimitError:
+                self._transport.close()
+                raise
+            except (PtuTimeout, PtuProtocolError, PtuCommandError) as exc:
+                self._transport.close()
+                raise PtuConnectionError(f"PTU at {self.description!r} did not initialise: {exc}") from exc
+            except PtuConnectionError:
+                self._transport.close()
+                raise
+            if self._ever_connected:
+                self._counters.reconnects += 1
+            self._connected = self._ever_connected = True
+
+    def reconnect(self) -> None:
+        """Close and reopen the same path/URL, re-initialising the unit."""
+        self.connect()
+
+    def close(self) -> None:
+        """Close the port (a later call reconnects if ``auto_reconnect``)."""
+        with self._lock:
+            self._connected = False
+            self._transport.close()
+
+    def __enter__(self) -> PtuDriver:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _initialise(self) -> None:
+        self._resync = True  # whatever the unit said before we came is not ours
+        self._transact([unit("ED"), unit("FT"), unit("CI"), unit("I")])
+        ops = "RNXLUSA"
+        queries = [axis_command(ax, op) for ax in _AXES for op in ops]
+        values = [r.number for r in self._checked(queries, self._transact(queries))]
+        info: dict[Axis, AxisInfo] = {}
+        for k, ax in enumerate(_AXES):
+            res, lo, hi, vmin, vmax, speed, _accel = values[k * len(ops) : (k + 1) * len(ops)]
+            assert res is not None and lo is not None and hi is not None and vmin is not None and vmax is not None
+            try:
+                info[ax] = AxisInfo(res, int(lo), int(hi), int(vmin), int(vmax), self._signs[ax])
+            except ValueError as exc:
+                raise PtuProtocolError(f"the unit reported an impossible {ax.label} calibration: {exc}") from exc
+            self._trackers[ax].set_speed(speed or 0.0)
+            self._trackers[ax].commanded(None, time.monotonic())
+            self._accel_positions[ax] = float(_accel or 0.0)
+        self._info = info
+        if self._speed_wish:
+            self._apply_speeds(self._speed_wish)
+        if self._accel_wish:
+            self._apply_accels(self._accel_wish)
+
+    def _ensure_connected(self) -> None:
+        if self._connected:
+            return
+        if self._ever_connected and not self._auto_reconnect:
+            raise PtuConnectionError(f"PTU at {self.description!r} is disconnected; call reconnect()")
+        self.connect()
+
+    # -- exchanges --------------------------------------------------------------------------
+    def _exchange(self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True) -> list[OkReply]:
+        """Send ``commands`` on one line and return their replies; raises on any ``!`` reply."""
+        with self._lock:
+            self._ensure_connected()
+            return self._checked(commands, self._transact(commands, timeout=timeout, events=events))
+
+    def _checked(self, commands: Sequence[Command], replies: Sequence[OkReply | ErrorReply]) -> list[OkReply]:
+        for cmd, reply in zip(commands, replies):
+            if isinstance(reply, ErrorReply):
+                raise error_from_reply(cmd, reply)
+        return [r for r in replies if isinstance(r, OkReply)]
+
+    def _transact(
+        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
+    ) -> list[OkReply | ErrorReply]:
+        wait = self._timeout if timeout is None else timeout
+        try:
+            self._drain(quiet=0.1 if self._resync else 0.0)
+            self._resync = False
+            self._transport.write(encode(commands))
+            self._counters.exchanges += 1
+            replies = [self._read_reply(cmd, wait, events) for cmd in commands]
+        except PtuConnectionError:
+            self._counters.connection_errors += 1
+            self._connected = False
+            self._transport.close()
+            raise
+        except PtuTimeout:
+            self._counters.timeouts += 1
+            self._resync = True
+            raise
+        except PtuProtocolError:
+            self._counters.protocol_errors += 1
+            self._resync = True
+            raise
+        self._counters.unit_errors += sum(isinstance(r, ErrorReply) for r in replies)
+        return replies
+
+    def _read_reply(self, cmd: Command, timeout: float, events: bool) -> OkReply | ErrorReply:
+        deadline = time.monotonic() + timeout
+        unusable: list[str] = []
+        while True:
+            raw = self._reader.readline(deadline - time.monotonic())
+            if raw is None:
+                if unusable:
+                    raise PtuProtocolError(
+                        f"no valid reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s; "
+                        f"unusable: {unusable[-3:]!r}",
+                        command=cmd.text,
+                        line=unusable[-1],
+                    )
+                partial = self._reader.pending
+                raise PtuTimeout(
+                    f"no reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s"
+                    + (f" (partial line {partial!r})" if partial else ""),
+                    command=cmd.text,
+                    timeout=timeout,
+                )
+            reply = parse_line(raw)
+            if events:
+                self._note_events(reply.events)
+            if isinstance(reply, OtherLine):
+                if reply.text:
+                    self._counters.ignored_lines += 1
+                    _log.warning("PTU %s: ignored unsolicited line %r", self.description, reply.raw)
+                continue
+            if isinstance(reply, OkReply) and cmd.expect is Expect.NUMBER and reply.number is None:
+                unusable.append(reply.raw)
+                self._counters.ignored_lines += 1
+                continue
+            return reply
+
+    def _drain(self, quiet: float) -> None:
+        """Consume what arrived unasked: events are noted, stale replies and noise counted."""
+        lines = self._reader.available_lines()
+        if quiet > 0:
+            end = time.monotonic() + 1.0
+            while time.monotonic() < end and (line := self._reader.readline(quiet)) is not None:
+                lines.append(line)
+        for raw in lines:
+            reply = parse_line(raw)
+            self._note_events(reply.events)
+            if isinstance(reply, OtherLine):
+                self._counters.ignored_lines += bool(reply.text)
+            else:
+                self._counters.stale_lines += 1
+                _log.info("PTU %s: discarded stale reply %r", self.description, reply.raw)
+        partial = parse_line(self._reader.pending) if self._reader.pending else None
+        if partial is not None and (quiet > 0 or (isinstance(partial, OtherLine) and not partial.text)):
+            self._reader.clear()
+            self._note_events(partial.events)
+
+    def _note_events(self, events: Sequence[Axis]) -> None:
+        for ax in events:
+            if ax is Axis.PAN:
+                self._counters.limit_events_pan += 1
+            else:
+                self._counters.limit_events_tilt += 1
+            self._trackers[ax].commanded(None, time.monotonic())  # it stopped at its limit
+            _log.warning("PTU %s: %s axis hit a limit", self.description, ax.label)
+            if self._on_limit_hit is not None:
+                self._on_limit_hit(ax.label)
+
+    # -- calibration --------------------------------------------------------------------------
+    def _axis(self, ax: Axis) -> AxisInfo:
+        with self._lock:
+            self._ensure_connected()
+            return self._info[ax]
+
+    @property
+    def limits(self) -> PtuLimits:
+        """Angle limits (deg) and speed bounds (deg/s) the unit reported (connects if needed)."""
+        p, t = self._axis(Axis.PAN), self._axis(Axis.TILT)
+        return PtuLimits(
+            p.min_degrees, p.max_degrees, t.min_degrees, t.max_degrees,
+            p.speed_to_degrees(p.min_speed), p.speed_to_degrees(p.max_speed),
+            t.speed_to_degrees(t.min_speed), t.speed_to_degrees(t.max_speed),
+        )  # fmt: skip
+
+    @property
+    def resolution(self) -> PtuResolution:
+        """Degrees and arc-seconds per position, as the unit reported them."""
+        p, t = self._axis(Axis.PAN), self._axis(Axis.TILT)
+        return PtuResolution(p.degrees_per_position, t.degrees_per_position, p.resolution_arcsec, t.resolution_arcsec)
+
+    def axis_info(self, axis: str) -> AxisInfo:
+        """Raw calibration of ``"pan"`` or ``"tilt"`` (positions, arc-seconds)."""
+        return self._axis(self._parse_axis(axis))
+
+    @property
+    def stats(self) -> PtuStats:
+        """Diagnostic counters (a snapshot)."""
+        with self._lock:
+            return PtuStats(**asdict(self._counters))
+
+    @property
+    def error_count(self) -> int:
+        """All errors so far: timeouts, malformed replies, port failures and unit refusals."""
+        return self.stats.error_count
+
+    @staticmethod
+    def _parse_axis(axis: str) -> Axis:
+        try:
+            return {"pan": Axis.PAN, "tilt": Axis.TILT}[axis]
+        except KeyError:
+            raise ValueError(f"axis must be 'pan' or 'tilt', got {axis!r}") from None
+
+    # -- queries ----------------------------------------------------------------------------
+    def position_steps(self) -> tuple[int, int]:
+        """``(pan, tilt)`` in the unit's positions, as it reports them."""
+        replies = self._exchange([axis_command(Axis.PAN, "P"), axis_command(Axis.TILT, "P")])
+        return int(replies[0].number or 0), int(replies[1].number or 0)
+
+    def position(self) -> tuple[float, float]:
+        """Measured ``(pan, tilt)`` in degrees."""
+        with self._lock:
+            steps = self.position_steps()
+            return self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1])
+
+    def _sample(self) -> tuple[tuple[float, float], bool]:
+        with self._lock:
+            steps = self.position_steps()
+            now = time.monotonic()
+            moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps)]
+            deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))
+            return deg, any(moving)
+
+    def is_moving(self) -> bool:
+        """Whether either axis is still moving (see :mod:`saccade_ptu_driver.tracking`).
+
+        Costs one position query, or two a settle time apart when the last look is too old.
+        """
+        with self._lock:
+            self._ensure_connected()
+            second_look = any(tr.needs_second_look(time.monotonic()) for tr in self._trackers.values())
+            _, moving = self._sample()
+        if moving and second_look:
+            time.sleep(max(tr.settle_time() for tr in self._trackers.values()))
+            _, moving = self._sample()
+        return moving
+
+    def state(self) -> PtuState:
+        """Measured position, velocity (from successive calls) and whether it moves."""
+        (pan, tilt), moving = self._sample()
+        now = time.monotonic()
+        with self._lock:
+            prev, pv, tv = self._last_state, 0.0, 0.0
+            if prev is not None and 0 < now - prev.stamp <= 1.0:
+                pv, tv = (pan - prev.pan) / (now - prev.stamp), (tilt - prev.tilt) / (now - prev.stamp)
+            self._last_state = PtuState(pan, tilt, pv, tv, moving, now)
+            return self._last_state
+
+    def speed(self) -> tuple[float, float]:
+        """Desired ``(pan, tilt)`` speeds the unit holds, deg/s."""
+        return self._axis_pair("S")
+
+    def _axis_pair(self, op: str) -> tuple[float, float]:
+        r = self._exchange([axis_command(Axis.PAN, op), axis_command(Axis.TILT, op)])
+        p, t = self._axis(Axis.PAN), self._axis(Axis.TILT)
+        return p.speed_to_degrees(r[0].number or 0.0), t.speed_to_degrees(r[1].number or 0.0)
+
+    def acceleration(self) -> tuple[float, float]:
+        """``(pan, tilt)`` accelerations the unit holds, deg/s^2."""
+        return self._axis_pair("A")
+
+    def version(self) -> str:
+        """The firmware version string (``V``)."""
+        return self._exchange([unit("V", Expect.TEXT)])[0].value
+
+    def command(self, text: str, *, expect: Expect = Expect.ACK, timeout: float | None = None) -> OkReply:
+        """Send one raw command (e.g. ``"LD"``) and return its reply; for what the API lacks.
+
+        The driver's target bookkeeping does not see raw motion commands: prefer the methods.
+        """
+        return self._exchange([Command(text.upper(), expect)], timeout=timeout)[0]
+
+    # -- settings ---------------------------------------------------------------------------
+    def _speed_positions(self, ax: Axis, deg_s: float) -> int:
+        info = self._info[ax]
+        value = _finite(f"{ax.label} speed", deg_s)
+        n = info.speed_to_positions(value)
+        if value <= 0 or n < info.min_speed or n > info.max_speed:
+            bound, word, key = (
+                (info.max_speed, "maximum", "U") if value > 0 and n > info.max_speed else (max(info.min_speed, 1), "minimum", "L")
+            )
+            raise PtuLimitError(
+                f"{ax.label} speed {value:g} deg/s ({n} positions/s) is outside the unit's bounds: its {word} is "
+                f"{info.speed_to_degrees(bound):.4g} deg/s ({bound} positions/s, {ax.value}{key})",
+                axis=ax.label, value=value, limit=info.speed_to_degrees(bound),
+            )  # fmt: skip
+        return n
+
+    def _apply_speeds(self, wish: dict[Axis, float]) -> None:
+        cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in wish.items()]
+        self._checked(cmds, self._transact(cmds))
+        for ax, c in zip(wish, cmds):
+            self._trackers[ax].set_speed(float(c.text[2:]))
+
+    def _apply_accels(self, wish: dict[Axis, float]) -> None:
+        cmds = []
+        for ax, v in wish.items():
+            info, value = self._info[ax], _finite(f"{ax.label} acceleration", v)
+            n = info.speed_to_positions(value)
+            if value <= 0 or n < 1:
+                raise PtuLimitError(
+                    f"{ax.label} acceleration must be at least one position/s^2 "
+                    f"({info.degrees_per_position:.4g} deg/s^2), got {value!r} deg/s^2",
+                    axis=ax.label, value=value, limit=info.degrees_per_position,
+                )  # fmt: skip
+            cmds.append(axis_command(ax, "A", n))
+        self._checked(cmds, self._transact(cmds))
+        for ax, c in zip(wish, cmds):
+            self._accel_positions[ax] = float(c.text[2:])
+
+    def set_speed(self, pan: float | None = None, tilt: float | None = None) -> None:
+        """Desired speeds in deg/s (``None``: unchanged); applied on the fly, kept across reconnects."""
+        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt)) if v is not None}
+        if not wish:
+            return
+        with self._lock:
+            self._ensure_connected()
+            self._apply_speeds(wish)
+            self._speed_wish.update(wish)
+
+    def set_acceleration(self, pan: float | None = None, tilt: float | None = None) -> None:
+        """Accelerations in deg/s^2 (``None``: unchanged); the unit applies them from the next move."""
+        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt)) if v is not None}
+        if not wish:
+            return
+        with self._lock:
+            self._ensure_connected()
+            self._apply_accels(wish)
+            self._accel_wish.update(wish)
+
+    # -- motion -----------------------------------------------------------------------------
+    def _target_positions(self, targets: Pair) -> dict[Axis, int]:
+        out: dict[Axis, int] = {}
+        for ax, deg in zip(_AXES, targets):
+            if deg is None:
+                continue
+            info = self._info[ax]
+            value = _finite(f"{ax.label} target", deg)
+            n = info.to_positions(value)
+            if not info.min_position <= n <= info.max_position:
+                over = n > info.max_position
+                bound = info.max_position if over else info.min_position
+                word = "maximum" if over else "minimum"
+                key = f"{ax.value}{'X' if over else 'N'}"
+                if info.sign < 0:
+                    word = "minimum" if over else "maximum"
+                raise PtuLimitError(
+                    f"{ax.label} target {value:+.4f} deg ({n} positions) is beyond the unit's {word} "
+                    f"{info.to_degrees(bound):+.4f} deg ({bound} positions, {key}); nothing was sent",
+                    axis=ax.label, value=value, limit=info.to_degrees(bound),
+                )  # fmt: skip
+            out[ax] = n
+        return out
+
+    def move_to(
+        self,
+        pan: float | None,
+        tilt: float | None,
+        *,
+        speed: float | tuple[float | None, float | None] | None = None,
+        wait: bool = False,
+        timeout: float | None = None,
+    ) -> None:
+        """Move to ``(pan, tilt)`` degrees (``None``: leave that axis); both axes start together.
+
+        ``speed``: deg/s for both axes, or a ``(pan, tilt)`` pair, set in the same exchange.
+        ``wait``: block until the motion is done (:meth:`wait_until_done` with ``timeout``).
+        Limits and speed bounds are checked before anything is sent (:class:`PtuLimitError`).
+        """
+        speeds: Pair = (speed, speed) if not isinstance(speed, tuple) else speed
+        with self._lock:
+            self._ensure_connected()
+            targets = self._target_positions((pan, tilt))
+            cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in zip(_AXES, speeds) if v is not None]
+            cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
+            if not cmds:
+                return
+            replies = self._transact(cmds)
+            now = time.monotonic()
+            for cmd, reply in zip(cmds, replies):
+                if isinstance(reply, OkReply):
+                    ax = Axis(cmd.text[0])
+                    if cmd.text[1] == "P":
+                        self._trackers[ax].commanded(int(cmd.text[2:]), now)
+                    else:
+                        self._trackers[ax].set_speed(float(cmd.text[2:]))
+            self._checked(cmds, replies)
+            self._eta = max(self._eta, now) + self._duration_bound(targets)
+        if wait:
+            self.wait_until_done(timeout)
+
+    def _duration_bound(self, targets: dict[Axis, int]) -> float:
+        """An upper bound (s) of the motion time: distance/speed + speed/accel + a settle time.
+
+        A trapezoidal move from rest takes exactly ``d/v + v/a`` when it reaches ``v`` and less
+        otherwise (a base speed only shortens it); the distance is taken from the last known
+        position, or the whole range if none is known.
+        """
+        bound = 0.0
+        for ax, target in targets.items():
+            info, tracker = self._info[ax], self._trackers[ax]
+            last = tracker.last_position
+            distance = abs(target - last) if last is not None else info.max_position - info.min_position
+            v = tracker.speed or info.max_speed
+            a = self._accel_positions.get(ax) or 1.0
+            bound = max(bound, distance / v + v / a + tracker.settle_time())
+        return bound
+
+    def move_by(self, dpan: float = 0.0, dtilt: float = 0.0, *, wait: bool = False, timeout: float | None = None) -> None:
+        """Move by ``(dpan, dtilt)`` degrees from the current target (the position, if none known).
+
+        Sent as an absolute move, so the limit check happens before anything moves.
+        """
+        with self._lock:
+            self._ensure_connected()
+            base = list(self.position())
+            for k, ax in enumerate(_AXES):
+                target = self._trackers[ax].target
+                if target is not None:
+                    base[k] = self._info[ax].to_degrees(target)
+            self.move_to(
+                base[0] + _finite("dpan", dpan) if dpan else None,
+                base[1] + _finite("dtilt", dtilt) if dtilt else None,
+            )
+        if wait:
+            self.wait_until_done(timeout)
+
+    def wait_until_done(self, timeout: float | None = None) -> tuple[float, float]:
+        """Poll until both axes are done; returns the final ``(pan, tilt)`` degrees.
+
+        ``timeout`` (s) defaults to the expected remaining motion time plus 2 s.
+        :class:`PtuTimeout` (naming the positions and targets) if it is still moving then.
+        """
+        limit = (max(self._eta - time.monotonic(), 0.0) + 2.0) if timeout is None else float(timeout)
+        deadline = time.monotonic() + limit
+        while True:
+            position, moving = self._sample()
+            if not moving:
+                return position
+            if time.monotonic() >= deadline:
+                targets = {ax.label: self._trackers[ax].target for ax in _AXES}
+                raise PtuTimeout(
+                    f"motion not done within {limit:.3g} s: at pan {position[0]:+.4f}, tilt {position[1]:+.4f} deg; "
+                    f"targets (positions) {targets}",
+                    command="wait_until_done",
+                    timeout=limit,
+                )
+            time.sleep(self._poll)
+
+    def halt(self, pan: bool = True, tilt: bool = True) -> None:
+        """Decelerate to a stop (``H``, ``HP`` or ``HT``); the axes stop short of their targets."""
+        if not (pan or tilt):
+            return
+        text = "H" if pan and tilt else ("HP" if pan else "HT")
+        with self._lock:
+            self._exchange([unit(text)])
+            now = time.monotonic()
+            for ax, chosen in zip(_AXES, (pan, tilt)):
+                if chosen:
+                    self._trackers[ax].commanded(None, now)
+
+    def reset(self, timeout: float | None = None) -> None:
+        """Recalibrate (``R``): both axes run to their limits and home; limits are re-read.
+
+        Waits up to ``timeout`` s (default ``reset_timeout``) for the unit's ``!T!T!P!P*``.
+        """
+        with self._lock:
+            self._exchange([unit("R")], timeout=self._reset_timeout if timeout is None else timeout, events=False)
+            self._initialise()
+            for ax in _AXES:
+                self._trackers[ax].commanded(0, time.monotonic())
+
