@@ -3,6 +3,7 @@
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import (
+    DEFAULT_RESOLUTION,
     MinimumSearchResult,
     SearchHistory,
     SearchStatus,
@@ -12,6 +13,7 @@ from saccade_controller.search import (
 )
 
 __all__: list[str] = [
+    "DEFAULT_RESOLUTION",
     "CentringObjective",
     "ForwardPredictor",
     "GeometricBaseline",

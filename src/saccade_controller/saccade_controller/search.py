@@ -18,9 +18,17 @@ The paper leaves the rest open; this module decides it as follows (documented, c
   clipped positions; the box centre is clipped too. A search that converges onto a bound reports
   ``OUT_OF_BOUNDS``: the minimum lies at or beyond the limit.
 * **Result.** ``x`` is the evaluated state with the lowest objective value (so ``fun`` is a real
-  evaluation, ``x`` lies within the bounds, and it is never worse than the start ``x0``); at
-  convergence it lies within the final grid spacing of the final box centre. ``nfev`` is always a
-  multiple of 9: no extra evaluation is spent on the final centre.
+  evaluation, ``x`` lies within the bounds, and it is never worse than the start ``x0``); for a
+  smooth objective it lies within the final grid spacing of the final box centre. ``nfev`` is
+  always a multiple of 9: no extra evaluation is spent on the final centre.
+* **Stops.** Success: the grid spacing falls below the PTU ``resolution`` or below ``xtol`` (the
+  model's accuracy). Failure, with ``x`` still the best in-bounds state: ``maxiter``, ``maxfev``,
+  ``OUT_OF_BOUNDS``, the box grown beyond ``max_step`` (``DIVERGED_GROWTH``), ``patience``
+  iterations without progress (``NO_DECREASE``), a converged value above ``max_error``.
+* **Reach.** A cone-shaped objective such as the centring error (``|A (x - x*)|``) is fitted with a
+  vertex inside the box only once ``step`` is about 1.5 times the distance to ``x*``; with the
+  default growth bound (90°) minima up to about 60° from the start are found, fewer near the
+  bounds, where the clipped grid is lopsided.
 
 :func:`minimum_search` evaluates the 9 points of an iteration in one call of the objective and fits
 with a precomputed pseudo-inverse; :func:`minimum_search_loop` is the same algorithm evaluated one
@@ -41,6 +49,7 @@ import numpy.typing as npt
 from saccade_learner.head import HeadLimits
 
 __all__ = [
+    "Bounds",
     "DEFAULT_RESOLUTION",
     "GridObjective",
     "MinimumSearchResult",
@@ -55,6 +64,7 @@ FloatArray = npt.NDArray[np.float64]
 GridObjective = Callable[[FloatArray], npt.ArrayLike]
 """Objective ``fun(points (M, 2) degrees) -> (M,)`` values (e.g. predicted centring error, px)."""
 Bounds = HeadLimits | Sequence[tuple[float, float]]
+"""State bounds: a ``HeadLimits`` or ``((pan_min, pan_max), (tilt_min, tilt_max))`` degrees."""
 
 DEFAULT_RESOLUTION = 0.0129  # degrees: PTU-D46-17.5 position step (the paper's unit)
 
@@ -95,7 +105,7 @@ class SearchStep(IntEnum):
     FALLBACK_SHRINK = 3  # no fitted minimum, centre best: shrank in place
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SearchHistory:
     """Per-iteration record (``n = nit``) for plots like the paper's Fig. 5; angles in degrees."""
 
@@ -106,7 +116,7 @@ class SearchHistory:
     actions: npt.NDArray[np.int64]  # (n,) SearchStep of each iteration
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MinimumSearchResult:
     """Outcome of a minimum search, in the style of ``scipy.optimize.OptimizeResult``."""
 
