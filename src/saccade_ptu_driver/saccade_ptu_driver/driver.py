@@ -299,10 +299,11 @@ class PtuDriver:
             else:
                 self._counters.stale_lines += 1
                 _log.info("PTU %s: discarded stale reply %r", self.description, reply.raw)
-        partial = parse_line(self._reader.pending) if self._reader.pending else None
-        if partial is not None and (quiet > 0 or (isinstance(partial, OtherLine) and not partial.text)):
-            self._reader.clear()
+        if self._reader.pending:  # nothing has been asked yet, so no part of it is our reply
+            partial = parse_line(self._reader.clear())
             self._note_events(partial.events)
+            if not isinstance(partial, OtherLine) or partial.text:
+                self._counters.stale_lines += 1
 
     def _note_events(self, events: Sequence[Axis]) -> None:
         for ax in events:

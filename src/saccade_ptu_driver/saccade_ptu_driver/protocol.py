@@ -199,7 +199,7 @@ def parse_line(line: bytes | str) -> Reply:
     raw = text.rstrip("\r\n")
     text = raw.replace("\r", " ").replace("\n", " ")
     events = tuple(Axis(m.group(1)) for m in _MARKER.finditer(text))
-    text = _MARKER.sub(" ", text).strip()
+    text = _MARKER.sub("", text).strip()
     cut = [i for i in (text.find("*"), text.find("!")) if i >= 0]
     if not cut:
         return OtherLine(text, events, raw)

@@ -57,6 +57,7 @@ ARCSEC_PER_DEGREE = 3600.0
 DEFAULT_FIRMWARE = "Pan-Tilt Controller v2.14.0, (C)2006 Directed Perception, Inc., All Rights Reserved"
 _INT = re.compile(r"^[-+]?\d+$")
 _DELIMITERS = " \r\n"
+_PACING_CHUNK = 8  # bytes written at once when pacing: replies arrive in pieces, as on a line
 
 
 @dataclass(frozen=True)
@@ -398,23 +399,23 @@ class PtuEmulator:
 
     # -- serving ----------------------------------------------------------------------------
     def _write(self, data: bytes) -> None:
-        if not data:
-            return
-        with self._write_lock:
-            master = self._master
-            if master is None:
-                return
-            view = memoryview(data)
-            while view:
-                try:
-                    n = os.write(master, view)
-                except BlockingIOError:
-                    return  # nobody reads the line: output is lost, as on an unplugged cable
-                except OSError:
+        """Write ``data`` to the line; paced at ``baudrate`` in small chunks (10 bits a byte)."""
+        baud = self.config.baudrate
+        step = _PACING_CHUNK if baud else max(len(data), 1)
+        for i in range(0, len(data), step):
+            chunk = data[i : i + step]
+            size = len(chunk)
+            with self._write_lock:
+                master = self._master
+                if master is None:
                     return
-                view = view[n:]
-        if self.config.baudrate:
-            time.sleep(len(data) * 10.0 / self.config.baudrate)
+                try:
+                    while chunk:
+                        chunk = chunk[os.write(master, chunk) :]
+                except OSError:
+                    return  # nobody reads the line (buffer full) or it closed: the bytes are lost
+            if baud:
+                time.sleep(size * 10.0 / baud)
 
     def _serve(self) -> None:
         assert self._master is not None and self._wake is not None
