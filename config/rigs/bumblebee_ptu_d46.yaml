@@ -15,6 +15,7 @@ ptu:
   max_speed_deg_s: 60.0
   acceleration_deg_s2: 300.0
   settle_time_s: 0.05             # mechanical ringing after a move
+  base_speed_deg_s: 0.0           # start/stop speed reached at once (0: pure trapezoid)
 
 tilt_axis_m: [0.0, 0.0, 0.052]    # tilt axis 5.2 cm above the base plate, on the pan axis
 

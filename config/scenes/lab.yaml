@@ -12,14 +12,14 @@ head:
 
 surfaces:
   # --- room shell: x in [-2.6, 4.2], y in [-3.4, 3.0], z in [-1.1, 1.6] ---
-  - {name: front_wall, type: rectangle, position_m: [4.2, -0.2, 0.25], size_m: [6.4, 2.7], texture: {type: clutter}}
-  - {name: back_wall, type: rectangle, position_m: [-2.6, -0.2, 0.25], rotation_deg: {yaw: 180}, size_m: [6.4, 2.7], texture: {type: collage, patches_per_m2: 14}}
-  - {name: left_wall, type: rectangle, position_m: [0.8, 3.0, 0.25], rotation_deg: {yaw: 90}, size_m: [6.8, 2.7], texture: {type: collage, patches_per_m2: 18}}
-  - {name: right_wall, type: rectangle, position_m: [0.8, -3.4, 0.25], rotation_deg: {yaw: -90}, size_m: [6.8, 2.7], texture: {type: clutter, shapes_per_m2: 90}}
+  - {name: front_wall, type: rectangle, position_m: [4.2, -0.2, 0.25], size_m: [6.4, 2.7], texture: {type: clutter, contrast: 0.4, brightness: 25}}
+  - {name: back_wall, type: rectangle, position_m: [-2.6, -0.2, 0.25], rotation_deg: {yaw: 180}, size_m: [6.4, 2.7], texture: {type: collage, patches_per_m2: 14, contrast: 0.45, brightness: 20}}
+  - {name: left_wall, type: rectangle, position_m: [0.8, 3.0, 0.25], rotation_deg: {yaw: 90}, size_m: [6.8, 2.7], texture: {type: collage, patches_per_m2: 18, contrast: 0.45, brightness: 20}}
+  - {name: right_wall, type: rectangle, position_m: [0.8, -3.4, 0.25], rotation_deg: {yaw: -90}, size_m: [6.8, 2.7], texture: {type: clutter, shapes_per_m2: 90, contrast: 0.4, brightness: 25}}
   - {name: floor, type: rectangle, position_m: [0.8, -0.2, -1.1], rotation_deg: {pitch: 90}, size_m: [6.4, 6.8],
-     texture: {type: clutter, min_size_m: 0.01, max_size_m: 0.25, shapes_per_m2: 80, contrast: 0.75, brightness: -15}}
+     texture: {type: clutter, min_size_m: 0.01, max_size_m: 0.25, shapes_per_m2: 80, contrast: 0.45, brightness: -15}}
   - {name: ceiling, type: rectangle, position_m: [0.8, -0.2, 1.6], rotation_deg: {pitch: -90}, size_m: [6.4, 6.8],
-     texture: {type: noise, min_scale_m: 0.01, max_scale_m: 0.4, std: 40, brightness: 30}}
+     texture: {type: noise, min_scale_m: 0.01, max_scale_m: 0.4, std: 18, brightness: 60}}
 
   # --- posters and boards (1-2 cm in front of the walls) ---
   - {name: poster_astronaut, type: rectangle, position_m: [4.19, 0.8, 0.5], size_m: [0.9, 0.9], texture: {type: photo, image: astronaut}}

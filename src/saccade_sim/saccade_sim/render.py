@@ -16,6 +16,7 @@ Noise is reproducible: the noise of camera ``c`` in frame ``f`` under seed ``s``
 
 from __future__ import annotations
 
+import functools
 import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from scipy.special import ndtri
 from .camera import Intrinsics, border_pixels
 from .rig import Rig
 from .scene import Scene
-from .textures import make_texture, texture_pyramid
+from .textures import TextureSpec, make_texture, texture_pyramid
 
 __all__ = ["Canvas", "Renderer"]
 
@@ -153,6 +154,21 @@ def _clip_polygon(points: list[list[float]], planes: list[list[float]]) -> list[
     return points
 
 
+@functools.lru_cache(maxsize=1024)
+def _pyramid(spec: TextureSpec, size_m: tuple[float, float]) -> tuple[UInt8Image, ...]:
+    """Mip pyramid of a surface texture, shared by every renderer in the process (read-only arrays)."""
+    levels = texture_pyramid(make_texture(spec, size_m))
+    for level in levels:
+        level.setflags(write=False)
+    return levels
+
+
+@functools.lru_cache(maxsize=1)
+def _pool() -> ThreadPoolExecutor:
+    """One worker thread that draws the right image while the caller draws the left one."""
+    return ThreadPoolExecutor(max_workers=1, thread_name_prefix="saccade_sim_render")
+
+
 class Renderer:
     """Renders the stereo images of a rig in a scene (thread-safe; one per rig and scene)."""
 
@@ -161,7 +177,7 @@ class Renderer:
             raise ValueError(f"max_tile_m must be > 0, got {max_tile_m!r}")
         self.rig = rig
         self.scene = scene
-        self.pyramids = [texture_pyramid(make_texture(r.texture, (r.width_m, r.height_m))) for r in scene.rectangles]
+        self.pyramids = [_pyramid(r.texture, (r.width_m, r.height_m)) for r in scene.rectangles]
         self._tiles = _tile_scene(scene, self.pyramids, max_tile_m)
         self.canvases = tuple(Canvas.for_camera(camera.intrinsics) for camera in rig.cameras)
         self._ideal_canvases = tuple(Canvas.for_camera(camera.intrinsics.without_distortion()) for camera in rig.cameras)
@@ -170,7 +186,7 @@ class Renderer:
             key = (canvas.width, canvas.height)
             if key not in self._grids:
                 self._grids[key] = np.meshgrid(np.arange(canvas.width, dtype=np.float32), np.arange(canvas.height, dtype=np.float32))
-        self._pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="render") if parallel else None
+        self._parallel = parallel
 
     @property
     def tile_count(self) -> int:
@@ -196,10 +212,11 @@ class Renderer:
 
     def render_pair(self, pan: float, tilt: float, *, seed: int = 0, frame: int = 0, **options: bool) -> tuple[UInt8Image, UInt8Image]:
         """``(left, right)`` images at ``(pan, tilt)`` degrees (see :meth:`render`), drawn in parallel."""
-        if self._pool is None:
-            return tuple(self.render(c, pan, tilt, seed=seed, frame=frame, **options) for c in (0, 1))  # type: ignore[return-value]
-        futures = [self._pool.submit(self.render, c, pan, tilt, seed=seed, frame=frame, **options) for c in (0, 1)]
-        return futures[0].result(), futures[1].result()
+        if not self._parallel:
+            return self.render(0, pan, tilt, seed=seed, frame=frame, **options), self.render(1, pan, tilt, seed=seed, frame=frame, **options)
+        right = _pool().submit(self.render, 1, pan, tilt, seed=seed, frame=frame, **options)
+        left = self.render(0, pan, tilt, seed=seed, frame=frame, **options)
+        return left, right.result()
 
     def _draw(self, canvas: Canvas, r_cw: FloatArray, t_cw: FloatArray, centre: FloatArray) -> UInt8Image:
         """The ideal canvas image for the camera with world-to-camera rotation ``r_cw``, translation ``t_cw``.

@@ -30,23 +30,10 @@ from .config_io import (
     reject_unknown,
     resolve_config,
 )
+from .motion import move_duration
 from .transforms import FLU_FROM_OPENCV, Pose, rot_x, rot_y, rot_z
 
-__all__ = ["CameraSpec", "ImagingSpec", "PtuSpec", "Rig", "load_rig", "trapezoid_duration"]
-
-
-def trapezoid_duration(distance: float, max_speed: float, acceleration: float) -> float:
-    """Seconds to travel ``distance`` from rest to rest with a trapezoidal (or triangular) speed profile.
-
-    ``distance`` in degrees (sign ignored), ``max_speed`` in deg/s, ``acceleration`` in deg/s^2.
-    """
-    distance = abs(distance)
-    if distance == 0.0:
-        return 0.0
-    ramp_distance = max_speed * max_speed / acceleration  # accelerate to max speed and back
-    if distance >= ramp_distance:
-        return distance / max_speed + max_speed / acceleration
-    return 2.0 * math.sqrt(distance / acceleration)
+__all__ = ["CameraSpec", "ImagingSpec", "PtuSpec", "Rig", "load_rig"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +48,7 @@ class PtuSpec:
     max_speed_deg_s: float
     acceleration_deg_s2: float
     settle_time_s: float = 0.0  # added to every non-zero move
+    base_speed_deg_s: float = 0.0  # start/stop speed reached at once (stepper base rate)
 
     @property
     def limits(self) -> HeadLimits:
@@ -94,9 +82,11 @@ class PtuSpec:
         return self.from_steps(*self.to_steps(pan, tilt))
 
     def move_duration(self, start: tuple[float, float], target: tuple[float, float]) -> float:
-        """Seconds from ``start`` to ``target`` (degrees), both axes moving at once, plus settling."""
-        pan_time = trapezoid_duration(target[0] - start[0], self.max_speed_deg_s, self.acceleration_deg_s2)
-        tilt_time = trapezoid_duration(target[1] - start[1], self.max_speed_deg_s, self.acceleration_deg_s2)
+        """Seconds from ``start`` to ``target`` (degrees), both axes moving at once (trapezoidal
+        profiles, :func:`saccade_sim.motion.move_duration`), plus settling."""
+        speed, accel, base = self.max_speed_deg_s, self.acceleration_deg_s2, self.base_speed_deg_s
+        pan_time = move_duration(target[0] - start[0], speed, accel, base)
+        tilt_time = move_duration(target[1] - start[1], speed, accel, base)
         moving = max(pan_time, tilt_time)
         return moving + self.settle_time_s if moving > 0.0 else 0.0
 
@@ -205,7 +195,7 @@ def load_rig(name_or_path: str | Path = "bumblebee_ptu_d46") -> Rig:
 
 
 def _ptu_from_dict(data: dict[str, Any]) -> PtuSpec:
-    allowed = ("pan_limits_deg", "tilt_limits_deg", "resolution_deg", "max_speed_deg_s", "acceleration_deg_s2", "settle_time_s")
+    allowed = ("pan_limits_deg", "tilt_limits_deg", "resolution_deg", "max_speed_deg_s", "acceleration_deg_s2", "settle_time_s", "base_speed_deg_s")
     reject_unknown(data, allowed, "ptu")
     pan = get_vector(data, "pan_limits_deg", 2, "ptu")
     tilt = get_vector(data, "tilt_limits_deg", 2, "ptu")
@@ -221,6 +211,7 @@ def _ptu_from_dict(data: dict[str, Any]) -> PtuSpec:
         max_speed_deg_s=get_float(data, "max_speed_deg_s", "ptu", minimum=0.0, strict_minimum=True),
         acceleration_deg_s2=get_float(data, "acceleration_deg_s2", "ptu", minimum=0.0, strict_minimum=True),
         settle_time_s=get_float(data, "settle_time_s", "ptu", 0.0, minimum=0.0),
+        base_speed_deg_s=get_float(data, "base_speed_deg_s", "ptu", 0.0, minimum=0.0),
     )
 
 

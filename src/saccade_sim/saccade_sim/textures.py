@@ -10,7 +10,9 @@ texture keeps its physical scale whatever its texel density. Generators (``kind`
   log-uniform sizes on a noise background;
 * ``collage``: random crops of the shipped photographs pasted at random sizes on a noise background;
 * ``checker``: a checkerboard whose squares each get their own random grey level, plus noise;
-* ``uniform``: one grey level (for calibration targets and tests).
+* ``uniform``: one grey level;
+* ``dot``: a calibration target, a Gaussian dot of ``sigma_m`` and grey ``level`` centred on a
+  ``background`` (for checking the renderer against the ground truth to sub-pixel accuracy).
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ _COLLAGE_PHOTOS = ("astronaut", "camera", "cat", "coffee", "rocket", "hubble_dee
 TEXTURE_KINDS: dict[str, dict[str, tuple[float, float, float]]] = {
     "photo": {},
     "uniform": {"level": (128.0, 0.0, 255.0)},
+    "dot": {"level": (0.0, 0.0, 255.0), "background": (200.0, 0.0, 255.0), "sigma_m": (0.01, 1e-5, 10.0)},
     "noise": {"min_scale_m": (0.01, 1e-4, 10.0), "max_scale_m": (0.3, 1e-4, 10.0), "std": (45.0, 0.0, 128.0)},
     "clutter": {"min_size_m": (0.015, 1e-4, 10.0), "max_size_m": (0.35, 1e-4, 10.0), "shapes_per_m2": (120.0, 0.0, 1e5)},
     "collage": {"min_size_m": (0.05, 1e-4, 10.0), "max_size_m": (0.5, 1e-4, 10.0), "patches_per_m2": (25.0, 0.0, 1e4)},
@@ -150,6 +153,11 @@ def make_texture(spec: TextureSpec, size_m: tuple[float, float]) -> UInt8Image:
         grey = photo(spec.image).astype(np.float32)
     elif spec.kind == "uniform":
         grey = np.full((height, width), spec.param("level"), np.float32)
+    elif spec.kind == "dot":
+        sigma = spec.param("sigma_m") * scale
+        xs, ys = np.arange(width) - (width - 1) / 2.0, np.arange(height) - (height - 1) / 2.0
+        profile = np.exp(-0.5 * (ys[:, None] ** 2 + xs[None, :] ** 2) / sigma**2).astype(np.float32)
+        grey = spec.param("background") + (spec.param("level") - spec.param("background")) * profile
     elif spec.kind == "noise":
         grey = 128.0 + _fractal_noise(rng, (height, width), spec.param("min_scale_m") * scale, spec.param("max_scale_m") * scale, spec.param("std"))
     elif spec.kind == "clutter":

@@ -44,9 +44,9 @@ def rotation_from_ypr(yaw_deg: float, pitch_deg: float, roll_deg: float) -> Floa
 FLU_FROM_OPENCV: FloatArray = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Pose:
-    """Rigid transform ``x_parent = rotation @ x_child + translation`` (metres)."""
+    """Rigid transform ``x_parent = rotation @ x_child + translation`` (metres); compared by identity."""
 
     rotation: FloatArray  # (3, 3) orthonormal, det +1
     translation: FloatArray  # (3,) metres
