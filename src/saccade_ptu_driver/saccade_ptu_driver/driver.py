@@ -522,7 +522,8 @@ class PtuDriver:
     ) -> None:
         """Move to ``(pan, tilt)`` degrees (``None``: leave that axis); both axes start together.
 
-        ``speed``: deg/s for both axes, or a ``(pan, tilt)`` pair, set in the same exchange.
+        ``speed``: deg/s for the axes that move, or a ``(pan, tilt)`` pair, set in the same exchange
+        (and kept, as :meth:`set_speed` would).
         ``wait``: block until the motion is done (:meth:`wait_until_done` with ``timeout``).
         Limits and speed bounds are checked before anything is sent (:class:`PtuLimitError`).
         """
@@ -530,7 +531,8 @@ class PtuDriver:
         with self._lock:
             self._ensure_connected()
             targets = self._target_positions((pan, tilt))
-            cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in zip(_AXES, speeds) if v is not None]
+            wish = {ax: v for ax, v, t in zip(_AXES, speeds, (pan, tilt)) if v is not None and t is not None}
+            cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in wish.items()]
             cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
             if not cmds:
                 return
@@ -543,6 +545,7 @@ class PtuDriver:
                         self._trackers[ax].commanded(int(cmd.text[2:]), now)
                     else:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
+                        self._speed_wish[ax] = wish[ax]
             self._checked(cmds, replies)
             self._eta = max(self._eta, now) + self._duration_bound(targets)
         if wait:
