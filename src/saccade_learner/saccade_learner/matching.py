@@ -1,0 +1,321 @@
+"""SIFT motion vectors across a saccade (paper sec. 3).
+
+SIFT features are computed once per image (:class:`FeatureExtractor`), so the stereo pair after
+saccade ``t`` serves again as the pair before saccade ``t+1`` (its stereo matches are cached in
+:class:`StereoFeatures`). A correspondence is kept only when it is a **mutual** best match by
+least-squares (L2) descriptor distance in all four pairings: left↔right before, left↔right after,
+left-before↔left-after and right-before↔right-after, forming a consistent quadruple
+``(L0 i, R0 j, L1 k, R1 m)``. No thresholds by default; a descriptor-distance bound and Lowe's ratio
+test are available as options, off by default.
+
+Positions: :class:`Features` keeps OpenCV image coordinates (origin at the centre of the top-left
+pixel); :class:`MotionVectors` and :class:`StereoMatches` give **centred** pixels
+(:mod:`saccade_learner.pixels`), states in degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.pixels import to_centred
+from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord
+
+__all__ = [
+    "FeatureExtractor",
+    "Features",
+    "MatchOptions",
+    "MotionVectors",
+    "SiftParameters",
+    "StereoFeatures",
+    "StereoMatches",
+    "match_saccade",
+    "match_stereo",
+    "mutual_matches",
+]
+
+FloatArray = npt.NDArray[np.float64]
+IndexArray = npt.NDArray[np.int64]
+_BLOCK = 2048  # descriptor rows per distance block (bounds memory to _BLOCK x n floats)
+
+
+@dataclass(frozen=True)
+class SiftParameters:
+    """``cv2.SIFT_create`` parameters (OpenCV's defaults, which are Lowe's)."""
+
+    n_features: int = 0  # 0: keep all
+    n_octave_layers: int = 3
+    contrast_threshold: float = 0.04
+    edge_threshold: float = 10.0
+    sigma: float = 1.6
+
+    def create(self) -> Any:
+        """A new ``cv2.SIFT`` detector with these parameters."""
+        return cv2.SIFT_create(
+            nfeatures=self.n_features, nOctaveLayers=self.n_octave_layers, contrastThreshold=self.contrast_threshold,
+            edgeThreshold=self.edge_threshold, sigma=self.sigma,
+        )  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class Features:
+    """SIFT features of one image: positions in image coordinates [px], sizes [px], angles [deg], descriptors."""
+
+    xy: FloatArray  # (n, 2) image coordinates (x right, y down; origin at the centre of the top-left pixel)
+    descriptors: npt.NDArray[np.float32]  # (n, 128)
+    sizes: FloatArray  # (n,) keypoint diameters [px]
+    angles: FloatArray  # (n,) orientations [deg]
+    image_size: tuple[int, int]  # (width, height)
+
+    def __len__(self) -> int:
+        return int(self.xy.shape[0])
+
+    @property
+    def centred(self) -> FloatArray:
+        """``(n, 2)`` positions in centred pixels."""
+        return to_centred(self.xy, self.image_size)
+
+
+@dataclass(frozen=True)
+class MatchOptions:
+    """Optional match filters, all off by default (the paper uses none)."""
+
+    max_distance: float | None = None  # reject matches whose L2 descriptor distance exceeds this
+    ratio: float | None = None  # Lowe's test: best < ratio * second best, checked in both directions
+
+    def __post_init__(self) -> None:
+        if self.max_distance is not None and not self.max_distance > 0:
+            raise ValueError(f"max_distance must be > 0 or None, got {self.max_distance!r}")
+        if self.ratio is not None and not 0 < self.ratio <= 1:
+            raise ValueError(f"ratio must be in (0, 1] or None, got {self.ratio!r}")
+
+
+def _gray(image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
+    array = np.asarray(image)
+    if array.dtype != np.uint8:
+        raise ValueError(f"{name} must be 8-bit (uint8), got dtype {array.dtype}")
+    if array.ndim == 2:
+        return array
+    if array.ndim == 3 and array.shape[2] == 3:
+        return cv2.cvtColor(array, cv2.COLOR_BGR2GRAY)
+    raise ValueError(f"{name} must be (height, width) mono or (height, width, 3) BGR, got shape {array.shape}")
+
+
+class FeatureExtractor:
+    """Computes :class:`Features` with one reusable ``cv2.SIFT`` instance."""
+
+    def __init__(self, params: SiftParameters | None = None) -> None:
+        self.params = params if params is not None else SiftParameters()
+        self._sift = self.params.create()
+
+    def __call__(self, image: npt.ArrayLike, name: str = "image") -> Features:
+        """SIFT features of a mono or BGR 8-bit image."""
+        gray = _gray(image, name)
+        keypoints, descriptors = self._sift.detectAndCompute(gray, None)
+        n = len(keypoints)
+        xy = cv2.KeyPoint_convert(keypoints).astype(np.float64).reshape(n, 2) if n else np.empty((0, 2))
+        return Features(
+            xy=xy,
+            descriptors=(descriptors if descriptors is not None else np.empty((0, 128))).astype(np.float32).reshape(n, 128),
+            sizes=np.fromiter((k.size for k in keypoints), np.float64, n),
+            angles=np.fromiter((k.angle for k in keypoints), np.float64, n),
+            image_size=(int(gray.shape[1]), int(gray.shape[0])),
+        )
+
+    def stereo(self, pair: StereoPair) -> StereoFeatures:
+        """Features of both images of a pair, with the pair's state and stamp."""
+        return StereoFeatures(self(pair.left, "left image"), self(pair.right, "right image"), pair.state, pair.stamp)
+
+
+def _nearest(
+    queries: npt.NDArray[np.float32], reference: npt.NDArray[np.float32], second: bool
+) -> tuple[IndexArray, FloatArray, FloatArray]:
+    """For each query row: index of the nearest reference row by L2 (first on ties), squared distance, second smallest.
+
+    Blocks of ``_BLOCK`` query rows bound the memory; ``|q|^2 + |r|^2 - 2 q.r`` with the GEMM in float32
+    (SIFT descriptors are bytes stored as floats, norms ~512: ample precision). The second smallest
+    is ``inf`` unless asked for.
+    """
+    ref_norm = np.einsum("ij,ij->i", reference, reference)
+    n = queries.shape[0]
+    best = np.empty(n, np.int64)
+    first = np.empty(n)
+    runner_up = np.full(n, np.inf)
+    for start in range(0, n, _BLOCK):
+        block = queries[start : start + _BLOCK]
+        rows = slice(start, start + block.shape[0])
+        score = block @ reference.T  # (b, m) float32, turned in place into |r|^2 - 2 q.r
+        score *= -2.0
+        score += ref_norm[None, :]
+        best[rows] = np.argmin(score, axis=1)
+        q_norm = np.einsum("ij,ij->i", block, block).astype(np.float64)
+        first[rows] = q_norm + score[np.arange(block.shape[0]), best[rows]]
+        if second and reference.shape[0] >= 2:
+            runner_up[rows] = q_norm + np.partition(score, 1, axis=1)[:, 1]
+    return best, np.maximum(first, 0.0), np.maximum(runner_up, 0.0)
+
+
+def mutual_matches(
+    descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, options: MatchOptions | None = None
+) -> tuple[IndexArray, FloatArray]:
+    """Index pairs ``(n, 2)`` ``(i, j)`` where ``b[j]`` is ``a[i]``'s nearest descriptor and ``a[i]`` is ``b[j]``'s; L2 distances ``(n,)``.
+
+    Exact nearest neighbours by L2 distance in both directions (ties: the lower index). Optional
+    filters from ``options`` (the ratio test applies in both directions).
+    """
+    opts = options if options is not None else MatchOptions()
+    a = np.ascontiguousarray(descriptors_a, dtype=np.float32)
+    b = np.ascontiguousarray(descriptors_b, dtype=np.float32)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
+        raise ValueError(f"descriptors must be (n, d) and (m, d) arrays, got {a.shape} and {b.shape}")
+    if a.shape[0] == 0 or b.shape[0] == 0:
+        return np.empty((0, 2), np.int64), np.empty(0)
+    ratio = opts.ratio is not None
+    a_best, a_first, a_second = _nearest(a, b, ratio)
+    b_best, _, b_second = _nearest(b, a, ratio)
+    i = np.flatnonzero(b_best[a_best] == np.arange(a.shape[0]))
+    j = a_best[i]
+    distance = np.sqrt(a_first[i])
+    keep = np.ones(i.size, bool)
+    if opts.max_distance is not None:
+        keep &= distance <= opts.max_distance
+    if opts.ratio is not None:
+        limit = opts.ratio**2
+        keep &= (a_first[i] < limit * a_second[i]) & (a_first[i] < limit * b_second[j])
+    return np.column_stack([i, j])[keep].astype(np.int64), distance[keep]
+
+
+@dataclass(frozen=True, eq=False)
+class StereoMatches:
+    """Mutual left↔right correspondences of one stereo pair, in centred pixels."""
+
+    left: FloatArray  # (n, 2) centred px
+    right: FloatArray  # (n, 2) centred px
+    indices: IndexArray  # (n, 2) feature indices (left, right)
+    distances: FloatArray  # (n,) L2 descriptor distances
+
+    def __len__(self) -> int:
+        return int(self.indices.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class StereoFeatures:
+    """Features of both images of a stereo pair, the head state [deg] and stamp [s] when it was taken.
+
+    Its stereo matches are computed once per :class:`MatchOptions` and cached, so the pair after one
+    saccade costs nothing more as the pair before the next.
+    """
+
+    left: Features
+    right: Features
+    state: HeadState
+    stamp: float = float("nan")
+    _stereo_cache: dict[MatchOptions, StereoMatches] = field(default_factory=dict, repr=False)
+
+    def stereo_matches(self, options: MatchOptions | None = None) -> StereoMatches:
+        """Mutual left↔right matches (cached per options)."""
+        opts = options if options is not None else MatchOptions()
+        if opts not in self._stereo_cache:
+            self._stereo_cache[opts] = match_stereo(self.left, self.right, opts)
+        return self._stereo_cache[opts]
+
+
+def match_stereo(left: Features, right: Features, options: MatchOptions | None = None) -> StereoMatches:
+    """Stereo correspondences of one pair: mutual best matches left↔right, positions in centred pixels."""
+    pairs, distances = mutual_matches(left.descriptors, right.descriptors, options)
+    return StereoMatches(
+        left=left.centred[pairs[:, 0]], right=right.centred[pairs[:, 1]], indices=pairs, distances=distances
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class MotionVectors:
+    """Feature correspondences across one saccade: the samples of paper eq. 3 (centred px, degrees)."""
+
+    state_before: HeadState
+    state_after: HeadState
+    left_before: FloatArray  # (n, 2) p_l(t)
+    right_before: FloatArray  # (n, 2) p_r(t)
+    left_after: FloatArray  # (n, 2) p_l(t+1)
+    right_after: FloatArray  # (n, 2) p_r(t+1)
+    indices: IndexArray  # (n, 4) feature indices in (left before, right before, left after, right after)
+    image_size: tuple[int, int]  # (width, height)
+
+    def __len__(self) -> int:
+        return int(self.indices.shape[0])
+
+    @property
+    def points(self) -> FloatArray:
+        """``(n, 8)`` ``p_l(t), p_r(t), p_l(t+1), p_r(t+1)`` (the layout of :class:`SaccadeRecord`)."""
+        return np.hstack([self.left_before, self.right_before, self.left_after, self.right_after])
+
+    @property
+    def inputs(self) -> FloatArray:
+        """``(n, 8)`` ``(s(t), s(t+1), p_l(t), p_r(t))``."""
+        n = len(self)
+        states = np.tile(np.r_[self.state_before.as_array(), self.state_after.as_array()], (n, 1))
+        return np.hstack([states, self.left_before, self.right_before])
+
+    @property
+    def outputs(self) -> FloatArray:
+        """``(n, 4)`` ``(p_l(t+1), p_r(t+1))``."""
+        return np.hstack([self.left_after, self.right_after])
+
+    def to_record(
+        self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE
+    ) -> SaccadeRecord:
+        """This saccade as a :class:`~saccade_learner.samples.SaccadeRecord` (``target`` defaults to the reached state)."""
+        return SaccadeRecord(
+            start=self.state_before.as_array(), end=self.state_after.as_array(), points=self.points,
+            target=target, stamp=stamp, kind=kind,
+        )  # fmt: skip
+
+
+def _lookup(pairs: IndexArray, size: int) -> IndexArray:
+    """``table[i] = j`` for each pair ``(i, j)``, -1 elsewhere."""
+    table = np.full(size, -1, np.int64)
+    table[pairs[:, 0]] = pairs[:, 1]
+    return table
+
+
+def match_saccade(
+    before: StereoFeatures,
+    after: StereoFeatures,
+    state_before: HeadState | None = None,
+    state_after: HeadState | None = None,
+    options: MatchOptions | None = None,
+) -> MotionVectors:
+    """Motion vectors of one saccade: quadruples mutually best-matched in all four pairings.
+
+    ``state_before``/``state_after`` default to the states stored with the features (the measured
+    states when each pair was taken).
+    """
+    if before.left.image_size != after.left.image_size or before.right.image_size != after.right.image_size:
+        raise ValueError(
+            f"image sizes differ across the saccade: before {before.left.image_size}/{before.right.image_size}, "
+            f"after {after.left.image_size}/{after.right.image_size}"
+        )
+    stereo_before = before.stereo_matches(options).indices  # (i, j)
+    stereo_after = _lookup(after.stereo_matches(options).indices, len(after.left))  # k -> m
+    left_motion = _lookup(mutual_matches(before.left.descriptors, after.left.descriptors, options)[0], len(before.left))
+    right_motion = _lookup(mutual_matches(before.right.descriptors, after.right.descriptors, options)[0], len(before.right))
+    i, j = stereo_before[:, 0], stereo_before[:, 1]
+    k, m = left_motion[i], right_motion[j]
+    consistent = (k >= 0) & (m >= 0)
+    consistent[consistent] = stereo_after[k[consistent]] == m[consistent]
+    quad = np.column_stack([i, j, k, m])[consistent]
+    return MotionVectors(
+        state_before=state_before if state_before is not None else before.state,
+        state_after=state_after if state_after is not None else after.state,
+        left_before=before.left.centred[quad[:, 0]],
+        right_before=before.right.centred[quad[:, 1]],
+        left_after=after.left.centred[quad[:, 2]],
+        right_after=after.right.centred[quad[:, 3]],
+        indices=quad,
+        image_size=before.left.image_size,
+    )

@@ -1,0 +1,185 @@
+"""SIFT motion vectors on real photographs warped by known homographies (paper sec. 3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from warped_views import apply_homography, mosaic, view, view_homography
+
+import saccade_learner.matching as matching
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.matching import (
+    FeatureExtractor,
+    Features,
+    MatchOptions,
+    SiftParameters,
+    StereoFeatures,
+    match_saccade,
+    match_stereo,
+    mutual_matches,
+)
+from saccade_learner.pixels import to_image
+from saccade_learner.samples import SampleSet, SampleSetWriter
+
+SIZE = (640, 480)
+# Left/right views differ by a shift and a small roll (disparity, unaligned cameras); the saccade moves,
+# rotates, zooms and slightly foreshortens both views.
+HOMOGRAPHIES = {
+    "L0": view_homography(300, 350),
+    "R0": view_homography(330, 352, angle_deg=1.5),
+    "L1": view_homography(420, 430, angle_deg=2.0, scale=0.97, tilt=1e-5),
+    "R1": view_homography(450, 433, angle_deg=3.5, scale=0.97, tilt=1e-5),
+}
+
+
+@pytest.fixture(scope="module")
+def features() -> dict[str, Features]:
+    rng = np.random.default_rng(0)
+    scene = mosaic()
+    extractor = FeatureExtractor()
+    return {name: extractor(view(scene, h, 2.0, rng), name) for name, h in HOMOGRAPHIES.items()}
+
+
+def _pair(features: dict[str, Features], t: int, state: tuple[float, float]) -> StereoFeatures:
+    return StereoFeatures(features[f"L{t}"], features[f"R{t}"], HeadState(*state), stamp=float(t))
+
+
+def _transfer_error(src: str, dst: str, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Distance [px] of ``q`` from where the known warp takes ``p`` (both centred)."""
+    predicted = apply_homography(HOMOGRAPHIES[dst] @ np.linalg.inv(HOMOGRAPHIES[src]), to_image(p, SIZE))
+    return np.linalg.norm(predicted - to_image(q, SIZE), axis=1)
+
+
+def test_motion_vectors_follow_the_known_warp(features: dict[str, Features]) -> None:
+    mv = match_saccade(_pair(features, 0, (0.0, 0.0)), _pair(features, 1, (12.0, -8.0)))
+    assert len(mv) > 300
+    errors = {
+        "left motion": _transfer_error("L0", "L1", mv.left_before, mv.left_after),
+        "right motion": _transfer_error("R0", "R1", mv.right_before, mv.right_after),
+        "stereo before": _transfer_error("L0", "R0", mv.left_before, mv.right_before),
+        "stereo after": _transfer_error("L1", "R1", mv.left_after, mv.right_after),
+    }
+    for name, e in errors.items():
+        assert np.median(e) < 0.3, name
+        assert np.mean(e > 2.0) < 0.05, (name, np.mean(e > 2.0))  # no thresholds: a few features not re-detected
+    # the optional ratio test removes nearly all of the rest
+    strict = match_saccade(_pair(features, 0, (0.0, 0.0)), _pair(features, 1, (12.0, -8.0)), options=MatchOptions(ratio=0.8))
+    assert len(strict) > 0.8 * len(mv)
+    assert np.mean(_transfer_error("L0", "L1", strict.left_before, strict.left_after) > 2.0) < 0.01
+    # samples: degrees and centred pixels, rows aligned
+    np.testing.assert_array_equal(mv.inputs[:, :4], np.tile([0.0, 0.0, 12.0, -8.0], (len(mv), 1)))
+    np.testing.assert_array_equal(mv.inputs[:, 4:], np.hstack([mv.left_before, mv.right_before]))
+    np.testing.assert_array_equal(mv.outputs, np.hstack([mv.left_after, mv.right_after]))
+    np.testing.assert_allclose(to_image(mv.left_before, SIZE), features["L0"].xy[mv.indices[:, 0]])
+    assert np.all(np.abs(mv.left_before) <= [319.5, 239.5])
+
+
+def test_quadruples_equal_four_independent_cross_checked_matchings(features: dict[str, Features]) -> None:
+    """Brute force with OpenCV's own cross-checked matcher as the independent reference."""
+    matcher = cv2.BFMatcher(cv2.NORM_L2, crossCheck=True)
+
+    def cross(a: str, b: str) -> dict[int, int]:
+        return {m.queryIdx: m.trainIdx for m in matcher.match(features[a].descriptors, features[b].descriptors)}
+
+    st0, st1, left, right = cross("L0", "R0"), cross("L1", "R1"), cross("L0", "L1"), cross("R0", "R1")
+    expected = {(i, j, left[i], right[j]) for i, j in st0.items() if i in left and j in right and st1.get(left[i]) == right[j]}
+    mv = match_saccade(_pair(features, 0, (0, 0)), _pair(features, 1, (1, 1)))
+    got = set(map(tuple, mv.indices.tolist()))
+    assert len(got ^ expected) <= 0.005 * len(expected)  # float32 near-ties may resolve differently
+    assert len(expected) > 300
+
+
+def test_mutual_matches_blocks_and_matches_opencv(features: dict[str, Features], monkeypatch: pytest.MonkeyPatch) -> None:
+    a, b = features["L0"].descriptors, features["L1"].descriptors
+    pairs, distances = mutual_matches(a, b)
+    reference = {(m.queryIdx, m.trainIdx): m.distance for m in cv2.BFMatcher(cv2.NORM_L2, crossCheck=True).match(a, b)}
+    assert len(set(map(tuple, pairs.tolist())) ^ set(reference)) <= 0.005 * len(reference)
+    common = [k for k, p in enumerate(map(tuple, pairs.tolist())) if p in reference]
+    np.testing.assert_allclose(distances[common], [reference[tuple(pairs[k])] for k in common], rtol=1e-3, atol=0.05)
+    monkeypatch.setattr(matching, "_BLOCK", 97)
+    blocked, blocked_d = mutual_matches(a, b)
+    np.testing.assert_array_equal(blocked, pairs)
+    np.testing.assert_allclose(blocked_d, distances, rtol=1e-5)
+    bounded, bounded_d = mutual_matches(a, b, MatchOptions(max_distance=100.0))
+    assert np.all(bounded_d <= 100.0) and 0 < len(bounded) < len(pairs)
+    assert mutual_matches(a[:0], b)[0].shape == (0, 2)
+
+
+def test_mutual_check_removes_a_planted_one_way_match(features: dict[str, Features]) -> None:
+    """Plant after-features each nearest to a before-feature that itself prefers its true match."""
+    rng = np.random.default_rng(1)
+    before, after = _pair(features, 0, (0, 0)), _pair(features, 1, (1, 1))
+    true_mv = match_saccade(before, after)
+    chosen = true_mv.indices[rng.choice(len(true_mv), 20, replace=False)]
+    l0, l1 = features["L0"].descriptors, features["L1"].descriptors
+    gap = np.linalg.norm(l0[chosen[:, 0]] - l1[chosen[:, 2]], axis=1)
+    direction = rng.normal(size=(20, 128))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    fake = (l0[chosen[:, 0]] + 1.1 * gap[:, None] * direction).astype(np.float32)  # a bit farther than the true match
+    n = len(features["L1"])
+    planted = Features(
+        xy=np.vstack([features["L1"].xy, rng.uniform([0, 0], [639, 479], (20, 2))]),
+        descriptors=np.vstack([l1, fake]),
+        sizes=np.r_[features["L1"].sizes, np.full(20, 3.0)],
+        angles=np.r_[features["L1"].angles, np.zeros(20)],
+        image_size=SIZE,
+    )
+    # A one-way matcher (each after-feature to its nearest before-feature) would accept every plant ...
+    one_way = np.argmin(((fake[:, None, :] - l0[None]) ** 2).sum(-1), axis=1)
+    np.testing.assert_array_equal(one_way, chosen[:, 0])
+    # ... the mutual check rejects them all, and keeps (nearly all) the true matches of the same before-features
+    # (a plant can also steal a right-after feature's stereo match, which then rightly drops that quadruple).
+    mv = match_saccade(before, StereoFeatures(planted, features["R1"], HeadState(1, 1)))
+    assert not np.any(mv.indices[:, 2] >= n)
+    kept = {tuple(q) for q in chosen.tolist()} & set(map(tuple, mv.indices.tolist()))
+    assert len(kept) >= 17
+
+
+def test_stereo_matches_for_the_controller_and_cache(features: dict[str, Features]) -> None:
+    pair = _pair(features, 0, (0, 0))
+    stereo = match_stereo(features["L0"], features["R0"])
+    assert len(stereo) > 500
+    e = _transfer_error("L0", "R0", stereo.left, stereo.right)
+    assert np.median(e) < 0.3 and np.mean(e > 2.0) < 0.06  # one pair alone: 30 px of each view have no partner
+    assert pair.stereo_matches() is pair.stereo_matches()  # computed once, reused as the next saccade's "before"
+    np.testing.assert_array_equal(pair.stereo_matches().indices, stereo.indices)
+
+
+def test_extractor_and_matcher_validation(features: dict[str, Features]) -> None:
+    extractor = FeatureExtractor(SiftParameters(n_features=200))
+    image = np.zeros((480, 640), np.uint8)
+    cv2.circle(image, (320, 240), 40, 255, -1)
+    assert len(extractor(image)) >= 1 and extractor(image).image_size == SIZE
+    assert len(extractor(np.zeros((480, 640), np.uint8))) == 0
+    with pytest.raises(ValueError, match="uint8.*float64"):
+        extractor(np.zeros((480, 640)))
+    with pytest.raises(ValueError, match=r"\(480, 640, 4\)"):
+        extractor(np.zeros((480, 640, 4), np.uint8))
+    small = Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0), (320, 240))
+    with pytest.raises(ValueError, match="image sizes differ"):
+        match_saccade(_pair(features, 0, (0, 0)), StereoFeatures(small, small, HeadState(0, 0)))
+    with pytest.raises(ValueError, match=r"\(3, 128\) and \(2, 64\)"):
+        mutual_matches(np.zeros((3, 128)), np.zeros((2, 64)))
+    with pytest.raises(ValueError, match="ratio"):
+        MatchOptions(ratio=1.5)
+
+
+def test_stereo_pair_to_sample_set(features: dict[str, Features], tmp_path: Path) -> None:
+    rng = np.random.default_rng(2)
+    scene = mosaic()
+    extractor = FeatureExtractor()
+    pairs = [
+        StereoPair(view(scene, HOMOGRAPHIES[f"L{t}"], 2.0, rng), view(scene, HOMOGRAPHIES[f"R{t}"], 2.0, rng), float(t), HeadState(3.0 * t, -t))
+        for t in (0, 1)
+    ]
+    before, after = extractor.stereo(pairs[0]), extractor.stereo(pairs[1])
+    mv = match_saccade(before, after)
+    assert mv.state_before == HeadState(0.0, 0.0) and mv.state_after == HeadState(3.0, -1.0)
+    with SampleSetWriter(tmp_path / "s.samples") as writer:
+        writer.append(mv.to_record(target=(3.0, -1.0), stamp=after.stamp))
+    loaded = SampleSet.load(tmp_path / "s.samples")
+    np.testing.assert_array_equal(loaded.inputs, mv.inputs)
+    np.testing.assert_array_equal(loaded.outputs, mv.outputs)
