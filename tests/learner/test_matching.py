@@ -183,3 +183,23 @@ def test_stereo_pair_to_sample_set(features: dict[str, Features], tmp_path: Path
     loaded = SampleSet.load(tmp_path / "s.samples")
     np.testing.assert_array_equal(loaded.inputs, mv.inputs)
     np.testing.assert_array_equal(loaded.outputs, mv.outputs)
+
+
+def test_motion_vectors_on_rendered_images_agree_with_ground_truth() -> None:
+    sim_head = pytest.importorskip("saccade_sim.head")
+    head = sim_head.SimulatedHead("bumblebee_ptu_d46", "lab", seed=0)
+    extractor = FeatureExtractor()
+    before = extractor.stereo(head.capture())
+    head.move_to(12.0, -6.0)
+    after = extractor.stereo(head.capture())
+    for options, max_outliers in ((None, 0.05), (MatchOptions(ratio=0.9), 0.02)):
+        mv = match_saccade(before, after, options=options)
+        assert len(mv) > 200
+        assert mv.state_before == HeadState(0.0, 0.0) and mv.state_after == head.state()
+        truth = head.ground_truth
+        for camera, p_before, p_after in ((0, mv.left_before, mv.left_after), (1, mv.right_before, mv.right_after)):
+            world = truth.backproject(camera, p_before, (mv.state_before.pan, mv.state_before.tilt), centred=True)
+            expected = truth.project_camera(camera, world, (mv.state_after.pan, mv.state_after.tilt), centred=True)
+            error = np.linalg.norm(expected - p_after, axis=1)
+            assert np.nanmedian(error) < 0.5
+            assert np.mean(~(error <= 2.0)) < max_outliers, (camera, options, np.mean(~(error <= 2.0)))
