@@ -27,10 +27,10 @@ def test_connect_reads_limits_and_resolution_from_the_unit(link: str) -> None:
         res = drv.resolution
         assert (res.pan_arcsec, res.tilt_arcsec) == (185.1428, 92.5714)
         assert res.pan == pytest.approx(0.051429, abs=1e-6) and res.tilt == pytest.approx(0.025714, abs=1e-6)
-        lim = drv.limits
-        assert lim.pan_min == pytest.approx(-3090 * 185.1428 / 3600) and lim.pan_max == pytest.approx(3090 * 185.1428 / 3600)
-        assert lim.tilt_min == pytest.approx(-907 * 92.5714 / 3600) and lim.tilt_max == pytest.approx(604 * 92.5714 / 3600)
-        assert lim.pan_speed_max == pytest.approx(2902 * 185.1428 / 3600) and lim.tilt_speed_min == pytest.approx(31 * 92.5714 / 3600)
+        lim, p, t = drv.limits, 185.1428 / 3600, 92.5714 / 3600
+        assert (lim.pan_min, lim.pan_max) == pytest.approx((-3090 * p, 3090 * p))
+        assert (lim.tilt_min, lim.tilt_max) == pytest.approx((-907 * t, 604 * t))
+        assert (lim.pan_speed_max, lim.tilt_speed_min) == pytest.approx((2902 * p, 31 * t))
         info = drv.axis_info("tilt")
         assert (info.min_position, info.max_position, info.min_speed, info.max_speed) == (-907, 604, 31, 2902)
         drv.move_to(10.0, -10.0, wait=True)
@@ -40,7 +40,7 @@ def test_connect_reads_limits_and_resolution_from_the_unit(link: str) -> None:
         assert drv.stats.error_count == 0
 
 
-def test_absolute_move_reaches_the_target_no_sooner_than_physics_allows(driver: PtuDriver, emulator: PtuEmulator) -> None:
+def test_absolute_move_reaches_the_target_no_sooner_than_physics(driver: PtuDriver, emulator: PtuEmulator) -> None:
     t0 = time.monotonic()
     driver.move_to(60.0, -30.0, wait=True)
     elapsed = time.monotonic() - t0
@@ -93,22 +93,22 @@ def test_out_of_limit_targets_raise_before_anything_is_sent(driver: PtuDriver, e
         driver.move_to(math.nan, 0.0)
     with pytest.raises(PtuLimitError, match=r"pan speed 0 deg/s \(0 positions/s\) is outside the unit's bounds: its minimum is 1\.594 deg/s \(124 positions/s, PL\)"):  # noqa: E501
         driver.set_speed(0.0, None)
-    with pytest.raises(PtuLimitError, match=r"tilt speed 900 deg/s .* maximum is 514.3 deg/s \(40000 positions/s, TU\)"):
+    with pytest.raises(PtuLimitError, match=r"tilt speed 900 deg/s .* maximum is 514\.3 deg/s \(40000 positions/s, TU"):
         driver.move_to(1.0, 1.0, speed=(None, 900.0))
-    with pytest.raises(PtuLimitError, match="pan acceleration must be at least one position/s\\^2"):
+    with pytest.raises(PtuLimitError, match=r"pan acceleration must be at least one position/s\^2"):
         driver.set_acceleration(-1.0)
     assert emulator.commands_received == sent + 2  # only the two queries of move_by
     assert emulator.position_deg() == (0.0, 0.0)
 
 
 def test_the_units_own_refusals_map_to_domain_errors(driver: PtuDriver) -> None:
-    with pytest.raises(PtuLimitError, match="'PP99999'.*Maximum allowable Pan position is 7000") as info:
+    with pytest.raises(PtuLimitError, match=r"'PP99999'.*Maximum allowable Pan position is 7000") as info:
         driver.command("pp99999")
     assert (info.value.axis, info.value.value, info.value.limit) == ("pan", 99999.0, 7000.0)
     assert info.value.unit_message == "Maximum allowable Pan position is 7000"
     with pytest.raises(PtuLimitError, match="Tilt speed cannot exceed 40000 positions/sec"):
         driver.command("TS50000")
-    with pytest.raises(PtuCommandError, match="'XYZ'.*Illegal Command") as cmd:
+    with pytest.raises(PtuCommandError, match=r"'XYZ'.*Illegal Command") as cmd:
         driver.command("XYZ")
     assert not isinstance(cmd.value, PtuLimitError)
     assert driver.command("PX", expect=Expect.NUMBER).number == 7000

@@ -102,7 +102,7 @@ def test_motion_follows_the_trapezoidal_profile_in_time(
 def test_await_blocks_later_commands_until_the_motion_ends(
     manual: tuple[PtuEmulator, RawPort], clock: FakeClock
 ) -> None:
-    emu, port = manual
+    _, port = manual
     port.ask("ED FT ", 2)
     assert port.ask("PP1000 ") == ["*"]
     port.send("A PP ")
@@ -112,7 +112,7 @@ def test_await_blocks_later_commands_until_the_motion_ends(
 
 
 def test_slaved_mode_holds_positions_until_await(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
-    emu, port = manual
+    _, port = manual
     port.ask("ED FT ", 2)
     assert port.ask("S PP500 TP-300 ", 3) == ["*", "*", "*"]
     clock.advance(2.0)
@@ -254,8 +254,9 @@ def test_config_from_degrees_and_validation() -> None:
 
 def test_cli_prints_the_pty_path_and_serves_it(tmp_path: Path) -> None:
     link = tmp_path / "cli-ptu"
+    args = ["--link", str(link), "--baud", "0", "--pan-limits", "-45", "45"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "saccade_sim.ptu_emulator", "--link", str(link), "--baud", "0", "--pan-limits", "-45", "45"],
+        [sys.executable, "-m", "saccade_sim.ptu_emulator", *args],
         stdout=subprocess.PIPE,
         text=True,
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -33,7 +34,7 @@ def test_move_duration_trapezoid_triangle_and_base_speed() -> None:
     ],
 )
 def test_move_duration_rejects_bad_arguments(kwargs: dict[str, float], needle: str) -> None:
-    with pytest.raises(ValueError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(needle)):
         move_duration(**kwargs)
 
 
@@ -50,7 +51,7 @@ def test_axis_reaches_target_within_speed_and_acceleration_limits() -> None:
     assert eta == pytest.approx(move_duration(500, 100, 400))
     assert axis.is_moving(5.0 + eta / 2)
     assert not axis.is_moving(5.0 + eta + 1e-6)
-    ts, ps, vs = _sample(axis, 5.0, 5.0 + eta + 0.1)
+    _, ps, vs = _sample(axis, 5.0, 5.0 + eta + 0.1)
     assert ps[-1] == pytest.approx(510.0)
     assert np.all(np.diff(ps) >= -1e-9)  # monotone, no overshoot
     assert ps.max() <= 510.0 + 1e-9
@@ -74,7 +75,7 @@ def test_retarget_on_the_fly_reverses_smoothly() -> None:
     t_switch = 1.0  # at full speed 100 u/s by now
     p_switch = axis.position(t_switch)
     eta = axis.command(0.0, now=t_switch)
-    ts, ps, vs = _sample(axis, t_switch, t_switch + eta + 0.05)
+    _, ps, vs = _sample(axis, t_switch, t_switch + eta + 0.05)
     assert ps[0] == pytest.approx(p_switch)
     # keeps going forward while it decelerates: stop distance v^2 / (2a) = 25 u
     assert ps.max() == pytest.approx(p_switch + 25.0, abs=0.1)
@@ -89,7 +90,7 @@ def test_retarget_too_close_to_stop_overshoots_then_comes_back() -> None:
     axis.command(1000.0, now=0.0)
     p = axis.position(2.0)  # cruising at 100 u/s; needs 50 u to stop
     eta = axis.command(p + 10.0, now=2.0)
-    ts, ps, _ = _sample(axis, 2.0, 2.0 + eta + 0.01)
+    _, ps, _ = _sample(axis, 2.0, 2.0 + eta + 0.01)
     assert ps.max() == pytest.approx(p + 50.0, abs=0.1)
     assert ps[-1] == pytest.approx(p + 10.0)
 
@@ -119,7 +120,7 @@ def test_speed_change_on_the_fly_and_acceleration_at_next_command() -> None:
     axis.command(20_000.0, now=5.0)
     axis.set_speed(100.0, now=5.0)
     assert axis.velocity(6.0) == pytest.approx(30.0)  # now ramps at 10 u/s^2
-    with pytest.raises(ValueError, match="speed must be a finite number > 0, got 0.0"):
+    with pytest.raises(ValueError, match=r"speed must be a finite number > 0, got 0\.0"):
         axis.set_speed(0.0, now=6.0)
 
 
@@ -132,7 +133,7 @@ def test_place_and_random_retargets_keep_kinematic_bounds() -> None:
         target = float(rng.uniform(-500, 500))
         axis.command(target, now=t)
         dt = float(rng.uniform(0.01, 0.3))
-        ts, ps, vs = _sample(axis, t, t + dt, 1e-4)
+        _, ps, vs = _sample(axis, t, t + dt, 1e-4)
         assert np.abs(vs).max() <= 300.0 + 1e-6
         assert np.abs(np.diff(ps)).max() <= 300.0 * 1e-4 + 1e-9
         assert abs(ps[0] - last) <= 300.0 * 1e-4 + 1e-9

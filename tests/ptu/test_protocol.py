@@ -119,7 +119,7 @@ def test_encoding_commands() -> None:
         Command("PP 1")
     with pytest.raises(ValueError, match="not an axis operation: 'Q'"):
         axis_command(Axis.PAN, "Q")
-    with pytest.raises(ValueError, match="must be an integer, got 1.5"):
+    with pytest.raises(ValueError, match=r"must be an integer, got 1\.5"):
         axis_command(Axis.TILT, "P", 1.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="at least one command"):
         encode([])

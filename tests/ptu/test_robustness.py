@@ -84,7 +84,7 @@ def test_limit_events_reach_the_driver_also_inside_replies(emulator: PtuEmulator
         drv.command("LE")
 
 
-def test_silence_gives_a_clear_timeout_quickly_and_the_driver_recovers(driver: PtuDriver, emulator: PtuEmulator) -> None:
+def test_silence_gives_a_clear_timeout_quickly_and_recovers(driver: PtuDriver, emulator: PtuEmulator) -> None:
     emulator.set_silent(True)
     t0 = time.monotonic()
     with pytest.raises(PtuTimeout, match=r"no reply to 'PP' from '.*ptu' within 0\.5 s") as info:

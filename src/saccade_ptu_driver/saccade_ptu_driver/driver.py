@@ -21,39 +21,21 @@ What it mends in the flir_ptu driver (see ``PTU_D46.md``):
 
 from __future__ import annotations
 
-import logging
 import math
-import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
 
 from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProtocolError, PtuTimeout
-from .protocol import Axis, Command, ErrorReply, Expect, OkReply, OtherLine, axis_command, encode, error_from_reply
-from .protocol import parse_line, unit
+from .link import PtuLink
+from .protocol import Axis, Command, Expect, OkReply, axis_command, unit
 from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
 from .tracking import AxisTracker
-from .transport import LineReader, SerialTransport, Transport
+from .transport import SerialTransport, Transport
 
 __all__ = ["PtuDriver"]
 
-_log = logging.getLogger(__name__)
 _AXES = (Axis.PAN, Axis.TILT)
 Pair = tuple[float | None, float | None]
-
-
-@dataclass
-class _Counters:
-    exchanges: int = 0
-    unit_errors: int = 0
-    timeouts: int = 0
-    protocol_errors: int = 0
-    connection_errors: int = 0
-    reconnects: int = 0
-    ignored_lines: int = 0
-    stale_lines: int = 0
-    limit_events_pan: int = 0
-    limit_events_tilt: int = 0
 
 
 def _finite(name: str, value: float) -> float:
@@ -100,19 +82,17 @@ class PtuDriver:
             raise ValueError(
                 f"default_speed must be > 0 deg/s, or None to keep the unit's speed; got {default_speed!r}"
             )
-        self._transport: Transport = SerialTransport(transport, baudrate=baudrate) if isinstance(transport, str) else transport
-        self._reader = LineReader(self._transport)
-        self._timeout = float(timeout)
+        if isinstance(transport, str):
+            transport = SerialTransport(transport, baudrate=baudrate)
+        self._link = PtuLink(transport, timeout=timeout, on_events=self._on_events)
+        self._lock = self._link.lock
         self._reset_timeout = float(reset_timeout)
         self._auto_reconnect = bool(auto_reconnect)
         self._signs = {Axis.PAN: -1 if invert_pan else 1, Axis.TILT: -1 if invert_tilt else 1}
         self._poll = float(poll_interval)
         self._on_limit_hit = on_limit_hit
-        self._lock = threading.RLock()
-        self._counters = _Counters()
         self._connected = False
         self._ever_connected = False
-        self._resync = False
         self._info: dict[Axis, AxisInfo] = {}
         self._trackers = {ax: AxisTracker(settle) for ax in _AXES}
         self._speed_wish: dict[Axis, float] = {ax: default_speed for ax in _AXES} if default_speed else {}
@@ -127,12 +107,17 @@ class PtuDriver:
     @property
     def description(self) -> str:
         """The port's path or URL."""
-        return self._transport.description
+        return self._link.description
+
+    @property
+    def link(self) -> PtuLink:
+        """The command/reply link (for raw exchanges under the driver's lock)."""
+        return self._link
 
     @property
     def connected(self) -> bool:
         """Whether the port is open and the unit initialised."""
-        return self._connected
+        return self._connected and self._link.is_open
 
     def connect(self) -> None:
         """Open the port and initialise the unit (``ED FT CI I``, then read limits and resolution).
@@ -143,26 +128,20 @@ class PtuDriver:
         """
         with self._lock:
             self._connected = False
-            self._transport.close()
-            self._reader.clear()
-            try:
-                self._transport.open()
-            except PtuConnectionError:
-                self._counters.connection_errors += 1
-                raise
+            self._link.open()
             try:
                 self._initialise()
             except PtuLimitError:
-                self._transport.close()
+                self._link.close()
                 raise
             except (PtuTimeout, PtuProtocolError, PtuCommandError) as exc:
-                self._transport.close()
+                self._link.close()
                 raise PtuConnectionError(f"PTU at {self.description!r} did not initialise: {exc}") from exc
             except PtuConnectionError:
-                self._transport.close()
+                self._link.close()
                 raise
             if self._ever_connected:
-                self._counters.reconnects += 1
+                self._link.counters.reconnects += 1
             self._connected = self._ever_connected = True
 
     def reconnect(self) -> None:
@@ -173,7 +152,7 @@ class PtuDriver:
         """Close the port (a later call reconnects if ``auto_reconnect``)."""
         with self._lock:
             self._connected = False
-            self._transport.close()
+            self._link.close()
 
     def __enter__(self) -> PtuDriver:
         return self
@@ -182,17 +161,16 @@ class PtuDriver:
         self.close()
 
     def _initialise(self) -> None:
-        self._resync = True  # whatever the unit said before we came is not ours
-        self._transact([unit("ED"), unit("FT"), unit("CI"), unit("I")])
+        self._link.exchange([unit("ED"), unit("FT"), unit("CI"), unit("I")])
         ops = "RNXLUSA"
         queries = [axis_command(ax, op) for ax in _AXES for op in ops]
-        values = [r.number for r in self._checked(queries, self._transact(queries))]
+        values = [r.number for r in self._link.exchange(queries)]
         info: dict[Axis, AxisInfo] = {}
         for k, ax in enumerate(_AXES):
             res, lo, hi, vmin, vmax, speed, _accel = values[k * len(ops) : (k + 1) * len(ops)]
             assert res is not None and lo is not None and hi is not None and vmin is not None and vmax is not None
             try:
-                info[ax] = AxisInfo(res, int(lo), int(hi), int(vmin), int(vmax), self._signs[ax])
+                info[ax] = AxisInfo(res, int(lo), int(hi), int(vmin), int(vmax), self._signs[ax], ax)
             except ValueError as exc:
                 raise PtuProtocolError(f"the unit reported an impossible {ax.label} calibration: {exc}") from exc
             self._trackers[ax].set_speed(speed or 0.0)
@@ -205,114 +183,25 @@ class PtuDriver:
             self._apply_accels(self._accel_wish)
 
     def _ensure_connected(self) -> None:
-        if self._connected:
+        if self.connected:
             return
         if self._ever_connected and not self._auto_reconnect:
             raise PtuConnectionError(f"PTU at {self.description!r} is disconnected; call reconnect()")
         self.connect()
 
     # -- exchanges --------------------------------------------------------------------------
-    def _exchange(self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True) -> list[OkReply]:
-        """Send ``commands`` on one line and return their replies; raises on any ``!`` reply."""
+    def _exchange(
+        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
+    ) -> list[OkReply]:
+        """Connect if needed, then :meth:`PtuLink.exchange`."""
         with self._lock:
             self._ensure_connected()
-            return self._checked(commands, self._transact(commands, timeout=timeout, events=events))
+            return self._link.exchange(commands, timeout=timeout, events=events)
 
-    def _checked(self, commands: Sequence[Command], replies: Sequence[OkReply | ErrorReply]) -> list[OkReply]:
-        for cmd, reply in zip(commands, replies):
-            if isinstance(reply, ErrorReply):
-                raise error_from_reply(cmd, reply)
-        return [r for r in replies if isinstance(r, OkReply)]
-
-    def _transact(
-        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
-    ) -> list[OkReply | ErrorReply]:
-        wait = self._timeout if timeout is None else timeout
-        try:
-            self._drain(quiet=0.1 if self._resync else 0.0)
-            self._resync = False
-            self._transport.write(encode(commands))
-            self._counters.exchanges += 1
-            replies = [self._read_reply(cmd, wait, events) for cmd in commands]
-        except PtuConnectionError:
-            self._counters.connection_errors += 1
-            self._connected = False
-            self._transport.close()
-            raise
-        except PtuTimeout:
-            self._counters.timeouts += 1
-            self._resync = True
-            raise
-        except PtuProtocolError:
-            self._counters.protocol_errors += 1
-            self._resync = True
-            raise
-        self._counters.unit_errors += sum(isinstance(r, ErrorReply) for r in replies)
-        return replies
-
-    def _read_reply(self, cmd: Command, timeout: float, events: bool) -> OkReply | ErrorReply:
-        deadline = time.monotonic() + timeout
-        unusable: list[str] = []
-        while True:
-            raw = self._reader.readline(deadline - time.monotonic())
-            if raw is None:
-                if unusable:
-                    raise PtuProtocolError(
-                        f"no valid reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s; "
-                        f"unusable: {unusable[-3:]!r}",
-                        command=cmd.text,
-                        line=unusable[-1],
-                    )
-                partial = self._reader.pending
-                raise PtuTimeout(
-                    f"no reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s"
-                    + (f" (partial line {partial!r})" if partial else ""),
-                    command=cmd.text,
-                    timeout=timeout,
-                )
-            reply = parse_line(raw)
-            if events:
-                self._note_events(reply.events)
-            if isinstance(reply, OtherLine):
-                if reply.text:
-                    self._counters.ignored_lines += 1
-                    _log.warning("PTU %s: ignored unsolicited line %r", self.description, reply.raw)
-                continue
-            if isinstance(reply, OkReply) and cmd.expect is Expect.NUMBER and reply.number is None:
-                unusable.append(reply.raw)
-                self._counters.ignored_lines += 1
-                continue
-            return reply
-
-    def _drain(self, quiet: float) -> None:
-        """Consume what arrived unasked: events are noted, stale replies and noise counted."""
-        lines = self._reader.available_lines()
-        if quiet > 0:
-            end = time.monotonic() + 1.0
-            while time.monotonic() < end and (line := self._reader.readline(quiet)) is not None:
-                lines.append(line)
-        for raw in lines:
-            reply = parse_line(raw)
-            self._note_events(reply.events)
-            if isinstance(reply, OtherLine):
-                self._counters.ignored_lines += bool(reply.text)
-            else:
-                self._counters.stale_lines += 1
-                _log.info("PTU %s: discarded stale reply %r", self.description, reply.raw)
-        if self._reader.pending:  # nothing has been asked yet, so no part of it is our reply
-            partial = parse_line(self._reader.clear())
-            self._note_events(partial.events)
-            if not isinstance(partial, OtherLine) or partial.text:
-                self._counters.stale_lines += 1
-
-    def _note_events(self, events: Sequence[Axis]) -> None:
+    def _on_events(self, events: Sequence[Axis]) -> None:
+        now = time.monotonic()
         for ax in events:
-            if ax is Axis.PAN:
-                self._counters.limit_events_pan += 1
-            else:
-                self._counters.limit_events_tilt += 1
-            self._trackers[ax].commanded(None, time.monotonic())  # it stopped at its limit
-            _log.warning("PTU %s: %s axis hit a limit", self.description, ax.label)
+            self._trackers[ax].commanded(None, now)  # it stopped at its limit
             if self._on_limit_hit is not None:
                 self._on_limit_hit(ax.label)
 
@@ -345,8 +234,7 @@ class PtuDriver:
     @property
     def stats(self) -> PtuStats:
         """Diagnostic counters (a snapshot)."""
-        with self._lock:
-            return PtuStats(**asdict(self._counters))
+        return self._link.stats
 
     @property
     def error_count(self) -> int:
@@ -376,7 +264,7 @@ class PtuDriver:
         with self._lock:
             steps = self.position_steps()
             now = time.monotonic()
-            moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps)]
+            moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps, strict=True)]
             deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))
             return deg, any(moving)
 
@@ -430,46 +318,21 @@ class PtuDriver:
         return self._exchange([Command(text.upper(), expect)], timeout=timeout)[0]
 
     # -- settings ---------------------------------------------------------------------------
-    def _speed_positions(self, ax: Axis, deg_s: float) -> int:
-        info = self._info[ax]
-        value = _finite(f"{ax.label} speed", deg_s)
-        n = info.speed_to_positions(value)
-        if value <= 0 or n < info.min_speed or n > info.max_speed:
-            bound, word, key = (
-                (info.max_speed, "maximum", "U") if value > 0 and n > info.max_speed else (max(info.min_speed, 1), "minimum", "L")
-            )
-            raise PtuLimitError(
-                f"{ax.label} speed {value:g} deg/s ({n} positions/s) is outside the unit's bounds: its {word} is "
-                f"{info.speed_to_degrees(bound):.4g} deg/s ({bound} positions/s, {ax.value}{key})",
-                axis=ax.label, value=value, limit=info.speed_to_degrees(bound),
-            )  # fmt: skip
-        return n
-
     def _apply_speeds(self, wish: dict[Axis, float]) -> None:
-        cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in wish.items()]
-        self._checked(cmds, self._transact(cmds))
-        for ax, c in zip(wish, cmds):
+        cmds = [axis_command(ax, "S", self._info[ax].checked_speed(v)) for ax, v in wish.items()]
+        self._link.exchange(cmds)
+        for ax, c in zip(wish, cmds, strict=True):
             self._trackers[ax].set_speed(float(c.text[2:]))
 
     def _apply_accels(self, wish: dict[Axis, float]) -> None:
-        cmds = []
-        for ax, v in wish.items():
-            info, value = self._info[ax], _finite(f"{ax.label} acceleration", v)
-            n = info.speed_to_positions(value)
-            if value <= 0 or n < 1:
-                raise PtuLimitError(
-                    f"{ax.label} acceleration must be at least one position/s^2 "
-                    f"({info.degrees_per_position:.4g} deg/s^2), got {value!r} deg/s^2",
-                    axis=ax.label, value=value, limit=info.degrees_per_position,
-                )  # fmt: skip
-            cmds.append(axis_command(ax, "A", n))
-        self._checked(cmds, self._transact(cmds))
-        for ax, c in zip(wish, cmds):
+        cmds = [axis_command(ax, "A", self._info[ax].checked_accel(v)) for ax, v in wish.items()]
+        self._link.exchange(cmds)
+        for ax, c in zip(wish, cmds, strict=True):
             self._accel_positions[ax] = float(c.text[2:])
 
     def set_speed(self, pan: float | None = None, tilt: float | None = None) -> None:
         """Desired speeds in deg/s (``None``: unchanged); applied on the fly, kept across reconnects."""
-        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt)) if v is not None}
+        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt), strict=True) if v is not None}
         if not wish:
             return
         with self._lock:
@@ -479,7 +342,7 @@ class PtuDriver:
 
     def set_acceleration(self, pan: float | None = None, tilt: float | None = None) -> None:
         """Accelerations in deg/s^2 (``None``: unchanged); the unit applies them from the next move."""
-        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt)) if v is not None}
+        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt), strict=True) if v is not None}
         if not wish:
             return
         with self._lock:
@@ -489,27 +352,8 @@ class PtuDriver:
 
     # -- motion -----------------------------------------------------------------------------
     def _target_positions(self, targets: Pair) -> dict[Axis, int]:
-        out: dict[Axis, int] = {}
-        for ax, deg in zip(_AXES, targets):
-            if deg is None:
-                continue
-            info = self._info[ax]
-            value = _finite(f"{ax.label} target", deg)
-            n = info.to_positions(value)
-            if not info.min_position <= n <= info.max_position:
-                over = n > info.max_position
-                bound = info.max_position if over else info.min_position
-                word = "maximum" if over else "minimum"
-                key = f"{ax.value}{'X' if over else 'N'}"
-                if info.sign < 0:
-                    word = "minimum" if over else "maximum"
-                raise PtuLimitError(
-                    f"{ax.label} target {value:+.4f} deg ({n} positions) is beyond the unit's {word} "
-                    f"{info.to_degrees(bound):+.4f} deg ({bound} positions, {key}); nothing was sent",
-                    axis=ax.label, value=value, limit=info.to_degrees(bound),
-                )  # fmt: skip
-            out[ax] = n
-        return out
+        pairs = zip(_AXES, targets, strict=True)
+        return {ax: self._info[ax].checked_target(deg) for ax, deg in pairs if deg is not None}
 
     def move_to(
         self,
@@ -531,14 +375,15 @@ class PtuDriver:
         with self._lock:
             self._ensure_connected()
             targets = self._target_positions((pan, tilt))
-            wish = {ax: v for ax, v, t in zip(_AXES, speeds, (pan, tilt)) if v is not None and t is not None}
-            cmds = [axis_command(ax, "S", self._speed_positions(ax, v)) for ax, v in wish.items()]
+            triples = zip(_AXES, speeds, (pan, tilt), strict=True)
+            wish = {ax: v for ax, v, t in triples if v is not None and t is not None}
+            cmds = [axis_command(ax, "S", self._info[ax].checked_speed(v)) for ax, v in wish.items()]
             cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
             if not cmds:
                 return
-            replies = self._transact(cmds)
+            replies = self._link.transact(cmds)
             now = time.monotonic()
-            for cmd, reply in zip(cmds, replies):
+            for cmd, reply in zip(cmds, replies, strict=True):
                 if isinstance(reply, OkReply):
                     ax = Axis(cmd.text[0])
                     if cmd.text[1] == "P":
@@ -546,7 +391,7 @@ class PtuDriver:
                     else:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
                         self._speed_wish[ax] = wish[ax]
-            self._checked(cmds, replies)
+            self._link.checked(cmds, replies)
             self._eta = max(self._eta, now) + self._duration_bound(targets)
         if wait:
             self.wait_until_done(timeout)
@@ -568,7 +413,9 @@ class PtuDriver:
             bound = max(bound, distance / v + v / a + tracker.settle_time())
         return bound
 
-    def move_by(self, dpan: float = 0.0, dtilt: float = 0.0, *, wait: bool = False, timeout: float | None = None) -> None:
+    def move_by(
+        self, dpan: float = 0.0, dtilt: float = 0.0, *, wait: bool = False, timeout: float | None = None
+    ) -> None:
         """Move by ``(dpan, dtilt)`` degrees from the current target (the position, if none known).
 
         Sent as an absolute move, so the limit check happens before anything moves.
@@ -617,7 +464,7 @@ class PtuDriver:
         with self._lock:
             self._exchange([unit(text)])
             now = time.monotonic()
-            for ax, chosen in zip(_AXES, (pan, tilt)):
+            for ax, chosen in zip(_AXES, (pan, tilt), strict=True):
                 if chosen:
                     self._trackers[ax].commanded(None, now)
 

@@ -242,7 +242,7 @@ def degrees_to_positions(degrees: float, resolution_arcsec: float) -> int:
         raise ValueError(f"angle must be finite, got {degrees!r}")
     if not (math.isfinite(resolution_arcsec) and resolution_arcsec > 0):
         raise ValueError(f"resolution must be > 0 arc-seconds per position, got {resolution_arcsec!r}")
-    return int(round(float(degrees) * ARCSEC_PER_DEGREE / float(resolution_arcsec)))
+    return round(float(degrees) * ARCSEC_PER_DEGREE / float(resolution_arcsec))
 
 
 def require_number(command: Command, reply: OkReply) -> float:

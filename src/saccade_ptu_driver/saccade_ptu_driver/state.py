@@ -9,9 +9,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .protocol import ARCSEC_PER_DEGREE
+from .errors import PtuLimitError
+from .protocol import ARCSEC_PER_DEGREE, Axis
 
 __all__ = ["AxisInfo", "PtuLimits", "PtuResolution", "PtuState", "PtuStats"]
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -21,7 +29,9 @@ class AxisInfo:
     ``resolution_arcsec``: arc-seconds per position (``PR``/``TR``); ``min_position`` /
     ``max_position``: ``PN``/``PX`` (``TN``/``TX``); ``min_speed`` / ``max_speed``: ``PL``/``PU``
     in positions/s. ``sign`` (+1 or -1) turns the unit's direction into ours:
-    ``degrees = sign * positions * resolution / 3600``.
+    ``degrees = sign * positions * resolution / 3600``. ``axis`` names it in messages.
+    The ``checked_*`` methods turn a value in degrees into what the unit accepts, or raise
+    :class:`PtuLimitError` naming the value and the bound (nothing has been sent then).
     """
 
     resolution_arcsec: float
@@ -30,6 +40,7 @@ class AxisInfo:
     min_speed: int
     max_speed: int
     sign: int = 1
+    axis: Axis = Axis.PAN
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.resolution_arcsec) and self.resolution_arcsec > 0):
@@ -37,7 +48,9 @@ class AxisInfo:
         if not self.min_position < self.max_position:
             raise ValueError(f"position limits must satisfy min < max, got {self.min_position}..{self.max_position}")
         if not 0 <= self.min_speed <= self.max_speed or self.max_speed <= 0:
-            raise ValueError(f"speed bounds must satisfy 0 <= min <= max, max > 0, got {self.min_speed}..{self.max_speed}")
+            raise ValueError(
+                f"speed bounds must satisfy 0 <= min <= max, max > 0, got {self.min_speed}..{self.max_speed}"
+            )
         if self.sign not in (1, -1):
             raise ValueError(f"sign must be +1 or -1, got {self.sign!r}")
 
@@ -54,7 +67,7 @@ class AxisInfo:
         """The nearest unit position for ``degrees`` (our sign); ``ValueError`` if not finite."""
         if not math.isfinite(degrees):
             raise ValueError(f"angle must be finite, got {degrees!r}")
-        return int(round(self.sign * float(degrees) / self.degrees_per_position))
+        return round(self.sign * float(degrees) / self.degrees_per_position)
 
     def speed_to_degrees(self, positions_per_s: float) -> float:
         """Degrees/s for a speed in positions/s (speeds carry no sign)."""
@@ -62,7 +75,52 @@ class AxisInfo:
 
     def speed_to_positions(self, degrees_per_s: float) -> int:
         """Positions/s (rounded) for a speed in degrees/s."""
-        return int(round(abs(float(degrees_per_s)) / self.degrees_per_position))
+        return round(abs(float(degrees_per_s)) / self.degrees_per_position)
+
+    def checked_target(self, degrees: float) -> int:
+        """The position for a target in degrees, within ``PN``..``PX``; else :class:`PtuLimitError`."""
+        label = self.axis.label
+        value = _finite(f"{label} target", degrees)
+        n = self.to_positions(value)
+        if self.min_position <= n <= self.max_position:
+            return n
+        over = n > self.max_position
+        bound = self.max_position if over else self.min_position
+        word = "maximum" if over == (self.sign > 0) else "minimum"
+        key = f"{self.axis.value}{'X' if over else 'N'}"
+        raise PtuLimitError(
+            f"{label} target {value:+.4f} deg ({n} positions) is beyond the unit's {word} "
+            f"{self.to_degrees(bound):+.4f} deg ({bound} positions, {key}); nothing was sent",
+            axis=label, value=value, limit=self.to_degrees(bound),
+        )  # fmt: skip
+
+    def checked_speed(self, degrees_per_s: float) -> int:
+        """Positions/s for a speed in deg/s, within ``PL``..``PU`` (so never 0); else :class:`PtuLimitError`."""
+        label = self.axis.label
+        value = _finite(f"{label} speed", degrees_per_s)
+        n = self.speed_to_positions(value)
+        if value > 0 and max(self.min_speed, 1) <= n <= self.max_speed:
+            return n
+        over = value > 0 and n > self.max_speed
+        bound, word, key = (self.max_speed, "maximum", "U") if over else (max(self.min_speed, 1), "minimum", "L")
+        raise PtuLimitError(
+            f"{label} speed {value:g} deg/s ({n} positions/s) is outside the unit's bounds: its {word} is "
+            f"{self.speed_to_degrees(bound):.4g} deg/s ({bound} positions/s, {self.axis.value}{key})",
+            axis=label, value=value, limit=self.speed_to_degrees(bound),
+        )  # fmt: skip
+
+    def checked_accel(self, degrees_per_s2: float) -> int:
+        """Positions/s^2 for an acceleration in deg/s^2 (at least 1); else :class:`PtuLimitError`."""
+        label = self.axis.label
+        value = _finite(f"{label} acceleration", degrees_per_s2)
+        n = self.speed_to_positions(value)
+        if value > 0 and n >= 1:
+            return n
+        raise PtuLimitError(
+            f"{label} acceleration must be at least one position/s^2 "
+            f"({self.degrees_per_position:.4g} deg/s^2), got {value!r} deg/s^2",
+            axis=label, value=value, limit=self.degrees_per_position,
+        )  # fmt: skip
 
     @property
     def min_degrees(self) -> float:

@@ -13,6 +13,7 @@ across calls, so a reply split over several reads, or one that has not ended yet
 
 from __future__ import annotations
 
+import contextlib
 import time
 from typing import Protocol, runtime_checkable
 
@@ -120,10 +121,8 @@ class SerialTransport:
         """Close the port (errors while closing a vanished port are ignored)."""
         ser, self._serial = self._serial, None
         if ser is not None:
-            try:
+            with contextlib.suppress(serial.SerialException, OSError):  # the device is gone already
                 ser.close()
-            except (serial.SerialException, OSError):
-                pass  # the device is gone already; nothing left to release
 
     def _port(self) -> serial.SerialBase:
         if self._serial is None or not self._serial.is_open:
