@@ -38,7 +38,7 @@ from .config_io import (
     reject_unknown,
     resolve_config,
 )
-from .textures import TextureSpec, texture_spec_from_dict
+from .textures import TextureSpec, texture_size, texture_spec_from_dict
 from .transforms import Pose, rot_y, rot_z, rotation_from_ypr
 
 __all__ = ["BOX_FACES", "Rectangle", "Scene", "load_scene"]
@@ -194,6 +194,15 @@ def _scene_from_dict(data: dict[str, Any], base_dir: Path, source: str, chain: t
     return Scene(name=name, head_pose=_pose_from(head, "head"), rectangles=tuple(rectangles), source=source)
 
 
+def _check_texture_size(texture: TextureSpec, size_m: tuple[float, float], where: str) -> None:
+    if texture.kind == "photo":
+        return  # photos are stretched over the surface at their own size
+    try:
+        texture_size(texture, size_m)
+    except ValueError as error:
+        raise ConfigError(f"key {where!r}: {error}") from error
+
+
 def _surface_from_dict(data: dict[str, Any], prefix: str, seed: int, index: int, density: float) -> list[Rectangle]:
     kind = get_str(data, "type", prefix, choices=("rectangle", "box"))
     common = ("name", "type", "position_m", "rotation_deg", "size_m", "texture")
@@ -205,6 +214,7 @@ def _surface_from_dict(data: dict[str, Any], prefix: str, seed: int, index: int,
         reject_unknown(data, common + ("two_sided",), prefix)
         width, height = get_vector(data, "size_m", 2, prefix, positive=True)
         texture = texture_spec_from_dict(texture_data, f"{prefix}.texture", _derived_seed(seed, index), density)
+        _check_texture_size(texture, (width, height), f"{prefix}.texture")
         return [Rectangle(name, pose, width, height, texture, get_bool(data, "two_sided", prefix, True))]
     reject_unknown(data, common + ("faces",), prefix)
     size = get_vector(data, "size_m", 3, prefix, positive=True)
@@ -218,6 +228,7 @@ def _surface_from_dict(data: dict[str, Any], prefix: str, seed: int, index: int,
             texture = texture_spec_from_dict(texture_data, f"{prefix}.texture", _derived_seed(seed, index, face_index), density)
             if "seed" in texture_data:
                 texture = replace(texture, seed=_derived_seed(texture.seed, face_index))
+        _check_texture_size(texture, (size[wi], size[hi]), f"{prefix}.faces.{face}" if face in faces else f"{prefix}.texture")
         centre = np.array([offset[0] * size[0], offset[1] * size[1], offset[2] * size[2]])
         face_pose = pose @ Pose(rotation, centre)
         rectangles.append(Rectangle(f"{name}.{face}", face_pose, size[wi], size[hi], texture, two_sided=False))
