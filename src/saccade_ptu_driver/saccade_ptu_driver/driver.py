@@ -21,19 +21,21 @@ What it mends in the flir_ptu driver (see ``PTU_D46.md``):
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
 
 from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProtocolError, PtuTimeout
 from .link import PtuLink
-from .protocol import Axis, Command, Expect, OkReply, axis_command, unit
+from .protocol import Axis, Command, ErrorReply, Expect, OkReply, axis_command, require_number, unit
 from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
 from .tracking import AxisTracker
 from .transport import SerialTransport, Transport
 
 __all__ = ["PtuDriver"]
 
+_log = logging.getLogger(__name__)
 _AXES = (Axis.PAN, Axis.TILT)
 Pair = tuple[float | None, float | None]
 
@@ -161,21 +163,24 @@ class PtuDriver:
         self.close()
 
     def _initialise(self) -> None:
-        self._link.exchange([unit("ED"), unit("FT"), unit("CI"), unit("I")])
+        setup = [unit("ED"), unit("FT"), unit("CI"), unit("I")]
+        for cmd, reply in zip(setup, self._link.transact(setup), strict=True):
+            if isinstance(reply, ErrorReply):  # an older firmware may lack one: the parser copes either way
+                _log.warning("PTU %s refused %r at set-up: %r", self.description, cmd.text, reply.message)
         ops = "RNXLUSA"
         queries = [axis_command(ax, op) for ax in _AXES for op in ops]
-        values = [r.number for r in self._link.exchange(queries)]
+        replies = self._link.exchange(queries)
+        values = [require_number(q, r) for q, r in zip(queries, replies, strict=True)]
         info: dict[Axis, AxisInfo] = {}
         for k, ax in enumerate(_AXES):
-            res, lo, hi, vmin, vmax, speed, _accel = values[k * len(ops) : (k + 1) * len(ops)]
-            assert res is not None and lo is not None and hi is not None and vmin is not None and vmax is not None
+            res, lo, hi, vmin, vmax, speed, accel = values[k * len(ops) : (k + 1) * len(ops)]
             try:
                 info[ax] = AxisInfo(res, int(lo), int(hi), int(vmin), int(vmax), self._signs[ax], ax)
             except ValueError as exc:
                 raise PtuProtocolError(f"the unit reported an impossible {ax.label} calibration: {exc}") from exc
-            self._trackers[ax].set_speed(speed or 0.0)
+            self._trackers[ax].set_speed(speed)
             self._trackers[ax].commanded(None, time.monotonic())
-            self._accel_positions[ax] = float(_accel or 0.0)
+            self._accel_positions[ax] = accel
         self._info = info
         if self._speed_wish:
             self._apply_speeds(self._speed_wish)
