@@ -5,7 +5,7 @@ medians over random states (seeded) per scene, on this machine:
 
 * ``render_pair_ms``: one 640x480 stereo pair, both cameras drawn in parallel (the default), and
   ``render_pair_serial_ms`` one after the other; target <= 30 ms;
-* ``sift_ms_per_image``: ``cv2.SIFT_create().detectAndCompute`` on one 640x480 image;
+* ``sift_ms_per_image``: ``cv2.SIFT.create().detectAndCompute`` on one 640x480 image;
 * feature counts per image, and mutual matches (L0-R0, L1-R1, L0-L1, R0-R1, consistent
   quadruples) across 20 deg saccades, with the time the matching took.
 """
@@ -49,14 +49,14 @@ def bench_scene(scene_name: str, states: int, saccades: int, repeats: int) -> No
             start = time.perf_counter()
             serial.render_pair(pan, tilt, frame=frame)
             serial_times.append(time.perf_counter() - start)
-    detector = cv2.SIFT_create()
+    detector = cv2.SIFT.create()
     sift_times, counts = [], []
     for frame, (pan, tilt) in enumerate(poses):
         for image in renderer.render_pair(pan, tilt, frame=frame):
             start = time.perf_counter()
-            features = sift_features(image, detector)
+            found = sift_features(image, detector)
             sift_times.append(time.perf_counter() - start)
-            counts.append(len(features))
+            counts.append(len(found))
     match_counts, match_times = [], []
     for index in range(saccades):
         direction = rng.uniform(0.0, 2.0 * math.pi)

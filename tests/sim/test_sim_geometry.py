@@ -147,7 +147,7 @@ def test_visibility_and_occlusion(rig: Rig, lab: Scene) -> None:
     # The desk stands in front of the front wall: a point on it is visible, one behind it is not.
     desk = lab.rectangle("desk.front")
     on_desk = desk.pose.translation
-    left, right = truth.project(on_desk[None], state)
+    left = truth.project_camera(0, on_desk[None], state)
     assert truth.surface_at(0, left, state) == ["desk.front"]
     behind = on_desk + 0.3 * (on_desk - truth.camera_pose(0, state).translation)
     visible = truth.visible(np.vstack([on_desk, behind]), state)

@@ -41,7 +41,7 @@ def test_is_a_head(head: SimulatedHead) -> None:
 )
 def test_move_to_rejects_bad_targets(head: SimulatedHead, pan: float, tilt: float, message: str) -> None:
     head.move_to(5.0, 5.0)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(TypeError if "number" in message else ValueError, match=message):
         head.move_to(pan, tilt)
     assert head.state().pan == pytest.approx(5.0, abs=0.0129)  # a rejected command does not move the head
 
@@ -54,7 +54,8 @@ def test_moves_are_quantised_to_ptu_steps(head: SimulatedHead) -> None:
     assert abs(reached.pan - 10.0) <= 0.0129 / 2 and reached.pan != 10.0
     at_limits = head.move_to(90.0, -47.0)
     assert at_limits.pan <= 90.0 and at_limits.tilt >= -47.0 and 90.0 - at_limits.pan < 0.0129
-    assert head.move_to(np.float64(1.5), np.float32(2.0)).pan == pytest.approx(1.5, abs=0.0065)
+    from_numpy = head.move_to(np.float64(1.5), np.float32(2.0))  # type: ignore[arg-type]
+    assert from_numpy.pan == pytest.approx(1.5, abs=0.0065) and from_numpy.tilt == pytest.approx(2.0, abs=0.0065)
 
 
 def test_clock_instant_and_speed_limited(rig: Rig, lab: Scene, lab_renderer: Renderer) -> None:

@@ -16,7 +16,8 @@ RIG_FILE = config_root() / "rigs" / "bumblebee_ptu_d46.yaml"
 
 
 def _raw() -> dict[str, Any]:
-    return yaml.safe_load(RIG_FILE.read_text())
+    data: dict[str, Any] = yaml.safe_load(RIG_FILE.read_text())
+    return data
 
 
 def _write(tmp_path: Path, data: dict[str, Any]) -> Path:

@@ -12,14 +12,15 @@ from saccade_sim.sift_check import match_saccade, sift_features
 
 
 def _renderer(request: pytest.FixtureRequest, scene_name: str) -> Renderer:
-    return request.getfixturevalue("lab_renderer" if scene_name == "lab" else "near_renderer")
+    renderer: Renderer = request.getfixturevalue("lab_renderer" if scene_name == "lab" else "near_renderer")
+    return renderer
 
 
 @pytest.mark.parametrize("scene_name", ["lab", "lab_near"])
 def test_sift_finds_at_least_300_features_per_image(request: pytest.FixtureRequest, scene_name: str) -> None:
     renderer = _renderer(request, scene_name)
     rng = np.random.default_rng(11)
-    detector = cv2.SIFT_create()
+    detector = cv2.SIFT.create()
     states = [(0.0, 0.0), (90.0, -47.0), (-90.0, 31.0)] + [tuple(rng.uniform([-90.0, -47.0], [90.0, 31.0])) for _ in range(3)]
     for frame, (pan, tilt) in enumerate(states):
         for image in renderer.render_pair(pan, tilt, frame=frame):
@@ -31,7 +32,7 @@ def test_sift_finds_at_least_300_features_per_image(request: pytest.FixtureReque
 def test_a_20_degree_saccade_gives_at_least_50_consistent_mutual_matches(request: pytest.FixtureRequest, scene_name: str) -> None:
     renderer = _renderer(request, scene_name)
     truth = GroundTruth(renderer.rig, renderer.scene)
-    detector = cv2.SIFT_create()
+    detector = cv2.SIFT.create()
     rng = np.random.default_rng(5)
     for start, step in (((-10.0, 0.0), (20.0, 0.0)), (tuple(rng.uniform([-60.0, -30.0], [40.0, 10.0])), (14.1, 14.1))):
         end = (start[0] + step[0], start[1] + step[1])

@@ -52,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"scene {head.scene.name!r}: {len(head.scene.rectangles)} rectangles, {head.renderer.tile_count} tiles; "
           f"set-up {time.perf_counter() - started:.2f} s")  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
-    detector = cv2.SIFT_create()
+    detector = cv2.SIFT.create()
     pairs, features = [], []
     for index, (pan, tilt) in enumerate(DEMO_STATES):
         state = head.move_to(pan, tilt)

@@ -80,7 +80,7 @@ class SimulatedHead:
         limits = self.limits
         for name, value, low, high in (("pan", pan, limits.pan_min, limits.pan_max), ("tilt", tilt, limits.tilt_min, limits.tilt_max)):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{name} must be a number of degrees, got {value!r}")
+                raise TypeError(f"{name} must be a number of degrees, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value!r}")
             if not low <= value <= high:
@@ -89,12 +89,13 @@ class SimulatedHead:
     def move_to(self, pan: float, tilt: float) -> HeadState:
         """Move to ``(pan, tilt)`` degrees (rounded to whole steps), wait until settled, return the state.
 
-        Raises ``ValueError`` naming the value for a non-finite target or one outside :attr:`limits`.
+        Raises ``ValueError`` naming the value for a non-finite target or one outside :attr:`limits`,
+        ``TypeError`` for a target that is not a number.
         """
         if hasattr(pan, "item"):  # numpy scalars
-            pan = pan.item()  # type: ignore[union-attr]
+            pan = pan.item()
         if hasattr(tilt, "item"):
-            tilt = tilt.item()  # type: ignore[union-attr]
+            tilt = tilt.item()
         self._check_target(pan, tilt)
         start = self.state()
         self._steps = self.rig.ptu.to_steps(pan, tilt)

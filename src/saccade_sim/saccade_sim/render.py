@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import numpy.typing as npt
-
 from scipy.special import ndtri
 
 from .camera import Intrinsics, border_pixels
@@ -181,7 +180,7 @@ class Renderer:
         self._tiles = _tile_scene(scene, self.pyramids, max_tile_m)
         self.canvases = tuple(Canvas.for_camera(camera.intrinsics) for camera in rig.cameras)
         self._ideal_canvases = tuple(Canvas.for_camera(camera.intrinsics.without_distortion()) for camera in rig.cameras)
-        self._grids = {}
+        self._grids: dict[tuple[int, int], tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]] = {}
         for canvas in self.canvases + self._ideal_canvases:
             key = (canvas.width, canvas.height)
             if key not in self._grids:
@@ -207,7 +206,7 @@ class Renderer:
         canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
         image = self._draw(canvas, pose.rotation.T, -pose.rotation.T @ pose.translation, pose.translation)
         if canvas.resample:
-            image = cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+            image = np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)
         return self._sensor(image, camera, seed, frame, blur, noise)
 
     def render_pair(self, pan: float, tilt: float, *, seed: int = 0, frame: int = 0, **options: bool) -> tuple[UInt8Image, UInt8Image]:
@@ -293,12 +292,12 @@ class Renderer:
             return image
         signal = image.astype(np.float32)
         if blur and imaging.blur_sigma_px > 0.0:
-            signal = cv2.GaussianBlur(signal, (0, 0), imaging.blur_sigma_px)
+            signal = np.asarray(cv2.GaussianBlur(signal, (0, 0), imaging.blur_sigma_px), dtype=np.float32)
         if noise and (imaging.read_noise_dn > 0.0 or imaging.shot_noise_gain > 0.0):
             rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, frame, camera])))
             standard = _NOISE_TABLE[rng.integers(0, 65536, size=image.shape, dtype=np.uint16)]
             variance = cv2.addWeighted(signal, imaging.shot_noise_gain, signal, 0.0, imaging.read_noise_dn**2)
-            signal = cv2.add(signal, cv2.multiply(standard, cv2.sqrt(variance)))
+            signal = np.asarray(cv2.add(signal, cv2.multiply(standard, cv2.sqrt(variance))), dtype=np.float32)
         np.clip(signal, 0.0, 255.0, out=signal)
         return np.rint(signal, out=signal).astype(np.uint8)
 

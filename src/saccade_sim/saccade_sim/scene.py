@@ -74,12 +74,12 @@ class Rectangle:
     @property
     def u_axis(self) -> FloatArray:
         """Unit world direction of increasing texture column."""
-        return self.pose.rotation @ _U_AXIS
+        return np.asarray(self.pose.rotation @ _U_AXIS, dtype=np.float64)
 
     @property
     def v_axis(self) -> FloatArray:
         """Unit world direction of increasing texture row."""
-        return self.pose.rotation @ _V_AXIS
+        return np.asarray(self.pose.rotation @ _V_AXIS, dtype=np.float64)
 
     @property
     def normal(self) -> FloatArray:

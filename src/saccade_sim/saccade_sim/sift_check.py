@@ -46,12 +46,12 @@ class SaccadeMatches:
 
 def sift_features(image: npt.NDArray[np.uint8], detector: cv2.SIFT | None = None) -> Features:
     """Detect and describe SIFT features in an 8-bit image (OpenCV's default SIFT unless ``detector``)."""
-    sift = detector if detector is not None else cv2.SIFT_create()
+    sift = detector if detector is not None else cv2.SIFT.create()
     keypoints, descriptors = sift.detectAndCompute(image, None)
     xy = np.array([kp.pt for kp in keypoints], dtype=np.float64).reshape(-1, 2)
     if descriptors is None:
-        descriptors = np.zeros((0, 128), np.float32)
-    return Features(xy, descriptors)
+        return Features(xy, np.zeros((0, 128), np.float32))
+    return Features(xy, np.asarray(descriptors, dtype=np.float32))
 
 
 def mutual_best(a: npt.NDArray[np.float32], b: npt.NDArray[np.float32]) -> npt.NDArray[np.int64]:

@@ -176,7 +176,7 @@ def texture_pyramid(image: UInt8Image, min_side: int = 8) -> tuple[UInt8Image, .
     """Mip levels of ``image`` by :func:`cv2.pyrDown` (level ``L`` texel ``i`` is level-0 coordinate ``2**L * i``)."""
     levels = [np.ascontiguousarray(image)]
     while min(levels[-1].shape[:2]) >= 2 * min_side:
-        levels.append(cv2.pyrDown(levels[-1]))
+        levels.append(np.asarray(cv2.pyrDown(levels[-1]), dtype=np.uint8))
     return tuple(levels)
 
 
@@ -228,7 +228,7 @@ def _clutter(rng: np.random.Generator, shape: tuple[int, int], min_size: float, 
             points = np.array(centre) + np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=-1)
             cv2.fillPoly(canvas, [np.rint(points * 16).astype(np.int32)], level, cv2.LINE_AA, 4)
     grain = _fractal_noise(rng, shape, 1.0, max(min_size, 2.0), 6.0)
-    return canvas.astype(np.float32) + grain
+    return np.asarray(canvas.astype(np.float32) + grain, dtype=np.float32)
 
 
 def _collage(rng: np.random.Generator, shape: tuple[int, int], min_size: float, max_size: float, per_texel2: float) -> npt.NDArray[np.float32]:
@@ -245,12 +245,13 @@ def _collage(rng: np.random.Generator, shape: tuple[int, int], min_size: float, 
         patch = source[cy : cy + crop, cx : cx + crop]
         if rng.random() < 0.5:
             patch = patch[:, ::-1]
-        patch = cv2.resize(np.ascontiguousarray(patch), (out_w, out_h), interpolation=cv2.INTER_AREA if out_w < crop else cv2.INTER_CUBIC)
+        interpolation = cv2.INTER_AREA if out_w < crop else cv2.INTER_CUBIC
+        patch = np.asarray(cv2.resize(np.ascontiguousarray(patch), (out_w, out_h), interpolation=interpolation), dtype=np.uint8)
         x0, y0 = int(rng.integers(-out_w // 2, width - out_w // 2)), int(rng.integers(-out_h // 2, height - out_h // 2))
         xs, ys = slice(max(x0, 0), min(x0 + out_w, width)), slice(max(y0, 0), min(y0 + out_h, height))
         if xs.start < xs.stop and ys.start < ys.stop:
             canvas[ys, xs] = patch[ys.start - y0 : ys.stop - y0, xs.start - x0 : xs.stop - x0]
-    return canvas
+    return np.asarray(canvas, dtype=np.float32)
 
 
 def _checker(rng: np.random.Generator, shape: tuple[int, int], square: float, noise_std: float) -> npt.NDArray[np.float32]:
@@ -263,5 +264,5 @@ def _checker(rng: np.random.Generator, shape: tuple[int, int], square: float, no
     yy = (np.arange(height) / square).astype(np.int64)
     xx = (np.arange(width) / square).astype(np.int64)
     board = levels[yy[:, None], xx[None, :]]
-    board = cv2.GaussianBlur(board, (0, 0), 0.5)
+    board = np.asarray(cv2.GaussianBlur(board, (0, 0), 0.5), dtype=np.float32)
     return board + _fractal_noise(rng, shape, 1.0, max(square / 2, 2.0), noise_std)

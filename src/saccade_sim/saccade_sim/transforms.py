@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Pose", "rot_x", "rot_y", "rot_z", "rotation_from_ypr", "FLU_FROM_OPENCV"]
+__all__ = ["FLU_FROM_OPENCV", "Pose", "rot_x", "rot_y", "rot_z", "rotation_from_ypr"]
 
 FloatArray = npt.NDArray[np.float64]
 
