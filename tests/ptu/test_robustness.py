@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import socket
 import threading
 import time
 
 import pytest
+import serial
 from ptu_helpers import FAST
 
 from saccade_ptu_driver import PtuConnectionError, PtuDriver, PtuTimeout, SerialTransport
@@ -175,3 +177,40 @@ def test_threads_share_one_driver(driver: PtuDriver) -> None:
     assert errors == [] and len(seen) == 160
     assert all(-10.0 - DEG <= p <= 10.0 + DEG and -5.0 - DEG <= t <= 5.0 + DEG for p, t in seen)
     assert driver.error_count == 0
+
+
+def test_a_pyserial_url_works_like_a_device(emulator: PtuEmulator) -> None:
+    """``socket://host:port`` (a serial-to-Ethernet adapter), bridged here to the emulator's pty."""
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+    pty = serial.serial_for_url(emulator.port, timeout=0.005)
+    stop = threading.Event()
+
+    def bridge() -> None:
+        conn, _ = server.accept()
+        conn.settimeout(0.005)
+        with conn:
+            while not stop.is_set():
+                try:
+                    data = conn.recv(4096)
+                    if not data:
+                        return
+                    pty.write(data)
+                except TimeoutError:
+                    pass
+                if waiting := pty.in_waiting:
+                    conn.sendall(pty.read(waiting))
+
+    thread = threading.Thread(target=bridge, daemon=True)
+    thread.start()
+    try:
+        with PtuDriver(f"socket://127.0.0.1:{port}", timeout=0.5) as drv:
+            assert drv.description == f"socket://127.0.0.1:{port}"
+            drv.move_to(12.0, -6.0, wait=True)
+            assert drv.position() == pytest.approx((12.0, -6.0), abs=DEG)
+            assert emulator.position_deg() == pytest.approx((12.0, -6.0), abs=DEG)
+    finally:
+        stop.set()
+        thread.join(timeout=2.0)
+        pty.close()
+        server.close()

@@ -397,7 +397,7 @@ class PtuDriver:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
                         self._speed_wish[ax] = wish[ax]
             self._link.checked(cmds, replies)
-            self._eta = max(self._eta, now) + self._duration_bound(targets)
+            self._eta = max(self._eta, now + self._duration_bound(targets))  # a re-target replaces, never adds
         if wait:
             self.wait_until_done(timeout)
 
