@@ -1,7 +1,15 @@
 """PTU-D46 serial protocol, transport-agnostic driver and ROS 2 driver node."""
 
 from .driver import PtuDriver
-from .errors import PtuCommandError, PtuConnectionError, PtuError, PtuLimitError, PtuProtocolError, PtuTimeout
+from .errors import (
+    PtuCommandError,
+    PtuConnectionError,
+    PtuError,
+    PtuLimitError,
+    PtuProtocolError,
+    PtuTimeout,
+)
+from .link import PtuLink
 from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
 from .transport import LineReader, SerialTransport, Transport
 
@@ -14,6 +22,7 @@ __all__: list[str] = [
     "PtuError",
     "PtuLimitError",
     "PtuLimits",
+    "PtuLink",
     "PtuProtocolError",
     "PtuResolution",
     "PtuState",
