@@ -75,20 +75,26 @@ def _kernel_weights(distances: FloatArray, kernel_scale: float) -> tuple[FloatAr
     sigma = kernel_scale * distances[:, :half].mean(axis=1)
     sigma2 = sigma**2
     relative = distances**2 - distances[:, :1] ** 2
+    positive = sigma2 > 0
     with np.errstate(over="ignore", divide="ignore", under="ignore"):
-        w = np.exp(-0.5 * relative / np.where(sigma2 > 0, sigma2, 1.0)[:, None])
-    w = np.where(sigma2[:, None] > 0, w, relative == 0)
-    return w / w.sum(axis=1, keepdims=True), sigma
+        w = np.exp(relative * (-0.5 / np.where(positive, sigma2, 1.0))[:, None])
+    if not positive.all():
+        w[~positive] = relative[~positive] == 0
+    w /= w.sum(axis=1, keepdims=True)
+    return w, sigma
 
 
-def _weighted_solve(x: FloatArray, u: FloatArray, w: FloatArray, ridge: float) -> FloatArray:
-    """Batched ridge solution ``C (m, p, 4)`` of ``min sum_d w_d ||u_d - C^T x_d||^2 + ridge ||C||^2``."""
-    g = np.concatenate([x, u], axis=2) * np.sqrt(w)[:, :, None]
-    gram = np.matmul(g.transpose(0, 2, 1), g)
-    p = x.shape[2]
-    a = gram[:, :p, :p]
-    a[:, np.arange(p), np.arange(p)] += ridge
-    return np.linalg.solve(a, gram[:, :p, p:])
+def _weighted_solve(system: FloatArray, w: FloatArray, p: int, ridge: float) -> FloatArray:
+    """Batched weighted ridge least squares on ``system (m, D, p + 4)`` = ``[design | responses]``; returns ``C (m, p, 4)``.
+
+    Minimises ``sum_d w_d ||u_d - C^T x_d||^2 + ridge * sum(w) * ||C||^2`` by the normal equations
+    (``w`` sums to 1, so the ridge is relative); ``system`` is overwritten.
+    """
+    system *= np.sqrt(w)[:, :, None]
+    gram = np.matmul(system.transpose(0, 2, 1), system)
+    diagonal = np.arange(p)
+    gram[:, diagonal, diagonal] += ridge
+    return np.linalg.solve(gram[:, :p, :p], gram[:, :p, p:])
 
 
 class ForwardModel:
@@ -136,7 +142,7 @@ class ForwardModel:
         tol: float = 0.0,
         kmeans_method: Literal["kdtree", "sklearn"] = "kdtree",
         leafsize: int = 32,
-        chunk_size: int = 1024,
+        chunk_size: int = 512,
         n_jobs: int = -1,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
@@ -295,27 +301,38 @@ class ForwardModel:
         dist, idx = self.tree_.query(queries, k=d)
         dist, idx = dist.reshape(queries.shape[0], d), idx.reshape(queries.shape[0], d)
         w, sigma = _kernel_weights(dist, float(self.kernel_scale))
-        u = self.prototype_outputs_[idx]
+        m = queries.shape[0]
         if self.local_model == "average":
-            return np.matmul(w[:, None, :], u)[:, 0]
+            return np.matmul(w[:, None, :], self.prototype_outputs_[idx])[:, 0]
         x = self._scaled_inputs[idx]
         if self.local_model == "affine":
-            x -= queries[:, None, :]
+            # u_d ≈ b + C (a_d - a) / sigma, solved centred on the weighted means (well conditioned even
+            # when the neighbours' states barely vary); the offset b, the prediction, is u_mean - x_mean C
+            np.subtract(x, queries[:, None, :], out=x)
+            x /= np.where(sigma > 0, sigma, 1.0)[:, None, None]
+            u = self.prototype_outputs_[idx]
             x_mean = np.matmul(w[:, None, :], x)  # (m, 1, 8)
             u_mean = np.matmul(w[:, None, :], u)  # (m, 1, 4)
-            spread = np.where(sigma > 0, sigma, 1.0)[:, None, None]
-            c = _weighted_solve((x - x_mean) / spread, u - u_mean, w, float(self.ridge))
-            return (u_mean - np.matmul(x_mean / spread, c))[:, 0]
-        spread = np.sqrt(np.sum(w[:, :, None] * x**2, axis=(1, 2)))
-        spread = np.where(spread > 0, spread, 1.0)[:, None, None]
-        c = _weighted_solve(x / spread, u, w, float(self.ridge))
-        return np.matmul(queries[:, None, :] / spread, c)[:, 0]
+            system = np.empty((m, d, N_INPUTS + N_OUTPUTS))
+            np.subtract(x, x_mean, out=system[:, :, :N_INPUTS])
+            np.subtract(u, u_mean, out=system[:, :, N_INPUTS:])
+            c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
+            return (u_mean - np.matmul(x_mean, c))[:, 0]
+        # rows [a_d / s | u_d], s the weighted RMS norm of the a_d: the paper's u = C a
+        spread = np.sqrt(np.einsum("md,mdi,mdi->m", w, x, x))
+        spread = np.where(spread > 0, spread, 1.0)
+        system = np.empty((m, d, N_INPUTS + N_OUTPUTS))
+        np.divide(x, spread[:, None, None], out=system[:, :, :N_INPUTS])
+        system[:, :, N_INPUTS:] = self.prototype_outputs_[idx]
+        c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
+        return np.matmul((queries / spread[:, None])[:, None, :], c)[:, 0]
 
     def _predict_reference(self, inputs: npt.ArrayLike) -> FloatArray:
         """The same maths as :meth:`predict`, one query at a time in plain form (tests and benchmarks only).
 
-        Unnormalised weights of eq. 7, and for ``"affine"`` the full 9x9 normal equations with an
-        unpenalised offset, solved per query.
+        Unnormalised weights of eq. 7 and, for the regressions, the weighted least-squares problem with
+        its ridge rows (``"affine"``: offset unpenalised, 9 coefficients, not centred) solved per query by
+        SVD (``numpy.linalg.lstsq``) rather than by normal equations.
         """
         self._check_fitted()
         a = _check_array(inputs, N_INPUTS, "inputs") / self.scale_[:N_INPUTS]
@@ -333,13 +350,17 @@ class ForwardModel:
             if self.local_model == "affine":
                 spread = sigma if sigma > 0 else 1.0
                 design = np.hstack([np.ones((d, 1)), (neighbours - query) / spread])
-                penalty = np.diag(np.r_[0.0, np.ones(N_INPUTS)])
+                penalised = np.arange(1, 1 + N_INPUTS)
             else:
                 spread = np.sqrt(w @ np.sum(neighbours**2, axis=1) / w.sum()) or 1.0
                 design = neighbours / spread
-                penalty = np.eye(N_INPUTS)
-            normal = design.T @ (w[:, None] * design) + self.ridge * w.sum() * penalty
-            beta = np.linalg.solve(normal, design.T @ (w[:, None] * responses))
+                penalised = np.arange(N_INPUTS)
+            # weighted rows, plus one ridge row per penalised coefficient, solved by SVD least squares
+            ridge_rows = np.zeros((penalised.size, design.shape[1]))
+            ridge_rows[np.arange(penalised.size), penalised] = np.sqrt(self.ridge * w.sum())
+            lhs = np.vstack([np.sqrt(w)[:, None] * design, ridge_rows])
+            rhs = np.vstack([np.sqrt(w)[:, None] * responses, np.zeros((penalised.size, N_OUTPUTS))])
+            beta = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
             out[m] = beta[0] if self.local_model == "affine" else (query / spread) @ beta
         return out
 
