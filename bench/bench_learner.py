@@ -18,6 +18,7 @@ Usage: ``python bench/bench_learner.py [--repeats N] [--skip-sklearn]``
 from __future__ import annotations
 
 import argparse
+import itertools
 import statistics
 import sys
 import time
@@ -29,12 +30,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "learner"))
 
-from motion_model import synthetic_samples  # noqa: E402
-
-from saccade_learner.forward_model import ForwardModel  # noqa: E402
-from saccade_learner.head import HeadState, StereoPair  # noqa: E402
-from saccade_learner.matching import FeatureExtractor, StereoFeatures, match_saccade  # noqa: E402
-from saccade_learner.prototypes import kmeans_prototypes  # noqa: E402
+from motion_model import synthetic_samples
+from saccade_learner.forward_model import ForwardModel
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.matching import FeatureExtractor, match_saccade
+from saccade_learner.prototypes import kmeans_prototypes
 
 
 def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
@@ -65,6 +65,7 @@ def bench_forward_model(repeats: int) -> None:
     queries, truth = queries[:50000], truth[:50000]
     fit_seconds, model = _median_time(lambda: ForwardModel(n_prototypes=16000, n_neighbours=40, random_state=2).fit(inputs, outputs), 1)
     print(f"forward model fit (K-means + tree) on {len(inputs)} samples: {fit_seconds:.3f} s")
+    subset = queries[:2000]  # for the per-query loop reference
     for local_model in ("affine", "linear", "average"):
         model.local_model = local_model
         for n_jobs in (-1, 1):
@@ -74,12 +75,12 @@ def bench_forward_model(repeats: int) -> None:
             print(f"predict {local_model:7s} n_jobs={n_jobs:2d}: {len(queries) / seconds:9.0f} queries/s "
                   f"(median of {repeats}, {len(queries)} queries; held-out RMS {np.round(rms, 2)} px)")  # fmt: skip
         model.n_jobs = -1
-        subset = queries[:2000]
         loop_seconds, loop = _median_time(lambda: model._predict_reference(subset), 1)
         batched = model.predict(subset)
         batched_rate = len(queries) / _median_time(lambda: model.predict(queries), repeats)[0]
-        print(f"  per-query loop reference: {len(subset) / loop_seconds:9.0f} queries/s; batched/loop speed ratio "
-              f"{batched_rate / (len(subset) / loop_seconds):.1f}x; max |batched - loop| {np.abs(batched - loop).max():.2e} px")  # fmt: skip
+        loop_rate = len(subset) / loop_seconds
+        print(f"  per-query loop reference: {loop_rate:9.0f} queries/s; batched/loop speed ratio {batched_rate / loop_rate:.1f}x; "
+              f"max |batched - loop| {np.abs(batched - loop).max():.2e} px")  # fmt: skip
     no_motion = np.sqrt(np.mean((queries[:, 4:] - truth) ** 2, axis=0))
     print(f"  'no motion' predictor RMS {np.round(no_motion, 2)} px")
     model.local_model = "affine"
@@ -121,7 +122,7 @@ def bench_matching(repeats: int) -> None:
     for _ in range(repeats):
         before = extractor.stereo(pairs[0])
         before.stereo_matches()
-        for previous, pair in zip(pairs[:-1], pairs[1:], strict=True):
+        for previous, pair in itertools.pairwise(pairs):
             start = time.perf_counter()
             after = extractor.stereo(pair)  # two new images; the before pair and its stereo matches are reused
             mv = match_saccade(before, after)

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from motion_model import synthetic_samples
-
 from saccade_learner.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
 
 
@@ -50,7 +49,10 @@ def test_affine_model_reproduces_an_affine_map_exactly(standardize: bool) -> Non
 
 
 def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion: dict[str, np.ndarray]) -> None:
-    fit = {m: ForwardModel(n_prototypes=4000, local_model=m, random_state=0).fit(motion["a"], motion["u"]) for m in ("affine", "linear", "average")}  # fmt: skip
+    fit = {
+        m: ForwardModel(n_prototypes=4000, local_model=m, random_state=0).fit(motion["a"], motion["u"])  # type: ignore[arg-type]
+        for m in ("affine", "linear", "average")
+    }
     rms = {m: _rms(model.predict(motion["aq"]), motion["uq"]) for m, model in fit.items()}
     no_motion = _rms(motion["aq"][:, 4:], motion["uq"])
     assert rms["affine"] < 0.5 * rms["average"], rms
@@ -196,7 +198,7 @@ def test_corrupt_or_foreign_model_files_are_clear_errors(tmp_path: Path) -> None
     member = zipfile.ZipFile(tmp_path / "good.npz").getinfo("prototype_inputs.npy")
     flipped[member.header_offset + 30 + len(member.filename) + member.extra.__len__() + 200] ^= 0xFF  # inside the data
     (tmp_path / "flipped.npz").write_bytes(bytes(flipped))
-    with pytest.raises(ModelFileError, match="flipped.npz: cannot read"):
+    with pytest.raises(ModelFileError, match=r"flipped\.npz: cannot read"):
         ForwardModel.load(tmp_path / "flipped.npz")
     np.savez(tmp_path / "foreign.npz", weights=np.zeros(3))
     with pytest.raises(ModelFileError, match="not a forward-model file"):
@@ -209,5 +211,5 @@ def test_corrupt_or_foreign_model_files_are_clear_errors(tmp_path: Path) -> None
     np.savez(tmp_path / "shapes.npz", **{**contents, "prototype_outputs": np.zeros((49, 4))})
     with pytest.raises(ModelFileError, match=r"inconsistent arrays.*\(49, 4\)"):
         ForwardModel.load(tmp_path / "shapes.npz")
-    with pytest.raises(ModelFileError, match="missing.npz: cannot read"):
+    with pytest.raises(ModelFileError, match=r"missing\.npz: cannot read"):
         ForwardModel.load(tmp_path / "missing.npz")

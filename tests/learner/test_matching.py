@@ -7,8 +7,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from warped_views import apply_homography, mosaic, view, view_homography
-
 import saccade_learner.matching as matching
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import (
@@ -23,6 +21,7 @@ from saccade_learner.matching import (
 )
 from saccade_learner.pixels import to_image
 from saccade_learner.samples import SampleSet, SampleSetWriter
+from warped_views import apply_homography, mosaic, view, view_homography
 
 SIZE = (640, 480)
 # Left/right views differ by a shift and a small roll (disparity, unaligned cameras); the saccade moves,
@@ -154,7 +153,7 @@ def test_extractor_and_matcher_validation(features: dict[str, Features]) -> None
     cv2.circle(image, (320, 240), 40, 255, -1)
     assert len(extractor(image)) >= 1 and extractor(image).image_size == SIZE
     assert len(extractor(np.zeros((480, 640), np.uint8))) == 0
-    with pytest.raises(ValueError, match="uint8.*float64"):
+    with pytest.raises(ValueError, match=r"uint8.*float64"):
         extractor(np.zeros((480, 640)))
     with pytest.raises(ValueError, match=r"\(480, 640, 4\)"):
         extractor(np.zeros((480, 640, 4), np.uint8))
@@ -172,7 +171,9 @@ def test_stereo_pair_to_sample_set(features: dict[str, Features], tmp_path: Path
     scene = mosaic()
     extractor = FeatureExtractor()
     pairs = [
-        StereoPair(view(scene, HOMOGRAPHIES[f"L{t}"], 2.0, rng), view(scene, HOMOGRAPHIES[f"R{t}"], 2.0, rng), float(t), HeadState(3.0 * t, -t))
+        StereoPair(
+            view(scene, HOMOGRAPHIES[f"L{t}"], 2.0, rng), view(scene, HOMOGRAPHIES[f"R{t}"], 2.0, rng), float(t), HeadState(3.0 * t, -t)
+        )
         for t in (0, 1)
     ]
     before, after = extractor.stereo(pairs[0]), extractor.stereo(pairs[1])

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from saccade_learner.samples import (
     FORMAT_VERSION,
     KIND_CENTER,
@@ -165,11 +164,11 @@ def test_garbage_between_records_is_corruption_not_a_tear(tmp_path: Path) -> Non
     first = data.index(b"SREC")
     data[first + 4 : first + 8] = struct.pack("<I", 10**8)  # length field of record 0 overruns the file
     path.write_bytes(bytes(data))
-    with pytest.raises(SampleSetError, match="record 0 .*overruns intact later records"):
+    with pytest.raises(SampleSetError, match=r"record 0 .*overruns intact later records"):
         SampleSet.load(path)
     data[first : first + 4] = b"XXXX"
     path.write_bytes(bytes(data))
-    with pytest.raises(SampleSetError, match="record 0 at byte .*bad record marker"):
+    with pytest.raises(SampleSetError, match=r"record 0 at byte .*bad record marker"):
         SampleSet.load(path)
 
 
@@ -186,7 +185,7 @@ def test_header_crc_checked(tmp_path: Path) -> None:
 def test_writer_refuses_to_clobber_and_checks_metadata_on_resume(tmp_path: Path) -> None:
     path = tmp_path / "w.samples"
     _write(path, _records(1))
-    with pytest.raises(FileExistsError, match="w.samples"):
+    with pytest.raises(FileExistsError, match=r"w\.samples"):
         SampleSetWriter(path, META)
     with pytest.raises(ValueError, match="differs from the file"):
         SampleSetWriter(path, SampleSetMetadata(rig="other"), resume=True)

@@ -15,7 +15,7 @@ _PHOTOS = ("astronaut", "coffee", "chelsea", "rocket", "immunohistochemistry", "
 def mosaic(tile: int = 420) -> npt.NDArray[np.uint8]:
     """A 3 x 3 mosaic (BGR) of textured photographs, ``3 * tile`` pixels square."""
     tiles = []
-    for name in _PHOTOS + ("gravel",):
+    for name in (*_PHOTOS, "gravel"):
         image = getattr(data, name)()
         if image.ndim == 2:
             image = np.repeat(image[:, :, None], 3, axis=2)
@@ -34,7 +34,9 @@ def view_homography(dx: float, dy: float, angle_deg: float = 0.0, scale: float =
     return centre @ rot @ shift
 
 
-def view(scene: npt.NDArray[np.uint8], homography: npt.NDArray[np.float64], noise: float, rng: np.random.Generator) -> npt.NDArray[np.uint8]:
+def view(
+    scene: npt.NDArray[np.uint8], homography: npt.NDArray[np.float64], noise: float, rng: np.random.Generator
+) -> npt.NDArray[np.uint8]:
     """Render a 640 x 480 BGR view with sensor noise of ``noise`` grey levels."""
     image = cv2.warpPerspective(scene, homography, (640, 480), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
     noisy = image.astype(np.float64) + rng.normal(0.0, noise, image.shape)

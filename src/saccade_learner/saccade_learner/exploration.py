@@ -50,7 +50,8 @@ def kernel_density(points: npt.ArrayLike, visited: npt.ArrayLike, bandwidth: flo
         return np.zeros(x.shape[0])
     # ||s - x||^2 expanded; clipped at 0 against round-off.
     d2 = np.sum(x**2, 1)[:, None] + np.sum(s**2, 1)[None, :] - 2.0 * (x @ s.T)
-    return np.exp(-0.5 * np.maximum(d2, 0.0) / bandwidth**2).sum(axis=1)
+    density: FloatArray = np.exp(-0.5 * np.maximum(d2, 0.0) / bandwidth**2).sum(axis=1)
+    return density
 
 
 class ExplorationPlanner:

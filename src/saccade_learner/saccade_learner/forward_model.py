@@ -33,7 +33,7 @@ from scipy.spatial import cKDTree
 from saccade_learner._atomic import atomic_write
 from saccade_learner.prototypes import PrototypeResult, kmeans_prototypes
 
-__all__ = ["FORMAT_VERSION", "ForwardModel", "ModelFileError", "NotFittedError", "N_INPUTS", "N_OUTPUTS"]
+__all__ = ["FORMAT_VERSION", "N_INPUTS", "N_OUTPUTS", "ForwardModel", "ModelFileError", "NotFittedError"]
 
 FORMAT_VERSION = 1
 N_INPUTS = 8
@@ -303,7 +303,8 @@ class ForwardModel:
         w, sigma = _kernel_weights(dist, float(self.kernel_scale))
         m = queries.shape[0]
         if self.local_model == "average":
-            return np.matmul(w[:, None, :], self.prototype_outputs_[idx])[:, 0]
+            average: FloatArray = np.matmul(w[:, None, :], self.prototype_outputs_[idx])[:, 0]
+            return average
         x = self._scaled_inputs[idx]
         if self.local_model == "affine":
             # u_d ≈ b + C (a_d - a) / sigma, solved centred on the weighted means (well conditioned even
@@ -317,7 +318,8 @@ class ForwardModel:
             np.subtract(x, x_mean, out=system[:, :, :N_INPUTS])
             np.subtract(u, u_mean, out=system[:, :, N_INPUTS:])
             c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
-            return (u_mean - np.matmul(x_mean, c))[:, 0]
+            offset: FloatArray = (u_mean - np.matmul(x_mean, c))[:, 0]
+            return offset
         # rows [a_d / s | u_d], s the weighted RMS norm of the a_d: the paper's u = C a
         spread = np.sqrt(np.einsum("md,mdi,mdi->m", w, x, x))
         spread = np.where(spread > 0, spread, 1.0)
@@ -325,7 +327,8 @@ class ForwardModel:
         np.divide(x, spread[:, None, None], out=system[:, :, :N_INPUTS])
         system[:, :, N_INPUTS:] = self.prototype_outputs_[idx]
         c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
-        return np.matmul((queries / spread[:, None])[:, None, :], c)[:, 0]
+        linear: FloatArray = np.matmul((queries / spread[:, None])[:, None, :], c)[:, 0]
+        return linear
 
     def _predict_reference(self, inputs: npt.ArrayLike) -> FloatArray:
         """The same maths as :meth:`predict`, one query at a time in plain form (tests and benchmarks only).

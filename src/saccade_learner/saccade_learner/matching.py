@@ -56,7 +56,7 @@ class SiftParameters:
 
     def create(self) -> Any:
         """A new ``cv2.SIFT`` detector with these parameters."""
-        return cv2.SIFT_create(
+        return cv2.SIFT_create(  # type: ignore[attr-defined]
             nfeatures=self.n_features, nOctaveLayers=self.n_octave_layers, contrastThreshold=self.contrast_threshold,
             edgeThreshold=self.edge_threshold, sigma=self.sigma,
         )  # fmt: skip
@@ -102,7 +102,7 @@ def _gray(image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
     if array.ndim == 2:
         return array
     if array.ndim == 3 and array.shape[2] == 3:
-        return cv2.cvtColor(array, cv2.COLOR_BGR2GRAY)
+        return np.asarray(cv2.cvtColor(array, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     raise ValueError(f"{name} must be (height, width) mono or (height, width, 3) BGR, got shape {array.shape}")
 
 
@@ -118,7 +118,7 @@ class FeatureExtractor:
         gray = _gray(image, name)
         keypoints, descriptors = self._sift.detectAndCompute(gray, None)
         n = len(keypoints)
-        xy = cv2.KeyPoint_convert(keypoints).astype(np.float64).reshape(n, 2) if n else np.empty((0, 2))
+        xy = cv2.KeyPoint_convert(keypoints).astype(np.float64).reshape(n, 2) if n else np.empty((0, 2))  # type: ignore[attr-defined]
         return Features(
             xy=xy,
             descriptors=(descriptors if descriptors is not None else np.empty((0, 128))).astype(np.float32).reshape(n, 128),
@@ -272,7 +272,7 @@ class MotionVectors:
         """This saccade as a :class:`~saccade_learner.samples.SaccadeRecord` (``target`` defaults to the reached state)."""
         return SaccadeRecord(
             start=self.state_before.as_array(), end=self.state_after.as_array(), points=self.points,
-            target=target, stamp=stamp, kind=kind,
+            target=None if target is None else np.asarray(target, dtype=np.float64), stamp=stamp, kind=kind,
         )  # fmt: skip
 
 

@@ -193,7 +193,8 @@ def _decode_payload(payload: bytes, expected_index: int, where: str) -> SaccadeR
         raise SampleSetError(f"{where}: payload of {len(payload)} bytes does not hold the {n} motion vectors it declares")
     points = np.frombuffer(payload, dtype="<f8", offset=_PAYLOAD_HEAD.size).reshape(n, 8)
     try:
-        return SaccadeRecord(start=states[0:2], target=states[2:4], end=states[4:6], points=points, stamp=stamp, kind=kind)
+        values = np.array(states, dtype=np.float64)
+        return SaccadeRecord(start=values[0:2], target=values[2:4], end=values[4:6], points=points, stamp=stamp, kind=kind)
     except ValueError as err:
         raise SampleSetError(f"{where}: invalid contents: {err}") from err
 
@@ -212,7 +213,7 @@ def _frame_is_intact(data: bytes, offset: int) -> bool:
         return False
     length, crc = _FRAME.unpack_from(data, offset + len(_RECORD_MARK))
     payload = data[offset + _FRAME_SIZE : offset + _FRAME_SIZE + length]
-    return len(payload) == length and zlib.crc32(payload) == crc
+    return bool(len(payload) == length and zlib.crc32(payload) == crc)
 
 
 def _parse(path: Path, data: bytes) -> _Parsed:
