@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import signal
 import struct
+import subprocess
+import sys
 import warnings
 import zlib
 from pathlib import Path
@@ -216,3 +219,28 @@ def test_record_validation_quotes_shapes() -> None:
     with pytest.raises(ValueError, match="JSON"):
         SampleSetMetadata(extra={"x": object()}).to_json()
     assert zlib.crc32(b"") == 0  # sanity of the checksum used
+
+
+def test_sigkill_during_appends_keeps_every_completed_saccade(tmp_path: Path) -> None:
+    """A real writer process killed with SIGKILL while appending: every saccade it reported done is on disk."""
+    path = tmp_path / "killed.samples"
+    code = (
+        "import sys, numpy as np\n"
+        "from saccade_learner.samples import SaccadeRecord, SampleSetMetadata, SampleSetWriter\n"
+        "rng = np.random.default_rng(0)\n"
+        "with SampleSetWriter(sys.argv[1], SampleSetMetadata(rig='r')) as writer:\n"
+        "    while True:\n"
+        "        k = writer.append(SaccadeRecord(start=(0, 0), end=(1, 1), points=rng.normal(size=(500, 8))))\n"
+        "        print(k, flush=True)\n"
+    )
+    process = subprocess.Popen([sys.executable, "-c", code, str(path)], stdout=subprocess.PIPE, text=True)
+    assert process.stdout is not None
+    reported = [int(process.stdout.readline()) for _ in range(25)]
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TornRecordWarning)  # the kill may or may not land inside a write
+        loaded = SampleSet.load(path)
+    assert reported == list(range(25))
+    assert loaded.n_saccades >= 25
+    assert loaded.n_samples == 500 * loaded.n_saccades
