@@ -1,0 +1,96 @@
+"""Shared steps of the paper-reproduction experiments: data sets from the simulated head, error measures."""
+
+from __future__ import annotations
+
+import pathlib
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from tqdm import tqdm
+
+from saccade_learner.exploration import ExplorationPlanner
+from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.matching import MatchOptions
+from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter, TornRecordWarning
+from saccade_sim.head import SimulatedHead
+
+__all__ = ["DatasetSpec", "coordinate_rms", "dataset", "no_motion_prediction"]
+
+COORDINATES = ("x_l", "y_l", "x_r", "y_r")
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """How to make one exploration data set on the simulated head (paper sec. 6.1)."""
+
+    name: str  # e.g. "DS1"
+    rig: str  # rig name or YAML path
+    scene: str  # scene name or YAML path
+    seed: int  # trajectory (planner) and sensor-noise seed
+    n_saccades: int
+    start: tuple[float, float] = (0.0, 0.0)  # first state [deg]
+    ratio: float | None = None  # Lowe's ratio test in matching; None: the paper's threshold-free mutual checks
+
+    def metadata(self, image_size: tuple[int, int]) -> SampleSetMetadata:
+        return SampleSetMetadata(
+            rig=self.rig, scene=self.scene, seed=self.seed, image_size=image_size,
+            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio,
+                   "generator": "experiments.common.dataset"},
+        )  # fmt: skip
+
+
+def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True) -> SampleSet:
+    """The sample set of ``spec``, generated on the simulated head, cached in ``directory``.
+
+    An existing file with the same metadata is reused and, when it holds fewer saccades than asked
+    for (an interrupted run), resumed where it stopped: the planner sees every visited state.
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    tag = "mutual" if spec.ratio is None else f"ratio{spec.ratio:g}"
+    path = directory / f"{spec.name.lower()}_{pathlib.Path(spec.scene).stem}_seed{spec.seed}_{tag}.samples"
+    head = SimulatedHead(spec.rig, spec.scene, seed=spec.seed, initial_state=spec.start)
+    metadata = spec.metadata(head.image_size)
+    visited: npt.NDArray[np.float64] | None = None
+    if path.exists():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", TornRecordWarning)
+            existing = SampleSet.load(path)
+        if existing.metadata.to_json() != metadata.to_json():
+            raise ValueError(f"{path} was made with other settings ({existing.metadata}); remove it or choose another directory")
+        if existing.n_saccades >= spec.n_saccades:
+            return existing.subset(slice(0, spec.n_saccades))
+        visited = existing.states
+        head.move_to(*map(float, visited[-1]))
+        writer = SampleSetWriter(path, metadata, resume=True)
+    else:
+        writer = SampleSetWriter(path, metadata)
+    # The planner's random stream: a fresh generator per (seed, resume point) keeps reruns reproducible.
+    planner = ExplorationPlanner(head.limits, random_state=np.random.default_rng([spec.seed, writer.n_saccades]))
+    todo = spec.n_saccades - writer.n_saccades
+    with writer, tqdm(total=todo, desc=f"{spec.name} ({spec.scene})", unit="saccade", disable=not progress) as bar:
+
+        def step(s: ExplorationStep) -> None:
+            bar.update(1)
+            bar.set_postfix(vectors=len(s.motion))
+
+        result = explore(head, todo, planner, writer=writer, visited=visited, on_saccade=step,
+                         match_options=MatchOptions(ratio=spec.ratio))
+    if not result.success:
+        raise RuntimeError(f"{spec.name}: exploration stopped early: {result.message}")
+    return SampleSet.load(path).subset(slice(0, spec.n_saccades))
+
+
+def coordinate_rms(predicted: npt.ArrayLike, actual: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """RMS error per output coordinate ``(x_l, y_l, x_r, y_r)`` [px] of ``(N, 4)`` arrays."""
+    p = np.asarray(predicted, dtype=np.float64)
+    a = np.asarray(actual, dtype=np.float64)
+    if p.shape != a.shape or p.ndim != 2 or p.shape[1] != 4:
+        raise ValueError(f"predicted {p.shape} and actual {a.shape} must both be (N, 4)")
+    return np.sqrt(np.mean((p - a) ** 2, axis=0))
+
+
+def no_motion_prediction(inputs: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """The trivial predictor ``p(t+1) = p(t)``: a floor every learned model must beat by far."""
+    return np.asarray(inputs, dtype=np.float64)[:, 4:8].copy()
