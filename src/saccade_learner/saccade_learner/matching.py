@@ -137,27 +137,26 @@ def _nearest(
 ) -> tuple[IndexArray, FloatArray, FloatArray]:
     """For each query row: index of the nearest reference row by L2 (first on ties), squared distance, second smallest.
 
-    Blocks of ``_BLOCK`` query rows bound the memory; ``|q|^2 + |r|^2 - 2 q.r`` with the GEMM in float32
-    (SIFT descriptors are bytes stored as floats, norms ~512: ample precision). The second smallest
-    is ``inf`` unless asked for.
+    ``argmin |q - r|^2 = argmax (q.r - |r|^2 / 2)``, so one float32 GEMM of ``[q, 1]`` with
+    ``[r, -|r|^2 / 2]`` and one ``argmax`` pass answer a block of ``_BLOCK`` queries (bounded memory;
+    SIFT descriptors are bytes stored as floats, norms ~512: ample precision). The second smallest
+    squared distance is ``inf`` unless asked for.
     """
-    ref_norm = np.einsum("ij,ij->i", reference, reference)
+    augmented_ref = np.hstack([reference, -0.5 * np.einsum("ij,ij->i", reference, reference)[:, None]])
+    augmented_queries = np.hstack([queries, np.ones((queries.shape[0], 1), np.float32)])
+    q_norm = np.einsum("ij,ij->i", queries, queries).astype(np.float64)
     n = queries.shape[0]
     best = np.empty(n, np.int64)
-    first = np.empty(n)
-    runner_up = np.full(n, np.inf)
+    top = np.empty(n)
+    runner_up = np.full(n, -np.inf)
     for start in range(0, n, _BLOCK):
-        block = queries[start : start + _BLOCK]
-        rows = slice(start, start + block.shape[0])
-        score = block @ reference.T  # (b, m) float32, turned in place into |r|^2 - 2 q.r
-        score *= -2.0
-        score += ref_norm[None, :]
-        best[rows] = np.argmin(score, axis=1)
-        q_norm = np.einsum("ij,ij->i", block, block).astype(np.float64)
-        first[rows] = q_norm + score[np.arange(block.shape[0]), best[rows]]
+        score = augmented_queries[start : start + _BLOCK] @ augmented_ref.T  # (b, m): q.r - |r|^2 / 2
+        rows = slice(start, start + score.shape[0])
+        best[rows] = np.argmax(score, axis=1)
+        top[rows] = score[np.arange(score.shape[0]), best[rows]]
         if second and reference.shape[0] >= 2:
-            runner_up[rows] = q_norm + np.partition(score, 1, axis=1)[:, 1]
-    return best, np.maximum(first, 0.0), np.maximum(runner_up, 0.0)
+            runner_up[rows] = -np.partition(-score, 1, axis=1)[:, 1]
+    return best, np.maximum(q_norm - 2.0 * top, 0.0), np.maximum(q_norm - 2.0 * runner_up, 0.0)
 
 
 def mutual_matches(
