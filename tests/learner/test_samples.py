@@ -192,6 +192,9 @@ def test_writer_refuses_to_clobber_and_checks_metadata_on_resume(tmp_path: Path)
         SampleSetWriter(path, META)
     with pytest.raises(ValueError, match="differs from the file"):
         SampleSetWriter(path, SampleSetMetadata(rig="other"), resume=True)
+    with SampleSetWriter(path, resume=True), pytest.raises(SampleSetError, match="another SampleSetWriter"):
+        SampleSetWriter(path, resume=True)
+    SampleSetWriter(path, resume=True).close()  # the lock went with the first writer
 
 
 def test_appends_never_rewrite_earlier_bytes(tmp_path: Path) -> None:

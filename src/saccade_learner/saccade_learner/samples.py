@@ -21,6 +21,7 @@ version, CRC, framing) raises :class:`SampleSetError` naming the file, the recor
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import struct
@@ -380,15 +381,36 @@ class SampleSetWriter:
 
     ``resume=False`` creates a new file (``FileExistsError`` if ``path`` exists) whose header is written
     atomically. ``resume=True`` continues an existing file: it is validated, a torn last record is cut
-    off, and ``metadata`` (if given) must equal the file's.
+    off, and ``metadata`` (if given) must equal the file's. The file is locked (``flock``) against a
+    second writer for the writer's lifetime.
     """
 
     def __init__(self, path: str | os.PathLike[str], metadata: SampleSetMetadata | None = None, *, resume: bool = False) -> None:
         self.path = Path(path)
-        if resume:
+        self._fd: int | None = None
+        if not resume:
+            if self.path.exists():
+                raise FileExistsError(f"{self.path}: sample set exists; pass resume=True to append to it")
+            header = _encode_header(metadata if metadata is not None else SampleSetMetadata())
+
+            def write(stream: BinaryIO) -> None:
+                stream.write(header)
+
+            atomic_write(self.path, write)
+        try:
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        except OSError as err:
+            raise SampleSetError(f"{self.path}: cannot open sample set for appending: {err}") from err
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # one writer per file; released on close, exit or kill
+        except OSError as err:
+            os.close(fd)
+            raise SampleSetError(f"{self.path}: another SampleSetWriter is appending to this file") from err
+        try:
+            # validated under the lock, so that no other writer is mid-append while a torn tail is cut
             file, data = _read(self.path)
             parsed = _parse(file, data)
-            if metadata is not None and metadata.to_json() != parsed.metadata.to_json():
+            if resume and metadata is not None and metadata.to_json() != parsed.metadata.to_json():
                 raise ValueError(f"{self.path}: metadata {metadata!r} differs from the file's {parsed.metadata!r}")
             if parsed.torn_bytes:
                 warnings.warn(
@@ -397,20 +419,12 @@ class SampleSetWriter:
                     stacklevel=2,
                 )
                 os.truncate(self.path, parsed.valid_end)
-            self.metadata = parsed.metadata
-            self._n_saccades = len(parsed.records)
-        else:
-            if self.path.exists():
-                raise FileExistsError(f"{self.path}: sample set exists; pass resume=True to append to it")
-            self.metadata = metadata if metadata is not None else SampleSetMetadata()
-            header = _encode_header(self.metadata)
-
-            def write(stream: BinaryIO) -> None:
-                stream.write(header)
-
-            atomic_write(self.path, write)
-            self._n_saccades = 0
-        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        except BaseException:
+            os.close(fd)
+            raise
+        self.metadata = parsed.metadata
+        self._n_saccades = len(parsed.records)
+        self._fd = fd
         fsync_directory(self.path.parent if str(self.path.parent) else Path("."))
 
     @property
