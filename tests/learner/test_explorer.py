@@ -1,0 +1,55 @@
+"""The exploration procedure on the simulated head: real rendering, real SIFT, durable samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from saccade_learner.exploration import ExplorationPlanner
+from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.matching import MatchOptions
+from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_sim.head import SimulatedHead
+
+
+@pytest.fixture(scope="module")
+def head() -> SimulatedHead:
+    return SimulatedHead("bumblebee_ptu_d46", "lab", seed=3)
+
+
+def test_explore_writes_every_saccade_and_states_follow_the_planner(head: SimulatedHead, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "run.samples"
+    steps: list[ExplorationStep] = []
+    planner = ExplorationPlanner(head.limits, random_state=5)
+    with SampleSetWriter(path, SampleSetMetadata(rig="bumblebee_ptu_d46", scene="lab", seed=3)) as writer:
+        result = explore(head, 4, planner, writer=writer, on_saccade=steps.append, match_options=MatchOptions(ratio=0.8))
+    assert result.success and result.n_saccades == 4 and len(steps) == 4
+    loaded = SampleSet.load(path)
+    assert loaded.n_saccades == 4
+    assert loaded.n_samples == result.n_samples == sum(len(s.motion) for s in steps)
+    assert all(len(s.motion) >= 50 for s in steps), [len(s.motion) for s in steps]
+    # consecutive saccades chain: the end of one is the start of the next; the reached state is the target (quantised)
+    np.testing.assert_allclose(loaded.start_states[1:], loaded.end_states[:-1])
+    for s in steps:
+        assert abs(s.motion.state_after.pan - s.target.pan) <= head.limits.resolution
+        assert abs(s.motion.state_after.tilt - s.target.tilt) <= head.limits.resolution
+    # the motion vectors agree with the simulator's ground truth (evaluation only)
+    rec = loaded.records[0]
+    world = head.ground_truth.backproject(0, rec.points[:, 0:2], rec.start, centred=True)
+    left_after, _ = head.ground_truth.project(world, rec.end, centred=True)
+    error = np.hypot(*(left_after - rec.points[:, 4:6]).T)
+    assert np.nanmedian(error) < 1.0
+    assert np.mean(error > 10) < 0.05
+
+
+def test_explore_resumes_with_the_visited_states_and_can_stop(head: SimulatedHead) -> None:
+    planner = ExplorationPlanner(head.limits, random_state=1)
+    visited = np.array([[0.0, 0.0], [10.0, 5.0]])
+    calls = iter([False, True])
+    result = explore(head, 5, planner, visited=visited, should_stop=lambda: next(calls))
+    assert not result.success and result.n_saccades == 1 and "stopped" in result.message
+
+
+def test_explore_rejects_a_bad_count(head: SimulatedHead) -> None:
+    with pytest.raises(ValueError, match="-1"):
+        explore(head, -1, ExplorationPlanner(head.limits))
