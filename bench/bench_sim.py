@@ -5,9 +5,14 @@ medians over random states (seeded) per scene, on this machine:
 
 * ``render_pair_ms``: one 640x480 stereo pair, both cameras drawn in parallel (the default), and
   ``render_pair_serial_ms`` one after the other; target <= 30 ms;
-* ``sift_ms_per_image``: ``cv2.SIFT.create().detectAndCompute`` on one 640x480 image;
+* ``sift_ms_per_image``: ``saccade_learner.matching.FeatureExtractor`` (OpenCV SIFT) on one
+  640x480 image;
 * feature counts per image, and mutual matches (L0-R0, L1-R1, L0-L1, R0-R1, consistent
-  quadruples) across 20 deg saccades, with the time the matching took.
+  quadruples; ``saccade_learner.matching.match_saccade``) across 20 deg saccades, with the time
+  the matching took and the outlier rate of the motion vectors against the ground truth (left
+  after pixel > 10 px from where the truth puts the point seen before), for ``MatchOptions()``
+  (the paper's threshold-free mutual checks) and ``MatchOptions(ratio=0.8)`` (Lowe's ratio test
+  in addition).
 """
 
 from __future__ import annotations
@@ -19,10 +24,13 @@ import time
 
 import cv2
 import numpy as np
+from saccade_learner.head import HeadState
+from saccade_learner.matching import FeatureExtractor, StereoFeatures, match_saccade
+from saccade_sim.demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
+from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig
 from saccade_sim.scene import load_scene
-from saccade_sim.sift_check import match_saccade, sift_features
 
 
 def _median_ms(samples: list[float]) -> float:
@@ -49,32 +57,43 @@ def bench_scene(scene_name: str, states: int, saccades: int, repeats: int) -> No
             start = time.perf_counter()
             serial.render_pair(pan, tilt, frame=frame)
             serial_times.append(time.perf_counter() - start)
-    detector = cv2.SIFT.create()
+    extractor = FeatureExtractor()
     sift_times, counts = [], []
     for frame, (pan, tilt) in enumerate(poses):
         for image in renderer.render_pair(pan, tilt, frame=frame):
             start = time.perf_counter()
-            found = sift_features(image, detector)
+            found = extractor(image)
             sift_times.append(time.perf_counter() - start)
             counts.append(len(found))
-    match_counts, match_times = [], []
+    truth = GroundTruth(rig, scene)
+    match_counts: dict[str, list[int]] = {label: [] for label, _ in MATCH_OPTIONS}
+    match_times: dict[str, list[float]] = {label: [] for label, _ in MATCH_OPTIONS}
+    outliers: dict[str, list[float]] = {label: [] for label, _ in MATCH_OPTIONS}
     for index in range(saccades):
         direction = rng.uniform(0.0, 2.0 * math.pi)
         step = (20.0 * math.cos(direction), 20.0 * math.sin(direction))
         start_state = tuple(rng.uniform([limits.pan_min + 20, limits.tilt_min + 20], [limits.pan_max - 20, limits.tilt_max - 20]))
         end_state = (start_state[0] + step[0], start_state[1] + step[1])
-        images = (*renderer.render_pair(*start_state, frame=2 * index), *renderer.render_pair(*end_state, frame=2 * index + 1))
-        features = [sift_features(image, detector) for image in images]
-        start = time.perf_counter()
-        match_counts.append(len(match_saccade(*features)))
-        match_times.append(time.perf_counter() - start)
+        before_images = renderer.render_pair(*start_state, frame=2 * index)
+        after_images = renderer.render_pair(*end_state, frame=2 * index + 1)
+        before = StereoFeatures(*(extractor(image) for image in before_images), HeadState(*start_state))
+        after = StereoFeatures(*(extractor(image) for image in after_images), HeadState(*end_state))
+        for label, options in MATCH_OPTIONS:
+            start = time.perf_counter()
+            vectors = match_saccade(before, after, options=options)  # stereo matches computed afresh per options
+            match_times[label].append(time.perf_counter() - start)
+            match_counts[label].append(len(vectors))
+            outliers[label].append(outlier_rate(truth, vectors))
     print(f"scene {scene_name}: {len(scene.rectangles)} rectangles, {renderer.tile_count} tiles, set-up {setup_s:.2f} s (textures, maps)")
     print(f"  render_pair_ms median={_median_ms(parallel_times):.1f} (parallel cameras)  "
           f"render_pair_serial_ms median={_median_ms(serial_times):.1f}  over {len(parallel_times)} renders, {states} states")  # fmt: skip
     print(f"  sift_ms_per_image median={_median_ms(sift_times):.1f}  features per image min={min(counts)} "
           f"median={int(np.median(counts))} max={max(counts)}")  # fmt: skip
-    print(f"  mutual_matches_20deg min={min(match_counts)} median={int(np.median(match_counts))} max={max(match_counts)} "
-          f"over {saccades} saccades; matching_ms median={_median_ms(match_times):.0f} (cv2.BFMatcher crossCheck, 4 pairs)")  # fmt: skip
+    for label, _ in MATCH_OPTIONS:
+        found, rates = match_counts[label], outliers[label]
+        print(f"  [{label}] mutual_matches_20deg min={min(found)} median={int(np.median(found))} max={max(found)} "
+              f"over {saccades} saccades; matching_ms median={_median_ms(match_times[label]):.0f} (4 mutual pairings); "
+              f"outlier_rate (> {OUTLIER_PX:g} px) median={np.nanmedian(rates):.2%} max={np.nanmax(rates):.2%}")  # fmt: skip
 
 
 def main() -> None:

@@ -3,12 +3,16 @@
 ``python -m saccade_sim.demo [--rig NAME] [--scene NAME] [--out DIR] [--seed N]`` writes
 ``pair<i>_left.png`` / ``pair<i>_right.png`` for every state and ``saccade_matches.png`` (the
 mutual matches of the first saccade drawn as motion vectors, like the paper's Fig. 2) into the
-output directory, and prints states, feature counts, matches and render times.
+output directory, and prints states, feature counts, matches, their outlier rates against the
+ground truth and render times. Features and matches are the learner's own
+(:mod:`saccade_learner.matching`): the paper's threshold-free mutual checks (``MatchOptions()``),
+and for comparison the same with Lowe's ratio test (``MatchOptions(ratio=0.8)``).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -16,23 +20,55 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import numpy.typing as npt
+from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, match_saccade
+from saccade_learner.pixels import to_image
 
+from .ground_truth import GroundTruth
 from .head import SimulatedHead
-from .sift_check import SaccadeMatches, match_saccade, sift_features
 
-__all__ = ["DEMO_STATES", "main"]
+__all__ = ["DEMO_STATES", "MATCH_OPTIONS", "OUTLIER_PX", "left_after_errors", "main", "outlier_rate"]
 
 # The first move is a 20 deg pan saccade (the one whose matches are counted), then a few others.
 DEMO_STATES: tuple[tuple[float, float], ...] = ((0.0, 0.0), (20.0, 0.0), (-25.0, 15.0), (45.0, -30.0))
+OUTLIER_PX = 10.0  # a motion vector whose left-after pixel is farther than this from the truth is an outlier
+# The paper's threshold-free mutual checks, and the same with Lowe's ratio test in addition.
+MATCH_OPTIONS: tuple[tuple[str, MatchOptions], ...] = (("mutual", MatchOptions()), ("mutual+ratio0.8", MatchOptions(ratio=0.8)))
 
 
-def _draw_matches(left_after: np.ndarray, matches: SaccadeMatches) -> np.ndarray:
+def left_after_errors(ground_truth: GroundTruth, vectors: MotionVectors) -> npt.NDArray[np.float64]:
+    """``(n,)`` distances [px] of each observed left-after pixel from the ground truth's prediction.
+
+    The prediction back-projects the left-before pixel (centred px) onto the scene at
+    ``vectors.state_before`` and projects that point into the left camera at ``vectors.state_after``
+    (degrees). NaN where no surface is seen at the left-before pixel.
+    """
+    points = ground_truth.backproject(0, vectors.left_before, vectors.state_before, centred=True)
+    predicted, _ = ground_truth.project(points, vectors.state_after, centred=True)
+    return np.asarray(np.linalg.norm(predicted - vectors.left_after, axis=-1), dtype=np.float64)
+
+
+def outlier_rate(ground_truth: GroundTruth, vectors: MotionVectors, threshold_px: float = OUTLIER_PX) -> float:
+    """Fraction of the motion vectors whose left-after pixel is more than ``threshold_px`` from the truth.
+
+    A vector whose left-before pixel sees no surface counts as an outlier; NaN when there are no
+    vectors.
+    """
+    if len(vectors) == 0:
+        return math.nan
+    errors = left_after_errors(ground_truth, vectors)
+    return float(np.mean(~(errors <= threshold_px)))
+
+
+def _draw_matches(left_after: npt.NDArray[np.uint8], vectors: MotionVectors) -> npt.NDArray[np.uint8]:
     """The left image after the saccade with each match's motion vector (before -> after)."""
     canvas = cv2.cvtColor(left_after, cv2.COLOR_GRAY2BGR)
-    for before, after in zip(matches.left_before, matches.left_after, strict=True):
-        cv2.line(canvas, tuple(np.rint(before).astype(int)), tuple(np.rint(after).astype(int)), (0, 200, 255), 1, cv2.LINE_AA)
-        cv2.circle(canvas, tuple(np.rint(after).astype(int)), 2, (0, 255, 0), -1, cv2.LINE_AA)
-    return canvas
+    before_px = np.rint(to_image(vectors.left_before, vectors.image_size)).astype(int)
+    after_px = np.rint(to_image(vectors.left_after, vectors.image_size)).astype(int)
+    for before, after in zip(before_px, after_px, strict=True):
+        cv2.line(canvas, (int(before[0]), int(before[1])), (int(after[0]), int(after[1])), (0, 200, 255), 1, cv2.LINE_AA)
+        cv2.circle(canvas, (int(after[0]), int(after[1])), 2, (0, 255, 0), -1, cv2.LINE_AA)
+    return np.asarray(canvas, dtype=np.uint8)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -52,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"scene {head.scene.name!r}: {len(head.scene.rectangles)} rectangles, {head.renderer.tile_count} tiles; "
           f"set-up {time.perf_counter() - started:.2f} s")  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
-    detector = cv2.SIFT.create()
+    extractor = FeatureExtractor()
     pairs, features = [], []
     for index, (pan, tilt) in enumerate(DEMO_STATES):
         state = head.move_to(pan, tilt)
@@ -61,21 +97,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         cv2.imwrite(str(args.out / f"pair{index}_left.png"), pair.left)
         cv2.imwrite(str(args.out / f"pair{index}_right.png"), pair.right)
         tic = time.perf_counter()
-        left, right = sift_features(pair.left, detector), sift_features(pair.right, detector)
+        stereo = extractor.stereo(pair)
         sift_ms = (time.perf_counter() - tic) * 500.0
-        features.append((left, right))
-        depth = head.ground_truth.depth(0, [[(head.image_size[0] - 1) / 2, (head.image_size[1] - 1) / 2]], state)[0]
+        features.append(stereo)
+        depth = head.ground_truth.depth(0, [[0.0, 0.0]], state, centred=True)[0]
         print(f"state {index}: pan {state.pan:+8.4f} tilt {state.tilt:+8.4f} deg (steps {head.steps}), stamp {pair.stamp:6.3f} s, "
-              f"SIFT features L {len(left)} R {len(right)} ({sift_ms:.0f} ms/image), centre depth {depth:.2f} m")  # fmt: skip
-    tic = time.perf_counter()
-    matches = match_saccade(*features[0], *features[1])
-    match_ms = (time.perf_counter() - tic) * 1e3
-    predicted = head.ground_truth.project(head.ground_truth.backproject(0, matches.left_before, pairs[0].state), pairs[1].state)
-    error = np.linalg.norm(predicted[0] - matches.left_after, axis=1)
-    good = int(np.sum(error < 2.0))
-    print(f"saccade {DEMO_STATES[0]} -> {DEMO_STATES[1]}: {len(matches)} mutual matches (L0-R0, L1-R1, L0-L1, R0-R1) in {match_ms:.0f} ms; "
-          f"{good} agree with the ground truth within 2 px (median error {np.median(error) if len(error) else float('nan'):.2f} px)")  # fmt: skip
-    cv2.imwrite(str(args.out / "saccade_matches.png"), _draw_matches(pairs[1].left, matches))
+              f"SIFT features L {len(stereo.left)} R {len(stereo.right)} ({sift_ms:.0f} ms/image), centre depth {depth:.2f} m")  # fmt: skip
+    matched: list[MotionVectors] = []
+    for label, options in MATCH_OPTIONS:
+        tic = time.perf_counter()
+        vectors = match_saccade(features[0], features[1], options=options)
+        match_ms = (time.perf_counter() - tic) * 1e3
+        errors = left_after_errors(head.ground_truth, vectors)
+        median = float(np.nanmedian(errors)) if np.any(np.isfinite(errors)) else math.nan
+        print(f"saccade {DEMO_STATES[0]} -> {DEMO_STATES[1]} [{label}]: {len(vectors)} mutual matches (L0-R0, L1-R1, L0-L1, R0-R1) "
+              f"in {match_ms:.0f} ms; outlier rate {outlier_rate(head.ground_truth, vectors):.2%} (left after > {OUTLIER_PX:g} px "
+              f"from the ground truth), median error {median:.2f} px")  # fmt: skip
+        matched.append(vectors)
+    cv2.imwrite(str(args.out / "saccade_matches.png"), _draw_matches(pairs[1].left, matched[0]))  # the paper's matches
     times = []
     for _ in range(9):
         tic = time.perf_counter()
