@@ -94,3 +94,37 @@ def coordinate_rms(predicted: npt.ArrayLike, actual: npt.ArrayLike) -> npt.NDArr
 def no_motion_prediction(inputs: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """The trivial predictor ``p(t+1) = p(t)``: a floor every learned model must beat by far."""
     return np.asarray(inputs, dtype=np.float64)[:, 4:8].copy()
+
+
+def ground_truth_errors(samples: SampleSet, rig: str, scene: str) -> npt.NDArray[np.float64]:
+    """Per motion vector: distance [px] of the observed left ``p_l(t+1)`` from the true one (evaluation only).
+
+    The simulator's ground truth back-projects ``p_l(t)`` at ``s(t)`` and projects the 3-D point at
+    ``s(t+1)``; a gross value means a false match. NaN where the ray hits nothing.
+    """
+    from saccade_sim.ground_truth import GroundTruth  # noqa: PLC0415
+    from saccade_sim.rig import load_rig  # noqa: PLC0415
+    from saccade_sim.scene import load_scene  # noqa: PLC0415
+
+    truth = GroundTruth(load_rig(rig), load_scene(scene))
+    errors = []
+    for record in samples.records:
+        world = truth.backproject(0, record.points[:, 0:2], record.start, centred=True)
+        left_after, _ = truth.project(world, record.end, centred=True)
+        errors.append(np.hypot(*(left_after - record.points[:, 4:6]).T))
+    return np.concatenate(errors) if errors else np.empty(0)
+
+
+def matching_comparison(rig: str, scene: str, ratio: float | None, n_saccades: int, seed: int) -> dict[str, dict[str, float]]:
+    """Outlier rates (> 10 px from the truth) and vectors per saccade: the paper's checks vs with the ratio test."""
+    out: dict[str, dict[str, float]] = {}
+    for label, r in (("paper (mutual checks only)", None), (f"mutual + ratio {ratio}", ratio)):
+        head = SimulatedHead(rig, scene, seed=seed)
+        planner = ExplorationPlanner(head.limits, random_state=seed)
+        records = []
+        explore(head, n_saccades, planner, match_options=MatchOptions(ratio=r), on_saccade=lambda s: records.append(s.record))
+        errors = ground_truth_errors(SampleSet(records, SampleSetMetadata()), rig, scene)
+        errors = errors[np.isfinite(errors)]
+        out[label] = {"vectors_per_saccade": len(errors) / max(n_saccades, 1), "outlier_rate": float(np.mean(errors > 10)),
+                      "rms_px": float(np.sqrt(np.mean(errors**2)))}  # fmt: skip
+    return out

@@ -26,7 +26,8 @@ import numpy as np
 import numpy.typing as npt
 from tqdm import tqdm
 
-from common import COORDINATES, DatasetSpec, coordinate_rms, dataset, no_motion_prediction
+from common import (COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_truth_errors, matching_comparison,
+                    no_motion_prediction)
 from report import Report, markdown_table, plt
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.samples import SampleSet
@@ -74,8 +75,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sweep-d", action="store_true", help="also sweep D in 10..60")
     p.add_argument("--no-k-sweep", action="store_true")
     p.add_argument("--no-saccade-sweep", action="store_true")
-    p.add_argument("--ratio", type=float, default=0.8,
-                   help="Lowe's ratio test on top of the paper's mutual checks [0.8]; 0: the paper's checks alone")
+    p.add_argument("--ratio", type=float, default=0.6,
+                   help="Lowe's ratio test on top of the paper's mutual checks [0.6]; 0: the paper's checks alone")
     p.add_argument("--seed", type=int, default=0, help="base seed: DS1/DS2/DS3 use seed+1, +2, +3")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
@@ -210,6 +211,23 @@ def main(argv: list[str] | None = None) -> int:
     rep.section("Data sets", markdown_table(["set", "saccades", "motion vectors", "per saccade", "scene"], rows, ".1f")
                 + f"\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each."
                 f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir}`).")  # fmt: skip
+
+    # Matching quality against the simulator's ground truth (evaluation only).
+    truth = {n: ground_truth_errors(s, specs[n].rig, specs[n].scene) for n, s in sets.items()}
+    compare = matching_comparison(args.rig, args.scene, ratio or 0.8, 6 if args.quick else 12, args.seed + 7)
+    rep.metrics["matching"] = {"datasets": {n: {"outlier_rate": float(np.nanmean(e > 10)),
+                                                "median_error_px": float(np.nanmedian(e))} for n, e in truth.items()},
+                               "comparison": compare}  # fmt: skip
+    rep.section("Motion vectors against the simulator's ground truth",
+                markdown_table(["set", "outliers (> 10 px)", "median error [px]"],
+                               [[n, f"{100 * np.nanmean(e > 10):.3f} %", float(np.nanmedian(e))] for n, e in truth.items()])
+                + "\n\nSame trajectory start, matched two ways:\n\n"
+                + markdown_table(["matching", "vectors per saccade", "outliers (> 10 px)", "RMS error [px]"],
+                                 [[k, v["vectors_per_saccade"], f"{100 * v['outlier_rate']:.2f} %", v["rms_px"]]
+                                  for k, v in compare.items()], ".1f")
+                + "\n\nThe paper's forward-backward mutual checks alone let features that left the view pair up with "
+                "look-alikes that entered it; every such false vector is hundreds of pixels off and dominates an RMS. "
+                f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks).")  # fmt: skip
 
     common = dict(d=args.neighbours, r=args.kernel_scale, seed=args.seed)
     # Input standardisation: measured, and the default follows the evidence.
