@@ -24,8 +24,8 @@ import time
 
 import cv2
 import numpy as np
-from saccade_learner.head import HeadState
-from saccade_learner.matching import FeatureExtractor, StereoFeatures, match_saccade
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.matching import FeatureExtractor, match_saccade
 from saccade_sim.demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
@@ -74,10 +74,10 @@ def bench_scene(scene_name: str, states: int, saccades: int, repeats: int) -> No
         step = (20.0 * math.cos(direction), 20.0 * math.sin(direction))
         start_state = tuple(rng.uniform([limits.pan_min + 20, limits.tilt_min + 20], [limits.pan_max - 20, limits.tilt_max - 20]))
         end_state = (start_state[0] + step[0], start_state[1] + step[1])
-        before_images = renderer.render_pair(*start_state, frame=2 * index)
-        after_images = renderer.render_pair(*end_state, frame=2 * index + 1)
-        before = StereoFeatures(*(extractor(image) for image in before_images), HeadState(*start_state))
-        after = StereoFeatures(*(extractor(image) for image in after_images), HeadState(*end_state))
+        left, right = renderer.render_pair(*start_state, frame=2 * index)
+        before = extractor.stereo(StereoPair(left, right, stamp=0.0, state=HeadState(*start_state)))
+        left, right = renderer.render_pair(*end_state, frame=2 * index + 1)
+        after = extractor.stereo(StereoPair(left, right, stamp=1.0, state=HeadState(*end_state)))
         for label, options in MATCH_OPTIONS:
             start = time.perf_counter()
             vectors = match_saccade(before, after, options=options)  # stereo matches computed afresh per options
@@ -90,8 +90,8 @@ def bench_scene(scene_name: str, states: int, saccades: int, repeats: int) -> No
     print(f"  sift_ms_per_image median={_median_ms(sift_times):.1f}  features per image min={min(counts)} "
           f"median={int(np.median(counts))} max={max(counts)}")  # fmt: skip
     for label, _ in MATCH_OPTIONS:
-        found, rates = match_counts[label], outliers[label]
-        print(f"  [{label}] mutual_matches_20deg min={min(found)} median={int(np.median(found))} max={max(found)} "
+        matched, rates = match_counts[label], outliers[label]
+        print(f"  [{label}] mutual_matches_20deg min={min(matched)} median={int(np.median(matched))} max={max(matched)} "
               f"over {saccades} saccades; matching_ms median={_median_ms(match_times[label]):.0f} (4 mutual pairings); "
               f"outlier_rate (> {OUTLIER_PX:g} px) median={np.nanmedian(rates):.2%} max={np.nanmax(rates):.2%}")  # fmt: skip
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from saccade_learner.head import HeadState
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.matching import FeatureExtractor, MatchOptions, match_saccade
 from saccade_sim.demo import outlier_rate
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
@@ -42,8 +42,8 @@ def test_a_20_degree_saccade_gives_at_least_50_consistent_mutual_matches(request
     rng = np.random.default_rng(5)
     for start, step in (((-10.0, 0.0), (20.0, 0.0)), (tuple(rng.uniform([-60.0, -30.0], [40.0, 10.0])), (14.1, 14.1))):
         end = (start[0] + step[0], start[1] + step[1])
-        before = StereoFeatures(*(extractor(image) for image in renderer.render_pair(*start, frame=0)), HeadState(*start))
-        after = StereoFeatures(*(extractor(image) for image in renderer.render_pair(*end, frame=1)), HeadState(*end))
+        before = extractor.stereo(StereoPair(*renderer.render_pair(*start, frame=0), stamp=0.0, state=HeadState(*start)))
+        after = extractor.stereo(StereoPair(*renderer.render_pair(*end, frame=1), stamp=1.0, state=HeadState(*end)))
         vectors = match_saccade(before, after, options=MatchOptions())
         assert len(vectors) >= 50, (scene_name, start, end, len(vectors))
         # the motion vectors are real: where the ground truth says the matched points went
