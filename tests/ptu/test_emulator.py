@@ -254,7 +254,7 @@ def test_config_from_degrees_and_validation() -> None:
 
 def test_cli_prints_the_pty_path_and_serves_it(tmp_path: Path) -> None:
     link = tmp_path / "cli-ptu"
-    args = ["--link", str(link), "--baud", "0", "--pan-limits", "-45", "45"]
+    args = ["--link", str(link), "--baud", "0", "--pan-limits", "-45", "45", "--resolution", "46.2857"]  # override the rig's
     proc = subprocess.Popen(
         [sys.executable, "-m", "saccade_sim.ptu_emulator", *args],
         stdout=subprocess.PIPE,

@@ -16,13 +16,17 @@ the unit keeps its state); a new instance is a power cycle. Fault hooks for test
 :meth:`~PtuEmulator.inject` (raw bytes: noise, partial lines, ``!P``), :meth:`~PtuEmulator.send_line`
 (an unsolicited line), :meth:`~PtuEmulator.set_silent` (a unit that stops answering).
 
-CLI: ``python -m saccade_sim.ptu_emulator [--link /tmp/ptu] [--pan-limits MIN MAX] ...`` prints the
-pty path and serves until interrupted.
+CLI: ``python -m saccade_sim.ptu_emulator [--rig NAME] [--link /tmp/ptu] [--pan-limits MIN MAX] ...``
+emulates the PTU of a rig file (default ``bumblebee_ptu_d46``, :meth:`EmulatorConfig.from_rig`: its
+limits, resolution, speed and acceleration; options override them), prints the pty path and serves
+until interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import os
 import select
 import signal
@@ -32,9 +36,10 @@ import tty
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .ptu_unit import EmulatorConfig, EmulatorState, PtuUnit
+from .ptu_unit import ARCSEC_PER_DEGREE, EmulatorConfig, EmulatorState, PtuUnit
+from .rig import load_rig
 
-__all__ = ["EmulatorConfig", "EmulatorState", "PtuEmulator", "main"]
+__all__ = ["EmulatorConfig", "EmulatorState", "PtuEmulator", "config_from_args", "main", "parse_args"]
 
 _PACING_CHUNK = 8  # bytes written at once when pacing: replies arrive in pieces, as on a line
 
@@ -215,36 +220,59 @@ class PtuEmulator:
                 self._write(text.encode("latin-1"))
 
 
+def _positive(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from exc
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return value
 
-def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
-        prog="python -m saccade_sim.ptu_emulator", description="Serve an emulated PTU-D46 on a pseudo-terminal."
+        prog="python -m saccade_sim.ptu_emulator",
+        description="Serve an emulated PTU-D46 on a pseudo-terminal, built from a rig file (its ptu section); "
+        "the options below override the rig's values.",
     )
     p.add_argument("--link", help="create/replace this symlink to the pty (e.g. /tmp/ptu)")
-    p.add_argument("--pan-limits", type=float, nargs=2, default=(-90.0, 90.0), metavar=("MIN", "MAX"), help="degrees")
-    p.add_argument("--tilt-limits", type=float, nargs=2, default=(-47.0, 31.0), metavar=("MIN", "MAX"), help="degrees")
-    p.add_argument("--resolution", type=float, default=46.2857, help="arc-seconds per position")
-    p.add_argument("--max-speed", type=float, default=150.0, help="deg/s")
-    p.add_argument("--speed", type=float, default=60.0, help="desired speed at power-up, deg/s")
-    p.add_argument("--accel", type=float, default=200.0, help="deg/s^2")
+    p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name in config/rigs or a YAML path (default: %(default)s)")
+    p.add_argument("--pan-limits", type=float, nargs=2, metavar=("MIN", "MAX"), help="degrees (default: the rig's)")
+    p.add_argument("--tilt-limits", type=float, nargs=2, metavar=("MIN", "MAX"), help="degrees (default: the rig's)")
+    p.add_argument("--resolution", type=_positive, help="arc-seconds per position (default: the rig's)")
+    p.add_argument("--max-speed", type=_positive, help="deg/s (default: the rig's)")
+    p.add_argument("--speed", type=_positive, help="desired speed at power-up, deg/s (default: the maximum speed)")
+    p.add_argument("--accel", type=_positive, help="deg/s^2 (default: the rig's)")
     p.add_argument("--reset-duration", type=float, default=3.0, help="seconds")
     p.add_argument("--baud", type=int, default=9600, help="output pacing in baud (0: none)")
     return p.parse_args(argv)
 
 
+def config_from_args(args: argparse.Namespace) -> EmulatorConfig:
+    """The emulated unit of ``args.rig``'s PTU, with the values given on the command line instead of the rig's."""
+    rig = load_rig(args.rig)
+    overrides: dict[str, float] = {}
+    if args.pan_limits is not None:
+        overrides.update(pan_min_deg=args.pan_limits[0], pan_max_deg=args.pan_limits[1])
+    if args.tilt_limits is not None:
+        overrides.update(tilt_min_deg=args.tilt_limits[0], tilt_max_deg=args.tilt_limits[1])
+    if args.resolution is not None:
+        overrides["resolution_deg"] = args.resolution / ARCSEC_PER_DEGREE
+    if args.max_speed is not None:
+        overrides["max_speed_deg_s"] = args.max_speed
+    if args.accel is not None:
+        overrides["acceleration_deg_s2"] = args.accel
+    if overrides:
+        rig = dataclasses.replace(rig, ptu=dataclasses.replace(rig.ptu, **overrides))
+    return EmulatorConfig.from_rig(rig, speed=args.speed, reset_duration=args.reset_duration, baudrate=args.baud or None)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: serve until interrupted; prints the pty path (and the link) on stdout."""
-    args = _parse_args(argv)
-    config = EmulatorConfig.from_degrees(
-        tuple(args.pan_limits),
-        tuple(args.tilt_limits),
-        args.resolution,
-        max_speed=args.max_speed,
-        speed=args.speed,
-        accel=args.accel,
-        reset_duration=args.reset_duration,
-        baudrate=args.baud or None,
-    )
+    args = parse_args(argv)
+    config = config_from_args(args)
     emulator = PtuEmulator(config, link_path=args.link)
     path = emulator.start()
     print(path if args.link is None else f"{path} (linked from {args.link})", flush=True)

@@ -35,9 +35,12 @@ import re
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from .motion import TrapezoidalAxis
+
+if TYPE_CHECKING:
+    from .rig import Rig
 
 __all__ = ["DEFAULT_FIRMWARE", "EmulatorConfig", "EmulatorState", "PtuUnit"]
 
@@ -135,6 +138,33 @@ class EmulatorConfig:
             accel=max(1, round(accel * per_deg)),
             **kwargs,  # type: ignore[arg-type]
         )
+
+    @classmethod
+    def from_rig(cls, rig: Rig, *, speed: float | None = None, min_speed: float = 1.6, **kwargs: object) -> EmulatorConfig:
+        """The unit of a rig file (:class:`saccade_sim.rig.Rig`): what ``PN PX TN TX PR TR`` report matches its ``ptu``.
+
+        Limits are the rig's reachable steps (``rig.ptu.pan_limit_steps``/``tilt_limit_steps``),
+        the resolution its ``resolution_deg`` in arc-seconds per position; the rig's maximum speed
+        (deg/s) is the upper speed bound and, unless ``speed`` (deg/s) is given, the desired speed
+        at power-up, so the unit moves as :meth:`~saccade_sim.rig.PtuSpec.move_duration` times it
+        (settling aside); ``min_speed`` (deg/s, at most the desired speed) is the lower bound; the
+        rig's base speed and acceleration (deg/s^2) are the unit's. Other keywords go to the class.
+        """
+        ptu = rig.ptu
+        cruise = ptu.max_speed_deg_s if speed is None else speed
+        config = cls.from_degrees(
+            (ptu.pan_min_deg, ptu.pan_max_deg),
+            (ptu.tilt_min_deg, ptu.tilt_max_deg),
+            ptu.resolution_deg * ARCSEC_PER_DEGREE,
+            max_speed=ptu.max_speed_deg_s,
+            min_speed=min(min_speed, cruise),
+            base_speed=ptu.base_speed_deg_s,
+            speed=cruise,
+            accel=ptu.acceleration_deg_s2,
+            **kwargs,
+        )
+        (pan_min, pan_max), (tilt_min, tilt_max) = ptu.pan_limit_steps, ptu.tilt_limit_steps
+        return replace(config, pan_min=pan_min, pan_max=pan_max, tilt_min=tilt_min, tilt_max=tilt_max)  # the rig's own steps
 
 
 @dataclass(frozen=True)
