@@ -23,5 +23,5 @@ setup(
     maintainer_email="saccade-dev@example.org",
     description="PTU-D46 serial protocol, transport-agnostic driver and ROS 2 driver node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["ptu_driver = saccade_ptu_driver.ptu_driver_node:main"]},
 )

@@ -12,7 +12,9 @@
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
+  <exec_depend>saccade_stereo_camera</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -23,5 +23,10 @@ setup(
     maintainer_email="saccade-dev@example.org",
     description="Physically honest simulated stereo pan-tilt head: rig and scene models, renderer, PTU-D46 emulator on a pseudo-terminal.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "sim = saccade_sim.sim_node:main",
+            "ptu_emulator = saccade_sim.ptu_emulator:main",
+        ]
+    },
 )

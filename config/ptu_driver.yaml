@@ -1,0 +1,18 @@
+# Defaults of the ptu_driver node (saccade_ptu_driver), ROS 2 parameter-file format:
+#   ros2 run saccade_ptu_driver ptu_driver --ros-args --params-file config/ptu_driver.yaml
+# Angles on the ROS side are radians (joint_states, ptu/cmd); the values here say their units.
+ptu_driver:
+  ros__parameters:
+    port: /tmp/saccade_ptu          # device, pty (the sim's pty_link) or pyserial URL, e.g. socket://host:4000
+    baud: 9600
+    timeout_s: 1.0                  # longest wait for one reply
+    reset_timeout_s: 30.0
+    joint_names: [ptu_pan, ptu_tilt]
+    publish_rate_hz: 10.0           # joint_states; each sample is one position query (PP TP)
+    default_speed_deg_s: 30.0       # set at every (re)connection; 0 keeps the unit's speed
+    limits_mode: clamp              # clamp | reject out-of-limit targets and speeds
+    invert_pan: false
+    invert_tilt: false
+    settle_s: 0.1
+    reconnect_interval_s: 1.0
+    diagnostics_period_s: 1.0

@@ -1,0 +1,24 @@
+# Defaults of the stereo_camera node (saccade_stereo_camera), ROS 2 parameter-file format:
+#   ros2 run saccade_stereo_camera stereo_camera --ros-args --params-file config/stereo_camera.yaml
+# Other sources: -p source:=side_by_side -p device:=/dev/video0;
+#   -p source:=video_files -p left:=l.avi -p right:=r.avi -p loop:=true;
+#   -p source:=image_folders -p left:=dir/left -p right:=dir/right.
+stereo_camera:
+  ros__parameters:
+    source: v4l2_pair               # v4l2_pair | side_by_side | video_files | image_folders
+    left: "0"                       # device index or path, video file or folder
+    right: "1"
+    device: ""                      # the side_by_side device
+    loop: false
+    encoding: mono8                 # mono8 | bgr8 | rgb8
+    width: 0                        # requested device format (0: the device's default)
+    height: 0
+    fps: 0.0
+    rate_hz: 15.0
+    # calibration paths are relative to the working directory (the repository root here)
+    left_calibration: config/camera_info/bumblebee_ptu_d46_left.yaml
+    right_calibration: config/camera_info/bumblebee_ptu_d46_right.yaml
+    left_frame_id: stereo_left_optical
+    right_frame_id: stereo_right_optical
+    reopen_backoff_s: 0.5
+    max_backoff_s: 10.0

@@ -1,0 +1,278 @@
+"""ROS 2 node ``ptu_driver``: a PTU-D46 on a serial port or pyserial URL (flir_ptu-compatible, mended).
+
+Publishes ``joint_states`` (sensor_msgs/JointState, radians, velocity from measured positions) at
+``publish_rate_hz``, ``ptu/moving`` (std_msgs/Bool, latched: transient local; ``False`` = motion
+done) whenever it changes, and ``/diagnostics`` (connection, error counters, limits). Subscribes
+``ptu/cmd`` (sensor_msgs/JointState: ``position`` [pan, tilt] rad or by joint name, optional
+``velocity`` rad/s; depth 1, the newest command wins). Services ``ptu/halt`` and ``ptu/reset``
+(std_srvs/Trigger). Out-of-limit targets are clamped or rejected (``limits_mode``) with a logged
+reason; a vanished port is reopened every ``reconnect_interval_s`` while the node keeps running.
+
+All serial I/O happens in one thread of the node's own (:class:`~.supervisor.PtuSupervisor`);
+the executor only takes commands and serves the services. Run:
+``ros2 run saccade_ptu_driver ptu_driver --ros-args --params-file config/ptu_driver.yaml`` or
+``python -m saccade_ptu_driver.ptu_driver_node --ros-args -p port:=socket://host:4000``.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import threading
+import time
+from collections.abc import Sequence
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from .driver import PtuDriver
+from .joint_state_ros import command_from_joint_state, joint_state_from_state
+from .supervisor import LimitMode, PtuSupervisor, SupervisorSnapshot
+
+__all__ = ["NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
+
+NODE_NAME = "ptu_driver"
+
+
+def _floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        description=description, read_only=read_only, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]
+    )
+
+
+def _ints(description: str, low: int, high: int, *, read_only: bool = True) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=read_only, integer_range=[IntegerRange(from_value=low, to_value=high)])
+
+
+# Every parameter of the node, in one place: (name, default, descriptor). Read-only ones take
+# effect at start-up; the others may also be changed while it runs.
+PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
+    ("port", "/tmp/saccade_ptu", ParameterDescriptor(
+        description="serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, /tmp/saccade_ptu, socket://host:4000)",
+        read_only=True)),
+    ("baud", 9600, _ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
+    ("timeout_s", 1.0, _floats("longest wait for one reply, s", 0.05, 30.0)),
+    ("reset_timeout_s", 30.0, _floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
+    ("joint_names", ["ptu_pan", "ptu_tilt"], ParameterDescriptor(
+        description="names of the pan and tilt joints in joint_states and ptu/cmd", read_only=True)),
+    ("publish_rate_hz", 10.0, _floats("rate of joint_states (each sample is one position query)", 0.5, 50.0, read_only=False)),
+    ("default_speed_deg_s", 30.0, _floats(
+        "speed set at every connection, deg/s (0: keep the unit's); must lie within the unit's bounds", 0.0, 1000.0)),
+    ("limits_mode", "clamp", ParameterDescriptor(
+        description="out-of-limit targets/speeds: 'clamp' onto the limit or 'reject' the whole command", read_only=False)),
+    ("invert_pan", False, ParameterDescriptor(description="the unit's pan direction is opposite to ours (REP 103)", read_only=True)),
+    ("invert_tilt", False, ParameterDescriptor(description="the unit's tilt direction is opposite to ours", read_only=True)),
+    ("settle_s", 0.1, _floats("an axis reporting the same position this long counts as stopped, s", 0.01, 5.0)),
+    ("reconnect_interval_s", 1.0, _floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
+    ("diagnostics_period_s", 1.0, _floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
+)  # fmt: skip
+
+
+def _limits_mode(value: object) -> LimitMode:
+    try:
+        return LimitMode(value)
+    except ValueError:
+        raise ValueError(f"limits_mode must be one of {[m.value for m in LimitMode]}, got {value!r}") from None
+
+
+def _joint_names(value: object) -> tuple[str, str]:
+    names = list(value) if isinstance(value, (list, tuple)) else []
+    if len(names) != 2 or len(set(names)) != 2 or not all(isinstance(n, str) and n for n in names):
+        raise ValueError(f"joint_names must be two distinct non-empty names [pan, tilt], got {value!r}")
+    return names[0], names[1]
+
+
+class PtuDriverNode(Node):
+    """The ``ptu_driver`` node (see the module docstring). ``ValueError``/``ParameterException`` on bad parameters."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
+        self.declare_parameters("", PARAMETERS)  # rclpy refuses out-of-range overrides here
+        get = self._value
+        self.joint_names = _joint_names(get("joint_names"))
+        port = str(get("port"))
+        if not port:
+            raise ValueError("port must name a device, pty or pyserial URL, got ''")
+        default_speed = float(get("default_speed_deg_s"))  # type: ignore[arg-type]
+        driver = PtuDriver(
+            port,
+            timeout=float(get("timeout_s")),  # type: ignore[arg-type]
+            baudrate=int(get("baud")),  # type: ignore[call-overload]
+            reset_timeout=float(get("reset_timeout_s")),  # type: ignore[arg-type]
+            invert_pan=bool(get("invert_pan")),
+            invert_tilt=bool(get("invert_tilt")),
+            default_speed=default_speed if default_speed > 0 else None,
+            settle=float(get("settle_s")),  # type: ignore[arg-type]
+            connect=False,
+        )
+        self.supervisor = PtuSupervisor(
+            driver,
+            mode=_limits_mode(get("limits_mode")),
+            reconnect_interval=float(get("reconnect_interval_s")),  # type: ignore[arg-type]
+            report=self._report,
+        )
+        self._period = 1.0 / float(get("publish_rate_hz"))  # type: ignore[arg-type]
+        self._diag_period = float(get("diagnostics_period_s"))  # type: ignore[arg-type]
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+        self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
+        self._moving_pub = self.create_publisher(Bool, "ptu/moving", latched)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        command_qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(JointState, "ptu/cmd", self._on_command, command_qos)
+        self.create_service(Trigger, "ptu/halt", self._on_halt)
+        self.create_service(Trigger, "ptu/reset", self._on_reset)
+
+        self._moving: bool | None = None
+        self._stop = threading.Event()
+        self._io = threading.Thread(target=self._io_loop, name="ptu_driver io", daemon=True)
+        self._io.start()
+        self.get_logger().info(
+            f"driving the PTU at {port!r} ({get('baud')} baud), joints {list(self.joint_names)}, "
+            f"{1.0 / self._period:g} Hz, limits mode {self.supervisor.mode.value!r}"
+        )
+
+    def _value(self, name: str) -> object:
+        return self.get_parameter(name).value
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        """Validate and apply run-time changes (ranges and read-only flags rclpy has checked already)."""
+        for p in parameters:
+            if p.name == "limits_mode":
+                try:
+                    _limits_mode(p.value)
+                except ValueError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
+        for p in parameters:
+            if p.name == "limits_mode":
+                self.supervisor.mode = _limits_mode(p.value)
+            elif p.name == "publish_rate_hz":
+                self._period = 1.0 / float(p.value)
+            elif p.name == "reconnect_interval_s":
+                self.supervisor.reconnect_interval = float(p.value)
+            elif p.name == "diagnostics_period_s":
+                self._diag_period = float(p.value)
+        return SetParametersResult(successful=True)
+
+    # -- callbacks (executor thread) ----------------------------------------------------------
+    def _report(self, level: int, message: str) -> None:
+        logger = self.get_logger()
+        if level >= logging.ERROR:
+            logger.error(message)
+        elif level >= logging.WARNING:
+            logger.warning(message)
+        else:
+            logger.info(message)
+
+    def _on_command(self, msg: JointState) -> None:
+        try:
+            command = command_from_joint_state(msg, self.joint_names)
+        except ValueError as error:
+            self.get_logger().warning(f"ptu/cmd ignored: {error}")
+            return
+        if not self.supervisor.driver.connected:
+            self.get_logger().warning(f"ptu/cmd dropped: the PTU at {self.supervisor.driver.description!r} is not connected")
+            return
+        self.supervisor.submit(command)
+
+    def _on_halt(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self.supervisor.halt()
+        return response
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.get_logger().info("ptu/reset: recalibrating (the axes run to their limits and home)")
+        response.success, response.message = self.supervisor.reset()
+        return response
+
+    # -- the I/O thread -----------------------------------------------------------------------
+    def _io_loop(self) -> None:
+        next_diagnostics = 0.0
+        while not self._stop.is_set():
+            started = time.monotonic()
+            snapshot = self.supervisor.step()
+            if snapshot.state is not None:
+                self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self.get_clock().now().to_msg()))
+                if snapshot.state.moving != self._moving:
+                    self._moving = snapshot.state.moving
+                    self._moving_pub.publish(Bool(data=self._moving))
+            if started >= next_diagnostics:
+                self._diag_pub.publish(self._diagnostics(snapshot))
+                next_diagnostics = started + self._diag_period
+            self._stop.wait(max(self._period - (time.monotonic() - started), 0.0))
+
+    def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
+        status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)
+        if not s.connected:
+            status.level, status.message = DiagnosticStatus.ERROR, f"disconnected: {s.last_error or 'not connected yet'}"
+        elif s.stats.communication_errors and s.last_error:
+            status.level, status.message = DiagnosticStatus.WARN, f"connected; last error: {s.last_error}"
+        else:
+            status.level, status.message = DiagnosticStatus.OK, "connected"
+        values: dict[str, object] = {
+            "connected": s.connected,
+            "port": s.port,
+            "limits_mode": self.supervisor.mode.value,
+            "disconnects": s.disconnects,
+            "commands_sent": s.commands_sent,
+            "commands_clamped": s.commands_clamped,
+            "commands_rejected": s.commands_rejected,
+            "commands_failed": s.commands_failed,
+            "error_count": s.stats.error_count,
+            "communication_errors": s.stats.communication_errors,
+            **{k: getattr(s.stats, k) for k in ("exchanges", "unit_errors", "timeouts", "protocol_errors",
+                                                "connection_errors", "reconnects", "ignored_lines", "stale_lines",
+                                                "limit_events_pan", "limit_events_tilt")},
+        }  # fmt: skip
+        if s.limits is not None:
+            lim = s.limits
+            values.update(pan_min_deg=lim.pan_min, pan_max_deg=lim.pan_max, tilt_min_deg=lim.tilt_min, tilt_max_deg=lim.tilt_max,
+                          pan_speed_max_deg_s=lim.pan_speed_max, tilt_speed_max_deg_s=lim.tilt_speed_max)  # fmt: skip
+        if s.state is not None:
+            values.update(pan_deg=s.state.pan, tilt_deg=s.state.tilt, moving=s.state.moving)
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        return array
+
+    def close(self) -> None:
+        """Stop the I/O thread and close the port."""
+        self._stop.set()
+        self._io.join(timeout=5.0)
+        self.supervisor.driver.close()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point: spin the node until Ctrl-C; exit status 2 on bad parameters."""
+    rclpy.init(args=args)
+    try:
+        try:
+            node = PtuDriverNode()
+        except (ParameterException, ValueError) as error:
+            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
+            return 2
+        try:
+            rclpy.spin(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.close()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

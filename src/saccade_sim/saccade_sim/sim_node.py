@@ -1,0 +1,199 @@
+"""ROS 2 node ``sim``: the simulated stereo pan-tilt head.
+
+Runs the PTU-D46 emulator (:class:`~saccade_sim.ptu_emulator.PtuEmulator`, built from the rig's
+``ptu`` section) on a pseudo-terminal that ``ptu_driver`` opens like the unit's serial port
+(``pty_link`` makes a stable symlink to it; the path is printed and published latched on
+``sim/ptu_port``). At ``rate_hz`` it renders the stereo pair for the emulated PTU's *actual*
+position at that instant (mid-move too) and publishes ``stereo/left/image_raw``,
+``stereo/right/image_raw`` (mono8, sensor-data QoS) and ``stereo/{left,right}/camera_info``
+(the rig's intrinsics), all four with the same stamp; optionally the true position on
+``sim/ground_truth_joint_states`` (radians). The noise of frame ``f`` is drawn from
+``(seed, f)``. With ``render_unsubscribed`` false (the default) no frame is rendered while
+nobody subscribes to either image topic, so an idle simulator costs little CPU.
+
+Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from saccade_stereo_camera.calibration import CameraCalibration
+from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
+from saccade_stereo_camera.image_conversion_ros import image_to_msg
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import String
+
+from .config_io import ConfigError
+from .ptu_emulator import PtuEmulator
+from .ptu_unit import EmulatorConfig
+from .render import Renderer
+from .rig import Rig, load_rig
+from .scene import load_scene
+
+__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "rig_calibrations", "main"]
+
+NODE_NAME = "sim"
+
+
+def _floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        description=description, read_only=read_only, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]
+    )
+
+
+def _text(description: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True)
+
+
+PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
+    ("rig", "bumblebee_ptu_d46", _text("rig: a name in config/rigs or a YAML path")),
+    ("scene", "lab", _text("scene: a name in config/scenes or a YAML path")),
+    ("rate_hz", 15.0, _floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
+    ("seed", 0, ParameterDescriptor(description="sensor noise seed; frame f uses (seed, f)", read_only=True,
+                                    integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1)])),
+    ("noise", True, _text("add the rig's sensor noise")),
+    ("pty_link", "/tmp/saccade_ptu", _text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
+    ("emulator_baud", 9600, ParameterDescriptor(description="pace the emulator's replies like a line of this baud rate (0: unpaced)",
+                                                read_only=True, integer_range=[IntegerRange(from_value=0, to_value=115200)])),
+    ("reset_duration_s", 3.0, _floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
+    ("left_frame_id", "stereo_left_optical", _text("frame id of the left images and camera_info")),
+    ("right_frame_id", "stereo_right_optical", _text("frame id of the right images and camera_info")),
+    ("publish_ground_truth", False, _text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
+    ("joint_names", ["ptu_pan", "ptu_tilt"], _text("joint names of the ground-truth joint states [pan, tilt]")),
+    ("render_unsubscribed", False, ParameterDescriptor(
+        description="render and publish frames also while nobody subscribes to the images", read_only=False)),
+)  # fmt: skip
+
+
+def emulator_config(rig: Rig, *, baudrate: int | None = 9600, reset_duration: float = 3.0) -> EmulatorConfig:
+    """The emulated PTU of ``rig`` (limits, steps, speed and acceleration from its ``ptu`` section)."""
+    return EmulatorConfig.from_rig(rig, baudrate=baudrate, reset_duration=reset_duration)
+
+
+def rig_calibrations(rig: Rig) -> tuple[CameraCalibration, CameraCalibration]:
+    """``(left, right)`` calibrations of the rig's cameras (no rectification; the right ``Tx = -fx * baseline``)."""
+    out = []
+    for index, camera in enumerate(rig.cameras):
+        k = camera.intrinsics
+        tx = -k.fx * rig.baseline_m if index == 1 else 0.0
+        out.append(CameraCalibration.from_pinhole(k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.distortion,
+                                                  camera_name=f"{rig.name}_{camera.name}", tx=tx))  # fmt: skip
+    return out[0], out[1]
+
+
+class SimNode(Node):
+    """The ``sim`` node (see the module docstring)."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
+        self.declare_parameters("", PARAMETERS)
+        get = self._value
+        names = get("joint_names")
+        if not (isinstance(names, list) and len(names) == 2 and len(set(names)) == 2):
+            raise ValueError(f"joint_names must be two distinct names [pan, tilt], got {names!r}")
+        self.joint_names: list[str] = list(names)
+        self.rig = load_rig(str(get("rig")))
+        scene = load_scene(str(get("scene")))
+        self.seed = int(get("seed"))  # type: ignore[call-overload]
+        self.noise = bool(get("noise"))
+        self.frame_ids = (str(get("left_frame_id")), str(get("right_frame_id")))
+        self.calibrations = rig_calibrations(self.rig)
+        baud = int(get("emulator_baud"))  # type: ignore[call-overload]
+        link = str(get("pty_link"))
+        self.renderer = Renderer(self.rig, scene)  # seconds: builds the scene's textures
+        config = emulator_config(self.rig, baudrate=baud or None, reset_duration=float(get("reset_duration_s")))  # type: ignore[arg-type]
+        self.emulator = PtuEmulator(config, link_path=Path(link) if link else None)
+        pty = self.emulator.start()
+        self.port = self.emulator.port
+        self.frame = 0
+        self._render_unsubscribed = bool(get("render_unsubscribed"))
+
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._port_pub = self.create_publisher(String, "sim/ptu_port", latched)
+        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{side}/image_raw", qos_profile_sensor_data) for side in ("left", "right"))
+        self._info_pubs = tuple(self.create_publisher(CameraInfo, f"stereo/{side}/camera_info", 10) for side in ("left", "right"))
+        self._truth_pub = self.create_publisher(JointState, "sim/ground_truth_joint_states", 10) if get("publish_ground_truth") else None
+        self._port_pub.publish(String(data=self.port))
+        self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
+        self.get_logger().info(
+            f"rig {self.rig.name!r}, scene {str(get('scene'))!r}, {self.rig.image_size[0]}x{self.rig.image_size[1]} "
+            f"at {float(get('rate_hz')):g} Hz; PTU port {self.port!r}"  # type: ignore[arg-type]
+        )
+
+    def _value(self, name: str) -> object:
+        return self.get_parameter(name).value
+
+    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        for p in parameters:
+            if p.name == "rate_hz":
+                self._timer.timer_period_ns = int(1e9 / float(p.value))
+                self._timer.reset()
+            elif p.name == "render_unsubscribed":
+                self._render_unsubscribed = bool(p.value)
+        return SetParametersResult(successful=True)
+
+    def _wanted(self) -> bool:
+        return self._render_unsubscribed or any(pub.get_subscription_count() > 0 for pub in self._image_pubs)
+
+    def _tick(self) -> None:
+        """Render the pair at the emulated PTU's position now and publish it (one stamp for all)."""
+        truth = self.emulator.state()
+        stamp = self.get_clock().now().to_msg()
+        if self._truth_pub is not None:
+            msg = JointState(name=self.joint_names, position=[math.radians(truth.pan), math.radians(truth.tilt)],
+                             velocity=[math.radians(truth.pan_velocity), math.radians(truth.tilt_velocity)])  # fmt: skip
+            msg.header.stamp = stamp
+            self._truth_pub.publish(msg)
+        if not self._wanted():
+            return
+        images = self.renderer.render_pair(truth.pan, truth.tilt, seed=self.seed, frame=self.frame, noise=self.noise)
+        self.frame += 1
+        for image, calibration, frame_id, image_pub, info_pub in zip(
+            images, self.calibrations, self.frame_ids, self._image_pubs, self._info_pubs, strict=True
+        ):
+            image_pub.publish(image_to_msg(image, "mono8", stamp, frame_id))
+            info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
+
+    def close(self) -> None:
+        """Stop the emulator (its pty vanishes, the symlink is removed)."""
+        self.emulator.stop()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or rig/scene files."""
+    rclpy.init(args=args)
+    try:
+        try:
+            node = SimNode()
+        except (ParameterException, ConfigError, ValueError) as error:
+            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
+            return 2
+        except KeyboardInterrupt:
+            return 0
+        try:
+            rclpy.spin(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.close()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,188 @@
+"""ROS 2 node ``stereo_camera``: stereo pairs from cameras or recordings, with camera_info.
+
+Sources (``source``): ``v4l2_pair`` (``left``/``right``: device index such as ``0`` or a path such
+as ``/dev/video2``), ``side_by_side`` (``device``: one device delivering both images, split in
+halves), ``video_files`` (``left``/``right``: video files), ``image_folders`` (``left``/``right``:
+folders of images, paired in sorted name order); ``loop`` restarts files at the end. At
+``rate_hz`` it reads one pair and publishes ``stereo/left/image_raw`` and
+``stereo/right/image_raw`` (``encoding``: mono8, bgr8 or rgb8; sensor-data QoS) and
+``stereo/{left,right}/camera_info``, all four with the pair's one stamp. ``left_calibration`` /
+``right_calibration`` are camera_calibration YAML files; empty means uncalibrated (K all zeros).
+A failing device is closed and reopened with exponential backoff (``reopen_backoff_s`` up to
+``max_backoff_s``), each failure counted as a drop; the node keeps running.
+
+Run: ``ros2 run saccade_stereo_camera stereo_camera --ros-args --params-file config/stereo_camera.yaml``.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+import rclpy
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+
+from .calibration import CalibrationError, CameraCalibration, load_calibration
+from .camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
+from .image_conversion_ros import ENCODINGS, image_to_msg
+from .sources import ColourMode, ReopeningSource, SourceConfig, SourceExhausted, SourceKind, open_source
+
+__all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
+
+NODE_NAME = "stereo_camera"
+
+
+def _floats(description: str, low: float, high: float) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])
+
+
+def _ints(description: str, low: int, high: int) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True, integer_range=[IntegerRange(from_value=low, to_value=high)])
+
+
+def _text(description: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True)
+
+
+PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
+    ("source", "v4l2_pair", _text(f"kind of source: one of {[k.value for k in SourceKind]}")),
+    ("left", "0", _text("left device (index or path), video file or image folder")),
+    ("right", "1", _text("right device (index or path), video file or image folder")),
+    ("device", "", _text("the side_by_side device (index or path)")),
+    ("loop", False, _text("restart video files / image folders at the end")),
+    ("encoding", "mono8", _text(f"published encoding: one of {sorted(ENCODINGS)}")),
+    ("width", 0, _ints("requested device width per camera of a pair, pixels (0: the device's default)", 0, 8192)),
+    ("height", 0, _ints("requested device height, pixels (0: the device's default)", 0, 8192)),
+    ("fps", 0.0, _floats("requested device frame rate, Hz (0: the device's default)", 0.0, 240.0)),
+    ("rate_hz", 15.0, _floats("rate at which pairs are read and published, Hz", 0.1, 240.0)),
+    ("left_calibration", "", _text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
+    ("right_calibration", "", _text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
+    ("left_frame_id", "stereo_left_optical", _text("frame id of the left images and camera_info")),
+    ("right_frame_id", "stereo_right_optical", _text("frame id of the right images and camera_info")),
+    ("reopen_backoff_s", 0.5, _floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
+    ("max_backoff_s", 10.0, _floats("longest wait between reopen attempts, s", 0.01, 600.0)),
+)  # fmt: skip
+
+
+def time_from_seconds(seconds: float) -> Time:
+    """A ``builtin_interfaces/Time`` for ``seconds`` since the epoch."""
+    nanoseconds = round(seconds * 1e9)
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+class StereoCameraNode(Node):
+    """The ``stereo_camera`` node (see the module docstring)."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
+        self.declare_parameters("", PARAMETERS)
+        get = self._value
+        self.encoding = str(get("encoding"))
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"encoding must be one of {sorted(ENCODINGS)}, got {self.encoding!r}")
+        config = SourceConfig(
+            kind=str(get("source")),  # type: ignore[arg-type]
+            left=str(get("left")), right=str(get("right")), device=str(get("device")),
+            mode=ColourMode.MONO if self.encoding == "mono8" else ColourMode.BGR,
+            width=int(get("width")), height=int(get("height")), fps=float(get("fps")),  # type: ignore[call-overload, arg-type]
+            loop=bool(get("loop")),
+        )  # fmt: skip
+        if float(get("max_backoff_s")) < float(get("reopen_backoff_s")):  # type: ignore[arg-type]
+            raise ValueError(f"max_backoff_s ({get('max_backoff_s')}) must be >= reopen_backoff_s ({get('reopen_backoff_s')})")
+        self.calibrations: tuple[CameraCalibration | None, CameraCalibration | None] = (
+            self._calibration(str(get("left_calibration"))),
+            self._calibration(str(get("right_calibration"))),
+        )
+        self.frame_ids = (str(get("left_frame_id")), str(get("right_frame_id")))
+        self.source = ReopeningSource(
+            lambda: open_source(config),
+            backoff=float(get("reopen_backoff_s")),  # type: ignore[arg-type]
+            max_backoff=float(get("max_backoff_s")),  # type: ignore[arg-type]
+            on_error=lambda message: self.get_logger().warning(message),
+        )
+        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{s}/image_raw", qos_profile_sensor_data) for s in ("left", "right"))
+        self._info_pubs = tuple(self.create_publisher(CameraInfo, f"stereo/{s}/camera_info", 10) for s in ("left", "right"))
+        self._warned_size = False
+        self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
+        self.get_logger().info(f"{config.kind.value} source {self._describe(config)} as {self.encoding} at {get('rate_hz')} Hz")
+
+    def _value(self, name: str) -> object:
+        return self.get_parameter(name).value
+
+    @staticmethod
+    def _describe(config: SourceConfig) -> str:
+        return repr(config.device) if config.kind is SourceKind.SIDE_BY_SIDE else f"{config.left!r} + {config.right!r}"
+
+    def _calibration(self, path: str) -> CameraCalibration | None:
+        if not path:
+            self.get_logger().warning("no calibration file given: publishing uncalibrated camera_info (K all zeros)")
+            return None
+        return load_calibration(path)  # CalibrationError names the path and the key
+
+    def _tick(self) -> None:
+        try:
+            frame = self.source.read()
+        except SourceExhausted as end:
+            self.get_logger().info(f"{end}: {self.source.stats.frames} pairs published; no more frames")
+            self._timer.cancel()
+            return
+        if frame is None:
+            return
+        left, right, seconds = frame
+        stamp = time_from_seconds(seconds)
+        for side, image in enumerate((left, right)):
+            self._publish(side, image, stamp)
+
+    def _publish(self, side: int, image: npt.NDArray[np.uint8], stamp: Time) -> None:
+        if self.encoding == "rgb8":
+            image = np.ascontiguousarray(image[:, :, ::-1])
+        frame_id, calibration = self.frame_ids[side], self.calibrations[side]
+        self._image_pubs[side].publish(image_to_msg(image, self.encoding, stamp, frame_id))
+        height, width = image.shape[:2]
+        if calibration is None:
+            self._info_pubs[side].publish(uncalibrated_camera_info(width, height, stamp, frame_id))
+            return
+        if (calibration.width, calibration.height) != (width, height) and not self._warned_size:
+            self._warned_size = True
+            self.get_logger().error(
+                f"calibration {calibration.camera_name!r} is for {calibration.width}x{calibration.height} images, "
+                f"the source delivers {width}x{height}"
+            )
+        self._info_pubs[side].publish(camera_info_from_calibration(calibration, stamp, frame_id))
+
+    def close(self) -> None:
+        """Release the source."""
+        self.source.close()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or calibration files."""
+    rclpy.init(args=args)
+    try:
+        try:
+            node = StereoCameraNode()
+        except (ParameterException, CalibrationError, ValueError) as error:
+            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
+            return 2
+        try:
+            rclpy.spin(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.close()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,27 @@
+"""ament_python set-up of saccade_stereo_camera."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "saccade_stereo_camera"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["py.typed"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="saccade developers",
+    maintainer_email="saccade-dev@example.org",
+    description="Stereo frame sources, camera_info calibration files, image/numpy conversion and the stereo_camera node.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["stereo_camera = saccade_stereo_camera.stereo_camera_node:main"]},
+)
