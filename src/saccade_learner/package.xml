@@ -13,6 +13,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
+  <exec_depend>saccade_ptu_driver</exec_depend>
+  <exec_depend>saccade_stereo_camera</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -23,5 +23,5 @@ setup(
     maintainer_email="saccade-dev@example.org",
     description="Learning the forward model of feature motion: SIFT motion vectors, exploration, prototypes, locally weighted regression.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main"]},
 )

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.head import Head, HeadState
+from saccade_learner.head import Head, HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 
@@ -35,6 +35,7 @@ class ExplorationStep:
     record: SaccadeRecord  # what was appended to the sample set
     before: StereoFeatures
     after: StereoFeatures
+    after_pair: StereoPair  # the images after the saccade (for debug pictures)
     seconds: float  # wall-clock time of this saccade (move + capture + SIFT + matching + write)
 
 
@@ -104,7 +105,8 @@ def explore(
         current = np.array(history[-1])
         pan, tilt = planner.next_state(current, np.array(history))
         head.move_to(pan, tilt)
-        after = extractor.stereo(head.capture())
+        pair = head.capture()
+        after = extractor.stereo(pair)
         motion = match_saccade(before, after, options=match_options)
         record = motion.to_record(target=(pan, tilt), stamp=after.stamp, kind=KIND_EXPLORE)
         index = writer.append(record) if writer is not None else done
@@ -116,7 +118,7 @@ def explore(
             on_saccade(
                 ExplorationStep(
                     index=index, target=HeadState(pan, tilt), motion=motion, record=record,
-                    before=before, after=after, seconds=time.monotonic() - t0,
+                    before=before, after=after, after_pair=pair, seconds=time.monotonic() - t0,
                 )
             )  # fmt: skip
         before = after

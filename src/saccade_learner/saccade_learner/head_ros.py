@@ -1,0 +1,189 @@
+"""The :class:`~saccade_learner.head.Head` seam over the live ROS 2 graph.
+
+:class:`RosHead` commands the PTU on ``ptu/cmd`` (``sensor_msgs/JointState``, radians), follows
+``joint_states`` and the latched ``ptu/moving`` of the driver node, and pairs
+``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their identical stamps. Its blocking
+calls (:meth:`RosHead.move_to`, :meth:`RosHead.capture`) wait on condition variables that the
+subscription callbacks signal, so the node must be spun by a multi-threaded executor and the
+blocking calls made from another callback (an action or service) or thread. Units: degrees at
+this interface, radians on the wire (the conversion lives in ``saccade_ptu_driver.joint_state_ros``).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Sequence
+
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Bool
+
+from saccade_learner.head import HeadLimits, HeadState, StereoPair
+from saccade_ptu_driver.joint_state_ros import joint_state_command
+from saccade_stereo_camera.image_conversion_ros import msg_to_image
+
+__all__ = ["HeadTimeout", "RosHead"]
+
+_LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class HeadTimeout(TimeoutError):
+    """The PTU did not settle, or no fresh stereo pair arrived, within the allowed time."""
+
+
+def _seconds(stamp: object) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)  # type: ignore[attr-defined]
+
+
+class RosHead:
+    """A stereo pan-tilt head reached through topics (implements :class:`saccade_learner.head.Head`).
+
+    Parameters
+    ----------
+    node:
+        The node that owns the subscriptions and the publisher.
+    limits:
+        Reachable states [deg]; targets outside them are refused before anything is sent.
+    joint_names:
+        ``(pan, tilt)`` joint names in ``joint_states`` and ``ptu/cmd``.
+    settle_time:
+        The state must stay within ``tolerance`` of the target this long [s] to count as settled.
+    tolerance:
+        Distance from the target that counts as reached [deg] (default: two PTU steps).
+    move_timeout, frame_timeout:
+        How long a move may take to settle, and a fresh stereo pair to arrive [s].
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        limits: HeadLimits,
+        *,
+        joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
+        settle_time: float = 0.1,
+        tolerance: float | None = None,
+        move_timeout: float = 15.0,
+        frame_timeout: float = 5.0,
+    ) -> None:
+        if len(joint_names) != 2:
+            raise ValueError(f"joint_names must be (pan, tilt), got {list(joint_names)!r}")
+        self._node = node
+        self._limits = limits
+        self._names = (str(joint_names[0]), str(joint_names[1]))
+        self._settle = float(settle_time)
+        self._tolerance = float(tolerance) if tolerance is not None else 2.0 * limits.resolution
+        self._move_timeout = float(move_timeout)
+        self._frame_timeout = float(frame_timeout)
+        self._cond = threading.Condition()
+        self._state: HeadState | None = None
+        self._state_time = 0.0  # monotonic time of the latest joint state
+        self._moving = False
+        self._left: OrderedDict[tuple[int, int], Image] = OrderedDict()
+        self._right: OrderedDict[tuple[int, int], Image] = OrderedDict()
+        self._pair: tuple[Image, Image, float] | None = None  # latest complete pair and its stamp [s]
+        self._image_size: tuple[int, int] | None = None
+        group = ReentrantCallbackGroup()
+        self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
+        node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
+        node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
+        for topic, side in (("stereo/left/image_raw", self._left), ("stereo/right/image_raw", self._right)):
+            node.create_subscription(Image, topic, lambda m, s=side: self._on_image(m, s), qos_profile_sensor_data,
+                                     callback_group=group)  # fmt: skip
+
+    # --- callbacks ----------------------------------------------------------------------------
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        positions = dict(zip(msg.name, msg.position, strict=False))
+        if self._names[0] not in positions or self._names[1] not in positions:
+            return
+        state = HeadState(math.degrees(positions[self._names[0]]), math.degrees(positions[self._names[1]]))
+        with self._cond:
+            self._state, self._state_time = state, time.monotonic()
+            self._cond.notify_all()
+
+    def _on_moving(self, msg: Bool) -> None:
+        with self._cond:
+            self._moving = bool(msg.data)
+            self._cond.notify_all()
+
+    def _on_image(self, msg: Image, side: OrderedDict[tuple[int, int], Image]) -> None:
+        key = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+        with self._cond:
+            side[key] = msg
+            while len(side) > 8:
+                side.popitem(last=False)
+            if key in self._left and key in self._right:
+                self._pair = (self._left.pop(key), self._right.pop(key), _seconds(msg.header.stamp))
+                self._image_size = (int(msg.width), int(msg.height))
+                self._cond.notify_all()
+
+    # --- the Head interface --------------------------------------------------------------------
+
+    @property
+    def limits(self) -> HeadLimits:
+        """Pan/tilt limits and resolution [deg]."""
+        return self._limits
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        """``(width, height)`` of the camera images (waits for the first pair)."""
+        if self._image_size is None:
+            self.capture()
+        assert self._image_size is not None
+        return self._image_size
+
+    def state(self) -> HeadState:
+        """The latest measured state [deg] (waits for the first ``joint_states``)."""
+        with self._cond:
+            if not self._cond.wait_for(lambda: self._state is not None, timeout=self._frame_timeout):
+                raise HeadTimeout(f"no joint_states with joints {list(self._names)} within {self._frame_timeout} s")
+            assert self._state is not None
+            return self._state
+
+    def move_to(self, pan: float, tilt: float) -> HeadState:
+        """Command ``(pan, tilt)`` [deg] and block until the state has settled there; return it."""
+        for name, value in (("pan", pan), ("tilt", tilt)):
+            if not math.isfinite(value):
+                raise ValueError(f"{name} target must be finite, got {value!r}")
+        if not self._limits.contains(pan, tilt):
+            raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self._limits}")
+        self._cmd.publish(joint_state_command(math.radians(pan), math.radians(tilt), self._names))
+        deadline = time.monotonic() + self._move_timeout
+        since: float | None = None
+        with self._cond:
+            while True:
+                now = time.monotonic()
+                s = self._state
+                near = s is not None and abs(s.pan - pan) <= self._tolerance and abs(s.tilt - tilt) <= self._tolerance
+                since = (since or now) if near and not self._moving else None
+                if since is not None and now - since >= self._settle:
+                    assert s is not None
+                    return s
+                if now >= deadline:
+                    raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
+                                      f"{self._move_timeout} s; last state {s}, moving={self._moving}")  # fmt: skip
+                self._cond.wait(timeout=min(0.02, max(deadline - now, 0.0)))
+
+    def capture(self) -> StereoPair:
+        """The first stereo pair stamped at or after this call (both images with the same stamp).
+
+        A pair exposed before the call (e.g. during the last move) is never returned: its stamp,
+        the exposure time, must not precede the node clock's time of the call.
+        """
+        start = self._node.get_clock().now().nanoseconds * 1e-9
+        with self._cond:
+            ok = self._cond.wait_for(lambda: self._pair is not None and self._pair[2] >= start, timeout=self._frame_timeout)
+            if not ok:
+                raise HeadTimeout(f"no stereo pair with matching stamps on stereo/left|right/image_raw within {self._frame_timeout} s")
+            assert self._pair is not None
+            left, right, _ = self._pair
+            state = self._state
+        if state is None:
+            state = self.state()
+        return StereoPair(msg_to_image(left, "mono8").copy(), msg_to_image(right, "mono8").copy(),
+                          _seconds(left.header.stamp), state)  # fmt: skip

@@ -1,0 +1,202 @@
+"""The ``learner`` node: exploratory saccades over the live graph, and training of the forward model.
+
+Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_learner.explorer.explore`
+through a :class:`~saccade_learner.head_ros.RosHead`, appending every saccade durably to the sample
+set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
+Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
+(:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
+Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
+(sensor_msgs/Image bgr8: the motion vectors of the latest saccade, like the paper's Fig. 2).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import Image
+
+from saccade_interfaces.action import Explore
+from saccade_interfaces.msg import Saccade
+from saccade_interfaces.srv import Train
+from saccade_learner.exploration import ExplorationPlanner
+from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.forward_model import ModelFileError
+from saccade_learner.head_ros import HeadTimeout, RosHead
+from saccade_learner.matching import MatchOptions
+from saccade_learner.params_ros import HEAD_PARAMETERS, floats, head_limits, ints, text
+from saccade_learner.saccade_msg_ros import saccade_msg
+from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.training import train_forward_model
+from saccade_learner.visualize import draw_vectors
+from saccade_stereo_camera.image_conversion_ros import image_to_msg
+
+__all__ = ["LearnerNode", "PARAMETERS", "main"]
+
+NODE_NAME = "learner"
+
+PARAMETERS = (
+    *HEAD_PARAMETERS,
+    ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
+    ("model_path", "data/forward.model", text("where learner/train writes the model file")),
+    ("rig", "", text("rig name recorded in the sample set's metadata")),
+    ("scene", "", text("scene name recorded in the sample set's metadata")),
+    ("n_candidates", 50, ints("exploration: random candidate states per saccade (eq. 5)", 1, 10000)),
+    ("box_side_deg", 50.0, floats("exploration: side of the candidate box around the current state, deg", 1.0, 360.0)),
+    ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
+    ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
+    ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
+    ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
+)  # fmt: skip
+
+
+class LearnerNode(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
+        self.declare_parameters("", PARAMETERS)
+        p = self.get_parameter
+        self.head = RosHead(self, head_limits(self), joint_names=list(p("joint_names").value),
+                            settle_time=p("settle_time_s").value, move_timeout=p("move_timeout_s").value,
+                            frame_timeout=p("frame_timeout_s").value)  # fmt: skip
+        ratio = float(p("ratio").value)
+        self.match_options = MatchOptions(ratio=ratio if ratio > 0 else None)
+        self.planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
+                                          box_side=p("box_side_deg").value, bandwidth=p("bandwidth_deg").value,
+                                          random_state=p("random_seed").value)  # fmt: skip
+        self._busy = threading.Lock()
+        self._saccades = self.create_publisher(Saccade, "saccades", 10)
+        self._debug = self.create_publisher(Image, "learner/debug_image", 1)
+        group = MutuallyExclusiveCallbackGroup()
+        self._action = ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
+                                    cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)  # fmt: skip
+        self.create_service(Train, "learner/train", self._on_train, callback_group=MutuallyExclusiveCallbackGroup())
+        self.get_logger().info(f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes "
+                               f"{self._path('model_path')}")  # fmt: skip
+
+    def _path(self, name: str, override: str = "") -> Path:
+        return Path(os.path.expanduser(override or str(self.get_parameter(name).value))).absolute()
+
+    # --- explore --------------------------------------------------------------------------------
+
+    def _on_goal(self, goal: Explore.Goal) -> GoalResponse:
+        if self._busy.locked():
+            self.get_logger().warning("refusing an explore goal: a run is in progress")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _execute(self, goal_handle):  # type: ignore[no-untyped-def]
+        goal: Explore.Goal = goal_handle.request
+        path = self._path("dataset", goal.dataset)
+        result = Explore.Result(dataset=str(path))
+        with self._busy:
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                resume = path.exists()
+                visited = SampleSet.load(path).states if resume else None
+                before = SampleSet.load(path).n_samples if resume else 0
+                metadata = SampleSetMetadata(rig=str(self.get_parameter("rig").value),
+                                             scene=str(self.get_parameter("scene").value),
+                                             seed=int(self.get_parameter("random_seed").value))  # fmt: skip
+                total, done = [before], [0]
+
+                def on_saccade(step: ExplorationStep) -> None:
+                    total[0] += len(step.motion)
+                    done[0] += 1
+                    self._publish_saccade(step)
+                    goal_handle.publish_feedback(Explore.Feedback(
+                        saccades_done=done[0], samples=total[0], last_saccade_samples=len(step.motion),
+                        pan=float(np.radians(step.motion.state_after.pan)),
+                        tilt=float(np.radians(step.motion.state_after.tilt))))  # fmt: skip
+
+                with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer:
+                    run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
+                                  visited=visited, on_saccade=on_saccade, should_stop=lambda: goal_handle.is_cancel_requested)  # fmt: skip
+            except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
+                result.message = f"exploration failed: {error}"
+                self.get_logger().error(result.message)
+                goal_handle.abort()
+                return result
+        result.saccades_done, result.samples = run.n_saccades, total[0]
+        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}"
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.succeed()
+        return result
+
+    def _publish_saccade(self, step: ExplorationStep) -> None:
+        size = step.motion.image_size
+        self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
+                                           message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+        if self._debug.get_subscription_count() > 0:
+            picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
+            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+
+    # --- train ----------------------------------------------------------------------------------
+
+    def _on_train(self, request: Train.Request, response: Train.Response) -> Train.Response:
+        dataset = self._path("dataset", request.dataset)
+        model_path = self._path("model_path")
+        if not self._busy.acquire(blocking=False):
+            response.success, response.message = False, "refused: an exploration run is in progress"
+            return response
+        try:
+            samples = SampleSet.load(dataset)
+            trained = train_forward_model(
+                samples, n_prototypes=int(request.prototypes), n_neighbours=max(int(request.neighbours), 1),
+                kernel_scale=float(request.kernel_scale) if request.kernel_scale > 0 else 1.0,
+                heldout_fraction=float(self.get_parameter("heldout_fraction").value),
+                random_state=int(self.get_parameter("random_seed").value),
+            )  # fmt: skip
+            written = trained.model.save(model_path)
+        except FileNotFoundError:
+            response.success, response.message = False, f"no sample set at {dataset}: explore first or name one in 'dataset'"
+        except (SampleSetError, ModelFileError, ValueError, OSError) as error:
+            response.success, response.message = False, f"training failed: {error}"
+        else:
+            response.model_path, response.samples = str(written), trained.n_samples
+            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            response.success, response.message = True, trained.message
+        finally:
+            self._busy.release()
+        (self.get_logger().info if response.success else self.get_logger().error)(response.message)
+        return response
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point: spin the node (multi-threaded: the action blocks on the head) until Ctrl-C."""
+    rclpy.init(args=args)
+    try:
+        try:
+            node = LearnerNode()
+        except (ParameterException, ValueError) as error:
+            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
+            return 2
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,57 @@
+"""Parameter declarations for the learner and controller nodes: one table per node, with ranges.
+
+Each node lists its parameters once as ``(name, default, ParameterDescriptor)`` rows; rclpy then
+refuses an override outside a declared range with a message that quotes the range.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
+
+from saccade_learner.head import HeadLimits
+
+__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "text"]
+
+Parameters = Sequence[tuple[str, object, ParameterDescriptor]]
+
+
+def floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
+    """A floating-point parameter within ``[low, high]``."""
+    return ParameterDescriptor(description=description, read_only=read_only,
+                               floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])  # fmt: skip
+
+
+def ints(description: str, low: int, high: int, *, read_only: bool = True) -> ParameterDescriptor:
+    """An integer parameter within ``[low, high]``."""
+    return ParameterDescriptor(description=description, read_only=read_only,
+                               integer_range=[IntegerRange(from_value=low, to_value=high)])  # fmt: skip
+
+
+def text(description: str, *, read_only: bool = True) -> ParameterDescriptor:
+    """A string (or string-array) parameter."""
+    return ParameterDescriptor(description=description, read_only=read_only)
+
+
+# The head's reachable states; the PTU driver enforces the unit's own limits as well.
+HEAD_PARAMETERS: Parameters = (
+    ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
+    ("pan_limits_deg", [-90.0, 90.0], text("reachable pan range [min, max], deg")),
+    ("tilt_limits_deg", [-47.0, 31.0], text("reachable tilt range [min, max], deg")),
+    ("resolution_deg", 0.0129, floats("PTU step, deg", 1e-5, 1.0)),
+    ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
+    ("move_timeout_s", 15.0, floats("longest wait for a move to settle, s", 0.5, 120.0)),
+    ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
+)  # fmt: skip
+
+
+def head_limits(node: Node) -> HeadLimits:
+    """The :class:`HeadLimits` given by the ``HEAD_PARAMETERS`` of ``node`` (``ValueError`` naming a bad one)."""
+    pan = [float(v) for v in node.get_parameter("pan_limits_deg").value]
+    tilt = [float(v) for v in node.get_parameter("tilt_limits_deg").value]
+    for name, pair in (("pan_limits_deg", pan), ("tilt_limits_deg", tilt)):
+        if len(pair) != 2 or not pair[0] < pair[1]:
+            raise ValueError(f"{name} must be [min, max] with min < max, got {pair!r}")
+    return HeadLimits(pan[0], pan[1], tilt[0], tilt[1], float(node.get_parameter("resolution_deg").value))

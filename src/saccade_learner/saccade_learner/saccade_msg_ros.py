@@ -1,0 +1,56 @@
+"""``saccade_interfaces/Saccade`` messages from the core's saccade records (units change here only).
+
+Core: degrees and centred pixels. Message: radians and image coordinates (origin top-left).
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+
+from saccade_interfaces.msg import MotionVector, Saccade
+from saccade_learner.pixels import to_image
+from saccade_learner.samples import KIND_CENTER, SaccadeRecord
+
+__all__ = ["saccade_msg", "stamp_msg"]
+
+
+def stamp_msg(seconds: float) -> Time:
+    """A ``builtin_interfaces/Time`` for ``seconds`` (NaN or negative: zero)."""
+    if not math.isfinite(seconds) or seconds < 0:
+        return Time()
+    sec = int(seconds)
+    return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+
+
+def saccade_msg(
+    record: SaccadeRecord,
+    image_size: tuple[int, int],
+    *,
+    start_stamp: float = float("nan"),
+    end_stamp: float = float("nan"),
+    predicted_error: float = float("nan"),
+    achieved_error: float = float("nan"),
+    success: bool = True,
+    message: str = "",
+    frame_id: str = "ptu_base",
+) -> Saccade:
+    """The ``Saccade`` message of one saccade record."""
+    msg = Saccade()
+    msg.header.stamp = stamp_msg(end_stamp if math.isfinite(end_stamp) else record.stamp)
+    msg.header.frame_id = frame_id
+    msg.kind = Saccade.KIND_CENTER if record.kind == KIND_CENTER else Saccade.KIND_EXPLORE
+    msg.start_stamp, msg.end_stamp = stamp_msg(start_stamp), stamp_msg(end_stamp if math.isfinite(end_stamp) else record.stamp)
+    msg.start_pan, msg.start_tilt = (math.radians(float(v)) for v in record.start)
+    msg.target_pan, msg.target_tilt = (math.radians(float(v)) for v in record.target)  # type: ignore[union-attr]
+    msg.reached_pan, msg.reached_tilt = (math.radians(float(v)) for v in record.end)
+    points = to_image(record.points.reshape(-1, 4, 2), image_size).reshape(-1, 8)
+    msg.motion_vectors = [
+        MotionVector(left_before_x=p[0], left_before_y=p[1], right_before_x=p[2], right_before_y=p[3],
+                     left_after_x=p[4], left_after_y=p[5], right_after_x=p[6], right_after_y=p[7])
+        for p in points.tolist()
+    ]  # fmt: skip
+    msg.predicted_error, msg.achieved_error = float(predicted_error), float(achieved_error)
+    msg.success, msg.message = bool(success), message
+    return msg
