@@ -1,0 +1,113 @@
+"""The ptu_driver node's cores without ROS: limit policy, ptu/cmd parsing, the supervisor over a real pty."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from saccade_ptu_driver import PtuDriver, PtuLimits
+from saccade_ptu_driver.joint_state_ros import command_from_joint_state, joint_state_command
+from saccade_ptu_driver.supervisor import LimitMode, PtuCommand, PtuSupervisor, decide
+from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
+
+LIMITS = PtuLimits(-90.0, 90.0, -47.0, 31.0, 1.6, 150.0, 1.6, 150.0)
+# A quick unit: 20000 positions/s, no output pacing (the node tests use the paced rig unit).
+FAST = EmulatorConfig(max_speed=40000, speed=20000, accel=200000, base_speed=1000, reset_duration=0.3, baudrate=None)
+
+
+def test_clamp_moves_an_out_of_limit_target_onto_the_limit_and_says_so() -> None:
+    d = decide(PtuCommand(120.0, -50.0, 200.0, None), LIMITS, LimitMode.CLAMP)
+    assert d.command == PtuCommand(90.0, -47.0, 150.0, None)
+    assert d.clamped and not d.rejected
+    assert len(d.messages) == 3
+    assert "pan target +120.0000 deg" in d.messages[0] and "maximum +90.0000 deg" in d.messages[0]
+    assert "tilt target -50.0000 deg" in d.messages[1] and "minimum -47.0000 deg" in d.messages[1]
+    assert "pan speed +200.0000 deg/s" in d.messages[2] and "+150.0000 deg/s" in d.messages[2]
+
+
+def test_reject_refuses_the_whole_command_naming_value_and_limit() -> None:
+    d = decide(PtuCommand(10.0, 40.0), LIMITS, "reject")
+    assert d.rejected and d.command is None
+    assert d.messages == (
+        "tilt target +40.0000 deg (+0.69813 rad) is beyond the unit's maximum +31.0000 deg (+0.54105 rad); "
+        "command rejected, nothing sent",
+    )
+
+
+def test_within_limits_passes_unchanged_and_zero_speed_means_the_units_speed() -> None:
+    d = decide(PtuCommand(-89.9, 30.9, 0.0, -20.0), LIMITS, LimitMode.REJECT)
+    assert d.command == PtuCommand(-89.9, 30.9, None, 20.0) and not d.clamped and d.messages == ()
+
+
+@pytest.mark.parametrize("mode", list(LimitMode))
+def test_non_finite_values_are_refused_in_every_mode(mode: LimitMode) -> None:
+    for command in (PtuCommand(math.nan, 0.0), PtuCommand(0.0, math.inf), PtuCommand(0.0, 0.0, math.nan, None)):
+        d = decide(command, LIMITS, mode)
+        assert d.rejected and "not a finite number" in d.messages[0]
+    assert decide(PtuCommand(None, None), LIMITS, mode).rejected
+
+
+def test_cmd_messages_by_name_or_position_in_radians() -> None:
+    names = ("ptu_pan", "ptu_tilt")
+    msg = JointState(position=[math.radians(10.0), math.radians(-5.0)], velocity=[math.radians(20.0), 0.0])
+    assert command_from_joint_state(msg, names) == pytest.approx(PtuCommand(10.0, -5.0, 20.0, 0.0))
+    by_name = JointState(name=["ptu_tilt"], position=[math.radians(3.0)])
+    assert command_from_joint_state(by_name, names) == PtuCommand(None, pytest.approx(3.0), None, None)
+    built = joint_state_command(0.1, None, names, pan_speed=0.2)
+    assert command_from_joint_state(built, names) == PtuCommand(pytest.approx(math.degrees(0.1)), None, pytest.approx(math.degrees(0.2)), None)
+    for bad, words in (
+        (JointState(position=[0.1]), "2 values"),
+        (JointState(name=["elbow"], position=[0.1]), "'elbow'"),
+        (JointState(name=["ptu_pan", "ptu_pan"], position=[0.1, 0.2]), "distinct"),
+        (JointState(name=["ptu_pan"], position=[0.1, 0.2]), "1 joint names but 2 positions"),
+        (JointState(position=[0.1, 0.2], velocity=[1.0]), "one value per position"),
+    ):
+        with pytest.raises(ValueError, match=words):
+            command_from_joint_state(bad, names)
+
+
+def _steps_until(supervisor: PtuSupervisor, done, timeout: float = 5.0):  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        snapshot = supervisor.step()
+        if done(snapshot):
+            return snapshot
+        time.sleep(0.02)
+    raise AssertionError(f"not within {timeout} s; last {snapshot}")
+
+
+def test_supervisor_moves_clamps_survives_an_unplug_and_goes_on(tmp_path: Path) -> None:
+    link = tmp_path / "ptu"
+    emulator = PtuEmulator(FAST, link_path=link)
+    emulator.start()
+    reports: list[tuple[int, str]] = []
+    supervisor = PtuSupervisor(PtuDriver(str(link), timeout=0.5, connect=False), reconnect_interval=0.1,
+                               report=lambda level, text: reports.append((level, text)))  # fmt: skip
+    try:
+        s = _steps_until(supervisor, lambda s: s.connected and s.state is not None and not s.state.moving)
+        assert s.limits is not None and s.limits.pan_max == pytest.approx(90.0, abs=0.02)
+        supervisor.submit(PtuCommand(500.0, 0.0))  # replaced before it is sent: latest wins
+        supervisor.submit(PtuCommand(100.0, 10.0))
+        s = _steps_until(supervisor, lambda s: s.state is not None and not s.state.moving and s.commands_sent == 1)
+        assert (s.state.pan, s.state.tilt) == pytest.approx((s.limits.pan_max, 10.0), abs=0.02)
+        assert s.commands_clamped == 1 and any("clamped" in text for _, text in reports)
+        assert emulator.position_deg()[0] <= 90.0 + 1e-9
+
+        emulator.stop()  # the port vanishes
+        s = _steps_until(supervisor, lambda s: not s.connected)
+        assert s.state is None and s.disconnects == 1 and "PTU" in s.last_error
+        ok, message = supervisor.halt()
+        assert not ok and "not connected" in message
+        emulator.start()
+        _steps_until(supervisor, lambda s: s.connected and s.state is not None)
+        supervisor.submit(PtuCommand(-20.0, 5.0))
+        s = _steps_until(supervisor, lambda s: s.state is not None and not s.state.moving and s.commands_sent == 2)
+        assert (s.state.pan, s.state.tilt) == pytest.approx((-20.0, 5.0), abs=0.02)
+        assert s.stats.reconnects == 1 and any("reconnected" in text for _, text in reports)
+    finally:
+        supervisor.driver.close()
+        emulator.stop()
