@@ -1,0 +1,88 @@
+"""Node parameters: config/*.yaml files, --params-file and -p overrides, refused bad values."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from sensor_msgs.msg import JointState
+
+from node_helpers import Collector, get_parameters, run_to_exit
+from rosclient import client_node, spin_until
+from rosproc import node_process
+from saccade_ptu_driver import ptu_driver_node
+from saccade_sim import sim_node
+from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
+from saccade_stereo_camera import stereo_camera_node
+
+pytestmark = pytest.mark.ros
+REPO = Path(__file__).resolve().parents[2]
+NODES = {
+    "ptu_driver": (ptu_driver_node, "saccade_ptu_driver.ptu_driver_node"),
+    "sim": (sim_node, "saccade_sim.sim_node"),
+    "stereo_camera": (stereo_camera_node, "saccade_stereo_camera.stereo_camera_node"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NODES))
+def test_config_file_sets_every_declared_parameter_to_a_default_of_its_type(name: str) -> None:
+    module, _ = NODES[name]
+    data = yaml.safe_load((REPO / "config" / f"{name}.yaml").read_text())
+    assert list(data) == [name] and list(data[name]) == ["ros__parameters"]
+    values = data[name]["ros__parameters"]
+    declared = {p: default for p, default, _ in module.PARAMETERS}
+    assert sorted(values) == sorted(declared)
+    for key, value in values.items():
+        assert type(value) is type(declared[key]), f"{name}.{key}: {value!r} vs default {declared[key]!r}"
+    for p, _, descriptor in module.PARAMETERS:
+        assert descriptor.description, f"{name}.{p} has no description"
+
+
+def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: int) -> None:
+    link = tmp_path / "ptu"
+    own = tmp_path / "head.yaml"
+    own.write_text(yaml.safe_dump({"ptu_driver": {"ros__parameters": {"joint_names": ["head_pan", "head_tilt"], "publish_rate_hz": 2.0}}}))
+    args = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "--params-file", str(REPO / "config" / "ptu_driver.yaml"),
+            "--params-file", str(own), "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0"]  # fmt: skip
+    unit = PtuEmulator(EmulatorConfig(baudrate=None), link_path=link)
+    unit.start()
+    try:
+        with node_process(args, ros_domain_id), client_node("params_test", ros_domain_id) as (node, executor):
+            joints = Collector()
+            node.create_subscription(JointState, "joint_states", joints, 50)
+            assert spin_until(executor, lambda: len(joints.messages) >= 2, 20.0), "no joint_states"
+            t0 = time.monotonic()
+            spin_until(executor, lambda: time.monotonic() > t0 + 2.0, 3.0)
+            rate = len(joints.since(t0)) / 2.0
+            assert 12.0 <= rate <= 24.0, f"{rate} Hz: the -p override of 20 Hz did not win over the files' 2 Hz"
+            assert list(joints.last.name) == ["head_pan", "head_tilt"]  # from the second file
+            values = get_parameters(node, executor, "ptu_driver", ["limits_mode", "default_speed_deg_s", "port", "joint_names"])
+            assert values == {"limits_mode": "clamp", "default_speed_deg_s": 30.0, "port": str(link),
+                              "joint_names": ["head_pan", "head_tilt"]}  # fmt: skip
+    finally:
+        unit.stop()
+
+
+@pytest.mark.parametrize(
+    ("name", "override", "words"),
+    [
+        ("ptu_driver", "publish_rate_hz:=500.0", "publish_rate_hz out of range Min: 0.5, Max: 50.0, value: 500.0"),
+        ("ptu_driver", "baud:=7", "baud out of range. Min: 300, Max: 115200, value: 7"),
+        ("ptu_driver", "limits_mode:=sideways", "limits_mode must be one of ['clamp', 'reject'], got 'sideways'"),
+        ("ptu_driver", "joint_names:=[a, a]", "joint_names must be two distinct non-empty names"),
+        ("sim", "rate_hz:=0.0", "rate_hz out of range Min: 0.1, Max: 60.0, value: 0.0"),
+        ("sim", "rig:=no_such_rig", "unknown rig 'no_such_rig'; known: ['bumblebee_ptu_d46']"),
+        ("stereo_camera", "source:=firewire", "'firewire' is not a valid SourceKind"),
+        ("stereo_camera", "encoding:=yuv422", "encoding must be one of ['bgr8', 'mono8', 'rgb8'], got 'yuv422'"),
+    ],
+)
+def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(
+    name: str, override: str, words: str, ros_domain_id: int
+) -> None:
+    _, module = NODES[name]
+    done = run_to_exit(["-m", module, "--ros-args", "-p", override], ros_domain_id)
+    output = done.stdout + done.stderr
+    assert done.returncode == 2, output
+    assert f"{name}: bad parameter:" in output and words in output, output
