@@ -1,0 +1,570 @@
+"""Read MCAP bags (ours, rosbag2's, rosbags'), with recovery of bags whose writer was killed.
+
+:class:`BagReader` opens a bare ``.mcap`` file, several files of a split bag, or a rosbag2 bag
+directory (its ``metadata.yaml`` lists the files; without one, the directory's ``*.mcap`` files are
+read in natural order). It lists the topics (name, type, ``ros2msg`` schema, message count, offered
+QoS) and yields the raw CDR messages in log-time order (file after file for split bags), or decodes
+them (``mcap-ros2-support``'s dynamic decoder: no ROS installation needed).
+
+Truncated bags. A finished MCAP file ends with a summary, a footer and the closing magic; a file
+whose writer was killed (SIGKILL, power loss, full disk) or that was cut short has none of them.
+Opening such a file raises :class:`TruncatedBagError`, a clear message naming the file, its size
+and the end of the last complete record. With ``recover=True`` (command lines: ``--recover``) the
+file is instead read record by record from the start: every complete record is kept, each chunk is
+decompressed and checked against its CRC, and reading stops at the first incomplete or damaged
+record with a :class:`TruncatedBagWarning` saying how many messages were recovered and how many
+bytes were lost. Because :class:`~saccade_bag.writer.BagWriter` writes each chunk as soon as it is
+full (1 MiB) or 1 s old, a killed recorder loses at most that last chunk. ``python -m
+saccade_bag.reader recover BROKEN.mcap FIXED.mcap`` rewrites the intact part as a finished file,
+which every MCAP tool then opens. Recovered messages come in file (arrival) order. Damage in the
+middle of a finished file (a chunk failing its CRC) raises :class:`BagError` naming the chunk.
+Pure: no ROS imports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import re
+import struct
+import sys
+import warnings
+import zlib
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import breakup_chunk
+
+from saccade_bag.schemas import normalise_type
+
+__all__ = [
+    "MAGIC",
+    "BagError",
+    "BagMessage",
+    "BagReader",
+    "RecoveryReport",
+    "TopicInfo",
+    "TruncatedBagError",
+    "TruncatedBagWarning",
+    "bag_files",
+    "main",
+    "recover_bag",
+]
+
+MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_METADATA = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x0C
+_FOOTER_RECORD = _RECORD_HEAD.size + 8 + 8 + 4
+
+
+class BagError(ValueError):
+    """A bag cannot be read: not MCAP, damaged, an unsupported layout or encoding (the message names the file)."""
+
+
+class TruncatedBagError(BagError):
+    """An MCAP file has no footer: its writer did not finish (killed) or it was cut short."""
+
+
+class TruncatedBagWarning(UserWarning):
+    """A truncated MCAP file was read with ``recover=True``: the intact part was kept, the rest dropped."""
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """A topic of a bag."""
+
+    name: str
+    type: str  # "pkg/msg/Type"
+    schema_encoding: str  # "ros2msg" for ROS 2 bags
+    schema_text: str
+    message_encoding: str  # "cdr"
+    message_count: int
+    offered_qos_profiles: str = ""  # rosbag2 QoS YAML of the recorded publishers ("" if unknown)
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One recorded message: topic, type, times [ns] and the serialised (CDR) bytes."""
+
+    topic: str
+    type: str
+    log_time_ns: int  # when the recorder received it
+    publish_time_ns: int
+    data: bytes
+    sequence: int = 0
+
+
+@dataclass(frozen=True)
+class RecoveryReport:
+    """What recovery found in a truncated (or damaged) file."""
+
+    path: Path
+    file_size: int
+    intact_bytes: int  # bytes up to the end of the last intact record
+    messages: int  # messages recovered
+    reason: str  # why reading stopped
+
+    @property
+    def lost_bytes(self) -> int:
+        """Bytes after the last intact record."""
+        return self.file_size - self.intact_bytes
+
+
+@dataclass
+class _FileInfo:
+    path: Path
+    finished: bool
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    counts: dict[int, int] = field(default_factory=dict)
+    start_ns: int | None = None
+    end_ns: int | None = None
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    indexed: bool = True  # summary with chunk indexes: seek by time
+    intact_end: int | None = None  # scan mode: stop reading here
+    report: RecoveryReport | None = None
+
+
+def _natural_key(path: Path) -> list[Any]:
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
+
+
+def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
+    """The MCAP files of a bag: a file itself, or the files of a rosbag2 directory.
+
+    A directory's ``metadata.yaml`` (rosbag2) names its files; without one, its ``*.mcap`` files are
+    taken in natural order (``bag_2`` before ``bag_10``) with a warning.
+    """
+    bag = Path(path)
+    if bag.is_file():
+        return (bag,)
+    if not bag.exists():
+        raise BagError(f"{bag}: no such bag (file or rosbag2 directory)")
+    meta = bag / "metadata.yaml"
+    if meta.is_file():
+        try:
+            doc = yaml.safe_load(meta.read_text(encoding="utf-8"))
+            info = doc["rosbag2_bagfile_information"]
+            storage = str(info.get("storage_identifier", "mcap"))
+            relative = [str(p) for p in info["relative_file_paths"]]
+        except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+            raise BagError(f"{meta}: not a rosbag2 metadata file: {err}") from err
+        if storage != "mcap":
+            raise BagError(f"{bag}: storage {storage!r} is not supported, only 'mcap' (convert the bag with `ros2 bag convert`)")
+        if str(info.get("compression_mode", "") or "").lower() == "file":
+            raise BagError(f"{bag}: file-compressed rosbag2 bags are not supported; decompress the files first")
+        files = tuple(bag / p for p in relative)
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise BagError(f"{meta}: lists files that do not exist: {missing}")
+        return files
+    found = sorted(bag.glob("*.mcap"), key=_natural_key)
+    if not found:
+        raise BagError(f"{bag}: a directory with neither metadata.yaml nor .mcap files")
+    warnings.warn(f"{bag}: no metadata.yaml; reading its {len(found)} .mcap files in name order", stacklevel=2)
+    return tuple(found)
+
+
+def _parse(record_type: Any, body: bytes, length: int | None = None) -> Any:
+    stream = ReadDataStream(io.BytesIO(body))
+    return record_type.read(stream, length) if length is not None else record_type.read(stream)
+
+
+@dataclass
+class _ScanState:
+    offset: int = 0  # end of the last intact record
+    finished: bool = False  # footer and closing magic seen
+    reason: str = ""
+
+
+_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, UnicodeDecodeError, zlib.error, EOFError, zstandard.ZstdError)
+
+
+def _iter_records(path: Path, state: _ScanState, stop_at: int | None = None, strict: bool = False) -> Iterator[Any]:
+    """The records of ``path`` read one by one from the start; chunks are opened (decompressed, CRC-checked).
+
+    Stops at the footer, at byte ``stop_at``, or at the first incomplete or damaged record; ``state``
+    tells where and why. A damaged record raises :class:`BagError` when ``strict``.
+    """
+    size = path.stat().st_size
+    limit = size if stop_at is None else min(size, stop_at)
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
+        state.offset = len(MAGIC)
+        while state.offset < limit:
+            head = f.read(_RECORD_HEAD.size)
+            if len(head) < _RECORD_HEAD.size:
+                state.reason = f"the file ends at byte {size} inside a record header"
+                return
+            opcode, length = _RECORD_HEAD.unpack(head)
+            remaining = size - state.offset - _RECORD_HEAD.size
+            if length > remaining:
+                state.reason = f"the record at byte {state.offset} (opcode 0x{opcode:02x}) needs {length} bytes, {remaining} remain"
+                return
+            body = f.read(length)
+            try:
+                records = _records_of(opcode, body, length)
+            except _DAMAGE as err:
+                state.reason = f"damaged record at byte {state.offset} (opcode 0x{opcode:02x}): {err}"
+                if strict:
+                    raise BagError(f"{path}: {state.reason}") from err
+                return
+            yield from records
+            state.offset += _RECORD_HEAD.size + length
+            if opcode == _OP_FOOTER:
+                state.finished = f.read(len(MAGIC)) == MAGIC
+                if not state.finished:
+                    state.reason = f"the footer ending at byte {state.offset} is not followed by the closing magic"
+                return
+        if not state.reason and stop_at is None:
+            state.reason = f"the file ends at byte {size} without a footer"
+
+
+def _records_of(opcode: int, body: bytes, length: int) -> list[Any]:
+    if opcode == _OP_CHUNK:
+        return list(breakup_chunk(_parse(Chunk, body), validate_crc=True))
+    if opcode == _OP_SCHEMA:
+        return [_parse(Schema, body)]
+    if opcode == _OP_CHANNEL:
+        return [_parse(Channel, body)]
+    if opcode == _OP_MESSAGE:
+        return [_parse(Message, body, length)]
+    if opcode == _OP_METADATA:
+        return [_parse(Metadata, body)]
+    if opcode == _OP_HEADER:
+        return [_parse(Header, body)]
+    if opcode == _OP_FOOTER:
+        return [_parse(Footer, body)]
+    return []  # indexes, statistics, summary offsets, attachments, data end: not needed here
+
+
+def _has_footer(path: Path) -> bool:
+    size = path.stat().st_size
+    if size < 2 * len(MAGIC) + _FOOTER_RECORD:
+        return False
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
+        f.seek(size - len(MAGIC) - _FOOTER_RECORD)
+        tail = f.read()
+    return tail[-len(MAGIC):] == MAGIC and tail[0] == _OP_FOOTER
+
+
+def _last_complete_record(path: Path) -> int:
+    """End offset of the last complete record of a file (walking record headers only, no decompression)."""
+    size = path.stat().st_size
+    offset = len(MAGIC)
+    with open(path, "rb") as f:
+        f.seek(offset)
+        while True:
+            head = f.read(_RECORD_HEAD.size)
+            if len(head) < _RECORD_HEAD.size:
+                return offset
+            _, length = _RECORD_HEAD.unpack(head)
+            if length > size - offset - _RECORD_HEAD.size:
+                return offset
+            f.seek(length, io.SEEK_CUR)
+            offset += _RECORD_HEAD.size + length
+
+
+class BagReader:
+    """Topics and messages of an MCAP bag (file, split files or rosbag2 directory).
+
+    ``recover=False``: a truncated file raises :class:`TruncatedBagError`; ``recover=True``: its
+    intact part is read (see the module documentation) and :attr:`recovered` reports what was lost.
+    """
+
+    def __init__(self, path: str | os.PathLike[str] | Sequence[str | os.PathLike[str]], *, recover: bool = False) -> None:
+        paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
+        if not paths:
+            raise BagError("no bag given")
+        files: list[Path] = []
+        for p in paths:
+            files.extend(bag_files(p))
+        self.paths = tuple(files)
+        self.recover = bool(recover)
+        self._files = [self._open(f) for f in self.paths]
+        self._topics = self._collect_topics()
+        self._decoders: dict[str, Callable[[bytes], Any]] = {}
+
+    # -- opening -----------------------------------------------------------------------------
+    def _open(self, path: Path) -> _FileInfo:
+        try:
+            if _has_footer(path):
+                return self._open_finished(path)
+        except BagError:
+            raise
+        except (McapError, struct.error, OSError, ValueError) as err:
+            raise BagError(f"{path}: unreadable MCAP summary: {err}") from err
+        size = path.stat().st_size
+        if not self.recover:
+            end = _last_complete_record(path) if size >= len(MAGIC) else 0
+            raise TruncatedBagError(
+                f"{path}: truncated MCAP file ({size} bytes, no footer: its writer was killed or the file was cut); "
+                f"the last complete record ends at byte {end}. Read the intact part with recover=True "
+                f"(command lines: --recover) or repair it: python -m saccade_bag.reader recover {path} FIXED.mcap"
+            )
+        if size < len(MAGIC):
+            raise TruncatedBagError(f"{path}: only {size} bytes: not even the MCAP magic survived, nothing to recover")
+        info = _FileInfo(path=path, finished=False, indexed=False)
+        state = _ScanState()
+        n = 0
+        for record in _iter_records(path, state):
+            self._collect(info, record)
+            n += isinstance(record, Message)
+        info.intact_end = state.offset
+        info.report = RecoveryReport(path, size, state.offset, n, state.reason or "complete")
+        warnings.warn(
+            f"{path}: truncated MCAP file: recovered {n} messages in the first {state.offset} of {size} bytes; "
+            f"{size - state.offset} bytes lost ({state.reason})",
+            TruncatedBagWarning,
+            stacklevel=3,
+        )
+        return info
+
+    def _open_finished(self, path: Path) -> _FileInfo:
+        with open(path, "rb") as f:
+            reader = SeekingReader(f, validate_crcs=True)
+            summary = reader.get_summary()
+            if summary is None or not summary.chunk_indexes:
+                info = _FileInfo(path=path, finished=True, indexed=False)
+                state = _ScanState()
+                for record in _iter_records(path, state):
+                    self._collect(info, record)
+                if not state.finished:
+                    raise BagError(f"{path}: damaged MCAP file: {state.reason}")
+                info.intact_end = state.offset
+                return info
+            info = _FileInfo(path=path, finished=True, schemas=dict(summary.schemas), channels=dict(summary.channels))
+            stats = summary.statistics
+            if stats is not None:
+                info.counts = dict(stats.channel_message_counts)
+                if stats.message_count:
+                    info.start_ns, info.end_ns = stats.message_start_time, stats.message_end_time
+            else:
+                for chunk in summary.chunk_indexes:
+                    info.start_ns = chunk.message_start_time if info.start_ns is None else min(info.start_ns, chunk.message_start_time)
+                    info.end_ns = chunk.message_end_time if info.end_ns is None else max(info.end_ns, chunk.message_end_time)
+            for record in reader.iter_metadata():
+                info.metadata[record.name] = dict(record.metadata)
+            return info
+
+    @staticmethod
+    def _collect(info: _FileInfo, record: Any) -> None:
+        if isinstance(record, Schema):
+            info.schemas[record.id] = record
+        elif isinstance(record, Channel):
+            info.channels[record.id] = record
+        elif isinstance(record, Message):
+            info.counts[record.channel_id] = info.counts.get(record.channel_id, 0) + 1
+            t = record.log_time
+            info.start_ns = t if info.start_ns is None else min(info.start_ns, t)
+            info.end_ns = t if info.end_ns is None else max(info.end_ns, t)
+        elif isinstance(record, Metadata):
+            info.metadata[record.name] = dict(record.metadata)
+
+    def _collect_topics(self) -> dict[str, TopicInfo]:
+        topics: dict[str, TopicInfo] = {}
+        for info in self._files:
+            for channel_id, channel in info.channels.items():
+                schema = info.schemas.get(channel.schema_id)
+                name = schema.name if schema is not None else ""
+                try:
+                    msg_type = normalise_type(name)
+                except LookupError:
+                    msg_type = name  # not a ROS 2 type name: kept as it is, decoding will refuse it
+                count = info.counts.get(channel_id, 0)
+                known = topics.get(channel.topic)
+                if known is not None:
+                    if known.type != msg_type:
+                        raise BagError(f"{info.path}: topic {channel.topic!r} has type {msg_type}, earlier files say {known.type}")
+                    topics[channel.topic] = TopicInfo(**{**known.__dict__, "message_count": known.message_count + count})
+                    continue
+                topics[channel.topic] = TopicInfo(
+                    name=channel.topic,
+                    type=msg_type,
+                    schema_encoding=schema.encoding if schema is not None else "",
+                    schema_text=schema.data.decode("utf-8", "replace") if schema is not None else "",
+                    message_encoding=channel.message_encoding,
+                    message_count=count,
+                    offered_qos_profiles=channel.metadata.get("offered_qos_profiles", ""),
+                )
+        return topics
+
+    # -- properties --------------------------------------------------------------------------
+    @property
+    def topics(self) -> Mapping[str, TopicInfo]:
+        """Topics by name."""
+        return dict(self._topics)
+
+    @property
+    def message_count(self) -> int:
+        """Messages over all topics."""
+        return sum(t.message_count for t in self._topics.values())
+
+    @property
+    def start_ns(self) -> int:
+        """Log time of the first message [ns] (0 for an empty bag)."""
+        starts = [f.start_ns for f in self._files if f.start_ns is not None]
+        return min(starts) if starts else 0
+
+    @property
+    def end_ns(self) -> int:
+        """Log time of the last message [ns] (0 for an empty bag)."""
+        ends = [f.end_ns for f in self._files if f.end_ns is not None]
+        return max(ends) if ends else 0
+
+    @property
+    def duration_s(self) -> float:
+        """Seconds from the first to the last message."""
+        return max(0, self.end_ns - self.start_ns) / 1e9
+
+    @property
+    def metadata(self) -> Mapping[str, Mapping[str, str]]:
+        """MCAP metadata records by name (of all files; later files win)."""
+        merged: dict[str, dict[str, str]] = {}
+        for info in self._files:
+            merged.update(info.metadata)
+        return merged
+
+    @property
+    def recovered(self) -> tuple[RecoveryReport, ...]:
+        """One report per truncated file read with ``recover=True`` (empty when every file was finished)."""
+        return tuple(f.report for f in self._files if f.report is not None)
+
+    # -- messages ----------------------------------------------------------------------------
+    def messages(
+        self, topics: Iterable[str] | None = None, *, start_ns: int | None = None, end_ns: int | None = None
+    ) -> Iterator[BagMessage]:
+        """Messages of ``topics`` (all by default) with ``start_ns <= log time < end_ns``, in log-time order per file."""
+        wanted = None if topics is None else set(topics)
+        for info in self._files:
+            if info.indexed:
+                yield from self._indexed_messages(info, wanted, start_ns, end_ns)
+            else:
+                yield from self._scanned_messages(info, wanted, start_ns, end_ns)
+
+    def _make(self, info: _FileInfo, record: Message) -> BagMessage | None:
+        channel = info.channels.get(record.channel_id)
+        if channel is None:
+            return None
+        return BagMessage(
+            topic=channel.topic, type=self._topics[channel.topic].type, log_time_ns=record.log_time,
+            publish_time_ns=record.publish_time, data=record.data, sequence=record.sequence,
+        )  # fmt: skip
+
+    def _indexed_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
+        with open(info.path, "rb") as f:
+            reader = SeekingReader(f, validate_crcs=True)
+            iterator = reader.iter_messages(topics=None if wanted is None else sorted(wanted), start_time=start_ns, end_time=end_ns, log_time_order=True)
+            while True:
+                try:
+                    _, _, record = next(iterator)
+                except StopIteration:
+                    return
+                except _DAMAGE as err:
+                    raise BagError(f"{info.path}: damaged chunk: {err}") from err
+                message = self._make(info, record)
+                if message is not None:
+                    yield message
+
+    def _scanned_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
+        for record in _iter_records(info.path, _ScanState(), stop_at=info.intact_end, strict=True):
+            if not isinstance(record, Message):
+                continue
+            if (start_ns is not None and record.log_time < start_ns) or (end_ns is not None and record.log_time >= end_ns):
+                continue
+            message = self._make(info, record)
+            if message is not None and (wanted is None or message.topic in wanted):
+                yield message
+
+    # -- decoding ----------------------------------------------------------------------------
+    def decoder(self, topic: str) -> Callable[[bytes], Any]:
+        """A function decoding ``topic``'s CDR bytes into an object with the message's fields (``mcap-ros2-support``)."""
+        if topic not in self._decoders:
+            info = self._topics.get(topic)
+            if info is None:
+                raise KeyError(f"no topic {topic!r} in the bag (topics: {sorted(self._topics)})")
+            if info.schema_encoding != "ros2msg" or info.message_encoding != "cdr":
+                raise BagError(f"topic {topic!r}: cannot decode schema {info.schema_encoding!r} / messages {info.message_encoding!r} (need ros2msg / cdr)")
+            from mcap_ros2._dynamic import generate_dynamic  # the library's public decoder is bound to reader objects
+
+            schema_name = next(
+                s.name for f in self._files for c in f.channels.values() if c.topic == topic for s in [f.schemas[c.schema_id]]
+            )
+            try:
+                self._decoders[topic] = generate_dynamic(schema_name, info.schema_text)[schema_name]
+            except (ValueError, KeyError, TypeError) as err:
+                raise BagError(f"topic {topic!r}: cannot parse the {info.type} schema: {err}") from err
+        return self._decoders[topic]
+
+    def decode(self, message: BagMessage) -> Any:
+        """The decoded form of ``message`` (see :meth:`decoder`)."""
+        try:
+            return self.decoder(message.topic)(message.data)
+        except (ValueError, struct.error, IndexError, UnicodeDecodeError) as err:
+            raise BagError(f"topic {message.topic!r}: message at log time {message.log_time_ns} ns does not decode as {message.type}: {err}") from err
+
+
+def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[str], *, compression: str = "zstd") -> RecoveryReport:
+    """Rewrite the intact part of the (possibly truncated) MCAP file ``source`` as a finished file ``destination``."""
+    from saccade_bag.writer import BagWriter
+
+    src = Path(source)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TruncatedBagWarning)
+        reader = BagReader(src, recover=True)
+    report = reader.recovered[0] if reader.recovered else RecoveryReport(src, src.stat().st_size, src.stat().st_size, reader.message_count, "file was complete")
+    writer = BagWriter(destination, compression=compression, metadata=reader.metadata)
+    try:
+        for topic in reader.topics.values():
+            writer.add_topic(topic.name, topic.type, topic.schema_text, topic.offered_qos_profiles)
+        for message in reader.messages():
+            writer.write(message.topic, message.data, message.log_time_ns, message.publish_time_ns, message.sequence)
+    finally:
+        writer.close()
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m saccade_bag.reader info BAG`` / ``recover BROKEN.mcap FIXED.mcap``."""
+    parser = argparse.ArgumentParser(prog="python -m saccade_bag.reader", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    info = sub.add_parser("info", help="topics, types, counts and duration of a bag")
+    info.add_argument("bag", nargs="+")
+    info.add_argument("--recover", action="store_true", help="read the intact part of a truncated file")
+    rec = sub.add_parser("recover", help="rewrite the intact part of a truncated MCAP file as a finished file")
+    rec.add_argument("source")
+    rec.add_argument("destination")
+    rec.add_argument("--compression", choices=["zstd", "lz4", "none"], default="zstd")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "info":
+            reader = BagReader(args.bag, recover=args.recover)
+            print(f"files:    {', '.join(map(str, reader.paths))}")
+            print(f"duration: {reader.duration_s:.3f} s, {reader.message_count} messages")
+            for t in sorted(reader.topics.values(), key=lambda t: t.name):
+                print(f"  {t.name:40s} {t.type:40s} {t.message_count:8d}")
+            for r in reader.recovered:
+                print(f"recovered {r.messages} messages from {r.path}; {r.lost_bytes} bytes lost ({r.reason})")
+        else:
+            report = recover_bag(args.source, args.destination, compression=args.compression)
+            print(f"{args.destination}: {report.messages} messages recovered; {report.lost_bytes} bytes lost ({report.reason})")
+    except (BagError, OSError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
