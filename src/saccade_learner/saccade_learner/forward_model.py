@@ -11,6 +11,15 @@ each query, Gaussian weights ``w_d = exp(-0.5 ||a_d - a||^2 / sigma^2)`` with
 * ``"linear"``: the paper's ``u_d ≈ C a_d`` (4x8 ``C``, no offset, eq. 6), prediction ``C a`` (eq. 9);
 * ``"average"``: the weighted mean of the ``u_d`` (eq. 10).
 
+The neighbour metric is a parameter. ``input_space="paper"`` measures distances between the raw
+inputs (degrees and pixels side by side, as the paper). ``input_space="motion"`` (the default)
+measures them between ``z = (s(t), g (s(t+1) - s(t)), (p_l + p_r) / 2, w (p_l - p_r))``: the gaze
+shift weighted by ``g`` pixels per degree, which :meth:`ForwardModel.fit` estimates from the data
+(median feature displacement over median gaze shift; no calibration), and the stereo disparity, which
+carries the depth and hence the parallax, weighted by ``w``. ``z`` is an invertible linear map of
+the inputs, so each local model family is the same; only which prototypes are neighbours, their
+weights, and the K-means clusters change.
+
 The least-squares systems carry a small relative ridge on ``C`` (``ridge * sum(w)`` in coordinates
 scaled by ``sigma``), so degenerate neighbourhoods (identical or collinear prototypes, ``D < 9``,
 zero distances) give finite predictions; the offset is never penalised. All queries of a batch are
@@ -35,15 +44,38 @@ from saccade_learner.prototypes import PrototypeResult, kmeans_prototypes
 
 __all__ = ["FORMAT_VERSION", "N_INPUTS", "N_OUTPUTS", "ForwardModel", "ModelFileError", "NotFittedError"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the neighbour metric (input_space, disparity_weight, gain)
 N_INPUTS = 8
 N_OUTPUTS = 4
 _FORMAT_NAME = "saccade_learner.ForwardModel"
 _LOCAL_MODELS = ("affine", "linear", "average")
+_INPUT_SPACES = ("paper", "motion")
 _REPLACE_BLOCK = 256
 
 FloatArray = npt.NDArray[np.float64]
 LocalModel = Literal["affine", "linear", "average"]
+InputSpace = Literal["paper", "motion"]
+
+
+def metric_matrix(input_space: str, gain: float = 1.0, disparity_weight: float = 1.0) -> FloatArray:
+    """The ``(8, 8)`` map from inputs ``a`` to the metric space ``z = M a`` (see the module docstring)."""
+    if input_space == "paper":
+        return np.eye(N_INPUTS)
+    m = np.zeros((N_INPUTS, N_INPUTS))
+    m[0, 0] = m[1, 1] = 1.0  # s(t)
+    m[2, 2] = m[3, 3] = gain  # g s(t+1)
+    m[2, 0] = m[3, 1] = -gain  # - g s(t)
+    m[4, 4] = m[4, 6] = m[5, 5] = m[5, 7] = 0.5  # (p_l + p_r) / 2
+    m[6, 4] = m[7, 5] = disparity_weight  # w p_l
+    m[6, 6] = m[7, 7] = -disparity_weight  # - w p_r
+    return m
+
+
+def estimate_gain(inputs: FloatArray, outputs: FloatArray) -> float:
+    """Pixels of feature motion per degree of gaze shift: median ``|p_l(t+1) - p_l(t)|`` over median ``|s(t+1) - s(t)|``."""
+    shift = np.median(np.linalg.norm(inputs[:, 2:4] - inputs[:, 0:2], axis=1))
+    motion = np.median(np.linalg.norm(outputs[:, 0:2] - inputs[:, 4:6], axis=1))
+    return float(motion / shift) if shift > 0 and motion > 0 else 1.0
 
 
 class ModelFileError(ValueError):
@@ -110,6 +142,10 @@ class ForwardModel:
         ``r`` of eq. 8 [1.0].
     local_model:
         ``"affine"`` (offset plus 4x8 ``C``, centred at the query), ``"linear"`` (the paper's ``C a``) or ``"average"`` (eq. 10).
+    input_space:
+        ``"motion"`` (default) or ``"paper"``: the neighbour metric (module docstring).
+    disparity_weight:
+        ``w`` of the ``"motion"`` metric [6.0], dimensionless.
     standardize:
         Divide each of the 12 joint features by its training standard deviation for K-means and the
         neighbour search (distances, ``sigma``); prototypes are kept in the original units.
@@ -125,7 +161,8 @@ class ForwardModel:
         Seed or ``numpy.random.Generator`` for the K-means start.
 
     Fitted attributes: ``prototype_inputs_ (K, 8)``, ``prototype_outputs_ (K, 4)``, ``scale_ (12,)``,
-    ``tree_`` (over ``prototype_inputs_ / scale_[:8]``), ``n_features_in_``, ``n_outputs_``,
+    ``metric_ (8, 8)`` and ``gain_`` (the neighbour metric ``z = M a``; ``gain_`` in px/deg),
+    ``tree_`` (over ``(M a) / scale_[:8]`` of the prototypes), ``n_features_in_``, ``n_outputs_``,
     ``n_prototypes_``, ``kmeans_`` (the :class:`PrototypeResult` of the last ``fit``; ``None`` after ``load``).
     """
 
@@ -137,6 +174,8 @@ class ForwardModel:
         local_model: LocalModel = "affine",
         standardize: bool = False,
         ridge: float = 1e-8,
+        input_space: InputSpace = "motion",
+        disparity_weight: float = 6.0,
         *,
         max_iter: int = 300,
         tol: float = 0.0,
@@ -152,6 +191,8 @@ class ForwardModel:
         self.local_model = local_model
         self.standardize = standardize
         self.ridge = ridge
+        self.input_space = input_space
+        self.disparity_weight = disparity_weight
         self.max_iter = max_iter
         self.tol = tol
         self.kmeans_method = kmeans_method
@@ -165,7 +206,8 @@ class ForwardModel:
 
     def get_params(self) -> dict[str, Any]:
         """Hyper-parameters (the constructor's arguments)."""
-        names = ("n_prototypes", "n_neighbours", "kernel_scale", "local_model", "standardize", "ridge", "max_iter",
+        names = ("n_prototypes", "n_neighbours", "kernel_scale", "local_model", "standardize", "ridge", "input_space",
+                 "disparity_weight", "max_iter",
                  "tol", "kmeans_method", "leafsize", "chunk_size", "n_jobs", "random_state")  # fmt: skip
         return {name: getattr(self, name) for name in names}
 
@@ -184,6 +226,10 @@ class ForwardModel:
             raise ValueError(f"kernel_scale must be > 0, got {self.kernel_scale!r}")
         if not (np.isfinite(self.ridge) and self.ridge > 0):
             raise ValueError(f"ridge must be > 0 (it keeps degenerate neighbourhoods solvable), got {self.ridge!r}")
+        if self.input_space not in _INPUT_SPACES:
+            raise ValueError(f"input_space must be one of {_INPUT_SPACES}, got {self.input_space!r}")
+        if not (np.isfinite(self.disparity_weight) and self.disparity_weight > 0):
+            raise ValueError(f"disparity_weight must be > 0, got {self.disparity_weight!r}")
         if self.local_model not in _LOCAL_MODELS:
             raise ValueError(f"local_model must be one of {_LOCAL_MODELS}, got {self.local_model!r}")
         if isinstance(self.n_jobs, bool) or int(self.n_jobs) != self.n_jobs or self.n_jobs == 0 or self.n_jobs < -1:
@@ -200,7 +246,9 @@ class ForwardModel:
             raise ValueError(f"inputs {a.shape} and outputs {u.shape} must have the same number of rows")
         if a.shape[0] == 0:
             raise ValueError("cannot fit a forward model on 0 samples")
-        joint = np.hstack([a, u])
+        self.gain_ = estimate_gain(a, u) if self.input_space == "motion" else 1.0
+        self.metric_ = metric_matrix(self.input_space, self.gain_, float(self.disparity_weight))
+        joint = np.hstack([a @ self.metric_.T, u])
         scale = joint.std(axis=0) if self.standardize else np.ones(N_INPUTS + N_OUTPUTS)
         scale = np.where(scale > 0, scale, 1.0)
         result = kmeans_prototypes(
@@ -210,13 +258,21 @@ class ForwardModel:
         prototypes = result.prototypes * scale
         self.scale_ = scale
         self.kmeans_: PrototypeResult | None = result
-        self._set_prototypes(prototypes[:, :N_INPUTS], prototypes[:, N_INPUTS:])
+        self._set_prototypes(self._from_metric(prototypes[:, :N_INPUTS]), prototypes[:, N_INPUTS:])
         return self
+
+    def _to_metric(self, inputs: FloatArray) -> FloatArray:
+        """Inputs ``(n, 8)`` in the neighbour metric: ``z = M a``, divided by ``scale_``."""
+        return (inputs @ self.metric_.T) / self.scale_[:N_INPUTS]
+
+    def _from_metric(self, z: FloatArray) -> FloatArray:
+        """Inverse of ``M a`` (without the scale): metric-space inputs back to ``(s(t), s(t+1), p_l, p_r)``."""
+        return np.linalg.solve(self.metric_, z.T).T
 
     def _set_prototypes(self, inputs: FloatArray, outputs: FloatArray) -> None:
         self.prototype_inputs_ = np.ascontiguousarray(inputs, dtype=np.float64)
         self.prototype_outputs_ = np.ascontiguousarray(outputs, dtype=np.float64)
-        self._scaled_inputs = self.prototype_inputs_ / self.scale_[:N_INPUTS]
+        self._scaled_inputs = self._to_metric(self.prototype_inputs_)
         self.tree_ = cKDTree(self._scaled_inputs, leafsize=int(self.leafsize))
         self.n_features_in_ = N_INPUTS
         self.n_outputs_ = N_OUTPUTS
@@ -232,7 +288,8 @@ class ForwardModel:
         """Life-long learning (paper sec. 7): add observations to the prototype memory; returns the slots written.
 
         ``"append"`` grows the memory. ``"replace"`` overwrites, for each observation in turn, the most
-        similar prototype in the 12-D joint space (scaled by ``scale_``), which may be an observation
+        similar prototype in the 12-D joint space (inputs in the neighbour metric, all scaled by
+        ``scale_``), which may be an observation
         written earlier in the same call; the memory size stays fixed. The tree is rebuilt.
         """
         self._check_fitted()
@@ -246,12 +303,13 @@ class ForwardModel:
             return slots
         if mode != "replace":
             raise ValueError(f"mode must be 'append' or 'replace', got {mode!r}")
-        memory = np.hstack([self.prototype_inputs_, self.prototype_outputs_]) / self.scale_
-        new = np.hstack([a, u]) / self.scale_
+        out_scale = self.scale_[N_INPUTS:]
+        memory = np.hstack([self._scaled_inputs, self.prototype_outputs_ / out_scale])
+        new = np.hstack([self._to_metric(a), u / out_scale])
         slots = np.empty(a.shape[0], dtype=np.int64)
         for start in range(0, new.shape[0], _REPLACE_BLOCK):
             slots[start : start + _REPLACE_BLOCK] = self._replace_block(memory, new[start : start + _REPLACE_BLOCK])
-        self._set_prototypes(memory[:, :N_INPUTS] * self.scale_[:N_INPUTS], memory[:, N_INPUTS:] * self.scale_[N_INPUTS:])
+        self._set_prototypes(self._from_metric(memory[:, :N_INPUTS] * self.scale_[:N_INPUTS]), memory[:, N_INPUTS:] * out_scale)
         return slots
 
     @staticmethod
@@ -282,7 +340,7 @@ class ForwardModel:
         """Predicted ``(M, 4)`` positions ``(p_l(t+1), p_r(t+1))`` [centred px] for ``inputs (M, 8)``."""
         self._check_fitted()
         a = _check_array(inputs, N_INPUTS, "inputs")
-        queries = a / self.scale_[:N_INPUTS]
+        queries = self._to_metric(a)
         if queries.shape[0] == 0:
             return np.empty((0, N_OUTPUTS))
         size = int(self.chunk_size)
@@ -338,7 +396,7 @@ class ForwardModel:
         SVD (``numpy.linalg.lstsq``) rather than by normal equations.
         """
         self._check_fitted()
-        a = _check_array(inputs, N_INPUTS, "inputs") / self.scale_[:N_INPUTS]
+        a = self._to_metric(_check_array(inputs, N_INPUTS, "inputs"))
         d = min(int(self.n_neighbours), self.n_prototypes_)
         out = np.empty((a.shape[0], N_OUTPUTS))
         for m, query in enumerate(a):
@@ -382,6 +440,7 @@ class ForwardModel:
             "prototype_inputs": self.prototype_inputs_,
             "prototype_outputs": self.prototype_outputs_,
             "scale": self.scale_,
+            "gain": np.array(self.gain_),
         }
 
         def write(stream: BinaryIO) -> None:
@@ -419,6 +478,11 @@ class ForwardModel:
         if not (np.all(np.isfinite(pin)) and np.all(np.isfinite(pout)) and np.all(np.isfinite(scale)) and np.all(scale > 0)):
             raise ModelFileError(f"{file}: prototypes or scale contain NaN, inf or non-positive scales")
         model.scale_ = scale.astype(np.float64)
+        gain = float(contents["gain"]) if "gain" in contents else 1.0
+        if not (np.isfinite(gain) and gain > 0):
+            raise ModelFileError(f"{file}: the motion gain must be a positive number, got {gain!r}")
+        model.gain_ = gain
+        model.metric_ = metric_matrix(model.input_space, gain, float(model.disparity_weight))
         model.kmeans_ = None
         model._set_prototypes(pin, pout)
         return model
