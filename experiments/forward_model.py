@@ -69,6 +69,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--neighbours", "-D", type=int, default=40)
     p.add_argument("--kernel-scale", "-r", type=float, default=1.0)
     p.add_argument("--local-model", choices=("affine", "linear", "average"), default="affine")
+    p.add_argument("--input-space", choices=("motion", "paper"), default="motion",
+                   help="neighbour metric: 'motion' (gaze shift x learned px/deg gain, stereo mean and disparity) or the paper's raw inputs")
     p.add_argument("--standardize", choices=("auto", "on", "off"), default="auto",
                    help="standardise inputs before distances; auto: whichever gives lower DS2/DS3 RMS")
     p.add_argument("--sweep-r", action="store_true", help="also sweep r in 0.2..2.0 (the paper's choice of r)")
@@ -82,10 +84,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def fit(train: SampleSet, k: int, d: int, r: float, local_model: str, standardize: bool, seed: int) -> ForwardModel:
+def fit(train: SampleSet, k: int, d: int, r: float, local_model: str, standardize: bool, seed: int,
+        input_space: str = "motion") -> ForwardModel:  # fmt: skip
     k_eff = 0 if k == 0 or k >= train.n_samples else k
     model = ForwardModel(n_prototypes=k_eff, n_neighbours=d, kernel_scale=r, local_model=local_model,  # type: ignore[arg-type]
-                         standardize=standardize, random_state=seed)  # fmt: skip
+                         standardize=standardize, input_space=input_space, random_state=seed)  # type: ignore[arg-type]
     return model.fit(train.inputs, train.outputs)
 
 
@@ -159,7 +162,9 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
     score = np.hypot(np.abs(moves[:, 0]) - 14, np.abs(moves[:, 1]) - 24) - 0.02 * counts
     t = int(np.argmin(score))
     one = ds.subset([t])
-    pred = model.predict(one.inputs)
+    keep = np.random.default_rng(seed).permutation(one.n_samples)[:150]  # a readable number of vectors
+    pred = model.predict(one.inputs[keep])
+    one_inputs, one_outputs = one.inputs[keep], one.outputs[keep]
     head = SimulatedHead(rig, scene, seed=seed, initial_state=tuple(map(float, one.start_states[0])))
     pair = head.capture()
     size = pair.image_size
@@ -167,8 +172,8 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     for side, (ax, image) in enumerate(zip(axes, (pair.left, pair.right))):
         ax.imshow(image, cmap="gray", vmin=0, vmax=255)
-        p0 = one.inputs[:, 4 + 2 * side: 6 + 2 * side] + centre
-        p1 = one.outputs[:, 2 * side: 2 * side + 2] + centre
+        p0 = one_inputs[:, 4 + 2 * side: 6 + 2 * side] + centre
+        p1 = one_outputs[:, 2 * side: 2 * side + 2] + centre
         q1 = pred[:, 2 * side: 2 * side + 2] + centre
         for a, b, q in zip(p0, p1, q1):
             ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="yellow", lw=1.2)
@@ -176,9 +181,9 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
         ax.plot(p0[:, 0], p0[:, 1], "o", ms=2.5, color="yellow")
         ax.set_title(("left", "right")[side])
         ax.axis("off")
-    fig.suptitle(f"DS2 saccade {t}: pan {moves[t, 0]:+.1f} deg, tilt {moves[t, 1]:+.1f} deg, {len(pred)} vectors "
+    fig.suptitle(f"DS2 saccade {t}: pan {moves[t, 0]:+.1f} deg, tilt {moves[t, 1]:+.1f} deg, {len(pred)} of {one.n_samples} vectors "
                  "(yellow: actual, blue: predicted)")  # fmt: skip
-    rms = coordinate_rms(pred, one.outputs)
+    rms = coordinate_rms(model.predict(one.inputs), one.outputs)
     return fig, {"saccade": t, "pan_change": moves[t, 0], "tilt_change": moves[t, 1], "vectors": len(pred), "rms": rms}
 
 
@@ -229,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
                 "look-alikes that entered it; every such false vector is hundreds of pixels off and dominates an RMS. "
                 f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks).")  # fmt: skip
 
-    common = dict(d=args.neighbours, r=args.kernel_scale, seed=args.seed)
+    common = dict(d=args.neighbours, r=args.kernel_scale, seed=args.seed, input_space=args.input_space)
     # Input standardisation: measured, and the default follows the evidence.
     std_rms = {}
     for flag in (False, True):
@@ -257,6 +262,19 @@ def main(argv: list[str] | None = None) -> int:
                 f"local model `{args.local_model}`, inputs {'standardised' if standardize else 'raw'}; "
                 f"fit (K-means + tree) {fit_seconds:.1f} s. DS1 is the training set, as in the paper. "
                 f"Model written to `{model_path}`.")  # fmt: skip
+
+    # The neighbour metric: the paper's raw inputs vs the motion metric.
+    models = {space: model if space == args.input_space else
+              fit(sets["DS1"], k_main, local_model=args.local_model, standardize=standardize, **dict(common, input_space=space))  # type: ignore[arg-type]
+              for space in ("paper", "motion")}  # fmt: skip
+    metric_rms = {space: evaluate(m, sets) for space, m in models.items()}
+    gain = models["motion"].gain_
+    rep.metrics["input_space"] = {**metric_rms, "gain_px_per_deg": gain}
+    rep.section("Neighbour metric: the paper's raw inputs or the motion metric (mean RMS) [px]",
+                markdown_table(["metric", *sets], [[k, *[float(np.mean(v[n])) for n in sets]] for k, v in metric_rms.items()])
+                + "\n\n`paper`: distances between (s(t), s(t+1), p_l, p_r) as they are. `motion`: between (s(t), g (s(t+1) - s(t)), "
+                "(p_l + p_r)/2, 6 (p_l - p_r)), g the pixels-per-degree gain the model estimates from the data "
+                f"({gain:.2f} px/deg here). Same local models, same prototypes count; only neighbourhoods differ.")  # fmt: skip
 
     # Local models and the no-motion floor.
     rows = [["no motion, p(t+1) = p(t)", *[float(np.mean(coordinate_rms(no_motion_prediction(s.inputs), s.outputs)))
