@@ -23,5 +23,5 @@ setup(
     maintainer_email="saccade-dev@example.org",
     description="Saccade control from the learned forward model: minimum search, verified centring, life-long learning.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["controller = saccade_controller.controller_node:main"]},
 )
