@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import pathlib
 import warnings
 from dataclasses import dataclass
@@ -33,10 +34,12 @@ class DatasetSpec:
     start: tuple[float, float] = (0.0, 0.0)  # first state [deg]
     ratio: float | None = None  # Lowe's ratio test in matching; None: the paper's threshold-free mutual checks
 
-    def metadata(self, image_size: tuple[int, int]) -> SampleSetMetadata:
+    def metadata(self, head: SimulatedHead) -> SampleSetMetadata:
+        # The models' contents, not only their names, key the cache: an edited scene file makes new data.
+        digest = hashlib.sha256(repr((head.rig, head.scene)).encode()).hexdigest()[:16]
         return SampleSetMetadata(
-            rig=self.rig, scene=self.scene, seed=self.seed, image_size=image_size,
-            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio,
+            rig=self.rig, scene=self.scene, seed=self.seed, image_size=head.image_size,
+            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio, "models_sha256": digest,
                    "generator": "experiments.common.dataset"},
         )  # fmt: skip
 
@@ -51,14 +54,16 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
     tag = "mutual" if spec.ratio is None else f"ratio{spec.ratio:g}"
     path = directory / f"{spec.name.lower()}_{pathlib.Path(spec.scene).stem}_seed{spec.seed}_{tag}.samples"
     head = SimulatedHead(spec.rig, spec.scene, seed=spec.seed, initial_state=spec.start)
-    metadata = spec.metadata(head.image_size)
+    metadata = spec.metadata(head)
     visited: npt.NDArray[np.float64] | None = None
     if path.exists():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TornRecordWarning)
             existing = SampleSet.load(path)
         if existing.metadata.to_json() != metadata.to_json():
-            raise ValueError(f"{path} was made with other settings ({existing.metadata}); remove it or choose another directory")
+            warnings.warn(f"{path} was made with other settings or models ({existing.metadata}); making it anew", stacklevel=2)
+            path.unlink()
+            return dataset(spec, directory, progress=progress)
         if existing.n_saccades >= spec.n_saccades:
             return existing.subset(slice(0, spec.n_saccades))
         visited = existing.states

@@ -45,7 +45,7 @@ surfaces:
      texture: {type: collage, min_size_m: 0.03, max_size_m: 0.35, patches_per_m2: 45}}
   - {name: desk, type: box, position_m: [3.7, -1.4, -0.725], size_m: [0.8, 1.6, 0.75], texture: {type: noise, min_scale_m: 0.005, max_scale_m: 0.3, std: 35, brightness: -20}}
   - {name: monitor, type: box, position_m: [3.85, -1.5, -0.1], size_m: [0.05, 0.55, 0.35], texture: {type: noise, std: 20, brightness: -80},
-     faces: {front: {type: photo, image: astronaut, contrast: 0.9}}}
+     faces: {front: {type: photo, image: horse, contrast: 0.9}}}
   - {name: desk_box, type: box, position_m: [3.6, -0.85, -0.22], rotation_deg: {yaw: 25}, size_m: [0.3, 0.4, 0.25], texture: {type: clutter, shapes_per_m2: 400, min_size_m: 0.01, max_size_m: 0.1}}
   - {name: cabinet, type: box, position_m: [1.2, -3.15, -0.5], size_m: [1.2, 0.5, 1.2], texture: {type: clutter, shapes_per_m2: 150}}
   - {name: pillar, type: box, position_m: [2.8, -2.3, 0.25], rotation_deg: {yaw: 10}, size_m: [0.3, 0.3, 2.7], texture: {type: clutter, shapes_per_m2: 250, min_size_m: 0.01, max_size_m: 0.12}}

@@ -15,17 +15,17 @@ surfaces:
   - {name: near_table, type: box, position_m: [2.65, 1.2, -0.47], size_m: [1.2, 1.8, 0.04],
      texture: {type: noise, min_scale_m: 0.002, max_scale_m: 0.15, std: 35, brightness: 10}}
   - {name: magazine, type: rectangle, position_m: [2.4, 1.25, -0.4495], rotation_deg: {yaw: 10, pitch: 90}, size_m: [0.3, 0.21],
-     texture: {type: photo, image: page}}
+     texture: {type: photo, image: cell}}
   - {name: box_a, type: box, position_m: [2.55, 1.05, -0.36], rotation_deg: {yaw: -12}, size_m: [0.22, 0.3, 0.18],
      texture: {type: clutter, min_size_m: 0.004, max_size_m: 0.06, shapes_per_m2: 2500}}
   - {name: box_b, type: box, position_m: [2.78, 1.55, -0.3], rotation_deg: {yaw: 20}, size_m: [0.2, 0.2, 0.3],
-     texture: {type: collage, min_size_m: 0.01, max_size_m: 0.08, patches_per_m2: 900}, faces: {front: {type: photo, image: chelsea}}}
+     texture: {type: collage, min_size_m: 0.01, max_size_m: 0.08, patches_per_m2: 900}, faces: {front: {type: photo, image: coins}}}
   - {name: books, type: box, position_m: [2.45, 1.5, -0.42], rotation_deg: {yaw: -10}, size_m: [0.25, 0.18, 0.06],
      texture: {type: checker, square_m: 0.01}, faces: {top: {type: photo, image: text}}}
   - {name: mug, type: box, position_m: [2.4, 0.85, -0.395], rotation_deg: {yaw: 30}, size_m: [0.09, 0.09, 0.11],
      texture: {type: noise, min_scale_m: 0.002, max_scale_m: 0.03, std: 55}}
   - {name: near_monitor, type: box, position_m: [3.05, 1.1, -0.05], rotation_deg: {yaw: 8}, size_m: [0.04, 0.6, 0.38],
-     texture: {type: noise, std: 15, brightness: -70}, faces: {front: {type: photo, image: coffee}}}
+     texture: {type: noise, std: 15, brightness: -70}, faces: {front: {type: photo, image: retina}}}
   - {name: monitor_stand, type: box, position_m: [3.06, 1.1, -0.34], rotation_deg: {yaw: 8}, size_m: [0.15, 0.2, 0.2],
      texture: {type: noise, min_scale_m: 0.003, max_scale_m: 0.05, std: 30, brightness: -50}}
   - {name: lamp, type: box, position_m: [2.6, 1.95, -0.15], rotation_deg: {yaw: 40}, size_m: [0.12, 0.12, 0.6],
