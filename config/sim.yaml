@@ -14,4 +14,5 @@ sim:
     right_frame_id: stereo_right_optical
     publish_ground_truth: false
     joint_names: [ptu_pan, ptu_tilt]
+    image_reliability: reliable     # reliable | best_effort (a reliable writer also serves sensor-data subscribers)
     render_unsubscribed: false      # render only while someone subscribes to an image topic

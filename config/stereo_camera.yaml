@@ -15,6 +15,7 @@ stereo_camera:
     height: 0
     fps: 0.0
     rate_hz: 15.0
+    image_reliability: reliable     # reliable | best_effort (a reliable writer also serves sensor-data subscribers)
     # calibration paths are relative to the working directory (the repository root here)
     left_calibration: config/camera_info/bumblebee_ptu_d46_left.yaml
     right_calibration: config/camera_info/bumblebee_ptu_d46_right.yaml

@@ -5,7 +5,8 @@ Runs the PTU-D46 emulator (:class:`~saccade_sim.ptu_emulator.PtuEmulator`, built
 (``pty_link`` makes a stable symlink to it; the path is printed and published latched on
 ``sim/ptu_port``). At ``rate_hz`` it renders the stereo pair for the emulated PTU's *actual*
 position at that instant (mid-move too) and publishes ``stereo/left/image_raw``,
-``stereo/right/image_raw`` (mono8, sensor-data QoS) and ``stereo/{left,right}/camera_info``
+``stereo/right/image_raw`` (mono8; sensor-data QoS, but from a reliable writer by default:
+see ``image_reliability``) and ``stereo/{left,right}/camera_info``
 (the rig's intrinsics), all four with the same stamp; optionally the true position on
 ``sim/ground_truth_joint_states`` (radians). The noise of frame ``f`` is drawn from
 ``(seed, f)``. With ``render_unsubscribed`` false (the default) no frame is rendered while
@@ -27,10 +28,10 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from saccade_stereo_camera.calibration import CameraCalibration
 from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
-from saccade_stereo_camera.image_conversion_ros import image_to_msg
+from saccade_stereo_camera.image_conversion_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos, image_to_msg
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
@@ -71,6 +72,7 @@ PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
     ("right_frame_id", "stereo_right_optical", _text("frame id of the right images and camera_info")),
     ("publish_ground_truth", False, _text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
     ("joint_names", ["ptu_pan", "ptu_tilt"], _text("joint names of the ground-truth joint states [pan, tilt]")),
+    ("image_reliability", "reliable", _text(IMAGE_RELIABILITY_HELP)),
     ("render_unsubscribed", False, ParameterDescriptor(
         description="render and publish frames also while nobody subscribes to the images", read_only=False)),
 )  # fmt: skip
@@ -119,9 +121,10 @@ class SimNode(Node):
         self.frame = 0
         self._render_unsubscribed = bool(get("render_unsubscribed"))
 
+        image_qos = image_publisher_qos(str(get("image_reliability")))
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._port_pub = self.create_publisher(String, "sim/ptu_port", latched)
-        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{side}/image_raw", qos_profile_sensor_data) for side in ("left", "right"))
+        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{side}/image_raw", image_qos) for side in ("left", "right"))
         self._info_pubs = tuple(self.create_publisher(CameraInfo, f"stereo/{side}/camera_info", 10) for side in ("left", "right"))
         self._truth_pub = self.create_publisher(JointState, "sim/ground_truth_joint_states", 10) if get("publish_ground_truth") else None
         self._port_pub.publish(String(data=self.port))

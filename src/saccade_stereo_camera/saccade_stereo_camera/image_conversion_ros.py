@@ -11,9 +11,17 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-__all__ = ["ENCODINGS", "image_to_msg", "msg_to_image"]
+__all__ = ["ENCODINGS", "IMAGE_RELIABILITY", "IMAGE_RELIABILITY_HELP", "image_publisher_qos", "image_to_msg", "msg_to_image"]
+
+IMAGE_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
+IMAGE_RELIABILITY_HELP = (
+    "QoS reliability of the image publishers: 'reliable' (default: serves best-effort sensor-data subscribers "
+    "too, and a reliable subscriber gets every pair) or 'best_effort' (fragmented 640x480 images from a "
+    "best-effort writer were lost in a third of the pairs under load)"
+)
 
 ENCODINGS = {"mono8": 1, "bgr8": 3, "rgb8": 3}
 
@@ -23,6 +31,22 @@ def _channels(encoding: str) -> int:
         return ENCODINGS[encoding]
     except KeyError:
         raise ValueError(f"unsupported image encoding {encoding!r}; supported: {sorted(ENCODINGS)}") from None
+
+
+def image_publisher_qos(reliability: str = "reliable") -> QoSProfile:
+    """Sensor-data QoS (keep last 5, volatile) for image publishers, with the reliability asked for.
+
+    A reliable writer matches best-effort (sensor-data) subscribers as well as reliable ones; with
+    Fast DDS, best-effort delivery of large fragmented images drops many of them when the
+    processes are busy (measured: the left image of a pair lost in about a third of the pairs),
+    while reliable-to-reliable delivery loses none.
+    """
+    try:
+        policy = IMAGE_RELIABILITY[reliability]
+    except KeyError:
+        raise ValueError(f"image_reliability must be one of {sorted(IMAGE_RELIABILITY)}, got {reliability!r}") from None
+    profile = qos_profile_sensor_data
+    return QoSProfile(history=profile.history, depth=profile.depth, reliability=policy, durability=profile.durability)
 
 
 def image_to_msg(image: npt.NDArray[np.uint8], encoding: str, stamp: Time | None = None, frame_id: str = "") -> Image:

@@ -5,7 +5,8 @@ as ``/dev/video2``), ``side_by_side`` (``device``: one device delivering both im
 halves), ``video_files`` (``left``/``right``: video files), ``image_folders`` (``left``/``right``:
 folders of images, paired in sorted name order); ``loop`` restarts files at the end. At
 ``rate_hz`` it reads one pair and publishes ``stereo/left/image_raw`` and
-``stereo/right/image_raw`` (``encoding``: mono8, bgr8 or rgb8; sensor-data QoS) and
+``stereo/right/image_raw`` (``encoding``: mono8, bgr8 or rgb8; sensor-data QoS from a reliable
+writer unless ``image_reliability`` says otherwise) and
 ``stereo/{left,right}/camera_info``, all four with the pair's one stamp. ``left_calibration`` /
 ``right_calibration`` are camera_calibration YAML files; empty means uncalibrated (K all zeros).
 A failing device is closed and reopened with exponential backoff (``reopen_backoff_s`` up to
@@ -27,12 +28,11 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from .calibration import CalibrationError, CameraCalibration, load_calibration
 from .camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
-from .image_conversion_ros import ENCODINGS, image_to_msg
+from .image_conversion_ros import ENCODINGS, IMAGE_RELIABILITY_HELP, image_publisher_qos, image_to_msg
 from .sources import ColourMode, ReopeningSource, SourceConfig, SourceExhausted, SourceKind, open_source
 
 __all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
@@ -63,6 +63,7 @@ PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
     ("height", 0, _ints("requested device height, pixels (0: the device's default)", 0, 8192)),
     ("fps", 0.0, _floats("requested device frame rate, Hz (0: the device's default)", 0.0, 240.0)),
     ("rate_hz", 15.0, _floats("rate at which pairs are read and published, Hz", 0.1, 240.0)),
+    ("image_reliability", "reliable", _text(IMAGE_RELIABILITY_HELP)),
     ("left_calibration", "", _text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
     ("right_calibration", "", _text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
     ("left_frame_id", "stereo_left_optical", _text("frame id of the left images and camera_info")),
@@ -108,7 +109,8 @@ class StereoCameraNode(Node):
             max_backoff=float(get("max_backoff_s")),  # type: ignore[arg-type]
             on_error=lambda message: self.get_logger().warning(message),
         )
-        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{s}/image_raw", qos_profile_sensor_data) for s in ("left", "right"))
+        image_qos = image_publisher_qos(str(get("image_reliability")))
+        self._image_pubs = tuple(self.create_publisher(Image, f"stereo/{s}/image_raw", image_qos) for s in ("left", "right"))
         self._info_pubs = tuple(self.create_publisher(CameraInfo, f"stereo/{s}/camera_info", 10) for s in ("left", "right"))
         self._warned_size = False
         self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
