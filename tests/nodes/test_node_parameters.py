@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 import time
 from pathlib import Path
 
@@ -11,7 +13,7 @@ from sensor_msgs.msg import JointState
 
 from node_helpers import Collector, get_parameters, run_to_exit
 from rosclient import client_node, spin_until
-from rosproc import node_process
+from rosproc import node_process, ros_env
 from saccade_ptu_driver import ptu_driver_node
 from saccade_sim import sim_node
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
@@ -86,3 +88,14 @@ def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(
     output = done.stdout + done.stderr
     assert done.returncode == 2, output
     assert f"{name}: bad parameter:" in output and words in output, output
+
+
+@pytest.mark.parametrize(("package", "executable"), [("saccade_ptu_driver", "ptu_driver"), ("saccade_sim", "sim"),
+                                                     ("saccade_stereo_camera", "stereo_camera")])  # fmt: skip
+def test_installed_executables_are_where_ros2_run_looks(package: str, executable: str, ros_domain_id: int) -> None:
+    """``ros2 run PKG EXE`` runs ``<prefix>/lib/PKG/EXE``: it must exist there and be the node."""
+    path = REPO / "install" / package / "lib" / package / executable
+    assert path.is_file() and os.access(path, os.X_OK), f"{path} missing: run tools/setup.sh"
+    done = subprocess.run([str(path), "--ros-args", "-p", "no_such_parameter:=1", "-r", "__node:=renamed", "-p", "rate_hz:=-1.0",
+                           "-p", "publish_rate_hz:=-1.0"], env=ros_env(ros_domain_id), capture_output=True, text=True, timeout=30)  # fmt: skip
+    assert done.returncode == 2 and f"{executable}: bad parameter:" in done.stderr and "out of range" in done.stderr, done.stderr

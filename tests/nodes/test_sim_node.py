@@ -63,11 +63,13 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
         assert spin_until(executor, at_rest, 10.0), "never stopped"
         stopped = time.monotonic()
         assert spin_until(executor, lambda: len(images["left"].since(stopped)) >= 2 and len(images["right"].since(stopped)) >= 2, 10.0)
+        after = images["left"].since(stopped)[-1]
         after_pose = tuple(joints.last.position)
-        true_pose = tuple(truth.last.position)
+        same_tick = lambda: [m for m in truth.messages if stamp_ns(m) == stamp_ns(after)]  # noqa: E731
+        assert spin_until(executor, same_tick, 5.0), "no ground truth with the image's stamp"
+        true_pose = tuple(same_tick()[0].position)
         received = {side: images[side].messages for side in images}
         info_msgs = {side: infos[side].messages for side in infos}
-        after = images["left"].since(stopped)[-1]
 
     # Both images of a pair carry one stamp, their camera_info too; a reliable subscriber gets every
     # pair (the first and last may be cut off by the subscription's start and end).
@@ -92,7 +94,7 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
     # The driver reached the target; the sim's truth agrees; the images changed with the move and
     # are exactly what the renderer draws at the reached position, not at the old one.
     assert after_pose == pytest.approx((math.radians(12.0), math.radians(-4.0)), abs=math.radians(0.013))
-    assert true_pose == pytest.approx(after_pose, abs=1e-6)
+    assert true_pose == pytest.approx(after_pose, abs=1e-6)  # the image's own state: the truth at its stamp
     first, last = msg_to_image(before).astype(np.int16), msg_to_image(after).astype(np.int16)
     assert np.abs(first - last).mean() > 10.0
     renderer = Renderer(rig, load_scene(SCENE))

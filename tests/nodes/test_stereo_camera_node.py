@@ -1,0 +1,100 @@
+"""The stereo_camera node over DDS: image folders and video files in, same-stamp pairs and camera_info out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
+
+from node_helpers import Collector, run_to_exit, stamp_ns
+from rosclient import client_node, spin_until
+from rosproc import node_process
+from saccade_stereo_camera.calibration import load_calibration
+from saccade_stereo_camera.image_conversion_ros import msg_to_image
+from test_stereo_sources import pattern, write_folders, write_video
+
+pytestmark = pytest.mark.ros
+REPO = Path(__file__).resolve().parents[2]
+CAMERA = ["-m", "saccade_stereo_camera.stereo_camera_node", "--ros-args"]
+CALIBRATION = [REPO / "config" / "camera_info" / f"bumblebee_ptu_d46_{side}.yaml" for side in ("left", "right")]
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def collect_pairs(args: list[str], domain_id: int, pairs: int = 8) -> tuple[dict[str, list[Image]], dict[str, list[CameraInfo]]]:
+    with node_process([*CAMERA, *args], domain_id), client_node("camera_test", domain_id) as (node, executor):
+        images = {side: Collector() for side in ("left", "right")}
+        infos = {side: Collector() for side in ("left", "right")}
+        for side in images:
+            node.create_subscription(Image, f"stereo/{side}/image_raw", images[side], RELIABLE)
+            node.create_subscription(CameraInfo, f"stereo/{side}/camera_info", infos[side], 10)
+        done = lambda: min(len(c.messages) for c in (*images.values(), *infos.values())) >= pairs  # noqa: E731
+        assert spin_until(executor, done, 30.0), {k: len(v.messages) for k, v in images.items()}
+        return {k: v.messages for k, v in images.items()}, {k: v.messages for k, v in infos.items()}
+
+
+def by_stamp(messages: list[Image]) -> dict[int, Image]:
+    return {stamp_ns(m): m for m in messages}
+
+
+def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: Path, ros_domain_id: int) -> None:
+    left_dir, right_dir = write_folders(tmp_path, 4)
+    images, infos = collect_pairs(
+        ["-p", "source:=image_folders", "-p", f"left:={left_dir}", "-p", f"right:={right_dir}", "-p", "loop:=true",
+         "-p", "rate_hz:=20.0", "-p", f"left_calibration:={CALIBRATION[0]}", "-p", f"right_calibration:={CALIBRATION[1]}",
+         "-p", "left_frame_id:=cam_l"],
+        ros_domain_id,
+    )  # fmt: skip
+    left, right = by_stamp(images["left"]), by_stamp(images["right"])
+    common = sorted(set(left) & set(right))
+    assert len(common) >= 6 and len(set(left) ^ set(right)) <= 2
+    indices = []
+    for stamp in common:
+        l_img, r_img = msg_to_image(left[stamp]), msg_to_image(right[stamp])
+        index = int(l_img[0, 0]) // 40
+        assert np.array_equal(l_img, pattern(index, 0)) and np.array_equal(r_img, pattern(index, 1))  # a true pair
+        indices.append(index)
+    assert all((b - a) % 4 == 1 for a, b in zip(indices, indices[1:], strict=False))  # in file order, looping
+    assert left[common[0]].header.frame_id == "cam_l" and right[common[0]].header.frame_id == "stereo_right_optical"
+    for side, path in zip(("left", "right"), CALIBRATION, strict=True):
+        calibration = load_calibration(path)
+        info = infos[side][-1]
+        assert list(info.k) == list(calibration.k) and list(info.p) == list(calibration.p) and list(info.d) == list(calibration.d)
+        assert stamp_ns(info) in {stamp_ns(m) for m in images[side]}
+
+
+def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:
+    frames = {side: [np.dstack([pattern(i, s), np.full((48, 64), 100, np.uint8), np.full((48, 64), 200, np.uint8)]) for i in range(5)]
+              for s, side in enumerate(("left", "right"))}  # fmt: skip  # BGR: blue tells index and side
+    videos = {side: write_video(tmp_path / f"{side}.avi", frames[side]) for side in frames}
+    images, infos = collect_pairs(
+        ["-p", "source:=video_files", "-p", f"left:={videos['left']}", "-p", f"right:={videos['right']}",
+         "-p", "loop:=true", "-p", "rate_hz:=20.0", "-p", "encoding:=rgb8"],
+        ros_domain_id,
+    )  # fmt: skip
+    left, right = by_stamp(images["left"]), by_stamp(images["right"])
+    common = sorted(set(left) & set(right))
+    assert len(common) >= 6
+    for stamp in common:
+        assert left[stamp].encoding == "rgb8"
+        l_img, r_img = msg_to_image(left[stamp]), msg_to_image(right[stamp])
+        assert l_img.shape == (48, 64, 3)
+        index = round((int(l_img[0, 0, 2]) - 0) / 40)  # rgb8: blue is the last channel
+        assert np.abs(l_img[:, :, ::-1].astype(int) - frames["left"][index]).max() <= 2
+        assert np.abs(r_img[:, :, ::-1].astype(int) - frames["right"][index]).max() <= 2
+    info = infos["left"][-1]
+    assert (info.width, info.height) == (64, 48) and not any(info.k)  # no calibration given: uncalibrated
+
+
+def test_missing_or_bad_calibration_stops_the_node_with_the_file_named(tmp_path: Path, ros_domain_id: int) -> None:
+    left_dir, right_dir = write_folders(tmp_path, 1)
+    source = ["-p", "source:=image_folders", "-p", f"left:={left_dir}", "-p", f"right:={right_dir}"]
+    missing = tmp_path / "nowhere.yaml"
+    done = run_to_exit([*CAMERA, *source, "-p", f"left_calibration:={missing}"], ros_domain_id)
+    assert done.returncode == 2 and f"calibration file '{missing}' cannot be read" in done.stderr, done.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(CALIBRATION[0].read_text().replace("camera_matrix:", "camera_matrx:"))
+    done = run_to_exit([*CAMERA, *source, "-p", f"right_calibration:={bad}"], ros_domain_id)
+    assert done.returncode == 2 and "missing key(s) ['camera_matrix']" in done.stderr and str(bad) in done.stderr, done.stderr
