@@ -15,10 +15,9 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_srvs.srv import Trigger
-
 from rosclient import spin_until
 from rosproc import ros_env
+from std_srvs.srv import Trigger
 
 __all__ = [
     "LATCHED",
@@ -119,4 +118,4 @@ def log_lines(rosout: Collector, node_name: str) -> list[str]:
 
 def run_to_exit(args: Sequence[str], domain_id: int, timeout: float = 30.0) -> subprocess.CompletedProcess[str]:
     """Run ``python args...`` to its end (a node expected to refuse to start); output merged."""
-    return subprocess.run([sys.executable, *args], env=ros_env(domain_id), capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, *args], env=ros_env(domain_id), capture_output=True, text=True, timeout=timeout, check=False)

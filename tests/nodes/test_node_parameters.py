@@ -9,14 +9,14 @@ from pathlib import Path
 
 import pytest
 import yaml
-from sensor_msgs.msg import JointState
-
 from node_helpers import Collector, get_parameters, run_to_exit
 from rosclient import client_node, spin_until
 from rosproc import node_process, ros_env
+from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
+from sensor_msgs.msg import JointState
+
 from saccade_ptu_driver import ptu_driver_node
 from saccade_sim import sim_node
-from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from saccade_stereo_camera import stereo_camera_node
 
 pytestmark = pytest.mark.ros
@@ -97,5 +97,6 @@ def test_installed_executables_are_where_ros2_run_looks(package: str, executable
     path = REPO / "install" / package / "lib" / package / executable
     assert path.is_file() and os.access(path, os.X_OK), f"{path} missing: run tools/setup.sh"
     done = subprocess.run([str(path), "--ros-args", "-p", "no_such_parameter:=1", "-r", "__node:=renamed", "-p", "rate_hz:=-1.0",
-                           "-p", "publish_rate_hz:=-1.0"], env=ros_env(ros_domain_id), capture_output=True, text=True, timeout=30)  # fmt: skip
+                           "-p", "publish_rate_hz:=-1.0"], env=ros_env(ros_domain_id), capture_output=True, text=True, timeout=30,
+                          check=False)  # fmt: skip
     assert done.returncode == 2 and f"{executable}: bad parameter:" in done.stderr and "out of range" in done.stderr, done.stderr

@@ -13,15 +13,14 @@ from subprocess import Popen
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from node_helpers import LATCHED, Collector, log_lines, set_parameters, trigger, wait_for_path
 from rcl_interfaces.msg import Log
 from rclpy.qos import QoSProfile
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
-
-from node_helpers import LATCHED, Collector, log_lines, set_parameters, trigger, wait_for_path
 from rosclient import client_node, spin_until
 from rosproc import node_process
 from saccade_ptu_driver.joint_state_ros import joint_state_command
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 
 pytestmark = pytest.mark.ros
 DRIVER = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args"]
@@ -31,7 +30,7 @@ STEP_RAD = math.radians(0.0129)  # the rig unit's step
 @contextmanager
 def emulator(link: Path, domain_id: int) -> Iterator[Popen[str]]:
     """``python -m saccade_sim.ptu_emulator --link link`` (the rig's unit, paced like 9600 baud)."""
-    with node_process(["-m", "saccade_sim.ptu_emulator", "--link", str(link)], domain_id) as proc:
+    with node_process(["-m", "saccade_sim.ptu_emulator", "--link", str(link), "--reset-duration", "0.5"], domain_id) as proc:
         wait_for_path(link)
         yield proc
 
@@ -158,3 +157,9 @@ def test_reject_mode_and_run_time_parameter_checks(tmp_path: Path, ros_domain_id
         assert ok[0].successful
         g.move(0.2, 0.7)
         assert g.position() == pytest.approx((0.2, math.radians(30.99)), abs=2 * STEP_RAD)
+
+        reset = trigger(node, executor, "ptu/reset")  # recalibrates: the unit runs to its limits and homes
+        assert reset.success and reset.message == "reset done", reset.message
+        after = time.monotonic()
+        g.until(lambda: len(g.joints.since(after)) >= 2, 5.0, "joint_states after the reset")
+        assert g.position() == pytest.approx((0.0, 0.0), abs=STEP_RAD)

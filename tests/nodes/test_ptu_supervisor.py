@@ -7,12 +7,12 @@ import time
 from pathlib import Path
 
 import pytest
-from sensor_msgs.msg import JointState
-
-from saccade_ptu_driver import PtuDriver, PtuLimits
 from saccade_ptu_driver.joint_state_ros import command_from_joint_state, joint_state_command
 from saccade_ptu_driver.supervisor import LimitMode, PtuCommand, PtuSupervisor, decide
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
+from sensor_msgs.msg import JointState
+
+from saccade_ptu_driver import PtuDriver, PtuLimits
 
 LIMITS = PtuLimits(-90.0, 90.0, -47.0, 31.0, 1.6, 150.0, 1.6, 150.0)
 # A quick unit: 20000 positions/s, no output pacing (the node tests use the paced rig unit).
@@ -33,8 +33,10 @@ def test_reject_refuses_the_whole_command_naming_value_and_limit() -> None:
     d = decide(PtuCommand(10.0, 40.0), LIMITS, "reject")
     assert d.rejected and d.command is None
     assert d.messages == (
-        "tilt target +40.0000 deg (+0.69813 rad) is beyond the unit's maximum +31.0000 deg (+0.54105 rad); "
-        "command rejected, nothing sent",
+        (
+            "tilt target +40.0000 deg (+0.69813 rad) is beyond the unit's maximum +31.0000 deg (+0.54105 rad); "
+            "command rejected, nothing sent"
+        ),
     )
 
 
@@ -104,9 +106,11 @@ def test_supervisor_moves_clamps_survives_an_unplug_and_goes_on(tmp_path: Path) 
         assert not ok and "not connected" in message
         emulator.start()
         _steps_until(supervisor, lambda s: s.connected and s.state is not None)
-        supervisor.submit(PtuCommand(-20.0, 5.0))
+        supervisor.submit(PtuCommand(-20.0, 5.0, 40.0, None))  # pan at 40 deg/s, tilt at the unit's speed
         s = _steps_until(supervisor, lambda s: s.state is not None and not s.state.moving and s.commands_sent == 2)
         assert (s.state.pan, s.state.tilt) == pytest.approx((-20.0, 5.0), abs=0.02)
+        pan_speed, tilt_speed = supervisor.driver.speed()
+        assert pan_speed == pytest.approx(40.0, abs=0.02) and tilt_speed == pytest.approx(FAST.speed * 46.2857 / 3600, rel=1e-3)
         assert s.stats.reconnects == 1 and any("reconnected" in text for _, text in reports)
     finally:
         supervisor.driver.close()

@@ -8,11 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Bool, String
-
 from node_helpers import LATCHED, Collector, stamp_ns
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosclient import client_node, spin_until
 from rosproc import node_process
 from saccade_ptu_driver.joint_state_ros import joint_state_command
@@ -20,6 +17,8 @@ from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig
 from saccade_sim.scene import load_scene
 from saccade_stereo_camera.image_conversion_ros import msg_to_image
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Bool, String
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SCENE = "lab"
@@ -65,7 +64,7 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
         assert spin_until(executor, lambda: len(images["left"].since(stopped)) >= 2 and len(images["right"].since(stopped)) >= 2, 10.0)
         after = images["left"].since(stopped)[-1]
         after_pose = tuple(joints.last.position)
-        same_tick = lambda: [m for m in truth.messages if stamp_ns(m) == stamp_ns(after)]  # noqa: E731
+        same_tick = lambda: [m for m in truth.messages if stamp_ns(m) == stamp_ns(after)]
         assert spin_until(executor, same_tick, 5.0), "no ground truth with the image's stamp"
         true_pose = tuple(same_tick()[0].position)
         received = {side: images[side].messages for side in images}

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
 import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo, Image
-
 from node_helpers import Collector, run_to_exit, stamp_ns
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosclient import client_node, spin_until
 from rosproc import node_process
 from saccade_stereo_camera.calibration import load_calibration
 from saccade_stereo_camera.image_conversion_ros import msg_to_image
+from sensor_msgs.msg import CameraInfo, Image
 from test_stereo_sources import pattern, write_folders, write_video
 
 pytestmark = pytest.mark.ros
@@ -27,10 +27,10 @@ def collect_pairs(args: list[str], domain_id: int, pairs: int = 8) -> tuple[dict
     with node_process([*CAMERA, *args], domain_id), client_node("camera_test", domain_id) as (node, executor):
         images = {side: Collector() for side in ("left", "right")}
         infos = {side: Collector() for side in ("left", "right")}
-        for side in images:
-            node.create_subscription(Image, f"stereo/{side}/image_raw", images[side], RELIABLE)
+        for side, collector in images.items():
+            node.create_subscription(Image, f"stereo/{side}/image_raw", collector, RELIABLE)
             node.create_subscription(CameraInfo, f"stereo/{side}/camera_info", infos[side], 10)
-        done = lambda: min(len(c.messages) for c in (*images.values(), *infos.values())) >= pairs  # noqa: E731
+        done = lambda: min(len(c.messages) for c in (*images.values(), *infos.values())) >= pairs
         assert spin_until(executor, done, 30.0), {k: len(v.messages) for k, v in images.items()}
         return {k: v.messages for k, v in images.items()}, {k: v.messages for k, v in infos.items()}
 
@@ -56,7 +56,7 @@ def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: P
         index = int(l_img[0, 0]) // 40
         assert np.array_equal(l_img, pattern(index, 0)) and np.array_equal(r_img, pattern(index, 1))  # a true pair
         indices.append(index)
-    assert all((b - a) % 4 == 1 for a, b in zip(indices, indices[1:], strict=False))  # in file order, looping
+    assert all((b - a) % 4 == 1 for a, b in itertools.pairwise(indices))  # in file order, looping
     assert left[common[0]].header.frame_id == "cam_l" and right[common[0]].header.frame_id == "stereo_right_optical"
     for side, path in zip(("left", "right"), CALIBRATION, strict=True):
         calibration = load_calibration(path)

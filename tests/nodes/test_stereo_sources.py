@@ -8,8 +8,6 @@ import cv2
 import numpy as np
 import pytest
 import yaml
-from sensor_msgs.msg import Image
-
 from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
 from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_stereo_camera.image_conversion_ros import image_to_msg, msg_to_image
@@ -24,6 +22,7 @@ from saccade_stereo_camera.sources import (
     StereoSource,
     open_source,
 )
+from sensor_msgs.msg import Image
 
 REPO = Path(__file__).resolve().parents[2]
 

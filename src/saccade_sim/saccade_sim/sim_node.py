@@ -42,7 +42,7 @@ from .render import Renderer
 from .rig import Rig, load_rig
 from .scene import load_scene
 
-__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "rig_calibrations", "main"]
+__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations"]
 
 NODE_NAME = "sim"
 

@@ -158,7 +158,7 @@ class CameraCalibration:
 
     def to_yaml(self) -> str:
         """The calibration as YAML text in ``camera_calibration``'s layout."""
-        return yaml.safe_dump(self.to_mapping(), sort_keys=False, default_flow_style=None)
+        return str(yaml.safe_dump(self.to_mapping(), sort_keys=False, default_flow_style=None))
 
 
 def load_calibration(path: str | os.PathLike[str]) -> CameraCalibration:

@@ -90,12 +90,14 @@ class StereoSource(Protocol):
         ...
 
 
-def _convert(frame: npt.NDArray[np.generic], mode: ColourMode, where: str) -> Image:
-    """``frame`` (grey, BGR or BGRA; 8 or 16 bits) in ``mode``, as ``uint8``."""
-    if frame.dtype == np.uint16:
-        frame = (frame >> 8).astype(np.uint8)
-    if frame.dtype != np.uint8:
-        raise SourceError(f"{where}: unsupported pixel type {frame.dtype} (8 or 16-bit images only)")
+def _convert(raw: npt.NDArray[np.generic], mode: ColourMode, where: str) -> Image:
+    """``raw`` (grey, BGR or BGRA; 8 or 16 bits) in ``mode``, as ``uint8``."""
+    if raw.dtype == np.uint16:
+        frame: Image = (raw.astype(np.uint16) >> 8).astype(np.uint8)
+    elif raw.dtype == np.uint8:
+        frame = raw.astype(np.uint8, copy=False)
+    else:
+        raise SourceError(f"{where}: unsupported pixel type {raw.dtype} (8 or 16-bit images only)")
     channels = 1 if frame.ndim == 2 else frame.shape[2]
     if mode is ColourMode.MONO:
         if channels == 1:
@@ -173,7 +175,8 @@ class CapturePair:
         self._captures: list[cv2.VideoCapture] | None = opened
 
     def _grab_all(self, captures: Sequence[cv2.VideoCapture]) -> bool:
-        return all([capture.grab() for capture in captures])  # a list: grab every one, even after a failure
+        grabbed = [capture.grab() for capture in captures]  # grab every one first, even after a failure
+        return all(grabbed)
 
     def read(self) -> StereoFrame | None:
         """Grab both, then decode both; see the class docstring for the end of a file."""
