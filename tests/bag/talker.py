@@ -42,6 +42,7 @@ def main() -> int:
     parser.add_argument("--images", nargs="*", default=["/stereo/left/image_raw"])
     parser.add_argument("--joint-states", default="/joint_states", help="'' for none")
     parser.add_argument("--saccades", default="/saccades", help="'' for none")
+    parser.add_argument("--unknown", default="", help="also publish an action feedback message (no .msg schema) here")
     parser.add_argument("--count", type=int, default=20)
     parser.add_argument("--rate", type=float, default=20.0)
     parser.add_argument("--width", type=int, default=640)
@@ -57,6 +58,11 @@ def main() -> int:
             pubs.append(("joint_states", node.create_publisher(JointState, args.joint_states, 10)))
         if args.saccades:
             pubs.append(("saccades", node.create_publisher(Saccade, args.saccades, 10)))
+        unknown = None
+        if args.unknown:
+            from saccade_interfaces.action import Explore
+
+            unknown = node.create_publisher(Explore.Impl.FeedbackMessage, args.unknown, 10)
         deadline = time.monotonic() + 30.0
         while rclpy.ok() and not args.no_wait and time.monotonic() < deadline and not all(p.get_subscription_count() > 0 for _, p in pubs):  # type: ignore[attr-defined]
             time.sleep(0.05)
@@ -81,6 +87,8 @@ def main() -> int:
                 msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec  # type: ignore[attr-defined]
                 msg.header.frame_id = kind  # type: ignore[attr-defined]
                 pub.publish(msg)  # type: ignore[attr-defined]
+            if unknown is not None:
+                unknown.publish(Explore.Impl.FeedbackMessage())
             i += 1
             delay = start + i * period - time.monotonic()
             if delay > 0:

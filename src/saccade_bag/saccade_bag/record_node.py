@@ -116,7 +116,11 @@ class RecorderNode(Node):
         msg_type = types[0]
         try:
             cls = message_class(msg_type)
-        except (ImportError, AttributeError, LookupError) as err:
+        except SchemaError as err:
+            self.get_logger().warning(f"skipping {topic}: {err}; only message types (pkg/msg/Type) can be recorded")
+            self._skipped.add(topic)
+            return
+        except (ImportError, AttributeError) as err:
             self.get_logger().warning(f"skipping {topic}: message type {msg_type} is not installed here ({err})")
             self._skipped.add(topic)
             return
