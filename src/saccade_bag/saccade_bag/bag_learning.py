@@ -49,6 +49,7 @@ from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatu
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 
 __all__ = [
+    "DEFAULT_MATCH_OPTIONS",
     "BagLearningResult",
     "BagTopics",
     "SettleCriteria",
@@ -59,6 +60,7 @@ __all__ = [
 ]
 
 SACCADE_TYPE = "saccade_interfaces/msg/Saccade"
+DEFAULT_MATCH_OPTIONS = MatchOptions(ratio=0.6)  # the project's matching: mutual checks plus Lowe's ratio 0.6
 
 
 @dataclass(frozen=True)
@@ -260,7 +262,7 @@ def learn_from_bag(
     topics: BagTopics | None = None,
     criteria: SettleCriteria | None = None,
     segmentation: str = "auto",
-    match_options: MatchOptions | None = MatchOptions(ratio=0.6),
+    match_options: MatchOptions | None = DEFAULT_MATCH_OPTIONS,
     extractor: FeatureExtractor | None = None,
     metadata: SampleSetMetadata | None = None,
     model_path: str | Path | None = None,
@@ -403,7 +405,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--tolerance", type=float, default=SettleCriteria.tolerance_deg, help="degrees within which joints count as resting")
     p.add_argument("--recover", action="store_true", help="use the intact part of a truncated bag")
     args = p.parse_args(argv)
-    topics = BagTopics(args.left, args.right, args.joint_states, args.command, args.saccades_topic, tuple(args.joint_names))  # type: ignore[arg-type]
+    topics = BagTopics(args.left, args.right, args.joint_states, args.command, args.saccades_topic, (args.joint_names[0], args.joint_names[1]))
     try:
         result = learn_from_bag(
             args.bag, args.output, topics=topics, segmentation=args.segmentation, recover=args.recover,

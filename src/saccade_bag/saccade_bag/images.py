@@ -59,8 +59,8 @@ def image_from_message(msg: Any, msg_type: str) -> npt.NDArray[np.uint8]:
     pixels = data[: step * height].reshape(height, step)[:, :row]
     image = pixels.reshape(height, width) if channels == 1 else pixels.reshape(height, width, channels)
     if conversion is not None:
-        image = cv2.cvtColor(image, conversion)
-    return np.ascontiguousarray(image)
+        image = np.asarray(cv2.cvtColor(image, conversion), dtype=np.uint8)
+    return np.ascontiguousarray(image, dtype=np.uint8)
 
 
 def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool = False) -> tuple[float, float] | None:

@@ -24,26 +24,23 @@ Pure: no ROS imports.
 from __future__ import annotations
 
 import argparse
-import io
 import os
 import re
 import struct
 import sys
 import warnings
-import zlib
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
-import zstandard
-from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Message, Metadata, Schema
 
+from saccade_bag.errors import BagError, TruncatedBagError, TruncatedBagWarning
+from saccade_bag.mcap_scan import DAMAGE_ERRORS, MAGIC, ScanState, has_footer, iter_records, last_complete_record
 from saccade_bag.schemas import normalise_type
 
 __all__ = [
@@ -59,24 +56,6 @@ __all__ = [
     "main",
     "recover_bag",
 ]
-
-MAGIC = b"\x89MCAP0\r\n"
-_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
-_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_METADATA = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x0C
-_FOOTER_RECORD = _RECORD_HEAD.size + 8 + 8 + 4
-
-
-class BagError(ValueError):
-    """A bag cannot be read: not MCAP, damaged, an unsupported layout or encoding (the message names the file)."""
-
-
-class TruncatedBagError(BagError):
-    """An MCAP file has no footer: its writer did not finish (killed) or it was cut short."""
-
-
-class TruncatedBagWarning(UserWarning):
-    """A truncated MCAP file was read with ``recover=True``: the intact part was kept, the rest dropped."""
-
 
 @dataclass(frozen=True)
 class TopicInfo:
@@ -174,109 +153,6 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
     return tuple(found)
 
 
-def _parse(record_type: Any, body: bytes, length: int | None = None) -> Any:
-    stream = ReadDataStream(io.BytesIO(body))
-    return record_type.read(stream, length) if length is not None else record_type.read(stream)
-
-
-@dataclass
-class _ScanState:
-    offset: int = 0  # end of the last intact record
-    finished: bool = False  # footer and closing magic seen
-    reason: str = ""
-
-
-_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, UnicodeDecodeError, zlib.error, EOFError, zstandard.ZstdError)
-
-
-def _iter_records(path: Path, state: _ScanState, stop_at: int | None = None, strict: bool = False) -> Iterator[Any]:
-    """The records of ``path`` read one by one from the start; chunks are opened (decompressed, CRC-checked).
-
-    Stops at the footer, at byte ``stop_at``, or at the first incomplete or damaged record; ``state``
-    tells where and why. A damaged record raises :class:`BagError` when ``strict``.
-    """
-    size = path.stat().st_size
-    limit = size if stop_at is None else min(size, stop_at)
-    with open(path, "rb") as f:
-        if f.read(len(MAGIC)) != MAGIC:
-            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
-        state.offset = len(MAGIC)
-        while state.offset < limit:
-            head = f.read(_RECORD_HEAD.size)
-            if len(head) < _RECORD_HEAD.size:
-                state.reason = f"the file ends at byte {size} inside a record header"
-                return
-            opcode, length = _RECORD_HEAD.unpack(head)
-            remaining = size - state.offset - _RECORD_HEAD.size
-            if length > remaining:
-                state.reason = f"the record at byte {state.offset} (opcode 0x{opcode:02x}) needs {length} bytes, {remaining} remain"
-                return
-            body = f.read(length)
-            try:
-                records = _records_of(opcode, body, length)
-            except _DAMAGE as err:
-                state.reason = f"damaged record at byte {state.offset} (opcode 0x{opcode:02x}): {err}"
-                if strict:
-                    raise BagError(f"{path}: {state.reason}") from err
-                return
-            yield from records
-            state.offset += _RECORD_HEAD.size + length
-            if opcode == _OP_FOOTER:
-                state.finished = f.read(len(MAGIC)) == MAGIC
-                if not state.finished:
-                    state.reason = f"the footer ending at byte {state.offset} is not followed by the closing magic"
-                return
-        if not state.reason and stop_at is None:
-            state.reason = f"the file ends at byte {size} without a footer"
-
-
-def _records_of(opcode: int, body: bytes, length: int) -> list[Any]:
-    if opcode == _OP_CHUNK:
-        return list(breakup_chunk(_parse(Chunk, body), validate_crc=True))
-    if opcode == _OP_SCHEMA:
-        return [_parse(Schema, body)]
-    if opcode == _OP_CHANNEL:
-        return [_parse(Channel, body)]
-    if opcode == _OP_MESSAGE:
-        return [_parse(Message, body, length)]
-    if opcode == _OP_METADATA:
-        return [_parse(Metadata, body)]
-    if opcode == _OP_HEADER:
-        return [_parse(Header, body)]
-    if opcode == _OP_FOOTER:
-        return [_parse(Footer, body)]
-    return []  # indexes, statistics, summary offsets, attachments, data end: not needed here
-
-
-def _has_footer(path: Path) -> bool:
-    size = path.stat().st_size
-    if size < 2 * len(MAGIC) + _FOOTER_RECORD:
-        return False
-    with open(path, "rb") as f:
-        if f.read(len(MAGIC)) != MAGIC:
-            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
-        f.seek(size - len(MAGIC) - _FOOTER_RECORD)
-        tail = f.read()
-    return tail[-len(MAGIC):] == MAGIC and tail[0] == _OP_FOOTER
-
-
-def _last_complete_record(path: Path) -> int:
-    """End offset of the last complete record of a file (walking record headers only, no decompression)."""
-    size = path.stat().st_size
-    offset = len(MAGIC)
-    with open(path, "rb") as f:
-        f.seek(offset)
-        while True:
-            head = f.read(_RECORD_HEAD.size)
-            if len(head) < _RECORD_HEAD.size:
-                return offset
-            _, length = _RECORD_HEAD.unpack(head)
-            if length > size - offset - _RECORD_HEAD.size:
-                return offset
-            f.seek(length, io.SEEK_CUR)
-            offset += _RECORD_HEAD.size + length
-
-
 class BagReader:
     """Topics and messages of an MCAP bag (file, split files or rosbag2 directory).
 
@@ -300,7 +176,7 @@ class BagReader:
     # -- opening -----------------------------------------------------------------------------
     def _open(self, path: Path) -> _FileInfo:
         try:
-            if _has_footer(path):
+            if has_footer(path):
                 return self._open_finished(path)
         except BagError:
             raise
@@ -308,7 +184,7 @@ class BagReader:
             raise BagError(f"{path}: unreadable MCAP summary: {err}") from err
         size = path.stat().st_size
         if not self.recover:
-            end = _last_complete_record(path) if size >= len(MAGIC) else 0
+            end = last_complete_record(path) if size >= len(MAGIC) else 0
             raise TruncatedBagError(
                 f"{path}: truncated MCAP file ({size} bytes, no footer: its writer was killed or the file was cut); "
                 f"the last complete record ends at byte {end}. Read the intact part with recover=True "
@@ -317,9 +193,9 @@ class BagReader:
         if size < len(MAGIC):
             raise TruncatedBagError(f"{path}: only {size} bytes: not even the MCAP magic survived, nothing to recover")
         info = _FileInfo(path=path, finished=False, indexed=False)
-        state = _ScanState()
+        state = ScanState()
         n = 0
-        for record in _iter_records(path, state):
+        for record in iter_records(path, state):
             self._collect(info, record)
             n += isinstance(record, Message)
         info.intact_end = state.offset
@@ -338,8 +214,8 @@ class BagReader:
             summary = reader.get_summary()
             if summary is None or not summary.chunk_indexes:
                 info = _FileInfo(path=path, finished=True, indexed=False)
-                state = _ScanState()
-                for record in _iter_records(path, state):
+                state = ScanState()
+                for record in iter_records(path, state):
                     self._collect(info, record)
                 if not state.finished:
                     raise BagError(f"{path}: damaged MCAP file: {state.reason}")
@@ -472,14 +348,14 @@ class BagReader:
                     _, _, record = next(iterator)
                 except StopIteration:
                     return
-                except _DAMAGE as err:
+                except DAMAGE_ERRORS as err:
                     raise BagError(f"{info.path}: damaged chunk: {err}") from err
                 message = self._make(info, record)
                 if message is not None:
                     yield message
 
     def _scanned_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
-        for record in _iter_records(info.path, _ScanState(), stop_at=info.intact_end, strict=True):
+        for record in iter_records(info.path, ScanState(), stop_at=info.intact_end, strict=True):
             if not isinstance(record, Message):
                 continue
             if (start_ns is not None and record.log_time < start_ns) or (end_ns is not None and record.log_time >= end_ns):

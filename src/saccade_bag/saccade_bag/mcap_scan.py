@@ -1,0 +1,136 @@
+"""Record-by-record reading of MCAP files, for files without a usable summary (truncated by a killed writer).
+
+:func:`iter_records` walks a file from its magic: each record's 9-byte head (opcode, length) is
+checked against the bytes that remain, complete records are parsed with ``mcap``'s record classes,
+chunks are decompressed and checked against their CRC, and the walk stops at the footer, at a given
+offset, or at the first incomplete or damaged record, saying in a :class:`ScanState` where and why.
+Pure: no ROS imports.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import breakup_chunk
+
+from saccade_bag.errors import BagError
+
+__all__ = ["DAMAGE_ERRORS", "MAGIC", "ScanState", "has_footer", "iter_records", "last_complete_record"]
+
+MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_METADATA = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x0C
+_FOOTER_RECORD = _RECORD_HEAD.size + 8 + 8 + 4
+
+
+def _parse(record_type: Any, body: bytes, length: int | None = None) -> Any:
+    stream = ReadDataStream(io.BytesIO(body))
+    return record_type.read(stream, length) if length is not None else record_type.read(stream)
+
+
+@dataclass
+class ScanState:
+    offset: int = 0  # end of the last intact record
+    finished: bool = False  # footer and closing magic seen
+    reason: str = ""
+
+
+DAMAGE_ERRORS = (McapError, ValueError, struct.error, RuntimeError, UnicodeDecodeError, zlib.error, EOFError, zstandard.ZstdError)
+
+
+def iter_records(path: Path, state: ScanState, stop_at: int | None = None, strict: bool = False) -> Iterator[Any]:
+    """The records of ``path`` read one by one from the start; chunks are opened (decompressed, CRC-checked).
+
+    Stops at the footer, at byte ``stop_at``, or at the first incomplete or damaged record; ``state``
+    tells where and why. A damaged record raises :class:`BagError` when ``strict``.
+    """
+    size = path.stat().st_size
+    limit = size if stop_at is None else min(size, stop_at)
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
+        state.offset = len(MAGIC)
+        while state.offset < limit:
+            head = f.read(_RECORD_HEAD.size)
+            if len(head) < _RECORD_HEAD.size:
+                state.reason = f"the file ends at byte {size} inside a record header"
+                return
+            opcode, length = _RECORD_HEAD.unpack(head)
+            remaining = size - state.offset - _RECORD_HEAD.size
+            if length > remaining:
+                state.reason = f"the record at byte {state.offset} (opcode 0x{opcode:02x}) needs {length} bytes, {remaining} remain"
+                return
+            body = f.read(length)
+            try:
+                records = _records_of(opcode, body, length)
+            except DAMAGE_ERRORS as err:
+                state.reason = f"damaged record at byte {state.offset} (opcode 0x{opcode:02x}): {err}"
+                if strict:
+                    raise BagError(f"{path}: {state.reason}") from err
+                return
+            yield from records
+            state.offset += _RECORD_HEAD.size + length
+            if opcode == _OP_FOOTER:
+                state.finished = f.read(len(MAGIC)) == MAGIC
+                if not state.finished:
+                    state.reason = f"the footer ending at byte {state.offset} is not followed by the closing magic"
+                return
+        if not state.reason and stop_at is None:
+            state.reason = f"the file ends at byte {size} without a footer"
+
+
+def _records_of(opcode: int, body: bytes, length: int) -> list[Any]:
+    if opcode == _OP_CHUNK:
+        return list(breakup_chunk(_parse(Chunk, body), validate_crc=True))
+    if opcode == _OP_SCHEMA:
+        return [_parse(Schema, body)]
+    if opcode == _OP_CHANNEL:
+        return [_parse(Channel, body)]
+    if opcode == _OP_MESSAGE:
+        return [_parse(Message, body, length)]
+    if opcode == _OP_METADATA:
+        return [_parse(Metadata, body)]
+    if opcode == _OP_HEADER:
+        return [_parse(Header, body)]
+    if opcode == _OP_FOOTER:
+        return [_parse(Footer, body)]
+    return []  # indexes, statistics, summary offsets, attachments, data end: not needed here
+
+
+def has_footer(path: Path) -> bool:
+    size = path.stat().st_size
+    if size < 2 * len(MAGIC) + _FOOTER_RECORD:
+        return False
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
+        f.seek(size - len(MAGIC) - _FOOTER_RECORD)
+        tail = f.read()
+    return tail[-len(MAGIC):] == MAGIC and tail[0] == _OP_FOOTER
+
+
+def last_complete_record(path: Path) -> int:
+    """End offset of the last complete record of a file (walking record headers only, no decompression)."""
+    size = path.stat().st_size
+    offset = len(MAGIC)
+    with open(path, "rb") as f:
+        f.seek(offset)
+        while True:
+            head = f.read(_RECORD_HEAD.size)
+            if len(head) < _RECORD_HEAD.size:
+                return offset
+            _, length = _RECORD_HEAD.unpack(head)
+            if length > size - offset - _RECORD_HEAD.size:
+                return offset
+            f.seek(length, io.SEEK_CUR)
+            offset += _RECORD_HEAD.size + length
