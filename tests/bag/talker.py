@@ -1,6 +1,7 @@
 """Test publisher for the bag tests: images, joint states and Saccade records with contents derived from their index.
 
-Message ``i`` of every topic has header stamp ``(1000 + i) s + i ns``; its image is ``expected_image(i)``
+Message ``i`` of every topic has header stamp ``(1000 + i) s + i ns``; its image on the ``k``-th image
+topic is ``expected_image(i + 100000 k)``
 (seeded noise, 640x480 mono8 by default), its joint state ``expected_joint_positions(i)`` and its
 Saccade the fields of ``expected_saccade_fields(i)``, so a test can rebuild what was published from
 the stamp alone. Waits (up to 30 s) until every publisher has a subscriber, then publishes ``--count``
@@ -53,7 +54,7 @@ def main() -> int:
     rclpy.init()
     node = rclpy.create_node("bag_test_talker")
     try:
-        pubs: list[tuple[str, object]] = [(topic, node.create_publisher(Image, topic, 10)) for topic in args.images]
+        pubs: list[tuple[str, object]] = [(f"image{k}", node.create_publisher(Image, topic, 10)) for k, topic in enumerate(args.images)]
         if args.joint_states:
             pubs.append(("joint_states", node.create_publisher(JointState, args.joint_states, 10)))
         if args.saccades:
@@ -72,7 +73,6 @@ def main() -> int:
         i = 0
         while rclpy.ok() and (args.count == 0 or i < args.count):
             sec, nanosec = 1000 + i, i
-            image = expected_image(i, args.width, args.height).tobytes()
             for kind, pub in pubs:
                 if kind == "joint_states":
                     msg: object = JointState(name=["ptu_pan", "ptu_tilt"], position=expected_joint_positions(i))
@@ -82,8 +82,10 @@ def main() -> int:
                         start_pan=float(f["start_pan"]), target_tilt=float(f["target_tilt"]), message=str(f["message"]),  # type: ignore[arg-type]
                         motion_vectors=[MotionVector(left_before_x=float(k), right_after_y=float(i)) for k in range(int(f["n_vectors"]))],  # type: ignore[call-overload]
                     )  # fmt: skip
-                else:
-                    msg = Image(height=args.height, width=args.width, encoding="mono8", step=args.width, data=image)
+                else:  # image k of tick i: expected_image(i + 100000 k), so a stereo pair is two different images
+                    k = int(kind[len("image"):])
+                    data = expected_image(i + 100_000 * k, args.width, args.height).tobytes()
+                    msg = Image(height=args.height, width=args.width, encoding="mono8", step=args.width, data=data)
                 msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec  # type: ignore[attr-defined]
                 msg.header.frame_id = kind  # type: ignore[attr-defined]
                 pub.publish(msg)  # type: ignore[attr-defined]
