@@ -31,15 +31,16 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
+from saccade_controller.baselines import GeometricBaseline
 from saccade_controller.centring import (CentringResult, CentringStatus, RedetectionOptions, SearchOptions, centre_feature,
-                                         nearest_target, random_target)  # fmt: skip
+                                         nearest_target, random_target, saccade_to)  # fmt: skip
 from saccade_controller.lifelong import LifelongLearner
 from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
-from saccade_learner.head_ros import HeadTimeout, RosHead
+from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, head_limits, ints, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, ros_head, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
@@ -62,6 +63,9 @@ PARAMETERS = (
     ("redetect_radius_px", 30.0, floats("re-detection searches this far from the predicted positions, px", 1.0, 300.0)),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
+    ("planner", "learned", text("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
+                                "baseline with nominal_focal_length_px (for comparison)", read_only=False)),
+    ("nominal_focal_length_px", 460.0, floats("focal length the geometric baseline assumes, px", 10.0, 10000.0)),
 )  # fmt: skip
 
 
@@ -72,9 +76,7 @@ class ControllerNode(Node):
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
         self.declare_parameters("", PARAMETERS)
         p = self.get_parameter
-        self.head = RosHead(self, head_limits(self), joint_names=list(p("joint_names").value),
-                            settle_time=p("settle_time_s").value, move_timeout=p("move_timeout_s").value,
-                            frame_timeout=p("frame_timeout_s").value)  # fmt: skip
+        self.head = ros_head(self)
         ratio = float(p("ratio").value)
         self.match_options = MatchOptions(ratio=ratio if ratio > 0 else None)
         self.extractor = FeatureExtractor()
@@ -180,8 +182,17 @@ class ControllerNode(Node):
                                     to_centred(pixels[2:], size) if request.has_right_pixel else None,
                                     radius=float(self.get_parameter("pick_radius_px").value),
                                     match_options=self.match_options)  # fmt: skip
-        result = centre_feature(self.head, self.model, target, search=self.search, redetection=self.redetection,
-                                extractor=self.extractor, verify=request.verify, execute=request.execute)  # fmt: skip
+        planner = str(self.get_parameter("planner").value)
+        if planner == "geometric":
+            baseline = GeometricBaseline(float(self.get_parameter("nominal_focal_length_px").value), self.head.limits)
+            goal = baseline.target(target.state.as_array(), target.left, target.right)
+            result = saccade_to(self.head, target, goal, model=self.model, redetection=self.redetection,
+                                extractor=self.extractor, verify=request.verify)  # fmt: skip
+        elif planner == "learned":
+            result = centre_feature(self.head, self.model, target, search=self.search, redetection=self.redetection,
+                                    extractor=self.extractor, verify=request.verify, execute=request.execute)  # fmt: skip
+        else:
+            raise ValueError(f"planner must be 'learned' or 'geometric', got {planner!r}")
         if result.search is not None:
             response.iterations, response.evaluations = int(result.search.nit), int(result.search.nfev)
         if result.goal is not None:

@@ -19,13 +19,13 @@ from collections.abc import Sequence
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 
 from saccade_learner.head import HeadLimits, HeadState, StereoPair
 from saccade_ptu_driver.joint_state_ros import joint_state_command
-from saccade_stereo_camera.image_conversion_ros import msg_to_image
+from saccade_stereo_camera.image_conversion_ros import image_publisher_qos, msg_to_image
 
 __all__ = ["HeadTimeout", "RosHead"]
 
@@ -57,6 +57,9 @@ class RosHead:
         Distance from the target that counts as reached [deg] (default: two PTU steps).
     move_timeout, frame_timeout:
         How long a move may take to settle, and a fresh stereo pair to arrive [s].
+    image_reliability:
+        ``"reliable"`` (default: every pair of a reliable camera arrives) or ``"best_effort"`` (needed
+        for a best-effort camera driver), with otherwise sensor-data QoS.
     """
 
     def __init__(
@@ -69,6 +72,7 @@ class RosHead:
         tolerance: float | None = None,
         move_timeout: float = 15.0,
         frame_timeout: float = 5.0,
+        image_reliability: str = "reliable",
     ) -> None:
         if len(joint_names) != 2:
             raise ValueError(f"joint_names must be (pan, tilt), got {list(joint_names)!r}")
@@ -92,7 +96,7 @@ class RosHead:
         node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
         node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
         for topic, side in (("stereo/left/image_raw", self._left), ("stereo/right/image_raw", self._right)):
-            node.create_subscription(Image, topic, lambda m, s=side: self._on_image(m, s), qos_profile_sensor_data,
+            node.create_subscription(Image, topic, lambda m, s=side: self._on_image(m, s), image_publisher_qos(image_reliability),
                                      callback_group=group)  # fmt: skip
 
     # --- callbacks ----------------------------------------------------------------------------

@@ -32,9 +32,9 @@ from saccade_interfaces.srv import Train
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
-from saccade_learner.head_ros import HeadTimeout, RosHead
+from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import MatchOptions
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, head_limits, ints, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.training import train_forward_model
@@ -67,9 +67,7 @@ class LearnerNode(Node):
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
         self.declare_parameters("", PARAMETERS)
         p = self.get_parameter
-        self.head = RosHead(self, head_limits(self), joint_names=list(p("joint_names").value),
-                            settle_time=p("settle_time_s").value, move_timeout=p("move_timeout_s").value,
-                            frame_timeout=p("frame_timeout_s").value)  # fmt: skip
+        self.head = ros_head(self)
         ratio = float(p("ratio").value)
         self.match_options = MatchOptions(ratio=ratio if ratio > 0 else None)
         self.planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,

@@ -7,13 +7,17 @@ refuses an override outside a declared range with a message that quotes the rang
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from saccade_learner.head import HeadLimits
 
-__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "text"]
+if TYPE_CHECKING:
+    from saccade_learner.head_ros import RosHead
+
+__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "ros_head", "text"]
 
 Parameters = Sequence[tuple[str, object, ParameterDescriptor]]
 
@@ -44,7 +48,18 @@ HEAD_PARAMETERS: Parameters = (
     ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
     ("move_timeout_s", 15.0, floats("longest wait for a move to settle, s", 0.5, 120.0)),
     ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
+    ("image_reliability", "reliable", text("QoS reliability of the image subscriptions: reliable or best_effort")),
 )  # fmt: skip
+
+
+def ros_head(node: Node) -> "RosHead":
+    """The :class:`~saccade_learner.head_ros.RosHead` configured by the ``HEAD_PARAMETERS`` of ``node``."""
+    from saccade_learner.head_ros import RosHead  # noqa: PLC0415 (keeps this module light)
+
+    p = node.get_parameter
+    return RosHead(node, head_limits(node), joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
+                   move_timeout=p("move_timeout_s").value, frame_timeout=p("frame_timeout_s").value,
+                   image_reliability=str(p("image_reliability").value))  # fmt: skip
 
 
 def head_limits(node: Node) -> HeadLimits:

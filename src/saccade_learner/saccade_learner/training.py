@@ -43,7 +43,9 @@ def train_forward_model(
 ) -> TrainingResult:
     """Fit a :class:`ForwardModel` on ``samples``, holding out the last saccades for a check.
 
-    ``n_prototypes`` larger than the training samples (or 0) keeps every sample. The last
+    ``n_prototypes`` is capped at half the training samples (the paper's 16 000 prototypes came from
+    31 715 samples; with every sample as its own prototype the model generalises worse, see the
+    forward-model report's K sweep); 0 keeps every sample. The last
     ``heldout_fraction`` of the saccades (at least one, when there are 10 or more saccades) are held
     out: they come from states the model has not seen, like new saccades. RMS figures use at most
     ``max_eval_samples`` randomly chosen motion vectors each.
@@ -59,7 +61,7 @@ def train_forward_model(
     held = samples.subset(slice(samples.n_saccades - n_held, samples.n_saccades))
     if train.n_samples == 0:
         raise ValueError("no motion vectors left to train on after holding out saccades")
-    k = 0 if n_prototypes == 0 or n_prototypes >= train.n_samples else int(n_prototypes)
+    k = 0 if n_prototypes == 0 else max(1, min(int(n_prototypes), train.n_samples // 2))
     model = ForwardModel(n_prototypes=k, n_neighbours=n_neighbours, kernel_scale=kernel_scale, random_state=random_state)
     model.fit(train.inputs, train.outputs)
     rng = np.random.default_rng(random_state)

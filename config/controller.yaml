@@ -1,0 +1,23 @@
+# Defaults of the controller node (saccade_controller), ROS 2 parameter-file format:
+#   ros2 run saccade_controller controller --ros-args --params-file config/controller.yaml
+controller:
+  ros__parameters:
+    model_path: data/forward.model    # reloaded when learner/train rewrites it
+    lifelong_mode: "off"              # off | append | replace (paper sec. 7)
+    lifelong_all_vectors: false       # learn from every vector of a centring saccade, not only the target's
+    save_every: 10                    # save the model after this many learned saccades (0: never)
+    joint_names: [ptu_pan, ptu_tilt]
+    pan_limits_deg: [-90.0, 90.0]
+    tilt_limits_deg: [-47.0, 31.0]
+    resolution_deg: 0.0129
+    settle_time_s: 0.1
+    move_timeout_s: 15.0
+    frame_timeout_s: 5.0
+    image_reliability: reliable
+    ratio: 0.6
+    pick_radius_px: 10.0              # a requested pixel must be this close to a stereo correspondence
+    redetect_radius_px: 30.0
+    max_error_px: 5.0                 # a search predicting more than this has diverged
+    random_seed: 0
+    planner: learned                  # learned (the forward model) | geometric (no-learning pinhole baseline)
+    nominal_focal_length_px: 460.0    # the geometric baseline's assumed focal length

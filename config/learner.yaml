@@ -1,0 +1,23 @@
+# Defaults of the learner node (saccade_learner), ROS 2 parameter-file format:
+#   ros2 run saccade_learner learner --ros-args --params-file config/learner.yaml
+# Angles here are degrees (the core's unit); on the wire (joint_states, ptu/cmd) they are radians.
+learner:
+  ros__parameters:
+    dataset: data/explore.samples     # learner/explore appends here (resumed if it exists)
+    model_path: data/forward.model    # learner/train writes here
+    rig: bumblebee_ptu_d46            # recorded in the sample set's metadata
+    scene: lab
+    joint_names: [ptu_pan, ptu_tilt]
+    pan_limits_deg: [-90.0, 90.0]
+    tilt_limits_deg: [-47.0, 31.0]
+    resolution_deg: 0.0129
+    settle_time_s: 0.1
+    move_timeout_s: 15.0
+    frame_timeout_s: 5.0
+    image_reliability: reliable
+    n_candidates: 50                  # eq. 5: candidate states per saccade
+    box_side_deg: 50.0                # candidate box around the current state
+    bandwidth_deg: 1.0                # eq. 4 kernel width
+    ratio: 0.6                        # Lowe's ratio test on top of the paper's mutual checks (0: off)
+    random_seed: 0
+    heldout_fraction: 0.1             # learner/train: last saccades held out for the RMS check

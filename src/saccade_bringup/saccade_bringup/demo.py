@@ -1,0 +1,143 @@
+"""``demo``: the simulated head end to end over real DDS: explore, train, centre random features.
+
+    python -m saccade_bringup.demo [--saccades 300] [--centre 20] [--workdir data]
+
+Starts the graph (sim, ptu_driver, learner, controller) as separate processes, sends the
+``learner/explore`` action, calls ``learner/train``, then ``controller/center_feature`` with
+``random_feature`` for each trial, prints the achieved centring errors and where the model and the
+saccade log (the sample set) were written, and stops the graph. ``--no-graph`` talks to a graph
+that is already running (e.g. started with ``bringup`` or the launch file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from contextlib import nullcontext
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+from tqdm import tqdm
+
+from saccade_bringup.graph import Graph, simulated_graph
+from saccade_interfaces.action import Explore
+from saccade_interfaces.srv import CenterFeature, Train
+
+__all__ = ["main", "parse_args", "run"]
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--saccades", type=int, default=300, help="exploratory saccades [300]")
+    p.add_argument("--centre", type=int, default=20, help="random features to centre [20]")
+    p.add_argument("--workdir", type=Path, default=Path("data"), help="sample set, model, logs [data]")
+    p.add_argument("--scene", default="lab")
+    p.add_argument("--prototypes", type=int, default=16000, help="K for learner/train [16000]")
+    p.add_argument("--fresh", action="store_true", help="start a new sample set instead of resuming the one in --workdir")
+    p.add_argument("--no-graph", action="store_true", help="use a graph that is already running")
+    p.add_argument("--timeout", type=float, default=120.0, help="longest wait for the graph to come up, s")
+    args = p.parse_args(remove_ros_args(["demo", *(sys.argv[1:] if argv is None else argv)])[1:])
+    if args.saccades < 0 or args.centre < 0:
+        p.error(f"--saccades and --centre must be >= 0, got {args.saccades} and {args.centre}")
+    return args
+
+
+def _wait(node: Node, future: Any, timeout: float, what: str) -> Any:
+    deadline = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no answer from {what} within {timeout:.0f} s")
+        rclpy.spin_once(node, timeout_sec=0.1)
+    return future.result()
+
+
+def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dict[str, Any]:
+    """Explore, train and centre through the graph's action and services; returns the outcome."""
+    explore = ActionClient(node, Explore, "learner/explore")
+    train = node.create_client(Train, "learner/train")
+    centre = node.create_client(CenterFeature, "controller/center_feature")
+    deadline = time.monotonic() + args.timeout
+    while not (explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready()):
+        if graph is not None and graph.failed():
+            raise RuntimeError(f"a node exited while starting: {graph.failed()} (see {args.workdir / 'logs'})")
+        if time.monotonic() > deadline:
+            raise TimeoutError("learner/explore, learner/train or controller/center_feature did not come up")
+        rclpy.spin_once(node, timeout_sec=0.2)
+    out: dict[str, Any] = {}
+    t0 = time.monotonic()
+    with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
+        def feedback(msg: Any) -> None:
+            bar.n = msg.feedback.saccades_done
+            bar.set_postfix(vectors=msg.feedback.samples)
+            bar.refresh()
+
+        handle = _wait(node, explore.send_goal_async(Explore.Goal(saccades=args.saccades), feedback_callback=feedback), 30, "explore")
+        if not handle.accepted:
+            raise RuntimeError("learner/explore refused the goal")
+        result = _wait(node, handle.get_result_async(), 60 + 30 * args.saccades, "explore").result
+    out["explore_seconds"] = time.monotonic() - t0
+    out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
+    print(f"explored {result.saccades_done} saccades in {out['explore_seconds']:.0f} s "
+          f"({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)  # fmt: skip
+    if not result.success:
+        raise RuntimeError(result.message)
+    trained = _wait(node, train.call_async(Train.Request(prototypes=args.prototypes)), 600, "train")
+    print(f"trained: {trained.message}", flush=True)
+    if not trained.success:
+        raise RuntimeError(f"training failed: {trained.message}")
+    errors, latencies, messages = [], [], []
+    for i in range(args.centre):
+        t1 = time.monotonic()
+        res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
+        latencies.append(time.monotonic() - t1)
+        messages.append(res.message)
+        if res.success and math.isfinite(res.achieved_error):
+            errors.append(res.achieved_error)
+        print(f"centre {i + 1:2d}/{args.centre}: {'ok ' if res.success else 'FAIL'} achieved {res.achieved_error:6.2f} px "
+              f"(predicted {res.predicted_error:5.2f} px, {res.iterations} iterations, {latencies[-1]:.2f} s): {res.message}",
+              flush=True)  # fmt: skip
+    out.update(dataset=result.dataset, model=trained.model_path, errors=errors, latencies=latencies, train=trained.message)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    workdir = args.workdir.absolute()
+    workdir.mkdir(parents=True, exist_ok=True)
+    if args.fresh:
+        for name in ("explore.samples", "forward.model"):
+            (workdir / name).unlink(missing_ok=True)
+    graph = nullcontext() if args.no_graph else Graph(simulated_graph(workdir, scene=args.scene), log_dir=workdir / "logs")
+    rclpy.init()
+    node = rclpy.create_node("saccade_demo")
+    try:
+        with graph:
+            if not args.no_graph:
+                print(f"graph: sim, ptu_driver, learner, controller started (logs: {workdir / 'logs'})", flush=True)
+            out = run(node, args, None if args.no_graph else graph)  # type: ignore[arg-type]
+    except (TimeoutError, RuntimeError) as error:
+        print(f"demo: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    errors = out["errors"]
+    print(f"\ncentred {len(errors)} of {args.centre} features; achieved error median "
+          f"{statistics.median(errors) if errors else float('nan'):.2f} px, mean {statistics.fmean(errors) if errors else float('nan'):.2f} px; "
+          f"median service latency {statistics.median(out['latencies']) if out['latencies'] else float('nan'):.2f} s")  # fmt: skip
+    print(f"model: {out['model']}\nsaccade log (sample set): {out['dataset']}\nnode logs: {workdir / 'logs'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,133 @@
+"""The simulated saccade graph as separate node processes (no ros2cli or launch needed).
+
+:class:`Graph` starts ``sim``, ``ptu_driver``, ``learner`` and ``controller`` as ``python -m <module>``
+processes, each with its parameter file from ``config/`` and per-run overrides (a private pty link,
+data paths), each in its own process group; :meth:`Graph.stop` sends SIGINT to every group so each
+node shuts down cleanly, then reaps them (SIGKILL after a grace period).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+
+__all__ = ["Graph", "NodeSpec", "config_dir", "simulated_graph"]
+
+
+def config_dir() -> Path:
+    """The workspace's ``config/`` (``$SACCADE_CONFIG_DIR``, the source tree, or the installed share)."""
+    env = os.environ.get("SACCADE_CONFIG_DIR")
+    if env:
+        return Path(env)
+    for parent in Path(__file__).resolve().parents:
+        if (parent / "config" / "rigs").is_dir() and (parent / "src").is_dir():
+            return parent / "config"
+    from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
+
+    return Path(get_package_share_directory("saccade_bringup")) / "config"
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node process: its module, parameter file and ``-p name:=value`` overrides."""
+
+    name: str
+    module: str
+    params_file: Path | None = None
+    overrides: Mapping[str, object] = field(default_factory=dict)  # JSON-able: str, float, int, bool, lists
+
+    def command(self) -> list[str]:
+        """``python -m module --ros-args ...``; override values typed as YAML (a str stays a string)."""
+        args = [sys.executable, "-m", self.module, "--ros-args"]
+        if self.params_file is not None:
+            args += ["--params-file", str(self.params_file)]
+        for key, value in self.overrides.items():
+            args += ["-p", f"{key}:={json.dumps(value)}"]  # JSON is YAML: "off" stays a string, 90.0 a double
+        return args
+
+
+def simulated_graph(
+    workdir: Path,
+    *,
+    scene: str = "lab",
+    rig: str = "bumblebee_ptu_d46",
+    ptu_speed_deg_s: float = 60.0,
+    lifelong_mode: str = "off",
+    pan_limits_deg: tuple[float, float] | None = None,
+    tilt_limits_deg: tuple[float, float] | None = None,
+) -> list[NodeSpec]:
+    """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``.
+
+    ``pan_limits_deg``/``tilt_limits_deg`` narrow the states the learner and the controller use
+    (default: the parameter files', the whole unit).
+    """
+    cfg = config_dir()
+    link = workdir / "ptu"
+    head: dict[str, object] = {}
+    if pan_limits_deg is not None:
+        head["pan_limits_deg"] = [float(v) for v in pan_limits_deg]
+    if tilt_limits_deg is not None:
+        head["tilt_limits_deg"] = [float(v) for v in tilt_limits_deg]
+    data = {"dataset": str(workdir / "explore.samples"), "model_path": str(workdir / "forward.model"), **head}
+    return [
+        NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": str(link), "scene": scene, "rig": rig}),
+        NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
+                 {"port": str(link), "default_speed_deg_s": float(ptu_speed_deg_s)}),
+        NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**data, "scene": scene, "rig": rig}),
+        NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml",
+                 {"model_path": data["model_path"], "lifelong_mode": lifelong_mode, **head}),
+    ]  # fmt: skip
+
+
+class Graph:
+    """Node processes started together and stopped together (a context manager)."""
+
+    def __init__(self, nodes: Sequence[NodeSpec], *, env: Mapping[str, str] | None = None, log_dir: Path | None = None) -> None:
+        self.nodes = list(nodes)
+        self.env = dict(os.environ if env is None else env)  # the whole environment: the ROS wheels need it intact
+        self.log_dir = log_dir
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+
+    def start(self, *, stagger: float = 0.5) -> None:
+        """Start every node (``stagger`` seconds apart, so the sim's pty exists before the driver opens it)."""
+        for spec in self.nodes:
+            out = None
+            if self.log_dir is not None:
+                self.log_dir.mkdir(parents=True, exist_ok=True)
+                out = open(self.log_dir / f"{spec.name}.log", "wb")  # noqa: SIM115 (owned by the process)
+            self.processes[spec.name] = subprocess.Popen(spec.command(), env=self.env, start_new_session=True,
+                                                         stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+            time.sleep(stagger)
+
+    def failed(self) -> dict[str, int]:
+        """Nodes that have exited, with their exit status."""
+        return {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
+
+    def stop(self, timeout: float = 10.0) -> dict[str, int]:
+        """SIGINT every process group, wait up to ``timeout`` s, SIGKILL what remains; exit statuses."""
+        for p in self.processes.values():
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for p in self.processes.values():
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        return {name: int(p.returncode) for name, p in self.processes.items()}
+
+    def __enter__(self) -> Graph:
+        self.start()
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        self.stop()
