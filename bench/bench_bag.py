@@ -72,9 +72,17 @@ def bench_writer(repeats: int, n: int = 300) -> None:
         print(f"  {compression:5s}: {mb / t:7.1f} MB/s, {n / t:7.0f} messages/s (median of {repeats})")
 
 
-def _cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def _cpu_seconds(group: int) -> float:
+    """User + system CPU seconds of the live processes of process group ``group`` (the ROS wheels re-run Python in a child)."""
+    total = 0
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == group:
+            total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 def bench_record(seconds: float, rates: list[float]) -> None:
@@ -101,7 +109,7 @@ def bench_record(seconds: float, rates: list[float]) -> None:
             payload = sum(len(m.data) for m in reader.messages())
             print(f"  {rate:4.0f} Hz: {received}/{3 * count} messages recorded, {payload / 1e6 / span:6.1f} MB/s, "
                   f"{received / span:6.1f} messages/s, file {bag.stat().st_size / 1e6:.1f} MB, recorder CPU {cpu:.1f} s "
-                  f"(from start-up; the talker ran {span:.1f} s)")  # fmt: skip
+                  f"in {span:.1f} s of recording (start-up included)")  # fmt: skip
 
 
 def bench_sizes() -> None:

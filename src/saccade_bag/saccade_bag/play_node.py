@@ -183,7 +183,19 @@ class Player(Node):
             time.sleep(self.options.delay)
 
     def play(self) -> int:
-        """Play the bag (and loop if asked); returns the number of messages published."""
+        """Play the bag (and loop if asked); returns the number of messages published.
+
+        Ends early, without error, when the context is shut down (Ctrl-C, SIGTERM), also when that
+        happens in the middle of a publish.
+        """
+        try:
+            return self._play()
+        except RuntimeError:  # rclpy's RCLError: the signal handler invalidated the context mid-publish
+            if rclpy.ok():
+                raise
+            return sum(self.published.values())
+
+    def _play(self) -> int:
         total = 0
         first_ns = self.reader.start_ns + int(self.options.start_offset * 1e9)
         clock_period = None if self.options.clock_hz is None else 1.0 / self.options.clock_hz
