@@ -36,14 +36,11 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.stats import gaussian_kde
-from tqdm import tqdm
-
 from common import DatasetSpec, dataset
 from forward_model import fit
 from forward_model import parse_args as forward_model_args
 from report import Report, markdown_table, plt
-from saccade_controller.baselines import GeometricBaseline
+from saccade_controller.baselines import GeometricBaseline, pinhole_target
 from saccade_controller.centring import (
     CentringResult,
     CentringStatus,
@@ -62,6 +59,8 @@ from saccade_learner.head import Head, HeadLimits
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 from saccade_learner.samples import SampleSet
 from saccade_sim.head import SimulatedHead
+from scipy.stats import gaussian_kde
+from tqdm import tqdm
 
 FloatArray = npt.NDArray[np.float64]
 Controller = Callable[[Head, CentringTarget], CentringResult]
@@ -69,6 +68,7 @@ Controller = Callable[[Head, CentringTarget], CentringResult]
 PAPER = {"peak_px": 5.5, "peak_deg": 0.60, "append_peak_px": 4.5, "append_peak_deg": 0.49, "lost_pct": 100 * 57 / 557,
          "diverged_pct": 100 * 70 / 627, "search_s": 0.5}  # fmt: skip
 MIN_CORRESPONDENCES = 5  # fewer in view: jump to a random state
+EXPLORATION_REACH_DEG = 25.0  # half the side of the exploration box: the largest saccade in the training data
 MARGIN_DEG = 20.0  # the walk stays this far inside the limits (else it jumps to a random interior state)
 
 
@@ -83,8 +83,8 @@ class Profile:
     sweep_trials: int
 
 
-FULL = Profile(300, 600, 16000, 500, 500, (50, 75, 100, 150, 200, 300, 400, 600), 100)
-QUICK = Profile(30, 40, 3000, 10, 8, (20, 40), 5)
+FULL = Profile(300, 600, 16000, 500, 500, (50, 100, 150, 200, 300, 400, 600), 80)
+QUICK = Profile(20, 24, 2000, 6, 4, (12, 24), 3)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -139,6 +139,7 @@ class Trial:
     truth_error: float  # ground truth, eq. 2 (NaN when not moved or the point is behind a camera)
     redetection_offset_px: float  # re-detected left pixel vs the ground-truth projection (NaN when lost)
     eccentricity_px: float  # ||p_l(t)||: how far from the centre the target started
+    pinhole_shift_deg: float  # largest of |pan|, |tilt| change the nominal pinhole head needs (evaluation only)
     truth_keypoints: bool  # the pair after the move has SIFT keypoints within 3 px of the true positions in both images
     displacement: tuple[float, float]  # s(t) - s(t+1), NaN when not moved
     search_seconds: float
@@ -162,7 +163,7 @@ def _truth_error(head: SimulatedHead, point: FloatArray, result: CentringResult)
 
 
 def _record(condition: str, name: str, index: int, head: SimulatedHead, point: FloatArray, consistency: float,
-            result: CentringResult) -> Trial:  # fmt: skip
+            focal: float, result: CentringResult) -> Trial:  # fmt: skip
     truth, offset, present = _truth_error(head, point, result)
     d = result.displacement
     s = result.search
@@ -173,6 +174,9 @@ def _record(condition: str, name: str, index: int, head: SimulatedHead, point: F
         search_status="" if s is None else s.status.name, predicted_error=result.predicted_error,
         achieved_error=result.achieved_error, truth_error=truth, redetection_offset_px=offset,
         eccentricity_px=float(np.hypot(*result.target.left)), truth_keypoints=present,
+        pinhole_shift_deg=float(np.max(np.abs(np.subtract(pinhole_target(result.target.state.as_array(), result.target.left,
+                                                                         result.target.right, focal),
+                                                          result.target.state.as_array())))),
         displacement=(math.nan, math.nan) if d is None else (float(d[0]), float(d[1])),
         search_seconds=result.search_seconds, nit=0 if s is None else s.nit, nfev=0 if s is None else s.nfev,
     )  # fmt: skip
@@ -199,6 +203,7 @@ def run_trials(
     extractor: FeatureExtractor,
     match_options: MatchOptions,
     random_state: int,
+    focal: float,
     collect_all_vectors: bool = False,
     progress: bool = True,
 ) -> RunOutput:
@@ -234,13 +239,13 @@ def run_trials(
             consistency = float(np.hypot(*(right_truth - target.right))) if np.all(np.isfinite(right_truth)) else math.nan
             attempts += 1
             primary = controllers[names[0]](head, target)
-            trials[names[0]].append(_record(condition, names[0], done, head, point, consistency, primary))
+            trials[names[0]].append(_record(condition, names[0], done, head, point, consistency, focal, primary))
             if primary.reached is None:  # diverged: the head did not move
                 exclude.add(target.index)
                 continue
             for name in names[1:]:
                 head.move_to(target.state.pan, target.state.tilt)
-                trials[name].append(_record(condition, name, done, head, point, consistency, controllers[name](head, target)))
+                trials[name].append(_record(condition, name, done, head, point, consistency, focal, controllers[name](head, target)))
             if primary.status == CentringStatus.CENTRED:
                 a, u = observations(primary)
                 obs_in.append(a)
@@ -285,6 +290,10 @@ def _lost_pct(trials: list[Trial]) -> float:
     return 100.0 * sum(t.status == "LOST" for t in executed) / len(executed) if executed else math.nan
 
 
+def _diverged_pct(trials: list[Trial]) -> float:
+    return 100.0 * sum(t.status == "DIVERGED" for t in trials) / len(trials) if trials else math.nan
+
+
 def summary(trials: list[Trial], deg_per_px: float) -> dict[str, Any]:
     """Counts and error statistics of one controller's trials."""
     status = np.array([t.status for t in trials])
@@ -309,6 +318,9 @@ def summary(trials: list[Trial], deg_per_px: float) -> dict[str, Any]:
         "lost_without_keypoint": int(sum(1 for t in trials if t.status == "LOST" and not t.truth_keypoints)),
         "lost_pct_inner": _lost_pct([t for t in trials if t.eccentricity_px <= 160.0]),
         "lost_pct_outer": _lost_pct([t for t in trials if t.eccentricity_px > 160.0]),
+        "diverged_pct_within_reach": _diverged_pct([t for t in trials if t.pinhole_shift_deg <= EXPLORATION_REACH_DEG]),
+        "diverged_pct_beyond_reach": _diverged_pct([t for t in trials if t.pinhole_shift_deg > EXPLORATION_REACH_DEG]),
+        "beyond_reach_pct": 100.0 * float(np.mean([t.pinhole_shift_deg > EXPLORATION_REACH_DEG for t in trials])) if trials else math.nan,
         "search_median_s": float(np.median(search)) if search.size else math.nan,
         "nit_median": float(np.median([t.nit for t in trials if t.search_status])) if search.size else math.nan,
         "nfev_median": float(np.median([t.nfev for t in trials if t.search_status])) if search.size else math.nan,
@@ -434,7 +446,7 @@ def main(argv: list[str] | None = None) -> int:
     ds1_ext = dataset(spec, data_dir, progress=progress)
     ds1 = ds1_ext.subset(slice(0, prof.saccades))
     held_out = ds1_ext.subset(slice(prof.saccades, ds1_ext.n_saccades))
-    common = dict(d=args.neighbours, r=args.kernel_scale, local_model=args.local_model, seed=args.seed)
+    common = {"d": args.neighbours, "r": args.kernel_scale, "local_model": args.local_model, "seed": args.seed}
     choice = {}
     for flag in (False, True):
         if args.standardize != "auto" and flag != (args.standardize == "on"):
@@ -473,9 +485,10 @@ def main(argv: list[str] | None = None) -> int:
     def learned(m: ForwardModel) -> Controller:
         return lambda h, t: centre_feature(h, m, t, search=search, redetection=redetection, extractor=extractor)
 
-    def baseline(policy: Callable[[FloatArray, FloatArray, FloatArray], tuple[float, float]], perception: ForwardModel) -> Controller:
+    def baseline(policy: Callable[[FloatArray, FloatArray, FloatArray], tuple[float, float]], perception: ForwardModel,
+                 verify: bool = True) -> Controller:  # fmt: skip
         return lambda h, t: saccade_to(h, t, policy(t.state.as_array(), t.left, t.right), model=perception,
-                                       redetection=redetection, extractor=extractor)  # fmt: skip
+                                       redetection=redetection, extractor=extractor, verify=verify)  # fmt: skip
 
     rep.metrics["setup"] = {"focal_px": focal, "deg_per_px": deg_per_px, "search": asdict(search),
                             "redetection": {"radius": redetection.radius, "require_stereo": redetection.require_stereo,
@@ -484,7 +497,7 @@ def main(argv: list[str] | None = None) -> int:
     # Fig. 9 and the baselines on the same targets.
     main_run = run_trials("main", head, {"forward model": learned(model), "geometric": baseline(geometric.target, model),
                                          "direct inverse": baseline(direct.target, model)},
-                          n_trials, extractor=extractor, match_options=match, random_state=args.seed + 200,
+                          n_trials, extractor=extractor, match_options=match, random_state=args.seed + 200, focal=focal,
                           collect_all_vectors=not args.no_all_vectors, progress=progress)  # fmt: skip
     stats = {name: summary(t, deg_per_px) for name, t in main_run.trials.items()}
     rep.metrics["main"] = {"controllers": stats, "attempts": main_run.n_attempts, "jumps": main_run.n_jumps,
@@ -499,7 +512,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{fm['sift_median_px']:.2f} px = {fm['sift_median_deg']:.3f}° (re-detected SIFT); ground truth median "
         f"{fm['truth_median_px']:.2f} px over all executed trials. Lost {fm['lost']} of {fm['executed']} "
         f"({fm['lost_pct']:.1f} %; paper 57 of 557, 10.2 %), diverged {fm['diverged']} of {fm['attempts']} attempts "
-        f"({fm['diverged_pct']:.1f} %; paper 70 of 627, 11.2 %): {fm['diverged_by']}. Of the lost, "
+        f"({fm['diverged_pct']:.1f} %; paper 70 of 627, 11.2 %): {fm['diverged_by']}; {fm['diverged_pct_within_reach']:.1f} % "
+        f"of the targets a saccade of at most {EXPLORATION_REACH_DEG:g}° per axis centres (nominal pinhole estimate; the "
+        f"largest exploratory saccade), {fm['diverged_pct_beyond_reach']:.1f} % of the {fm['beyond_reach_pct']:.0f} % that "
+        "need more (the model never saw such motions). Of the lost, "
         f"{fm['lost_without_keypoint']} had no SIFT keypoint within 3 px of the true position in one of the images after "
         f"the saccade (SIFT did not detect the feature again); lost rate {fm['lost_pct_inner']:.1f} % for targets "
         f"starting within 160 px of the centre, {fm['lost_pct_outer']:.1f} % beyond. Wrong re-detections (> 3 px from "
@@ -534,7 +550,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.shape[0]:
             m.add_prototypes(a, u, mode=mode)  # type: ignore[arg-type]
         run = run_trials(name, SimulatedHead(args.rig, args.scene, seed=args.seed + 300), {name: learned(m)}, n_life,
-                         extractor=extractor, match_options=match, random_state=args.seed + 400, progress=progress)  # fmt: skip
+                         extractor=extractor, match_options=match, random_state=args.seed + 400, focal=focal, progress=progress)  # fmt: skip
         life[name] = run.trials[name]
         life_stats[name] = summary(run.trials[name], deg_per_px) | {"observations": int(a.shape[0]), "prototypes": m.n_prototypes_}
     rep.metrics["lifelong"] = life_stats
@@ -561,8 +577,8 @@ def main(argv: list[str] | None = None) -> int:
             m = fit(subset, k_main, standardize=standardize, **common)  # type: ignore[arg-type]
             di = DirectInverseLearner(head.limits).fit(subset)
             run = run_trials(f"{n} saccades", SimulatedHead(args.rig, args.scene, seed=args.seed + 500),
-                             {"forward model": learned(m), "direct inverse": baseline(di.target, m)}, n_sweep,
-                             extractor=extractor, match_options=match, random_state=args.seed + 600, progress=progress)  # fmt: skip
+                             {"forward model": learned(m), "direct inverse": baseline(di.target, m, verify=False)}, n_sweep,
+                             extractor=extractor, match_options=match, random_state=args.seed + 600, focal=focal, progress=progress)  # fmt: skip
             fm_stats.append(summary(run.trials["forward model"], deg_per_px) | {"prototypes": m.n_prototypes_})
             di_stats.append(summary(run.trials["direct inverse"], deg_per_px))
         reach = next((n for n, s in zip(ns, fm_stats) if s["sift_peak_px"] <= PAPER["peak_px"]), None)
@@ -573,7 +589,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = [[n, f["prototypes"], f["sift_peak_px"], f["sift_median_px"], f["truth_median_px"], f["lost_pct"], f["diverged_pct"],
                  d["truth_median_px"]] for n, f, d in zip(ns, fm_stats, di_stats)]  # fmt: skip
         rep.section("Centring error vs number of exploratory saccades", rep.figure(fig_sweep(ns, fm_stats, di_stats), "sweep",
-                    f"{n_sweep} trials per point; the direct inverse learner trained on one sample per saccade of the same saccades")
+                    f"{n_sweep} trials per point; the direct inverse learner trained on one sample per saccade of the same "
+                    "saccades (measured against the ground truth only, without re-detection)")
                     + "\n\n" + markdown_table(["saccades", "K", "peak [px]", "median [px]", "truth median [px]", "lost %",
                                                "diverged %", "direct inverse truth median [px]"], rows)
                     + f"\n\nThe paper's 0.60° (5.5 px peak after 300 saccades) is reached here after "
@@ -586,8 +603,8 @@ def main(argv: list[str] | None = None) -> int:
         [f"peak error after {ds1.n_saccades} saccades", f"{fm['sift_peak_px']:.2f} px = {fm['sift_peak_deg']:.3f}°", "5.5 px = 0.60°"],
         [f"median error after {ds1.n_saccades} saccades (re-detected / truth)", f"{fm['sift_median_px']:.2f} / {fm['truth_median_px']:.2f} px", "-"],
         ["peak after appending the trials", f"{app.get('sift_peak_px', math.nan):.2f} px = {app.get('sift_peak_deg', math.nan):.3f}°", "4.5 px = 0.49°"],
-        ["median after appending / replacing", f"{app.get('sift_median_px', math.nan):.2f} / "
-         f"{life_stats.get('replace', {}).get('sift_median_px', math.nan):.2f} px", "-"],
+        ["median after appending / replacing", (f"{app.get('sift_median_px', math.nan):.2f} / "
+                                                f"{life_stats.get('replace', {}).get('sift_median_px', math.nan):.2f} px"), "-"],
         ["lost features", f"{fm['lost_pct']:.1f} %", "10.2 % (57 of 557)"],
         ["diverged searches", f"{fm['diverged_pct']:.1f} %", "11.2 % (70 of 627)"],
         ["search time per trial (median)", f"{1e3 * fm['search_median_s']:.1f} ms", "0.5 s (Matlab)"],
@@ -607,9 +624,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _write_trials(path: pathlib.Path, *runs: dict[str, list[Trial]]) -> None:
-    from report import _jsonable  # noqa: PLC0415
-
     import json  # noqa: PLC0415
+
+    from report import _jsonable  # noqa: PLC0415
 
     rows = [asdict(t) for run in runs for trials in run.values() for t in trials]
     path.write_text(json.dumps(_jsonable(rows)) + "\n", encoding="utf-8")

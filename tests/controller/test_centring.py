@@ -7,7 +7,6 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
-
 from pinhole_head import PinholeMotionModel
 from saccade_controller.baselines import GeometricBaseline
 from saccade_controller.centring import (

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
-
 from pinhole_head import PinholeMotionModel
 from saccade_controller.centring import CentringResult, CentringStatus, CentringTarget
 from saccade_controller.lifelong import LifelongLearner, observations

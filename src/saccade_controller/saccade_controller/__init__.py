@@ -1,4 +1,9 @@
-"""Saccade control from the learned forward model: minimum search, verified centring, life-long learning."""
+"""Saccade control from the learned forward model: minimum search, verified centring, life-long learning.
+
+Submodules imported on demand (so ``import saccade_controller`` stays light): ``centring`` (verified
+centring saccades against the ``Head`` seam), ``lifelong`` (sec. 7 prototype updates),
+``direct_inverse`` (the one-sample-per-saccade baseline learner).
+"""
 
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
@@ -21,7 +26,10 @@ __all__: list[str] = [
     "SearchHistory",
     "SearchStatus",
     "SearchStep",
+    "centring",
     "centring_error",
+    "direct_inverse",
+    "lifelong",
     "minimum_search",
     "minimum_search_loop",
     "pinhole_target",

@@ -4,21 +4,26 @@ A **target** is a stereo correspondence seen at the current state ``s(t)``: its 
 ``p_l(t), p_r(t)`` and its two SIFT descriptors (:class:`CentringTarget`). :func:`centre_feature`
 
 1. builds the centring objective ``||p_l(t+1) + p_r(t+1)||`` (eq. 2) on the forward model (eq. 3)
-   and runs the paper's 3x3-grid minimum search over the head limits;
-2. if the search did not converge it reports ``DIVERGED`` and **does not move the head**;
+   and runs the paper's 3x3-grid minimum search over the head limits (:class:`SearchOptions`);
+2. if the search is not accepted (did not converge, converged onto a limit or to a predicted error
+   above ``max_error``) it reports ``DIVERGED`` and **does not move the head**;
 3. else moves to the found state, captures a stereo pair, extracts SIFT features and re-detects the
    target (:func:`redetect`) near the positions the model predicts for the reached state;
 4. the achieved error is eq. 2 on the re-detected pixels (px); a target not found again is ``LOST``.
 
-Re-detection rule (per image): the target's **nearest descriptor in the whole new image** (L2, as in
-the matching of sec. 3) is accepted only if it lies within ``radius`` px of the predicted position
-and passes the optional filters of :class:`~saccade_learner.matching.MatchOptions` (Lowe's ratio
-against the second nearest descriptor of the same image, a distance bound). With
-``require_stereo=True`` (default) the left and right re-detections must also be a mutual left↔right
-best match of the new pair (the same stereo check, with the same options, that made the target);
-with ``False`` the two nearest descriptors within the radius are taken as they are. The rule never
-accepts an impostor closer in the image but farther in descriptor space than the true feature: a
-missing feature is reported lost instead of being replaced by a neighbour.
+Re-detection rule (per image, ``scope="image"``, the default): the target's **nearest descriptor in
+the whole new image** (L2, as in the matching of sec. 3) is accepted only if it lies within
+``radius`` px of the predicted position and passes the optional filters of
+:class:`~saccade_learner.matching.MatchOptions` (Lowe's ratio against the second nearest descriptor
+of the same image, a distance bound). With ``require_stereo=True`` (default) the left and right
+re-detections must also be a mutual left↔right best match of the new pair (the stereo check that
+made the target, with the same options); with ``False`` they are taken as they are. This rule never
+accepts an impostor that is near the prediction but farther in descriptor space than some other
+feature of the image: a feature SIFT did not detect again is reported lost, not replaced by a
+neighbour (on the simulated head, no re-detection was more than 3 px from the true position).
+``scope="radius"`` looks for the nearest descriptor only among the features within the radius (and
+applies the ratio test among those): it finds more targets whose appearance changed, at the price of
+occasional impostors when the target itself was not detected.
 
 Units: states ``(pan, tilt)`` degrees, pixels centred (origin at the image centre, x right, y down),
 errors px, times s (wall clock). Pure core: no ROS; the controller node calls the same functions.
@@ -34,18 +39,18 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
+from saccade_learner.head import Head, HeadLimits, HeadState
+from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import MinimumSearchResult, SearchStatus, minimum_search
-from saccade_learner.head import Head, HeadLimits, HeadState
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
     "CentringResult",
     "CentringStatus",
     "CentringTarget",
-    "RedetectionOptions",
     "Redetection",
+    "RedetectionOptions",
     "SearchOptions",
     "centre_feature",
     "nearest_target",
@@ -400,7 +405,8 @@ def _check_head_at(head: Head, target: CentringTarget) -> None:
 
 
 def _objective(model: ForwardPredictor, target: CentringTarget, head: Head) -> CentringObjective:
-    return CentringObjective(model, target.state.as_array(), target.left, target.right, image_size=tuple(head.image_size))
+    width, height = head.image_size
+    return CentringObjective(model, target.state.as_array(), target.left, target.right, image_size=(int(width), int(height)))
 
 
 def _execute(
@@ -435,6 +441,7 @@ def _execute(
     if not found.found:
         return replace(moved, status=CentringStatus.LOST, message=f"lost: {found.message}", after=after,
                        total_seconds=time.monotonic() - t_start)  # fmt: skip
+    assert found.left is not None and found.right is not None  # found
     achieved = float(centring_error(found.left, found.right))
     return replace(
         moved, status=CentringStatus.CENTRED, message=f"centred: achieved error {achieved:.2f} px (predicted {predicted_error:.2f} px)",

@@ -18,8 +18,9 @@ almost only on the pixels; the result is clipped to the head limits. Methods:
   and a small ridge on the slopes: the same estimator as the forward model (eqs. 6-8), so the two
   learners differ only in what they learn from. With a few hundred samples in 6-D a weighted mean
   (``"knn"``) is biased by neighbours that are tens of pixels away; the local hyperplane follows the
-  near-linear pixel-to-angle relation and extrapolates at the edges of the data, and was the most
-  accurate of the three on held-out saccades of the simulated head (see the centring experiment).
+  near-linear pixel-to-angle relation and extrapolates at the edges of the data. Trained on the 300
+  DS1 saccades of the simulated head and tested on the samples of the held-out saccades 301-600, its
+  median error was 1.8° against 2.1° (``"linear"``) and 3.7° (``"knn"``, D = 40; 3.3° with D = 10).
 * ``"knn"``: scikit-learn ``KNeighborsRegressor(weights="distance")`` on the standardised inputs.
 * ``"linear"``: one global ridge regression (scikit-learn ``Ridge``), the smallest model.
 
@@ -33,10 +34,9 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
-
 from saccade_learner.head import HeadLimits
 from saccade_learner.samples import SampleSet
+from scipy.spatial import cKDTree
 
 __all__ = ["DirectInverseLearner", "inverse_samples"]
 
