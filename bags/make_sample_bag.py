@@ -61,7 +61,7 @@ TYPES = {
 
 
 def _stamp(t: float) -> dict[str, int]:
-    ns = int(round(t * 1e9))
+    ns = round(t * 1e9)
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
@@ -149,7 +149,7 @@ class RecordingHead:
             self._next_joint += self.joint_period
 
     def _write(self, topic: str, kind: str, t: float, msg: dict[str, Any]) -> None:
-        self.writer.write(topic, self._encoders[kind](msg), int(round(t * 1e9)))
+        self.writer.write(topic, self._encoders[kind](msg), round(t * 1e9))
 
     def _write_pair(self, t: float, left: np.ndarray, right: np.ndarray) -> None:
         for side, image, topic, camera in zip(("left", "right"), (left, right), self.image_topics, self.head.rig.cameras, strict=True):

@@ -116,10 +116,10 @@ def bench_sizes() -> None:
     gen = _generator()
     print("bag size per saccade (bags/make_sample_bag.py, 6 saccades, scene 'lab'):")
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [("PNG CompressedImage", {"image_format": "png"}), ("raw mono8, zstd chunks", {"image_format": "raw"}),
-                ("raw + frames during moves", {"image_format": "raw", "motion_frames": True})]  # fmt: skip
-        for label, options in rows:
-            info = gen.generate(Path(tmp) / f"{len(label)}.mcap", 6, match=False, **options)
+        rows: list[tuple[str, str, bool]] = [("PNG CompressedImage", "png", False), ("raw mono8, zstd chunks", "raw", False),
+                                             ("raw + frames during moves", "raw", True)]  # fmt: skip
+        for label, image_format, motion_frames in rows:
+            info = gen.generate(Path(tmp) / f"{len(label)}.mcap", 6, match=False, image_format=image_format, motion_frames=motion_frames)
             per = info["bytes"] / 6 / 1e6
             print(f"  {label:28s}: {per:6.2f} MB/saccade ({info['bag_seconds'] / 6:.2f} s of bag per saccade)")
         raw = gen.generate(Path(tmp) / "r.mcap", 6, match=False, image_format="raw")

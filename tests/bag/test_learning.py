@@ -10,11 +10,12 @@ import pytest
 
 from saccade_bag.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
 from saccade_bag.reader import BagError, BagReader
+from saccade_bag.writer import BagWriter
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.pixels import to_centred
 from saccade_learner.samples import SaccadeRecord, SampleSet
 
-from bagutil import SAMPLE_BAG, load_generator, write_test_bag
+from bagutil import SAMPLE_BAG, encoder, load_generator, write_test_bag
 
 FIELDS = ("left_before", "right_before", "left_after", "right_after")
 
@@ -77,13 +78,32 @@ def test_live_exploration_and_its_bag_give_the_same_sample_set(tmp_path: pathlib
         result = learn_from_bag(bag, out, segmentation=segmentation)
         assert result.n_views == 4 and result.n_images > 2 * 4 + 20, "the bag has frames seen during the moves"
         assert_same_saccades(SampleSet.load(out).records, live.records)  # same images: identical motion vectors
+    # Saccade records that name no stereo pair of the bag (say, another node's stamps): joint states take over
+    shifted = tmp_path / "shifted.mcap"
+    reader = BagReader(bag)
+    with BagWriter(shifted) as writer:
+        for topic in reader.topics.values():
+            writer.add_topic(topic.name, topic.type, topic.schema_text)
+        for message in reader.messages():
+            data = message.data
+            if message.topic == "/saccades":
+                msg = reader.decode(message)
+                msg.start_stamp.sec += 1
+                msg.end_stamp.sec += 1
+                data = encoder(message.type)(msg)
+            writer.write(message.topic, data, message.log_time_ns)
+    with pytest.warns(UserWarning, match="segmented by the joint states instead"):
+        result = learn_from_bag(shifted)
+    assert result.segmentation == "joint_states"
+    assert_same_saccades(result.samples.records, live.records)
 
 
 def test_stationary_runs_and_settle_criteria() -> None:
     t = np.arange(10) * 0.1
     q = np.array([[0, 0]] * 4 + [[1, 0], [2, 0]] + [[3, 1]] * 4, dtype=float)
     runs = stationary_runs(t, q, 1e-3)
-    assert [(r.start, r.end, r.state.pan) for r in runs] == [(0.0, pytest.approx(0.3), 0.0), (0.4, 0.4, 1.0), (0.5, 0.5, 2.0), (pytest.approx(0.6), pytest.approx(0.9), 3.0)]
+    want = [(0.0, 0.3, 0.0), (0.4, 0.4, 1.0), (0.5, 0.5, 2.0), (0.6, 0.9, 3.0)]
+    assert [(r.start, r.end, r.state.pan) for r in runs] == [(pytest.approx(a), pytest.approx(b), c) for a, b, c in want]
     with pytest.raises(ValueError, match="settle_s"):
         SettleCriteria(settle_s=math.nan)
 

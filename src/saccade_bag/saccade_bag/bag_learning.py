@@ -31,9 +31,13 @@ from __future__ import annotations
 import argparse
 import bisect
 import math
+import os
 import sys
+import threading
 import time
 import warnings
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -255,6 +259,131 @@ def _target_between(commands: list[tuple[float, float, float]], t0: float, t1: f
     return (pan if math.isfinite(pan) else reached.pan, tilt if math.isfinite(tilt) else reached.tilt)
 
 
+@dataclass(frozen=True, eq=False)
+class _View:
+    stamp: float
+    state: HeadState
+    features: Future[StereoFeatures]
+
+
+class _Collector:
+    """SIFT of the views and matching of the saccades on ``workers`` threads; records appended in order, durably.
+
+    OpenCV's SIFT and numpy's matrix work release the GIL, so views and saccades run in parallel; every
+    record is still appended (and fsynced, with a path) in saccade order, and each thread has its own
+    :class:`~saccade_learner.matching.FeatureExtractor` built from the same parameters.
+    """
+
+    def __init__(self, extractor: FeatureExtractor, match_options: MatchOptions | None, samples_path: str | Path | None,
+                 metadata: Callable[[tuple[int, int] | None], SampleSetMetadata],
+                 on_saccade: Callable[[int, SaccadeRecord], None] | None, workers: int) -> None:  # fmt: skip
+        self.extractor, self.match_options = extractor, match_options
+        self.samples_path, self.metadata, self.on_saccade = samples_path, metadata, on_saccade
+        self.records: list[SaccadeRecord] = []
+        self.skipped: list[str] = []
+        self.writer: SampleSetWriter | None = None
+        self.size: tuple[int, int] | None = None
+        self.n_views = 0
+        self.workers = max(1, int(workers))
+        self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="bag_learning")
+        self._local = threading.local()
+        self._pending: deque[Future[SaccadeRecord]] = deque()
+
+    def _stereo(self, pair: StereoPair) -> StereoFeatures:
+        extractor = getattr(self._local, "extractor", None)
+        if extractor is None:
+            extractor = self._local.extractor = self.extractor if self.workers == 1 else type(self.extractor)(self.extractor.params)
+        return extractor.stereo(pair)
+
+    def view(self, stamp: float, left: _Frame, right: _Frame, state: HeadState) -> _View | None:
+        """A stereo pair's SIFT features, started (``None``, noted in :attr:`skipped`, when its pixels cannot be decoded)."""
+        try:
+            left_px, right_px = _pixels(left), _pixels(right)
+        except BagError as err:
+            self.skipped.append(f"view skipped: {err}")
+            return None
+        self.n_views += 1
+        self.size = (int(left_px.shape[1]), int(left_px.shape[0]))
+        return _View(stamp, state, self._pool.submit(self._stereo, StereoPair(left=left_px, right=right_px, stamp=stamp, state=state)))
+
+    def saccade(self, before: _View, after: _View, target: tuple[float, float], stamp: float, kind: int,
+                states: tuple[HeadState, HeadState] | None = None) -> None:  # fmt: skip
+        """Match one saccade (states: the views' unless given); its record is appended once all before it are."""
+        start, end = states if states is not None else (None, None)
+
+        def match() -> SaccadeRecord:
+            motion = match_saccade(before.features.result(), after.features.result(), start, end, options=self.match_options)
+            return motion.to_record(target=target, stamp=stamp, kind=kind)
+
+        self._pending.append(self._pool.submit(match))
+        self._drain(keep=2 * self.workers)
+
+    def _drain(self, keep: int) -> None:
+        while len(self._pending) > keep or (self._pending and self._pending[0].done()):
+            record = self._pending.popleft().result()
+            if self.samples_path is not None and self.writer is None:
+                self.writer = SampleSetWriter(self.samples_path, self.metadata(self.size))
+            if self.writer is not None:
+                self.writer.append(record)
+            self.records.append(record)
+            if self.on_saccade is not None:
+                self.on_saccade(len(self.records) - 1, record)
+
+    def finish(self) -> None:
+        """Wait for and append every started saccade."""
+        self._drain(keep=0)
+
+    def close(self) -> None:
+        """Stop the threads (after :meth:`finish`, or dropping what is unfinished on an error) and close the file."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self.writer is not None:
+            self.writer.close()
+
+
+def _by_joint_states(pairs: Iterator[tuple[float, _Frame, _Frame]], first: _Pass1, criteria: SettleCriteria, out: _Collector) -> None:
+    choose = _view_chooser(first.runs, criteria)
+    previous: tuple[int, _View] | None = None
+    for stamp, left, right in pairs:
+        run = choose(stamp)
+        if run is None or (previous is not None and run <= previous[0]):
+            continue
+        view = out.view(stamp, left, right, first.runs[run].state)
+        if view is None:
+            continue
+        if previous is not None:
+            if run != previous[0] + 1:
+                out.skipped.append(f"no settled stereo pair at the {run - previous[0] - 1} state(s) before {stamp:.3f} s: saccade joined across them")
+            target = _target_between(first.commands, previous[1].stamp, stamp, view.state)
+            out.saccade(previous[1], view, target, stamp, KIND_EXPLORE)
+        previous = (run, view)
+
+
+def _by_records(pairs: Iterator[tuple[float, _Frame, _Frame]], first: _Pass1, criteria: SettleCriteria, out: _Collector) -> None:
+    tolerance = criteria.pair_tolerance_s
+    needed: dict[float, list[int]] = {}
+    for k, s in enumerate(first.saccades):
+        needed.setdefault(s["start_stamp"], []).append(k)
+        needed.setdefault(s["end_stamp"], []).append(k)
+    keys = sorted(needed)
+    views: dict[int, dict[str, _View]] = {}
+    done = 0
+    for stamp, left, right in pairs:
+        at = bisect.bisect_left(keys, stamp - tolerance)
+        if at >= len(keys) or abs(keys[at] - stamp) > tolerance:
+            continue
+        key = keys.pop(at)
+        view = out.view(stamp, left, right, HeadState(math.nan, math.nan))
+        for k in needed.pop(key):
+            if view is not None:
+                views.setdefault(k, {})["start" if abs(first.saccades[k]["start_stamp"] - key) <= tolerance else "end"] = view
+        while done < len(first.saccades) and len(views.get(done, {})) == 2:
+            s, pair = first.saccades[done], views.pop(done)
+            out.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
+            done += 1
+    for k in range(done, len(first.saccades)):
+        out.skipped.append(f"saccade record {k} (start {first.saccades[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
+
+
 def learn_from_bag(
     bag: str | Path | Sequence[str | Path],
     samples_path: str | Path | None = None,
@@ -269,106 +398,52 @@ def learn_from_bag(
     model_params: dict[str, Any] | None = None,
     recover: bool = False,
     on_saccade: Callable[[int, SaccadeRecord], None] | None = None,
+    workers: int | None = None,
 ) -> BagLearningResult:
     """Build the sample set of the exploration recorded in ``bag`` (and train a model if ``model_path``).
 
     ``samples_path``: a new sample-set file, appended saccade by saccade (None: in memory only).
     ``model_params``: :class:`~saccade_learner.forward_model.ForwardModel` arguments; ``n_prototypes``
-    is capped at the number of samples. Raises :class:`~saccade_bag.reader.BagError` for a bag that
-    lacks the topics or cannot be read.
+    is capped at the number of samples. ``workers``: threads for SIFT and matching (default: the CPU
+    count, at most 4); the records do not depend on it. With ``segmentation="auto"``, a bag whose Saccade records
+    name no stereo pair of the bag is segmented by its joint states instead. Raises
+    :class:`~saccade_bag.reader.BagError` for a bag that lacks the topics or cannot be read.
     """
     if segmentation not in ("auto", "saccades", "joint_states"):
         raise ValueError(f"segmentation must be 'auto', 'saccades' or 'joint_states', got {segmentation!r}")
     started = time.monotonic()
+    workers = workers if workers is not None else min(4, os.cpu_count() or 1)
     criteria = criteria if criteria is not None else SettleCriteria()
     reader = BagReader(bag, recover=recover)
     topics = (topics if topics is not None else BagTopics()).resolve(reader)
-    has_records = topics.saccades in reader.topics and reader.topics[topics.saccades].type == SACCADE_TYPE and reader.topics[topics.saccades].message_count > 0
+    info = reader.topics.get(topics.saccades)
+    has_records = info is not None and info.type == SACCADE_TYPE and info.message_count > 0
     if segmentation == "saccades" and not has_records:
         raise BagError(f"segmentation 'saccades' needs {SACCADE_TYPE} records on {topics.saccades!r}; the bag has none")
     mode = "saccades" if segmentation == "saccades" or (segmentation == "auto" and has_records) else "joint_states"
     first = _first_pass(reader, topics, criteria, use_records=mode == "saccades")
-    extractor = extractor if extractor is not None else FeatureExtractor()
-    skipped: list[str] = []
-    records: list[SaccadeRecord] = []
-    size: tuple[int, int] | None = None
-    writer: SampleSetWriter | None = None
     counter = [0]
-    n_views = 0
 
-    def emit(record: SaccadeRecord) -> None:
-        nonlocal writer
-        if samples_path is not None and writer is None:
-            meta = metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
-            writer = SampleSetWriter(samples_path, meta)
-        if writer is not None:
-            writer.append(record)
-        records.append(record)
-        if on_saccade is not None:
-            on_saccade(len(records) - 1, record)
+    def meta(size: tuple[int, int] | None) -> SampleSetMetadata:
+        return metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
 
-    def features(stamp: float, left_frame: _Frame, right_frame: _Frame, state: HeadState) -> StereoFeatures:
-        nonlocal size, n_views
-        n_views += 1
-        left, right = _pixels(left_frame), _pixels(right_frame)
-        size = (int(left.shape[1]), int(left.shape[0]))
-        return extractor.stereo(StereoPair(left=left, right=right, stamp=stamp, state=state))
-
+    out = _Collector(extractor if extractor is not None else FeatureExtractor(), match_options, samples_path, meta, on_saccade, workers)
     try:
-        pairs = _stereo_pairs(reader, topics, criteria.pair_tolerance_s, counter)
+        if mode == "saccades":
+            _by_records(_stereo_pairs(reader, topics, criteria.pair_tolerance_s, counter), first, criteria, out)
+            out.finish()
+            if not out.records and segmentation == "auto":
+                out.skipped = [f"none of the {len(first.saccades)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
+                mode, counter[0] = "joint_states", 0
         if mode == "joint_states":
-            choose = _view_chooser(first.runs, criteria)
-            previous: tuple[int, StereoFeatures] | None = None
-            for stamp, left, right in pairs:
-                run = choose(stamp)
-                if run is None or (previous is not None and run <= previous[0]):
-                    continue
-                try:
-                    view = features(stamp, left, right, first.runs[run].state)
-                except BagError as err:
-                    skipped.append(f"view skipped: {err}")
-                    continue
-                if previous is not None:
-                    if run != previous[0] + 1:
-                        skipped.append(f"no settled stereo pair at the {run - previous[0] - 1} state(s) before {stamp:.3f} s: saccade joined across them")
-                    before = previous[1]
-                    target = _target_between(first.commands, before.stamp, stamp, view.state)
-                    motion = match_saccade(before, view, options=match_options)
-                    emit(motion.to_record(target=target, stamp=stamp, kind=KIND_EXPLORE))
-                previous = (run, view)
-        else:
-            needed: dict[float, list[int]] = {}
-            for k, s in enumerate(first.saccades):
-                needed.setdefault(s["start_stamp"], []).append(k)
-                needed.setdefault(s["end_stamp"], []).append(k)
-            keys = sorted(needed)
-            views: dict[int, dict[str, StereoFeatures]] = {}
-            done = 0
-            for stamp, left, right in pairs:
-                at = bisect.bisect_left(keys, stamp - criteria.pair_tolerance_s)
-                if at >= len(keys) or abs(keys[at] - stamp) > criteria.pair_tolerance_s:
-                    continue
-                try:
-                    view = features(stamp, left, right, HeadState(math.nan, math.nan))
-                except BagError as err:
-                    skipped.append(f"view skipped: {err}")
-                    continue
-                for k in needed.pop(keys[at]):
-                    role = "start" if abs(first.saccades[k]["start_stamp"] - keys[at]) <= criteria.pair_tolerance_s else "end"
-                    views.setdefault(k, {})[role] = view
-                del keys[at]
-                while done < len(first.saccades) and len(views.get(done, {})) == 2:
-                    s, pair = first.saccades[done], views.pop(done)
-                    motion = match_saccade(pair["start"], pair["end"], HeadState(*s["start"]), HeadState(*s["end"]), options=match_options)
-                    emit(motion.to_record(target=s["target"], stamp=s["end_stamp"], kind=s["kind"]))
-                    done += 1
-            for k in range(done, len(first.saccades)):
-                skipped.append(f"saccade record {k} (start {first.saccades[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
+            _by_joint_states(_stereo_pairs(reader, topics, criteria.pair_tolerance_s, counter), first, criteria, out)
+        out.finish()
     finally:
-        if writer is not None:
-            writer.close()
-    for reason in skipped:
-        warnings.warn(reason, stacklevel=2)
+        out.close()
+    records, skipped, size, n_views = out.records, out.skipped, out.size, out.n_views
+    if skipped:
+        more = f" (and {len(skipped) - 5} more)" if len(skipped) > 5 else ""
+        warnings.warn("; ".join(skipped[:5]) + more, stacklevel=2)
     sample_set = SampleSet(records, SampleSetMetadata(image_size=size))
     trained = None
     if model_path is not None and sample_set.n_samples:
@@ -404,6 +479,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--settle", type=float, default=SettleCriteria.settle_s, help="seconds the joints must rest before a view [0.1]")
     p.add_argument("--tolerance", type=float, default=SettleCriteria.tolerance_deg, help="degrees within which joints count as resting")
     p.add_argument("--recover", action="store_true", help="use the intact part of a truncated bag")
+    p.add_argument("--workers", type=int, help="threads for SIFT and matching [CPU count, at most 4]")
     args = p.parse_args(argv)
     topics = BagTopics(args.left, args.right, args.joint_states, args.command, args.saccades_topic, (args.joint_names[0], args.joint_names[1]))
     try:
@@ -411,7 +487,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.bag, args.output, topics=topics, segmentation=args.segmentation, recover=args.recover,
             criteria=SettleCriteria(tolerance_deg=args.tolerance, settle_s=args.settle),
             match_options=MatchOptions(ratio=args.ratio) if args.ratio > 0 else MatchOptions(),
-            model_path=args.model, model_params={"n_prototypes": args.prototypes},
+            model_path=args.model, model_params={"n_prototypes": args.prototypes}, workers=args.workers,
             on_saccade=lambda k, r: print(f"saccade {k}: {r.n_samples} motion vectors", flush=True),
         )  # fmt: skip
     except (BagError, OSError, ValueError) as err:
