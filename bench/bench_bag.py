@@ -129,17 +129,18 @@ def bench_sizes() -> None:
               f"(estimate: {seconds:.2f} s per saccade x 30 pairs/s x {per_pair / 1e6:.2f} MB per pair)")  # fmt: skip
 
 
-def bench_learn(n_saccades: int) -> None:
+def bench_learn(n_saccades: int, workers: list[int]) -> None:
     gen = _generator()
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "big.mcap"
         info = gen.generate(bag, n_saccades, match=False, image_format="raw")
         print(f"learn_from_bag, {n_saccades}-saccade bag (raw mono8 + zstd, {info['bytes'] / 1e6:.0f} MB, "
               f"{info['bag_seconds']:.0f} s of simulated exploration; generated in {info['seconds']:.0f} s):")  # fmt: skip
-        result = learn_from_bag(bag, Path(tmp) / "big.samples", segmentation="joint_states")
-        print(f"  {result.seconds:.1f} s in all, {result.seconds / max(1, result.n_saccades):.2f} s per saccade, "
-              f"{result.n_saccades} saccades, {result.n_samples} samples, {result.bag_seconds / result.seconds:.1f}x real time "
-              f"of the recorded exploration (whose own SIFT pauses are simulated at 0.3 s)")  # fmt: skip
+        for k, n in enumerate(workers):
+            result = learn_from_bag(bag, Path(tmp) / f"big{k}.samples", segmentation="joint_states", workers=n)
+            print(f"  {n} worker thread(s): {result.seconds:.1f} s in all, {result.seconds / max(1, result.n_saccades):.2f} s per saccade "
+                  f"({result.n_saccades} saccades, {result.n_samples} samples); the bag spans {result.bag_seconds:.0f} s: moves, "
+                  f"settling and a simulated 0.3 s of thinking per saccade")  # fmt: skip
 
 
 def main() -> int:
@@ -148,6 +149,7 @@ def main() -> int:
     p.add_argument("--record-seconds", type=float, default=8.0)
     p.add_argument("--rates", type=float, nargs="+", default=[15.0, 30.0])
     p.add_argument("--learn-saccades", type=int, default=300)
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker threads of learn_from_bag to time [1 2]")
     p.add_argument("--skip-record", action="store_true")
     p.add_argument("--skip-learn", action="store_true")
     a = p.parse_args()
@@ -157,7 +159,7 @@ def main() -> int:
         bench_record(a.record_seconds, a.rates)
     bench_sizes()
     if not a.skip_learn:
-        bench_learn(a.learn_saccades)
+        bench_learn(a.learn_saccades, a.workers)
     return 0
 
 

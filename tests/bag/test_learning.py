@@ -75,7 +75,7 @@ def test_live_exploration_and_its_bag_give_the_same_sample_set(tmp_path: pathlib
     assert info["saccades"] == live.n_saccades == 3
     for segmentation in ("joint_states", "saccades"):
         out = tmp_path / f"{segmentation}.samples"
-        result = learn_from_bag(bag, out, segmentation=segmentation)
+        result = learn_from_bag(bag, out, segmentation=segmentation, workers=2)  # threads change nothing
         assert result.n_views == 4 and result.n_images > 2 * 4 + 20, "the bag has frames seen during the moves"
         assert_same_saccades(SampleSet.load(out).records, live.records)  # same images: identical motion vectors
     # Saccade records that name no stereo pair of the bag (say, another node's stamps): joint states take over

@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import bisect
 import math
-import os
 import sys
 import threading
 import time
@@ -398,21 +397,22 @@ def learn_from_bag(
     model_params: dict[str, Any] | None = None,
     recover: bool = False,
     on_saccade: Callable[[int, SaccadeRecord], None] | None = None,
-    workers: int | None = None,
+    workers: int = 1,
 ) -> BagLearningResult:
     """Build the sample set of the exploration recorded in ``bag`` (and train a model if ``model_path``).
 
     ``samples_path``: a new sample-set file, appended saccade by saccade (None: in memory only).
     ``model_params``: :class:`~saccade_learner.forward_model.ForwardModel` arguments; ``n_prototypes``
-    is capped at the number of samples. ``workers``: threads for SIFT and matching (default: the CPU
-    count, at most 4); the records do not depend on it. With ``segmentation="auto"``, a bag whose Saccade records
+    is capped at the number of samples. ``workers``: threads for SIFT and matching [1]; the records
+    do not depend on it (on a loaded 2-core machine 2 threads gained nothing; idle cores may). With ``segmentation="auto"``, a bag whose Saccade records
     name no stereo pair of the bag is segmented by its joint states instead. Raises
     :class:`~saccade_bag.reader.BagError` for a bag that lacks the topics or cannot be read.
     """
     if segmentation not in ("auto", "saccades", "joint_states"):
         raise ValueError(f"segmentation must be 'auto', 'saccades' or 'joint_states', got {segmentation!r}")
+    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
     started = time.monotonic()
-    workers = workers if workers is not None else min(4, os.cpu_count() or 1)
     criteria = criteria if criteria is not None else SettleCriteria()
     reader = BagReader(bag, recover=recover)
     topics = (topics if topics is not None else BagTopics()).resolve(reader)
@@ -479,7 +479,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--settle", type=float, default=SettleCriteria.settle_s, help="seconds the joints must rest before a view [0.1]")
     p.add_argument("--tolerance", type=float, default=SettleCriteria.tolerance_deg, help="degrees within which joints count as resting")
     p.add_argument("--recover", action="store_true", help="use the intact part of a truncated bag")
-    p.add_argument("--workers", type=int, help="threads for SIFT and matching [CPU count, at most 4]")
+    p.add_argument("--workers", type=int, default=1, help="threads for SIFT and matching [1]")
     args = p.parse_args(argv)
     topics = BagTopics(args.left, args.right, args.joint_states, args.command, args.saccades_topic, (args.joint_names[0], args.joint_names[1]))
     try:

@@ -203,6 +203,7 @@ class Player(Node):
         while rclpy.ok():
             wall0 = time.monotonic()
             next_clock = wall0
+            before = total
             for message in self.reader.messages(topics, start_ns=first_ns):
                 due = wall0 + (message.log_time_ns - first_ns) / 1e9 / self.options.rate
                 while True:
@@ -218,6 +219,9 @@ class Player(Node):
                     return total
                 self._publish(message)
                 total += 1
+            if total == before:
+                self.get_logger().warning(f"no message to play after {self.options.start_offset:g} s into the bag")
+                break
             if not self.options.loop:
                 break
         return total
