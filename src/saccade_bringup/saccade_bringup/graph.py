@@ -63,11 +63,13 @@ def simulated_graph(
     lifelong_mode: str = "off",
     pan_limits_deg: tuple[float, float] | None = None,
     tilt_limits_deg: tuple[float, float] | None = None,
+    overrides: Mapping[str, Mapping[str, object]] | None = None,
 ) -> list[NodeSpec]:
     """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``.
 
     ``pan_limits_deg``/``tilt_limits_deg`` narrow the states the learner and the controller use
-    (default: the parameter files', the whole unit).
+    (default: the parameter files', the whole unit). ``overrides`` maps a node name to more
+    ``-p`` parameter overrides for it.
     """
     cfg = config_dir()
     link = workdir / "ptu"
@@ -77,7 +79,7 @@ def simulated_graph(
     if tilt_limits_deg is not None:
         head["tilt_limits_deg"] = [float(v) for v in tilt_limits_deg]
     data = {"dataset": str(workdir / "explore.samples"), "model_path": str(workdir / "forward.model"), **head}
-    return [
+    nodes = [
         NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": str(link), "scene": scene, "rig": rig}),
         NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
                  {"port": str(link), "default_speed_deg_s": float(ptu_speed_deg_s)}),
@@ -85,6 +87,11 @@ def simulated_graph(
         NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml",
                  {"model_path": data["model_path"], "lifelong_mode": lifelong_mode, **head}),
     ]  # fmt: skip
+    extra = overrides or {}
+    unknown = set(extra) - {n.name for n in nodes}
+    if unknown:
+        raise ValueError(f"overrides name unknown nodes {sorted(unknown)}; the nodes are {[n.name for n in nodes]}")
+    return [NodeSpec(n.name, n.module, n.params_file, {**n.overrides, **extra.get(n.name, {})}) for n in nodes]
 
 
 class Graph:

@@ -40,7 +40,7 @@ from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
@@ -143,7 +143,7 @@ class ControllerNode(Node):
         request = CenterFeature.Request()
         request.left_pixel.x, request.left_pixel.y = msg.point.x, msg.point.y
         response = self._on_center(request, CenterFeature.Response())
-        (self.get_logger().info if response.success else self.get_logger().warning)(f"look_at: {response.message}")
+        log_outcome(self.get_logger(), response.success, f"look_at: {response.message}", "warning")
 
     def _on_center(self, request: CenterFeature.Request, response: CenterFeature.Response) -> CenterFeature.Response:
         response.achieved_error = response.predicted_error = float("nan")
@@ -160,7 +160,7 @@ class ControllerNode(Node):
             response.success, response.message = False, f"refused: {error}"
         finally:
             self._busy.release()
-        (self.get_logger().info if response.success else self.get_logger().warning)(response.message)
+        log_outcome(self.get_logger(), response.success, response.message, "warning")
         return response
 
     def _centre(self, request: CenterFeature.Request, response: CenterFeature.Response) -> None:

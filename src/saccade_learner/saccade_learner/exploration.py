@@ -99,8 +99,11 @@ class ExplorationPlanner:
     def search_box(self, current: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(low, high)`` corners [deg] of the search box around ``current``, cropped to the limits."""
         c = _as_state(current, "current")
-        if not self.limits.contains(float(c[0]), float(c[1])):
+        slack = self.limits.resolution  # a state quantised to PTU steps may lie up to a step outside
+        lim = self.limits
+        if not (lim.pan_min - slack <= c[0] <= lim.pan_max + slack and lim.tilt_min - slack <= c[1] <= lim.tilt_max + slack):
             raise ValueError(f"current state {tuple(c)} lies outside the head limits {self.limits!r}")
+        c = np.array(lim.clip(float(c[0]), float(c[1])))
         lo = np.array([self.limits.pan_min, self.limits.tilt_min])
         hi = np.array([self.limits.pan_max, self.limits.tilt_max])
         half = self.box_side / 2.0

@@ -34,7 +34,7 @@ from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import MatchOptions
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.training import train_forward_model
@@ -169,7 +169,7 @@ class LearnerNode(Node):
             response.success, response.message = True, trained.message
         finally:
             self._busy.release()
-        (self.get_logger().info if response.success else self.get_logger().error)(response.message)
+        log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
 
 

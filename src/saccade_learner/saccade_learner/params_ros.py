@@ -17,7 +17,7 @@ from saccade_learner.head import HeadLimits
 if TYPE_CHECKING:
     from saccade_learner.head_ros import RosHead
 
-__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "ros_head", "text"]
+__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "log_outcome", "ros_head", "text"]
 
 Parameters = Sequence[tuple[str, object, ParameterDescriptor]]
 
@@ -70,3 +70,16 @@ def head_limits(node: Node) -> HeadLimits:
         if len(pair) != 2 or not pair[0] < pair[1]:
             raise ValueError(f"{name} must be [min, max] with min < max, got {pair!r}")
     return HeadLimits(pan[0], pan[1], tilt[0], tilt[1], float(node.get_parameter("resolution_deg").value))
+
+
+def log_outcome(logger: object, ok: bool, message: str, failure: str = "warning") -> None:
+    """Log a request's outcome: info on success, else ``failure`` ("warning" or "error").
+
+    Each severity has its own call site: rclpy refuses one call site logging at changing severities.
+    """
+    if ok:
+        logger.info(message)  # type: ignore[attr-defined]
+    elif failure == "error":
+        logger.error(message)  # type: ignore[attr-defined]
+    else:
+        logger.warning(message)  # type: ignore[attr-defined]
