@@ -17,17 +17,13 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
@@ -40,6 +36,7 @@ from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor, MatchOptions
+from saccade_learner.node_ros import spin_node
 from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
@@ -227,25 +224,7 @@ class ControllerNode(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point: spin the node (multi-threaded: a request blocks on the head) until Ctrl-C."""
-    rclpy.init(args=args)
-    try:
-        try:
-            node = ControllerNode()
-        except (ParameterException, ValueError) as error:
-            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
-            return 2
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(ControllerNode, NODE_NAME, args)
 
 
 if __name__ == "__main__":

@@ -12,17 +12,13 @@ Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/de
 from __future__ import annotations
 
 import os
-import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
@@ -34,6 +30,7 @@ from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import MatchOptions
+from saccade_learner.node_ros import spin_node
 from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
@@ -174,26 +171,8 @@ class LearnerNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin the node (multi-threaded: the action blocks on the head) until Ctrl-C."""
-    rclpy.init(args=args)
-    try:
-        try:
-            node = LearnerNode()
-        except (ParameterException, ValueError) as error:
-            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
-            return 2
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    """Entry point: spin the node (multi-threaded: a request blocks on the head) until Ctrl-C."""
+    return spin_node(LearnerNode, NODE_NAME, args)
 
 
 if __name__ == "__main__":
