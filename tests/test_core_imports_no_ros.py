@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
-PURE_PACKAGES = ["saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_stereo_camera"]
+PURE_PACKAGES = ["saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
 
