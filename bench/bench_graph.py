@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""The live simulated graph: exploratory saccades per second end to end, centring service latency, idle CPU.
+
+    python bench/bench_graph.py [--saccades 30] [--centre 8]
+
+Starts sim + ptu_driver + learner + controller as separate processes (private ROS domain, loopback
+only), measures each node's CPU while idle (before any goal: the sim renders only for subscribers,
+so the learner's and controller's image subscriptions keep it rendering), runs the exploration
+through the learner/explore action, trains, then times controller/center_feature calls.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+
+from saccade_bringup.demo import run
+from saccade_bringup.graph import Graph, simulated_graph
+
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS  # utime + stime
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--saccades", type=int, default=30)
+    p.add_argument("--centre", type=int, default=8)
+    p.add_argument("--idle", type=float, default=5.0, help="seconds of idle CPU measurement")
+    a = p.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        graph = Graph(simulated_graph(work), log_dir=work / "logs")
+        rclpy.init()
+        node = rclpy.create_node("bench_graph")
+        try:
+            with graph:
+                time.sleep(8.0)  # let every node connect
+                before = {n: cpu_seconds(pr.pid) for n, pr in graph.processes.items()}
+                time.sleep(a.idle)
+                idle = {n: 100 * (cpu_seconds(pr.pid) - before[n]) / a.idle for n, pr in graph.processes.items()}
+                args = argparse.Namespace(saccades=a.saccades, centre=a.centre, prototypes=16000, timeout=120.0, workdir=work)
+                out = run(node, args, graph)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    print("\n--- bench_graph ---")
+    print(f"explore_saccades_per_s={out['saccades_per_second']:.2f} ({a.saccades} saccades in {out['explore_seconds']:.1f} s; target >= 3/s)")
+    lat = out["latencies"]
+    print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "
+          f"(search + move + verify; {len(out['errors'])} of {a.centre} centred)")  # fmt: skip
+    for name, pct in idle.items():
+        print(f"idle_cpu_percent {name}={pct:.1f}")
+
+
+if __name__ == "__main__":
+    main()
