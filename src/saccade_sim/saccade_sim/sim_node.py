@@ -18,17 +18,15 @@ Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from saccade_learner.node_ros import spin_node
+from saccade_learner.params_ros import floats, ints, text
 from saccade_stereo_camera.calibration import CameraCalibration
 from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 from saccade_stereo_camera.image_conversion_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos, image_to_msg
@@ -47,34 +45,21 @@ __all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig
 NODE_NAME = "sim"
 
 
-def _floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        description=description, read_only=read_only, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]
-    )
-
-
-def _text(description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True)
-
-
 PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
-    ("rig", "bumblebee_ptu_d46", _text("rig: a name in config/rigs or a YAML path")),
-    ("scene", "lab", _text("scene: a name in config/scenes or a YAML path")),
-    ("rate_hz", 15.0, _floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
-    ("seed", 0, ParameterDescriptor(description="sensor noise seed; frame f uses (seed, f)", read_only=True,
-                                    integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1)])),
-    ("noise", True, _text("add the rig's sensor noise")),
-    ("pty_link", "/tmp/saccade_ptu", _text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
-    ("emulator_baud", 9600, ParameterDescriptor(description="pace the emulator's replies like a line of this baud rate (0: unpaced)",
-                                                read_only=True, integer_range=[IntegerRange(from_value=0, to_value=115200)])),
-    ("reset_duration_s", 3.0, _floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
-    ("left_frame_id", "stereo_left_optical", _text("frame id of the left images and camera_info")),
-    ("right_frame_id", "stereo_right_optical", _text("frame id of the right images and camera_info")),
-    ("publish_ground_truth", False, _text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
-    ("joint_names", ["ptu_pan", "ptu_tilt"], _text("joint names of the ground-truth joint states [pan, tilt]")),
-    ("image_reliability", "reliable", _text(IMAGE_RELIABILITY_HELP)),
-    ("render_unsubscribed", False, ParameterDescriptor(
-        description="render and publish frames also while nobody subscribes to the images", read_only=False)),
+    ("rig", "bumblebee_ptu_d46", text("rig: a name in config/rigs or a YAML path")),
+    ("scene", "lab", text("scene: a name in config/scenes or a YAML path")),
+    ("rate_hz", 15.0, floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
+    ("seed", 0, ints("sensor noise seed; frame f uses (seed, f)", 0, 2**31 - 1)),
+    ("noise", True, text("add the rig's sensor noise")),
+    ("pty_link", "/tmp/saccade_ptu", text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
+    ("emulator_baud", 9600, ints("pace the emulator's replies like a line of this baud rate (0: unpaced)", 0, 115200)),
+    ("reset_duration_s", 3.0, floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
+    ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
+    ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
+    ("publish_ground_truth", False, text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
+    ("joint_names", ["ptu_pan", "ptu_tilt"], text("joint names of the ground-truth joint states [pan, tilt]")),
+    ("image_reliability", "reliable", text(IMAGE_RELIABILITY_HELP)),
+    ("render_unsubscribed", False, text("render and publish frames also while nobody subscribes to the images", read_only=False)),
 )  # fmt: skip
 
 
@@ -177,25 +162,7 @@ class SimNode(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or rig/scene files."""
-    rclpy.init(args=args)
-    try:
-        try:
-            node = SimNode()
-        except (ParameterException, ConfigError, ValueError) as error:
-            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
-            return 2
-        except KeyboardInterrupt:
-            return 0
-        try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            node.close()
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(SimNode, NODE_NAME, args, threads=1, errors=(ConfigError,))
 
 
 if __name__ == "__main__":
