@@ -35,9 +35,9 @@ from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
-from saccade_learner.matching import FeatureExtractor, MatchOptions
+from saccade_learner.matching import FeatureExtractor
 from saccade_learner.node_ros import spin_node
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
@@ -50,12 +50,12 @@ NODE_NAME = "controller"
 
 PARAMETERS = (
     *HEAD_PARAMETERS,
+    *MATCH_PARAMETERS,
     ("model_path", "data/forward.model", text("forward-model file (written by learner/train); reloaded when it changes")),
     ("lifelong_mode", "off", text("life-long learning from verified centring saccades: off, append or replace", read_only=False)),
     ("lifelong_all_vectors", False, text("learn from every motion vector of a centring saccade, not only the target's",
                                          read_only=False)),  # fmt: skip
     ("save_every", 10, ints("save the model file after this many learned saccades (0: never)", 0, 100000, read_only=False)),
-    ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
     ("pick_radius_px", 10.0, floats("a requested pixel must lie this close to a stereo correspondence, px", 0.5, 200.0)),
     ("redetect_radius_px", 30.0, floats("re-detection searches this far from the predicted positions, px", 1.0, 300.0)),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
@@ -74,8 +74,7 @@ class ControllerNode(Node):
         self.declare_parameters("", PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        ratio = float(p("ratio").value)
-        self.match_options = MatchOptions(ratio=ratio if ratio > 0 else None)
+        self.match_options = match_options(self)
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         self.redetection = RedetectionOptions(radius=float(p("redetect_radius_px").value), match_options=self.match_options)

@@ -29,9 +29,8 @@ from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
 from saccade_learner.head_ros import HeadTimeout
-from saccade_learner.matching import MatchOptions
 from saccade_learner.node_ros import spin_node
-from saccade_learner.params_ros import HEAD_PARAMETERS, floats, ints, log_outcome, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.training import train_forward_model
@@ -44,6 +43,7 @@ NODE_NAME = "learner"
 
 PARAMETERS = (
     *HEAD_PARAMETERS,
+    *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
     ("rig", "", text("rig name recorded in the sample set's metadata")),
@@ -51,7 +51,6 @@ PARAMETERS = (
     ("n_candidates", 50, ints("exploration: random candidate states per saccade (eq. 5)", 1, 10000)),
     ("box_side_deg", 50.0, floats("exploration: side of the candidate box around the current state, deg", 1.0, 360.0)),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
-    ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
 )  # fmt: skip
@@ -65,8 +64,7 @@ class LearnerNode(Node):
         self.declare_parameters("", PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        ratio = float(p("ratio").value)
-        self.match_options = MatchOptions(ratio=ratio if ratio > 0 else None)
+        self.match_options = match_options(self)
         self.planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
                                           box_side=p("box_side_deg").value, bandwidth=p("bandwidth_deg").value,
                                           random_state=p("random_seed").value)  # fmt: skip

@@ -13,11 +13,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 
 from saccade_learner.head import HeadLimits
+from saccade_learner.matching import MatchOptions
 
 if TYPE_CHECKING:
     from saccade_learner.head_ros import RosHead
 
-__all__ = ["HEAD_PARAMETERS", "Parameters", "floats", "head_limits", "ints", "log_outcome", "ros_head", "text"]
+__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "Parameters", "match_options", "floats", "head_limits", "ints", "log_outcome", "ros_head", "text"]
 
 Parameters = Sequence[tuple[str, object, ParameterDescriptor]]
 
@@ -50,6 +51,17 @@ HEAD_PARAMETERS: Parameters = (
     ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
     ("image_reliability", "reliable", text("QoS reliability of the image subscriptions: reliable or best_effort")),
 )  # fmt: skip
+
+
+MATCH_PARAMETERS: Parameters = (
+    ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
+)  # fmt: skip
+
+
+def match_options(node: Node) -> MatchOptions:
+    """The :class:`MatchOptions` given by the ``MATCH_PARAMETERS`` of ``node`` (ratio 0: none)."""
+    ratio = float(node.get_parameter("ratio").value)
+    return MatchOptions(ratio=ratio if ratio > 0 else None)
 
 
 def ros_head(node: Node) -> "RosHead":
