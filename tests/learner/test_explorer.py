@@ -53,3 +53,47 @@ def test_explore_resumes_with_the_visited_states_and_can_stop(head: SimulatedHea
 def test_explore_rejects_a_bad_count(head: SimulatedHead) -> None:
     with pytest.raises(ValueError, match="-1"):
         explore(head, -1, ExplorationPlanner(head.limits))
+
+
+class _FailingHead:
+    """The simulated head whose ``fail_at``-th move raises, like a PTU that never settles."""
+
+    def __init__(self, head: SimulatedHead, fail_at: int) -> None:
+        self._head, self._fail_at, self.moves = head, fail_at, 0
+        self.limits, self.image_size = head.limits, head.image_size
+
+    def state(self):  # type: ignore[no-untyped-def]
+        return self._head.state()
+
+    def capture(self):  # type: ignore[no-untyped-def]
+        return self._head.capture()
+
+    def move_to(self, pan: float, tilt: float):  # type: ignore[no-untyped-def]
+        self.moves += 1
+        if self.moves == self._fail_at:
+            raise TimeoutError(f"PTU did not settle at ({pan:.2f}, {tilt:.2f})")
+        return self._head.move_to(pan, tilt)
+
+
+def test_pipelined_exploration_gives_the_serial_records_and_keeps_them_when_a_move_fails(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    runs = {}
+    for pipeline in (False, True):
+        head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=4)
+        path = tmp_path / f"pipeline_{pipeline}.samples"
+        with SampleSetWriter(path, SampleSetMetadata(seed=4)) as writer:
+            result = explore(head, 3, ExplorationPlanner(head.limits, random_state=2), writer=writer, pipeline=pipeline)
+        assert result.success and result.states.shape == (4, 2)
+        runs[pipeline] = SampleSet.load(path)
+    assert runs[True].n_saccades == runs[False].n_saccades == 3
+    for a, b in zip(runs[True].records, runs[False].records, strict=True):
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.start, b.start)
+        np.testing.assert_array_equal(a.target, b.target)
+    # the third move times out: the two saccades made before it are appended before the error propagates
+    failing = _FailingHead(SimulatedHead("bumblebee_ptu_d46", "lab", seed=4), fail_at=3)
+    path = tmp_path / "failing.samples"
+    with SampleSetWriter(path, SampleSetMetadata(seed=4)) as writer, pytest.raises(TimeoutError, match="did not settle"):
+        explore(failing, 5, ExplorationPlanner(failing.limits, random_state=2), writer=writer)
+    kept = SampleSet.load(path)
+    assert kept.n_saccades == 2
+    np.testing.assert_array_equal(kept.records[1].points, runs[True].records[1].points)

@@ -8,9 +8,11 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from builtin_interfaces.msg import Time
+from rclpy.serialization import serialize_message
 from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
 from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
-from saccade_stereo_camera.image_conversion_ros import image_to_msg, msg_to_image
+from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_to_msg, msg_to_image
 from saccade_stereo_camera.sources import (
     CapturePair,
     ImageFolderPair,
@@ -217,3 +219,15 @@ def test_image_messages_round_trip_and_convert() -> None:
         image_to_msg(grey, "rgb8")
     with pytest.raises(ValueError, match="holds 5 bytes"):
         msg_to_image(Image(height=2, width=3, encoding="mono8", step=3, data=bytes(5)))
+
+
+def test_cdr_header_stamp_reads_the_stamp_of_serialised_images_without_decoding_them() -> None:
+    msg = image_to_msg(pattern(3, 1), "mono8", stamp=Time(sec=1765700000, nanosec=123456789), frame_id="stereo_left_optical")
+    raw = serialize_message(msg)
+    assert cdr_header_stamp(raw) == (1765700000, 123456789)
+    big_endian = b"\x00\x00\x00\x00" + (1765700001).to_bytes(4, "big") + (7).to_bytes(4, "big")
+    assert cdr_header_stamp(big_endian) == (1765700001, 7)
+    with pytest.raises(ValueError, match="at least 12 bytes, got 5"):
+        cdr_header_stamp(raw[:5])
+    with pytest.raises(ValueError, match="encapsulation 0007"):
+        cdr_header_stamp(b"\x00\x07" + raw[2:])

@@ -4,15 +4,19 @@ One exploratory saccade: take the stereo pair at ``s(t)`` (its SIFT features are
 previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlanner` choose
 ``s(t+1)``, move there and wait until settled, take the pair at ``s(t+1)``, match SIFT features across
 the move (:func:`~saccade_learner.matching.match_saccade`) and append the motion vectors durably to a
-sample set. The offline experiments drive it with the direct simulated head; the learner node drives
+sample set. The planner needs only the measured states, so the features of a saccade are extracted
+and matched on a worker thread while the head already makes the next move (``pipeline=True``). The offline experiments drive it with the direct simulated head; the learner node drives
 it with the live ROS head. There is no second copy of this loop.
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +27,8 @@ from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVecto
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +55,21 @@ class ExplorationResult:
     success: bool  # all requested saccades done
     message: str
     seconds: float  # wall-clock duration
+    move_seconds: float = 0.0  # of it: planning and head.move_to (the move and its settling)
+    capture_seconds: float = 0.0  # in head.capture (waiting for a fresh stereo pair)
+    wait_seconds: float = 0.0  # waiting for SIFT and matching not hidden behind a move (all of it without pipeline)
+
+
+@dataclass(frozen=True, eq=False)
+class _Pending:
+    """A saccade made whose features may still be extracted and matched on the worker thread."""
+
+    target: HeadState
+    pair: StereoPair
+    before: Future[StereoFeatures]
+    after: Future[StereoFeatures]
+    motion: Future[MotionVectors]
+    started: float  # monotonic time the saccade began
 
 
 def explore(
@@ -62,6 +83,7 @@ def explore(
     visited: npt.ArrayLike | None = None,
     on_saccade: Callable[[ExplorationStep], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    pipeline: bool = True,
 ) -> ExplorationResult:
     """Make ``n_saccades`` exploratory saccades with ``head``.
 
@@ -85,48 +107,98 @@ def explore(
         Called after each saccade with an :class:`ExplorationStep` (progress bars, ROS feedback).
     should_stop:
         Polled before each saccade; returning true ends the run early (``success=False``).
+    pipeline:
+        Extract and match the features of a saccade on a worker thread while the head makes the next
+        move (default). The records are the same as without; each is appended once its match is done,
+        at the latest after the next capture, and every matched saccade is appended before an error
+        of the head (e.g. a move timeout) propagates.
     """
     if int(n_saccades) != n_saccades or n_saccades < 0:
         raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
     extractor = extractor if extractor is not None else FeatureExtractor()
     history = [] if visited is None else [tuple(map(float, s)) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
     start_time = time.monotonic()
-    before = extractor.stereo(head.capture())
-    history.append((before.state.pan, before.state.tilt))
-    states = [history[-1]]
-    n_samples = 0
-    message = f"completed {n_saccades} saccades"
-    done = 0
-    for _ in range(int(n_saccades)):
-        if should_stop is not None and should_stop():
-            message = f"stopped on request after {done} of {n_saccades} saccades"
-            break
-        t0 = time.monotonic()
-        current = np.array(history[-1])
-        pan, tilt = planner.next_state(current, np.array(history))
-        head.move_to(pan, tilt)
-        pair = head.capture()
-        after = extractor.stereo(pair)
-        motion = match_saccade(before, after, options=match_options)
-        record = motion.to_record(target=(pan, tilt), stamp=after.stamp, kind=KIND_EXPLORE)
-        index = writer.append(record) if writer is not None else done
-        history.append((after.state.pan, after.state.tilt))
-        states.append(history[-1])
-        n_samples += len(motion)
-        done += 1
+    # One worker thread runs every SIFT extraction and match in submission order (OpenCV and numpy
+    # release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched
+    # while the head already moves on to s(t+2). Same calls, same order, same records as serially.
+    pool = ThreadPoolExecutor(1, thread_name_prefix="explore") if pipeline else None
+    spent = {"move": 0.0, "capture": 0.0, "wait": 0.0}  # seconds, see ExplorationResult
+
+    def run(fn: Callable[..., _T], *args: object) -> Future[_T]:
+        if pool is not None:
+            return pool.submit(fn, *args)
+        done: Future[_T] = Future()
+        t = time.monotonic()
+        done.set_result(fn(*args))
+        spent["wait"] += time.monotonic() - t
+        return done
+
+    def match(first: Future[StereoFeatures], second: Future[StereoFeatures]) -> MotionVectors:
+        return match_saccade(first.result(), second.result(), options=match_options)
+
+    pending: deque[_Pending] = deque()
+    counts = {"done": 0, "samples": 0}
+    states: list[tuple[float, float]] = []
+
+    def finish_oldest() -> None:
+        job = pending.popleft()
+        t = time.monotonic()
+        motion = job.motion.result()
+        spent["wait"] += time.monotonic() - t
+        record = motion.to_record(target=(job.target.pan, job.target.tilt), stamp=job.pair.stamp, kind=KIND_EXPLORE)
+        index = writer.append(record) if writer is not None else counts["done"]
+        counts["done"] += 1
+        counts["samples"] += len(motion)
         if on_saccade is not None:
             on_saccade(
                 ExplorationStep(
-                    index=index, target=HeadState(pan, tilt), motion=motion, record=record,
-                    before=before, after=after, after_pair=pair, seconds=time.monotonic() - t0,
+                    index=index, target=job.target, motion=motion, record=record, before=job.before.result(),
+                    after=job.after.result(), after_pair=job.pair, seconds=time.monotonic() - job.started,
                 )
             )  # fmt: skip
-        before = after
+
+    message = f"completed {n_saccades} saccades"
+    try:
+        first = head.capture()
+        before = run(extractor.stereo, first)
+        history.append((first.state.pan, first.state.tilt))
+        states.append(history[-1])
+        for started in range(int(n_saccades)):
+            if should_stop is not None and should_stop():
+                message = f"stopped on request after {started} of {n_saccades} saccades"
+                break
+            t0 = time.monotonic()
+            pan, tilt = planner.next_state(np.array(history[-1]), np.array(history))
+            head.move_to(pan, tilt)
+            t1 = time.monotonic()
+            pair = head.capture()
+            spent["move"], spent["capture"] = spent["move"] + t1 - t0, spent["capture"] + time.monotonic() - t1
+            after = run(extractor.stereo, pair)
+            pending.append(_Pending(HeadState(pan, tilt), pair, before, after, run(match, before, after), t0))
+            history.append((pair.state.pan, pair.state.tilt))
+            states.append(history[-1])
+            while len(pending) > 1 or (pending and pending[0].motion.done()):
+                finish_oldest()
+            before = after
+    finally:
+        try:
+            while pending:  # saccades already matched (or being matched) are kept, also when a move failed
+                finish_oldest()
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+    done = counts["done"]
+    if done:
+        message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s, "
+                    f"capture {spent['capture'] / done:.3f} s, waiting for matching {spent['wait'] / done:.3f} s")  # fmt: skip
     return ExplorationResult(
         n_saccades=done,
-        n_samples=n_samples,
-        states=np.array(states, dtype=np.float64),
+        n_samples=counts["samples"],
+        states=np.array(states[: done + 1], dtype=np.float64),
         success=done == n_saccades,
         message=message,
         seconds=time.monotonic() - start_time,
+        move_seconds=spent["move"],
+        capture_seconds=spent["capture"],
+        wait_seconds=spent["wait"],
     )

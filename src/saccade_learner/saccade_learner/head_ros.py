@@ -2,7 +2,9 @@
 
 :class:`RosHead` commands the PTU on ``ptu/cmd`` (``sensor_msgs/JointState``, radians), follows
 ``joint_states`` and the latched ``ptu/moving`` of the driver node, and pairs
-``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their identical stamps. Its blocking
+``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their identical stamps. The images are
+subscribed raw (serialised CDR bytes): pairing reads only the header stamps, and only the pair a
+:meth:`RosHead.capture` returns is deserialised, so an idle node costs little CPU. Its blocking
 calls (:meth:`RosHead.move_to`, :meth:`RosHead.capture`) wait on condition variables that the
 subscription callbacks signal, so the node must be spun by a multi-threaded executor and the
 blocking calls made from another callback (an action or service) or thread. Units: degrees at
@@ -20,12 +22,13 @@ from collections.abc import Sequence
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 
 from saccade_learner.head import HeadLimits, HeadState, StereoPair
 from saccade_ptu_driver.joint_state_ros import joint_state_command
-from saccade_stereo_camera.image_conversion_ros import image_publisher_qos, msg_to_image
+from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_publisher_qos, msg_to_image
 
 __all__ = ["HeadTimeout", "RosHead"]
 
@@ -34,10 +37,6 @@ _LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 class HeadTimeout(TimeoutError):
     """The PTU did not settle, or no fresh stereo pair arrived, within the allowed time."""
-
-
-def _seconds(stamp: object) -> float:
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)  # type: ignore[attr-defined]
 
 
 class RosHead:
@@ -87,9 +86,9 @@ class RosHead:
         self._state: HeadState | None = None
         self._state_time = 0.0  # monotonic time of the latest joint state
         self._moving = False
-        self._left: OrderedDict[tuple[int, int], Image] = OrderedDict()
-        self._right: OrderedDict[tuple[int, int], Image] = OrderedDict()
-        self._pair: tuple[Image, Image, float] | None = None  # latest complete pair and its stamp [s]
+        self._left: OrderedDict[tuple[int, int], bytes] = OrderedDict()  # serialised images by stamp
+        self._right: OrderedDict[tuple[int, int], bytes] = OrderedDict()
+        self._pair: tuple[bytes, bytes, float] | None = None  # latest complete pair (serialised) and its stamp [s]
         self._image_size: tuple[int, int] | None = None
         group = ReentrantCallbackGroup()
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
@@ -97,7 +96,7 @@ class RosHead:
         node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
         for topic, side in (("stereo/left/image_raw", self._left), ("stereo/right/image_raw", self._right)):
             node.create_subscription(Image, topic, lambda m, s=side: self._on_image(m, s), image_publisher_qos(image_reliability),
-                                     callback_group=group)  # fmt: skip
+                                     callback_group=group, raw=True)  # fmt: skip
 
     # --- callbacks ----------------------------------------------------------------------------
 
@@ -115,15 +114,18 @@ class RosHead:
             self._moving = bool(msg.data)
             self._cond.notify_all()
 
-    def _on_image(self, msg: Image, side: OrderedDict[tuple[int, int], Image]) -> None:
-        key = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+    def _on_image(self, raw: bytes, side: OrderedDict[tuple[int, int], bytes]) -> None:
+        try:
+            key = cdr_header_stamp(raw)
+        except ValueError as error:
+            self._node.get_logger().warning(f"image dropped: {error}", throttle_duration_sec=5.0)
+            return
         with self._cond:
-            side[key] = msg
+            side[key] = raw
             while len(side) > 8:
                 side.popitem(last=False)
             if key in self._left and key in self._right:
-                self._pair = (self._left.pop(key), self._right.pop(key), _seconds(msg.header.stamp))
-                self._image_size = (int(msg.width), int(msg.height))
+                self._pair = (self._left.pop(key), self._right.pop(key), key[0] + 1e-9 * key[1])
                 self._cond.notify_all()
 
     # --- the Head interface --------------------------------------------------------------------
@@ -185,9 +187,10 @@ class RosHead:
             if not ok:
                 raise HeadTimeout(f"no stereo pair with matching stamps on stereo/left|right/image_raw within {self._frame_timeout} s")
             assert self._pair is not None
-            left, right, _ = self._pair
+            left_raw, right_raw, stamp = self._pair
             state = self._state
         if state is None:
             state = self.state()
-        return StereoPair(msg_to_image(left, "mono8").copy(), msg_to_image(right, "mono8").copy(),
-                          _seconds(left.header.stamp), state)  # fmt: skip
+        left, right = deserialize_message(left_raw, Image), deserialize_message(right_raw, Image)
+        self._image_size = (int(left.width), int(left.height))
+        return StereoPair(msg_to_image(left, "mono8").copy(), msg_to_image(right, "mono8").copy(), stamp, state)

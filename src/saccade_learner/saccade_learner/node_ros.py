@@ -2,15 +2,39 @@
 
 from __future__ import annotations
 
+import gc
 import sys
+import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
-__all__ = ["spin_node"]
+__all__ = ["QueuedTaskAwareExecutor", "spin_node"]
+
+
+class QueuedTaskAwareExecutor(MultiThreadedExecutor):
+    """A :class:`~rclpy.executors.MultiThreadedExecutor` that does not spin on callbacks already queued.
+
+    rclpy's executor yields an in-progress task again until a pool thread has *started* it; a task
+    that is queued but not yet started comes straight back, is submitted again (and skipped by the
+    task), and the wait never blocks: with 30 image messages/s an idle learner or controller burned
+    10-75 % of a core, varying from run to run (ros2/rclpy#1452, fixed in later releases by #1547).
+    Here the spinning thread yields the processor for a millisecond instead, so the pool thread can
+    take the task.
+    """
+
+    def wait_for_ready_callbacks(self, *args: Any, **kwargs: Any) -> Any:
+        while True:
+            ready = super().wait_for_ready_callbacks(*args, **kwargs)
+            handler = ready[0]
+            queued = getattr(self, "_futures", ())
+            if not (any(f is handler for f in queued) and not handler.done() and not handler.executing()):
+                return ready
+            time.sleep(0.001)
 
 
 def spin_node(
@@ -36,7 +60,11 @@ def spin_node(
             return 2
         except KeyboardInterrupt:
             return 0
-        executor: Executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+        # The executor allocates per wake-up (30 image messages/s); full collections then traverse every
+        # object of the imports (numpy, scipy, OpenCV, ...): measured 45 % of a core for an idle controller.
+        # Objects alive now live as long as the process: keep them out of the collector's scans.
+        gc.freeze()
+        executor: Executor = QueuedTaskAwareExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
         try:
             executor.spin()

@@ -8,13 +8,23 @@ three encodings. Errors quote the offending encoding, shape or size.
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-__all__ = ["ENCODINGS", "IMAGE_RELIABILITY", "IMAGE_RELIABILITY_HELP", "image_publisher_qos", "image_to_msg", "msg_to_image"]
+__all__ = [
+    "ENCODINGS",
+    "IMAGE_RELIABILITY",
+    "IMAGE_RELIABILITY_HELP",
+    "cdr_header_stamp",
+    "image_publisher_qos",
+    "image_to_msg",
+    "msg_to_image",
+]
 
 IMAGE_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 IMAGE_RELIABILITY_HELP = (
@@ -102,3 +112,19 @@ def msg_to_image(msg: Image, encoding: str | None = None) -> npt.NDArray[np.uint
     if msg.encoding == "mono8":
         return np.repeat(image[:, :, None], 3, axis=2)
     return np.ascontiguousarray(image[:, :, ::-1])  # bgr8 <-> rgb8
+
+
+def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
+    """``(sec, nanosec)`` of the ``std_msgs/Header`` that begins a serialised (CDR) message.
+
+    For ``raw=True`` subscriptions of stamped messages (``sensor_msgs/Image``, ``CameraInfo``, ...):
+    pairing by stamp without deserialising the 300 kB of pixels that follow the header. The first
+    four bytes are the CDR encapsulation (byte 1: 0 big-endian, 1 little-endian); the stamp's int32
+    seconds and uint32 nanoseconds follow at offset 4.
+    """
+    if len(raw) < 12:
+        raise ValueError(f"a serialised stamped message needs at least 12 bytes, got {len(raw)}")
+    if raw[1] not in (0, 1):
+        raise ValueError(f"unknown CDR encapsulation {bytes(raw[:2]).hex()} (expected 0000 or 0001)")
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    return int(sec), int(nanosec)
