@@ -22,6 +22,8 @@ import rclpy
 
 from saccade_bringup.demo import run
 from saccade_bringup.graph import Graph, simulated_graph
+from saccade_learner.samples import SampleSet
+from saccade_sim.rig import load_rig
 
 TICKS = os.sysconf("SC_CLK_TCK")
 
@@ -36,12 +38,23 @@ def main() -> None:
     p.add_argument("--saccades", type=int, default=30)
     p.add_argument("--centre", type=int, default=8)
     p.add_argument("--idle", type=float, default=5.0, help="seconds of idle CPU measurement")
+    p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig (config/rigs): bumblebee_ptu_d46_17 has a 300 deg/s unit")
+    p.add_argument("--joint-rate", type=float, help="ptu_driver publish_rate_hz (default: the simulated graph's)")
+    p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
+    p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
     a = p.parse_args()
+    overrides: dict[str, dict[str, object]] = {"sim": {}, "ptu_driver": {}, "learner": {}}
+    if a.joint_rate is not None:
+        overrides["ptu_driver"]["publish_rate_hz"] = a.joint_rate
+    if a.settle is not None:
+        overrides["learner"]["settle_time_s"] = a.settle
+    if a.camera_rate is not None:
+        overrides["sim"]["rate_hz"] = a.camera_rate
     os.environ.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        graph = Graph(simulated_graph(work), log_dir=work / "logs")
+        graph = Graph(simulated_graph(work, rig=a.rig, overrides=overrides), log_dir=work / "logs")
         rclpy.init()
         node = rclpy.create_node("bench_graph")
         try:
@@ -52,11 +65,20 @@ def main() -> None:
                 idle = {n: 100 * (cpu_seconds(pr.pid) - before[n]) / a.idle for n, pr in graph.processes.items()}
                 args = argparse.Namespace(saccades=a.saccades, centre=a.centre, prototypes=16000, timeout=120.0, workdir=work)
                 out = run(node, args, graph)
+            samples = SampleSet.load(work / "explore.samples")
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
     print("\n--- bench_graph ---")
+    print(f"explore: {out['explore_message']}")
     print(f"explore_saccades_per_s={out['saccades_per_second']:.2f} ({a.saccades} saccades in {out['explore_seconds']:.1f} s; target >= 3/s)")
+    # what the unit itself allows: the trapezoidal moves of these saccades plus the rig's settling time
+    ptu = load_rig(a.rig).ptu
+    moves = [ptu.move_duration(tuple(r.start), tuple(r.target)) for r in samples.records]  # type: ignore[arg-type]
+    floor = statistics.fmean(moves)
+    print(f"physical_floor_s_per_saccade={floor:.3f} (mean move + settle of these saccades at {ptu.max_speed_deg_s:g} deg/s, "
+          f"{ptu.acceleration_deg_s2:g} deg/s^2: at most {1 / floor:.2f} saccades/s with zero software overhead); "
+          f"measured overhead {out['explore_seconds'] / max(len(moves), 1) - floor:.3f} s per saccade")  # fmt: skip
     lat = out["latencies"]
     print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "
           f"(search + move + verify; {len(out['errors'])} of {a.centre} centred)")  # fmt: skip

@@ -20,12 +20,9 @@ import argparse
 import bisect
 import math
 import sys
-import threading
 import time
 import warnings
-from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,21 +30,20 @@ from typing import Any
 from saccade_bag.bag_views import (
     SACCADE_TYPE,
     BagTopics,
-    ExplorationTrack,
     Frame,
     SettleCriteria,
     StationaryRun,
+    exploration_stream,
     frame_pixels,
-    read_exploration,
+    read_saccade_records,
     stationary_runs,
-    stereo_pairs,
-    target_between,
-    view_chooser,
 )
 from saccade_bag.reader import BagError, BagReader
+from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.head import HeadState, StereoPair
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
+from saccade_learner.matching import FeatureExtractor, MatchOptions
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter
 
 __all__ = [
     "DEFAULT_MATCH_OPTIONS",
@@ -82,129 +78,75 @@ class BagLearningResult:
     message: str = ""
 
 
-@dataclass(frozen=True, eq=False)
-class _View:
-    stamp: float
-    state: HeadState
-    features: Future[StereoFeatures]
+class _Views:
+    """Settled stereo pairs of the bag handed to the collector: pixels decoded only here, undecodable ones noted."""
 
+    def __init__(self, collector: SaccadeCollector, skipped: list[str]) -> None:
+        self.collector, self.skipped = collector, skipped
 
-class _Collector:
-    """SIFT of the views and matching of the saccades on ``workers`` threads; records appended in order, durably.
-
-    OpenCV's SIFT and numpy's matrix work release the GIL, so views and saccades run in parallel; every
-    record is still appended (and fsynced, with a path) in saccade order, and each thread has its own
-    :class:`~saccade_learner.matching.FeatureExtractor` built from the same parameters.
-    """
-
-    def __init__(self, extractor: FeatureExtractor, match_options: MatchOptions | None, samples_path: str | Path | None,
-                 metadata: Callable[[tuple[int, int] | None], SampleSetMetadata],
-                 on_saccade: Callable[[int, SaccadeRecord], None] | None, workers: int) -> None:  # fmt: skip
-        self.extractor, self.match_options = extractor, match_options
-        self.samples_path, self.metadata, self.on_saccade = samples_path, metadata, on_saccade
-        self.records: list[SaccadeRecord] = []
-        self.skipped: list[str] = []
-        self.writer: SampleSetWriter | None = None
-        self.size: tuple[int, int] | None = None
-        self.n_views = 0
-        self.workers = max(1, int(workers))
-        self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="bag_learning")
-        self._local = threading.local()
-        self._pending: deque[Future[SaccadeRecord]] = deque()
-
-    def _stereo(self, pair: StereoPair) -> StereoFeatures:
-        extractor = getattr(self._local, "extractor", None)
-        if extractor is None:
-            extractor = self._local.extractor = self.extractor if self.workers == 1 else type(self.extractor)(self.extractor.params)
-        return extractor.stereo(pair)
-
-    def view(self, stamp: float, left: Frame, right: Frame, state: HeadState) -> _View | None:
-        """A stereo pair's SIFT features, started (``None``, noted in :attr:`skipped`, when its pixels cannot be decoded)."""
+    def features(self, stamp: float, left: Frame, right: Frame, state: HeadState) -> ViewFeatures | None:
         try:
             left_px, right_px = frame_pixels(left), frame_pixels(right)
         except BagError as err:
             self.skipped.append(f"view skipped: {err}")
             return None
-        self.n_views += 1
-        self.size = (int(left_px.shape[1]), int(left_px.shape[0]))
-        return _View(stamp, state, self._pool.submit(self._stereo, StereoPair(left=left_px, right=right_px, stamp=stamp, state=state)))
-
-    def saccade(self, before: _View, after: _View, target: tuple[float, float], stamp: float, kind: int,
-                states: tuple[HeadState, HeadState] | None = None) -> None:  # fmt: skip
-        """Match one saccade (states: the views' unless given); its record is appended once all before it are."""
-        start, end = states if states is not None else (None, None)
-
-        def match() -> SaccadeRecord:
-            motion = match_saccade(before.features.result(), after.features.result(), start, end, options=self.match_options)
-            return motion.to_record(target=target, stamp=stamp, kind=kind)
-
-        self._pending.append(self._pool.submit(match))
-        self._drain(keep=2 * self.workers)
-
-    def _drain(self, keep: int) -> None:
-        while len(self._pending) > keep or (self._pending and self._pending[0].done()):
-            record = self._pending.popleft().result()
-            if self.samples_path is not None and self.writer is None:
-                self.writer = SampleSetWriter(self.samples_path, self.metadata(self.size))
-            if self.writer is not None:
-                self.writer.append(record)
-            self.records.append(record)
-            if self.on_saccade is not None:
-                self.on_saccade(len(self.records) - 1, record)
-
-    def finish(self) -> None:
-        """Wait for and append every started saccade."""
-        self._drain(keep=0)
-
-    def close(self) -> None:
-        """Stop the threads (after :meth:`finish`, or dropping what is unfinished on an error) and close the file."""
-        self._pool.shutdown(wait=True, cancel_futures=True)
-        if self.writer is not None:
-            self.writer.close()
+        return self.collector.view(StereoPair(left=left_px, right=right_px, stamp=stamp, state=state))
 
 
-def _by_joint_states(pairs: Iterator[tuple[float, Frame, Frame]], first: ExplorationTrack, criteria: SettleCriteria, out: _Collector) -> None:
-    choose = view_chooser(first.runs, criteria)
-    previous: tuple[int, _View] | None = None
-    for stamp, left, right in pairs:
-        run = choose(stamp)
-        if run is None or (previous is not None and run <= previous[0]):
-            continue
-        view = out.view(stamp, left, right, first.runs[run].state)
-        if view is None:
-            continue
-        if previous is not None:
-            if run != previous[0] + 1:
-                out.skipped.append(f"no settled stereo pair at the {run - previous[0] - 1} state(s) before {stamp:.3f} s: saccade joined across them")
-            target = target_between(first.commands, previous[1].stamp, stamp, view.state)
-            out.saccade(previous[1], view, target, stamp, KIND_EXPLORE)
-        previous = (run, view)
+def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, views: _Views) -> None:
+    segmenter: SaccadeSegmenter[tuple[Frame, Frame]] = SaccadeSegmenter(criteria)
+    features: dict[float, ViewFeatures | None] = {}  # by view stamp: the view after a saccade is the one before the next
+
+    def take(saccades: list[ObservedSaccade[tuple[Frame, Frame]]]) -> None:
+        for s in saccades:
+            ends = []
+            for view in (s.before, s.after):
+                if view.stamp not in features:
+                    features[view.stamp] = views.features(view.stamp, *view.payload, view.state)
+                ends.append(features[view.stamp])
+            for stamp in [k for k in features if k < s.before.stamp]:
+                del features[stamp]
+            if s.skipped_runs:
+                views.skipped.append(f"no settled stereo pair at the {s.skipped_runs} state(s) before {s.after.stamp:.3f} s: saccade joined across them")
+            if ends[0] is not None and ends[1] is not None:
+                views.collector.saccade(ends[0], ends[1], s.target, s.after.stamp, KIND_EXPLORE)
+
+    for kind, stamp, value in events:
+        if kind == "joint_state":
+            take(segmenter.joint_state(stamp, *value))
+        elif kind == "pair":
+            take(segmenter.pair(stamp, value))
+        elif kind == "command":
+            segmenter.command(stamp, *value)
+    take(segmenter.finish())
 
 
-def _by_records(pairs: Iterator[tuple[float, Frame, Frame]], first: ExplorationTrack, criteria: SettleCriteria, out: _Collector) -> None:
+def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str, Any]], criteria: SettleCriteria, views: _Views) -> None:
     tolerance = criteria.pair_tolerance_s
     needed: dict[float, list[int]] = {}
-    for k, s in enumerate(first.saccades):
+    for k, s in enumerate(records):
         needed.setdefault(s["start_stamp"], []).append(k)
         needed.setdefault(s["end_stamp"], []).append(k)
     keys = sorted(needed)
-    views: dict[int, dict[str, _View]] = {}
+    found: dict[int, dict[str, ViewFeatures]] = {}
     done = 0
-    for stamp, left, right in pairs:
+    for kind, stamp, value in events:
+        if kind != "pair":
+            continue
         at = bisect.bisect_left(keys, stamp - tolerance)
         if at >= len(keys) or abs(keys[at] - stamp) > tolerance:
             continue
         key = keys.pop(at)
-        view = out.view(stamp, left, right, HeadState(math.nan, math.nan))
+        view = views.features(stamp, *value, HeadState(math.nan, math.nan))
         for k in needed.pop(key):
             if view is not None:
-                views.setdefault(k, {})["start" if abs(first.saccades[k]["start_stamp"] - key) <= tolerance else "end"] = view
-        while done < len(first.saccades) and len(views.get(done, {})) == 2:
-            s, pair = first.saccades[done], views.pop(done)
-            out.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
+                found.setdefault(k, {})["start" if abs(records[k]["start_stamp"] - key) <= tolerance else "end"] = view
+        while done < len(records) and len(found.get(done, {})) == 2:
+            s, pair = records[done], found.pop(done)
+            views.collector.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
             done += 1
-    for k in range(done, len(first.saccades)):
-        out.skipped.append(f"saccade record {k} (start {first.saccades[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
+    for k in range(done, len(records)):
+        views.skipped.append(f"saccade record {k} (start {records[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
 
 
 def learn_from_bag(
@@ -234,8 +176,6 @@ def learn_from_bag(
     """
     if segmentation not in ("auto", "saccades", "joint_states"):
         raise ValueError(f"segmentation must be 'auto', 'saccades' or 'joint_states', got {segmentation!r}")
-    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
     started = time.monotonic()
     criteria = criteria if criteria is not None else SettleCriteria()
     reader = BagReader(bag, recover=recover)
@@ -245,26 +185,31 @@ def learn_from_bag(
     if segmentation == "saccades" and not has_records:
         raise BagError(f"segmentation 'saccades' needs {SACCADE_TYPE} records on {topics.saccades!r}; the bag has none")
     mode = "saccades" if segmentation == "saccades" or (segmentation == "auto" and has_records) else "joint_states"
-    first = read_exploration(reader, topics, criteria, use_records=mode == "saccades")
     counter = [0]
 
-    def meta(size: tuple[int, int] | None) -> SampleSetMetadata:
-        return metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
+    def open_writer(size: tuple[int, int] | None) -> SampleSetWriter:
+        assert samples_path is not None
+        meta = metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
+        return SampleSetWriter(samples_path, meta)
 
-    out = _Collector(extractor if extractor is not None else FeatureExtractor(), match_options, samples_path, meta, on_saccade, workers)
+    out = SaccadeCollector(extractor, match_options, open_writer=open_writer if samples_path is not None else None,
+                           on_saccade=on_saccade, workers=workers)  # fmt: skip
+    skipped: list[str] = []
+    views = _Views(out, skipped)
     try:
         if mode == "saccades":
-            _by_records(stereo_pairs(reader, topics, criteria.pair_tolerance_s, counter), first, criteria, out)
+            records = read_saccade_records(reader, topics)
+            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), records, criteria, views)
             out.finish()
             if not out.records and segmentation == "auto":
-                out.skipped = [f"none of the {len(first.saccades)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
-                mode, counter[0] = "joint_states", 0
+                skipped[:] = [f"none of the {len(records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
+                mode, counter[0], out.n_views = "joint_states", 0, 0
         if mode == "joint_states":
-            _by_joint_states(stereo_pairs(reader, topics, criteria.pair_tolerance_s, counter), first, criteria, out)
+            _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, views)
         out.finish()
     finally:
         out.close()
-    records, skipped, size, n_views = out.records, out.skipped, out.size, out.n_views
+    records, size, n_views = out.records, out.image_size, out.n_views
     if skipped:
         more = f" (and {len(skipped) - 5} more)" if len(skipped) > 5 else ""
         warnings.warn("; ".join(skipped[:5]) + more, stacklevel=2)

@@ -25,7 +25,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--workdir", type=Path, default=Path("data"), help="sample set, model file, pty link and logs [data]")
     p.add_argument("--scene", default="lab", help="scene name (config/scenes) or YAML path")
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name (config/rigs) or YAML path")
-    p.add_argument("--ptu-speed", type=float, default=60.0, help="PTU speed, deg/s (the simulated unit allows up to 60) [60]")
+    p.add_argument("--ptu-speed", type=float, help="PTU speed, deg/s [the rig's top speed: 60 for the PTU-D46-17.5]")
     p.add_argument("--lifelong", choices=("off", "append", "replace"), default="off", help="controller's life-long mode")
     return p.parse_args(remove_ros_args(list(sys.argv if argv is None else ["bringup", *argv]))[1:])
 

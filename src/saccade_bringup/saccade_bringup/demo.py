@@ -85,6 +85,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         result = _wait(node, handle.get_result_async(), 60 + 30 * args.saccades, "explore").result
     out["explore_seconds"] = time.monotonic() - t0
     out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
+    out["explore_message"] = result.message
     print(f"explored {result.saccades_done} saccades in {out['explore_seconds']:.0f} s "
           f"({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)  # fmt: skip
     if not result.success:

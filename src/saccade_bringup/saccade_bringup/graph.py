@@ -17,6 +17,8 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from saccade_sim.rig import load_rig
 from types import TracebackType
 
 __all__ = ["Graph", "NodeSpec", "config_dir", "simulated_graph"]
@@ -59,7 +61,8 @@ def simulated_graph(
     *,
     scene: str = "lab",
     rig: str = "bumblebee_ptu_d46",
-    ptu_speed_deg_s: float = 60.0,
+    ptu_speed_deg_s: float | None = None,
+    joint_state_rate_hz: float = 20.0,
     lifelong_mode: str = "off",
     pan_limits_deg: tuple[float, float] | None = None,
     tilt_limits_deg: tuple[float, float] | None = None,
@@ -68,12 +71,16 @@ def simulated_graph(
     """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``.
 
     ``pan_limits_deg``/``tilt_limits_deg`` narrow the states the learner and the controller use
-    (default: the parameter files', the whole unit). ``overrides`` maps a node name to more
-    ``-p`` parameter overrides for it.
+    (default: the parameter files', the whole unit). The driver runs the unit at ``ptu_speed_deg_s``
+    (default: the rig's top speed) and publishes ``joint_states`` at ``joint_state_rate_hz`` (the
+    parameter file's 10 Hz leaves room on a real unit's 9600-baud line; 20 Hz halves the time to see
+    that a move ended); the learner and the controller wait the rig's settling time after a move and use its step size.
+    ``overrides`` maps a node name to more ``-p`` parameter overrides for it.
     """
+    spec = load_rig(rig).ptu
     cfg = config_dir()
     link = workdir / "ptu"
-    head: dict[str, object] = {}
+    head: dict[str, object] = {"settle_time_s": float(spec.settle_time_s), "resolution_deg": float(spec.resolution_deg)}
     if pan_limits_deg is not None:
         head["pan_limits_deg"] = [float(v) for v in pan_limits_deg]
     if tilt_limits_deg is not None:
@@ -82,7 +89,8 @@ def simulated_graph(
     nodes = [
         NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": str(link), "scene": scene, "rig": rig}),
         NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
-                 {"port": str(link), "default_speed_deg_s": float(ptu_speed_deg_s)}),
+                 {"port": str(link), "publish_rate_hz": float(joint_state_rate_hz),
+                  "default_speed_deg_s": float(spec.max_speed_deg_s if ptu_speed_deg_s is None else ptu_speed_deg_s)}),
         NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**data, "scene": scene, "rig": rig}),
         NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml",
                  {"model_path": data["model_path"], "lifelong_mode": lifelong_mode, **head}),

@@ -1,0 +1,122 @@
+"""Sample sets from saccades someone else made: SIFT of the views and matching on worker threads, records in order.
+
+Learning from a bag (:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing
+a live graph (its ``observe`` mode) both get settled stereo pairs and the saccades between them
+(from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
+:class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
+view before the next), matches each saccade with the project's matching
+(:func:`~saccade_learner.matching.match_saccade`) and appends the records to a sample set in
+saccade order, each fsynced, whatever order the threads finish in. OpenCV's SIFT and numpy release
+the GIL, so ``workers`` threads run views and saccades in parallel. Pure: no ROS.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+
+from saccade_learner.head import HeadState, StereoPair
+from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
+from saccade_learner.samples import SaccadeRecord, SampleSetWriter
+
+__all__ = ["SaccadeCollector", "ViewFeatures"]
+
+ViewFeatures = Future  # the SIFT features of a view, being extracted (``Future[StereoFeatures]``)
+
+
+class SaccadeCollector:
+    """Features of views and records of saccades, computed on ``workers`` threads and kept in order.
+
+    Parameters
+    ----------
+    extractor, match_options:
+        SIFT parameters (each thread builds its own extractor from ``extractor.params``) and matching.
+    open_writer:
+        Called with the image size ``(width, height)`` when the first record is ready; returns the
+        :class:`~saccade_learner.samples.SampleSetWriter` to append to (closed by :meth:`close`).
+        ``None``: records are kept in memory only (:attr:`records`).
+    on_saccade:
+        Called with ``(index, record)`` after each record is appended (on the caller's thread).
+    workers:
+        Threads for SIFT and matching (>= 1); the records do not depend on it.
+    """
+
+    def __init__(
+        self,
+        extractor: FeatureExtractor | None = None,
+        match_options: MatchOptions | None = None,
+        *,
+        open_writer: Callable[[tuple[int, int] | None], SampleSetWriter] | None = None,
+        on_saccade: Callable[[int, SaccadeRecord], None] | None = None,
+        workers: int = 1,
+    ) -> None:
+        if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        self.extractor = extractor if extractor is not None else FeatureExtractor()
+        self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
+        self.workers = int(workers)
+        self.records: list[SaccadeRecord] = []
+        self.writer: SampleSetWriter | None = None
+        self.image_size: tuple[int, int] | None = None
+        self.n_views = 0
+        self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="collector")
+        self._local = threading.local()
+        self._pending: deque[Future[SaccadeRecord]] = deque()
+
+    def _stereo(self, pair: StereoPair) -> StereoFeatures:
+        extractor = getattr(self._local, "extractor", None)
+        if extractor is None:
+            extractor = self._local.extractor = self.extractor if self.workers == 1 else type(self.extractor)(self.extractor.params)
+        return extractor.stereo(pair)
+
+    def view(self, pair: StereoPair) -> Future[StereoFeatures]:
+        """Start extracting the SIFT features of a settled stereo pair."""
+        self.n_views += 1
+        self.image_size = pair.image_size
+        return self._pool.submit(self._stereo, pair)
+
+    def saccade(
+        self,
+        before: Future[StereoFeatures],
+        after: Future[StereoFeatures],
+        target: tuple[float, float],
+        stamp: float,
+        kind: int,
+        states: tuple[HeadState, HeadState] | None = None,
+    ) -> None:
+        """Match one saccade (``states``: measured start and end, default the views'); appended once all before it are."""
+        start, end = states if states is not None else (None, None)
+
+        def match() -> SaccadeRecord:
+            motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
+            return motion.to_record(target=target, stamp=stamp, kind=kind)
+
+        self._pending.append(self._pool.submit(match))
+        self.drain(keep=2 * self.workers)
+
+    def drain(self, keep: int = 0) -> int:
+        """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many."""
+        appended = 0
+        while len(self._pending) > keep or (self._pending and self._pending[0].done()):
+            record = self._pending.popleft().result()
+            if self.open_writer is not None and self.writer is None:
+                self.writer = self.open_writer(self.image_size)
+            if self.writer is not None:
+                self.writer.append(record)
+            self.records.append(record)
+            appended += 1
+            if self.on_saccade is not None:
+                self.on_saccade(len(self.records) - 1, record)
+        return appended
+
+    def finish(self) -> None:
+        """Wait for and append every started saccade."""
+        self.drain(keep=0)
+
+    def close(self) -> None:
+        """Stop the threads (after :meth:`finish`, or dropping what is unfinished on an error) and close the writer."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self.writer is not None:
+            self.writer.close()

@@ -1,0 +1,83 @@
+"""Decoded messages to numpy: ``sensor_msgs/Image`` and ``sensor_msgs/CompressedImage`` pixels, stamps, joint states.
+
+The inputs are any objects with the messages' attributes: rclpy's messages (the learner node's
+``observe`` mode), ``mcap-ros2-support`` dynamic messages (:meth:`saccade_bag.reader.BagReader.decode`)
+and rosbags' all qualify. Images come out as the learner takes them: ``(h, w)`` ``uint8`` for grey
+images, ``(h, w, 3)`` ``uint8`` BGR for colour ones. Angles in radians (ROS) go to degrees (core)
+here. Pure: no ROS imports.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["IMAGE_TYPES", "image_from_message", "joint_positions_deg", "stamp_seconds"]
+
+IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
+_RAW = {"mono8": (1, None), "8UC1": (1, None), "bgr8": (3, None), "rgb8": (3, cv2.COLOR_RGB2BGR),
+        "bgra8": (4, cv2.COLOR_BGRA2BGR), "rgba8": (4, cv2.COLOR_RGBA2BGR), "8UC3": (3, None)}  # fmt: skip
+
+
+def stamp_seconds(stamp: Any) -> float:
+    """A ``builtin_interfaces/Time`` as seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def image_from_message(msg: Any, msg_type: str) -> npt.NDArray[np.uint8]:
+    """The pixels of a decoded ``Image`` (8-bit encodings) or ``CompressedImage`` (PNG, JPEG, ...) message.
+
+    Raises ``ValueError`` naming the encoding, size or format that cannot be used.
+    """
+    if msg_type == "sensor_msgs/msg/CompressedImage":
+        array = cv2.imdecode(np.frombuffer(bytes(msg.data), np.uint8), cv2.IMREAD_UNCHANGED)
+        if array is None:
+            raise ValueError(f"cannot decode a compressed image of format {msg.format!r} ({len(msg.data)} bytes)")
+        if array.dtype != np.uint8:
+            raise ValueError(f"compressed image of format {msg.format!r} decodes to {array.dtype}, need 8-bit")
+        if array.ndim == 3 and array.shape[2] == 4:
+            array = cv2.cvtColor(array, cv2.COLOR_BGRA2BGR)
+        if array.ndim == 3 and array.shape[2] == 1:
+            array = array[:, :, 0]
+        return np.ascontiguousarray(array, dtype=np.uint8)
+    if msg_type != "sensor_msgs/msg/Image":
+        raise ValueError(f"not an image message type: {msg_type!r} (expected one of {IMAGE_TYPES})")
+    encoding = str(msg.encoding)
+    if encoding not in _RAW:
+        raise ValueError(f"image encoding {encoding!r} is not supported (8-bit encodings: {sorted(_RAW)})")
+    channels, conversion = _RAW[encoding]
+    height, width, step = int(msg.height), int(msg.width), int(msg.step)
+    row = width * channels
+    data = np.frombuffer(bytes(msg.data), np.uint8)
+    if step < row or data.size < step * height:
+        raise ValueError(f"{encoding} image {width}x{height}: step {step} and {data.size} data bytes do not hold the pixels")
+    pixels = data[: step * height].reshape(height, step)[:, :row]
+    image = pixels.reshape(height, width) if channels == 1 else pixels.reshape(height, width, channels)
+    if conversion is not None:
+        image = np.asarray(cv2.cvtColor(image, conversion), dtype=np.uint8)
+    return np.ascontiguousarray(image, dtype=np.uint8)
+
+
+def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool = False) -> tuple[float, float] | None:
+    """``(pan, tilt)`` degrees of a decoded ``JointState`` (matched by name; by order when it has no names).
+
+    ``None`` when the message does not hold both joints (e.g. another joint group on the same topic);
+    with ``partial`` (commands may name one joint only) a missing joint is NaN instead, and ``None``
+    comes only when neither is there.
+    """
+    names = list(msg.name)
+    positions = [float(p) for p in msg.position]
+    if names:
+        index = {n: k for k, n in enumerate(names)}
+        values = [positions[index[j]] if j in index and index[j] < len(positions) else math.nan for j in joint_names]
+    else:
+        values = positions[:2] if len(positions) >= 2 else [math.nan, math.nan]
+    finite = [math.isfinite(v) for v in values]
+    if not all(finite) and not (partial and any(finite)):
+        return None
+    return math.degrees(values[0]), math.degrees(values[1])
