@@ -64,6 +64,7 @@ class SaccadeCollector:
         self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="collector")
         self._local = threading.local()
         self._pending: deque[Future[SaccadeRecord]] = deque()
+        self._lock = threading.RLock()  # saccade() and drain() may be called from several threads
 
     def _stereo(self, pair: StereoPair) -> StereoFeatures:
         extractor = getattr(self._local, "extractor", None)
@@ -93,11 +94,19 @@ class SaccadeCollector:
             motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
             return motion.to_record(target=target, stamp=stamp, kind=kind)
 
-        self._pending.append(self._pool.submit(match))
-        self.drain(keep=2 * self.workers)
+        with self._lock:
+            self._pending.append(self._pool.submit(match))
+            self.drain(keep=2 * self.workers)
 
     def drain(self, keep: int = 0) -> int:
-        """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many."""
+        """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many.
+
+        ``drain(keep=len(...))``-like calls with a large ``keep`` never wait: they append what is done.
+        """
+        with self._lock:
+            return self._drain(keep)
+
+    def _drain(self, keep: int) -> int:
         appended = 0
         while len(self._pending) > keep or (self._pending and self._pending[0].done()):
             record = self._pending.popleft().result()

@@ -158,7 +158,9 @@ class RosHead:
                 raise ValueError(f"{name} target must be finite, got {value!r}")
         if not self._limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self._limits}")
-        self._cmd.publish(joint_state_command(math.radians(pan), math.radians(tilt), self._names))
+        command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
+        command.header.stamp = self._node.get_clock().now().to_msg()  # when it was commanded: bags and observers use it
+        self._cmd.publish(command)
         deadline = time.monotonic() + self._move_timeout
         since: float | None = None
         with self._cond:

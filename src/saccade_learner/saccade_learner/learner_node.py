@@ -7,32 +7,49 @@ Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on 
 (:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
 (sensor_msgs/Image bgr8: the motion vectors of the latest saccade, like the paper's Fig. 2).
+
+Parameter ``observe`` (settable at run time, ``ros2 param set /learner observe true``): learn from
+saccades someone else makes, e.g. a bag being played (``play``) or another node driving the PTU.
+The node then segments ``joint_states``, ``ptu/cmd`` and the ``observe_left_topic`` /
+``observe_right_topic`` images into saccades (:class:`~saccade_learner.observer_ros.RosObserver`,
+the same rules as ``learn_from_bag --segmentation joint_states``) and appends them to ``dataset``
+like explored ones; explore goals are refused meanwhile. Setting it back to false ends the stream:
+the last saccade is completed, the sample set closed.
 """
 
 from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import Train
+from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
+from saccade_learner.head import StereoPair
 from saccade_learner.head_ros import HeadTimeout
+from saccade_learner.matching import FeatureExtractor
+from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.node_ros import spin_node
 from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
-from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.segmentation import ObservedSaccade, SettleCriteria, SettledView
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
 from saccade_stereo_camera.image_conversion_ros import image_to_msg
@@ -53,6 +70,12 @@ PARAMETERS = (
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
+    ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
+                            "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
+    ("observe_left_topic", "stereo/left/image_raw", text("observe: left images (sensor_msgs/Image; .../compressed: CompressedImage)")),
+    ("observe_right_topic", "stereo/right/image_raw", text("observe: right images (same type as the left ones)")),
+    ("observe_settle_s", 0.1, floats("observe: the joints must rest this long before a stereo pair is a view, s", 0.0, 10.0)),
+    ("observe_tolerance_deg", 1e-3, floats("observe: joint states within this of a run's first one count as resting, deg", 0.0, 10.0)),
 )  # fmt: skip
 
 
@@ -75,6 +98,11 @@ class LearnerNode(Node):
         self._action = ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)  # fmt: skip
         self.create_service(Train, "learner/train", self._on_train, callback_group=MutuallyExclusiveCallbackGroup())
+        self._observing: _Observation | None = None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_timer(0.2, self._append_observed, callback_group=MutuallyExclusiveCallbackGroup())
+        if p("observe").value:
+            self._start_observing()
         self.get_logger().info(f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes "
                                f"{self._path('model_path')}")  # fmt: skip
 
@@ -84,6 +112,9 @@ class LearnerNode(Node):
     # --- explore --------------------------------------------------------------------------------
 
     def _on_goal(self, goal: Explore.Goal) -> GoalResponse:
+        if self._observing is not None:
+            self.get_logger().warning("refusing an explore goal: observing (set 'observe' to false first)")
+            return GoalResponse.REJECT
         if self._busy.locked():
             self.get_logger().warning("refusing an explore goal: a run is in progress")
             return GoalResponse.REJECT
@@ -137,6 +168,62 @@ class LearnerNode(Node):
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
             self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
 
+    # --- observe --------------------------------------------------------------------------------
+
+    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name != "observe":
+                continue
+            want = bool(parameter.value)
+            if want and self._observing is None:
+                if self._busy.locked():
+                    return SetParametersResult(successful=False, reason="an exploration run is in progress")
+                try:
+                    self._start_observing()
+                except (SampleSetError, ValueError, OSError) as error:
+                    return SetParametersResult(successful=False, reason=f"cannot observe: {error}")
+            elif not want and self._observing is not None:
+                self._stop_observing()
+        return SetParametersResult(successful=True)
+
+    def _start_observing(self) -> None:
+        p = self.get_parameter
+        path = self._path("dataset")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        resume = path.exists()
+        if resume:
+            SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
+        metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value),
+                                     extra={"source": "observed"})  # fmt: skip
+
+        def open_writer(size: tuple[int, int] | None) -> SampleSetWriter:
+            return SampleSetWriter(path, None if resume else replace(metadata, image_size=size), resume=resume)
+
+        criteria = SettleCriteria(tolerance_deg=float(p("observe_tolerance_deg").value), settle_s=float(p("observe_settle_s").value))
+        self._observing = _Observation(self, path, criteria, open_writer, self._publish_observed)
+        self.get_logger().info(f"observing: saccades seen on joint_states, ptu/cmd, {p('observe_left_topic').value} and "
+                               f"{p('observe_right_topic').value} are appended to {path}")  # fmt: skip
+
+    def _stop_observing(self) -> None:
+        observation, self._observing = self._observing, None
+        if observation is None:
+            return
+        n = observation.close()
+        self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path}")
+
+    def _append_observed(self) -> None:
+        observation = self._observing
+        if observation is not None:
+            observation.collector.drain(keep=1 << 30)  # what is matched, without waiting
+
+    def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
+        self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
+                                           message=f"observed: {record.n_samples} motion vectors"))  # fmt: skip
+
+    def close(self) -> None:
+        """End an observation (the sample set is completed and closed) when the node stops."""
+        self._stop_observing()
+
     # --- train ----------------------------------------------------------------------------------
 
     def _on_train(self, request: Train.Request, response: Train.Response) -> Train.Response:
@@ -166,6 +253,52 @@ class LearnerNode(Node):
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
+
+
+class _Observation:
+    """One observe run: the observer feeding the collector, views' features shared between consecutive saccades."""
+
+    def __init__(self, node: LearnerNode, path: Path, criteria: SettleCriteria,
+                 open_writer: Callable[[tuple[int, int] | None], SampleSetWriter],
+                 publish: Callable[[SaccadeRecord, float, tuple[int, int]], None]) -> None:  # fmt: skip
+        p = node.get_parameter
+        self.path, self._publish = path, publish
+        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended)
+        self._starts: deque[float] = deque()  # start stamps of the saccades handed to the collector, in order
+        self._features: dict[float, ViewFeatures] = {}
+        self._logger = node.get_logger()
+        self.observer = RosObserver(node, self._on_saccade, criteria=criteria, joint_names=list(p("joint_names").value),
+                                    left_topic=str(p("observe_left_topic").value), right_topic=str(p("observe_right_topic").value))  # fmt: skip
+
+    def _appended(self, index: int, record: SaccadeRecord) -> None:
+        assert self.collector.image_size is not None  # set by the views of this record
+        self._publish(record, self._starts.popleft(), self.collector.image_size)
+
+    def _view(self, view: SettledView[RawPair]) -> ViewFeatures:
+        if view.stamp not in self._features:
+            left, right = view.payload.decode()
+            self._features[view.stamp] = self.collector.view(StereoPair(left, right, view.stamp, view.state))
+        return self._features[view.stamp]
+
+    def _on_saccade(self, saccade: ObservedSaccade[RawPair]) -> None:
+        try:
+            before, after = self._view(saccade.before), self._view(saccade.after)
+        except ValueError as error:
+            self._logger.warning(f"observe: saccade ending at {saccade.after.stamp:.3f} s skipped: {error}")
+            return
+        for stamp in [k for k in self._features if k < saccade.before.stamp]:
+            del self._features[stamp]
+        self._starts.append(saccade.before.stamp)
+        self.collector.saccade(before, after, saccade.target, saccade.after.stamp, KIND_EXPLORE)
+
+    def close(self) -> int:
+        """Finish the stream, append every saccade, close the sample set; returns how many were appended."""
+        try:
+            self.observer.finish()
+            self.collector.finish()
+        finally:
+            self.collector.close()
+        return len(self.collector.records)
 
 
 def main(args: Sequence[str] | None = None) -> int:
