@@ -35,7 +35,8 @@ def _call(node, executor, client, request, timeout=120.0):  # type: ignore[no-un
     return future.result()
 
 
-PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that 130 saccades cover densely
+PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that 300 saccades cover densely
+SEEDED = 270  # explored offline before the graph starts; the graph explores 30 more (the paper's 300 in all)
 
 
 def _seed_sample_set(path: Path, n_saccades: int) -> None:
@@ -47,7 +48,7 @@ def _seed_sample_set(path: Path, n_saccades: int) -> None:
 
 
 def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> None:
-    _seed_sample_set(tmp_path / "explore.samples", 100)
+    _seed_sample_set(tmp_path / "explore.samples", SEEDED)
     # the test names pixels, not features: accept the stereo correspondence nearest to each
     nodes = simulated_graph(tmp_path, pan_limits_deg=PAN, tilt_limits_deg=TILT, overrides={"controller": {"pick_radius_px": 40.0}})
     graph = Graph(nodes, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs")
@@ -74,7 +75,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         result = result_future.result().result
         assert result.success and result.saccades_done == 30, result.message
         assert [f.saccades_done for f in feedback][-1] == 30 and feedback[-1].samples == result.samples
-        assert SampleSet.load(result.dataset).n_saccades == 130  # resumed: every saccade on disk
+        assert SampleSet.load(result.dataset).n_saccades == SEEDED + 30  # resumed: every saccade on disk
         assert spin_until(executor, lambda: len(records) >= 30, 10.0)
         assert all(r.kind == Saccade.KIND_EXPLORE and len(r.motion_vectors) > 20 for r in records[:30])
 
@@ -98,9 +99,12 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
             assert spin_until(executor, settled, 20.0), "the head did not return home"
             spin_until(executor, lambda: len(states) >= 3, 2.0)  # a few samples: it stays there
 
-        # the same features for both planners: pixels 60-150 px off the centre, seen from home
-        pixels = [(430.0, 250.0), (200.0, 230.0), (330.0, 130.0), (310.0, 350.0), (420.0, 160.0), (230.0, 320.0),
-                  (450.0, 320.0), (190.0, 150.0)]  # fmt: skip
+        # the same features for both planners: pixels 130-220 px off the centre, seen from home, where the
+        # lens distortion and the offset principal points make an ideal pinhole's saccade miss by 10-20 px
+        pixels = [(500.0, 150.0), (490.0, 330.0), (130.0, 240.0), (510.0, 240.0), (200.0, 120.0), (440.0, 370.0),
+                  (180.0, 360.0), (460.0, 110.0), (160.0, 180.0), (480.0, 290.0)]  # fmt: skip
+
+        messages: list[str] = []
 
         def trials() -> list[float]:
             errors = []
@@ -110,6 +114,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
                 request.left_pixel.x, request.left_pixel.y = x, y
                 r = _call(node, executor, centre, request)
                 errors.append(r.achieved_error if r.success else math.inf)
+                messages.append(f"({x:.0f}, {y:.0f}): {r.message}")
             return errors
 
         random_trial = _call(node, executor, centre, CenterFeature.Request(random_feature=True))
@@ -120,14 +125,17 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
         geometric = trials()
-        # Learned centring works through the graph. Which planner is better is measured on 500 trials
-        # offline (experiments/centring.py; tests/controller/test_centring.py asserts it): with 8 trials
-        # of features near the centre, where an ideal pinhole's small saccade is nearly right too, the
-        # comparison is not decisive either way, so it is printed, not asserted.
+        # The achieved errors the service reports. SIFT does not find every feature again after the
+        # saccade (about a third of these off-centre ones: its descriptor at the image centre differs
+        # from the one at the border), whichever planner moved the head; the planners are compared on
+        # the features both re-detected, the lost ones are reported.
+        print(f"graph centring of {len(pixels)} off-centre features: learned {learned}, geometric {geometric}", *messages, sep="\n")
         centred = [e for e in learned if math.isfinite(e)]
-        assert len(centred) >= 4 and statistics.median(centred) < 10.0, learned
+        assert len(centred) >= 3 and statistics.median(centred) < 10.0, learned
         assert any(math.isfinite(e) for e in geometric), geometric  # the planner parameter took effect
-        print(f"graph centring over 8 features near the centre: learned {learned}, geometric {geometric}")
+        both = [(a, b) for a, b in zip(learned, geometric, strict=True) if math.isfinite(a) and math.isfinite(b)]
+        assert len(both) >= 2, (learned, geometric)
+        assert statistics.median(a - b for a, b in both) < 0.0, both  # learned below the geometric baseline
         centre_records = [r for r in records if r.kind == Saccade.KIND_CENTER]
-        assert len(centre_records) >= 8 and any(math.isfinite(r.achieved_error) for r in centre_records)
+        assert len(centre_records) >= len(pixels) and any(math.isfinite(r.achieved_error) for r in centre_records)
         assert not graph.failed(), graph.failed()
