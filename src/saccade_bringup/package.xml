@@ -12,6 +12,7 @@
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_sim</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
   <exec_depend>saccade_controller</exec_depend>
   <test_depend>python3-pytest</test_depend>

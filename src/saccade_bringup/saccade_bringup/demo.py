@@ -3,8 +3,8 @@
     python -m saccade_bringup.demo [--saccades 300] [--centre 20] [--workdir data]
 
 Starts the graph (sim, ptu_driver, learner, controller) as separate processes, sends the
-``learner/explore`` action, calls ``learner/train``, then ``controller/center_feature`` with
-``random_feature`` for each trial, prints the achieved centring errors and where the model and the
+``learner/explore`` action, calls ``learner/train``, then, from the home state (0, 0),
+``controller/center_feature`` with ``random_feature`` for each trial, prints the achieved centring errors and where the model and the
 saccade log (the sample set) were written, and stops the graph. ``--no-graph`` talks to a graph
 that is already running (e.g. started with ``bringup`` or the launch file).
 """
@@ -30,6 +30,8 @@ from tqdm import tqdm
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
+from saccade_ptu_driver.joint_state_ros import joint_state_command
+from sensor_msgs.msg import JointState
 
 __all__ = ["main", "parse_args", "run"]
 
@@ -59,8 +61,35 @@ def _wait(node: Node, future: Any, timeout: float, what: str) -> Any:
     return future.result()
 
 
+class _Home:
+    """Sends the head to (0, 0) on ``ptu/cmd`` and waits until ``joint_states`` rest there."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
+        self._states: list[JointState] = []
+        node.create_subscription(JointState, "joint_states", self._states.append, 10)
+
+    def go(self, timeout: float = 20.0) -> None:
+        self._cmd.publish(joint_state_command(0.0, 0.0))
+        self._states.clear()
+        deadline, home_since = time.monotonic() + timeout, None
+        while time.monotonic() < deadline:
+            rclpy.spin_once(self._node, timeout_sec=0.05)
+            at_home = bool(self._states) and max(abs(v) for v in self._states[-1].position) < 1e-3
+            home_since = (home_since or time.monotonic()) if at_home else None
+            if home_since is not None and time.monotonic() - home_since > 0.2:
+                return
+        raise TimeoutError(f"the head did not return to (0, 0) within {timeout:.0f} s")
+
+
 def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dict[str, Any]:
-    """Explore, train and centre through the graph's action and services; returns the outcome."""
+    """Explore, train and centre through the graph's action and services; returns the outcome.
+
+    Each centring trial starts with the head at home (0, 0), as in the paper's evaluation, so that a
+    trial does not inherit a state near the unit's limits from the exploration or the trial before.
+    """
+    home = _Home(node)
     explore = ActionClient(node, Explore, "learner/explore")
     train = node.create_client(Train, "learner/train")
     centre = node.create_client(CenterFeature, "controller/center_feature")
@@ -96,6 +125,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         raise RuntimeError(f"training failed: {trained.message}")
     errors, latencies, messages = [], [], []
     for i in range(args.centre):
+        home.go()
         t1 = time.monotonic()
         res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
         latencies.append(time.monotonic() - t1)
