@@ -3,7 +3,9 @@
     ros2 launch saccade_bringup saccade_sim.launch.py [scene:=lab] [workdir:=data] [lifelong_mode:=off]
 
 The same graph as ``python -m saccade_bringup.bringup`` (which needs no launch), each node with its
-parameter file from this package's ``config/``.
+parameter file from this package's ``config/`` and the overrides of
+``saccade_bringup.graph.simulated_graph`` for the default rig (the PTU-D46-17.5: 60 deg/s, 0.0129 deg
+steps, 0.05 s settling; joint states at 20 Hz).
 """
 
 import os
@@ -21,6 +23,7 @@ def generate_launch_description() -> LaunchDescription:
     port = PathJoinSubstitution([workdir, "ptu"])
     data = {"dataset": PathJoinSubstitution([workdir, "explore.samples"]),
             "model_path": PathJoinSubstitution([workdir, "forward.model"])}  # fmt: skip
+    head = {"settle_time_s": 0.05, "resolution_deg": 0.0129}
     return LaunchDescription([
         DeclareLaunchArgument("scene", default_value="lab", description="scene name (config/scenes) or YAML path"),
         DeclareLaunchArgument("workdir", default_value="data", description="sample set, model file and PTU pty link"),
@@ -28,10 +31,10 @@ def generate_launch_description() -> LaunchDescription:
         Node(package="saccade_sim", executable="sim", name="sim", output="screen",
              parameters=[os.path.join(config, "sim.yaml"), {"pty_link": port, "scene": LaunchConfiguration("scene")}]),
         Node(package="saccade_ptu_driver", executable="ptu_driver", name="ptu_driver", output="screen",
-             parameters=[os.path.join(config, "ptu_driver.yaml"), {"port": port, "default_speed_deg_s": 60.0}]),
+             parameters=[os.path.join(config, "ptu_driver.yaml"), {"port": port, "default_speed_deg_s": 60.0, "publish_rate_hz": 20.0}]),
         Node(package="saccade_learner", executable="learner", name="learner", output="screen",
-             parameters=[os.path.join(config, "learner.yaml"), {**data, "scene": LaunchConfiguration("scene")}]),
+             parameters=[os.path.join(config, "learner.yaml"), {**data, **head, "scene": LaunchConfiguration("scene")}]),
         Node(package="saccade_controller", executable="controller", name="controller", output="screen",
              parameters=[os.path.join(config, "controller.yaml"),
-                         {"model_path": data["model_path"], "lifelong_mode": LaunchConfiguration("lifelong_mode")}]),
+                         {"model_path": data["model_path"], **head, "lifelong_mode": LaunchConfiguration("lifelong_mode")}]),
     ])  # fmt: skip
