@@ -75,7 +75,7 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
         ("ptu_driver", "limits_mode:=sideways", "limits_mode must be one of ['clamp', 'reject'], got 'sideways'"),
         ("ptu_driver", "joint_names:=[a, a]", "joint_names must be two distinct non-empty names"),
         ("sim", "rate_hz:=0.0", "rate_hz out of range Min: 0.1, Max: 60.0, value: 0.0"),
-        ("sim", "rig:=no_such_rig", "unknown rig 'no_such_rig'; known: ['bumblebee_ptu_d46']"),
+        ("sim", "rig:=no_such_rig", "unknown rig 'no_such_rig'; known: ['bumblebee_ptu_d46', 'bumblebee_ptu_d46_17']"),
         ("stereo_camera", "source:=firewire", "'firewire' is not a valid SourceKind"),
         ("stereo_camera", "encoding:=yuv422", "encoding must be one of ['bgr8', 'mono8', 'rgb8'], got 'yuv422'"),
     ],
