@@ -123,3 +123,16 @@ def test_lab_pairs_are_deterministic_per_seed(lab_renderer: Renderer) -> None:
         assert 0.5 < difference.mean() < 5.0  # only the noise differs
     clean = [lab_renderer.render_pair(12.3, -4.5, seed=s, noise=False) for s in (3, 4)]
     assert all(np.array_equal(a, b) for a, b in zip(*clean, strict=True))
+
+
+def test_a_head_at_rest_reuses_its_optical_image_and_gets_fresh_noise(rig: Rig, lab: Scene) -> None:
+    """The noiseless image of the last pose is kept per camera: same output as a fresh renderer, new noise per frame."""
+    warm = Renderer(rig, lab)
+    warm.render_pair(20.0, 3.0, seed=2, frame=0)
+    warm.render(0, 20.0, 3.0, seed=2, frame=1, noise=False)  # the same pose without noise: the kept image is not altered
+    reused = warm.render_pair(20.0, 3.0, seed=2, frame=1)
+    fresh = Renderer(rig, lab).render_pair(20.0, 3.0, seed=2, frame=1)
+    assert all(np.array_equal(a, b) for a, b in zip(reused, fresh, strict=True))
+    moved = warm.render(0, 20.5, 3.0, seed=2, frame=1)  # another pose is drawn anew
+    assert np.array_equal(moved, Renderer(rig, lab).render(0, 20.5, 3.0, seed=2, frame=1))
+    assert not np.array_equal(warm.render(0, 20.5, 3.0, seed=2, frame=2), moved)  # noise of another frame

@@ -186,6 +186,9 @@ class Renderer:
             if key not in self._grids:
                 self._grids[key] = np.meshgrid(np.arange(canvas.width, dtype=np.float32), np.arange(canvas.height, dtype=np.float32))
         self._parallel = parallel
+        # per camera: the noiseless (drawn, distorted, blurred) image of the last pose rendered, so a head at
+        # rest (most of the time) costs only fresh sensor noise per frame; the result is the same either way
+        self._still: dict[int, tuple[tuple[float, float, bool, bool], npt.NDArray[np.float32] | UInt8Image]] = {}
 
     @property
     def tile_count(self) -> int:
@@ -202,12 +205,19 @@ class Renderer:
         sensor noise off for tests; without distortion the image is an ideal pinhole image of the
         same focal lengths and principal point.
         """
-        pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
-        canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
-        image = self._draw(canvas, pose.rotation.T, -pose.rotation.T @ pose.translation, pose.translation)
-        if canvas.resample:
-            image = np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)
-        return self._sensor(image, camera, seed, frame, blur, noise)
+        key = (float(pan), float(tilt), bool(distortion), bool(blur))
+        still = self._still.get(camera)
+        if still is not None and still[0] == key:
+            optical = still[1]
+        else:
+            pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
+            canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
+            image = self._draw(canvas, pose.rotation.T, -pose.rotation.T @ pose.translation, pose.translation)
+            if canvas.resample:
+                image = np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)
+            optical = self._optics(image, blur)
+            self._still[camera] = (key, optical)
+        return self._sensor(optical, camera, seed, frame, noise)
 
     def render_pair(self, pan: float, tilt: float, *, seed: int = 0, frame: int = 0, **options: bool) -> tuple[UInt8Image, UInt8Image]:
         """``(left, right)`` images at ``(pan, tilt)`` degrees (see :meth:`render`), drawn in parallel."""
@@ -285,17 +295,23 @@ class Renderer:
             cv2.copyTo(inverse_depth, mask, zroi)
         return image
 
-    def _sensor(self, image: UInt8Image, camera: int, seed: int, frame: int, blur: bool, noise: bool) -> UInt8Image:
-        """Optics blur and sensor noise; 8-bit result."""
-        imaging = self.rig.imaging
-        if not (blur and imaging.blur_sigma_px > 0.0) and not (noise and (imaging.read_noise_dn > 0.0 or imaging.shot_noise_gain > 0.0)):
+    def _optics(self, image: UInt8Image, blur: bool) -> npt.NDArray[np.float32] | UInt8Image:
+        """The optics' blur (a float32 irradiance image; the 8-bit image itself without blur)."""
+        sigma = self.rig.imaging.blur_sigma_px
+        if not (blur and sigma > 0.0):
             return image
-        signal = image.astype(np.float32)
-        if blur and imaging.blur_sigma_px > 0.0:
-            signal = np.asarray(cv2.GaussianBlur(signal, (0, 0), imaging.blur_sigma_px), dtype=np.float32)
-        if noise and (imaging.read_noise_dn > 0.0 or imaging.shot_noise_gain > 0.0):
+        return np.asarray(cv2.GaussianBlur(image.astype(np.float32), (0, 0), sigma), dtype=np.float32)
+
+    def _sensor(self, optical: npt.NDArray[np.float32] | UInt8Image, camera: int, seed: int, frame: int, noise: bool) -> UInt8Image:
+        """Sensor noise of frame ``frame`` (deterministic in ``(seed, frame, camera)``) on the optical image; 8-bit result."""
+        imaging = self.rig.imaging
+        noisy = noise and (imaging.read_noise_dn > 0.0 or imaging.shot_noise_gain > 0.0)
+        if optical.dtype == np.uint8 and not noisy:
+            return np.array(optical, dtype=np.uint8)
+        signal = optical.astype(np.float32)  # a copy: the optical image may be reused
+        if noisy:
             rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, frame, camera])))
-            standard = _NOISE_TABLE[rng.integers(0, 65536, size=image.shape, dtype=np.uint16)]
+            standard = _NOISE_TABLE[rng.integers(0, 65536, size=signal.shape, dtype=np.uint16)]
             variance = cv2.addWeighted(signal, imaging.shot_noise_gain, signal, 0.0, imaging.read_noise_dn**2)
             signal = np.asarray(cv2.add(signal, cv2.multiply(standard, cv2.sqrt(variance))), dtype=np.float32)
         np.clip(signal, 0.0, 255.0, out=signal)
