@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from saccade_controller.centring import CentringTarget, RedetectionOptions, redetect
@@ -39,3 +41,39 @@ def test_both_sides_found_by_descriptor_must_be_a_stereo_match() -> None:
     swapped = CentringTarget(HeadState(0.0, 0.0), (150.0, 20.0), (134.0, 20.0), descriptors[0], descriptors[5])
     moved = redetect(swapped, after, (1.0, 1.0), after.right.centred[5])
     assert not moved.found and "not a stereo match" in moved.message
+
+
+def test_a_target_sift_did_not_detect_again_is_found_by_describing_the_prediction() -> None:
+    """A rendered pair: the target's keypoints are removed from the new pair's features (a missed detection)."""
+    from saccade_sim.head import SimulatedHead
+    from saccade_controller.centring import random_target
+    from saccade_learner.matching import FeatureExtractor
+
+    head = SimulatedHead(scene="lab", seed=8)
+    extractor = FeatureExtractor()
+    pair = head.capture()
+    seen = extractor.stereo(pair)
+    match = MatchOptions(ratio=0.6)
+    target = random_target(seen, np.random.default_rng(2), match_options=match)
+    i, j = seen.stereo_matches(match).indices[target.index]
+    assert target.keypoints is not None and target.keypoints[0][0] == seen.left.sizes[i]
+    keep_l = np.hypot(*(seen.left.xy - seen.left.xy[i]).T) > 2.0
+    keep_r = np.hypot(*(seen.right.xy - seen.right.xy[j]).T) > 2.0
+
+    def without(f: Features, keep: np.ndarray) -> Features:
+        return Features(f.xy[keep], f.descriptors[keep], f.sizes[keep], f.angles[keep], f.image_size, f.octaves[keep])  # type: ignore[index]
+
+    missed = StereoFeatures(without(seen.left, keep_l), without(seen.right, keep_r), seen.state)
+    guess_l, guess_r = target.left + [1.5, -1.0], target.right + [-1.0, 1.5]  # a prediction a px or two off
+    options = RedetectionOptions(match_options=match)
+    found = redetect(target, missed, guess_l, guess_r, options, images=(pair.left, pair.right), extractor=extractor)
+    assert found.found and "left and right described at the prediction" in found.message, found.message
+    assert np.hypot(*(found.left - target.left)) < 1.0 and np.hypot(*(found.right - target.right)) < 1.0  # the keypoint positions
+    assert found.indices is None  # no detected keypoints behind the positions
+    off = dataclasses.replace(options, describe_prediction=False)
+    assert not redetect(target, missed, guess_l, guess_r, off, images=(pair.left, pair.right)).found
+    # another feature's descriptor is not the target's: nothing there is described like it
+    other = dataclasses.replace(target, left_descriptor=seen.left.descriptors[(i + 7) % len(seen.left)],
+                                right_descriptor=seen.right.descriptors[(j + 7) % len(seen.right)])  # fmt: skip
+    lost = redetect(other, missed, guess_l, guess_r, options, images=(pair.left, pair.right), extractor=extractor)
+    assert not lost.found and "not described near the prediction either" in lost.message

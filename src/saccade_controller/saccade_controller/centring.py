@@ -19,8 +19,11 @@ of the same image, a distance bound). With ``require_stereo=True`` (default) the
 re-detections must also be a mutual left↔right best match of the new pair (the stereo check that
 made the target, with the same options); with ``False`` they are taken as they are. This rule never
 accepts an impostor that is near the prediction but farther in descriptor space than some other
-feature of the image: a feature SIFT did not detect again is reported lost, not replaced by a
-neighbour (on the simulated head, no re-detection was more than 3 px from the true position).
+feature of the image. A side SIFT did not detect again is looked for by describing the new image
+with the target's own keypoint around the prediction (``describe_prediction``, default): the target
+is where that description matches its old descriptor within ``describe_max_distance``, else it is
+reported lost, never replaced by a neighbour (on the simulated head, no re-detection was more than
+3 px from the true position, the described ones within 0.8 px).
 ``scope="radius"`` looks for the nearest descriptor only among the features within the radius (and
 applies the ratio test among those): it finds more targets whose appearance changed, at the price of
 occasional impostors when the target itself was not detected.
@@ -41,6 +44,7 @@ import numpy as np
 import numpy.typing as npt
 from saccade_learner.head import Head, HeadLimits, HeadState
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
+from saccade_learner.pixels import to_centred, to_image
 
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import MinimumSearchResult, SearchStatus, minimum_search
@@ -126,6 +130,7 @@ class CentringTarget:
     right_descriptor: npt.NDArray[np.float32]  # (d,)
     image_size: tuple[int, int] | None = None
     index: int = -1
+    keypoints: tuple[tuple[float, float, int], tuple[float, float, int]] | None = None  # (size px, angle deg, octave) left, right
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, HeadState):
@@ -162,8 +167,17 @@ def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions
     return CentringTarget(
         state=features.state, left=matches.left[row], right=matches.right[row],
         left_descriptor=features.left.descriptors[i], right_descriptor=features.right.descriptors[j],
-        image_size=features.left.image_size, index=int(row),
+        image_size=features.left.image_size, index=int(row), keypoints=_keypoints(features, i, j),
     )  # fmt: skip
+
+
+def _keypoints(features: StereoFeatures, i: int, j: int) -> tuple[tuple[float, float, int], tuple[float, float, int]] | None:
+    sides = []
+    for f, k in ((features.left, i), (features.right, j)):
+        if f.octaves is None:
+            return None
+        sides.append((float(f.sizes[k]), float(f.angles[k]), int(f.octaves[k])))
+    return sides[0], sides[1]
 
 
 def random_target(
@@ -263,6 +277,15 @@ class SearchOptions:
 class RedetectionOptions:
     """How the target is found again after the saccade (see the module docstring).
 
+    ``describe_prediction`` (default): when SIFT has no keypoint that passes in an image (it often
+    has none at the target after a long saccade: 23 % of off-centre features get no keypoint within
+    1.5 px of their true position), the image is described with the target's own keypoint (size,
+    orientation, octave) on a 1-px grid ``describe_window`` px around the prediction; the best
+    position, refined to sub-pixel, is the target if its descriptor lies within
+    ``describe_max_distance`` of the target's. Checked on 40 off-centre trials against ground truth:
+    lost 20 -> 5, re-detected positions within 0.8 px of the truth (median 0.24 px), none wrong; the
+    stereo check applies where both sides are detected keypoints.
+
     ``radius`` [30 px] around the model's predicted positions: the descriptor identifies the
     feature, the radius only rules out look-alikes elsewhere in the image; 30 px is several times
     the model's typical prediction error at a centring query (a few px after 300 saccades) and
@@ -274,6 +297,9 @@ class RedetectionOptions:
     scope: Literal["image", "radius"] = "image"
     require_stereo: bool = True
     match_options: MatchOptions | None = None
+    describe_prediction: bool = True  # a side SIFT did not re-detect: describe the image around the prediction
+    describe_window: int = 6  # px each way around the prediction, 1-px grid
+    describe_max_distance: float = 150.0  # L2 descriptor distance (OpenCV SIFT, norm 512) that still counts as the target
 
     def __post_init__(self) -> None:
         if self.scope not in ("image", "radius"):
@@ -310,48 +336,102 @@ def _nearest_descriptor(
     return best, math.sqrt(float(d2.min())), math.sqrt(second)
 
 
+def _described(
+    image: npt.NDArray[np.uint8], size: tuple[int, int], keypoint: tuple[float, float, int], query: npt.NDArray[np.float32],
+    guess: FloatArray, opts: RedetectionOptions, extractor: FeatureExtractor,
+) -> tuple[FloatArray | None, float]:  # fmt: skip
+    """The position near ``guess`` (centred px) whose SIFT description with the target's keypoint best matches ``query``."""
+    g = int(opts.describe_window)
+    offsets = np.stack(np.meshgrid(np.arange(-g, g + 1), np.arange(-g, g + 1)), axis=-1).reshape(-1, 2).astype(np.float64)
+    centre = to_image(guess, size)
+    grid = np.rint(centre) + offsets
+    inside = (grid[:, 0] >= 0) & (grid[:, 1] >= 0) & (grid[:, 0] <= size[0] - 1) & (grid[:, 1] <= size[1] - 1)
+    if not inside.any():
+        return None, math.nan
+    grid = grid[inside]
+    try:
+        descriptors = extractor.describe(image, grid, *keypoint)
+    except ValueError:
+        return None, math.nan
+    d = np.linalg.norm(descriptors - query, axis=1)
+    best = int(np.argmin(d))
+    if not d[best] <= opts.describe_max_distance:
+        return None, float(d[best])
+    xy = grid[best].copy()
+    lookup = {(float(x), float(y)): float(v) for (x, y), v in zip(grid, d, strict=True)}
+    for axis in (0, 1):  # sub-pixel: a parabola through the best grid point and its two neighbours
+        step = np.eye(2)[axis]
+        lo, hi = lookup.get(tuple((grid[best] - step).tolist())), lookup.get(tuple((grid[best] + step).tolist()))
+        if lo is not None and hi is not None and lo + hi - 2 * d[best] > 0:
+            xy[axis] += 0.5 * (lo - hi) / (lo + hi - 2 * d[best])
+    return to_centred(xy, size), float(d[best])
+
+
 def redetect(
     target: CentringTarget,
     after: StereoFeatures,
     predicted_left: npt.ArrayLike,
     predicted_right: npt.ArrayLike,
     options: RedetectionOptions | None = None,
+    images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = None,
+    extractor: FeatureExtractor | None = None,
 ) -> Redetection:
-    """Find ``target`` in the pair ``after`` near the predicted centred pixels (px), by the module's rule."""
+    """Find ``target`` in the pair ``after`` near the predicted centred pixels (px), by the module's rule.
+
+    With ``options.describe_prediction``, the pair's ``images`` and the target's ``keypoints``, a side
+    whose nearest descriptor fails is looked for by describing the image itself around the prediction.
+    """
     opts = options if options is not None else RedetectionOptions()
     match = opts.match_options if opts.match_options is not None else MatchOptions()
     predicted = (_pixel("predicted_left", predicted_left, None), _pixel("predicted_right", predicted_right, None))
-    found: list[int] = []
+    positions: list[FloatArray | None] = [None, None]
+    indices: list[int | None] = [None, None]
     distances: list[float] = []
     problems: list[str] = []
-    for side, features, query, guess in (
-        ("left", after.left, target.left_descriptor, predicted[0]),
-        ("right", after.right, target.right_descriptor, predicted[1]),
-    ):
+    dense = opts.describe_prediction and images is not None and target.keypoints is not None
+    sides = (("left", after.left, target.left_descriptor), ("right", after.right, target.right_descriptor))
+    for k, (side, features, query) in enumerate(sides):
+        guess = predicted[k]
         near = np.hypot(*(features.centred - guess).T) <= opts.radius if opts.scope == "radius" else None
         index, distance, second = _nearest_descriptor(features.descriptors, query, near)
-        distances.append(distance)
+        problem = None
         if index < 0:
-            problems.append(f"no features {'within the radius' if near is not None else ''} in the {side} image")
-            continue
-        offset = float(np.hypot(*(features.centred[index] - guess)))
-        if offset > opts.radius:
-            problems.append(f"{side}: nearest descriptor {offset:.1f} px from the prediction (radius {opts.radius:g})")
-        elif match.ratio is not None and not distance < match.ratio * second:
-            problems.append(f"{side}: ratio test failed ({distance:.0f} vs second {second:.0f})")
-        elif match.max_distance is not None and distance > match.max_distance:
-            problems.append(f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}")
+            problem = f"no features {'within the radius' if near is not None else ''} in the {side} image"
         else:
-            found.append(index)
-    if not problems and opts.require_stereo:
+            offset = float(np.hypot(*(features.centred[index] - guess)))
+            if offset > opts.radius:
+                problem = f"{side}: nearest descriptor {offset:.1f} px from the prediction (radius {opts.radius:g})"
+            elif match.ratio is not None and not distance < match.ratio * second:
+                problem = f"{side}: ratio test failed ({distance:.0f} vs second {second:.0f})"
+            elif match.max_distance is not None and distance > match.max_distance:
+                problem = f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}"
+        if problem is None:
+            indices[k], positions[k] = index, features.centred[index]
+            distances.append(distance)
+            continue
+        if dense:
+            assert images is not None and target.keypoints is not None
+            where, d = _described(images[k], features.image_size, target.keypoints[k], query, guess, opts,
+                                  extractor if extractor is not None else FeatureExtractor())  # fmt: skip
+            if where is not None:
+                positions[k] = where
+                distances.append(d)
+                continue
+            problem += f"; not described near the prediction either (best distance {d:.0f})"
+        distances.append(distance)
+        problems.append(problem)
+    if not problems and opts.require_stereo and indices[0] is not None and indices[1] is not None:
         pairs = after.stereo_matches(opts.match_options).indices
-        if not np.any((pairs[:, 0] == found[0]) & (pairs[:, 1] == found[1])):
+        if not np.any((pairs[:, 0] == indices[0]) & (pairs[:, 1] == indices[1])):
             problems.append("left and right re-detections are not a stereo match")
     dist = (distances[0], distances[1])
     if problems:
         return Redetection(False, None, None, None, dist, "not re-detected: " + "; ".join(problems))
-    left, right = after.left.centred[found[0]], after.right.centred[found[1]]
-    return Redetection(True, left, right, (found[0], found[1]), dist, "re-detected")
+    left, right = positions
+    assert left is not None and right is not None
+    described = [side for side, i in zip(("left", "right"), indices, strict=True) if i is None]
+    both = (indices[0], indices[1]) if not described else None
+    return Redetection(True, left, right, both, dist, "re-detected" + (f" ({' and '.join(described)} described at the prediction)" if described else ""))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, eq=False)
@@ -436,8 +516,10 @@ def _execute(
         return replace(moved, total_seconds=time.monotonic() - t_start)
     if predicted is None:
         raise ValueError("verification needs a model to predict where the target will be (pass model=...)")
-    after = (extractor if extractor is not None else FeatureExtractor()).stereo(head.capture())
-    found = redetect(target, after, predicted[0:2], predicted[2:4], redetection)
+    extractor = extractor if extractor is not None else FeatureExtractor()
+    pair = head.capture()
+    after = extractor.stereo(pair)
+    found = redetect(target, after, predicted[0:2], predicted[2:4], redetection, images=(pair.left, pair.right), extractor=extractor)
     if not found.found:
         return replace(moved, status=CentringStatus.LOST, message=f"lost: {found.message}", after=after,
                        total_seconds=time.monotonic() - t_start)  # fmt: skip

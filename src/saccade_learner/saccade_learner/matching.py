@@ -71,6 +71,7 @@ class Features:
     sizes: FloatArray  # (n,) keypoint diameters [px]
     angles: FloatArray  # (n,) orientations [deg]
     image_size: tuple[int, int]  # (width, height)
+    octaves: npt.NDArray[np.int64] | None = None  # (n,) OpenCV's packed octave/layer of each keypoint
 
     def __len__(self) -> int:
         return int(self.xy.shape[0])
@@ -125,7 +126,22 @@ class FeatureExtractor:
             sizes=np.fromiter((k.size for k in keypoints), np.float64, n),
             angles=np.fromiter((k.angle for k in keypoints), np.float64, n),
             image_size=(int(gray.shape[1]), int(gray.shape[0])),
+            octaves=np.fromiter((k.octave for k in keypoints), np.int64, n),
         )
+
+    def describe(self, image: npt.ArrayLike, xy: npt.ArrayLike, size: float, angle: float, octave: int = 0) -> npt.NDArray[np.float32]:
+        """SIFT descriptors ``(n, 128)`` of keypoints placed at ``xy (n, 2)`` image coordinates (not detected).
+
+        Every keypoint gets the given ``size`` [px], ``angle`` [deg] and packed ``octave``, e.g. those
+        of a feature detected in another image, so the descriptors are comparable with its descriptor.
+        """
+        gray = _gray(image, "image")
+        points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        keypoints = [cv2.KeyPoint(float(x), float(y), float(size), float(angle), 0.0, int(octave)) for x, y in points]
+        _, descriptors = self._sift.compute(gray, keypoints)
+        if descriptors is None or len(descriptors) != len(keypoints):
+            raise ValueError(f"SIFT could not describe {len(keypoints)} keypoints of size {size:g} px (too close to the border?)")
+        return np.asarray(descriptors, dtype=np.float32)
 
     def stereo(self, pair: StereoPair) -> StereoFeatures:
         """Features of both images of a pair, with the pair's state and stamp."""
