@@ -125,17 +125,15 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
         geometric = trials()
-        # The achieved errors the service reports. SIFT does not find every feature again after the
-        # saccade (about a third of these off-centre ones: its descriptor at the image centre differs
-        # from the one at the border), whichever planner moved the head; the planners are compared on
-        # the features both re-detected, the lost ones are reported.
+        # The achieved errors the service reports; a feature not found again after the saccade counts
+        # as infinitely far (about 1 in 8 of these off-centre ones, whichever planner moved the head).
         print(f"graph centring of {len(pixels)} off-centre features: learned {learned}, geometric {geometric}", *messages, sep="\n")
         centred = [e for e in learned if math.isfinite(e)]
-        assert len(centred) >= 3 and statistics.median(centred) < 10.0, learned
+        assert len(centred) >= 5 and statistics.median(centred) < 10.0, learned
         assert any(math.isfinite(e) for e in geometric), geometric  # the planner parameter took effect
+        assert statistics.median(learned) < statistics.median(geometric), (learned, geometric)  # below the geometric baseline
         both = [(a, b) for a, b in zip(learned, geometric, strict=True) if math.isfinite(a) and math.isfinite(b)]
-        assert len(both) >= 2, (learned, geometric)
-        assert statistics.median(a - b for a, b in both) < 0.0, both  # learned below the geometric baseline
+        assert len(both) >= 3 and statistics.median(a - b for a, b in both) < 0.0, both  # also feature by feature
         centre_records = [r for r in records if r.kind == Saccade.KIND_CENTER]
         assert len(centre_records) >= len(pixels) and any(math.isfinite(r.achieved_error) for r in centre_records)
         assert not graph.failed(), graph.failed()
