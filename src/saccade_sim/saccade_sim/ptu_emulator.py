@@ -273,12 +273,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """CLI: serve until interrupted; prints the pty path (and the link) on stdout."""
     args = parse_args(argv)
     config = config_from_args(args)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):  # before the path is printed: a caller may stop us right after reading it
+        signal.signal(sig, lambda *_: stop.set())
     emulator = PtuEmulator(config, link_path=args.link)
     path = emulator.start()
     print(path if args.link is None else f"{path} (linked from {args.link})", flush=True)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
     try:
         stop.wait()
     finally:
