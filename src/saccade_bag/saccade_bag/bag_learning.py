@@ -27,6 +27,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from saccade_bag.bag_views import (
     SACCADE_TYPE,
     BagTopics,
@@ -42,7 +45,7 @@ from saccade_bag.reader import BagError, BagReader
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter
 
 __all__ = [
@@ -78,38 +81,21 @@ class BagLearningResult:
     message: str = ""
 
 
-class _Views:
-    """Settled stereo pairs of the bag handed to the collector: pixels decoded only here, undecodable ones noted."""
-
-    def __init__(self, collector: SaccadeCollector, skipped: list[str]) -> None:
-        self.collector, self.skipped = collector, skipped
-
-    def features(self, stamp: float, left: Frame, right: Frame, state: HeadState) -> ViewFeatures | None:
-        try:
-            left_px, right_px = frame_pixels(left), frame_pixels(right)
-        except BagError as err:
-            self.skipped.append(f"view skipped: {err}")
-            return None
-        return self.collector.view(StereoPair(left=left_px, right=right_px, stamp=stamp, state=state))
+def _pixels(frames: tuple[Frame, Frame]) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]:
+    return frame_pixels(frames[0]), frame_pixels(frames[1])
 
 
-def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, views: _Views) -> None:
+def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, out: SaccadeCollector, skipped: list[str]) -> None:
     segmenter: SaccadeSegmenter[tuple[Frame, Frame]] = SaccadeSegmenter(criteria)
-    features: dict[float, ViewFeatures | None] = {}  # by view stamp: the view after a saccade is the one before the next
 
     def take(saccades: list[ObservedSaccade[tuple[Frame, Frame]]]) -> None:
         for s in saccades:
-            ends = []
-            for view in (s.before, s.after):
-                if view.stamp not in features:
-                    features[view.stamp] = views.features(view.stamp, *view.payload, view.state)
-                ends.append(features[view.stamp])
-            for stamp in [k for k in features if k < s.before.stamp]:
-                del features[stamp]
             if s.skipped_runs:
-                views.skipped.append(f"no settled stereo pair at the {s.skipped_runs} state(s) before {s.after.stamp:.3f} s: saccade joined across them")
-            if ends[0] is not None and ends[1] is not None:
-                views.collector.saccade(ends[0], ends[1], s.target, s.after.stamp, KIND_EXPLORE)
+                skipped.append(f"no settled stereo pair at the {s.skipped_runs} state(s) before {s.after.stamp:.3f} s: saccade joined across them")
+            try:
+                out.observed(s, _pixels)
+            except BagError as err:
+                skipped.append(f"saccade ending at {s.after.stamp:.3f} s skipped: {err}")
 
     for kind, stamp, value in events:
         if kind == "joint_state":
@@ -121,7 +107,8 @@ def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleC
     take(segmenter.finish())
 
 
-def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str, Any]], criteria: SettleCriteria, views: _Views) -> None:
+def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str, Any]], criteria: SettleCriteria,
+                out: SaccadeCollector, skipped: list[str]) -> None:  # fmt: skip
     tolerance = criteria.pair_tolerance_s
     needed: dict[float, list[int]] = {}
     for k, s in enumerate(records):
@@ -137,16 +124,22 @@ def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str
         if at >= len(keys) or abs(keys[at] - stamp) > tolerance:
             continue
         key = keys.pop(at)
-        view = views.features(stamp, *value, HeadState(math.nan, math.nan))
+        try:
+            left, right = _pixels(value)
+        except BagError as err:
+            skipped.append(f"view skipped: {err}")
+            view = None
+        else:
+            view = out.view(StereoPair(left, right, stamp, HeadState(math.nan, math.nan)))
         for k in needed.pop(key):
             if view is not None:
                 found.setdefault(k, {})["start" if abs(records[k]["start_stamp"] - key) <= tolerance else "end"] = view
         while done < len(records) and len(found.get(done, {})) == 2:
             s, pair = records[done], found.pop(done)
-            views.collector.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
+            out.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
             done += 1
     for k in range(done, len(records)):
-        views.skipped.append(f"saccade record {k} (start {records[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
+        skipped.append(f"saccade record {k} (start {records[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
 
 
 def learn_from_bag(
@@ -195,17 +188,16 @@ def learn_from_bag(
     out = SaccadeCollector(extractor, match_options, open_writer=open_writer if samples_path is not None else None,
                            on_saccade=on_saccade, workers=workers)  # fmt: skip
     skipped: list[str] = []
-    views = _Views(out, skipped)
     try:
         if mode == "saccades":
             records = read_saccade_records(reader, topics)
-            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), records, criteria, views)
+            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), records, criteria, out, skipped)
             out.finish()
             if not out.records and segmentation == "auto":
                 skipped[:] = [f"none of the {len(records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
                 mode, counter[0], out.n_views = "joint_states", 0, 0
         if mode == "joint_states":
-            _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, views)
+            _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)
         out.finish()
     finally:
         out.close()

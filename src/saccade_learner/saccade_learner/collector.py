@@ -16,14 +16,21 @@ import threading
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TypeVar
+
+import numpy as np
+import numpy.typing as npt
 
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
-from saccade_learner.samples import SaccadeRecord, SampleSetWriter
+from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
+from saccade_learner.segmentation import ObservedSaccade, SettledView
 
-__all__ = ["SaccadeCollector", "ViewFeatures"]
+__all__ = ["Pixels", "SaccadeCollector", "ViewFeatures"]
 
 ViewFeatures = Future  # the SIFT features of a view, being extracted (``Future[StereoFeatures]``)
+P = TypeVar("P")
+Pixels = tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 
 
 class SaccadeCollector:
@@ -65,6 +72,7 @@ class SaccadeCollector:
         self._local = threading.local()
         self._pending: deque[Future[SaccadeRecord]] = deque()
         self._lock = threading.RLock()  # saccade() and drain() may be called from several threads
+        self._observed_views: dict[float, Future[StereoFeatures]] = {}  # by stamp, for observed()
 
     def _stereo(self, pair: StereoPair) -> StereoFeatures:
         extractor = getattr(self._local, "extractor", None)
@@ -98,11 +106,31 @@ class SaccadeCollector:
             self._pending.append(self._pool.submit(match))
             self.drain(keep=2 * self.workers)
 
-    def drain(self, keep: int = 0) -> int:
-        """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many.
+    def observed(self, saccade: ObservedSaccade[P], pixels: Callable[[P], Pixels]) -> None:
+        """One saccade of a :class:`~saccade_learner.segmentation.SaccadeSegmenter`: its views and its match.
 
-        ``drain(keep=len(...))``-like calls with a large ``keep`` never wait: they append what is done.
+        ``pixels`` decodes a view's payload into ``(left, right)`` images (its errors propagate and no
+        saccade is added). Each view is extracted once: the view after one saccade is the view before
+        the next. The record is of kind explore, stamped at the second view.
         """
+
+        def features(view: SettledView[P]) -> Future[StereoFeatures]:
+            if view.stamp not in self._observed_views:
+                left, right = pixels(view.payload)
+                self._observed_views[view.stamp] = self.view(StereoPair(left, right, view.stamp, view.state))
+            return self._observed_views[view.stamp]
+
+        before, after = features(saccade.before), features(saccade.after)
+        self._observed_views = {k: f for k, f in self._observed_views.items() if k >= saccade.before.stamp}
+        self.saccade(before, after, saccade.target, saccade.after.stamp, KIND_EXPLORE)
+
+    def append_done(self) -> int:
+        """Append the records already matched, in order, without waiting; returns how many."""
+        with self._lock:
+            return self._drain(keep=len(self._pending))
+
+    def drain(self, keep: int = 0) -> int:
+        """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many."""
         with self._lock:
             return self._drain(keep)
 

@@ -37,19 +37,18 @@ from sensor_msgs.msg import Image
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import Train
-from saccade_learner.collector import SaccadeCollector, ViewFeatures
+from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
-from saccade_learner.head import StereoPair
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.node_ros import spin_node
 from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
 from saccade_learner.saccade_msg_ros import saccade_msg
-from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
-from saccade_learner.segmentation import ObservedSaccade, SettleCriteria, SettledView
+from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
 from saccade_stereo_camera.image_conversion_ros import image_to_msg
@@ -214,7 +213,7 @@ class LearnerNode(Node):
     def _append_observed(self) -> None:
         observation = self._observing
         if observation is not None:
-            observation.collector.drain(keep=1 << 30)  # what is matched, without waiting
+            observation.collector.append_done()
 
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
@@ -265,7 +264,6 @@ class _Observation:
         self.path, self._publish = path, publish
         self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended)
         self._starts: deque[float] = deque()  # start stamps of the saccades handed to the collector, in order
-        self._features: dict[float, ViewFeatures] = {}
         self._logger = node.get_logger()
         self.observer = RosObserver(node, self._on_saccade, criteria=criteria, joint_names=list(p("joint_names").value),
                                     left_topic=str(p("observe_left_topic").value), right_topic=str(p("observe_right_topic").value))  # fmt: skip
@@ -274,22 +272,13 @@ class _Observation:
         assert self.collector.image_size is not None  # set by the views of this record
         self._publish(record, self._starts.popleft(), self.collector.image_size)
 
-    def _view(self, view: SettledView[RawPair]) -> ViewFeatures:
-        if view.stamp not in self._features:
-            left, right = view.payload.decode()
-            self._features[view.stamp] = self.collector.view(StereoPair(left, right, view.stamp, view.state))
-        return self._features[view.stamp]
-
     def _on_saccade(self, saccade: ObservedSaccade[RawPair]) -> None:
-        try:
-            before, after = self._view(saccade.before), self._view(saccade.after)
-        except ValueError as error:
-            self._logger.warning(f"observe: saccade ending at {saccade.after.stamp:.3f} s skipped: {error}")
-            return
-        for stamp in [k for k in self._features if k < saccade.before.stamp]:
-            del self._features[stamp]
         self._starts.append(saccade.before.stamp)
-        self.collector.saccade(before, after, saccade.target, saccade.after.stamp, KIND_EXPLORE)
+        try:
+            self.collector.observed(saccade, RawPair.decode)
+        except ValueError as error:
+            self._starts.pop()
+            self._logger.warning(f"observe: saccade ending at {saccade.after.stamp:.3f} s skipped: {error}")
 
     def close(self) -> int:
         """Finish the stream, append every saccade, close the sample set; returns how many were appended."""
