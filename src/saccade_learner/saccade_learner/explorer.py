@@ -194,7 +194,7 @@ def explore(
     return ExplorationResult(
         n_saccades=done,
         n_samples=counts["samples"],
-        states=np.array(states[: done + 1], dtype=np.float64),
+        states=np.array(states, dtype=np.float64),
         success=done == n_saccades,
         message=message,
         seconds=time.monotonic() - start_time,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gc
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -60,10 +59,6 @@ def spin_node(
             return 2
         except KeyboardInterrupt:
             return 0
-        # The executor allocates per wake-up (30 image messages/s); full collections then traverse every
-        # object of the imports (numpy, scipy, OpenCV, ...): measured 45 % of a core for an idle controller.
-        # Objects alive now live as long as the process: keep them out of the collector's scans.
-        gc.freeze()
         executor: Executor = QueuedTaskAwareExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
         try:
