@@ -342,29 +342,30 @@ def _described(
 ) -> tuple[FloatArray | None, float]:  # fmt: skip
     """The position near ``guess`` (centred px) whose SIFT description with the target's keypoint best matches ``query``."""
     g = int(opts.describe_window)
-    offsets = np.stack(np.meshgrid(np.arange(-g, g + 1), np.arange(-g, g + 1)), axis=-1).reshape(-1, 2).astype(np.float64)
-    centre = to_image(guess, size)
-    grid = np.rint(centre) + offsets
-    inside = (grid[:, 0] >= 0) & (grid[:, 1] >= 0) & (grid[:, 0] <= size[0] - 1) & (grid[:, 1] <= size[1] - 1)
+    side = np.arange(-g, g + 1, dtype=np.float64)
+    grid = np.stack(np.meshgrid(side, side), axis=-1) + np.rint(to_image(guess, size))  # (2g+1, 2g+1, 2): [row][col] = (x, y)
+    inside = (grid[..., 0] >= 0) & (grid[..., 1] >= 0) & (grid[..., 0] <= size[0] - 1) & (grid[..., 1] <= size[1] - 1)
     if not inside.any():
         return None, math.nan
-    grid = grid[inside]
     try:
-        descriptors = extractor.describe(image, grid, *keypoint)
+        descriptors = extractor.describe(image, grid[inside], *keypoint)
     except ValueError:
         return None, math.nan
-    d = np.linalg.norm(descriptors - query, axis=1)
-    best = int(np.argmin(d))
-    if not d[best] <= opts.describe_max_distance:
-        return None, float(d[best])
-    xy = grid[best].copy()
-    lookup = {(float(x), float(y)): float(v) for (x, y), v in zip(grid, d, strict=True)}
-    for axis in (0, 1):  # sub-pixel: a parabola through the best grid point and its two neighbours
-        step = np.eye(2)[axis]
-        lo, hi = lookup.get(tuple((grid[best] - step).tolist())), lookup.get(tuple((grid[best] + step).tolist()))
-        if lo is not None and hi is not None and lo + hi - 2 * d[best] > 0:
-            xy[axis] += 0.5 * (lo - hi) / (lo + hi - 2 * d[best])
-    return to_centred(xy, size), float(d[best])
+    d = np.full(inside.shape, np.inf)
+    d[inside] = np.linalg.norm(descriptors - query, axis=1)
+    row, col = np.unravel_index(int(np.argmin(d)), d.shape)
+    best = float(d[row, col])
+    if not best <= opts.describe_max_distance:
+        return None, best
+    xy = grid[row, col].copy()
+    n = 2 * g + 1
+    for axis, (lo, hi) in enumerate((((row, col - 1), (row, col + 1)), ((row - 1, col), (row + 1, col)))):
+        if not all(0 <= i < n for i in (*lo, *hi)):
+            continue  # the best point is on the window's edge: no parabola
+        a, b = float(d[lo]), float(d[hi])
+        if math.isfinite(a) and math.isfinite(b) and a + b - 2 * best > 0:  # sub-pixel: parabola through the three
+            xy[axis] += 0.5 * (a - b) / (a + b - 2 * best)
+    return to_centred(xy, size), best
 
 
 def redetect(
