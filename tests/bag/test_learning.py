@@ -117,4 +117,6 @@ def test_bags_without_the_exploration_topics_are_clear_errors(tmp_path: pathlib.
         learn_from_bag(path, topics=BagTopics(joint_states="/js"))
     with pytest.raises(ValueError, match="segmentation"):
         learn_from_bag(SAMPLE_BAG, segmentation="guess")
+    with pytest.raises(BagError, match=r"/joint_states: no joint states of joints \['pan', 'tilt'\] in the bag"):
+        learn_from_bag(SAMPLE_BAG, segmentation="joint_states", topics=BagTopics(joint_names=("pan", "tilt")))
     assert main([str(path), "-o", str(tmp_path / "x.samples")]) == 2

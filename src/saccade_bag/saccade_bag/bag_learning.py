@@ -85,7 +85,8 @@ def _pixels(frames: tuple[Frame, Frame]) -> tuple[npt.NDArray[np.uint8], npt.NDA
     return frame_pixels(frames[0]), frame_pixels(frames[1])
 
 
-def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, out: SaccadeCollector, skipped: list[str]) -> None:
+def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, out: SaccadeCollector,
+                     skipped: list[str]) -> SaccadeSegmenter[tuple[Frame, Frame]]:  # fmt: skip
     segmenter: SaccadeSegmenter[tuple[Frame, Frame]] = SaccadeSegmenter(criteria)
 
     def take(saccades: list[ObservedSaccade[tuple[Frame, Frame]]]) -> None:
@@ -105,6 +106,7 @@ def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleC
         elif kind == "command":
             segmenter.command(stamp, *value)
     take(segmenter.finish())
+    return segmenter
 
 
 def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str, Any]], criteria: SettleCriteria,
@@ -117,9 +119,7 @@ def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str
     keys = sorted(needed)
     found: dict[int, dict[str, ViewFeatures]] = {}
     done = 0
-    for kind, stamp, value in events:
-        if kind != "pair":
-            continue
+    for _, stamp, value in events:  # pairs only
         at = bisect.bisect_left(keys, stamp - tolerance)
         if at >= len(keys) or abs(keys[at] - stamp) > tolerance:
             continue
@@ -191,13 +191,15 @@ def learn_from_bag(
     try:
         if mode == "saccades":
             records = read_saccade_records(reader, topics)
-            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), records, criteria, out, skipped)
+            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter, states=False), records, criteria, out, skipped)
             out.finish()
             if not out.records and segmentation == "auto":
                 skipped[:] = [f"none of the {len(records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
                 mode, counter[0], out.n_views = "joint_states", 0, 0
         if mode == "joint_states":
-            _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)
+            segmenter = _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)
+            if segmenter.n_joint_states == 0:
+                raise BagError(f"{topics.joint_states}: no joint states of joints {list(topics.joint_names)} in the bag")
         out.finish()
     finally:
         out.close()

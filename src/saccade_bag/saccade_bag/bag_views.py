@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -98,16 +98,17 @@ class Frame:
 
 
 def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, counter: list[int],
-                       extra: Sequence[str] = ()) -> Iterator[tuple[str, float, Any]]:  # fmt: skip
+                       states: bool = True) -> Iterator[tuple[str, float, Any]]:  # fmt: skip
     """The bag in log-time order as ``(kind, stamp, value)`` events for a segmenter.
 
     Kinds: ``"joint_state"`` (value ``(pan, tilt)`` deg), ``"command"`` (``(pan, tilt)`` deg, NaN
     for an axis left out; stamped by its header, or its log time when the header has none),
-    ``"pair"`` (``(left, right)`` :class:`Frame` with equal stamps, in order of completion) and, for
-    each topic of ``extra``, ``topic`` (the decoded message). ``counter[0]`` counts the image messages.
+    ``"pair"`` (``(left, right)`` :class:`Frame` with equal stamps, in order of completion).
+    ``states=False``: the pairs only (joint states and commands are not read). ``counter[0]`` counts
+    the image messages.
     """
     images = (topics.left, topics.right)
-    wanted = [topics.joint_states, *images] + [t for t in (topics.command, *extra) if t in reader.topics]
+    wanted = [*images] + ([topics.joint_states] + [t for t in (topics.command,) if t in reader.topics] if states else [])
     pairer: StampPairer[Frame] = StampPairer(tolerance)
     for message in reader.messages(wanted):
         if message.topic in images:
@@ -126,12 +127,10 @@ def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, c
             paired = pairer.add(images.index(message.topic), frame.stamp, frame)
             if paired is not None:
                 yield "pair", paired[0], (paired[1], paired[2])
-        elif message.topic == topics.command:
+        else:
             target = joint_positions_deg(msg, topics.joint_names, partial=True)
             if target is not None:
                 yield "command", stamp_seconds(msg.header.stamp) or message.log_time_ns / 1e9, target
-        else:
-            yield message.topic, message.log_time_ns / 1e9, msg
 
 
 def frame_pixels(frame: Frame) -> npt.NDArray[np.uint8]:
