@@ -208,7 +208,9 @@ class LearnerNode(Node):
         if observation is None:
             return
         n = observation.close()
-        self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path}")
+        seen = observation.observer.segmenter
+        self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path} ({seen.n_joint_states} joint states, "
+                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen)")  # fmt: skip
 
     def _append_observed(self) -> None:
         observation = self._observing

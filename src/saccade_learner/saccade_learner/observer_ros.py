@@ -93,11 +93,6 @@ class RosObserver:
         ]
 
     @property
-    def image_type(self) -> type:
-        """The message class of the image topics (``Image`` or ``CompressedImage``)."""
-        return self._cls
-
-    @property
     def segmenter(self) -> SaccadeSegmenter[RawPair]:
         """The segmenter (its counters: ``n_joint_states``, ``n_pairs``, ``n_views``)."""
         return self._segmenter
