@@ -16,7 +16,7 @@ learner:
     frame_timeout_s: 5.0
     image_reliability: reliable
     n_candidates: 50                  # eq. 5: candidate states per saccade
-    box_side_deg: 50.0                # candidate box around the current state
+    box_side_deg: 0.0                 # candidate box side around the current state; 0: the field of view, learned (paper: 50)
     bandwidth_deg: 1.0                # eq. 4 kernel width
     ratio: 0.6                        # Lowe's ratio test on top of the paper's mutual checks (0: off)
     random_seed: 0

@@ -33,14 +33,15 @@ class DatasetSpec:
     n_saccades: int
     start: tuple[float, float] = (0.0, 0.0)  # first state [deg]
     ratio: float | None = None  # Lowe's ratio test in matching; None: the paper's threshold-free mutual checks
+    box_side: float | str = "auto"  # exploration candidate box: "auto" (the field of view, learned) or the side in degrees
 
     def metadata(self, head: SimulatedHead) -> SampleSetMetadata:
         # The models' contents, not only their names, key the cache: an edited scene file makes new data.
         digest = hashlib.sha256(repr((head.rig, head.scene)).encode()).hexdigest()[:16]
         return SampleSetMetadata(
             rig=self.rig, scene=self.scene, seed=self.seed, image_size=head.image_size,
-            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio, "models_sha256": digest,
-                   "generator": "experiments.common.dataset"},
+            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio, "box_side": self.box_side,
+                   "models_sha256": digest, "generator": "experiments.common.dataset"},
         )  # fmt: skip
 
 
@@ -52,7 +53,10 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
     """
     directory.mkdir(parents=True, exist_ok=True)
     tag = "mutual" if spec.ratio is None else f"ratio{spec.ratio:g}"
-    path = directory / f"{spec.name.lower()}_{pathlib.Path(spec.scene).stem}_seed{spec.seed}_{tag}.samples"
+    box = "autobox" if spec.box_side == "auto" else f"box{float(spec.box_side):g}"
+    # rig, scene and settings all name the file: data sets of other rigs or settings never replace each other
+    stem = f"{spec.name.lower()}_{pathlib.Path(spec.rig).stem}_{pathlib.Path(spec.scene).stem}_seed{spec.seed}_{tag}_{box}"
+    path = directory / f"{stem}.samples"
     head = SimulatedHead(spec.rig, spec.scene, seed=spec.seed, initial_state=spec.start)
     metadata = spec.metadata(head)
     visited: npt.NDArray[np.float64] | None = None
@@ -72,7 +76,9 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
     else:
         writer = SampleSetWriter(path, metadata)
     # The planner's random stream: a fresh generator per (seed, resume point) keeps reruns reproducible.
-    planner = ExplorationPlanner(head.limits, random_state=np.random.default_rng([spec.seed, writer.n_saccades]))
+    planner = ExplorationPlanner(head.limits, box_side=spec.box_side, random_state=np.random.default_rng([spec.seed, writer.n_saccades]))
+    if visited is not None:  # a resumed run: the box follows the motion already seen
+        planner.observe(existing.inputs, existing.outputs, head.image_size)
     todo = spec.n_saccades - writer.n_saccades
     with writer, tqdm(total=todo, desc=f"{spec.name} ({spec.scene})", unit="saccade", disable=not progress) as bar:
 

@@ -10,6 +10,7 @@ find_package(geometry_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Saccade.msg"
   "msg/MotionVector.msg"
+  "msg/CentringSaccade.msg"
   "srv/CenterFeature.srv"
   "srv/Train.srv"
   "action/Explore.action"

@@ -27,7 +27,11 @@ import numpy.typing as npt
 
 from saccade_learner.head import HeadLimits
 
-__all__ = ["GeometricBaseline", "pinhole_target"]
+from saccade_controller.planning import PolicyPlanner
+
+FloatArray = npt.NDArray[np.float64]
+
+__all__ = ["GeometricBaseline", "pinhole_target", "pinhole_transfer"]
 
 
 def _pixel(name: str, value: npt.ArrayLike) -> tuple[float, float]:
@@ -61,6 +65,41 @@ def pinhole_target(
     return pan - math.degrees(math.atan2(rx, rz)), math.degrees(math.atan2(-ry, math.hypot(rx, rz)))
 
 
+def _rot_x(angle: FloatArray) -> FloatArray:
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    out[..., 0, 0] = 1.0
+    out[..., 1, 1], out[..., 1, 2], out[..., 2, 1], out[..., 2, 2] = c, -s, s, c
+    return out
+
+
+def _rot_y(angle: FloatArray) -> FloatArray:
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    out[..., 1, 1] = 1.0
+    out[..., 0, 0], out[..., 0, 2], out[..., 2, 0], out[..., 2, 2] = c, s, -s, c
+    return out
+
+
+def pinhole_transfer(state: npt.ArrayLike, pixels: npt.ArrayLike, states: npt.ArrayLike, focal_length_px: float) -> FloatArray:
+    """Where the ideal pinhole head of this module sees ``pixels (n, 2)`` (centred px, seen at ``state``) after
+    moving to each of ``states (M, 2)`` degrees: ``(M, n, 2)`` centred px (the rotation homography).
+
+    The ray ``d = (x, y, f)`` is ``R_y(-pan) R_x(tilt) d`` in the base frame (the convention of
+    :func:`pinhole_target`); at the new state it is ``R_x(-tilt') R_y(pan')`` of that.
+    """
+    s0 = np.radians(np.asarray(state, dtype=np.float64).reshape(2))
+    p = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    s1 = np.radians(np.asarray(states, dtype=np.float64).reshape(-1, 2))
+    f = float(focal_length_px)
+    d = np.column_stack([p, np.full(p.shape[0], f)])
+    base = d @ (_rot_y(np.array(-s0[0])) @ _rot_x(np.array(s0[1]))).T  # (n, 3)
+    to_camera = _rot_x(-s1[:, 1]) @ _rot_y(s1[:, 0])  # (M, 3, 3)
+    cam = np.einsum("mij,nj->mni", to_camera, base)
+    z = np.where(cam[..., 2] > 1e-9, cam[..., 2], np.nan)
+    return f * cam[..., 0:2] / z[..., None]
+
+
 class GeometricBaseline:
     """Centring saccades from the ideal pinhole head of :func:`pinhole_target`, clipped to ``limits``.
 
@@ -83,6 +122,21 @@ class GeometricBaseline:
         """Target ``(pan, tilt)`` degrees for a feature at centred ``p_left``, ``p_right`` px seen at ``state``."""
         pan, tilt = pinhole_target(state, p_left, p_right, self.focal_length_px)
         return self.limits.clip(pan, tilt)
+
+    def expect(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
+        """Where the pinhole head expects the feature after moving to ``states (M, 2)``: ``(M, 4) = (p_l, p_r)`` px."""
+        pixels = np.vstack([np.asarray(p_left, dtype=np.float64).reshape(1, 2), np.asarray(p_right, dtype=np.float64).reshape(1, 2)])
+        moved = pinhole_transfer(state, pixels, states, self.focal_length_px)
+        return moved.reshape(moved.shape[0], 4)
+
+    @property
+    def pixels_per_degree(self) -> float:
+        """The image motion per degree the pinhole head assumes at the centre, px/deg."""
+        return self.focal_length_px * math.pi / 180.0
+
+    def planner(self) -> PolicyPlanner:
+        """This baseline as a planner for :func:`saccade_controller.centring.centre_feature` (corrections included)."""
+        return PolicyPlanner(self.target, self.expect, self.pixels_per_degree)
 
     def __repr__(self) -> str:
         return f"GeometricBaseline(focal_length_px={self.focal_length_px:g}, limits={self.limits!r})"

@@ -3,7 +3,9 @@
 Service ``controller/center_feature`` (saccade_interfaces/CenterFeature): the feature at a pixel of
 the left image (image coordinates; optionally its right match), or a randomly chosen visible stereo
 correspondence (``random_feature``), is centred by :func:`saccade_controller.centring.centre_feature`
-through a :class:`~saccade_learner.head_ros.RosHead`. Topic ``look_at``
+through a :class:`~saccade_learner.head_ros.RosHead`, in a closed loop: corrective saccades while
+the re-detected error is above ``tolerance_deg`` (at most ``max_saccades``), success only within
+``success_deg``; the response lists every saccade. Topic ``look_at``
 (geometry_msgs/PointStamped, a pixel of the left image: e.g. an image viewer's click) does the same.
 Every saccade is published on ``saccades`` (saccade_interfaces/Saccade) and drawn on
 ``controller/debug_image`` (predicted vs re-detected positions). Life-long learning (paper sec. 7):
@@ -28,10 +30,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from saccade_controller.baselines import GeometricBaseline
-from saccade_controller.centring import (CentringResult, CentringStatus, RedetectionOptions, SearchOptions, centre_feature,
-                                         nearest_target, random_target, saccade_to)  # fmt: skip
+from saccade_controller.centring import CentringOptions, CentringResult, CentringStatus, SaccadeStep, centre_feature
 from saccade_controller.lifelong import LifelongLearner
-from saccade_interfaces.msg import Saccade
+from saccade_controller.planning import ModelPlanner, Planner
+from saccade_controller.redetection import RedetectionOptions
+from saccade_controller.search import SearchOptions
+from saccade_controller.targets import nearest_target, random_target
+from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
@@ -57,12 +62,17 @@ PARAMETERS = (
                                          read_only=False)),  # fmt: skip
     ("save_every", 10, ints("save the model file after this many learned saccades (0: never)", 0, 100000, read_only=False)),
     ("pick_radius_px", 10.0, floats("a requested pixel must lie this close to a stereo correspondence, px", 0.5, 200.0)),
-    ("redetect_radius_px", 30.0, floats("re-detection searches this far from the predicted positions, px", 1.0, 300.0)),
+    ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth "
+                                       "of the image width", 0.0, 1000.0)),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
+    ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
+    ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
+    ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
     ("planner", "learned", text("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
                                 "baseline with nominal_focal_length_px (for comparison)", read_only=False)),
-    ("nominal_focal_length_px", 460.0, floats("focal length the geometric baseline assumes, px", 10.0, 10000.0)),
+    ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
+                                            "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
 
 
@@ -77,7 +87,8 @@ class ControllerNode(Node):
         self.match_options = match_options(self)
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
-        self.redetection = RedetectionOptions(radius=float(p("redetect_radius_px").value), match_options=self.match_options)
+        radius = float(p("redetect_radius_px").value)
+        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options)
         self.rng = np.random.default_rng(int(p("random_seed").value))
         self.model: ForwardModel | None = None
         self._model_mtime: float | None = None
@@ -142,7 +153,8 @@ class ControllerNode(Node):
         log_outcome(self.get_logger(), response.success, f"look_at: {response.message}", "warning")
 
     def _on_center(self, request: CenterFeature.Request, response: CenterFeature.Response) -> CenterFeature.Response:
-        response.achieved_error = response.predicted_error = float("nan")
+        response.achieved_error = response.predicted_error = response.achieved_error_deg = float("nan")
+        response.status = CenterFeature.Response.STATUS_REFUSED
         if not self._busy.acquire(blocking=False):
             response.message = "refused: a saccade is already in progress"
             return response
@@ -154,6 +166,7 @@ class ControllerNode(Node):
             self._centre(request, response)
         except (ValueError, HeadTimeout, OSError) as error:
             response.success, response.message = False, f"refused: {error}"
+            response.status = CenterFeature.Response.STATUS_REFUSED
         finally:
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "warning")
@@ -178,47 +191,80 @@ class ControllerNode(Node):
                                     to_centred(pixels[2:], size) if request.has_right_pixel else None,
                                     radius=float(self.get_parameter("pick_radius_px").value),
                                     match_options=self.match_options)  # fmt: skip
-        planner = str(self.get_parameter("planner").value)
-        if planner == "geometric":
-            baseline = GeometricBaseline(float(self.get_parameter("nominal_focal_length_px").value), self.head.limits)
-            goal = baseline.target(target.state.as_array(), target.left, target.right)
-            result = saccade_to(self.head, target, goal, model=self.model, redetection=self.redetection,
-                                extractor=self.extractor, verify=request.verify)  # fmt: skip
-        elif planner == "learned":
-            result = centre_feature(self.head, self.model, target, search=self.search, redetection=self.redetection,
-                                    extractor=self.extractor, verify=request.verify, execute=request.execute)  # fmt: skip
-        else:
-            raise ValueError(f"planner must be 'learned' or 'geometric', got {planner!r}")
-        if result.search is not None:
-            response.iterations, response.evaluations = int(result.search.nit), int(result.search.nfev)
-        if result.goal is not None:
-            response.target_pan, response.target_tilt = math.radians(result.goal[0]), math.radians(result.goal[1])
-        response.predicted_error, response.achieved_error = float(result.predicted_error), float(result.achieved_error)
-        wanted = CentringStatus.CENTRED if request.verify else (CentringStatus.MOVED if request.execute else CentringStatus.PLANNED)
-        response.success, response.message = result.status == wanted, result.message
-        if result.reached is not None:
-            self._publish(result, size, pair.stamp)
-        if result.status == CentringStatus.CENTRED:
+        p = self.get_parameter
+        options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
+                                  max_saccades=int(p("max_saccades").value))  # fmt: skip
+        result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
+                                extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
+        _fill_response(response, result, request, size)
+        self._publish(result, size, pair.stamp, before)
+        if any(step.found is not None and step.found.found for step in result.saccades):
             self._learn(result, before)
 
-    def _publish(self, result: CentringResult, size: tuple[int, int], start_stamp: float) -> None:
-        t = result.target
-        assert result.reached is not None
-        after_left = result.left if result.left is not None else np.full(2, np.nan)
-        after_right = result.right if result.right is not None else np.full(2, np.nan)
-        points = np.concatenate([t.left, t.right, after_left, after_right])[None, :]
-        found = np.all(np.isfinite(points))
-        record = SaccadeRecord(start=t.state.as_array(), end=result.reached.as_array(), target=result.goal,
-                               points=points if found else np.empty((0, 8)), kind=KIND_CENTER)  # fmt: skip
-        end = result.after.stamp if result.after is not None else float("nan")
-        self._saccades.publish(saccade_msg(record, size, start_stamp=start_stamp, end_stamp=end,
-                                           predicted_error=result.predicted_error, achieved_error=result.achieved_error,
-                                           success=result.success, message=result.message))  # fmt: skip
-        if self._debug.get_subscription_count() > 0 and result.after is not None and result.predicted_left is not None:
+    def _planner(self) -> Planner:
+        assert self.model is not None
+        planner = str(self.get_parameter("planner").value)
+        if planner == "learned":
+            return ModelPlanner(self.model, self.search)
+        if planner == "geometric":
+            focal = float(self.get_parameter("nominal_focal_length_px").value)
+            focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
+            return GeometricBaseline(focal, self.head.limits).planner()
+        raise ValueError(f"planner must be 'learned' or 'geometric', got {planner!r}")
+
+    def _publish(self, result: CentringResult, size: tuple[int, int], start_stamp: float, before: object) -> None:
+        """One ``Saccade`` message per saccade of the request, and the debug picture of the last one."""
+        for step in result.saccades:
+            if step.reached is None:
+                continue
+            found = step.found is not None and step.found.found
+            after = np.concatenate([step.found.left, step.found.right]) if found else np.full(4, np.nan)  # type: ignore[union-attr]
+            points = np.concatenate([step.left, step.right, after])[None, :]
+            record = SaccadeRecord(start=step.start.as_array(), end=step.reached.as_array(), target=step.goal,
+                                   points=points if found else np.empty((0, 8)), kind=KIND_CENTER)  # fmt: skip
+            self._saccades.publish(saccade_msg(record, size, start_stamp=start_stamp, end_stamp=step.after_stamp,
+                                               command_stamp=step.command_stamp, predicted_error=step.predicted_error,
+                                               achieved_error=step.achieved_error, success=found,
+                                               message=step.found.message if step.found is not None else "not verified"))  # fmt: skip
+            start_stamp = step.after_stamp
+        last = result.last
+        if self._debug.get_subscription_count() > 0 and last is not None and last.after is not None and last.predicted_left is not None:
             image = self.head.capture().left
-            picture = draw_vectors(image, t.left[None, :], after_left[None, :] if found else t.left[None, :],
-                                   predicted=result.predicted_left[None, :])  # fmt: skip
+            t = result.target
+            after_left = result.left if result.left is not None else t.left
+            picture = draw_vectors(image, t.left[None, :], after_left[None, :], predicted=last.predicted_left[None, :])
             self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+
+
+def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request,
+                   size: tuple[int, int]) -> None:  # fmt: skip
+    """The service response of a centring result (degrees to radians here)."""
+    plans = [s.plan for s in result.saccades] or ([result.first_plan] if result.first_plan is not None else [])
+    searches = [pl.search for pl in plans if pl.search is not None]
+    response.iterations = int(sum(s.nit for s in searches))
+    response.evaluations = int(sum(s.nfev for s in searches))
+    goal = result.goal
+    if goal is not None:
+        response.target_pan, response.target_tilt = math.radians(goal[0]), math.radians(goal[1])
+    response.predicted_error, response.achieved_error = float(result.predicted_error), float(result.achieved_error)
+    response.achieved_error_deg = float(result.achieved_error_deg)
+    response.status = int(result.status)
+    response.saccades = [_saccade_item(step) for step in result.saccades]
+    wanted = CentringStatus.CENTRED if request.verify else (CentringStatus.MOVED if request.execute else CentringStatus.PLANNED)
+    response.success, response.message = result.status == wanted, result.message
+
+
+def _saccade_item(step: SaccadeStep) -> CentringSaccade:
+    item = CentringSaccade()
+    item.start_pan, item.start_tilt = math.radians(step.start.pan), math.radians(step.start.tilt)
+    item.target_pan, item.target_tilt = math.radians(float(step.goal[0])), math.radians(float(step.goal[1]))
+    if step.reached is not None:
+        item.reached_pan, item.reached_tilt = math.radians(step.reached.pan), math.radians(step.reached.tilt)
+    item.predicted_error, item.achieved_error = float(step.predicted_error), float(step.achieved_error)
+    item.redetected = bool(step.found is not None and step.found.found)
+    item.partial = bool(step.plan.partial)
+    item.message = step.found.message if step.found is not None else step.plan.message
+    return item
 
 
 def main(args: Sequence[str] | None = None) -> int:

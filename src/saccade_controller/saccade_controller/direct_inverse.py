@@ -34,9 +34,12 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
+from saccade_learner.forward_model import estimate_gain
 from saccade_learner.head import HeadLimits
 from saccade_learner.samples import SampleSet
 from scipy.spatial import cKDTree
+
+from saccade_controller.planning import PolicyPlanner
 
 __all__ = ["DirectInverseLearner", "inverse_samples"]
 
@@ -121,9 +124,12 @@ class DirectInverseLearner:
         self.ridge = float(ridge)
 
     def fit(self, samples: SampleSet) -> DirectInverseLearner:
-        """Fit on one sample per saccade of ``samples`` (:func:`inverse_samples`)."""
+        """Fit on one sample per saccade of ``samples`` (:func:`inverse_samples`); ``pixels_per_degree_`` is the
+        median image motion per degree of all their motion vectors."""
         inputs, targets, residual = inverse_samples(samples)
-        return self.fit_arrays(inputs, targets, residual)
+        self.fit_arrays(inputs, targets, residual)
+        self.pixels_per_degree_ = estimate_gain(samples.inputs, samples.outputs) if samples.n_samples else math.nan
+        return self
 
     def fit_arrays(self, inputs: npt.ArrayLike, targets: npt.ArrayLike, residual: npt.ArrayLike | None = None) -> DirectInverseLearner:
         """Fit on ``inputs (N, 6) = (s(t), p_l(t), p_r(t))`` and ``targets (N, 2) = s(t+1)``."""
@@ -142,6 +148,7 @@ class DirectInverseLearner:
         scale = x.std(axis=0)
         self.scale_ = np.where(scale > 0, scale, 1.0)
         self.n_samples_ = int(x.shape[0])
+        self.pixels_per_degree_ = math.nan
         z = (x - self.mean_) / self.scale_
         if self.method == "local_linear":
             self._tree = cKDTree(z)
@@ -193,6 +200,20 @@ class DirectInverseLearner:
         x = np.concatenate([s, _finite_vector("p_left", p_left), _finite_vector("p_right", p_right)])[None, :]
         goal = s + self.predict_displacement(x)[0]
         return self.limits.clip(float(goal[0]), float(goal[1]))
+
+    @staticmethod
+    def expect(state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
+        """Where the learner expects the feature after its saccade: centred, ``p_l = -p_r``, the disparity kept
+        (it predicts no motion, only the goal): ``(M, 4)`` px for each of ``states (M, 2)``."""
+        half = 0.5 * (np.asarray(p_left, dtype=np.float64).reshape(2) - np.asarray(p_right, dtype=np.float64).reshape(2))
+        n = np.asarray(states, dtype=np.float64).reshape(-1, 2).shape[0]
+        return np.tile(np.concatenate([half, -half]), (n, 1))
+
+    def planner(self) -> PolicyPlanner:
+        """This learner as a planner for :func:`saccade_controller.centring.centre_feature` (corrections included)."""
+        if not math.isfinite(getattr(self, "pixels_per_degree_", math.nan)):
+            raise ValueError("the planner needs pixels_per_degree_: fit(samples) on a sample set with motion vectors")
+        return PolicyPlanner(self.target, self.expect, self.pixels_per_degree_)
 
     def __repr__(self) -> str:
         fitted = f", n_samples_={self.n_samples_}" if hasattr(self, "n_samples_") else ""

@@ -1,8 +1,9 @@
 """Life-long improvement of the forward model from verified centring saccades (paper sec. 7).
 
-A centring saccade that re-detected its target (status ``CENTRED``) is an observation of eq. 3:
-the target's own motion vector ``(s(t), s(t+1), p_l(t), p_r(t)) -> (p_l(t+1), p_r(t+1))``, with the
-*measured* states and the re-detected pixels. Optionally (``use_all_vectors``) every feature matched
+Every saccade of a centring request that re-detected its target (the first one and each
+correction, whatever the request's final status) is an observation of eq. 3: the target's own
+motion vector ``(s(t), s(t+1), p_l(t), p_r(t)) -> (p_l(t+1), p_r(t+1))``, with the *measured* states
+and the re-detected pixels. Optionally (``use_all_vectors``) every feature matched
 across the centring saccade (:func:`~saccade_learner.matching.match_saccade`, all four mutual
 pairings) is an observation too; the target's own vector is then included once (it is added when the
 matcher did not find it). Observations are written into the prototype memory with
@@ -21,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 from saccade_learner.matching import MatchOptions, StereoFeatures, match_saccade
 
-from saccade_controller.centring import CentringResult, CentringStatus
+from saccade_controller.centring import CentringResult, SaccadeStep
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
 
@@ -39,11 +40,10 @@ class PrototypeMemory(Protocol):
     ) -> npt.NDArray[np.int64]: ...
 
 
-def _target_vector(result: CentringResult) -> tuple[FloatArray, FloatArray]:
-    assert result.reached is not None and result.left is not None and result.right is not None
-    t = result.target
-    inputs = np.concatenate([t.state.as_array(), result.reached.as_array(), t.left, t.right])[None, :]
-    outputs = np.concatenate([result.left, result.right])[None, :]
+def _step_vector(step: SaccadeStep) -> tuple[FloatArray, FloatArray]:
+    assert step.reached is not None and step.found is not None and step.found.left is not None and step.found.right is not None
+    inputs = np.concatenate([step.start.as_array(), step.reached.as_array(), step.left, step.right])[None, :]
+    outputs = np.concatenate([step.found.left, step.found.right])[None, :]
     return inputs, outputs
 
 
@@ -55,30 +55,39 @@ def observations(
     use_all_vectors: bool = False,
     match_options: MatchOptions | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Observations ``inputs (n, 8)``, ``outputs (n, 4)`` of one centring saccade (``n = 0`` unless ``CENTRED``).
+    """Observations ``inputs (n, 8)``, ``outputs (n, 4)`` of one centring request (``n = 0`` if nothing was re-detected).
 
-    ``before``/``after`` (the pairs at ``s(t)`` and ``s(t+1)``; ``after`` defaults to
-    ``result.after``) are needed only with ``use_all_vectors``; their motion vectors take the
-    measured states of the result. The target's own vector comes first.
+    One target vector per re-detected saccade, in order. With ``use_all_vectors`` also every motion
+    vector matched across each of those saccades: ``before`` is the pair at the request's start
+    (each correction starts from the previous saccade's pair), ``after`` overrides the last
+    saccade's pair; their vectors take the measured states of the saccade.
     """
     if not isinstance(result, CentringResult):
         raise TypeError(f"result must be a CentringResult, got {type(result).__name__}")
-    if result.status != CentringStatus.CENTRED:
+    parts_in: list[FloatArray] = []
+    parts_out: list[FloatArray] = []
+    previous = before
+    for k, step in enumerate(result.saccades):
+        pair_after = after if (after is not None and k == len(result.saccades) - 1) else step.after
+        if step.found is None or not step.found.found or step.reached is None:
+            previous = pair_after
+            continue
+        inputs, outputs = _step_vector(step)
+        parts_in.append(inputs)
+        parts_out.append(outputs)
+        if use_all_vectors:
+            if previous is None or pair_after is None:
+                raise ValueError("use_all_vectors needs the stereo features before and after each saccade")
+            motion = match_saccade(previous, pair_after, step.start, step.reached, options=match_options)
+            if len(motion):
+                own = np.concatenate([inputs[0, 4:], outputs[0]])
+                same = np.all(np.abs(np.hstack([motion.inputs[:, 4:], motion.outputs]) - own) <= _SAME_PX, axis=1)
+                parts_in.append(motion.inputs[~same])
+                parts_out.append(motion.outputs[~same])
+        previous = pair_after
+    if not parts_in:
         return np.empty((0, 8)), np.empty((0, 4))
-    inputs, outputs = _target_vector(result)
-    if not use_all_vectors:
-        return inputs, outputs
-    after = after if after is not None else result.after
-    if before is None or after is None:
-        raise ValueError("use_all_vectors needs the stereo features before and after the saccade")
-    assert result.reached is not None
-    motion = match_saccade(before, after, result.target.state, result.reached, options=match_options)
-    if len(motion) == 0:
-        return inputs, outputs
-    own = np.concatenate([inputs[0, 4:], outputs[0]])
-    same = np.all(np.abs(np.hstack([motion.inputs[:, 4:], motion.outputs]) - own) <= _SAME_PX, axis=1)
-    keep = ~same
-    return np.vstack([inputs, motion.inputs[keep]]), np.vstack([outputs, motion.outputs[keep]])
+    return np.vstack(parts_in), np.vstack(parts_out)
 
 
 class LifelongLearner:

@@ -19,8 +19,8 @@ The paper leaves the rest open; this module decides it as follows (documented, c
   ``OUT_OF_BOUNDS``: the minimum lies at or beyond the limit.
 * **Result.** ``x`` is the evaluated state with the lowest objective value (so ``fun`` is a real
   evaluation, ``x`` lies within the bounds, and it is never worse than the start ``x0``); for a
-  smooth objective it lies within the final grid spacing of the final box centre. ``nfev`` is
-  always a multiple of 9: no extra evaluation is spent on the final centre.
+  smooth objective it lies within the final grid spacing of the final box centre. ``nfev`` of the
+  local search is always a multiple of 9: no extra evaluation is spent on the final centre.
 * **Stops.** Success: the grid spacing falls below the PTU ``resolution`` or below ``xtol`` (the
   model's accuracy). Failure, with ``x`` still the best in-bounds state: ``maxiter``, ``maxfev``,
   ``OUT_OF_BOUNDS``, the box grown beyond ``max_step`` (``DIVERGED_GROWTH``), ``patience``
@@ -33,14 +33,16 @@ The paper leaves the rest open; this module decides it as follows (documented, c
 :func:`minimum_search` evaluates the 9 points of an iteration in one call of the objective and fits
 with a precomputed pseudo-inverse; :func:`minimum_search_loop` is the same algorithm evaluated one
 point at a time with the fit in plain Python loops (the paper's Matlab style), for benchmarks and
-equivalence tests. Both share every update rule.
+equivalence tests. Both share every update rule. :func:`coarse_to_fine` puts a coarse look at the
+objective in front of the local search (a grid over the states that can centre something in view), so
+the local search starts in the right basin; :class:`SearchOptions` holds the budgets a controller uses.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 
 import numpy as np
@@ -54,8 +56,10 @@ __all__ = [
     "GridObjective",
     "MinimumSearchResult",
     "SearchHistory",
+    "SearchOptions",
     "SearchStatus",
     "SearchStep",
+    "coarse_to_fine",
     "minimum_search",
     "minimum_search_loop",
 ]
@@ -132,6 +136,7 @@ class MinimumSearchResult:
     n_fallback: int  # iterations without a positive-definite fit
     n_grow: int  # iterations that grew the box
     history: SearchHistory = field(repr=False)
+    n_coarse: int = 0  # evaluations of the coarse look before the local search (included in nfev)
 
 
 @dataclass
@@ -513,3 +518,94 @@ def minimum_search_loop(
         evaluate, _fit_loops, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
         max_error, max_step, patience, shrink, grow, max_move,
     )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """Budgets and stops of the search a controller runs (:func:`coarse_to_fine`, :func:`minimum_search`).
+
+    ``xtol`` [0.01°]: stop when the grid spacing falls below it (the result is the best evaluated
+    grid point, so its spacing bounds the answer's precision: 0.01° keeps that well below the
+    centring tolerance of 0.1°). ``max_error`` [5 px]: a converged search whose predicted error is
+    larger found no state that centres the target and is not accepted. ``accept_stall_below`` [1°]:
+    a search that stalled (``NO_DECREASE``) with its grid spacing already below this, and its best
+    predicted error within ``max_error``, has reached the accuracy of the map (a learned objective
+    is not smooth below a few tenths of a degree; the paper: "stopped when the accuracy of the map
+    is reached") and is accepted; 0 turns this off. ``coarse_points`` [13]: points per axis of the
+    coarse look (0: off). ``resolution`` defaults to the head's step. The rest as in
+    :func:`minimum_search` (initial step 30° when there is no coarse look, box growth bound 3x the
+    initial step, 10 iterations of patience).
+    """
+
+    initial_step: float = 30.0  # degrees
+    xtol: float = 0.01  # degrees
+    max_error: float = 5.0  # px
+    maxiter: int = 100
+    maxfev: int | None = None
+    max_step: float | None = None  # degrees; None: 3 * initial_step
+    patience: int | None = 10
+    resolution: float | None = None  # degrees; None: the bounds' resolution
+    accept_stall_below: float = 1.0  # degrees; 0: off
+    coarse_points: int = 13  # per axis; 0: no coarse look
+
+    def __post_init__(self) -> None:
+        _positive("initial_step", self.initial_step)
+        _positive("xtol", self.xtol, allow_zero=True)
+        _positive("max_error", self.max_error, allow_inf=True)
+        _positive("accept_stall_below", self.accept_stall_below, allow_zero=True)
+        _count("maxiter", self.maxiter, 1)
+        _count("maxfev", self.maxfev, 9)
+        _count("patience", self.patience, 1)
+        if self.coarse_points != 0:
+            _count("coarse_points", self.coarse_points, 2)
+
+    def accepts(self, result: MinimumSearchResult) -> bool:
+        """Whether ``result`` is good enough to move: converged, or stalled at the map's accuracy (see above)."""
+        if result.success:
+            return True
+        return (result.status == SearchStatus.NO_DECREASE and result.step < self.accept_stall_below
+                and result.fun <= self.max_error)  # fmt: skip
+
+    def run(self, fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, *, initial_step: float | None = None) -> MinimumSearchResult:
+        """The local search alone: :func:`minimum_search` from ``x0`` with these budgets."""
+        step = self.initial_step if initial_step is None else initial_step
+        return minimum_search(
+            fun, x0, bounds, initial_step=step, xtol=self.xtol, max_error=self.max_error, maxiter=self.maxiter,
+            maxfev=self.maxfev, max_step=self.max_step, patience=self.patience, resolution=self.resolution,
+        )  # fmt: skip
+
+
+def coarse_to_fine(
+    fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, window: tuple[float, float], options: SearchOptions | None = None
+) -> MinimumSearchResult:
+    """A coarse look at the objective, then the paper's local search from its best point.
+
+    The objective is evaluated in one batch on ``options.coarse_points`` x ``coarse_points`` states
+    spread evenly over ``x0 ± window`` (pan, tilt half-widths in degrees, cropped to ``bounds``),
+    plus ``x0``; :func:`minimum_search` then starts from the best of them with the initial step
+    equal to the coarse spacing. A local search started 30° from a minimum it cannot see (a target
+    near the edge of the view, a lopsided box at a limit) diverges; the coarse look finds the basin
+    first, for a fixed cost (169 evaluations by default, in one call). The result counts the coarse
+    evaluations in ``nfev`` and in ``n_coarse``; ``x`` is never worse than the best coarse point.
+    """
+    opts = options if options is not None else SearchOptions()
+    lo, hi = _bounds_array(bounds)
+    start = np.clip(np.asarray(x0, dtype=np.float64).reshape(-1), lo, hi)
+    half = np.asarray(window, dtype=np.float64).reshape(-1)
+    if half.shape != (2,) or not np.all(np.isfinite(half)) or not np.all(half > 0):
+        raise ValueError(f"window must be two positive half-widths (pan, tilt) in degrees, got {window!r}")
+    n = int(opts.coarse_points)
+    if n == 0:
+        return opts.run(fun, start, bounds)
+    box_lo, box_hi = np.maximum(start - half, lo), np.minimum(start + half, hi)
+    pan, tilt = np.linspace(box_lo[0], box_hi[0], n), np.linspace(box_lo[1], box_hi[1], n)
+    points = np.vstack([np.column_stack([np.tile(pan, n), np.repeat(tilt, n)]), start[None, :]])
+    values = _checked(fun(points), points)
+    best = int(np.argmin(values))
+    spacing = float(max((box_hi[0] - box_lo[0]) / (n - 1), (box_hi[1] - box_lo[1]) / (n - 1)))
+    step = max(spacing, 4.0 * (opts.resolution or (bounds.resolution if isinstance(bounds, HeadLimits) else DEFAULT_RESOLUTION)))
+    local = opts.run(fun, points[best], bounds, initial_step=step)
+    if float(values[best]) < local.fun:  # the local search never returns worse than where it started; keep it exact
+        local = replace(local, x=points[best].copy(), fun=float(values[best]))
+    return replace(local, nfev=local.nfev + points.shape[0], n_coarse=int(points.shape[0]),
+                   message=f"coarse look {n}x{n} over ±({half[0]:.3g}, {half[1]:.3g})°, then {local.message}")  # fmt: skip

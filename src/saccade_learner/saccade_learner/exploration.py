@@ -1,9 +1,18 @@
 """Exploratory saccades that cover the pan-tilt state space evenly (paper sec. 4, eqs. 4-5).
 
-The planner keeps no state of its own: given the current state and the visited states
-``{s_k}``, it draws ``n_candidates`` states uniformly in a square box of side ``box_side`` centred on
-the current state, cropped to the head limits, and returns the candidate of lowest kernel density
-``p(x) ∝ sum_k exp(-0.5 ||s_k - x||^2 / h^2)`` (the paper's unit kernel: ``h = 1°``). All in degrees.
+Given the current state and the visited states ``{s_k}``, the planner draws ``n_candidates``
+states uniformly in a box centred on the current state, cropped to the head limits, and returns the
+candidate of lowest kernel density ``p(x) ∝ sum_k exp(-0.5 ||s_k - x||^2 / h^2)`` (the paper's unit
+kernel: ``h = 1°``). All in degrees.
+
+The box. The paper takes a square of side 50° ("should be smaller than the field of view"). What
+the box must cover is what centring will ask for: a feature at the edge of the view needs a gaze
+shift of half the field of view along that axis, and a model trained on smaller shifts has to
+extrapolate there. So by default (``box_side="auto"``) the box is learned from what the head sees:
+its half-sides are the half field of view per axis, ``(w / 2, h / 2) / g`` with ``g`` the median
+image motion per degree of gaze of the motion vectors seen so far (:meth:`ExplorationPlanner.observe`),
+so each saccade still overlaps its start view by at least half an image. Until the first motion
+vectors arrive the box has side ``initial_box_side`` (5°: a first look that any lens overlaps).
 """
 
 from __future__ import annotations
@@ -11,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from saccade_learner.forward_model import estimate_gain
 from saccade_learner.head import HeadLimits
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
@@ -64,8 +74,10 @@ class ExplorationPlanner:
     n_candidates:
         Random candidate states per saccade [50].
     box_side:
-        Side of the square search box centred on the current state [50°]; it should be smaller than
-        the field of view so that the next view overlaps the current one.
+        ``"auto"`` [default]: the box's half-sides are the half field of view per axis, learned from
+        the motion vectors (module docstring); or the side of a square box in degrees (the paper: 50).
+    initial_box_side:
+        With ``"auto"``: the side of the square box until motion vectors are observed [5°].
     bandwidth:
         Kernel width ``h`` [1°, the paper's unit kernel].
     random_state:
@@ -76,9 +88,11 @@ class ExplorationPlanner:
         self,
         limits: HeadLimits,
         n_candidates: int = 50,
-        box_side: float = 50.0,
+        box_side: float | str = "auto",
         bandwidth: float = 1.0,
         random_state: int | np.random.Generator | None = None,
+        *,
+        initial_box_side: float = 5.0,
     ) -> None:
         if not isinstance(limits, HeadLimits):
             raise TypeError(f"limits must be a HeadLimits, got {type(limits).__name__}")
@@ -86,15 +100,49 @@ class ExplorationPlanner:
             raise ValueError(f"limits are empty: {limits!r}")
         if int(n_candidates) != n_candidates or n_candidates < 1:
             raise ValueError(f"n_candidates must be a positive integer, got {n_candidates!r}")
-        if not (np.isfinite(box_side) and box_side > 0):
-            raise ValueError(f"box_side must be a positive number of degrees, got {box_side!r}")
+        if box_side != "auto" and not (isinstance(box_side, (int, float)) and np.isfinite(box_side) and box_side > 0):
+            raise ValueError(f"box_side must be 'auto' or a positive number of degrees, got {box_side!r}")
+        if not (isinstance(initial_box_side, (int, float)) and np.isfinite(initial_box_side) and initial_box_side > 0):
+            raise ValueError(f"initial_box_side must be a positive number of degrees, got {initial_box_side!r}")
         if not (np.isfinite(bandwidth) and bandwidth > 0):
             raise ValueError(f"bandwidth must be a positive number of degrees, got {bandwidth!r}")
         self.limits = limits
         self.n_candidates = int(n_candidates)
-        self.box_side = float(box_side)
+        self.box_side: float | str = box_side if box_side == "auto" else float(box_side)
+        self.initial_box_side = float(initial_box_side)
         self.bandwidth = float(bandwidth)
         self._rng = np.random.default_rng(random_state)
+        self._seen: list[tuple[FloatArray, FloatArray]] = []  # motion vectors observed (a bounded sample)
+        self._image_size: tuple[int, int] | None = None
+        self.pixels_per_degree_: float | None = None
+
+    @property
+    def half_box(self) -> FloatArray:
+        """Half-sides (pan, tilt) of the candidate box now, degrees."""
+        if self.box_side != "auto":
+            return np.full(2, float(self.box_side) / 2.0)
+        if self.pixels_per_degree_ is None or self._image_size is None:
+            return np.full(2, self.initial_box_side / 2.0)
+        return 0.5 * np.asarray(self._image_size, dtype=np.float64) / self.pixels_per_degree_
+
+    def observe(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, image_size: tuple[int, int]) -> None:
+        """Learn the image motion per degree from motion vectors ``inputs (n, 8)`` -> ``outputs (n, 4)`` of
+        ``image_size`` (width, height) images (the ``"auto"`` box follows it)."""
+        a = np.asarray(inputs, dtype=np.float64).reshape(-1, 8)
+        u = np.asarray(outputs, dtype=np.float64).reshape(-1, 4)
+        if a.shape[0] != u.shape[0]:
+            raise ValueError(f"inputs {a.shape} and outputs {u.shape} must have the same number of rows")
+        if len(image_size) != 2 or not all(int(v) > 0 for v in image_size):
+            raise ValueError(f"image_size must be two positive integers (width, height), got {image_size!r}")
+        self._image_size = (int(image_size[0]), int(image_size[1]))
+        moved = np.hypot(*(a[:, 2:4] - a[:, 0:2]).T) > 0
+        if not moved.any():
+            return
+        self._seen.append((a[moved][:500], u[moved][:500]))
+        del self._seen[:-200]  # the last 200 saccades are plenty for a median
+        gain = estimate_gain(np.vstack([x for x, _ in self._seen]), np.vstack([y for _, y in self._seen]), default=np.nan)
+        if np.isfinite(gain) and gain > 0:
+            self.pixels_per_degree_ = float(gain)
 
     def search_box(self, current: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(low, high)`` corners [deg] of the search box around ``current``, cropped to the limits."""
@@ -106,7 +154,7 @@ class ExplorationPlanner:
         c = np.array(lim.clip(float(c[0]), float(c[1])))
         lo = np.array([self.limits.pan_min, self.limits.tilt_min])
         hi = np.array([self.limits.pan_max, self.limits.tilt_max])
-        half = self.box_side / 2.0
+        half = self.half_box
         return np.maximum(c - half, lo), np.minimum(c + half, hi)
 
     def candidates(self, current: npt.ArrayLike) -> FloatArray:

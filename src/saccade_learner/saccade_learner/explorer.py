@@ -43,6 +43,7 @@ class ExplorationStep:
     after: StereoFeatures
     after_pair: StereoPair  # the images after the saccade (for debug pictures)
     seconds: float  # wall-clock time of this saccade (move + capture + SIFT + matching + write)
+    command_stamp: float = float("nan")  # when the move was commanded, in the head's clock (NaN: the head does not say)
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +71,7 @@ class _Pending:
     after: Future[StereoFeatures]
     motion: Future[MotionVectors]
     started: float  # monotonic time the saccade began
+    command_stamp: float  # the head's stamp of the move command (NaN when it keeps none)
 
 
 def explore(
@@ -147,6 +149,8 @@ def explore(
         spent["wait"] += time.monotonic() - t
         record = motion.to_record(target=(job.target.pan, job.target.tilt), stamp=job.pair.stamp, kind=KIND_EXPLORE)
         index = writer.append(record) if writer is not None else counts["done"]
+        if len(motion):
+            planner.observe(motion.inputs, motion.outputs, motion.image_size)
         counts["done"] += 1
         counts["samples"] += len(motion)
         if on_saccade is not None:
@@ -154,6 +158,7 @@ def explore(
                 ExplorationStep(
                     index=index, target=job.target, motion=motion, record=record, before=job.before.result(),
                     after=job.after.result(), after_pair=job.pair, seconds=time.monotonic() - job.started,
+                    command_stamp=job.command_stamp,
                 )
             )  # fmt: skip
 
@@ -174,7 +179,8 @@ def explore(
             pair = head.capture()
             spent["move"], spent["capture"] = spent["move"] + t1 - t0, spent["capture"] + time.monotonic() - t1
             after = run(extractor.stereo, pair)
-            pending.append(_Pending(HeadState(pan, tilt), pair, before, after, run(match, before, after), t0))
+            stamp = float(getattr(head, "last_command_stamp", float("nan")))
+            pending.append(_Pending(HeadState(pan, tilt), pair, before, after, run(match, before, after), t0, stamp))
             history.append((pair.state.pan, pair.state.tilt))
             states.append(history[-1])
             while len(pending) > 1 or (pending and pending[0].motion.done()):

@@ -83,6 +83,7 @@ class RosHead:
         self._move_timeout = float(move_timeout)
         self._frame_timeout = float(frame_timeout)
         self._cond = threading.Condition()
+        self.last_command_stamp = float("nan")  # ROS time of the latest move command [s]
         self._state: HeadState | None = None
         self._state_time = 0.0  # monotonic time of the latest joint state
         self._moving = False
@@ -159,8 +160,10 @@ class RosHead:
         if not self._limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self._limits}")
         command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
-        command.header.stamp = self._node.get_clock().now().to_msg()  # when it was commanded: bags and observers use it
+        now = self._node.get_clock().now()
+        command.header.stamp = now.to_msg()  # when it was commanded: bags and observers use it
         self._cmd.publish(command)
+        self.last_command_stamp = now.nanoseconds * 1e-9
         deadline = time.monotonic() + self._move_timeout
         since: float | None = None
         with self._cond:

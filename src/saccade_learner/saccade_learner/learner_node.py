@@ -65,7 +65,8 @@ PARAMETERS = (
     ("rig", "", text("rig name recorded in the sample set's metadata")),
     ("scene", "", text("scene name recorded in the sample set's metadata")),
     ("n_candidates", 50, ints("exploration: random candidate states per saccade (eq. 5)", 1, 10000)),
-    ("box_side_deg", 50.0, floats("exploration: side of the candidate box around the current state, deg", 1.0, 360.0)),
+    ("box_side_deg", 0.0, floats("exploration: side of the candidate box around the current state, deg; 0: the field of "
+                                 "view, learned from the motion vectors (the paper: 50)", 0.0, 360.0)),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
@@ -88,7 +89,7 @@ class LearnerNode(Node):
         self.head = ros_head(self)
         self.match_options = match_options(self)
         self.planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
-                                          box_side=p("box_side_deg").value, bandwidth=p("bandwidth_deg").value,
+                                          box_side=float(p("box_side_deg").value) or "auto", bandwidth=p("bandwidth_deg").value,
                                           random_state=p("random_seed").value)  # fmt: skip
         self._busy = threading.Lock()
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
@@ -127,8 +128,11 @@ class LearnerNode(Node):
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 resume = path.exists()
-                visited = SampleSet.load(path).states if resume else None
-                before = SampleSet.load(path).n_samples if resume else 0
+                existing = SampleSet.load(path) if resume else None
+                visited = existing.states if existing is not None else None
+                before = existing.n_samples if existing is not None else 0
+                if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
+                    self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
                 metadata = SampleSetMetadata(rig=str(self.get_parameter("rig").value),
                                              scene=str(self.get_parameter("scene").value),
                                              seed=int(self.get_parameter("random_seed").value))  # fmt: skip
@@ -162,7 +166,7 @@ class LearnerNode(Node):
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors"))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
             self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))

@@ -30,15 +30,20 @@ def saccade_msg(
     *,
     start_stamp: float = float("nan"),
     end_stamp: float = float("nan"),
+    command_stamp: float = float("nan"),
     predicted_error: float = float("nan"),
     achieved_error: float = float("nan"),
     success: bool = True,
     message: str = "",
     frame_id: str = "ptu_base",
 ) -> Saccade:
-    """The ``Saccade`` message of one saccade record."""
+    """The ``Saccade`` message of one saccade record.
+
+    ``header.stamp`` is when the move was commanded (``command_stamp``; unknown: the stamp of the pair
+    before the move, the latest instant the command can have followed), as the message defines it.
+    """
     msg = Saccade()
-    msg.header.stamp = stamp_msg(end_stamp if math.isfinite(end_stamp) else record.stamp)
+    msg.header.stamp = stamp_msg(command_stamp if math.isfinite(command_stamp) else start_stamp)
     msg.header.frame_id = frame_id
     msg.kind = Saccade.KIND_CENTER if record.kind == KIND_CENTER else Saccade.KIND_EXPLORE
     msg.start_stamp, msg.end_stamp = stamp_msg(start_stamp), stamp_msg(end_stamp if math.isfinite(end_stamp) else record.stamp)

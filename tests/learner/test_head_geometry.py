@@ -1,0 +1,95 @@
+"""The self-calibrated head geometry: it contains the simulator's physics, fits it from motion vectors alone, and
+extrapolates to nearer scenes and to a rig we never tuned for."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from saccade_learner.head_geometry import PARAMETER_NAMES, HeadGeometry
+from saccade_sim.rig import load_rig
+from truth_vectors import rig_parameters, truth_vectors
+
+WIDE = str(Path(__file__).parent.parent / "data" / "rigs" / "wide_baseline_752.yaml")
+
+
+def _rms(model: HeadGeometry, a: np.ndarray, u: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((model.predict(a) - u) ** 2)))
+
+
+def test_the_model_family_contains_the_simulated_head_exactly() -> None:
+    """With the rig's true parameters the model reproduces the ground truth to round-off, near and far, on two rigs."""
+    for rig, scene in (("bumblebee_ptu_d46", "lab"), ("bumblebee_ptu_d46", "lab_near"), (WIDE, "lab_near")):
+        model = load_rig(rig)
+        geometry = HeadGeometry.from_params(rig_parameters(model), pan_sign=-1.0, tilt_sign=1.0, r2_max=[4.0, 4.0])
+        a, u = truth_vectors(rig, scene, 30, seed=1)
+        assert a.shape[0] > 500
+        assert np.max(np.abs(geometry.predict(a) - u)) < 1e-6, rig
+        # the parallax is real: at infinity (no depth) the same model misses by pixels
+        far = geometry._predict(geometry.params_, a, parallax=False)  # noqa: SLF001
+        assert np.sqrt(np.mean((far - u) ** 2)) > 1.0
+
+
+@pytest.mark.parametrize("rig", ["bumblebee_ptu_d46", WIDE])
+def test_fitted_from_noisy_vectors_it_extrapolates_to_a_near_scene(rig: str) -> None:
+    """Fitted on noisy vectors of the far scene only, it predicts the near scene within a fraction of a pixel."""
+    a, u = truth_vectors(rig, "lab", 120, noise_px=0.3, seed=2)
+    near_a, near_u = truth_vectors(rig, "lab_near", 40, seed=3)
+    geometry = HeadGeometry(max_samples=3000, random_state=0).fit(a, u)
+    result = geometry.fit_result_
+    assert result.success and result.n_samples == min(3000, a.shape[0]) and result.nfev > 0
+    assert 0.3 < result.rms_px < 0.6  # the noise level (0.3 px per coordinate, before and after)
+    assert _rms(geometry, near_a, near_u) < 0.5
+    truth = load_rig(rig)
+    focal = np.mean([c.intrinsics.fx for c in truth.cameras] + [c.intrinsics.fy for c in truth.cameras])
+    assert geometry.focal_px == pytest.approx(focal, rel=0.01)
+    assert (geometry.pan_sign_, geometry.tilt_sign_) == (-1.0, 1.0)  # positive pan moves features right (REP 103)
+
+
+def test_false_matches_do_not_pull_the_fit_and_are_flagged() -> None:
+    a, u = truth_vectors("bumblebee_ptu_d46", "lab", 100, noise_px=0.2, seed=4)
+    rng = np.random.default_rng(5)
+    bad = rng.choice(a.shape[0], a.shape[0] // 20, replace=False)
+    u_bad = u.copy()
+    u_bad[bad] += rng.uniform(-150, 150, (bad.size, 4))  # 5 % gross false matches
+    geometry = HeadGeometry(max_samples=3000, random_state=0).fit(a, u_bad)
+    good = np.setdiff1d(np.arange(a.shape[0]), bad)
+    assert _rms(geometry, a[good], u[good]) < 0.4
+    flagged = ~geometry.inliers(a, u_bad)
+    assert np.mean(flagged[bad]) > 0.97 and np.mean(flagged[good]) < 0.01
+    assert geometry.fit_result_.n_inliers < geometry.fit_result_.n_samples
+
+
+def test_far_outside_the_data_the_lens_never_folds_a_ray_back_into_the_image() -> None:
+    """Beyond the radius the data reached, the distorted radius keeps growing (no spurious minima for the search)."""
+    params = rig_parameters(load_rig("bumblebee_ptu_d46"))
+    params[PARAMETER_NAMES.index("left_k1")] = -0.6  # a polynomial that folds over at about 45 deg
+    geometry = HeadGeometry.from_params(params, -1.0, 1.0, r2_max=[0.5, 0.5])
+    camera = geometry._cameras(geometry.params_)[0]  # noqa: SLF001
+    angles = np.radians(np.linspace(0.0, 85.0, 200))
+    rays = np.column_stack([np.tan(angles), np.zeros_like(angles), np.ones_like(angles)])
+    radius = np.hypot(*(camera.project(rays) - [camera.cx, camera.cy]).T)
+    assert np.all(np.diff(radius) > 0)
+
+
+def test_state_round_trip_and_validation() -> None:
+    a, u = truth_vectors("bumblebee_ptu_d46", "lab", 40, noise_px=0.2, seed=6)
+    geometry = HeadGeometry(max_samples=1000, random_state=1).fit(a, u)
+    again = HeadGeometry.from_state_array(geometry.state_arrays())
+    np.testing.assert_array_equal(again.predict(a), geometry.predict(a))
+    assert set(geometry.parameters()) == set(PARAMETER_NAMES)
+    with pytest.raises(ValueError, match="shape"):
+        HeadGeometry.from_state_array(np.zeros(5))
+    with pytest.raises(ValueError, match="left_fx must be positive"):
+        HeadGeometry.from_params(np.zeros(len(PARAMETER_NAMES)), -1.0, 1.0, [1.0, 1.0])
+    with pytest.raises(ValueError, match="at least 50"):
+        HeadGeometry().fit(a[:10], u[:10])
+    with pytest.raises(ValueError, match="no tilt motion"):
+        pan_only = a.copy()
+        pan_only[:, 3] = pan_only[:, 1]
+        HeadGeometry().fit(pan_only, u)
+    with pytest.raises(ValueError, match="max_samples"):
+        HeadGeometry(max_samples=3)
+    with pytest.raises(ValueError, match="not fitted"):
+        HeadGeometry().predict(a)
