@@ -1,436 +1,404 @@
 #!/usr/bin/env python3
-"""Reproduce the paper's evaluation of centring saccades (sec. 6.2, 7) on the simulated head.
+"""Centring requests on the simulated head: the paper's sec. 6.2 and 7, counted per request.
 
-    python experiments/centring.py            # full protocol: 500 trials, life-long 2 x 500, saccade sweep
+    python experiments/centring.py            # 500 requests, two more conditions, baselines, life-long, saccade sweep
     python experiments/centring.py --quick    # about a minute: a smoke profile
 
-The forward model is trained on DS1 (300 exploratory saccades of the ``lab`` scene, the same cached
-data set as ``experiments/forward_model.py``; K = 16 000 or all samples if fewer, D = 40, r = 1).
-A **trial** picks a random stereo correspondence in the current view, plans a saccade on the model
-(minimum search), moves, captures, re-detects the feature and measures eq. 2; a search that does
-not converge counts as diverged, the head stays, and another correspondence is chosen (as in the
-paper). The head stays where each trial left it, like the robot, so the trials walk over the
-whole state space; when a view holds no usable correspondence the head jumps to a random state.
-On the same targets (same start state), the geometric baseline (pinhole, the rig's nominal focal
-length) and the direct inverse learner (one sample per DS1 saccade) move the head too, measured
-the same way. Errors are measured twice: on the re-detected SIFT feature (as the paper) and against
-the simulator's ground truth (the target's 3-D point, back-projected at the start, projected at the
-reached state; evaluation only). Then the 500 trial observations are appended to, or replace,
-prototypes, and each model is evaluated on a fresh run of trials (Fig. 10); finally the centring
-error is measured against the number of exploratory saccades (50..600 of the extended DS1).
+The forward model is trained on DS1 (300 exploratory saccades of the ``lab`` scene: the same cached
+data set and the very same model file as ``experiments/forward_model.py``, K = 16 000 or all
+samples if fewer, D = 40, r = 1; everything else the model chooses on held-out DS1 saccades). A
+**request** starts with the head at home (0, 0), picks a random stereo correspondence of the home
+view (the paper's trials) and runs the controller's closed loop
+(:func:`saccade_controller.centring.centre_feature`): plan, move, re-detect, correct while the error
+is above ``tolerance_deg``, at most ``max_saccades``. Every request is counted (lost and diverged
+included) against the simulator's ground truth (the target's 3-D point, back-projected at the
+start, projected at the final state; evaluation only). Degrees are eq. 2 in px times the degrees
+per pixel at the image centre, ``1/f`` rad with ``f`` the rig's mean nominal focal length (the scale of
+the paper's "5.5 pixels ... about 0.60°"). A diverged request is checked against the true centring
+state: it must lie beyond the head's limits.
 
-Writes ``report.md``, ``metrics.json``, ``trials.json`` and PNG figures to ``--out``
+On the same targets, the geometric baseline (pinhole, the rig's nominal focal length) and the
+direct inverse learner (one sample per DS1 saccade) run the same closed loop, each re-detecting the
+target around the position it expects itself. Conditions: ``main`` (``--rig``, ``--scene``),
+``lab_near`` (the main model in the scene with near objects: no new exploration) and the rig
+``bumblebee_ptu_d46_17`` (its own DS1). Then life-long learning (sec. 7): the main run's
+observations appended to, or replacing, prototypes, each on fresh requests (Fig. 10); and the
+final error against the number of exploratory saccades.
+
+Writes ``report.md``, ``metrics.json`` (its ``"summary"`` object: the main condition; ``"conditions"``:
+every condition, with the same keys), ``requests.json`` and PNG figures to ``--out``
 (default ``reports/centring``).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import math
 import pathlib
 import sys
 import time
-from collections.abc import Callable
+from collections import Counter
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from common import DatasetSpec, dataset
-from forward_model import fit
-from forward_model import parse_args as forward_model_args
+from common import DatasetSpec, dataset, trained_model
 from report import Report, markdown_table, plt
-from saccade_controller.baselines import GeometricBaseline, pinhole_target
-from saccade_controller.centring import (
-    CentringResult,
-    CentringStatus,
-    CentringTarget,
-    RedetectionOptions,
-    SearchOptions,
-    centre_feature,
-    random_target,
-    saccade_to,
-)
+from saccade_controller.baselines import GeometricBaseline
+from saccade_controller.centring import CentringOptions, CentringResult, CentringStatus, centre_feature
 from saccade_controller.direct_inverse import DirectInverseLearner
 from saccade_controller.lifelong import observations
 from saccade_controller.objective import centring_error
+from saccade_controller.planning import ModelPlanner, Planner
+from saccade_controller.redetection import RedetectionOptions
+from saccade_controller.search import SearchOptions
+from saccade_controller.targets import random_target
 from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head import Head, HeadLimits
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
-from saccade_learner.samples import SampleSet
+from saccade_learner.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
+from scipy.optimize import minimize
 from scipy.stats import gaussian_kde
 from tqdm import tqdm
 
 FloatArray = npt.NDArray[np.float64]
-Controller = Callable[[Head, CentringTarget], CentringResult]
 
 PAPER = {"peak_px": 5.5, "peak_deg": 0.60, "append_peak_px": 4.5, "append_peak_deg": 0.49, "lost_pct": 100 * 57 / 557,
          "diverged_pct": 100 * 70 / 627, "search_s": 0.5}  # fmt: skip
-MIN_CORRESPONDENCES = 5  # fewer in view: jump to a random state
-EXPLORATION_REACH_DEG = 25.0  # half the side of the exploration box: the largest saccade in the training data
-MARGIN_DEG = 20.0  # the walk stays this far inside the limits (else it jumps to a random interior state)
+HOME = (0.0, 0.0)
+SUMMARY_KEYS = ("requests", "success_pct", "success_02_pct", "first_success_pct", "final_truth_median_deg",
+                "final_sift_median_px", "lost_pct", "diverged_pct", "saccades_mean", "saccades_max", "search_median_ms")  # fmt: skip
+SECOND_RIG = "bumblebee_ptu_d46_17"
 
 
 @dataclass(frozen=True)
 class Profile:
     saccades: int  # DS1 (paper: 300)
-    extended: int  # extended DS1 (paper: 600)
+    extended: int  # extended DS1 for the sweep (paper: 600)
     prototypes: int  # K
-    trials: int  # executed trials of the main evaluation (paper: 500)
-    lifelong_trials: int  # trials per life-long condition (paper: 500)
-    sweep: tuple[int, ...]  # saccade counts of the sweep
+    trials: int  # requests of the main condition (paper: 500 trials)
+    condition_trials: int  # requests of each other condition
+    lifelong_trials: int  # requests per life-long model
+    sweep: tuple[int, ...]  # exploratory saccades of the sweep
     sweep_trials: int
 
 
-FULL = Profile(300, 600, 16000, 500, 500, (50, 100, 150, 200, 300, 400, 600), 80)
-QUICK = Profile(20, 24, 2000, 6, 4, (12, 24), 3)
+FULL = Profile(300, 600, 16000, 500, 200, 200, (25, 50, 100, 150, 200, 300, 600), 80)
+QUICK = Profile(20, 24, 2000, 6, 3, 3, (12, 24), 3)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    fm = forward_model_args([])
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--rig", default=fm.rig, help="rig name (config/rigs) or YAML path")
-    p.add_argument("--scene", default=fm.scene, help="scene of DS1 and of the trials")
+    p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig of the main condition (config/rigs name or YAML path)")
+    p.add_argument("--scene", default="lab", help="scene of DS1 and of the main condition")
+    p.add_argument("--near-scene", default="lab_near", help="scene of the second condition (the main model, no new exploration)")
+    p.add_argument("--second-rig", default=SECOND_RIG, help="rig of the third condition (its own DS1)")
+    p.add_argument("--conditions", default="main,near,rig", help="comma-separated subset of main, near, rig")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/centring"))
-    p.add_argument("--data", type=pathlib.Path, default=None, help="data-set cache directory [OUT/../datasets]")
+    p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache directory [OUT/../datasets]")
     p.add_argument("--quick", action="store_true", help="tiny profile: about a minute")
-    p.add_argument("--trials", type=int, default=None, help="executed trials of the main evaluation [500]")
-    p.add_argument("--lifelong-trials", type=int, default=None, help="trials per life-long condition [500]")
-    p.add_argument("--sweep-trials", type=int, default=None, help="trials per point of the saccade sweep [100]")
-    p.add_argument("--no-sweep", action="store_true", help="skip the centring error vs number of saccades")
-    p.add_argument("--no-all-vectors", action="store_true", help="skip the life-long variant that appends every matched vector")
+    p.add_argument("--trials", type=int, default=None, help="requests of the main condition [500]")
+    p.add_argument("--condition-trials", type=int, default=None, help="requests of each other condition [200]")
+    p.add_argument("--lifelong-trials", type=int, default=None, help="requests per life-long model [200]")
+    p.add_argument("--sweep-trials", type=int, default=None, help="requests per point of the saccade sweep [80]")
+    p.add_argument("--no-sweep", action="store_true", help="skip the final error vs number of exploratory saccades")
+    p.add_argument("--no-lifelong", action="store_true", help="skip life-long learning")
+    p.add_argument("--no-baselines", action="store_true", help="the learned controller only")
     p.add_argument("--prototypes", "-K", type=int, default=None, help="K [16000, or all samples if fewer]")
-    p.add_argument("--neighbours", "-D", type=int, default=fm.neighbours)
-    p.add_argument("--kernel-scale", "-r", type=float, default=fm.kernel_scale)
-    p.add_argument("--local-model", choices=("affine", "linear", "average"), default=fm.local_model)
-    p.add_argument("--standardize", choices=("auto", "on", "off"), default="auto",
-                   help="standardised model inputs; auto: whichever predicts near-centred features of the held-out "
-                        "DS1 saccades 301-600 better")  # fmt: skip
-    p.add_argument("--ratio", type=float, default=fm.ratio,
-                   help=f"Lowe's ratio test in matching and re-detection [{fm.ratio}, as the forward-model experiment]; "
-                        "0: the paper's checks alone")  # fmt: skip
-    p.add_argument("--redetect-ratio", type=float, default=0.8,
-                   help="Lowe's ratio test when re-detecting the target and in its stereo check [0.8]; 0: off")
-    p.add_argument("--radius", type=float, default=RedetectionOptions().radius, help="re-detection radius around the prediction [px]")
-    p.add_argument("--seed", type=int, default=fm.seed, help="base seed (DS1 uses seed+1, as the forward-model experiment)")
+    p.add_argument("--tolerance-deg", type=float, default=CentringOptions().tolerance_deg)
+    p.add_argument("--success-deg", type=float, default=CentringOptions().success_deg)
+    p.add_argument("--max-saccades", type=int, default=CentringOptions().max_saccades)
+    p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching (DS1, targets) [0.6, as the forward-model experiment]")
+    p.add_argument("--redetect-ratio", type=float, default=0.8, help="Lowe's ratio when re-detecting the target [0.8]; 0: off")
+    p.add_argument("--seed", type=int, default=0, help="base seed (DS1 uses seed+1, as the forward-model experiment)")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
 
 
-# --- one run of trials --------------------------------------------------------------------------
+# --- one request ------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class Trial:
-    """One controller's attempt on one target (JSON row). Angles deg, pixels centred, errors px, times s."""
+class Request:
+    """One controller's answer to one request (a JSON row). Angles deg, pixels centred, errors px, times s."""
 
     condition: str
     controller: str
-    trial: int
-    start: tuple[float, float]
+    request: int
     target_left: tuple[float, float]
     target_right: tuple[float, float]
-    target_consistency_px: float  # target's right pixel vs the ground-truth projection of its left pixel's 3-D point
     status: str
-    search_status: str
-    predicted_error: float
-    achieved_error: float  # re-detected SIFT feature, eq. 2 (NaN when lost)
-    truth_error: float  # ground truth, eq. 2 (NaN when not moved or the point is behind a camera)
-    redetection_offset_px: float  # re-detected left pixel vs the ground-truth projection (NaN when lost)
-    eccentricity_px: float  # ||p_l(t)||: how far from the centre the target started
-    pinhole_shift_deg: float  # largest of |pan|, |tilt| change the nominal pinhole head needs (evaluation only)
-    truth_keypoints: bool  # the pair after the move has SIFT keypoints within 3 px of the true positions in both images
-    displacement: tuple[float, float]  # s(t) - s(t+1), NaN when not moved
-    search_seconds: float
-    nit: int
-    nfev: int
+    saccades: int
+    predicted_px: float  # the first plan's predicted eq. 2 (NaN for a policy)
+    first_truth_px: float  # ground truth eq. 2 after the first saccade (NaN when not moved)
+    final_truth_px: float  # ground truth eq. 2 at the final state (the start's error when not moved)
+    final_sift_px: float  # eq. 2 on the re-detected target after the last saccade (NaN when lost or not moved)
+    first_sift_px: float
+    redetection_offset_px: float  # final re-detected left pixel vs the truth (NaN when lost)
+    reachable: bool  # the true centring state lies within the head's limits
+    true_shift_deg: tuple[float, float]  # true centring state minus the start
+    novelty: float  # the first plan's novelty (ForwardModel.novelty; NaN for a policy)
+    search_ms: float  # first plan
+    search_ms_total: float  # every plan of the request
+    seconds: float
+    message: str
 
 
-def _truth_error(head: SimulatedHead, point: FloatArray, result: CentringResult) -> tuple[float, float, bool]:
-    """Ground-truth eq. 2 at the reached state, the re-detection's left offset from the truth (px), and
-    whether SIFT found keypoints within 3 px of the true positions in both images after the move."""
-    if result.reached is None or not np.all(np.isfinite(point)):
-        return math.nan, math.nan, False
-    left, right = head.ground_truth.project(point, result.reached, centred=True)
-    error = float(centring_error(left, right))
-    offset = math.nan if result.left is None else float(np.hypot(*(result.left - left)))
-    after = result.after
-    present = after is not None and all(
-        len(f) > 0 and bool(np.min(np.hypot(*(f.centred - p).T)) <= 3.0) for f, p in ((after.left, left), (after.right, right))
-    )
-    return error, offset, present
+def true_goal(head: SimulatedHead, point: FloatArray, start: FloatArray, guess: FloatArray) -> tuple[FloatArray, float]:
+    """The state that truly centres ``point`` (minimum of the ground-truth eq. 2, no limits) and the error there."""
+
+    def error(x: FloatArray) -> float:
+        left, right = head.ground_truth.project(point, (float(x[0]), float(x[1])), centred=True)
+        value = float(centring_error(left, right))
+        return value if math.isfinite(value) else 1e9
+
+    best = min((minimize(error, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
+                for x0 in (start, guess)), key=lambda r: r.fun)  # fmt: skip
+    return np.asarray(best.x, dtype=np.float64), float(best.fun)
 
 
-def _record(condition: str, name: str, index: int, head: SimulatedHead, point: FloatArray, consistency: float,
-            focal: float, result: CentringResult) -> Trial:  # fmt: skip
-    truth, offset, present = _truth_error(head, point, result)
-    d = result.displacement
-    s = result.search
-    return Trial(
-        condition=condition, controller=name, trial=index, start=(result.target.state.pan, result.target.state.tilt),
-        target_left=tuple(result.target.left.tolist()), target_right=tuple(result.target.right.tolist()),  # type: ignore[arg-type]
-        target_consistency_px=consistency, status=result.status.name,
-        search_status="" if s is None else s.status.name, predicted_error=result.predicted_error,
-        achieved_error=result.achieved_error, truth_error=truth, redetection_offset_px=offset,
-        eccentricity_px=float(np.hypot(*result.target.left)), truth_keypoints=present,
-        pinhole_shift_deg=float(np.max(np.abs(np.subtract(pinhole_target(result.target.state.as_array(), result.target.left,
-                                                                         result.target.right, focal),
-                                                          result.target.state.as_array())))),
-        displacement=(math.nan, math.nan) if d is None else (float(d[0]), float(d[1])),
-        search_seconds=result.search_seconds, nit=0 if s is None else s.nit, nfev=0 if s is None else s.nfev,
+def _truth_at(head: SimulatedHead, point: FloatArray, state: tuple[float, float]) -> float:
+    left, right = head.ground_truth.project(point, state, centred=True)
+    return float(centring_error(left, right))
+
+
+def _record(condition: str, name: str, index: int, head: SimulatedHead, point: FloatArray, result: CentringResult,
+            goal: FloatArray) -> Request:  # fmt: skip
+    t = result.target
+    start = (t.state.pan, t.state.tilt)
+    first = result.saccades[0] if result.saccades else None
+    last = result.last
+    final_state = (last.reached.pan, last.reached.tilt) if last is not None and last.reached is not None else start
+    offset = math.nan
+    if result.left is not None:
+        true_left = head.ground_truth.project(point, final_state, centred=True)[0]
+        offset = float(np.hypot(*(result.left - true_left)))
+    limits = head.limits
+    plans = [s.plan for s in result.saccades] or ([result.first_plan] if result.first_plan is not None else [])
+    first_plan = result.first_plan
+    return Request(
+        condition=condition, controller=name, request=index, target_left=tuple(t.left.tolist()),  # type: ignore[arg-type]
+        target_right=tuple(t.right.tolist()), status=result.status.name, saccades=len(result.saccades),  # type: ignore[arg-type]
+        predicted_px=float(result.predicted_error),
+        first_truth_px=_truth_at(head, point, (first.reached.pan, first.reached.tilt)) if first and first.reached else math.nan,
+        final_truth_px=_truth_at(head, point, final_state), final_sift_px=float(result.achieved_error),
+        first_sift_px=float(first.achieved_error) if first else math.nan, redetection_offset_px=offset,
+        reachable=bool(limits.contains(float(goal[0]), float(goal[1]))),
+        true_shift_deg=(float(goal[0] - start[0]), float(goal[1] - start[1])),
+        novelty=float(first_plan.novelty) if first_plan is not None else math.nan,
+        search_ms=1e3 * (result.saccades[0].search_seconds if result.saccades else result.plan_seconds),
+        search_ms_total=1e3 * result.search_seconds, seconds=result.total_seconds, message=result.message,
     )  # fmt: skip
 
 
 @dataclass
 class RunOutput:
-    trials: dict[str, list[Trial]]  # per controller
-    n_attempts: int  # targets given to the primary controller
-    n_jumps: int  # random jumps for lack of correspondences
-    lifelong_inputs: FloatArray  # target vectors of the primary's centred trials
-    lifelong_outputs: FloatArray
-    all_inputs: FloatArray  # every matched vector of those saccades (when collected)
-    all_outputs: FloatArray
+    requests: dict[str, list[Request]]  # per controller
+    inputs: FloatArray  # life-long observations of the first controller's requests
+    outputs: FloatArray
     seconds: float
 
 
-def run_trials(
-    condition: str,
-    head: SimulatedHead,
-    controllers: dict[str, Controller],
-    n_trials: int,
-    *,
-    extractor: FeatureExtractor,
-    match_options: MatchOptions,
-    random_state: int,
-    focal: float,
-    collect_all_vectors: bool = False,
-    progress: bool = True,
-) -> RunOutput:
-    """``n_trials`` executed trials of the first (primary) controller; the others get the same targets.
-
-    The head walks: after each executed trial it stays at the primary's reached state, whose pair
-    gives the next target, unless that state lies within ``MARGIN_DEG`` of a limit (or the view has
-    fewer than ``MIN_CORRESPONDENCES``): then it jumps to a uniformly random state at least
-    ``MARGIN_DEG`` inside the limits. A diverged primary search leaves the head where it is and excludes that
-    correspondence; the other controllers only run on targets the primary executed.
-    """
+def run_requests(condition: str, head: SimulatedHead, controllers: dict[str, Planner], n: int, *, options: CentringOptions,
+                 redetection: RedetectionOptions, match: MatchOptions, focal: float, random_state: int,
+                 progress: bool) -> RunOutput:  # fmt: skip
+    """``n`` requests from home; every controller gets the same targets."""
+    extractor = FeatureExtractor()
     rng = np.random.default_rng(random_state)
-    names = list(controllers)
-    trials: dict[str, list[Trial]] = {n: [] for n in names}
-    obs_in, obs_out, all_in, all_out = [], [], [], []
-    before: StereoFeatures = extractor.stereo(head.capture())
-    exclude: set[int] = set()
-    attempts = jumps = done = 0
+    head.move_to(*HOME)
+    home = extractor.stereo(head.capture())
+    rows: dict[str, list[Request]] = {name: [] for name in controllers}
+    obs_in, obs_out = [], []
     t0 = time.monotonic()
-    limits = head.limits
-    inner = HeadLimits(limits.pan_min + MARGIN_DEG, limits.pan_max - MARGIN_DEG, limits.tilt_min + MARGIN_DEG,
-                       limits.tilt_max - MARGIN_DEG, limits.resolution)  # fmt: skip
-    with tqdm(total=n_trials, desc=condition, unit="trial", disable=not progress) as bar:
-        while done < n_trials:
-            n_matches = len(before.stereo_matches(match_options))
-            if n_matches - len(exclude) < 1 or n_matches < MIN_CORRESPONDENCES or not inner.contains(before.state.pan, before.state.tilt):
-                head.move_to(*map(float, rng.uniform([inner.pan_min, inner.tilt_min], [inner.pan_max, inner.tilt_max])))
-                before, exclude, jumps = extractor.stereo(head.capture()), set(), jumps + 1
-                continue
-            target = random_target(before, rng, match_options=match_options, exclude=exclude)
+    first = next(iter(controllers))
+    with tqdm(total=n, desc=condition, unit="request", disable=not progress) as bar:
+        for i in range(n):
+            target = random_target(home, rng, match_options=match)
             point = head.ground_truth.backproject(0, target.left, target.state, centred=True)
-            right_truth = head.ground_truth.project(point, target.state, centred=True)[1]
-            consistency = float(np.hypot(*(right_truth - target.right))) if np.all(np.isfinite(right_truth)) else math.nan
-            attempts += 1
-            primary = controllers[names[0]](head, target)
-            trials[names[0]].append(_record(condition, names[0], done, head, point, consistency, focal, primary))
-            if primary.reached is None:  # diverged: the head did not move
-                exclude.add(target.index)
-                continue
-            for name in names[1:]:
-                head.move_to(target.state.pan, target.state.tilt)
-                trials[name].append(_record(condition, name, done, head, point, consistency, focal, controllers[name](head, target)))
-            if primary.status == CentringStatus.CENTRED:
-                a, u = observations(primary)
-                obs_in.append(a)
-                obs_out.append(u)
-                if collect_all_vectors:
-                    a, u = observations(primary, before, use_all_vectors=True, match_options=match_options)
-                    all_in.append(a)
-                    all_out.append(u)
-            assert primary.reached is not None and primary.after is not None
-            head.move_to(primary.reached.pan, primary.reached.tilt)
-            before, exclude = primary.after, set()
-            done += 1
+            mean = 0.5 * (target.left + target.right)
+            guess = np.array(HOME) + np.degrees(np.arctan2([-mean[0], -mean[1]], focal))  # a pinhole start for the truth
+            goal, _ = true_goal(head, point, np.array(HOME), guess)
+            for name, planner in controllers.items():
+                head.move_to(*HOME)
+                result = centre_feature(head, planner, target, redetection=redetection, extractor=extractor, options=options)
+                rows[name].append(_record(condition, name, i, head, point, result, goal))
+                if name == first:
+                    a, u = observations(result)
+                    obs_in.append(a)
+                    obs_out.append(u)
             bar.update(1)
-            ok = [t.achieved_error for t in trials[names[0]] if t.status == "CENTRED"]
-            bar.set_postfix(median_px=f"{np.median(ok):.2f}" if ok else "-", attempts=attempts)
-
-    def stack(parts: list[FloatArray], width: int) -> FloatArray:
-        return np.vstack(parts) if parts else np.empty((0, width))
-
-    return RunOutput(trials, attempts, jumps, stack(obs_in, 8), stack(obs_out, 4), stack(all_in, 8), stack(all_out, 4),
+            done = [r.final_truth_px for r in rows[first]]
+            bar.set_postfix(median_px=f"{np.nanmedian(done):.2f}")
+    return RunOutput(rows, np.vstack(obs_in) if obs_in else np.empty((0, 8)), np.vstack(obs_out) if obs_out else np.empty((0, 4)),
                      time.monotonic() - t0)  # fmt: skip
 
 
-# --- statistics ---------------------------------------------------------------------------------
+# --- statistics -------------------------------------------------------------------------------
 
 
 def peak(errors: FloatArray) -> float:
-    """Most likely value (px) of the errors: argmax over [0, 95th percentile] of a Gaussian KDE (Scott's bandwidth).
-
-    Fewer than 5 errors give their median.
-    """
+    """Most likely value (px): argmax over [0, 95th percentile] of a Gaussian KDE (Scott's bandwidth); the
+    paper's measure. Fewer than 5 errors give their median."""
     e = errors[np.isfinite(errors)]
     if e.size < 5 or np.ptp(e) == 0:
         return float(np.median(e)) if e.size else math.nan
-    kde = gaussian_kde(e)
     grid = np.linspace(0.0, float(np.percentile(e, 95)), 600)
-    return float(grid[int(np.argmax(kde(grid)))])
+    return float(grid[int(np.argmax(gaussian_kde(e)(grid)))])
 
 
-def _lost_pct(trials: list[Trial]) -> float:
-    executed = [t for t in trials if t.status != "DIVERGED"]
-    return 100.0 * sum(t.status == "LOST" for t in executed) / len(executed) if executed else math.nan
+def _pct(flags: list[bool]) -> float:
+    return 100.0 * float(np.mean(flags)) if flags else math.nan
 
 
-def _diverged_pct(trials: list[Trial]) -> float:
-    return 100.0 * sum(t.status == "DIVERGED" for t in trials) / len(trials) if trials else math.nan
+def _median(values: list[float]) -> float:
+    arr = np.asarray(values, dtype=np.float64)
+    arr = arr[np.isfinite(arr)]
+    return float(np.median(arr)) if arr.size else math.nan
 
 
-def summary(trials: list[Trial], deg_per_px: float) -> dict[str, Any]:
-    """Counts and error statistics of one controller's trials."""
-    status = np.array([t.status for t in trials])
-    executed = status != "DIVERGED"
-    sift = np.array([t.achieved_error for t in trials if t.status == "CENTRED"])
-    truth_all = np.array([t.truth_error for t in trials if t.status != "DIVERGED"])
-    truth_centred = np.array([t.truth_error for t in trials if t.status == "CENTRED"])
-    offsets = np.array([t.redetection_offset_px for t in trials if t.status == "CENTRED"])
-    search = np.array([t.search_seconds for t in trials if t.search_status])
-    n_exec = int(executed.sum())
-    out = {
-        "attempts": len(trials), "executed": n_exec, "centred": int(np.sum(status == "CENTRED")),
-        "lost": int(np.sum(status == "LOST")), "diverged": int(np.sum(status == "DIVERGED")),
-        "lost_pct": 100.0 * float(np.sum(status == "LOST")) / max(n_exec, 1),
-        "diverged_pct": 100.0 * float(np.sum(status == "DIVERGED")) / max(len(trials), 1),
-        "sift_median_px": float(np.median(sift)) if sift.size else math.nan, "sift_peak_px": peak(sift),
-        "truth_median_px": float(np.nanmedian(truth_all)) if truth_all.size else math.nan,
-        "truth_peak_px": peak(truth_all),
-        "truth_median_centred_px": float(np.nanmedian(truth_centred)) if truth_centred.size else math.nan,
-        "truth_p90_px": float(np.nanpercentile(truth_all, 90)) if truth_all.size else math.nan,
-        "wrong_redetections": int(np.sum(offsets > 3.0)),
-        "lost_without_keypoint": int(sum(1 for t in trials if t.status == "LOST" and not t.truth_keypoints)),
-        "lost_pct_inner": _lost_pct([t for t in trials if t.eccentricity_px <= 160.0]),
-        "lost_pct_outer": _lost_pct([t for t in trials if t.eccentricity_px > 160.0]),
-        "diverged_pct_within_reach": _diverged_pct([t for t in trials if t.pinhole_shift_deg <= EXPLORATION_REACH_DEG]),
-        "diverged_pct_beyond_reach": _diverged_pct([t for t in trials if t.pinhole_shift_deg > EXPLORATION_REACH_DEG]),
-        "beyond_reach_pct": 100.0 * float(np.mean([t.pinhole_shift_deg > EXPLORATION_REACH_DEG for t in trials])) if trials else math.nan,
-        "search_median_s": float(np.median(search)) if search.size else math.nan,
-        "nit_median": float(np.median([t.nit for t in trials if t.search_status])) if search.size else math.nan,
-        "nfev_median": float(np.median([t.nfev for t in trials if t.search_status])) if search.size else math.nan,
-        "diverged_by": {str(s): int(n) for s, n in zip(*np.unique([t.search_status for t in trials if t.status == "DIVERGED"], return_counts=True))},
-    }  # fmt: skip
-    for key in ("sift_median_px", "sift_peak_px", "truth_median_px", "truth_peak_px"):
-        out[key.replace("_px", "_deg")] = out[key] * deg_per_px
+def summary(rows: list[Request], deg_per_px: float, success_deg: float) -> dict[str, Any]:
+    """The figures a user gets, over every request (the keys of ``SUMMARY_KEYS`` first)."""
+    n = len(rows)
+    truth_deg = [r.final_truth_px * deg_per_px for r in rows]
+    moved = [r for r in rows if r.saccades > 0]
+    causes = Counter(r.status for r in rows if r.status != "CENTRED")
+    diverged = [r for r in rows if r.status == "DIVERGED"]
+    out: dict[str, Any] = {
+        "requests": n,
+        "success_pct": _pct([d <= success_deg for d in truth_deg]),
+        "success_02_pct": _pct([d <= 0.2 for d in truth_deg]),
+        "first_success_pct": _pct([r.first_truth_px * deg_per_px <= success_deg for r in rows]),
+        "final_truth_median_deg": _median(truth_deg),
+        "final_sift_median_px": _median([r.final_sift_px for r in rows]),
+        "lost_pct": _pct([r.status == "LOST" for r in rows]),
+        "diverged_pct": _pct([r.status == "DIVERGED" for r in rows]),
+        "saccades_mean": float(np.mean([r.saccades for r in rows])) if rows else math.nan,
+        "saccades_max": int(max((r.saccades for r in rows), default=0)),
+        "search_median_ms": _median([r.search_ms for r in rows]),
+        # beside them
+        "answered_success_pct": _pct([r.status == "CENTRED" and d <= success_deg for r, d in zip(rows, truth_deg)]),
+        "final_truth_median_px": _median([r.final_truth_px for r in rows]),
+        "final_truth_rms_px": float(np.sqrt(np.nanmean(np.square([r.final_truth_px for r in moved])))) if moved else math.nan,
+        "final_truth_p90_px": float(np.nanpercentile([r.final_truth_px for r in rows], 90)) if rows else math.nan,
+        "first_sift_peak_px": peak(np.array([r.first_sift_px for r in rows])),
+        "first_sift_median_px": _median([r.first_sift_px for r in rows]),
+        "first_truth_median_px": _median([r.first_truth_px for r in rows]),
+        "failures": dict(causes),
+        "diverged_reachable": sum(r.reachable for r in diverged),
+        "not_reachable": sum(not r.reachable for r in rows),
+        "wrong_redetections": sum(1 for r in rows if r.redetection_offset_px > 3.0),
+        "search_total_median_ms": _median([r.search_ms_total for r in rows]),
+        "seconds_median": _median([r.seconds for r in rows]),
+    }
+    out["final_sift_median_deg"] = out["final_sift_median_px"] * deg_per_px
+    out["first_sift_peak_deg"] = out["first_sift_peak_px"] * deg_per_px
     return out
 
 
-def errors_of(trials: list[Trial], measure: str) -> FloatArray:
-    if measure == "sift":
-        return np.array([t.achieved_error for t in trials if t.status == "CENTRED"])
-    return np.array([t.truth_error for t in trials if t.status != "DIVERGED" and np.isfinite(t.truth_error)])
+# --- figures ----------------------------------------------------------------------------------
 
 
-# --- figures ------------------------------------------------------------------------------------
-
-
-def _hist(ax: Any, errors: FloatArray, label: str, bins: FloatArray, **kw: Any) -> None:
-    ax.hist(errors[np.isfinite(errors)], bins=bins, histtype="step", density=True, label=label, lw=1.5, **kw)
-
-
-def fig_errors(trials: list[Trial], deg_per_px: float) -> Any:
-    """Fig. 9: centring errors (px, with degrees) and gaze displacements."""
+def fig_errors(rows: list[Request], deg_per_px: float) -> Any:
+    """Fig. 9 per request: final and first-saccade errors (px and degrees), and the gaze shifts."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    sift, truth = errors_of(trials, "sift"), errors_of(trials, "truth")
-    top = max(float(np.nanpercentile(np.r_[sift, truth], 97)) if sift.size + truth.size else 10.0, 5.0)
+    final = np.array([r.final_truth_px for r in rows if r.saccades])
+    first = np.array([r.first_sift_px for r in rows if np.isfinite(r.first_sift_px)])
+    top = max(float(np.nanpercentile(np.r_[final, first], 97)) if final.size + first.size else 5.0, 5.0)
     bins = np.linspace(0, top, 40)
-    _hist(a, sift, f"re-detected SIFT (median {np.median(sift):.2f} px)" if sift.size else "re-detected SIFT", bins)
-    _hist(a, truth, f"ground truth (median {np.median(truth):.2f} px)" if truth.size else "ground truth", bins, ls="--")
+    for values, label, style in ((final, "final, ground truth", "-"), (first, "first saccade, re-detected (the paper's)", "--")):
+        if values.size:
+            a.hist(values[np.isfinite(values)], bins=bins, histtype="step", density=True, ls=style, lw=1.5,
+                   label=f"{label} (median {np.nanmedian(values):.2f} px)")  # fmt: skip
     a.axvline(PAPER["peak_px"], color="k", lw=0.8, ls=":", label="paper's peak 5.5 px")
     a.set_xlabel("centring error ||p_l + p_r|| [px]")
     a.set_ylabel("density")
     a.legend(fontsize=8)
     sec = a.secondary_xaxis("top", functions=(lambda x: x * deg_per_px, lambda d: d / deg_per_px))
     sec.set_xlabel("[deg]")
-    d = np.array([t.displacement for t in trials if t.status != "DIVERGED"])
-    if d.size:
-        b.plot(d[:, 0], d[:, 1], ".", ms=3)
+    shift = np.array([r.true_shift_deg for r in rows])
+    if shift.size:
+        b.plot(-shift[:, 0], -shift[:, 1], ".", ms=3)
     b.set_xlabel("pan displacement [deg]")
     b.set_ylabel("tilt displacement [deg]")
     b.set_aspect("equal")
-    b.set_title("gaze displacements d = s(t) - s(t+1)")
+    b.set_title("gaze displacements d = s(t) - s(t+1) the targets need")
     return fig
 
 
-def fig_lifelong(before: list[Trial], after: dict[str, list[Trial]]) -> Any:
-    """Fig. 10: error distributions after life-long learning, the initial one dashed."""
+def fig_lifelong(before: list[Request], after: dict[str, list[Request]]) -> Any:
     fig, axes = plt.subplots(1, len(after), figsize=(5.2 * len(after), 3.8), squeeze=False)
-    base = errors_of(before, "sift")
-    for ax, (name, trials) in zip(axes[0], after.items()):
-        e = errors_of(trials, "sift")
-        top = max(float(np.nanpercentile(np.r_[base, e], 97)) if base.size + e.size else 10.0, 5.0)
+    base = np.array([r.first_sift_px for r in before])
+    for ax, (name, rows) in zip(axes[0], after.items()):
+        e = np.array([r.first_sift_px for r in rows])
+        both = np.r_[base, e]
+        top = max(float(np.nanpercentile(both, 97)) if np.isfinite(both).any() else 5.0, 2.0)
         bins = np.linspace(0, top, 35)
-        _hist(ax, e, f"{name} (median {np.median(e):.2f} px)" if e.size else name, bins)
-        _hist(ax, base, f"before (median {np.median(base):.2f} px)" if base.size else "before", bins, ls="--", color="gray")
-        ax.set_xlabel("centring error (re-detected SIFT) [px]")
+        ax.hist(e[np.isfinite(e)], bins=bins, histtype="step", density=True, lw=1.5, label=f"{name} (median {np.nanmedian(e):.2f} px)")
+        ax.hist(base[np.isfinite(base)], bins=bins, histtype="step", density=True, ls="--", color="gray",
+                label=f"before (median {np.nanmedian(base):.2f} px)")  # fmt: skip
+        ax.set_xlabel("first-saccade error (re-detected) [px]")
         ax.legend(fontsize=8)
     return fig
 
 
-def fig_baselines(per: dict[str, list[Trial]]) -> Any:
-    """Ground-truth error CDFs of every controller on the same targets."""
+def fig_baselines(per: dict[str, list[Request]]) -> Any:
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name, trials in per.items():
-        e = np.sort(errors_of(trials, "truth"))
-        if e.size:
-            ax.plot(np.maximum(e, 1e-2), np.arange(1, e.size + 1) / e.size, label=f"{name} (median {np.median(e):.2f} px)")
+    for name, rows in per.items():
+        e = np.sort([r.final_truth_px for r in rows])
+        ax.plot(np.maximum(e, 1e-2), np.arange(1, e.size + 1) / e.size, label=f"{name} (median {np.median(e):.2f} px)")
     ax.set_xscale("log")
-    ax.set_xlabel("ground-truth centring error [px]")
-    ax.set_ylabel("fraction of trials")
+    ax.set_xlabel("final ground-truth centring error [px]")
+    ax.set_ylabel("fraction of requests")
     ax.axvline(PAPER["peak_px"], color="k", lw=0.8, ls=":")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return fig
 
 
-def fig_sweep(ns: list[int], fm: list[dict[str, Any]], di: list[dict[str, Any]]) -> Any:
+def fig_sweep(ns: list[int], stats: list[dict[str, Any]], success_deg: float) -> Any:
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(ns, [s["sift_peak_px"] for s in fm], "o-", label="forward model: peak (re-detected)")
-    ax.plot(ns, [s["sift_median_px"] for s in fm], "o--", label="forward model: median (re-detected)")
-    ax.plot(ns, [s["truth_median_px"] for s in fm], "x:", label="forward model: median (ground truth)")
-    ax.plot(ns, [s["truth_median_px"] for s in di], "s-", label="direct inverse: median (ground truth)")
-    ax.axhline(PAPER["peak_px"], color="k", lw=0.8, ls=":", label="paper's 5.5 px = 0.60° (300 saccades)")
+    ax.plot(ns, [s["final_truth_median_deg"] for s in stats], "o-", label="final error, ground truth median")
+    ax.plot(ns, [s["first_sift_peak_deg"] for s in stats], "x--", label="first saccade, re-detected peak (the paper's)")
+    ax.axhline(success_deg, color="k", lw=0.8, ls=":", label=f"{success_deg:g}° (the paper's accuracy after 300 saccades)")
     ax.set_xlabel("exploratory saccades")
-    ax.set_ylabel("centring error [px]")
+    ax.set_ylabel("centring error [deg]")
     ax.set_yscale("log")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return fig
 
 
-# --- the protocol -------------------------------------------------------------------------------
+# --- the protocol -----------------------------------------------------------------------------
 
 
-def near_centre_error(model: ForwardModel, held_out: SampleSet) -> float:
-    """Median predicted eq. 2 error ``||e_l + e_r||`` (px) on held-out vectors that end near-centred (``||p_l + p_r|| < 60``)."""
-    out = held_out.outputs
-    near = np.hypot(out[:, 0] + out[:, 2], out[:, 1] + out[:, 3]) < 60.0
-    if not near.any():
-        return math.nan
-    e = model.predict(held_out.inputs[near]) - out[near]
-    return float(np.median(np.hypot(e[:, 0] + e[:, 2], e[:, 1] + e[:, 3])))
+def _focal(head: SimulatedHead) -> float:
+    cameras = head.rig.cameras
+    return float(np.mean([c.intrinsics.fx for c in cameras] + [c.intrinsics.fy for c in cameras]))
+
+
+def _summary_table(stats: dict[str, dict[str, Any]]) -> str:
+    rows = [[name, s["requests"], s["success_pct"], s["success_02_pct"], s["first_success_pct"], s["final_truth_median_deg"],
+             s["final_truth_median_px"], s["final_sift_median_px"], s["lost_pct"], s["diverged_pct"], s["saccades_mean"],
+             s["saccades_max"], s["search_median_ms"]] for name, s in stats.items()]  # fmt: skip
+    return markdown_table(["controller", "requests", "≤ 0.60° %", "≤ 0.20° %", "first saccade ≤ 0.60° %", "final median [deg]",
+                           "final median [px]", "re-detected median [px]", "lost %", "diverged %", "saccades mean", "max",
+                           "search median [ms]"], rows)  # fmt: skip
+
+
+def _failures(stats: dict[str, Any]) -> str:
+    f = stats["failures"]
+    parts = [f"{k.lower().replace('_', ' ')} {v}" for k, v in sorted(f.items())] or ["none"]
+    return (f"failures: {', '.join(parts)}; diverged although reachable (ground truth): {stats['diverged_reachable']}; "
+            f"targets out of reach: {stats['not_reachable']}; wrong re-detections (> 3 px from the truth): "
+            f"{stats['wrong_redetections']}")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     prof = QUICK if args.quick else FULL
-    n_trials = args.trials or prof.trials
+    n_main = args.trials or prof.trials
+    n_cond = args.condition_trials or prof.condition_trials
     n_life = args.lifelong_trials or prof.lifelong_trials
     n_sweep = args.sweep_trials or prof.sweep_trials
     k_main = args.prototypes if args.prototypes is not None else prof.prototypes
@@ -438,198 +406,192 @@ def main(argv: list[str] | None = None) -> int:
     progress = not args.no_progress
     ratio = args.ratio if args.ratio > 0 else None
     match = MatchOptions(ratio=ratio)
-    rep = Report(args.out, "Centring saccades: the paper's sec. 6.2 and 7 on the simulated head")
+    options = CentringOptions(tolerance_deg=args.tolerance_deg, success_deg=args.success_deg, max_saccades=args.max_saccades)
+    redetection = RedetectionOptions(match_options=MatchOptions(ratio=args.redetect_ratio if args.redetect_ratio > 0 else None))
+    search = SearchOptions()
+    wanted = set(args.conditions.split(","))
+    rep = Report(args.out, "Centring requests: the paper's sec. 6.2 and 7 on the simulated head, counted per request")
     t_start = time.monotonic()
 
-    # Data and model.
-    spec = DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, prof.extended, (0.0, 0.0), ratio)
-    ds1_ext = dataset(spec, data_dir, progress=progress)
+    def model_for(rig: str, n_saccades: int, extended: int | None = None) -> tuple[ForwardModel, Any, float]:
+        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio)
+        ds1_ext = dataset(spec, data_dir, progress=progress)
+        train = ds1_ext.subset(slice(0, n_saccades))
+        model, seconds = trained_model(train, f"ds1_{pathlib.Path(rig).stem}_{args.scene}_{n_saccades}", data_dir / "models",
+                                       n_prototypes=k_main, seed=args.seed)  # fmt: skip
+        return model, ds1_ext, seconds
+
+    def controllers(model: ForwardModel, head: SimulatedHead, ds1: Any) -> dict[str, Planner]:
+        out: dict[str, Planner] = {"forward model": ModelPlanner(model, search)}
+        if not args.no_baselines:
+            out["geometric"] = GeometricBaseline(_focal(head), head.limits).planner()
+            out["direct inverse"] = DirectInverseLearner(head.limits).fit(ds1).planner()
+        return out
+
+    model, ds1_ext, fit_seconds = model_for(args.rig, prof.saccades, prof.extended)
     ds1 = ds1_ext.subset(slice(0, prof.saccades))
-    held_out = ds1_ext.subset(slice(prof.saccades, ds1_ext.n_saccades))
-    common = {"d": args.neighbours, "r": args.kernel_scale, "local_model": args.local_model, "seed": args.seed}
-    choice = {}
-    for flag in (False, True):
-        if args.standardize != "auto" and flag != (args.standardize == "on"):
-            continue
-        t0 = time.monotonic()
-        m = fit(ds1, k_main, standardize=flag, **common)  # type: ignore[arg-type]
-        choice[flag] = (m, near_centre_error(m, held_out), time.monotonic() - t0)
-    standardize = min(choice, key=lambda f: (choice[f][1] if np.isfinite(choice[f][1]) else math.inf, f))
-    model, _, fit_seconds = choice[standardize]
-    model_path = model.save(args.out / "ds1.model")
-    rep.metrics["model"] = {"saccades": ds1.n_saccades, "samples": ds1.n_samples, "K": model.n_prototypes_, "D": args.neighbours,
-                            "r": args.kernel_scale, "local_model": args.local_model, "standardize": standardize,
-                            "near_centre_error_px": {("on" if f else "off"): v[1] for f, v in choice.items()},
-                            "fit_seconds": fit_seconds, "ratio": ratio, "path": str(model_path)}  # fmt: skip
+    rep.metrics["model"] = {"saccades": ds1.n_saccades, "samples": ds1.n_samples, "K": model.n_prototypes_,
+                            "geometry": model.geometry_ is not None, "local_model": model.local_model_,
+                            "selection_px": model.selection_, "pixels_per_degree": model.pixels_per_degree,
+                            "fit_seconds": fit_seconds}  # fmt: skip
     rep.section("Forward model", (
-        f"Trained on DS1: {ds1.n_saccades} saccades, {ds1.n_samples} motion vectors (scene `{args.scene}`, seed "
-        f"{spec.seed}, matching with ratio test {ratio}); K = {model.n_prototypes_}, D = {args.neighbours}, "
-        f"r = {args.kernel_scale}, local model `{args.local_model}`, inputs "
-        f"{'standardised' if standardize else 'raw (deg, px)'} ({args.standardize}: median predicted eq. 2 error on "
-        "held-out vectors of DS1 saccades 301-600 that end within 60 px of centred: "
-        + ", ".join(f"{'standardised' if f else 'raw'} {v[1]:.2f} px" for f, v in choice.items())
-        + f"). Fit {fit_seconds:.1f} s."))  # fmt: skip
+        f"Trained on DS1: {ds1.n_saccades} saccades, {ds1.n_samples} motion vectors (scene `{args.scene}`, rig "
+        f"`{pathlib.Path(args.rig).stem}`); K = {model.n_prototypes_}, D = 40, r = 1, head geometry "
+        f"{'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}` (chosen on held-out DS1 "
+        "saccades: " + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + "). The same model file as the "
+        f"forward-model report's Table 1. Learned image motion at the centre: {model.pixels_per_degree:.3f} px/deg."))  # fmt: skip
+    rep.metrics["setup"] = {"options": asdict(options), "search": asdict(search), "requests": n_main,
+                            "condition_requests": n_cond, "lifelong_requests": n_life, "start": HOME}  # fmt: skip
 
+    conditions: dict[str, dict[str, Any]] = {}
+    all_rows: list[Request] = []
+    main_run = None
     head = SimulatedHead(args.rig, args.scene, seed=args.seed + 100)
-    rig = head.rig
-    width = head.image_size[0]
-    focal = 0.5 * (rig.cameras[0].intrinsics.fx + rig.cameras[1].intrinsics.fx)
-    deg_per_px = math.degrees(math.atan((width / 2) / focal)) / (width / 2)
-    extractor = FeatureExtractor()
-    search = SearchOptions()
-    redetect_ratio = args.redetect_ratio if args.redetect_ratio > 0 else None
-    redetection = RedetectionOptions(radius=args.radius, match_options=MatchOptions(ratio=redetect_ratio))
-    geometric = GeometricBaseline(focal, head.limits)
-    direct = DirectInverseLearner(head.limits).fit(ds1)
+    deg_per_px = math.degrees(1.0 / _focal(head))
+    if "main" in wanted:
+        main_run = run_requests("main", head, controllers(model, head, ds1), n_main, options=options, redetection=redetection,
+                                match=match, focal=_focal(head), random_state=args.seed + 200, progress=progress)  # fmt: skip
+        stats = {name: summary(rows, deg_per_px, options.success_deg) for name, rows in main_run.requests.items()}
+        conditions["main"] = stats["forward model"]
+        rep.metrics["main"] = {"controllers": stats, "seconds": main_run.seconds, "observations": int(main_run.inputs.shape[0])}
+        for rows in main_run.requests.values():
+            all_rows.extend(rows)
+        fm = stats["forward model"]
+        rep.section(f"Requests from home after {ds1.n_saccades} exploratory saccades (scene `{args.scene}`)", (
+            _summary_table(stats) + "\n\n" + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items())
+            + f"\n\nEvery request counts, lost and diverged included, against the ground truth; degrees: eq. 2 in px x "
+            f"{deg_per_px:.4f} (1/f at the image centre, f = {_focal(head):.1f} px). `≤ 0.60° %` is the share of requests whose "
+            f"final state truly centres the target within the bound whatever the answer; the share answered `CENTRED` and "
+            f"truly within 0.60° is {fm['answered_success_pct']:.1f} %. The paper's single-saccade measures: first-saccade "
+            f"re-detected peak {fm['first_sift_peak_px']:.2f} px = {fm['first_sift_peak_deg']:.3f}° (paper 5.5 px = 0.60°), "
+            f"median {fm['first_sift_median_px']:.2f} px. Closed loop: tolerance {options.tolerance_deg:g}°, success "
+            f"{options.success_deg:g}°, at most {options.max_saccades} saccades. The baselines run the same loop and "
+            "re-detect the target where they themselves expect it."))  # fmt: skip
+        rep.section("Fig. 9: centring errors per request", rep.figure(fig_errors(main_run.requests["forward model"], deg_per_px),
+                    "fig9_centring", "final (ground truth) and first-saccade (re-detected) errors; gaze shifts the targets need"))  # fmt: skip
+        if len(main_run.requests) > 1:
+            rep.section("Baselines on the same requests", rep.figure(fig_baselines(main_run.requests), "baselines",
+                        "final ground-truth error of every controller, same targets, same closed loop"))  # fmt: skip
 
-    def learned(m: ForwardModel) -> Controller:
-        return lambda h, t: centre_feature(h, m, t, search=search, redetection=redetection, extractor=extractor)
+    if "near" in wanted:
+        near_head = SimulatedHead(args.rig, args.near_scene, seed=args.seed + 110)
+        run = run_requests("lab_near", near_head, controllers(model, near_head, ds1), n_cond, options=options, redetection=redetection,
+                           match=match, focal=_focal(near_head), random_state=args.seed + 210, progress=progress)  # fmt: skip
+        stats = {name: summary(rows, deg_per_px, options.success_deg) for name, rows in run.requests.items()}
+        conditions[pathlib.Path(args.near_scene).stem] = stats["forward model"]
+        for rows in run.requests.values():
+            all_rows.extend(rows)
+        rep.metrics["near"] = {"controllers": stats, "seconds": run.seconds}
+        rep.section(f"Scene `{args.near_scene}`: nearer objects, the main model unchanged", _summary_table(stats) + "\n\n"
+                    + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()))  # fmt: skip
 
-    def baseline(policy: Callable[[FloatArray, FloatArray, FloatArray], tuple[float, float]], perception: ForwardModel,
-                 verify: bool = True) -> Controller:  # fmt: skip
-        return lambda h, t: saccade_to(h, t, policy(t.state.as_array(), t.left, t.right), model=perception,
-                                       redetection=redetection, extractor=extractor, verify=verify)  # fmt: skip
+    if "rig" in wanted:
+        rig_model, rig_ds1_ext, _ = model_for(args.second_rig, prof.saccades)
+        rig_head = SimulatedHead(args.second_rig, args.scene, seed=args.seed + 120)
+        rig_deg = math.degrees(1.0 / _focal(rig_head))
+        run = run_requests(pathlib.Path(args.second_rig).stem, rig_head,
+                           controllers(rig_model, rig_head, rig_ds1_ext.subset(slice(0, prof.saccades))), n_cond,
+                           options=options, redetection=redetection, match=match, focal=_focal(rig_head),
+                           random_state=args.seed + 220, progress=progress)  # fmt: skip
+        stats = {name: summary(rows, rig_deg, options.success_deg) for name, rows in run.requests.items()}
+        conditions[pathlib.Path(args.second_rig).stem] = stats["forward model"]
+        for rows in run.requests.values():
+            all_rows.extend(rows)
+        rep.metrics["rig"] = {"controllers": stats, "seconds": run.seconds, "resolution_deg": rig_head.limits.resolution}
+        rep.section(f"Rig `{pathlib.Path(args.second_rig).stem}` (its own {prof.saccades}-saccade DS1; PTU step "
+                    f"{rig_head.limits.resolution:g}°)", _summary_table(stats) + "\n\n"
+                    + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()))  # fmt: skip
 
-    rep.metrics["setup"] = {"focal_px": focal, "deg_per_px": deg_per_px, "search": asdict(search),
-                            "redetection": {"radius": redetection.radius, "require_stereo": redetection.require_stereo,
-                                            "ratio": redetect_ratio}, "trials": n_trials, "lifelong_trials": n_life}  # fmt: skip
+    rep.metrics["conditions"] = {name: {k: s[k] for k in SUMMARY_KEYS} for name, s in conditions.items()}
+    if "main" in conditions:
+        rep.metrics["summary"] = {k: conditions["main"][k] for k in SUMMARY_KEYS}
 
-    # Fig. 9 and the baselines on the same targets.
-    main_run = run_trials("main", head, {"forward model": learned(model), "geometric": baseline(geometric.target, model),
-                                         "direct inverse": baseline(direct.target, model)},
-                          n_trials, extractor=extractor, match_options=match, random_state=args.seed + 200, focal=focal,
-                          collect_all_vectors=not args.no_all_vectors, progress=progress)  # fmt: skip
-    stats = {name: summary(t, deg_per_px) for name, t in main_run.trials.items()}
-    rep.metrics["main"] = {"controllers": stats, "attempts": main_run.n_attempts, "jumps": main_run.n_jumps,
-                           "seconds": main_run.seconds, "observations": int(main_run.lifelong_inputs.shape[0]),
-                           "all_vectors": int(main_run.all_inputs.shape[0])}  # fmt: skip
-    fm = stats["forward model"]
-    consistency = np.array([t.target_consistency_px for t in main_run.trials["forward model"]])
-    rep.section(f"Fig. 9: centring saccades after {ds1.n_saccades} exploratory saccades", rep.figure(
-        fig_errors(main_run.trials["forward model"], deg_per_px), "fig9_centring",
-        f"left: centring errors over {fm['centred']} re-detected trials; right: gaze displacements of {fm['executed']} executed trials")
-        + f"\n\nPeak {fm['sift_peak_px']:.2f} px = {fm['sift_peak_deg']:.3f}° (paper 5.5 px = 0.60°), median "
-        f"{fm['sift_median_px']:.2f} px = {fm['sift_median_deg']:.3f}° (re-detected SIFT); ground truth median "
-        f"{fm['truth_median_px']:.2f} px over all executed trials. Lost {fm['lost']} of {fm['executed']} "
-        f"({fm['lost_pct']:.1f} %; paper 57 of 557, 10.2 %), diverged {fm['diverged']} of {fm['attempts']} attempts "
-        f"({fm['diverged_pct']:.1f} %; paper 70 of 627, 11.2 %): {fm['diverged_by']}; {fm['diverged_pct_within_reach']:.1f} % "
-        f"of the targets a saccade of at most {EXPLORATION_REACH_DEG:g}° per axis centres (nominal pinhole estimate; the "
-        f"largest exploratory saccade), {fm['diverged_pct_beyond_reach']:.1f} % of the {fm['beyond_reach_pct']:.0f} % that "
-        "need more (the model never saw such motions). Of the lost, "
-        f"{fm['lost_without_keypoint']} had no SIFT keypoint within 3 px of the true position in one of the images after "
-        f"the saccade (SIFT did not detect the feature again); lost rate {fm['lost_pct_inner']:.1f} % for targets "
-        f"starting within 160 px of the centre, {fm['lost_pct_outer']:.1f} % beyond. Wrong re-detections (> 3 px from "
-        f"the truth): {fm['wrong_redetections']}. Targets whose stereo match is off the truth by > 3 px: "
-        f"{int(np.sum(consistency > 3))} of {consistency.size}. Search: median {1e3 * fm['search_median_s']:.1f} ms, "
-        f"{fm['nit_median']:.0f} iterations, {fm['nfev_median']:.0f} model evaluations (paper: 0.5 s, about 20 "
-        f"iterations / 180 evaluations). Degrees: px x {deg_per_px:.4f} (atan((w/2)/f)/(w/2), f = {focal:.1f} px).")  # fmt: skip
-    rows = [[name, s["truth_median_px"], s["truth_median_px"] * deg_per_px, s["truth_p90_px"], s["sift_median_px"],
-             s["lost_pct"], s["diverged_pct"]] for name, s in stats.items()]  # fmt: skip
-    rep.section("Baselines on the same targets", rep.figure(fig_baselines(main_run.trials), "baselines",
-                "ground-truth centring error, same targets for every controller")
-                + "\n\n" + markdown_table(["controller", "truth median [px]", "[deg]", "truth p90 [px]", "re-detected median [px]",
-                                           "lost %", "diverged %"], rows)
-                + f"\n\nGeometric baseline: ideal pinhole head, f = {focal:.1f} px (mean nominal fx of the rig), rotation "
-                "about the optical centre, no calibration. Direct inverse learner: one sample per DS1 saccade "
-                f"({direct.n_samples_} samples; median residual of the best-centred vector {np.median(direct.residual_):.1f} px), "
-                "locally weighted linear regression. Baselines are re-detected near the forward model's prediction for "
-                "the state they reached (the same perception for every controller), and run only on targets whose "
-                "forward-model search converged.")  # fmt: skip
+    # Fig. 10: life-long learning, each model on fresh requests.
+    life: dict[str, list[Request]] = {}
+    if main_run is not None and not args.no_lifelong:
+        life_stats: dict[str, Any] = {}
+        for mode in ("append", "replace"):
+            m = copy.deepcopy(model)
+            if main_run.inputs.shape[0]:
+                m.add_prototypes(main_run.inputs, main_run.outputs, mode=mode)  # type: ignore[arg-type]
+            run = run_requests(mode, SimulatedHead(args.rig, args.scene, seed=args.seed + 300), {mode: ModelPlanner(m, search)},
+                               n_life, options=options, redetection=redetection, match=match, focal=_focal(head),
+                               random_state=args.seed + 400, progress=progress)  # fmt: skip
+            life[mode] = run.requests[mode]
+            all_rows.extend(run.requests[mode])
+            life_stats[mode] = summary(run.requests[mode], deg_per_px, options.success_deg) | {
+                "observations": int(main_run.inputs.shape[0]), "prototypes": m.n_prototypes_}  # fmt: skip
+        rep.metrics["lifelong"] = life_stats
+        fm = summary(main_run.requests["forward model"], deg_per_px, options.success_deg)
+        rows = [["before (main run)", model.n_prototypes_, fm["first_sift_peak_px"], fm["first_sift_median_px"],
+                 fm["final_truth_median_px"], fm["success_pct"], fm["saccades_mean"]]]  # fmt: skip
+        rows += [[name, s["prototypes"], s["first_sift_peak_px"], s["first_sift_median_px"], s["final_truth_median_px"],
+                  s["success_pct"], s["saccades_mean"]] for name, s in life_stats.items()]  # fmt: skip
+        rep.section("Fig. 10: life-long learning", rep.figure(fig_lifelong(main_run.requests["forward model"], life), "fig10_lifelong",
+                    f"first-saccade errors after adding the {main_run.inputs.shape[0]} observations of the main run; dashed: before")
+                    + "\n\n" + markdown_table(["model", "prototypes", "first-saccade peak [px]", "first-saccade median [px]",
+                                               "final truth median [px]", "≤ 0.60° %", "saccades mean"], rows)
+                    + "\n\nObservations: the target's own motion vector of every re-detected saccade of the main run "
+                    "(corrections included). Paper: peak 4.5 px = 0.49° after appending 500 observations.")  # fmt: skip
 
-    # Fig. 10: life-long learning, each model on a fresh run of trials.
-    conditions: dict[str, tuple[str, FloatArray, FloatArray]] = {
-        "append": ("append", main_run.lifelong_inputs, main_run.lifelong_outputs),
-        "replace": ("replace", main_run.lifelong_inputs, main_run.lifelong_outputs),
-    }
-    if not args.no_all_vectors and main_run.all_inputs.shape[0]:
-        conditions["append all vectors"] = ("append", main_run.all_inputs, main_run.all_outputs)
-    life: dict[str, list[Trial]] = {}
-    life_stats: dict[str, Any] = {}
-    for i, (name, (mode, a, u)) in enumerate(conditions.items()):
-        m = ForwardModel.load(model_path)
-        if a.shape[0]:
-            m.add_prototypes(a, u, mode=mode)  # type: ignore[arg-type]
-        run = run_trials(name, SimulatedHead(args.rig, args.scene, seed=args.seed + 300), {name: learned(m)}, n_life,
-                         extractor=extractor, match_options=match, random_state=args.seed + 400, focal=focal, progress=progress)  # fmt: skip
-        life[name] = run.trials[name]
-        life_stats[name] = summary(run.trials[name], deg_per_px) | {"observations": int(a.shape[0]), "prototypes": m.n_prototypes_}
-    rep.metrics["lifelong"] = life_stats
-    rows = [["before (main run)", model.n_prototypes_, fm["sift_peak_px"], fm["sift_peak_deg"], fm["sift_median_px"],
-             fm["truth_median_px"], fm["lost_pct"], fm["diverged_pct"]]]  # fmt: skip
-    rows += [[name, s["prototypes"], s["sift_peak_px"], s["sift_peak_deg"], s["sift_median_px"], s["truth_median_px"],
-              s["lost_pct"], s["diverged_pct"]] for name, s in life_stats.items()]  # fmt: skip
-    rep.section("Fig. 10: life-long learning", rep.figure(fig_lifelong(main_run.trials["forward model"], life), "fig10_lifelong",
-                f"centring errors after adding the {main_run.lifelong_inputs.shape[0]} observations of the main run; dashed: before")
-                + "\n\n" + markdown_table(["model", "prototypes", "peak [px]", "peak [deg]", "median [px]", "truth median [px]",
-                                           "lost %", "diverged %"], rows)
-                + "\n\nEach life-long model is evaluated on its own fresh run of trials (new start, new targets). "
-                "`append`/`replace`: the target's own motion vector of every re-detected trial of the main run (the "
-                "paper's sec. 7); `append all vectors`: every motion vector matched across those centring saccades. "
-                "Paper: peak 4.5 px = 0.49° after appending 500 observations.")  # fmt: skip
-
-    # Centring error vs number of exploratory saccades.
-    sweep: dict[str, Any] = {}
-    if not args.no_sweep:
+    # Final error vs number of exploratory saccades.
+    if not args.no_sweep and "main" in wanted:
         ns = [n for n in prof.sweep if n <= ds1_ext.n_saccades]
-        fm_stats, di_stats = [], []
+        sweep_stats = []
         for n in ns:
-            subset = ds1_ext.subset(slice(0, n))
-            m = fit(subset, k_main, standardize=standardize, **common)  # type: ignore[arg-type]
-            di = DirectInverseLearner(head.limits).fit(subset)
-            run = run_trials(f"{n} saccades", SimulatedHead(args.rig, args.scene, seed=args.seed + 500),
-                             {"forward model": learned(m), "direct inverse": baseline(di.target, m, verify=False)}, n_sweep,
-                             extractor=extractor, match_options=match, random_state=args.seed + 600, focal=focal, progress=progress)  # fmt: skip
-            fm_stats.append(summary(run.trials["forward model"], deg_per_px) | {"prototypes": m.n_prototypes_})
-            di_stats.append(summary(run.trials["direct inverse"], deg_per_px))
-        reach = next((n for n, s in zip(ns, fm_stats) if s["sift_peak_px"] <= PAPER["peak_px"]), None)
-        reach_median = next((n for n, s in zip(ns, fm_stats) if s["sift_median_px"] <= PAPER["peak_px"]), None)
-        sweep = {"saccades": ns, "forward_model": fm_stats, "direct_inverse": di_stats, "trials": n_sweep,
-                 "saccades_to_paper_peak": reach, "saccades_to_paper_peak_by_median": reach_median}  # fmt: skip
-        rep.metrics["sweep"] = sweep
-        rows = [[n, f["prototypes"], f["sift_peak_px"], f["sift_median_px"], f["truth_median_px"], f["lost_pct"], f["diverged_pct"],
-                 d["truth_median_px"]] for n, f, d in zip(ns, fm_stats, di_stats)]  # fmt: skip
-        rep.section("Centring error vs number of exploratory saccades", rep.figure(fig_sweep(ns, fm_stats, di_stats), "sweep",
-                    f"{n_sweep} trials per point; the direct inverse learner trained on one sample per saccade of the same "
-                    "saccades (measured against the ground truth only, without re-detection)")
-                    + "\n\n" + markdown_table(["saccades", "K", "peak [px]", "median [px]", "truth median [px]", "lost %",
-                                               "diverged %", "direct inverse truth median [px]"], rows)
-                    + f"\n\nThe paper's 0.60° (5.5 px peak after 300 saccades) is reached here after "
-                    f"**{reach if reach is not None else 'more than ' + str(ns[-1] if ns else 0)}** saccades (peak; by median: "
-                    f"{reach_median if reach_median is not None else 'not reached'}).")  # fmt: skip
+            m, _, _ = model_for(args.rig, n, prof.extended)
+            run = run_requests(f"{n} saccades", SimulatedHead(args.rig, args.scene, seed=args.seed + 500), {"forward model": ModelPlanner(m, search)},
+                               n_sweep, options=options, redetection=redetection, match=match, focal=_focal(head),
+                               random_state=args.seed + 600, progress=progress)  # fmt: skip
+            sweep_stats.append(summary(run.requests["forward model"], deg_per_px, options.success_deg) | {"prototypes": m.n_prototypes_})
+        reach = next((n for n, s in zip(ns, sweep_stats) if s["final_truth_median_deg"] <= options.success_deg), None)
+        reach_peak = next((n for n, s in zip(ns, sweep_stats) if s["first_sift_peak_px"] <= PAPER["peak_px"]), None)
+        rep.metrics["sweep"] = {"saccades": ns, "stats": sweep_stats, "requests": n_sweep,
+                                "saccades_to_paper_accuracy": reach, "saccades_to_paper_peak": reach_peak}  # fmt: skip
+        rows = [[n, s["prototypes"], s["success_pct"], s["final_truth_median_deg"], s["first_sift_peak_px"], s["lost_pct"],
+                 s["diverged_pct"], s["saccades_mean"]] for n, s in zip(ns, sweep_stats)]  # fmt: skip
+        rep.section("Final error vs number of exploratory saccades", rep.figure(fig_sweep(ns, sweep_stats, options.success_deg), "sweep",
+                    f"{n_sweep} requests per point") + "\n\n" + markdown_table(
+                    ["saccades", "K", "≤ 0.60° %", "final truth median [deg]", "first-saccade peak [px]", "lost %", "diverged %",
+                     "saccades mean"], rows)
+                    + f"\n\nThe paper's 0.60° is reached by the final median after **{reach if reach is not None else 'more than ' + str(ns[-1])}** "
+                    f"exploratory saccades (by the first saccade's re-detected peak, the paper's measure: {reach_peak}; the paper: 300).")  # fmt: skip
 
-    # Side by side with the paper.
-    app = life_stats.get("append", {})
-    rows = [
-        [f"peak error after {ds1.n_saccades} saccades", f"{fm['sift_peak_px']:.2f} px = {fm['sift_peak_deg']:.3f}°", "5.5 px = 0.60°"],
-        [f"median error after {ds1.n_saccades} saccades (re-detected / truth)", f"{fm['sift_median_px']:.2f} / {fm['truth_median_px']:.2f} px", "-"],
-        ["peak after appending the trials", f"{app.get('sift_peak_px', math.nan):.2f} px = {app.get('sift_peak_deg', math.nan):.3f}°", "4.5 px = 0.49°"],
-        ["median after appending / replacing", (f"{app.get('sift_median_px', math.nan):.2f} / "
-                                                f"{life_stats.get('replace', {}).get('sift_median_px', math.nan):.2f} px"), "-"],
-        ["lost features", f"{fm['lost_pct']:.1f} %", "10.2 % (57 of 557)"],
-        ["diverged searches", f"{fm['diverged_pct']:.1f} %", "11.2 % (70 of 627)"],
-        ["search time per trial (median)", f"{1e3 * fm['search_median_s']:.1f} ms", "0.5 s (Matlab)"],
-        ["saccades to reach 0.60°", str(sweep.get("saccades_to_paper_peak", "n/a")), "300"],
-        ["geometric baseline, truth median", f"{stats['geometric']['truth_median_px']:.2f} px", "-"],
-        ["direct inverse learner, truth median", f"{stats['direct inverse']['truth_median_px']:.2f} px", "40 000-70 000 trials needed"],
-    ]  # fmt: skip
-    rep.sections.insert(0, "## Summary: ours beside the paper\n\n" + markdown_table(["figure", "ours (simulator)", "paper (robot)"], rows) + "\n")
+    if "main" in conditions:
+        fm = conditions["main"]
+        app = rep.metrics.get("lifelong", {}).get("append", {})
+        rows = [
+            ["requests within 0.60° (final, ground truth)", f"{fm['success_pct']:.1f} %", "-"],
+            ["requests within 0.20°", f"{fm['success_02_pct']:.1f} %", "-"],
+            ["first saccade within 0.60°", f"{fm['first_success_pct']:.1f} %", "-"],
+            ["final median error (ground truth)", f"{fm['final_truth_median_px']:.2f} px = {fm['final_truth_median_deg']:.3f}°", "-"],
+            ["first-saccade peak (re-detected)", f"{fm['first_sift_peak_px']:.2f} px = {fm['first_sift_peak_deg']:.3f}°", "5.5 px = 0.60°"],
+            ["after appending the trials: first-saccade peak", f"{app.get('first_sift_peak_px', math.nan):.2f} px", "4.5 px = 0.49°"],
+            ["lost", f"{fm['lost_pct']:.1f} %", "10.2 % (57 of 557)"],
+            ["diverged", f"{fm['diverged_pct']:.1f} %", "11.2 % (70 of 627)"],
+            ["saccades per request (mean / max)", f"{fm['saccades_mean']:.2f} / {fm['saccades_max']}", "1 (no correction)"],
+            ["search time, first plan (median)", f"{fm['search_median_ms']:.1f} ms", "0.5 s (Matlab)"],
+            ["exploratory saccades to 0.60° (final median)", str(rep.metrics.get("sweep", {}).get("saccades_to_paper_accuracy", "n/a")), "300"],
+        ]  # fmt: skip
+        for name, s in conditions.items():
+            if name != "main":
+                rows.append([f"`{name}`: within 0.60° / 0.20°", f"{s['success_pct']:.1f} % / {s['success_02_pct']:.1f} %", "-"])
+        rep.sections.insert(0, "## Summary: ours beside the paper\n\n" + markdown_table(["figure", "ours (simulator)", "paper (robot)"], rows) + "\n")
     rep.metrics["seconds"] = time.monotonic() - t_start
     rep.flush()
-    _write_trials(args.out / "trials.json", main_run.trials, life)
+    _write_requests(args.out / "requests.json", all_rows)
     print(f"report: {args.out / 'report.md'}  ({rep.metrics['seconds']:.0f} s)")
-    for name, s in stats.items():
-        print(f"{name}: truth median {s['truth_median_px']:.2f} px, re-detected median {s['sift_median_px']:.2f} px, "
-              f"peak {s['sift_peak_px']:.2f} px, lost {s['lost_pct']:.1f} %, diverged {s['diverged_pct']:.1f} %")  # fmt: skip
+    for name, s in conditions.items():
+        print(f"{name}: " + ", ".join(f"{k} {s[k]:.3g}" if isinstance(s[k], float) else f"{k} {s[k]}" for k in SUMMARY_KEYS))
     return 0
 
 
-def _write_trials(path: pathlib.Path, *runs: dict[str, list[Trial]]) -> None:
+def _write_requests(path: pathlib.Path, rows: list[Request]) -> None:
     import json  # noqa: PLC0415
 
     from report import _jsonable  # noqa: PLC0415
 
-    rows = [asdict(t) for run in runs for trials in run.values() for t in trials]
-    path.write_text(json.dumps(_jsonable(rows)) + "\n", encoding="utf-8")
+    path.write_text(json.dumps(_jsonable([asdict(r) for r in rows])) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

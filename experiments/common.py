@@ -6,6 +6,7 @@ import hashlib
 import pathlib
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -17,7 +18,10 @@ from saccade_learner.matching import MatchOptions
 from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter, TornRecordWarning
 from saccade_sim.head import SimulatedHead
 
-__all__ = ["DatasetSpec", "coordinate_rms", "dataset", "no_motion_prediction"]
+if TYPE_CHECKING:
+    from saccade_learner.forward_model import ForwardModel
+
+__all__ = ["DatasetSpec", "coordinate_rms", "dataset", "no_motion_prediction", "trained_model"]
 
 COORDINATES = ("x_l", "y_l", "x_r", "y_r")
 
@@ -139,3 +143,34 @@ def matching_comparison(rig: str, scene: str, ratio: float | None, n_saccades: i
         out[label] = {"vectors_per_saccade": len(errors) / max(n_saccades, 1), "outlier_rate": float(np.mean(errors > 10)),
                       "rms_px": float(np.sqrt(np.mean(errors**2)))}  # fmt: skip
     return out
+
+
+def trained_model(train: SampleSet, name: str, directory: pathlib.Path, *, n_prototypes: int = 16000, seed: int = 0,
+                  **params: object) -> tuple[ForwardModel, float]:  # fmt: skip
+    """The forward model of ``train`` with ``params`` (the defaults: the model every user gets), cached in
+    ``directory`` by a digest of the data and the settings, so the forward-model and centring reports
+    evaluate the very same model. Returns the model and its fit time in seconds (0 when loaded).
+
+    ``n_prototypes`` is capped at the samples (0: every sample); everything the model chooses itself
+    (geometry, local model) it chooses on held-out saccades of ``train``.
+    """
+    import json  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    from saccade_learner.forward_model import ForwardModel, ModelFileError  # noqa: PLC0415
+
+    k = 0 if n_prototypes == 0 or n_prototypes >= train.n_samples else int(n_prototypes)
+    settings = {"n_prototypes": k, "random_state": seed, **params}
+    digest = hashlib.sha256(train.inputs.tobytes() + train.outputs.tobytes() + json.dumps(settings, sort_keys=True).encode())
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{name}_{digest.hexdigest()[:16]}.model"
+    if path.exists():
+        try:
+            return ForwardModel.load(path), 0.0
+        except ModelFileError:
+            path.unlink()
+    t0 = time.monotonic()
+    model = ForwardModel(**settings).fit(train.inputs, train.outputs)  # type: ignore[arg-type]
+    seconds = time.monotonic() - t0
+    model.save(path)
+    return model, seconds

@@ -6,11 +6,15 @@
     python experiments/forward_model.py --sweep-r --sweep-d   # also the paper's r and D sweeps
 
 Writes ``report.md``, ``metrics.json`` and PNG figures to ``--out`` (default
-``reports/forward_model``): Table 1 (RMS per coordinate on DS1/DS2/DS3 after training on DS1)
-beside the paper's numbers, RMS vs K (Figs. 7, 8 left), RMS vs number of saccades (Fig. 8 right),
-visited states (Fig. 3), displacement coverage (Fig. 4), predicted vs actual motion vectors on a
-stereo pair (Fig. 6), and the comparisons of local models and of input standardisation. Data sets
-are cached in ``--data`` and reused (or resumed) by later runs with the same settings.
+``reports/forward_model``): Table 1 (RMS and median per coordinate on DS1/DS2/DS3 after training on
+DS1) beside the paper's numbers, what was tried to make the model generalise (the paper's model,
+our earlier metric, the fitted head geometry with and without prototypes on its residuals), the
+error against the model's own confidence (its novelty), RMS vs K (Figs. 7, 8 left), RMS vs number
+of saccades (Fig. 8 right), visited states (Fig. 3), the gaze shifts exploration made against
+those centring needs (Fig. 4), predicted vs actual motion vectors on a stereo pair (Fig. 6). The
+Table 1 model is the default ``ForwardModel`` (every choice made on held-out DS1 saccades, never on
+DS2 or DS3), cached with the data sets in ``--data``: ``experiments/centring.py`` evaluates the very
+same model file.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ import numpy.typing as npt
 from tqdm import tqdm
 
 from common import (COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_truth_errors, matching_comparison,
-                    no_motion_prediction)
+                    no_motion_prediction, trained_model)
 from report import Report, markdown_table, plt
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.samples import SampleSet
@@ -68,11 +72,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--prototypes", "-K", type=int, default=None, help="K [16000, or all samples if fewer]")
     p.add_argument("--neighbours", "-D", type=int, default=40)
     p.add_argument("--kernel-scale", "-r", type=float, default=1.0)
-    p.add_argument("--local-model", choices=("affine", "linear", "average"), default="affine")
-    p.add_argument("--input-space", choices=("motion", "paper"), default="motion",
-                   help="neighbour metric: 'motion' (gaze shift x learned px/deg gain, stereo mean and disparity) or the paper's raw inputs")
-    p.add_argument("--standardize", choices=("auto", "on", "off"), default="auto",
-                   help="standardise inputs before distances; auto: whichever gives lower DS2/DS3 RMS")
+    p.add_argument("--local-model", choices=("auto", "affine", "linear", "average"), default="auto",
+                   help="local model of the prototypes [auto: chosen on held-out DS1 saccades]")
+    p.add_argument("--geometry", choices=("auto", "fit", "none"), default="auto",
+                   help="fitted head geometry under the prototypes [auto: chosen on held-out DS1 saccades]")
     p.add_argument("--sweep-r", action="store_true", help="also sweep r in 0.2..2.0 (the paper's choice of r)")
     p.add_argument("--sweep-d", action="store_true", help="also sweep D in 10..60")
     p.add_argument("--no-k-sweep", action="store_true")
@@ -84,28 +87,34 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def fit(train: SampleSet, k: int, d: int, r: float, local_model: str, standardize: bool, seed: int,
-        input_space: str = "motion") -> ForwardModel:  # fmt: skip
+def fit(train: SampleSet, k: int, seed: int, **params: Any) -> ForwardModel:
+    """A forward model of ``train`` with ``k`` prototypes (capped at the samples; 0: all) and ``params``."""
     k_eff = 0 if k == 0 or k >= train.n_samples else k
-    model = ForwardModel(n_prototypes=k_eff, n_neighbours=d, kernel_scale=r, local_model=local_model,  # type: ignore[arg-type]
-                         standardize=standardize, input_space=input_space, random_state=seed)  # type: ignore[arg-type]
-    return model.fit(train.inputs, train.outputs)
+    return ForwardModel(n_prototypes=k_eff, random_state=seed, **params).fit(train.inputs, train.outputs)
+
+
+def medians(model: ForwardModel, sets: dict[str, SampleSet]) -> dict[str, FloatArray]:
+    """Median absolute error per output coordinate [px]."""
+    return {name: np.median(np.abs(model.predict(s.inputs) - s.outputs), axis=0) for name, s in sets.items()}
 
 
 def evaluate(model: ForwardModel, sets: dict[str, SampleSet]) -> dict[str, FloatArray]:
     return {name: coordinate_rms(model.predict(s.inputs), s.outputs) for name, s in sets.items()}
 
 
-def table1(rms: dict[str, FloatArray]) -> str:
+def table1(rms: dict[str, FloatArray], med: dict[str, FloatArray] | None = None) -> str:
     rows = []
     for name, values in rms.items():
-        rows.append([f"{name} (ours)", *values, float(np.mean(values))])
+        row = [f"{name} (ours)", *values, float(np.mean(values))]
+        if med is not None:
+            row.append(float(np.mean(med[name])))
+        rows.append(row)
         if name in PAPER_TABLE1:
-            rows.append([f"{name} (paper)", *PAPER_TABLE1[name], float(np.mean(PAPER_TABLE1[name]))])
-    return markdown_table(["data set", *COORDINATES, "mean"], rows)
+            rows.append([f"{name} (paper)", *PAPER_TABLE1[name], float(np.mean(PAPER_TABLE1[name]))] + (["-"] if med is not None else []))
+    return markdown_table(["data set", *[f"RMS {c}" for c in COORDINATES], "mean RMS"] + (["median"] if med is not None else []), rows)
 
 
-def fig_states(ds1_ext: SampleSet, counts: list[int], box_side: float, limits: Any) -> Any:
+def fig_states(ds1_ext: SampleSet, counts: list[int], half_box: FloatArray, limits: Any) -> Any:
     states = ds1_ext.states
     fig, axes = plt.subplots(1, len(counts), figsize=(4 * len(counts), 2.6), sharey=True)
     for ax, n in zip(np.atleast_1d(axes), counts):
@@ -117,20 +126,61 @@ def fig_states(ds1_ext: SampleSet, counts: list[int], box_side: float, limits: A
         ax.set_xlabel("pan [deg]")
     np.atleast_1d(axes)[0].set_ylabel("tilt [deg]")
     c = states[min(counts[0], len(states) - 1)]
-    np.atleast_1d(axes)[0].add_patch(plt.Rectangle((c[0] - box_side / 2, c[1] - box_side / 2), box_side, box_side,
+    np.atleast_1d(axes)[0].add_patch(plt.Rectangle((c[0] - half_box[0], c[1] - half_box[1]), 2 * half_box[0], 2 * half_box[1],
                                                    fill=False, ls="--", color="k"))  # fmt: skip
     return fig
 
 
-def fig_displacements(ds1_ext: SampleSet) -> Any:
+def needed_shifts(rig: str, scene: str, n: int, seed: int) -> FloatArray:
+    """Gaze displacements ``d = s(t) - s(t+1)`` [deg] that truly centre ``n`` random visible features seen from home
+    (ground truth: the state minimising the true eq. 2; evaluation only)."""
+    from scipy.optimize import minimize  # noqa: PLC0415
+
+    from saccade_controller.objective import centring_error  # noqa: PLC0415
+    from saccade_sim.head import SimulatedHead  # noqa: PLC0415
+
+    head = SimulatedHead(rig, scene, seed=seed)
+    truth = head.ground_truth
+    w, h = head.image_size
+    rng = np.random.default_rng(seed)
+    pixels = rng.uniform([-w / 2 + 2, -h / 2 + 2], [w / 2 - 2, h / 2 - 2], (n, 2))
+    points = truth.backproject(0, pixels, (0.0, 0.0), centred=True)
+    out = []
+    for point in points[np.all(np.isfinite(points), axis=1)]:
+        def error(x: FloatArray, p: FloatArray = point) -> float:
+            left, right = truth.project(p, (float(x[0]), float(x[1])), centred=True)
+            value = float(centring_error(left, right))
+            return value if np.isfinite(value) else 1e9
+        best = minimize(error, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4})
+        if best.fun < 1.0:
+            out.append(-best.x)
+    return np.array(out).reshape(-1, 2)
+
+
+def fig_displacements(ds1_ext: SampleSet, needed: FloatArray) -> Any:
     d = ds1_ext.start_states - ds1_ext.end_states
-    fig, ax = plt.subplots(figsize=(4.2, 4))
-    ax.plot(d[:, 0], d[:, 1], ".", ms=3)
+    fig, ax = plt.subplots(figsize=(4.8, 4.2))
+    ax.plot(d[:, 0], d[:, 1], ".", ms=3, label=f"exploration ({len(d)} saccades)")
+    if needed.size:
+        ax.plot(needed[:, 0], needed[:, 1], "x", ms=3, color="C3", label="centring a visible feature needs")
     ax.set_xlabel("pan displacement [deg]")
     ax.set_ylabel("tilt displacement [deg]")
     ax.set_aspect("equal")
-    ax.set_title(f"gaze displacements d = s(t) - s(t+1), {len(d)} saccades")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title("gaze displacements d = s(t) - s(t+1)")
     return fig
+
+
+def coverage(ds1_ext: SampleSet, needed: FloatArray) -> dict[str, Any]:
+    """How much of what centring needs the exploration covers: per axis, the explored range (99th percentile of
+    |d|) against the needed shifts, and the share of needed shifts within the explored range on both axes."""
+    d = np.abs(ds1_ext.start_states - ds1_ext.end_states)
+    reach = np.percentile(d, 99, axis=0) if d.size else np.zeros(2)
+    need = np.abs(needed)
+    inside = np.all(need <= reach, axis=1) if need.size else np.zeros(0, bool)
+    return {"explored_p99_deg": reach, "needed_max_deg": need.max(axis=0) if need.size else np.zeros(2),
+            "needed_p99_deg": np.percentile(need, 99, axis=0) if need.size else np.zeros(2),
+            "covered_pct": 100.0 * float(inside.mean()) if inside.size else float("nan")}  # fmt: skip
 
 
 def fig_k_sweep(k_labels: list[str], per_set: dict[str, list[FloatArray]]) -> Any:
@@ -187,6 +237,20 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
     return fig, {"saccade": t, "pan_change": moves[t, 0], "tilt_change": moves[t, 1], "vectors": len(pred), "rms": rms}
 
 
+def error_by_novelty(model: ForwardModel, sets: dict[str, SampleSet], bins: int = 5) -> dict[str, Any]:
+    """Error against the model's own confidence: per novelty quintile (over DS2 and DS3 together), median and RMS [px]."""
+    rows: dict[str, Any] = {}
+    for name in ("DS2", "DS3"):
+        s = sets[name]
+        novelty = model.novelty(s.inputs)
+        error = np.sqrt(np.sum((model.predict(s.inputs) - s.outputs) ** 2, axis=1) / 4)
+        edges = np.percentile(novelty, np.linspace(0, 100, bins + 1))
+        which = np.clip(np.searchsorted(edges, novelty, side="right") - 1, 0, bins - 1)
+        rows[name] = [{"novelty": f"{edges[b]:.2f}-{edges[b + 1]:.2f}", "median": float(np.median(error[which == b])),
+                       "rms": float(np.sqrt(np.mean(error[which == b] ** 2)))} for b in range(bins)]  # fmt: skip
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     prof = QUICK if args.quick else FULL
@@ -214,8 +278,9 @@ def main(argv: list[str] | None = None) -> int:
     rep.metrics["datasets"] = {n: {"saccades": s.n_saccades, "samples": s.n_samples, "scene": specs[n].scene,
                                    "seed": specs[n].seed} for n, s in sets.items()}  # fmt: skip
     rep.section("Data sets", markdown_table(["set", "saccades", "motion vectors", "per saccade", "scene"], rows, ".1f")
-                + f"\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each."
-                f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir}`).")  # fmt: skip
+                + "\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each. Exploration box: "
+                "the field of view, learned from the motion vectors (`ExplorationPlanner(box_side=\"auto\")`)."
+                f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir.name}`).")  # fmt: skip
 
     # Matching quality against the simulator's ground truth (evaluation only).
     truth = {n: ground_truth_errors(s, specs[n].rig, specs[n].scene) for n, s in sets.items()}
@@ -232,70 +297,113 @@ def main(argv: list[str] | None = None) -> int:
                                   for k, v in compare.items()], ".1f")
                 + "\n\nThe paper's forward-backward mutual checks alone let features that left the view pair up with "
                 "look-alikes that entered it; every such false vector is hundreds of pixels off and dominates an RMS. "
-                f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks).")  # fmt: skip
+                f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks). "
+                "The false matches left in DS2 and DS3 are in every RMS below; the medians are free of them.")  # fmt: skip
 
-    common = dict(d=args.neighbours, r=args.kernel_scale, seed=args.seed, input_space=args.input_space)
-    # Input standardisation: measured, and the default follows the evidence.
-    std_rms = {}
-    for flag in (False, True):
-        model = fit(sets["DS1"], k_main, local_model=args.local_model, standardize=flag, **common)  # type: ignore[arg-type]
-        std_rms[flag] = evaluate(model, sets)
-    gen = {flag: float(np.mean([std_rms[flag]["DS2"], std_rms[flag]["DS3"]])) for flag in (False, True)}
-    standardize = {"on": True, "off": False}.get(args.standardize, gen[True] < gen[False])
-    rep.metrics["standardize"] = {"off": std_rms[False], "on": std_rms[True], "chosen": standardize}
-    rep.section("Standardised inputs or raw degrees and pixels",
-                markdown_table(["inputs", "DS1 mean", "DS2 mean", "DS3 mean", "DS2+DS3 mean"],
-                               [["raw (deg, px)", *[float(np.mean(std_rms[False][n])) for n in sets], gen[False]],
-                                ["standardised", *[float(np.mean(std_rms[True][n])) for n in sets], gen[True]]])
-                + f"\n\nChosen: **{'standardised' if standardize else 'raw'}** ({args.standardize}).")  # fmt: skip
-
-    # Table 1.
-    t0 = time.monotonic()
-    model = fit(sets["DS1"], k_main, local_model=args.local_model, standardize=standardize, **common)  # type: ignore[arg-type]
-    fit_seconds = time.monotonic() - t0
-    rms = evaluate(model, sets)
+    # Table 1: the model every user gets (the same file as the centring report's).
+    params = {"n_neighbours": args.neighbours, "kernel_scale": args.kernel_scale, "local_model": args.local_model,
+              "geometry": args.geometry}  # fmt: skip
+    defaults = params == {"n_neighbours": 40, "kernel_scale": 1.0, "local_model": "auto", "geometry": "auto"}
+    name = f"ds1_{pathlib.Path(args.rig).stem}_{pathlib.Path(args.scene).stem}_{n_sacc}"
+    model, fit_seconds = trained_model(sets["DS1"], name, data_dir / "models", n_prototypes=k_main, seed=args.seed,
+                                       **({} if defaults else params))  # fmt: skip
+    rms, med = evaluate(model, sets), medians(model, sets)
     model_path = model.save(args.out / "ds1.model")
-    rep.metrics["table1"] = {"ours": rms, "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
-                             "r": args.kernel_scale, "fit_seconds": fit_seconds, "model": str(model_path)}  # fmt: skip
-    rep.section("Table 1: RMS prediction error after training on DS1 [px]",
-                table1(rms) + f"\n\nK = {model.n_prototypes_}, D = {args.neighbours}, r = {args.kernel_scale}, "
-                f"local model `{args.local_model}`, inputs {'standardised' if standardize else 'raw'}; "
-                f"fit (K-means + tree) {fit_seconds:.1f} s. DS1 is the training set, as in the paper. "
-                f"Model written to `{model_path}`.")  # fmt: skip
+    rep.metrics["table1"] = {"ours": rms, "median": med, "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
+                             "r": args.kernel_scale, "geometry": model.geometry_ is not None, "local_model": model.local_model_,
+                             "selection_px": model.selection_, "fit_seconds": fit_seconds}  # fmt: skip
+    geometry_note = ""
+    if model.geometry_ is not None:
+        g = model.geometry_.parameters()
+        geometry_note = (f" The fitted head geometry (no calibration, from the DS1 motion vectors alone): focal lengths "
+                         f"{g['left_fx']:.1f}/{g['left_fy']:.1f} px (left), {g['right_fx']:.1f}/{g['right_fy']:.1f} px (right), "
+                         f"radial distortion k1 {g['left_k1']:.3f}/{g['right_k1']:.3f}, left camera "
+                         f"{np.hypot(g['mount_x'], np.hypot(g['mount_y'], g['mount_z'])):.2f} baselines from the tilt axis.")  # fmt: skip
+    rep.section("Table 1: prediction error after training on DS1 [px]",
+                table1(rms, med) + f"\n\nK = {model.n_prototypes_}, D = {args.neighbours}, r = {args.kernel_scale}; head "
+                f"geometry {'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}`, chosen "
+                "on held-out DS1 saccades (a random fifth, then refitted on all of DS1): "
+                + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + " (trimmed RMS, the 99 % best-predicted "
+                f"vectors). Fit {fit_seconds:.1f} s (0: loaded from the cache). DS1 is the training set, as in the paper. "
+                "`median` is the median absolute error over the four coordinates." + geometry_note)  # fmt: skip
 
-    # The neighbour metric: the paper's raw inputs vs the motion metric.
-    models = {space: model if space == args.input_space else
-              fit(sets["DS1"], k_main, local_model=args.local_model, standardize=standardize, **dict(common, input_space=space))  # type: ignore[arg-type]
-              for space in ("paper", "motion")}  # fmt: skip
-    metric_rms = {space: evaluate(m, sets) for space, m in models.items()}
-    gain = models["motion"].gain_
-    rep.metrics["input_space"] = {**metric_rms, "gain_px_per_deg": gain}
-    rep.section("Neighbour metric: the paper's raw inputs or the motion metric (mean RMS) [px]",
-                markdown_table(["metric", *sets], [[k, *[float(np.mean(v[n])) for n in sets]] for k, v in metric_rms.items()])
-                + "\n\n`paper`: distances between (s(t), s(t+1), p_l, p_r) as they are. `motion`: between (s(t), g (s(t+1) - s(t)), "
-                "(p_l + p_r)/2, 6 (p_l - p_r)), g the pixels-per-degree gain the model estimates from the data "
-                f"({gain:.2f} px/deg here). Same local models, same prototypes count; only neighbourhoods differ.")  # fmt: skip
+    # What was tried: the paper's model, our earlier default, the geometry with and without prototypes on its residuals.
+    tried: dict[str, tuple[str, dict[str, Any]]] = {
+        "paper: raw inputs, linear C a (eq. 6, 9)": ("none", {"input_space": "paper", "local_model": "linear"}),
+        "paper: raw inputs, affine": ("none", {"input_space": "paper", "local_model": "affine"}),
+        "motion metric, affine (our earlier default)": ("none", {"local_model": "affine"}),
+        "motion metric, linear": ("none", {"local_model": "linear"}),
+        "motion metric, linear, disparity weight 0.1": ("none", {"local_model": "linear", "disparity_weight": 0.1}),
+        "standardised inputs, affine": ("none", {"local_model": "affine", "standardize": True}),
+        "geometry + affine prototypes": ("fit", {"local_model": "affine"}),
+        "geometry + weighted-average prototypes": ("fit", {"local_model": "average"}),
+    }
+    rows, tried_metrics = [], {}
+    for label, (geometry, kw) in tqdm(tried.items(), desc="variants", disable=not progress):
+        m = fit(sets["DS1"], k_main, args.seed, geometry=geometry, n_neighbours=args.neighbours, kernel_scale=args.kernel_scale, **kw)
+        r, md = evaluate(m, sets), medians(m, sets)
+        tried_metrics[label] = {"rms": r, "median": md}
+        rows.append([label, *[f"{np.mean(r[n]):.2f} / {np.mean(md[n]):.2f}" for n in sets]])
+    geo_only = ForwardModel(n_prototypes=1, geometry="fit", local_model="average", random_state=args.seed)
+    geo_only.fit(sets["DS1"].inputs, sets["DS1"].outputs)
+    geo_only.prototype_outputs_[:] = 0.0  # the geometry alone: a residual of zero everywhere
+    r, md = evaluate(geo_only, sets), medians(geo_only, sets)
+    tried_metrics["geometry alone"] = {"rms": r, "median": md}
+    rows.append(["geometry alone (no prototypes)", *[f"{np.mean(r[n]):.2f} / {np.mean(md[n]):.2f}" for n in sets]])
+    rows.insert(0, ["no motion, p(t+1) = p(t)", *[f"{np.mean(coordinate_rms(no_motion_prediction(s.inputs), s.outputs)):.2f}"
+                                                  for s in sets.values()]])  # fmt: skip
+    rep.metrics["tried"] = tried_metrics
+    rep.section("What was tried to make the model generalise (mean RMS / mean median over the four coordinates) [px]",
+                markdown_table(["model", *sets], rows)
+                + "\n\nThe paper's model interpolates between prototypes; DS3's nearer objects bring disparities, and with them "
+                "parallax, that DS1 never showed, so every local model extrapolates there and misses by tens of pixels. "
+                "Reweighting the metric (disparity weight), standardising or changing the local model does not fix it. The "
+                "physics does: a global model of the head (two pinhole cameras with lens distortion on the tilt platform, "
+                "the tilt and pan axes, `saccade_learner.head_geometry`) fitted to the motion vectors themselves, with each "
+                "feature's depth triangulated from its stereo pair, predicts how near points move from how far ones do. "
+                "The prototypes then learn only what the geometry leaves (noise here: the simulator's head is such a "
+                "head; a real one departs from it). The default `ForwardModel` picks among these by held-out DS1 saccades.")  # fmt: skip
 
-    # Local models and the no-motion floor.
-    rows = [["no motion, p(t+1) = p(t)", *[float(np.mean(coordinate_rms(no_motion_prediction(s.inputs), s.outputs)))
-                                          for s in sets.values()]]]  # fmt: skip
-    local = {}
-    for kind in ("affine", "linear", "average"):
-        m = model if kind == args.local_model else fit(sets["DS1"], k_main, local_model=kind, standardize=standardize, **common)  # type: ignore[arg-type]
-        local[kind] = evaluate(m, sets)
-        rows.append([f"{kind}", *[float(np.mean(local[kind][n])) for n in sets]])
-    rep.metrics["local_models"] = local
-    rep.section("Local model variants (mean RMS over the four coordinates) [px]",
-                markdown_table(["predictor", *sets], rows) + "\n\n`affine`: offset + 4x8 C centred at the query "
-                "(our default); `linear`: the paper's u = C a (eq. 6, 9); `average`: weighted mean (eq. 10).")  # fmt: skip
+    # The model's own confidence.
+    by_novelty = error_by_novelty(model, sets)
+    paper_model = fit(sets["DS1"], k_main, args.seed, geometry="none", local_model="affine")
+    paper_novelty = error_by_novelty(paper_model, sets)
+    rep.metrics["error_by_novelty"] = {"model": by_novelty, "without_geometry": paper_novelty}
+    rows = []
+    for name in ("DS2", "DS3"):
+        for i, (a, b) in enumerate(zip(paper_novelty[name], by_novelty[name])):
+            rows.append([name, f"{i + 1}", a["novelty"], a["median"], a["rms"], b["novelty"], b["median"], b["rms"]])
+    rep.section("Error against the model's confidence (novelty quintiles) [px]",
+                markdown_table(["set", "quintile", "novelty (no geometry)", "median", "RMS", "novelty (model)", "median", "RMS"], rows)
+                + "\n\n`ForwardModel.novelty`: mean distance of a query to its D/2 nearest prototypes over the 95th percentile "
+                "of that for the training samples (above 1: beyond what the model saw). Without the geometry the error grows "
+                "with it, so it flags the tail where the prototypes extrapolate; with the geometry the error stays flat: "
+                "its physics carries the prediction beyond the data. The controller reports the novelty of each planned "
+                "saccade and, for a model without geometry, confines its search to the gaze shifts explored (a partial "
+                "saccade, then a correction).")  # fmt: skip
 
-    # Figs. 3 and 4.
-    limits = __import__("saccade_sim.rig", fromlist=["load_rig"]).load_rig(args.rig).ptu.limits
+    # Figs. 3 and 4: the states and displacements exploration produced, against what centring needs.
+    from saccade_learner.exploration import ExplorationPlanner  # noqa: PLC0415
+    from saccade_sim.rig import load_rig  # noqa: PLC0415
+
+    rig_model = load_rig(args.rig)
+    limits = rig_model.ptu.limits
+    planner = ExplorationPlanner(limits)
+    planner.observe(sets["DS1"].inputs, sets["DS1"].outputs, rig_model.image_size)
     counts = [c for c in (75, 150, 300, 600) if c <= ds1_ext.n_saccades] or [ds1_ext.n_saccades]
-    rep.section("Fig. 3: visited states", rep.figure(fig_states(ds1_ext, counts, 50.0, limits), "fig3_states",
-                                                     f"pan-tilt states after {counts} saccades; dashed: the 50 deg search box"))  # fmt: skip
-    rep.section("Fig. 4: gaze displacement coverage", rep.figure(fig_displacements(ds1_ext), "fig4_displacements",
-                                                                 "displacements of the extended DS1 trajectory"))  # fmt: skip
+    rep.section("Fig. 3: visited states", rep.figure(fig_states(ds1_ext, counts, planner.half_box, limits), "fig3_states",
+                f"pan-tilt states after {counts} saccades; dashed: the learned candidate box "
+                f"(±{planner.half_box[0]:.1f}°, ±{planner.half_box[1]:.1f}°)"))  # fmt: skip
+    needed = needed_shifts(args.rig, args.scene, 60 if args.quick else 400, args.seed + 9)
+    cov = coverage(ds1_ext, needed)
+    rep.metrics["coverage"] = cov
+    rep.section("Fig. 4: gaze displacements against what centring needs", rep.figure(fig_displacements(ds1_ext, needed),
+                "fig4_displacements", "exploratory displacements of the extended DS1, and those that centre random visible features")
+                + f"\n\nExplored |d| (99th percentile): pan {cov['explored_p99_deg'][0]:.1f}°, tilt {cov['explored_p99_deg'][1]:.1f}°. "
+                f"Centring a random visible feature from home needs up to pan {cov['needed_max_deg'][0]:.1f}°, tilt "
+                f"{cov['needed_max_deg'][1]:.1f}° (99th percentile {cov['needed_p99_deg'][0]:.1f}°, {cov['needed_p99_deg'][1]:.1f}°); "
+                f"**{cov['covered_pct']:.1f} %** of the needed shifts lie within the explored range on both axes. The paper's fixed "
+                "50° box reaches 25° per axis, less than half the field of view of this rig.")  # fmt: skip
 
     # Fig. 6.
     fig, info = fig_vectors(sets, model, args.rig, args.scene, specs["DS2"].seed)
@@ -303,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.section("Fig. 6: predicted and actual motion vectors", rep.figure(fig, "fig6_vectors",
                 f"DS2 saccade {info['saccade']}: RMS {np.mean(info['rms']):.2f} px over {info['vectors']} vectors"))  # fmt: skip
 
+    common = dict(n_neighbours=args.neighbours, kernel_scale=args.kernel_scale, local_model=args.local_model, geometry=args.geometry)
     # Figs. 7 and 8 left: RMS vs K.
     if not args.no_k_sweep:
         per_set: dict[str, list[FloatArray]] = {n: [] for n in sets}
@@ -310,7 +419,7 @@ def main(argv: list[str] | None = None) -> int:
         for k in tqdm(prof.k_values, desc="K sweep", disable=not progress):
             if 0 < k >= sets["DS1"].n_samples:
                 continue
-            m = fit(sets["DS1"], k, local_model=args.local_model, standardize=standardize, **common)  # type: ignore[arg-type]
+            m = fit(sets["DS1"], k, args.seed, **common)
             labels.append("all" if k == 0 else str(k))
             for n, v in evaluate(m, sets).items():
                 per_set[n].append(v)
@@ -322,14 +431,15 @@ def main(argv: list[str] | None = None) -> int:
                     + "\n\n" + markdown_table(["K", *[f"{n} mean" for n in sets], "DS2+DS3 mean"],
                                               [[lab, *[float(np.mean(per_set[n][i])) for n in sets], gen_mean[i]]
                                                for i, lab in enumerate(labels)])
-                    + f"\n\nBest K on DS2+DS3: **{labels[best]}** ({gen_mean[best]:.2f} px). Paper: minimum near K = 16 000.")  # fmt: skip
+                    + f"\n\nLowest on DS2+DS3: K = {labels[best]} ({gen_mean[best]:.2f} px), for information only: the model "
+                    "keeps K = 16 000 (the paper's), chosen without the test sets. Paper: minimum near K = 16 000.")  # fmt: skip
 
     # Fig. 8 right: RMS vs number of saccades.
     if not args.no_saccade_sweep:
         ns = [n for n in prof.saccade_values if n <= ds1_ext.n_saccades]
         curve = []
         for n in tqdm(ns, desc="saccade sweep", disable=not progress):
-            m = fit(ds1_ext.subset(slice(0, n)), k_main, local_model=args.local_model, standardize=standardize, **common)  # type: ignore[arg-type]
+            m = fit(ds1_ext.subset(slice(0, n)), k_main, args.seed, **common)
             ev = evaluate(m, {"DS2": sets["DS2"], "DS3": sets["DS3"]})
             curve.append((float(np.mean(ev["DS2"])), float(np.mean(ev["DS3"]))))
         arr = np.array(curve)
@@ -357,8 +467,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         rows, results = [], {}
         for v in tqdm(values, desc=f"{name} sweep", disable=not progress):
-            kw = dict(common, **({"r": float(v)} if name == "r" else {"d": int(v)}))
-            m = fit(sets["DS1"], k_main, local_model=args.local_model, standardize=standardize, **kw)  # type: ignore[arg-type]
+            kw = dict(common, **({"kernel_scale": float(v)} if name == "r" else {"n_neighbours": int(v)}))
+            m = fit(sets["DS1"], k_main, args.seed, **kw)
             ev = evaluate(m, sets)
             results[str(v)] = ev
             rows.append([v, *[float(np.mean(ev[n])) for n in sets]])
@@ -369,7 +479,8 @@ def main(argv: list[str] | None = None) -> int:
     rep.flush()
     print(f"report: {args.out / 'report.md'}  ({rep.metrics['seconds']:.0f} s)")
     for name, values in rms.items():
-        print(f"{name}: RMS " + " ".join(f"{c}={v:.2f}" for c, v in zip(COORDINATES, values)) + f"  mean={np.mean(values):.2f} px")
+        print(f"{name}: RMS " + " ".join(f"{c}={v:.2f}" for c, v in zip(COORDINATES, values))
+              + f"  mean={np.mean(values):.2f} px, median {np.mean(med[name]):.3f} px")  # fmt: skip
     return 0
 
 

@@ -247,7 +247,8 @@ def _saccade(
     if pl is None or pr is None:
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
     else:
-        found = redetect(current, after, pl, pr, redetection, images=(pair.left, pair.right), extractor=extractor, scales=plan.scales)
+        images = after.images if after.images is not None else (pair.left, pair.right)
+        found = redetect(current, after, pl, pr, redetection, images=images, extractor=extractor, warps=plan.warps)
     achieved = float(centring_error(found.left, found.right)) if found.found else math.nan
     return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, after_stamp=pair.stamp,  # type: ignore[arg-type]
                        seconds=time.monotonic() - t0 + search_seconds)  # fmt: skip
@@ -315,7 +316,7 @@ def centre_feature(
             break
         if step.achieved_error * deg_per_px <= opts.tolerance_deg and not plan.partial:
             break
-        current = retarget(current, step.found, step.reached)
+        current = retarget(current, step.found, step.reached, step.after)
     if status != CentringStatus.LOST:
         status, message = _verdict(steps, deg_per_px, opts.success_deg, message)
     return CentringResult(target, status, message, tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start,

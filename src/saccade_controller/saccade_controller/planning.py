@@ -56,7 +56,15 @@ class Plan:
     expected: Expectation  # where the target is expected at a reached state
     search: MinimumSearchResult | None = None
     novelty: float = math.nan  # how far the planned saccade lies from the training data (ForwardModel.novelty)
-    scales: tuple[float, float] = (1.0, 1.0)  # expected size of the target at the goal over its size now (left, right)
+    warps: tuple[FloatArray, FloatArray] | None = None  # (2, 2) local map of the image around the target, now -> at the goal
+
+    @property
+    def scales(self) -> tuple[float, float]:
+        """Expected size of the target at the goal over its size now (left, right): ``sqrt(|det|)`` of the warps."""
+        if self.warps is None:
+            return (1.0, 1.0)
+        out = [float(np.sqrt(abs(np.linalg.det(w)))) for w in self.warps]
+        return out[0], out[1]
 
 
 @runtime_checkable
@@ -166,24 +174,26 @@ class ModelPlanner:
             novelty = float(np.asarray(novelty_of(inputs)).reshape(-1)[0])
         return Plan(goal=goal, predicted_error=float(result.fun), accepted=accepted, partial=partial,
                     message=why or result.message, expected=objective.predict_pixels, search=result, novelty=novelty,
-                    scales=_scales(objective, goal) if accepted else (1.0, 1.0))  # fmt: skip
+                    warps=local_warps(self.model, objective, goal) if accepted else None)  # fmt: skip
 
 
-def _scales(objective: CentringObjective, goal: FloatArray) -> tuple[float, float]:
-    """How much larger the target's neighbourhood appears at ``goal`` than now, per image (from the model's map)."""
+def local_warps(model: ForwardPredictor, objective: CentringObjective, goal: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+    """How the image around the target maps from now to ``goal``, per image: the ``(2, 2)`` Jacobian of the model's
+    prediction with respect to the target's pixels (both images moved alike: the same depth). ``None`` if degenerate."""
     h = _SCALE_STEP_PX
-    model = objective._model  # noqa: SLF001 (the objective's own model)
     base = np.concatenate([objective.state, goal, objective.p_left, objective.p_right])
     inputs = np.repeat(base[None, :], 3, axis=0)
     inputs[1, [4, 6]] += h  # both images' x: the same feature (disparity kept)
     inputs[2, [5, 7]] += h
     out = np.asarray(model.predict(inputs), dtype=np.float64)
-    scales = []
+    warps = []
     for k in (0, 2):
         jac = np.column_stack([out[1, k : k + 2] - out[0, k : k + 2], out[2, k : k + 2] - out[0, k : k + 2]]) / h
         scale = float(np.sqrt(abs(np.linalg.det(jac))))
-        scales.append(scale if math.isfinite(scale) and 0.25 < scale < 4.0 else 1.0)
-    return scales[0], scales[1]
+        if not (np.all(np.isfinite(jac)) and 0.25 < scale < 4.0):
+            return None
+        warps.append(jac)
+    return warps[0], warps[1]
 
 
 class PolicyPlanner:

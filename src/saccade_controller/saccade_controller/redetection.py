@@ -26,13 +26,14 @@ import math
 from dataclasses import dataclass, replace
 from typing import Literal
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 from saccade_learner.head import HeadState
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
+from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 from saccade_learner.pixels import to_centred, to_image
 
-from saccade_controller.targets import CentringTarget, _pixel
+from saccade_controller.targets import CentringTarget, _pixel, patches_of
 
 __all__ = ["Redetection", "RedetectionOptions", "redetect", "retarget"]
 
@@ -75,6 +76,13 @@ class RedetectionOptions:
     describe_window: int = 6  # px each way around the prediction, 1-px grid
     describe_max_distance: float = 150.0  # L2 descriptor distance (OpenCV SIFT, norm 512) that still counts as the target
     confirmed_max_distance: float = 250.0  # the same, for a best position within confirm_px of the expected one
+    disparity_px: float = 3.0  # re-detections whose left-right offset is this close to the expected one need no stereo match
+    match_appearance: bool = True  # a side whose descriptor fails: look for the target's warped patch within the radius
+    appearance_min_ncc: float = 0.8  # normalised cross-correlation that counts as the target
+    appearance_margin: float = 0.1  # ... and by how much it must beat the best score elsewhere in the radius
+    appearance_exclusion_px: float = 3.0  # "elsewhere": farther than this from the peak
+    template_half: int = 10  # px: the template is (2 template_half + 1)² of the patch
+    template_min_std: float = 4.0  # grey levels: a flatter template has nothing to match
     confirm_px: float = 2.0  # re-detections this close to the expected position in both images need no stereo check
 
     def __post_init__(self) -> None:
@@ -162,86 +170,182 @@ def redetect(
     options: RedetectionOptions | None = None,
     images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = None,
     extractor: FeatureExtractor | None = None,
-    scales: tuple[float, float] = (1.0, 1.0),
+    warps: tuple[FloatArray, FloatArray] | None = None,
 ) -> Redetection:
     """Find ``target`` in the pair ``after`` near the predicted centred pixels (px), by the module's rule.
 
     With ``options.describe_prediction``, the pair's ``images`` and the target's ``keypoints``, a side
-    whose nearest descriptor fails is looked for by describing the image itself around the prediction,
-    with the keypoint's size times ``scales`` (left, right): how much larger the feature is expected to
-    appear there (lens distortion shrinks features towards the edges of the image).
+    whose nearest descriptor fails is looked for by its appearance: its patch (the target's ``patches``)
+    warped by ``warps`` (left, right: the planner's local ``(2, 2)`` map of the image around the
+    target, from where it was to where it is expected) matched by normalised cross-correlation within
+    the radius, and the image described around the prediction with the keypoint's size scaled by the
+    same map (lens distortion shrinks and shears features towards the edges of the image).
     """
     opts = options if options is not None else RedetectionOptions()
     radius = opts.radius_for(after.left.image_size)
-    match = opts.match_options if opts.match_options is not None else MatchOptions()
     predicted = (_pixel("predicted_left", predicted_left, None), _pixel("predicted_right", predicted_right, None))
-    positions: list[FloatArray | None] = [None, None]
-    indices: list[int | None] = [None, None]
-    found_descriptors: list[npt.NDArray[np.float32] | None] = [None, None]
-    found_keypoints: list[tuple[float, float, int] | None] = [None, None]
-    distances: list[float] = []
-    problems: list[str] = []
     dense = opts.describe_prediction and images is not None and target.keypoints is not None
     sides = (("left", after.left, target.left_descriptor), ("right", after.right, target.right_descriptor))
+    found: list[_Side] = []
     for k, (side, features, query) in enumerate(sides):
-        guess = predicted[k]
-        near = np.hypot(*(features.centred - guess).T) <= radius if opts.scope == "radius" else None
-        index, distance, second = _nearest_descriptor(features.descriptors, query, near)
-        problem = None
-        if index < 0:
-            problem = f"no features {'within the radius' if near is not None else ''} in the {side} image"
-        else:
-            offset = float(np.hypot(*(features.centred[index] - guess)))
-            if offset > radius:
-                problem = f"{side}: nearest descriptor {offset:.1f} px from the prediction (radius {radius:g})"
-            elif match.ratio is not None and not distance < match.ratio * second:
-                problem = f"{side}: ratio test failed ({distance:.0f} vs second {second:.0f})"
-            elif match.max_distance is not None and distance > match.max_distance:
-                problem = f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}"
-        if problem is None:
-            indices[k], positions[k] = index, features.centred[index]
-            found_descriptors[k] = features.descriptors[index]
-            if features.octaves is not None:
-                found_keypoints[k] = (float(features.sizes[index]), float(features.angles[index]), int(features.octaves[index]))
-            distances.append(distance)
-            continue
+        warp = None if warps is None else np.asarray(warps[k], dtype=np.float64)
+        keypoint = None
         if dense:
-            assert images is not None and target.keypoints is not None
+            assert target.keypoints is not None
             size, angle, octave = target.keypoints[k]
-            keypoint = (size * float(scales[k]), angle, octave)
-            where, d, descriptor = _described(images[k], features.image_size, keypoint, query, guess, opts,
-                                              extractor if extractor is not None else FeatureExtractor())  # fmt: skip
-            if where is not None:
-                positions[k], found_descriptors[k], found_keypoints[k] = where, descriptor, keypoint
-                distances.append(d)
-                continue
-            problem += f"; not described near the prediction either (best distance {d:.0f})"
-        distances.append(distance)
-        problems.append(problem)
-    confirmed = all(p is not None and float(np.hypot(*(p - g))) <= opts.confirm_px for p, g in zip(positions, predicted, strict=True))
-    if not problems and opts.require_stereo and not confirmed and indices[0] is not None and indices[1] is not None:
-        pairs = after.stereo_matches(opts.match_options).indices
-        if not np.any((pairs[:, 0] == indices[0]) & (pairs[:, 1] == indices[1])):
-            problems.append("left and right re-detections are not a stereo match")
-    dist = (distances[0], distances[1])
+            scale = 1.0 if warp is None else float(np.sqrt(abs(np.linalg.det(warp))))
+            keypoint = (size * scale, angle, octave)
+        image = None if images is None else _mono(images[k])
+        patch = target.patches[k] if (target.patches is not None and opts.match_appearance) else None
+        found.append(_find(side, features, query, predicted[k], radius, opts, image, keypoint,
+                           extractor if extractor is not None else FeatureExtractor(), patch, warp))  # fmt: skip
+    distances = (found[0].distance, found[1].distance)
+    problems = [f.problem for f in found if f.problem]
+    if not problems:
+        left, right = found[0].position, found[1].position
+        assert left is not None and right is not None
+        confirmed = all(float(np.hypot(*(f.position - g))) <= opts.confirm_px for f, g in zip(found, predicted, strict=True))  # type: ignore[operator]
+        drift = float(np.hypot(*((left - right) - (predicted[0] - predicted[1]))))
+        stereo = found[0].index is not None and found[1].index is not None and _stereo_pair(after, opts, found[0].index, found[1].index)
+        if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
+            problems.append(f"left and right re-detections are neither a stereo match nor where the planner expects them "
+                            f"(their offset differs from the expected one by {drift:.1f} px)")  # fmt: skip
     if problems:
-        return Redetection(False, None, None, None, dist, "not re-detected: " + "; ".join(problems))
-    left, right = positions
-    assert left is not None and right is not None
-    described = [side for side, i in zip(("left", "right"), indices, strict=True) if i is None]
-    both = (indices[0], indices[1]) if not described else None
-    descriptors = None if found_descriptors[0] is None or found_descriptors[1] is None else (found_descriptors[0], found_descriptors[1])
-    keypoints = None if found_keypoints[0] is None or found_keypoints[1] is None else (found_keypoints[0], found_keypoints[1])
-    message = "re-detected" + (f" ({' and '.join(described)} described at the prediction)" if described else "")
-    return Redetection(True, left, right, both, dist, message, descriptors, keypoints)  # type: ignore[arg-type]
+        return Redetection(False, None, None, None, distances, "not re-detected: " + "; ".join(problems))
+    how = [f"{f.side} {f.how}" for f in found if f.how != "nearest descriptor"]
+    both = (found[0].index, found[1].index) if found[0].how == found[1].how == "nearest descriptor" else None
+    descriptors = (found[0].descriptor, found[1].descriptor)
+    keypoints = None if found[0].keypoint is None or found[1].keypoint is None else (found[0].keypoint, found[1].keypoint)
+    message = "re-detected" + (f" ({', '.join(how)})" if how else "")
+    return Redetection(True, found[0].position, found[1].position, both, distances, message, descriptors, keypoints)  # type: ignore[arg-type]
 
 
-def retarget(target: CentringTarget, found: Redetection, state: HeadState) -> CentringTarget:
-    """The target as seen again at ``state``: the re-detected pixels, with the descriptors and keypoints it was
-    found with there (a corrective saccade looks for it as it appears now, near the centre)."""
+@dataclass(frozen=True, eq=False)
+class _Side:
+    """The target looked for in one image."""
+
+    side: str
+    position: FloatArray | None  # centred px
+    index: int | None  # the detected feature, when it is one
+    descriptor: npt.NDArray[np.float32] | None
+    keypoint: tuple[float, float, int] | None
+    distance: float
+    how: str  # "nearest descriptor", "keypoint near the prediction" or "described at the prediction"
+    problem: str = ""
+
+
+def _stereo_pair(after: StereoFeatures, opts: RedetectionOptions, i: int, j: int) -> bool:
+    pairs = after.stereo_matches(opts.match_options).indices
+    return bool(np.any((pairs[:, 0] == i) & (pairs[:, 1] == j)))
+
+
+def _mono(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    return image if image.ndim == 2 else np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+
+
+def _by_appearance(image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32], warp: FloatArray | None, guess: FloatArray,
+                   radius: float, opts: RedetectionOptions) -> tuple[FloatArray | None, float, float]:  # fmt: skip
+    """Normalised cross-correlation of the target's warped patch within ``radius`` of ``guess``: position (centred
+    px, sub-pixel), peak score, and the best score outside ``appearance_exclusion_px`` of the peak."""
+    t = int(opts.template_half)
+    half = patch.shape[0] // 2
+    a = np.eye(2) if warp is None else warp
+    try:
+        inverse = np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return None, math.nan, math.nan
+    # template pixel q (relative to its centre) shows the patch at inverse @ q (relative to the patch's centre)
+    m = np.hstack([inverse, (np.array([half, half], dtype=np.float64) - inverse @ np.array([t, t], dtype=np.float64))[:, None]])
+    side = 2 * t + 1
+    template = cv2.warpAffine(patch, m, (side, side), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+    if float(template.std()) < opts.template_min_std:
+        return None, math.nan, math.nan  # no texture to match
+    size = (int(image.shape[1]), int(image.shape[0]))
+    g = to_image(guess, size)
+    r = int(math.ceil(radius))
+    x0, y0 = max(int(round(g[0])) - r - t, 0), max(int(round(g[1])) - r - t, 0)
+    x1, y1 = min(int(round(g[0])) + r + t + 1, size[0]), min(int(round(g[1])) + r + t + 1, size[1])
+    if x1 - x0 < side + 2 or y1 - y0 < side + 2:
+        return None, math.nan, math.nan
+    scores = cv2.matchTemplate(image[y0:y1, x0:x1].astype(np.float32), template, cv2.TM_CCOEFF_NORMED)
+    ys, xs = np.mgrid[0 : scores.shape[0], 0 : scores.shape[1]]
+    centres_x, centres_y = xs + x0 + t, ys + y0 + t
+    scores = np.where(np.hypot(centres_x - g[0], centres_y - g[1]) <= radius, np.nan_to_num(scores, nan=-1.0), -1.0)
+    row, col = np.unravel_index(int(np.argmax(scores)), scores.shape)
+    best = float(scores[row, col])
+    far = np.hypot(xs - col, ys - row) > opts.appearance_exclusion_px
+    second = float(scores[far].max()) if far.any() else -1.0
+    xy = np.array([centres_x[row, col], centres_y[row, col]], dtype=np.float64)
+    for axis, (lo, hi) in enumerate((((row, col - 1), (row, col + 1)), ((row - 1, col), (row + 1, col)))):
+        if not all(0 <= i < n for i, n in zip((*lo, *hi), (*scores.shape, *scores.shape), strict=True)):
+            continue
+        u, v = float(scores[lo]), float(scores[hi])
+        if 2 * best - u - v > 0:  # sub-pixel: parabola through the three
+            xy[axis] += 0.5 * (u - v) / (u + v - 2 * best)
+    return to_centred(xy, size), best, second
+
+
+def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: FloatArray, radius: float,
+          opts: RedetectionOptions, image: npt.NDArray[np.uint8] | None, keypoint: tuple[float, float, int] | None,
+          extractor: FeatureExtractor, patch: npt.NDArray[np.float32] | None = None,
+          warp: FloatArray | None = None) -> _Side:  # fmt: skip
+    """One image: the nearest descriptor of the whole image if it passes; else the target's appearance (its warped
+    patch) within the radius; else the best of the keypoints near the prediction and of the image described around
+    it (see :class:`RedetectionOptions`)."""
+    match = opts.match_options if opts.match_options is not None else MatchOptions()
+    centred = features.centred
+    offsets = np.hypot(*(centred - guess).T) if len(features) else np.empty(0)
+    near = offsets <= radius if opts.scope == "radius" else None
+    index, distance, second = _nearest_descriptor(features.descriptors, query, near)
+
+    def detected(i: int, how: str, d: float) -> _Side:
+        kp = (float(features.sizes[i]), float(features.angles[i]), int(features.octaves[i])) if features.octaves is not None else None
+        return _Side(side, centred[i], i, features.descriptors[i], kp, d, how)
+
+    if index < 0:
+        problem = f"no features {'within the radius ' if near is not None else ''}in the {side} image"
+    elif offsets[index] > radius:
+        problem = f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {radius:g})"
+    elif match.ratio is not None and not distance < match.ratio * second:
+        problem = f"{side}: ratio test failed ({distance:.0f} vs second {second:.0f})"
+    elif match.max_distance is not None and distance > match.max_distance:
+        problem = f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}"
+    else:
+        return detected(index, "nearest descriptor", distance)
+    if image is not None and patch is not None:
+        where, score, second = _by_appearance(image, patch, warp, guess, radius, opts)
+        if where is not None and score >= opts.appearance_min_ncc and score - second >= opts.appearance_margin:
+            return _Side(side, where, None, query, keypoint, distance, f"found by its appearance (correlation {score:.2f})")
+        if where is not None:
+            problem += f"; appearance correlation {score:.2f} (next {second:.2f})"
+    candidates: list[_Side] = []
+    local = np.flatnonzero(offsets <= radius)
+    if local.size:  # a keypoint near the prediction that looks like the target (duplicates defeat the ratio test)
+        d = np.linalg.norm(features.descriptors[local] - query, axis=1)
+        best = int(np.argmin(d))
+        bound = opts.confirmed_max_distance if offsets[local[best]] <= opts.confirm_px else opts.describe_max_distance
+        if d[best] <= bound:
+            candidates.append(detected(int(local[best]), "keypoint near the prediction", float(d[best])))
+    described_distance = math.nan
+    if image is not None and keypoint is not None:
+        where, described_distance, descriptor = _described(image, features.image_size, keypoint, query, guess, opts, extractor)
+        if where is not None:
+            candidates.append(_Side(side, where, None, descriptor, keypoint, described_distance, "described at the prediction"))
+    if candidates:
+        return min(candidates, key=lambda c: c.distance)
+    if image is not None and keypoint is not None:
+        problem += f"; not described near the prediction either (best distance {described_distance:.0f})"
+    return _Side(side, None, None, None, None, distance, "", problem)
+
+
+def retarget(target: CentringTarget, found: Redetection, state: HeadState, after: StereoFeatures | None = None) -> CentringTarget:
+    """The target as seen again at ``state``: the re-detected pixels, with the descriptors, keypoints and (from the
+    pair ``after``) patches it was found with there (a corrective saccade looks for it as it appears now)."""
     if not found.found or found.left is None or found.right is None:
         raise ValueError(f"cannot retarget a target that was not re-detected: {found.message}")
     descriptors = found.descriptors if found.descriptors is not None else (target.left_descriptor, target.right_descriptor)
     keypoints = found.keypoints if found.keypoints is not None else target.keypoints
+    patches = patches_of(after, found.left, found.right) if after is not None else None
     return replace(target, state=state, left=found.left, right=found.right, left_descriptor=descriptors[0],
-                   right_descriptor=descriptors[1], keypoints=keypoints)  # fmt: skip
+                   right_descriptor=descriptors[1], keypoints=keypoints,
+                   patches=patches if patches is not None else target.patches)  # fmt: skip

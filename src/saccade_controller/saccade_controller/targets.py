@@ -9,18 +9,21 @@ one nearest to a pixel a user names (:func:`nearest_target`). Units: states degr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 from saccade_learner.head import HeadState
 from saccade_learner.matching import MatchOptions, StereoFeatures
+from saccade_learner.pixels import to_image
 
 from saccade_controller.objective import centring_error
 
-__all__ = ["CentringTarget", "nearest_target", "random_target"]
+__all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "random_target"]
 
 FloatArray = npt.NDArray[np.float64]
+PATCH_HALF = 15  # px: the image kept around a target (31 x 31), to find it again by its appearance
 
 
 def _pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None) -> FloatArray:
@@ -68,6 +71,7 @@ class CentringTarget:
     image_size: tuple[int, int] | None = None
     index: int = -1
     keypoints: tuple[tuple[float, float, int], tuple[float, float, int]] | None = None  # (size px, angle deg, octave) left, right
+    patches: tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]] | None = field(default=None, repr=False)  # image around it, per side
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, HeadState):
@@ -98,6 +102,21 @@ def _generator(random_state: int | np.random.Generator | None) -> np.random.Gene
     return random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
 
 
+def image_patch(image: npt.NDArray[np.uint8], centre: npt.ArrayLike, half: int = PATCH_HALF) -> npt.NDArray[np.float32]:
+    """The ``(2 half + 1)²`` neighbourhood of a centred pixel (sub-pixel, borders replicated), float32 grey levels."""
+    size = (int(image.shape[1]), int(image.shape[0]))
+    xy = to_image(np.asarray(centre, dtype=np.float64), size)
+    side = 2 * half + 1
+    return np.asarray(cv2.getRectSubPix(image, (side, side), (float(xy[0]), float(xy[1])), patchType=cv2.CV_32F), dtype=np.float32)
+
+
+def patches_of(features: StereoFeatures, left: FloatArray, right: FloatArray) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]] | None:
+    """Patches around ``left``/``right`` (centred px) of the pair's images, if the features kept them."""
+    if features.images is None:
+        return None
+    return image_patch(features.images[0], left), image_patch(features.images[1], right)
+
+
 def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions | None) -> CentringTarget:
     matches = features.stereo_matches(options)
     i, j = (int(v) for v in matches.indices[row])
@@ -105,6 +124,7 @@ def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions
         state=features.state, left=matches.left[row], right=matches.right[row],
         left_descriptor=features.left.descriptors[i], right_descriptor=features.right.descriptors[j],
         image_size=features.left.image_size, index=int(row), keypoints=_keypoints(features, i, j),
+        patches=patches_of(features, matches.left[row], matches.right[row]),
     )  # fmt: skip
 
 

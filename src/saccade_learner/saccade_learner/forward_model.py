@@ -394,11 +394,16 @@ class ForwardModel:
         self.kmeans_: PrototypeResult | None = result
         self._set_prototypes(self._from_metric(prototypes[:, :N_INPUTS]), prototypes[:, N_INPUTS:])
         rng = np.random.default_rng(_derived_seed(self.random_state, 3))
-        probe = a[rng.permutation(a.shape[0])[:5000]]
-        nearest = self.tree_.query(self._to_metric(probe), k=1)[0]
-        self.novelty_scale_ = float(np.percentile(nearest, 95)) if nearest.size else 1.0
-        if not self.novelty_scale_ > 0:
+        spread = self._neighbourhood(a[rng.permutation(a.shape[0])[:5000]])
+        self.novelty_scale_ = float(np.percentile(spread, 95)) if spread.size else 1.0
+        if not (math.isfinite(self.novelty_scale_) and self.novelty_scale_ > 0):
             self.novelty_scale_ = 1.0
+
+    def _neighbourhood(self, a: FloatArray) -> FloatArray:
+        """Mean distance of each query to its ``D/2`` nearest prototypes in the neighbour metric (eq. 8 without ``r``)."""
+        half = max(1, min(int(self.n_neighbours), self.n_prototypes_) // 2)
+        dist = self.tree_.query(self._to_metric(a), k=half)[0]
+        return np.asarray(dist, dtype=np.float64).reshape(a.shape[0], half).mean(axis=1)
 
     def _to_metric(self, inputs: FloatArray) -> FloatArray:
         """Inputs ``(n, 8)`` in the neighbour metric: ``z = M a``, divided by ``scale_``."""
@@ -502,8 +507,9 @@ class ForwardModel:
         return local
 
     def novelty(self, inputs: npt.ArrayLike) -> FloatArray:
-        """How far each query ``(M, 8)`` lies from what the model saw: distance to the nearest prototype in the
-        neighbour metric over the 95th percentile of that distance for the training samples (``novelty_scale_``).
+        """How far each query ``(M, 8)`` lies from what the model saw: the mean distance to its ``D/2`` nearest
+        prototypes in the neighbour metric (the kernel scale of eq. 8), over the 95th percentile of that for the
+        training samples (``novelty_scale_``).
 
         Around 1 or below: like the training data. Well above 1: the prototypes extrapolate (with a
         geometry, only its physics carries the prediction there).
@@ -512,8 +518,7 @@ class ForwardModel:
         a = _check_array(inputs, N_INPUTS, "inputs")
         if a.shape[0] == 0:
             return np.empty(0)
-        nearest = self.tree_.query(self._to_metric(a), k=1)[0]
-        return np.asarray(nearest, dtype=np.float64).reshape(-1) / self.novelty_scale_
+        return self._neighbourhood(a) / self.novelty_scale_
 
     @property
     def pixels_per_degree(self) -> float:

@@ -144,8 +144,9 @@ class FeatureExtractor:
         return np.asarray(descriptors, dtype=np.float32)
 
     def stereo(self, pair: StereoPair) -> StereoFeatures:
-        """Features of both images of a pair, with the pair's state and stamp."""
-        return StereoFeatures(self(pair.left, "left image"), self(pair.right, "right image"), pair.state, pair.stamp)
+        """Features of both images of a pair, with the pair's state and stamp (and its mono images)."""
+        left, right = _gray(pair.left, "left image"), _gray(pair.right, "right image")
+        return StereoFeatures(self(left, "left image"), self(right, "right image"), pair.state, pair.stamp, images=(left, right))
 
 
 def _nearest(
@@ -231,6 +232,7 @@ class StereoFeatures:
     state: HeadState
     stamp: float = float("nan")
     _stereo_cache: dict[MatchOptions, StereoMatches] = field(default_factory=dict, repr=False)
+    images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = field(default=None, repr=False)  # the mono images
 
     def stereo_matches(self, options: MatchOptions | None = None) -> StereoMatches:
         """Mutual left↔right matches (cached per options)."""
