@@ -20,7 +20,7 @@ from pathlib import Path
 
 import rclpy
 
-from saccade_bringup.demo import run
+from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_learner.samples import SampleSet
 from saccade_sim.rig import load_rig
@@ -79,9 +79,11 @@ def main() -> None:
     print(f"physical_floor_s_per_saccade={floor:.3f} (mean move + settle of these saccades at {ptu.max_speed_deg_s:g} deg/s, "
           f"{ptu.acceleration_deg_s2:g} deg/s^2: at most {1 / floor:.2f} saccades/s with zero software overhead); "
           f"measured overhead {out['explore_seconds'] / max(len(moves), 1) - floor:.3f} s per saccade")  # fmt: skip
-    lat = out["latencies"]
-    print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "
-          f"(search + move + verify; {len(out['errors'])} of {a.centre} centred)")  # fmt: skip
+    lat = [r["latency_s"] for r in out["requests"]]
+    if lat:
+        print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "
+              "(every saccade of a request: search + move + verify)")  # fmt: skip
+    print(summary(out["requests"]))
     for name, pct in idle.items():
         print(f"idle_cpu_percent {name}={pct:.1f}")
 

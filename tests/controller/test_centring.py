@@ -152,9 +152,6 @@ def test_only_a_target_out_of_reach_diverges_and_the_head_then_stays() -> None:
     assert planned.status == CentringStatus.PLANNED and planned.goal is not None
     assert planned.goal[0] == pytest.approx(40.0 + math.degrees(math.atan(305.0 / 460.0)), abs=0.05)
     assert planned.search is not None and planned.search.n_coarse > 0 and planned.predicted_error < 0.1
-    # without the coarse look the paper's search (first box +-30 deg) cannot see that minimum
-    plain = centre_feature(near, model, seen, execute=False, search=SearchOptions(coarse_points=0))
-    assert plain.status == CentringStatus.DIVERGED
 
 
 def test_a_model_that_knows_no_geometry_steps_towards_a_far_target_then_corrects(

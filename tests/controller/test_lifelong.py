@@ -8,8 +8,11 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 from pinhole_head import PinholeMotionModel
-from saccade_controller.centring import CentringResult, CentringStatus, CentringTarget
+from saccade_controller.centring import CentringResult, CentringStatus, SaccadeStep
 from saccade_controller.lifelong import LifelongLearner, observations
+from saccade_controller.planning import Plan
+from saccade_controller.redetection import Redetection
+from saccade_controller.targets import CentringTarget
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.head import HeadState
 from saccade_learner.matching import Features, StereoFeatures
@@ -34,22 +37,26 @@ def _pinhole_vectors(n_saccades: int, focal: float, seed: int) -> tuple[FloatArr
 
 @pytest.fixture()
 def biased_model() -> ForwardModel:
-    """A model learnt from a head with the wrong focal length (400 px): its predictions are off by pixels."""
+    """The paper's model (no geometry) learnt from a head with the wrong focal length (400 px): off by pixels."""
     inputs, outputs = _pinhole_vectors(300, 400.0, 0)
-    return ForwardModel(n_prototypes=3000, n_neighbours=40, random_state=0).fit(inputs, outputs)
+    return ForwardModel(n_prototypes=3000, n_neighbours=40, geometry="none", local_model="affine", random_state=0).fit(inputs, outputs)
 
 
-def _result(status: CentringStatus, query: FloatArray, outcome: FloatArray) -> CentringResult:
-    """A centring result for the query ``(s(t), s(t+1), p_l(t), p_r(t))`` with re-detected ``outcome (4,)``."""
+def _result(status: CentringStatus, query: FloatArray, outcome: FloatArray, steps: int = 1) -> CentringResult:
+    """A centring result for the query ``(s(t), s(t+1), p_l(t), p_r(t))`` with re-detected ``outcome (4,)``;
+    ``steps`` > 1 repeats the same saccade (a request with corrections)."""
     target = CentringTarget(HeadState(*query[0:2]), query[4:6], query[6:8], np.ones(128), np.ones(128), image_size=SIZE)
-    moved = status in (CentringStatus.CENTRED, CentringStatus.LOST)
-    centred = status == CentringStatus.CENTRED
-    return CentringResult(
-        target=target, status=status, message=status.name, search=None, goal=query[2:4] if moved else None,
-        reached=HeadState(*query[2:4]) if moved else None, predicted_error=0.0, predicted_left=None,
-        predicted_right=None, achieved_error=float(np.hypot(*(outcome[0:2] + outcome[2:4]))) if centred else math.nan,
-        left=outcome[0:2] if centred else None, right=outcome[2:4] if centred else None,
+    moved = status in (CentringStatus.CENTRED, CentringStatus.LOST, CentringStatus.NOT_CENTRED)
+    found = status != CentringStatus.LOST
+    plan = Plan(goal=query[2:4], predicted_error=0.0, accepted=moved, partial=False, message="",
+                expected=lambda s: np.tile(outcome, (len(s), 1)))  # fmt: skip
+    saccade = SaccadeStep(
+        start=target.state, left=target.left, right=target.right, plan=plan, reached=HeadState(*query[2:4]),
+        predicted_left=outcome[0:2], predicted_right=outcome[2:4],
+        found=Redetection(found, outcome[0:2] if found else None, outcome[2:4] if found else None, None, (0.0, 0.0), status.name),
+        achieved_error=float(np.hypot(*(outcome[0:2] + outcome[2:4]))) if found else math.nan,
     )  # fmt: skip
+    return CentringResult(target, status, status.name, (saccade,) * steps if moved else (), 1.0 / 8.0, plan)
 
 
 QUERY = np.array([5.0, -3.0, 17.0, 4.0, 120.0, -60.0, 112.0, -60.0])
@@ -63,6 +70,9 @@ def test_observation_is_the_targets_motion_vector() -> None:
     for status in (CentringStatus.LOST, CentringStatus.DIVERGED):
         a, u = observations(_result(status, QUERY, outcome))
         assert a.shape == (0, 8) and u.shape == (0, 4)
+    # every re-detected saccade of a request counts, corrections and requests that missed the bound included
+    a, u = observations(_result(CentringStatus.NOT_CENTRED, QUERY, outcome, steps=3))
+    assert a.shape == (3, 8) and u.shape == (3, 4)
 
 
 def test_append_grows_the_memory_and_improves_the_prediction_at_the_query(biased_model: ForwardModel) -> None:
@@ -149,8 +159,24 @@ def test_all_vectors_of_the_saccade_with_the_target_once(biased_model: ForwardMo
         observations(result, use_all_vectors=True)
 
 
+def test_with_a_head_geometry_the_memory_holds_residuals() -> None:
+    """A model on a fitted geometry stores what the geometry leaves unexplained; its prediction follows the observation."""
+    inputs, outputs = _pinhole_vectors(200, 400.0, 4)
+    model = ForwardModel(n_prototypes=2000, geometry="fit", local_model="average", random_state=0).fit(inputs, outputs)
+    assert model.geometry_ is not None
+    truth = PinholeMotionModel(TRUE_FOCAL).predict(QUERY[None, :])[0]
+    before = float(np.abs(model.predict(QUERY[None, :])[0] - truth).max())
+    assert before > 1.0
+    k = model.n_prototypes_
+    learner = LifelongLearner(model, mode="append")
+    learner.observe(_result(CentringStatus.CENTRED, QUERY, truth))
+    residual = truth - model.geometry_.predict(QUERY[None, :])[0]
+    np.testing.assert_allclose(model.prototype_outputs_[k], residual)
+    assert float(np.abs(model.predict(QUERY[None, :])[0] - truth).max()) < before
+
+
 def test_bad_arguments() -> None:
-    model = ForwardModel(n_prototypes=0).fit(*_pinhole_vectors(5, TRUE_FOCAL, 2))
+    model = ForwardModel(n_prototypes=0, geometry="none").fit(*_pinhole_vectors(5, TRUE_FOCAL, 2))
     with pytest.raises(ValueError, match="mode must be one of .* got 'sometimes'"):
         LifelongLearner(model, mode="sometimes")  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="add_prototypes"):

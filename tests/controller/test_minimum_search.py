@@ -11,8 +11,10 @@ import pytest
 from saccade_controller.search import (
     DEFAULT_RESOLUTION,
     MinimumSearchResult,
+    SearchOptions,
     SearchStatus,
     SearchStep,
+    coarse_to_fine,
     minimum_search,
     minimum_search_loop,
 )
@@ -311,3 +313,37 @@ def test_result_is_frozen_and_read_only() -> None:
     with pytest.raises(ValueError):
         res.x[0] = 5.0
     assert "iterations" in res.message and str(res.nfev) in res.message
+
+
+@pytest.mark.parametrize(("start", "target"), [((0.0, 0.0), (75.0, 0.0)), ((-17.0, -32.0), (-74.0, -2.0)), ((8.0, 26.0), (57.0, -47.0))])
+def test_the_coarse_look_finds_minima_the_local_search_cannot_reach(start: tuple[float, float], target: tuple[float, float]) -> None:
+    """Minima 60-80 deg away, one on a limit: the paper's search from +-30 deg fails (grows, or stalls), the coarse
+    look over the window finds the basin first (one batch of 13 x 13 + 1 evaluations) and the search converges."""
+    fun = cone(target)
+    plain = minimum_search(fun, start, LIMITS)
+    assert not plain.success
+    calls: list[int] = []
+
+    def counted(points: FloatArray) -> FloatArray:
+        calls.append(points.shape[0])
+        return fun(points)
+
+    res = coarse_to_fine(counted, start, LIMITS, (90.0, 80.0), SearchOptions(xtol=0.0))
+    assert np.allclose(res.x, target, atol=0.02), res.message
+    assert res.success or (res.status is SearchStatus.OUT_OF_BOUNDS and target[1] == LIMITS.tilt_min)
+    assert res.n_coarse == 13 * 13 + 1 == calls[0] and res.nfev == sum(calls)
+    assert all(c == 9 for c in calls[1:]) and "coarse look 13x13" in res.message
+    assert_in_bounds(res)
+
+
+def test_search_options_validate_and_accept() -> None:
+    with pytest.raises(ValueError, match="coarse_points must be an integer >= 2, got 1"):
+        SearchOptions(coarse_points=1)
+    with pytest.raises(ValueError, match="xtol must be a non-negative number, got -1"):
+        SearchOptions(xtol=-1.0)
+    with pytest.raises(ValueError, match="window must be two positive half-widths"):
+        coarse_to_fine(cone((0.0, 0.0)), (0.0, 0.0), LIMITS, (0.0, 10.0))
+    no_look = coarse_to_fine(cone((5.0, 5.0)), (0.0, 0.0), LIMITS, (10.0, 10.0), SearchOptions(coarse_points=0))
+    assert no_look.n_coarse == 0 and no_look.success
+    options = SearchOptions()
+    assert options.accepts(no_look)

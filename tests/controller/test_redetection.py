@@ -1,4 +1,4 @@
-"""Re-detection after a centring saccade: descriptors near the prediction and the stereo check."""
+"""Re-detection after a centring saccade: descriptors, appearance and description near the prediction; the stereo check."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import dataclasses
 
 import numpy as np
 
-from saccade_controller.centring import CentringTarget, RedetectionOptions, redetect
+from saccade_controller.redetection import RedetectionOptions, redetect
+from saccade_controller.targets import CentringTarget, patches_of, random_target
 from saccade_learner.head import HeadState
 from saccade_learner.matching import Features, MatchOptions, StereoFeatures
 
@@ -36,17 +37,19 @@ def test_both_sides_found_by_descriptor_must_be_a_stereo_match() -> None:
     found = redetect(target, after, (1.0, 1.0), (-15.0, 1.0))
     assert found.found and found.indices == (0, 0) and found.message == "re-detected"
     lost = redetect(target, after, (200.0, 1.0), (-15.0, 1.0))  # the prediction is off by 198.5 px in the left image (the target sits at centred (0.5, 0.5))
-    assert not lost.found and "left: nearest descriptor 198.5 px from the prediction (radius 30)" in lost.message
-    # a right feature that is not the left one's stereo partner: refused
+    assert not lost.found and "left: nearest descriptor 198.5 px from the prediction (radius 32)" in lost.message
+    # a right feature that is not the left one's stereo partner, nor where the planner expects it: refused
     swapped = CentringTarget(HeadState(0.0, 0.0), (150.0, 20.0), (134.0, 20.0), descriptors[0], descriptors[5])
-    moved = redetect(swapped, after, (1.0, 1.0), after.right.centred[5])
-    assert not moved.found and "not a stereo match" in moved.message
+    moved = redetect(swapped, after, (1.0, 1.0), after.right.centred[5] + [6.0, 0.0])
+    assert not moved.found and "neither a stereo match nor where the planner expects them" in moved.message
+    # ... but right where the planner expects both, the positions confirm it (SIFT's duplicate keypoints defeat the
+    # stereo ratio test exactly on such well-localised features)
+    assert redetect(swapped, after, (1.0, 1.0), after.right.centred[5] + [0.5, 0.0]).found
 
 
-def test_a_target_sift_did_not_detect_again_is_found_by_describing_the_prediction() -> None:
+def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_description() -> None:
     """A rendered pair: the target's keypoints are removed from the new pair's features (a missed detection)."""
     from saccade_sim.head import SimulatedHead
-    from saccade_controller.centring import random_target
     from saccade_learner.matching import FeatureExtractor
 
     head = SimulatedHead(scene="lab", seed=8)
@@ -57,23 +60,33 @@ def test_a_target_sift_did_not_detect_again_is_found_by_describing_the_predictio
     target = random_target(seen, np.random.default_rng(2), match_options=match)
     i, j = seen.stereo_matches(match).indices[target.index]
     assert target.keypoints is not None and target.keypoints[0][0] == seen.left.sizes[i]
+    assert target.patches is not None and target.patches[0].shape == (31, 31)
     keep_l = np.hypot(*(seen.left.xy - seen.left.xy[i]).T) > 2.0
     keep_r = np.hypot(*(seen.right.xy - seen.right.xy[j]).T) > 2.0
 
     def without(f: Features, keep: np.ndarray) -> Features:
         return Features(f.xy[keep], f.descriptors[keep], f.sizes[keep], f.angles[keep], f.image_size, f.octaves[keep])  # type: ignore[index]
 
-    missed = StereoFeatures(without(seen.left, keep_l), without(seen.right, keep_r), seen.state)
-    guess_l, guess_r = target.left + [1.5, -1.0], target.right + [-1.0, 1.5]  # a prediction a px or two off
-    options = RedetectionOptions(match_options=match)
-    found = redetect(target, missed, guess_l, guess_r, options, images=(pair.left, pair.right), extractor=extractor)
-    assert found.found and "left and right described at the prediction" in found.message, found.message
+    missed = StereoFeatures(without(seen.left, keep_l), without(seen.right, keep_r), seen.state, images=seen.images)
+    images = (pair.left, pair.right)
+    for guess_l, guess_r in ((target.left + [1.5, -1.0], target.right + [1.0, -1.5]),  # a prediction a px or two off
+                             (target.left + [14.0, -9.0], target.right + [14.0, -9.0])):  # a baseline's, some 17 px off
+        found = redetect(target, missed, guess_l, guess_r, RedetectionOptions(match_options=match), images=images, extractor=extractor)
+        assert found.found and "left found by its appearance" in found.message and "right found by its appearance" in found.message
+        assert np.hypot(*(found.left - target.left)) < 0.5 and np.hypot(*(found.right - target.right)) < 0.5
+        assert found.indices is None  # no detected keypoints behind the positions
+    guess_l, guess_r = target.left + [1.5, -1.0], target.right + [1.0, -1.5]
+    options = RedetectionOptions(match_options=match, match_appearance=False)
+    found = redetect(target, missed, guess_l, guess_r, options, images=images, extractor=extractor)
+    assert found.found and "left described at the prediction" in found.message, found.message
     assert np.hypot(*(found.left - target.left)) < 1.0 and np.hypot(*(found.right - target.right)) < 1.0  # the keypoint positions
-    assert found.indices is None  # no detected keypoints behind the positions
     off = dataclasses.replace(options, describe_prediction=False)
-    assert not redetect(target, missed, guess_l, guess_r, off, images=(pair.left, pair.right)).found
-    # another feature's descriptor is not the target's: nothing there is described like it
+    assert not redetect(target, missed, guess_l, guess_r, off, images=images).found
+    # another feature is not the target: neither its look nor its descriptor is found near the prediction
+    k = (target.index + 7) % len(seen.stereo_matches(match))
+    other_l, other_r = seen.stereo_matches(match).left[k], seen.stereo_matches(match).right[k]
     other = dataclasses.replace(target, left_descriptor=seen.left.descriptors[(i + 7) % len(seen.left)],
-                                right_descriptor=seen.right.descriptors[(j + 7) % len(seen.right)])  # fmt: skip
-    lost = redetect(other, missed, guess_l, guess_r, options, images=(pair.left, pair.right), extractor=extractor)
+                                right_descriptor=seen.right.descriptors[(j + 7) % len(seen.right)],
+                                patches=patches_of(seen, other_l, other_r))  # fmt: skip
+    lost = redetect(other, missed, guess_l, guess_r, RedetectionOptions(match_options=match), images=images, extractor=extractor)
     assert not lost.found and "not described near the prediction either" in lost.message

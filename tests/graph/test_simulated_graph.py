@@ -106,16 +106,18 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
 
         messages: list[str] = []
 
-        def trials() -> list[float]:
-            errors = []
+        def trials() -> list[CenterFeature.Response]:
+            answers = []
             for x, y in pixels:
                 go_home()
                 request = CenterFeature.Request()
                 request.left_pixel.x, request.left_pixel.y = x, y
-                r = _call(node, executor, centre, request)
-                errors.append(r.achieved_error if r.success else math.inf)
-                messages.append(f"({x:.0f}, {y:.0f}): {r.message}")
-            return errors
+                answers.append(_call(node, executor, centre, request))
+                messages.append(f"({x:.0f}, {y:.0f}): {answers[-1].message}")
+            return answers
+
+        def first(r: CenterFeature.Response) -> float:
+            return float(r.saccades[0].achieved_error) if r.saccades and r.saccades[0].redetected else math.inf
 
         random_trial = _call(node, executor, centre, CenterFeature.Request(random_feature=True))
         assert random_trial.message, "a random-feature request gets an answer"
@@ -125,15 +127,22 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
         geometric = trials()
-        # The achieved errors the service reports; a feature not found again after the saccade counts
-        # as infinitely far (about 1 in 8 of these off-centre ones, whichever planner moved the head).
-        print(f"graph centring of {len(pixels)} off-centre features: learned {learned}, geometric {geometric}", *messages, sep="\n")
-        centred = [e for e in learned if math.isfinite(e)]
-        assert len(centred) >= 5 and statistics.median(centred) < 10.0, learned
-        assert any(math.isfinite(e) for e in geometric), geometric  # the planner parameter took effect
-        assert statistics.median(learned) < statistics.median(geometric), (learned, geometric)  # below the geometric baseline
-        both = [(a, b) for a, b in zip(learned, geometric, strict=True) if math.isfinite(a) and math.isfinite(b)]
-        assert len(both) >= 3 and statistics.median(a - b for a, b in both) < 0.0, both  # also feature by feature
+        print(f"graph centring of {len(pixels)} off-centre features: learned {[first(r) for r in learned]} first, "
+              f"geometric {[first(r) for r in geometric]} first", *messages, sep="\n")  # fmt: skip
+        # the closed loop: every saccade listed, each starting where the last one ended; success within 0.60 deg
+        for r in learned + geometric:
+            if r.saccades:
+                assert all(a.reached_pan == b.start_pan and a.reached_tilt == b.start_tilt for a, b in zip(r.saccades, r.saccades[1:]))
+                assert r.achieved_error == pytest.approx(r.saccades[-1].achieved_error, nan_ok=True)
+            if r.success:
+                assert r.status == CenterFeature.Response.STATUS_CENTRED and r.achieved_error_deg <= 0.6
+        centred = [r for r in learned if r.success]
+        assert len(centred) >= 8, [r.message for r in learned]
+        assert statistics.median(r.achieved_error_deg for r in centred) < 0.2
+        assert any(r.saccades for r in geometric)  # the planner parameter took effect
+        # the learned model's first saccade lands closer than the pinhole's, so it needs fewer corrections
+        assert statistics.median(first(r) for r in learned) < statistics.median(first(r) for r in geometric)
+        assert statistics.fmean(len(r.saccades) for r in learned) <= statistics.fmean(len(r.saccades) for r in geometric)
         centre_records = [r for r in records if r.kind == Saccade.KIND_CENTER]
         assert len(centre_records) >= len(pixels) and any(math.isfinite(r.achieved_error) for r in centre_records)
         assert not graph.failed(), graph.failed()

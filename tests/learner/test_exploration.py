@@ -31,7 +31,7 @@ def _occupancy(states: np.ndarray, cell: float) -> tuple[float, float]:
 
 
 def test_stays_within_limits_and_box() -> None:
-    planner = ExplorationPlanner(LIMITS, random_state=0)
+    planner = ExplorationPlanner(LIMITS, box_side=50.0, random_state=0)
     states = planner.trajectory((85.0, -45.0), 400)
     assert np.all(states[:, 0] >= LIMITS.pan_min) and np.all(states[:, 0] <= LIMITS.pan_max)
     assert np.all(states[:, 1] >= LIMITS.tilt_min) and np.all(states[:, 1] <= LIMITS.tilt_max)
@@ -43,7 +43,7 @@ def test_stays_within_limits_and_box() -> None:
 
 def test_covers_more_uniformly_than_a_random_walk() -> None:
     n = 300
-    planned = [_occupancy(ExplorationPlanner(LIMITS, random_state=s).trajectory((0, 0), n), 10.0) for s in range(3)]
+    planned = [_occupancy(ExplorationPlanner(LIMITS, box_side=50.0, random_state=s).trajectory((0, 0), n), 10.0) for s in range(3)]
     walked = [_occupancy(_random_walk(np.zeros(2), n, 50.0, s), 10.0) for s in range(3)]
     plan_cover, plan_cv = np.mean(planned, axis=0)
     walk_cover, walk_cv = np.mean(walked, axis=0)
@@ -53,7 +53,7 @@ def test_covers_more_uniformly_than_a_random_walk() -> None:
 
 
 def test_picks_the_least_dense_candidate() -> None:
-    planner = ExplorationPlanner(LIMITS, n_candidates=200, random_state=1)
+    planner = ExplorationPlanner(LIMITS, n_candidates=200, box_side=50.0, random_state=1)
     visited = np.random.default_rng(2).normal([-10, 0], 3, (500, 2))  # a crowd left of the current state
     candidates_rng = np.random.default_rng(1)
     pan, tilt = planner.next_state((0.0, 0.0), visited)
@@ -73,6 +73,28 @@ def test_deterministic_for_a_random_state() -> None:
     assert not np.array_equal(a, c)
 
 
+def test_the_automatic_box_is_the_field_of_view_learned_from_the_motion_vectors() -> None:
+    """Until motion is seen the box is small (5 deg); then its half-sides are the half field of view per axis,
+    (w/2, h/2) over the image motion per degree: for any lens, not only the default rig's."""
+    rng = np.random.default_rng(0)
+    for focal, size in ((460.0, (640, 480)), (900.0, (640, 480)), (520.0, (752, 480))):
+        planner = ExplorationPlanner(LIMITS, random_state=1)
+        np.testing.assert_allclose(planner.half_box, [2.5, 2.5])
+        start = rng.uniform(-20, 20, (200, 2))
+        shift = rng.uniform(-4, 4, (200, 2))
+        pixels = rng.uniform(-100, 100, (200, 2))
+        ppd = focal * np.pi / 180.0  # a pinhole near the centre: focal px per radian
+        inputs = np.hstack([start, start + shift, pixels, pixels - [10.0, 0.0]])
+        outputs = np.hstack([pixels + ppd * shift * [1, 1], pixels - [10.0, 0.0] + ppd * shift])
+        planner.observe(inputs, outputs, size)
+        np.testing.assert_allclose(planner.pixels_per_degree_, ppd, rtol=1e-9)
+        np.testing.assert_allclose(planner.half_box, 0.5 * np.asarray(size) / ppd, rtol=1e-9)
+        low, high = planner.search_box((0.0, 0.0))
+        np.testing.assert_allclose(high - low, np.minimum(np.asarray(size) / ppd, [180.0, 78.0]), rtol=1e-9)
+    planner.observe(np.zeros((0, 8)), np.zeros((0, 4)), size)  # nothing new: the box stays
+    np.testing.assert_allclose(planner.half_box, 0.5 * np.asarray(size) / ppd, rtol=1e-9)
+
+
 def test_validation() -> None:
     planner = ExplorationPlanner(LIMITS)
     with pytest.raises(ValueError, match="outside the head limits"):
@@ -81,6 +103,8 @@ def test_validation() -> None:
         planner.next_state((0.0, 0.0), np.zeros((3, 3)))
     with pytest.raises(ValueError, match="n_candidates"):
         ExplorationPlanner(LIMITS, n_candidates=0)
-    with pytest.raises(ValueError, match="box_side"):
+    with pytest.raises(ValueError, match="box_side must be 'auto' or a positive number"):
         ExplorationPlanner(LIMITS, box_side=-1.0)
+    with pytest.raises(ValueError, match="image_size"):
+        planner.observe(np.zeros((1, 8)), np.zeros((1, 4)), (0, 480))
     assert LIMITS.contains(*planner.next_state((0.0, 0.0), np.zeros((0, 2))))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import zipfile
 from pathlib import Path
 
@@ -37,24 +38,24 @@ def test_affine_model_reproduces_an_affine_map_exactly(standardize: bool, input_
     a = _inputs(3000, rng)
     u = a @ c.T + b
     # K-means centres of samples of an affine map lie on the map, so the fit is exact up to the ridge bias
-    model = ForwardModel(n_prototypes=800, standardize=standardize, ridge=1e-12, input_space=input_space,  # type: ignore[arg-type]
+    model = ForwardModel(geometry="none", n_prototypes=800, standardize=standardize, ridge=1e-12, input_space=input_space,  # type: ignore[arg-type]
                          random_state=1).fit(a, u)  # fmt: skip
     queries = _inputs(500, rng) * 0.8  # inside the data
     np.testing.assert_allclose(model.predict(queries), queries @ c.T + b, rtol=0, atol=1e-6)
     # the default ridge biases the fit by a negligible amount (well below the 0.01 px step of interest)
-    default_ridge = ForwardModel(n_prototypes=800, standardize=standardize, input_space=input_space,  # type: ignore[arg-type]
+    default_ridge = ForwardModel(geometry="none", n_prototypes=800, standardize=standardize, input_space=input_space,  # type: ignore[arg-type]
                                  random_state=1).fit(a, u)  # fmt: skip
     np.testing.assert_allclose(default_ridge.predict(queries), queries @ c.T + b, rtol=0, atol=1e-2)
     # the paper's offset-free linear model reproduces a linear map; the weighted average does not
-    linear = ForwardModel(n_prototypes=0, local_model="linear", ridge=1e-12, input_space=input_space).fit(a, a @ c.T)  # type: ignore[arg-type]
+    linear = ForwardModel(geometry="none", n_prototypes=0, local_model="linear", ridge=1e-12, input_space=input_space).fit(a, a @ c.T)  # type: ignore[arg-type]
     np.testing.assert_allclose(linear.predict(queries), queries @ c.T, rtol=1e-7, atol=1e-6)
-    average = ForwardModel(n_prototypes=0, local_model="average").fit(a, u)
+    average = ForwardModel(geometry="none", n_prototypes=0, local_model="average").fit(a, u)
     assert _rms(average.predict(queries), queries @ c.T + b) > 1.0
 
 
 def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion: dict[str, np.ndarray]) -> None:
     fit = {
-        m: ForwardModel(n_prototypes=4000, local_model=m, random_state=0).fit(motion["a"], motion["u"])  # type: ignore[arg-type]
+        m: ForwardModel(geometry="none", n_prototypes=4000, local_model=m, random_state=0).fit(motion["a"], motion["u"])  # type: ignore[arg-type]
         for m in ("affine", "linear", "average")
     }
     rms = {m: _rms(model.predict(motion["aq"]), motion["uq"]) for m, model in fit.items()}
@@ -71,7 +72,7 @@ def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion
 def test_batched_equals_per_query_loop(
     motion: dict[str, np.ndarray], local_model: str, n_neighbours: int, standardize: bool, ridge: float
 ) -> None:
-    model = ForwardModel(
+    model = ForwardModel(geometry="none", 
         n_prototypes=3000, n_neighbours=n_neighbours, local_model=local_model, standardize=standardize,  # type: ignore[arg-type]
         ridge=ridge, chunk_size=97, random_state=2,
     ).fit(motion["a"], motion["u"])  # fmt: skip
@@ -88,7 +89,7 @@ def test_degenerate_neighbourhoods_give_finite_predictions() -> None:
     rng = np.random.default_rng(3)
     x0, u0 = _inputs(1, rng), rng.normal(0, 50, (1, 4))
     # all prototypes identical (and the query on them: zero distances, sigma = 0)
-    same = ForwardModel(n_prototypes=0).fit(np.repeat(x0, 50, 0), np.repeat(u0, 50, 0))
+    same = ForwardModel(geometry="none", n_prototypes=0).fit(np.repeat(x0, 50, 0), np.repeat(u0, 50, 0))
     for query in (x0, x0 + 3.0):
         np.testing.assert_allclose(same.predict(query), u0, atol=1e-6)
     # collinear prototypes, with D < 9 and D = 1
@@ -96,26 +97,26 @@ def test_degenerate_neighbourhoods_give_finite_predictions() -> None:
     line_a, line_u = x0 + t * rng.normal(size=(1, 8)) * 10, u0 + t * 5.0
     for d in (1, 4, 40):
         for m in ("affine", "linear", "average"):
-            model = ForwardModel(n_prototypes=0, n_neighbours=d, local_model=m).fit(line_a, line_u)  # type: ignore[arg-type]
+            model = ForwardModel(geometry="none", n_prototypes=0, n_neighbours=d, local_model=m).fit(line_a, line_u)  # type: ignore[arg-type]
             out = model.predict(np.vstack([line_a[::7], _inputs(5, rng)]))
             assert np.all(np.isfinite(out)), (d, m)
     # a query coinciding with half of its neighbourhood: weight only there
     a = np.vstack([np.repeat(x0, 25, 0), _inputs(200, rng)])
     u = np.vstack([np.repeat(u0, 25, 0), rng.normal(0, 50, (200, 4))])
-    np.testing.assert_allclose(ForwardModel(n_prototypes=0).fit(a, u).predict(x0), u0, atol=1e-6)
+    np.testing.assert_allclose(ForwardModel(geometry="none", n_prototypes=0).fit(a, u).predict(x0), u0, atol=1e-6)
     # tiny kernel scale: every weight but the nearest underflows, still finite
-    tiny = ForwardModel(n_prototypes=0, kernel_scale=1e-3).fit(a, u)
+    tiny = ForwardModel(geometry="none", n_prototypes=0, kernel_scale=1e-3).fit(a, u)
     assert np.all(np.isfinite(tiny.predict(_inputs(20, rng))))
 
 
 def test_k_larger_than_n_and_bad_shapes_are_clear_errors() -> None:
     rng = np.random.default_rng(4)
     a, u = _inputs(30, rng), rng.normal(size=(30, 4))
-    with pytest.raises(ValueError, match=r"K = 31, N = 30"):
-        ForwardModel(n_prototypes=31).fit(a, u)
+    with pytest.raises(ValueError, match=r"n_prototypes=31 exceeds the 30 samples"):
+        ForwardModel(geometry="none", n_prototypes=31).fit(a, u)
     with pytest.raises(NotFittedError, match="not fitted"):
         ForwardModel().predict(a)
-    model = ForwardModel(n_prototypes=0).fit(a, u)
+    model = ForwardModel(geometry="none", n_prototypes=0).fit(a, u)
     with pytest.raises(ValueError, match=r"inputs must have shape \(n, 8\), got \(5, 7\)"):
         model.predict(np.zeros((5, 7)))
     with pytest.raises(ValueError, match=r"shape \(n, 8\), got \(8,\)"):
@@ -125,10 +126,10 @@ def test_k_larger_than_n_and_bad_shapes_are_clear_errors() -> None:
     with pytest.raises(ValueError, match=r"\(4, 8\) has NaN or inf in 1 rows \(first: row 2\)"):
         model.predict(bad)
     with pytest.raises(ValueError, match=r"\(30, 8\) and outputs \(29, 4\)"):
-        ForwardModel(n_prototypes=0).fit(a, u[:29])
+        ForwardModel(geometry="none", n_prototypes=0).fit(a, u[:29])
     for kwargs in ({"n_neighbours": 0}, {"kernel_scale": -1.0}, {"ridge": 0.0}, {"local_model": "cubic"}, {"n_jobs": 0}):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
-            ForwardModel(**kwargs)  # type: ignore[arg-type]
+            ForwardModel(geometry="none", **kwargs)  # type: ignore[arg-type]
     assert model.predict(np.zeros((0, 8))).shape == (0, 4)
 
 
@@ -137,17 +138,17 @@ def test_standardize_makes_predictions_independent_of_input_units(motion: dict[s
     units = np.array([1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 0.01, 0.01])  # pixels of one camera in "centipixels" etc.
     for standardize, same in ((True, True), (False, False)):
         # per-coordinate units are a property of the paper's raw metric (the motion metric mixes coordinates)
-        base = ForwardModel(n_prototypes=0, standardize=standardize, input_space="paper").fit(a, u).predict(q)
-        scaled = ForwardModel(n_prototypes=0, standardize=standardize, input_space="paper").fit(a * units, u).predict(q * units)
+        base = ForwardModel(geometry="none", n_prototypes=0, standardize=standardize, input_space="paper").fit(a, u).predict(q)
+        scaled = ForwardModel(geometry="none", n_prototypes=0, standardize=standardize, input_space="paper").fit(a * units, u).predict(q * units)
         assert np.allclose(base, scaled, atol=1e-6) == same
-    model = ForwardModel(n_prototypes=0, standardize=True).fit(a, u)  # scale_: std of the metric-space joint vectors
+    model = ForwardModel(geometry="none", n_prototypes=0, standardize=True).fit(a, u)  # scale_: std of the metric-space joint vectors
     np.testing.assert_allclose(model.scale_, np.hstack([a @ model.metric_.T, u]).std(axis=0))
 
 
 def test_add_prototypes_append_and_replace() -> None:
     rng = np.random.default_rng(5)
     a, u = _inputs(400, rng), rng.normal(0, 30, (400, 4))
-    model = ForwardModel(n_prototypes=0, n_neighbours=1).fit(a, u)
+    model = ForwardModel(geometry="none", n_prototypes=0, n_neighbours=1).fit(a, u)
     new_a = _inputs(30, rng)
     new_u = rng.normal(0, 30, (30, 4))
     before = np.abs(model.predict(new_a) - new_u).mean()
@@ -158,7 +159,7 @@ def test_add_prototypes_append_and_replace() -> None:
     assert before > 1.0
     np.testing.assert_allclose(model.predict(new_a), new_u, atol=1e-9)  # the new observations are nearest there
 
-    model = ForwardModel(n_prototypes=0, input_space="paper").fit(a, u)  # similarity in the raw joint space
+    model = ForwardModel(geometry="none", n_prototypes=0, input_space="paper").fit(a, u)  # similarity in the raw joint space
     memory = np.hstack([a, u]).copy()
     near = np.hstack([a[7], u[7]])
     obs = np.vstack([near + 0.5, near + 0.6, np.hstack([_inputs(300, rng), rng.normal(0, 30, (300, 4))])])
@@ -177,7 +178,7 @@ def test_add_prototypes_append_and_replace() -> None:
 
 
 def test_save_load_round_trip(tmp_path: Path, motion: dict[str, np.ndarray]) -> None:
-    model = ForwardModel(n_prototypes=1000, n_neighbours=30, kernel_scale=0.8, standardize=True, random_state=7)
+    model = ForwardModel(geometry="none", n_prototypes=1000, n_neighbours=30, kernel_scale=0.8, standardize=True, random_state=7)
     model.fit(motion["a"], motion["u"])
     path = model.save(tmp_path / "model.npz")
     loaded = ForwardModel.load(path)
@@ -188,7 +189,7 @@ def test_save_load_round_trip(tmp_path: Path, motion: dict[str, np.ndarray]) -> 
 
 def test_corrupt_or_foreign_model_files_are_clear_errors(tmp_path: Path) -> None:
     rng = np.random.default_rng(6)
-    model = ForwardModel(n_prototypes=0).fit(_inputs(50, rng), rng.normal(size=(50, 4)))
+    model = ForwardModel(geometry="none", n_prototypes=0).fit(_inputs(50, rng), rng.normal(size=(50, 4)))
     good = model.save(tmp_path / "good.npz").read_bytes()
     cases = {
         "garbage.npz": b"this is not a zip file",
@@ -211,10 +212,69 @@ def test_corrupt_or_foreign_model_files_are_clear_errors(tmp_path: Path) -> None
     with np.load(tmp_path / "good.npz") as archive:
         contents = dict(archive)
     np.savez(tmp_path / "future.npz", **{**contents, "format_version": np.array(FORMAT_VERSION + 1)})
-    with pytest.raises(ModelFileError, match=f"version {FORMAT_VERSION + 1}, this reader supports {FORMAT_VERSION}"):
+    with pytest.raises(ModelFileError, match=f"version {FORMAT_VERSION + 1}, this reader supports 2 and {FORMAT_VERSION}"):
         ForwardModel.load(tmp_path / "future.npz")
     np.savez(tmp_path / "shapes.npz", **{**contents, "prototype_outputs": np.zeros((49, 4))})
-    with pytest.raises(ModelFileError, match=r"inconsistent arrays.*\(49, 4\)"):
+    with pytest.raises(ModelFileError, match=r"'prototype_outputs' must be numbers of shape \(50, 4\), got float64 of shape \(49, 4\)"):
         ForwardModel.load(tmp_path / "shapes.npz")
+    # foreign contents under the right names: refused with the reason, never a TypeError
+    damaged = {
+        "gain.npz": ({"gain": np.zeros(3)}, r"'gain' must be a positive number, got float64 of shape \(3,\)"),
+        "strings.npz": ({"prototype_inputs": np.array([["a"] * 8] * 50)}, r"'prototype_inputs' must be numbers"),
+        "params.npz": ({"params": np.array("[1, 2]")}, r"invalid hyper-parameters: the hyper-parameters are a list"),
+        "format.npz": ({"format": np.zeros(2)}, r"'format' must be a text scalar"),
+        "geometry.npz": ({"geometry": np.zeros(7)}, r"invalid head geometry"),
+    }
+    for name, (change, message) in damaged.items():
+        np.savez(tmp_path / name, **{**contents, **change})
+        with pytest.raises(ModelFileError, match=message):
+            ForwardModel.load(tmp_path / name)
+    np.save(tmp_path / "plain.npy", np.zeros((3, 3)))
+    with pytest.raises(ModelFileError, match=r"plain\.npy: not a forward-model file \(a single array"):
+        ForwardModel.load(tmp_path / "plain.npy")
     with pytest.raises(ModelFileError, match=r"missing\.npz: cannot read"):
         ForwardModel.load(tmp_path / "missing.npz")
+
+
+def test_the_model_chooses_the_geometry_on_held_out_saccades_when_the_data_come_from_a_head(motion: dict[str, np.ndarray]) -> None:
+    """Motion vectors of a stereo pan-tilt head: the fitted geometry wins on held-out saccades, and extrapolates."""
+    model = ForwardModel(n_prototypes=3000, random_state=0).fit(motion["a"], motion["u"])
+    assert model.geometry_ is not None and set(model.selection_) == {"geometry + affine", "geometry + average", "affine"}
+    assert min(model.selection_, key=model.selection_.get) == f"geometry + {model.local_model_}"
+    paper = ForwardModel(geometry="none", n_prototypes=3000, random_state=0).fit(motion["a"], motion["u"])
+    assert _rms(model.predict(motion["aq"]), motion["uq"]) < 0.5 * _rms(paper.predict(motion["aq"]), motion["uq"])
+    assert model.pixels_per_degree == pytest.approx(model.geometry_.focal_px * np.pi / 180)
+    # far from every training input the model says so
+    far = motion["aq"][:50].copy()
+    far[:, 2:4] = far[:, 0:2] + 60.0  # gaze shifts of 60 deg: beyond any exploratory saccade
+    assert np.median(model.novelty(far)) > 3.0 * np.median(model.novelty(motion["aq"][:500]))
+
+
+def test_without_head_motion_there_is_no_geometry_to_choose() -> None:
+    rng = np.random.default_rng(8)
+    a, u = _inputs(3000, rng), rng.normal(0, 50, (3000, 4))  # outputs unrelated to the inputs
+    model = ForwardModel(n_prototypes=0, random_state=0).fit(a, u)
+    assert model.geometry_ is None or model.selection_["affine"] <= min(model.selection_.values())
+    with pytest.raises(ValueError, match="cannot fit the head geometry"):
+        pan_only = a.copy()
+        pan_only[:, 3] = pan_only[:, 1]
+        ForwardModel(n_prototypes=0, geometry="fit").fit(pan_only, u)
+
+
+def test_save_load_keeps_the_geometry_and_reads_format_2(tmp_path: Path, motion: dict[str, np.ndarray]) -> None:
+    model = ForwardModel(n_prototypes=1000, geometry="fit", local_model="average", random_state=3).fit(motion["a"], motion["u"])
+    loaded = ForwardModel.load(model.save(tmp_path / "geometry.npz"))
+    assert loaded.geometry_ is not None and loaded.local_model_ == "average"
+    np.testing.assert_array_equal(loaded.predict(motion["aq"]), model.predict(motion["aq"]))
+    np.testing.assert_array_equal(loaded.novelty(motion["aq"][:20]), model.novelty(motion["aq"][:20]))
+    # a file of format 2 (before the geometry): the paper's model with its local model
+    paper = ForwardModel(n_prototypes=500, geometry="none", local_model="linear", random_state=3).fit(motion["a"], motion["u"])
+    with np.load(paper.save(tmp_path / "paper.npz")) as archive:
+        contents = {k: archive[k] for k in archive.files if k not in ("fitted", "novelty_scale", "shift_range")}
+    params = json.loads(str(contents["params"]))
+    for key in ("geometry", "validation_fraction"):
+        params.pop(key)
+    np.savez(tmp_path / "v2.npz", **{**contents, "format_version": np.array(2), "params": np.array(json.dumps(params))})
+    old = ForwardModel.load(tmp_path / "v2.npz")
+    assert old.geometry_ is None and old.local_model_ == "linear"
+    np.testing.assert_array_equal(old.predict(motion["aq"][:50]), paper.predict(motion["aq"][:50]))

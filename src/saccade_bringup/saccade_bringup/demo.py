@@ -123,20 +123,38 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     print(f"trained: {trained.message}", flush=True)
     if not trained.success:
         raise RuntimeError(f"training failed: {trained.message}")
-    errors, latencies, messages = [], [], []
+    requests: list[dict[str, Any]] = []
+    names = {v: k[len("STATUS_"):] for k, v in vars(CenterFeature.Response).items() if k.startswith("STATUS_")}
     for i in range(args.centre):
         home.go()
         t1 = time.monotonic()
         res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
-        latencies.append(time.monotonic() - t1)
-        messages.append(res.message)
-        if res.success and math.isfinite(res.achieved_error):
-            errors.append(res.achieved_error)
-        print(f"centre {i + 1:2d}/{args.centre}: {'ok ' if res.success else 'FAIL'} achieved {res.achieved_error:6.2f} px "
-              f"(predicted {res.predicted_error:5.2f} px, {res.iterations} iterations, {latencies[-1]:.2f} s): {res.message}",
-              flush=True)  # fmt: skip
-    out.update(dataset=result.dataset, model=trained.model_path, errors=errors, latencies=latencies, train=trained.message)
+        latency = time.monotonic() - t1
+        requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
+                         "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency})  # fmt: skip
+        print(f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "
+              f"{res.achieved_error_deg:5.3f} deg after {len(res.saccades)} saccade{'s' if len(res.saccades) != 1 else ''} "
+              f"({latency:.2f} s): {res.message}", flush=True)  # fmt: skip
+    out.update(dataset=result.dataset, model=trained.model_path, requests=requests, train=trained.message)
     return out
+
+
+def summary(requests: list[dict[str, Any]], success_deg: float = 0.6) -> str:
+    """What the requests achieved, counted over all of them (lost and diverged included)."""
+    n = len(requests)
+    if n == 0:
+        return "no centring requests"
+    degrees = [r["error_deg"] for r in requests]
+    within = sum(1 for r, d in zip(requests, degrees) if r["success"] and math.isfinite(d) and d <= success_deg)
+    fine = sum(1 for r, d in zip(requests, degrees) if r["success"] and math.isfinite(d) and d <= 0.2)
+    finite = [d for d in degrees if math.isfinite(d)]
+    px = [r["error_px"] for r in requests if math.isfinite(r["error_px"])]
+    counts = {s: sum(1 for r in requests if r["status"] == s) for s in sorted({r["status"] for r in requests})}
+    return (f"{within} of {n} random features centred within {success_deg:.2f} deg ({fine} within 0.20 deg), "
+            f"re-detected by the controller; final error median {statistics.median(px) if px else float('nan'):.2f} px = "
+            f"{statistics.median(finite) if finite else float('nan'):.3f} deg; saccades per request mean "
+            f"{statistics.fmean(r['saccades'] for r in requests):.2f}, max {max(r['saccades'] for r in requests)}; "
+            f"outcomes {counts}; median latency {statistics.median(r['latency_s'] for r in requests):.2f} s")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -162,10 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    errors = out["errors"]
-    print(f"\ncentred {len(errors)} of {args.centre} features; achieved error median "
-          f"{statistics.median(errors) if errors else float('nan'):.2f} px, mean {statistics.fmean(errors) if errors else float('nan'):.2f} px; "
-          f"median service latency {statistics.median(out['latencies']) if out['latencies'] else float('nan'):.2f} s")  # fmt: skip
+    print("\n" + summary(out["requests"]))
     print(f"model: {out['model']}\nsaccade log (sample set): {out['dataset']}\nnode logs: {workdir / 'logs'}")
     return 0
 

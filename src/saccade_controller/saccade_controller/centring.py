@@ -222,9 +222,8 @@ def _check_head_at(head: Head, target: CentringTarget) -> None:
 
 
 def _planner(model: ForwardPredictor | Planner, search: SearchOptions | None) -> Planner:
-    if isinstance(model, (ModelPlanner,)) or (callable(getattr(model, "plan", None)) and hasattr(model, "pixels_per_degree")):
-        return model  # type: ignore[return-value]
-    return ModelPlanner(model, search)  # type: ignore[arg-type]
+    """A planner as it is; a forward model planned by the paper's search on it."""
+    return model if isinstance(model, Planner) else ModelPlanner(model, search)
 
 
 def _saccade(

@@ -88,8 +88,8 @@ def fov_half_widths(pixels_per_degree: float, image_size: tuple[int, int]) -> Fl
     return 0.5 * np.asarray(image_size, dtype=np.float64) / pixels_per_degree
 
 
-def _local_pixels_per_degree(model: ForwardPredictor, objective: CentringObjective, state: FloatArray) -> float:
-    """Image motion per degree at ``state`` from the model itself (for a model without ``pixels_per_degree``)."""
+def _local_pixels_per_degree(objective: CentringObjective, state: FloatArray) -> float:
+    """Image motion per degree at ``state`` from the objective's model (for a model without ``pixels_per_degree``)."""
     h = 0.5
     points = state[None, :] + np.array([[0.0, 0.0], [h, 0.0], [0.0, h]])
     out = objective.predict_pixels(points)
@@ -125,7 +125,7 @@ class ModelPlanner:
         """The model's image motion per degree at the centre (measured on the model at home if it has none)."""
         if self._ppd is None:
             objective = CentringObjective(self.model, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
-            self._ppd = _local_pixels_per_degree(self.model, objective, np.zeros(2))
+            self._ppd = _local_pixels_per_degree(objective, np.zeros(2))
         return self._ppd
 
     @property

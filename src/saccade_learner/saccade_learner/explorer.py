@@ -140,6 +140,16 @@ def explore(
 
     pending: deque[_Pending] = deque()
     counts = {"done": 0, "samples": 0}
+    # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
+    # saccade k + 2, the latest that is always matched by then, pipelined or not: the same trajectory either way.
+    matched: list[MotionVectors] = []
+    fed = [0]
+
+    def feed_planner(upto: int) -> None:
+        for motion in matched[fed[0] : upto]:
+            if len(motion):
+                planner.observe(motion.inputs, motion.outputs, motion.image_size)
+        fed[0] = max(fed[0], min(upto, len(matched)))
     states: list[tuple[float, float]] = []
 
     def finish_oldest() -> None:
@@ -149,8 +159,7 @@ def explore(
         spent["wait"] += time.monotonic() - t
         record = motion.to_record(target=(job.target.pan, job.target.tilt), stamp=job.pair.stamp, kind=KIND_EXPLORE)
         index = writer.append(record) if writer is not None else counts["done"]
-        if len(motion):
-            planner.observe(motion.inputs, motion.outputs, motion.image_size)
+        matched.append(motion)
         counts["done"] += 1
         counts["samples"] += len(motion)
         if on_saccade is not None:
@@ -173,6 +182,7 @@ def explore(
                 message = f"stopped on request after {started} of {n_saccades} saccades"
                 break
             t0 = time.monotonic()
+            feed_planner(started - 1)
             pan, tilt = planner.next_state(np.array(history[-1]), np.array(history))
             head.move_to(pan, tilt)
             t1 = time.monotonic()

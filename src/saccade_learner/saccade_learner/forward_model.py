@@ -356,6 +356,8 @@ class ForwardModel:
             try:
                 geometry = self._fit_geometry(a[train], u[train])
             except ValueError as error:
+                if self.geometry == "fit":
+                    raise ValueError(f"cannot fit the head geometry: {error}") from error
                 problems.append(f"geometry: {error}")
                 candidates = [c for c in candidates if not c[0]] or [(False, "affine")]
         scores = []
@@ -637,12 +639,14 @@ class ForwardModel:
         the problem for anything else: unreadable, damaged, foreign, or with arrays of the wrong shape or kind."""
         file = Path(path)
         try:
-            with np.load(file, allow_pickle=False) as archive:
-                if not hasattr(archive, "files"):
-                    raise ModelFileError(f"{file}: not a forward-model file (a single array, not an .npz archive)")
+            archive = np.load(file, allow_pickle=False)
+        except (OSError, EOFError, ValueError, zipfile.BadZipFile, zipfile.LargeZipFile) as err:
+            raise ModelFileError(f"{file}: cannot read a forward-model file: {err}") from err
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise ModelFileError(f"{file}: not a forward-model file (a single array, not an .npz archive)")
+        try:
+            with archive:
                 contents = {name: archive[name] for name in archive.files}
-        except ModelFileError:
-            raise
         except (OSError, EOFError, ValueError, zipfile.BadZipFile, zipfile.LargeZipFile) as err:
             raise ModelFileError(f"{file}: cannot read a forward-model file: {err}") from err
         try:
@@ -685,7 +689,9 @@ class ForwardModel:
             raise ModelFileError(f"not a forward-model file (format {contents['format']!r})")
         version = contents["format_version"]
         if version.shape != () or version.dtype.kind not in "iu" or int(version) not in _READABLE_VERSIONS:
-            raise ModelFileError(f"forward-model format version {version!r}, this reader supports {_READABLE_VERSIONS}")
+            shown = version.item() if version.shape == () else version.tolist()
+            raise ModelFileError(f"forward-model format version {shown!r}, this reader supports "
+                                 f"{' and '.join(str(v) for v in _READABLE_VERSIONS)}")  # fmt: skip
         try:
             params = json.loads(text("params"))
             if not isinstance(params, dict):
