@@ -12,6 +12,7 @@
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>saccade_ros</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>

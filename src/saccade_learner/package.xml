@@ -11,7 +11,11 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>saccade_ros</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>
   <exec_depend>saccade_stereo_camera</exec_depend>

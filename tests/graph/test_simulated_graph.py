@@ -78,6 +78,9 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         assert SampleSet.load(result.dataset).n_saccades == SEEDED + 30  # resumed: every saccade on disk
         assert spin_until(executor, lambda: len(records) >= 30, 10.0)
         assert all(r.kind == Saccade.KIND_EXPLORE and len(r.motion_vectors) > 20 for r in records[:30])
+        ns = lambda t: t.sec * 1_000_000_000 + t.nanosec  # noqa: E731
+        # header.stamp is when the move was commanded: after the pair before it, before the pair after it
+        assert all(ns(r.start_stamp) <= ns(r.header.stamp) < ns(r.end_stamp) for r in records[:30])
 
         trained = _call(node, executor, train, Train.Request(prototypes=16000))
         assert trained.success and Path(trained.model_path).is_file(), trained.message

@@ -72,12 +72,12 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
     [
         ("ptu_driver", "publish_rate_hz:=500.0", "publish_rate_hz out of range Min: 0.5, Max: 50.0, value: 500.0"),
         ("ptu_driver", "baud:=7", "baud out of range. Min: 300, Max: 115200, value: 7"),
-        ("ptu_driver", "limits_mode:=sideways", "limits_mode must be one of ['clamp', 'reject'], got 'sideways'"),
+        ("ptu_driver", "limits_mode:=sideways", "limits_mode must be one of clamp, reject; got 'sideways'"),
         ("ptu_driver", "joint_names:=[a, a]", "joint_names must be two distinct non-empty names"),
         ("sim", "rate_hz:=0.0", "rate_hz out of range Min: 0.1, Max: 60.0, value: 0.0"),
         ("sim", "rig:=no_such_rig", "unknown rig 'no_such_rig'; known: ['bumblebee_ptu_d46', 'bumblebee_ptu_d46_17']"),
-        ("stereo_camera", "source:=firewire", "'firewire' is not a valid SourceKind"),
-        ("stereo_camera", "encoding:=yuv422", "encoding must be one of ['bgr8', 'mono8', 'rgb8'], got 'yuv422'"),
+        ("stereo_camera", "source:=firewire", "source must be one of"),
+        ("stereo_camera", "encoding:=yuv422", "encoding must be one of bgr8, mono8, rgb8; got 'yuv422'"),
     ],
 )
 def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(

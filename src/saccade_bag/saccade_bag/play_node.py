@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Sequence
@@ -35,6 +36,7 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos
+from saccade_ros.node import StopSignals, init_ros
 from saccade_bag.reader import BagError, BagMessage, BagReader, TruncatedBagWarning
 from saccade_bag.record_node import message_class
 
@@ -118,10 +120,11 @@ def _image_from_compressed(data: bytes, msg_class: Any, image_class: Any) -> Any
 class Player(Node):
     """Publishes the messages of a :class:`~saccade_bag.reader.BagReader` with their recorded timing."""
 
-    def __init__(self, reader: BagReader, options: PlayOptions) -> None:
+    def __init__(self, reader: BagReader, options: PlayOptions, stop: threading.Event | None = None) -> None:
         super().__init__("player")
         self.reader = reader
         self.options = options
+        self._stop = stop if stop is not None else threading.Event()
         self.published: dict[str, int] = {}
         self._outputs: dict[str, Any] = {}
         self._decompressors: dict[str, tuple[Any, Any, Any]] = {}  # bag topic -> (image publisher, CompressedImage, Image)
@@ -177,30 +180,28 @@ class Player(Node):
         """Honour ``delay`` and ``wait_for_subscribers`` before the first message."""
         deadline = time.monotonic() + self.options.wait_for_subscribers
         pubs = list(self._outputs.values()) + [p for p, _, _ in self._decompressors.values()]
-        while time.monotonic() < deadline and rclpy.ok() and not all(p.get_subscription_count() > 0 for p in pubs):
+        while time.monotonic() < deadline and self._alive() and not all(p.get_subscription_count() > 0 for p in pubs):
             time.sleep(0.02)
         if self.options.delay > 0:
-            time.sleep(self.options.delay)
+            self._stop.wait(self.options.delay)
+
+    def _alive(self) -> bool:
+        return rclpy.ok() and not self._stop.is_set()
 
     def play(self) -> int:
         """Play the bag (and loop if asked); returns the number of messages published.
 
-        Ends early, without error, when the context is shut down (Ctrl-C, SIGTERM), also when that
-        happens in the middle of a publish.
+        Ends early, without error, when a stop is requested (SIGINT, SIGTERM: the ``stop`` event) or
+        the context is shut down.
         """
-        try:
-            return self._play()
-        except RuntimeError:  # rclpy's RCLError: the signal handler invalidated the context mid-publish
-            if rclpy.ok():
-                raise
-            return sum(self.published.values())
+        return self._play()
 
     def _play(self) -> int:
         total = 0
         first_ns = self.reader.start_ns + int(self.options.start_offset * 1e9)
         clock_period = None if self.options.clock_hz is None else 1.0 / self.options.clock_hz
         topics = list(self._outputs)
-        while rclpy.ok():
+        while self._alive():
             wall0 = time.monotonic()
             next_clock = wall0
             before = total
@@ -214,8 +215,9 @@ class Player(Node):
                     if now >= due:
                         break
                     wake = due if clock_period is None else min(due, next_clock)
-                    time.sleep(max(0.0, wake - now))
-                if not rclpy.ok():
+                    if self._stop.wait(max(0.0, wake - now)):
+                        return total
+                if not self._alive():
                     return total
                 self._publish(message)
                 total += 1
@@ -265,10 +267,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (BagError, ValueError, OSError) as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
-    rclpy.init(args=[raw_args[0], *ros_args])
+    with StopSignals() as stop:
+        init_ros([raw_args[0], *ros_args])
+        return _play(reader, options, stop.event)
+
+
+def _play(reader: BagReader, options: PlayOptions, stop: threading.Event) -> int:
     player: Player | None = None
     try:
-        player = Player(reader, options)
+        player = Player(reader, options, stop)
         player.get_logger().info(
             f"playing {', '.join(map(str, reader.paths))}: {reader.message_count} messages, {reader.duration_s:.2f} s, "
             f"rate {options.rate:g}{', loop' if options.loop else ''}{', /clock' if options.clock_hz else ''}"
@@ -282,7 +289,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BagError as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if player is not None:

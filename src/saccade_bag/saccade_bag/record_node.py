@@ -31,6 +31,7 @@ from rclpy.utilities import remove_ros_args
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos, qos_to_yaml
 from saccade_bag.schemas import SchemaError, normalise_type
 from saccade_bag.writer import BagWriter
+from saccade_ros.node import StopSignals, init_ros
 
 __all__ = ["DEFAULT_TOPICS", "RecorderNode", "main", "message_class"]
 
@@ -185,7 +186,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, ValueError) as err:
         print(f"record: {err}", file=sys.stderr)
         return 2
-    rclpy.init(args=raw_args)
+    with StopSignals() as stop:
+        init_ros(raw_args)
+        return _record(writer, topics, args, output, stop)
+
+
+def _record(writer: BagWriter, topics: list[str] | None, args: argparse.Namespace, output: str, stop: StopSignals) -> int:
     node: RecorderNode | None = None
     try:
         node = RecorderNode(writer, topics, discovery_period=args.discovery_period, queue=args.queue)
@@ -193,9 +199,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor.add_node(node)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         node.get_logger().info(f"writing {output}")
-        while rclpy.ok() and (deadline is None or time.monotonic() < deadline):
+        while rclpy.ok() and not stop.is_set() and (deadline is None or time.monotonic() < deadline):
             executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         summary = writer.close()

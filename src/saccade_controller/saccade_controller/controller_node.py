@@ -41,8 +41,9 @@ from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
-from saccade_learner.node_ros import spin_node
-from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
@@ -53,11 +54,12 @@ __all__ = ["ControllerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "controller"
 
-PARAMETERS = (
+PARAMETERS: ParameterTable = (
     *HEAD_PARAMETERS,
     *MATCH_PARAMETERS,
     ("model_path", "data/forward.model", text("forward-model file (written by learner/train); reloaded when it changes")),
-    ("lifelong_mode", "off", text("life-long learning from verified centring saccades: off, append or replace", read_only=False)),
+    ("lifelong_mode", "off", Choice("life-long learning from the re-detected centring saccades", ("off", "append", "replace"),
+                                    aliases={False: "off"}, read_only=False)),  # a shell's `off` is YAML for false
     ("lifelong_all_vectors", False, text("learn from every motion vector of a centring saccade, not only the target's",
                                          read_only=False)),  # fmt: skip
     ("save_every", 10, ints("save the model file after this many learned saccades (0: never)", 0, 100000, read_only=False)),
@@ -69,8 +71,8 @@ PARAMETERS = (
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
-    ("planner", "learned", text("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
-                                "baseline with nominal_focal_length_px (for comparison)", read_only=False)),
+    ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
+                                  "baseline with nominal_focal_length_px (for comparison)", ("learned", "geometric"), read_only=False)),
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
                                             "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
@@ -81,7 +83,7 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
-        self.declare_parameters("", PARAMETERS)
+        declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
         self.match_options = match_options(self)
@@ -126,11 +128,8 @@ class ControllerNode(Node):
         self.get_logger().info(f"loaded {path}: {self.model.n_prototypes_} prototypes")
 
     def _learn(self, result: CentringResult, before: object) -> None:
-        mode = str(self.get_parameter("lifelong_mode").value)
+        mode = choice(self, "lifelong_mode")
         if self.lifelong is None or self.model is None or mode == "off":
-            return
-        if mode not in ("append", "replace"):
-            self.get_logger().error(f"lifelong_mode must be off, append or replace, got {mode!r}: not learning")
             return
         self.lifelong.mode = mode  # type: ignore[assignment]
         self.lifelong.use_all_vectors = bool(self.get_parameter("lifelong_all_vectors").value)
@@ -190,7 +189,7 @@ class ControllerNode(Node):
             target = nearest_target(before, to_centred(pixels[:2], size),
                                     to_centred(pixels[2:], size) if request.has_right_pixel else None,
                                     radius=float(self.get_parameter("pick_radius_px").value),
-                                    match_options=self.match_options)  # fmt: skip
+                                    match_options=self.match_options, image_coordinates=True)  # fmt: skip
         p = self.get_parameter
         options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
                                   max_saccades=int(p("max_saccades").value))  # fmt: skip
@@ -203,14 +202,15 @@ class ControllerNode(Node):
 
     def _planner(self) -> Planner:
         assert self.model is not None
-        planner = str(self.get_parameter("planner").value)
-        if planner == "learned":
+        if choice(self, "planner") == "learned":
             return ModelPlanner(self.model, self.search)
-        if planner == "geometric":
-            focal = float(self.get_parameter("nominal_focal_length_px").value)
-            focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
-            return GeometricBaseline(focal, self.head.limits).planner()
-        raise ValueError(f"planner must be 'learned' or 'geometric', got {planner!r}")
+        focal = float(self.get_parameter("nominal_focal_length_px").value)
+        focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
+        return GeometricBaseline(focal, self.head.limits).planner()
+
+    def close(self) -> None:
+        """When the node stops: a request in progress ends at once (its move or capture raises)."""
+        self.head.close()
 
     def _publish(self, result: CentringResult, size: tuple[int, int], start_stamp: float, before: object) -> None:
         """One ``Saccade`` message per saccade of the request, and the debug picture of the last one."""

@@ -163,11 +163,13 @@ def nearest_target(
     *,
     radius: float = 10.0,
     match_options: MatchOptions | None = None,
+    image_coordinates: bool = False,
 ) -> CentringTarget:
     """The stereo correspondence nearest to the centred pixel ``p_left`` (and ``p_right`` if given), px.
 
     For a request like "centre what is at this pixel of the left image". Raises ``ValueError`` for a
-    pixel outside the image or not finite, or when no correspondence lies within ``radius`` px.
+    pixel outside the image or not finite, or when no correspondence lies within ``radius`` px; with
+    ``image_coordinates`` the message quotes the pixels as the user gave them (origin top-left).
     """
     size = features.left.image_size
     pl = _pixel("p_left", p_left, size)
@@ -182,6 +184,8 @@ def nearest_target(
         distance = np.maximum(distance, np.hypot(*(matches.right - pr).T))
     row = int(np.argmin(distance))
     if distance[row] > radius:
-        where = f"left {tuple(pl.tolist())}" + ("" if pr is None else f", right {tuple(pr.tolist())}")
-        raise ValueError(f"no stereo correspondence within {radius:g} px of {where} px (nearest {distance[row]:.1f} px)")
+        shown = (lambda p: to_image(p, size)) if image_coordinates else (lambda p: p)  # noqa: E731
+        where = f"left {tuple(np.round(shown(pl), 2).tolist())}" + ("" if pr is None else f", right {tuple(np.round(shown(pr), 2).tolist())}")
+        frame = "image coordinates, origin top-left" if image_coordinates else "centred"
+        raise ValueError(f"no stereo correspondence within {radius:g} px of {where} px ({frame}; nearest {distance[row]:.1f} px)")
     return _target_from_match(features, row, match_options)

@@ -84,6 +84,7 @@ class RosHead:
         self._frame_timeout = float(frame_timeout)
         self._cond = threading.Condition()
         self.last_command_stamp = float("nan")  # ROS time of the latest move command [s]
+        self._closed = False
         self._state: HeadState | None = None
         self._state_time = 0.0  # monotonic time of the latest joint state
         self._moving = False
@@ -100,6 +101,16 @@ class RosHead:
                                      callback_group=group, raw=True)  # fmt: skip
 
     # --- callbacks ----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """End every wait: a move or capture in progress (or called later) raises :class:`HeadTimeout` at once."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise HeadTimeout("the node is stopping")
 
     def _on_joint_state(self, msg: JointState) -> None:
         positions = dict(zip(msg.name, msg.position, strict=False))
@@ -147,8 +158,9 @@ class RosHead:
     def state(self) -> HeadState:
         """The latest measured state [deg] (waits for the first ``joint_states``)."""
         with self._cond:
-            if not self._cond.wait_for(lambda: self._state is not None, timeout=self._frame_timeout):
+            if not self._cond.wait_for(lambda: self._state is not None or self._closed, timeout=self._frame_timeout):
                 raise HeadTimeout(f"no joint_states with joints {list(self._names)} within {self._frame_timeout} s")
+            self._check_open()
             assert self._state is not None
             return self._state
 
@@ -168,6 +180,7 @@ class RosHead:
         since: float | None = None
         with self._cond:
             while True:
+                self._check_open()
                 now = time.monotonic()
                 s = self._state
                 near = s is not None and abs(s.pan - pan) <= self._tolerance and abs(s.tilt - tilt) <= self._tolerance
@@ -188,7 +201,8 @@ class RosHead:
         """
         start = self._node.get_clock().now().nanoseconds * 1e-9
         with self._cond:
-            ok = self._cond.wait_for(lambda: self._pair is not None and self._pair[2] >= start, timeout=self._frame_timeout)
+            ok = self._cond.wait_for(lambda: (self._pair is not None and self._pair[2] >= start) or self._closed, timeout=self._frame_timeout)
+            self._check_open()
             if not ok:
                 raise HeadTimeout(f"no stereo pair with matching stamps on stereo/left|right/image_raw within {self._frame_timeout} s")
             assert self._pair is not None

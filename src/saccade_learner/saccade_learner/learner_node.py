@@ -19,6 +19,7 @@ the last saccade is completed, the sample set closed.
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 from collections import deque
@@ -44,8 +45,9 @@ from saccade_learner.forward_model import ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
-from saccade_learner.node_ros import spin_node
-from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, floats, ints, log_outcome, match_options, ros_head, text
+from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
@@ -57,7 +59,7 @@ __all__ = ["LearnerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "learner"
 
-PARAMETERS = (
+PARAMETERS: ParameterTable = (
     *HEAD_PARAMETERS,
     *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
@@ -84,7 +86,7 @@ class LearnerNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
-        self.declare_parameters("", PARAMETERS)
+        declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
         self.match_options = match_options(self)
@@ -92,6 +94,7 @@ class LearnerNode(Node):
                                           box_side=float(p("box_side_deg").value) or "auto", bandwidth=p("bandwidth_deg").value,
                                           random_state=p("random_seed").value)  # fmt: skip
         self._busy = threading.Lock()
+        self._stopping = False  # set by close(): an exploration in progress ends
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
         self._debug = self.create_publisher(Image, "learner/debug_image", 1)
         group = MutuallyExclusiveCallbackGroup()
@@ -149,7 +152,7 @@ class LearnerNode(Node):
 
                 with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer:
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
-                                  visited=visited, on_saccade=on_saccade, should_stop=lambda: goal_handle.is_cancel_requested)  # fmt: skip
+                                  visited=visited, on_saccade=on_saccade, should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
                 result.message = f"exploration failed: {error}"
                 self.get_logger().error(result.message)
@@ -226,7 +229,9 @@ class LearnerNode(Node):
                                            message=f"observed: {record.n_samples} motion vectors"))  # fmt: skip
 
     def close(self) -> None:
-        """End an observation (the sample set is completed and closed) when the node stops."""
+        """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
+        self._stopping = True
+        self.head.close()
         self._stop_observing()
 
     # --- train ----------------------------------------------------------------------------------
@@ -238,10 +243,11 @@ class LearnerNode(Node):
             response.success, response.message = False, "refused: an exploration run is in progress"
             return response
         try:
+            _check_train_request(request)
             samples = SampleSet.load(dataset)
             trained = train_forward_model(
-                samples, n_prototypes=int(request.prototypes), n_neighbours=max(int(request.neighbours), 1),
-                kernel_scale=float(request.kernel_scale) if request.kernel_scale > 0 else 1.0,
+                samples, n_prototypes=int(request.prototypes), n_neighbours=int(request.neighbours),
+                kernel_scale=float(request.kernel_scale),
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
             )  # fmt: skip
@@ -294,6 +300,15 @@ class _Observation:
         finally:
             self.collector.close()
         return len(self.collector.records)
+
+
+def _check_train_request(request: Train.Request) -> None:
+    """Refuse train requests whose numbers have no meaning, naming the value (``ValueError``)."""
+    if int(request.neighbours) < 1:
+        raise ValueError(f"neighbours must be at least 1 (D, the prototypes each prediction is made from), got {request.neighbours}")
+    if not (math.isfinite(request.kernel_scale) and request.kernel_scale > 0):
+        raise ValueError(f"kernel_scale must be a positive number (r of eq. 8, relative to the neighbours' distances), "
+                         f"got {request.kernel_scale}")  # fmt: skip
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -1,16 +1,16 @@
-"""Parameter declarations for the learner and controller nodes: one table per node, with ranges.
+"""The parameters the learner and controller nodes share (the head, matching), and building their head from them.
 
-Each node lists its parameters once as ``(name, default, ParameterDescriptor)`` rows; rclpy then
-refuses an override outside a declared range with a message that quotes the range.
+Each node lists its parameters once in a :data:`saccade_ros.parameters.ParameterTable` and declares them
+with :func:`saccade_ros.parameters.declare`: an out-of-range number or a value that is not allowed is
+refused, with the range or the allowed values in the message, at start-up and at run time.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
+from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
 
 from saccade_learner.head import HeadLimits
 from saccade_learner.matching import MatchOptions
@@ -18,30 +18,11 @@ from saccade_learner.matching import MatchOptions
 if TYPE_CHECKING:
     from saccade_learner.head_ros import RosHead
 
-__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "Parameters", "match_options", "floats", "head_limits", "ints", "log_outcome", "ros_head", "text"]
-
-Parameters = Sequence[tuple[str, object, ParameterDescriptor]]
-
-
-def floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
-    """A floating-point parameter within ``[low, high]``."""
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])  # fmt: skip
-
-
-def ints(description: str, low: int, high: int, *, read_only: bool = True) -> ParameterDescriptor:
-    """An integer parameter within ``[low, high]``."""
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               integer_range=[IntegerRange(from_value=low, to_value=high)])  # fmt: skip
-
-
-def text(description: str, *, read_only: bool = True) -> ParameterDescriptor:
-    """A string (or string-array) parameter."""
-    return ParameterDescriptor(description=description, read_only=read_only)
+__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "head_limits", "log_outcome", "match_options", "ros_head"]
 
 
 # The head's reachable states; the PTU driver enforces the unit's own limits as well.
-HEAD_PARAMETERS: Parameters = (
+HEAD_PARAMETERS: ParameterTable = (
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
     ("pan_limits_deg", [-90.0, 90.0], text("reachable pan range [min, max], deg")),
     ("tilt_limits_deg", [-47.0, 31.0], text("reachable tilt range [min, max], deg")),
@@ -49,11 +30,11 @@ HEAD_PARAMETERS: Parameters = (
     ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
     ("move_timeout_s", 15.0, floats("longest wait for a move to settle, s", 0.5, 120.0)),
     ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
-    ("image_reliability", "reliable", text("QoS reliability of the image subscriptions: reliable or best_effort")),
+    ("image_reliability", "reliable", Choice("QoS reliability of the image subscriptions", ("reliable", "best_effort"))),
 )  # fmt: skip
 
 
-MATCH_PARAMETERS: Parameters = (
+MATCH_PARAMETERS: ParameterTable = (
     ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
 )  # fmt: skip
 
@@ -71,7 +52,7 @@ def ros_head(node: Node) -> "RosHead":
     p = node.get_parameter
     return RosHead(node, head_limits(node), joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
                    move_timeout=p("move_timeout_s").value, frame_timeout=p("frame_timeout_s").value,
-                   image_reliability=str(p("image_reliability").value))  # fmt: skip
+                   image_reliability=choice(node, "image_reliability"))  # fmt: skip
 
 
 def head_limits(node: Node) -> HeadLimits:

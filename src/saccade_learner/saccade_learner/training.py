@@ -61,7 +61,11 @@ def train_forward_model(
     held = samples.subset(slice(samples.n_saccades - n_held, samples.n_saccades))
     if train.n_samples == 0:
         raise ValueError("no motion vectors left to train on after holding out saccades")
+    if isinstance(n_prototypes, bool) or int(n_prototypes) != n_prototypes or n_prototypes < 0:
+        raise ValueError(f"prototypes must be a non-negative integer (0: every sample), got {n_prototypes!r}")
     k = 0 if n_prototypes == 0 else max(1, min(int(n_prototypes), train.n_samples // 2))
+    capped = "" if k in (0, int(n_prototypes)) else (f" (asked for {n_prototypes}: capped at half the {train.n_samples} "
+                                                     "training motion vectors)")  # fmt: skip
     model = ForwardModel(n_prototypes=k, n_neighbours=n_neighbours, kernel_scale=kernel_scale, random_state=random_state)
     model.fit(train.inputs, train.outputs)
     rng = np.random.default_rng(random_state)
@@ -73,6 +77,8 @@ def train_forward_model(
         return rms(model.predict(s.inputs[pick]), s.outputs[pick])
 
     train_rms, heldout_rms = check(train), check(held)
-    message = (f"K = {model.n_prototypes_} prototypes from {train.n_samples} motion vectors of {train.n_saccades} "
-               f"saccades; RMS {train_rms:.2f} px on training, {heldout_rms:.2f} px on {held.n_saccades} held-out saccades")  # fmt: skip
+    chosen = f"head geometry {'fitted' if model.geometry_ is not None else 'none'}, local model {model.local_model_}"
+    message = (f"K = {model.n_prototypes_} prototypes{capped} from {train.n_samples} motion vectors of {train.n_saccades} "
+               f"saccades ({chosen}); RMS {train_rms:.2f} px on training, {heldout_rms:.2f} px on {held.n_saccades} "
+               "held-out saccades")  # fmt: skip
     return TrainingResult(model, train_rms, heldout_rms, train.n_samples, held.n_samples, message)

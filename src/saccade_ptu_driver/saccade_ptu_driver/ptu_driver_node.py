@@ -17,22 +17,21 @@ the executor only takes commands and serves the services. Run:
 from __future__ import annotations
 
 import logging
-import sys
 import threading
 import time
 from collections.abc import Sequence
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
+
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
 
 from .driver import PtuDriver
 from .joint_state_ros import command_from_joint_state, joint_state_from_state
@@ -43,37 +42,24 @@ __all__ = ["NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
 NODE_NAME = "ptu_driver"
 
 
-def _floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        description=description, read_only=read_only, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]
-    )
-
-
-def _ints(description: str, low: int, high: int, *, read_only: bool = True) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=read_only, integer_range=[IntegerRange(from_value=low, to_value=high)])
-
-
 # Every parameter of the node, in one place: (name, default, descriptor). Read-only ones take
 # effect at start-up; the others may also be changed while it runs.
-PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
-    ("port", "/tmp/saccade_ptu", ParameterDescriptor(
-        description="serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, /tmp/saccade_ptu, socket://host:4000)",
-        read_only=True)),
-    ("baud", 9600, _ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
-    ("timeout_s", 1.0, _floats("longest wait for one reply, s", 0.05, 30.0)),
-    ("reset_timeout_s", 30.0, _floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
-    ("joint_names", ["ptu_pan", "ptu_tilt"], ParameterDescriptor(
-        description="names of the pan and tilt joints in joint_states and ptu/cmd", read_only=True)),
-    ("publish_rate_hz", 10.0, _floats("rate of joint_states (each sample is one position query)", 0.5, 50.0, read_only=False)),
-    ("default_speed_deg_s", 30.0, _floats(
+PARAMETERS: ParameterTable = (
+    ("port", "/tmp/saccade_ptu", text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, /tmp/saccade_ptu, socket://host:4000)")),
+    ("baud", 9600, ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
+    ("timeout_s", 1.0, floats("longest wait for one reply, s", 0.05, 30.0)),
+    ("reset_timeout_s", 30.0, floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
+    ("joint_names", ["ptu_pan", "ptu_tilt"], text("names of the pan and tilt joints in joint_states and ptu/cmd")),
+    ("publish_rate_hz", 10.0, floats("rate of joint_states (each sample is one position query)", 0.5, 50.0, read_only=False)),
+    ("default_speed_deg_s", 30.0, floats(
         "speed set at every connection, deg/s (0: keep the unit's); must lie within the unit's bounds", 0.0, 1000.0)),
-    ("limits_mode", "clamp", ParameterDescriptor(
-        description="out-of-limit targets/speeds: 'clamp' onto the limit or 'reject' the whole command", read_only=False)),
-    ("invert_pan", False, ParameterDescriptor(description="the unit's pan direction is opposite to ours (REP 103)", read_only=True)),
-    ("invert_tilt", False, ParameterDescriptor(description="the unit's tilt direction is opposite to ours", read_only=True)),
-    ("settle_s", 0.1, _floats("an axis reporting the same position this long counts as stopped, s", 0.01, 5.0)),
-    ("reconnect_interval_s", 1.0, _floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
-    ("diagnostics_period_s", 1.0, _floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
+    ("limits_mode", "clamp", Choice("out-of-limit targets/speeds: 'clamp' onto the limit or 'reject' the whole command",
+                                    tuple(m.value for m in LimitMode), read_only=False)),
+    ("invert_pan", False, text("the unit's pan direction is opposite to ours (REP 103)")),
+    ("invert_tilt", False, text("the unit's tilt direction is opposite to ours")),
+    ("settle_s", 0.1, floats("an axis reporting the same position this long counts as stopped, s", 0.01, 5.0)),
+    ("reconnect_interval_s", 1.0, floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
+    ("diagnostics_period_s", 1.0, floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
 )  # fmt: skip
 
 
@@ -96,7 +82,7 @@ class PtuDriverNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
-        self.declare_parameters("", PARAMETERS)  # rclpy refuses out-of-range overrides here
+        declare(self, PARAMETERS)  # out-of-range numbers and unknown limits modes are refused here
         get = self._value
         self.joint_names = _joint_names(get("joint_names"))
         port = str(get("port"))
@@ -149,12 +135,6 @@ class PtuDriverNode(Node):
     # -- parameters ---------------------------------------------------------------------------
     def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
         """Validate and apply run-time changes (ranges and read-only flags rclpy has checked already)."""
-        for p in parameters:
-            if p.name == "limits_mode":
-                try:
-                    _limits_mode(p.value)
-                except ValueError as error:
-                    return SetParametersResult(successful=False, reason=str(error))
         for p in parameters:
             if p.name == "limits_mode":
                 self.supervisor.mode = _limits_mode(p.value)
@@ -254,24 +234,8 @@ class PtuDriverNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin the node until Ctrl-C; exit status 2 on bad parameters."""
-    rclpy.init(args=args)
-    try:
-        try:
-            node = PtuDriverNode()
-        except (ParameterException, ValueError) as error:
-            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
-            return 2
-        try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            node.close()
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    """Entry point: spin the node until SIGINT or SIGTERM (exit 0); exit status 2 on bad parameters."""
+    return spin_node(PtuDriverNode, NODE_NAME, args, threads=1)
 
 
 if __name__ == "__main__":

@@ -44,6 +44,22 @@ __all__ = ["EmulatorConfig", "EmulatorState", "PtuEmulator", "config_from_args",
 _PACING_CHUNK = 8  # bytes written at once when pacing: replies arrive in pieces, as on a line
 
 
+def _check_link_path(link: Path) -> None:
+    """Refuse to replace anything at ``link`` but an earlier pty link: a symlink into ``/dev`` or a dangling one.
+
+    The emulator replaces its link atomically and removes it when it stops; a regular file, a
+    directory, or a symlink to something else at that path is someone else's and stays.
+    """
+    if not os.path.lexists(link):
+        return
+    if not link.is_symlink():
+        raise ValueError(f"refusing to replace {link}: it exists and is not a symlink to a pty")
+    target = os.readlink(link)
+    if target.startswith("/dev/") or not os.path.exists(link):
+        return
+    raise ValueError(f"refusing to replace {link}: it is a symlink to {target!r}, not to a pty")
+
+
 class PtuEmulator:
     """A PTU-D46 on a pseudo-terminal, serving :class:`~saccade_sim.ptu_unit.PtuUnit`'s protocol.
 
@@ -101,6 +117,8 @@ class PtuEmulator:
         """Open the pty and serve it in a background thread; returns the pty's path."""
         if self._thread is not None:
             raise RuntimeError(f"the emulator is already running on {self._slave_path}")
+        if self._link is not None:
+            _check_link_path(self._link)
         master, slave = os.openpty()
         tty.setraw(slave)  # raw, no echo, no CR/LF translation: bytes pass as on a serial line
         os.set_blocking(master, False)
@@ -108,6 +126,7 @@ class PtuEmulator:
         self._slave_path = os.ttyname(slave)
         self._wake = os.pipe()
         if self._link is not None:
+            self._link.parent.mkdir(parents=True, exist_ok=True)
             tmp = self._link.with_name(f".{self._link.name}.{os.getpid()}.tmp")
             tmp.unlink(missing_ok=True)
             os.symlink(self._slave_path, tmp)

@@ -21,12 +21,12 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from saccade_learner.node_ros import spin_node
-from saccade_learner.params_ros import floats, ints, text
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_stereo_camera.calibration import CameraCalibration
 from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 from saccade_stereo_camera.image_conversion_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos, image_to_msg
@@ -45,7 +45,7 @@ __all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig
 NODE_NAME = "sim"
 
 
-PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
+PARAMETERS: ParameterTable = (
     ("rig", "bumblebee_ptu_d46", text("rig: a name in config/rigs or a YAML path")),
     ("scene", "lab", text("scene: a name in config/scenes or a YAML path")),
     ("rate_hz", 15.0, floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
@@ -84,7 +84,7 @@ class SimNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
-        self.declare_parameters("", PARAMETERS)
+        declare(self, PARAMETERS)
         get = self._value
         names = get("joint_names")
         if not (isinstance(names, list) and len(names) == 2 and len(set(names)) == 2):

@@ -17,18 +17,16 @@ Run: ``ros2 run saccade_stereo_camera stereo_camera --ros-args --params-file con
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
-import rclpy
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
+
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
 
 from .calibration import CalibrationError, CameraCalibration, load_calibration
 from .camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
@@ -40,36 +38,24 @@ __all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_sec
 NODE_NAME = "stereo_camera"
 
 
-def _floats(description: str, low: float, high: float) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])
-
-
-def _ints(description: str, low: int, high: int) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True, integer_range=[IntegerRange(from_value=low, to_value=high)])
-
-
-def _text(description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=True)
-
-
-PARAMETERS: tuple[tuple[str, object, ParameterDescriptor], ...] = (
-    ("source", "v4l2_pair", _text(f"kind of source: one of {[k.value for k in SourceKind]}")),
-    ("left", "0", _text("left device (index or path), video file or image folder")),
-    ("right", "1", _text("right device (index or path), video file or image folder")),
-    ("device", "", _text("the side_by_side device (index or path)")),
-    ("loop", False, _text("restart video files / image folders at the end")),
-    ("encoding", "mono8", _text(f"published encoding: one of {sorted(ENCODINGS)}")),
-    ("width", 0, _ints("requested device width per camera of a pair, pixels (0: the device's default)", 0, 8192)),
-    ("height", 0, _ints("requested device height, pixels (0: the device's default)", 0, 8192)),
-    ("fps", 0.0, _floats("requested device frame rate, Hz (0: the device's default)", 0.0, 240.0)),
-    ("rate_hz", 15.0, _floats("rate at which pairs are read and published, Hz", 0.1, 240.0)),
-    ("image_reliability", "reliable", _text(IMAGE_RELIABILITY_HELP)),
-    ("left_calibration", "", _text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
-    ("right_calibration", "", _text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
-    ("left_frame_id", "stereo_left_optical", _text("frame id of the left images and camera_info")),
-    ("right_frame_id", "stereo_right_optical", _text("frame id of the right images and camera_info")),
-    ("reopen_backoff_s", 0.5, _floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
-    ("max_backoff_s", 10.0, _floats("longest wait between reopen attempts, s", 0.01, 600.0)),
+PARAMETERS: ParameterTable = (
+    ("source", "v4l2_pair", Choice("kind of source", tuple(k.value for k in SourceKind))),
+    ("left", "0", text("left device (index or path), video file or image folder")),
+    ("right", "1", text("right device (index or path), video file or image folder")),
+    ("device", "", text("the side_by_side device (index or path)")),
+    ("loop", False, text("restart video files / image folders at the end")),
+    ("encoding", "mono8", Choice("published encoding", tuple(sorted(ENCODINGS)))),
+    ("width", 0, ints("requested device width per camera of a pair, pixels (0: the device's default)", 0, 8192)),
+    ("height", 0, ints("requested device height, pixels (0: the device's default)", 0, 8192)),
+    ("fps", 0.0, floats("requested device frame rate, Hz (0: the device's default)", 0.0, 240.0)),
+    ("rate_hz", 15.0, floats("rate at which pairs are read and published, Hz", 0.1, 240.0)),
+    ("image_reliability", "reliable", Choice(IMAGE_RELIABILITY_HELP, ("reliable", "best_effort"))),
+    ("left_calibration", "", text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
+    ("right_calibration", "", text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
+    ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
+    ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
+    ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
+    ("max_backoff_s", 10.0, floats("longest wait between reopen attempts, s", 0.01, 600.0)),
 )  # fmt: skip
 
 
@@ -84,7 +70,7 @@ class StereoCameraNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
-        self.declare_parameters("", PARAMETERS)
+        declare(self, PARAMETERS)
         get = self._value
         self.encoding = str(get("encoding"))
         if self.encoding not in ENCODINGS:
@@ -166,24 +152,8 @@ class StereoCameraNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or calibration files."""
-    rclpy.init(args=args)
-    try:
-        try:
-            node = StereoCameraNode()
-        except (ParameterException, CalibrationError, ValueError) as error:
-            print(f"{NODE_NAME}: bad parameter: {error}", file=sys.stderr, flush=True)
-            return 2
-        try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            node.close()
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    """Entry point: spin until SIGINT or SIGTERM (exit 0); exit status 2 on bad parameters or calibration files."""
+    return spin_node(StereoCameraNode, NODE_NAME, args, threads=1, errors=(CalibrationError,))
 
 
 if __name__ == "__main__":

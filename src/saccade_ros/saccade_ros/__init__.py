@@ -1,0 +1,8 @@
+"""The ROS adapters every saccade node shares (the core packages import no ROS; these modules are the seam).
+
+``saccade_ros.node``: the node ``main`` (:func:`~saccade_ros.node.spin_node`) and a clean stop on SIGINT or
+SIGTERM. ``saccade_ros.parameters``: parameter tables with descriptors, ranges and allowed values, refused
+at run time with the range or the allowed values in the message.
+"""
+
+__all__ = ["node", "parameters"]

@@ -1,0 +1,143 @@
+"""Running a node process: the one ``main`` of every node, and a clean stop on SIGINT or SIGTERM.
+
+A terminal's Ctrl-C reaches the whole process group, so under ``ros2 launch`` a node gets SIGINT
+twice (the terminal's and launch's), then SIGTERM if it is slow. rclpy's own handler turns the first
+into a ``KeyboardInterrupt`` wherever the main thread happens to be, shuts the context down under
+threads still publishing ("publisher's context is invalid"), and the second signal interrupts the
+clean-up with a traceback. :class:`StopSignals` instead turns the first SIGINT or SIGTERM into a
+request to stop (an event the spin loop polls) and ignores the rest; the node's ``close()`` then
+stops its own threads before the context goes, and the process exits 0.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from types import FrameType, TracebackType
+from typing import Any
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+__all__ = ["QueuedTaskAwareExecutor", "StopSignals", "init_ros", "spin_node"]
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class StopSignals:
+    """Within ``with StopSignals() as stop``: the first SIGINT or SIGTERM sets ``stop`` (a request to stop), later
+    ones are ignored, until the process ends (the clean-up after the loop is never interrupted)."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signal: int | None = None
+
+    def _handle(self, number: int, frame: FrameType | None) -> None:
+        if not self.event.is_set():
+            self.signal = number
+            self.event.set()
+
+    def __enter__(self) -> StopSignals:
+        if threading.current_thread() is threading.main_thread():
+            for number in _SIGNALS:
+                signal.signal(number, self._handle)
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, tb: TracebackType | None) -> None:
+        if threading.current_thread() is threading.main_thread():
+            for number in _SIGNALS:
+                signal.signal(number, signal.SIG_IGN)  # stopping: a second Ctrl-C must not interrupt the clean-up
+
+    def is_set(self) -> bool:
+        """Whether a stop was requested."""
+        return self.event.is_set()
+
+
+def init_ros(args: Sequence[str] | None) -> None:
+    """``rclpy.init`` without rclpy's signal handlers (:class:`StopSignals` stops the process)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
+class QueuedTaskAwareExecutor(MultiThreadedExecutor):
+    """A :class:`~rclpy.executors.MultiThreadedExecutor` that does not spin on callbacks already queued.
+
+    rclpy's executor yields an in-progress task again until a pool thread has *started* it; a task
+    that is queued but not yet started comes straight back, is submitted again (and skipped by the
+    task), and the wait never blocks: with 30 image messages/s an idle learner or controller burned
+    10-75 % of a core, varying from run to run (ros2/rclpy#1452, fixed in later releases by #1547).
+    Here the spinning thread yields the processor for a millisecond instead, so the pool thread can
+    take the task.
+    """
+
+    def drain(self, timeout: float) -> None:
+        """Let the callbacks handed to the pool run to their end (at most ``timeout`` s in all) and collect every
+        outcome, so nothing runs on a node being destroyed and no task reports an exception nobody read."""
+        deadline = time.monotonic() + timeout
+        for future in list(getattr(self, "_futures", ())):
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.005)
+            if future.done():
+                try:
+                    future.result()
+                except Exception:  # noqa: BLE001  # the node is stopping: a callback cut short is expected, not a fault
+                    pass
+        pool = getattr(self, "_executor", None)
+        if pool is not None:
+            pool.shutdown(wait=False)
+
+    def wait_for_ready_callbacks(self, *args: Any, **kwargs: Any) -> Any:
+        while True:
+            ready = super().wait_for_ready_callbacks(*args, **kwargs)
+            handler = ready[0]
+            queued = getattr(self, "_futures", ())
+            if not (any(f is handler for f in queued) and not handler.done() and not handler.executing()):
+                return ready
+            time.sleep(0.001)
+
+
+def spin_node(
+    make: Callable[[], Node],
+    name: str,
+    args: Sequence[str] | None = None,
+    threads: int = 4,
+    errors: tuple[type[Exception], ...] = (),
+) -> int:
+    """Create the node with ``make`` and spin it until SIGINT or SIGTERM; the node's ``close()`` runs first when it stops.
+
+    ``threads`` > 1: a multi-threaded executor, for nodes whose requests (an action goal, a service
+    call) block on the head while the subscriptions that feed the head must keep running. Exit
+    status 2, with the reason on stderr, when a parameter (or one of ``errors``, e.g. a bad
+    configuration file) is bad; 0 after a stop, however many signals came.
+    """
+    with StopSignals() as stop:
+        init_ros(args)
+        try:
+            try:
+                node = make()
+            except (ParameterException, ValueError, *errors) as error:
+                print(f"{name}: bad parameter: {error}", file=sys.stderr, flush=True)
+                return 2
+            executor: Executor = QueuedTaskAwareExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+            executor.add_node(node)
+            try:
+                while not stop.is_set() and rclpy.ok():
+                    executor.spin_once(timeout_sec=0.1)
+            except ExternalShutdownException:
+                pass
+            finally:
+                close = getattr(node, "close", None)
+                if callable(close):
+                    close()  # the node's own threads and blocked requests end first
+                if isinstance(executor, QueuedTaskAwareExecutor):
+                    executor.drain(timeout=5.0)
+                executor.shutdown(timeout_sec=5.0)
+                node.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+    return 0
