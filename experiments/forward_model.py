@@ -403,7 +403,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"Centring a random visible feature from home needs up to pan {cov['needed_max_deg'][0]:.1f}°, tilt "
                 f"{cov['needed_max_deg'][1]:.1f}° (99th percentile {cov['needed_p99_deg'][0]:.1f}°, {cov['needed_p99_deg'][1]:.1f}°); "
                 f"**{cov['covered_pct']:.1f} %** of the needed shifts lie within the explored range on both axes. The paper's fixed "
-                "50° box reaches 25° per axis, less than half the field of view of this rig.")  # fmt: skip
+                f"50° box reaches 25° per axis, less than the {planner.half_box[0]:.0f}° x {planner.half_box[1]:.0f}° half field of "
+                "view of this rig that the learned box spans.")  # fmt: skip
 
     # Fig. 6.
     fig, info = fig_vectors(sets, model, args.rig, args.scene, specs["DS2"].seed)

@@ -19,8 +19,9 @@ The pan and tilt directions (which way a positive command turns) and a first foc
 from the data (median feature motion per degree). A feature's depth is not a parameter: it is
 triangulated from its two pixels ``p_l(t), p_r(t)`` with the current stereo geometry, as an inverse
 depth, so a feature at infinity is exact and nearer ones get the parallax that the cameras'
-offsets from the axes cause. The fit runs in two stages (rotation only, every feature at infinity;
-then everything), each refitted after trimming outliers, so false matches do not pull it.
+offsets from the axes cause. The fit releases the parameters in stages (rotations with every
+feature at infinity and an ideal lens, then the lens, then everything), each refitted after
+trimming outliers, so false matches do not pull it.
 
 Units: states in degrees, pixels centred (origin at the image centre, x right, y down), as every
 core module. The model answers the forward model's question, ``(s(t), s(t+1), p_l(t), p_r(t)) ->
@@ -58,6 +59,17 @@ _TRANSLATION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z", "baseline_a
 _KINEMATIC = [_INDEX[n] for n in ("mount_rx", "mount_ry", "mount_rz", "mount_x", "mount_y", "mount_z", "tilt_axis_angle",
                                    "tilt_axis_offset")]  # fmt: skip
 _NEWTON_STEPS = 8
+_LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k1", "k2", "k3", "p1", "p2")]
+_HIGHER_LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k2", "k3", "p1", "p2")]
+# The fit releases the parameters in stages, each from where the last one ended, so that no stage starts
+# far from its basin: rotations and focal lengths with every feature at infinity and an ideal lens;
+# then the radial k1; then the rest of the lens; then everything, depths triangulated (parallax).
+_STAGES: tuple[tuple[npt.NDArray[np.int64], bool], ...] = (
+    (np.setdiff1d(np.arange(_N), np.r_[_TRANSLATION, _LENS]), False),
+    (np.setdiff1d(np.arange(_N), np.r_[_TRANSLATION, _HIGHER_LENS]), False),
+    (np.setdiff1d(np.arange(_N), _TRANSLATION), False),
+    (np.arange(_N), True),
+)
 _MIN_DEPTH = 1e-3  # a ray component along the optical axis below this is clamped (behind the camera)
 
 
@@ -251,7 +263,7 @@ class HeadGeometry:
     trim_rounds:
         Refits after trimming, per stage [2].
     max_nfev:
-        Iteration budget of each least-squares fit [100]: at most ``max_nfev`` Jacobians and steps.
+        Iteration budget of each least-squares fit [40]: at most ``max_nfev`` Jacobians and steps.
     random_state:
         Seed or ``numpy.random.Generator`` for the choice of samples.
 
@@ -266,7 +278,7 @@ class HeadGeometry:
         outlier_factor: float = 5.0,
         min_outlier_px: float = 2.0,
         trim_rounds: int = 2,
-        max_nfev: int = 100,
+        max_nfev: int = 40,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         for name, value, minimum in (("max_samples", max_samples, 50), ("trim_rounds", trim_rounds, 0), ("max_nfev", max_nfev, 1)):
@@ -420,10 +432,13 @@ class HeadGeometry:
     def fit(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike) -> HeadGeometry:
         """Fit the parameters to motion vectors ``inputs (N, 8)`` -> ``outputs (N, 4)`` (see the module docstring).
 
-        Stages: (1) rotations, intrinsics and distortion with every feature at infinity; (2) every
-        parameter with triangulated depths. Each stage is a least-squares fit repeated after
-        trimming the vectors whose error exceeds ``outlier_factor`` robust standard deviations
-        (false matches, features on moving or occluding edges), so they do not pull the fit.
+        Stages (``_STAGES``): (1) rotations and focal lengths, every feature at infinity, an ideal
+        lens; (2) with the radial ``k1``; (3) with the whole lens; (4) every parameter, depths
+        triangulated. Each starts where the last ended, so none starts far from its basin (a live
+        exploration's first, small saccades once led a one-step fit astray: held-out RMS 6.8 px
+        instead of 0.21). Each stage is a Levenberg-Marquardt fit repeated after trimming the
+        vectors whose error exceeds ``outlier_factor`` robust standard deviations (false matches,
+        features on moving or occluding edges), so they do not pull the fit.
         """
         a = np.asarray(inputs, dtype=np.float64)
         u = np.asarray(outputs, dtype=np.float64)
@@ -446,8 +461,7 @@ class HeadGeometry:
         nit = nfev = 0
         messages = []
         inliers = np.ones(a.shape[0], dtype=bool)
-        stages = ((np.setdiff1d(np.arange(_N), _TRANSLATION), False), (np.arange(_N), True))
-        for free_index, parallax in stages:
+        for free_index, parallax in _STAGES:
             mask = np.zeros(_N, dtype=bool)
             mask[free_index] = True
             for _ in range(self.trim_rounds + 1):
