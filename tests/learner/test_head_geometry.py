@@ -93,3 +93,13 @@ def test_state_round_trip_and_validation() -> None:
         HeadGeometry(max_samples=3)
     with pytest.raises(ValueError, match="not fitted"):
         HeadGeometry().predict(a)
+
+
+def test_a_live_exploration_that_misled_a_one_step_fit_is_fitted() -> None:
+    """The training part of the first 36 saccades of a live graph's exploration (its first saccades small, the
+    learned box still growing), with the seed the learner used: a two-stage fit ended in a wrong basin on
+    exactly this (held-out RMS 6.8 px after 350 s)."""
+    data = np.load(Path(__file__).parent.parent / "data" / "live_exploration_subset.npz")
+    geometry = HeadGeometry(random_state=int(data["seed"])).fit(data["inputs"], data["outputs"])
+    assert _rms(geometry, data["held_inputs"], data["held_outputs"]) < 0.5
+    assert geometry.fit_result_.nfev < 1500
