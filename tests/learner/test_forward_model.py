@@ -278,3 +278,24 @@ def test_save_load_keeps_the_geometry_and_reads_format_2(tmp_path: Path, motion:
     old = ForwardModel.load(tmp_path / "v2.npz")
     assert old.geometry_ is None and old.local_model_ == "linear"
     np.testing.assert_array_equal(old.predict(motion["aq"][:50]), paper.predict(motion["aq"][:50]))
+
+
+def test_a_geometry_refit_that_goes_astray_is_not_kept(motion: dict[str, np.ndarray], monkeypatch: pytest.MonkeyPatch) -> None:
+    """The choice is made on held-out saccades with a geometry fitted on the rest; the refit on all the data is
+    kept only if it predicts them about as well (a fit can land in a wrong basin: that must not reach a user)."""
+    fits: list[object] = []
+    real = ForwardModel._fit_geometry
+
+    def second_goes_astray(self: ForwardModel, a: np.ndarray, u: np.ndarray) -> object:
+        geometry = real(self, a, u)
+        fits.append(geometry)
+        if len(fits) == 2:
+            geometry.params_ = geometry.params_.copy()
+            geometry.params_[0] *= 1.3  # a focal length 30 % off
+        return geometry
+
+    monkeypatch.setattr(ForwardModel, "_fit_geometry", second_goes_astray)
+    model = ForwardModel(n_prototypes=2000, random_state=0).fit(motion["a"], motion["u"])
+    assert len(fits) == 2 and model.geometry_ is fits[0]
+    assert any("kept that one" in p for p in model.selection_problems_)
+    assert _rms(model.predict(motion["aq"]), motion["uq"]) < 1.0

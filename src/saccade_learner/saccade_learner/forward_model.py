@@ -324,30 +324,39 @@ class ForwardModel:
         candidates = self._candidates()
         self.selection_: dict[str, float] = {}
         problems: list[str] = []
+        validated = None
         if len(candidates) > 1:
-            candidates, problems = self._select(a, u, candidates)
+            candidates, problems, validated = self._select(a, u, candidates)
         use_geometry, local_model = candidates[0]
         geometry = None
         if use_geometry:
             try:
                 geometry = self._fit_geometry(a, u)
             except ValueError as error:
-                if self.geometry == "fit":
+                if self.geometry == "fit" and validated is None:
                     raise ValueError(f"cannot fit the head geometry: {error}") from error
-                problems.append(f"geometry: {error}")
+                problems.append(f"geometry on all the data: {error}")
+            if validated is not None and (geometry is None or _trimmed_rms(geometry.predict(a), u) > 1.5 * _trimmed_rms(validated.predict(a), u)):
+                problems.append("the geometry refitted on all the data predicts them worse than the one fitted on the "
+                                "training part: kept that one")  # fmt: skip
+                geometry = validated
+            if geometry is None:
                 local_model = "affine" if self.local_model == "auto" else local_model
         self.selection_problems_ = tuple(problems)
         self._fit_core(a, u, geometry, local_model)
         return self
 
-    def _select(self, a: FloatArray, u: FloatArray, candidates: list[tuple[bool, str]]) -> tuple[list[tuple[bool, str]], list[str]]:
-        """Score each candidate on held-out saccades; returns the candidates best first, and any problems."""
+    def _select(
+        self, a: FloatArray, u: FloatArray, candidates: list[tuple[bool, str]]
+    ) -> tuple[list[tuple[bool, str]], list[str], HeadGeometry | None]:
+        """Score each candidate on held-out saccades; returns the candidates best first, any problems, and the
+        geometry fitted on the training part (None if none was)."""
         groups = _saccade_groups(a)
         n_groups = int(groups.max()) + 1
         rng = np.random.default_rng(_derived_seed(self.random_state, 2))
         n_val = int(round(self.validation_fraction * n_groups))
         if n_groups < 5 or n_val < 1:
-            return candidates, [f"{n_groups} saccades: too few to hold some out, took {candidates[0]}"]
+            return candidates, [f"{n_groups} saccades: too few to hold some out, took {candidates[0]}"], None
         held = np.isin(groups, rng.choice(n_groups, n_val, replace=False))
         train, val = ~held, held
         problems: list[str] = []
@@ -369,7 +378,7 @@ class ForwardModel:
             self.selection_[f"{'geometry + ' if use_geometry else ''}{local_model}"] = score
             scores.append(score)
         order = np.argsort(scores, kind="stable")
-        return [candidates[int(i)] for i in order], problems
+        return [candidates[int(i)] for i in order], problems, geometry
 
     def _fit_core(self, a: FloatArray, u: FloatArray, geometry: HeadGeometry | None, local_model: str) -> None:
         """Set every fitted attribute from ``(a, u)`` with the given geometry and local model."""
