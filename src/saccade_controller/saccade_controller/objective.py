@@ -8,10 +8,13 @@ whole batch of candidates with one ``model.predict`` call.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from saccade_learner.fast_predict import Kernel
 
 __all__ = ["CentringObjective", "ForwardPredictor", "centring_error"]
 
@@ -65,6 +68,9 @@ class CentringObjective:
         centre, x right, y down; :mod:`saccade_learner.pixels`).
     image_size
         ``(width, height)`` px; when given, pixels outside the image are rejected.
+    fast
+        Evaluate through the model's compiled one-feature path when it has one
+        (``ForwardModel.feature_predictor``: the same predictions to round-off) [True]; False: ``model.predict``.
 
     Raises
     ------
@@ -80,6 +86,7 @@ class CentringObjective:
         p_right: npt.ArrayLike,
         *,
         image_size: tuple[int, int] | None = None,
+        fast: bool = True,
     ) -> None:
         if not callable(getattr(model, "predict", None)):
             raise TypeError(f"model must have predict(inputs (M, 8)) -> (M, 4), got {type(model).__name__}")
@@ -95,6 +102,15 @@ class CentringObjective:
         self._model = model
         self._prefix = np.concatenate([s, np.zeros(2), _pixel("p_left", p_left, image_size), _pixel("p_right", p_right, image_size)])
         self.image_size = image_size
+        # a model that can answer for one feature at many states (ForwardModel.feature_predictor) does so compiled
+        factory = getattr(model, "feature_predictor", None) if fast else None
+        self._feature = factory(s, self._prefix[4:6], self._prefix[6:8]) if callable(factory) else None
+
+    @property
+    def kernel(self) -> Kernel | None:
+        """The compiled forward model of this feature (:mod:`saccade_learner.fast_predict`), which the
+        minimum search evaluates without leaving compiled code; None when the model has none (or ``fast=False``)."""
+        return None if self._feature is None else self._feature.kernel
 
     @property
     def state(self) -> FloatArray:
@@ -116,10 +132,13 @@ class CentringObjective:
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"points must have shape (M, 2) (pan, tilt degrees), got {pts.shape}")
-        inputs = np.empty((pts.shape[0], 8))
-        inputs[:] = self._prefix
-        inputs[:, 2:4] = pts
-        out = np.asarray(self._model.predict(inputs), dtype=np.float64)
+        if self._feature is not None:
+            out = self._feature.predict(pts)
+        else:
+            inputs = np.empty((pts.shape[0], 8))
+            inputs[:] = self._prefix
+            inputs[:, 2:4] = pts
+            out = np.asarray(self._model.predict(inputs), dtype=np.float64)
         if out.shape != (pts.shape[0], 4):
             raise ValueError(f"model.predict returned shape {out.shape} for inputs {inputs.shape}; expected ({pts.shape[0]}, 4)")
         return out

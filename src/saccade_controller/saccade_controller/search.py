@@ -30,10 +30,11 @@ The paper leaves the rest open; this module decides it as follows (documented, c
   default growth bound (90°) minima up to about 60° from the start are found, fewer near the
   bounds, where the clipped grid is lopsided.
 
-:func:`minimum_search` evaluates the 9 points of an iteration in one call of the objective and fits
-with a precomputed pseudo-inverse; :func:`minimum_search_loop` is the same algorithm evaluated one
-point at a time with the fit in plain Python loops (the paper's Matlab style), for benchmarks and
-equivalence tests. Both share every update rule. :func:`coarse_to_fine` puts a coarse look at the
+:func:`minimum_search` evaluates the 9 points of an iteration in one call of the objective and runs
+the iteration's rules (:mod:`saccade_controller._grid_rules`: the grid, the fit by a precomputed
+pseudo-inverse, the move) compiled; :func:`minimum_search_loop` is the same algorithm evaluated one
+point at a time with the same rules interpreted in plain Python (the paper's Matlab style), for
+benchmarks and equivalence tests. Both run the same code for every update rule. :func:`coarse_to_fine` puts a coarse look at the
 objective in front of the local search (a grid over the states that can centre something in view), so
 the local search starts in the right basin; :class:`SearchOptions` holds the budgets a controller uses.
 """
@@ -48,6 +49,22 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
+from saccade_controller._grid_rules import (
+    COMPILED,
+    INTERPRETED,
+    N_PROGRESS,
+    NOT_FINITE,
+    P_NIT,
+    P_BEST,
+    P_CENTRE,
+    P_FALLBACK,
+    P_FBEST,
+    P_GROW,
+    P_REF_STEP,
+    P_STALL,
+    P_STEP,
+    centring_search,
+)
 from saccade_learner.head import HeadLimits
 
 __all__ = [
@@ -71,21 +88,6 @@ Bounds = HeadLimits | Sequence[tuple[float, float]]
 """State bounds: a ``HeadLimits`` or ``((pan_min, pan_max), (tilt_min, tilt_max))`` degrees."""
 
 DEFAULT_RESOLUTION = 0.0129  # degrees: PTU-D46-17.5 position step (the paper's unit)
-
-# Grid order: tilt offset major, pan offset minor; index 4 is the centre.
-_OFFSETS = np.array([(i, j) for j in (-1.0, 0.0, 1.0) for i in (-1.0, 0.0, 1.0)])
-_CENTRE = 4
-_DISTINCT = 0.1  # clipped grid values closer than this many steps count as one (degenerate fit)
-
-
-def _design(u: FloatArray, v: FloatArray) -> FloatArray:
-    """Design matrix ``(9, 6)`` of the quadratic for the tensor grid ``u (3,) x v (3,)``."""
-    uu, vv = np.tile(u, 3), np.repeat(v, 3)
-    return np.column_stack([np.ones(9), uu, vv, uu * uu, uu * vv, vv * vv])
-
-
-_PINV = np.linalg.pinv(_design(np.array([-1.0, 0.0, 1.0]), np.array([-1.0, 0.0, 1.0])))
-
 
 class SearchStatus(IntEnum):
     """Why the search stopped; only the ``CONVERGED_*`` ones are a success."""
@@ -139,23 +141,6 @@ class MinimumSearchResult:
     n_coarse: int = 0  # evaluations of the coarse look before the local search (included in nfev)
 
 
-@dataclass
-class _Progress:
-    """Mutable search state shared by both evaluation strategies."""
-
-    centre: tuple[float, float]  # degrees
-    step: float  # grid spacing, degrees
-    x_best: tuple[float, float]
-    f_best: float = math.inf
-    nit: int = 0
-    nfev: int = 0
-    n_fallback: int = 0
-    n_grow: int = 0
-    stall: int = 0  # iterations since the last progress
-    ref_step: float = math.inf  # grid spacing at the last shrink progress
-    log: list[tuple[tuple[float, float], float, FloatArray, FloatArray, int]] = field(default_factory=list)
-
-
 def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
     if isinstance(bounds, HeadLimits):
         pairs: object = ((bounds.pan_min, bounds.pan_max), (bounds.tilt_min, bounds.tilt_max))
@@ -186,103 +171,6 @@ def _count(name: str, value: int | None, minimum: int) -> int | None:
     return int(value)
 
 
-def _fit_numpy(u: Sequence[float], v: Sequence[float], values: FloatArray, regular: bool) -> Sequence[float]:
-    """Least-squares quadratic coefficients ``c0..c5``: pseudo-inverse on the regular grid."""
-    if regular:
-        return (_PINV @ values).tolist()
-    design = _design(np.asarray(u), np.asarray(v))
-    return np.linalg.solve(design.T @ design, design.T @ values).tolist()
-
-
-def _fit_loops(u: Sequence[float], v: Sequence[float], values: FloatArray, regular: bool) -> Sequence[float]:
-    """The same fit by normal equations and Gaussian elimination in plain Python loops."""
-    rows = []
-    for j in range(3):
-        for i in range(3):
-            a, b = float(u[i]), float(v[j])
-            rows.append([1.0, a, b, a * a, a * b, b * b])
-    n = 6
-    aug = [[0.0] * (n + 1) for _ in range(n)]
-    for r in range(n):
-        for c in range(n):
-            aug[r][c] = sum(rows[k][r] * rows[k][c] for k in range(9))
-        aug[r][n] = sum(rows[k][r] * float(values[k]) for k in range(9))
-    for col in range(n):
-        pivot = max(range(col, n), key=lambda r: abs(aug[r][col]))
-        aug[col], aug[pivot] = aug[pivot], aug[col]
-        for r in range(col + 1, n):
-            factor = aug[r][col] / aug[col][col]
-            for c in range(col, n + 1):
-                aug[r][c] -= factor * aug[col][c]
-    coef = [0.0] * n
-    for r in range(n - 1, -1, -1):
-        coef[r] = (aug[r][n] - sum(aug[r][c] * coef[c] for c in range(r + 1, n))) / aug[r][r]
-    return coef
-
-
-def _fitted_minimum(coef: Sequence[float], spread: float) -> tuple[float, float] | None:
-    """Vertex ``(u, v)`` of a positive-definite quadratic, or ``None`` (saddle, maximum, flat)."""
-    _, c1, c2, c3, c4, c5 = coef
-    a, b, d = 2.0 * c3, c4, 2.0 * c5
-    lam_min = 0.5 * (a + d) - math.hypot(0.5 * (a - d), b)
-    if not lam_min > 1e-9 * max(spread, 1e-300):
-        return None
-    det = a * d - b * b
-    return (-(d * c1 - b * c2) / det, -(a * c2 - b * c1) / det)
-
-
-def _iterate(
-    prog: _Progress,
-    evaluate: Callable[[FloatArray], FloatArray],
-    fit: Callable[[Sequence[float], Sequence[float], FloatArray, bool], Sequence[float]],
-    lo: tuple[float, float],
-    hi: tuple[float, float],
-    shrink: float,
-    grow: float,
-    max_move: float,
-) -> None:
-    """One iteration: evaluate the grid, fit, and move, grow or fall back (scalar maths: it is hot)."""
-    (c0, c1), h = prog.centre, prog.step
-    nominal_pan, nominal_tilt = (c0 - h, c0, c0 + h), (c1 - h, c1, c1 + h)
-    pan = tuple(min(max(p, lo[0]), hi[0]) for p in nominal_pan)
-    tilt = tuple(min(max(t, lo[1]), hi[1]) for t in nominal_tilt)
-    points = np.array([(p, t) for t in tilt for p in pan])
-    values = evaluate(points)
-    prog.nit += 1
-    prog.nfev += 9
-    vals = values.tolist()
-    k = min(range(9), key=vals.__getitem__)
-    if vals[_CENTRE] <= vals[k]:
-        k = _CENTRE  # ties go to the centre
-    best = (pan[k % 3], tilt[k // 3])
-    improved = vals[k] < prog.f_best
-    if improved:
-        prog.f_best, prog.x_best = vals[k], best
-    u = tuple((p - c0) / h for p in pan)
-    v = tuple((t - c1) / h for t in tilt)
-    vertex = None
-    if min(u[1] - u[0], u[2] - u[1], v[1] - v[0], v[2] - v[1]) >= _DISTINCT:
-        coef = fit(u, v, values, pan == nominal_pan and tilt == nominal_tilt)
-        vertex = _fitted_minimum(coef, max(vals) - min(vals))
-    if vertex is None:
-        prog.n_fallback += 1
-        if k == _CENTRE:
-            action, prog.step = SearchStep.FALLBACK_SHRINK, h * shrink
-        else:
-            action, prog.centre = SearchStep.FALLBACK_MOVE, best
-    elif max(abs(vertex[0]), abs(vertex[1])) > 2.0 * max_move:
-        action, prog.step = SearchStep.GROW, h * grow
-        prog.n_grow += 1
-    else:
-        action, prog.step = SearchStep.MOVE, h * shrink
-        prog.centre = (min(max(c0 + h * vertex[0], lo[0]), hi[0]), min(max(c1 + h * vertex[1], lo[1]), hi[1]))
-    shrunk = prog.step <= shrink * prog.ref_step * (1.0 + 1e-12)
-    if shrunk:
-        prog.ref_step = prog.step
-    prog.stall = 0 if improved or shrunk else prog.stall + 1
-    prog.log.append(((c0, c1), h, points, values, int(action)))
-
-
 def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float) -> str | None:
     names = ("pan", "tilt")
     for axis in range(2):
@@ -294,8 +182,9 @@ def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float
 
 
 def _search(
-    evaluate: Callable[[FloatArray], FloatArray],
-    fit: Callable[[Sequence[float], Sequence[float], FloatArray, bool], Sequence[float]],
+    fun: GridObjective,
+    per_point: bool,
+    compiled: bool,
     x0: npt.ArrayLike,
     bounds: Bounds,
     initial_step: float,
@@ -336,72 +225,105 @@ def _search(
     stall_limit = _count("patience", patience, 1)
     assert iters is not None
     fevs = 9 * iters if fevs is None else fevs
+    stall = 0 if stall_limit is None else stall_limit
 
     first = np.clip(start, lo, hi)
-    box_lo, box_hi = (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
-    prog = _Progress(centre=(float(first[0]), float(first[1])), step=h0, x_best=(float(first[0]), float(first[1])), ref_step=h0)
-    status: SearchStatus
-    while True:
-        if prog.nit >= iters:
-            status, why = SearchStatus.MAXITER, f"iteration budget maxiter={iters} spent"
-            break
-        if prog.nfev + 9 > fevs:
-            status, why = SearchStatus.MAXFEV, f"evaluation budget maxfev={fevs} spent ({prog.nfev} used)"
-            break
-        _iterate(prog, evaluate, fit, box_lo, box_hi, shrink, grow, max_move)
-        if prog.step > h_max:
-            status, why = SearchStatus.DIVERGED_GROWTH, f"diverged: box grew to step {prog.step:.4g}° > max_step {h_max:g}°"
-            break
-        if stall_limit is not None and prog.stall >= stall_limit:
-            status = SearchStatus.NO_DECREASE
-            hint = (
-                "the objective is not smooth at this scale: set xtol to the model's accuracy"
-                if prog.step < h0
-                else "the fitted minimum keeps lying outside the box"
-            )
-            why = f"no decrease: {prog.stall} iterations without a lower value or a smaller box (grid step {prog.step:.3g}°); {hint}"
-            break
-        if prog.step < resolution:
-            status = SearchStatus.CONVERGED_RESOLUTION
-            why = f"converged: grid step {prog.step:.3g}° below the resolution {resolution:g}°"
-            break
-        if prog.step < xtol:
-            status = SearchStatus.CONVERGED_ACCURACY
-            why = f"converged: grid step {prog.step:.3g}° below the accuracy xtol {xtol:g}°"
-            break
+    progress = np.zeros(N_PROGRESS)
+    progress[[P_CENTRE, P_CENTRE + 1, P_STEP, P_BEST, P_BEST + 1, P_FBEST, P_REF_STEP]] = (
+        first[0], first[1], h0, first[0], first[1], math.inf, h0)  # fmt: skip
+    rows = min(iters, fevs // 9)  # at most this many iterations run
+    boxes, points, values = np.empty((rows, 3)), np.empty((rows, 9, 2)), np.empty((rows, 9))
+    actions = np.empty(rows, dtype=np.int64)
+    kernel = getattr(fun, "kernel", None) if compiled and not per_point else None
+    if kernel is not None:  # the objective's model is compiled too: the whole search runs compiled
+        settings = np.array([shrink, grow, max_move, iters, fevs, h_max, stall, resolution, xtol], dtype=np.float64)
+        status_code = int(centring_search(kernel, progress, lo, hi, settings, boxes, points, values, actions))
+        if status_code == NOT_FINITE:
+            n = int(progress[P_NIT])
+            _checked(values[n - 1], points[n - 1])  # raises, naming the point
+    else:
+        rules = COMPILED if compiled else INTERPRETED
+        uv = np.empty(6)
+        while True:
+            status_code = rules.budget(progress, iters, fevs)
+            if status_code >= 0:
+                break
+            n = int(progress[P_NIT])
+            boxes[n] = progress[P_CENTRE : P_STEP + 1]
+            kind = rules.grid(progress, lo, hi, points[n], uv)
+            if per_point:
+                values[n] = [_checked(fun(points[n, i : i + 1]), points[n, i : i + 1])[0] for i in range(9)]
+            else:
+                values[n] = _checked(fun(points[n]), points[n])
+            actions[n] = rules.advance(progress, points[n], values[n], uv, kind, lo, hi, shrink, grow, max_move)
+            status_code = rules.verdict(progress, h_max, stall, resolution, xtol)
+            if status_code >= 0:
+                break
+    return _result(SearchStatus(status_code), progress, lo, hi, h0, h_max, resolution, xtol, iters, fevs, max_error,
+                   (boxes, points, values, actions))  # fmt: skip
+
+
+def _result(
+    status: SearchStatus,
+    progress: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    h0: float,
+    h_max: float,
+    resolution: float,
+    xtol: float,
+    iters: int,
+    fevs: int,
+    max_error: float,
+    log: tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.int64]],
+) -> MinimumSearchResult:
+    """The result object of a finished search: the status explained, the final checks, the history."""
+    n, step, stall = int(progress[P_NIT]), float(progress[P_STEP]), int(progress[P_STALL])
+    whys = {
+        SearchStatus.MAXITER: f"iteration budget maxiter={iters} spent",
+        SearchStatus.MAXFEV: f"evaluation budget maxfev={fevs} spent ({9 * n} used)",
+        SearchStatus.DIVERGED_GROWTH: f"diverged: box grew to step {step:.4g}° > max_step {h_max:g}°",
+        SearchStatus.NO_DECREASE: (
+            f"no decrease: {stall} iterations without a lower value or a smaller box (grid step {step:.3g}°); "
+            + ("the objective is not smooth at this scale: set xtol to the model's accuracy" if step < h0
+               else "the fitted minimum keeps lying outside the box")
+        ),
+        SearchStatus.CONVERGED_RESOLUTION: f"converged: grid step {step:.3g}° below the resolution {resolution:g}°",
+        SearchStatus.CONVERGED_ACCURACY: f"converged: grid step {step:.3g}° below the accuracy xtol {xtol:g}°",
+    }  # fmt: skip
+    why = whys[status]
+    centre = progress[P_CENTRE : P_CENTRE + 2].copy()
+    x, f_best = progress[P_BEST : P_BEST + 2].copy(), float(progress[P_FBEST])
+    n_fallback, n_grow = int(progress[P_FALLBACK]), int(progress[P_GROW])
     if status in (SearchStatus.CONVERGED_RESOLUTION, SearchStatus.CONVERGED_ACCURACY):
-        bound = _on_bound(prog.centre, lo, hi, resolution)
+        bound = _on_bound((float(centre[0]), float(centre[1])), lo, hi, resolution)
         if bound is not None:
             status, why = SearchStatus.OUT_OF_BOUNDS, f"minimum at or beyond the {bound}"
-        elif prog.f_best > max_error:
-            status, why = SearchStatus.ERROR_TOO_LARGE, f"objective {prog.f_best:.4g} above max_error {max_error:g}"
+        elif f_best > max_error:
+            status, why = SearchStatus.ERROR_TOO_LARGE, f"objective {f_best:.4g} above max_error {max_error:g}"
     message = (
-        f"{why}; best value {prog.f_best:.4g} at ({prog.x_best[0]:.4f}, {prog.x_best[1]:.4f})° "
-        f"after {prog.nit} iterations, {prog.nfev} evaluations, {prog.n_fallback} fallbacks, {prog.n_grow} growths"
+        f"{why}; best value {f_best:.4g} at ({x[0]:.4f}, {x[1]:.4f})° "
+        f"after {n} iterations, {9 * n} evaluations, {n_fallback} fallbacks, {n_grow} growths"
     )
-    n = len(prog.log)
+    boxes, points, values, actions = log
     history = SearchHistory(
-        centres=np.array([e[0] for e in prog.log]).reshape(n, 2),
-        steps=np.array([e[1] for e in prog.log], dtype=np.float64),
-        points=np.array([e[2] for e in prog.log]).reshape(n, 9, 2),
-        values=np.array([e[3] for e in prog.log]).reshape(n, 9),
-        actions=np.array([e[4] for e in prog.log], dtype=np.int64),
-    )
-    x, centre = np.array(prog.x_best), np.array(prog.centre)
+        centres=boxes[:n, :2].copy(), steps=boxes[:n, 2].copy(), points=points[:n].copy(), values=values[:n].copy(),
+        actions=actions[:n].copy(),
+    )  # fmt: skip
     for arr in (history.centres, history.steps, history.points, history.values, history.actions, x, centre):
         arr.flags.writeable = False
     return MinimumSearchResult(
         x=x,
-        fun=prog.f_best,
-        nit=prog.nit,
-        nfev=prog.nfev,
+        fun=f_best,
+        nit=n,
+        nfev=9 * n,
         success=status in (SearchStatus.CONVERGED_RESOLUTION, SearchStatus.CONVERGED_ACCURACY),
         status=status,
         message=message,
         centre=centre,
-        step=prog.step,
-        n_fallback=prog.n_fallback,
-        n_grow=prog.n_grow,
+        step=step,
+        n_fallback=n_fallback,
+        n_grow=n_grow,
         history=history,
     )
 
@@ -411,6 +333,8 @@ def _checked(values: npt.ArrayLike, points: FloatArray) -> FloatArray:
     arr = np.asarray(values, dtype=np.float64)
     if arr.shape != (points.shape[0],):
         raise ValueError(f"objective must return shape ({points.shape[0]},) for points {points.shape}, got {arr.shape}")
+    if np.isfinite(arr).all():
+        return arr
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         i = int(bad[0])
@@ -434,6 +358,7 @@ def minimum_search(
     shrink: float = 2.0 / 3.0,
     grow: float = 1.1,
     max_move: float = 0.5,
+    compiled: bool = True,
 ) -> MinimumSearchResult:
     """Minimise ``fun`` over pan-tilt states by the paper's 3x3-grid quadratic search (sec. 5.1).
 
@@ -442,7 +367,9 @@ def minimum_search(
     fun
         ``fun(points (9, 2)) -> (9,)``: the objective on a batch of states (degrees), e.g. a
         :class:`~saccade_controller.objective.CentringObjective` (values in px). Called once per
-        iteration with the whole grid; must return finite values.
+        iteration with the whole grid; must return finite values. A centring objective on a
+        compiled forward model (one with a ``kernel``, see ``CentringObjective.kernel``) is
+        evaluated inside the compiled search instead, to the same values.
     x0
         Start and first box centre ``(pan, tilt)``, degrees (usually the current state); clipped
         into ``bounds``.
@@ -471,6 +398,9 @@ def minimum_search(
     shrink, grow, max_move
         The paper's box factors (2/3, 1.1) and largest accepted move as a fraction of the box side
         (1/2, per coordinate).
+    compiled
+        Run the iteration's rules compiled (numba) [True], or interpreted in Python: the same code and
+        results, slower (benchmarks, debugging).
 
     Returns
     -------
@@ -484,8 +414,7 @@ def minimum_search(
         returns a wrong shape or a non-finite value (the message names the state).
     """
     return _search(
-        lambda points: _checked(fun(points), points),
-        _fit_numpy, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
+        fun, False, compiled, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
         max_error, max_step, patience, shrink, grow, max_move,
     )  # fmt: skip
 
@@ -508,14 +437,11 @@ def minimum_search_loop(
     max_move: float = 0.5,
 ) -> MinimumSearchResult:
     """:func:`minimum_search` evaluated one point at a time (``fun`` on ``(1, 2)`` arrays) with the
-    quadratic fit in Python loops: the straightforward reference for benchmarks and equivalence
-    tests. Same parameters, rules and result."""
-
-    def evaluate(points: FloatArray) -> FloatArray:
-        return np.array([_checked(fun(points[i : i + 1]), points[i : i + 1])[0] for i in range(points.shape[0])])
+    iteration's rules interpreted in plain Python: the straightforward reference for benchmarks and
+    equivalence tests. Same parameters, rules and result."""
 
     return _search(
-        evaluate, _fit_loops, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
+        fun, True, False, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
         max_error, max_step, patience, shrink, grow, max_move,
     )  # fmt: skip
 

@@ -45,7 +45,7 @@ import os
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, BinaryIO, Literal
+from typing import TYPE_CHECKING, Any, BinaryIO, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -54,6 +54,9 @@ from scipy.spatial import cKDTree
 from saccade_learner._atomic import atomic_write
 from saccade_learner.head_geometry import HeadGeometry
 from saccade_learner.prototypes import PrototypeResult, kmeans_prototypes
+
+if TYPE_CHECKING:
+    from saccade_learner.fast_predict import FeaturePredictor
 
 __all__ = ["FORMAT_VERSION", "N_INPUTS", "N_OUTPUTS", "ForwardModel", "ModelFileError", "NotFittedError"]
 
@@ -530,6 +533,15 @@ class ForwardModel:
         if a.shape[0] == 0:
             return np.empty(0)
         return self._neighbourhood(a) / self.novelty_scale_
+
+    def feature_predictor(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FeaturePredictor:
+        """:meth:`predict` for one feature seen at ``state`` (degrees) at ``p_left``, ``p_right`` (centred px), as a
+        function of the candidate state alone, compiled (:class:`~saccade_learner.fast_predict.FeaturePredictor`):
+        what a centring search evaluates; equal to :meth:`predict` to round-off."""
+        self._check_fitted()
+        from saccade_learner.fast_predict import FeaturePredictor  # noqa: PLC0415 (numba compiles on first use)
+
+        return FeaturePredictor(self, state, p_left, p_right)
 
     @property
     def pixels_per_degree(self) -> float:

@@ -164,6 +164,24 @@ class _Camera:
         return np.stack([x, y, np.ones_like(x)], axis=1)
 
 
+def _depths(d_l: FloatArray, d_r: FloatArray, r_s: FloatArray, t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Inverse depths of features seen along the rays ``d_l``, ``d_r`` ``(n, 3)``: ``rho`` along the left ray
+    (``X = d_l / rho``, baselines) and ``rho_r`` of the same point along the right ray.
+
+    The right camera sees ``R_s^T (d_l - rho t_s)`` along ``d_r``: linear least squares of that
+    constraint in its cross-product form (exact for consistent rays, nearly the image error otherwise).
+    """
+    a = d_l @ r_s  # rows: R_s^T d_l
+    b = t_s @ r_s  # R_s^T t_s
+    ux = a[:, 0] - d_r[:, 0] * a[:, 2]
+    uy = a[:, 1] - d_r[:, 1] * a[:, 2]
+    vx = b[0] - d_r[:, 0] * b[2]
+    vy = b[1] - d_r[:, 1] * b[2]
+    rho = (ux * vx + uy * vy) / np.maximum(vx * vx + vy * vy, 1e-12)
+    rho_r = rho / np.maximum(a[:, 2] - rho * b[2], _MIN_DEPTH)
+    return rho, rho_r
+
+
 class _Evaluator:
     """The model on one fixed batch of inputs, caching what a parameter change leaves alone.
 
@@ -208,16 +226,7 @@ class _Evaluator:
         d_l = self._cached_rays(0, left_cam, inputs[:, 4:6])
         d_r = self._cached_rays(1, right_cam, inputs[:, 6:8])
         if parallax:
-            # inverse depth rho of the feature along d_l (X = d_l / rho, in baselines): the right camera sees
-            # R_s^T (d_l - rho t_s) along d_r; linear least squares of that constraint (cross-product form)
-            a = d_l @ r_s  # rows: R_s^T d_l
-            b = t_s @ r_s  # R_s^T t_s
-            ux = a[:, 0] - d_r[:, 0] * a[:, 2]
-            uy = a[:, 1] - d_r[:, 1] * a[:, 2]
-            vx = b[0] - d_r[:, 0] * b[2]
-            vy = b[1] - d_r[:, 1] * b[2]
-            rho = (ux * vx + uy * vy) / np.maximum(vx * vx + vy * vy, 1e-12)
-            rho_r = rho / np.maximum(a[:, 2] - rho * b[2], _MIN_DEPTH)  # the same point along the right ray
+            rho, rho_r = _depths(d_l, d_r, r_s, t_s)
         else:
             rho = rho_r = np.zeros(inputs.shape[0])
         rot_u, trans_u = self._cached_poses(p)
@@ -379,6 +388,31 @@ class HeadGeometry:
 
     def _predict(self, p: FloatArray, inputs: FloatArray, parallax: bool = True) -> FloatArray:
         return _Evaluator(self, inputs).predict(p, parallax)
+
+    def feature_arrays(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
+        """What the compiled one-feature path (:mod:`saccade_learner.fast_predict`) needs, packed in ``(60,)``:
+        every quantity of :meth:`predict` that depends only on the start state and the feature's pixels
+        (its rays, depth and start pose folded together), and the parameters. The layout is
+        ``fast_predict``'s ``_G_*`` offsets."""
+        self._check_fitted()
+        p = self.params_
+        left_cam, right_cam = self._cameras(p)
+        r_s, t_s = self._stereo(p)
+        d_l = left_cam.rays(np.asarray(p_left, dtype=np.float64).reshape(1, 2))
+        d_r = right_cam.rays(np.asarray(p_right, dtype=np.float64).reshape(1, 2))
+        rho, rho_r = _depths(d_l, d_r, r_s, t_s)
+        rot0, trans0 = self._poses(p, np.asarray(state, dtype=np.float64).reshape(1, 2))
+        x0 = d_r[0] @ r_s.T + rho_r[0] * t_s  # the right ray in the left camera frame, scaled to the same point
+        angle = p[_INDEX["tilt_axis_angle"]]
+        cams = [[c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.k3, c.p1, c.p2] for c in (left_cam, right_cam)]
+        packed = np.concatenate([
+            [self.pan_sign_, self.tilt_sign_], [math.cos(angle), math.sin(angle), 0.0],
+            _rotvec(p[[_INDEX["mount_rx"], _INDEX["mount_ry"], _INDEX["mount_rz"]]]).ravel(),
+            p[[_INDEX["mount_x"], _INDEX["mount_y"], _INDEX["mount_z"]]], [0.0, 0.0, p[_INDEX["tilt_axis_offset"]]],
+            rot0[0] @ d_l[0] + rho[0] * trans0[0], rot0[0] @ x0 + rho_r[0] * trans0[0], [rho[0], rho_r[0]],
+            r_s.ravel(), t_s, np.ravel(cams), self.r2_max_,
+        ])  # fmt: skip
+        return np.ascontiguousarray(packed, dtype=np.float64)
 
     def predict(self, inputs: npt.ArrayLike) -> FloatArray:
         """Predicted ``(M, 4)`` centred pixels ``(p_l(t+1), p_r(t+1))`` for ``inputs (M, 8)``."""

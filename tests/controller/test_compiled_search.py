@@ -1,0 +1,72 @@
+"""The compiled centring search gives the same result as the search it replaced, on the same inputs.
+
+"Before": the iteration's rules interpreted in Python and the model evaluated by
+``ForwardModel.predict`` (numpy, a k-d tree) once per grid. "Now": the whole search compiled, the
+model evaluated by its compiled one-feature path. Same model (a real fit on the synthetic rig),
+same centring requests; the results must agree in ``x`` (1e-9°), status, iterations and value.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "learner"))
+
+from motion_model import synthetic_samples  # noqa: E402
+
+from saccade_controller.objective import CentringObjective  # noqa: E402
+from saccade_controller.search import SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_learner.forward_model import ForwardModel  # noqa: E402
+from saccade_learner.head import HeadLimits  # noqa: E402
+
+FloatArray = npt.NDArray[np.float64]
+LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)
+
+
+@pytest.fixture(scope="module", params=["auto", "none"])
+def model(request: pytest.FixtureRequest) -> ForwardModel:
+    inputs, outputs, _, _ = synthetic_samples(150, 60, random_state=5)
+    outputs = outputs + np.random.default_rng(5).normal(0.0, 0.3, outputs.shape)
+    return ForwardModel(n_prototypes=2000, n_neighbours=30, geometry=request.param, random_state=0).fit(inputs, outputs)
+
+
+def _requests(n: int) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    rng = np.random.default_rng(11)
+    out = []
+    for _ in range(n):
+        state = rng.uniform([-40.0, -30.0], [40.0, 20.0])
+        p_left = rng.uniform([-280.0, -200.0], [280.0, 200.0])
+        out.append((state, p_left, p_left + rng.uniform([-40.0, -3.0], [-5.0, 3.0])))
+    return out
+
+
+def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: ForwardModel) -> None:
+    for state, p_left, p_right in _requests(12):
+        now_objective = CentringObjective(model, state, p_left, p_right)
+        assert now_objective.kernel is not None
+        now = minimum_search(now_objective, state, LIMITS, xtol=0.01)
+        before = minimum_search(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, xtol=0.01,
+                                compiled=False)  # fmt: skip
+        np.testing.assert_allclose(now.x, before.x, atol=1e-9, rtol=0)
+        assert (now.status, now.nit, now.n_fallback, now.n_grow) == (before.status, before.nit, before.n_fallback, before.n_grow)
+        assert now.fun == pytest.approx(before.fun, abs=1e-9)
+        np.testing.assert_allclose(now.history.values, before.history.values, atol=1e-7, rtol=0)
+        assert now.message == before.message
+
+
+def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model: ForwardModel) -> None:
+    for state, p_left, p_right in _requests(3):
+        loop = minimum_search_loop(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, xtol=0.01)
+        now = minimum_search(CentringObjective(model, state, p_left, p_right), state, LIMITS, xtol=0.01)
+        np.testing.assert_allclose(now.x, loop.x, atol=1e-9, rtol=0)
+        assert now.status == loop.status and now.nit == loop.nit
+        coarse_now = coarse_to_fine(CentringObjective(model, state, p_left, p_right), state, LIMITS, (40.0, 30.0), SearchOptions())
+        coarse_before = coarse_to_fine(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS,
+                                       (40.0, 30.0), SearchOptions())  # fmt: skip
+        np.testing.assert_allclose(coarse_now.x, coarse_before.x, atol=1e-9, rtol=0)
+        assert coarse_now.status == coarse_before.status and coarse_now.nfev == coarse_before.nfev
