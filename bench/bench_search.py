@@ -1,22 +1,28 @@
-"""Benchmark of the minimum search (DESIGN.md §7): one centring search at K = 16 000, D = 40.
+"""Benchmark of the minimum search (DESIGN.md §7, issue 12): one centring search at K = 16 000, D = 40.
 
-Prints the median time of one search with the 9 grid points of an iteration evaluated as one batch
-(:func:`minimum_search`, target <= 2 ms; the paper's Matlab search took 500 ms), the median of the
-straightforward per-point loop of the same algorithm (:func:`minimum_search_loop`), and their
-ratio, all measured in this process on the same centring trials.
+Three versions of the same search on the same centring requests, timed in this process:
 
-The forward model is ``saccade_learner.forward_model.ForwardModel`` when that module can be built
-here; otherwise a stand-in of the same cost (kd-tree over K prototypes, D neighbours, eq. 8 kernel
-scale, local affine weighted least squares centred at the query) and the output says so.
-Samples: ~30 000 motion vectors of 300 saccades of the synthetic rig in ``tests/learner``.
+* **ours**: :func:`minimum_search` on a :class:`CentringObjective` whose model has a compiled
+  one-feature path: the whole search runs compiled (``numba``);
+* **batched**: the search as it was before: the iteration's rules in Python, the model evaluated by
+  ``ForwardModel.predict`` (numpy, a k-d tree) once per 3x3 grid (``fast=False, compiled=False``);
+* **loop**: the straightforward reference: :func:`minimum_search_loop`, one model call per point.
 
-Run: ``. tools/env.sh && python bench/bench_search.py [--trials N] [--loop-trials N]``
+It checks that ours and the batched search give identical results (``x`` to 1e-9°, the same status
+and iteration count) on every request, and prints what building the compiled feature costs (once
+per request, outside the search), the controller's whole plan (coarse look + search), and search
+time at K = 4 000, 16 000 and 64 000 prototypes (life-long learning grows K; the local model fixed
+to the one chosen at 16 000).
+
+Samples: motion vectors of the synthetic rig in ``tests/learner`` (1 000 saccades, ~100 000 vectors).
+
+Run: ``. tools/env.sh && python bench/bench_search.py [--trials N] [--reference-trials N] [--no-growth] [--json PATH]``
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
+import json
 import pathlib
 import sys
 import time
@@ -24,131 +30,132 @@ from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "learner"))
 
 from motion_model import synthetic_samples  # noqa: E402
 
-from saccade_controller.objective import CentringObjective, ForwardPredictor  # noqa: E402
-from saccade_controller.search import MinimumSearchResult, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_controller.objective import CentringObjective  # noqa: E402
+from saccade_controller.search import MinimumSearchResult, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_learner.forward_model import ForwardModel  # noqa: E402
 from saccade_learner.head import HeadLimits  # noqa: E402
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)
+Request = tuple[FloatArray, FloatArray, FloatArray]
 
 
-class StandInForwardModel:
-    """Locally weighted affine regression (paper eqs. 6-9) over ``prototypes``: same cost as the real one."""
-
-    def __init__(self, inputs: FloatArray, outputs: FloatArray, neighbours: int = 40, r: float = 1.0) -> None:
-        self._tree = cKDTree(inputs)
-        self._inputs, self._outputs = inputs, outputs
-        self._d, self._r = neighbours, r
-
-    def predict(self, inputs: FloatArray) -> FloatArray:
-        dist, idx = self._tree.query(inputs, k=self._d)
-        sigma = self._r * dist[:, : self._d // 2].mean(axis=1, keepdims=True)
-        w = np.exp(-0.5 * (dist / np.maximum(sigma, 1e-12)) ** 2)
-        x = np.concatenate([np.ones(idx.shape + (1,)), self._inputs[idx] - inputs[:, None, :]], axis=2)
-        xw = x * w[..., None]
-        gram = np.einsum("mdi,mdj->mij", xw, x) + 1e-9 * np.eye(x.shape[2])
-        rhs = np.einsum("mdi,mdo->mio", xw, self._outputs[idx])
-        return np.linalg.solve(gram, rhs)[:, 0, :]
+def _requests(inputs: FloatArray, n: int, rng: np.random.Generator) -> list[Request]:
+    """Centring requests from the samples: a feature seen at ``s(t)`` at ``p_l(t), p_r(t)``."""
+    rows = rng.choice(inputs.shape[0], size=n, replace=False)
+    return [(inputs[i, 0:2].copy(), inputs[i, 4:6].copy(), inputs[i, 6:8].copy()) for i in rows]
 
 
-def _real_model(inputs: FloatArray, outputs: FloatArray, k: int, d: int, seed: int) -> tuple[ForwardPredictor | None, str]:
-    """The project's ForwardModel fitted on the samples, or ``None`` and why not."""
-    try:
-        module = importlib.import_module("saccade_learner.forward_model")
-    except ImportError as exc:
-        return None, f"saccade_learner.forward_model not importable ({exc})"
-    cls = getattr(module, "ForwardModel", None)
-    if cls is None:
-        return None, "saccade_learner.forward_model has no ForwardModel"
-    try:
-        model = cls(n_prototypes=k, n_neighbours=d, random_state=seed).fit(inputs, outputs)
-    except (TypeError, ValueError) as exc:  # an interface this bench does not know, or a fit that fails
-        return None, f"ForwardModel present but not built by this bench: {exc}"
-    if not callable(getattr(model, "predict", None)):
-        return None, "ForwardModel.fit did not return a model with predict"
-    return model, "saccade_learner.forward_model.ForwardModel"
-
-
-def _median_ms(search: Callable[..., MinimumSearchResult], objectives: list[CentringObjective], starts: FloatArray) -> tuple[float, list[MinimumSearchResult]]:
+def _timed(search: Callable[[Request], MinimumSearchResult], requests: list[Request]) -> tuple[float, list[MinimumSearchResult]]:
+    """Median ms of ``search`` over the requests (objectives built outside the timing), and the results."""
     times, results = [], []
-    for obj, x0 in zip(objectives, starts, strict=True):
+    for request in requests:
         t0 = time.perf_counter()
-        results.append(search(obj, x0, LIMITS))
+        results.append(search(request))
         times.append(time.perf_counter() - t0)
     return 1e3 * float(np.median(times)), results
 
 
-def _median_seconds(call: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+def _objectives(model: ForwardModel, requests: list[Request], fast: bool) -> list[CentringObjective]:
+    return [CentringObjective(model, s, pl, pr, fast=fast) for s, pl, pr in requests]
+
+
+def _search_ms(model: ForwardModel, requests: list[Request]) -> float:
+    objectives = _objectives(model, requests, True)
+    by_request = dict(zip(map(id, requests), objectives, strict=True))
+    minimum_search(objectives[0], requests[0][0], LIMITS)  # warm-up (compiled code from the cache)
+    ms, _ = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), requests)
+    return ms
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=200, help="centring searches timed (batched)")
-    parser.add_argument("--loop-trials", type=int, default=40, help="of those, also timed with the per-point loop")
+    parser.add_argument("--trials", type=int, default=200, help="centring searches timed with ours")
+    parser.add_argument("--reference-trials", type=int, default=40, help="of those, also timed with the batched and loop versions")
     parser.add_argument("--prototypes", type=int, default=16000)
     parser.add_argument("--neighbours", type=int, default=40)
+    parser.add_argument("--saccades", type=int, default=1000, help="saccades of samples (about 100 motion vectors each)")
+    parser.add_argument("--no-growth", action="store_true", help="skip the K = 4 000 / 64 000 fits")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--json", type=pathlib.Path, help="write the figures here")
     args = parser.parse_args()
 
     t0 = time.perf_counter()
-    inputs, outputs, _, _ = synthetic_samples(300, 100, random_state=args.seed)
-    print(f"samples: {inputs.shape[0]} motion vectors of 300 saccades ({time.perf_counter() - t0:.1f} s)")
-    rng = np.random.default_rng(args.seed)
+    inputs, outputs, _, _ = synthetic_samples(args.saccades, 100, random_state=args.seed)
+    print(f"samples: {inputs.shape[0]} motion vectors of {args.saccades} saccades ({time.perf_counter() - t0:.1f} s)")
     t0 = time.perf_counter()
-    model, source = _real_model(inputs, outputs, args.prototypes, args.neighbours, args.seed)
-    fit_s = time.perf_counter() - t0
-    if model is None:
-        print(f"forward model: STAND-IN of the same cost (K={args.prototypes} random samples, D={args.neighbours}); reason: {source}")
-        keep = rng.choice(inputs.shape[0], size=min(args.prototypes, inputs.shape[0]), replace=False)
-        model = StandInForwardModel(inputs[keep], outputs[keep], args.neighbours)
-    else:
-        print(f"forward model: {source}, K={args.prototypes}, D={args.neighbours} (fit {fit_s:.1f} s)")
+    model = ForwardModel(n_prototypes=args.prototypes, n_neighbours=args.neighbours, random_state=args.seed).fit(inputs, outputs)
+    geometry = "with" if model.geometry_ is not None else "without"
+    print(f"forward model: K={model.n_prototypes_}, D={args.neighbours}, local model {model.local_model_!r} {geometry} head "
+          f"geometry (fit {time.perf_counter() - t0:.1f} s)")  # fmt: skip
+    rng = np.random.default_rng(args.seed)
+    requests = _requests(inputs, args.trials, rng)
 
-    trials = rng.choice(inputs.shape[0], size=args.trials, replace=False)
-    objectives = [CentringObjective(model, inputs[i, 0:2], inputs[i, 4:6], inputs[i, 6:8]) for i in trials]
-    starts = inputs[trials, 0:2]
-    minimum_search(objectives[0], starts[0], LIMITS)  # warm-up (tree caches, BLAS threads)
+    t0 = time.perf_counter()
+    fast_objectives = _objectives(model, requests, True)
+    setup_ms = 1e3 * (time.perf_counter() - t0) / len(requests)
+    by_request = dict(zip(map(id, requests), fast_objectives, strict=True))
+    minimum_search(fast_objectives[0], requests[0][0], LIMITS)  # warm-up
+    ours_ms, ours = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), requests)
 
-    batched_ms, batched = _median_ms(minimum_search, objectives, starts)
-    n_loop = min(args.loop_trials, args.trials)
-    sub_batched_ms, sub_batched = _median_ms(minimum_search, objectives[:n_loop], starts[:n_loop])
-    loop_ms, loop = _median_ms(minimum_search_loop, objectives[:n_loop], starts[:n_loop])
-    same = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status for a, b in zip(sub_batched, loop, strict=True))
+    n_ref = min(args.reference_trials, len(requests))
+    subset = requests[:n_ref]
+    slow = dict(zip(map(id, subset), _objectives(model, subset, False), strict=True))
+    minimum_search(slow[id(subset[0])], subset[0][0], LIMITS, compiled=False)
+    ours_sub_ms, ours_sub = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), subset)
+    batched_ms, batched = _timed(lambda r: minimum_search(slow[id(r)], r[0], LIMITS, compiled=False), subset)
+    loop_ms, loop = _timed(lambda r: minimum_search_loop(slow[id(r)], r[0], LIMITS), subset)
+    identical = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status and a.nit == b.nit
+                    for a, b in zip(ours_sub, batched, strict=True))  # fmt: skip
+    identical_loop = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status for a, b in zip(ours_sub, loop, strict=True))
 
-    grid = np.column_stack([np.tile([-30.0, 0.0, 30.0], 3), np.repeat([-30.0, 0.0, 30.0], 3)]) + starts[0]
-    predict_us = 1e6 * _median_seconds(lambda: objectives[0](grid), 500)
-    bowl_target = starts[0] + 5.0
-    overhead_us = 1e6 * _median_seconds(lambda: minimum_search(lambda p: np.sum((p - bowl_target) ** 2, axis=1), starts[0], LIMITS), 200)
+    window = (40.0, 30.0)
+    plan_ms, _ = _timed(lambda r: coarse_to_fine(CentringObjective(model, *r), r[0], LIMITS, window, SearchOptions()), requests[:n_ref])
 
-    ok = [r for r in batched if r.success]
-    nits = np.array([r.nit for r in batched])
     statuses: dict[str, int] = {}
-    for r in batched:
+    for r in ours:
         statuses[r.status.name] = statuses.get(r.status.name, 0) + 1
-    print(f"searches: {len(batched)}; statuses {statuses}; median {np.median(nits):.0f} iterations, {9 * np.median(nits):.0f} evaluations")
-    if ok:
-        print(f"median predicted centring error at the found state: {np.median([r.fun for r in ok]):.3f} px")
-    print(f"batched search (9 points per predict call): median {batched_ms:.3f} ms per search  [target <= 2 ms; paper (Matlab): 500 ms]")
-    print(f"per-point loop search (1 point per call, loop fit): median {loop_ms:.3f} ms per search over {n_loop} trials")
-    print(f"ratio loop / batched on the same {n_loop} trials: {loop_ms / sub_batched_ms:.1f}x (batched median there {sub_batched_ms:.3f} ms)")
-    print(
-        f"split: one objective call on 9 points (model.predict) median {predict_us:.0f} us, x {np.median(nits):.0f} iterations = "
-        f"{predict_us * np.median(nits) / 1e3:.2f} ms; search bookkeeping alone (analytic bowl, 20 iterations) {overhead_us:.0f} us"
-    )
-    print(f"loop and batched results identical (x to 1e-9, same status): {same}/{n_loop}")
+    nits = np.array([r.nit for r in ours])
+    print(f"searches: {len(ours)}; statuses {statuses}; median {np.median(nits):.0f} iterations ({9 * np.median(nits):.0f} evaluations)")
+    print(f"ours (compiled search and model):   median {ours_ms:.3f} ms per search  [target <= 1.0 ms, goal 0.5 ms; paper (Matlab) 500 ms]")
+    print(f"batched (before: Python rules, numpy predict per grid): median {batched_ms:.3f} ms over {n_ref} requests; "
+          f"ratio {batched_ms / ours_sub_ms:.1f}x (ours there {ours_sub_ms:.3f} ms)")  # fmt: skip
+    print(f"loop (reference: one predict per point): median {loop_ms:.3f} ms; ratio {loop_ms / ours_sub_ms:.1f}x")
+    print(f"identical to the batched search (x to 1e-9 deg, status, iterations): {identical}/{n_ref}; to the loop: {identical_loop}/{n_ref}")
+    print(f"outside the search, once per request: building the compiled feature {setup_ms:.3f} ms; "
+          f"the controller's plan (feature + 13x13 coarse look + search) median {plan_ms:.3f} ms")  # fmt: skip
+
+    by_k: dict[str, float] = {str(model.n_prototypes_): ours_ms}
+    if not args.no_growth:
+        for k in (4000, 64000):
+            if k > inputs.shape[0]:
+                print(f"K={k}: skipped (only {inputs.shape[0]} samples)")
+                continue
+            t0 = time.perf_counter()
+            other = ForwardModel(n_prototypes=k, n_neighbours=args.neighbours, local_model=model.local_model_,
+                                 geometry="fit" if model.geometry_ is not None else "none", random_state=args.seed).fit(inputs, outputs)  # fmt: skip
+            fit_s = time.perf_counter() - t0
+            by_k[str(k)] = _search_ms(other, requests)
+            print(f"K={k}: median {by_k[str(k)]:.3f} ms per search (fit {fit_s:.1f} s)")
+        if "64000" in by_k:
+            print(f"growth 16000 -> 64000: {by_k['64000'] / by_k[str(model.n_prototypes_)]:.2f}x  [target <= 1.5x]")
+    figures = {
+        "search_median_ms": ours_ms, "batched_median_ms": batched_ms, "loop_median_ms": loop_ms,
+        "ratio_batched": batched_ms / ours_sub_ms, "ratio_loop": loop_ms / ours_sub_ms,
+        "identical": identical, "reference_trials": n_ref, "setup_median_ms": setup_ms, "plan_median_ms": plan_ms,
+        "search_ms_by_K": dict(sorted(by_k.items(), key=lambda kv: int(kv[0]))), "median_iterations": float(np.median(nits)),
+        "statuses": statuses, "local_model": model.local_model_, "geometry": model.geometry_ is not None,
+    }  # fmt: skip
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(figures, indent=2) + "\n")
+        print(f"figures written to {args.json}")
 
 
 if __name__ == "__main__":

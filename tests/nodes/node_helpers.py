@@ -69,13 +69,20 @@ def wait_for_path(path: Path, timeout: float = 10.0) -> None:
         time.sleep(0.02)
 
 
-def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str, request: Any, timeout: float = 15.0) -> Any:
+def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str, request: Any, timeout: float = 15.0,
+         attempts: int = 1) -> Any:  # fmt: skip
+    """One service call. ``attempts > 1`` re-sends an unanswered request (for idempotent services only): a
+    fresh client's first request can go unanswered under Fast DDS when the service's reply writer has not
+    yet matched the client's reader, though ``wait_for_service`` returned (seen once in CI)."""
     client = node.create_client(srv_type, name)
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"service {name} did not appear"
-        future = client.call_async(request)
-        assert spin_until(executor, future.done, timeout), f"no answer from {name}"
-        return future.result()
+        for attempt in range(attempts):
+            future = client.call_async(request)
+            if spin_until(executor, future.done, timeout / attempts):
+                return future.result()
+            client.remove_pending_request(future)
+        raise AssertionError(f"no answer from {name} in {attempts} attempt(s) within {timeout} s")
     finally:
         node.destroy_client(client)
 
@@ -96,11 +103,11 @@ def _value(value: object) -> ParameterValue:
 
 def set_parameters(node: Node, executor: SingleThreadedExecutor, target: str, **values: object) -> list[SetParametersResult]:
     request = SetParameters.Request(parameters=[Parameter(name=k, value=_value(v)) for k, v in values.items()])
-    return list(call(node, executor, SetParameters, f"/{target}/set_parameters", request).results)
+    return list(call(node, executor, SetParameters, f"/{target}/set_parameters", request, attempts=3).results)
 
 
 def get_parameters(node: Node, executor: SingleThreadedExecutor, target: str, names: Sequence[str]) -> dict[str, object]:
-    response = call(node, executor, GetParameters, f"/{target}/get_parameters", GetParameters.Request(names=list(names)))
+    response = call(node, executor, GetParameters, f"/{target}/get_parameters", GetParameters.Request(names=list(names)), attempts=3)
     out: dict[str, object] = {}
     for name, value in zip(names, response.values, strict=True):
         out[name] = {

@@ -263,6 +263,24 @@ def _search(
                    (boxes, points, values, actions))  # fmt: skip
 
 
+def _why(status: SearchStatus, n: int, step: float, stall: int, h0: float, h_max: float, resolution: float, xtol: float,
+         iters: int, fevs: int) -> str:  # fmt: skip
+    """Why the search stopped, in words."""
+    if status == SearchStatus.MAXITER:
+        return f"iteration budget maxiter={iters} spent"
+    if status == SearchStatus.MAXFEV:
+        return f"evaluation budget maxfev={fevs} spent ({9 * n} used)"
+    if status == SearchStatus.DIVERGED_GROWTH:
+        return f"diverged: box grew to step {step:.4g}° > max_step {h_max:g}°"
+    if status == SearchStatus.NO_DECREASE:
+        hint = ("the objective is not smooth at this scale: set xtol to the model's accuracy" if step < h0
+                else "the fitted minimum keeps lying outside the box")  # fmt: skip
+        return f"no decrease: {stall} iterations without a lower value or a smaller box (grid step {step:.3g}°); {hint}"
+    if status == SearchStatus.CONVERGED_RESOLUTION:
+        return f"converged: grid step {step:.3g}° below the resolution {resolution:g}°"
+    return f"converged: grid step {step:.3g}° below the accuracy xtol {xtol:g}°"
+
+
 def _result(
     status: SearchStatus,
     progress: FloatArray,
@@ -279,19 +297,7 @@ def _result(
 ) -> MinimumSearchResult:
     """The result object of a finished search: the status explained, the final checks, the history."""
     n, step, stall = int(progress[P_NIT]), float(progress[P_STEP]), int(progress[P_STALL])
-    whys = {
-        SearchStatus.MAXITER: f"iteration budget maxiter={iters} spent",
-        SearchStatus.MAXFEV: f"evaluation budget maxfev={fevs} spent ({9 * n} used)",
-        SearchStatus.DIVERGED_GROWTH: f"diverged: box grew to step {step:.4g}° > max_step {h_max:g}°",
-        SearchStatus.NO_DECREASE: (
-            f"no decrease: {stall} iterations without a lower value or a smaller box (grid step {step:.3g}°); "
-            + ("the objective is not smooth at this scale: set xtol to the model's accuracy" if step < h0
-               else "the fitted minimum keeps lying outside the box")
-        ),
-        SearchStatus.CONVERGED_RESOLUTION: f"converged: grid step {step:.3g}° below the resolution {resolution:g}°",
-        SearchStatus.CONVERGED_ACCURACY: f"converged: grid step {step:.3g}° below the accuracy xtol {xtol:g}°",
-    }  # fmt: skip
-    why = whys[status]
+    why = _why(status, n, step, stall, h0, h_max, resolution, xtol, iters, fevs)
     centre = progress[P_CENTRE : P_CENTRE + 2].copy()
     x, f_best = progress[P_BEST : P_BEST + 2].copy(), float(progress[P_FBEST])
     n_fallback, n_grow = int(progress[P_FALLBACK]), int(progress[P_GROW])

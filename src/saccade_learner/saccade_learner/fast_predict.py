@@ -223,13 +223,11 @@ def _gap(boxes: FloatArray, node: int, x: float, y: float) -> float:  # pragma: 
 
 @njit(cache=True)
 def _search_tree(x: float, y: float, cand: FloatArray, boxes: FloatArray, links: IntArray, cand_index: IntArray,
-                 bound: float, heap: FloatArray, index: IntArray) -> int:  # pragma: no cover - compiled  # fmt: skip
+                 bound: float, heap: FloatArray, index: IntArray, stack: IntArray, gaps: FloatArray) -> int:  # pragma: no cover - compiled  # fmt: skip
     """Branch and bound over the candidates' tree: the candidates ``cand (n, 3) = (fx, fy, base)`` (leaf order)
     within ``bound`` (squared) and among the ``len(heap)`` nearest go into the max-heap; returns its size."""
     d = heap.shape[0]
-    size = 0
-    stack = np.empty(128, dtype=np.int64)
-    gaps = np.empty(128)  # each stacked node's lower bound, computed when its parent was opened
+    size = 0  # stack, gaps: scratch (128,), each stacked node and its lower bound, computed when its parent was opened
     stack[0], gaps[0] = 0, _gap(boxes, 0, x, y)
     depth = 1
     while depth > 0:
@@ -272,7 +270,7 @@ _Index = tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray,
 
 @njit(cache=True)
 def _nearest(x: float, y: float, index_: _Index, base: FloatArray, free_xy: FloatArray, seed: IntArray,
-             best: FloatArray, index: IntArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+             best: FloatArray, index: IntArray, stack: IntArray, gaps: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
     """The ``len(best)`` prototypes nearest to the query ``(x, y)`` (free coordinates), exactly, into ``best``
     (squared distances, ascending) and ``index``.
 
@@ -290,7 +288,7 @@ def _nearest(x: float, y: float, index_: _Index, base: FloatArray, free_xy: Floa
             ex, ey = x - free_xy[k, 0], y - free_xy[k, 1]
             bound = max(bound, base[k] + ex * ex + ey * ey)
     cand, boxes, links, cand_index, rest, rest_index, tier_start, tier_lo = index_
-    size = _search_tree(x, y, cand, boxes, links, cand_index, bound, best, index)
+    size = _search_tree(x, y, cand, boxes, links, cand_index, bound, best, index, stack, gaps)
     for tier in range(tier_lo.shape[0]):  # the prototypes left out, when they could still beat the d-th best
         top = best[0] if size == d else bound
         if tier_lo[tier] > top or (size == d and tier_lo[tier] >= top):
@@ -354,6 +352,22 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
         sigma += math.sqrt(d2s[t])
     sigma = kernel_scale * (sigma / half)
     sigma2 = sigma * sigma
+    if model == 0:  # the weighted average, accumulated with the weights (eq. 7, relative to the nearest)
+        total, a0, a1, a2, a3 = 0.0, 0.0, 0.0, 0.0, 0.0
+        for t in range(d):
+            relative = d2s[t] - d2s[0]
+            if sigma2 > 0:
+                wt = math.exp(relative * (-0.5 / sigma2))
+            else:
+                wt = 1.0 if relative == 0 else 0.0
+            k = idx[t]
+            total += wt
+            a0 += wt * outputs[k, 0]
+            a1 += wt * outputs[k, 1]
+            a2 += wt * outputs[k, 2]
+            a3 += wt * outputs[k, 3]
+        out[0], out[1], out[2], out[3] = a0 / total, a1 / total, a2 / total, a3 / total
+        return
     w = np.empty(d)
     total = 0.0
     for t in range(d):
@@ -365,13 +379,6 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
         total += w[t]
     for t in range(d):
         w[t] /= total
-    if model == 0:
-        for c in range(4):
-            acc = 0.0
-            for t in range(d):
-                acc += w[t] * outputs[idx[t], c]
-            out[c] = acc
-        return
     x = np.empty((d, n_in))
     for t in range(d):
         for j in range(n_in):
@@ -438,11 +445,10 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
 
 @njit(cache=True)
 def _within(x: float, y: float, r2: float, cand: FloatArray, boxes: FloatArray, links: IntArray, cand_index: IntArray,
-            found: IntArray) -> int:  # pragma: no cover - compiled  # fmt: skip
+            found: IntArray, stack: IntArray) -> int:  # pragma: no cover - compiled  # fmt: skip
     """The candidates within squared distance ``r2`` of the query ``(x, y)`` into ``found`` (prototype indices);
     returns their count, or -1 when there are more than ``len(found)``."""
     count = 0
-    stack = np.empty(128, dtype=np.int64)
     stack[0] = 0
     depth = 1
     while depth > 0:
@@ -479,8 +485,8 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
     nearest the batch's mean, ``r_c`` its ``D``-th neighbour distance (exact) and ``e`` the largest
     distance of a batch member from it in the metric, every neighbour of every member lies within
     ``r_c + 2 e`` of ``c`` (triangle inequality); the members' neighbours are then found exactly
-    among that pool. A pool too large (an early, wide grid) or reaching past the candidates leaves
-    each member to its own search.
+    among that pool (from the candidates' tree and, when it reaches past them, the tiers). A pool too
+    large (an early, wide grid) leaves each member to its own search.
     """
     n_in = prototypes.shape[1]
     n = states.shape[0]
@@ -494,6 +500,7 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
         for j in range(n_in):
             zs[i, j] = settings[_Z0 + j] + states[i, 0] * settings[_DZ + j] + states[i, 1] * settings[_DZ + n_in + j]
     pool = np.empty(_SHARED * d, dtype=np.int64)
+    stack, gaps = np.empty(128, dtype=np.int64), np.empty(128)  # the tree searches' scratch
     n_pool = -1
     if n >= 3:
         mx, my = 0.0, 0.0
@@ -508,12 +515,24 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
         spread = 0.0
         for i in range(n):
             spread = max(spread, math.sqrt((zs[i, f0] - zs[c, f0]) ** 2 + (zs[i, f1] - zs[c, f1]) ** 2))
-        _nearest(zs[c, f0], zs[c, f1], index_, base, free_xy, seed, best, index)
+        _nearest(zs[c, f0], zs[c, f1], index_, base, free_xy, seed, best, index, stack, gaps)
         seed[:] = index
         r2 = ((math.sqrt(best[d - 1]) + 2.0 * spread) ** 2) * (1.0 + 1e-9)
-        cand, boxes, links, cand_index, _, _, _, tier_lo = index_
-        if tier_lo.shape[0] == 0 or r2 < tier_lo[0]:  # the pool lies among the candidates
-            n_pool = _within(zs[c, f0], zs[c, f1], r2, cand, boxes, links, cand_index, pool)
+        cand, boxes, links, cand_index, rest, rest_index, tier_start, tier_lo = index_
+        n_pool = _within(zs[c, f0], zs[c, f1], r2, cand, boxes, links, cand_index, pool, stack)
+        for tier in range(tier_lo.shape[0]):  # the pool may reach past the candidates
+            if n_pool < 0 or tier_lo[tier] > r2:
+                break
+            for j in range(tier_start[tier], tier_start[tier + 1]):
+                if rest[j, 0] > r2:
+                    continue
+                ex, ey = zs[c, f0] - rest[j, 1], zs[c, f1] - rest[j, 2]
+                if rest[j, 0] + ex * ex + ey * ey <= r2:
+                    if n_pool == pool.shape[0]:
+                        n_pool = -1
+                        break
+                    pool[n_pool] = rest_index[j]
+                    n_pool += 1
     for i in range(n):
         x, y = zs[i, f0], zs[i, f1]
         if n_pool >= d:
@@ -526,7 +545,7 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
                     size = _push(d2, k, best, index, size)
             _sort_heap(best, index)
         else:
-            _nearest(x, y, index_, base, free_xy, seed, best, index)
+            _nearest(x, y, index_, base, free_xy, seed, best, index, stack, gaps)
             seed[:] = index  # the next query's bound: the states of a search come close together
         _local_model(zs[i], best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
         if geometry.shape[0] > 0:
