@@ -12,13 +12,23 @@ Prints medians of repeated runs, all measured in this one process:
 Samples for the forward model come from the synthetic rig of ``tests/learner/motion_model.py``
 (pinhole + barrel distortion, cameras off the rotation axes, 1.5-6 m points).
 
-Usage: ``python bench/bench_learner.py [--repeats N] [--skip-sklearn]``
+``--scale`` instead trains the forward model the way the learner's ``train`` service does
+(:func:`saccade_learner.training.train_forward_model`, K = 16 000, D = 40) on 300, 3 000 and 10 000
+saccades of synthetic samples (about 400 motion vectors each, like a live saccade), each size in its
+own process so that its peak resident memory is its own (targets for 10 000 saccades, about 4 M
+motion vectors: <= 60 s and <= 4 GB).
+
+Usage: ``python bench/bench_learner.py [--repeats N] [--skip-sklearn]``,
+``python bench/bench_learner.py --scale [--sizes 300 3000 10000] [--json PATH]``
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
+import resource
+import subprocess
 import statistics
 import sys
 import time
@@ -35,6 +45,8 @@ from saccade_learner.forward_model import ForwardModel
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, match_saccade
 from saccade_learner.prototypes import kmeans_prototypes
+from saccade_learner.samples import SaccadeRecord, SampleSet
+from saccade_learner.training import train_forward_model
 
 
 def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
@@ -137,11 +149,76 @@ def bench_matching(repeats: int) -> None:
     print(f"SIFT + matching per saccade, nothing reused (4 images + 4 matchings): median {statistics.median(cold) * 1e3:.1f} ms")
 
 
+def synthetic_sample_set(n_saccades: int, per_saccade: int, random_state: int) -> SampleSet:
+    """A sample set of ``n_saccades`` random-walk saccades of the synthetic rig, 0.3 px noise on every coordinate."""
+    inputs, outputs, index, states = synthetic_samples(n_saccades, per_saccade=per_saccade, random_state=random_state)
+    noise = np.random.default_rng(random_state + 1).normal(0.0, 0.3, (inputs.shape[0], 8))  # SIFT-like 0.3 px localisation
+    inputs[:, 4:] += noise[:, :4]
+    outputs += noise[:, 4:]
+    starts = np.searchsorted(index, np.arange(n_saccades + 1))
+    records = []
+    for k in range(n_saccades):
+        rows = slice(starts[k], starts[k + 1])
+        records.append(SaccadeRecord(start=states[k], end=states[k + 1], points=np.hstack([inputs[rows, 4:], outputs[rows]]),
+                                     stamp=float(k)))  # fmt: skip
+    return SampleSet(records)
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kilobytes on Linux
+
+
+def scale_one(n_saccades: int, per_saccade: int) -> dict[str, float]:
+    """Train on ``n_saccades`` synthetic saccades in this process; the figures of one row of the table."""
+    start = time.perf_counter()
+    samples = synthetic_sample_set(n_saccades, per_saccade, random_state=0)
+    made = time.perf_counter() - start
+    rss_before = _peak_rss_mb()
+    start = time.perf_counter()
+    result = train_forward_model(samples, n_prototypes=16000, n_neighbours=40, random_state=1)
+    seconds = time.perf_counter() - start
+    return {"saccades": n_saccades, "motion_vectors": samples.n_samples, "train_s": seconds, "samples_s": made,
+            "peak_rss_mb": _peak_rss_mb(), "rss_before_train_mb": rss_before, "heldout_rms_px": result.heldout_rms,
+            "prototypes": result.model.n_prototypes_}  # fmt: skip
+
+
+def bench_scale(sizes: list[int], per_saccade: int, json_path: Path | None) -> None:
+    rows = []
+    for n in sizes:
+        out = subprocess.run([sys.executable, __file__, "--scale-one", str(n), "--per-saccade", str(per_saccade)],
+                             check=True, capture_output=True, text=True)  # fmt: skip
+        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print("training the forward model (train service: K = 16 000, D = 40, 10 % held out), one process per size")
+    print(f"{'saccades':>9} {'vectors':>10} {'train s':>8} {'peak RSS MB':>12} {'held-out RMS px':>16}")
+    for r in rows:
+        print(f"{r['saccades']:9d} {r['motion_vectors']:10d} {r['train_s']:8.1f} {r['peak_rss_mb']:12.0f} {r['heldout_rms_px']:16.3f}")
+    last = rows[-1]
+    print(f"largest: {last['train_s']:.1f} s [target <= 60 s], {last['peak_rss_mb'] / 1024:.2f} GB peak [target <= 4 GB]")
+    if json_path is not None:
+        figures = {"train_s_by_saccades": {str(r["saccades"]): r["train_s"] for r in rows},
+                   "peak_rss_mb_by_saccades": {str(r["saccades"]): r["peak_rss_mb"] for r in rows},
+                   "motion_vectors_by_saccades": {str(r["saccades"]): r["motion_vectors"] for r in rows},
+                   "heldout_rms_px_by_saccades": {str(r["saccades"]): r["heldout_rms_px"] for r in rows}}  # fmt: skip
+        json_path.write_text(json.dumps(figures, indent=2) + "\n")
+        print(f"figures written to {json_path}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--skip-sklearn", action="store_true", help="skip the (slow) scikit-learn K-means reference")
+    parser.add_argument("--scale", action="store_true", help="the training time / peak memory table instead")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[300, 3000, 10000], help="saccades per row of --scale")
+    parser.add_argument("--per-saccade", type=int, default=400, help="motion vectors per synthetic saccade (--scale)")
+    parser.add_argument("--scale-one", type=int, help=argparse.SUPPRESS)  # one row, in a child process
+    parser.add_argument("--json", type=Path, help="write the --scale figures here")
     args = parser.parse_args()
+    if args.scale_one is not None:
+        print(json.dumps(scale_one(args.scale_one, args.per_saccade)))
+        return
+    if args.scale:
+        bench_scale(args.sizes, args.per_saccade, args.json)
+        return
     bench_kmeans(args.repeats, args.skip_sklearn)
     bench_forward_model(args.repeats)
     bench_matching(args.repeats)

@@ -78,7 +78,8 @@ def train_forward_model(
 
     train_rms, heldout_rms = check(train), check(held)
     chosen = f"head geometry {'fitted' if model.geometry_ is not None else 'none'}, local model {model.local_model_}"
-    message = (f"K = {model.n_prototypes_} prototypes{capped} from {train.n_samples} motion vectors of {train.n_saccades} "
+    thinned = "" if model.n_samples_used_ == train.n_samples else f" (a random {model.n_samples_used_} of them fitted)"
+    message = (f"K = {model.n_prototypes_} prototypes{capped} from {train.n_samples} motion vectors{thinned} of {train.n_saccades} "
                f"saccades ({chosen}); RMS {train_rms:.2f} px on training, {heldout_rms:.2f} px on {held.n_saccades} "
                "held-out saccades")  # fmt: skip
     return TrainingResult(model, train_rms, heldout_rms, train.n_samples, held.n_samples, message)
