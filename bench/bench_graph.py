@@ -1,17 +1,24 @@
 #!/usr/bin/env python3
 """The live simulated graph: exploratory saccades per second end to end, centring service latency, idle CPU.
 
-    python bench/bench_graph.py [--saccades 30] [--centre 8]
+    python bench/bench_graph.py [--saccades 30] [--centre 8] [--rig bumblebee_ptu_d46] [--json PATH]
 
 Starts sim + ptu_driver + learner + controller as separate processes (private ROS domain, loopback
 only), measures each node's CPU while idle (before any goal: the sim renders only for subscribers,
 so the learner's and controller's image subscriptions keep it rendering), runs the exploration
 through the learner/explore action, trains, then times controller/center_feature calls.
+
+The floor is what the unit itself allows: the trapezoidal moves these saccades made (the rig's
+speed, acceleration and base speed) plus its settling time. The software overhead of a saccade is
+what it took beyond that: for exploration the mean saccade time minus the floor; for a centring
+saccade its search, the move phase beyond the physical move, the wait for a stereo pair exposed
+after the move, and SIFT with the re-detection (``CentringSaccade`` reports each).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import tempfile
@@ -42,6 +49,7 @@ def main() -> None:
     p.add_argument("--joint-rate", type=float, help="ptu_driver publish_rate_hz (default: the simulated graph's)")
     p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
     p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
+    p.add_argument("--json", type=Path, help="write the figures here")
     a = p.parse_args()
     overrides: dict[str, dict[str, object]] = {"sim": {}, "ptu_driver": {}, "learner": {}}
     if a.joint_rate is not None:
@@ -70,20 +78,49 @@ def main() -> None:
             node.destroy_node()
             rclpy.try_shutdown()
     print("\n--- bench_graph ---")
-    print(f"explore: {out['explore_message']}")
-    print(f"explore_saccades_per_s={out['saccades_per_second']:.2f} ({a.saccades} saccades in {out['explore_seconds']:.1f} s; target >= 3/s)")
+    print(f"rig: {a.rig}; explore: {out['explore_message']}")
     # what the unit itself allows: the trapezoidal moves of these saccades plus the rig's settling time
     ptu = load_rig(a.rig).ptu
     moves = [ptu.move_duration(tuple(r.start), tuple(r.target)) for r in samples.records]  # type: ignore[arg-type]
     floor = statistics.fmean(moves)
-    print(f"physical_floor_s_per_saccade={floor:.3f} (mean move + settle of these saccades at {ptu.max_speed_deg_s:g} deg/s, "
-          f"{ptu.acceleration_deg_s2:g} deg/s^2: at most {1 / floor:.2f} saccades/s with zero software overhead); "
-          f"measured overhead {out['explore_seconds'] / max(len(moves), 1) - floor:.3f} s per saccade")  # fmt: skip
+    rate = out["saccades_per_second"]
+    overhead = out["explore_seconds"] / max(len(moves), 1) - floor
+    print(f"explore_saccades_per_s={rate:.2f} ({a.saccades} saccades in {out['explore_seconds']:.1f} s)")
+    print(f"floor_saccades_per_s={1 / floor:.2f} (mean move + settle {floor:.3f} s at {ptu.max_speed_deg_s:g} deg/s, "
+          f"{ptu.acceleration_deg_s2:g} deg/s^2); ours {100 * rate * floor:.0f} % of it [target >= 90 %, goal 95 %]; "
+          f"overhead {overhead:.3f} s per saccade")  # fmt: skip
     lat = [r["latency_s"] for r in out["requests"]]
+    steps = [st for r in out["requests"] for st in r["steps"]]
+    parts: dict[str, list[float]] = {"search": [], "move beyond the unit": [], "capture": [], "SIFT + re-detection": [], "total": []}
+    for st in steps:
+        physical = ptu.move_duration(tuple(st["start_deg"]), tuple(st["target_deg"]))
+        beyond = st["move_s"] - physical
+        parts["search"].append(st["search_s"])
+        parts["move beyond the unit"].append(beyond)
+        parts["capture"].append(st["capture_s"])
+        parts["SIFT + re-detection"].append(st["detect_s"])
+        parts["total"].append(st["search_s"] + beyond + st["capture_s"] + st["detect_s"])
+    request_overhead = [sum(st["search_s"] + st["move_s"] - ptu.move_duration(tuple(st["start_deg"]), tuple(st["target_deg"]))
+                            + st["capture_s"] + st["detect_s"] for st in r["steps"]) for r in out["requests"]]  # fmt: skip
     if lat:
         print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "
-              "(every saccade of a request: search + move + verify)")  # fmt: skip
+              f"({len(steps)} saccades in {len(lat)} requests)")  # fmt: skip
+        print("software overhead per centring saccade, median s: " + ", ".join(f"{k} {statistics.median(v):.3f}" for k, v in parts.items())
+              + "  [target: total <= 0.25 s]")  # fmt: skip
+        print(f"software overhead per request, median {statistics.median(request_overhead):.3f} s")
     print(summary(out["requests"]))
+    if a.json is not None:
+        figures = {
+            "rig": a.rig, "saccades_per_s": rate, "floor_saccades_per_s": 1 / floor, "fraction_of_floor": rate * floor,
+            "overhead_s_per_saccade": overhead,
+            "centre_latency_median_s": statistics.median(lat) if lat else None,
+            "centre_overhead_median_s": statistics.median(parts["total"]) if steps else None,
+            "centre_request_overhead_median_s": statistics.median(request_overhead) if lat else None,
+            "centre_overhead_parts_median_s": {k: statistics.median(v) for k, v in parts.items()} if steps else {},
+            "explore_message": out["explore_message"], "idle_cpu_percent": idle,
+        }  # fmt: skip
+        a.json.write_text(json.dumps(figures, indent=2) + "\n")
+        print(f"figures written to {a.json}")
     for name, pct in idle.items():
         print(f"idle_cpu_percent {name}={pct:.1f}")
 

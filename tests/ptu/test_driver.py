@@ -151,9 +151,30 @@ def test_speed_and_acceleration_set_and_query(driver: PtuDriver) -> None:
     driver.set_acceleration(500.0, 250.0)
     assert driver.acceleration() == pytest.approx((500.0, 250.0), abs=DEG)
     t0 = time.monotonic()
-    driver.move_to(20.0, None, speed=40.0, wait=True)  # speed given with the move
+    driver.move_to(20.0, None, speed=40.0, wait=True)  # speed given with the move: for that move only
     assert time.monotonic() - t0 >= move_duration(20.0, 40.0, 500.0, FAST.base_speed * DEG) - 0.01
     assert driver.speed() == pytest.approx((40.0, 20.0), abs=DEG)
+    driver.move_to(0.0, None, wait=True)  # the next move without one runs at the standing speed again
+    assert driver.speed() == pytest.approx((45.0, 20.0), abs=DEG)
+
+
+def test_a_slow_command_does_not_slow_later_moves_and_known_speeds_are_not_resent(emulator: PtuEmulator) -> None:
+    with PtuDriver(emulator.port, default_speed=60.0) as drv:
+        drv.move_to(1.0, 1.0, speed=(2.0, 2.0))  # a tiny speed, as a stray ptu/cmd velocity would ask
+        drv.halt()
+        drv.wait_until_done(timeout=2.0)
+        before = emulator.commands_received
+        t0 = time.monotonic()
+        drv.move_to(10.0, 5.0)
+        assert emulator.commands_received - before == 4  # PS, TS back to 60 deg/s; PP, TP
+        drv.wait_until_done(timeout=5.0)
+        assert time.monotonic() - t0 < 2.0  # 60 deg/s again, not 2 deg/s (5 s)
+        assert drv.speed() == pytest.approx((60.0, 60.0), abs=DEG)
+        before = emulator.commands_received
+        drv.move_to(0.0, 0.0)
+        assert emulator.commands_received - before == 2  # PP, TP: the unit has the speeds already
+        drv.wait_until_done(timeout=5.0)
+        assert emulator.position_deg() == pytest.approx((0.0, 0.0), abs=DEG)
 
 
 def test_default_speed_is_applied_and_zero_is_refused(emulator: PtuEmulator) -> None:
@@ -194,3 +215,20 @@ def test_emulator_config_speeds_show_through_the_driver(link: str) -> None:
     with PtuEmulator(config, link_path=link) as emu, PtuDriver(emu.port) as drv:
         assert drv.speed() == pytest.approx((90.0, 90.0), abs=DEG)
         assert drv.limits.pan_speed_max == pytest.approx(300.0, abs=DEG)
+
+
+def test_the_expected_arrival_is_when_the_unit_stops(emulator: PtuEmulator) -> None:
+    with PtuDriver(emulator.port, default_speed=60.0) as drv:
+        drv.set_acceleration(300.0, 300.0)
+        assert drv.expected_arrival is None
+        drv.state()  # a sample: where the move starts from
+        t0 = time.monotonic()
+        drv.move_to(30.0, -10.0)
+        arrival = drv.expected_arrival
+        assert arrival is not None
+        expected = move_duration(30.0, 60.0, 300.0, FAST.base_speed * DEG)  # the longer axis' profile, base speed too
+        assert arrival - t0 == pytest.approx(expected, abs=0.03)
+        time.sleep(max(arrival - 0.08 - time.monotonic(), 0.0))
+        assert emulator.position_deg()[0] < 30.0 - 0.5  # shortly before: still on its way
+        time.sleep(max(arrival + 0.02 - time.monotonic(), 0.0))
+        assert emulator.position_deg() == pytest.approx((30.0, -10.0), abs=DEG)  # just after: there

@@ -131,7 +131,11 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
         latency = time.monotonic() - t1
         requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
-                         "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency})  # fmt: skip
+                         "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,
+                         "steps": [{"start_deg": (math.degrees(m.start_pan), math.degrees(m.start_tilt)),
+                                    "target_deg": (math.degrees(m.target_pan), math.degrees(m.target_tilt)),
+                                    "search_s": m.search_s, "move_s": m.move_s, "capture_s": m.capture_s,
+                                    "detect_s": m.detect_s} for m in res.saccades]})  # fmt: skip
         print(f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "
               f"{res.achieved_error_deg:5.3f} deg after {len(res.saccades)} saccade{'s' if len(res.saccades) != 1 else ''} "
               f"({latency:.2f} s): {res.message}", flush=True)  # fmt: skip

@@ -97,8 +97,11 @@ class SaccadeStep:
     after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move
     after_stamp: float = math.nan  # stamp of that pair
     command_stamp: float = math.nan  # when the move was commanded, in the head's clock (NaN: the head does not say)
-    search_seconds: float = 0.0
-    seconds: float = 0.0
+    search_seconds: float = 0.0  # the minimum search (and the plan around it)
+    seconds: float = 0.0  # the whole saccade: search, move, capture, re-detection
+    move_seconds: float = 0.0  # from the command until the head reported the move settled
+    capture_seconds: float = 0.0  # from then until a stereo pair taken after it arrived
+    detect_seconds: float = 0.0  # SIFT on that pair and the re-detection
 
     @property
     def goal(self) -> FloatArray:
@@ -234,14 +237,17 @@ def _saccade(
     t0 = time.monotonic()
     pan, tilt = head.limits.clip(float(plan.goal[0]), float(plan.goal[1]))
     reached = head.move_to(pan, tilt)
+    t_moved = time.monotonic()
     command_stamp = float(getattr(head, "last_command_stamp", math.nan))
     expected = np.asarray(plan.expected(reached.as_array()[None, :]), dtype=np.float64).reshape(-1)
     pl, pr = (expected[0:2], expected[2:4]) if expected.size == 4 and np.all(np.isfinite(expected)) else (None, None)
     common = dict(start=current.state, left=current.left, right=current.right, plan=plan, reached=reached,
-                  predicted_left=pl, predicted_right=pr, search_seconds=search_seconds, command_stamp=command_stamp)  # fmt: skip
+                  predicted_left=pl, predicted_right=pr, search_seconds=search_seconds, command_stamp=command_stamp,
+                  move_seconds=t_moved - t0)  # fmt: skip
     if not verify:
-        return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0)  # type: ignore[arg-type]
+        return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)  # type: ignore[arg-type]
     pair = head.capture()
+    t_captured = time.monotonic()
     after = extractor.stereo(pair)
     if pl is None or pr is None:
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
@@ -249,8 +255,10 @@ def _saccade(
         images = after.images if after.images is not None else (pair.left, pair.right)
         found = redetect(current, after, pl, pr, redetection, images=images, extractor=extractor, warps=plan.warps)
     achieved = float(centring_error(found.left, found.right)) if found.found else math.nan
+    t_end = time.monotonic()
     return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, after_stamp=pair.stamp,  # type: ignore[arg-type]
-                       seconds=time.monotonic() - t0 + search_seconds)  # fmt: skip
+                       seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
+                       detect_seconds=t_end - t_captured)  # fmt: skip
 
 
 def centre_feature(

@@ -264,6 +264,8 @@ def _saccade_item(step: SaccadeStep) -> CentringSaccade:
     item.redetected = bool(step.found is not None and step.found.found)
     item.partial = bool(step.plan.partial)
     item.message = step.found.message if step.found is not None else step.plan.message
+    item.search_s, item.move_s = float(step.search_seconds), float(step.move_seconds)
+    item.capture_s, item.detect_s = float(step.capture_seconds), float(step.detect_seconds)
     return item
 
 

@@ -12,3 +12,7 @@ float32 achieved_error             # error measured on the re-detected target (p
 bool redetected                    # the target was found again after this saccade
 bool partial                       # a step towards a target beyond what the model can predict
 string message                     # the plan and the re-detection, in words
+float32 search_s                   # time of the minimum search that planned it (s)
+float32 move_s                     # from the command until the head reported the move settled (s)
+float32 capture_s                  # from then until a stereo pair taken after the move arrived (s); 0 when not verified
+float32 detect_s                   # SIFT on that pair and the re-detection (s)

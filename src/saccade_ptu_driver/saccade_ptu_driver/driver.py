@@ -100,7 +100,9 @@ class PtuDriver:
         self._speed_wish: dict[Axis, float] = {ax: default_speed for ax in _AXES} if default_speed else {}
         self._accel_wish: dict[Axis, float] = {}
         self._accel_positions: dict[Axis, float] = {}
+        self._base_positions: dict[Axis, float] = {}  # start-up speeds (PB/TB), positions/s
         self._eta = 0.0  # monotonic time by which the last commanded motion should be over
+        self._arrival: float | None = None  # monotonic time the last commanded motion should end (trapezoid)
         self._last_state: PtuState | None = None
         if connect:
             self.connect()
@@ -167,13 +169,13 @@ class PtuDriver:
         for cmd, reply in zip(setup, self._link.transact(setup), strict=True):
             if isinstance(reply, ErrorReply):  # an older firmware may lack one: the parser copes either way
                 _log.warning("PTU %s refused %r at set-up: %r", self.description, cmd.text, reply.message)
-        ops = "RNXLUSA"
+        ops = "RNXLUSAB"
         queries = [axis_command(ax, op) for ax in _AXES for op in ops]
         replies = self._link.exchange(queries)
         values = [require_number(q, r) for q, r in zip(queries, replies, strict=True)]
         info: dict[Axis, AxisInfo] = {}
         for k, ax in enumerate(_AXES):
-            res, lo, hi, vmin, vmax, speed, accel = values[k * len(ops) : (k + 1) * len(ops)]
+            res, lo, hi, vmin, vmax, speed, accel, base = values[k * len(ops) : (k + 1) * len(ops)]
             try:
                 info[ax] = AxisInfo(res, int(lo), int(hi), int(vmin), int(vmax), self._signs[ax], ax)
             except ValueError as exc:
@@ -181,6 +183,7 @@ class PtuDriver:
             self._trackers[ax].set_speed(speed)
             self._trackers[ax].commanded(None, time.monotonic())
             self._accel_positions[ax] = accel
+            self._base_positions[ax] = base
         self._info = info
         if self._speed_wish:
             self._apply_speeds(self._speed_wish)
@@ -371,8 +374,10 @@ class PtuDriver:
     ) -> None:
         """Move to ``(pan, tilt)`` degrees (``None``: leave that axis); both axes start together.
 
-        ``speed``: deg/s for the axes that move, or a ``(pan, tilt)`` pair, set in the same exchange
-        (and kept, as :meth:`set_speed` would).
+        ``speed``: deg/s for the axes that move, or a ``(pan, tilt)`` pair, set in the same exchange for
+        this move only: a later move without one runs at the standing speed again (``default_speed`` or
+        :meth:`set_speed`), so one slow command cannot slow every move after it. A speed the unit
+        already has is not sent again (each command costs line time: about 1 ms a character at 9600 baud).
         ``wait``: block until the motion is done (:meth:`wait_until_done` with ``timeout``).
         Limits and speed bounds are checked before anything is sent (:class:`PtuLimitError`).
         """
@@ -381,8 +386,9 @@ class PtuDriver:
             self._ensure_connected()
             targets = self._target_positions((pan, tilt))
             triples = zip(_AXES, speeds, (pan, tilt), strict=True)
-            wish = {ax: v for ax, v, t in triples if v is not None and t is not None}
-            cmds = [axis_command(ax, "S", self._info[ax].checked_speed(v)) for ax, v in wish.items()]
+            wish = {ax: (v if v is not None else self._speed_wish.get(ax)) for ax, v, t in triples if t is not None}
+            wanted = {ax: self._info[ax].checked_speed(v) for ax, v in wish.items() if v is not None}
+            cmds = [axis_command(ax, "S", n) for ax, n in wanted.items() if n != round(self._trackers[ax].speed)]
             cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
             if not cmds:
                 return
@@ -395,11 +401,39 @@ class PtuDriver:
                         self._trackers[ax].commanded(int(cmd.text[2:]), now)
                     else:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
-                        self._speed_wish[ax] = wish[ax]
             self._link.checked(cmds, replies)
             self._eta = max(self._eta, now + self._duration_bound(targets))  # a re-target replaces, never adds
+            self._arrival = now + self._duration_expected(targets)
         if wait:
             self.wait_until_done(timeout)
+
+    @property
+    def expected_arrival(self) -> float | None:
+        """When the last commanded move should end (``time.monotonic()``), from its trapezoidal profile at the
+        speed and acceleration set on the unit; ``None`` before any move. A poll then sees it end at once."""
+        return self._arrival
+
+    def _duration_expected(self, targets: dict[Axis, int]) -> float:
+        """The motion time from the last known positions under the unit's profile: it starts at the base speed
+        ``b``, accelerates at ``a`` to ``v`` and brakes back to ``b`` (a triangle when the move is too short)."""
+        duration = 0.0
+        for ax, target in targets.items():
+            tracker = self._trackers[ax]
+            last = tracker.last_position
+            if last is None:
+                continue
+            distance = abs(target - last)
+            v = tracker.speed or self._info[ax].max_speed
+            a = self._accel_positions.get(ax) or 1.0
+            b = min(self._base_positions.get(ax, 0.0), v)
+            ramp = (v * v - b * b) / a  # distance of the speed-up and the braking together
+            if distance >= ramp:
+                t = 2.0 * (v - b) / a + (distance - ramp) / v
+            else:
+                peak = math.sqrt(b * b + a * distance)
+                t = 2.0 * (peak - b) / a
+            duration = max(duration, t)
+        return duration
 
     def _duration_bound(self, targets: dict[Axis, int]) -> float:
         """An upper bound (s) of the motion time: distance/speed + speed/accel + a settle time.

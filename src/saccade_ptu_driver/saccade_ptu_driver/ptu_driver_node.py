@@ -190,7 +190,8 @@ class PtuDriverNode(Node):
             if started >= next_diagnostics:
                 self._diag_pub.publish(self._diagnostics(snapshot))
                 next_diagnostics = started + self._diag_period
-            self._stop.wait(max(self._period - (time.monotonic() - started), 0.0))
+            self.supervisor.wake.wait(max(self.supervisor.next_due(started, self._period) - time.monotonic(), 0.0))
+            self.supervisor.wake.clear()
 
     def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
         status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)
@@ -229,6 +230,7 @@ class PtuDriverNode(Node):
     def close(self) -> None:
         """Stop the I/O thread and close the port."""
         self._stop.set()
+        self.supervisor.wake.set()
         self._io.join(timeout=5.0)
         self.supervisor.driver.close()
 

@@ -30,6 +30,8 @@ from .state import PtuLimits, PtuState, PtuStats
 
 __all__ = ["CommandDecision", "LimitMode", "PtuCommand", "PtuSupervisor", "SupervisorSnapshot", "decide"]
 
+_ARRIVAL_MARGIN = 0.005  # s after a move's expected end to look: the position query itself takes a few ms more
+
 _log = logging.getLogger(__name__)
 Report = Callable[[int, str], None]  # (logging level, message)
 
@@ -162,6 +164,7 @@ class PtuSupervisor:
         self._clock = clock
         self._report: Report = report or (lambda level, message: _log.log(level, "%s", message))
         self._slot_lock = threading.Lock()
+        self.wake = threading.Event()  # set by submit(): a command waits for no period of the I/O loop
         self._pending: PtuCommand | None = None
         self._retry_at = -math.inf
         self._failures = 0
@@ -173,9 +176,19 @@ class PtuSupervisor:
 
     # -- any thread ---------------------------------------------------------------------------
     def submit(self, command: PtuCommand) -> None:
-        """Queue ``command`` for the next :meth:`step`, replacing any command not yet sent."""
+        """Queue ``command`` for the next :meth:`step`, replacing any command not yet sent; sets :attr:`wake`."""
         with self._slot_lock:
             self._pending = command
+        self.wake.set()
+
+    def next_due(self, now: float, period: float) -> float:
+        """When the I/O loop should step next (``time.monotonic()``): a period after ``now``, or earlier, just
+        after the running move should end, so that its end is seen at once rather than up to a period late."""
+        due = now + period
+        arrival = self.driver.expected_arrival
+        if arrival is not None and now < arrival + _ARRIVAL_MARGIN < due:
+            due = arrival + _ARRIVAL_MARGIN
+        return due
 
     def _take(self) -> PtuCommand | None:
         with self._slot_lock:
