@@ -301,16 +301,16 @@ def test_a_geometry_refit_that_goes_astray_is_not_kept(motion: dict[str, np.ndar
     assert _rms(model.predict(motion["aq"]), motion["uq"]) < 1.0
 
 
-def test_a_large_sample_set_is_thinned_to_samples_per_prototype_and_predicts_as_well(motion: dict[str, np.ndarray]) -> None:
+def test_a_large_sample_set_is_thinned_to_max_samples_and_predicts_as_well(motion: dict[str, np.ndarray]) -> None:
     a, u, aq, uq = motion["a"], motion["u"], motion["aq"], motion["uq"]
     params = {"n_prototypes": 400, "geometry": "none", "local_model": "affine", "random_state": 5}
-    full = ForwardModel(max_samples_per_prototype=0, **params).fit(a, u)
-    thinned = ForwardModel(max_samples_per_prototype=4, **params).fit(a, u)
+    full = ForwardModel(max_samples=0, **params).fit(a, u)
+    thinned = ForwardModel(max_samples=1600, **params).fit(a, u)
     assert (full.n_samples_seen_, full.n_samples_used_) == (a.shape[0], a.shape[0])
     assert (thinned.n_samples_seen_, thinned.n_samples_used_) == (a.shape[0], 1600)
     assert thinned.kmeans_ is not None and "N = 1600" in thinned.kmeans_.message
-    again = ForwardModel(max_samples_per_prototype=4, **params).fit(a, u)
+    again = ForwardModel(max_samples=1600, **params).fit(a, u)
     np.testing.assert_array_equal(again.prototype_inputs_, thinned.prototype_inputs_)  # the draw follows random_state
     assert _rms(thinned.predict(aq), uq) < 1.25 * _rms(full.predict(aq), uq)
-    with pytest.raises(ValueError, match=r"max_samples_per_prototype must be an integer >= 0, got -1"):
-        ForwardModel(max_samples_per_prototype=-1)
+    with pytest.raises(ValueError, match=r"max_samples must be an integer >= 0, got -1"):
+        ForwardModel(max_samples=-1)

@@ -147,7 +147,7 @@ def test_reject_mode_and_run_time_parameter_checks(tmp_path: Path, ros_domain_id
         assert not any(m.data for m in g.moving.messages[1:])
 
         bad = set_parameters(node, executor, "ptu_driver", limits_mode="sideways")
-        assert not bad[0].successful and "['clamp', 'reject']" in bad[0].reason and "'sideways'" in bad[0].reason
+        assert not bad[0].successful and bad[0].reason == "limits_mode must be one of clamp, reject; got 'sideways'"
         fast = set_parameters(node, executor, "ptu_driver", publish_rate_hz=500.0)
         assert not fast[0].successful and "Min: 0.5, Max: 50.0" in fast[0].reason
         fixed = set_parameters(node, executor, "ptu_driver", port="/dev/ttyUSB9")

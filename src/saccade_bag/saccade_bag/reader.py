@@ -1,10 +1,16 @@
-"""Read MCAP bags (ours, rosbag2's, rosbags'), with recovery of bags whose writer was killed.
+"""Read MCAP bags (ours, rosbag2's, rosbags') and rosbag2 sqlite3 bags, with recovery of MCAP bags whose writer was killed.
 
 :class:`BagReader` opens a bare ``.mcap`` file, several files of a split bag, or a rosbag2 bag
 directory (its ``metadata.yaml`` lists the files; without one, the directory's ``*.mcap`` files are
 read in natural order). It lists the topics (name, type, ``ros2msg`` schema, message count, offered
 QoS) and yields the raw CDR messages in log-time order (file after file for split bags), or decodes
 them (``mcap-ros2-support``'s dynamic decoder: no ROS installation needed).
+
+sqlite3 bags. A rosbag2 directory whose ``metadata.yaml`` says ``storage_identifier: sqlite3`` (the
+default storage before ROS 2 Iron, and of many public data sets) is read through ``rosbags``: the
+same topics and messages, in log-time order. Such bags often carry no message definitions; the
+definition is then built from the installed ``.msg`` files (:mod:`saccade_bag.schemas`), so decoding
+works as for MCAP. A sqlite3 file cannot be recovered here (sqlite keeps its own journal).
 
 Truncated bags. A finished MCAP file ends with a summary, a footer and the closing magic; a file
 whose writer was killed (SIGKILL, power loss, full disk) or that was cut short has none of them.
@@ -111,6 +117,7 @@ class _FileInfo:
     indexed: bool = True  # summary with chunk indexes: seek by time
     intact_end: int | None = None  # scan mode: stop reading here
     report: RecoveryReport | None = None
+    sqlite: bool = False  # a rosbag2 sqlite3 bag directory, read through rosbags
 
 
 def _natural_key(path: Path) -> list[Any]:
@@ -137,15 +144,15 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
             relative = [str(p) for p in info["relative_file_paths"]]
         except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
             raise BagError(f"{meta}: not a rosbag2 metadata file: {err}") from err
-        if storage != "mcap":
-            raise BagError(f"{bag}: storage {storage!r} is not supported, only 'mcap' (convert the bag with `ros2 bag convert`)")
+        if storage not in ("mcap", "sqlite3"):
+            raise BagError(f"{bag}: storage {storage!r} is not supported, only 'mcap' and 'sqlite3' (convert the bag with `ros2 bag convert`)")
         if str(info.get("compression_mode", "") or "").lower() == "file":
             raise BagError(f"{bag}: file-compressed rosbag2 bags are not supported; decompress the files first")
         files = tuple(bag / p for p in relative)
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
             raise BagError(f"{meta}: lists files that do not exist: {missing}")
-        return files
+        return (bag,) if storage == "sqlite3" else files  # rosbags reads a sqlite3 bag as a whole directory
     found = sorted(bag.glob("*.mcap"), key=_natural_key)
     if not found:
         raise BagError(f"{bag}: a directory with neither metadata.yaml nor .mcap files")
@@ -175,6 +182,8 @@ class BagReader:
 
     # -- opening -----------------------------------------------------------------------------
     def _open(self, path: Path) -> _FileInfo:
+        if path.is_dir():
+            return _open_sqlite(path)
         try:
             if has_footer(path):
                 return self._open_finished(path)
@@ -325,7 +334,9 @@ class BagReader:
         """Messages of ``topics`` (all by default) with ``start_ns <= log time < end_ns``, in log-time order per file."""
         wanted = None if topics is None else set(topics)
         for info in self._files:
-            if info.indexed:
+            if info.sqlite:
+                yield from self._sqlite_messages(info, wanted, start_ns, end_ns)
+            elif info.indexed:
                 yield from self._indexed_messages(info, wanted, start_ns, end_ns)
             else:
                 yield from self._scanned_messages(info, wanted, start_ns, end_ns)
@@ -353,6 +364,20 @@ class BagReader:
                 message = self._make(info, record)
                 if message is not None:
                     yield message
+
+    def _sqlite_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
+        from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it
+
+        try:
+            with Reader(info.path) as reader:
+                connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+                if not connections:
+                    return
+                for sequence, (connection, stamp, data) in enumerate(reader.messages(connections, start=start_ns, stop=end_ns)):
+                    yield BagMessage(topic=connection.topic, type=self._topics[connection.topic].type, log_time_ns=int(stamp),
+                                     publish_time_ns=int(stamp), data=bytes(data), sequence=sequence)  # fmt: skip
+        except ReaderError as err:
+            raise BagError(f"{info.path}: unreadable sqlite3 bag: {err}") from err
 
     def _scanned_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
         for record in iter_records(info.path, ScanState(), stop_at=info.intact_end, strict=True):
@@ -390,6 +415,37 @@ class BagReader:
             return self.decoder(message.topic)(message.data)
         except (ValueError, struct.error, IndexError, UnicodeDecodeError) as err:
             raise BagError(f"topic {message.topic!r}: message at log time {message.log_time_ns} ns does not decode as {message.type}: {err}") from err
+
+
+def _open_sqlite(path: Path) -> _FileInfo:
+    """Topics, counts and times of a rosbag2 sqlite3 bag directory (see the module documentation)."""
+    from rosbags.interfaces import MessageDefinitionFormat
+    from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it
+
+    from saccade_bag.schemas import SchemaError, message_definition
+
+    info = _FileInfo(path=path, finished=True, indexed=False, sqlite=True)
+    try:
+        with Reader(path) as reader:
+            for n, connection in enumerate(reader.connections, start=1):
+                msg_type = normalise_type(connection.msgtype)
+                msgdef = connection.msgdef
+                text = msgdef.data if msgdef is not None and msgdef.format == MessageDefinitionFormat.MSG else ""
+                if not text:
+                    try:
+                        text = message_definition(msg_type)
+                    except SchemaError:
+                        text = ""  # decoding this topic will say so; reading its raw messages works
+                info.schemas[n] = Schema(id=n, name=msg_type, encoding="ros2msg", data=text.encode("utf-8"))
+                qos = getattr(connection.ext, "offered_qos_profiles", "")
+                info.channels[n] = Channel(id=n, schema_id=n, topic=connection.topic, message_encoding="cdr",
+                                           metadata={"offered_qos_profiles": qos if isinstance(qos, str) else ""})  # fmt: skip
+                info.counts[n] = int(connection.msgcount)
+            if reader.message_count:
+                info.start_ns, info.end_ns = int(reader.start_time), int(reader.end_time) - 1
+    except ReaderError as err:
+        raise BagError(f"{path}: unreadable sqlite3 bag: {err}") from err
+    return info
 
 
 def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[str], *, compression: str = "zstd") -> RecoveryReport:

@@ -204,12 +204,12 @@ class ForwardModel:
         Share of the training saccades held out to make the ``"auto"`` choices [0.2].
     max_iter, tol, kmeans_method:
         Passed to :func:`saccade_learner.prototypes.kmeans_prototypes`.
-    max_samples_per_prototype:
-        ``fit`` uses at most this many motion vectors per prototype, drawn at random [8; 0: all of
-        them]. Only large sample sets are thinned (16 000 prototypes: beyond 128 000 vectors, about 300
-        live saccades; the paper's 16 000 came from 31 715): a 10 000-saccade set (4 M vectors) then
-        trains in well under a minute instead of hours of K-means iterations to a fixed assignment,
-        for 16 000 centres that millions of vectors would place little better (``bench_learner.py --scale``).
+    max_samples:
+        ``fit`` uses at most this many motion vectors, drawn at random [200 000; 0: all of them]. Only
+        large sample sets are thinned (beyond about 500 live saccades; the paper's 16 000 prototypes
+        came from 31 715 vectors): a 10 000-saccade set (4 M vectors) then trains in well under a
+        minute instead of hours of K-means iterations to a fixed assignment, for 16 000 centres that
+        millions of vectors would place little better (``bench_learner.py --scale``).
     leafsize:
         kd-tree leaf size (speed only).
     chunk_size, n_jobs:
@@ -225,7 +225,7 @@ class ForwardModel:
     nothing was chosen), ``novelty_scale_`` (see :meth:`novelty`), ``shift_range_ (2,)`` (the largest
     pan/tilt change of the training saccades, 99th percentile, degrees), ``n_features_in_``,
     ``n_outputs_``, ``n_prototypes_``, ``n_samples_seen_`` and ``n_samples_used_`` (motion vectors given to
-    the last ``fit`` and kept after ``max_samples_per_prototype``), ``kmeans_`` (the :class:`PrototypeResult` of the last ``fit``;
+    the last ``fit`` and kept after ``max_samples``), ``kmeans_`` (the :class:`PrototypeResult` of the last ``fit``;
     ``None`` after ``load``).
     """
 
@@ -244,7 +244,7 @@ class ForwardModel:
         *,
         max_iter: int = 300,
         tol: float = 0.0,
-        max_samples_per_prototype: int = 8,
+        max_samples: int = 200_000,
         kmeans_method: Literal["kdtree", "sklearn"] = "kdtree",
         leafsize: int = 32,
         chunk_size: int = 512,
@@ -263,7 +263,7 @@ class ForwardModel:
         self.validation_fraction = validation_fraction
         self.max_iter = max_iter
         self.tol = tol
-        self.max_samples_per_prototype = max_samples_per_prototype
+        self.max_samples = max_samples
         self.kmeans_method = kmeans_method
         self.leafsize = leafsize
         self.chunk_size = chunk_size
@@ -277,7 +277,7 @@ class ForwardModel:
         """Hyper-parameters (the constructor's arguments)."""
         names = ("n_prototypes", "n_neighbours", "kernel_scale", "local_model", "standardize", "ridge", "input_space",
                  "disparity_weight", "geometry", "validation_fraction", "max_iter",
-                 "tol", "max_samples_per_prototype", "kmeans_method", "leafsize", "chunk_size", "n_jobs", "random_state")  # fmt: skip
+                 "tol", "max_samples", "kmeans_method", "leafsize", "chunk_size", "n_jobs", "random_state")  # fmt: skip
         return {name: getattr(self, name) for name in names}
 
     def _validate_params(self) -> None:
@@ -289,7 +289,7 @@ class ForwardModel:
         positive_int("n_prototypes", 0)
         positive_int("n_neighbours", 1)
         positive_int("max_iter", 1)
-        positive_int("max_samples_per_prototype", 0)
+        positive_int("max_samples", 0)
         positive_int("leafsize", 1)
         positive_int("chunk_size", 1)
         if not (isinstance(self.kernel_scale, (int, float)) and np.isfinite(self.kernel_scale) and self.kernel_scale > 0):
@@ -334,7 +334,7 @@ class ForwardModel:
             raise ValueError("cannot fit a forward model on 0 samples")
         if int(self.n_prototypes) > a.shape[0]:
             raise ValueError(f"n_prototypes={self.n_prototypes} exceeds the {a.shape[0]} samples")
-        cap = int(self.max_samples_per_prototype) * int(self.n_prototypes)
+        cap = max(int(self.max_samples), int(self.n_prototypes)) if self.max_samples else 0  # never fewer than K
         self.n_samples_seen_, self.n_samples_used_ = a.shape[0], a.shape[0]
         if 0 < cap < a.shape[0]:  # a random share of a huge set (the parameter's docstring)
             thin = np.sort(np.random.default_rng(_derived_seed(self.random_state, 4)).choice(a.shape[0], cap, replace=False))

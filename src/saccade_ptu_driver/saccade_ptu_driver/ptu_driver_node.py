@@ -22,7 +22,6 @@ import time
 from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -108,7 +107,7 @@ class PtuDriverNode(Node):
         )
         self._period = 1.0 / float(get("publish_rate_hz"))  # type: ignore[arg-type]
         self._diag_period = float(get("diagnostics_period_s"))  # type: ignore[arg-type]
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
 
         latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
@@ -133,8 +132,8 @@ class PtuDriverNode(Node):
         return self.get_parameter(name).value
 
     # -- parameters ---------------------------------------------------------------------------
-    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
-        """Validate and apply run-time changes (ranges and read-only flags rclpy has checked already)."""
+    def _on_parameters_set(self, parameters: Sequence[Parameter]) -> None:
+        """Apply run-time changes once every check passed (ranges, read-only flags, allowed values)."""
         for p in parameters:
             if p.name == "limits_mode":
                 self.supervisor.mode = _limits_mode(p.value)
@@ -144,7 +143,6 @@ class PtuDriverNode(Node):
                 self.supervisor.reconnect_interval = float(p.value)
             elif p.name == "diagnostics_period_s":
                 self._diag_period = float(p.value)
-        return SetParametersResult(successful=True)
 
     # -- callbacks (executor thread) ----------------------------------------------------------
     def _report(self, level: int, message: str) -> None:

@@ -21,7 +21,6 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -114,7 +113,7 @@ class SimNode(Node):
         self._truth_pub = self.create_publisher(JointState, "sim/ground_truth_joint_states", 10) if get("publish_ground_truth") else None
         self._port_pub.publish(String(data=self.port))
         self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
         print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
         self.get_logger().info(
             f"rig {self.rig.name!r}, scene {str(get('scene'))!r}, {self.rig.image_size[0]}x{self.rig.image_size[1]} "
@@ -124,14 +123,13 @@ class SimNode(Node):
     def _value(self, name: str) -> object:
         return self.get_parameter(name).value
 
-    def _on_set_parameters(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+    def _on_parameters_set(self, parameters: Sequence[Parameter]) -> None:
         for p in parameters:
             if p.name == "rate_hz":
                 self._timer.timer_period_ns = int(1e9 / float(p.value))
                 self._timer.reset()
             elif p.name == "render_unsubscribed":
                 self._render_unsubscribed = bool(p.value)
-        return SetParametersResult(successful=True)
 
     def _wanted(self) -> bool:
         return self._render_unsubscribed or any(pub.get_subscription_count() > 0 for pub in self._image_pubs)
