@@ -7,9 +7,10 @@ controller:
     lifelong_all_vectors: false       # learn from every vector of a centring saccade, not only the target's
     save_every: 10                    # save the model after this many learned saccades (0: never)
     joint_names: [ptu_pan, ptu_tilt]
-    pan_limits_deg: [-90.0, 90.0]
-    tilt_limits_deg: [-47.0, 31.0]
-    resolution_deg: 0.0129
+    pan_limits_deg: [-360.0, 360.0]   # narrow the unit's limits (the driver's ptu/limits); [-360, 360]: all of them
+    tilt_limits_deg: [-360.0, 360.0]
+    resolution_deg: 0.0               # 0: the unit's step (ptu/limits)
+    stereo_tolerance_s: 0.0           # left/right stamps this close make a pair; 0: half the frame interval
     settle_time_s: 0.1
     move_timeout_s: 15.0
     frame_timeout_s: 5.0

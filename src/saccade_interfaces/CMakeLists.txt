@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Saccade.msg"
   "msg/MotionVector.msg"
   "msg/CentringSaccade.msg"
+  "msg/HeadLimits.msg"
   "srv/CenterFeature.srv"
   "srv/Train.srv"
   "action/Explore.action"

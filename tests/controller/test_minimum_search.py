@@ -9,7 +9,7 @@ import numpy.typing as npt
 import pytest
 
 from saccade_controller.search import (
-    DEFAULT_RESOLUTION,
+    RELATIVE_RESOLUTION,
     MinimumSearchResult,
     SearchOptions,
     SearchStatus,
@@ -125,7 +125,7 @@ def test_resolution_from_head_limits_and_from_parameter() -> None:
     b = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS)
     c = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS, resolution=0.5)
     assert a.step < 0.5 <= a.step * 1.5 and a.nit == c.nit < b.nit
-    assert b.step < DEFAULT_RESOLUTION
+    assert b.step < RELATIVE_RESOLUTION * 78.0  # the tilt side of BOUNDS
 
 
 def test_minimum_outside_bounds_is_reported_and_x_stays_in_bounds() -> None:

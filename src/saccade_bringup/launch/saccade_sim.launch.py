@@ -4,8 +4,8 @@
 
 The same graph as ``python -m saccade_bringup.bringup`` (which needs no launch), each node with its
 parameter file from this package's ``config/`` and the overrides of
-``saccade_bringup.graph.simulated_graph`` for the default rig (the PTU-D46-17.5: 60 deg/s, 0.0129 deg
-steps, 0.05 s settling; joint states at 20 Hz).
+``saccade_bringup.graph.simulated_graph`` for the default rig (the PTU-D46-17.5: 60 deg/s, 0.05 s
+settling; joint states at 20 Hz); the head's limits and step come from the unit through the driver.
 """
 
 import os
@@ -23,7 +23,7 @@ def generate_launch_description() -> LaunchDescription:
     port = PathJoinSubstitution([workdir, "ptu"])
     data = {"dataset": PathJoinSubstitution([workdir, "explore.samples"]),
             "model_path": PathJoinSubstitution([workdir, "forward.model"])}  # fmt: skip
-    head = {"settle_time_s": 0.05, "resolution_deg": 0.0129}
+    head = {"settle_time_s": 0.05}  # the limits and the step come from the driver (ptu/limits)
     return LaunchDescription([
         DeclareLaunchArgument("scene", default_value="lab", description="scene name (config/scenes) or YAML path"),
         DeclareLaunchArgument("workdir", default_value="data", description="sample set, model file and PTU pty link"),

@@ -45,6 +45,7 @@ class NodeSpec:
     module: str
     params_file: Path | None = None
     overrides: Mapping[str, object] = field(default_factory=dict)  # JSON-able: str, float, int, bool, lists
+    remaps: Mapping[str, str] = field(default_factory=dict)  # topic remappings, ``-r from:=to``
 
     def command(self) -> list[str]:
         """``python -m module --ros-args ...``; override values typed as YAML (a str stays a string)."""
@@ -53,6 +54,8 @@ class NodeSpec:
             args += ["--params-file", str(self.params_file)]
         for key, value in self.overrides.items():
             args += ["-p", f"{key}:={json.dumps(value)}"]  # JSON is YAML: "off" stays a string, 90.0 a double
+        for source, target in self.remaps.items():
+            args += ["-r", f"{source}:={target}"]
         return args
 
 
@@ -74,13 +77,14 @@ def simulated_graph(
     (default: the parameter files', the whole unit). The driver runs the unit at ``ptu_speed_deg_s``
     (default: the rig's top speed) and publishes ``joint_states`` at ``joint_state_rate_hz`` (the
     parameter file's 10 Hz leaves room on a real unit's 9600-baud line; 20 Hz halves the time to see
-    that a move ended); the learner and the controller wait the rig's settling time after a move and use its step size.
+    that a move ended); the learner and the controller wait the rig's settling time after a move and take the
+    limits and the step from the driver (``ptu/limits``, read from the unit).
     ``overrides`` maps a node name to more ``-p`` parameter overrides for it.
     """
     spec = load_rig(rig).ptu
     cfg = config_dir()
     link = workdir / "ptu"
-    head: dict[str, object] = {"settle_time_s": float(spec.settle_time_s), "resolution_deg": float(spec.resolution_deg)}
+    head: dict[str, object] = {"settle_time_s": float(spec.settle_time_s)}  # limits and step: the driver's ptu/limits
     if pan_limits_deg is not None:
         head["pan_limits_deg"] = [float(v) for v in pan_limits_deg]
     if tilt_limits_deg is not None:

@@ -8,7 +8,7 @@ centring saccades against the ``Head`` seam), ``lifelong`` (sec. 7 prototype upd
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import (
-    DEFAULT_RESOLUTION,
+    RELATIVE_RESOLUTION,
     MinimumSearchResult,
     SearchHistory,
     SearchStatus,
@@ -18,7 +18,7 @@ from saccade_controller.search import (
 )
 
 __all__: list[str] = [
-    "DEFAULT_RESOLUTION",
+    "RELATIVE_RESOLUTION",
     "CentringObjective",
     "ForwardPredictor",
     "GeometricBaseline",

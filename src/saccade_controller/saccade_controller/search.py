@@ -69,7 +69,7 @@ from saccade_learner.head import HeadLimits
 
 __all__ = [
     "Bounds",
-    "DEFAULT_RESOLUTION",
+    "RELATIVE_RESOLUTION",
     "GridObjective",
     "MinimumSearchResult",
     "SearchHistory",
@@ -87,7 +87,7 @@ GridObjective = Callable[[FloatArray], npt.ArrayLike]
 Bounds = HeadLimits | Sequence[tuple[float, float]]
 """State bounds: a ``HeadLimits`` or ``((pan_min, pan_max), (tilt_min, tilt_max))`` degrees."""
 
-DEFAULT_RESOLUTION = 0.0129  # degrees: PTU-D46-17.5 position step (the paper's unit)
+RELATIVE_RESOLUTION = 1e-4  # of the bounds' smaller side: the stop for plain bounds that carry no unit step
 
 class SearchStatus(IntEnum):
     """Why the search stopped; only the ``CONVERGED_*`` ones are a success."""
@@ -139,6 +139,13 @@ class MinimumSearchResult:
     n_grow: int  # iterations that grew the box
     history: SearchHistory = field(repr=False)
     n_coarse: int = 0  # evaluations of the coarse look before the local search (included in nfev)
+
+
+def _default_resolution(bounds: object, lo: FloatArray, hi: FloatArray) -> float:
+    """The unit's step of ``HeadLimits``; for plain bounds ``RELATIVE_RESOLUTION`` of their smaller side."""
+    if isinstance(bounds, HeadLimits):
+        return float(bounds.resolution)
+    return RELATIVE_RESOLUTION * float(np.min(hi - lo))
 
 
 def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
@@ -207,7 +214,7 @@ def _search(
     if start.shape != (2,) or not np.all(np.isfinite(start)):
         raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}")
     if resolution is None:
-        resolution = bounds.resolution if isinstance(bounds, HeadLimits) else DEFAULT_RESOLUTION
+        resolution = _default_resolution(bounds, lo, hi)
     h0 = _positive("initial_step", initial_step)
     resolution = _positive("resolution", resolution)
     xtol = _positive("xtol", xtol, allow_zero=True)
@@ -386,7 +393,7 @@ def minimum_search(
         First grid spacing (offsets ``-h, 0, +h``), degrees [30].
     resolution
         Stop when the grid spacing drops below this, degrees [``bounds.resolution`` of a
-        ``HeadLimits``, else 0.0129, the PTU-D46 step].
+        ``HeadLimits`` (the unit's step), else ``RELATIVE_RESOLUTION`` of the bounds' smaller side].
     xtol
         Stop earlier when the spacing drops below the model's local accuracy, degrees [0: off].
     maxiter, maxfev
@@ -535,7 +542,7 @@ def coarse_to_fine(
     values = _checked(fun(points), points)
     best = int(np.argmin(values))
     spacing = float(max((box_hi[0] - box_lo[0]) / (n - 1), (box_hi[1] - box_lo[1]) / (n - 1)))
-    step = max(spacing, 4.0 * (opts.resolution or (bounds.resolution if isinstance(bounds, HeadLimits) else DEFAULT_RESOLUTION)))
+    step = max(spacing, 4.0 * (opts.resolution or _default_resolution(bounds, lo, hi)))
     local = opts.run(fun, points[best], bounds, initial_step=step)
     if float(values[best]) < local.fun:  # the local search never returns worse than where it started; keep it exact
         local = replace(local, x=points[best].copy(), fun=float(values[best]))

@@ -1,10 +1,23 @@
 """The :class:`~saccade_learner.head.Head` seam over the live ROS 2 graph.
 
 :class:`RosHead` commands the PTU on ``ptu/cmd`` (``sensor_msgs/JointState``, radians), follows
-``joint_states`` and the latched ``ptu/moving`` of the driver node, and pairs
-``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their identical stamps. The images are
+``joint_states`` and the latched ``ptu/moving`` and ``ptu/limits`` of the driver node, and pairs
+``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their stamps. The images are
 subscribed raw (serialised CDR bytes): pairing reads only the header stamps, and only the pair a
-:meth:`RosHead.capture` returns is deserialised, so an idle node costs little CPU. Its blocking
+:meth:`RosHead.capture` returns is deserialised (any encoding of
+:data:`~saccade_learner.message_images.IMAGE_ENCODINGS`), so an idle node costs little CPU.
+
+Any camera driver: left and right may be stamped separately (two USB cameras, each stamping its own
+frames): a pair is the two images whose stamps lie within ``stereo_tolerance`` s, by default half
+the frame interval measured on the stream. Stamps may come from another clock (hardware time
+stamps): the offset of the camera's clock from the node's is learned from the arrivals (the
+smallest arrival-minus-stamp of recent images), and a capture takes the first pair exposed after
+the call in the node's clock.
+
+Limits: the driver publishes what the unit reported (``saccade_interfaces/HeadLimits``, latched);
+:attr:`RosHead.limits` waits for it and narrows it to ``narrow_pan``/``narrow_tilt`` when given. A
+head given explicit ``limits`` (or a driver that publishes none, with the narrowing and the
+resolution given) uses those. Its blocking
 calls (:meth:`RosHead.move_to`, :meth:`RosHead.capture`) wait on condition variables that the
 subscription callbacks signal, so the node must be spun by a multi-threaded executor and the
 blocking calls made from another callback (an action or service) or thread. Units: degrees at
@@ -16,9 +29,11 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import OrderedDict
+from collections import deque
 from collections.abc import Sequence
 
+import numpy as np
+import numpy.typing as npt
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -26,17 +41,28 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 
-from saccade_learner.head import HeadLimits, HeadState, StereoPair
-from saccade_ptu_driver.joint_state_ros import joint_state_command
-from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_publisher_qos, msg_to_image
+import cv2
+from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
 
-__all__ = ["HeadTimeout", "RosHead"]
+from saccade_learner.head import HeadLimits, HeadState, StereoPair
+from saccade_learner.message_images import image_from_message
+from saccade_learner.segmentation import StampPairer
+from saccade_ptu_driver.joint_state_ros import joint_state_command
+from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_publisher_qos
+
+__all__ = ["HeadError", "HeadTimeout", "RosHead"]
 
 _LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
+_MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
 
 
 class HeadTimeout(TimeoutError):
     """The PTU did not settle, or no fresh stereo pair arrived, within the allowed time."""
+
+
+class HeadError(ValueError):
+    """A stereo pair that cannot be used (an encoding not supported, images of different or tiny sizes)."""
 
 
 class RosHead:
@@ -47,7 +73,15 @@ class RosHead:
     node:
         The node that owns the subscriptions and the publisher.
     limits:
-        Reachable states [deg]; targets outside them are refused before anything is sent.
+        Reachable states [deg]; targets outside them are refused before anything is sent. ``None``
+        (default): the unit's, from ``ptu/limits``, narrowed to ``narrow_pan``/``narrow_tilt``.
+    narrow_pan, narrow_tilt:
+        ``(min, max)`` [deg] to keep the head within, inside the unit's limits (``None``: the unit's).
+    resolution:
+        The unit's step [deg] (``None``: from ``ptu/limits``, the coarser axis).
+    stereo_tolerance:
+        Largest stamp difference of a left and a right image that make a pair [s]; ``None``: half
+        the frame interval measured on the stream (1 ms until measured).
     joint_names:
         ``(pan, tilt)`` joint names in ``joint_states`` and ``ptu/cmd``.
     settle_time:
@@ -64,8 +98,12 @@ class RosHead:
     def __init__(
         self,
         node: Node,
-        limits: HeadLimits,
+        limits: HeadLimits | None = None,
         *,
+        narrow_pan: tuple[float, float] | None = None,
+        narrow_tilt: tuple[float, float] | None = None,
+        resolution: float | None = None,
+        stereo_tolerance: float | None = None,
         joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
         settle_time: float = 0.1,
         tolerance: float | None = None,
@@ -77,9 +115,20 @@ class RosHead:
             raise ValueError(f"joint_names must be (pan, tilt), got {list(joint_names)!r}")
         self._node = node
         self._limits = limits
+        for name, pair in (("narrow_pan", narrow_pan), ("narrow_tilt", narrow_tilt)):
+            if pair is not None and not (len(pair) == 2 and math.isfinite(pair[0]) and math.isfinite(pair[1]) and pair[0] < pair[1]):
+                raise ValueError(f"{name} must be (min, max) with min < max, got {pair!r}")
+        if resolution is not None and not (math.isfinite(resolution) and resolution > 0):
+            raise ValueError(f"resolution must be > 0 deg, got {resolution!r}")
+        if stereo_tolerance is not None and not (math.isfinite(stereo_tolerance) and stereo_tolerance >= 0):
+            raise ValueError(f"stereo_tolerance must be >= 0 s, got {stereo_tolerance!r}")
+        self._narrow = (narrow_pan, narrow_tilt)
+        self._resolution = resolution
+        self._unit_limits: HeadLimits | None = None
         self._names = (str(joint_names[0]), str(joint_names[1]))
         self._settle = float(settle_time)
-        self._tolerance = float(tolerance) if tolerance is not None else 2.0 * limits.resolution
+        self._tolerance_arg = tolerance
+        self._stereo_tolerance = stereo_tolerance
         self._move_timeout = float(move_timeout)
         self._frame_timeout = float(frame_timeout)
         self._cond = threading.Condition()
@@ -88,15 +137,18 @@ class RosHead:
         self._state: HeadState | None = None
         self._state_time = 0.0  # monotonic time of the latest joint state
         self._moving = False
-        self._left: OrderedDict[tuple[int, int], bytes] = OrderedDict()  # serialised images by stamp
-        self._right: OrderedDict[tuple[int, int], bytes] = OrderedDict()
-        self._pair: tuple[bytes, bytes, float] | None = None  # latest complete pair (serialised) and its stamp [s]
+        self._pairer: StampPairer[float, bytes] = StampPairer(tolerance=1e-3)
+        self._last_stamp = [math.nan, math.nan]  # per side, to measure the frame interval
+        self._intervals: deque[float] = deque(maxlen=32)
+        self._offsets: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp [s]
+        self._pair: tuple[bytes, bytes, float] | None = None  # latest complete pair (serialised), its later stamp [s]
         self._image_size: tuple[int, int] | None = None
         group = ReentrantCallbackGroup()
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
         node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
         node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
-        for topic, side in (("stereo/left/image_raw", self._left), ("stereo/right/image_raw", self._right)):
+        node.create_subscription(HeadLimitsMsg, "ptu/limits", self._on_limits, _LATCHED, callback_group=group)
+        for topic, side in (("stereo/left/image_raw", 0), ("stereo/right/image_raw", 1)):
             node.create_subscription(Image, topic, lambda m, s=side: self._on_image(m, s), image_publisher_qos(image_reliability),
                                      callback_group=group, raw=True)  # fmt: skip
 
@@ -126,26 +178,71 @@ class RosHead:
             self._moving = bool(msg.data)
             self._cond.notify_all()
 
-    def _on_image(self, raw: bytes, side: OrderedDict[tuple[int, int], bytes]) -> None:
+    def _on_limits(self, msg: HeadLimitsMsg) -> None:
+        values = [msg.pan_min, msg.pan_max, msg.tilt_min, msg.tilt_max, msg.pan_resolution, msg.tilt_resolution]
+        if not (all(math.isfinite(v) for v in values) and msg.pan_min < msg.pan_max and msg.tilt_min < msg.tilt_max
+                and msg.pan_resolution > 0 and msg.tilt_resolution > 0):  # fmt: skip
+            self._node.get_logger().warning(f"ptu/limits ignored: not a range of states: {values}")
+            return
+        unit = HeadLimits(math.degrees(msg.pan_min), math.degrees(msg.pan_max), math.degrees(msg.tilt_min),
+                          math.degrees(msg.tilt_max), math.degrees(max(msg.pan_resolution, msg.tilt_resolution)))  # fmt: skip
+        with self._cond:
+            self._unit_limits = unit
+            self._cond.notify_all()
+
+    def _on_image(self, raw: bytes, side: int) -> None:
+        arrival = self._node.get_clock().now().nanoseconds * 1e-9
         try:
-            key = cdr_header_stamp(raw)
+            sec, nanosec = cdr_header_stamp(raw)
         except ValueError as error:
             self._node.get_logger().warning(f"image dropped: {error}", throttle_duration_sec=5.0)
             return
+        stamp = sec + 1e-9 * nanosec
         with self._cond:
-            side[key] = raw
-            while len(side) > 8:
-                side.popitem(last=False)
-            if key in self._left and key in self._right:
-                self._pair = (self._left.pop(key), self._right.pop(key), key[0] + 1e-9 * key[1])
+            self._offsets.append(arrival - stamp)
+            last, self._last_stamp[side] = self._last_stamp[side], stamp
+            if side == 0 and stamp > last:
+                self._intervals.append(stamp - last)
+            if self._stereo_tolerance is not None:
+                self._pairer.tolerance = self._stereo_tolerance
+            elif len(self._intervals) >= 3:
+                self._pairer.tolerance = 0.5 * sorted(self._intervals)[len(self._intervals) // 2] * 0.99
+            pair = self._pairer.add(side, stamp, raw)
+            if pair is not None:
+                other = self._last_stamp[1 - side]
+                self._pair = (pair[1], pair[2], max(stamp, other) if math.isfinite(other) else stamp)
                 self._cond.notify_all()
 
     # --- the Head interface --------------------------------------------------------------------
 
     @property
     def limits(self) -> HeadLimits:
-        """Pan/tilt limits and resolution [deg]."""
+        """Pan/tilt limits and resolution [deg] (waits up to ``frame_timeout`` for the unit's ``ptu/limits``)."""
+        if self._limits is None:
+            self._limits = self._resolve_limits()
         return self._limits
+
+    def _resolve_limits(self) -> HeadLimits:
+        narrow_pan, narrow_tilt = self._narrow
+        with self._cond:
+            self._cond.wait_for(lambda: self._unit_limits is not None or self._closed, timeout=self._frame_timeout)
+            self._check_open()
+            unit = self._unit_limits
+        if unit is None:
+            if narrow_pan is None or narrow_tilt is None or self._resolution is None:
+                raise HeadTimeout(f"no ptu/limits from the PTU driver within {self._frame_timeout} s; with a driver that "
+                                  "publishes none, give the pan and tilt limits and the resolution")  # fmt: skip
+            return HeadLimits(narrow_pan[0], narrow_pan[1], narrow_tilt[0], narrow_tilt[1], self._resolution)
+        pan = (max(unit.pan_min, narrow_pan[0]), min(unit.pan_max, narrow_pan[1])) if narrow_pan else (unit.pan_min, unit.pan_max)
+        tilt = (max(unit.tilt_min, narrow_tilt[0]), min(unit.tilt_max, narrow_tilt[1])) if narrow_tilt else (unit.tilt_min, unit.tilt_max)
+        if not (pan[0] < pan[1] and tilt[0] < tilt[1]):
+            raise ValueError(f"the narrowing pan {narrow_pan}, tilt {narrow_tilt} deg leaves nothing of the unit's limits "
+                             f"pan [{unit.pan_min:.3f}, {unit.pan_max:.3f}], tilt [{unit.tilt_min:.3f}, {unit.tilt_max:.3f}] deg")  # fmt: skip
+        return HeadLimits(pan[0], pan[1], tilt[0], tilt[1], self._resolution or unit.resolution)
+
+    @property
+    def _tolerance(self) -> float:
+        return float(self._tolerance_arg) if self._tolerance_arg is not None else 2.0 * self.limits.resolution
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -169,8 +266,8 @@ class RosHead:
         for name, value in (("pan", pan), ("tilt", tilt)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} target must be finite, got {value!r}")
-        if not self._limits.contains(pan, tilt):
-            raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self._limits}")
+        if not self.limits.contains(pan, tilt):
+            raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self.limits}")
         command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
         now = self._node.get_clock().now()
         command.header.stamp = now.to_msg()  # when it was commanded: bags and observers use it
@@ -194,14 +291,23 @@ class RosHead:
                 self._cond.wait(timeout=min(0.02, max(deadline - now, 0.0)))
 
     def capture(self) -> StereoPair:
-        """The first stereo pair stamped at or after this call (both images with the same stamp).
+        """The first stereo pair exposed at or after this call (see the module docstring for the pairing).
 
-        A pair exposed before the call (e.g. during the last move) is never returned: its stamp,
-        the exposure time, must not precede the node clock's time of the call.
+        A pair exposed before the call (e.g. during the last move) is never returned: its later stamp,
+        moved into the node's clock by the learned offset, must not precede the node clock's time of the call.
         """
         start = self._node.get_clock().now().nanoseconds * 1e-9
+
+        def fresh() -> bool:
+            if self._pair is None:
+                return False
+            offset = min(self._offsets) if self._offsets else 0.0
+            if abs(offset) < _SAME_CLOCK_S:  # stamped in the node's clock: the stamp itself must not precede the call
+                offset = 0.0
+            return self._pair[2] + offset >= start
+
         with self._cond:
-            ok = self._cond.wait_for(lambda: (self._pair is not None and self._pair[2] >= start) or self._closed, timeout=self._frame_timeout)
+            ok = self._cond.wait_for(lambda: fresh() or self._closed, timeout=self._frame_timeout)
             self._check_open()
             if not ok:
                 raise HeadTimeout(f"no stereo pair with matching stamps on stereo/left|right/image_raw within {self._frame_timeout} s")
@@ -210,6 +316,20 @@ class RosHead:
             state = self._state
         if state is None:
             state = self.state()
-        left, right = deserialize_message(left_raw, Image), deserialize_message(right_raw, Image)
-        self._image_size = (int(left.width), int(left.height))
-        return StereoPair(msg_to_image(left, "mono8").copy(), msg_to_image(right, "mono8").copy(), stamp, state)
+        left, right = (_mono(deserialize_message(raw, Image), side) for raw, side in ((left_raw, "left"), (right_raw, "right")))
+        if left.shape != right.shape:
+            raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right "
+                            f"{right.shape[1]}x{right.shape[0]} px")  # fmt: skip
+        self._image_size = (int(left.shape[1]), int(left.shape[0]))
+        return StereoPair(left, right, stamp, state)
+
+
+def _mono(msg: Image, side: str) -> npt.NDArray[np.uint8]:
+    """The grey pixels of an ``Image`` in any supported encoding; :class:`HeadError` naming what cannot be used."""
+    try:
+        image = image_from_message(msg, "sensor_msgs/msg/Image")
+    except ValueError as error:
+        raise HeadError(f"the {side} image cannot be used: {error}") from error
+    if min(image.shape[:2]) < _MIN_IMAGE_SIDE:
+        raise HeadError(f"the {side} image of {image.shape[1]}x{image.shape[0]} px is too small to find features in")
+    return np.ascontiguousarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image)

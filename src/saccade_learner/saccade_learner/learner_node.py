@@ -90,9 +90,7 @@ class LearnerNode(Node):
         p = self.get_parameter
         self.head = ros_head(self)
         self.match_options = match_options(self)
-        self.planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
-                                          box_side=float(p("box_side_deg").value) or "auto", bandwidth=p("bandwidth_deg").value,
-                                          random_state=p("random_seed").value)  # fmt: skip
+        self._planner: ExplorationPlanner | None = None  # made at the first goal: the unit's limits are known then
         self._busy = threading.Lock()
         self._stopping = False  # set by close(): an exploration in progress ends
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
@@ -191,6 +189,16 @@ class LearnerNode(Node):
             elif not want and self._observing is not None:
                 self._stop_observing()
         return SetParametersResult(successful=True)
+
+    @property
+    def planner(self) -> ExplorationPlanner:
+        """The exploration planner within the head's limits (waits for the driver's ``ptu/limits`` once)."""
+        if self._planner is None:
+            p = self.get_parameter
+            self._planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
+                                               box_side=float(p("box_side_deg").value) or "auto", bandwidth=p("bandwidth_deg").value,
+                                               random_state=p("random_seed").value)  # fmt: skip
+        return self._planner
 
     def _start_observing(self) -> None:
         p = self.get_parameter

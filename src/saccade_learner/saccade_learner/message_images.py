@@ -17,11 +17,19 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["IMAGE_TYPES", "image_from_message", "joint_positions_deg", "stamp_seconds"]
+__all__ = ["IMAGE_ENCODINGS", "IMAGE_TYPES", "image_from_message", "joint_positions_deg", "stamp_seconds"]
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
-_RAW = {"mono8": (1, None), "8UC1": (1, None), "bgr8": (3, None), "rgb8": (3, cv2.COLOR_RGB2BGR),
-        "bgra8": (4, cv2.COLOR_BGRA2BGR), "rgba8": (4, cv2.COLOR_RGBA2BGR), "8UC3": (3, None)}  # fmt: skip
+# encoding -> (bytes per sample, samples per pixel, OpenCV conversion to mono or BGR); the Bayer names follow
+# cv_bridge (ROS' bayer_rggb8 is OpenCV's BayerBG layout)
+_RAW = {"mono8": (1, 1, None), "8UC1": (1, 1, None), "bgr8": (1, 3, None), "rgb8": (1, 3, cv2.COLOR_RGB2BGR),
+        "bgra8": (1, 4, cv2.COLOR_BGRA2BGR), "rgba8": (1, 4, cv2.COLOR_RGBA2BGR), "8UC3": (1, 3, None),
+        "mono16": (2, 1, None), "16UC1": (2, 1, None),
+        "yuv422": (1, 2, cv2.COLOR_YUV2BGR_UYVY), "uyvy": (1, 2, cv2.COLOR_YUV2BGR_UYVY),
+        "yuv422_yuy2": (1, 2, cv2.COLOR_YUV2BGR_YUY2), "yuyv": (1, 2, cv2.COLOR_YUV2BGR_YUY2),
+        "bayer_rggb8": (1, 1, cv2.COLOR_BayerBG2BGR), "bayer_bggr8": (1, 1, cv2.COLOR_BayerRG2BGR),
+        "bayer_gbrg8": (1, 1, cv2.COLOR_BayerGR2BGR), "bayer_grbg8": (1, 1, cv2.COLOR_BayerGB2BGR)}  # fmt: skip
+IMAGE_ENCODINGS = tuple(sorted(_RAW))
 
 
 def stamp_seconds(stamp: Any) -> float:
@@ -30,8 +38,10 @@ def stamp_seconds(stamp: Any) -> float:
 
 
 def image_from_message(msg: Any, msg_type: str) -> npt.NDArray[np.uint8]:
-    """The pixels of a decoded ``Image`` (8-bit encodings) or ``CompressedImage`` (PNG, JPEG, ...) message.
+    """The 8-bit pixels (mono, or BGR) of a decoded ``Image`` or ``CompressedImage`` (PNG, JPEG, ...) message.
 
+    ``Image`` encodings: :data:`IMAGE_ENCODINGS` (mono8/16, bgr8, rgb8, bgra8, rgba8, yuv422 (UYVY) and
+    YUYV, the four Bayer patterns); 16-bit samples keep their high byte, colour arrives as BGR.
     Raises ``ValueError`` naming the encoding, size or format that cannot be used.
     """
     if msg_type == "sensor_msgs/msg/CompressedImage":
@@ -50,13 +60,18 @@ def image_from_message(msg: Any, msg_type: str) -> npt.NDArray[np.uint8]:
     encoding = str(msg.encoding)
     if encoding not in _RAW:
         raise ValueError(f"image encoding {encoding!r} is not supported (8-bit encodings: {sorted(_RAW)})")
-    channels, conversion = _RAW[encoding]
+    size, channels, conversion = _RAW[encoding]
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
-    row = width * channels
+    if width <= 0 or height <= 0:
+        raise ValueError(f"{encoding} image of {width}x{height} pixels: nothing to use")
+    row = width * channels * size
     data = np.frombuffer(bytes(msg.data), np.uint8)
     if step < row or data.size < step * height:
         raise ValueError(f"{encoding} image {width}x{height}: step {step} and {data.size} data bytes do not hold the pixels")
     pixels = data[: step * height].reshape(height, step)[:, :row]
+    if size == 2:  # 16-bit samples: their high byte
+        wide = np.ascontiguousarray(pixels).view(">u2" if int(getattr(msg, "is_bigendian", 0)) else "<u2")
+        pixels = (wide >> 8).astype(np.uint8)
     image = pixels.reshape(height, width) if channels == 1 else pixels.reshape(height, width, channels)
     if conversion is not None:
         image = np.asarray(cv2.cvtColor(image, conversion), dtype=np.uint8)

@@ -12,21 +12,24 @@ from typing import TYPE_CHECKING
 from rclpy.node import Node
 from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
 
-from saccade_learner.head import HeadLimits
 from saccade_learner.matching import MatchOptions
 
 if TYPE_CHECKING:
     from saccade_learner.head_ros import RosHead
 
-__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "head_limits", "log_outcome", "match_options", "ros_head"]
+__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "log_outcome", "match_options", "ros_head"]
 
 
-# The head's reachable states; the PTU driver enforces the unit's own limits as well.
+# The head's reachable states come from the unit (the driver's latched ptu/limits); these only narrow them.
+_WHOLE = [-360.0, 360.0]
 HEAD_PARAMETERS: ParameterTable = (
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
-    ("pan_limits_deg", [-90.0, 90.0], text("reachable pan range [min, max], deg")),
-    ("tilt_limits_deg", [-47.0, 31.0], text("reachable tilt range [min, max], deg")),
-    ("resolution_deg", 0.0129, floats("PTU step, deg", 1e-5, 1.0)),
+    ("pan_limits_deg", _WHOLE, text("pan range [min, max] to keep within, inside the unit's (ptu/limits), deg; "
+                                    "[-360, 360]: the unit's whole range")),
+    ("tilt_limits_deg", _WHOLE, text("tilt range [min, max] to keep within, inside the unit's, deg; [-360, 360]: the unit's")),
+    ("resolution_deg", 0.0, floats("PTU step, deg; 0: the unit's (ptu/limits)", 0.0, 1.0)),
+    ("stereo_tolerance_s", 0.0, floats("largest stamp difference of a left and a right image that make a pair, s; "
+                                       "0: half the measured frame interval", 0.0, 1.0)),
     ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
     ("move_timeout_s", 15.0, floats("longest wait for a move to settle, s", 0.5, 120.0)),
     ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
@@ -50,19 +53,22 @@ def ros_head(node: Node) -> "RosHead":
     from saccade_learner.head_ros import RosHead  # noqa: PLC0415 (keeps this module light)
 
     p = node.get_parameter
-    return RosHead(node, head_limits(node), joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
+    pan, tilt = _pair(node, "pan_limits_deg"), _pair(node, "tilt_limits_deg")
+    resolution = float(p("resolution_deg").value)
+    tolerance = float(p("stereo_tolerance_s").value)
+    return RosHead(node, narrow_pan=None if pan == tuple(_WHOLE) else pan, narrow_tilt=None if tilt == tuple(_WHOLE) else tilt,
+                   resolution=resolution if resolution > 0 else None, stereo_tolerance=tolerance if tolerance > 0 else None,
+                   joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
                    move_timeout=p("move_timeout_s").value, frame_timeout=p("frame_timeout_s").value,
                    image_reliability=choice(node, "image_reliability"))  # fmt: skip
 
 
-def head_limits(node: Node) -> HeadLimits:
-    """The :class:`HeadLimits` given by the ``HEAD_PARAMETERS`` of ``node`` (``ValueError`` naming a bad one)."""
-    pan = [float(v) for v in node.get_parameter("pan_limits_deg").value]
-    tilt = [float(v) for v in node.get_parameter("tilt_limits_deg").value]
-    for name, pair in (("pan_limits_deg", pan), ("tilt_limits_deg", tilt)):
-        if len(pair) != 2 or not pair[0] < pair[1]:
-            raise ValueError(f"{name} must be [min, max] with min < max, got {pair!r}")
-    return HeadLimits(pan[0], pan[1], tilt[0], tilt[1], float(node.get_parameter("resolution_deg").value))
+def _pair(node: Node, name: str) -> tuple[float, float]:
+    """A ``[min, max]`` parameter of ``node`` (``ValueError`` naming it when it is not one)."""
+    pair = [float(v) for v in node.get_parameter(name).value]
+    if len(pair) != 2 or not pair[0] < pair[1]:
+        raise ValueError(f"{name} must be [min, max] with min < max, got {pair!r}")
+    return pair[0], pair[1]
 
 
 def log_outcome(logger: object, ok: bool, message: str, failure: str = "warning") -> None:

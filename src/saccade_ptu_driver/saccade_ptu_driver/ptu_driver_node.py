@@ -17,12 +17,14 @@ the executor only takes commands and serves the services. Run:
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
+from saccade_interfaces.msg import HeadLimits
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -113,6 +115,8 @@ class PtuDriverNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
         self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
         self._moving_pub = self.create_publisher(Bool, "ptu/moving", latched)
+        self._limits_pub = self.create_publisher(HeadLimits, "ptu/limits", latched)
+        self._published_limits: object = None  # the PtuLimits last published (a new object after each connection)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         command_qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "ptu/cmd", self._on_command, command_qos)
@@ -180,6 +184,9 @@ class PtuDriverNode(Node):
         while not self._stop.is_set():
             started = time.monotonic()
             snapshot = self.supervisor.step()
+            if snapshot.connected and snapshot.limits is not None and snapshot.limits is not self._published_limits:
+                self._limits_pub.publish(self._limits_message(snapshot))
+                self._published_limits = snapshot.limits
             if snapshot.state is not None:
                 self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self.get_clock().now().to_msg()))
                 if snapshot.state.moving != self._moving:
@@ -190,6 +197,17 @@ class PtuDriverNode(Node):
                 next_diagnostics = started + self._diag_period
             self.supervisor.wake.wait(max(self.supervisor.next_due(started, self._period) - time.monotonic(), 0.0))
             self.supervisor.wake.clear()
+
+    def _limits_message(self, s: SupervisorSnapshot) -> HeadLimits:
+        """The unit's limits, step and speed bounds (read from it at connection) in radians."""
+        assert s.limits is not None
+        lim, res = s.limits, self.supervisor.driver.resolution
+        msg = HeadLimits(pan_min=math.radians(lim.pan_min), pan_max=math.radians(lim.pan_max),
+                         tilt_min=math.radians(lim.tilt_min), tilt_max=math.radians(lim.tilt_max),
+                         pan_resolution=math.radians(res.pan), tilt_resolution=math.radians(res.tilt),
+                         pan_speed_max=math.radians(lim.pan_speed_max), tilt_speed_max=math.radians(lim.tilt_speed_max))  # fmt: skip
+        msg.header.stamp = self.get_clock().now().to_msg()
+        return msg
 
     def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
         status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)
