@@ -115,3 +115,40 @@ def test_supervisor_moves_clamps_survives_an_unplug_and_goes_on(tmp_path: Path) 
     finally:
         supervisor.driver.close()
         emulator.stop()
+
+
+def test_a_refused_or_impossible_position_reply_is_a_counted_link_error_and_the_supervisor_goes_on(tmp_path: Path) -> None:
+    """Line noise as the CI saw it ('! Illegal' in reply to TP; '* 99999999') never ends the I/O nor becomes a state."""
+    from saccade_ptu_driver.errors import PtuCommandError
+
+    link = tmp_path / "ptu"
+    emulator = PtuEmulator(FAST, link_path=link)
+    emulator.start()
+    reports: list[tuple[int, str]] = []
+    driver = PtuDriver(str(link), timeout=0.5, connect=False)
+    supervisor = PtuSupervisor(driver, reconnect_interval=0.1, report=lambda level, text: reports.append((level, text)))
+    try:
+        _steps_until(supervisor, lambda s: s.connected and s.state is not None)
+        real = driver.position_steps
+        faults = iter([PtuCommandError("the unit refused 'TP': 'Illega* 0'"), (99999999, 0)])
+
+        def noisy() -> tuple[int, int]:
+            fault = next(faults, None)
+            if fault is None:
+                return real()
+            if isinstance(fault, Exception):
+                raise fault
+            return fault
+
+        driver.position_steps = noisy  # type: ignore[method-assign]
+        first = supervisor.step()  # the refused query
+        assert first.connected and "Illega" in first.last_error
+        second = supervisor.step()  # the impossible position: refused as a garbled reply, never published as a state
+        assert "position 99999999, outside its limits" in second.last_error
+        assert second.state is None or abs(second.state.pan) <= 90.0 + 0.02
+        third = _steps_until(supervisor, lambda s: s.state is not None and s.connected)
+        assert abs(third.state.pan) < 1.0  # sampled again, as before the noise
+        assert sum("in a row" in text for _, text in reports) == 2
+    finally:
+        driver.close()
+        emulator.stop()

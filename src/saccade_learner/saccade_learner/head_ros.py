@@ -34,6 +34,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
+from rclpy._rclpy_pybind11 import RMWError
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -316,7 +317,7 @@ class RosHead:
             state = self._state
         if state is None:
             state = self.state()
-        left, right = (_mono(deserialize_message(raw, Image), side) for raw, side in ((left_raw, "left"), (right_raw, "right")))
+        left, right = (_mono(raw, side) for raw, side in ((left_raw, "left"), (right_raw, "right")))
         if left.shape != right.shape:
             raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right "
                             f"{right.shape[1]}x{right.shape[0]} px")  # fmt: skip
@@ -324,8 +325,12 @@ class RosHead:
         return StereoPair(left, right, stamp, state)
 
 
-def _mono(msg: Image, side: str) -> npt.NDArray[np.uint8]:
-    """The grey pixels of an ``Image`` in any supported encoding; :class:`HeadError` naming what cannot be used."""
+def _mono(raw: bytes, side: str) -> npt.NDArray[np.uint8]:
+    """The grey pixels of a serialised ``Image`` in any supported encoding; :class:`HeadError` naming what cannot be used."""
+    try:
+        msg = deserialize_message(raw, Image)
+    except RMWError as error:  # bytes that are no Image (a hostile or broken publisher)
+        raise HeadError(f"the {side} image does not deserialise as sensor_msgs/Image ({len(raw)} bytes): {error}") from error
     try:
         image = image_from_message(msg, "sensor_msgs/msg/Image")
     except ValueError as error:

@@ -35,6 +35,8 @@ from .transport import SerialTransport, Transport
 
 __all__ = ["PtuDriver"]
 
+_POSITION_SLACK = 2  # positions a reported state may lie past the limits (a step of overshoot), no more
+
 _log = logging.getLogger(__name__)
 _AXES = (Axis.PAN, Axis.TILT)
 Pair = tuple[float | None, float | None]
@@ -271,6 +273,11 @@ class PtuDriver:
     def _sample(self) -> tuple[tuple[float, float], bool]:
         with self._lock:
             steps = self.position_steps()
+            for ax, n in zip(_AXES, steps, strict=True):
+                info = self._info[ax]
+                if not info.min_position - _POSITION_SLACK <= n <= info.max_position + _POSITION_SLACK:
+                    raise PtuProtocolError(f"the unit reported {ax.label} position {n}, outside its limits {info.min_position}.."
+                                           f"{info.max_position} ({info.to_degrees(n):+.2f} deg): a garbled reply, not a state")  # fmt: skip
             now = time.monotonic()
             moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps, strict=True)]
             deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))

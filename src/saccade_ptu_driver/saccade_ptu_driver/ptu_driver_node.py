@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import logging
 import math
+import traceback
 import threading
 import time
 from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from saccade_interfaces.msg import HeadLimits
 from rclpy.parameter import Parameter
@@ -124,6 +126,8 @@ class PtuDriverNode(Node):
         self.create_service(Trigger, "ptu/reset", self._on_reset)
 
         self._moving: bool | None = None
+        self._io_faults = 0  # exceptions the supervisor did not handle, each followed by a reconnection
+        self._last_fault = ""
         self._stop = threading.Event()
         self._io = threading.Thread(target=self._io_loop, name="ptu_driver io", daemon=True)
         self._io.start()
@@ -183,20 +187,45 @@ class PtuDriverNode(Node):
         next_diagnostics = 0.0
         while not self._stop.is_set():
             started = time.monotonic()
-            snapshot = self.supervisor.step()
-            if snapshot.connected and snapshot.limits is not None and snapshot.limits is not self._published_limits:
-                self._limits_pub.publish(self._limits_message(snapshot))
-                self._published_limits = snapshot.limits
-            if snapshot.state is not None:
-                self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self.get_clock().now().to_msg()))
-                if snapshot.state.moving != self._moving:
-                    self._moving = snapshot.state.moving
-                    self._moving_pub.publish(Bool(data=self._moving))
+            snapshot = self._step()
+            try:
+                self._publish(snapshot, diagnostics=started >= next_diagnostics)
+            except RCLError:  # the context ended under us (shutdown): nothing left to publish to
+                if self._stop.is_set() or not self.context.ok():
+                    return
+                raise
             if started >= next_diagnostics:
-                self._diag_pub.publish(self._diagnostics(snapshot))
                 next_diagnostics = started + self._diag_period
             self.supervisor.wake.wait(max(self.supervisor.next_due(started, self._period) - time.monotonic(), 0.0))
             self.supervisor.wake.clear()
+
+    def _publish(self, snapshot: SupervisorSnapshot, *, diagnostics: bool) -> None:
+        if snapshot.connected and snapshot.limits is not None and snapshot.limits is not self._published_limits:
+            self._limits_pub.publish(self._limits_message(snapshot))
+            self._published_limits = snapshot.limits
+        if snapshot.state is not None:
+            self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self.get_clock().now().to_msg()))
+            if snapshot.state.moving != self._moving:
+                self._moving = snapshot.state.moving
+                self._moving_pub.publish(Bool(data=self._moving))
+        if diagnostics:
+            self._diag_pub.publish(self._diagnostics(snapshot))
+
+    def _step(self) -> SupervisorSnapshot:
+        """One supervisor step. A fault it does not handle itself (a bug, or a fault no one foresaw) must not end
+        the I/O thread, which would leave a process that publishes nothing (a zombie): it is logged with its
+        traceback, counted in the diagnostics, the port is closed, and the next steps reconnect."""
+        try:
+            return self.supervisor.step()
+        except Exception as error:  # noqa: BLE001 - reported with its traceback and counted, then recovered from
+            self._io_faults += 1
+            self._last_fault = f"{type(error).__name__}: {error}"
+            self.get_logger().error(f"PTU I/O fault {self._io_faults} (reconnecting): {self._last_fault}\n{traceback.format_exc()}")
+            try:
+                self.supervisor.driver.close()
+            except OSError as close_error:
+                self.get_logger().warning(f"closing the port after the fault failed: {close_error}")
+            return self.supervisor.snapshot()
 
     def _limits_message(self, s: SupervisorSnapshot) -> HeadLimits:
         """The unit's limits, step and speed bounds (read from it at connection) in radians."""
@@ -215,6 +244,8 @@ class PtuDriverNode(Node):
             status.level, status.message = DiagnosticStatus.ERROR, f"disconnected: {s.last_error or 'not connected yet'}"
         elif s.stats.communication_errors and s.last_error:
             status.level, status.message = DiagnosticStatus.WARN, f"connected; last error: {s.last_error}"
+        elif self._last_fault:
+            status.level, status.message = DiagnosticStatus.WARN, f"connected; {self._io_faults} I/O fault(s), last: {self._last_fault}"
         else:
             status.level, status.message = DiagnosticStatus.OK, "connected"
         values: dict[str, object] = {
@@ -226,6 +257,8 @@ class PtuDriverNode(Node):
             "commands_clamped": s.commands_clamped,
             "commands_rejected": s.commands_rejected,
             "commands_failed": s.commands_failed,
+            "io_faults": self._io_faults,
+            "last_io_fault": self._last_fault,
             "error_count": s.stats.error_count,
             "communication_errors": s.stats.communication_errors,
             **{k: getattr(s.stats, k) for k in ("exchanges", "unit_errors", "timeouts", "protocol_errors",

@@ -243,7 +243,7 @@ class PtuSupervisor:
             self._failures = 0
         except PtuConnectionError as error:
             self._lost(error)
-        except (PtuTimeout, PtuProtocolError) as error:
+        except (PtuTimeout, PtuProtocolError, PtuCommandError) as error:  # a refused query is line noise too ("! Illegal")
             self._failures += 1
             self._last_error = str(error)
             self._report(logging.WARNING, f"PTU at {self.driver.description!r}: {error} ({self._failures} in a row)")
