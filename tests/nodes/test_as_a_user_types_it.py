@@ -150,10 +150,23 @@ def test_train_refuses_numbers_without_meaning_and_says_when_it_caps(tmp_path: P
                                    (Train.Request(neighbours=0), "neighbours must be at least 1")):
                 answer = call(node, executor, Train, "learner/train", request, timeout=60.0)
                 assert not answer.success and words in answer.message, answer.message
+            # paths from the network stay inside the data directory (here: the dataset's), name regular files,
+            # and no answer quotes a file's contents
+            os.mkfifo(tmp_path / "pipe.samples")
+            for path, words in (("/etc/passwd", "lies outside the data directory"), ("/proc/self/environ", "outside the data"),
+                                ("../escape.samples", "outside the data directory"), ("pipe.samples", "not a regular file"),
+                                ("missing.samples", "no sample set 'missing.samples' in the data directory")):  # fmt: skip
+                answer = call(node, executor, Train, "learner/train", Train.Request(dataset=path), timeout=20.0)
+                assert not answer.success and words in answer.message, answer.message
+                assert "root:x" not in answer.message and "ROS_DOMA" not in answer.message
             answer = call(node, executor, Train, "learner/train", Train.Request(prototypes=16000), timeout=120.0)
             assert answer.success, answer.message
             held_out = SampleSet.load(dataset).subset(slice(0, 11)).n_samples  # the last saccade is held out
             assert f"(asked for 16000: capped at half the {held_out} training motion vectors)" in answer.message, answer.message
+            first = (tmp_path / "forward.model").read_bytes()
+            again = call(node, executor, Train, "learner/train", Train.Request(prototypes=1), timeout=120.0)
+            assert again.success and "the previous model kept as" in again.message, again.message
+            assert (tmp_path / "forward.model.previous").read_bytes() == first  # a bad retrain loses nothing
     finally:
         code, err = _stop_like_a_terminal(proc)
     assert code == 0 and "Traceback" not in err, err

@@ -8,6 +8,7 @@ Runs until Ctrl-C (then stops every node cleanly) or until a node exits.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -34,8 +35,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     workdir = args.workdir.absolute()
     workdir.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ)
+    # the simulated graph is for this machine: no discovery beyond it unless the user asked for it
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     graph = Graph(simulated_graph(workdir, scene=args.scene, rig=args.rig, ptu_speed_deg_s=args.ptu_speed,
-                                  lifelong_mode=args.lifelong), log_dir=workdir / "logs")  # fmt: skip
+                                  lifelong_mode=args.lifelong), env=env, log_dir=workdir / "logs")  # fmt: skip
     graph.start()
     print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them", flush=True)
     try:

@@ -56,6 +56,8 @@ __all__ = ["HeadError", "HeadTimeout", "RosHead"]
 _LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
 _MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
+_RESEND_AFTER_S = 1.0  # a move that shows no motion this long after its command is sent again (same target)
+_MAX_RESENDS = 3
 
 
 class HeadTimeout(TimeoutError):
@@ -272,9 +274,12 @@ class RosHead:
         command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
         now = self._node.get_clock().now()
         command.header.stamp = now.to_msg()  # when it was commanded: bags and observers use it
+        with self._cond:
+            origin = self._state
         self._cmd.publish(command)
         self.last_command_stamp = now.nanoseconds * 1e-9
         deadline = time.monotonic() + self._move_timeout
+        sent_at, resent = time.monotonic(), 0
         since: float | None = None
         with self._cond:
             while True:
@@ -282,6 +287,14 @@ class RosHead:
                 now = time.monotonic()
                 s = self._state
                 near = s is not None and abs(s.pan - pan) <= self._tolerance and abs(s.tilt - tilt) <= self._tolerance
+                if not near and not self._moving and now - sent_at >= _RESEND_AFTER_S and resent < _MAX_RESENDS and (
+                        s is None or origin is None or max(abs(s.pan - origin.pan), abs(s.tilt - origin.tilt)) <= self._tolerance):
+                    # the move is not happening (a driver restarted, its command lost): send it again, same target
+                    resent += 1
+                    self._node.get_logger().warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
+                                                    f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
+                    self._cmd.publish(command)
+                    sent_at = now
                 since = (since or now) if near and not self._moving else None
                 if since is not None and now - since >= self._settle:
                     assert s is not None

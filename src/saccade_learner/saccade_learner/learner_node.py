@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -49,6 +50,7 @@ from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_ou
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_learner.saccade_msg_ros import saccade_msg
+from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
@@ -64,6 +66,9 @@ PARAMETERS: ParameterTable = (
     *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
+    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it); "
+                          "empty: the directory of 'dataset'", read_only=True)),
+    ("max_dataset_mb", 4096.0, floats("largest sample set a train request may name, MB", 1.0, 1e6)),
     ("rig", "", text("rig name recorded in the sample set's metadata")),
     ("scene", "", text("scene name recorded in the sample set's metadata")),
     ("n_candidates", 50, ints("exploration: random candidate states per saccade (eq. 5)", 1, 10000)),
@@ -107,8 +112,14 @@ class LearnerNode(Node):
         self.get_logger().info(f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes "
                                f"{self._path('model_path')}")  # fmt: skip
 
-    def _path(self, name: str, override: str = "") -> Path:
-        return Path(os.path.expanduser(override or str(self.get_parameter(name).value))).absolute()
+    def _path(self, name: str, override: str = "", *, read: bool = False) -> Path:
+        """The parameter's path, or ``override`` from a request: then only inside ``data_dir`` (:class:`PathRefused`)."""
+        configured = Path(os.path.expanduser(str(self.get_parameter(name).value))).absolute()
+        if not override:
+            return configured
+        root = str(self.get_parameter("data_dir").value) or str(configured.parent)
+        limit = int(float(self.get_parameter("max_dataset_mb").value) * 1e6)
+        return request_path(root, override, read=read, max_bytes=limit)
 
     # --- explore --------------------------------------------------------------------------------
 
@@ -123,8 +134,15 @@ class LearnerNode(Node):
 
     def _execute(self, goal_handle):  # type: ignore[no-untyped-def]
         goal: Explore.Goal = goal_handle.request
-        path = self._path("dataset", goal.dataset)
-        result = Explore.Result(dataset=str(path))
+        result = Explore.Result(dataset=goal.dataset)
+        try:
+            path = self._path("dataset", goal.dataset)
+        except PathRefused as error:
+            result.message = f"refused: {error}"
+            self.get_logger().warning(f"explore goal {result.message}")
+            goal_handle.abort()
+            return result
+        result.dataset = str(path)
         with self._busy:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
@@ -245,7 +263,15 @@ class LearnerNode(Node):
     # --- train ----------------------------------------------------------------------------------
 
     def _on_train(self, request: Train.Request, response: Train.Response) -> Train.Response:
-        dataset = self._path("dataset", request.dataset)
+        try:
+            dataset = self._path("dataset", request.dataset, read=True)
+        except FileNotFoundError:
+            response.success, response.message = False, f"no sample set {request.dataset!r} in the data directory: explore first"
+            return response
+        except PathRefused as error:
+            response.success, response.message = False, f"refused: {error}"
+            self.get_logger().warning(f"train request {response.message}")
+            return response
         model_path = self._path("model_path")
         if not self._busy.acquire(blocking=False):
             response.success, response.message = False, "refused: an exploration run is in progress"
@@ -259,6 +285,7 @@ class LearnerNode(Node):
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
             )  # fmt: skip
+            kept = _keep_previous(model_path)
             written = trained.model.save(model_path)
         except FileNotFoundError:
             response.success, response.message = False, f"no sample set at {dataset}: explore first or name one in 'dataset'"
@@ -267,7 +294,7 @@ class LearnerNode(Node):
         else:
             response.model_path, response.samples = str(written), trained.n_samples
             response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
-            response.success, response.message = True, trained.message
+            response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
         finally:
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
@@ -308,6 +335,16 @@ class _Observation:
         finally:
             self.collector.close()
         return len(self.collector.records)
+
+
+def _keep_previous(model_path: Path) -> Path | None:
+    """Keep the model a train request is about to replace (anyone on the domain may call train): copied to
+    ``<model_path>.previous``, one generation; returns that path, or ``None`` when there was none."""
+    if not model_path.is_file():
+        return None
+    previous = model_path.with_name(model_path.name + ".previous")
+    shutil.copyfile(model_path, previous)
+    return previous
 
 
 def _check_train_request(request: Train.Request) -> None:

@@ -42,6 +42,7 @@ from .supervisor import LimitMode, PtuSupervisor, SupervisorSnapshot
 
 __all__ = ["NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
 
+_COMMAND_DEPTH = 10  # ptu/cmd messages queued between callbacks (see where it is used)
 NODE_NAME = "ptu_driver"
 
 
@@ -120,7 +121,9 @@ class PtuDriverNode(Node):
         self._limits_pub = self.create_publisher(HeadLimits, "ptu/limits", latched)
         self._published_limits: object = None  # the PtuLimits last published (a new object after each connection)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        command_qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        # Latest *valid* command wins: a reader queue of one would let a stream of malformed commands (NaN at 20 Hz)
+        # overwrite a good one before the callback sees it; the supervisor's slot keeps only the latest valid one.
+        command_qos = QoSProfile(depth=_COMMAND_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "ptu/cmd", self._on_command, command_qos)
         self.create_service(Trigger, "ptu/halt", self._on_halt)
         self.create_service(Trigger, "ptu/reset", self._on_reset)
