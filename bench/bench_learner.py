@@ -28,8 +28,8 @@ import argparse
 import itertools
 import json
 import resource
-import subprocess
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -41,6 +41,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "learner"))
 
 from motion_model import synthetic_samples
+
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, match_saccade

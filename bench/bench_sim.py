@@ -24,6 +24,7 @@ import time
 
 import cv2
 import numpy as np
+
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, match_saccade
 from saccade_sim.demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate

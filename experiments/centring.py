@@ -46,8 +46,12 @@ import numpy as np
 import numpy.typing as npt
 from common import DatasetSpec, dataset, trained_model
 from report import Report, markdown_table, plt
+from scipy.optimize import minimize
+from scipy.stats import gaussian_kde
+from tqdm import tqdm
+
 from saccade_controller.baselines import GeometricBaseline
-from saccade_controller.centring import CentringOptions, CentringResult, CentringStatus, centre_feature
+from saccade_controller.centring import CentringOptions, CentringResult, centre_feature
 from saccade_controller.direct_inverse import DirectInverseLearner
 from saccade_controller.lifelong import observations
 from saccade_controller.objective import centring_error
@@ -58,9 +62,6 @@ from saccade_controller.targets import random_target
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
-from scipy.optimize import minimize
-from scipy.stats import gaussian_kde
-from tqdm import tqdm
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -175,7 +176,6 @@ def _record(condition: str, name: str, index: int, head: SimulatedHead, point: F
         true_left = head.ground_truth.project(point, final_state, centred=True)[0]
         offset = float(np.hypot(*(result.left - true_left)))
     limits = head.limits
-    plans = [s.plan for s in result.saccades] or ([result.first_plan] if result.first_plan is not None else [])
     first_plan = result.first_plan
     return Request(
         condition=condition, controller=name, request=index, target_left=tuple(t.left.tolist()),  # type: ignore[arg-type]

@@ -137,7 +137,7 @@ def matching_comparison(rig: str, scene: str, ratio: float | None, n_saccades: i
         head = SimulatedHead(rig, scene, seed=seed)
         planner = ExplorationPlanner(head.limits, random_state=seed)
         records = []
-        explore(head, n_saccades, planner, match_options=MatchOptions(ratio=r), on_saccade=lambda s: records.append(s.record))
+        explore(head, n_saccades, planner, match_options=MatchOptions(ratio=r), on_saccade=lambda s: records.append(s.record))  # noqa: B023 (used within this iteration)
         errors = ground_truth_errors(SampleSet(records, SampleSetMetadata()), rig, scene)
         errors = errors[np.isfinite(errors)]
         out[label] = {"vectors_per_saccade": len(errors) / max(n_saccades, 1), "outlier_rate": float(np.mean(errors > 10)),

@@ -28,11 +28,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from common import COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_truth_errors, matching_comparison, no_motion_prediction, trained_model
+from report import Report, markdown_table, plt
 from tqdm import tqdm
 
-from common import (COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_truth_errors, matching_comparison,
-                    no_motion_prediction, trained_model)
-from report import Report, markdown_table, plt
 from saccade_learner.forward_model import ForwardModel
 from saccade_learner.samples import SampleSet
 
@@ -308,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     model, fit_seconds = trained_model(sets["DS1"], name, data_dir / "models", n_prototypes=k_main, seed=args.seed,
                                        **({} if defaults else params))  # fmt: skip
     rms, med = evaluate(model, sets), medians(model, sets)
-    model_path = model.save(args.out / "ds1.model")
+    model.save(args.out / "ds1.model")
     rep.metrics["table1"] = {"ours": rms, "median": med, "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
                              "r": args.kernel_scale, "geometry": model.geometry_ is not None, "local_model": model.local_model_,
                              "selection_px": model.selection_, "fit_seconds": fit_seconds}  # fmt: skip

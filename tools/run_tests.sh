@@ -5,6 +5,10 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 . tools/env.sh
+# The linter first (pyproject.toml: pyflakes, pycodestyle, bugbear, pyupgrade, import order): seconds.
+if [ "$#" -eq 0 ]; then
+  ruff check src tests bench experiments tools || { echo "run_tests: ruff found problems (ruff check --fix fixes most)" >&2; exit 1; }
+fi
 # pytest.ini names tests/ as the test path, so extra arguments may narrow the run.
 python -m pytest "$@"
 rc=$?

@@ -6,18 +6,17 @@ import pathlib
 
 import numpy as np
 import pytest
+from bagutil import SAMPLE_BAG
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rosclient import client_node, spin_until
+from rosproc import node_process
 
 from saccade_bag.bag_learning import learn_from_bag
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
 from saccade_learner.samples import SampleSet
-
-from bagutil import SAMPLE_BAG
-from rosclient import client_node, spin_until
-from rosproc import node_process
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -12,23 +12,22 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from bagutil import IMAGE, JOINTS, SAMPLE_BAG, encoder, image_msg, joint_msg
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+from rosclient import client_node, spin_until
 from rosgraph_msgs.msg import Clock
+from rosproc import node_process
 from sensor_msgs.msg import CompressedImage, Image, JointState
 from std_msgs.msg import String
+from talker import expected_image, expected_joint_positions, expected_saccade_fields
 
 from saccade_bag.reader import BagReader, TruncatedBagError, TruncatedBagWarning, recover_bag
 from saccade_bag.writer import BagWriter
-
-from bagutil import IMAGE, JOINTS, SAMPLE_BAG, encoder, image_msg, joint_msg
-from rosclient import client_node, spin_until
-from rosproc import node_process
-from talker import expected_image, expected_joint_positions, expected_saccade_fields
 
 pytestmark = pytest.mark.ros
 TALKER = str(pathlib.Path(__file__).with_name("talker.py"))

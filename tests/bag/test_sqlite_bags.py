@@ -6,13 +6,12 @@ import pathlib
 
 import numpy as np
 import pytest
+from bagutil import SAMPLE_BAG
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 
 from saccade_bag.bag_learning import learn_from_bag
 from saccade_bag.reader import BagError, BagReader
-
-from bagutil import SAMPLE_BAG
 
 STANDARD = ("sensor_msgs/msg/JointState", "sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/CameraInfo")
 

@@ -7,8 +7,10 @@ Every bag written here is read back by our reader and by two independent ones: r
 from __future__ import annotations
 
 import pathlib
+
 import pytest
 import yaml
+from bagutil import IMAGE, JOINTS, encoder, image_msg, write_test_bag
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import generate_dynamic
 from mcap_ros2.decoder import DecoderFactory
@@ -18,8 +20,6 @@ from rosbags.typesys import get_types_from_msg
 from saccade_bag.reader import BagError, BagReader, TruncatedBagError, TruncatedBagWarning, recover_bag
 from saccade_bag.schemas import SchemaError, message_definition
 from saccade_bag.writer import BagWriter
-
-from bagutil import IMAGE, JOINTS, encoder, image_msg, write_test_bag
 
 
 def rosbags_messages(paths: list[pathlib.Path]) -> list[tuple[str, int, bytes]]:

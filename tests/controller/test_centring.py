@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 from pinhole_head import PinholeMotionModel
+
 from saccade_controller.baselines import GeometricBaseline
 from saccade_controller.centring import CentringOptions, CentringStatus, centre_feature, saccade_to
 from saccade_controller.objective import centring_error

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
-
 from pinhole_head import PinholeMotionModel
+
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import minimum_search

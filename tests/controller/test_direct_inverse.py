@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 from pinhole_head import PinholeMotionModel
+
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.direct_inverse import DirectInverseLearner, inverse_samples
 from saccade_learner.head import HeadLimits

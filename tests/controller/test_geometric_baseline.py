@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from pinhole_head import project, rotation
+
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
 from saccade_learner.head import HeadLimits
 

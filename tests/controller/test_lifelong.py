@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 from pinhole_head import PinholeMotionModel
+
 from saccade_controller.centring import CentringResult, CentringStatus, SaccadeStep
 from saccade_controller.lifelong import LifelongLearner, observations
 from saccade_controller.planning import Plan

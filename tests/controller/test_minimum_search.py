@@ -25,7 +25,7 @@ LIMITS = HeadLimits(pan_min=-90.0, pan_max=90.0, tilt_min=-47.0, tilt_max=31.0, 
 BOUNDS = ((-90.0, 90.0), (-47.0, 31.0))
 
 
-def bowl(target: tuple[float, float]) -> "callable":
+def bowl(target: tuple[float, float]) -> callable:
     """Rotated anisotropic quadratic with its minimum 3 at ``target``."""
     t = np.asarray(target)
 
@@ -36,7 +36,7 @@ def bowl(target: tuple[float, float]) -> "callable":
     return f
 
 
-def cone(target: tuple[float, float]) -> "callable":
+def cone(target: tuple[float, float]) -> callable:
     """``|A (x - x*)|``: the shape of a centring error (px per degree), not a quadratic."""
     a = np.array([[9.1, 0.6], [-0.4, 7.8]])
     t = np.asarray(target)
@@ -146,7 +146,7 @@ def test_minimum_outside_bounds_is_reported_and_x_stays_in_bounds() -> None:
         ("saddle", lambda p: p[:, 0] ** 2 - 0.5 * p[:, 1] ** 2, (0.0, 0.0)),
     ],
 )
-def test_functions_without_a_minimum_fail_cleanly(name: str, fun: "callable", x0: tuple[float, float]) -> None:
+def test_functions_without_a_minimum_fail_cleanly(name: str, fun: callable, x0: tuple[float, float]) -> None:
     res = minimum_search(fun, x0, LIMITS)
     assert not res.success, f"{name}: {res.message}"
     assert res.status is SearchStatus.OUT_OF_BOUNDS
@@ -269,7 +269,7 @@ def test_bad_inputs_rejected_with_the_value_quoted(kwargs: dict[str, object], qu
     ("result", "quoted"),
     [(lambda p: np.full(p.shape[0], np.nan), "nan at (pan, tilt)"), (lambda p: np.zeros(3), "got (3,)"), (lambda p: np.full(p.shape[0], np.inf), "inf")],
 )
-def test_bad_objective_values_rejected(result: "callable", quoted: str) -> None:
+def test_bad_objective_values_rejected(result: callable, quoted: str) -> None:
     with pytest.raises(ValueError, match=r".*") as info:
         minimum_search(result, (0.0, 0.0), BOUNDS)
     assert quoted in str(info.value)
@@ -289,7 +289,7 @@ def test_bad_objective_values_rejected(result: "callable", quoted: str) -> None:
         (cone((10.0, 10.0)), (0.0, 0.0), {"xtol": 0.3, "max_error": 0.01}),
     ],
 )
-def test_per_point_loop_reference_gives_the_same_result(fun: "callable", x0: tuple[float, float], kwargs: dict[str, float]) -> None:
+def test_per_point_loop_reference_gives_the_same_result(fun: callable, x0: tuple[float, float], kwargs: dict[str, float]) -> None:
     calls: list[int] = []
 
     def counted(points: FloatArray) -> FloatArray:

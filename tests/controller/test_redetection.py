@@ -49,8 +49,8 @@ def test_both_sides_found_by_descriptor_must_be_a_stereo_match() -> None:
 
 def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_description() -> None:
     """A rendered pair: the target's keypoints are removed from the new pair's features (a missed detection)."""
-    from saccade_sim.head import SimulatedHead
     from saccade_learner.matching import FeatureExtractor
+    from saccade_sim.head import SimulatedHead
 
     head = SimulatedHead(scene="lab", seed=8)
     extractor = FeatureExtractor()

@@ -7,15 +7,14 @@ from pathlib import Path
 
 import pytest
 from rclpy.action import ActionClient
+from rosclient import client_node, spin_until
+from rosproc import ros_env
 
 from saccade_bringup.graph import Graph, NodeSpec, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import HeadLimits, Saccade
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_learner.samples import SampleSet
-
-from rosclient import client_node, spin_until
-from rosproc import ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -10,11 +10,13 @@ import pytest
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rosclient import client_node, spin_until
+from rosproc import ros_env
+from sensor_msgs.msg import JointState
 
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
-from sensor_msgs.msg import JointState
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import explore
@@ -22,9 +24,6 @@ from saccade_learner.head import HeadLimits
 from saccade_learner.matching import MatchOptions
 from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
-
-from rosclient import client_node, spin_until
-from rosproc import ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -7,13 +7,12 @@ import pathlib
 
 import pytest
 from rclpy.action import ActionClient
+from rosclient import client_node, spin_until
+from rosproc import node_process
 
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import MotionVector, Saccade
 from saccade_interfaces.srv import CenterFeature, Train
-
-from rosclient import client_node, spin_until
-from rosproc import node_process
 
 pytestmark = pytest.mark.ros
 SERVER = str(pathlib.Path(__file__).with_name("echo_server.py"))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from saccade_learner.exploration import ExplorationPlanner, kernel_density
 from saccade_learner.head import HeadLimits
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from motion_model import synthetic_samples
+
 from saccade_learner.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
 
 
@@ -72,7 +73,7 @@ def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion
 def test_batched_equals_per_query_loop(
     motion: dict[str, np.ndarray], local_model: str, n_neighbours: int, standardize: bool, ridge: float
 ) -> None:
-    model = ForwardModel(geometry="none", 
+    model = ForwardModel(geometry="none",
         n_prototypes=3000, n_neighbours=n_neighbours, local_model=local_model, standardize=standardize,  # type: ignore[arg-type]
         ridge=ridge, chunk_size=97, random_state=2,
     ).fit(motion["a"], motion["u"])  # fmt: skip

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from truth_vectors import rig_parameters, truth_vectors
+
 from saccade_learner.head_geometry import PARAMETER_NAMES, HeadGeometry
 from saccade_sim.rig import load_rig
-from truth_vectors import rig_parameters, truth_vectors
 
 WIDE = str(Path(__file__).parent.parent / "data" / "rigs" / "wide_baseline_752.yaml")
 

@@ -7,6 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from warped_views import apply_homography, mosaic, view, view_homography
+
 import saccade_learner.matching as matching
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import (
@@ -21,7 +23,6 @@ from saccade_learner.matching import (
 )
 from saccade_learner.pixels import to_image
 from saccade_learner.samples import SampleSet, SampleSetWriter
-from warped_views import apply_homography, mosaic, view, view_homography
 
 SIZE = (640, 480)
 # Left/right views differ by a shift and a small roll (disparity, unaligned cameras); the saccade moves,

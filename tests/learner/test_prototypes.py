@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from motion_model import synthetic_samples
+
 from saccade_learner.prototypes import kmeans_prototypes
 
 

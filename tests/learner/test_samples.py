@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from saccade_learner.samples import (
     FORMAT_VERSION,
     KIND_CENTER,

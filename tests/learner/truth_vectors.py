@@ -12,12 +12,13 @@ import math
 
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.transform import Rotation
+
 from saccade_learner.head_geometry import PARAMETER_NAMES
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.rig import Rig, load_rig
 from saccade_sim.scene import load_scene
 from saccade_sim.transforms import FLU_FROM_OPENCV
-from scipy.spatial.transform import Rotation
 
 __all__ = ["rig_parameters", "truth_vectors"]
 

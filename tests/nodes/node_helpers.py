@@ -77,7 +77,7 @@ def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str,
     client = node.create_client(srv_type, name)
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"service {name} did not appear"
-        for attempt in range(attempts):
+        for _ in range(attempts):
             future = client.call_async(request)
             if spin_until(executor, future.done, timeout / attempts):
                 return future.result()

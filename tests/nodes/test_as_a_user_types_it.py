@@ -21,15 +21,15 @@ import yaml
 from node_helpers import call, set_parameters
 from rosclient import client_node, spin_until
 from rosproc import ros_env
-from saccade_interfaces.srv import Train
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
-from saccade_ros.parameters import Choice
-from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 
 from saccade_controller import controller_node
+from saccade_interfaces.srv import Train
 from saccade_learner import learner_node
+from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_ptu_driver import ptu_driver_node
+from saccade_ros.parameters import Choice
 from saccade_sim import sim_node
+from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from saccade_stereo_camera import stereo_camera_node
 
 pytestmark = pytest.mark.ros

@@ -12,11 +12,11 @@ import yaml
 from node_helpers import Collector, get_parameters, run_to_exit
 from rosclient import client_node, spin_until
 from rosproc import node_process, ros_env
-from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from sensor_msgs.msg import JointState
 
 from saccade_ptu_driver import ptu_driver_node
 from saccade_sim import sim_node
+from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from saccade_stereo_camera import stereo_camera_node
 
 pytestmark = pytest.mark.ros

@@ -18,9 +18,10 @@ from rcl_interfaces.msg import Log
 from rclpy.qos import QoSProfile
 from rosclient import client_node, spin_until
 from rosproc import node_process
-from saccade_ptu_driver.joint_state_ros import joint_state_command
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
+
+from saccade_ptu_driver.joint_state_ros import joint_state_command
 
 pytestmark = pytest.mark.ros
 DRIVER = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args"]

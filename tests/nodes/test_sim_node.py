@@ -12,13 +12,14 @@ from node_helpers import LATCHED, Collector, stamp_ns
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosclient import client_node, spin_until
 from rosproc import node_process
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Bool, String
+
 from saccade_ptu_driver.joint_state_ros import joint_state_command
 from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig
 from saccade_sim.scene import load_scene
 from saccade_stereo_camera.image_conversion_ros import msg_to_image
-from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Bool, String
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SCENE = "lab"

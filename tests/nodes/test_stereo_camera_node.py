@@ -11,10 +11,11 @@ from node_helpers import Collector, run_to_exit, stamp_ns
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosclient import client_node, spin_until
 from rosproc import node_process
-from saccade_stereo_camera.calibration import load_calibration
-from saccade_stereo_camera.image_conversion_ros import msg_to_image
 from sensor_msgs.msg import CameraInfo, Image
 from test_stereo_sources import pattern, write_folders, write_video
+
+from saccade_stereo_camera.calibration import load_calibration
+from saccade_stereo_camera.image_conversion_ros import msg_to_image
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parents[2]

@@ -10,6 +10,8 @@ import pytest
 import yaml
 from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Image
+
 from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
 from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_to_msg, msg_to_image
@@ -24,7 +26,6 @@ from saccade_stereo_camera.sources import (
     StereoSource,
     open_source,
 )
-from sensor_msgs.msg import Image
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -12,11 +12,10 @@ from pathlib import Path
 
 import pytest
 import serial
+from ptu_helpers import FAST, FakeClock, RawPort
 
 from saccade_sim.motion import TrapezoidalAxis, move_duration
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
-
-from ptu_helpers import FAST, FakeClock, RawPort
 
 # The manual's example unit (half-step): limits -3090..3090 / -907..604, max speed 2902, min 31.
 MANUAL = EmulatorConfig(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from saccade_sim.render import Renderer
 from saccade_sim.rig import Rig, load_rig
 from saccade_sim.scene import Scene, load_scene

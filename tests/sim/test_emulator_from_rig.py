@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
 from saccade_ptu_driver import PtuDriver
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator, config_from_args, parse_args
 from saccade_sim.rig import Rig

@@ -9,6 +9,7 @@ import math
 import cv2
 import numpy as np
 import pytest
+
 from saccade_sim.camera import Intrinsics
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.rig import Rig

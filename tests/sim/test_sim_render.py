@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 from saccade_sim.rig import Rig

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+
 from saccade_sim.config_io import ConfigError, config_root
 from saccade_sim.rig import Rig, load_rig
 

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+
 from saccade_sim.config_io import ConfigError
 from saccade_sim.scene import BOX_FACES, Scene, load_scene
 from saccade_sim.textures import PHOTOS, TextureSpec, make_texture, photo

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, match_saccade
 from saccade_sim.demo import outlier_rate

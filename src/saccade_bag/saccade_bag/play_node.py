@@ -36,9 +36,9 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos
-from saccade_ros.node import StopSignals, init_ros
 from saccade_bag.reader import BagError, BagMessage, BagReader, TruncatedBagWarning
 from saccade_bag.record_node import message_class
+from saccade_ros.node import StopSignals, init_ros
 
 __all__ = ["PlayOptions", "Player", "main", "parse_remaps", "split_ros_args"]
 

@@ -25,13 +25,13 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
+from sensor_msgs.msg import JointState
 from tqdm import tqdm
 
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ptu_driver.joint_state_ros import joint_state_command
-from sensor_msgs.msg import JointState
 
 __all__ = ["main", "parse_args", "run"]
 

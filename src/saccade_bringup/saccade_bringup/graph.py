@@ -17,9 +17,9 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import TracebackType
 
 from saccade_sim.rig import load_rig
-from types import TracebackType
 
 __all__ = ["Graph", "NodeSpec", "config_dir", "simulated_graph"]
 

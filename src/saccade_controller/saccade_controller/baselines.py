@@ -25,9 +25,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head import HeadLimits
-
 from saccade_controller.planning import PolicyPlanner
+from saccade_learner.head import HeadLimits
 
 FloatArray = npt.NDArray[np.float64]
 

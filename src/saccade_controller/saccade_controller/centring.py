@@ -33,14 +33,14 @@ from enum import IntEnum
 
 import numpy as np
 import numpy.typing as npt
-from saccade_learner.head import Head, HeadState
-from saccade_learner.matching import FeatureExtractor, StereoFeatures
 
 from saccade_controller.objective import ForwardPredictor, centring_error
 from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget
+from saccade_learner.head import Head, HeadState
+from saccade_learner.matching import FeatureExtractor, StereoFeatures
 
 __all__ = ["CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "saccade_to"]
 

@@ -42,12 +42,12 @@ from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
-from saccade_ros.node import spin_node
-from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_stereo_camera.image_conversion_ros import image_to_msg
 
 __all__ = ["ControllerNode", "PARAMETERS", "main"]

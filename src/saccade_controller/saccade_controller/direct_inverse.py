@@ -34,12 +34,12 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-from saccade_learner.forward_model import estimate_gain
-from saccade_learner.head import HeadLimits
-from saccade_learner.samples import SampleSet
 from scipy.spatial import cKDTree
 
 from saccade_controller.planning import PolicyPlanner
+from saccade_learner.forward_model import estimate_gain
+from saccade_learner.head import HeadLimits
+from saccade_learner.samples import SampleSet
 
 __all__ = ["DirectInverseLearner", "inverse_samples"]
 

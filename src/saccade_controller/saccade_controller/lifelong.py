@@ -20,9 +20,9 @@ from typing import Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
-from saccade_learner.matching import MatchOptions, StereoFeatures, match_saccade
 
 from saccade_controller.centring import CentringResult, SaccadeStep
+from saccade_learner.matching import MatchOptions, StereoFeatures, match_saccade
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
 

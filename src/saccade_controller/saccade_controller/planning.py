@@ -28,11 +28,11 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
-from saccade_learner.head import HeadLimits
 
 from saccade_controller.objective import CentringObjective, ForwardPredictor
 from saccade_controller.search import MinimumSearchResult, SearchOptions, SearchStatus, coarse_to_fine
 from saccade_controller.targets import CentringTarget
+from saccade_learner.head import HeadLimits
 
 __all__ = ["ModelPlanner", "Plan", "Planner", "PolicyPlanner", "fov_half_widths"]
 
@@ -239,7 +239,7 @@ class PolicyPlanner:
         def expected(states: FloatArray) -> FloatArray:
             return np.asarray(self.expect(state, left, right, np.asarray(states, dtype=np.float64)), dtype=np.float64)
 
-        message = f"policy goal ({goal[0]:.3f}, {goal[1]:.3f})°" + ("" if inside else f" beyond the limits: out of reach")
+        message = f"policy goal ({goal[0]:.3f}, {goal[1]:.3f})°" + ("" if inside else " beyond the limits: out of reach")
         return Plan(goal=clipped, predicted_error=math.nan, accepted=inside, partial=False, message=message, expected=expected)
 
 

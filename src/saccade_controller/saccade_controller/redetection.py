@@ -29,11 +29,11 @@ from typing import Literal
 import cv2
 import numpy as np
 import numpy.typing as npt
+
+from saccade_controller.targets import CentringTarget, _pixel, patches_of
 from saccade_learner.head import HeadState
 from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 from saccade_learner.pixels import to_centred, to_image
-
-from saccade_controller.targets import CentringTarget, _pixel, patches_of
 
 __all__ = ["Redetection", "RedetectionOptions", "redetect", "retarget"]
 

@@ -503,10 +503,10 @@ class HeadGeometry:
                 target = u[inliers].ravel()
                 base = p
 
-                def residuals(free: FloatArray) -> FloatArray:
-                    q = base.copy()
-                    q[mask] = free
-                    return evaluator.predict(q, parallax).ravel() - target
+                def residuals(free: FloatArray) -> FloatArray:  # used by this iteration's fit only
+                    q = base.copy()  # noqa: B023
+                    q[mask] = free  # noqa: B023
+                    return evaluator.predict(q, parallax).ravel() - target  # noqa: B023
 
                 # Levenberg-Marquardt (MINPACK): on these small dense problems it needs a fraction of the
                 # evaluations of the trust-region method (narrow lens: 6 s instead of 28 s, the same fit)

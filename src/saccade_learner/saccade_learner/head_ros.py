@@ -32,6 +32,7 @@ import time
 from collections import deque
 from collections.abc import Sequence
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 from rclpy._rclpy_pybind11 import RMWError
@@ -42,9 +43,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 
-import cv2
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
-
 from saccade_learner.head import HeadLimits, HeadState, StereoPair
 from saccade_learner.message_images import image_from_message
 from saccade_learner.segmentation import StampPairer

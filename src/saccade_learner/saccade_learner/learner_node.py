@@ -29,9 +29,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
@@ -47,14 +47,14 @@ from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
-from saccade_ros.node import spin_node
-from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_learner.saccade_msg_ros import saccade_msg
-from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_stereo_camera.image_conversion_ros import image_to_msg
 
 __all__ = ["LearnerNode", "PARAMETERS", "main"]

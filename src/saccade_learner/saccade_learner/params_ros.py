@@ -10,9 +10,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from rclpy.node import Node
-from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
 
 from saccade_learner.matching import MatchOptions
+from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
 
 if TYPE_CHECKING:
     from saccade_learner.head_ros import RosHead
@@ -48,7 +48,7 @@ def match_options(node: Node) -> MatchOptions:
     return MatchOptions(ratio=ratio if ratio > 0 else None)
 
 
-def ros_head(node: Node) -> "RosHead":
+def ros_head(node: Node) -> RosHead:
     """The :class:`~saccade_learner.head_ros.RosHead` configured by the ``HEAD_PARAMETERS`` of ``node``."""
     from saccade_learner.head_ros import RosHead  # noqa: PLC0415 (keeps this module light)
 

@@ -18,21 +18,21 @@ from __future__ import annotations
 
 import logging
 import math
-import traceback
 import threading
 import time
+import traceback
 from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
-from saccade_interfaces.msg import HeadLimits
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from saccade_interfaces.msg import HeadLimits
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import numpy.typing as npt
+
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, match_saccade
 from saccade_learner.pixels import to_image
 

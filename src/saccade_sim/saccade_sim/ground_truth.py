@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+
 from saccade_learner.head import HeadState
 from saccade_learner.pixels import to_centred, to_image
 

@@ -24,13 +24,14 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import String
+
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_stereo_camera.calibration import CameraCalibration
 from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 from saccade_stereo_camera.image_conversion_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos, image_to_msg
-from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import String
 
 from .config_io import ConfigError
 from .ptu_emulator import PtuEmulator
