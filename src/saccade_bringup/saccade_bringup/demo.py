@@ -12,6 +12,7 @@ that is already running (e.g. started with ``bringup`` or the launch file).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import statistics
 import sys
@@ -46,6 +47,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--fresh", action="store_true", help="start a new sample set instead of resuming the one in --workdir")
     p.add_argument("--no-graph", action="store_true", help="use a graph that is already running")
     p.add_argument("--timeout", type=float, default=120.0, help="longest wait for the graph to come up, s")
+    p.add_argument("--json", type=Path, help="write the outcome (exploration rate, every request) here")
     args = p.parse_args(remove_ros_args(["demo", *(sys.argv[1:] if argv is None else argv)])[1:])
     if args.saccades < 0 or args.centre < 0:
         p.error(f"--saccades and --centre must be >= 0, got {args.saccades} and {args.centre}")
@@ -184,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    if args.json is not None:
+        args.json.write_text(json.dumps(out, indent=2, default=str) + "\n")
     print("\n" + summary(out["requests"]))
     print(f"model: {out['model']}\nsaccade log (sample set): {out['dataset']}\nnode logs: {workdir / 'logs'}")
     return 0

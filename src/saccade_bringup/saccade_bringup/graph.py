@@ -46,10 +46,11 @@ class NodeSpec:
     params_file: Path | None = None
     overrides: Mapping[str, object] = field(default_factory=dict)  # JSON-able: str, float, int, bool, lists
     remaps: Mapping[str, str] = field(default_factory=dict)  # topic remappings, ``-r from:=to``
+    prefix: Sequence[str] = ()  # a wrapper the command runs under, e.g. ``("ip", "netns", "exec", "robot")``
 
     def command(self) -> list[str]:
         """``python -m module --ros-args ...``; override values typed as YAML (a str stays a string)."""
-        args = [sys.executable, "-m", self.module, "--ros-args"]
+        args = [*self.prefix, sys.executable, "-m", self.module, "--ros-args"]
         if self.params_file is not None:
             args += ["--params-file", str(self.params_file)]
         for key, value in self.overrides.items():
