@@ -254,6 +254,11 @@ class RosHead:
         assert self._image_size is not None
         return self._image_size
 
+    @property
+    def silence_s(self) -> float:
+        """Seconds since the latest ``joint_states`` (infinite before the first): a dead driver shows here."""
+        return time.monotonic() - self._state_time if self._state is not None else math.inf
+
     def state(self) -> HeadState:
         """The latest measured state [deg] (waits for the first ``joint_states``)."""
         with self._cond:

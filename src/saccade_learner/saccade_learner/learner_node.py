@@ -143,6 +143,7 @@ class LearnerNode(Node):
             goal_handle.abort()
             return result
         result.dataset = str(path)
+        total, done = [0], [0]  # motion vectors in the set, saccades appended by this goal (also when it fails)
         with self._busy:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
@@ -155,7 +156,7 @@ class LearnerNode(Node):
                 metadata = SampleSetMetadata(rig=str(self.get_parameter("rig").value),
                                              scene=str(self.get_parameter("scene").value),
                                              seed=int(self.get_parameter("random_seed").value))  # fmt: skip
-                total, done = [before], [0]
+                total[0] = before
 
                 def on_saccade(step: ExplorationStep) -> None:
                     total[0] += len(step.motion)
@@ -170,7 +171,9 @@ class LearnerNode(Node):
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
                                   visited=visited, on_saccade=on_saccade, should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
-                result.message = f"exploration failed: {error}"
+                result.saccades_done, result.samples = done[0], total[0]
+                why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
+                result.message = f"exploration failed after {done[0]} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
