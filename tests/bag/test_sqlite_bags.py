@@ -50,6 +50,8 @@ def test_a_sqlite3_bag_lists_decodes_and_teaches_the_same_samples(tmp_path: path
     window = list(reader.messages(["/joint_states"], start_ns=want and mcap.start_ns, end_ns=mcap.start_ns + 1_000_000_000))
     assert 0 < len(window) < len(joints)
 
+    if with_definitions:
+        return  # learning reads the bag through the same reader: once, on the bag without definitions, is enough
     params = {"n_prototypes": 300, "random_state": 0}
     got = learn_from_bag(bag, segmentation="joint_states", model_path=tmp_path / "a.npz", model_params=params)
     ref = learn_from_bag(SAMPLE_BAG, segmentation="joint_states", model_path=tmp_path / "b.npz", model_params=params)
