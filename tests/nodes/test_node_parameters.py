@@ -78,6 +78,7 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
         ("sim", "rig:=no_such_rig", "unknown rig 'no_such_rig'; known: ['bumblebee_ptu_d46', 'bumblebee_ptu_d46_17']"),
         ("stereo_camera", "source:=firewire", "source must be one of"),
         ("stereo_camera", "encoding:=yuv422", "encoding must be one of bgr8, mono8, rgb8; got 'yuv422'"),
+        ("ptu_driver", "publish_rate:=5.0", "unknown parameter(s) for ptu_driver: 'publish_rate' (did you mean 'publish_rate_hz'?)"),
     ],
 )
 def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(

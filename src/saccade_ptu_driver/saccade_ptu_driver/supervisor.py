@@ -190,6 +190,16 @@ class PtuSupervisor:
             due = arrival + _ARRIVAL_MARGIN
         return due
 
+    def _handled(self) -> tuple[int, int, int]:
+        """Commands sent, rejected and refused so far: unchanged across a step when its command never reached a decision."""
+        return self._sent, self._rejected, self._failed
+
+    def _requeue(self, command: PtuCommand) -> None:
+        """Put back a command a link error kept from the unit, unless a newer one came meanwhile (latest wins)."""
+        with self._slot_lock:
+            if self._pending is None:
+                self._pending = command
+
     def _take(self) -> PtuCommand | None:
         with self._slot_lock:
             command, self._pending = self._pending, None
@@ -236,14 +246,19 @@ class PtuSupervisor:
         if not self.driver.connected and not self._connect():
             return self.snapshot()
         command = self._take()
+        handled_before = self._handled()
         try:
             if command is not None:
                 self._execute(command)
             self._state = self.driver.state()
             self._failures = 0
         except PtuConnectionError as error:
+            if command is not None and self._handled() == handled_before:
+                self._requeue(command)  # sent after the reconnection
             self._lost(error)
         except (PtuTimeout, PtuProtocolError, PtuCommandError) as error:  # a refused query is line noise too ("! Illegal")
+            if command is not None and self._handled() == handled_before:  # the exchange failed before the move went out
+                self._requeue(command)
             self._failures += 1
             self._last_error = str(error)
             self._report(logging.WARNING, f"PTU at {self.driver.description!r}: {error} ({self._failures} in a row)")

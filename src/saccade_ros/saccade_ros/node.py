@@ -11,6 +11,7 @@ stops its own threads before the context goes, and the process exits 0.
 
 from __future__ import annotations
 
+import difflib
 import signal
 import sys
 import threading
@@ -20,6 +21,7 @@ from types import FrameType, TracebackType
 from typing import Any
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
@@ -101,6 +103,19 @@ class QueuedTaskAwareExecutor(MultiThreadedExecutor):
             time.sleep(0.001)
 
 
+_BUILT_IN = ("use_sim_time", "start_type_description_service")  # rclpy's own parameters
+
+
+def _refuse_unknown_parameters(node: Node) -> None:
+    """A parameter given for this node (file or ``-p``) that it does not declare is a typo, not a setting to ignore."""
+    given = set(getattr(node, "_parameter_overrides", {}))
+    unknown = sorted(n for n in given if n not in node._parameters and n not in _BUILT_IN and not n.startswith("qos_overrides."))
+    if unknown:
+        close = {n: difflib.get_close_matches(n, list(node._parameters), n=1) for n in unknown}
+        hints = ", ".join(f"{n!r}" + (f" (did you mean {c[0]!r}?)" if c else "") for n, c in close.items())
+        raise ValueError(f"unknown parameter(s) for {node.get_name()}: {hints}; it declares {sorted(node._parameters)}")
+
+
 def spin_node(
     make: Callable[[], Node],
     name: str,
@@ -116,10 +131,15 @@ def spin_node(
     configuration file) is bad; 0 after a stop, however many signals came.
     """
     with StopSignals() as stop:
-        init_ros(args)
+        try:
+            init_ros(args)
+        except RCLError as error:  # a malformed parameter file or argument
+            print(f"{name}: bad arguments or parameter file: {error}", file=sys.stderr, flush=True)
+            return 2
         try:
             try:
                 node = make()
+                _refuse_unknown_parameters(node)
             except (ParameterException, ValueError, *errors) as error:
                 print(f"{name}: bad parameter: {error}", file=sys.stderr, flush=True)
                 return 2
