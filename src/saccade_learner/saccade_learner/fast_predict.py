@@ -306,6 +306,26 @@ def _nearest(x: float, y: float, index_: _Index, base: FloatArray, free_xy: Floa
 
 
 @njit(cache=True)
+def _weighted_least_squares(x: FloatArray, w: FloatArray, outputs: FloatArray, idx: IntArray, u_offset: FloatArray,
+                            ridge: float, gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover - compiled  # fmt: skip
+    """``C`` of the weighted ridge regression ``outputs[idx] - u_offset ~ x C`` (weights ``w``): the normal equations
+    accumulated into the zeroed ``gram (p, p)`` and ``rhs (p, 4)``, then solved."""
+    d, n_in = x.shape
+    for t in range(d):
+        for i in range(n_in):
+            wxi = w[t] * x[t, i]
+            for j in range(i, n_in):
+                gram[i, j] += wxi * x[t, j]
+            for c in range(4):
+                rhs[i, c] += wxi * (outputs[idx[t], c] - u_offset[c])
+    for i in range(n_in):
+        gram[i, i] += ridge
+        for j in range(i):
+            gram[i, j] = gram[j, i]
+    return _solve(gram, rhs)
+
+
+@njit(cache=True)
 def _solve(gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover - compiled
     """``gram^-1 rhs`` for the symmetric positive-definite ``gram (p, p)`` (normal equations with a ridge):
     Cholesky in place, with ``numpy.linalg.solve`` when a pivot is not positive (a ridge of 0)."""
@@ -398,18 +418,7 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
         for t in range(d):
             for i in range(n_in):
                 x[t, i] -= x_mean[i]
-        for t in range(d):
-            for i in range(n_in):
-                wxi = w[t] * x[t, i]
-                for j in range(i, n_in):
-                    gram[i, j] += wxi * x[t, j]
-                for c in range(4):
-                    rhs[i, c] += wxi * (outputs[idx[t], c] - u_mean[c])
-        for i in range(n_in):
-            gram[i, i] += ridge
-            for j in range(i):
-                gram[i, j] = gram[j, i]
-        coef = _solve(gram, rhs)
+        coef = _weighted_least_squares(x, w, outputs, idx, u_mean, ridge, gram, rhs)
         for c in range(4):
             acc = u_mean[c]
             for j in range(n_in):
@@ -424,18 +433,7 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
     for t in range(d):
         for i in range(n_in):
             x[t, i] /= spread
-    for t in range(d):
-        for i in range(n_in):
-            wxi = w[t] * x[t, i]
-            for j in range(i, n_in):
-                gram[i, j] += wxi * x[t, j]
-            for c in range(4):
-                rhs[i, c] += wxi * outputs[idx[t], c]
-    for i in range(n_in):
-        gram[i, i] += ridge
-        for j in range(i):
-            gram[i, j] = gram[j, i]
-    coef = _solve(gram, rhs)
+    coef = _weighted_least_squares(x, w, outputs, idx, np.zeros(4), ridge, gram, rhs)
     for c in range(4):
         acc = 0.0
         for j in range(n_in):
