@@ -49,14 +49,23 @@ class Graph:
         self.cmd = node.create_publisher(JointState, "ptu/cmd", 1)
 
     def until(self, done, timeout: float, what: str) -> None:  # type: ignore[no-untyped-def]
-        assert spin_until(self.executor, done, timeout), f"{what} not within {timeout} s"
+        if not spin_until(self.executor, done, timeout):  # the driver's own account, to tell a lost command from a slow one
+            log = "\n  ".join(log_lines(self.rosout, "ptu_driver")[-15:])
+            moving = [(round(m_t, 2), m.data) for m_t, m in self.moving.items[-6:]]
+            raise AssertionError(f"{what} not within {timeout} s (now {time.monotonic():.2f}); ptu/moving {moving}; the driver's last log lines:\n  {log}")
 
     def position(self) -> tuple[float, float]:
         msg = self.joints.last
         return msg.position[0], msg.position[1]
 
     def move(self, pan: float, tilt: float, timeout: float = 10.0) -> list[JointState]:
-        """Send a command, wait for moving True then False; the joint states seen meanwhile."""
+        """From rest, send a command, wait for moving True then False; the joint states seen meanwhile.
+
+        ``ptu/moving`` is published on change only, so the head must be at rest first: right after a
+        (re)connection the driver reports moving until it has seen the position hold for a settle time,
+        and a command sent within that time would show no new True.
+        """
+        self.until(lambda: self.moving.last is not None and not self.moving.last.data, timeout, "ptu/moving false before the move")
         t = time.monotonic()
         self.until(lambda: self.cmd.get_subscription_count() > 0, 10.0, "ptu/cmd subscriber")
         self.cmd.publish(joint_state_command(pan, tilt))
