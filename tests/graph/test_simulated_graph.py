@@ -35,7 +35,7 @@ def _call(node, executor, client, request, timeout=120.0):  # type: ignore[no-un
 
 
 PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that 300 saccades cover densely
-SEEDED = 270  # explored offline before the graph starts; the graph explores 30 more (the paper's 300 in all)
+SEEDED = 40  # explored offline before the graph starts (the learner resumes them); the graph explores 30 more
 
 
 def _seed_sample_set(path: Path, n_saccades: int) -> None:
@@ -83,7 +83,8 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
 
         trained = _call(node, executor, train, Train.Request(prototypes=16000))
         assert trained.success and Path(trained.model_path).is_file(), trained.message
-        assert math.isfinite(trained.heldout_rms) and trained.train_rms < trained.heldout_rms, trained.message
+        # held-out saccades (not trained on) are predicted to about a pixel: the model generalises
+        assert math.isfinite(trained.train_rms) and 0.0 < trained.heldout_rms < 1.5, trained.message
 
         # a pixel outside the image: refused with the value in the message
         bad = CenterFeature.Request()
@@ -108,9 +109,9 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
 
         messages: list[str] = []
 
-        def trials() -> list[CenterFeature.Response]:
+        def trials(n: int) -> list[CenterFeature.Response]:
             answers = []
-            for x, y in pixels:
+            for x, y in pixels[:n]:
                 go_home()
                 request = CenterFeature.Request()
                 request.left_pixel.x, request.left_pixel.y = x, y
@@ -123,12 +124,12 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
 
         random_trial = _call(node, executor, centre, CenterFeature.Request(random_feature=True))
         assert random_trial.message, "a random-feature request gets an answer"
-        learned = trials()
+        learned = trials(len(pixels))
         params = AsyncParameterClient(node, "controller")
         assert params.wait_for_services(10.0)
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
-        geometric = trials()
+        geometric = trials(5)  # enough to show the parameter took effect and the pinhole misses
         print(f"graph centring of {len(pixels)} off-centre features: learned {[first(r) for r in learned]} first, "
               f"geometric {[first(r) for r in geometric]} first", *messages, sep="\n")  # fmt: skip
         # the closed loop: every saccade listed, each starting where the last one ended; success within 0.60 deg

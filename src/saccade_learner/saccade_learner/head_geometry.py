@@ -58,7 +58,8 @@ _TRANSLATION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z", "baseline_a
                                     "tilt_axis_offset")]  # fmt: skip
 _KINEMATIC = [_INDEX[n] for n in ("mount_rx", "mount_ry", "mount_rz", "mount_x", "mount_y", "mount_z", "tilt_axis_angle",
                                    "tilt_axis_offset")]  # fmt: skip
-_NEWTON_STEPS = 8
+_NEWTON_STEPS = 8  # at most
+_NEWTON_TOLERANCE = 1e-13  # normalised image coordinates: far below a micro-pixel
 _LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k1", "k2", "k3", "p1", "p2")]
 _HIGHER_LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k2", "k3", "p1", "p2")]
 # The fit releases the parameters in stages, each from where the last one ended, so that no stage starts
@@ -159,8 +160,12 @@ class _Camera:
             j11 = radial + 2.0 * slope * y * y + 6.0 * p1 * y + 2.0 * p2 * x
             det = j00 * j11 - j01 * j01
             det = np.where(np.abs(det) > 1e-9, det, 1e-9)
-            x -= (j11 * ex - j01 * ey) / det
-            y -= (j00 * ey - j01 * ex) / det
+            dx = (j11 * ex - j01 * ey) / det
+            dy = (j00 * ey - j01 * ex) / det
+            x -= dx
+            y -= dy
+            if max(float(np.max(np.abs(dx), initial=0.0)), float(np.max(np.abs(dy), initial=0.0))) < _NEWTON_TOLERANCE:
+                break  # converged (quadratically: a few steps for a real lens); the rest would change nothing
         return np.stack([x, y, np.ones_like(x)], axis=1)
 
 
