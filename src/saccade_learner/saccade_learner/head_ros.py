@@ -57,6 +57,7 @@ _SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is 
 _MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
 _RESEND_AFTER_S = 1.0  # a move that shows no motion this long after its command is sent again (same target)
 _MAX_RESENDS = 3
+_MAX_STATE_AGE_S = 0.05  # a joint state measured longer ago than this (by its stamp) counts as measured this long ago
 
 
 class HeadTimeout(TimeoutError):
@@ -87,7 +88,11 @@ class RosHead:
     joint_names:
         ``(pan, tilt)`` joint names in ``joint_states`` and ``ptu/cmd``.
     settle_time:
-        The state must stay within ``tolerance`` of the target this long [s] to count as settled.
+        The state must stay within ``tolerance`` of the target this long [s] to count as settled,
+        counted from when the driver measured it there: its ``joint_states`` stamp when the driver
+        shares the node's clock (the smallest recent arrival-minus-stamp is under a second), else the
+        stamp moved by that smallest lag (never earlier than measured); at most
+        50 ms before the arrival, which bounds the error of a clock a little behind.
     tolerance:
         Distance from the target that counts as reached [deg] (default: two PTU steps).
     move_timeout, frame_timeout:
@@ -138,6 +143,8 @@ class RosHead:
         self._closed = False
         self._state: HeadState | None = None
         self._state_time = 0.0  # monotonic time of the latest joint state
+        self._state_measured = 0.0  # ... and when it was measured, in monotonic time (see settle_time)
+        self._state_lags: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp of joint_states [s]
         self._moving = False
         self._pairer: StampPairer[float, bytes] = StampPairer(tolerance=1e-3)
         self._last_stamp = [math.nan, math.nan]  # per side, to measure the frame interval
@@ -171,8 +178,16 @@ class RosHead:
         if self._names[0] not in positions or self._names[1] not in positions:
             return
         state = HeadState(math.degrees(positions[self._names[0]]), math.degrees(positions[self._names[1]]))
+        arrival = self._node.get_clock().now().nanoseconds * 1e-9
+        lag = arrival - (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         with self._cond:
-            self._state, self._state_time = state, time.monotonic()
+            self._state_lags.append(lag)
+            now = time.monotonic()
+            # how long ago it was measured: by its stamp when the driver shares our clock (the smallest recent lag
+            # is under a second: latency), else the lag beyond the smallest (clock offset + least latency); capped
+            least = min(self._state_lags)
+            age = min(max(lag - (0.0 if 0.0 <= least < _SAME_CLOCK_S else least), 0.0), _MAX_STATE_AGE_S)
+            self._state, self._state_time, self._state_measured = state, now, now - age
             self._cond.notify_all()
 
     def _on_moving(self, msg: Bool) -> None:
@@ -299,14 +314,16 @@ class RosHead:
                                                     f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
                     self._cmd.publish(command)
                     sent_at = now
-                since = (since or now) if near and not self._moving else None
+                # settled counts from when the driver measured the head there, not from when that reached us
+                since = (since or min(self._state_measured, now)) if near and not self._moving else None
                 if since is not None and now - since >= self._settle:
                     assert s is not None
                     return s
                 if now >= deadline:
                     raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
                                       f"{self._move_timeout} s; last state {s}, moving={self._moving}")  # fmt: skip
-                self._cond.wait(timeout=min(0.02, max(deadline - now, 0.0)))
+                wake = since + self._settle if since is not None else now + 0.02  # to the end of the settling, exactly
+                self._cond.wait(timeout=max(min(wake, deadline) - now, 0.0))
 
     def capture(self) -> StereoPair:
         """The first stereo pair exposed at or after this call (see the module docstring for the pairing).

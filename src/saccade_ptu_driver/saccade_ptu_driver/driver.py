@@ -271,7 +271,13 @@ class PtuDriver:
             return self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1])
 
     def _sample(self) -> tuple[tuple[float, float], bool]:
+        return self._timed_sample()[:2]
+
+    def _timed_sample(self) -> tuple[tuple[float, float], bool, float]:
+        """Position (deg), whether moving, and when it was measured: the middle of the query's exchange
+        (``time.monotonic()``), for both axes are read within it (a 9600-baud exchange takes some 20 ms)."""
         with self._lock:
+            asked = time.monotonic()
             steps = self.position_steps()
             for ax, n in zip(_AXES, steps, strict=True):
                 info = self._info[ax]
@@ -281,7 +287,7 @@ class PtuDriver:
             now = time.monotonic()
             moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps, strict=True)]
             deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))
-            return deg, any(moving)
+            return deg, any(moving), 0.5 * (asked + now)
 
     def is_moving(self) -> bool:
         """Whether either axis is still moving (see :mod:`saccade_ptu_driver.tracking`).
@@ -298,9 +304,8 @@ class PtuDriver:
         return moving
 
     def state(self) -> PtuState:
-        """Measured position, velocity (from successive calls) and whether it moves."""
-        (pan, tilt), moving = self._sample()
-        now = time.monotonic()
+        """Measured position, velocity (from successive calls) and whether it moves, stamped when it was measured."""
+        (pan, tilt), moving, now = self._timed_sample()
         with self._lock:
             prev, pv, tv = self._last_state, 0.0, 0.0
             if prev is not None and 0 < now - prev.stamp <= 1.0:

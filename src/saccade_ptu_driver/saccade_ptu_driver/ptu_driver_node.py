@@ -1,6 +1,7 @@
 """ROS 2 node ``ptu_driver``: a PTU-D46 on a serial port or pyserial URL (flir_ptu-compatible, mended).
 
-Publishes ``joint_states`` (sensor_msgs/JointState, radians, velocity from measured positions) at
+Publishes ``joint_states`` (sensor_msgs/JointState, radians, velocity from measured positions;
+stamped when the position was measured: the middle of the query's exchange) at
 ``publish_rate_hz``, ``ptu/moving`` (std_msgs/Bool, latched: transient local; ``False`` = motion
 done) whenever it changes, and ``/diagnostics`` (connection, error counters, limits). Subscribes
 ``ptu/cmd`` (sensor_msgs/JointState: ``position`` [pan, tilt] rad or by joint name, optional
@@ -23,8 +24,10 @@ import time
 import traceback
 from collections.abc import Sequence
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -207,12 +210,18 @@ class PtuDriverNode(Node):
             self._limits_pub.publish(self._limits_message(snapshot))
             self._published_limits = snapshot.limits
         if snapshot.state is not None:
-            self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self.get_clock().now().to_msg()))
+            self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self._measured_at(snapshot.state.stamp)))
             if snapshot.state.moving != self._moving:
                 self._moving = snapshot.state.moving
                 self._moving_pub.publish(Bool(data=self._moving))
         if diagnostics:
             self._diag_pub.publish(self._diagnostics(snapshot))
+
+    def _measured_at(self, monotonic_stamp: float) -> Time:
+        """The ROS time of a ``time.monotonic()`` instant a moment ago (a sample's measurement time)."""
+        now = self.get_clock().now()
+        age_ns = max(int((time.monotonic() - monotonic_stamp) * 1e9), 0)
+        return (now - Duration(nanoseconds=age_ns)).to_msg()
 
     def _step(self) -> SupervisorSnapshot:
         """One supervisor step. A fault it does not handle itself (a bug, or a fault no one foresaw) must not end

@@ -163,7 +163,7 @@ class PtuResolution:
 
 @dataclass(frozen=True)
 class PtuState:
-    """Measured state at ``stamp`` (``time.monotonic()`` s).
+    """Measured state at ``stamp`` (``time.monotonic()`` s: the middle of the position query's exchange).
 
     Velocities (degrees/s) are differences of measured positions between this and the previous
     :meth:`~saccade_ptu_driver.driver.PtuDriver.state` call (0 on the first call or after a
