@@ -7,6 +7,8 @@ Every bag written here is read back by our reader and by two independent ones: r
 from __future__ import annotations
 
 import pathlib
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -176,7 +178,7 @@ def test_unfinished_writer_and_tiny_files(tmp_path: pathlib.Path) -> None:
 
 
 def test_damaged_chunk_in_a_finished_file_is_a_clear_error(finished_bag, tmp_path: pathlib.Path) -> None:  # type: ignore[no-untyped-def]
-    path, _ = finished_bag
+    path, written = finished_bag
     data = bytearray(path.read_bytes())
     middle = len(data) // 2
     data[middle : middle + 64] = bytes(64)  # zeros inside a compressed chunk
@@ -186,3 +188,17 @@ def test_damaged_chunk_in_a_finished_file_is_a_clear_error(finished_bag, tmp_pat
     with pytest.raises(BagError, match=r"broken\.mcap: damaged chunk"):
         for _ in reader.messages():
             pass
+    # recovery passes over the damaged chunk and keeps every other one; the exit status says the copy is partial
+    fixed = tmp_path / "fixed.mcap"
+    done = subprocess.run([sys.executable, "-m", "saccade_bag.reader", "recover", str(broken), str(fixed)],
+                          capture_output=True, text=True, check=False, timeout=60)  # fmt: skip
+    assert done.returncode == 3, done.stdout + done.stderr
+    assert "bytes lost (damaged record at byte" in done.stdout
+    kept = [(m.topic, m.log_time_ns, m.data) for m in BagReader(fixed).messages()]
+    assert 0 < len(kept) < len(written) and set(kept) <= set(written)
+    assert len(kept) >= len(written) - 10  # one 50 kB chunk: 3 images and their joint states
+    assert any(w not in kept for w in written[: len(written) // 2 + 10])  # what is lost lies where the damage is
+    assert kept[-1] == written[-1] and rosbags_messages([fixed]) == kept  # the chunks after it are kept, readable by others
+    whole = subprocess.run([sys.executable, "-m", "saccade_bag.reader", "recover", str(path), str(tmp_path / "whole.mcap")],
+                           capture_output=True, text=True, check=False, timeout=60)  # fmt: skip
+    assert whole.returncode == 0 and "0 bytes lost (complete)" in whole.stdout, whole.stdout + whole.stderr

@@ -13,7 +13,7 @@ import io
 import struct
 import zlib
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -43,16 +43,21 @@ class ScanState:
     offset: int = 0  # end of the last intact record
     finished: bool = False  # footer and closing magic seen
     reason: str = ""
+    skipped: list[tuple[int, int, str]] = field(default_factory=list)  # (offset, bytes, why) of damaged records passed over
 
 
 DAMAGE_ERRORS = (McapError, ValueError, struct.error, RuntimeError, UnicodeDecodeError, zlib.error, EOFError, zstandard.ZstdError)
 
 
-def iter_records(path: Path, state: ScanState, stop_at: int | None = None, strict: bool = False) -> Iterator[Any]:
+def iter_records(
+    path: Path, state: ScanState, stop_at: int | None = None, strict: bool = False, skip_damaged: bool = False
+) -> Iterator[Any]:
     """The records of ``path`` read one by one from the start; chunks are opened (decompressed, CRC-checked).
 
     Stops at the footer, at byte ``stop_at``, or at the first incomplete or damaged record; ``state``
-    tells where and why. A damaged record raises :class:`BagError` when ``strict``.
+    tells where and why. A damaged record raises :class:`BagError` when ``strict``; with
+    ``skip_damaged`` one whose framing holds (a chunk failing its CRC, say) is passed over, noted in
+    ``state.skipped``, and the walk goes on with the next record.
     """
     size = path.stat().st_size
     limit = size if stop_at is None else min(size, stop_at)
@@ -74,7 +79,12 @@ def iter_records(path: Path, state: ScanState, stop_at: int | None = None, stric
             try:
                 records = _records_of(opcode, body, length)
             except DAMAGE_ERRORS as err:
-                state.reason = f"damaged record at byte {state.offset} (opcode 0x{opcode:02x}): {err}"
+                reason = f"damaged record at byte {state.offset} (opcode 0x{opcode:02x}): {err}"
+                if skip_damaged:
+                    state.skipped.append((state.offset, _RECORD_HEAD.size + length, reason))
+                    state.offset += _RECORD_HEAD.size + length
+                    continue
+                state.reason = reason
                 if strict:
                     raise BagError(f"{path}: {state.reason}") from err
                 return

@@ -21,9 +21,11 @@ decompressed and checked against its CRC, and reading stops at the first incompl
 record with a :class:`TruncatedBagWarning` saying how many messages were recovered and how many
 bytes were lost. Because :class:`~saccade_bag.writer.BagWriter` writes each chunk as soon as it is
 full (1 MiB) or 1 s old, a killed recorder loses at most that last chunk. ``python -m
-saccade_bag.reader recover BROKEN.mcap FIXED.mcap`` rewrites the intact part as a finished file,
-which every MCAP tool then opens. Recovered messages come in file (arrival) order. Damage in the
-middle of a finished file (a chunk failing its CRC) raises :class:`BagError` naming the chunk.
+saccade_bag.reader recover BROKEN.mcap FIXED.mcap`` rewrites every intact record as a finished file,
+which every MCAP tool then opens; it also passes over damage in the middle (a chunk failing its CRC)
+and keeps the chunks after it. Its exit status is 0 when nothing was lost, 3 when the copy is partial
+(what was lost is printed), 1 when nothing could be read. Recovered messages come in file (arrival)
+order. Reading a finished file with damage in the middle raises :class:`BagError` naming the chunk.
 Pure: no ROS imports.
 """
 
@@ -97,11 +99,17 @@ class RecoveryReport:
     intact_bytes: int  # bytes up to the end of the last intact record
     messages: int  # messages recovered
     reason: str  # why reading stopped
+    skipped: tuple[tuple[int, int, str], ...] = ()  # (offset, bytes, why) of damaged records passed over (recover_bag)
 
     @property
     def lost_bytes(self) -> int:
-        """Bytes after the last intact record."""
-        return self.file_size - self.intact_bytes
+        """Bytes after the last intact record, and of the damaged records passed over."""
+        return self.file_size - self.intact_bytes + sum(n for _, n, _ in self.skipped)
+
+    @property
+    def complete(self) -> bool:
+        """Whether nothing was lost."""
+        return self.lost_bytes == 0
 
 
 @dataclass
@@ -449,23 +457,48 @@ def _open_sqlite(path: Path) -> _FileInfo:
 
 
 def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[str], *, compression: str = "zstd") -> RecoveryReport:
-    """Rewrite the intact part of the (possibly truncated) MCAP file ``source`` as a finished file ``destination``."""
+    """Rewrite every intact record of the MCAP file ``source`` as a finished file ``destination``.
+
+    The file is walked record by record (its summary, if any, is not trusted): a damaged record whose
+    framing holds, such as a chunk failing its CRC in the middle of the file, is passed over and the walk
+    goes on; it stops at the footer or where the file was cut. The report says what was kept and lost
+    (:attr:`RecoveryReport.complete`: nothing).
+    """
     from saccade_bag.writer import BagWriter
 
     src = Path(source)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", TruncatedBagWarning)
-        reader = BagReader(src, recover=True)
-    report = reader.recovered[0] if reader.recovered else RecoveryReport(src, src.stat().st_size, src.stat().st_size, reader.message_count, "file was complete")
-    writer = BagWriter(destination, compression=compression, metadata=reader.metadata)
+    # the metadata records first (rosbag2 writes them last): the writer puts them at the start of its file;
+    # "rosbag2" is the writer's own, describing what it writes
+    metadata = {r.name: dict(r.metadata) for r in iter_records(src, ScanState(), skip_damaged=True)
+                if isinstance(r, Metadata) and r.name != "rosbag2"}  # fmt: skip
+    state = ScanState()
+    schemas: dict[int, Schema] = {}
+    topics: dict[int, str] = {}
+    n = 0
+    writer = BagWriter(destination, compression=compression, metadata=metadata)
     try:
-        for topic in reader.topics.values():
-            writer.add_topic(topic.name, topic.type, topic.schema_text, topic.offered_qos_profiles)
-        for message in reader.messages():
-            writer.write(message.topic, message.data, message.log_time_ns, message.publish_time_ns, message.sequence)
+        for record in iter_records(src, state, skip_damaged=True):
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel) and record.id not in topics:
+                schema = schemas.get(record.schema_id)
+                name = schema.name if schema is not None else ""
+                try:
+                    msg_type = normalise_type(name)
+                except LookupError as err:
+                    raise BagError(f"{src}: topic {record.topic!r} has type {name!r}, not a ROS 2 message type") from err
+                writer.add_topic(record.topic, msg_type, schema.data.decode("utf-8", "replace") if schema is not None else None,
+                                 record.metadata.get("offered_qos_profiles", ""))  # fmt: skip
+                topics[record.id] = record.topic
+            elif isinstance(record, Message) and record.channel_id in topics:
+                writer.write(topics[record.channel_id], record.data, record.log_time, record.publish_time, record.sequence)
+                n += 1
     finally:
         writer.close()
-    return report
+    size = src.stat().st_size
+    intact = size if state.finished else state.offset
+    reason = "complete" if state.finished and not state.skipped else "; ".join([s[2] for s in state.skipped] + ([state.reason] if state.reason else []))
+    return RecoveryReport(src, size, intact, n, reason, tuple(state.skipped))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -492,6 +525,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             report = recover_bag(args.source, args.destination, compression=args.compression)
             print(f"{args.destination}: {report.messages} messages recovered; {report.lost_bytes} bytes lost ({report.reason})")
+            if not report.complete:
+                return 3  # a partial copy was written
     except (BagError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
