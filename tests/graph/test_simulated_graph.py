@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import statistics
+import time
 from pathlib import Path
 
 import pytest
@@ -149,3 +150,14 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         centre_records = [r for r in records if r.kind == Saccade.KIND_CENTER]
         assert len(centre_records) >= len(pixels) and any(math.isfinite(r.achieved_error) for r in centre_records)
         assert not graph.failed(), graph.failed()
+
+        # Ctrl-C in the middle of an exploration (SIGINT to every process group, as bringup and a terminal
+        # send it): every node stops cleanly within 2 s, the saccades made are kept
+        progress: list[Explore.Feedback] = []
+        send = explore.send_goal_async(Explore.Goal(saccades=30), feedback_callback=lambda m: progress.append(m.feedback))
+        assert spin_until(executor, lambda: len(progress) >= 2, 30.0), "the second exploration did not start"
+        stopping = time.monotonic()
+        codes = graph.stop(timeout=10.0)
+        took = time.monotonic() - stopping
+        assert codes == dict.fromkeys(codes, 0) and took < 2.0, (codes, f"{took:.2f} s")
+        assert SampleSet.load(result.dataset).n_saccades >= SEEDED + 30 + progress[-1].saccades_done
