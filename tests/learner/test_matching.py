@@ -205,3 +205,22 @@ def test_motion_vectors_on_rendered_images_agree_with_ground_truth() -> None:
             error = np.linalg.norm(expected - p_after, axis=1)
             assert np.nanmedian(error) < 0.5
             assert np.mean(~(error <= 2.0)) < max_outliers, (camera, options, np.mean(~(error <= 2.0)))
+
+
+@pytest.mark.parametrize("options", [None, MatchOptions(ratio=0.8), MatchOptions(ratio=0.6, max_distance=200.0)], ids=str)
+def test_one_pair_checked_alone_agrees_with_the_whole_matching(features: dict[str, Features], options: MatchOptions | None) -> None:
+    left, right = features["L0"], features["R0"]
+    pairs, _ = matching.mutual_matches(left.descriptors, right.descriptors, options)
+    mutual = {(int(i), int(j)) for i, j in pairs}
+    best = matching._nearest(left.descriptors, right.descriptors, False)[0]
+    rng = np.random.default_rng(1)
+    candidates = [(i, int(best[i])) for i in range(len(left))] + [(int(i), int(j)) for i, j in rng.integers(0, 300, (200, 2))]
+    assert len(mutual) > 100
+    assert [c for c in candidates if matching.is_mutual_match(left.descriptors, right.descriptors, *c, options) != (c in mutual)] == []
+    pair = _pair(features, 0, (0.0, 0.0))
+    some = sorted(mutual)[:5]
+    alone = [pair.is_stereo_match(i, j, options) for i, j in some] + [pair.is_stereo_match(some[0][0], some[1][1], options)]
+    pair.stereo_matches(options)  # now from the cache
+    assert alone == [pair.is_stereo_match(i, j, options) for i, j in some] + [False] == [True] * 5 + [False]
+    with pytest.raises(IndexError, match="outside descriptors"):
+        matching.is_mutual_match(left.descriptors, right.descriptors, len(left), 0)

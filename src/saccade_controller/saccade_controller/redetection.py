@@ -206,7 +206,7 @@ def redetect(
         assert left is not None and right is not None
         confirmed = all(float(np.hypot(*(f.position - g))) <= opts.confirm_px for f, g in zip(found, predicted, strict=True))  # type: ignore[operator]
         drift = float(np.hypot(*((left - right) - (predicted[0] - predicted[1]))))
-        stereo = found[0].index is not None and found[1].index is not None and _stereo_pair(after, opts, found[0].index, found[1].index)
+        stereo = found[0].index is not None and found[1].index is not None and after.is_stereo_match(found[0].index, found[1].index, opts.match_options)
         if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
             problems.append(f"left and right re-detections are neither a stereo match nor where the planner expects them "
                             f"(their offset differs from the expected one by {drift:.1f} px)")  # fmt: skip
@@ -232,11 +232,6 @@ class _Side:
     distance: float
     how: str  # "nearest descriptor", "keypoint near the prediction" or "described at the prediction"
     problem: str = ""
-
-
-def _stereo_pair(after: StereoFeatures, opts: RedetectionOptions, i: int, j: int) -> bool:
-    pairs = after.stereo_matches(opts.match_options).indices
-    return bool(np.any((pairs[:, 0] == i) & (pairs[:, 1] == j)))
 
 
 def _mono(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:

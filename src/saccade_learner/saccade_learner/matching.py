@@ -34,6 +34,7 @@ __all__ = [
     "SiftParameters",
     "StereoFeatures",
     "StereoMatches",
+    "is_mutual_match",
     "match_saccade",
     "match_stereo",
     "mutual_matches",
@@ -206,6 +207,33 @@ def mutual_matches(
     return np.column_stack([i, j])[keep].astype(np.int64), distance[keep]
 
 
+def is_mutual_match(
+    descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, i: int, j: int, options: MatchOptions | None = None
+) -> bool:
+    """Whether ``(i, j)`` is among :func:`mutual_matches` of ``a`` and ``b`` (same rule and filters), from rows ``a[i]``
+    and ``b[j]`` alone: two nearest-neighbour queries instead of the whole ``(n, m)`` matching."""
+    opts = options if options is not None else MatchOptions()
+    a = np.ascontiguousarray(descriptors_a, dtype=np.float32)
+    b = np.ascontiguousarray(descriptors_b, dtype=np.float32)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
+        raise ValueError(f"descriptors must be (n, d) and (m, d) arrays, got {a.shape} and {b.shape}")
+    if not (0 <= i < a.shape[0] and 0 <= j < b.shape[0]):
+        raise IndexError(f"rows ({i}, {j}) outside descriptors of {a.shape[0]} and {b.shape[0]} rows")
+    ratio = opts.ratio is not None
+    a_best, a_first, a_second = _nearest(a[i : i + 1], b, ratio)
+    if int(a_best[0]) != j:
+        return False
+    b_best, _, b_second = _nearest(b[j : j + 1], a, ratio)
+    if int(b_best[0]) != i:
+        return False
+    if opts.max_distance is not None and not float(np.sqrt(a_first[0])) <= opts.max_distance:
+        return False
+    if opts.ratio is not None:
+        limit = opts.ratio**2
+        return bool(a_first[0] < limit * a_second[0] and a_first[0] < limit * b_second[0])
+    return True
+
+
 @dataclass(frozen=True, eq=False)
 class StereoMatches:
     """Mutual left↔right correspondences of one stereo pair, in centred pixels."""
@@ -240,6 +268,15 @@ class StereoFeatures:
         if opts not in self._stereo_cache:
             self._stereo_cache[opts] = match_stereo(self.left, self.right, opts)
         return self._stereo_cache[opts]
+
+    def is_stereo_match(self, i: int, j: int, options: MatchOptions | None = None) -> bool:
+        """Whether left feature ``i`` and right feature ``j`` are a pair of :meth:`stereo_matches` (from the cache when
+        there is one, else from their two rows alone: a re-detection's check costs no whole matching)."""
+        opts = options if options is not None else MatchOptions()
+        cached = self._stereo_cache.get(opts)
+        if cached is not None:
+            return bool(np.any((cached.indices[:, 0] == i) & (cached.indices[:, 1] == j)))
+        return is_mutual_match(self.left.descriptors, self.right.descriptors, i, j, opts)
 
 
 def match_stereo(left: Features, right: Features, options: MatchOptions | None = None) -> StereoMatches:
