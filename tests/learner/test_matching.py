@@ -224,3 +224,15 @@ def test_one_pair_checked_alone_agrees_with_the_whole_matching(features: dict[st
     assert alone == [pair.is_stereo_match(i, j, options) for i, j in some] + [False] == [True] * 5 + [False]
     with pytest.raises(IndexError, match="outside descriptors"):
         matching.is_mutual_match(left.descriptors, right.descriptors, len(left), 0)
+
+
+def test_nearest_and_second_nearest_equal_a_full_sort_also_with_ties(features: dict[str, Features]) -> None:
+    queries, reference = features["L0"].descriptors[:300], features["R0"].descriptors.copy()
+    reference[7] = reference[3]  # a tie of the nearest: the second nearest is then as near
+    queries = np.vstack([queries, reference[3:4]])
+    best, first, second = matching._nearest(queries, reference, True)
+    d2 = ((queries[:, None, :].astype(np.float64) - reference[None, :, :]) ** 2).sum(axis=2)
+    ordered = np.sort(d2, axis=1)
+    assert np.array_equal(best, np.argmin(d2, axis=1))
+    assert np.allclose(first, ordered[:, 0], atol=1e-2) and np.allclose(second, ordered[:, 1], atol=1e-2)
+    assert best[-1] == 3 and second[-1] == pytest.approx(0.0, abs=1e-2)

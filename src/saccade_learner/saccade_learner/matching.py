@@ -170,10 +170,12 @@ def _nearest(
     for start in range(0, n, _BLOCK):
         score = augmented_queries[start : start + _BLOCK] @ augmented_ref.T  # (b, m): q.r - |r|^2 / 2
         rows = slice(start, start + score.shape[0])
+        block = np.arange(score.shape[0])
         best[rows] = np.argmax(score, axis=1)
-        top[rows] = score[np.arange(score.shape[0]), best[rows]]
-        if second and reference.shape[0] >= 2:
-            runner_up[rows] = -np.partition(-score, 1, axis=1)[:, 1]
+        top[rows] = score[block, best[rows]]
+        if second and reference.shape[0] >= 2:  # the best of the rest: a tie of the best counts (as a partition's would)
+            score[block, best[rows]] = -np.inf
+            runner_up[rows] = score.max(axis=1)
     return best, np.maximum(q_norm - 2.0 * top, 0.0), np.maximum(q_norm - 2.0 * runner_up, 0.0)
 
 
