@@ -1,0 +1,213 @@
+#!/usr/bin/env python3
+"""A soak of the live simulated graph: explore, train and centre for a long time while a bag records it all.
+
+    python bench/soak.py --minutes 30 [--saccades 1000] [--centres 300] [--sample-every 30] [--json PATH]
+
+Starts sim + ptu_driver + learner + controller (private ROS domain, loopback only) and the recorder
+(default topics: images, camera infos, joint states, commands, saccades) as separate processes,
+samples every process's resident memory and CPU every ``--sample-every`` s, explores ``--saccades``
+through ``learner/explore``, trains, centres ``--centres`` random features through
+``controller/center_feature``, stops the graph and then the recorder, and learns the bag again
+(``learn_from_bag``, segmented by the recorded Saccade records). It prints, and checks:
+
+* memory: no process grows by more than 50 MB after the warm-up (the first 5 minutes; not checked
+  in a run shorter than 10 minutes);
+* nothing dropped: the sample set holds every exploratory saccade, the bag every Saccade record;
+* pace: the exploration's saccade rate in its last third is at least 90 % of that in its first;
+* the bag teaches the same sample set: the exploratory saccades learnt from the bag have the live
+  run's states and motion vectors.
+
+``--minutes`` is a budget: the run stops exploring or centring when it is spent (and says so). Exit
+status 0 when every check passed, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+
+from saccade_bag.bag_learning import learn_from_bag
+from saccade_bag.reader import BagReader
+from saccade_bringup.demo import run, summary
+from saccade_bringup.graph import Graph, simulated_graph
+from saccade_learner.samples import KIND_EXPLORE, SampleSet
+
+TICKS = os.sysconf("SC_CLK_TCK")
+GROWTH_LIMIT_MB = 50.0
+WARMUP_S = 300.0  # the first 5 minutes: exploration starts, the model is trained and loaded
+PACE_LIMIT = 0.9
+
+
+def usage(pid: int) -> tuple[float, float]:
+    """Resident memory [MB] and CPU time [s] of a process."""
+    rss_kb = next(int(line.split()[1]) for line in Path(f"/proc/{pid}/status").read_text().splitlines() if line.startswith("VmRSS:"))
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return rss_kb / 1024.0, (int(fields[11]) + int(fields[12])) / TICKS
+
+
+class Sampler(threading.Thread):
+    """Samples ``usage`` of every process every ``period`` s until stopped."""
+
+    def __init__(self, processes: dict[str, subprocess.Popen[Any]], period: float) -> None:
+        super().__init__(daemon=True)
+        self.processes, self.period = processes, period
+        self.samples: list[dict[str, Any]] = []
+        self.t0 = time.monotonic()
+        self._stop_event = threading.Event()
+
+    def sample(self) -> None:
+        row: dict[str, Any] = {"t_s": time.monotonic() - self.t0}
+        for name, proc in self.processes.items():
+            if proc.poll() is None:
+                try:
+                    row[name] = usage(proc.pid)
+                except (OSError, StopIteration):  # it ended between the poll and the read
+                    continue
+        self.samples.append(row)
+        cells = "  ".join(f"{n} {v[0]:6.0f} MB {v[1]:7.1f} s" for n, v in row.items() if n != "t_s")
+        print(f"[soak {row['t_s']:7.0f} s] {cells}", flush=True)
+
+    def run(self) -> None:
+        while not self._stop_event.wait(self.period):
+            self.sample()
+
+    def stop(self) -> None:
+        self._stop_event.set()
+        self.join()
+        self.sample()
+
+
+def growth_after_warmup(samples: list[dict[str, Any]], name: str, warmup_s: float) -> float:
+    """Largest resident memory after the warm-up minus that at its end [MB] (NaN without samples)."""
+    rows = [(r["t_s"], r[name][0]) for r in samples if name in r]
+    base = [rss for t, rss in rows if t <= warmup_s]
+    later = [rss for t, rss in rows if t > warmup_s]
+    if not base or not later:
+        return float("nan")
+    return max(later) - base[-1]
+
+
+def pace(stamps: list[float]) -> tuple[float, float]:
+    """Saccades per second in the first and the last third of an exploration (from its pairs' stamps)."""
+    third = len(stamps) // 3
+    if third < 2:
+        return float("nan"), float("nan")
+
+    def rate(s: list[float]) -> float:
+        return (len(s) - 1) / (s[-1] - s[0]) if s[-1] > s[0] else float("nan")
+
+    return rate(stamps[:third]), rate(stamps[-third:])
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--minutes", type=float, default=30.0, help="time budget of the run [30]")
+    p.add_argument("--saccades", type=int, default=1000)
+    p.add_argument("--centres", type=int, default=300)
+    p.add_argument("--sample-every", type=float, default=30.0, help="seconds between memory/CPU samples [30]")
+    p.add_argument("--rig", default="bumblebee_ptu_d46")
+    p.add_argument("--workdir", type=Path, help="keep the sample set, model, bag and logs here (default: a temporary directory)")
+    p.add_argument("--json", type=Path, help="write the figures here")
+    a = p.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(20 + os.getpid() % 60))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    tmp = None if a.workdir is not None else tempfile.TemporaryDirectory()
+    work = a.workdir if a.workdir is not None else Path(tmp.name)  # type: ignore[union-attr]
+    work.mkdir(parents=True, exist_ok=True)
+    bag = work / "soak.mcap"
+    deadline = time.monotonic() + 60.0 * a.minutes
+    graph = Graph(simulated_graph(work, rig=a.rig), log_dir=work / "logs")
+    recorder_log = open(work / "recorder.log", "wb")  # noqa: SIM115 (owned by the process)
+    recorder = subprocess.Popen([sys.executable, "-m", "saccade_bag.record_node", "-o", str(bag)], start_new_session=True,
+                                stdout=recorder_log, stderr=subprocess.STDOUT)  # fmt: skip
+    rclpy.init()
+    node = rclpy.create_node("soak")
+    figures: dict[str, Any] = {"rig": a.rig, "minutes_budget": a.minutes}
+    try:
+        with graph:
+            sampler = Sampler({**graph.processes, "recorder": recorder}, a.sample_every)
+            sampler.start()
+            # the budget: about 0.8 s per saccade and 1.5 s per request (the benchmark's pace), whatever is left
+            budget = max(deadline - time.monotonic() - 120.0, 60.0)
+            saccades = min(a.saccades, int(budget * 0.65 / 0.8))
+            centres = min(a.centres, int(budget * 0.35 / 1.5))
+            if (saccades, centres) != (a.saccades, a.centres):
+                print(f"soak: the {a.minutes:g}-minute budget allows {saccades} saccades and {centres} requests", flush=True)
+            args = argparse.Namespace(saccades=saccades, centre=centres, prototypes=16000, timeout=120.0, workdir=work)
+            out = run(node, args, graph)
+            sampler.stop()
+            figures["run_s"] = sampler.samples[-1]["t_s"]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if recorder.poll() is None:
+            os.killpg(recorder.pid, signal.SIGINT)  # after the graph: the bag holds everything it published
+            recorder.wait(timeout=120)
+        recorder_log.close()
+    live = SampleSet.load(out["dataset"])
+    explored = [r for r in live.records if r.kind == KIND_EXPLORE][-saccades:]
+    reader = BagReader(bag)
+    bag_saccades = reader.topics["/saccades"].message_count if "/saccades" in reader.topics else 0
+    centring_saccades = sum(r["saccades"] for r in out["requests"])
+    learnt = learn_from_bag(bag, segmentation="saccades")
+    from_bag = [r for r in learnt.samples.records if r.kind == KIND_EXPLORE]
+    same = len(from_bag) == len(explored) and all(
+        a_.n_samples == b_.n_samples and np.allclose(a_.start, b_.start) and np.allclose(a_.end, b_.end)
+        and np.allclose(a_.points, b_.points) for a_, b_ in zip(from_bag, explored, strict=False)
+    )  # fmt: skip
+    names = [n for n in sampler.samples[0] if n != "t_s"]
+    growth = {n: growth_after_warmup(sampler.samples, n, WARMUP_S) for n in names}
+    first, last = pace([r.stamp for r in explored])
+    checks: dict[str, bool] = {}
+    if figures["run_s"] >= 2 * WARMUP_S:  # a shorter run is all warm-up: the model is loaded, the prototypes grow
+        checks[f"no process grows by more than {GROWTH_LIMIT_MB:g} MB after {WARMUP_S:.0f} s"] = all(g <= GROWTH_LIMIT_MB for g in growth.values())
+    else:
+        print(f"soak: memory growth not checked: the run took {figures['run_s']:.0f} s, under twice the {WARMUP_S:.0f} s warm-up")
+    checks |= {
+        "every exploratory saccade in the sample set": len(explored) == saccades and out["explore_message"].startswith("completed"),
+        "every Saccade record in the bag": bag_saccades == saccades + centring_saccades,
+        f"the pace in the last third >= {100 * PACE_LIMIT:.0f} % of the first": last >= PACE_LIMIT * first,
+        "the bag teaches the live run's exploratory saccades": same,
+    }
+    figures.update(
+        saccades=saccades, centres=centres, saccades_per_s=out["saccades_per_second"], pace_first_third=first, pace_last_third=last,
+        rss_growth_mb=growth, peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
+        cpu_s={n: max(r[n][1] for r in sampler.samples if n in r) for n in names}, bag_bytes=bag.stat().st_size,
+        bag_saccade_records=bag_saccades, centring_saccades=centring_saccades, bag_learnt_saccades=len(from_bag),
+        centred_within_0_6_deg=sum(1 for r in out["requests"] if r["success"] and r["error_deg"] <= 0.6),
+        centre_latency_median_s=statistics.median(r["latency_s"] for r in out["requests"]) if out["requests"] else None,
+        checks=checks, samples=sampler.samples,
+    )  # fmt: skip
+    print("\n--- soak ---")
+    print(f"{saccades} exploratory saccades at {out['saccades_per_second']:.2f}/s (first third {first:.2f}/s, last {last:.2f}/s); "
+          f"{centres} requests: {summary(out['requests'])}")  # fmt: skip
+    for n in names:
+        print(f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB, growth after {WARMUP_S:.0f} s {growth[n]:+6.1f} MB, "
+              f"CPU {figures['cpu_s'][n]:7.1f} s")  # fmt: skip
+    print(f"bag {bag.stat().st_size / 1e6:.0f} MB: {bag_saccades} Saccade records ({saccades} exploratory + {centring_saccades} "
+          f"centring); learnt from it: {len(from_bag)} exploratory saccades")  # fmt: skip
+    for what, ok in checks.items():
+        print(f"{'ok  ' if ok else 'FAIL'} {what}")
+    if a.json is not None:
+        a.json.write_text(json.dumps(figures, indent=2, default=float) + "\n")
+        print(f"figures written to {a.json}")
+    if tmp is not None:
+        tmp.cleanup()
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
