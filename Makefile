@@ -14,7 +14,7 @@ demo-quick: setup
 
 # Offline: the simulated head without ROS (rendered pairs as PNG, SIFT, matching against ground truth).
 demo-offline: setup
-	bash -c '. tools/env.sh && python -m saccade_sim.demo'
+	bash -c '. tools/env.sh && python -m saccade_bringup.offline_demo'
 
 test: setup
 	bash tools/run_tests.sh

@@ -38,11 +38,11 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from saccade_bag.schemas import message_definition
 from saccade_bag.writer import BagWriter
+from saccade_core.head import HeadLimits, HeadState, StereoPair
+from saccade_core.pixels import to_image
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.head import HeadLimits, HeadState, StereoPair
-from saccade_learner.matching import Features, FeatureExtractor, MatchOptions, StereoFeatures
-from saccade_learner.pixels import to_image
+from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 from saccade_learner.samples import SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
 from saccade_sim.motion import TrapezoidalAxis
@@ -66,7 +66,7 @@ def _stamp(t: float) -> dict[str, int]:
 
 
 class RecordingHead:
-    """A :class:`~saccade_learner.head.Head` that drives a :class:`SimulatedHead` and records what a ROS graph would see."""
+    """A :class:`~saccade_core.head.Head` that drives a :class:`SimulatedHead` and records what a ROS graph would see."""
 
     def __init__(self, head: SimulatedHead, writer: BagWriter, *, image_format: str = "raw", joint_rate: float = 50.0,
                  think: float = 0.3, dwell: float = 0.15, motion_frames: bool = False) -> None:  # fmt: skip

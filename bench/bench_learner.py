@@ -42,8 +42,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "learner"
 
 from motion_model import synthetic_samples
 
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, match_saccade
 from saccade_learner.prototypes import kmeans_prototypes
 from saccade_learner.samples import SaccadeRecord, SampleSet

@@ -25,9 +25,9 @@ import time
 import cv2
 import numpy as np
 
-from saccade_learner.head import HeadState, StereoPair
+from saccade_bringup.offline_demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, match_saccade
-from saccade_sim.demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig

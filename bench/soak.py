@@ -10,8 +10,9 @@ through ``learner/explore``, trains, centres ``--centres`` random features throu
 ``controller/center_feature``, stops the graph and then the recorder, and learns the bag again
 (``learn_from_bag``, segmented by the recorded Saccade records). It prints, and checks:
 
-* memory: no process grows by more than 50 MB after the warm-up (the first 5 minutes; not checked
-  in a run shorter than 10 minutes);
+* memory: no process grows by more than 50 MB within a phase after its warm-up: the exploration after
+  its first 5 minutes, the centring after its first minute (training and loading the model are steps,
+  not leaks); a phase too short for that is not judged;
 * nothing dropped: the sample set holds every exploratory saccade, the bag every Saccade record;
 * pace: the exploration's saccade rate in its last third is at least 90 % of that in its first;
 * the bag teaches the same sample set: the exploratory saccades learnt from the bag have the live
@@ -47,7 +48,7 @@ from saccade_learner.samples import KIND_EXPLORE, SampleSet
 
 TICKS = os.sysconf("SC_CLK_TCK")
 GROWTH_LIMIT_MB = 50.0
-WARMUP_S = 300.0  # the first 5 minutes: exploration starts, the model is trained and loaded
+WARMUP_S = 300.0  # the exploration's first 5 minutes
 PACE_LIMIT = 0.9
 
 
@@ -90,11 +91,11 @@ class Sampler(threading.Thread):
         self.sample()
 
 
-def growth_after_warmup(samples: list[dict[str, Any]], name: str, warmup_s: float) -> float:
-    """Largest resident memory after the warm-up minus that at its end [MB] (NaN without samples)."""
+def growth(samples: list[dict[str, Any]], name: str, start_s: float, end_s: float) -> float:
+    """Largest resident memory in ``(start_s, end_s]`` minus that at ``start_s`` [MB] (NaN without samples on both sides)."""
     rows = [(r["t_s"], r[name][0]) for r in samples if name in r]
-    base = [rss for t, rss in rows if t <= warmup_s]
-    later = [rss for t, rss in rows if t > warmup_s]
+    base = [rss for t, rss in rows if t <= start_s]
+    later = [rss for t, rss in rows if start_s < t <= end_s]
     if not base or not later:
         return float("nan")
     return max(later) - base[-1]
@@ -169,13 +170,20 @@ def main() -> int:
         and np.allclose(a_.points, b_.points) for a_, b_ in zip(from_bag, explored, strict=False)
     )  # fmt: skip
     names = [n for n in sampler.samples[0] if n != "t_s"]
-    growth = {n: growth_after_warmup(sampler.samples, n, WARMUP_S) for n in names}
+    # Memory, phase by phase: training and loading the model are steps, not leaks, so each phase is judged after its
+    # own warm-up: the exploration after its first 5 minutes, the centring after its first minute (model loaded).
+    explore_start = out["explore_started_monotonic"] - sampler.t0
+    explore_end, trained = explore_start + out["explore_seconds"], out["trained_monotonic"] - sampler.t0
+    windows = {"exploration": (explore_start + WARMUP_S, explore_end), "centring": (trained + 60.0, figures["run_s"])}
+    grown = {phase: {n: growth(sampler.samples, n, lo, hi) for n in names} for phase, (lo, hi) in windows.items()}
     first, last = pace([r.stamp for r in explored])
     checks: dict[str, bool] = {}
-    if figures["run_s"] >= 2 * WARMUP_S:  # a shorter run is all warm-up: the model is loaded, the prototypes grow
-        checks[f"no process grows by more than {GROWTH_LIMIT_MB:g} MB after {WARMUP_S:.0f} s"] = all(g <= GROWTH_LIMIT_MB for g in growth.values())
-    else:
-        print(f"soak: memory growth not checked: the run took {figures['run_s']:.0f} s, under twice the {WARMUP_S:.0f} s warm-up")
+    for phase, (lo, hi) in windows.items():
+        if hi - lo >= 2 * a.sample_every and all(np.isfinite(g) for g in grown[phase].values()):
+            checks[f"no process grows by more than {GROWTH_LIMIT_MB:g} MB in the {phase} after its warm-up"] = all(
+                g <= GROWTH_LIMIT_MB for g in grown[phase].values())  # fmt: skip
+        else:
+            print(f"soak: memory in the {phase} not judged: {max(hi - lo, 0.0):.0f} s after its warm-up, too short")
     checks |= {
         "every exploratory saccade in the sample set": len(explored) == saccades and out["explore_message"].startswith("completed"),
         "every Saccade record in the bag": bag_saccades == saccades + centring_saccades,
@@ -184,7 +192,7 @@ def main() -> int:
     }
     figures.update(
         saccades=saccades, centres=centres, saccades_per_s=out["saccades_per_second"], pace_first_third=first, pace_last_third=last,
-        rss_growth_mb=growth, peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
+        rss_growth_mb=grown, phase_windows_s=windows, peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
         cpu_s={n: max(r[n][1] for r in sampler.samples if n in r) for n in names}, bag_bytes=bag.stat().st_size,
         bag_saccade_records=bag_saccades, centring_saccades=centring_saccades, bag_learnt_saccades=len(from_bag),
         centred_within_0_6_deg=sum(1 for r in out["requests"] if r["success"] and r["error_deg"] <= 0.6),
@@ -195,8 +203,8 @@ def main() -> int:
     print(f"{saccades} exploratory saccades at {out['saccades_per_second']:.2f}/s (first third {first:.2f}/s, last {last:.2f}/s); "
           f"{centres} requests: {summary(out['requests'])}")  # fmt: skip
     for n in names:
-        print(f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB, growth after {WARMUP_S:.0f} s {growth[n]:+6.1f} MB, "
-              f"CPU {figures['cpu_s'][n]:7.1f} s")  # fmt: skip
+        print(f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB; growth after the warm-up: exploration "
+              f"{grown['exploration'][n]:+6.1f} MB, centring {grown['centring'][n]:+6.1f} MB; CPU {figures['cpu_s'][n]:7.1f} s")  # fmt: skip
     print(f"bag {bag.stat().st_size / 1e6:.0f} MB: {bag_saccades} Saccade records ({saccades} exploratory + {centring_saccades} "
           f"centring); learnt from it: {len(from_bag)} exploratory saccades")  # fmt: skip
     for what, ok in checks.items():

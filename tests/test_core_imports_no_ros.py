@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
-PURE_PACKAGES = ["saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
+PURE_PACKAGES = ["saccade_core", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
 
@@ -39,3 +39,30 @@ def test_core_modules_import_no_ros() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     leaked = json.loads(out.stdout.strip().splitlines()[-1])
     assert leaked == [], f"core modules pulled in ROS modules: {leaked}"
+
+
+# Which package's core modules may import which of ours (docs/ARCHITECTURE.md): saccade_core imports none;
+# the simulator and the driver stand on saccade_core alone, never on the learning they serve.
+ALLOWED = {
+    "saccade_core": set(),
+    "saccade_sim": {"saccade_core"},
+    "saccade_ptu_driver": {"saccade_core"},
+}
+
+
+def test_the_shared_parts_and_the_simulator_stand_apart_from_the_learning() -> None:
+    code = (
+        "import importlib, json, sys\n"
+        f"mods = {core_modules()!r}\n"
+        f"allowed = {ALLOWED!r}\n"
+        "out = {}\n"
+        "for pkg in allowed:\n"
+        "    before = set(sys.modules)\n"
+        "    for m in [m for m in mods if m.split('.')[0] == pkg]: importlib.import_module(m)\n"
+        "    ours = {k.split('.')[0] for k in sys.modules if k.startswith('saccade_')} - {pkg}\n"
+        "    out[pkg] = sorted(ours - set(allowed[pkg]))\n"
+        "    for k in [k for k in sys.modules if k.startswith('saccade_')]: del sys.modules[k]\n"
+        "print(json.dumps(out))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == dict.fromkeys(ALLOWED, [])

@@ -15,6 +15,7 @@
   <exec_depend>saccade_ros</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
   <test_depend>python3-pytest</test_depend>

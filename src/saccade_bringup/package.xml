@@ -9,6 +9,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_sim</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>

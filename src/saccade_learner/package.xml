@@ -17,6 +17,7 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>
   <exec_depend>saccade_stereo_camera</exec_depend>

@@ -12,8 +12,8 @@ from bagutil import SAMPLE_BAG, encoder, load_generator, write_test_bag
 from saccade_bag.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
 from saccade_bag.reader import BagError, BagReader
 from saccade_bag.writer import BagWriter
+from saccade_core.pixels import to_centred
 from saccade_learner.forward_model import ForwardModel
-from saccade_learner.pixels import to_centred
 from saccade_learner.samples import SaccadeRecord, SampleSet
 
 FIELDS = ("left_before", "right_before", "left_after", "right_after")

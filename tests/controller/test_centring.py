@@ -15,10 +15,10 @@ from saccade_controller.objective import centring_error
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import CentringTarget, nearest_target, random_target
+from saccade_core.head import HeadState
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head import HeadState
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata
 from saccade_sim.head import SimulatedHead

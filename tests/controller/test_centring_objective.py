@@ -12,7 +12,7 @@ from pinhole_head import PinholeMotionModel
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
 from saccade_controller.search import minimum_search
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)

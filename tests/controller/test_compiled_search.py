@@ -21,8 +21,8 @@ from motion_model import synthetic_samples  # noqa: E402
 
 from saccade_controller.objective import CentringObjective  # noqa: E402
 from saccade_controller.search import SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_core.head import HeadLimits  # noqa: E402
 from saccade_learner.forward_model import ForwardModel  # noqa: E402
-from saccade_learner.head import HeadLimits  # noqa: E402
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)

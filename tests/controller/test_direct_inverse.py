@@ -9,7 +9,7 @@ from pinhole_head import PinholeMotionModel
 
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.direct_inverse import DirectInverseLearner, inverse_samples
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 from saccade_learner.samples import SaccadeRecord, SampleSet
 
 FloatArray = npt.NDArray[np.float64]

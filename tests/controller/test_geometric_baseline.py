@@ -9,7 +9,7 @@ import pytest
 from pinhole_head import project, rotation
 
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)
 

@@ -14,8 +14,8 @@ from saccade_controller.lifelong import LifelongLearner, observations
 from saccade_controller.planning import Plan
 from saccade_controller.redetection import Redetection
 from saccade_controller.targets import CentringTarget
+from saccade_core.head import HeadState
 from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head import HeadState
 from saccade_learner.matching import Features, StereoFeatures
 
 FloatArray = npt.NDArray[np.float64]

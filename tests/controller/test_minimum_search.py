@@ -18,7 +18,7 @@ from saccade_controller.search import (
     minimum_search,
     minimum_search_loop,
 )
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(pan_min=-90.0, pan_max=90.0, tilt_min=-47.0, tilt_max=31.0, resolution=0.0129)

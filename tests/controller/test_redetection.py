@@ -8,7 +8,7 @@ import numpy as np
 
 from saccade_controller.redetection import RedetectionOptions, redetect
 from saccade_controller.targets import CentringTarget, patches_of, random_target
-from saccade_learner.head import HeadState
+from saccade_core.head import HeadState
 from saccade_learner.matching import Features, MatchOptions, StereoFeatures
 
 SIZE = (640, 480)

@@ -16,12 +16,12 @@ from rosproc import ros_env
 from sensor_msgs.msg import JointState
 
 from saccade_bringup.graph import Graph, simulated_graph
+from saccade_core.head import HeadLimits
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import explore
-from saccade_learner.head import HeadLimits
 from saccade_learner.matching import MatchOptions
 from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead

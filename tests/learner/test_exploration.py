@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from saccade_core.head import HeadLimits
 from saccade_learner.exploration import ExplorationPlanner, kernel_density
-from saccade_learner.head import HeadLimits
 
 LIMITS = HeadLimits(pan_min=-90.0, pan_max=90.0, tilt_min=-47.0, tilt_max=31.0, resolution=0.0129)
 

@@ -10,7 +10,8 @@ import pytest
 from warped_views import apply_homography, mosaic, view, view_homography
 
 import saccade_learner.matching as matching
-from saccade_learner.head import HeadState, StereoPair
+from saccade_core.head import HeadState, StereoPair
+from saccade_core.pixels import to_image
 from saccade_learner.matching import (
     FeatureExtractor,
     Features,
@@ -21,7 +22,6 @@ from saccade_learner.matching import (
     match_stereo,
     mutual_matches,
 )
-from saccade_learner.pixels import to_image
 from saccade_learner.samples import SampleSet, SampleSetWriter
 
 SIZE = (640, 480)

@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import pytest
 
-from saccade_sim import demo
+from saccade_bringup import offline_demo as demo
 
 
 def test_demo_writes_pairs_and_reports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

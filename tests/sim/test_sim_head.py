@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from saccade_learner.head import Head, HeadState, StereoPair
+from saccade_core.head import Head, HeadState, StereoPair
 from saccade_sim.head import SimulatedHead
 from saccade_sim.render import Renderer
 from saccade_sim.rig import Rig

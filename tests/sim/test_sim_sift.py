@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from saccade_learner.head import HeadState, StereoPair
+from saccade_bringup.offline_demo import outlier_rate
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, match_saccade
-from saccade_sim.demo import outlier_rate
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 

@@ -42,8 +42,8 @@ from saccade_bag.bag_views import (
     stationary_runs,
 )
 from saccade_bag.reader import BagError, BagReader
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
-from saccade_learner.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter

@@ -102,8 +102,8 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         if time.monotonic() > deadline:
             raise TimeoutError("learner/explore, learner/train or controller/center_feature did not come up")
         rclpy.spin_once(node, timeout_sec=0.2)
-    out: dict[str, Any] = {}
     t0 = time.monotonic()
+    out: dict[str, Any] = {"explore_started_monotonic": t0}
     with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
         def feedback(msg: Any) -> None:
             bar.n = msg.feedback.saccades_done
@@ -122,6 +122,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     if not result.success:
         raise RuntimeError(result.message)
     trained = _wait(node, train.call_async(Train.Request(prototypes=args.prototypes)), 600, "train")
+    out["trained_monotonic"] = time.monotonic()
     print(f"trained: {trained.message}", flush=True)
     if not trained.success:
         raise RuntimeError(f"training failed: {trained.message}")

@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.planning import PolicyPlanner
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -39,7 +39,7 @@ from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget
-from saccade_learner.head import Head, HeadState
+from saccade_core.head import Head, HeadState
 from saccade_learner.matching import FeatureExtractor, StereoFeatures
 
 __all__ = ["CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "saccade_to"]

@@ -36,13 +36,13 @@ from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import nearest_target, random_target
+from saccade_core.pixels import to_centred
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
-from saccade_learner.pixels import to_centred
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 from saccade_learner.visualize import draw_vectors

@@ -37,8 +37,8 @@ import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from saccade_controller.planning import PolicyPlanner
+from saccade_core.head import HeadLimits
 from saccade_learner.forward_model import estimate_gain
-from saccade_learner.head import HeadLimits
 from saccade_learner.samples import SampleSet
 
 __all__ = ["DirectInverseLearner", "inverse_samples"]

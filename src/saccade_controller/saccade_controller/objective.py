@@ -65,7 +65,7 @@ class CentringObjective:
         Current state ``s(t) = (pan, tilt)``, degrees.
     p_left, p_right
         The feature in the left and right image at ``s(t)``, centred px (origin at the image
-        centre, x right, y down; :mod:`saccade_learner.pixels`).
+        centre, x right, y down; :mod:`saccade_core.pixels`).
     image_size
         ``(width, height)`` px; when given, pixels outside the image are rejected.
     fast

@@ -32,7 +32,7 @@ import numpy.typing as npt
 from saccade_controller.objective import CentringObjective, ForwardPredictor
 from saccade_controller.search import MinimumSearchResult, SearchOptions, SearchStatus, coarse_to_fine
 from saccade_controller.targets import CentringTarget
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 __all__ = ["ModelPlanner", "Plan", "Planner", "PolicyPlanner", "fov_half_widths"]
 

@@ -31,9 +31,9 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.targets import CentringTarget, _pixel, patches_of
-from saccade_learner.head import HeadState
+from saccade_core.head import HeadState
+from saccade_core.pixels import to_centred, to_image
 from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
-from saccade_learner.pixels import to_centred, to_image
 
 __all__ = ["Redetection", "RedetectionOptions", "redetect", "retarget"]
 

@@ -65,7 +65,7 @@ from saccade_controller._grid_rules import (
     P_STEP,
     centring_search,
 )
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 __all__ = [
     "Bounds",
@@ -387,7 +387,7 @@ def minimum_search(
         Start and first box centre ``(pan, tilt)``, degrees (usually the current state); clipped
         into ``bounds``.
     bounds
-        A :class:`~saccade_learner.head.HeadLimits` or ``((pan_min, pan_max), (tilt_min, tilt_max))``
+        A :class:`~saccade_core.head.HeadLimits` or ``((pan_min, pan_max), (tilt_min, tilt_max))``
         degrees. States outside are never evaluated nor returned.
     initial_step
         First grid spacing (offsets ``-h, 0, +h``), degrees [30].

@@ -21,7 +21,7 @@ from typing import TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head import HeadState, StereoPair
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettledView

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.head import HeadLimits
 from saccade_learner.forward_model import estimate_gain
-from saccade_learner.head import HeadLimits
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
 

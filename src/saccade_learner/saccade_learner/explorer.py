@@ -1,4 +1,4 @@
-"""The exploration procedure (paper sec. 3-4), written once against the :class:`~saccade_learner.head.Head` seam.
+"""The exploration procedure (paper sec. 3-4), written once against the :class:`~saccade_core.head.Head` seam.
 
 One exploratory saccade: take the stereo pair at ``s(t)`` (its SIFT features are reused from the
 previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlanner` choose
@@ -21,8 +21,8 @@ from typing import TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.head import Head, HeadState, StereoPair
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.head import Head, HeadState, StereoPair
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 
@@ -92,7 +92,7 @@ def explore(
     Parameters
     ----------
     head:
-        Any :class:`~saccade_learner.head.Head` (simulated or live).
+        Any :class:`~saccade_core.head.Head` (simulated or live).
     n_saccades:
         Number of saccades to make (>= 0).
     planner:
@@ -142,14 +142,15 @@ def explore(
     counts = {"done": 0, "samples": 0}
     # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
     # saccade k + 2, the latest that is always matched by then, pipelined or not: the same trajectory either way.
-    matched: list[MotionVectors] = []
-    fed = [0]
+    matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
+    fed = [0]  # saccades shown to the planner
 
     def feed_planner(upto: int) -> None:
-        for motion in matched[fed[0] : upto]:
+        while fed[0] < upto and matched:
+            motion = matched.popleft()
             if len(motion):
                 planner.observe(motion.inputs, motion.outputs, motion.image_size)
-        fed[0] = max(fed[0], min(upto, len(matched)))
+            fed[0] += 1
     states: list[tuple[float, float]] = []
 
     def finish_oldest() -> None:

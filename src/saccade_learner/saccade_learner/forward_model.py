@@ -51,7 +51,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-from saccade_learner._atomic import atomic_write
+from saccade_core.atomic import atomic_write
 from saccade_learner.head_geometry import HeadGeometry
 from saccade_learner.prototypes import PrototypeResult, kmeans_prototypes
 

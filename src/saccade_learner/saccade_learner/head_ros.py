@@ -1,4 +1,4 @@
-"""The :class:`~saccade_learner.head.Head` seam over the live ROS 2 graph.
+"""The :class:`~saccade_core.head.Head` seam over the live ROS 2 graph.
 
 :class:`RosHead` commands the PTU on ``ptu/cmd`` (``sensor_msgs/JointState``, radians), follows
 ``joint_states`` and the latched ``ptu/moving`` and ``ptu/limits`` of the driver node, and pairs
@@ -43,8 +43,8 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 
+from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
-from saccade_learner.head import HeadLimits, HeadState, StereoPair
 from saccade_learner.message_images import image_from_message
 from saccade_learner.segmentation import StampPairer
 from saccade_ptu_driver.joint_state_ros import joint_state_command
@@ -60,16 +60,8 @@ _MAX_RESENDS = 3
 _MAX_STATE_AGE_S = 0.05  # a joint state measured longer ago than this (by its stamp) counts as measured this long ago
 
 
-class HeadTimeout(TimeoutError):
-    """The PTU did not settle, or no fresh stereo pair arrived, within the allowed time."""
-
-
-class HeadError(ValueError):
-    """A stereo pair that cannot be used (an encoding not supported, images of different or tiny sizes)."""
-
-
 class RosHead:
-    """A stereo pan-tilt head reached through topics (implements :class:`saccade_learner.head.Head`).
+    """A stereo pan-tilt head reached through topics (implements :class:`saccade_core.head.Head`).
 
     Parameters
     ----------

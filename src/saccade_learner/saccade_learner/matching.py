@@ -10,7 +10,7 @@ test are available as options, off by default.
 
 Positions: :class:`Features` keeps OpenCV image coordinates (origin at the centre of the top-left
 pixel); :class:`MotionVectors` and :class:`StereoMatches` give **centred** pixels
-(:mod:`saccade_learner.pixels`), states in degrees.
+(:mod:`saccade_core.pixels`), states in degrees.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head import HeadState, StereoPair
-from saccade_learner.pixels import to_centred
+from saccade_core.head import HeadState, StereoPair
+from saccade_core.pixels import to_centred
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord
 
 __all__ = [

@@ -9,8 +9,8 @@ import math
 
 from builtin_interfaces.msg import Time
 
+from saccade_core.pixels import to_image
 from saccade_interfaces.msg import MotionVector, Saccade
-from saccade_learner.pixels import to_image
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 
 __all__ = ["saccade_msg", "stamp_msg"]

@@ -36,7 +36,7 @@ from typing import Any, BinaryIO
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner._atomic import atomic_write, fsync_directory
+from saccade_core.atomic import atomic_write, fsync_directory
 
 __all__ = [
     "FORMAT_VERSION",

@@ -36,7 +36,7 @@ from typing import Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head import HeadState
+from saccade_core.head import HeadState
 
 __all__ = [
     "ObservedSaccade",

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.pixels import to_image
+from saccade_core.pixels import to_image
 
 __all__ = ["draw_vectors"]
 

@@ -4,7 +4,7 @@ Exact geometry of the same rig and scene the renderer draws: projection of world
 both (distorted) images, back-projection of pixels onto the scene by ray casting (exact
 undistortion by Newton's method), depths and visibility. Pixels are OpenCV image coordinates
 (origin at the centre of the top-left pixel) unless ``centred=True``, which gives the algorithms'
-centred coordinates (:mod:`saccade_learner.pixels`). States are ``(pan, tilt)`` in degrees.
+centred coordinates (:mod:`saccade_core.pixels`). States are ``(pan, tilt)`` in degrees.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head import HeadState
-from saccade_learner.pixels import to_centred, to_image
+from saccade_core.head import HeadState
+from saccade_core.pixels import to_centred, to_image
 
 from .rig import Rig
 from .scene import Scene

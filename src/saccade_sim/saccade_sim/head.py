@@ -1,4 +1,4 @@
-"""The direct simulated head: a :class:`saccade_learner.head.Head` for fast offline experiments.
+"""The direct simulated head: a :class:`saccade_core.head.Head` for fast offline experiments.
 
 It moves like a PTU-D46 (targets rounded to whole position steps; optionally the move takes the
 time of the unit's trapezoidal speed profile on a simulated clock) and captures stereo pairs
@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from saccade_learner.head import HeadLimits, HeadState, StereoPair
+from saccade_core.head import HeadLimits, HeadState, StereoPair
 
 from .ground_truth import GroundTruth
 from .render import Renderer
@@ -25,7 +25,7 @@ __all__ = ["SimulatedHead"]
 
 
 class SimulatedHead:
-    """A simulated stereo pan-tilt head (implements :class:`saccade_learner.head.Head`)."""
+    """A simulated stereo pan-tilt head (implements :class:`saccade_core.head.Head`)."""
 
     def __init__(
         self,

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from saccade_learner.head import HeadLimits
+from saccade_core.head import HeadLimits
 
 from .camera import Intrinsics
 from .config_io import (

@@ -2,7 +2,9 @@
 
 Exploration (``saccade_learner``) and centring (``saccade_controller``) are written once against
 :class:`Head`; the direct simulated head (``saccade_sim.head.SimulatedHead``) serves offline
-experiments, and the ROS nodes serve the live graph through the same interface.
+experiments, and the live head (``saccade_learner.head_ros.RosHead``) serves the live graph through
+the same interface. A head raises :class:`HeadTimeout` when the unit does not settle or no fresh
+stereo pair comes, and :class:`HeadError` for a pair that cannot be used.
 
 Units and conventions (the paper's, used by every core module):
 
@@ -10,19 +12,28 @@ Units and conventions (the paper's, used by every core module):
   (counter-clockwise seen from above), so scene features move right (+x) in the image; positive
   tilt turns the cameras up, so scene features move down (+y) in the image;
 * pixel coordinates for the algorithms are **centred**: origin at the image centre, x right,
-  y down (see :mod:`saccade_learner.pixels`); images themselves are plain ``numpy`` arrays
+  y down (see :mod:`saccade_core.pixels`); images themselves are plain ``numpy`` arrays
   indexed ``[row, column]``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Head", "HeadLimits", "HeadState", "StereoPair"]
+__all__ = ["Head", "HeadError", "HeadLimits", "HeadState", "HeadTimeout", "StereoPair"]
+
+
+class HeadTimeout(TimeoutError):
+    """The PTU did not settle, or no fresh stereo pair arrived, within the allowed time."""
+
+
+class HeadError(ValueError):
+    """A stereo pair that cannot be used (an encoding not supported, images of different or tiny sizes)."""
 
 
 @dataclass(frozen=True)
@@ -39,13 +50,20 @@ class HeadState:
 
 @dataclass(frozen=True)
 class HeadLimits:
-    """Reachable states and the step of the unit, in degrees."""
+    """Reachable states and the step of the unit, in degrees (``ValueError`` naming them when they are no range)."""
 
     pan_min: float
     pan_max: float
     tilt_min: float
     tilt_max: float
     resolution: float  # degrees per PTU position (step)
+
+    def __post_init__(self) -> None:
+        values = (self.pan_min, self.pan_max, self.tilt_min, self.tilt_max, self.resolution)
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+            raise ValueError(f"head limits must be finite numbers, got {self!r}")
+        if not (self.pan_min <= self.pan_max and self.tilt_min <= self.tilt_max and self.resolution > 0):  # a fixed axis may be one state
+            raise ValueError(f"head limits need pan_min <= pan_max, tilt_min <= tilt_max and a resolution > 0, got {self!r}")
 
     def contains(self, pan: float, tilt: float) -> bool:
         """Whether ``(pan, tilt)`` lies within the limits (inclusive)."""

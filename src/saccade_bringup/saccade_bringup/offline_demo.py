@@ -1,6 +1,6 @@
 """Drive the simulated head through a few states, save the stereo pairs, run SIFT on them.
 
-``python -m saccade_sim.demo [--rig NAME] [--scene NAME] [--out DIR] [--seed N]`` writes
+``python -m saccade_bringup.offline_demo [--rig NAME] [--scene NAME] [--out DIR] [--seed N]`` writes
 ``pair<i>_left.png`` / ``pair<i>_right.png`` for every state and ``saccade_matches.png`` (the
 mutual matches of the first saccade drawn as motion vectors, like the paper's Fig. 2) into the
 output directory, and prints states, feature counts, matches, their outlier rates against the
@@ -22,11 +22,10 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.pixels import to_image
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, match_saccade
-from saccade_learner.pixels import to_image
-
-from .ground_truth import GroundTruth
-from .head import SimulatedHead
+from saccade_sim.ground_truth import GroundTruth
+from saccade_sim.head import SimulatedHead
 
 __all__ = ["DEMO_STATES", "MATCH_OPTIONS", "OUTLIER_PX", "left_after_errors", "main", "outlier_rate"]
 
@@ -74,7 +73,7 @@ def _draw_matches(left_after: npt.NDArray[np.uint8], vectors: MotionVectors) -> 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the demo; returns the process exit status."""
-    parser = argparse.ArgumentParser(prog="python -m saccade_sim.demo", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m saccade_bringup.offline_demo", description=__doc__.splitlines()[0])
     parser.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name in config/rigs or a YAML path")
     parser.add_argument("--scene", default="lab", help="scene name in config/scenes or a YAML path")
     parser.add_argument("--out", default="out/demo", type=Path, help="output directory for the PNG files")
