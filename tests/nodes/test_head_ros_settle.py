@@ -48,7 +48,10 @@ class StandInDriver:
         node.create_timer(0.02, self._tick)
 
     def _on_command(self, msg: JointState) -> None:
-        self.target, self.commanded, self.first_at_target = (msg.position[0], msg.position[1]), time.monotonic(), None
+        target = (msg.position[0], msg.position[1])
+        if target == self.target:  # the head sent it again (a delivery slower than its patience): the same move
+            return
+        self.target, self.commanded, self.first_at_target = target, time.monotonic(), None
 
     def _tick(self) -> None:
         if time.monotonic() >= self.commanded + 0.2:
