@@ -120,7 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         tic = time.perf_counter()
         head.renderer.render_pair(*DEMO_STATES[1], frame=0)
         times.append(time.perf_counter() - tic)
-    print(f"render_pair_ms median={np.median(times) * 1e3:.1f} (640x480 stereo pair, {len(times)} runs)")
+    width, height = head.image_size
+    print(f"render_pair_ms median={np.median(times) * 1e3:.1f} ({width}x{height} stereo pair, {len(times)} runs)")
     print(f"wrote {2 * len(pairs) + 1} PNG files to {args.out}; total {time.perf_counter() - started:.1f} s")
     return 0
 
