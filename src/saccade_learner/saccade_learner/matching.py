@@ -199,14 +199,20 @@ def mutual_matches(
     b_best, _, b_second = _nearest(b, a, ratio)
     i = np.flatnonzero(b_best[a_best] == np.arange(a.shape[0]))
     j = a_best[i]
-    distance = np.sqrt(a_first[i])
-    keep = np.ones(i.size, bool)
+    keep = _passes(a_first[i], a_second[i], b_second[j], opts)
+    return np.column_stack([i, j])[keep].astype(np.int64), np.sqrt(a_first[i])[keep]
+
+
+def _passes(first: FloatArray, a_second: FloatArray, b_second: FloatArray, opts: MatchOptions) -> npt.NDArray[np.bool_]:
+    """Which mutual pairs pass ``opts``' filters, from the squared distance of each pair and the second-nearest
+    squared distances on either side (the ratio test applies in both directions)."""
+    keep = np.ones(first.shape, bool)
     if opts.max_distance is not None:
-        keep &= distance <= opts.max_distance
+        keep &= np.sqrt(first) <= opts.max_distance
     if opts.ratio is not None:
         limit = opts.ratio**2
-        keep &= (a_first[i] < limit * a_second[i]) & (a_first[i] < limit * b_second[j])
-    return np.column_stack([i, j])[keep].astype(np.int64), distance[keep]
+        keep &= (first < limit * a_second) & (first < limit * b_second)
+    return keep
 
 
 def is_mutual_match(
@@ -226,14 +232,7 @@ def is_mutual_match(
     if int(a_best[0]) != j:
         return False
     b_best, _, b_second = _nearest(b[j : j + 1], a, ratio)
-    if int(b_best[0]) != i:
-        return False
-    if opts.max_distance is not None and not float(np.sqrt(a_first[0])) <= opts.max_distance:
-        return False
-    if opts.ratio is not None:
-        limit = opts.ratio**2
-        return bool(a_first[0] < limit * a_second[0] and a_first[0] < limit * b_second[0])
-    return True
+    return int(b_best[0]) == i and bool(_passes(a_first, a_second, b_second, opts)[0])
 
 
 @dataclass(frozen=True, eq=False)
