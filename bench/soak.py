@@ -45,6 +45,7 @@ from saccade_bag.reader import BagReader
 from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_learner.samples import KIND_EXPLORE, SampleSet
+from saccade_ros.node import malloc_thread_heaps
 
 TICKS = os.sysconf("SC_CLK_TCK")
 GROWTH_LIMIT_MB = 50.0
@@ -74,11 +75,11 @@ class Sampler(threading.Thread):
         for name, proc in self.processes.items():
             if proc.poll() is None:
                 try:
-                    row[name] = usage(proc.pid)
+                    row[name] = (*usage(proc.pid), malloc_thread_heaps(proc.pid))
                 except (OSError, StopIteration):  # it ended between the poll and the read
                     continue
         self.samples.append(row)
-        cells = "  ".join(f"{n} {v[0]:6.0f} MB {v[1]:7.1f} s" for n, v in row.items() if n != "t_s")
+        cells = "  ".join(f"{n} {v[0]:6.0f} MB {v[1]:7.1f} s {v[2]} arenas" for n, v in row.items() if n != "t_s")
         print(f"[soak {row['t_s']:7.0f} s] {cells}", flush=True)
 
     def run(self) -> None:
@@ -173,8 +174,10 @@ def main() -> int:
         differ = [(k, a_.n_samples, b_.n_samples, round(a_.stamp, 3), round(b_.stamp, 3))
                   for k, (a_, b_) in enumerate(zip(explored, from_bag, strict=False))
                   if not (a_.n_samples == b_.n_samples and np.allclose(a_.points, b_.points))]  # fmt: skip
-        print(f"soak: {len(explored)} live and {len(from_bag)} bag saccades; differing (index, live vectors, bag vectors, "
-              f"live stamp, bag stamp): {differ[:10]}; skipped by the bag: {learnt.skipped[:5] if hasattr(learnt, 'skipped') else '?'}")
+        print(
+            f"soak: {len(explored)} live and {len(from_bag)} bag saccades; differing (index, live vectors, bag vectors, "
+            f"live stamp, bag stamp): {differ[:10]}; skipped by the bag: {learnt.skipped[:5] if hasattr(learnt, 'skipped') else '?'}"
+        )
     names = [n for n in sampler.samples[0] if n != "t_s"]
     # Memory, phase by phase: training and loading the model are steps, not leaks, so each phase is judged after its
     # own warm-up: the exploration after its first 5 minutes, the centring after its first minute (model loaded).
@@ -199,7 +202,8 @@ def main() -> int:
     figures.update(
         saccades=saccades, centres=centres, saccades_per_s=out["saccades_per_second"], pace_first_third=first, pace_last_third=last,
         rss_growth_mb=grown, phase_windows_s=windows, peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
-        cpu_s={n: max(r[n][1] for r in sampler.samples if n in r) for n in names}, bag_bytes=bag.stat().st_size,
+        cpu_s={n: max(r[n][1] for r in sampler.samples if n in r) for n in names},
+        malloc_heaps={n: max(r[n][2] for r in sampler.samples if n in r) for n in names}, bag_bytes=bag.stat().st_size,
         bag_saccade_records=bag_saccades, centring_saccades=centring_saccades, bag_learnt_saccades=len(from_bag),
         centred_within_0_6_deg=sum(1 for r in out["requests"] if r["success"] and r["error_deg"] <= 0.6),
         centre_latency_median_s=statistics.median(r["latency_s"] for r in out["requests"]) if out["requests"] else None,
@@ -210,7 +214,8 @@ def main() -> int:
           f"{centres} requests: {summary(out['requests'])}")  # fmt: skip
     for n in names:
         print(f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB; growth after the warm-up: exploration "
-              f"{grown['exploration'][n]:+6.1f} MB, centring {grown['centring'][n]:+6.1f} MB; CPU {figures['cpu_s'][n]:7.1f} s")  # fmt: skip
+              f"{grown['exploration'][n]:+6.1f} MB, centring {grown['centring'][n]:+6.1f} MB; CPU {figures['cpu_s'][n]:7.1f} s; "
+              f"{figures['malloc_heaps'][n]} malloc thread heaps at most")  # fmt: skip
     print(f"bag {bag.stat().st_size / 1e6:.0f} MB: {bag_saccades} Saccade records ({saccades} exploratory + {centring_saccades} "
           f"centring); learnt from it: {len(from_bag)} exploratory saccades")  # fmt: skip
     for what, ok in checks.items():

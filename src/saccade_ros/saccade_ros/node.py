@@ -19,10 +19,18 @@ the publisher for good: every other subscriber, and the restarted one, gets no i
 the sim's 15 Hz stream to everyone at 0/s from 1 s after a learner's SIGKILL until the sim restarts;
 eProsima/Fast-DDS#5469, open for Fast DDS 2.14). ``FASTDDS_BUILTIN_TRANSPORTS=DEFAULT`` brings shared
 memory back.
+
+And unless ``MALLOC_ARENA_MAX`` is set, :func:`init_ros` caps glibc's malloc arenas at
+:data:`MALLOC_ARENAS`. glibc gives a thread that finds its arena locked a new one, up to 8 per core,
+each a 64 MB heap that is seldom handed back: a node's resident memory then steps up by tens of MB at
+a random moment, hours in (measured in the soak: the controller flat at 510-515 MB for 7 minutes of
+centring, then +55 MB at once, and flat again). Python threads take turns under the GIL, so two arenas are
+enough.
 """
 
 from __future__ import annotations
 
+import ctypes
 import difflib
 import os
 import signal
@@ -42,13 +50,27 @@ from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedEx
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-__all__ = ["PARTICIPANT_PROFILE", "QueuedTaskAwareExecutor", "StopSignals", "init_ros", "spin_node"]
+__all__ = [
+    "MALLOC_ARENAS",
+    "PARTICIPANT_PROFILE",
+    "QueuedTaskAwareExecutor",
+    "StopSignals",
+    "init_ros",
+    "limit_malloc_arenas",
+    "malloc_thread_heaps",
+    "spin_node",
+]
 
 PARTICIPANT_PROFILE = Path(str(files("saccade_ros") / "data" / "fastdds_participant.xml"))
 """The Fast DDS profile of every node: a 4 s lease (a dead node is forgotten 4 s after its last announcement)."""
 _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+MALLOC_ARENAS = 2
+"""glibc malloc arenas a node process may have (unless ``MALLOC_ARENA_MAX`` says otherwise); see the module docstring."""
+_M_ARENA_MAX = -8  # mallopt's parameter number, glibc malloc.h
+_HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap is one aligned 64 MB reservation
 
 
 class StopSignals:
@@ -80,10 +102,42 @@ class StopSignals:
         return self.event.is_set()
 
 
+def limit_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
+    """Cap this process's glibc malloc arenas at ``arenas`` (see the module docstring); ``False`` where the user set
+    ``MALLOC_ARENA_MAX`` (glibc read it at start) or the C library is not glibc."""
+    if arenas < 1:
+        raise ValueError(f"arenas must be >= 1, got {arenas!r}")
+    if os.environ.get("MALLOC_ARENA_MAX"):
+        return False
+    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)  # absent from musl
+    if mallopt is None:
+        return False
+    return bool(mallopt(ctypes.c_int(_M_ARENA_MAX), ctypes.c_int(arenas)))
+
+
+def malloc_thread_heaps(pid: int | str = "self") -> int:
+    """How many glibc thread-arena heaps a process has mapped (anonymous ``rw-p`` + ``---p`` pairs at 64 MB boundaries)."""
+    rows = []
+    for line in Path(f"/proc/{pid}/maps").read_text().splitlines():
+        fields = line.split()
+        if len(fields) == 5:  # anonymous: no path
+            start, end = (int(x, 16) for x in fields[0].split("-"))
+            rows.append((start, end, fields[1]))
+    heaps = 0
+    for (start, end, perms), following in zip(rows, rows[1:] + [(0, 0, "")], strict=True):
+        if start % _HEAP_BYTES or perms != "rw-p":
+            continue
+        if end - start == _HEAP_BYTES or (following[0] == end and following[2] == "---p" and following[1] - start == _HEAP_BYTES):
+            heaps += 1
+    return heaps
+
+
 def init_ros(args: Sequence[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (:class:`StopSignals` stops the process), with
-    :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, and UDP only unless
-    ``FASTDDS_BUILTIN_TRANSPORTS`` is set."""
+    :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, UDP only unless
+    ``FASTDDS_BUILTIN_TRANSPORTS`` is set, and at most :data:`MALLOC_ARENAS` malloc arenas unless
+    ``MALLOC_ARENA_MAX`` is set."""
+    limit_malloc_arenas()
     if not any(os.environ.get(name) for name in _PROFILE_VARIABLES) and PARTICIPANT_PROFILE.is_file():
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PARTICIPANT_PROFILE)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")  # see the module docstring: a killed subscriber
