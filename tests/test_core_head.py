@@ -22,6 +22,6 @@ def test_limits_refuse_what_is_no_range_and_name_it() -> None:
 
 def test_head_errors_are_what_callers_already_catch() -> None:
     assert issubclass(HeadTimeout, TimeoutError) and issubclass(HeadError, ValueError)
-    from saccade_learner.head_ros import HeadError as LiveHeadError
+    from saccade_ros.head_ros import HeadError as LiveHeadError
 
     assert LiveHeadError is HeadError  # the live head raises the shared types

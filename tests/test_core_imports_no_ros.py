@@ -11,6 +11,8 @@ SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
 PURE_PACKAGES = ["saccade_core", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
+# saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with it)
+PURE_SEAM_MODULES = ["saccade_ros.messages"]
 
 
 def core_modules() -> list[str]:
@@ -20,7 +22,7 @@ def core_modules() -> list[str]:
             if path.stem == "__init__" or path.stem.endswith(ADAPTER_SUFFIXES):
                 continue
             mods.append(f"{pkg}.{path.stem}")
-    return mods
+    return mods + PURE_SEAM_MODULES
 
 
 def test_there_are_core_modules_to_check() -> None:
@@ -47,6 +49,8 @@ ALLOWED = {
     "saccade_core": set(),
     "saccade_sim": {"saccade_core"},
     "saccade_ptu_driver": {"saccade_core"},
+    "saccade_learner": {"saccade_core"},
+    "saccade_bag": {"saccade_core", "saccade_learner", "saccade_ros"},  # saccade_ros.messages only: pure
 }
 
 

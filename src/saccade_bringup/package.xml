@@ -16,6 +16,11 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
   <exec_depend>saccade_controller</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>saccade_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -14,13 +14,10 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>saccade_ros</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
-  <exec_depend>saccade_ptu_driver</exec_depend>
-  <exec_depend>saccade_stereo_camera</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

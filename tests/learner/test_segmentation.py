@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from saccade_learner.segmentation import SaccadeSegmenter, SettleCriteria, StampPairer, stationary_runs
+from saccade_core.pairing import StampPairer
+from saccade_learner.segmentation import SaccadeSegmenter, SettleCriteria, stationary_runs
 
 CRITERIA = SettleCriteria(tolerance_deg=1e-3, settle_s=0.1, end_margin_s=0.5)
 

@@ -21,10 +21,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosproc import node_process
 from sensor_msgs.msg import CompressedImage, Image, JointState
 
-from saccade_learner.head_ros import RosHead
+from saccade_ros.head_ros import RosHead
+from saccade_ros.image_transport_ros import compress
+from saccade_ros.messages import image_from_message
 from saccade_sim.rig import load_rig
-from saccade_stereo_camera.image_conversion_ros import msg_to_image
-from saccade_stereo_camera.image_transport_ros import compress
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -79,7 +79,7 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
     assert len({p.stamp for p in pairs}) == 3
     assert counts["left"] == counts["right"] == counts["pairs"] == n and counts["asked_again"] == n - 3 and counts["missing"] == 0
     # PNG is lossless: the compressed image is the raw image of the same exposure, and the head decoded it so.
-    raw_by_stamp = {stamp_ns(m): msg_to_image(m) for m in raw.messages}
+    raw_by_stamp = {stamp_ns(m): image_from_message(m, "sensor_msgs/msg/Image") for m in raw.messages}
     for m in compressed["left"].messages:
         assert m.format == "mono8; png compressed mono8"
         decoded = cv2.imdecode(np.frombuffer(bytes(m.data), np.uint8), cv2.IMREAD_UNCHANGED)

@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
 from saccade_interfaces.msg import HeadLimits
-from saccade_learner.head_ros import RosHead
+from saccade_ros.head_ros import RosHead
 
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)

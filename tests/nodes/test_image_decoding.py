@@ -8,8 +8,8 @@ import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 
-from saccade_learner.head_ros import HeadError, _mono
-from saccade_learner.message_images import IMAGE_ENCODINGS, image_from_message
+from saccade_ros.head_ros import HeadError, _mono
+from saccade_ros.messages import IMAGE_ENCODINGS, image_from_message
 
 RNG = np.random.default_rng(3)
 BGR = RNG.integers(0, 256, (24, 32, 3), dtype=np.uint8)

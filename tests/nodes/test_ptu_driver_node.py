@@ -21,7 +21,7 @@ from rosproc import node_process
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
-from saccade_ptu_driver.joint_state_ros import joint_state_command
+from saccade_ros.joint_states_ros import joint_state_command
 
 pytestmark = pytest.mark.ros
 DRIVER = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args"]

@@ -10,8 +10,9 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from saccade_ptu_driver import PtuDriver, PtuLimits
-from saccade_ptu_driver.joint_state_ros import command_from_joint_state, joint_state_command
+from saccade_ptu_driver.joint_state_ros import command_from_joint_state
 from saccade_ptu_driver.supervisor import LimitMode, PtuCommand, PtuSupervisor, decide
+from saccade_ros.joint_states_ros import joint_state_command
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 
 LIMITS = PtuLimits(-90.0, 90.0, -47.0, 31.0, 1.6, 150.0, 1.6, 150.0)

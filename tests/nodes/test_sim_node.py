@@ -15,11 +15,11 @@ from rosproc import node_process
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Bool, String
 
-from saccade_ptu_driver.joint_state_ros import joint_state_command
+from saccade_ros.joint_states_ros import joint_state_command
+from saccade_ros.messages import image_from_message
 from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig
 from saccade_sim.scene import load_scene
-from saccade_stereo_camera.image_conversion_ros import msg_to_image
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SCENE = "lab"
@@ -95,7 +95,7 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
     # are exactly what the renderer draws at the reached position, not at the old one.
     assert after_pose == pytest.approx((math.radians(12.0), math.radians(-4.0)), abs=math.radians(0.013))
     assert true_pose == pytest.approx(after_pose, abs=1e-6)  # the image's own state: the truth at its stamp
-    first, last = msg_to_image(before).astype(np.int16), msg_to_image(after).astype(np.int16)
+    first, last = image_from_message(before, "sensor_msgs/msg/Image").astype(np.int16), image_from_message(after, "sensor_msgs/msg/Image").astype(np.int16)
     assert np.abs(first - last).mean() > 10.0
     renderer = Renderer(rig, load_scene(SCENE))
     pan, tilt = (math.degrees(v) for v in after_pose)

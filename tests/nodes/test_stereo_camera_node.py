@@ -16,9 +16,9 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from std_msgs.msg import Header
 from test_stereo_sources import pattern, write_folders, write_video
 
+from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
+from saccade_ros.messages import image_from_message
 from saccade_stereo_camera.calibration import load_calibration
-from saccade_stereo_camera.image_conversion_ros import msg_to_image
-from saccade_stereo_camera.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parents[2]
@@ -56,7 +56,7 @@ def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: P
     assert len(common) >= 6 and len(set(left) ^ set(right)) <= 2
     indices = []
     for stamp in common:
-        l_img, r_img = msg_to_image(left[stamp]), msg_to_image(right[stamp])
+        l_img, r_img = image_from_message(left[stamp], "sensor_msgs/msg/Image"), image_from_message(right[stamp], "sensor_msgs/msg/Image")
         index = int(l_img[0, 0]) // 40
         assert np.array_equal(l_img, pattern(index, 0)) and np.array_equal(r_img, pattern(index, 1))  # a true pair
         indices.append(index)
@@ -83,7 +83,7 @@ def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:
     assert len(common) >= 6
     for stamp in common:
         assert left[stamp].encoding == "rgb8"
-        l_img, r_img = msg_to_image(left[stamp]), msg_to_image(right[stamp])
+        l_img, r_img = image_from_message(left[stamp], "sensor_msgs/msg/Image"), image_from_message(right[stamp], "sensor_msgs/msg/Image")
         assert l_img.shape == (48, 64, 3)
         index = round((int(l_img[0, 0, 2]) - 0) / 40)  # rgb8: blue is the last channel
         assert np.abs(l_img[:, :, ::-1].astype(int) - frames["left"][index]).max() <= 2
@@ -113,7 +113,7 @@ def test_on_request_a_pair_is_published_only_when_asked_and_compressed_too(tmp_p
     assert len(raw.messages) == len(packed.messages) == 3  # one pair per request, at the source's next frame
     for m, c, t in zip(raw.messages, packed.messages, asked, strict=True):
         assert stamp_ns(m) == stamp_ns(c) >= t.nanoseconds
-        assert np.array_equal(cv2.imdecode(np.frombuffer(bytes(c.data), np.uint8), cv2.IMREAD_UNCHANGED), msg_to_image(m))
+        assert np.array_equal(cv2.imdecode(np.frombuffer(bytes(c.data), np.uint8), cv2.IMREAD_UNCHANGED), image_from_message(m, "sensor_msgs/msg/Image"))
 
 
 def test_missing_or_bad_calibration_stops_the_node_with_the_file_named(tmp_path: Path, ros_domain_id: int) -> None:

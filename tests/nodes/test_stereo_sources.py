@@ -12,9 +12,10 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 
+from saccade_ros.images_ros import image_to_msg
+from saccade_ros.messages import cdr_header_stamp, image_from_message
 from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
 from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
-from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_to_msg, msg_to_image
 from saccade_stereo_camera.sources import (
     CapturePair,
     ImageFolderPair,
@@ -28,6 +29,7 @@ from saccade_stereo_camera.sources import (
 )
 
 REPO = Path(__file__).resolve().parents[2]
+IMAGE = "sensor_msgs/msg/Image"
 
 
 def pattern(index: int, side: int, shape: tuple[int, int] = (48, 64)) -> np.ndarray:
@@ -201,25 +203,22 @@ def test_missing_and_unparsable_calibration_files(tmp_path: Path) -> None:
         load_calibration(tmp_path / "junk.yaml")
 
 
-def test_image_messages_round_trip_and_convert() -> None:
+def test_image_messages_round_trip() -> None:
     grey = pattern(2, 0)
     msg = image_to_msg(grey, "mono8", frame_id="f")
     assert (msg.width, msg.height, msg.step, msg.encoding, msg.header.frame_id) == (64, 48, 64, "mono8", "f")
-    assert np.array_equal(msg_to_image(msg), grey)
+    assert np.array_equal(image_from_message(msg, IMAGE), grey)
     bgr = np.dstack([grey, grey // 2, grey // 3])
-    as_bgr = image_to_msg(bgr, "bgr8")
-    assert np.array_equal(msg_to_image(as_bgr), bgr)
-    assert np.array_equal(msg_to_image(as_bgr, "rgb8"), bgr[:, :, ::-1])
-    assert np.abs(msg_to_image(as_bgr, "mono8").astype(int) - cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)).max() <= 1
-    assert np.array_equal(msg_to_image(msg, "bgr8")[:, :, 1], grey)
+    assert np.array_equal(image_from_message(image_to_msg(bgr, "bgr8"), IMAGE), bgr)
+    assert np.array_equal(image_from_message(image_to_msg(bgr[:, :, ::-1].copy(), "rgb8"), IMAGE), bgr)
     padded = Image(height=2, width=3, encoding="mono8", step=4, data=bytes([1, 2, 3, 0, 4, 5, 6, 0]))
-    assert msg_to_image(padded).tolist() == [[1, 2, 3], [4, 5, 6]]
+    assert image_from_message(padded, IMAGE).tolist() == [[1, 2, 3], [4, 5, 6]]
     with pytest.raises(ValueError, match="unsupported image encoding 'bayer_rggb8'"):
         image_to_msg(grey, "bayer_rggb8")
     with pytest.raises(ValueError, match=r"shape \(h, w, 3\), got \(48, 64\)"):
         image_to_msg(grey, "rgb8")
-    with pytest.raises(ValueError, match="holds 5 bytes"):
-        msg_to_image(Image(height=2, width=3, encoding="mono8", step=3, data=bytes(5)))
+    with pytest.raises(ValueError, match="5 data bytes do not hold the pixels"):
+        image_from_message(Image(height=2, width=3, encoding="mono8", step=3, data=bytes(5)), IMAGE)
 
 
 def test_cdr_header_stamp_reads_the_stamp_of_serialised_images_without_decoding_them() -> None:

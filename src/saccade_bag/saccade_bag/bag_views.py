@@ -27,8 +27,9 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_bag.reader import BagError, BagReader
-from saccade_learner.message_images import image_from_message, joint_positions_deg, stamp_seconds
-from saccade_learner.segmentation import SettleCriteria, StampPairer, StationaryRun, stationary_runs
+from saccade_core.pairing import StampPairer
+from saccade_learner.segmentation import SettleCriteria, StationaryRun, stationary_runs
+from saccade_ros.messages import image_from_message, joint_positions_deg, stamp_seconds
 
 __all__ = [
     "SACCADE_TYPE",

@@ -32,7 +32,7 @@ from tqdm import tqdm
 from saccade_bringup.graph import Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
-from saccade_ptu_driver.joint_state_ros import joint_state_command
+from saccade_ros.joint_states_ros import joint_state_command
 
 __all__ = ["main", "parse_args", "run"]
 

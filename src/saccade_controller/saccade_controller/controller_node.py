@@ -3,7 +3,7 @@
 Service ``controller/center_feature`` (saccade_interfaces/CenterFeature): the feature at a pixel of
 the left image (image coordinates; optionally its right match), or a randomly chosen visible stereo
 correspondence (``random_feature``), is centred by :func:`saccade_controller.centring.centre_feature`
-through a :class:`~saccade_learner.head_ros.RosHead`, in a closed loop: corrective saccades while
+through a :class:`~saccade_ros.head_ros.RosHead`, in a closed loop: corrective saccades while
 the re-detected error is above ``tolerance_deg`` (at most ``max_saccades``), success only within
 ``success_deg``; the response lists every saccade. Topic ``look_at``
 (geometry_msgs/PointStamped, a pixel of the left image: e.g. an image viewer's click) does the same.
@@ -40,15 +40,16 @@ from saccade_core.pixels import to_centred
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
-from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
-from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
+from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
+from saccade_ros.head_ros import HeadTimeout
+from saccade_ros.images_ros import image_to_msg
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
-from saccade_stereo_camera.image_conversion_ros import image_to_msg
 
 __all__ = ["ControllerNode", "PARAMETERS", "main"]
 

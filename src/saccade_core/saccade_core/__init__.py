@@ -3,7 +3,8 @@
 * :mod:`saccade_core.head`: the :class:`~saccade_core.head.Head` seam between the algorithms and a
   pan-tilt stereo head (states, limits, stereo pairs, the errors a head raises);
 * :mod:`saccade_core.pixels`: image <-> centred pixel coordinates, the one place they convert;
-* :mod:`saccade_core.atomic`: atomic file replacement for sample sets and models.
+* :mod:`saccade_core.atomic`: atomic file replacement for sample sets and models;
+* :mod:`saccade_core.pairing`: left and right images paired by their stamps (the live head, the observer, bags).
 
 Every other package imports these from here; this one imports none of them.
 """

@@ -2,7 +2,7 @@
 
 Exploration (``saccade_learner``) and centring (``saccade_controller``) are written once against
 :class:`Head`; the direct simulated head (``saccade_sim.head.SimulatedHead``) serves offline
-experiments, and the live head (``saccade_learner.head_ros.RosHead``) serves the live graph through
+experiments, and the live head (``saccade_ros.head_ros.RosHead``) serves the live graph through
 the same interface. A head raises :class:`HeadTimeout` when the unit does not settle or no fresh
 stereo pair comes, and :class:`HeadError` for a pair that cannot be used.
 

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadLimits
+from saccade_core.validation import finite_array
 from saccade_learner.forward_model import estimate_gain
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
@@ -29,14 +30,7 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def _as_states(value: npt.ArrayLike, name: str) -> FloatArray:
-    states = np.asarray(value, dtype=np.float64)
-    if states.size == 0:
-        return states.reshape(0, 2)
-    if states.ndim != 2 or states.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (n, 2) (pan, tilt in degrees), got {states.shape}")
-    if not np.all(np.isfinite(states)):
-        raise ValueError(f"{name} must be finite; {int(np.sum(~np.isfinite(states)))} entries are NaN or inf")
-    return states
+    return finite_array(name, value, 2, what="(pan, tilt in degrees)")
 
 
 def _as_state(value: npt.ArrayLike, name: str) -> FloatArray:

@@ -1,7 +1,7 @@
 """The ``learner`` node: exploratory saccades over the live graph, and training of the forward model.
 
 Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_learner.explorer.explore`
-through a :class:`~saccade_learner.head_ros.RosHead`, appending every saccade durably to the sample
+through a :class:`~saccade_ros.head_ros.RosHead`, appending every saccade durably to the sample
 set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
 (:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
@@ -43,19 +43,20 @@ from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
-from saccade_learner.head_ros import HeadTimeout
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
-from saccade_learner.params_ros import HEAD_PARAMETERS, MATCH_PARAMETERS, log_outcome, match_options, ros_head
+from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
 from saccade_learner.saccade_msg_ros import saccade_msg
 from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
+from saccade_ros.head_ros import HeadTimeout
+from saccade_ros.images_ros import image_to_msg
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
-from saccade_stereo_camera.image_conversion_ros import image_to_msg
 
 __all__ = ["LearnerNode", "PARAMETERS", "main"]
 

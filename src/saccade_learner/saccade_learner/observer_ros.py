@@ -2,7 +2,7 @@
 
 :class:`RosObserver` subscribes ``joint_states``, ``ptu/cmd`` and the two image topics (raw CDR
 bytes: ``sensor_msgs/Image``, or ``sensor_msgs/CompressedImage`` for topics ending in
-``/compressed``), pairs the images by stamp (:class:`~saccade_learner.segmentation.StampPairer`) and
+``/compressed``), pairs the images by stamp (:class:`~saccade_core.pairing.StampPairer`) and
 feeds a :class:`~saccade_learner.segmentation.SaccadeSegmenter`: the same rules, and so the same
 saccades, as learning offline from a bag of the same stream (``learn_from_bag`` with
 ``segmentation="joint_states"``). Only the views' images are ever deserialised and decoded
@@ -26,9 +26,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CompressedImage, Image, JointState
 
-from saccade_learner.message_images import image_from_message, joint_positions_deg, stamp_seconds
-from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter, SettleCriteria, StampPairer
-from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp
+from saccade_core.pairing import StampPairer
+from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter, SettleCriteria
+from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, stamp_seconds
 
 __all__ = ["RawPair", "RosObserver"]
 

@@ -1,45 +1,13 @@
-"""The parameters the learner and controller nodes share (the head, matching), and building their head from them.
-
-Each node lists its parameters once in a :data:`saccade_ros.parameters.ParameterTable` and declares them
-with :func:`saccade_ros.parameters.declare`: an out-of-range number or a value that is not allowed is
-refused, with the range or the allowed values in the message, at start-up and at run time.
-"""
+"""The matching parameters of the learner and controller nodes (the head's: :mod:`saccade_ros.head_parameters_ros`)."""
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 from rclpy.node import Node
 
 from saccade_learner.matching import MatchOptions
-from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
+from saccade_ros.parameters import ParameterTable, floats
 
-if TYPE_CHECKING:
-    from saccade_learner.head_ros import RosHead
-
-__all__ = ["HEAD_PARAMETERS", "MATCH_PARAMETERS", "log_outcome", "match_options", "ros_head"]
-
-
-# The head's reachable states come from the unit (the driver's latched ptu/limits); these only narrow them.
-_WHOLE = [-360.0, 360.0]
-HEAD_PARAMETERS: ParameterTable = (
-    ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
-    ("pan_limits_deg", _WHOLE, text("pan range [min, max] to keep within, inside the unit's (ptu/limits), deg; "
-                                    "[-360, 360]: the unit's whole range")),
-    ("tilt_limits_deg", _WHOLE, text("tilt range [min, max] to keep within, inside the unit's, deg; [-360, 360]: the unit's")),
-    ("resolution_deg", 0.0, floats("PTU step, deg; 0: the unit's (ptu/limits)", 0.0, 1.0)),
-    ("stereo_tolerance_s", 0.0, floats("largest stamp difference of a left and a right image that make a pair, s; "
-                                       "0: half the measured frame interval", 0.0, 1.0)),
-    ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
-    ("move_timeout_s", 15.0, floats("longest wait for a move to settle, s", 0.5, 120.0)),
-    ("frame_timeout_s", 5.0, floats("longest wait for a fresh stereo pair, s", 0.1, 60.0)),
-    ("image_reliability", "reliable", Choice("QoS reliability of the image subscriptions", ("reliable", "best_effort"))),
-    ("image_transport", "raw", Choice("images subscribed: 'raw' (stereo/*/image_raw) or 'compressed' (.../compressed, "
-                                      "PNG or JPEG: for links slower than the raw stream)", ("raw", "compressed"))),
-    ("capture_trigger", True, text("ask the camera for each captured pair on stereo/trigger (a camera in capture_mode "
-                                   "on_request or stream_and_request exposes one at once; on a slow link only those cross "
-                                   "it); harmless with a camera that does not listen: the stream's next pair is taken")),
-)  # fmt: skip
+__all__ = ["MATCH_PARAMETERS", "match_options"]
 
 
 MATCH_PARAMETERS: ParameterTable = (
@@ -51,40 +19,3 @@ def match_options(node: Node) -> MatchOptions:
     """The :class:`MatchOptions` given by the ``MATCH_PARAMETERS`` of ``node`` (ratio 0: none)."""
     ratio = float(node.get_parameter("ratio").value)
     return MatchOptions(ratio=ratio if ratio > 0 else None)
-
-
-def ros_head(node: Node) -> RosHead:
-    """The :class:`~saccade_learner.head_ros.RosHead` configured by the ``HEAD_PARAMETERS`` of ``node``."""
-    from saccade_learner.head_ros import RosHead  # noqa: PLC0415 (keeps this module light)
-
-    p = node.get_parameter
-    pan, tilt = _pair(node, "pan_limits_deg"), _pair(node, "tilt_limits_deg")
-    resolution = float(p("resolution_deg").value)
-    tolerance = float(p("stereo_tolerance_s").value)
-    return RosHead(node, narrow_pan=None if pan == tuple(_WHOLE) else pan, narrow_tilt=None if tilt == tuple(_WHOLE) else tilt,
-                   resolution=resolution if resolution > 0 else None, stereo_tolerance=tolerance if tolerance > 0 else None,
-                   joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
-                   move_timeout=p("move_timeout_s").value, frame_timeout=p("frame_timeout_s").value,
-                   image_reliability=choice(node, "image_reliability"), image_transport=choice(node, "image_transport"),
-                   trigger=bool(p("capture_trigger").value))  # fmt: skip
-
-
-def _pair(node: Node, name: str) -> tuple[float, float]:
-    """A ``[min, max]`` parameter of ``node`` (``ValueError`` naming it when it is not one)."""
-    pair = [float(v) for v in node.get_parameter(name).value]
-    if len(pair) != 2 or not pair[0] < pair[1]:
-        raise ValueError(f"{name} must be [min, max] with min < max, got {pair!r}")
-    return pair[0], pair[1]
-
-
-def log_outcome(logger: object, ok: bool, message: str, failure: str = "warning") -> None:
-    """Log a request's outcome: info on success, else ``failure`` ("warning" or "error").
-
-    Each severity has its own call site: rclpy refuses one call site logging at changing severities.
-    """
-    if ok:
-        logger.info(message)  # type: ignore[attr-defined]
-    elif failure == "error":
-        logger.error(message)  # type: ignore[attr-defined]
-    else:
-        logger.warning(message)  # type: ignore[attr-defined]

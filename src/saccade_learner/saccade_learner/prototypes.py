@@ -27,6 +27,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
+from saccade_core.validation import finite_array
+
 __all__ = ["PrototypeResult", "kmeans_prototypes"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -128,8 +130,7 @@ def kmeans_prototypes(
     x = np.asarray(samples, dtype=np.float64)
     if x.ndim != 2 or x.shape[0] == 0 or x.shape[1] == 0:
         raise ValueError(f"samples must be a non-empty 2-D array (N, n_features), got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"samples must be finite; {int(np.sum(~np.isfinite(x)))} entries of {x.shape} are NaN or inf")
+    finite_array("samples", x)
     n = x.shape[0]
     if int(n_prototypes) != n_prototypes or not 0 <= n_prototypes <= n:
         raise ValueError(f"n_prototypes must be an integer with 0 <= K <= N: got K = {n_prototypes!r}, N = {n}")

@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.atomic import atomic_write, fsync_directory
+from saccade_core.validation import finite_array
 
 __all__ = [
     "FORMAT_VERSION",
@@ -141,12 +142,7 @@ class SaccadeRecord:
         object.__setattr__(self, "end", _as_state(self.end, "end"))
         object.__setattr__(self, "target", _as_state(self.end if self.target is None else self.target, "target"))
         points = np.array(self.points, dtype=np.float64)
-        if points.size == 0:
-            points = points.reshape(0, 8)
-        if points.ndim != 2 or points.shape[1] != 8:
-            raise ValueError(f"points must have shape (n, 8) (p_l(t), p_r(t), p_l(t+1), p_r(t+1)), got {points.shape}")
-        if not np.all(np.isfinite(points)):
-            raise ValueError(f"points must be finite; {int(np.sum(~np.isfinite(points)))} entries are NaN or inf")
+        points = finite_array("points", points, 8, what="(p_l(t), p_r(t), p_l(t+1), p_r(t+1))")
         points.setflags(write=False)
         object.__setattr__(self, "points", points)
         object.__setattr__(self, "stamp", float(self.stamp))

@@ -20,8 +20,8 @@ The rules (degrees and seconds; times are header stamps, i.e. acquisition times)
 
 A view is final once its run has ended (a joint state left the tolerance) and a pair stamped after
 the run's end has arrived (so no earlier pair can still come): the saccade ending at a view is
-reported then, typically one move later. Left and right images pair up by equal stamps
-(:class:`StampPairer`). Pure: no ROS.
+reported then, typically one move later. Left and right images pair up by their stamps
+(:class:`saccade_core.pairing.StampPairer`). Pure: no ROS.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ from __future__ import annotations
 import bisect
 import math
 from collections import deque
-from collections.abc import Hashable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
@@ -43,7 +42,6 @@ __all__ = [
     "SaccadeSegmenter",
     "SettleCriteria",
     "SettledView",
-    "StampPairer",
     "StationaryRun",
     "stationary_runs",
 ]
@@ -51,7 +49,6 @@ __all__ = [
 _MAX_ENDED = 1000  # ended runs waiting for a later pair (a minute of moving joint states at 20 Hz)
 
 P = TypeVar("P")  # what the caller attaches to a stereo pair (messages, bytes, images)
-K = TypeVar("K", bound=Hashable)
 
 
 @dataclass(frozen=True)
@@ -224,32 +221,3 @@ class SaccadeSegmenter(Generic[P]):
             _, p, t = between[-1]
             pan, tilt = (p if math.isfinite(p) else pan), (t if math.isfinite(t) else tilt)
         return [ObservedSaccade(previous, view, (pan, tilt), index - previous.run - 1)]
-
-
-class StampPairer(Generic[K, P]):
-    """Left and right images paired by equal stamps (within ``tolerance`` s), in order of completion.
-
-    An image pairs with the waiting image of the other side whose stamp is nearest to its own (two
-    exposures can lie within the tolerance, e.g. a stream frame and a pair exposed on request, and
-    their halves can arrive interleaved). Keeps the latest ``keep`` unpaired images per side; an image
-    whose partner never comes is dropped.
-    """
-
-    def __init__(self, tolerance: float = 1e-3, keep: int = 8) -> None:
-        self.tolerance, self.keep = float(tolerance), int(keep)
-        self._pending: tuple[list[tuple[float, P]], list[tuple[float, P]]] = ([], [])
-
-    def add(self, side: int, stamp: float, image: P) -> tuple[float, P, P] | None:
-        """Add the ``side`` (0 left, 1 right) image stamped ``stamp``; ``(stamp, left, right)`` when it completes a pair,
-        ``stamp`` the later of the two images' stamps (the pair's, whichever side arrived last)."""
-        mine, other = self._pending[side], self._pending[1 - side]
-        near = [(abs(s - stamp), k) for k, (s, _) in enumerate(other) if abs(s - stamp) <= self.tolerance]
-        match = min(near)[1] if near else None
-        if match is None:
-            mine.append((stamp, image))
-            del mine[: -self.keep]
-            return None
-        partner_stamp, partner = other.pop(match)
-        del other[:match]  # older unpaired images of the other side will never pair
-        later = max(stamp, partner_stamp)
-        return (later, image, partner) if side == 0 else (later, partner, image)

@@ -26,6 +26,8 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
+from saccade_core.validation import finite_number
+
 from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProtocolError, PtuTimeout
 from .link import PtuLink
 from .protocol import Axis, Command, ErrorReply, Expect, OkReply, axis_command, require_number, unit
@@ -40,13 +42,6 @@ _POSITION_SLACK = 2  # positions a reported state may lie past the limits (a ste
 _log = logging.getLogger(__name__)
 _AXES = (Axis.PAN, Axis.TILT)
 Pair = tuple[float | None, float | None]
-
-
-def _finite(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
 
 
 class PtuDriver:
@@ -479,8 +474,8 @@ class PtuDriver:
                 if target is not None:
                     base[k] = self._info[ax].to_degrees(target)
             self.move_to(
-                base[0] + _finite("dpan", dpan) if dpan else None,
-                base[1] + _finite("dtilt", dtilt) if dtilt else None,
+                base[0] + finite_number("dpan", dpan) if dpan else None,
+                base[1] + finite_number("dtilt", dtilt) if dtilt else None,
             )
         if wait:
             self.wait_until_done(timeout)

@@ -1,9 +1,8 @@
-"""The ROS boundary of the PTU: radians (REP 103) in ``sensor_msgs/JointState``, degrees in the core.
+"""The ROS boundary of the PTU driver: its state as ``sensor_msgs/JointState``, and ``ptu/cmd`` as a command.
 
-This is the one place where pan/tilt angles change units between the ROS graph and the core:
-:func:`joint_state_from_state` (measured state -> message) and :func:`command_from_joint_state`
-(``ptu/cmd`` message -> :class:`~saccade_ptu_driver.supervisor.PtuCommand`), plus
-:func:`joint_state_command` for clients that send commands.
+:func:`joint_state_from_state` (measured state -> message, through
+:func:`saccade_ros.joint_states_ros.joint_state_message`) and :func:`command_from_joint_state`
+(``ptu/cmd`` message -> :class:`~saccade_ptu_driver.supervisor.PtuCommand`, degrees).
 """
 
 from __future__ import annotations
@@ -14,37 +13,17 @@ from collections.abc import Sequence
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 
+from saccade_ros.joint_states_ros import joint_state_message
+
 from .state import PtuState
 from .supervisor import PtuCommand
 
-__all__ = ["command_from_joint_state", "joint_state_command", "joint_state_from_state"]
+__all__ = ["command_from_joint_state", "joint_state_from_state"]
 
 
 def joint_state_from_state(state: PtuState, joint_names: Sequence[str], stamp: Time | None = None) -> JointState:
     """``JointState`` (radians, rad/s; velocity from measured positions) of ``state`` (degrees)."""
-    msg = JointState()
-    if stamp is not None:
-        msg.header.stamp = stamp
-    msg.name = list(joint_names)
-    msg.position = [math.radians(state.pan), math.radians(state.tilt)]
-    msg.velocity = [math.radians(state.pan_velocity), math.radians(state.tilt_velocity)]
-    return msg
-
-
-def joint_state_command(
-    pan: float | None, tilt: float | None, joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
-    *, pan_speed: float | None = None, tilt_speed: float | None = None,
-) -> JointState:  # fmt: skip
-    """A ``ptu/cmd`` message: targets in radians, optional speeds in rad/s (``None``: axis left out)."""
-    msg = JointState()
-    for name, target, speed in zip(joint_names, (pan, tilt), (pan_speed, tilt_speed), strict=True):
-        if target is not None:
-            msg.name.append(name)
-            msg.position.append(float(target))
-            msg.velocity.append(float(speed) if speed is not None else 0.0)
-    if pan_speed is None and tilt_speed is None:
-        msg.velocity = []
-    return msg
+    return joint_state_message(joint_names, (state.pan, state.tilt), (state.pan_velocity, state.tilt_velocity), stamp)
 
 
 def command_from_joint_state(msg: JointState, joint_names: Sequence[str]) -> PtuCommand:

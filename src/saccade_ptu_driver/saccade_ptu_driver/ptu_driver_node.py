@@ -18,7 +18,6 @@ the executor only takes commands and serves the services. Run:
 from __future__ import annotations
 
 import logging
-import math
 import threading
 import time
 import traceback
@@ -36,6 +35,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from saccade_interfaces.msg import HeadLimits
+from saccade_ros.limits_ros import limits_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
 
@@ -243,12 +243,8 @@ class PtuDriverNode(Node):
         """The unit's limits, step and speed bounds (read from it at connection) in radians."""
         assert s.limits is not None
         lim, res = s.limits, self.supervisor.driver.resolution
-        msg = HeadLimits(pan_min=math.radians(lim.pan_min), pan_max=math.radians(lim.pan_max),
-                         tilt_min=math.radians(lim.tilt_min), tilt_max=math.radians(lim.tilt_max),
-                         pan_resolution=math.radians(res.pan), tilt_resolution=math.radians(res.tilt),
-                         pan_speed_max=math.radians(lim.pan_speed_max), tilt_speed_max=math.radians(lim.tilt_speed_max))  # fmt: skip
-        msg.header.stamp = self.get_clock().now().to_msg()
-        return msg
+        return limits_message((lim.pan_min, lim.pan_max), (lim.tilt_min, lim.tilt_max), (res.pan, res.tilt),
+                              (lim.pan_speed_max, lim.tilt_speed_max), self.get_clock().now().to_msg())  # fmt: skip
 
     def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
         status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)

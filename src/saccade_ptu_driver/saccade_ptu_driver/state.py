@@ -9,17 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from saccade_core.validation import finite_number
+
 from .errors import PtuLimitError
 from .protocol import ARCSEC_PER_DEGREE, Axis
 
 __all__ = ["AxisInfo", "PtuLimits", "PtuResolution", "PtuState", "PtuStats"]
-
-
-def _finite(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -80,7 +75,7 @@ class AxisInfo:
     def checked_target(self, degrees: float) -> int:
         """The position for a target in degrees, within ``PN``..``PX``; else :class:`PtuLimitError`."""
         label = self.axis.label
-        value = _finite(f"{label} target", degrees)
+        value = finite_number(f"{label} target", degrees)
         n = self.to_positions(value)
         if self.min_position <= n <= self.max_position:
             return n
@@ -97,7 +92,7 @@ class AxisInfo:
     def checked_speed(self, degrees_per_s: float) -> int:
         """Positions/s for a speed in deg/s, within ``PL``..``PU`` (so never 0); else :class:`PtuLimitError`."""
         label = self.axis.label
-        value = _finite(f"{label} speed", degrees_per_s)
+        value = finite_number(f"{label} speed", degrees_per_s)
         n = self.speed_to_positions(value)
         if value > 0 and max(self.min_speed, 1) <= n <= self.max_speed:
             return n
@@ -112,7 +107,7 @@ class AxisInfo:
     def checked_accel(self, degrees_per_s2: float) -> int:
         """Positions/s^2 for an acceleration in deg/s^2 (at least 1); else :class:`PtuLimitError`."""
         label = self.axis.label
-        value = _finite(f"{label} acceleration", degrees_per_s2)
+        value = finite_number(f"{label} acceleration", degrees_per_s2)
         n = self.speed_to_positions(value)
         if value > 0 and n >= 1:
             return n

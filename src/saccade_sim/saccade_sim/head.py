@@ -11,10 +11,10 @@ camera])``, so two heads with the same seed and the same calls give byte-identic
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from saccade_core.head import HeadLimits, HeadState, StereoPair
+from saccade_core.validation import finite_number
 
 from .ground_truth import GroundTruth
 from .render import Renderer
@@ -79,10 +79,7 @@ class SimulatedHead:
     def _check_target(self, pan: float, tilt: float) -> None:
         limits = self.limits
         for name, value, low, high in (("pan", pan, limits.pan_min, limits.pan_max), ("tilt", tilt, limits.tilt_min, limits.tilt_max)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise TypeError(f"{name} must be a number of degrees, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
+            value = finite_number(name, value)
             if not low <= value <= high:
                 raise ValueError(f"{name} {value!r} deg is outside the limits [{low}, {high}] deg")
 

@@ -7,7 +7,7 @@ Runs the PTU-D46 emulator (:class:`~saccade_sim.ptu_emulator.PtuEmulator`, built
 position at that instant (mid-move too) and publishes ``stereo/left/image_raw``,
 ``stereo/right/image_raw`` (mono8; sensor-data QoS, but from a reliable writer by default:
 see ``image_reliability``; also PNG or JPEG on ``.../image_raw/compressed`` while subscribed, see
-:mod:`saccade_stereo_camera.image_transport_ros`) and ``stereo/{left,right}/camera_info``
+:mod:`saccade_ros.image_transport_ros`) and ``stereo/{left,right}/camera_info``
 (the rig's intrinsics), all with the same stamp; with ``capture_mode`` ``on_request`` a pair only
 when asked on ``stereo/trigger`` (exposed at once, at the PTU's position then), with
 ``stream_and_request`` the stream and those; optionally the true position on
@@ -20,7 +20,6 @@ Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -30,12 +29,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
 
-from saccade_ros.node import spin_node
-from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
-from saccade_stereo_camera.calibration import CameraCalibration
-from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
-from saccade_stereo_camera.image_conversion_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos
-from saccade_stereo_camera.image_transport_ros import (
+from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
     CAPTURE_MODES,
     COMPRESSED_FORMATS,
@@ -43,6 +37,12 @@ from saccade_stereo_camera.image_transport_ros import (
     TRIGGER_TOPIC,  # fmt: skip
     CameraPublisher,
 )
+from saccade_ros.images_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos
+from saccade_ros.joint_states_ros import joint_state_message
+from saccade_ros.node import spin_node
+from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
+from saccade_stereo_camera.calibration import CameraCalibration
+from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 
 from .config_io import ConfigError
 from .ptu_emulator import PtuEmulator
@@ -171,10 +171,8 @@ class SimNode(Node):
         truth = self.emulator.state()
         stamp = self.get_clock().now().to_msg()
         if self._truth_pub is not None:
-            msg = JointState(name=self.joint_names, position=[math.radians(truth.pan), math.radians(truth.tilt)],
-                             velocity=[math.radians(truth.pan_velocity), math.radians(truth.tilt_velocity)])  # fmt: skip
-            msg.header.stamp = stamp
-            self._truth_pub.publish(msg)
+            self._truth_pub.publish(joint_state_message(self.joint_names, (truth.pan, truth.tilt),
+                                                        (truth.pan_velocity, truth.tilt_velocity), stamp))  # fmt: skip
         if not (images and self._wanted()):
             return
         pair = self.renderer.render_pair(truth.pan, truth.tilt, seed=self.seed, frame=self.frame, noise=self.noise)

@@ -1,8 +1,8 @@
-"""Stereo frame sources, camera_info calibration files, image/numpy conversion and the stereo_camera node.
+"""Stereo frame sources, camera_info calibration files and the stereo_camera node.
 
 Pure modules (no ROS): :mod:`.sources` (frame sources behind the :class:`~.sources.StereoSource`
 protocol) and :mod:`.calibration` (camera_info YAML files in the ROS ``camera_calibration``
-format). ROS adapters: :mod:`.image_conversion_ros`, :mod:`.camera_info_ros` and the node
+format). ROS adapters: :mod:`.camera_info_ros` and the node
 :mod:`.stereo_camera_node`. Importing the package imports none of them.
 """
 

@@ -5,7 +5,7 @@
 ``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their stamps. The images are
 subscribed raw (serialised CDR bytes): pairing reads only the header stamps, and only the pair a
 :meth:`RosHead.capture` returns is deserialised (any encoding of
-:data:`~saccade_learner.message_images.IMAGE_ENCODINGS`), so an idle node costs little CPU.
+:data:`~saccade_ros.messages.IMAGE_ENCODINGS`), so an idle node costs little CPU.
 
 Any camera driver: left and right may be stamped separately (two USB cameras, each stamping its own
 frames): a pair is the two images whose stamps lie within ``stereo_tolerance`` s, by default half
@@ -50,12 +50,14 @@ from sensor_msgs.msg import CompressedImage, Image, JointState
 from std_msgs.msg import Bool, Header
 
 from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
+from saccade_core.pairing import StampPairer
+from saccade_core.validation import finite_number
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
-from saccade_learner.message_images import image_from_message
-from saccade_learner.segmentation import StampPairer
-from saccade_ptu_driver.joint_state_ros import joint_state_command
-from saccade_stereo_camera.image_conversion_ros import cdr_header_stamp, image_publisher_qos
-from saccade_stereo_camera.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
+from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
+from saccade_ros.images_ros import image_publisher_qos
+from saccade_ros.joint_states_ros import joint_state_command
+from saccade_ros.limits_ros import head_limits_from_message
+from saccade_ros.messages import cdr_header_stamp, image_from_message
 
 __all__ = ["HeadError", "HeadTimeout", "RosHead"]
 
@@ -157,7 +159,7 @@ class RosHead:
         self._state_measured = 0.0  # ... and when it was measured, in monotonic time (see settle_time)
         self._state_lags: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp of joint_states [s]
         self._moving = False
-        self._pairer: StampPairer[float, bytes] = StampPairer(tolerance=1e-3)
+        self._pairer: StampPairer[bytes] = StampPairer(tolerance=1e-3)
         self._last_stamp = [math.nan, math.nan]  # per side, to measure the frame interval
         self._intervals: deque[float] = deque(maxlen=32)
         self._offsets: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp [s]
@@ -211,13 +213,11 @@ class RosHead:
             self._cond.notify_all()
 
     def _on_limits(self, msg: HeadLimitsMsg) -> None:
-        values = [msg.pan_min, msg.pan_max, msg.tilt_min, msg.tilt_max, msg.pan_resolution, msg.tilt_resolution]
-        if not (all(math.isfinite(v) for v in values) and msg.pan_min < msg.pan_max and msg.tilt_min < msg.tilt_max
-                and msg.pan_resolution > 0 and msg.tilt_resolution > 0):  # fmt: skip
-            self._node.get_logger().warning(f"ptu/limits ignored: not a range of states: {values}")
+        try:
+            unit = head_limits_from_message(msg)
+        except ValueError as error:
+            self._node.get_logger().warning(f"ptu/limits ignored: {error}")
             return
-        unit = HeadLimits(math.degrees(msg.pan_min), math.degrees(msg.pan_max), math.degrees(msg.tilt_min),
-                          math.degrees(msg.tilt_max), math.degrees(max(msg.pan_resolution, msg.tilt_resolution)))  # fmt: skip
         with self._cond:
             self._unit_limits = unit
             self._cond.notify_all()
@@ -317,9 +317,7 @@ class RosHead:
 
     def move_to(self, pan: float, tilt: float) -> HeadState:
         """Command ``(pan, tilt)`` [deg] and block until the state has settled there; return it."""
-        for name, value in (("pan", pan), ("tilt", tilt)):
-            if not math.isfinite(value):
-                raise ValueError(f"{name} target must be finite, got {value!r}")
+        pan, tilt = finite_number("pan target", pan), finite_number("tilt target", tilt)
         if not self.limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self.limits}")
         command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)

@@ -1,14 +1,12 @@
-"""``sensor_msgs/Image`` <-> numpy for ``mono8``, ``bgr8`` and ``rgb8`` (no cv_bridge: it is not available).
+"""numpy -> ``sensor_msgs/Image`` for ``mono8``, ``bgr8`` and ``rgb8`` (no cv_bridge: it is not available), and the image QoS.
 
 :func:`image_to_msg` copies a ``uint8`` array (``(h, w)`` for ``mono8``, ``(h, w, 3)`` for the
-colour encodings) into a message with a tight row ``step``; :func:`msg_to_image` returns an array
-view of the message's data (honouring a padded ``step``), optionally converted to another of the
-three encodings. Errors quote the offending encoding, shape or size.
+colour encodings) into a message with a tight row ``step``; errors quote the offending encoding or
+shape. The other way, every common encoding and ``CompressedImage``:
+:func:`saccade_ros.messages.image_from_message`.
 """
 
 from __future__ import annotations
-
-import struct
 
 import numpy as np
 import numpy.typing as npt
@@ -20,10 +18,8 @@ __all__ = [
     "ENCODINGS",
     "IMAGE_RELIABILITY",
     "IMAGE_RELIABILITY_HELP",
-    "cdr_header_stamp",
     "image_publisher_qos",
     "image_to_msg",
-    "msg_to_image",
 ]
 
 IMAGE_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
@@ -84,47 +80,3 @@ def image_to_msg(image: npt.NDArray[np.uint8], encoding: str, stamp: Time | None
     msg.step = msg.width * channels
     msg.data = np.ascontiguousarray(array).tobytes()
     return msg
-
-
-def msg_to_image(msg: Image, encoding: str | None = None) -> npt.NDArray[np.uint8]:
-    """The image of ``msg`` as a ``uint8`` array, converted to ``encoding`` if given.
-
-    Conversions: among ``mono8``, ``bgr8``, ``rgb8`` (colour to grey with ITU-R 601 weights, as
-    OpenCV does; grey to colour by replication). A view of ``msg.data`` when no conversion is needed.
-    """
-    channels = _channels(msg.encoding)
-    target = msg.encoding if encoding is None else encoding
-    _channels(target)
-    row = msg.width * channels
-    if msg.step < row:
-        raise ValueError(f"image step {msg.step} is shorter than a row of {msg.width} x {channels} bytes")
-    data = np.frombuffer(msg.data, dtype=np.uint8) if not isinstance(msg.data, np.ndarray) else msg.data.view(np.uint8)
-    if data.size < msg.step * msg.height:
-        raise ValueError(f"image data holds {data.size} bytes, {msg.height} rows of step {msg.step} need {msg.step * msg.height}")
-    rows = data[: msg.step * msg.height].reshape(msg.height, msg.step)[:, :row]
-    image = rows.reshape(msg.height, msg.width) if channels == 1 else rows.reshape(msg.height, msg.width, channels)
-    if target == msg.encoding:
-        return image
-    if target == "mono8":
-        rgb = image[:, :, ::-1] if msg.encoding == "bgr8" else image
-        grey = rgb.astype(np.float32) @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
-        return np.clip(np.rint(grey), 0, 255).astype(np.uint8)
-    if msg.encoding == "mono8":
-        return np.repeat(image[:, :, None], 3, axis=2)
-    return np.ascontiguousarray(image[:, :, ::-1])  # bgr8 <-> rgb8
-
-
-def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
-    """``(sec, nanosec)`` of the ``std_msgs/Header`` that begins a serialised (CDR) message.
-
-    For ``raw=True`` subscriptions of stamped messages (``sensor_msgs/Image``, ``CameraInfo``, ...):
-    pairing by stamp without deserialising the 300 kB of pixels that follow the header. The first
-    four bytes are the CDR encapsulation (byte 1: 0 big-endian, 1 little-endian); the stamp's int32
-    seconds and uint32 nanoseconds follow at offset 4.
-    """
-    if len(raw) < 12:
-        raise ValueError(f"a serialised stamped message needs at least 12 bytes, got {len(raw)}")
-    if raw[1] not in (0, 1):
-        raise ValueError(f"unknown CDR encapsulation {bytes(raw[:2]).hex()} (expected 0000 or 0001)")
-    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
-    return int(sec), int(nanosec)

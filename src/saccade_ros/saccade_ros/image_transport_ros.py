@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
 
-from .image_conversion_ros import image_to_msg
+from saccade_ros.images_ros import image_to_msg
 
 __all__ = [
     "CAPTURE_MODES",

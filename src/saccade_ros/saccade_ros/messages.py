@@ -1,5 +1,8 @@
 """Decoded messages to numpy: ``sensor_msgs/Image`` and ``sensor_msgs/CompressedImage`` pixels, stamps, joint states.
 
+The one image decoder of the project (the live head, the observer, bags) and the one place where
+joint angles in messages become degrees.
+
 The inputs are any objects with the messages' attributes: rclpy's messages (the learner node's
 ``observe`` mode), ``mcap-ros2-support`` dynamic messages (:meth:`saccade_bag.reader.BagReader.decode`)
 and rosbags' all qualify. Images come out as the learner takes them: ``(h, w)`` ``uint8`` for grey
@@ -10,6 +13,7 @@ here. Pure: no ROS imports.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,7 +21,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["IMAGE_ENCODINGS", "IMAGE_TYPES", "image_from_message", "joint_positions_deg", "stamp_seconds"]
+__all__ = ["IMAGE_ENCODINGS", "IMAGE_TYPES", "cdr_header_stamp", "image_from_message", "joint_positions_deg", "stamp_seconds"]
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 # encoding -> (bytes per sample, samples per pixel, OpenCV conversion to mono or BGR); the Bayer names follow
@@ -96,3 +100,19 @@ def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool =
     if not all(finite) and not (partial and any(finite)):
         return None
     return math.degrees(values[0]), math.degrees(values[1])
+
+
+def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
+    """``(sec, nanosec)`` of the ``std_msgs/Header`` that begins a serialised (CDR) message.
+
+    For ``raw=True`` subscriptions of stamped messages (``sensor_msgs/Image``, ``CameraInfo``, ...):
+    pairing by stamp without deserialising the 300 kB of pixels that follow the header. The first
+    four bytes are the CDR encapsulation (byte 1: 0 big-endian, 1 little-endian); the stamp's int32
+    seconds and uint32 nanoseconds follow at offset 4.
+    """
+    if len(raw) < 12:
+        raise ValueError(f"a serialised stamped message needs at least 12 bytes, got {len(raw)}")
+    if raw[1] not in (0, 1):
+        raise ValueError(f"unknown CDR encapsulation {bytes(raw[:2]).hex()} (expected 0000 or 0001)")
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    return int(sec), int(nanosec)

@@ -1,0 +1,56 @@
+"""Every package's manifest declares what its code imports (ROS packages and Python libraries)."""
+
+from __future__ import annotations
+
+import ast
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file() and (p / p.name).is_dir())
+# Python import -> its rosdep key; libraries without one must be pinned in requirements.txt instead
+ROSDEP = {"cv2": "python3-opencv", "numpy": "python3-numpy", "scipy": "python3-scipy", "sklearn": "python3-sklearn",
+          "numba": "python3-numba", "yaml": "python3-yaml", "serial": "python3-serial", "skimage": "python3-skimage",
+          "tqdm": "python3-tqdm", "zstandard": "python3-zstandard"}  # fmt: skip
+PIP_ONLY = {"mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "rosbags": "rosbags"}
+
+
+def imports(package: str) -> set[str]:
+    found: set[str] = set()
+    for path in (SRC / package / package).rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split(".")[0])
+    return {name for name in found if name not in sys.stdlib_module_names and name != package}
+
+
+def declared(package: str) -> set[str]:
+    return set(re.findall(r"<(?:exec_|build_)?depend>([^<]+)</", (SRC / package / "package.xml").read_text()))
+
+
+def test_there_are_packages() -> None:
+    assert len(PACKAGES) >= 8, PACKAGES
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_the_manifest_declares_every_import(package: str) -> None:
+    pinned = (SRC.parent / "requirements.txt").read_text()
+    missing = []
+    for name in sorted(imports(package)):
+        if name in PIP_ONLY:
+            if not re.search(rf"^{re.escape(PIP_ONLY[name])}==", pinned, re.MULTILINE):
+                missing.append(f"{name} (pin {PIP_ONLY[name]} in requirements.txt)")
+        elif ROSDEP.get(name, name) not in declared(package):
+            missing.append(ROSDEP.get(name, name))
+    assert missing == [], f"{package}/package.xml does not declare {missing}"
+
+
+def test_the_learner_and_the_simulator_do_not_declare_the_driver_or_learning_they_do_not_use() -> None:
+    assert not {"saccade_ptu_driver", "saccade_stereo_camera"} & declared("saccade_learner")
+    assert "saccade_learner" not in declared("saccade_sim")
+    assert "saccade_stereo_camera" not in declared("saccade_controller")
