@@ -19,22 +19,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 
+from saccade_core.config_paths import config_root
 from saccade_sim.rig import load_rig
 
 __all__ = ["IMAGE_LINKS", "Graph", "NodeSpec", "config_dir", "simulated_graph"]
 
 
 def config_dir() -> Path:
-    """The workspace's ``config/`` (``$SACCADE_CONFIG_DIR``, the source tree, or the installed share)."""
-    env = os.environ.get("SACCADE_CONFIG_DIR")
-    if env:
-        return Path(env)
-    for parent in Path(__file__).resolve().parents:
-        if (parent / "config" / "rigs").is_dir() and (parent / "src").is_dir():
-            return parent / "config"
-    from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
-
-    return Path(get_package_share_directory("saccade_bringup")) / "config"
+    """The workspace's ``config/`` (:func:`saccade_core.config_paths.config_root`)."""
+    return config_root()
 
 
 @dataclass(frozen=True)

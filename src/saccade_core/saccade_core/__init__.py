@@ -4,7 +4,9 @@
   pan-tilt stereo head (states, limits, stereo pairs, the errors a head raises);
 * :mod:`saccade_core.pixels`: image <-> centred pixel coordinates, the one place they convert;
 * :mod:`saccade_core.atomic`: atomic file replacement for sample sets and models;
-* :mod:`saccade_core.pairing`: left and right images paired by their stamps (the live head, the observer, bags).
+* :mod:`saccade_core.pairing`: left and right images paired by their stamps (the live head, the observer, bags);
+* :mod:`saccade_core.validation`: the boundary checks (finite numbers, arrays of a shape) with messages that quote the value;
+* :mod:`saccade_core.config_paths`: where the workspace's ``config/`` is.
 
 Every other package imports these from here; this one imports none of them.
 """

@@ -11,20 +11,16 @@ then connects on its next retry (``reconnect_interval_s``). Parameter files come
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 
+from saccade_core.config_paths import config_root
+
 
 def _default_config_dir() -> str:
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        if (parent / "config" / "sim.yaml").is_file() and (parent / "config" / "ptu_driver.yaml").is_file():
-            return str(parent / "config")
-    return str(here.parents[1] / "config")
+    return str(config_root())
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -7,12 +7,13 @@ value it got, so a bad file gives an error a person can act on.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from saccade_core.config_paths import ConfigNotFound, config_root
 
 __all__ = [
     "ConfigError",
@@ -35,19 +36,6 @@ class ConfigError(ValueError):
     """A rig or scene description is malformed; the message names the key and the value."""
 
 
-def config_root() -> Path:
-    """The ``config/`` directory: ``$SACCADE_CONFIG_DIR`` if set, else the repository's ``config/``."""
-    override = os.environ.get("SACCADE_CONFIG_DIR")
-    if override:
-        return Path(override)
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "config"
-        if (candidate / "rigs").is_dir() or (candidate / "scenes").is_dir():
-            return candidate
-    raise ConfigError(f"cannot find the config/ directory above {here}")
-
-
 def resolve_config(name_or_path: str | Path, kind: str) -> Path:
     """A YAML path from an existing path or a bare name looked up in ``config/<kind>/<name>.yaml``."""
     path = Path(name_or_path)
@@ -55,9 +43,13 @@ def resolve_config(name_or_path: str | Path, kind: str) -> Path:
         if not path.is_file():
             raise ConfigError(f"{kind[:-1]} file {str(path)!r} does not exist")
         return path
-    candidate = config_root() / kind / f"{name_or_path}.yaml"
+    try:
+        root = config_root()
+    except ConfigNotFound as error:
+        raise ConfigError(f"{kind[:-1]} {str(name_or_path)!r} is no file, and {error}") from error
+    candidate = root / kind / f"{name_or_path}.yaml"
     if not candidate.is_file():
-        known = sorted(p.stem for p in (config_root() / kind).glob("*.yaml"))
+        known = sorted(p.stem for p in (root / kind).glob("*.yaml"))
         raise ConfigError(f"unknown {kind[:-1]} {str(name_or_path)!r}; known: {known}")
     return candidate
 
