@@ -20,12 +20,13 @@ the sim's 15 Hz stream to everyone at 0/s from 1 s after a learner's SIGKILL unt
 eProsima/Fast-DDS#5469, open for Fast DDS 2.14). ``FASTDDS_BUILTIN_TRANSPORTS=DEFAULT`` brings shared
 memory back.
 
-And unless ``MALLOC_ARENA_MAX`` is set, :func:`init_ros` caps glibc's malloc arenas at
-:data:`MALLOC_ARENAS`. glibc gives a thread that finds its arena locked a new one, up to 8 per core,
-each a 64 MB heap that is seldom handed back: a node's resident memory then steps up by tens of MB at
-a random moment, hours in (measured in the soak: the controller flat at 510-515 MB for 7 minutes of
-centring, then +55 MB at once, and flat again). Python threads take turns under the GIL, so two arenas are
-enough.
+Every ``TRIM_PERIOD_S`` the spinning node hands its free heap pages back to the system
+(:func:`release_free_memory`, glibc's ``malloc_trim``). glibc gives a thread that finds its malloc
+arena locked a new one (up to 8 per core, each a 64 MB heap), and the free pages of an arena stay
+resident: a node's memory then steps up by tens of MB at a random moment, hours in (measured in the
+soak: the controller flat at 510-515 MB for 7 minutes of centring, then +55 MB at once, and flat
+again). Capping the arenas instead (``MALLOC_ARENA_MAX=2``) cost speed in ``bench_graph.py``: centring's
+SIFT and re-detection took 0.29 and 0.37 s per saccade (two runs) against 0.26 s uncapped.
 """
 
 from __future__ import annotations
@@ -51,13 +52,13 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 __all__ = [
-    "MALLOC_ARENAS",
+    "TRIM_PERIOD_S",
     "PARTICIPANT_PROFILE",
     "QueuedTaskAwareExecutor",
     "StopSignals",
     "init_ros",
-    "limit_malloc_arenas",
     "malloc_thread_heaps",
+    "release_free_memory",
     "spin_node",
 ]
 
@@ -67,9 +68,8 @@ _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILE
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-MALLOC_ARENAS = 2
-"""glibc malloc arenas a node process may have (unless ``MALLOC_ARENA_MAX`` says otherwise); see the module docstring."""
-_M_ARENA_MAX = -8  # mallopt's parameter number, glibc malloc.h
+TRIM_PERIOD_S = 30.0
+"""How often a spinning node hands its free heap pages back to the system (:func:`release_free_memory`)."""
 _HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap is one aligned 64 MB reservation
 
 
@@ -102,17 +102,11 @@ class StopSignals:
         return self.event.is_set()
 
 
-def limit_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
-    """Cap this process's glibc malloc arenas at ``arenas`` (see the module docstring); ``False`` where the user set
-    ``MALLOC_ARENA_MAX`` (glibc read it at start) or the C library is not glibc."""
-    if arenas < 1:
-        raise ValueError(f"arenas must be >= 1, got {arenas!r}")
-    if os.environ.get("MALLOC_ARENA_MAX"):
-        return False
-    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)  # absent from musl
-    if mallopt is None:
-        return False
-    return bool(mallopt(ctypes.c_int(_M_ARENA_MAX), ctypes.c_int(arenas)))
+def release_free_memory() -> bool:
+    """glibc's ``malloc_trim(0)``: hand the free pages of every malloc arena back to the system (the first call after a
+    burst of large temporaries takes tens of ms, later ones well under one); ``False`` where the C library is not glibc."""
+    trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
+    return bool(trim(ctypes.c_size_t(0))) if trim is not None else False
 
 
 def malloc_thread_heaps(pid: int | str = "self") -> int:
@@ -134,10 +128,8 @@ def malloc_thread_heaps(pid: int | str = "self") -> int:
 
 def init_ros(args: Sequence[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (:class:`StopSignals` stops the process), with
-    :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, UDP only unless
-    ``FASTDDS_BUILTIN_TRANSPORTS`` is set, and at most :data:`MALLOC_ARENAS` malloc arenas unless
-    ``MALLOC_ARENA_MAX`` is set."""
-    limit_malloc_arenas()
+    :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, and UDP only unless
+    ``FASTDDS_BUILTIN_TRANSPORTS`` is set."""
     if not any(os.environ.get(name) for name in _PROFILE_VARIABLES) and PARTICIPANT_PROFILE.is_file():
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PARTICIPANT_PROFILE)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")  # see the module docstring: a killed subscriber
@@ -223,9 +215,13 @@ def spin_node(
                 return 2
             executor: Executor = QueuedTaskAwareExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
             executor.add_node(node)
+            next_trim = time.monotonic() + TRIM_PERIOD_S
             try:
                 while not stop.is_set() and rclpy.ok():
                     executor.spin_once(timeout_sec=0.1)
+                    if time.monotonic() >= next_trim:
+                        release_free_memory()
+                        next_trim = time.monotonic() + TRIM_PERIOD_S
             except ExternalShutdownException:
                 pass
             finally:

@@ -1,0 +1,36 @@
+"""A spinning node hands its free heap pages back (the soak's one-off +55 MB steps of the controller)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+_BURST = """
+import threading
+import numpy as np
+from saccade_ros.node import malloc_thread_heaps, release_free_memory
+
+def rss_mb():
+    return next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmRSS:")) / 1024
+
+def burst():  # many mid-sized temporaries in other threads' arenas, as SIFT and matching make
+    for _ in range(20):
+        blocks = [np.ones(2000) for _ in range(2000)]
+        keep.append(np.ones(8))  # a small survivor after each burst pins the heap's top
+        del blocks
+
+keep = []
+threads = [threading.Thread(target=burst) for _ in range(6)]
+[t.start() for t in threads]; [t.join() for t in threads]
+before = rss_mb()
+assert release_free_memory() is True
+print(malloc_thread_heaps(), before, rss_mb())
+"""
+
+
+def test_release_free_memory_returns_the_freed_pages_of_thread_arenas() -> None:
+    out = subprocess.run([sys.executable, "-c", _BURST], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    heaps, before, after = out.stdout.split()
+    assert int(heaps) >= 1, "the burst must have used thread arenas, or the check below proves nothing"
+    assert float(before) - float(after) > 20.0, f"resident {before} MB before the trim, {after} MB after"
