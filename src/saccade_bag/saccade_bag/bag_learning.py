@@ -210,11 +210,11 @@ def learn_from_bag(
     skipped: list[str] = []
     try:
         if mode == "saccades":
-            records = read_saccade_records(reader, topics)
-            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter, states=False), records, criteria, out, skipped)
+            saccade_records = read_saccade_records(reader, topics)
+            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter, states=False), saccade_records, criteria, out, skipped)
             out.finish()
             if not out.records and segmentation == "auto":
-                skipped[:] = [f"none of the {len(records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
+                skipped[:] = [f"none of the {len(saccade_records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
                 mode, counter[0], out.n_views = "joint_states", 0, 0
         if mode == "joint_states":
             segmenter = _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)

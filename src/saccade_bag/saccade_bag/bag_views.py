@@ -75,7 +75,7 @@ class BagTopics:
 
 def read_saccade_records(reader: BagReader, topics: BagTopics) -> list[dict[str, Any]]:
     """The bag's Saccade records (stamps in s, states and targets in degrees), by start stamp."""
-    records = []
+    records: list[dict[str, Any]] = []
     if topics.saccades not in reader.topics:
         return records
     for message in reader.messages([topics.saccades]):
@@ -86,7 +86,7 @@ def read_saccade_records(reader: BagReader, topics: BagTopics) -> list[dict[str,
             "target": (math.degrees(msg.target_pan), math.degrees(msg.target_tilt)),
             "end": (math.degrees(msg.reached_pan), math.degrees(msg.reached_tilt)), "kind": int(msg.kind),
         })  # fmt: skip
-    records.sort(key=lambda r: r["start_stamp"])
+    records.sort(key=lambda r: float(r["start_stamp"]))
     return records
 
 

@@ -142,7 +142,7 @@ class RecorderNode(Node):
             self.writer.write(topic, data, received, publish_time_ns=sent or received, sequence=self.counts[topic])
             self.counts[topic] += 1
 
-        self._recorded[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
+        self._recorded[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)  # type: ignore[arg-type]  # rclpy passes the info to a two-parameter callback; its hints know one
         self.get_logger().info(f"recording {topic} ({normalise_type(msg_type)}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
 
 

@@ -281,7 +281,7 @@ class BagWriter:
         state.mcap.add_metadata(
             "rosbag2", {"serialized_metadata": yaml.safe_dump(doc["rosbag2_bagfile_information"], sort_keys=False)}
         )
-        state.mcap.finish()  # type: ignore[no-untyped-call]
+        state.mcap.finish()
         self._bytes_done += state.sink.tell()
         state.sink.close(fsync=fsync)
         self._done.append((state.path, counts, start, end))
@@ -333,7 +333,7 @@ class BagWriter:
             state = self._file
             assert state is not None
         if self.chunk_interval_ns is not None and state.chunk_start_ns is not None and log_time_ns - state.chunk_start_ns >= self.chunk_interval_ns:
-            state.mcap.flush()  # type: ignore[no-untyped-call]  # closes the chunk in progress
+            state.mcap.flush()  # closes the chunk in progress
             state.chunk_start_ns = None
         state.mcap.add_message(
             state.channel_ids[topic],
@@ -359,7 +359,7 @@ class BagWriter:
         """Write the chunk in progress to the file now."""
         self._check_open()
         assert self._file is not None
-        self._file.mcap.flush()  # type: ignore[no-untyped-call]
+        self._file.mcap.flush()
         self._file.chunk_start_ns = None
 
     def flush_if_due(self, now_ns: int) -> bool:

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -254,7 +255,7 @@ def _saccade(
     else:
         images = after.images if after.images is not None else (pair.left, pair.right)
         found = redetect(current, after, pl, pr, redetection, images=images, extractor=extractor, warps=plan.warps)
-    achieved = float(centring_error(found.left, found.right)) if found.found else math.nan
+    achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
     return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, after_stamp=pair.stamp,  # type: ignore[arg-type]
                        seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
@@ -343,6 +344,11 @@ def _verdict(steps: list[SaccadeStep], deg_per_px: float, success_deg: float, no
     return CentringStatus.NOT_CENTRED, f"not centred: {summary}, above the success bound {success_deg:g}°{note}"
 
 
+def _no_expectation(states: FloatArray) -> FloatArray:
+    """Where a head without a model expects the target after a move: nowhere (NaN)."""
+    return np.full((len(states), 4), np.nan)
+
+
 def saccade_to(
     head: Head,
     target: CentringTarget,
@@ -375,6 +381,7 @@ def saccade_to(
     t_start = time.monotonic()
     _check_head_at(head, target)
     size = (int(head.image_size[0]), int(head.image_size[1]))
+    expected: Callable[[FloatArray], FloatArray]
     if planner is not None:
         from saccade_controller.objective import CentringObjective  # noqa: PLC0415
 
@@ -384,9 +391,7 @@ def saccade_to(
         deg_per_px = 1.0 / planner.pixels_per_degree
     else:
         predicted, deg_per_px = math.nan, math.nan
-
-        def expected(states: FloatArray) -> FloatArray:
-            return np.full((len(states), 4), np.nan)
+        expected = _no_expectation
 
     plan = Plan(goal=g, predicted_error=predicted, accepted=True, partial=False, message="given goal", expected=expected)
     step = _saccade(head, target, plan, extractor if extractor is not None else FeatureExtractor(), redetection, verify, 0.0)

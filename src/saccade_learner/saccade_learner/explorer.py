@@ -118,7 +118,7 @@ def explore(
     if int(n_saccades) != n_saccades or n_saccades < 0:
         raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
     extractor = extractor if extractor is not None else FeatureExtractor()
-    history = [] if visited is None else [tuple(map(float, s)) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
+    history: list[tuple[float, float]] = [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
     start_time = time.monotonic()
     # One worker thread runs every SIFT extraction and match in submission order (OpenCV and numpy
     # release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched

@@ -336,7 +336,7 @@ def _solve(gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover
         for k in range(j):
             acc -= low[j, k] * low[j, k]
         if not acc > 0.0:
-            return np.linalg.solve(gram, rhs)
+            return np.asarray(np.linalg.solve(gram, rhs), dtype=np.float64)
         low[j, j] = math.sqrt(acc)
         for i in range(j + 1, p):
             acc = gram[i, j]

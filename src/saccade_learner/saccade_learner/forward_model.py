@@ -446,7 +446,7 @@ class ForwardModel:
 
     def _from_metric(self, z: FloatArray) -> FloatArray:
         """Inverse of ``M a`` (without the scale): metric-space inputs back to ``(s(t), s(t+1), p_l, p_r)``."""
-        return np.linalg.solve(self.metric_, z.T).T
+        return np.asarray(np.linalg.solve(self.metric_, z.T).T, dtype=np.float64)
 
     def _set_prototypes(self, inputs: FloatArray, outputs: FloatArray) -> None:
         self.prototype_inputs_ = np.ascontiguousarray(inputs, dtype=np.float64)

@@ -364,8 +364,8 @@ class HeadGeometry:
     def _cameras(self, p: FloatArray) -> tuple[_Camera, _Camera]:
         out = []
         for k, side in enumerate(("left", "right")):
-            values = [float(p[_INDEX[f"{side}_{n}"]]) for n in _CAMERA]
-            out.append(_Camera(*values, r2_max=float(self.r2_max_[k])))
+            values = {n: float(p[_INDEX[f"{side}_{n}"]]) for n in _CAMERA}
+            out.append(_Camera(**values, r2_max=float(self.r2_max_[k])))
         return out[0], out[1]
 
     def _stereo(self, p: FloatArray) -> tuple[FloatArray, FloatArray]:

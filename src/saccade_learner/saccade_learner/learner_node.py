@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -133,7 +134,7 @@ class LearnerNode(Node):
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    def _execute(self, goal_handle):  # type: ignore[no-untyped-def]
+    def _execute(self, goal_handle: ServerGoalHandle) -> Explore.Result:
         goal: Explore.Goal = goal_handle.request
         result = Explore.Result(dataset=goal.dataset)
         try:

@@ -12,6 +12,7 @@ state seen (the stream's own time base, also when a bag is played with its old s
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 from collections import deque
@@ -87,7 +88,7 @@ class RosObserver:
         self._subscriptions = [
             node.create_subscription(JointState, "joint_states", self._on_joint_state, reliable, callback_group=group),
             node.create_subscription(JointState, "ptu/cmd", self._on_command, reliable, callback_group=group),
-            *(node.create_subscription(self._cls, topic, lambda raw, side=side: self._on_image(side, raw), images,
+            *(node.create_subscription(self._cls, topic, functools.partial(self._on_image, side), images,
                                        callback_group=group, raw=True)  # fmt: skip
               for side, topic in enumerate((left_topic, right_topic))),
         ]

@@ -34,4 +34,4 @@ def draw_vectors(
     cv2.polylines(canvas, [np.stack([s, e]) for s, e in zip(a, b)], False, colour, 1, cv2.LINE_AA)
     for point in a:
         cv2.circle(canvas, (int(point[0]), int(point[1])), 2, colour, -1, cv2.LINE_AA)
-    return canvas
+    return np.asarray(canvas, dtype=np.uint8)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import time
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import serial
 
@@ -75,7 +75,7 @@ class SerialTransport:
         baudrate: int = 9600,
         write_timeout: float = 2.0,
         read_slice: float = 0.02,
-        **serial_kwargs: object,
+        **serial_kwargs: Any,
     ) -> None:
         if not isinstance(url, str) or not url:
             raise ValueError(f"url must be a non-empty device path or pyserial URL, got {url!r}")
@@ -88,7 +88,7 @@ class SerialTransport:
         self._write_timeout = float(write_timeout)
         self._read_slice = float(read_slice)
         self._kwargs = serial_kwargs
-        self._serial: serial.SerialBase | None = None
+        self._serial: serial.Serial | None = None
 
     @property
     def description(self) -> str:
@@ -124,7 +124,7 @@ class SerialTransport:
             with contextlib.suppress(serial.SerialException, OSError):  # the device is gone already
                 ser.close()
 
-    def _port(self) -> serial.SerialBase:
+    def _port(self) -> serial.Serial:
         if self._serial is None or not self._serial.is_open:
             raise PtuConnectionError(f"PTU port {self._url!r} is not open")
         return self._serial

@@ -32,6 +32,7 @@ this interface, radians on the wire (the conversion lives in ``saccade_ptu_drive
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -175,7 +176,7 @@ class RosHead:
         suffix, self._image_class = IMAGE_TRANSPORTS[image_transport]
         self.image_topics = (f"stereo/left/image_raw{suffix}", f"stereo/right/image_raw{suffix}")
         for side, topic in enumerate(self.image_topics):
-            node.create_subscription(self._image_class, topic, lambda m, s=side: self._on_image(m, s),
+            node.create_subscription(self._image_class, topic, functools.partial(self._on_image, side=side),
                                      image_publisher_qos(image_reliability), callback_group=group, raw=True)  # fmt: skip
 
     # --- callbacks ----------------------------------------------------------------------------
@@ -321,12 +322,12 @@ class RosHead:
         if not self.limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self.limits}")
         command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
-        now = self._node.get_clock().now()
-        command.header.stamp = now.to_msg()  # when it was commanded: bags and observers use it
+        commanded = self._node.get_clock().now()
+        command.header.stamp = commanded.to_msg()  # when it was commanded: bags and observers use it
         with self._cond:
             origin = self._state
         self._cmd.publish(command)
-        self.last_command_stamp = now.nanoseconds * 1e-9
+        self.last_command_stamp = commanded.nanoseconds * 1e-9
         deadline = time.monotonic() + self._move_timeout
         sent_at, resent = time.monotonic(), 0
         since: float | None = None

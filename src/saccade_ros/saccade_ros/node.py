@@ -133,7 +133,7 @@ def init_ros(args: Sequence[str] | None) -> None:
     if not any(os.environ.get(name) for name in _PROFILE_VARIABLES) and PARTICIPANT_PROFILE.is_file():
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PARTICIPANT_PROFILE)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")  # see the module docstring: a killed subscriber
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
 
 
 class QueuedTaskAwareExecutor(MultiThreadedExecutor):
@@ -165,7 +165,7 @@ class QueuedTaskAwareExecutor(MultiThreadedExecutor):
 
     def wait_for_ready_callbacks(self, *args: Any, **kwargs: Any) -> Any:
         while True:
-            ready = super().wait_for_ready_callbacks(*args, **kwargs)
+            ready: Any = super().wait_for_ready_callbacks(*args, **kwargs)
             handler = ready[0]
             queued = getattr(self, "_futures", ())
             if not (any(f is handler for f in queued) and not handler.done() and not handler.executing()):
@@ -206,11 +206,12 @@ def spin_node(
         except RCLError as error:  # a malformed parameter file or argument
             print(f"{name}: bad arguments or parameter file: {error}", file=sys.stderr, flush=True)
             return 2
+        refused: tuple[type[Exception], ...] = (ParameterException, ValueError, *errors)
         try:
             try:
                 node = make()
                 _refuse_unknown_parameters(node)
-            except (ParameterException, ValueError, *errors) as error:
+            except refused as error:
                 print(f"{name}: bad parameter: {error}", file=sys.stderr, flush=True)
                 return 2
             executor: Executor = QueuedTaskAwareExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
