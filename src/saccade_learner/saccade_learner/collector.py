@@ -1,6 +1,7 @@
-"""Sample sets from saccades someone else made: SIFT of the views and matching on worker threads, records in order.
+"""Sample sets from saccades: SIFT of the views and matching on worker threads, records appended in order.
 
-Learning from a bag (:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing
+The one ordered, pipelined matching of the project: exploration (:func:`saccade_learner.explorer.explore`,
+one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing
 a live graph (its ``observe`` mode) both get settled stereo pairs and the saccades between them
 (from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
@@ -13,6 +14,7 @@ the GIL, so ``workers`` threads run views and saccades in parallel. Pure: no ROS
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -22,15 +24,16 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
+from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettledView
 
-__all__ = ["Pixels", "SaccadeCollector", "ViewFeatures"]
+__all__ = ["Matched", "Pixels", "SaccadeCollector", "ViewFeatures"]
 
 ViewFeatures = Future  # the SIFT features of a view, being extracted (``Future[StereoFeatures]``)
 P = TypeVar("P")
 Pixels = tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
+Matched = Callable[[int, SaccadeRecord, MotionVectors], None]  # called with (index, record, motion) once appended
 
 
 class SaccadeCollector:
@@ -43,11 +46,18 @@ class SaccadeCollector:
     open_writer:
         Called with the image size ``(width, height)`` when the first record is ready; returns the
         :class:`~saccade_learner.samples.SampleSetWriter` to append to (closed by :meth:`close`).
-        ``None``: records are kept in memory only (:attr:`records`).
+    writer:
+        Or a writer already open, to append to (the caller closes it). Neither: records are kept in
+        memory only (:attr:`records`).
     on_saccade:
         Called with ``(index, record)`` after each record is appended (on the caller's thread).
     workers:
         Threads for SIFT and matching (>= 1); the records do not depend on it.
+    keep_records:
+        Keep every record in :attr:`records` (``False``: only the count, for long explorations).
+
+    Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_views`, :attr:`image_size`, and
+    :attr:`wait_seconds`, the time the caller spent blocked on unfinished matches.
     """
 
     def __init__(
@@ -58,19 +68,27 @@ class SaccadeCollector:
         open_writer: Callable[[tuple[int, int] | None], SampleSetWriter] | None = None,
         on_saccade: Callable[[int, SaccadeRecord], None] | None = None,
         workers: int = 1,
+        writer: SampleSetWriter | None = None,
+        keep_records: bool = True,
     ) -> None:
         if isinstance(workers, bool) or int(workers) != workers or workers < 1:
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
         self.extractor = extractor if extractor is not None else FeatureExtractor()
         self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
         self.workers = int(workers)
+        if writer is not None and open_writer is not None:
+            raise ValueError("give open_writer or writer, not both")
         self.records: list[SaccadeRecord] = []
-        self.writer: SampleSetWriter | None = None
+        self.keep_records = bool(keep_records)
+        self.n_records = 0
+        self.wait_seconds = 0.0
+        self.writer: SampleSetWriter | None = writer
+        self._owns_writer = writer is None
         self.image_size: tuple[int, int] | None = None
         self.n_views = 0
         self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="collector")
         self._local = threading.local()
-        self._pending: deque[Future[SaccadeRecord]] = deque()
+        self._pending: deque[tuple[Future[tuple[SaccadeRecord, MotionVectors]], Matched | None]] = deque()
         self._lock = threading.RLock()  # saccade() and drain() may be called from several threads
         self._observed_views: dict[float, Future[StereoFeatures]] = {}  # by stamp, for observed()
 
@@ -94,17 +112,24 @@ class SaccadeCollector:
         stamp: float,
         kind: int,
         states: tuple[HeadState, HeadState] | None = None,
+        *,
+        then: Matched | None = None,
+        keep: int | None = None,
     ) -> None:
-        """Match one saccade (``states``: measured start and end, default the views'); appended once all before it are."""
+        """Match one saccade (``states``: measured start and end, default the views'); appended once all before it are.
+
+        ``then(index, record, motion)`` runs once it is appended (on the caller's thread). Afterwards at
+        most ``keep`` saccades stay unfinished (default ``2 * workers``): the caller waits for the rest.
+        """
         start, end = states if states is not None else (None, None)
 
-        def match() -> SaccadeRecord:
+        def match() -> tuple[SaccadeRecord, MotionVectors]:
             motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
-            return motion.to_record(target=target, stamp=stamp, kind=kind)
+            return motion.to_record(target=target, stamp=stamp, kind=kind), motion
 
         with self._lock:
-            self._pending.append(self._pool.submit(match))
-            self.drain(keep=2 * self.workers)
+            self._pending.append((self._pool.submit(match), then))
+            self.drain(keep=2 * self.workers if keep is None else keep)
 
     def observed(self, saccade: ObservedSaccade[P], pixels: Callable[[P], Pixels]) -> None:
         """One saccade of a :class:`~saccade_learner.segmentation.SaccadeSegmenter`: its views and its match.
@@ -129,6 +154,11 @@ class SaccadeCollector:
         with self._lock:
             return self._drain(keep=len(self._pending))
 
+    @property
+    def n_pending(self) -> int:
+        """Saccades started and not yet appended."""
+        return len(self._pending)
+
     def drain(self, keep: int = 0) -> int:
         """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many."""
         with self._lock:
@@ -136,16 +166,22 @@ class SaccadeCollector:
 
     def _drain(self, keep: int) -> int:
         appended = 0
-        while len(self._pending) > keep or (self._pending and self._pending[0].done()):
-            record = self._pending.popleft().result()
+        while len(self._pending) > keep or (self._pending and self._pending[0][0].done()):
+            future, then = self._pending.popleft()
+            t = time.monotonic()
+            record, motion = future.result()
+            self.wait_seconds += time.monotonic() - t
             if self.open_writer is not None and self.writer is None:
                 self.writer = self.open_writer(self.image_size)
-            if self.writer is not None:
-                self.writer.append(record)
-            self.records.append(record)
+            index = self.writer.append(record) if self.writer is not None else self.n_records
+            if self.keep_records:
+                self.records.append(record)
+            self.n_records += 1
             appended += 1
             if self.on_saccade is not None:
-                self.on_saccade(len(self.records) - 1, record)
+                self.on_saccade(index, record)
+            if then is not None:
+                then(index, record, motion)
         return appended
 
     def finish(self) -> None:
@@ -153,7 +189,8 @@ class SaccadeCollector:
         self.drain(keep=0)
 
     def close(self) -> None:
-        """Stop the threads (after :meth:`finish`, or dropping what is unfinished on an error) and close the writer."""
+        """Stop the threads (after :meth:`finish`, or dropping what is unfinished on an error) and close the writer it
+        opened (not one it was given)."""
         self._pool.shutdown(wait=True, cancel_futures=True)
-        if self.writer is not None:
+        if self.writer is not None and self._owns_writer:
             self.writer.close()

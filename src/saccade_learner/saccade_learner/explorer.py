@@ -5,8 +5,9 @@ previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlann
 ``s(t+1)``, move there and wait until settled, take the pair at ``s(t+1)``, match SIFT features across
 the move (:func:`~saccade_learner.matching.match_saccade`) and append the motion vectors durably to a
 sample set. The planner needs only the measured states, so the features of a saccade are extracted
-and matched on a worker thread while the head already makes the next move (``pipeline=True``). The offline experiments drive it with the direct simulated head; the learner node drives
-it with the live ROS head. There is no second copy of this loop.
+and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
+the same that learns from bags and observed streams. The offline experiments drive it with the direct
+simulated head; the learner node drives it with the live ROS head. There is no second copy of this loop.
 """
 
 from __future__ import annotations
@@ -14,22 +15,18 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import Head, HeadState, StereoPair
+from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
+from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures
 from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
-
-_T = TypeVar("_T")
-
 
 @dataclass(frozen=True, eq=False)
 class ExplorationStep:
@@ -59,19 +56,6 @@ class ExplorationResult:
     move_seconds: float = 0.0  # of it: planning and head.move_to (the move and its settling)
     capture_seconds: float = 0.0  # in head.capture (waiting for a fresh stereo pair)
     wait_seconds: float = 0.0  # waiting for SIFT and matching not hidden behind a move (all of it without pipeline)
-
-
-@dataclass(frozen=True, eq=False)
-class _Pending:
-    """A saccade made whose features may still be extracted and matched on the worker thread."""
-
-    target: HeadState
-    pair: StereoPair
-    before: Future[StereoFeatures]
-    after: Future[StereoFeatures]
-    motion: Future[MotionVectors]
-    started: float  # monotonic time the saccade began
-    command_stamp: float  # the head's stamp of the move command (NaN when it keeps none)
 
 
 def explore(
@@ -120,26 +104,14 @@ def explore(
     extractor = extractor if extractor is not None else FeatureExtractor()
     history: list[tuple[float, float]] = [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
     start_time = time.monotonic()
-    # One worker thread runs every SIFT extraction and match in submission order (OpenCV and numpy
-    # release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched
-    # while the head already moves on to s(t+2). Same calls, same order, same records as serially.
-    pool = ThreadPoolExecutor(1, thread_name_prefix="explore") if pipeline else None
-    spent = {"move": 0.0, "capture": 0.0, "wait": 0.0}  # seconds, see ExplorationResult
-
-    def run(fn: Callable[..., _T], *args: object) -> Future[_T]:
-        if pool is not None:
-            return pool.submit(fn, *args)
-        done: Future[_T] = Future()
-        t = time.monotonic()
-        done.set_result(fn(*args))
-        spent["wait"] += time.monotonic() - t
-        return done
-
-    def match(first: Future[StereoFeatures], second: Future[StereoFeatures]) -> MotionVectors:
-        return match_saccade(first.result(), second.result(), options=match_options)
-
-    pending: deque[_Pending] = deque()
-    counts = {"done": 0, "samples": 0}
+    # The collector's one worker thread runs every SIFT extraction and match in submission order (OpenCV and
+    # numpy release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched
+    # while the head already moves on to s(t+2); without, each saccade is appended before the next move.
+    # Same calls, same order, same records either way.
+    collector = SaccadeCollector(extractor, match_options, writer=writer, workers=1, keep_records=False)
+    keep = 1 if pipeline else 0
+    spent = {"move": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
+    counts = {"samples": 0}
     # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
     # saccade k + 2, the latest that is always matched by then, pipelined or not: the same trajectory either way.
     matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
@@ -151,31 +123,24 @@ def explore(
             if len(motion):
                 planner.observe(motion.inputs, motion.outputs, motion.image_size)
             fed[0] += 1
+
+    def appended(target: HeadState, pair: StereoPair, before: ViewFeatures, after: ViewFeatures, started: float,
+                 command_stamp: float) -> Matched:  # fmt: skip
+        def then(index: int, record: SaccadeRecord, motion: MotionVectors) -> None:
+            matched.append(motion)
+            counts["samples"] += len(motion)
+            if on_saccade is not None:
+                on_saccade(ExplorationStep(index=index, target=target, motion=motion, record=record, before=before.result(),
+                                           after=after.result(), after_pair=pair, seconds=time.monotonic() - started,
+                                           command_stamp=command_stamp))  # fmt: skip
+
+        return then
+
     states: list[tuple[float, float]] = []
-
-    def finish_oldest() -> None:
-        job = pending.popleft()
-        t = time.monotonic()
-        motion = job.motion.result()
-        spent["wait"] += time.monotonic() - t
-        record = motion.to_record(target=(job.target.pan, job.target.tilt), stamp=job.pair.stamp, kind=KIND_EXPLORE)
-        index = writer.append(record) if writer is not None else counts["done"]
-        matched.append(motion)
-        counts["done"] += 1
-        counts["samples"] += len(motion)
-        if on_saccade is not None:
-            on_saccade(
-                ExplorationStep(
-                    index=index, target=job.target, motion=motion, record=record, before=job.before.result(),
-                    after=job.after.result(), after_pair=job.pair, seconds=time.monotonic() - job.started,
-                    command_stamp=job.command_stamp,
-                )
-            )  # fmt: skip
-
     message = f"completed {n_saccades} saccades"
     try:
         first = head.capture()
-        before = run(extractor.stereo, first)
+        before = collector.view(first)
         history.append((first.state.pan, first.state.tilt))
         states.append(history[-1])
         for started in range(int(n_saccades)):
@@ -189,25 +154,22 @@ def explore(
             t1 = time.monotonic()
             pair = head.capture()
             spent["move"], spent["capture"] = spent["move"] + t1 - t0, spent["capture"] + time.monotonic() - t1
-            after = run(extractor.stereo, pair)
+            after = collector.view(pair)
             stamp = float(getattr(head, "last_command_stamp", float("nan")))
-            pending.append(_Pending(HeadState(pan, tilt), pair, before, after, run(match, before, after), t0, stamp))
+            then = appended(HeadState(pan, tilt), pair, before, after, t0, stamp)
+            collector.saccade(before, after, (pan, tilt), pair.stamp, KIND_EXPLORE, then=then, keep=keep)
             history.append((pair.state.pan, pair.state.tilt))
             states.append(history[-1])
-            while len(pending) > 1 or (pending and pending[0].motion.done()):
-                finish_oldest()
             before = after
     finally:
         try:
-            while pending:  # saccades already matched (or being matched) are kept, also when a move failed
-                finish_oldest()
+            collector.finish()  # saccades already matched (or being matched) are kept, also when a move failed
         finally:
-            if pool is not None:
-                pool.shutdown(wait=True, cancel_futures=True)
-    done = counts["done"]
+            collector.close()
+    done = collector.n_records
     if done:
         message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s, "
-                    f"capture {spent['capture'] / done:.3f} s, waiting for matching {spent['wait'] / done:.3f} s")  # fmt: skip
+                    f"capture {spent['capture'] / done:.3f} s, waiting for matching {collector.wait_seconds / done:.3f} s")  # fmt: skip
     return ExplorationResult(
         n_saccades=done,
         n_samples=counts["samples"],
@@ -217,5 +179,5 @@ def explore(
         seconds=time.monotonic() - start_time,
         move_seconds=spent["move"],
         capture_seconds=spent["capture"],
-        wait_seconds=spent["wait"],
+        wait_seconds=collector.wait_seconds,
     )

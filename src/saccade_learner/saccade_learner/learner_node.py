@@ -317,7 +317,8 @@ class _Observation:
                  publish: Callable[[SaccadeRecord, float, tuple[int, int]], None]) -> None:  # fmt: skip
         p = node.get_parameter
         self.path, self._publish = path, publish
-        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended)
+        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended,
+                                          keep_records=False)  # fmt: skip
         self._starts: deque[float] = deque()  # start stamps of the saccades handed to the collector, in order
         self._logger = node.get_logger()
         self.observer = RosObserver(node, self._on_saccade, criteria=criteria, joint_names=list(p("joint_names").value),
@@ -342,7 +343,7 @@ class _Observation:
             self.collector.finish()
         finally:
             self.collector.close()
-        return len(self.collector.records)
+        return self.collector.n_records
 
 
 def _keep_previous(model_path: Path) -> Path | None:
