@@ -48,6 +48,7 @@ def main() -> None:
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig (config/rigs): bumblebee_ptu_d46_17 has a 300 deg/s unit")
     p.add_argument("--joint-rate", type=float, help="ptu_driver publish_rate_hz (default: the simulated graph's)")
     p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
+    p.add_argument("--pipeline-depth", type=int, help="learner pipeline_depth (default: the parameter file's)")
     p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
     p.add_argument("--image-link", default="stream_triggered", choices=sorted(IMAGE_LINKS), help="how the images reach the learner "
                    "and controller (saccade_bringup.graph.IMAGE_LINKS): the raw stream, or pairs asked on stereo/trigger")
@@ -58,6 +59,8 @@ def main() -> None:
         overrides["ptu_driver"]["publish_rate_hz"] = a.joint_rate
     if a.settle is not None:
         overrides["learner"]["settle_time_s"] = a.settle
+    if a.pipeline_depth is not None:
+        overrides["learner"]["pipeline_depth"] = a.pipeline_depth
     if a.camera_rate is not None:
         overrides["sim"]["rate_hz"] = a.camera_rate
     os.environ.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))

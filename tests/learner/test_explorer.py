@@ -53,6 +53,8 @@ def test_explore_resumes_with_the_visited_states_and_can_stop(head: SimulatedHea
 def test_explore_rejects_a_bad_count(head: SimulatedHead) -> None:
     with pytest.raises(ValueError, match="-1"):
         explore(head, -1, ExplorationPlanner(head.limits))
+    with pytest.raises(ValueError, match="depth must be a positive integer, got 0"):
+        explore(head, 1, ExplorationPlanner(head.limits), depth=0)
 
 
 class _FailingHead:
@@ -75,13 +77,14 @@ class _FailingHead:
         return self._head.move_to(pan, tilt)
 
 
-def test_pipelined_exploration_gives_the_serial_records_and_keeps_them_when_a_move_fails(tmp_path) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("depth", [1, 2])
+def test_pipelined_exploration_gives_the_serial_records_and_keeps_them_when_a_move_fails(tmp_path, depth: int) -> None:  # type: ignore[no-untyped-def]
     runs = {}
     for pipeline in (False, True):
         head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=4)
         path = tmp_path / f"pipeline_{pipeline}.samples"
         with SampleSetWriter(path, SampleSetMetadata(seed=4)) as writer:
-            result = explore(head, 3, ExplorationPlanner(head.limits, random_state=2), writer=writer, pipeline=pipeline)
+            result = explore(head, 3, ExplorationPlanner(head.limits, random_state=2), writer=writer, pipeline=pipeline, depth=depth)
         assert result.success and result.states.shape == (4, 2)
         runs[pipeline] = SampleSet.load(path)
     assert runs[True].n_saccades == runs[False].n_saccades == 3
@@ -93,7 +96,7 @@ def test_pipelined_exploration_gives_the_serial_records_and_keeps_them_when_a_mo
     failing = _FailingHead(SimulatedHead("bumblebee_ptu_d46", "lab", seed=4), fail_at=3)
     path = tmp_path / "failing.samples"
     with SampleSetWriter(path, SampleSetMetadata(seed=4)) as writer, pytest.raises(TimeoutError, match="did not settle"):
-        explore(failing, 5, ExplorationPlanner(failing.limits, random_state=2), writer=writer)
+        explore(failing, 5, ExplorationPlanner(failing.limits, random_state=2), writer=writer, depth=depth)
     kept = SampleSet.load(path)
     assert kept.n_saccades == 2
     np.testing.assert_array_equal(kept.records[1].points, runs[True].records[1].points)

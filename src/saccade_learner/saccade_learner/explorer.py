@@ -70,6 +70,7 @@ def explore(
     on_saccade: Callable[[ExplorationStep], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     pipeline: bool = True,
+    depth: int = 1,
 ) -> ExplorationResult:
     """Make ``n_saccades`` exploratory saccades with ``head``.
 
@@ -98,9 +99,16 @@ def explore(
         move (default). The records are the same as without; each is appended once its match is done,
         at the latest after the next capture, and every matched saccade is appended before an error
         of the head (e.g. a move timeout) propagates.
+    depth:
+        How many saccades may still be matched while the head makes the next move (>= 1). The
+        planner sees the motion vectors of saccade ``k`` when it plans saccade ``k + depth + 1``, with
+        or without ``pipeline``: the trajectory depends on ``depth``, not on ``pipeline``. A deeper
+        pipeline hides SIFT behind more moves where one move is shorter than SIFT of a pair.
     """
     if int(n_saccades) != n_saccades or n_saccades < 0:
         raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
+    if isinstance(depth, bool) or int(depth) != depth or depth < 1:
+        raise ValueError(f"depth must be a positive integer, got {depth!r}")
     extractor = extractor if extractor is not None else FeatureExtractor()
     history: list[tuple[float, float]] = [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
     start_time = time.monotonic()
@@ -109,11 +117,11 @@ def explore(
     # while the head already moves on to s(t+2); without, each saccade is appended before the next move.
     # Same calls, same order, same records either way.
     collector = SaccadeCollector(extractor, match_options, writer=writer, workers=1, keep_records=False)
-    keep = 1 if pipeline else 0
+    keep = int(depth) if pipeline else 0
     spent = {"move": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
     counts = {"samples": 0}
     # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
-    # saccade k + 2, the latest that is always matched by then, pipelined or not: the same trajectory either way.
+    # saccade k + depth + 1, the latest that is always matched by then, pipelined or not: the same trajectory either way.
     matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
     fed = [0]  # saccades shown to the planner
 
@@ -148,7 +156,7 @@ def explore(
                 message = f"stopped on request after {started} of {n_saccades} saccades"
                 break
             t0 = time.monotonic()
-            feed_planner(started - 1)
+            feed_planner(started - int(depth))
             pan, tilt = planner.next_state(np.array(history[-1]), np.array(history))
             head.move_to(pan, tilt)
             t1 = time.monotonic()

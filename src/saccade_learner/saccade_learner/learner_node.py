@@ -78,6 +78,9 @@ PARAMETERS: ParameterTable = (
                                  "view, learned from the motion vectors (the paper: 50)", 0.0, 360.0)),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
+    ("pipeline_depth", 1, ints("exploration: saccades whose SIFT and matching may still run while the head makes the next "
+                               "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
+                               "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
     ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
                             "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
@@ -171,7 +174,8 @@ class LearnerNode(Node):
 
                 with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer:
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
-                                  visited=visited, on_saccade=on_saccade, should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
+                                  visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
+                                  should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
                 result.saccades_done, result.samples = done[0], total[0]
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
