@@ -11,7 +11,8 @@ through ``learner/explore``, trains, centres ``--centres`` random features throu
 (``learn_from_bag``, segmented by the recorded Saccade records). It prints, and checks:
 
 * memory: no process grows by more than 50 MB within a phase after its warm-up: the exploration after
-  its first 5 minutes, the centring after its first minute (training and loading the model are steps,
+  its first 5 minutes, the centring after its first minute and first 10 requests (training, loading the model and
+  compiling its search are steps,
   not leaks); a phase too short for that is not judged;
 * nothing dropped: the sample set holds every exploratory saccade, the bag every Saccade record;
 * pace: the exploration's saccade rate in its last third is at least 90 % of that in its first;
@@ -50,6 +51,7 @@ from saccade_ros.node import malloc_thread_heaps
 TICKS = os.sysconf("SC_CLK_TCK")
 GROWTH_LIMIT_MB = 50.0
 WARMUP_S = 300.0  # the exploration's first 5 minutes
+WARMUP_REQUESTS = 10  # the centring's first requests (with a cold numba cache the first one compiles the search)
 PACE_LIMIT = 0.9
 
 
@@ -180,10 +182,13 @@ def main() -> int:
         )
     names = [n for n in sampler.samples[0] if n != "t_s"]
     # Memory, phase by phase: training and loading the model are steps, not leaks, so each phase is judged after its
-    # own warm-up: the exploration after its first 5 minutes, the centring after its first minute (model loaded).
+    # own warm-up: the exploration after its first 5 minutes, the centring after its first minute and its first
+    # WARMUP_REQUESTS requests (the model loaded, the compiled search compiled or read from numba's cache).
     explore_start = out["explore_started_monotonic"] - sampler.t0
     explore_end, trained = explore_start + out["explore_seconds"], out["trained_monotonic"] - sampler.t0
-    windows = {"exploration": (explore_start + WARMUP_S, explore_end), "centring": (trained + 60.0, figures["run_s"])}
+    done = [r["done_monotonic"] - sampler.t0 for r in out["requests"]]
+    centring_warm = max(trained + 60.0, done[WARMUP_REQUESTS - 1] if len(done) >= WARMUP_REQUESTS else trained + 60.0)
+    windows = {"exploration": (explore_start + WARMUP_S, explore_end), "centring": (centring_warm, figures["run_s"])}
     grown = {phase: {n: growth(sampler.samples, n, lo, hi) for n in names} for phase, (lo, hi) in windows.items()}
     first, last = pace([r.stamp for r in explored])
     checks: dict[str, bool] = {}

@@ -70,3 +70,19 @@ def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model:
                                        (40.0, 30.0), SearchOptions())  # fmt: skip
         np.testing.assert_allclose(coarse_now.x, coarse_before.x, atol=1e-9, rtol=0)
         assert coarse_now.status == coarse_before.status and coarse_now.nfev == coarse_before.nfev
+
+
+def test_warming_up_the_planner_changes_no_plan(model: ForwardModel) -> None:
+    from saccade_controller.planning import ModelPlanner  # noqa: PLC0415
+    from saccade_controller.targets import CentringTarget  # noqa: PLC0415
+    from saccade_core.head import HeadState  # noqa: PLC0415
+
+    state, left, right = _requests(1)[0]
+    zeros = np.zeros(128, dtype=np.float32)
+    target = CentringTarget(HeadState(float(state[0]), float(state[1])), left, right, zeros, zeros)
+    cold = ModelPlanner(model).plan(target, LIMITS, (640, 480), correction=False)
+    warmed = ModelPlanner(model)
+    assert warmed.warm_up() >= 0.0
+    warm = warmed.plan(target, LIMITS, (640, 480), correction=False)
+    np.testing.assert_array_equal(warm.goal, cold.goal)
+    assert (warm.accepted, warm.predicted_error) == (cold.accepted, cold.predicted_error)

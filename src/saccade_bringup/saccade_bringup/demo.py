@@ -135,6 +135,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         latency = time.monotonic() - t1
         requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
                          "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,
+                         "done_monotonic": time.monotonic(),
                          "steps": [{"start_deg": (math.degrees(m.start_pan), math.degrees(m.start_tilt)),
                                     "target_deg": (math.degrees(m.target_pan), math.degrees(m.target_tilt)),
                                     "search_s": m.search_s, "move_s": m.move_s, "capture_s": m.capture_s,

@@ -55,6 +55,8 @@ __all__ = ["ControllerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "controller"
 
+_MODEL_POLL_S = 2.0  # how often the model file is checked for a newer one while idle
+
 PARAMETERS: ParameterTable = (
     *HEAD_PARAMETERS,
     *MATCH_PARAMETERS,
@@ -104,6 +106,8 @@ class ControllerNode(Node):
         group = MutuallyExclusiveCallbackGroup()
         self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
         self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
+        # a model trained (or replaced) while idle is loaded and its search compiled before the next request
+        self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
         self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
 
     # --- the model ------------------------------------------------------------------------------
@@ -127,6 +131,16 @@ class ControllerNode(Node):
         self._model_mtime = mtime
         self.lifelong = LifelongLearner(self.model, "off", match_options=self.match_options)
         self.get_logger().info(f"loaded {path}: {self.model.n_prototypes_} prototypes")
+        threading.Thread(target=self._warm_up, args=(self.model,), name="warm_up", daemon=True).start()
+
+    def _warm_up(self, model: ForwardModel) -> None:
+        """Compile the search and the model's compiled path in the background (a request meanwhile waits for it)."""
+        try:
+            seconds = ModelPlanner(model, self.search).warm_up()
+        except (ValueError, ArithmeticError) as error:  # a model the search cannot use: the request will say so
+            self.get_logger().warning(f"warming up the search failed: {error}")
+            return
+        self.get_logger().info(f"search compiled and ready ({seconds:.1f} s)")
 
     def _learn(self, result: CentringResult, before: object) -> None:
         mode = choice(self, "lifelong_mode")

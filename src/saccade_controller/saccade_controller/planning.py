@@ -22,6 +22,7 @@ Units: states degrees, pixels centred, errors px.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -32,7 +33,7 @@ import numpy.typing as npt
 from saccade_controller.objective import CentringObjective, ForwardPredictor
 from saccade_controller.search import MinimumSearchResult, SearchOptions, SearchStatus, coarse_to_fine
 from saccade_controller.targets import CentringTarget
-from saccade_core.head import HeadLimits
+from saccade_core.head import HeadLimits, HeadState
 
 __all__ = ["ModelPlanner", "Plan", "Planner", "PolicyPlanner", "fov_half_widths"]
 
@@ -141,6 +142,18 @@ class ModelPlanner:
             return None
         arr = np.asarray(shift, dtype=np.float64).reshape(-1)
         return arr if arr.shape == (2,) and np.all(np.isfinite(arr)) and np.all(arr > 0) else None
+
+    def warm_up(self) -> float:
+        """Plan once for a made-up target, so the compiled search and model are compiled (or loaded from numba's cache)
+        before the first request needs them; returns the seconds it took. A cold cache takes tens of seconds (measured:
+        the first request of a fresh install took 61 s without this, the next ones 1.0-1.5 s)."""
+        started = time.monotonic()
+        limits = HeadLimits(-30.0, 30.0, -30.0, 30.0, 0.01)  # any: only the code paths matter, not the values
+        zeros = np.zeros(128, dtype=np.float32)
+        target = CentringTarget(HeadState(0.0, 0.0), np.array([40.0, 10.0]), np.array([30.0, 10.0]), zeros, zeros)
+        for correction in (False, True):
+            self.plan(target, limits, (640, 480), correction=correction)
+        return time.monotonic() - started
 
     def plan(self, target: CentringTarget, limits: HeadLimits, image_size: tuple[int, int], *, correction: bool) -> Plan:
         state = target.state.as_array()
