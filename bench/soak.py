@@ -11,9 +11,8 @@ through ``learner/explore``, trains, centres ``--centres`` random features throu
 (``learn_from_bag``, segmented by the recorded Saccade records). It prints, and checks:
 
 * memory: no process grows by more than 50 MB within a phase after its warm-up: the exploration after
-  its first 5 minutes, the centring after its first minute and first 10 requests (training, loading the model and
-  compiling its search are steps,
-  not leaks); a phase too short for that is not judged;
+  its first 5 minutes, the centring after its first minute and first 10 requests (training, loading the
+  model and compiling its search are steps, not leaks); a phase too short for that is not judged;
 * nothing dropped: the sample set holds every exploratory saccade, the bag every Saccade record;
 * pace: the exploration's saccade rate in its last third is at least 90 % of that in its first;
 * the bag teaches the same sample set: the exploratory saccades learnt from the bag have the live
