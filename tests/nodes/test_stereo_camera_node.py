@@ -85,9 +85,9 @@ def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:
         assert left[stamp].encoding == "rgb8"
         l_img, r_img = image_from_message(left[stamp], "sensor_msgs/msg/Image"), image_from_message(right[stamp], "sensor_msgs/msg/Image")
         assert l_img.shape == (48, 64, 3)
-        index = round((int(l_img[0, 0, 2]) - 0) / 40)  # rgb8: blue is the last channel
-        assert np.abs(l_img[:, :, ::-1].astype(int) - frames["left"][index]).max() <= 2
-        assert np.abs(r_img[:, :, ::-1].astype(int) - frames["right"][index]).max() <= 2
+        index = round(int(l_img[0, 0, 0]) / 40)  # decoded to BGR: blue first (had the wire not been RGB, it would be swapped)
+        assert np.abs(l_img.astype(int) - frames["left"][index]).max() <= 2
+        assert np.abs(r_img.astype(int) - frames["right"][index]).max() <= 2
     info = infos["left"][-1]
     assert (info.width, info.height) == (64, 48) and not any(info.k)  # no calibration given: uncalibrated
 
