@@ -12,7 +12,9 @@ through ``learner/explore``, trains, centres ``--centres`` random features throu
 
 * memory: no process grows by more than 50 MB within a phase after its warm-up: the exploration after
   its first 5 minutes, the centring after its first minute and first 10 requests (training, loading the
-  model and compiling its search are steps, not leaks); a phase too short for that is not judged;
+  model and compiling its search are steps, not leaks); growth is the largest resident size later than
+  the three samples after the warm-up minus the largest of those three (see ``growth``); a phase too short
+  for that is not judged;
 * nothing dropped: the sample set holds every exploratory saccade, the bag every Saccade record;
 * pace: the exploration's saccade rate in its last third is at least 90 % of that in its first;
 * the bag teaches the same sample set: the exploratory saccades learnt from the bag have the live
@@ -50,6 +52,7 @@ from saccade_ros.node import malloc_thread_heaps
 TICKS = os.sysconf("SC_CLK_TCK")
 GROWTH_LIMIT_MB = 50.0
 WARMUP_S = 300.0  # the exploration's first 5 minutes
+LEVEL_SAMPLES = 3  # samples after a warm-up whose largest is the working level (see growth)
 WARMUP_REQUESTS = 10  # the centring's first requests (with a cold numba cache the first one compiles the search)
 PACE_LIMIT = 0.9
 
@@ -93,14 +96,19 @@ class Sampler(threading.Thread):
         self.sample()
 
 
-def growth(samples: list[dict[str, Any]], name: str, start_s: float, end_s: float) -> float:
-    """Largest resident memory in ``(start_s, end_s]`` minus that at ``start_s`` [MB] (NaN without samples on both sides)."""
+def growth(samples: list[dict[str, Any]], name: str, start_s: float, end_s: float, level_s: float) -> float:
+    """Largest resident memory in ``(start_s + level_s, end_s]`` minus the working level, the largest in
+    ``[start_s, start_s + level_s]`` [MB] (NaN without samples in both).
+
+    The working level is a maximum, not one sample: between the nodes' 30-s hand-backs of free memory a
+    node's resident size swings by the temporaries of a request (SIFT of a pair: about 60 MB), so one
+    sample may catch it low; a leak raises the later maxima above the first ones."""
     rows = [(r["t_s"], r[name][0]) for r in samples if name in r]
-    base = [rss for t, rss in rows if t <= start_s]
-    later = [rss for t, rss in rows if start_s < t <= end_s]
-    if not base or not later:
+    level = [rss for t, rss in rows if start_s <= t <= start_s + level_s]
+    later = [rss for t, rss in rows if start_s + level_s < t <= end_s]
+    if not level or not later:
         return float("nan")
-    return max(later) - base[-1]
+    return max(later) - max(level)
 
 
 def pace(stamps: list[float]) -> tuple[float, float]:
@@ -188,11 +196,12 @@ def main() -> int:
     done = [r["done_monotonic"] - sampler.t0 for r in out["requests"]]
     centring_warm = max(trained + 60.0, done[WARMUP_REQUESTS - 1] if len(done) >= WARMUP_REQUESTS else trained + 60.0)
     windows = {"exploration": (explore_start + WARMUP_S, explore_end), "centring": (centring_warm, figures["run_s"])}
-    grown = {phase: {n: growth(sampler.samples, n, lo, hi) for n in names} for phase, (lo, hi) in windows.items()}
+    level_s = LEVEL_SAMPLES * a.sample_every
+    grown = {phase: {n: growth(sampler.samples, n, lo, hi, level_s) for n in names} for phase, (lo, hi) in windows.items()}
     first, last = pace([r.stamp for r in explored])
     checks: dict[str, bool] = {}
     for phase, (lo, hi) in windows.items():
-        if hi - lo >= 2 * a.sample_every and all(np.isfinite(g) for g in grown[phase].values()):
+        if hi - lo >= level_s + 2 * a.sample_every and all(np.isfinite(g) for g in grown[phase].values()):
             checks[f"no process grows by more than {GROWTH_LIMIT_MB:g} MB in the {phase} after its warm-up"] = all(
                 g <= GROWTH_LIMIT_MB for g in grown[phase].values())  # fmt: skip
         else:
