@@ -148,11 +148,11 @@ class ModelPlanner:
         before the first request needs them; returns the seconds it took. A cold cache takes tens of seconds (measured:
         the first request of a fresh install took 61 s without this, the next ones 1.0-1.5 s)."""
         started = time.monotonic()
-        limits = HeadLimits(-30.0, 30.0, -30.0, 30.0, 0.01)  # any: only the code paths matter, not the values
+        limits = HeadLimits(-30.0, 30.0, -30.0, 30.0, 0.01)  # any values: only the code paths are compiled
         zeros = np.zeros(128, dtype=np.float32)
-        target = CentringTarget(HeadState(0.0, 0.0), np.array([40.0, 10.0]), np.array([30.0, 10.0]), zeros, zeros)
+        target = CentringTarget(HeadState(0.0, 0.0), np.array([4.0, 1.0]), np.array([3.0, 1.0]), zeros, zeros)
         for correction in (False, True):
-            self.plan(target, limits, (640, 480), correction=correction)
+            self.plan(target, limits, (100, 100), correction=correction)
         return time.monotonic() - started
 
     def plan(self, target: CentringTarget, limits: HeadLimits, image_size: tuple[int, int], *, correction: bool) -> Plan:

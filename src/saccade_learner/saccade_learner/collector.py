@@ -154,11 +154,6 @@ class SaccadeCollector:
         with self._lock:
             return self._drain(keep=len(self._pending))
 
-    @property
-    def n_pending(self) -> int:
-        """Saccades started and not yet appended."""
-        return len(self._pending)
-
     def drain(self, keep: int = 0) -> int:
         """Append the finished records in order (waiting while more than ``keep`` are unfinished); returns how many."""
         with self._lock:
