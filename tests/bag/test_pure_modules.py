@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import pathlib
 import subprocess
 import sys
+
+import numpy as np
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "src" / "saccade_bag" / "saccade_bag"
 
@@ -27,7 +31,9 @@ def test_a_saccade_record_takes_the_pair_nearest_its_stamp_not_the_first_within_
     """A stream frame and a pair exposed on request can lie within the pairing tolerance of each other: the bag's
     earlier one must not take the record's place (the live learner used the exact stamp)."""
     from saccade_bag import bag_learning
+    from saccade_core.saccade_record import SaccadeRecord
     from saccade_learner.segmentation import SettleCriteria
+    from saccade_ros.messages import SaccadeMessage
 
     monkeypatch.setattr(bag_learning, "_pixels", lambda value: (value, value))
 
@@ -41,11 +47,18 @@ def test_a_saccade_record_takes_the_pair_nearest_its_stamp_not_the_first_within_
         def saccade(self, start, end, *rest):  # type: ignore[no-untyped-def]
             self.saccades.append((start, end))
 
-    records = [{"start_stamp": 10.0, "end_stamp": 11.0, "target": (1.0, 2.0), "kind": 0, "start": (0.0, 0.0), "end": (1.0, 2.0)},
-               {"start_stamp": 11.0, "end_stamp": 12.0, "target": (3.0, 4.0), "kind": 0, "start": (1.0, 2.0), "end": (3.0, 4.0)}]
+    def record(start_stamp: float, start: tuple[float, float], end: tuple[float, float]) -> SaccadeMessage:
+        r = SaccadeRecord(start=np.array(start), end=np.array(end), points=np.empty((0, 8)), stamp=start_stamp + 1)
+        return SaccadeMessage(r, start_stamp, start_stamp + 1, start_stamp, math.nan, math.nan, True, "", 0, "ptu_base")
+
+    records = [record(10.0, (0.0, 0.0), (1.0, 2.0)), record(11.0, (1.0, 2.0), (3.0, 4.0))]
     tol = SettleCriteria().pair_tolerance_s
     stamps = [10.0 - 0.5 * tol, 10.0, 11.0 + 0.4 * tol, 11.0, 12.0, 12.0 + 0.9 * tol, 12.7]  # the bag's order
     events = iter([("pair", s, s) for s in stamps])
     out, skipped = Out(), []  # type: ignore[var-annotated]
     bag_learning._by_records(events, records, SettleCriteria(), out, skipped)  # type: ignore[arg-type]  # noqa: SLF001
     assert out.saccades == [(10.0, 11.0), (11.0, 12.0)] and skipped == []
+    out, skipped = Out(), []
+    unstamped = dataclasses.replace(record(20.0, (0.0, 0.0), (1.0, 1.0)), start_stamp=math.nan)  # a zero start stamp in the bag
+    bag_learning._by_records(iter([("pair", s, s) for s in stamps]), [*records, unstamped], SettleCriteria(), out, skipped)  # type: ignore[arg-type]  # noqa: SLF001
+    assert out.saccades == [(10.0, 11.0), (11.0, 12.0)] and skipped == ["1 saccade records without a start or end stamp"]

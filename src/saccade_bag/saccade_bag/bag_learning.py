@@ -43,10 +43,12 @@ from saccade_bag.bag_views import (
 )
 from saccade_bag.reader import BagError, BagReader
 from saccade_core.head import HeadState, StereoPair
+from saccade_core.saccade_record import SaccadeRecord
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter
+from saccade_ros.messages import SaccadeMessage
 
 __all__ = [
     "DEFAULT_MATCH_OPTIONS",
@@ -112,13 +114,16 @@ def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleC
 _SETTLE_AFTER_S = 0.5  # pairs this far past a record's stamp window end its search for a nearer pair
 
 
-def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str, Any]], criteria: SettleCriteria,
+def _by_records(events: Iterator[tuple[str, float, Any]], all_records: list[SaccadeMessage], criteria: SettleCriteria,
                 out: SaccadeCollector, skipped: list[str]) -> None:  # fmt: skip
     tolerance = criteria.pair_tolerance_s
+    records = [r for r in all_records if math.isfinite(r.start_stamp) and math.isfinite(r.end_stamp)]
+    if len(records) < len(all_records):
+        skipped.append(f"{len(all_records) - len(records)} saccade records without a start or end stamp")
     needed: dict[float, list[int]] = {}
     for k, s in enumerate(records):
-        needed.setdefault(s["start_stamp"], []).append(k)
-        needed.setdefault(s["end_stamp"], []).append(k)
+        needed.setdefault(s.start_stamp, []).append(k)
+        needed.setdefault(s.end_stamp, []).append(k)
     keys = sorted(needed)
     found: dict[int, dict[str, ViewFeatures]] = {}
     nearest: dict[float, tuple[float, float, Any]] = {}  # a record stamp -> (distance, stamp, frames) of its nearest pair so far
@@ -137,10 +142,12 @@ def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str
             view = out.view(StereoPair(left, right, stamp, HeadState(math.nan, math.nan)))
         for k in needed.pop(key):
             if view is not None:
-                found.setdefault(k, {})["start" if abs(records[k]["start_stamp"] - key) <= tolerance else "end"] = view
+                found.setdefault(k, {})["start" if abs(records[k].start_stamp - key) <= tolerance else "end"] = view
         while done < len(records) and len(found.get(done, {})) == 2:
             s, pair = records[done], found.pop(done)
-            out.saccade(pair["start"], pair["end"], s["target"], s["end_stamp"], s["kind"], (HeadState(*s["start"]), HeadState(*s["end"])))
+            r = s.record
+            target = (float(r.target[0]), float(r.target[1])) if r.target is not None else (math.nan, math.nan)
+            out.saccade(pair["start"], pair["end"], target, s.end_stamp, r.kind, (HeadState(*r.start), HeadState(*r.end)))
             done += 1
 
     # Pairs come in the bag's order, nearly that of their stamps: a record's pair is the one nearest to its stamp
@@ -159,7 +166,7 @@ def _by_records(events: Iterator[tuple[str, float, Any]], records: list[dict[str
     for key in sorted(nearest):
         settle(key)
     for k in range(done, len(records)):
-        skipped.append(f"saccade record {k} (start {records[k]['start_stamp']:.3f} s): its stereo pairs are not in the bag")
+        skipped.append(f"saccade record {k} (start {records[k].start_stamp:.3f} s): its stereo pairs are not in the bag")
 
 
 def learn_from_bag(

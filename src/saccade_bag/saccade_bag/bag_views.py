@@ -29,7 +29,7 @@ import numpy.typing as npt
 from saccade_bag.reader import BagError, BagReader
 from saccade_core.pairing import StampPairer
 from saccade_learner.segmentation import SettleCriteria, StationaryRun, stationary_runs
-from saccade_ros.messages import image_from_message, joint_positions_deg, stamp_seconds
+from saccade_ros.messages import SaccadeMessage, image_from_message, joint_positions_deg, saccade_from_message, stamp_seconds
 
 __all__ = [
     "SACCADE_TYPE",
@@ -73,20 +73,15 @@ class BagTopics:
         return replace(self, left=pick(self.left, "left"), right=pick(self.right, "right"))
 
 
-def read_saccade_records(reader: BagReader, topics: BagTopics) -> list[dict[str, Any]]:
-    """The bag's Saccade records (stamps in s, states and targets in degrees), by start stamp."""
-    records: list[dict[str, Any]] = []
+def read_saccade_records(reader: BagReader, topics: BagTopics) -> list[SaccadeMessage]:
+    """The bag's Saccade records (:func:`saccade_ros.messages.saccade_from_message`, without points), by start stamp.
+
+    A record with an unknown (zero) start stamp sorts last.
+    """
     if topics.saccades not in reader.topics:
-        return records
-    for message in reader.messages([topics.saccades]):
-        msg = reader.decode(message)
-        records.append({
-            "start_stamp": stamp_seconds(msg.start_stamp), "end_stamp": stamp_seconds(msg.end_stamp),
-            "start": (math.degrees(msg.start_pan), math.degrees(msg.start_tilt)),
-            "target": (math.degrees(msg.target_pan), math.degrees(msg.target_tilt)),
-            "end": (math.degrees(msg.reached_pan), math.degrees(msg.reached_tilt)), "kind": int(msg.kind),
-        })  # fmt: skip
-    records.sort(key=lambda r: float(r["start_stamp"]))
+        return []
+    records = [saccade_from_message(reader.decode(message)) for message in reader.messages([topics.saccades])]
+    records.sort(key=lambda r: r.start_stamp if math.isfinite(r.start_stamp) else math.inf)
     return records
 
 

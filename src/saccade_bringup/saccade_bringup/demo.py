@@ -33,6 +33,7 @@ from saccade_bringup.graph import Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
+from saccade_ros.messages import saccade_states_deg
 
 __all__ = ["main", "parse_args", "run"]
 
@@ -136,8 +137,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
                          "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,
                          "done_monotonic": time.monotonic(),
-                         "steps": [{"start_deg": (math.degrees(m.start_pan), math.degrees(m.start_tilt)),
-                                    "target_deg": (math.degrees(m.target_pan), math.degrees(m.target_tilt)),
+                         "steps": [{"start_deg": saccade_states_deg(m)[0], "target_deg": saccade_states_deg(m)[1],
                                     "search_s": m.search_s, "move_s": m.move_s, "capture_s": m.capture_s,
                                     "detect_s": m.detect_s} for m in res.saccades]})  # fmt: skip
         print(f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "

@@ -37,19 +37,19 @@ from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import nearest_target, random_target
 from saccade_core.pixels import to_centred
+from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.saccade_msg_ros import saccade_msg
-from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 from saccade_learner.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
+from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
 __all__ = ["ControllerNode", "PARAMETERS", "main"]
 
@@ -271,10 +271,7 @@ def _fill_response(response: CenterFeature.Response, result: CentringResult, req
 
 def _saccade_item(step: SaccadeStep) -> CentringSaccade:
     item = CentringSaccade()
-    item.start_pan, item.start_tilt = math.radians(step.start.pan), math.radians(step.start.tilt)
-    item.target_pan, item.target_tilt = math.radians(float(step.goal[0])), math.radians(float(step.goal[1]))
-    if step.reached is not None:
-        item.reached_pan, item.reached_tilt = math.radians(step.reached.pan), math.radians(step.reached.tilt)
+    set_states_deg(item, step.start.as_array(), step.goal, None if step.reached is None else step.reached.as_array())
     item.predicted_error, item.achieved_error = float(step.predicted_error), float(step.achieved_error)
     item.redetected = bool(step.found is not None and step.found.found)
     item.partial = bool(step.plan.partial)

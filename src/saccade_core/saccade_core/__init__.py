@@ -6,7 +6,8 @@
 * :mod:`saccade_core.atomic`: atomic file replacement for sample sets and models;
 * :mod:`saccade_core.pairing`: left and right images paired by their stamps (the live head, the observer, bags);
 * :mod:`saccade_core.validation`: the boundary checks (finite numbers, arrays of a shape) with messages that quote the value;
-* :mod:`saccade_core.config_paths`: where the workspace's ``config/`` is.
+* :mod:`saccade_core.config_paths`: where the workspace's ``config/`` is;
+* :mod:`saccade_core.saccade_record`: one executed saccade (:class:`~saccade_core.saccade_record.SaccadeRecord`), as sample sets store it and ``Saccade`` messages carry it.
 
 Every other package imports these from here; this one imports none of them.
 """

@@ -12,7 +12,7 @@ from typing import SupportsFloat
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["finite_array", "finite_number"]
+__all__ = ["finite_array", "finite_number", "finite_state"]
 
 
 def finite_number(name: str, value: SupportsFloat) -> float:
@@ -43,3 +43,11 @@ def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *,
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be finite; {int(np.sum(~np.isfinite(array)))} entries of {array.shape} are NaN or inf")
     return array
+
+
+def finite_state(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``value`` as a finite ``(pan, tilt)`` pair in degrees, shape ``(2,)`` (the message quotes the value)."""
+    state = np.array(value, dtype=np.float64).reshape(-1)
+    if state.shape != (2,) or not np.all(np.isfinite(state)):
+        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {np.asarray(value)!r}")
+    return state

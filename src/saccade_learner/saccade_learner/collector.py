@@ -24,8 +24,9 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
+from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
-from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
+from saccade_learner.samples import SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettledView
 
 __all__ = ["Matched", "Pixels", "SaccadeCollector", "ViewFeatures"]

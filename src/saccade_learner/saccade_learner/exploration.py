@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadLimits
-from saccade_core.validation import finite_array
+from saccade_core.validation import finite_array, finite_state
 from saccade_learner.forward_model import estimate_gain
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
@@ -31,13 +31,6 @@ FloatArray = npt.NDArray[np.float64]
 
 def _as_states(value: npt.ArrayLike, name: str) -> FloatArray:
     return finite_array(name, value, 2, what="(pan, tilt in degrees)")
-
-
-def _as_state(value: npt.ArrayLike, name: str) -> FloatArray:
-    state = np.asarray(value, dtype=np.float64).reshape(-1)
-    if state.shape != (2,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {np.asarray(value)!r}")
-    return state
 
 
 def kernel_density(points: npt.ArrayLike, visited: npt.ArrayLike, bandwidth: float = 1.0) -> FloatArray:
@@ -140,7 +133,7 @@ class ExplorationPlanner:
 
     def search_box(self, current: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(low, high)`` corners [deg] of the search box around ``current``, cropped to the limits."""
-        c = _as_state(current, "current")
+        c = finite_state("current", current)
         slack = self.limits.resolution  # a state quantised to PTU steps may lie up to a step outside
         lim = self.limits
         if not (lim.pan_min - slack <= c[0] <= lim.pan_max + slack and lim.tilt_min - slack <= c[1] <= lim.tilt_max + slack):
@@ -168,7 +161,7 @@ class ExplorationPlanner:
         if int(n_saccades) != n_saccades or n_saccades < 0:
             raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
         states = np.empty((int(n_saccades) + 1, 2))
-        states[0] = _as_state(start, "start")
+        states[0] = finite_state("start", start)
         for k in range(int(n_saccades)):
             states[k + 1] = self.next_state(states[k], states[: k + 1])
         return states

@@ -21,10 +21,11 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import Head, HeadState, StereoPair
+from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures
-from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord, SampleSetWriter
+from saccade_learner.samples import SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
 

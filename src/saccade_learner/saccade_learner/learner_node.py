@@ -37,6 +37,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
+from saccade_core.saccade_record import SaccadeRecord
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import Train
@@ -47,8 +48,7 @@ from saccade_learner.forward_model import ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.saccade_msg_ros import saccade_msg
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
@@ -58,6 +58,7 @@ from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
+from saccade_ros.saccade_msg_ros import saccade_msg
 
 __all__ = ["LearnerNode", "PARAMETERS", "main"]
 

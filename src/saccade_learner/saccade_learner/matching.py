@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.pixels import to_centred
-from saccade_learner.samples import KIND_EXPLORE, SaccadeRecord
+from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 
 __all__ = [
     "FeatureExtractor",

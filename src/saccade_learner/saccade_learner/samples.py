@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.atomic import atomic_write, fsync_directory
-from saccade_core.validation import finite_array
+from saccade_core.saccade_record import KIND_CENTER, KIND_EXPLORE, SaccadeRecord
 
 __all__ = [
     "FORMAT_VERSION",
@@ -52,8 +52,6 @@ __all__ = [
 ]
 
 FORMAT_VERSION = 1
-KIND_EXPLORE = 0
-KIND_CENTER = 1
 
 _MAGIC = b"SACSAMP\x00"
 _HEADER = struct.Struct("<III")  # version, json length, json crc32
@@ -112,58 +110,6 @@ class SampleSetMetadata:
             image_size=None if size is None else (int(size[0]), int(size[1])),
             extra=dict(doc.get("extra", {})),
         )
-
-
-def _as_state(value: npt.ArrayLike, name: str) -> FloatArray:
-    state = np.array(value, dtype=np.float64).reshape(-1)
-    if state.shape != (2,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {np.asarray(value)!r}")
-    state.setflags(write=False)
-    return state
-
-
-@dataclass(frozen=True, eq=False)
-class SaccadeRecord:
-    """One saccade: measured start/end states (degrees), target, stamp, kind and its motion vectors.
-
-    ``points`` is ``(n, 8)`` centred pixels ``[x_l(t), y_l(t), x_r(t), y_r(t), x_l(t+1), y_l(t+1),
-    x_r(t+1), y_r(t+1)]``; ``n`` may be 0 (nothing matched). ``target`` defaults to ``end``.
-    """
-
-    start: FloatArray
-    end: FloatArray
-    points: FloatArray
-    target: FloatArray | None = None
-    stamp: float = float("nan")  # seconds
-    kind: int = KIND_EXPLORE
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "start", _as_state(self.start, "start"))
-        object.__setattr__(self, "end", _as_state(self.end, "end"))
-        object.__setattr__(self, "target", _as_state(self.end if self.target is None else self.target, "target"))
-        points = np.array(self.points, dtype=np.float64)
-        points = finite_array("points", points, 8, what="(p_l(t), p_r(t), p_l(t+1), p_r(t+1))")
-        points.setflags(write=False)
-        object.__setattr__(self, "points", points)
-        object.__setattr__(self, "stamp", float(self.stamp))
-        if self.kind not in (KIND_EXPLORE, KIND_CENTER):
-            raise ValueError(f"kind must be KIND_EXPLORE (0) or KIND_CENTER (1), got {self.kind!r}")
-
-    @property
-    def n_samples(self) -> int:
-        """Number of motion vectors."""
-        return int(self.points.shape[0])
-
-    @property
-    def inputs(self) -> FloatArray:
-        """``(n, 8)`` inputs ``(s(t), s(t+1), p_l(t), p_r(t))``: degrees, then centred pixels."""
-        n = self.n_samples
-        return np.hstack([np.tile(self.start, (n, 1)), np.tile(self.end, (n, 1)), self.points[:, :4]])
-
-    @property
-    def outputs(self) -> FloatArray:
-        """``(n, 4)`` outputs ``(p_l(t+1), p_r(t+1))`` in centred pixels."""
-        return np.array(self.points[:, 4:])
 
 
 def _encode_header(metadata: SampleSetMetadata) -> bytes:

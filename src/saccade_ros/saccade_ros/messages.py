@@ -1,7 +1,9 @@
-"""Decoded messages to numpy: ``sensor_msgs/Image`` and ``sensor_msgs/CompressedImage`` pixels, stamps, joint states.
+"""Decoded messages to numpy: ``sensor_msgs/Image`` and ``sensor_msgs/CompressedImage`` pixels, stamps, joint
+states, ``saccade_interfaces/Saccade`` records.
 
-The one image decoder of the project (the live head, the observer, bags) and the one place where
-joint angles in messages become degrees.
+The one image decoder of the project (the live head, the observer, bags), the one place where
+joint angles in messages become degrees and the reading half of the Saccade message <-> record
+conversion (the writing half: :mod:`saccade_ros.saccade_msg_ros`).
 
 The inputs are any objects with the messages' attributes: rclpy's messages (the learner node's
 ``observe`` mode), ``mcap-ros2-support`` dynamic messages (:meth:`saccade_bag.reader.BagReader.decode`)
@@ -15,13 +17,27 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["IMAGE_ENCODINGS", "IMAGE_TYPES", "cdr_header_stamp", "image_from_message", "joint_positions_deg", "stamp_seconds"]
+from saccade_core.pixels import to_centred
+from saccade_core.saccade_record import KIND_CENTER, KIND_EXPLORE, SaccadeRecord
+
+__all__ = [
+    "IMAGE_ENCODINGS",
+    "IMAGE_TYPES",
+    "SaccadeMessage",
+    "cdr_header_stamp",
+    "image_from_message",
+    "joint_positions_deg",
+    "saccade_from_message",
+    "saccade_states_deg",
+    "stamp_seconds",
+]
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 # encoding -> (bytes per sample, samples per pixel, OpenCV conversion to mono or BGR); the Bayer names follow
@@ -116,3 +132,65 @@ def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
         raise ValueError(f"unknown CDR encapsulation {bytes(raw[:2]).hex()} (expected 0000 or 0001)")
     sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
     return int(sec), int(nanosec)
+
+
+_VECTOR_FIELDS = ("left_before_x", "left_before_y", "right_before_x", "right_before_y",
+                  "left_after_x", "left_after_y", "right_after_x", "right_after_y")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SaccadeMessage:
+    """What a ``saccade_interfaces/Saccade`` message says, in the core's units (degrees, centred pixels, seconds).
+
+    ``record.points`` holds the motion vectors observed on both sides of the move (those whose ``after``
+    is NaN, and all of them when no image size was given, are left out; ``n_vectors`` counts every
+    vector of the message). Stamps are NaN where the message has a zero stamp (unknown).
+    """
+
+    record: SaccadeRecord  # its stamp is end_stamp
+    start_stamp: float
+    end_stamp: float
+    command_stamp: float  # header.stamp: when the move was commanded
+    predicted_error: float  # px, NaN for exploration
+    achieved_error: float  # px, NaN when not measured
+    success: bool
+    message: str
+    n_vectors: int
+    frame_id: str
+
+
+def _known_stamp(stamp: Any) -> float:
+    seconds = stamp_seconds(stamp)
+    return seconds if seconds > 0 else math.nan
+
+
+def saccade_states_deg(msg: Any) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+    """``(start, target, reached)`` ``(pan, tilt)`` degrees of a ``Saccade`` or ``CentringSaccade`` message (radians)."""
+    return ((math.degrees(msg.start_pan), math.degrees(msg.start_tilt)),
+            (math.degrees(msg.target_pan), math.degrees(msg.target_tilt)),
+            (math.degrees(msg.reached_pan), math.degrees(msg.reached_tilt)))  # fmt: skip
+
+
+def saccade_from_message(msg: Any, image_size: tuple[int, int] | None = None) -> SaccadeMessage:
+    """The :class:`SaccadeMessage` of a decoded ``saccade_interfaces/Saccade`` (rclpy, mcap or rosbags message).
+
+    The inverse of :func:`saccade_ros.saccade_msg_ros.saccade_msg`. ``image_size`` ``(width, height)`` of
+    the images the vectors were measured in converts them to centred pixels; without it the record
+    has no points. Raises ``ValueError`` naming the field for an unknown kind or a non-finite state.
+    """
+    kind = int(msg.kind)
+    if kind not in (KIND_EXPLORE, KIND_CENTER):
+        raise ValueError(f"Saccade message kind {kind} is neither KIND_EXPLORE (0) nor KIND_CENTER (1)")
+    start, target, reached = saccade_states_deg(msg)
+    vectors = list(msg.motion_vectors)
+    points = np.empty((0, 8))
+    if image_size is not None and vectors:
+        raw = np.array([[float(getattr(v, name)) for name in _VECTOR_FIELDS] for v in vectors], dtype=np.float64)
+        raw = raw[np.all(np.isfinite(raw), axis=1)]
+        points = to_centred(raw.reshape(-1, 4, 2), image_size).reshape(-1, 8)
+    end_stamp = _known_stamp(msg.end_stamp)
+    record = SaccadeRecord(start=np.array(start), end=np.array(reached), target=np.array(target), points=points, stamp=end_stamp, kind=kind)
+    return SaccadeMessage(record=record, start_stamp=_known_stamp(msg.start_stamp), end_stamp=end_stamp,
+                          command_stamp=_known_stamp(msg.header.stamp), predicted_error=float(msg.predicted_error),
+                          achieved_error=float(msg.achieved_error), success=bool(msg.success), message=str(msg.message),
+                          n_vectors=len(vectors), frame_id=str(msg.header.frame_id))  # fmt: skip

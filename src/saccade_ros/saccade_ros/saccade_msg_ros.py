@@ -1,19 +1,35 @@
 """``saccade_interfaces/Saccade`` messages from the core's saccade records (units change here only).
 
-Core: degrees and centred pixels. Message: radians and image coordinates (origin top-left).
+Core: degrees and centred pixels. Message: radians and image coordinates (origin top-left). The
+writing half of the conversion; the reading half, pure so that the bag tools use it without ROS,
+is :func:`saccade_ros.messages.saccade_from_message`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
+import numpy as np
+import numpy.typing as npt
 from builtin_interfaces.msg import Time
 
 from saccade_core.pixels import to_image
+from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import MotionVector, Saccade
-from saccade_learner.samples import KIND_CENTER, SaccadeRecord
 
-__all__ = ["saccade_msg", "stamp_msg"]
+__all__ = ["SaccadeStates", "saccade_msg", "set_states_deg", "stamp_msg"]
+
+
+class SaccadeStates(Protocol):
+    """The six state fields that ``Saccade`` and ``CentringSaccade`` share (radians)."""
+
+    start_pan: float
+    start_tilt: float
+    target_pan: float
+    target_tilt: float
+    reached_pan: float
+    reached_tilt: float
 
 
 def stamp_msg(seconds: float) -> Time:
@@ -22,6 +38,14 @@ def stamp_msg(seconds: float) -> Time:
         return Time()
     sec = int(seconds)
     return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+
+
+def set_states_deg(msg: SaccadeStates, start: npt.ArrayLike, target: npt.ArrayLike, reached: npt.ArrayLike | None = None) -> None:
+    """Fill a ``Saccade``'s or ``CentringSaccade``'s states from ``(pan, tilt)`` degrees (``reached`` None: left as is)."""
+    msg.start_pan, msg.start_tilt = (math.radians(v) for v in np.asarray(start, dtype=np.float64).reshape(2).tolist())
+    msg.target_pan, msg.target_tilt = (math.radians(v) for v in np.asarray(target, dtype=np.float64).reshape(2).tolist())
+    if reached is not None:
+        msg.reached_pan, msg.reached_tilt = (math.radians(v) for v in np.asarray(reached, dtype=np.float64).reshape(2).tolist())
 
 
 def saccade_msg(
@@ -47,9 +71,8 @@ def saccade_msg(
     msg.header.frame_id = frame_id
     msg.kind = Saccade.KIND_CENTER if record.kind == KIND_CENTER else Saccade.KIND_EXPLORE
     msg.start_stamp, msg.end_stamp = stamp_msg(start_stamp), stamp_msg(end_stamp if math.isfinite(end_stamp) else record.stamp)
-    msg.start_pan, msg.start_tilt = (math.radians(float(v)) for v in record.start)
-    msg.target_pan, msg.target_tilt = (math.radians(float(v)) for v in record.target)  # type: ignore[union-attr]
-    msg.reached_pan, msg.reached_tilt = (math.radians(float(v)) for v in record.end)
+    assert record.target is not None  # set by SaccadeRecord.__post_init__
+    set_states_deg(msg, record.start, record.target, record.end)
     points = to_image(record.points.reshape(-1, 4, 2), image_size).reshape(-1, 8)
     msg.motion_vectors = [
         MotionVector(left_before_x=p[0], left_before_y=p[1], right_before_x=p[2], right_before_y=p[3],
