@@ -46,6 +46,7 @@ def _requests(n: int) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
 
 
 def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: ForwardModel) -> None:
+    repeats = 0  # points the compiled search answers from the grid before (or its own), not from the model
     for state, p_left, p_right in _requests(12):
         now_objective = CentringObjective(model, state, p_left, p_right)
         assert now_objective.kernel is not None
@@ -57,6 +58,29 @@ def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: Fo
         assert now.fun == pytest.approx(before.fun, abs=1e-9)
         np.testing.assert_allclose(now.history.values, before.history.values, atol=1e-7, rtol=0)
         assert now.message == before.message
+        points = now.history.points
+        repeats += sum(any((points[n, i] == q).all() for q in [*points[n, :i], *(points[n - 1] if n else [])])
+                       for n in range(points.shape[0]) for i in range(9))  # fmt: skip
+    assert repeats > 0, "no repeated grid point: the reuse of earlier values went untested"
+
+
+def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None:
+    """numba checks a cached function's own file only; the search compiles the model's code into itself, so the
+    model module's digest is part of its cache key: a changed model recompiles the search, never runs stale."""
+    import hashlib  # noqa: PLC0415
+
+    from numba.core.registry import cpu_target  # noqa: PLC0415
+
+    from saccade_controller import _grid_rules  # noqa: PLC0415
+    from saccade_learner import fast_predict  # noqa: PLC0415
+
+    digest = hashlib.sha256(Path(fast_predict.__file__).read_bytes()).hexdigest()
+    cells = [c.cell_contents for c in _grid_rules.centring_search.py_func.__closure__ or ()]
+    assert cells == [digest]
+    codegen = cpu_target.target_context.codegen()
+    sig = (object,)
+    keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (digest, "another model")}  # noqa: SLF001
+    assert len(keys) == 2
 
 
 def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model: ForwardModel) -> None:

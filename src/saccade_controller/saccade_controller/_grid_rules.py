@@ -12,13 +12,17 @@ leaving compiled code.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pathlib
+from collections.abc import Callable
 from typing import NamedTuple, Protocol
 
 import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from saccade_learner import fast_predict
 from saccade_learner.fast_predict import Kernel, predict_into
 
 __all__ = ["COMPILED", "INTERPRETED", "N_PROGRESS", "NOT_FINITE", "Rules", "centring_search"]
@@ -206,37 +210,84 @@ def _verdict(progress: FloatArray, h_max: float, stall_limit: int, resolution: f
     return _GO_ON
 
 
+def _centring_search(model_digest: str) -> Callable[..., int]:
+    """:func:`centring_search`, compiled with the forward model's code in its cache key.
+
+    numba's cache checks the cached function's own file only; the search compiles
+    :func:`~saccade_learner.fast_predict.predict_into` into itself, so without the model module's digest
+    (a closure variable: part of numba's cache key) a changed model would run stale cached code."""
+
+    @njit(cache=True)
+    def centring_search(kernel: Kernel, progress: FloatArray, lo: FloatArray, hi: FloatArray, settings: FloatArray,
+                        boxes: FloatArray, points: FloatArray, values: FloatArray, actions: IntArray) -> int:  # pragma: no cover  # fmt: skip
+        """The whole search on a compiled centring objective: the forward model ``kernel`` of one feature
+        (:func:`saccade_learner.fast_predict.predict_into`) scored by the centring error ``||p_l + p_r||``.
+        The same loop as ``search._search``, the same rules; ``settings`` = (shrink, grow, max_move, iters,
+        fevs, h_max, stall_limit, resolution, xtol); each iteration's box (centre, step), points, values and
+        action go into the history arrays (``iters`` rows). Returns the status (-2: a value was not finite).
+
+        A point the previous grid or this one already holds (the centre kept by a shrink, a move onto a
+        grid point, points clipped onto the same bound) takes the value computed there: the model is
+        deterministic, so the values are those a new evaluation would give."""
+        if len(model_digest) == 0:  # the digest only keys the cache
+            return NOT_FINITE
+        shrink, grow, max_move = settings[0], settings[1], settings[2]
+        iters, fevs, h_max, stall_limit = int(settings[3]), int(settings[4]), settings[5], int(settings[6])
+        resolution, xtol = settings[7], settings[8]
+        uv = np.empty(6)
+        asked = np.empty((9, 2))
+        pixels = np.empty((9, 4))
+        source = np.empty(9, dtype=np.int64)  # per point: its row in ``asked``, or -1 - (where its value is: 9 * grid + point)
+        while True:
+            status = _budget(progress, iters, fevs)
+            if status != _GO_ON:
+                return status
+            n = int(progress[P_NIT])
+            boxes[n, 0], boxes[n, 1], boxes[n, 2] = progress[P_CENTRE], progress[P_CENTRE + 1], progress[P_STEP]
+            kind = _grid(progress, lo, hi, points[n], uv)
+            m = 0
+            for i in range(9):
+                source[i] = _known(points, n, i)
+                if source[i] >= 0:
+                    asked[m, 0], asked[m, 1] = points[n, i, 0], points[n, i, 1]
+                    source[i] = m
+                    m += 1
+            predict_into(asked[:m], kernel, pixels[:m])
+            for i in range(9):
+                if source[i] < 0:
+                    at = -1 - source[i]
+                    values[n, i] = values[at // 9, at % 9]
+                    continue
+                row = source[i]
+                sx, sy = pixels[row, 0] + pixels[row, 2], pixels[row, 1] + pixels[row, 3]
+                values[n, i] = math.sqrt(sx * sx + sy * sy)
+                if not math.isfinite(values[n, i]):
+                    progress[P_NIT] += 1
+                    return NOT_FINITE
+            actions[n] = _advance(progress, points[n], values[n], uv, kind, lo, hi, shrink, grow, max_move)
+            status = _verdict(progress, h_max, stall_limit, resolution, xtol)
+            if status != _GO_ON:
+                return status
+
+    return centring_search
+
+
 @njit(cache=True)
-def centring_search(kernel: Kernel, progress: FloatArray, lo: FloatArray, hi: FloatArray, settings: FloatArray,
-                     boxes: FloatArray, points: FloatArray, values: FloatArray, actions: IntArray) -> int:  # pragma: no cover  # fmt: skip
-    """The whole search on a compiled centring objective: the forward model ``kernel`` of one feature
-    (:func:`saccade_learner.fast_predict.predict_into`) scored by the centring error ``||p_l + p_r||``.
-    The same loop as ``search._search``, the same rules; ``settings`` = (shrink, grow, max_move, iters,
-    fevs, h_max, stall_limit, resolution, xtol); each iteration's box (centre, step), points, values and
-    action go into the history arrays (``iters`` rows). Returns the status (-2: a value was not finite)."""
-    shrink, grow, max_move = settings[0], settings[1], settings[2]
-    iters, fevs, h_max, stall_limit = int(settings[3]), int(settings[4]), settings[5], int(settings[6])
-    resolution, xtol = settings[7], settings[8]
-    uv = np.empty(6)
-    pixels = np.empty((9, 4))
-    while True:
-        status = _budget(progress, iters, fevs)
-        if status != _GO_ON:
-            return status
-        n = int(progress[P_NIT])
-        boxes[n, 0], boxes[n, 1], boxes[n, 2] = progress[P_CENTRE], progress[P_CENTRE + 1], progress[P_STEP]
-        kind = _grid(progress, lo, hi, points[n], uv)
-        predict_into(points[n], kernel, pixels)
-        for i in range(9):
-            sx, sy = pixels[i, 0] + pixels[i, 2], pixels[i, 1] + pixels[i, 3]
-            values[n, i] = math.sqrt(sx * sx + sy * sy)
-            if not math.isfinite(values[n, i]):
-                progress[P_NIT] += 1
-                return NOT_FINITE
-        actions[n] = _advance(progress, points[n], values[n], uv, kind, lo, hi, shrink, grow, max_move)
-        status = _verdict(progress, h_max, stall_limit, resolution, xtol)
-        if status != _GO_ON:
-            return status
+def _known(points: FloatArray, n: int, i: int) -> int:  # pragma: no cover - compiled
+    """Where grid ``n``'s point ``i`` was evaluated before, in grid ``n`` (points before ``i``) or ``n - 1``:
+    ``-1 - (9 * grid + point)``; ``0`` when it is new."""
+    x, y = points[n, i, 0], points[n, i, 1]
+    for j in range(i):
+        if points[n, j, 0] == x and points[n, j, 1] == y:
+            return -1 - (9 * n + j)
+    if n > 0:
+        for j in range(9):
+            if points[n - 1, j, 0] == x and points[n - 1, j, 1] == y:
+                return -1 - (9 * (n - 1) + j)
+    return 0
+
+
+centring_search = _centring_search(hashlib.sha256(pathlib.Path(fast_predict.__file__).read_bytes()).hexdigest())
 
 
 class _GridRule(Protocol):

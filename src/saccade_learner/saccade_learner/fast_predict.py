@@ -19,8 +19,8 @@ candidate states in one compiled call (``numba``):
 * **Geometry.** The head geometry's prediction at each state (pan and tilt rotations, the
   feature's triangulated depth, projection through both lenses), in scalar arithmetic.
 
-The predictions equal ``ForwardModel.predict`` to floating-point round-off (tested); a batch of 9
-states costs a few tens of microseconds.
+The predictions equal ``ForwardModel.predict`` to floating-point round-off (tested); a state costs
+a few microseconds.
 
 Units: states degrees, pixels centred (the core's conventions).
 """
@@ -442,110 +442,30 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
 
 
 @njit(cache=True)
-def _within(x: float, y: float, r2: float, cand: FloatArray, boxes: FloatArray, links: IntArray, cand_index: IntArray,
-            found: IntArray, stack: IntArray) -> int:  # pragma: no cover - compiled  # fmt: skip
-    """The candidates within squared distance ``r2`` of the query ``(x, y)`` into ``found`` (prototype indices);
-    returns their count, or -1 when there are more than ``len(found)``."""
-    count = 0
-    stack[0] = 0
-    depth = 1
-    while depth > 0:
-        depth -= 1
-        node = stack[depth]
-        if _gap(boxes, node, x, y) > r2:
-            continue
-        left = links[node, 2]
-        if left >= 0:
-            stack[depth], stack[depth + 1] = left, links[node, 3]
-            depth += 2
-            continue
-        for j in range(links[node, 0], links[node, 1]):
-            ex, ey = x - cand[j, 0], y - cand[j, 1]
-            if cand[j, 2] + ex * ex + ey * ey <= r2:
-                if count == found.shape[0]:
-                    return -1
-                found[count] = cand_index[j]
-                count += 1
-    return count
-
-
-_SHARED = 32  # a batch shares one neighbour pool when it holds at most this many times D prototypes
-
-
-@njit(cache=True)
 def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: FloatArray,
              free_xy: FloatArray, prototypes: FloatArray, outputs: FloatArray, geometry: FloatArray, seed: IntArray,
              out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
     """The forward model of one feature at ``states (M, 2)`` into ``out (M, 4)``; ``seed (d,)``: the neighbours of
     the last query (-1: none), updated.
 
-    A batch of nearby states (a search's grid) shares one pool of prototypes: with ``c`` the state
-    nearest the batch's mean, ``r_c`` its ``D``-th neighbour distance (exact) and ``e`` the largest
-    distance of a batch member from it in the metric, every neighbour of every member lies within
-    ``r_c + 2 e`` of ``c`` (triangle inequality); the members' neighbours are then found exactly
-    among that pool (from the candidates' tree and, when it reaches past them, the tiers). A pool too
-    large (an early, wide grid) leaves each member to its own search.
+    Each state's neighbours are searched exactly, bounded by the previous state's: a search's states
+    come close together, so the bound is tight. (Sharing one pool of prototypes among a grid's nine
+    states, found once around its centre, measured slower inside a search at every step size.)
     """
     n_in = prototypes.shape[1]
-    n = states.shape[0]
     d = int(settings[_D])
     model = int(settings[_MODEL])
     f0, f1 = int(settings[_FREE0]), int(settings[_FREE1])
     best = np.empty(d)
     index = np.empty(d, dtype=np.int64)
-    zs = np.empty((n, n_in))
-    for i in range(n):
-        for j in range(n_in):
-            zs[i, j] = settings[_Z0 + j] + states[i, 0] * settings[_DZ + j] + states[i, 1] * settings[_DZ + n_in + j]
-    pool = np.empty(_SHARED * d, dtype=np.int64)
+    z = np.empty(n_in)
     stack, gaps = np.empty(128, dtype=np.int64), np.empty(128)  # the tree searches' scratch
-    n_pool = -1
-    if n >= 3:
-        mx, my = 0.0, 0.0
-        for i in range(n):
-            mx += zs[i, f0] / n
-            my += zs[i, f1] / n
-        c, c_gap = 0, np.inf
-        for i in range(n):
-            g = (zs[i, f0] - mx) ** 2 + (zs[i, f1] - my) ** 2
-            if g < c_gap:
-                c, c_gap = i, g
-        spread = 0.0
-        for i in range(n):
-            spread = max(spread, math.sqrt((zs[i, f0] - zs[c, f0]) ** 2 + (zs[i, f1] - zs[c, f1]) ** 2))
-        _nearest(zs[c, f0], zs[c, f1], index_, base, free_xy, seed, best, index, stack, gaps)
-        seed[:] = index
-        r2 = ((math.sqrt(best[d - 1]) + 2.0 * spread) ** 2) * (1.0 + 1e-9)
-        cand, boxes, links, cand_index, rest, rest_index, tier_start, tier_lo = index_
-        n_pool = _within(zs[c, f0], zs[c, f1], r2, cand, boxes, links, cand_index, pool, stack)
-        for tier in range(tier_lo.shape[0]):  # the pool may reach past the candidates
-            if n_pool < 0 or tier_lo[tier] > r2:
-                break
-            for j in range(tier_start[tier], tier_start[tier + 1]):
-                if rest[j, 0] > r2:
-                    continue
-                ex, ey = zs[c, f0] - rest[j, 1], zs[c, f1] - rest[j, 2]
-                if rest[j, 0] + ex * ex + ey * ey <= r2:
-                    if n_pool == pool.shape[0]:
-                        n_pool = -1
-                        break
-                    pool[n_pool] = rest_index[j]
-                    n_pool += 1
-    for i in range(n):
-        x, y = zs[i, f0], zs[i, f1]
-        if n_pool >= d:
-            size = 0
-            for t in range(n_pool):
-                k = pool[t]
-                ex, ey = x - free_xy[k, 0], y - free_xy[k, 1]
-                d2 = base[k] + ex * ex + ey * ey
-                if size < d or d2 < best[0]:
-                    size = _push(d2, k, best, index, size)
-            _sort_heap(best, index)
-        else:
-            _nearest(x, y, index_, base, free_xy, seed, best, index, stack, gaps)
-            seed[:] = index  # the next query's bound: the states of a search come close together
-        _local_model(zs[i], best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
+    for i in range(states.shape[0]):
+        for j in range(n_in):
+            z[j] = settings[_Z0 + j] + states[i, 0] * settings[_DZ + j] + states[i, 1] * settings[_DZ + n_in + j]
+        _nearest(z[f0], z[f1], index_, base, free_xy, seed, best, index, stack, gaps)
+        seed[:] = index  # the next query's bound
+        _local_model(z, best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
         if geometry.shape[0] > 0:
             _geometry_add(geometry, states[i, 0], states[i, 1], out[i])
 
