@@ -9,11 +9,11 @@ candidate states in one compiled call (``numba``):
   (``free``); the other six are fixed, so each prototype's squared distance over them, ``base``, is
   computed once per feature. A query's squared distance to prototype ``k`` is then
   ``base[k] + |q - f_k|²`` with ``q``, ``f_k`` the two free coordinates. The prototypes with the
-  smallest ``base`` (``n_candidates``, a few thousand) are kept sorted by ``base``; a query scans
-  them in that order and stops at the first whose ``base`` alone cannot beat its ``D``-th best
-  distance. When the scan runs out of candidates before that, the ``D``-th best is checked against
-  the smallest ``base`` left out; if that could still beat it, the query scans all ``K`` prototypes.
-  Either way the ``D`` nearest are exact (the same set as the model's k-d tree, ties aside).
+  smallest ``base`` (``n_candidates``: a quarter of them, at least ``64 D``) go into a k-d tree over
+  ``(f_k, sqrt(base[k]))``, searched branch and bound from the previous query's ``D``-th distance;
+  the prototypes left out are grouped in tiers of ``base`` and scanned only while a tier's smallest
+  ``base`` could still beat the ``D``-th best. The ``D`` nearest are exact (the same set as the
+  model's k-d tree, ties aside).
 * **Local model.** The kernel weights (eqs. 7-8) and the chosen local model (eqs. 6-10), with the
   formulas of ``ForwardModel._predict_chunk``.
 * **Geometry.** The head geometry's prediction at each state (pan and tilt rotations, the
@@ -173,6 +173,39 @@ _LEAF = 16  # candidates per leaf of the per-feature tree
 
 
 @njit(cache=True)
+def _select(perm: IntArray, start: int, end: int, kth: int, points: FloatArray, axis: int) -> None:  # pragma: no cover
+    """Reorders ``perm[start:end]`` so that ``perm[kth]`` is the point of that rank along ``axis``, those before it
+    no larger, those after no smaller (quickselect, median-of-three pivots; linear time)."""
+    lo, hi = start, end - 1
+    while hi > lo:
+        m = (lo + hi) // 2  # median of three to the middle
+        a, b, c = points[perm[lo], axis], points[perm[m], axis], points[perm[hi], axis]
+        if (a <= b <= c) or (c <= b <= a):
+            pivot_at = m
+        elif (b <= a <= c) or (c <= a <= b):
+            pivot_at = lo
+        else:
+            pivot_at = hi
+        pivot = points[perm[pivot_at], axis]
+        i, j = lo, hi
+        while i <= j:  # Hoare partition around the pivot's value
+            while points[perm[i], axis] < pivot:
+                i += 1
+            while points[perm[j], axis] > pivot:
+                j -= 1
+            if i <= j:
+                perm[i], perm[j] = perm[j], perm[i]
+                i += 1
+                j -= 1
+        if kth <= j:
+            hi = j
+        elif kth >= i:
+            lo = i
+        else:
+            return
+
+
+@njit(cache=True)
 def _build_tree(points: FloatArray) -> tuple[IntArray, FloatArray, IntArray]:  # pragma: no cover - compiled
     """A k-d tree over ``points (n, 3)``: ``perm`` (the points in leaf order), node boxes ``(m, 6)`` = (lo, hi)
     and node links ``(m, 4)`` = (start, end, left, right; -1 for a leaf). Children come after their parent."""
@@ -200,9 +233,8 @@ def _build_tree(points: FloatArray) -> tuple[IntArray, FloatArray, IntArray]:  #
         for a in range(1, 3):
             if boxes[node, 3 + a] - boxes[node, a] > boxes[node, 3 + axis] - boxes[node, axis]:
                 axis = a
-        block = perm[start:end].copy()
-        perm[start:end] = block[np.argsort(points[block, axis])]
         mid = (start + end) // 2
+        _select(perm, start, end, mid, points, axis)
         for child, (lo_, hi_) in enumerate(((start, mid), (mid, end))):
             links[count, 0], links[count, 1] = lo_, hi_
             links[node, 2 + child] = count
@@ -549,7 +581,8 @@ class FeaturePredictor:
     Made by :meth:`saccade_learner.forward_model.ForwardModel.feature_predictor`; :meth:`predict` takes
     ``states (M, 2)`` degrees and returns ``(M, 4)`` centred px, equal to ``model.predict`` of the full
     inputs to round-off. ``n_candidates``: how many prototypes, those nearest over the six fixed metric
-    coordinates, a query scans before it falls back to all of them [``max(2048, 64 D)``].
+    coordinates, that go into the per-feature tree; the others are scanned only when the tree's answer
+    could miss one [``max(2048, 64 D, K / 4)``: a fixed share of ``K`` keeps the scans as rare as ``K`` grows].
     """
 
     def __init__(self, model: ForwardModel, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike,
@@ -566,7 +599,7 @@ class FeaturePredictor:
         if free.size != 2:
             raise ValueError(f"the candidate state must move two metric coordinates, it moves {free.size}")
         d = min(int(model.n_neighbours), model.n_prototypes_)
-        wanted = max(2048, 64 * d) if n_candidates is None else int(n_candidates)
+        wanted = max(2048, 64 * d, model.n_prototypes_ // 4) if n_candidates is None else int(n_candidates)
         if wanted < d:
             raise ValueError(f"n_candidates must be at least the {d} neighbours, got {n_candidates!r}")
         prototypes = np.ascontiguousarray(model._scaled_inputs)  # noqa: SLF001 (the model's own metric-space prototypes)
