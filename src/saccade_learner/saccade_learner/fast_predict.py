@@ -287,8 +287,13 @@ def _search_tree(x: float, y: float, cand: FloatArray, boxes: FloatArray, links:
 
 @njit(cache=True)
 def _sort_heap(best: FloatArray, index: IntArray) -> None:  # pragma: no cover - compiled
-    """The heap, sorted ascending (insertion sort: it is small)."""
-    for t in range(1, best.shape[0]):
+    """The max-heap, sorted ascending: reversed first (a heap's deeper levels hold its smaller values, so the
+    reversed heap is nearly ascending), then insertion sort (it is small)."""
+    d = best.shape[0]
+    for t in range(d // 2):
+        best[t], best[d - 1 - t] = best[d - 1 - t], best[t]
+        index[t], index[d - 1 - t] = index[d - 1 - t], index[t]
+    for t in range(1, d):
         b, k = best[t], index[t]
         pos = t
         while pos > 0 and best[pos - 1] > b:
