@@ -22,6 +22,7 @@ import json
 import os
 import statistics
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -38,6 +39,35 @@ TICKS = os.sysconf("SC_CLK_TCK")
 def cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICKS  # utime + stime
+
+
+class CpuSampler:
+    """Each node's CPU seconds sampled every ``period`` s in a thread: the CPU a phase of the run took."""
+
+    def __init__(self, pids: dict[str, int], period: float = 0.25) -> None:
+        self.pids, self.period = pids, period
+        self.samples: list[tuple[float, dict[str, float]]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.samples.append((time.monotonic(), {n: cpu_seconds(p) for n, p in self.pids.items()}))
+            self._stop.wait(self.period)
+
+    def __enter__(self) -> CpuSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def between(self, t0: float, t1: float) -> dict[str, float]:
+        """CPU seconds of each node from the last sample at or before ``t0`` to the first at or after ``t1``."""
+        first = max((s for s in self.samples if s[0] <= t0), key=lambda s: s[0], default=self.samples[0])
+        last = min((s for s in self.samples if s[0] >= t1), key=lambda s: s[0], default=self.samples[-1])
+        return {n: last[1][n] - first[1][n] for n in self.pids}
 
 
 def main() -> None:
@@ -77,7 +107,10 @@ def main() -> None:
                 time.sleep(a.idle)
                 idle = {n: 100 * (cpu_seconds(pr.pid) - before[n]) / a.idle for n, pr in graph.processes.items()}
                 args = argparse.Namespace(saccades=a.saccades, centre=a.centre, prototypes=16000, timeout=120.0, workdir=work)
-                out = run(node, args, graph)
+                with CpuSampler({n: pr.pid for n, pr in graph.processes.items()}) as sampler:
+                    out = run(node, args, graph)
+                t_explore = out["explore_started_monotonic"]
+                explore_cpu = sampler.between(t_explore, t_explore + out["explore_seconds"])
             samples = SampleSet.load(work / "explore.samples")
         finally:
             node.destroy_node()
@@ -103,6 +136,10 @@ def main() -> None:
     print(f"steady_saccades_per_s={steady:.2f} (pair stamps from the first to the last saccade); floor for those moves "
           f"{1 / steady_floor:.2f}/s: {100 * steady * steady_floor:.0f} % of it [target >= 90 %, goal 95 %]; overhead "
           f"{1 / steady - steady_floor:.3f} s per saccade")  # fmt: skip
+    cores = os.cpu_count() or 1
+    total_cpu = sum(explore_cpu.values())
+    print("CPU while exploring, per saccade: " + ", ".join(f"{n} {v / a.saccades:.3f} s" for n, v in explore_cpu.items())
+          + f"; all {total_cpu / a.saccades:.3f} s = {100 * total_cpu / (cores * out['explore_seconds']):.0f} % of {cores} cores")  # fmt: skip
     lat = [r["latency_s"] for r in out["requests"]]
     steps = [st for r in out["requests"] for st in r["steps"]]
     parts: dict[str, list[float]] = {"search": [], "move beyond the unit": [], "capture": [], "SIFT + re-detection": [], "total": []}
@@ -133,6 +170,7 @@ def main() -> None:
             "centre_request_overhead_median_s": statistics.median(request_overhead) if lat else None,
             "centre_overhead_parts_median_s": {k: statistics.median(v) for k, v in parts.items()} if steps else {},
             "explore_message": out["explore_message"], "idle_cpu_percent": idle,
+            "explore_cpu_s_per_saccade": {n: v / a.saccades for n, v in explore_cpu.items()},
         }  # fmt: skip
         a.json.write_text(json.dumps(figures, indent=2) + "\n")
         print(f"figures written to {a.json}")
