@@ -20,7 +20,10 @@ The paper leaves the rest open; this module decides it as follows (documented, c
 * **Result.** ``x`` is the evaluated state with the lowest objective value (so ``fun`` is a real
   evaluation, ``x`` lies within the bounds, and it is never worse than the start ``x0``); for a
   smooth objective it lies within the final grid spacing of the final box centre. ``nfev`` of the
-  local search is always a multiple of 9: no extra evaluation is spent on the final centre.
+  local search is always a multiple of 9 (the grid points; no extra evaluation is spent on the final
+  centre). The compiled search asks the model only for the points the grid before, or this grid,
+  does not already hold (a shrink keeps the centre, clipped points coincide): a deterministic model
+  gives those the same value.
 * **Stops.** Success: the grid spacing falls below the PTU ``resolution`` or below ``xtol`` (the
   model's accuracy). Failure, with ``x`` still the best in-bounds state: ``maxiter``, ``maxfev``,
   ``OUT_OF_BOUNDS``, the box grown beyond ``max_step`` (``DIVERGED_GROWTH``), ``patience``
@@ -129,7 +132,7 @@ class MinimumSearchResult:
     x: FloatArray  # (2,) best evaluated state (pan, tilt), degrees; always finite and within bounds
     fun: float  # objective at x
     nit: int  # iterations (grids evaluated)
-    nfev: int  # objective evaluations (points), 9 * nit
+    nfev: int  # objective evaluations (grid points), 9 * nit
     success: bool  # status is CONVERGED_RESOLUTION or CONVERGED_ACCURACY
     status: SearchStatus
     message: str
