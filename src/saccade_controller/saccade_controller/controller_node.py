@@ -47,6 +47,7 @@ from saccade_learner.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
+from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
@@ -260,7 +261,7 @@ def _fill_response(response: CenterFeature.Response, result: CentringResult, req
     response.evaluations = int(sum(s.nfev for s in searches))
     goal = result.goal
     if goal is not None:
-        response.target_pan, response.target_tilt = math.radians(goal[0]), math.radians(goal[1])
+        response.target_pan, response.target_tilt = pan_tilt_rad(goal)
     response.predicted_error, response.achieved_error = float(result.predicted_error), float(result.achieved_error)
     response.achieved_error_deg = float(result.achieved_error_deg)
     response.status = int(result.status)

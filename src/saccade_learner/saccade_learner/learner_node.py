@@ -28,7 +28,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
@@ -56,6 +55,7 @@ from saccade_learner.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
+from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg
@@ -168,10 +168,9 @@ class LearnerNode(Node):
                     total[0] += len(step.motion)
                     done[0] += 1
                     self._publish_saccade(step)
+                    pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
                     goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=done[0], samples=total[0], last_saccade_samples=len(step.motion),
-                        pan=float(np.radians(step.motion.state_after.pan)),
-                        tilt=float(np.radians(step.motion.state_after.tilt))))  # fmt: skip
+                        saccades_done=done[0], samples=total[0], last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
 
                 with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer:
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,

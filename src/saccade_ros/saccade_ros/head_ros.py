@@ -27,7 +27,7 @@ resolution given) uses those. Its blocking
 calls (:meth:`RosHead.move_to`, :meth:`RosHead.capture`) wait on condition variables that the
 subscription callbacks signal, so the node must be spun by a multi-threaded executor and the
 blocking calls made from another callback (an action or service) or thread. Units: degrees at
-this interface, radians on the wire (the conversion lives in ``saccade_ptu_driver.joint_state_ros``).
+this interface, radians on the wire (the conversion: :func:`saccade_ros.messages.pan_tilt_rad` and ``pan_tilt_deg``).
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 from saccade_ros.images_ros import image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_command
 from saccade_ros.limits_ros import head_limits_from_message
-from saccade_ros.messages import cdr_header_stamp, image_from_message
+from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, pan_tilt_rad
 
 __all__ = ["HeadError", "HeadTimeout", "RosHead"]
 
@@ -192,10 +192,10 @@ class RosHead:
             raise HeadTimeout("the node is stopping")
 
     def _on_joint_state(self, msg: JointState) -> None:
-        positions = dict(zip(msg.name, msg.position, strict=False))
-        if self._names[0] not in positions or self._names[1] not in positions:
+        position = joint_positions_deg(msg, self._names)
+        if position is None:
             return
-        state = HeadState(math.degrees(positions[self._names[0]]), math.degrees(positions[self._names[1]]))
+        state = HeadState(*position)
         arrival = self._node.get_clock().now().nanoseconds * 1e-9
         lag = arrival - (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         with self._cond:
@@ -321,7 +321,7 @@ class RosHead:
         pan, tilt = finite_number("pan target", pan), finite_number("tilt target", tilt)
         if not self.limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self.limits}")
-        command = joint_state_command(math.radians(pan), math.radians(tilt), self._names)
+        command = joint_state_command(*pan_tilt_rad((pan, tilt)), self._names)
         commanded = self._node.get_clock().now()
         command.header.stamp = commanded.to_msg()  # when it was commanded: bags and observers use it
         with self._cond:

@@ -34,6 +34,8 @@ __all__ = [
     "cdr_header_stamp",
     "image_from_message",
     "joint_positions_deg",
+    "pan_tilt_deg",
+    "pan_tilt_rad",
     "saccade_from_message",
     "saccade_states_deg",
     "stamp_seconds",
@@ -50,6 +52,18 @@ _RAW = {"mono8": (1, 1, None), "8UC1": (1, 1, None), "bgr8": (1, 3, None), "rgb8
         "bayer_rggb8": (1, 1, cv2.COLOR_BayerBG2BGR), "bayer_bggr8": (1, 1, cv2.COLOR_BayerRG2BGR),
         "bayer_gbrg8": (1, 1, cv2.COLOR_BayerGR2BGR), "bayer_grbg8": (1, 1, cv2.COLOR_BayerGB2BGR)}  # fmt: skip
 IMAGE_ENCODINGS = tuple(sorted(_RAW))
+
+
+def pan_tilt_deg(pan_tilt_rad: npt.ArrayLike) -> tuple[float, float]:
+    """``(pan, tilt)`` radians (messages, REP 103) as degrees (the core)."""
+    pan, tilt = np.asarray(pan_tilt_rad, dtype=np.float64).reshape(2).tolist()
+    return math.degrees(pan), math.degrees(tilt)
+
+
+def pan_tilt_rad(pan_tilt_deg: npt.ArrayLike) -> tuple[float, float]:
+    """``(pan, tilt)`` degrees (the core) as radians (messages)."""
+    pan, tilt = np.asarray(pan_tilt_deg, dtype=np.float64).reshape(2).tolist()
+    return math.radians(pan), math.radians(tilt)
 
 
 def stamp_seconds(stamp: Any) -> float:
@@ -115,7 +129,7 @@ def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool =
     finite = [math.isfinite(v) for v in values]
     if not all(finite) and not (partial and any(finite)):
         return None
-    return math.degrees(values[0]), math.degrees(values[1])
+    return pan_tilt_deg(values)
 
 
 def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
@@ -166,9 +180,8 @@ def _known_stamp(stamp: Any) -> float:
 
 def saccade_states_deg(msg: Any) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
     """``(start, target, reached)`` ``(pan, tilt)`` degrees of a ``Saccade`` or ``CentringSaccade`` message (radians)."""
-    return ((math.degrees(msg.start_pan), math.degrees(msg.start_tilt)),
-            (math.degrees(msg.target_pan), math.degrees(msg.target_tilt)),
-            (math.degrees(msg.reached_pan), math.degrees(msg.reached_tilt)))  # fmt: skip
+    return (pan_tilt_deg((msg.start_pan, msg.start_tilt)), pan_tilt_deg((msg.target_pan, msg.target_tilt)),
+            pan_tilt_deg((msg.reached_pan, msg.reached_tilt)))  # fmt: skip
 
 
 def saccade_from_message(msg: Any, image_size: tuple[int, int] | None = None) -> SaccadeMessage:

@@ -10,13 +10,13 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
-import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
 
 from saccade_core.pixels import to_image
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import MotionVector, Saccade
+from saccade_ros.messages import pan_tilt_rad
 
 __all__ = ["SaccadeStates", "saccade_msg", "set_states_deg", "stamp_msg"]
 
@@ -42,10 +42,10 @@ def stamp_msg(seconds: float) -> Time:
 
 def set_states_deg(msg: SaccadeStates, start: npt.ArrayLike, target: npt.ArrayLike, reached: npt.ArrayLike | None = None) -> None:
     """Fill a ``Saccade``'s or ``CentringSaccade``'s states from ``(pan, tilt)`` degrees (``reached`` None: left as is)."""
-    msg.start_pan, msg.start_tilt = (math.radians(v) for v in np.asarray(start, dtype=np.float64).reshape(2).tolist())
-    msg.target_pan, msg.target_tilt = (math.radians(v) for v in np.asarray(target, dtype=np.float64).reshape(2).tolist())
+    msg.start_pan, msg.start_tilt = pan_tilt_rad(start)
+    msg.target_pan, msg.target_tilt = pan_tilt_rad(target)
     if reached is not None:
-        msg.reached_pan, msg.reached_tilt = (math.radians(v) for v in np.asarray(reached, dtype=np.float64).reshape(2).tolist())
+        msg.reached_pan, msg.reached_tilt = pan_tilt_rad(reached)
 
 
 def saccade_msg(
