@@ -20,11 +20,13 @@ same model file.
 from __future__ import annotations
 
 import argparse
+import copy
+import hashlib
 import pathlib
 import sys
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -33,6 +35,7 @@ from report import Report, markdown_table, plt
 from tqdm import tqdm
 
 from saccade_learner.forward_model import ForwardModel
+from saccade_learner.head_geometry import HeadGeometry
 from saccade_learner.samples import SampleSet
 
 PAPER_TABLE1 = {
@@ -86,10 +89,27 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
+class _SharedGeometryModel(ForwardModel):
+    """A :class:`ForwardModel` whose head-geometry fits are shared by the report's variants.
+
+    The geometry fit depends only on the samples it is given and its seed (it is deterministic), and
+    the variants compared here train on the same DS1: each distinct fit runs once (it is most of the
+    report's time), and every variant gets a copy of exactly the geometry it would have fitted.
+    """
+
+    _fitted: ClassVar[dict[tuple[str, str], HeadGeometry]] = {}
+
+    def _fit_geometry(self, a: FloatArray, u: FloatArray) -> HeadGeometry:
+        key = (hashlib.sha256(a.tobytes() + u.tobytes()).hexdigest(), repr(self.random_state))
+        if key not in self._fitted:
+            self._fitted[key] = super()._fit_geometry(a, u)
+        return copy.deepcopy(self._fitted[key])
+
+
 def fit(train: SampleSet, k: int, seed: int, **params: Any) -> ForwardModel:
     """A forward model of ``train`` with ``k`` prototypes (capped at the samples; 0: all) and ``params``."""
     k_eff = 0 if k == 0 or k >= train.n_samples else k
-    return ForwardModel(n_prototypes=k_eff, random_state=seed, **params).fit(train.inputs, train.outputs)
+    return _SharedGeometryModel(n_prototypes=k_eff, random_state=seed, **params).fit(train.inputs, train.outputs)
 
 
 def medians(model: ForwardModel, sets: dict[str, SampleSet]) -> dict[str, FloatArray]:
