@@ -20,9 +20,10 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosproc import node_process
 from sensor_msgs.msg import CompressedImage, Image, JointState
+from std_msgs.msg import Header
 
 from saccade_ros.head_ros import RosHead
-from saccade_ros.image_transport_ros import compress
+from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC, compress
 from saccade_ros.messages import image_from_message
 from saccade_sim.rig import load_rig
 
@@ -88,6 +89,49 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
     for pair in pairs:
         key = min(raw_by_stamp, key=lambda s: abs(s * 1e-9 - pair.stamp))
         assert abs(key * 1e-9 - pair.stamp) < 1e-6 and np.array_equal(pair.left, raw_by_stamp[key])
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_streaming_a_triggered_pair_takes_the_place_of_the_streams_next_one(tmp_path, ros_domain_id: int) -> None:  # type: ignore[no-untyped-def]
+    """``stream_and_request``: the stream goes on one frame period after a triggered pair, never a frame right after it."""
+    period = 0.5
+    sim = ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={tmp_path / 'ptu'}", "-p", "capture_mode:=stream_and_request",
+           "-p", f"rate_hz:={1.0 / period}", "-p", "noise:=false"]  # fmt: skip
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_domain_id)
+    executor = MultiThreadedExecutor(num_threads=2, context=context)
+    client = rclpy.create_node("client", context=context)
+    executor.add_node(client)
+    frames = Collector()
+    client.create_subscription(Image, "stereo/left/image_raw", frames, RELIABLE)
+    trigger = client.create_publisher(Header, TRIGGER_TOPIC, TRIGGER_QOS)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        with node_process(sim, ros_domain_id) as proc:
+            deadline = time.monotonic() + 40.0
+            while len(frames.messages) < 2 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert proc.poll() is None and len(frames.messages) >= 2, "no stream"
+            asked = []
+            for _ in range(3):  # each trigger half a period after a stream frame, the next one 1.5 periods later
+                seen = len(frames.messages)
+                while len(frames.messages) == seen and time.monotonic() < deadline:
+                    time.sleep(0.005)
+                time.sleep(0.5 * period)
+                asked.append(client.get_clock().now().nanoseconds * 1e-9)
+                trigger.publish(Header(stamp=client.get_clock().now().to_msg()))
+                time.sleep(1.5 * period)
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    stamps = sorted(stamp_ns(m) * 1e-9 for m in frames.messages)
+    for t in asked:
+        triggered = min(s for s in stamps if s >= t - 1e-3)
+        assert triggered - t < 0.4 * period, "the triggered pair was not exposed at once"
+        following = min(s for s in stamps if s > triggered)
+        assert following - triggered >= 0.9 * period, (t, triggered, following)  # without the reset: about half a period
 
 
 def test_compress_png_round_trips_and_jpeg_is_smaller_and_close() -> None:

@@ -10,7 +10,8 @@ see ``image_reliability``; also PNG or JPEG on ``.../image_raw/compressed`` whil
 :mod:`saccade_ros.image_transport_ros`) and ``stereo/{left,right}/camera_info``
 (the rig's intrinsics), all with the same stamp; with ``capture_mode`` ``on_request`` a pair only
 when asked on ``stereo/trigger`` (exposed at once, at the PTU's position then), with
-``stream_and_request`` the stream and those; optionally the true position on
+``stream_and_request`` the stream and those (a triggered pair takes the place of the stream's next
+one: the stream goes on one frame period after it); optionally the true position on
 ``sim/ground_truth_joint_states`` (radians). The noise of frame ``f`` is drawn from
 ``(seed, f)``. With ``render_unsubscribed`` false (the default) no frame is rendered while
 nobody subscribes to either image topic, so an idle simulator costs little CPU.
@@ -23,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import cv2
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -159,8 +161,11 @@ class SimNode(Node):
         return any(camera.wanted for camera in self._cameras)
 
     def _on_trigger(self, _request: Header) -> None:
-        """A pair asked for on ``stereo/trigger``: exposed now."""
+        """A pair asked for on ``stereo/trigger``: exposed now. Streaming, it takes the place of the stream's next
+        pair, which follows one frame period after it (a sensor exposes one frame at a time)."""
         self._expose()
+        if self._stream:
+            self._timer.reset()
 
     def _tick(self) -> None:
         """A frame period: the ground truth, and the stream's pair when streaming."""
@@ -189,7 +194,12 @@ class SimNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or rig/scene files."""
+    """Entry point: spin until Ctrl-C; exit status 2 on bad parameters or rig/scene files.
+
+    OpenCV runs single-threaded in this process: the renderer draws the two cameras on two threads
+    itself, and OpenCV's own threads on its many small per-tile calls cost CPU without saving time
+    (measured: 27.7 -> 25.5 ms of CPU a pair, the same 15 ms wall; the same pixels)."""
+    cv2.setNumThreads(1)
     return spin_node(SimNode, NODE_NAME, args, threads=1, errors=(ConfigError,))
 
 
