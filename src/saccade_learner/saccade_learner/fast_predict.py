@@ -487,7 +487,8 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
 
     Each state's neighbours are searched exactly, bounded by the previous state's: a search's states
     come close together, so the bound is tight. (Sharing one pool of prototypes among a grid's nine
-    states, found once around its centre, measured slower inside a search at every step size.)
+    states, found once around its centre, measured slower: 1.2 against 0.98 ms for the grids of a
+    search, replayed compiled over 200 searches.)
     """
     n_in = prototypes.shape[1]
     d = int(settings[_D])
