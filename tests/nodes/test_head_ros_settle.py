@@ -5,7 +5,9 @@ publishes them (as the ptu_driver stamps the middle of its position query) and, 
 whose clock runs ahead, ``skew`` seconds off the test's clock. The head must return from
 ``move_to`` a settle time after the measurement when the clocks agree (earlier than a settle time
 after the message arrived), and never before a settle time after the arrival when it cannot trust
-the driver's clock.
+the driver's clock. A driver that also publishes ``ptu/arrived`` (the move's end, which its motion
+profile places before the sample that finds it done) moves the start back to that end, for the move it
+belongs to only: an end published for an earlier move must not shorten a later one.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from rclpy.duration import Duration
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
 
 from saccade_interfaces.msg import HeadLimits
 from saccade_ros.head_ros import RosHead
@@ -30,16 +32,20 @@ pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SETTLE = 0.3  # s: long beside the scheduling noise of a loaded machine
 AGE = 0.04  # s between the stand-in driver's measurement and its message
+EARLY = 0.03  # s by which the move's end the stand-in reports precedes its first measurement at the target
 
 
 class StandInDriver:
     """Jumps to a commanded target 0.2 s after the command; remembers when it was first measured there."""
 
-    def __init__(self, node, skew: float) -> None:  # type: ignore[no-untyped-def]
-        self.node, self.skew = node, skew
+    def __init__(self, node, skew: float, ends: str = "none") -> None:  # type: ignore[no-untyped-def]
+        self.node, self.skew, self.ends = node, skew, ends  # ends: "none", "every" move, the "first" move only
         self.position, self.target, self.commanded = (0.0, 0.0), (0.0, 0.0), math.inf
         self.first_at_target: float | None = None
+        self.ended_at: float | None = None  # the end it reported for the latest move (monotonic)
+        self.moves = 0
         self.joints = node.create_publisher(JointState, "joint_states", 10)
+        self.arrived = node.create_publisher(Header, "ptu/arrived", LATCHED)
         node.create_publisher(Bool, "ptu/moving", LATCHED).publish(Bool(data=False))
         node.create_publisher(HeadLimits, "ptu/limits", LATCHED).publish(HeadLimits(
             pan_min=-1.5, pan_max=1.5, tilt_min=-0.5, tilt_max=0.5, pan_resolution=math.radians(0.0129),
@@ -51,7 +57,8 @@ class StandInDriver:
         target = (msg.position[0], msg.position[1])
         if target == self.target:  # the head sent it again (a delivery slower than its patience): the same move
             return
-        self.target, self.commanded, self.first_at_target = target, time.monotonic(), None
+        self.target, self.commanded, self.first_at_target, self.ended_at = target, time.monotonic(), None, None
+        self.moves += 1
 
     def _tick(self) -> None:
         if time.monotonic() >= self.commanded + 0.2:
@@ -59,13 +66,19 @@ class StandInDriver:
         msg = JointState(name=["ptu_pan", "ptu_tilt"], position=list(self.position))
         measured = time.monotonic() - AGE
         msg.header.stamp = (self.node.get_clock().now() + Duration(seconds=self.skew - AGE)).to_msg()
-        if self.position == self.target and self.first_at_target is None and math.isfinite(self.commanded):
+        first = self.position == self.target and self.first_at_target is None and math.isfinite(self.commanded)
+        if first:
             self.first_at_target = measured  # when the first message at the target says it was measured
         self.joints.publish(msg)
+        if first and (self.ends == "every" or (self.ends == "first" and self.moves == 1)):
+            self.ended_at = measured - EARLY
+            self.arrived.publish(Header(stamp=(self.node.get_clock().now() + Duration(seconds=self.skew - AGE - EARLY)).to_msg()))
 
 
-@pytest.mark.parametrize("skew", [0.0, 0.5], ids=["same clock", "driver clock 0.5 s ahead"])
-def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, ros_domain_id: int) -> None:
+@pytest.mark.parametrize(("skew", "ends"), [(0.0, "none"), (0.5, "none"), (0.0, "every"), (0.5, "every"), (0.0, "first")],
+                         ids=["same clock", "driver clock 0.5 s ahead", "move ends reported", "move ends, clock ahead",
+                              "an earlier move's end"])  # fmt: skip
+def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, ends: str, ros_domain_id: int) -> None:
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
     executor = MultiThreadedExecutor(num_threads=4, context=context)
@@ -76,7 +89,7 @@ def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, r
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
-        driver = StandInDriver(driver_node, skew)
+        driver = StandInDriver(driver_node, skew, ends)
         head = RosHead(head_node, settle_time=SETTLE, move_timeout=10.0)
         assert head.limits.pan_max == pytest.approx(math.degrees(1.5))
         time.sleep(0.5)  # joint states flowing: the head has seen their lags
@@ -85,7 +98,8 @@ def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, r
             head.move_to(pan, 2.0)
             returned = time.monotonic()
             assert driver.first_at_target is not None
-            elapsed.append(returned - driver.first_at_target)
+            start = driver.ended_at if driver.ended_at is not None else driver.first_at_target  # this move's end, if reported
+            elapsed.append(returned - start)
         # a late delivery only adds to a move, so the least of them shows what the head does with a prompt one
         if skew == 0.0:  # the stamp is trusted: settled a settle time after the measurement, AGE before the message
             assert all(e >= SETTLE - 0.002 for e in elapsed), elapsed

@@ -55,6 +55,7 @@ class ExplorationResult:
     message: str
     seconds: float  # wall-clock duration
     move_seconds: float = 0.0  # of it: planning and head.move_to (the move and its settling)
+    plan_seconds: float = 0.0  # of move_seconds: choosing the next states
     capture_seconds: float = 0.0  # in head.capture (waiting for a fresh stereo pair)
     wait_seconds: float = 0.0  # waiting for SIFT and matching not hidden behind a move (all of it without pipeline)
 
@@ -119,7 +120,7 @@ def explore(
     # Same calls, same order, same records either way.
     collector = SaccadeCollector(extractor, match_options, writer=writer, workers=1, keep_records=False)
     keep = int(depth) if pipeline else 0
-    spent = {"move": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
+    spent = {"move": 0.0, "plan": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
     counts = {"samples": 0}
     # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
     # saccade k + depth + 1, the latest that is always matched by then, pipelined or not: the same trajectory either way.
@@ -159,6 +160,7 @@ def explore(
             t0 = time.monotonic()
             feed_planner(started - int(depth))
             pan, tilt = planner.next_state(np.array(history[-1]), np.array(history))
+            spent["plan"] += time.monotonic() - t0
             head.move_to(pan, tilt)
             t1 = time.monotonic()
             pair = head.capture()
@@ -177,7 +179,8 @@ def explore(
             collector.close()
     done = collector.n_records
     if done:
-        message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s, "
+        message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s "
+                    f"(plan {spent['plan'] / done:.4f} s), "
                     f"capture {spent['capture'] / done:.3f} s, waiting for matching {collector.wait_seconds / done:.3f} s")  # fmt: skip
     return ExplorationResult(
         n_saccades=done,
@@ -187,6 +190,7 @@ def explore(
         message=message,
         seconds=time.monotonic() - start_time,
         move_seconds=spent["move"],
+        plan_seconds=spent["plan"],
         capture_seconds=spent["capture"],
         wait_seconds=collector.wait_seconds,
     )

@@ -32,7 +32,7 @@ from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProto
 from .link import PtuLink
 from .protocol import Axis, Command, ErrorReply, Expect, OkReply, axis_command, require_number, unit
 from .state import AxisInfo, PtuLimits, PtuResolution, PtuState, PtuStats
-from .tracking import AxisTracker
+from .tracking import AxisTracker, MoveEnd
 from .transport import SerialTransport, Transport
 
 __all__ = ["PtuDriver"]
@@ -100,6 +100,7 @@ class PtuDriver:
         self._base_positions: dict[Axis, float] = {}  # start-up speeds (PB/TB), positions/s
         self._eta = 0.0  # monotonic time by which the last commanded motion should be over
         self._arrival: float | None = None  # monotonic time the last commanded motion should end (trapezoid)
+        self._move_end = MoveEnd()  # when it did end (see PtuState.arrived)
         self._last_state: PtuState | None = None
         if connect:
             self.connect()
@@ -179,6 +180,7 @@ class PtuDriver:
                 raise PtuProtocolError(f"the unit reported an impossible {ax.label} calibration: {exc}") from exc
             self._trackers[ax].set_speed(speed)
             self._trackers[ax].commanded(None, time.monotonic())
+            self._move_end.commanded(time.monotonic(), None)
             self._accel_positions[ax] = accel
             self._base_positions[ax] = base
         self._info = info
@@ -207,6 +209,7 @@ class PtuDriver:
         now = time.monotonic()
         for ax in events:
             self._trackers[ax].commanded(None, now)  # it stopped at its limit
+            self._move_end.commanded(now, None)
             if self._on_limit_hit is not None:
                 self._on_limit_hit(ax.label)
 
@@ -282,6 +285,8 @@ class PtuDriver:
             now = time.monotonic()
             moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps, strict=True)]
             deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))
+            at_target = all(tr.target is not None and tr.last_position == tr.target for tr in self._trackers.values())
+            self._move_end.observe(asked, 0.5 * (asked + now), any(moving), at_target)
             return deg, any(moving), 0.5 * (asked + now)
 
     def is_moving(self) -> bool:
@@ -305,7 +310,7 @@ class PtuDriver:
             prev, pv, tv = self._last_state, 0.0, 0.0
             if prev is not None and 0 < now - prev.stamp <= 1.0:
                 pv, tv = (pan - prev.pan) / (now - prev.stamp), (tilt - prev.tilt) / (now - prev.stamp)
-            self._last_state = PtuState(pan, tilt, pv, tv, moving, now)
+            self._last_state = PtuState(pan, tilt, pv, tv, moving, now, None if moving else self._move_end.ended)
             return self._last_state
 
     def speed(self) -> tuple[float, float]:
@@ -399,6 +404,7 @@ class PtuDriver:
             cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
             if not cmds:
                 return
+            sent = time.monotonic()
             replies = self._link.transact(cmds)
             now = time.monotonic()
             for cmd, reply in zip(cmds, replies, strict=True):
@@ -408,9 +414,12 @@ class PtuDriver:
                         self._trackers[ax].commanded(int(cmd.text[2:]), now)
                     else:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
+            arrival = now + self._duration_expected(targets)
+            if any(isinstance(r, OkReply) and c.text[1] == "P" for c, r in zip(cmds, replies, strict=True)):
+                self._move_end.commanded(sent, arrival)  # before a refusal of the other axis raises
             self._link.checked(cmds, replies)
             self._eta = max(self._eta, now + self._duration_bound(targets))  # a re-target replaces, never adds
-            self._arrival = now + self._duration_expected(targets)
+            self._arrival = arrival
         if wait:
             self.wait_until_done(timeout)
 
@@ -513,6 +522,7 @@ class PtuDriver:
             for ax, chosen in zip(_AXES, (pan, tilt), strict=True):
                 if chosen:
                     self._trackers[ax].commanded(None, now)
+            self._move_end.commanded(now, None)
 
     def reset(self, timeout: float | None = None) -> None:
         """Recalibrate (``R``): both axes run to their limits and home; limits are re-read.

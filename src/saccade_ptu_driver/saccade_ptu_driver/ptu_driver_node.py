@@ -3,7 +3,10 @@
 Publishes ``joint_states`` (sensor_msgs/JointState, radians, velocity from measured positions;
 stamped when the position was measured: the middle of the query's exchange) at
 ``publish_rate_hz``, ``ptu/moving`` (std_msgs/Bool, latched: transient local; ``False`` = motion
-done) whenever it changes, and ``/diagnostics`` (connection, error counters, limits). Subscribes
+done) whenever it changes, ``ptu/arrived`` (std_msgs/Header, latched: stamped when the latest move
+ended, sent when it is found done: the end the unit's motion profile predicts when the sample after
+it finds every axis at its target, else that sample's time) and ``/diagnostics`` (connection, error
+counters, limits). Subscribes
 ``ptu/cmd`` (sensor_msgs/JointState: ``position`` [pan, tilt] rad or by joint name, optional
 ``velocity`` rad/s; depth 1, the newest command wins). Services ``ptu/halt`` and ``ptu/reset``
 (std_srvs/Trigger). Out-of-limit targets are clamped or rejected (``limits_mode``) with a logged
@@ -31,7 +34,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from saccade_interfaces.msg import HeadLimits
@@ -121,6 +124,7 @@ class PtuDriverNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
         self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
         self._moving_pub = self.create_publisher(Bool, "ptu/moving", latched)
+        self._arrived_pub = self.create_publisher(Header, "ptu/arrived", latched)
         self._limits_pub = self.create_publisher(HeadLimits, "ptu/limits", latched)
         self._published_limits: object = None  # the PtuLimits last published (a new object after each connection)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -213,6 +217,8 @@ class PtuDriverNode(Node):
             self._joint_pub.publish(joint_state_from_state(snapshot.state, self.joint_names, self._measured_at(snapshot.state.stamp)))
             if snapshot.state.moving != self._moving:
                 self._moving = snapshot.state.moving
+                if snapshot.state.arrived is not None:  # a move's end: settling counts from here, not from the sample
+                    self._arrived_pub.publish(Header(stamp=self._measured_at(snapshot.state.arrived)))
                 self._moving_pub.publish(Bool(data=self._moving))
         if diagnostics:
             self._diag_pub.publish(self._diagnostics(snapshot))

@@ -162,7 +162,8 @@ class PtuState:
 
     Velocities (degrees/s) are differences of measured positions between this and the previous
     :meth:`~saccade_ptu_driver.driver.PtuDriver.state` call (0 on the first call or after a
-    pause longer than a second); not the commanded speed.
+    pause longer than a second); not the commanded speed. ``arrived``: when the latest move ended
+    (``time.monotonic()`` s; see :class:`~saccade_ptu_driver.tracking.MoveEnd`), ``None`` while moving.
     """
 
     pan: float
@@ -171,6 +172,7 @@ class PtuState:
     tilt_velocity: float
     moving: bool
     stamp: float
+    arrived: float | None = None
 
 
 @dataclass(frozen=True)

@@ -8,13 +8,20 @@ The PTU-D46 reports whole positions (steps). An axis is *done* when
   at the axis' speed, so a slow axis is not taken for a stopped one.
 
 Otherwise it is moving (also when only one sample was taken: unknown counts as moving).
+
+When a move *ended* (:class:`MoveEnd`) is known more closely than the sample that finds it done: the
+driver predicts the end from the unit's trapezoidal profile, and a sample after that prediction that
+finds every axis exactly at its target confirms it (the end then lies between the last sample that saw
+motion and this one, and the profile says where). Settling is counted from there, not from the sample,
+which comes up to a query's exchange (some 20 ms at 9600 baud) later.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-__all__ = ["AxisTracker"]
+__all__ = ["AxisTracker", "MoveEnd"]
 
 
 @dataclass
@@ -81,3 +88,41 @@ class AxisTracker:
         """
         last = self._seen.last if self._seen is not None else self._commanded_at
         return last is None or now - last > self.settle_time()
+
+
+class MoveEnd:
+    """When the latest commanded move ended (``time.monotonic()`` s), from its predicted end and the samples.
+
+    The end is the *predicted* one when the first sample that finds the motion done finds every axis at
+    its target and no sample taken after the prediction still saw motion (the profile held), clipped to
+    lie after the command was sent and the last sample that saw motion, and not after the confirming
+    sample. Otherwise (no prediction, an axis stopped short, the unit slower than its profile) it is the
+    confirming sample's stamp: what a sampled position alone can tell.
+    """
+
+    def __init__(self) -> None:
+        self._sent = -math.inf  # when the latest move's command went out
+        self._predicted: float | None = None
+        self._last_motion = -math.inf  # stamp of the latest sample that saw motion since that command
+        self._late = False  # a sample taken after the predicted end still saw motion
+        self.ended: float | None = None  # the latest move's end, None while it moves or before any sample
+
+    def commanded(self, sent: float, predicted: float | None) -> None:
+        """A move was commanded at ``sent`` (before its command went out), predicted to end at ``predicted``
+        (``None``: no prediction, e.g. a halt or a reset)."""
+        self._sent, self._predicted = float(sent), predicted
+        self._last_motion, self._late, self.ended = -math.inf, False, None
+
+    def observe(self, asked: float, stamp: float, moving: bool, at_target: bool) -> float | None:
+        """A sample asked for at ``asked`` and stamped ``stamp`` found the head ``moving`` (or not) and every axis
+        exactly at its target (``at_target``); returns the move's end once it is done, else ``None``."""
+        if moving:
+            self._last_motion = stamp
+            self._late = self._late or (self._predicted is not None and asked >= self._predicted)
+            self.ended = None
+        elif self.ended is None:
+            end = stamp
+            if self._predicted is not None and at_target and not self._late:
+                end = min(max(self._predicted, self._sent, self._last_motion), stamp)
+            self.ended = end
+        return self.ended

@@ -97,7 +97,10 @@ class RosHead:
         counted from when the driver measured it there: its ``joint_states`` stamp when the driver
         shares the node's clock (the smallest recent arrival-minus-stamp is under a second), else the
         stamp moved by that smallest lag (never earlier than measured); at most
-        50 ms before the arrival, which bounds the error of a clock a little behind.
+        50 ms before the arrival, which bounds the error of a clock a little behind. A driver that
+        publishes ``ptu/arrived`` (the move's end by the unit's motion profile, confirmed by the sample
+        after it) moves that start back to the end it reports for this move, placed by its distance
+        from the ``joint_states`` stamp (one clock: no offset to learn) and never before the command.
     tolerance:
         Distance from the target that counts as reached [deg] (default: two PTU steps).
     move_timeout, frame_timeout:
@@ -159,6 +162,8 @@ class RosHead:
         self._state_time = 0.0  # monotonic time of the latest joint state
         self._state_measured = 0.0  # ... and when it was measured, in monotonic time (see settle_time)
         self._state_lags: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp of joint_states [s]
+        self._state_stamp = -math.inf  # the latest joint_states stamp, in the driver's clock [s]
+        self._arrived_stamp = -math.inf  # the latest ptu/arrived stamp (a move's end), in the driver's clock [s]
         self._moving = False
         self._pairer: StampPairer[bytes] = StampPairer(tolerance=1e-3)
         self._last_stamp = [math.nan, math.nan]  # per side, to measure the frame interval
@@ -172,6 +177,7 @@ class RosHead:
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
         node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
         node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
+        node.create_subscription(Header, "ptu/arrived", self._on_arrived, _LATCHED, callback_group=group)
         node.create_subscription(HeadLimitsMsg, "ptu/limits", self._on_limits, _LATCHED, callback_group=group)
         suffix, self._image_class = IMAGE_TRANSPORTS[image_transport]
         self.image_topics = (f"stereo/left/image_raw{suffix}", f"stereo/right/image_raw{suffix}")
@@ -197,8 +203,10 @@ class RosHead:
             return
         state = HeadState(*position)
         arrival = self._node.get_clock().now().nanoseconds * 1e-9
-        lag = arrival - (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        lag = arrival - stamp
         with self._cond:
+            self._state_stamp = stamp
             self._state_lags.append(lag)
             now = time.monotonic()
             # how long ago it was measured: by its stamp when the driver shares our clock (the smallest recent lag
@@ -212,6 +220,20 @@ class RosHead:
         with self._cond:
             self._moving = bool(msg.data)
             self._cond.notify_all()
+
+    def _on_arrived(self, msg: Header) -> None:
+        with self._cond:
+            self._arrived_stamp = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
+            self._cond.notify_all()
+
+    def _at_target_since(self, origin_stamp: float, commanded: float) -> float:
+        """When the head was last measured reaching the target (monotonic): the move's end the driver reported
+        for this move (a ``ptu/arrived`` newer than the last joint state before the command) if earlier."""
+        since = min(self._state_measured, time.monotonic())
+        if self._arrived_stamp > origin_stamp:
+            ended = self._state_measured - (self._state_stamp - self._arrived_stamp)  # its distance in the driver's clock
+            since = min(since, max(ended, commanded))
+        return since
 
     def _on_limits(self, msg: HeadLimitsMsg) -> None:
         try:
@@ -325,7 +347,8 @@ class RosHead:
         commanded = self._node.get_clock().now()
         command.header.stamp = commanded.to_msg()  # when it was commanded: bags and observers use it
         with self._cond:
-            origin = self._state
+            origin, origin_stamp = self._state, self._state_stamp
+        commanded_at = time.monotonic()
         self._cmd.publish(command)
         self.last_command_stamp = commanded.nanoseconds * 1e-9
         deadline = time.monotonic() + self._move_timeout
@@ -345,8 +368,13 @@ class RosHead:
                                                     f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
                     self._cmd.publish(command)
                     sent_at = now
-                # settled counts from when the driver measured the head there, not from when that reached us
-                since = (since or min(self._state_measured, now)) if near and not self._moving else None
+                # settled counts from when the driver measured the head there (or says the move ended), not from when
+                # that reached us
+                if near and not self._moving:
+                    at = self._at_target_since(origin_stamp, commanded_at)
+                    since = at if since is None else min(since, at)
+                else:
+                    since = None
                 if since is not None and now - since >= self._settle:
                     assert s is not None
                     return s
