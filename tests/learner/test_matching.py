@@ -236,3 +236,39 @@ def test_nearest_and_second_nearest_equal_a_full_sort_also_with_ties(features: d
     assert np.array_equal(best, np.argmin(d2, axis=1))
     assert np.allclose(first, ordered[:, 0], atol=1e-2) and np.allclose(second, ordered[:, 1], atol=1e-2)
     assert best[-1] == 3 and second[-1] == pytest.approx(0.0, abs=1e-2)
+
+
+def _whole_matching_quadruples(before: StereoFeatures, after: StereoFeatures, options: MatchOptions | None) -> np.ndarray:
+    """The quadruples from the four whole mutual matchings (how match_saccade computed them before it queried less)."""
+
+    def table(a: Features, b: Features) -> np.ndarray:
+        pairs = mutual_matches(a.descriptors, b.descriptors, options)[0]
+        out = np.full(len(a), -1)
+        out[pairs[:, 0]] = pairs[:, 1]
+        return out
+
+    stereo_before = mutual_matches(before.left.descriptors, before.right.descriptors, options)[0]
+    stereo_after, left, right = table(after.left, after.right), table(before.left, after.left), table(before.right, after.right)
+    i, j = stereo_before[:, 0], stereo_before[:, 1]
+    k, m = left[i], right[j]
+    ok = (k >= 0) & (m >= 0)
+    ok[ok] = stereo_after[k[ok]] == m[ok]
+    return np.column_stack([i, j, k, m])[ok]
+
+
+@pytest.mark.parametrize("options", [None, MatchOptions(ratio=0.8), MatchOptions(ratio=0.6, max_distance=200.0)], ids=str)
+def test_saccade_matching_equals_the_four_whole_matchings(features: dict[str, Features], options: MatchOptions | None) -> None:
+    """Real SIFT on a warped photograph and on rendered views: querying only the rows that can close a quadruple
+    gives exactly the quadruples of the four whole matchings (the descriptors are integer-valued: exact scores)."""
+    sim_head = pytest.importorskip("saccade_sim.head")
+    head = sim_head.SimulatedHead("bumblebee_ptu_d46", "lab", seed=3)
+    extractor = FeatureExtractor()
+    rendered = [extractor.stereo(head.capture())]
+    head.move_to(-9.0, 4.0)
+    rendered.append(extractor.stereo(head.capture()))
+    for before, after in ((_pair(features, 0, (0, 0)), _pair(features, 1, (1, 1))), tuple(rendered)):
+        assert np.array_equal(before.left.descriptors, np.rint(before.left.descriptors))  # what makes the scores exact
+        expected = _whole_matching_quadruples(before, after, options)
+        got = match_saccade(before, after, options=options).indices
+        assert len(expected) > 100
+        np.testing.assert_array_equal(got, expected)

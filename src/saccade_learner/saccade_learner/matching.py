@@ -15,6 +15,7 @@ pixel); :class:`MotionVectors` and :class:`StereoMatches` give **centred** pixel
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -338,6 +339,33 @@ def _lookup(pairs: IndexArray, size: int) -> IndexArray:
     return table
 
 
+def _mutual_rows(a: npt.NDArray[np.float32], b: npt.NDArray[np.float32], rows: IndexArray, opts: MatchOptions,
+                 partner_ok: Callable[[IndexArray], npt.NDArray[np.bool_]] | None = None) -> IndexArray:  # fmt: skip
+    """``table[i]`` of :func:`mutual_matches` of ``a`` and ``b`` for the rows ``rows`` of ``a`` only: ``b``'s row or -1.
+
+    Queries only ``a[rows]`` and then the rows of ``b`` they chose (one GEMM row per query, as in the
+    whole matching: integer-valued SIFT descriptors make each score exact, so the answers are the
+    same). ``partner_ok(j)`` drops chosen partners before their own, dearer, query (they could not be
+    used anyway).
+    """
+    found = np.full(rows.shape[0], -1, np.int64)
+    if rows.shape[0] == 0 or b.shape[0] == 0:
+        return found
+    ratio = opts.ratio is not None
+    best, first, second = _nearest(a[rows], b, ratio)
+    wanted = np.ones(rows.shape[0], bool) if partner_ok is None else partner_ok(best)
+    partners, inverse = np.unique(best[wanted], return_inverse=True)
+    if partners.shape[0] == 0:
+        return found
+    back, _, back_second = _nearest(b[partners], a, ratio)
+    candidates = np.flatnonzero(wanted)
+    mutual = back[inverse] == rows[candidates]
+    candidates, inverse = candidates[mutual], inverse[mutual]
+    keep = _passes(first[candidates], second[candidates], back_second[inverse], opts)
+    found[candidates[keep]] = best[candidates[keep]]
+    return found
+
+
 def match_saccade(
     before: StereoFeatures,
     after: StereoFeatures,
@@ -355,14 +383,21 @@ def match_saccade(
             f"image sizes differ across the saccade: before {before.left.image_size}/{before.right.image_size}, "
             f"after {after.left.image_size}/{after.right.image_size}"
         )
-    stereo_before = before.stereo_matches(options).indices  # (i, j)
-    stereo_after = _lookup(after.stereo_matches(options).indices, len(after.left))  # k -> m
-    left_motion = _lookup(mutual_matches(before.left.descriptors, after.left.descriptors, options)[0], len(before.left))
-    right_motion = _lookup(mutual_matches(before.right.descriptors, after.right.descriptors, options)[0], len(before.right))
+    opts = options if options is not None else MatchOptions()
+    stereo_before = before.stereo_matches(opts).indices  # (i, j)
+    stereo_after = _lookup(after.stereo_matches(opts).indices, len(after.left))  # k -> m
+    # The motion matchings are needed only where a quadruple can close: the left one for the left features
+    # of the stereo pairs before, kept where its partner has a stereo partner after; the right one for the
+    # right features of those. The same quadruples as both whole matchings give, at about half their cost.
     i, j = stereo_before[:, 0], stereo_before[:, 1]
-    k, m = left_motion[i], right_motion[j]
-    consistent = (k >= 0) & (m >= 0)
-    consistent[consistent] = stereo_after[k[consistent]] == m[consistent]
+    descriptors = {side: tuple(np.ascontiguousarray(f.descriptors, dtype=np.float32) for f in (getattr(before, side), getattr(after, side)))
+                   for side in ("left", "right")}  # fmt: skip
+    k = _mutual_rows(*descriptors["left"], i, opts, partner_ok=lambda chosen: stereo_after[chosen] >= 0)
+    closing = np.flatnonzero(k >= 0)
+    m = np.full(i.shape[0], -1, np.int64)
+    m[closing] = _mutual_rows(*descriptors["right"], j[closing], opts,
+                              partner_ok=lambda chosen: chosen == stereo_after[k[closing]])  # fmt: skip
+    consistent = m >= 0
     quad = np.column_stack([i, j, k, m])[consistent]
     return MotionVectors(
         state_before=state_before if state_before is not None else before.state,
