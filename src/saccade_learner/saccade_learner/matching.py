@@ -390,12 +390,13 @@ def match_saccade(
     # of the stereo pairs before, kept where its partner has a stereo partner after; the right one for the
     # right features of those. The same quadruples as both whole matchings give, at about half their cost.
     i, j = stereo_before[:, 0], stereo_before[:, 1]
-    descriptors = {side: tuple(np.ascontiguousarray(f.descriptors, dtype=np.float32) for f in (getattr(before, side), getattr(after, side)))
-                   for side in ("left", "right")}  # fmt: skip
-    k = _mutual_rows(*descriptors["left"], i, opts, partner_ok=lambda chosen: stereo_after[chosen] >= 0)
+    def rows(features: Features) -> npt.NDArray[np.float32]:
+        return np.ascontiguousarray(features.descriptors, dtype=np.float32)
+
+    k = _mutual_rows(rows(before.left), rows(after.left), i, opts, partner_ok=lambda chosen: stereo_after[chosen] >= 0)
     closing = np.flatnonzero(k >= 0)
     m = np.full(i.shape[0], -1, np.int64)
-    m[closing] = _mutual_rows(*descriptors["right"], j[closing], opts,
+    m[closing] = _mutual_rows(rows(before.right), rows(after.right), j[closing], opts,
                               partner_ok=lambda chosen: chosen == stereo_after[k[closing]])  # fmt: skip
     consistent = m >= 0
     quad = np.column_stack([i, j, k, m])[consistent]
