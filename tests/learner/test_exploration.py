@@ -7,6 +7,7 @@ import pytest
 
 from saccade_core.head import HeadLimits
 from saccade_learner.exploration import ExplorationPlanner, kernel_density
+from saccade_learner.forward_model import estimate_gain
 
 LIMITS = HeadLimits(pan_min=-90.0, pan_max=90.0, tilt_min=-47.0, tilt_max=31.0, resolution=0.0129)
 
@@ -94,6 +95,22 @@ def test_the_automatic_box_is_the_field_of_view_learned_from_the_motion_vectors(
         np.testing.assert_allclose(high - low, np.minimum(np.asarray(size) / ppd, [180.0, 78.0]), rtol=1e-9)
     planner.observe(np.zeros((0, 8)), np.zeros((0, 4)), size)  # nothing new: the box stays
     np.testing.assert_allclose(planner.half_box, 0.5 * np.asarray(size) / ppd, rtol=1e-9)
+
+
+def test_the_gain_is_the_median_of_the_last_200_saccades_pooled() -> None:
+    """The planner keeps only two norms per motion vector; its gain equals the medians over the pooled rows of the
+    last 200 saccades (at most 500 rows each), bit for bit, also once older saccades drop out."""
+    rng = np.random.default_rng(4)
+    planner = ExplorationPlanner(LIMITS, random_state=1)
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    for n in range(230):
+        rows = int(rng.integers(1, 700))
+        inputs, outputs = rng.normal(0.0, 40.0, (rows, 8)), rng.normal(0.0, 40.0, (rows, 4))
+        planner.observe(inputs, outputs, (640, 480))
+        seen = [*seen, (inputs[:500], outputs[:500])][-200:]
+        if n % 23 == 0 or n == 229:
+            pooled = estimate_gain(np.vstack([x for x, _ in seen]), np.vstack([y for _, y in seen]))
+            assert planner.pixels_per_degree_ == pooled
 
 
 def test_validation() -> None:

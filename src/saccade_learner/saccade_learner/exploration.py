@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadLimits
 from saccade_core.validation import finite_array, finite_state
-from saccade_learner.forward_model import estimate_gain
+from saccade_learner.forward_model import gain_from_norms, gain_norms
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
 
@@ -99,7 +99,7 @@ class ExplorationPlanner:
         self.initial_box_side = float(initial_box_side)
         self.bandwidth = float(bandwidth)
         self._rng = np.random.default_rng(random_state)
-        self._seen: list[tuple[FloatArray, FloatArray]] = []  # motion vectors observed (a bounded sample)
+        self._seen: list[tuple[FloatArray, FloatArray]] = []  # gaze shift and motion norms observed (a bounded sample)
         self._image_size: tuple[int, int] | None = None
         self.pixels_per_degree_: float | None = None
 
@@ -125,9 +125,9 @@ class ExplorationPlanner:
         moved = np.hypot(*(a[:, 2:4] - a[:, 0:2]).T) > 0
         if not moved.any():
             return
-        self._seen.append((a[moved][:500], u[moved][:500]))
+        self._seen.append(gain_norms(a[moved][:500], u[moved][:500]))  # what the gain needs of them: two norms a row
         del self._seen[:-200]  # the last 200 saccades are plenty for a median
-        gain = estimate_gain(np.vstack([x for x, _ in self._seen]), np.vstack([y for _, y in self._seen]), default=np.nan)
+        gain = gain_from_norms(np.concatenate([x for x, _ in self._seen]), np.concatenate([y for _, y in self._seen]), default=np.nan)
         if np.isfinite(gain) and gain > 0:
             self.pixels_per_degree_ = float(gain)
 
