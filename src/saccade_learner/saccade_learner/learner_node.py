@@ -25,6 +25,7 @@ import shutil
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -164,15 +165,21 @@ class LearnerNode(Node):
                                              seed=int(self.get_parameter("random_seed").value))  # fmt: skip
                 total[0] = before
 
-                def on_saccade(step: ExplorationStep) -> None:
-                    total[0] += len(step.motion)
-                    done[0] += 1
+                def report(step: ExplorationStep, saccades_done: int, samples: int) -> None:
                     self._publish_saccade(step)
                     pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
                     goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=done[0], samples=total[0], last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
+                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
 
-                with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer:
+                def on_saccade(step: ExplorationStep) -> None:
+                    # the messages are built and sent on their own thread, in order, while the head makes the next
+                    # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
+                    total[0] += len(step.motion)
+                    done[0] += 1
+                    reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
+
+                with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer, \
+                        ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:  # fmt: skip
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
                                   visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
                                   should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
@@ -193,6 +200,12 @@ class LearnerNode(Node):
         else:
             goal_handle.succeed()
         return result
+
+    def _report_failed(self, future: Future[None]) -> None:
+        """Log a saccade's report that failed (its record is in the sample set all the same)."""
+        error = future.exception()
+        if error is not None:
+            self.get_logger().error(f"publishing a saccade's message or feedback failed: {type(error).__name__}: {error}")
 
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
