@@ -214,6 +214,22 @@ def test_output_pacing_at_9600_baud() -> None:
         port.close()
 
 
+def test_a_short_reply_takes_its_line_time_too() -> None:
+    """No byte arrives sooner than on a real 9600-baud line: a reply's last byte its length in character times after
+    the command (what the driver's estimate of when the unit answered relies on)."""
+    with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600)) as emu:
+        port = RawPort(emu.slave_path or "")
+        port.ask("ED FT ", 2)
+        took = []
+        for _ in range(5):
+            t0 = time.monotonic()
+            (line,) = port.ask("PP ")
+            took.append((time.monotonic() - t0) / (len(line) + 2))  # its CR LF too
+        assert line == "* 0"
+        assert min(took) >= 10.0 / 9600 * 0.97, took
+        port.close()
+
+
 def test_link_path_is_replaced_and_removed_and_the_port_vanishes(tmp_path: Path) -> None:
     link = tmp_path / "ptu"
     link.symlink_to("/nonexistent/stale")

@@ -3,7 +3,7 @@
 The pure bookkeeping (:class:`~saccade_ptu_driver.tracking.MoveEnd`) is checked on hand-made samples;
 the driver's figure against the emulated unit's own end of motion (watched at 2 kHz) on a
 9600-baud line, where one position query takes some 20 ms: the end it reports must lie at the
-unit's stop, not at the sample's stamp, and where the unit moves slower than the profile the driver
+unit's stop (within a few ms), not at the sample's stamp, and where the unit moves slower than the profile the driver
 read from it, at the sample that found it done (never before the stop).
 """
 
@@ -100,7 +100,7 @@ def done_state(drv: PtuDriver, first_look: float):  # type: ignore[no-untyped-de
 def test_the_driver_reports_the_units_stop_not_its_sample(paced: tuple[PtuEmulator, PtuDriver, StopWatch]) -> None:
     _, drv, watch = paced
     drv.state()  # where the first move starts from (without it the driver cannot predict that move's end)
-    gains = []
+    gains, errors = [], []
     for pan, tilt in ((20.0, -5.0), (-10.0, 8.0), (-9.0, 8.0), (15.0, 15.0)):
         drv.move_to(pan, tilt)
         assert drv.state().arrived is None  # the first sample after the command: on its way
@@ -111,10 +111,14 @@ def test_the_driver_reports_the_units_stop_not_its_sample(paced: tuple[PtuEmulat
         time.sleep(0.01)  # the watch has seen the stop
         assert watch.stopped_at - 0.002 <= state.arrived <= watch.stopped_at + 0.012, (state.arrived, watch.stopped_at)
         gains.append(state.stamp - state.arrived)
+        errors.append(state.arrived - watch.stopped_at)
         print(f"predicted {predicted - watch.stopped_at:+.4f} s, reported {state.arrived - watch.stopped_at:+.4f} s, "
               f"sample {state.stamp - watch.stopped_at:+.4f} s from the stop")
     # the sample that confirms it is stamped in the middle of a 9600-baud query: the end is known that much sooner
     assert min(gains) >= 0.008, gains
+    # each axis from when the unit answered its command (its reply's line time back from its last byte): the profile's
+    # end lies at the stop itself, where a late-read reply only makes it later
+    assert sorted(errors)[len(errors) // 2] <= 0.004, errors
 
 
 def test_a_unit_slower_than_its_profile_ends_at_the_sample(paced: tuple[PtuEmulator, PtuDriver, StopWatch]) -> None:
@@ -131,3 +135,22 @@ def test_a_unit_slower_than_its_profile_ends_at_the_sample(paced: tuple[PtuEmula
     assert watch.stopped_at > predicted + 0.05  # the profile failed by far
     assert state.arrived == state.stamp  # so the sample that found it done is all it can tell
     assert state.arrived >= watch.stopped_at - 0.002
+
+
+def test_an_unpaced_line_never_makes_the_end_early(link: str) -> None:
+    """A pty emulator that answers at once (no line time): the replies came faster than a 9600-baud line could carry
+    them, so the driver takes them as read (not their line time earlier) and the predicted end is never before the stop."""
+    unpaced = EmulatorConfig.from_degrees(max_speed=300.0, speed=60.0, accel=300.0, baudrate=None)
+    with PtuEmulator(unpaced, link_path=link) as emu, PtuDriver(emu.port) as drv:
+        watch = StopWatch(emu)
+        try:
+            drv.state()
+            for pan, tilt in ((12.0, -4.0), (-6.0, 3.0)):
+                drv.move_to(pan, tilt)
+                predicted = drv.expected_arrival
+                assert predicted is not None
+                state = done_state(drv, predicted + 0.005)
+                time.sleep(0.01)
+                assert state.arrived is not None and state.arrived >= watch.stopped_at - 0.001, (state.arrived, watch.stopped_at)
+        finally:
+            watch.close()

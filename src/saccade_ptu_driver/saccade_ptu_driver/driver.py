@@ -414,7 +414,10 @@ class PtuDriver:
                         self._trackers[ax].commanded(int(cmd.text[2:]), now)
                     else:
                         self._trackers[ax].set_speed(float(cmd.text[2:]))
-            arrival = now + self._duration_expected(targets)
+            # each axis starts when the unit takes its command: when it answered it, where the line tells (else now)
+            answered = self._link.answered_at if len(self._link.answered_at) == len(cmds) else [now] * len(cmds)
+            starts = {Axis(c.text[0]): t for c, t in zip(cmds, answered, strict=True) if c.text[1] == "P"}
+            arrival = max((starts[ax] + self._duration_expected({ax: target}) for ax, target in targets.items()), default=now)
             if any(isinstance(r, OkReply) and c.text[1] == "P" for c, r in zip(cmds, replies, strict=True)):
                 self._move_end.commanded(sent, arrival)  # before a refusal of the other axis raises
             self._link.checked(cmds, replies)
@@ -426,7 +429,9 @@ class PtuDriver:
     @property
     def expected_arrival(self) -> float | None:
         """When the last commanded move should end (``time.monotonic()``), from its trapezoidal profile at the
-        speed and acceleration set on the unit; ``None`` before any move. A poll then sees it end at once."""
+        speed and acceleration set on the unit, each axis from when the unit answered its command (on a line of
+        known speed: its reply's last character minus the reply's line time; see :class:`~.link.PtuLink`);
+        ``None`` before any move. A poll then sees it end at once."""
         return self._arrival
 
     def _duration_expected(self, targets: dict[Axis, int]) -> float:

@@ -11,6 +11,11 @@ deadline, and never trusts the line blindly:
   (0.1 s) and drops what comes, so a late reply is not taken for the next command's;
 * port failures close the transport and raise :class:`PtuConnectionError`.
 
+When the unit answered each command (:attr:`PtuLink.answered_at`) is known closer than when its
+reply was read: on a serial line of known speed (the transport's ``baudrate``) a reply of ``n``
+characters left the unit ``10 n / baudrate`` s before its last one arrived; the unit executes a
+command as its delimiter arrives and answers at once.
+
 One re-entrant lock (:attr:`PtuLink.lock`) guards every exchange.
 """
 
@@ -69,6 +74,9 @@ class PtuLink:
         self._timeout = float(timeout)
         self._on_events = on_events
         self._resync = False
+        baud = getattr(transport, "baudrate", None)
+        self._char_s = 10.0 / baud if isinstance(baud, int) and baud > 0 else 0.0  # 8N1: ten bits a character
+        self.answered_at: list[float] = []  # per command of the latest transact: when the unit answered (monotonic)
 
     @property
     def description(self) -> str:
@@ -130,9 +138,11 @@ class PtuLink:
             try:
                 self._drain(quiet=_RESYNC_QUIET if self._resync else 0.0)
                 self._resync = False
+                written = time.monotonic()
                 self.transport.write(encode(commands))
                 self.counters.exchanges += 1
-                replies = [self._read_reply(cmd, wait, events) for cmd in commands]
+                self.answered_at = []
+                replies = [self._read_reply(cmd, wait, events, written) for cmd in commands]
             except PtuConnectionError:
                 self.counters.connection_errors += 1
                 self.transport.close()
@@ -148,7 +158,15 @@ class PtuLink:
             self.counters.unit_errors += sum(isinstance(r, ErrorReply) for r in replies)
             return replies
 
-    def _read_reply(self, cmd: Command, timeout: float, events: bool) -> OkReply | ErrorReply:
+    def _answered(self, raw: bytes, written: float) -> float:
+        """When the unit began the reply whose line ``raw`` was read just now: its own part (from its ``*`` or ``!``)
+        took a character time each, unless the line came faster than that (an unpaced emulator: then now)."""
+        now = time.monotonic()
+        start = raw.find(b"*") if b"*" in raw else raw.find(b"!")
+        began = now - (len(raw) - start) * self._char_s if start >= 0 else now
+        return began if began >= written else now
+
+    def _read_reply(self, cmd: Command, timeout: float, events: bool, written: float = -float("inf")) -> OkReply | ErrorReply:
         deadline = time.monotonic() + timeout
         unusable: list[str] = []
         while True:
@@ -180,6 +198,7 @@ class PtuLink:
                 unusable.append(reply.raw)
                 self.counters.ignored_lines += 1
                 continue
+            self.answered_at.append(self._answered(raw, written))
             return reply
 
     def _drain(self, quiet: float) -> None:

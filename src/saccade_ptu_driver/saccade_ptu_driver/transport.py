@@ -96,6 +96,11 @@ class SerialTransport:
         return self._url
 
     @property
+    def baudrate(self) -> int:
+        """The line's speed, bits/s (what a reply of ``n`` characters takes: ``10 n / baudrate`` s at 8N1)."""
+        return self._baudrate
+
+    @property
     def is_open(self) -> bool:
         """Whether the port is open."""
         return self._serial is not None and bool(self._serial.is_open)

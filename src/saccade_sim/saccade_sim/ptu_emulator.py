@@ -191,12 +191,15 @@ class PtuEmulator:
 
     # -- serving ----------------------------------------------------------------------------
     def _write(self, data: bytes) -> None:
-        """Write ``data`` to the line; paced at ``baudrate`` in small chunks (10 bits a byte)."""
+        """Write ``data`` to the line; paced at ``baudrate`` in small chunks (10 bits a byte), each written once its
+        last byte would have crossed the line: no byte arrives sooner than on a real serial line."""
         baud = self.config.baudrate
         step = _PACING_CHUNK if baud else max(len(data), 1)
+        start = time.monotonic()
         for i in range(0, len(data), step):
             chunk = data[i : i + step]
-            size = len(chunk)
+            if baud:  # on a schedule from the first byte, so oversleeping does not add up
+                time.sleep(max(start + (i + len(chunk)) * 10.0 / baud - time.monotonic(), 0.0))
             with self._write_lock:
                 master = self._master
                 if master is None:
@@ -206,8 +209,6 @@ class PtuEmulator:
                         chunk = chunk[os.write(master, chunk) :]
                 except OSError:
                     return  # nobody reads the line (buffer full) or it closed: the bytes are lost
-            if baud:
-                time.sleep(size * 10.0 / baud)
 
     def _serve(self) -> None:
         assert self._master is not None and self._wake is not None
