@@ -182,12 +182,15 @@ class PtuSupervisor:
         self.wake.set()
 
     def next_due(self, now: float, period: float) -> float:
-        """When the I/O loop should step next (``time.monotonic()``): a period after ``now``, or earlier, just
-        after the running move should end, so that its end is seen at once rather than up to a period late."""
+        """When the I/O loop should step next (``time.monotonic()``): a period after ``now`` (when the step that just
+        ran began), or earlier, just after the running move should end, so that its end is seen at once rather
+        than up to a period late; at once when that instant passed during the step's own exchange (its sample,
+        asked before it, still saw the head moving)."""
         due = now + period
         arrival = self.driver.expected_arrival
-        if arrival is not None and now < arrival + _ARRIVAL_MARGIN < due:
-            due = arrival + _ARRIVAL_MARGIN
+        moving = self._state is not None and self._state.moving
+        if arrival is not None and moving and now < arrival + _ARRIVAL_MARGIN:
+            due = min(due, arrival + _ARRIVAL_MARGIN)
         return due
 
     def _handled(self) -> tuple[int, int, int]:
