@@ -309,13 +309,14 @@ class Renderer:
         if optical.dtype == np.uint8 and not noisy:
             return np.array(optical, dtype=np.uint8)
         signal = optical.astype(np.float32)  # a copy: the optical image may be reused
-        if noisy:
-            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, frame, camera])))
-            standard = _NOISE_TABLE[rng.integers(0, 65536, size=signal.shape, dtype=np.uint16)]
-            variance = cv2.addWeighted(signal, imaging.shot_noise_gain, signal, 0.0, imaging.read_noise_dn**2)
-            signal = np.asarray(cv2.add(signal, cv2.multiply(standard, cv2.sqrt(variance))), dtype=np.float32)
-        np.clip(signal, 0.0, 255.0, out=signal)
-        return np.rint(signal, out=signal).astype(np.uint8)
+        if not noisy:
+            np.clip(signal, 0.0, 255.0, out=signal)
+            return np.rint(signal, out=signal).astype(np.uint8)
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, frame, camera])))
+        standard = np.take(_NOISE_TABLE, rng.integers(0, 65536, size=signal.shape, dtype=np.uint16))
+        variance = cv2.addWeighted(signal, imaging.shot_noise_gain, signal, 0.0, imaging.read_noise_dn**2)
+        # the sum rounded to nearest (ties to even, as np.rint) and saturated to 0..255 in one pass
+        return np.asarray(cv2.add(signal, cv2.multiply(standard, cv2.sqrt(variance)), dtype=cv2.CV_8U), dtype=np.uint8)
 
 
 def _mip_levels(
