@@ -16,7 +16,6 @@ import pytest
 import rclpy
 from node_helpers import Collector, stamp_ns
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosproc import node_process
 from sensor_msgs.msg import CompressedImage, Image, JointState
@@ -25,6 +24,7 @@ from std_msgs.msg import Header
 from saccade_ros.head_ros import RosHead
 from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC, compress
 from saccade_ros.messages import image_from_message
+from saccade_ros.node import QueuedTaskAwareExecutor
 from saccade_sim.rig import load_rig
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -37,7 +37,7 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
            "-p", "compressed_format:=png", "-p", "rate_hz:=10.0"]  # fmt: skip
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
+    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
     client = rclpy.create_node("client", context=context)
     head_node = rclpy.create_node("head", context=context)
     for n in (client, head_node):
@@ -100,7 +100,7 @@ def test_streaming_a_triggered_pair_takes_the_place_of_the_streams_next_one(tmp_
            "-p", f"rate_hz:={1.0 / period}", "-p", "noise:=false"]  # fmt: skip
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
-    executor = MultiThreadedExecutor(num_threads=2, context=context)
+    executor = QueuedTaskAwareExecutor(num_threads=2, context=context)
     client = rclpy.create_node("client", context=context)
     executor.add_node(client)
     frames = Collector()

@@ -20,13 +20,13 @@ import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.duration import Duration
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 
 from saccade_interfaces.msg import HeadLimits
 from saccade_ros.head_ros import RosHead
+from saccade_ros.node import QueuedTaskAwareExecutor
 
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -81,7 +81,7 @@ class StandInDriver:
 def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, ends: str, ros_domain_id: int) -> None:
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
+    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)  # as the nodes spin: rclpy#1452 stalls callbacks under load
     driver_node = rclpy.create_node("stand_in_driver", context=context)
     head_node = rclpy.create_node("head", context=context)
     executor.add_node(driver_node)
