@@ -352,7 +352,7 @@ class RosHead:
         self._cmd.publish(command)
         self.last_command_stamp = commanded.nanoseconds * 1e-9
         deadline = time.monotonic() + self._move_timeout
-        sent_at, resent = time.monotonic(), 0
+        sent_at, resent = commanded_at, 0  # the latest send (again after a resend)
         since: float | None = None
         with self._cond:
             while True:
