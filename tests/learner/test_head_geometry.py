@@ -3,12 +3,14 @@ extrapolates to nearer scenes and to a rig we never tuned for."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 from truth_vectors import rig_parameters, truth_vectors
 
+from saccade_learner import geometry_kernel as kernel
 from saccade_learner.head_geometry import PARAMETER_NAMES, HeadGeometry
 from saccade_sim.rig import load_rig
 
@@ -67,10 +69,10 @@ def test_far_outside_the_data_the_lens_never_folds_a_ray_back_into_the_image() -
     params = rig_parameters(load_rig("bumblebee_ptu_d46"))
     params[PARAMETER_NAMES.index("left_k1")] = -0.6  # a polynomial that folds over at about 45 deg
     geometry = HeadGeometry.from_params(params, -1.0, 1.0, r2_max=[0.5, 0.5])
-    camera = geometry._cameras(geometry.params_)[0]  # noqa: SLF001
+    g = geometry._packed(geometry.params_)  # noqa: SLF001
     angles = np.radians(np.linspace(0.0, 85.0, 200))
-    rays = np.column_stack([np.tan(angles), np.zeros_like(angles), np.ones_like(angles)])
-    radius = np.hypot(*(camera.project(rays) - [camera.cx, camera.cy]).T)
+    pixels = np.array([kernel.project(g, 0, math.tan(angle), 0.0, 1.0) for angle in angles])
+    radius = np.hypot(*(pixels - geometry.params_[[PARAMETER_NAMES.index("left_cx"), PARAMETER_NAMES.index("left_cy")]]).T)
     assert np.all(np.diff(radius) > 0)
 
 

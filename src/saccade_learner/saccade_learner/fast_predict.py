@@ -16,8 +16,8 @@ candidate states in one compiled call (``numba``):
   model's k-d tree, ties aside).
 * **Local model.** The kernel weights (eqs. 7-8) and the chosen local model (eqs. 6-10), with the
   formulas of ``ForwardModel._predict_chunk``.
-* **Geometry.** The head geometry's prediction at each state (pan and tilt rotations, the
-  feature's triangulated depth, projection through both lenses), in scalar arithmetic.
+* **Geometry.** The head geometry's prediction at each state (:func:`geometry_kernel.geometry_add`: the
+  pan and tilt rotations, the feature's triangulated depth, projection through both lenses).
 
 The predictions equal ``ForwardModel.predict`` to floating-point round-off (tested); a state costs
 a few microseconds.
@@ -34,6 +34,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from saccade_learner.geometry_kernel import N_GEOMETRY, geometry_add
+
 if TYPE_CHECKING:
     from saccade_learner.forward_model import ForwardModel
 
@@ -41,102 +43,12 @@ __all__ = ["FeaturePredictor", "Kernel", "predict_into"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-_MIN_DEPTH = 1e-3  # as head_geometry
 _LOCAL_MODELS = {"average": 0, "affine": 1, "linear": 2}
 
 # the packed per-feature settings (``FeaturePredictor._settings``)
 _Z0, _DZ = 0, 8  # z0 (8,), dz (2, 8) row-major
 _KERNEL_SCALE, _RIDGE, _D, _MODEL, _FREE0, _FREE1 = 24, 25, 26, 27, 28, 29
 _N_SETTINGS = 30
-# the packed geometry (``HeadGeometry.feature_arrays``)
-_G_SIGNS, _G_AXIS, _G_MOUNT_R, _G_MOUNT_T, _G_OFFSET = 0, 2, 5, 14, 17
-_G_QA, _G_QB, _G_RHO, _G_RHO_R, _G_RS, _G_TS, _G_CAMS, _G_R2 = 20, 23, 26, 27, 28, 37, 40, 58
-_N_GEOMETRY = 60
-
-
-@njit(cache=True)
-def _radial(r2: float, k1: float, k2: float, k3: float, m: float) -> float:  # pragma: no cover - compiled
-    """head_geometry._Camera._radial_and_slope, the factor only."""
-    c = r2 if r2 <= m else m
-    factor = 1.0 + c * (k1 + c * (k2 + c * k3))
-    if r2 <= m:
-        return factor
-    rm = math.sqrt(m)
-    fm = 1.0 + m * (k1 + m * (k2 + m * k3))
-    edge = fm + 2.0 * m * (k1 + m * (2.0 * k2 + 3.0 * k3 * m))
-    edge = max(edge, 0.1 * max(fm, 1e-3))
-    r = math.sqrt(r2)
-    return (rm * fm + edge * (r - rm)) / r
-
-
-@njit(cache=True)
-def _project(g: FloatArray, cam: int, v0: float, v1: float, v2: float) -> tuple[float, float]:  # pragma: no cover
-    """head_geometry._Camera.project for one ray; camera ``cam`` (0 left, 1 right) of the packed geometry ``g``."""
-    c = _G_CAMS + 9 * cam
-    z = max(v2, _MIN_DEPTH)
-    x, y = v0 / z, v1 / z
-    r2 = x * x + y * y
-    radial = _radial(r2, g[c + 4], g[c + 5], g[c + 6], g[_G_R2 + cam])
-    p1, p2 = g[c + 7], g[c + 8]
-    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-    return g[c] * xd + g[c + 2], g[c + 1] * yd + g[c + 3]
-
-
-@njit(cache=True)
-def _geometry_add(g: FloatArray, pan_deg: float, tilt_deg: float, out: FloatArray) -> None:  # pragma: no cover
-    """Adds head_geometry's prediction at one state to ``out (4,)``.
-
-    With the start pose folded into ``qa = R0 d_l + rho t0`` and ``qb = R0 x0 + rho_r t0`` (per
-    feature), the camera at the new state sees ``M^T (T^T P^T q - rho (T^T o + m))`` (``P``, ``T`` the
-    pan and tilt rotations, ``M``, ``m`` the camera's mount, ``o`` the tilt axis offset): the same
-    quantity as ``_Evaluator.predict``'s relative pose, in another order of products.
-    """
-    pan = math.radians(pan_deg) * g[_G_SIGNS]
-    tilt = math.radians(tilt_deg) * g[_G_SIGNS + 1]
-    cp, sp = math.cos(pan), math.sin(pan)
-    ct, st = math.cos(tilt), math.sin(tilt)
-    ax, ay, az = g[_G_AXIS], g[_G_AXIS + 1], g[_G_AXIS + 2]
-    for side in range(2):
-        q = _G_QA if side == 0 else _G_QB
-        rho = g[_G_RHO] if side == 0 else g[_G_RHO_R]
-        # P^T q, P the rotation about y by pan
-        v0 = cp * g[q] - sp * g[q + 2]
-        v1 = g[q + 1]
-        v2 = sp * g[q] + cp * g[q + 2]
-        # T^T (.) - rho (T^T o + m): T^T rotates by -tilt about the axis (Rodrigues), and T^T o likewise
-        for pass_ in range(2):
-            if pass_ == 0:
-                w0, w1, w2 = v0, v1, v2
-            else:
-                w0, w1, w2 = g[_G_OFFSET], g[_G_OFFSET + 1], g[_G_OFFSET + 2]
-            dot = ax * w0 + ay * w1 + az * w2
-            c0 = ay * w2 - az * w1
-            c1 = az * w0 - ax * w2
-            c2 = ax * w1 - ay * w0
-            r0 = w0 * ct - c0 * st + ax * dot * (1.0 - ct)
-            r1 = w1 * ct - c1 * st + ay * dot * (1.0 - ct)
-            r2 = w2 * ct - c2 * st + az * dot * (1.0 - ct)
-            if pass_ == 0:
-                v0, v1, v2 = r0, r1, r2
-            else:
-                v0 -= rho * (r0 + g[_G_MOUNT_T])
-                v1 -= rho * (r1 + g[_G_MOUNT_T + 1])
-                v2 -= rho * (r2 + g[_G_MOUNT_T + 2])
-        m = _G_MOUNT_R  # M^T v: M row-major, so column j of M is (m + j, m + 3 + j, m + 6 + j)
-        y0 = g[m] * v0 + g[m + 3] * v1 + g[m + 6] * v2
-        y1 = g[m + 1] * v0 + g[m + 4] * v1 + g[m + 7] * v2
-        y2 = g[m + 2] * v0 + g[m + 5] * v1 + g[m + 8] * v2
-        if side == 1:  # the right camera: x1 = y - rho_r t_s, seen as R_s^T x1
-            y0 -= rho * g[_G_TS]
-            y1 -= rho * g[_G_TS + 1]
-            y2 -= rho * g[_G_TS + 2]
-            r = _G_RS
-            y0, y1, y2 = (g[r] * y0 + g[r + 3] * y1 + g[r + 6] * y2, g[r + 1] * y0 + g[r + 4] * y1 + g[r + 7] * y2,
-                          g[r + 2] * y0 + g[r + 5] * y1 + g[r + 8] * y2)  # fmt: skip
-        px, py = _project(g, side, y0, y1, y2)
-        out[2 * side] += px
-        out[2 * side + 1] += py
 
 
 @njit(cache=True)
@@ -505,7 +417,7 @@ def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: Flo
         seed[:] = index  # the next query's bound
         _local_model(z, best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
         if geometry.shape[0] > 0:
-            _geometry_add(geometry, states[i, 0], states[i, 1], out[i])
+            geometry_add(geometry, states[i, 0], states[i, 1], out[i])
 
 
 Kernel = tuple[FloatArray, _Index, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
@@ -622,8 +534,8 @@ class FeaturePredictor:
         self._outputs = np.ascontiguousarray(model.prototype_outputs_)
         geometry = model.geometry_
         self._geometry = np.empty(0) if geometry is None else geometry.feature_arrays(s0, pl, pr)
-        if self._geometry.shape not in ((0,), (_N_GEOMETRY,)):
-            raise ValueError(f"packed geometry must have {_N_GEOMETRY} values, got shape {self._geometry.shape}")
+        if self._geometry.shape not in ((0,), (N_GEOMETRY,)):
+            raise ValueError(f"packed geometry must have {N_GEOMETRY} values, got shape {self._geometry.shape}")
         self._seed = np.full(d, -1, dtype=np.int64)
         self.n_candidates = int(self._index[0].shape[0])
 

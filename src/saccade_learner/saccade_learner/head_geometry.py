@@ -37,6 +37,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
+from saccade_learner import geometry_kernel as kernel
+
 __all__ = ["GeometryFitResult", "HeadGeometry", "PARAMETER_NAMES"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -56,10 +58,6 @@ _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 _N = len(PARAMETER_NAMES)
 _TRANSLATION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z", "baseline_azimuth", "baseline_elevation",
                                     "tilt_axis_offset")]  # fmt: skip
-_KINEMATIC = [_INDEX[n] for n in ("mount_rx", "mount_ry", "mount_rz", "mount_x", "mount_y", "mount_z", "tilt_axis_angle",
-                                   "tilt_axis_offset")]  # fmt: skip
-_NEWTON_STEPS = 8  # at most
-_NEWTON_TOLERANCE = 1e-13  # normalised image coordinates: far below a micro-pixel
 _LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k1", "k2", "k3", "p1", "p2")]
 _HIGHER_LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k2", "k3", "p1", "p2")]
 # The fit releases the parameters in stages, each from where the last one ended, so that no stage starts
@@ -71,180 +69,52 @@ _STAGES: tuple[tuple[npt.NDArray[np.int64], bool], ...] = (
     (np.setdiff1d(np.arange(_N), _TRANSLATION), False),
     (np.arange(_N), True),
 )
-_MIN_DEPTH = 1e-3  # a ray component along the optical axis below this is clamped (behind the camera)
-
-
-def _rotation_matrices(axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """Rotations ``(n, 3, 3)`` about the unit ``axis (3,)`` by ``angle (n,)`` radians (Rodrigues)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+_MOUNT_ROTATION = [_INDEX[n] for n in ("mount_rx", "mount_ry", "mount_rz")]
+_MOUNT_POSITION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z")]
+_STEREO_ROTATION = [_INDEX[n] for n in ("stereo_rx", "stereo_ry", "stereo_rz")]
+_CAMERAS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in _CAMERA]  # the kernel's order
 
 
 def _rotvec(v: FloatArray) -> FloatArray:
-    """The ``(3, 3)`` rotation of a rotation vector (radians)."""
+    """The ``(3, 3)`` rotation of a rotation vector (radians, Rodrigues)."""
     angle = float(np.linalg.norm(v))
     if angle < 1e-12:
         return np.eye(3)
-    return _rotation_matrices(v / angle, np.array([angle]))[0]
-
-
-@dataclass(frozen=True)
-class _Camera:
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    k1: float
-    k2: float
-    k3: float
-    p1: float
-    p2: float
-    r2_max: float  # squared normalised radius beyond which the radial polynomial is continued linearly
-
-    def distort(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        r2 = x * x + y * y
-        radial = self._radial(r2)
-        xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
-        yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
-        return xd, yd
-
-    def _radial(self, r2: FloatArray) -> FloatArray:
-        return self._radial_and_slope(r2)[0]
-
-    def _radial_and_slope(self, r2: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The radial factor ``1 + k1 r² + k2 r⁴ + k3 r⁶`` and its derivative in ``r²``, within the data.
-
-        Beyond ``r2_max`` the distorted radius ``r_d = r * factor`` continues along its tangent at the
-        edge of the data (with a positive slope), so far outside the view the model stays monotonic
-        and never folds a point back into the image: a lens polynomial fitted to the image says
-        nothing about rays far outside it, and a folded one makes spurious minima for the search.
-        """
-        k1, k2, k3, m = self.k1, self.k2, self.k3, self.r2_max
-        inside = r2 <= m
-        c = np.where(inside, r2, m)
-        factor = 1.0 + c * (k1 + c * (k2 + c * k3))
-        slope = k1 + c * (2.0 * k2 + 3.0 * k3 * c)  # d factor / d r²
-        if np.all(inside):
-            return factor, slope
-        rm = math.sqrt(m)
-        fm = 1.0 + m * (k1 + m * (k2 + m * k3))
-        edge = fm + 2.0 * m * (k1 + m * (2.0 * k2 + 3.0 * k3 * m))  # d r_d / d r at the edge
-        edge = max(edge, 0.1 * max(fm, 1e-3))
-        r = np.sqrt(np.where(inside, m, r2))  # only the rays beyond the edge use it
-        rd = rm * fm + edge * (r - rm)
-        out_factor = rd / r
-        out_slope = (r * edge - rd) / (2.0 * r**3)
-        return np.where(inside, factor, out_factor), np.where(inside, slope, out_slope)
-
-    def project(self, v: FloatArray) -> FloatArray:
-        """Camera-frame rays ``(n, 3)`` to centred pixels ``(n, 2)``."""
-        z = np.maximum(v[:, 2], _MIN_DEPTH)
-        xd, yd = self.distort(v[:, 0] / z, v[:, 1] / z)
-        return np.stack([self.fx * xd + self.cx, self.fy * yd + self.cy], axis=1)
-
-    def rays(self, pixels: FloatArray) -> FloatArray:
-        """Centred pixels ``(n, 2)`` to ray directions ``(n, 3) = (x, y, 1)`` (undistorted, Newton's method)."""
-        tx = (pixels[:, 0] - self.cx) / self.fx
-        ty = (pixels[:, 1] - self.cy) / self.fy
-        x, y = tx.copy(), ty.copy()
-        p1, p2 = self.p1, self.p2
-        for _ in range(_NEWTON_STEPS):
-            r2 = x * x + y * y
-            radial, slope = self._radial_and_slope(r2)
-            xy = x * y
-            ex = x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * x * x) - tx
-            ey = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * xy - ty
-            j00 = radial + 2.0 * slope * x * x + 2.0 * p1 * y + 6.0 * p2 * x
-            j01 = 2.0 * slope * xy + 2.0 * p1 * x + 2.0 * p2 * y
-            j11 = radial + 2.0 * slope * y * y + 6.0 * p1 * y + 2.0 * p2 * x
-            det = j00 * j11 - j01 * j01
-            det = np.where(np.abs(det) > 1e-9, det, 1e-9)
-            dx = (j11 * ex - j01 * ey) / det
-            dy = (j00 * ey - j01 * ex) / det
-            x -= dx
-            y -= dy
-            if max(float(np.max(np.abs(dx), initial=0.0)), float(np.max(np.abs(dy), initial=0.0))) < _NEWTON_TOLERANCE:
-                break  # converged (quadratically: a few steps for a real lens); the rest would change nothing
-        return np.stack([x, y, np.ones_like(x)], axis=1)
-
-
-def _depths(d_l: FloatArray, d_r: FloatArray, r_s: FloatArray, t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Inverse depths of features seen along the rays ``d_l``, ``d_r`` ``(n, 3)``: ``rho`` along the left ray
-    (``X = d_l / rho``, baselines) and ``rho_r`` of the same point along the right ray.
-
-    The right camera sees ``R_s^T (d_l - rho t_s)`` along ``d_r``: linear least squares of that
-    constraint in its cross-product form (exact for consistent rays, nearly the image error otherwise).
-    """
-    a = d_l @ r_s  # rows: R_s^T d_l
-    b = t_s @ r_s  # R_s^T t_s
-    ux = a[:, 0] - d_r[:, 0] * a[:, 2]
-    uy = a[:, 1] - d_r[:, 1] * a[:, 2]
-    vx = b[0] - d_r[:, 0] * b[2]
-    vy = b[1] - d_r[:, 1] * b[2]
-    rho = (ux * vx + uy * vy) / np.maximum(vx * vx + vy * vy, 1e-12)
-    rho_r = rho / np.maximum(a[:, 2] - rho * b[2], _MIN_DEPTH)
-    return rho, rho_r
+    a = v / angle
+    k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
 class _Evaluator:
-    """The model on one fixed batch of inputs, caching what a parameter change leaves alone.
+    """The model on one fixed batch of inputs ``(n, 8)``, caching what a parameter change leaves alone.
 
     A numerical Jacobian changes one parameter at a time: the rays of a camera whose intrinsics did
-    not change, and the poses when no kinematic parameter changed, are reused (keyed by value).
+    not change are reused (keyed by value); the rest is one compiled pass over the rows
+    (:func:`saccade_learner.geometry_kernel.predict_rows`).
     """
 
     def __init__(self, model: HeadGeometry, inputs: FloatArray) -> None:
         self.model = model
-        self.inputs = inputs
-        n = inputs.shape[0]
-        states = np.concatenate([inputs[:, 0:2], inputs[:, 2:4]])
-        self.states, inverse = np.unique(states, axis=0, return_inverse=True)
-        inverse = inverse.reshape(-1)
-        self.start, self.end = inverse[:n], inverse[n:]
+        self.states = np.ascontiguousarray(inputs[:, 0:4])
+        self.pixels = (np.ascontiguousarray(inputs[:, 4:6]), np.ascontiguousarray(inputs[:, 6:8]))
         self._rays: dict[tuple[int, bytes], FloatArray] = {}
-        self._poses: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
-    def _cached_rays(self, k: int, camera: _Camera, pixels: FloatArray) -> FloatArray:
-        key = (k, np.array([camera.fx, camera.fy, camera.cx, camera.cy, camera.k1, camera.k2, camera.k3, camera.p1,
-                            camera.p2]).tobytes())  # fmt: skip
+    def _cached_rays(self, cam: int, g: FloatArray) -> FloatArray:
+        c = kernel.G_CAMS + 9 * cam
+        key = (cam, np.r_[g[c : c + 9], g[kernel.G_R2 + cam]].tobytes())
         rays = self._rays.get(key)
         if rays is None:
             if len(self._rays) > 8:
                 self._rays.clear()
-            rays = self._rays[key] = camera.rays(pixels)
+            rays = self._rays[key] = np.empty((self.states.shape[0], 2))
+            kernel.rays_into(g, cam, self.pixels[cam], rays)
         return rays
 
-    def _cached_poses(self, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        key = p[_KINEMATIC].tobytes()
-        poses = self._poses.get(key)
-        if poses is None:
-            if len(self._poses) > 8:
-                self._poses.clear()
-            poses = self._poses[key] = self.model._poses(p, self.states)
-        return poses
-
     def predict(self, p: FloatArray, parallax: bool = True) -> FloatArray:
-        model, inputs = self.model, self.inputs
-        left_cam, right_cam = model._cameras(p)
-        r_s, t_s = model._stereo(p)
-        d_l = self._cached_rays(0, left_cam, inputs[:, 4:6])
-        d_r = self._cached_rays(1, right_cam, inputs[:, 6:8])
-        if parallax:
-            rho, rho_r = _depths(d_l, d_r, r_s, t_s)
-        else:
-            rho = rho_r = np.zeros(inputs.shape[0])
-        rot_u, trans_u = self._cached_poses(p)
-        rot0, rot1 = rot_u[self.start], rot_u[self.end]
-        # camera at s(t) -> camera at s(t+1): X1 = R1^T (R0 X0 + t0 - t1)
-        r_rel = np.matmul(rot1.transpose(0, 2, 1), rot0)
-        t_rel = np.einsum("nji,nj->ni", rot1, trans_u[self.start] - trans_u[self.end])
-        v_l = np.einsum("nij,nj->ni", r_rel, d_l) + rho[:, None] * t_rel
-        # right: X_r0 = d_r / rho_r, in the left frame R_s X_r0 + t_s, moved, back in the right frame R_s^T (X - t_s)
-        x0 = d_r @ r_s.T + rho_r[:, None] * t_s
-        x1 = np.einsum("nij,nj->ni", r_rel, x0) + rho_r[:, None] * (t_rel - t_s)
-        v_r = x1 @ r_s
-        return np.hstack([left_cam.project(v_l), right_cam.project(v_r)])
+        g = self.model._packed(p)
+        out = np.empty((self.states.shape[0], 4))
+        kernel.predict_rows(g, self.states, self._cached_rays(0, g), self._cached_rays(1, g), parallax, out)
+        return out
 
 
 @dataclass(frozen=True)
@@ -361,63 +231,40 @@ class HeadGeometry:
 
     # --- the model ------------------------------------------------------------------------------
 
-    def _cameras(self, p: FloatArray) -> tuple[_Camera, _Camera]:
-        out = []
-        for k, side in enumerate(("left", "right")):
-            values = {n: float(p[_INDEX[f"{side}_{n}"]]) for n in _CAMERA}
-            out.append(_Camera(**values, r2_max=float(self.r2_max_[k])))
-        return out[0], out[1]
-
-    def _stereo(self, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Right camera orientation ``R_s`` and position ``t_s`` (unit length) in the left camera frame."""
-        rot = _rotvec(p[[_INDEX["stereo_rx"], _INDEX["stereo_ry"], _INDEX["stereo_rz"]]])
-        az, el = p[_INDEX["baseline_azimuth"]], p[_INDEX["baseline_elevation"]]
-        direction = np.array([math.cos(el) * math.cos(az), math.sin(el), math.cos(el) * math.sin(az)])
-        return rot, direction
-
-    def _poses(self, p: FloatArray, states: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Left camera pose in the base frame, ``R (n, 3, 3)`` and ``t (n, 3)``, at ``states (n, 2)`` degrees."""
-        pan = np.radians(states[:, 0]) * self.pan_sign_
-        tilt = np.radians(states[:, 1]) * self.tilt_sign_
+    def _packed(self, p: FloatArray) -> FloatArray:
+        """The parameters ``p`` in the compiled kernel's layout (:mod:`saccade_learner.geometry_kernel`, ``(60,)``), the
+        feature slots zero: the axis signs, the tilt axis, the mount, the tilt axis offset, the right camera's
+        orientation ``R_s`` and position ``t_s`` (unit length) in the left camera frame, the cameras, ``r2_max_``."""
+        g = np.zeros(kernel.N_GEOMETRY)
+        g[kernel.G_SIGNS : kernel.G_SIGNS + 2] = self.pan_sign_, self.tilt_sign_
         angle = p[_INDEX["tilt_axis_angle"]]
-        tilt_axis = np.array([math.cos(angle), math.sin(angle), 0.0])
-        r_pan = _rotation_matrices(np.array([0.0, 1.0, 0.0]), pan)
-        r_tilt = _rotation_matrices(tilt_axis, tilt)
-        mount_r = _rotvec(p[[_INDEX["mount_rx"], _INDEX["mount_ry"], _INDEX["mount_rz"]]])
-        mount_t = p[[_INDEX["mount_x"], _INDEX["mount_y"], _INDEX["mount_z"]]]
-        offset = np.array([0.0, 0.0, p[_INDEX["tilt_axis_offset"]]])
-        r_pt = r_pan @ r_tilt
-        rotation = r_pt @ mount_r
-        translation = np.einsum("nij,j->ni", r_pan, offset) + np.einsum("nij,j->ni", r_pt, mount_t)
-        return rotation, translation
+        g[kernel.G_AXIS : kernel.G_AXIS + 2] = math.cos(angle), math.sin(angle)
+        g[kernel.G_MOUNT_R : kernel.G_MOUNT_R + 9] = _rotvec(p[_MOUNT_ROTATION]).ravel()
+        g[kernel.G_MOUNT_T : kernel.G_MOUNT_T + 3] = p[_MOUNT_POSITION]
+        g[kernel.G_OFFSET + 2] = p[_INDEX["tilt_axis_offset"]]
+        g[kernel.G_RS : kernel.G_RS + 9] = _rotvec(p[_STEREO_ROTATION]).ravel()
+        az, el = p[_INDEX["baseline_azimuth"]], p[_INDEX["baseline_elevation"]]
+        g[kernel.G_TS : kernel.G_TS + 3] = math.cos(el) * math.cos(az), math.sin(el), math.cos(el) * math.sin(az)
+        g[kernel.G_CAMS : kernel.G_CAMS + 18] = p[_CAMERAS]
+        g[kernel.G_R2 : kernel.G_R2 + 2] = self.r2_max_
+        return g
 
     def _predict(self, p: FloatArray, inputs: FloatArray, parallax: bool = True) -> FloatArray:
         return _Evaluator(self, inputs).predict(p, parallax)
 
     def feature_arrays(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
         """What the compiled one-feature path (:mod:`saccade_learner.fast_predict`) needs, packed in ``(60,)``:
-        every quantity of :meth:`predict` that depends only on the start state and the feature's pixels
-        (its rays, depth and start pose folded together), and the parameters. The layout is
-        ``fast_predict``'s ``_G_*`` offsets."""
+        the parameters and every quantity of :meth:`predict` that depends only on the start state and the
+        feature's pixels (its rays, depth and start pose folded together, :func:`geometry_kernel.fold_start`)."""
         self._check_fitted()
-        p = self.params_
-        left_cam, right_cam = self._cameras(p)
-        r_s, t_s = self._stereo(p)
-        d_l = left_cam.rays(np.asarray(p_left, dtype=np.float64).reshape(1, 2))
-        d_r = right_cam.rays(np.asarray(p_right, dtype=np.float64).reshape(1, 2))
-        rho, rho_r = _depths(d_l, d_r, r_s, t_s)
-        rot0, trans0 = self._poses(p, np.asarray(state, dtype=np.float64).reshape(1, 2))
-        x0 = d_r[0] @ r_s.T + rho_r[0] * t_s  # the right ray in the left camera frame, scaled to the same point
-        angle = p[_INDEX["tilt_axis_angle"]]
-        cams = [[c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.k3, c.p1, c.p2] for c in (left_cam, right_cam)]
-        packed = np.concatenate([
-            [self.pan_sign_, self.tilt_sign_], [math.cos(angle), math.sin(angle), 0.0],
-            _rotvec(p[[_INDEX["mount_rx"], _INDEX["mount_ry"], _INDEX["mount_rz"]]]).ravel(),
-            p[[_INDEX["mount_x"], _INDEX["mount_y"], _INDEX["mount_z"]]], [0.0, 0.0, p[_INDEX["tilt_axis_offset"]]],
-            rot0[0] @ d_l[0] + rho[0] * trans0[0], rot0[0] @ x0 + rho_r[0] * trans0[0], [rho[0], rho_r[0]],
-            r_s.ravel(), t_s, np.ravel(cams), self.r2_max_,
-        ])  # fmt: skip
-        return np.ascontiguousarray(packed, dtype=np.float64)
+        g = self._packed(self.params_)
+        pixels = np.asarray([p_left, p_right], dtype=np.float64).reshape(2, 1, 2)
+        rays = np.empty((2, 1, 2))
+        for cam in range(2):
+            kernel.rays_into(g, cam, pixels[cam], rays[cam])
+        s0 = np.asarray(state, dtype=np.float64).reshape(2)
+        kernel.fold_start(g, s0[0], s0[1], rays[0, 0, 0], rays[0, 0, 1], rays[1, 0, 0], rays[1, 0, 1], True)
+        return g
 
     def predict(self, inputs: npt.ArrayLike) -> FloatArray:
         """Predicted ``(M, 4)`` centred pixels ``(p_l(t+1), p_r(t+1))`` for ``inputs (M, 8)``."""
