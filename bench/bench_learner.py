@@ -6,6 +6,9 @@ Prints medians of repeated runs, all measured in this one process:
   ``KMeans(algorithm="lloyd")`` from the same start (target <= 10 s);
 * forward-model queries per second at K = 16 000, D = 40, batched (target >= 50 000/s), and the ratio
   to the per-query loop reference of the same maths (measured on a subset);
+* the head geometry (``saccade_learner.head_geometry``): one evaluation of the model on 4 000 motion vectors,
+  compiled (``geometry_kernel``) and in the vectorised numpy reference of the same formulas
+  (``tests/learner/geometry_reference.py``), their ratio and largest difference, and one whole fit;
 * SIFT per 640x480 image and SIFT + matching per saccade (target <= 250 ms), on simulator images
   when ``saccade_sim`` is available, else on warped ``skimage.data`` photographs.
 
@@ -40,10 +43,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "learner"))
 
+from geometry_reference import reference_predict
 from motion_model import synthetic_samples
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_learner.forward_model import ForwardModel
+from saccade_learner.head_geometry import HeadGeometry
 from saccade_learner.matching import FeatureExtractor, match_saccade
 from saccade_learner.prototypes import kmeans_prototypes
 from saccade_learner.samples import SaccadeRecord, SampleSet
@@ -100,6 +105,19 @@ def bench_forward_model(repeats: int) -> None:
     small = queries[:9]
     seconds, _ = _median_time(lambda: model.predict(small), 200)
     print(f"predict latency for one 3x3 search grid (9 queries): {seconds * 1e6:.0f} us")
+
+
+def bench_geometry(repeats: int) -> None:
+    inputs, outputs, _, _ = synthetic_samples(40, per_saccade=100, random_state=3)
+    fit_seconds, geometry = _median_time(lambda: HeadGeometry(random_state=0).fit(inputs, outputs), 1)
+    result = geometry.fit_result_
+    print(f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} Jacobians, {result.nfev} "
+          f"other evaluations; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
+    batch = inputs[:4000]
+    ours_s, ours = _median_time(lambda: geometry._predict(geometry.params_, batch), 10 * repeats)  # noqa: SLF001
+    numpy_s, reference = _median_time(lambda: reference_predict(geometry, geometry.params_, batch), 10 * repeats)
+    print(f"  one evaluation on {len(batch)} vectors: compiled {ours_s * 1e3:.2f} ms, numpy reference {numpy_s * 1e3:.2f} ms "
+          f"({numpy_s / ours_s:.1f}x); max |compiled - numpy| {np.abs(ours - reference).max():.1e} px")  # fmt: skip
 
 
 def _stereo_pairs() -> tuple[list[StereoPair], str]:
@@ -222,6 +240,7 @@ def main() -> None:
         return
     bench_kmeans(args.repeats, args.skip_sklearn)
     bench_forward_model(args.repeats)
+    bench_geometry(args.repeats)
     bench_matching(args.repeats)
 
 

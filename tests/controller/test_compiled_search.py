@@ -65,21 +65,29 @@ def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: Fo
 
 
 def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None:
-    """numba checks a cached function's own file only; the search compiles the model's code into itself, so the
-    model module's digest is part of its cache key: a changed model recompiles the search, never runs stale."""
+    """numba checks a cached function's own file only; the search compiles the model's code (``fast_predict``, and the
+    head geometry's ``geometry_kernel`` that it compiles in turn) into itself, so their digest is part of its cache key,
+    and the geometry kernel's is part of the model's: a changed model or geometry recompiles, never runs stale."""
     import hashlib  # noqa: PLC0415
 
     from numba.core.registry import cpu_target  # noqa: PLC0415
 
     from saccade_controller import _grid_rules  # noqa: PLC0415
-    from saccade_learner import fast_predict  # noqa: PLC0415
+    from saccade_learner import fast_predict, geometry_kernel  # noqa: PLC0415
 
-    digest = hashlib.sha256(Path(fast_predict.__file__).read_bytes()).hexdigest()
+    def digest(*paths: str | None) -> str:
+        return hashlib.sha256(b"".join(Path(str(p)).read_bytes() for p in paths)).hexdigest()
+
+    both = digest(fast_predict.__file__, geometry_kernel.__file__)
     cells = [c.cell_contents for c in _grid_rules.centring_search.py_func.__closure__ or ()]
-    assert cells == [digest]
+    assert cells == [both]
+    assert [c.cell_contents for c in fast_predict.predict_into.py_func.__closure__ or () if isinstance(c.cell_contents, str)] \
+        == [digest(geometry_kernel.__file__)]  # fmt: skip
     codegen = cpu_target.target_context.codegen()
     sig = (object,)
-    keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (digest, "another model")}  # noqa: SLF001
+    keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (both, "another model")}  # noqa: SLF001
+    assert len(keys) == 2
+    keys = {fast_predict._compiled_predict(d)[1]._cache._index_key(sig, codegen) for d in (both, "another geometry")}  # noqa: SLF001
     assert len(keys) == 2
 
 

@@ -12,9 +12,7 @@ leaving compiled code.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import pathlib
 from collections.abc import Callable
 from typing import NamedTuple, Protocol
 
@@ -214,8 +212,9 @@ def _centring_search(model_digest: str) -> Callable[..., int]:
     """:func:`centring_search`, compiled with the forward model's code in its cache key.
 
     numba's cache checks the cached function's own file only; the search compiles
-    :func:`~saccade_learner.fast_predict.predict_into` into itself, so without the model module's digest
-    (a closure variable: part of numba's cache key) a changed model would run stale cached code."""
+    :func:`~saccade_learner.fast_predict.predict_into` into itself, so without the digest of the model's code
+    (``fast_predict.SOURCES_DIGEST``, a closure variable: part of numba's cache key) a changed model would run stale
+    cached code."""
 
     @njit(cache=True)
     def centring_search(kernel: Kernel, progress: FloatArray, lo: FloatArray, hi: FloatArray, settings: FloatArray,
@@ -287,7 +286,7 @@ def _known(points: FloatArray, n: int, i: int) -> int:  # pragma: no cover - com
     return 0
 
 
-centring_search = _centring_search(hashlib.sha256(pathlib.Path(fast_predict.__file__).read_bytes()).hexdigest())
+centring_search = _centring_search(fast_predict.SOURCES_DIGEST)
 
 
 class _GridRule(Protocol):

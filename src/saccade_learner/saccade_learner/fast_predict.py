@@ -27,19 +27,25 @@ Units: states degrees, pixels centred (the core's conventions).
 
 from __future__ import annotations
 
+import hashlib
 import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from saccade_learner import geometry_kernel
 from saccade_learner.geometry_kernel import N_GEOMETRY, geometry_add
 
 if TYPE_CHECKING:
     from saccade_learner.forward_model import ForwardModel
 
-__all__ = ["FeaturePredictor", "Kernel", "predict_into"]
+__all__ = ["SOURCES_DIGEST", "FeaturePredictor", "Kernel", "predict_into"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -390,45 +396,64 @@ def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: Floa
         out[c] = acc
 
 
-@njit(cache=True)
-def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: FloatArray,
-             free_xy: FloatArray, prototypes: FloatArray, outputs: FloatArray, geometry: FloatArray, seed: IntArray,
-             out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
-    """The forward model of one feature at ``states (M, 2)`` into ``out (M, 4)``; ``seed (d,)``: the neighbours of
-    the last query (-1: none), updated.
-
-    Each state's neighbours are searched exactly, bounded by the previous state's: a search's states
-    come close together, so the bound is tight. (Sharing one pool of prototypes among a grid's nine
-    states, found once around its centre, measured slower: 1.2 against 0.98 ms for the grids of a
-    search, replayed compiled over 200 searches.)
-    """
-    n_in = prototypes.shape[1]
-    d = int(settings[_D])
-    model = int(settings[_MODEL])
-    f0, f1 = int(settings[_FREE0]), int(settings[_FREE1])
-    best = np.empty(d)
-    index = np.empty(d, dtype=np.int64)
-    z = np.empty(n_in)
-    stack, gaps = np.empty(128, dtype=np.int64), np.empty(128)  # the tree searches' scratch
-    for i in range(states.shape[0]):
-        for j in range(n_in):
-            z[j] = settings[_Z0 + j] + states[i, 0] * settings[_DZ + j] + states[i, 1] * settings[_DZ + n_in + j]
-        _nearest(z[f0], z[f1], index_, base, free_xy, seed, best, index, stack, gaps)
-        seed[:] = index  # the next query's bound
-        _local_model(z, best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
-        if geometry.shape[0] > 0:
-            geometry_add(geometry, states[i, 0], states[i, 1], out[i])
-
-
 Kernel = tuple[FloatArray, _Index, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 """A feature's compiled forward model (:attr:`FeaturePredictor.kernel`), for :func:`predict_into`."""
 
 
-@njit(cache=True)
-def predict_into(states: FloatArray, kernel: Kernel, out: FloatArray) -> None:  # pragma: no cover - compiled
-    """:meth:`FeaturePredictor.predict` from compiled code: ``states (M, 2)`` degrees into ``out (M, 4)`` px."""
-    settings, index_, base, free_xy, prototypes, outputs, geometry, seed = kernel
-    _predict(states, settings, index_, base, free_xy, prototypes, outputs, geometry, seed, out)
+def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callable[..., None]]:
+    """``_predict`` and :func:`predict_into`, compiled with the head geometry kernel's code in their cache key: numba's
+    cache checks a cached function's own file only, and these compile :func:`geometry_kernel.geometry_add` into
+    themselves (the digest is a closure variable: part of numba's cache key)."""
+
+    @njit(cache=True)
+    def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: FloatArray,
+                 free_xy: FloatArray, prototypes: FloatArray, outputs: FloatArray, geometry: FloatArray, seed: IntArray,
+                 out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+        """The forward model of one feature at ``states (M, 2)`` into ``out (M, 4)``; ``seed (d,)``: the neighbours of
+        the last query (-1: none), updated.
+
+        Each state's neighbours are searched exactly, bounded by the previous state's: a search's states
+        come close together, so the bound is tight. (Sharing one pool of prototypes among a grid's nine
+        states, found once around its centre, measured slower: 1.2 against 0.98 ms for the grids of a
+        search, replayed compiled over 200 searches.)
+        """
+        n_in = prototypes.shape[1]
+        d = int(settings[_D])
+        model = int(settings[_MODEL])
+        f0, f1 = int(settings[_FREE0]), int(settings[_FREE1])
+        best = np.empty(d)
+        index = np.empty(d, dtype=np.int64)
+        z = np.empty(n_in)
+        stack, gaps = np.empty(128, dtype=np.int64), np.empty(128)  # the tree searches' scratch
+        for i in range(states.shape[0]):
+            for j in range(n_in):
+                z[j] = settings[_Z0 + j] + states[i, 0] * settings[_DZ + j] + states[i, 1] * settings[_DZ + n_in + j]
+            _nearest(z[f0], z[f1], index_, base, free_xy, seed, best, index, stack, gaps)
+            seed[:] = index  # the next query's bound
+            _local_model(z, best, index, prototypes, outputs, settings[_KERNEL_SCALE], model, settings[_RIDGE], out[i])
+            if geometry.shape[0] > 0:
+                geometry_add(geometry, states[i, 0], states[i, 1], out[i])
+
+
+    @njit(cache=True)
+    def predict_into(states: FloatArray, kernel: Kernel, out: FloatArray) -> None:  # pragma: no cover - compiled
+        """:meth:`FeaturePredictor.predict` from compiled code: ``states (M, 2)`` degrees into ``out (M, 4)`` px."""
+        if len(geometry_digest) == 0:  # the digest only keys the cache
+            return
+        settings, index_, base, free_xy, prototypes, outputs, geometry, seed = kernel
+        _predict(states, settings, index_, base, free_xy, prototypes, outputs, geometry, seed, out)
+
+    return _predict, predict_into
+
+
+def _digest(*modules: ModuleType) -> str:
+    return hashlib.sha256(b"".join(Path(str(m.__file__)).read_bytes() for m in modules)).hexdigest()
+
+
+_predict, predict_into = _compiled_predict(_digest(geometry_kernel))
+SOURCES_DIGEST = _digest(sys.modules[__name__], geometry_kernel)
+"""The digest of this module's and the geometry kernel's code: the cache key of compiled code that compiles
+:func:`predict_into` into itself (the centring search)."""
 
 
 _TIERS = 24  # the prototypes left out of the candidates, by base: [limit 2^t, limit 2^(t+1)), the last one open
