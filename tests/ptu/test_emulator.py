@@ -98,21 +98,6 @@ def test_motion_follows_the_trapezoidal_profile_in_time(
     assert emu.state().pan_velocity == pytest.approx(-500 * 185.1428 / 3600)
 
 
-def test_the_simulator_learns_when_a_move_will_end(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
-    """``wait_for_motion``: ``None`` at rest (after waiting for a command), the latest axis's arrival while moving."""
-    emu, port = manual
-    port.ask("ED FT ", 2)
-    assert emu.wait_for_motion(timeout=0.05) is None
-    t0 = clock.t
-    assert port.ask("PP1000 TP-300 ", 2) == ["*", "*"]
-    pan, tilt = move_duration(1000, 1000, 2000, 100), move_duration(300, 1000, 2000, 100)
-    assert emu.wait_for_motion(timeout=0.05) == pytest.approx(t0 + max(pan, tilt))
-    clock.t = t0 + min(pan, tilt) + 0.01  # one axis arrived: the other's end
-    assert emu.wait_for_motion(timeout=0.05) == pytest.approx(t0 + max(pan, tilt))
-    clock.t = t0 + max(pan, tilt) + 0.01
-    assert emu.wait_for_motion(timeout=0.05) is None and not emu.state().pan_moving
-
-
 def test_await_blocks_later_commands_until_the_motion_ends(
     manual: tuple[PtuEmulator, RawPort], clock: FakeClock
 ) -> None:

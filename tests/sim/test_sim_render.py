@@ -137,22 +137,3 @@ def test_a_head_at_rest_reuses_its_optical_image_and_gets_fresh_noise(rig: Rig, 
     moved = warm.render(0, 20.5, 3.0, seed=2, frame=1)  # another pose is drawn anew
     assert np.array_equal(moved, Renderer(rig, lab).render(0, 20.5, 3.0, seed=2, frame=1))
     assert not np.array_equal(warm.render(0, 20.5, 3.0, seed=2, frame=2), moved)  # noise of another frame
-
-
-def test_a_view_prepared_at_a_moves_end_is_the_one_rendered_there_without_drawing_again(
-    rig: Rig, lab: Scene, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """``prepare`` draws both cameras ahead; the frames rendered there after it only add their noise, bit-identical to a
-    fresh renderer's."""
-    warm = Renderer(rig, lab)
-    warm.render_pair(-5.0, 2.0, seed=2, frame=0)
-    warm.prepare(14.25, -3.5)
-    drawn: list[int] = []
-    original = Renderer._draw
-    monkeypatch.setattr(Renderer, "_draw", lambda self, *a: drawn.append(1) or original(self, *a))
-    pair = warm.render_pair(14.25, -3.5, seed=2, frame=1)
-    assert drawn == []
-    fresh = Renderer(rig, lab).render_pair(14.25, -3.5, seed=2, frame=1)
-    assert len(drawn) == 2 and all(np.array_equal(a, b) for a, b in zip(pair, fresh, strict=True))
-    warm.render(0, 14.25, -3.5, seed=2, frame=2, distortion=False)  # other options at the same pose: drawn anew
-    assert len(drawn) == 3

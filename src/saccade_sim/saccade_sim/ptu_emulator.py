@@ -88,7 +88,6 @@ class PtuEmulator:
         self._running = threading.Event()
         self._slave_path: str | None = None
         self._silent = False
-        self._received = threading.Condition(self._lock)  # notified after the unit took input (a command may move it)
         self.unit = PtuUnit(self.config, clock())
 
     # -- life cycle -------------------------------------------------------------------------
@@ -144,8 +143,6 @@ class PtuEmulator:
         if thread is None:
             return
         self._running.clear()
-        with self._lock:
-            self._received.notify_all()  # a wait_for_motion returns
         assert self._wake is not None
         os.write(self._wake[1], b"x")
         thread.join(timeout=5.0)
@@ -171,20 +168,6 @@ class PtuEmulator:
         """The actual (not rounded) position and velocity now."""
         with self._lock:
             return self.unit.state(self._clock())
-
-    def wait_for_motion(self, timeout: float) -> float | None:
-        """The end of the motion under way (in ``clock``'s seconds), waiting up to ``timeout`` s for a command to start
-        one; ``None`` when the unit is still at rest then. The simulator prepares the view at the end with it."""
-        with self._lock:
-            end = self.unit.rest_time(self._clock())
-            if end is None:
-                self._received.wait(timeout)
-                end = self.unit.rest_time(self._clock())
-            return end
-
-    def clock(self) -> float:
-        """The emulator's clock now (seconds; monotonic unless a test injected another)."""
-        return self._clock()
 
     def position_deg(self) -> tuple[float, float]:
         """``(pan, tilt)`` in degrees, now."""
@@ -251,7 +234,6 @@ class PtuEmulator:
                 now = self._clock()
                 if data and not self._silent:
                     out = self.unit.receive(data.decode("latin-1"), now)
-                    self._received.notify_all()
                 else:
                     out = self.unit.poll(now)
             for text in out:

@@ -305,12 +305,6 @@ class PtuUnit:
         """Whether something will happen without input (a motion, a wait, a reset)."""
         return self._blocker is not None or any(a.motion.is_moving(now) for a in self._axes.values())
 
-    def rest_time(self, now: float) -> float | None:
-        """When the motion under way at ``now`` ends (both axes at rest from then on, unless a new command comes), or
-        ``None`` when neither axis moves."""
-        moving = [a.motion.arrival_time() for a in self._axes.values() if a.motion.is_moving(now)]
-        return max(moving) if moving else None
-
     def state(self, now: float) -> EmulatorState:
         """The actual (not rounded) position and velocity at ``now``."""
         p, t = self._axes["P"], self._axes["T"]

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import functools
 import math
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -190,7 +189,6 @@ class Renderer:
         # per camera: the noiseless (drawn, distorted, blurred) image of the last pose rendered, so a head at
         # rest (most of the time) costs only fresh sensor noise per frame; the result is the same either way
         self._still: dict[int, tuple[tuple[float, float, bool, bool], npt.NDArray[np.float32] | UInt8Image]] = {}
-        self._camera_locks = tuple(threading.Lock() for _ in rig.cameras)  # one drawing per camera at a time
 
     @property
     def tile_count(self) -> int:
@@ -207,24 +205,11 @@ class Renderer:
         sensor noise off for tests; without distortion the image is an ideal pinhole image of the
         same focal lengths and principal point.
         """
-        return self._sensor(self._optical(camera, pan, tilt, distortion, blur), camera, seed, frame, noise)
-
-    def prepare(self, pan: float, tilt: float) -> None:
-        """Draw both cameras' noiseless images at ``(pan, tilt)`` now (in parallel) and keep them, so the frames
-        rendered there later cost only their sensor noise: the simulator calls it when a move ends, before the
-        capture after the settling asks for the pair. The images are the same either way."""
-        right = _pool().submit(self._optical, 1, pan, tilt, True, True)
-        self._optical(0, pan, tilt, True, True)
-        right.result()
-
-    def _optical(self, camera: int, pan: float, tilt: float, distortion: bool, blur: bool) -> npt.NDArray[np.float32] | UInt8Image:
-        """The noiseless (drawn, distorted, blurred) image of ``camera`` at ``(pan, tilt)``: the last one kept when
-        it was drawn at the same pose with the same options (a head at rest, most of the time), else drawn now."""
         key = (float(pan), float(tilt), bool(distortion), bool(blur))
-        with self._camera_locks[camera]:  # a second caller for the same view waits for it rather than drawing it again
-            still = self._still.get(camera)
-            if still is not None and still[0] == key:
-                return still[1]
+        still = self._still.get(camera)
+        if still is not None and still[0] == key:
+            optical = still[1]
+        else:
             pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
             canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
             image = self._draw(canvas, pose.rotation.T, -pose.rotation.T @ pose.translation, pose.translation)
@@ -232,7 +217,7 @@ class Renderer:
                 image = np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)
             optical = self._optics(image, blur)
             self._still[camera] = (key, optical)
-            return optical
+        return self._sensor(optical, camera, seed, frame, noise)
 
     def render_pair(self, pan: float, tilt: float, *, seed: int = 0, frame: int = 0, **options: bool) -> tuple[UInt8Image, UInt8Image]:
         """``(left, right)`` images at ``(pan, tilt)`` degrees (see :meth:`render`), drawn in parallel."""

@@ -21,7 +21,6 @@ Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -138,9 +137,6 @@ class SimNode(Node):
         self._truth_pub = self.create_publisher(JointState, "sim/ground_truth_joint_states", 10) if get("publish_ground_truth") else None
         self._port_pub.publish(String(data=self.port))
         self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
-        self._closing = threading.Event()
-        self._preparer = threading.Thread(target=self._prepare_rest_views, name="sim_prepare_rest_view", daemon=True)
-        self._preparer.start()
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
         print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
         self.get_logger().info(
@@ -192,27 +188,9 @@ class SimNode(Node):
             camera.publish(image, "mono8", stamp, frame_id)
             info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
 
-    def _prepare_rest_views(self) -> None:
-        """When a move of the emulated unit ends, draw the view there at once (:meth:`Renderer.prepare`): the capture
-        that follows the settling then costs the frame's sensor noise only, not a whole drawing (the stream's next
-        frame falls within the rig's settling time only sometimes). What is exposed does not change: a pair is
-        still rendered at the unit's actual position at its stamp; only the drawing is done ahead, as a real camera
-        costs the host nothing for it."""
-        while not self._closing.is_set():
-            end = self.emulator.wait_for_motion(timeout=0.5)
-            if end is None:
-                continue
-            if self._closing.wait(max(end - self.emulator.clock(), 0.0)):
-                return
-            state = self.emulator.state()
-            if not (state.pan_moving or state.tilt_moving or state.resetting) and self._wanted():
-                self.renderer.prepare(state.pan, state.tilt)  # (else a new command carried it on: the next end will do)
-
     def close(self) -> None:
-        """Stop the view preparer and the emulator (its pty vanishes, the symlink is removed)."""
-        self._closing.set()
-        self.emulator.stop()  # (wakes the preparer's wait)
-        self._preparer.join(timeout=2.0)
+        """Stop the emulator (its pty vanishes, the symlink is removed)."""
+        self.emulator.stop()
 
 
 def main(args: Sequence[str] | None = None) -> int:
