@@ -15,11 +15,11 @@ SUMMARY_KEYS = {"requests", "success_pct", "success_02_pct", "first_success_pct"
 
 
 @pytest.mark.slow
-def test_quick_centring_report(tmp_path: pathlib.Path) -> None:
+def test_quick_centring_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "centring"
     proc = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / "centring.py"), "--quick", "--no-progress", "--out", str(out),
-         "--data", str(tmp_path / "datasets"), "--conditions", "main,near"],
+         "--data", str(experiment_data), "--conditions", "main,near"],
         cwd=ROOT, capture_output=True, text=True, timeout=280, check=False,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]

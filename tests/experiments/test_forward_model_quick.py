@@ -14,11 +14,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
-def test_quick_forward_model_report(tmp_path: pathlib.Path) -> None:
+def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "report"
     proc = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / "forward_model.py"), "--quick", "--out", str(out), "--no-progress",
-         "--data", str(tmp_path / "datasets")],
+         "--data", str(experiment_data)],
         capture_output=True, text=True, timeout=280, cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
