@@ -11,11 +11,30 @@ if [ "$#" -eq 0 ]; then
   ruff check src tests bench experiments tools || { echo "run_tests: ruff found problems (ruff check --fix fixes most)" >&2; exit 1; }
   mypy || { echo "run_tests: mypy found type errors" >&2; exit 1; }
 fi
-# pytest.ini names tests/ as the test path, so extra arguments may narrow the run.
-python -m pytest "$@"
-rc=$?
-if [ "$rc" -eq 5 ]; then
-  echo "run_tests: pytest collected no tests: failing" >&2
-  exit 1
+run_pytest() {
+  python -m pytest "$@"
+  local rc=$?
+  if [ "$rc" -eq 5 ]; then
+    echo "run_tests: pytest collected no tests ($*): failing" >&2
+    return 1
+  fi
+  return "$rc"
+}
+# pytest.ini names tests/ as the test path, so extra arguments may narrow the run (one pytest run, in order).
+if [ "$#" -gt 0 ]; then
+  run_pytest "$@"
+  exit $?
 fi
-exit "$rc"
+# The whole suite in two runs. First the tests that compute in this process only (no node processes, no DDS,
+# no pseudo-terminal, nothing timed): on two pytest-xdist workers, the two quick reports on one of them
+# (xdist_group: they share their DS1). Then every other folder, one test at a time as before: node processes,
+# DDS, serial lines and timing, which another test's load would disturb. A new folder runs in the second.
+COMPUTE_ONLY=(tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
+              tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py)
+ignore=()
+for path in "${COMPUTE_ONLY[@]}"; do ignore+=("--ignore=$path"); done
+run_pytest -n 2 --dist loadgroup "${COMPUTE_ONLY[@]}"
+first=$?
+run_pytest tests "${ignore[@]}"
+second=$?
+[ "$first" -eq 0 ] && [ "$second" -eq 0 ]

@@ -15,6 +15,7 @@ SUMMARY_KEYS = {"requests", "success_pct", "success_02_pct", "first_success_pct"
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("experiment_data")  # one worker: the two reports share their data (conftest.py)
 def test_quick_centring_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "centring"
     proc = subprocess.run(

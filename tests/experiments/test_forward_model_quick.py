@@ -14,6 +14,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("experiment_data")  # one worker: the two reports share their data (conftest.py)
 def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "report"
     proc = subprocess.run(
