@@ -111,8 +111,8 @@ def bench_geometry(repeats: int) -> None:
     inputs, outputs, _, _ = synthetic_samples(40, per_saccade=100, random_state=3)
     fit_seconds, geometry = _median_time(lambda: HeadGeometry(random_state=0).fit(inputs, outputs), 1)
     result = geometry.fit_result_
-    print(f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} Jacobians, {result.nfev} "
-          f"other evaluations; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
+    print(f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} least-squares fits, {result.nfev} "
+          f"model evaluations; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
     batch = inputs[:4000]
     ours_s, ours = _median_time(lambda: geometry._predict(geometry.params_, batch), 10 * repeats)  # noqa: SLF001
     numpy_s, reference = _median_time(lambda: reference_predict(geometry, geometry.params_, batch), 10 * repeats)

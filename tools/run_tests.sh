@@ -26,14 +26,15 @@ if [ "$#" -gt 0 ]; then
   exit $?
 fi
 # The whole suite in two runs. First the tests that compute in this process only (no node processes, no DDS,
-# no pseudo-terminal, nothing timed): on two pytest-xdist workers, the two quick reports on one of them
-# (xdist_group: they share their DS1). Then every other folder, one test at a time as before: node processes,
-# DDS, serial lines and timing, which another test's load would disturb. A new folder runs in the second.
+# no pseudo-terminal, nothing timed): on two pytest-xdist workers, each module on one of them (its module fixtures
+# built once; the two quick reports, one module, share their DS1). Then every other folder, one test at a time as
+# before: node processes, DDS, serial lines and timing, which another test's load would disturb. A new folder runs
+# in the second.
 COMPUTE_ONLY=(tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py)
 ignore=()
 for path in "${COMPUTE_ONLY[@]}"; do ignore+=("--ignore=$path"); done
-run_pytest -n 2 --dist loadgroup "${COMPUTE_ONLY[@]}"
+run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
 run_pytest tests "${ignore[@]}"
 second=$?

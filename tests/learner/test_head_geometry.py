@@ -42,6 +42,7 @@ def test_fitted_from_noisy_vectors_it_extrapolates_to_a_near_scene(rig: str) -> 
     geometry = HeadGeometry(max_samples=3000, random_state=0).fit(a, u)
     result = geometry.fit_result_
     assert result.success and result.n_samples == min(3000, a.shape[0]) and result.nfev > 0
+    assert 4 <= result.nit <= 4 * 3  # one fit per stage at least, and at most its trimming rounds more
     assert 0.3 < result.rms_px < 0.6  # the noise level (0.3 px per coordinate, before and after)
     assert _rms(geometry, near_a, near_u) < 0.5
     truth = load_rig(rig)

@@ -123,8 +123,8 @@ class GeometryFitResult:
 
     x: FloatArray  # (n_parameters,) fitted parameters, in the order of PARAMETER_NAMES
     fun: float  # robust cost at x
-    nit: int  # least-squares iterations over both stages
-    nfev: int  # model evaluations over both stages
+    nit: int  # least-squares fits run: stages times trimming rounds (MINPACK's LM reports no iteration count)
+    nfev: int  # model evaluations over all of them, the numerical Jacobians' included
     success: bool
     message: str
     rms_px: float  # RMS prediction error on the fitting samples kept as inliers (all four coordinates)
@@ -365,7 +365,7 @@ class HeadGeometry:
                 result = least_squares(residuals, p[mask], x_scale="jac", max_nfev=self.max_nfev * (int(mask.sum()) + 1), method="lm")
                 p = p.copy()
                 p[mask] = result.x
-                nit += int(result.njev or 0)
+                nit += 1
                 nfev += int(result.nfev)
                 messages.append(str(result.message))
                 error = np.abs(_Evaluator(self, a).predict(p, parallax) - u).max(axis=1)
