@@ -81,8 +81,9 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
     both = digest(fast_predict.__file__, geometry_kernel.__file__)
     cells = [c.cell_contents for c in _grid_rules.centring_search.py_func.__closure__ or ()]
     assert cells == [both]
-    assert [c.cell_contents for c in fast_predict.predict_into.py_func.__closure__ or () if isinstance(c.cell_contents, str)] \
-        == [digest(geometry_kernel.__file__)]  # fmt: skip
+    for compiled in (fast_predict.predict_into, fast_predict._predict):  # noqa: SLF001
+        assert [c.cell_contents for c in compiled.py_func.__closure__ or () if isinstance(c.cell_contents, str)] \
+            == [digest(geometry_kernel.__file__)]  # fmt: skip
     codegen = cpu_target.target_context.codegen()
     sig = (object,)
     keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (both, "another model")}  # noqa: SLF001

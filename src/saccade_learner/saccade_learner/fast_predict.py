@@ -417,6 +417,8 @@ def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callab
         states, found once around its centre, measured slower: 1.2 against 0.98 ms for the grids of a
         search, replayed compiled over 200 searches.)
         """
+        if len(geometry_digest) == 0:  # the digest only keys the cache
+            return
         n_in = prototypes.shape[1]
         d = int(settings[_D])
         model = int(settings[_MODEL])
