@@ -112,7 +112,7 @@ def bench_geometry(repeats: int) -> None:
     fit_seconds, geometry = _median_time(lambda: HeadGeometry(random_state=0).fit(inputs, outputs), 1)
     result = geometry.fit_result_
     print(f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} least-squares fits, {result.nfev} "
-          f"model evaluations; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
+          f"residual evaluations besides the Jacobians; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
     batch = inputs[:4000]
     ours_s, ours = _median_time(lambda: geometry._predict(geometry.params_, batch), 10 * repeats)  # noqa: SLF001
     numpy_s, reference = _median_time(lambda: reference_predict(geometry, geometry.params_, batch), 10 * repeats)

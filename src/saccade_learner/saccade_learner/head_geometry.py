@@ -124,7 +124,7 @@ class GeometryFitResult:
     x: FloatArray  # (n_parameters,) fitted parameters, in the order of PARAMETER_NAMES
     fun: float  # robust cost at x
     nit: int  # least-squares fits run: stages times trimming rounds (MINPACK's LM reports no iteration count)
-    nfev: int  # model evaluations over all of them, the numerical Jacobians' included
+    nfev: int  # residual evaluations over all of them, as scipy counts them (not the numerical Jacobians' columns)
     success: bool
     message: str
     rms_px: float  # RMS prediction error on the fitting samples kept as inliers (all four coordinates)
