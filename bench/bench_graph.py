@@ -9,7 +9,9 @@ so the learner's and controller's image subscriptions keep it rendering), runs t
 through the learner/explore action, trains, then times controller/center_feature calls.
 
 The floor is what the unit itself allows: the trapezoidal moves these saccades made (the rig's
-speed, acceleration and base speed) plus its settling time. The software overhead of a saccade is
+speed, acceleration and base speed) plus its settling time, each axis moving once its command has
+crossed the serial line (``PP<n> `` then ``TP<n> ``, the longer move first, 10 bits a character at the
+sim's ``emulator_baud``: 7 ms a command at 9600 baud). The software overhead of a saccade is
 what it took beyond that: for exploration the mean saccade time minus the floor; for a centring
 saccade its search, the move phase beyond the physical move, the wait for a stereo pair exposed
 after the move, and SIFT with the re-detection (``CentringSaccade`` reports each).
@@ -27,13 +29,42 @@ import time
 from pathlib import Path
 
 import rclpy
+import yaml
 
 from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import IMAGE_LINKS, Graph, simulated_graph
 from saccade_learner.samples import SampleSet
-from saccade_sim.rig import load_rig
+from saccade_ptu_driver.protocol import Axis, axis_command, encode
+from saccade_sim.motion import move_duration
+from saccade_sim.rig import PtuSpec, load_rig
 
 TICKS = os.sysconf("SC_CLK_TCK")
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+
+
+def emulator_baud(overrides: dict[str, object]) -> int:
+    """The sim's ``emulator_baud``: an override, else its parameter file's (0: an unpaced line)."""
+    if "emulator_baud" in overrides:
+        return int(overrides["emulator_baud"])  # type: ignore[call-overload]
+    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["sim"]["ros__parameters"]["emulator_baud"])
+
+
+def unit_floor(ptu: PtuSpec, baud: int, start: tuple[float, float], target: tuple[float, float]) -> float:
+    """What the unit itself needs for a saccade: each axis moves once its own command has crossed the line (the
+    longer move's first: the order that ends soonest), then the settling."""
+    char = 10.0 / baud if baud else 0.0
+    speed, accel, base = ptu.max_speed_deg_s, ptu.acceleration_deg_s2, ptu.base_speed_deg_s
+    moves = sorted(
+        ((move_duration(new_deg - old_deg, speed, accel, base), len(encode([axis_command(axis, "P", new)])))
+         for axis, old, new, old_deg, new_deg in zip((Axis.PAN, Axis.TILT), ptu.to_steps(*start), ptu.to_steps(*target),
+                                                     start, target, strict=True) if new != old),
+        reverse=True,
+    )  # fmt: skip
+    sent, end = 0.0, 0.0
+    for duration, characters in moves:
+        sent += characters * char
+        end = max(end, sent + duration)
+    return end + ptu.settle_time_s if moves else 0.0
 
 
 def cpu_seconds(pid: int) -> float:
@@ -118,8 +149,8 @@ def main() -> None:
     print("\n--- bench_graph ---")
     print(f"rig: {a.rig}; explore: {out['explore_message']}")
     # what the unit itself allows: the trapezoidal moves of these saccades plus the rig's settling time
-    ptu = load_rig(a.rig).ptu
-    moves = [ptu.move_duration(tuple(r.start), tuple(r.target)) for r in samples.records]  # type: ignore[arg-type]
+    ptu, baud = load_rig(a.rig).ptu, emulator_baud(overrides["sim"])
+    moves = [unit_floor(ptu, baud, tuple(r.start), tuple(r.target)) for r in samples.records]  # type: ignore[arg-type]
     floor = statistics.fmean(moves)
     rate = out["saccades_per_second"]
     overhead = out["explore_seconds"] / max(len(moves), 1) - floor
@@ -130,8 +161,8 @@ def main() -> None:
     steady = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 2 and stamps[-1] > stamps[0] else float("nan")
     steady_floor = statistics.fmean(steady_moves) if steady_moves else floor
     print(f"explore_saccades_per_s={rate:.2f} ({a.saccades} saccades in {out['explore_seconds']:.1f} s, end to end)")
-    print(f"floor_saccades_per_s={1 / floor:.2f} (mean move + settle {floor:.3f} s at {ptu.max_speed_deg_s:g} deg/s, "
-          f"{ptu.acceleration_deg_s2:g} deg/s^2); ours {100 * rate * floor:.0f} % of it end to end; "
+    print(f"floor_saccades_per_s={1 / floor:.2f} (mean command + move + settle {floor:.3f} s at {ptu.max_speed_deg_s:g} deg/s, "
+          f"{ptu.acceleration_deg_s2:g} deg/s^2, {baud} baud); ours {100 * rate * floor:.0f} % of it end to end; "
           f"overhead {overhead:.3f} s per saccade")  # fmt: skip
     print(f"steady_saccades_per_s={steady:.2f} (pair stamps from the first to the last saccade); floor for those moves "
           f"{1 / steady_floor:.2f}/s: {100 * steady * steady_floor:.0f} % of it [target >= 90 %, goal 95 %]; overhead "
@@ -144,14 +175,13 @@ def main() -> None:
     steps = [st for r in out["requests"] for st in r["steps"]]
     parts: dict[str, list[float]] = {"search": [], "move beyond the unit": [], "capture": [], "SIFT + re-detection": [], "total": []}
     for st in steps:
-        physical = ptu.move_duration(tuple(st["start_deg"]), tuple(st["target_deg"]))
-        beyond = st["move_s"] - physical
+        beyond = st["move_s"] - unit_floor(ptu, baud, tuple(st["start_deg"]), tuple(st["target_deg"]))
         parts["search"].append(st["search_s"])
         parts["move beyond the unit"].append(beyond)
         parts["capture"].append(st["capture_s"])
         parts["SIFT + re-detection"].append(st["detect_s"])
         parts["total"].append(st["search_s"] + beyond + st["capture_s"] + st["detect_s"])
-    request_overhead = [sum(st["search_s"] + st["move_s"] - ptu.move_duration(tuple(st["start_deg"]), tuple(st["target_deg"]))
+    request_overhead = [sum(st["search_s"] + st["move_s"] - unit_floor(ptu, baud, tuple(st["start_deg"]), tuple(st["target_deg"]))
                             + st["capture_s"] + st["detect_s"] for st in r["steps"]) for r in out["requests"]]  # fmt: skip
     if lat:
         print(f"center_feature_latency_s median={statistics.median(lat):.2f} min={min(lat):.2f} max={max(lat):.2f} "

@@ -8,7 +8,7 @@ sim:
     seed: 0                         # sensor noise of frame f from (seed, f)
     noise: true
     pty_link: /tmp/saccade_ptu      # the ptu_driver's port; '' publishes the bare pty path on sim/ptu_port only
-    emulator_baud: 9600             # pace replies like the unit's 9600-baud line (0: unpaced)
+    emulator_baud: 9600             # pace the line both ways like the unit's 9600-baud line (0: unpaced)
     reset_duration_s: 3.0
     left_frame_id: stereo_left_optical
     right_frame_id: stereo_right_optical

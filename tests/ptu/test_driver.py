@@ -11,6 +11,7 @@ from ptu_helpers import FAST
 
 from saccade_ptu_driver import PtuCommandError, PtuDriver, PtuLimitError, PtuTimeout
 from saccade_ptu_driver.protocol import Expect
+from saccade_ptu_driver.transport import SerialTransport
 from saccade_sim.motion import move_duration
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 
@@ -232,3 +233,29 @@ def test_the_expected_arrival_is_when_the_unit_stops(emulator: PtuEmulator) -> N
         assert emulator.position_deg()[0] < 30.0 - 0.5  # shortly before: still on its way
         time.sleep(max(arrival + 0.02 - time.monotonic(), 0.0))
         assert emulator.position_deg() == pytest.approx((30.0, -10.0), abs=DEG)  # just after: there
+
+
+class _RecordingTransport(SerialTransport):
+    """The serial transport, keeping every line the driver writes."""
+
+    def __init__(self, url: str) -> None:
+        super().__init__(url)
+        self.written: list[bytes] = []
+
+    def write(self, data: bytes) -> None:
+        self.written.append(bytes(data))
+        super().write(data)
+
+
+def test_the_longer_move_is_commanded_first(emulator: PtuEmulator) -> None:
+    """Each axis starts as its own command reaches the unit (7 ms apart on a 9600-baud line), so the axis with the
+    longer way to go is sent first, whichever it is."""
+    transport = _RecordingTransport(emulator.port)
+    with PtuDriver(transport, default_speed=60.0) as drv:
+        drv.state()
+        for pan, tilt, first in ((2.0, 20.0, b"TP"), (25.0, 19.0, b"PP"), (24.0, 0.0, b"TP"), (0.0, 2.0, b"PP")):
+            transport.written.clear()
+            drv.move_to(pan, tilt, wait=True, timeout=5.0)
+            (line,) = [w for w in transport.written if b"P" in w and any(c.isdigit() for c in w.decode())]
+            assert line.startswith(first), (pan, tilt, line)
+            assert emulator.position_deg() == pytest.approx((pan, tilt), abs=DEG)

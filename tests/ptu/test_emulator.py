@@ -230,6 +230,41 @@ def test_a_short_reply_takes_its_line_time_too() -> None:
         port.close()
 
 
+def test_a_command_acts_when_its_last_byte_has_crossed_the_line() -> None:
+    """The incoming line is paced too: 40 blanks and ``PP `` take 43 character times to reach the unit, so its
+    5-byte answer comes no sooner than 48 character times after the write (the pty itself delivers at once)."""
+    with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600)) as emu:
+        port = RawPort(emu.slave_path or "")
+        port.ask("ED FT ", 2)
+        took = []
+        for _ in range(3):
+            t0 = time.monotonic()
+            assert port.ask(" " * 40 + "PP ") == ["* 0"]
+            took.append(time.monotonic() - t0)
+        assert min(took) >= (43 + 5) * 10.0 / 9600 * 0.97, took
+        port.close()
+
+
+def test_the_unit_keeps_listening_while_it_answers() -> None:
+    """Full duplex: a move sent while six long replies (about 0.2 s of line time) are still going out starts once
+    its own bytes have arrived, not after those replies; its ``*`` is sent after them, in order."""
+    with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600, echo=False)) as emu:
+        port = RawPort(emu.slave_path or "")
+        t0 = time.monotonic()
+        port.send("PN PX TN TX PR TR ")  # verbose: about 200 bytes of answers
+        time.sleep(0.02)
+        port.send("PP1000 ")
+        moving = None
+        while moving is None and time.monotonic() - t0 < 1.0:
+            if emu.state().pan != 0.0:
+                moving = time.monotonic() - t0
+        lines = port.lines(7)
+        answered = time.monotonic() - t0
+        assert moving is not None and moving < 0.1, moving
+        assert answered >= 0.18 and lines[-1] == "*" and lines[0].endswith(" -3090"), (answered, lines)
+        port.close()
+
+
 def test_link_path_is_replaced_and_removed_and_the_port_vanishes(tmp_path: Path) -> None:
     link = tmp_path / "ptu"
     link.symlink_to("/nonexistent/stale")

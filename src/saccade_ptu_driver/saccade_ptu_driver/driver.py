@@ -384,7 +384,10 @@ class PtuDriver:
         wait: bool = False,
         timeout: float | None = None,
     ) -> None:
-        """Move to ``(pan, tilt)`` degrees (``None``: leave that axis); both axes start together.
+        """Move to ``(pan, tilt)`` degrees (``None``: leave that axis), both axes in one exchange.
+
+        Each axis starts as the unit takes its own command, so the axis with the longer move is sent first
+        (the whole move ends soonest: on a 9600-baud line a ``PP1200 `` takes 7 ms).
 
         ``speed``: deg/s for the axes that move, or a ``(pan, tilt)`` pair, set in the same exchange for
         this move only: a later move without one runs at the standing speed again (``default_speed`` or
@@ -401,7 +404,9 @@ class PtuDriver:
             wish = {ax: (v if v is not None else self._speed_wish.get(ax)) for ax, v, t in triples if t is not None}
             wanted = {ax: self._info[ax].checked_speed(v) for ax, v in wish.items() if v is not None}
             cmds = [axis_command(ax, "S", n) for ax, n in wanted.items() if n != round(self._trackers[ax].speed)]
-            cmds += [axis_command(ax, "P", n) for ax, n in targets.items()]
+            # each axis starts as its own command arrives (7 ms apart at 9600 baud): the longer move's goes first
+            order = sorted(targets, key=lambda ax: -self._duration_expected({ax: targets[ax]}))
+            cmds += [axis_command(ax, "P", targets[ax]) for ax in order]
             if not cmds:
                 return
             sent = time.monotonic()

@@ -20,6 +20,11 @@ CLI: ``python -m saccade_sim.ptu_emulator [--rig NAME] [--link /tmp/ptu] [--pan-
 emulates the PTU of a rig file (default ``bumblebee_ptu_d46``, :meth:`EmulatorConfig.from_rig`: its
 limits, resolution, speed and acceleration; options override them), prints the pty path and serves
 until interrupted.
+
+The line is paced both ways at the configured ``baudrate`` (10 bits a byte; ``--baud 0``: unpaced): a
+driver's write lands in the pty at once, but the unit has each byte only a character time after the
+one before, so a 14-byte ``PP1200 TP-300 `` acts 14.6 ms after it was written at 9600 baud; replies
+leave on their own schedule, one after another, while the incoming line keeps being read.
 """
 
 from __future__ import annotations
@@ -28,11 +33,13 @@ import argparse
 import dataclasses
 import math
 import os
+import queue
 import select
 import signal
 import threading
 import time
 import tty
+from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -88,6 +95,9 @@ class PtuEmulator:
         self._running = threading.Event()
         self._slave_path: str | None = None
         self._silent = False
+        self._tx_free = 0.0  # when the outgoing line has sent its last queued byte (time.monotonic)
+        self._rx: deque[tuple[float, str]] = deque()  # bytes on their way in: (when the unit has each, the byte)
+        self._rx_free = 0.0  # when the incoming line has carried its last byte
         self.unit = PtuUnit(self.config, clock())
 
     # -- life cycle -------------------------------------------------------------------------
@@ -132,6 +142,7 @@ class PtuEmulator:
             os.symlink(self._slave_path, tmp)
             os.replace(tmp, self._link)
         self.unit.clear_input()
+        self._rx.clear()
         self._running.set()
         self._thread = threading.Thread(target=self._serve, name=f"ptu-emulator {self._slave_path}", daemon=True)
         self._thread.start()
@@ -187,19 +198,28 @@ class PtuEmulator:
         """Go silent (ignore everything received, answer nothing) or come back."""
         with self._lock:
             self._silent = bool(silent)
+            self._rx.clear()
             self.unit.clear_input()
 
     # -- serving ----------------------------------------------------------------------------
+    def _char_time(self) -> float:
+        """Seconds one byte takes on the line (10 bits: 8N1), 0 when unpaced."""
+        baud = self.config.baudrate
+        return 10.0 / baud if baud else 0.0
+
     def _write(self, data: bytes) -> None:
         """Write ``data`` to the line; paced at ``baudrate`` in small chunks (10 bits a byte), each written once its
-        last byte would have crossed the line: no byte arrives sooner than on a real serial line."""
-        baud = self.config.baudrate
-        step = _PACING_CHUNK if baud else max(len(data), 1)
-        start = time.monotonic()
+        last byte would have crossed the line: no byte arrives sooner than on a real serial line, and a reply
+        queued behind another starts when that one's last byte has left (the outgoing line's own schedule)."""
+        char = self._char_time()
+        step = _PACING_CHUNK if char else max(len(data), 1)
+        with self._write_lock:  # the outgoing line's schedule: after what is already on its way
+            start = max(time.monotonic(), self._tx_free)
+            self._tx_free = start + len(data) * char
         for i in range(0, len(data), step):
             chunk = data[i : i + step]
-            if baud:  # on a schedule from the first byte, so oversleeping does not add up
-                time.sleep(max(start + (i + len(chunk)) * 10.0 / baud - time.monotonic(), 0.0))
+            if char:  # on a schedule from the first byte, so oversleeping does not add up
+                time.sleep(max(start + (i + len(chunk)) * char - time.monotonic(), 0.0))
             with self._write_lock:
                 master = self._master
                 if master is None:
@@ -210,14 +230,48 @@ class PtuEmulator:
                 except OSError:
                     return  # nobody reads the line (buffer full) or it closed: the bytes are lost
 
+    def _arrive(self, data: bytes, now: float) -> None:
+        """Put bytes just read on their way in: at ``baudrate`` the unit has the ``k``-th byte of a burst ``k``
+        character times after the line was free (a driver's write lands in the pty at once; on a serial line
+        each byte takes its time, and a command acts when its delimiter arrives)."""
+        char = self._char_time()
+        start = max(now, self._rx_free)
+        for k, byte in enumerate(data.decode("latin-1"), start=1):
+            self._rx.append((start + k * char, byte))
+        self._rx_free = start + len(data) * char
+
+    def _arrived(self, now: float) -> str:
+        """The bytes on their way in that have reached the unit by ``now``."""
+        text = []
+        while self._rx and self._rx[0][0] <= now:
+            text.append(self._rx.popleft()[1])
+        return "".join(text)
+
     def _serve(self) -> None:
         assert self._master is not None and self._wake is not None
         master, wake = self._master, self._wake[0]
+        replies: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        writer = threading.Thread(target=self._send_replies, args=(replies,), name="ptu-emulator replies", daemon=True)
+        writer.start()
+        try:
+            self._serve_line(master, wake, replies)
+        finally:
+            replies.put(None)
+            writer.join(timeout=5.0)
+
+    def _send_replies(self, replies: queue.SimpleQueue[bytes | None]) -> None:
+        """The outgoing line: the unit's replies in order, paced, while the incoming line keeps being read."""
+        while (data := replies.get()) is not None:
+            self._write(data)
+
+    def _serve_line(self, master: int, wake: int, replies: queue.SimpleQueue[bytes | None]) -> None:
         while self._running.is_set():
             with self._lock:
-                busy = self.unit.busy(self._clock())
+                timeout = 0.002 if self.unit.busy(self._clock()) else 0.05
+                if self._rx:
+                    timeout = min(timeout, max(self._rx[0][0] - time.monotonic(), 0.0))
             try:
-                ready, _, _ = select.select([master, wake], [], [], 0.002 if busy else 0.05)
+                ready, _, _ = select.select([master, wake], [], [], timeout)
             except (OSError, ValueError):
                 return
             data = b""
@@ -231,13 +285,13 @@ class PtuEmulator:
             if wake in ready:
                 os.read(wake, 64)
             with self._lock:
-                now = self._clock()
                 if data and not self._silent:
-                    out = self.unit.receive(data.decode("latin-1"), now)
-                else:
-                    out = self.unit.poll(now)
-            for text in out:
-                self._write(text.encode("latin-1"))
+                    self._arrive(data, time.monotonic())
+                text = self._arrived(time.monotonic())
+                now = self._clock()
+                out = self.unit.receive(text, now) if text else self.unit.poll(now)
+            for reply in out:
+                replies.put(reply.encode("latin-1"))
 
 
 def _positive(text: str) -> float:
@@ -266,7 +320,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--speed", type=_positive, help="desired speed at power-up, deg/s (default: the maximum speed)")
     p.add_argument("--accel", type=_positive, help="deg/s^2 (default: the rig's)")
     p.add_argument("--reset-duration", type=float, default=3.0, help="seconds")
-    p.add_argument("--baud", type=int, default=9600, help="output pacing in baud (0: none)")
+    p.add_argument("--baud", type=int, default=9600, help="line speed in baud, both ways (0: unpaced)")
     return p.parse_args(argv)
 
 

@@ -57,7 +57,9 @@ class EmulatorConfig:
     Speeds in positions/s: ``max_speed``/``min_speed`` are the upper/lower bounds at power-up
     (``PU``/``PL``), ``speed`` the desired speed (``PS``), ``base_speed`` the start-up speed
     (``PB``); ``accel`` in positions/s^2. ``reset_duration`` (s) is how long ``R`` takes.
-    ``baudrate`` paces the output like a 9600-baud line (``None``: as fast as the pty goes).
+    ``baudrate`` paces the line both ways like a serial line of that speed (10 bits a byte): a reply's bytes
+    leave one character time apart, after the reply before it, and a command acts once its delimiter has
+    crossed the line (``None``: as fast as the pty goes).
     The defaults are the paper's unit: pan -90..90 deg, tilt -47..31 deg at 0.0129 deg per position.
     """
 

@@ -65,7 +65,7 @@ PARAMETERS: ParameterTable = (
     ("seed", 0, ints("sensor noise seed; frame f uses (seed, f)", 0, 2**31 - 1)),
     ("noise", True, text("add the rig's sensor noise")),
     ("pty_link", "/tmp/saccade_ptu", text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
-    ("emulator_baud", 9600, ints("pace the emulator's replies like a line of this baud rate (0: unpaced)", 0, 115200)),
+    ("emulator_baud", 9600, ints("pace the emulator's line both ways like a serial line of this baud rate (0: unpaced)", 0, 115200)),
     ("reset_duration_s", 3.0, floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
     ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
     ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
