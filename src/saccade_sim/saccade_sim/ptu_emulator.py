@@ -23,8 +23,9 @@ until interrupted.
 
 The line is paced both ways at the configured ``baudrate`` (10 bits a byte; ``--baud 0``: unpaced): a
 driver's write lands in the pty at once, but the unit has each byte only a character time after the
-one before, so a 14-byte ``PP1200 TP-300 `` acts 14.6 ms after it was written at 9600 baud; replies
-leave on their own schedule, one after another, while the incoming line keeps being read.
+one before, and each command acts once its delimiter has arrived: of ``PP1200 TP-300 `` written at
+9600 baud, the pan starts 7.3 ms later and the tilt 14.6 ms; replies leave on their own schedule, one
+after another, while the incoming line keeps being read.
 """
 
 from __future__ import annotations
