@@ -10,8 +10,9 @@ import pytest
 from pinhole_head import PinholeMotionModel
 
 from saccade_controller.baselines import GeometricBaseline
-from saccade_controller.centring import CentringOptions, CentringStatus, centre_feature, saccade_to
+from saccade_controller.centring import CentringOptions, CentringStatus, centre_feature, reachable_random_target, saccade_to
 from saccade_controller.objective import centring_error
+from saccade_controller.planning import ModelPlanner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import CentringTarget, nearest_target, random_target
@@ -153,6 +154,32 @@ def test_only_a_target_out_of_reach_diverges_and_the_head_then_stays() -> None:
     assert planned.status == CentringStatus.PLANNED and planned.goal is not None
     assert planned.goal[0] == pytest.approx(40.0 + math.degrees(math.atan(305.0 / 460.0)), abs=0.05)
     assert planned.search is not None and planned.search.n_coarse > 0 and planned.predicted_error < 0.1
+
+
+def test_a_random_feature_is_one_the_head_can_reach(model: ForwardModel) -> None:
+    """Seen from pan 80 deg, features on one side of the image need a pan beyond the 90 deg limit: a plain random pick
+    often lands on one; the reachable pick draws again until the planner accepts, and that target is centred."""
+    head = SimulatedHead(scene="lab", seed=7, initial_state=(80.0, 0.0))
+    features = FeatureExtractor().stereo(head.capture())
+    planner = ModelPlanner(model)
+    size = features.left.image_size
+    plain = [random_target(features, s, match_options=MATCH) for s in range(40)]
+    out_of_reach = sum(not planner.plan(t, head.limits, size, correction=False).accepted for t in plain)
+    assert 5 <= out_of_reach < 40, out_of_reach  # the case exists here, and reachable features too
+    refusals = []
+    for s in range(12):
+        target, refused = reachable_random_target(features, planner, head.limits, random_state=s, match_options=MATCH)
+        assert planner.plan(target, head.limits, size, correction=False).accepted
+        refusals.append(refused)
+    assert max(refusals) > 0  # some draws were refused and drawn again
+    # one pick allowed: the plain pick, refused or not, with nothing counted before it
+    first = random_target(features, np.random.default_rng(3), match_options=MATCH)
+    only, refused = reachable_random_target(features, planner, head.limits, random_state=3, match_options=MATCH, max_picks=1)
+    assert only.index == first.index and refused == 0
+    with pytest.raises(ValueError, match="max_picks must be an integer >= 1, got 0"):
+        reachable_random_target(features, planner, head.limits, max_picks=0)
+    result = centre_feature(head, planner, target, redetection=REDETECT)
+    assert result.reached is not None and _truth_error(head, target, result.reached) < 0.60 * model.pixels_per_degree
 
 
 def test_a_model_that_knows_no_geometry_steps_towards_a_far_target_then_corrects(

@@ -39,11 +39,14 @@ from saccade_controller.objective import ForwardPredictor, centring_error
 from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
-from saccade_controller.targets import CentringTarget
-from saccade_core.head import Head, HeadState
-from saccade_learner.matching import FeatureExtractor, StereoFeatures
+from saccade_controller.targets import CentringTarget, random_target
+from saccade_core.head import Head, HeadLimits, HeadState
+from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
-__all__ = ["CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "saccade_to"]
+__all__ = [
+    "CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "reachable_random_target",
+    "saccade_to",
+]  # fmt: skip
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -228,6 +231,37 @@ def _check_head_at(head: Head, target: CentringTarget) -> None:
 def _planner(model: ForwardPredictor | Planner, search: SearchOptions | None) -> Planner:
     """A planner as it is; a forward model planned by the paper's search on it."""
     return model if isinstance(model, Planner) else ModelPlanner(model, search)
+
+
+def reachable_random_target(
+    features: StereoFeatures,
+    model: ForwardPredictor | Planner,
+    limits: HeadLimits,
+    *,
+    search: SearchOptions | None = None,
+    random_state: int | np.random.Generator | None = None,
+    match_options: MatchOptions | None = None,
+    max_picks: int = 10,
+) -> tuple[CentringTarget, int]:
+    """A uniformly chosen stereo correspondence of ``features`` whose first saccade the planner accepts.
+
+    Seen from near a limit of the head, a feature at the image's edge needs a state beyond it (out of
+    reach); whoever asks for any feature wants one that can be centred. So a pick the planner refuses is
+    left out and another drawn, at most ``max_picks`` in all. Returns the target and how many picks were
+    refused before it; when every pick was refused, the last one (centring it then reports why).
+    """
+    if isinstance(max_picks, bool) or not isinstance(max_picks, int) or max_picks < 1:
+        raise ValueError(f"max_picks must be an integer >= 1, got {max_picks!r}")
+    planner = _planner(model, search)
+    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    refused: set[int] = set()
+    target = random_target(features, rng, match_options=match_options)
+    while not planner.plan(target, limits, features.left.image_size, correction=False).accepted:
+        refused.add(target.index)
+        if len(refused) >= max_picks or len(refused) >= len(features.stereo_matches(match_options)):
+            break
+        target = random_target(features, rng, match_options=match_options, exclude=refused)
+    return target, len(refused) - (target.index in refused)
 
 
 def _saccade(

@@ -2,7 +2,8 @@
 
 Service ``controller/center_feature`` (saccade_interfaces/CenterFeature): the feature at a pixel of
 the left image (image coordinates; optionally its right match), or a randomly chosen visible stereo
-correspondence (``random_feature``), is centred by :func:`saccade_controller.centring.centre_feature`
+correspondence the head can reach (``random_feature``: a pick whose centring lies beyond the head's limits
+is drawn again, :func:`saccade_controller.centring.reachable_random_target`), is centred by :func:`saccade_controller.centring.centre_feature`
 through a :class:`~saccade_ros.head_ros.RosHead`, in a closed loop: corrective saccades while
 the re-detected error is above ``tolerance_deg`` (at most ``max_saccades``), success only within
 ``success_deg``; the response lists every saccade. Topic ``look_at``
@@ -30,12 +31,19 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from saccade_controller.baselines import GeometricBaseline
-from saccade_controller.centring import CentringOptions, CentringResult, CentringStatus, SaccadeStep, centre_feature
+from saccade_controller.centring import (
+    CentringOptions,
+    CentringResult,
+    CentringStatus,
+    SaccadeStep,
+    centre_feature,
+    reachable_random_target,
+)
 from saccade_controller.lifelong import LifelongLearner
 from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
-from saccade_controller.targets import nearest_target, random_target
+from saccade_controller.targets import nearest_target
 from saccade_core.pixels import to_centred
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import CentringSaccade, Saccade
@@ -196,8 +204,10 @@ class ControllerNode(Node):
         pair = self.head.capture()
         size = pair.image_size
         before = self.extractor.stereo(pair)
-        if request.random_feature:
-            target = random_target(before, self.rng, match_options=self.match_options)
+        refused = 0
+        if request.random_feature:  # one the head can reach: a pick whose centring lies beyond its limits is drawn again
+            target, refused = reachable_random_target(before, self._planner(), self.head.limits, random_state=self.rng,
+                                                      match_options=self.match_options)  # fmt: skip
         else:
             for name, (x, y) in (("left", pixels[:2]), ("right", pixels[2:])):
                 if (name == "left" or request.has_right_pixel) and not (0 <= x <= size[0] - 1 and 0 <= y <= size[1] - 1):
@@ -212,6 +222,8 @@ class ControllerNode(Node):
         result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
                                 extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
         _fill_response(response, result, request, size)
+        if refused:
+            response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach, drawn again)"
         self._publish(result, size, pair.stamp, before)
         if any(step.found is not None and step.found.found for step in result.saccades):
             self._learn(result, before)
