@@ -204,6 +204,16 @@ def test_several_commands_unsolicited_help_and_unit_select(manual: tuple[PtuEmul
     assert port.ask("FV O ", 2) == ["*", "* Input voltage is 12.0 volts, temperature is 78 F"]
 
 
+def _fastest_answer(port: RawPort, text: str, repeats: int) -> tuple[str, float]:
+    """The one-line answer to ``text`` and the shortest of ``repeats`` round trips, s (write to last byte)."""
+    took = []
+    for _ in range(repeats):
+        t0 = time.monotonic()
+        (line,) = port.ask(text)
+        took.append(time.monotonic() - t0)
+    return line, min(took)
+
+
 def test_output_pacing_at_9600_baud() -> None:
     with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600)) as emu:
         port = RawPort(emu.slave_path or "")
@@ -220,13 +230,9 @@ def test_a_short_reply_takes_its_line_time_too() -> None:
     with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600)) as emu:
         port = RawPort(emu.slave_path or "")
         port.ask("ED FT ", 2)
-        took = []
-        for _ in range(5):
-            t0 = time.monotonic()
-            (line,) = port.ask("PP ")
-            took.append((time.monotonic() - t0) / (len(line) + 2))  # its CR LF too
+        line, took = _fastest_answer(port, "PP ", 5)
         assert line == "* 0"
-        assert min(took) >= 10.0 / 9600 * 0.97, took
+        assert took / (len(line) + 2) >= 10.0 / 9600 * 0.97, took  # its CR LF too
         port.close()
 
 
@@ -236,12 +242,9 @@ def test_a_command_acts_when_its_last_byte_has_crossed_the_line() -> None:
     with PtuEmulator(dataclasses.replace(MANUAL, baudrate=9600)) as emu:
         port = RawPort(emu.slave_path or "")
         port.ask("ED FT ", 2)
-        took = []
-        for _ in range(3):
-            t0 = time.monotonic()
-            assert port.ask(" " * 40 + "PP ") == ["* 0"]
-            took.append(time.monotonic() - t0)
-        assert min(took) >= (43 + 5) * 10.0 / 9600 * 0.97, took
+        line, took = _fastest_answer(port, " " * 40 + "PP ", 3)
+        assert line == "* 0"
+        assert took >= (43 + 5) * 10.0 / 9600 * 0.97, took
         port.close()
 
 
