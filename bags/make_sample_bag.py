@@ -42,8 +42,8 @@ from saccade_core.head import HeadLimits, HeadState, StereoPair
 from saccade_core.pixels import to_image
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
-from saccade_learner.samples import SampleSetMetadata, SampleSetWriter
+from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
+from saccade_model.samples import SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
 from saccade_sim.motion import TrapezoidalAxis
 

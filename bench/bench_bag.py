@@ -33,10 +33,10 @@ from types import ModuleType
 import numpy as np
 from mcap_ros2._dynamic import serialize_dynamic
 
-from saccade_bag.bag_learning import learn_from_bag
 from saccade_bag.reader import BagReader
 from saccade_bag.schemas import message_definition
 from saccade_bag.writer import BagWriter
+from saccade_learner.bag_learning import learn_from_bag
 
 ROOT = Path(__file__).resolve().parents[1]
 IMAGE = "sensor_msgs/msg/Image"

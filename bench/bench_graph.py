@@ -33,7 +33,7 @@ import yaml
 
 from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import IMAGE_LINKS, Graph, simulated_graph
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 from saccade_ptu_driver.protocol import Axis, axis_command, encode
 from saccade_sim.motion import move_duration
 from saccade_sim.rig import PtuSpec, load_rig

@@ -6,7 +6,7 @@ Prints medians of repeated runs, all measured in this one process:
   ``KMeans(algorithm="lloyd")`` from the same start (target <= 10 s);
 * forward-model queries per second at K = 16 000, D = 40, batched (target >= 50 000/s), and the ratio
   to the per-query loop reference of the same maths (measured on a subset);
-* the head geometry (``saccade_learner.head_geometry``): one evaluation of the model on 4 000 motion vectors,
+* the head geometry (``saccade_model.head_geometry``): one evaluation of the model on 4 000 motion vectors,
   compiled (``geometry_kernel``) and in the vectorised numpy reference of the same formulas
   (``tests/learner/geometry_reference.py``), their ratio and largest difference, and one whole fit;
 * SIFT per 640x480 image and SIFT + matching per saccade (target <= 250 ms), on simulator images
@@ -16,7 +16,7 @@ Samples for the forward model come from the synthetic rig of ``tests/learner/mot
 (pinhole + barrel distortion, cameras off the rotation axes, 1.5-6 m points).
 
 ``--scale`` instead trains the forward model the way the learner's ``train`` service does
-(:func:`saccade_learner.training.train_forward_model`, K = 16 000, D = 40) on 300, 3 000 and 10 000
+(:func:`saccade_model.training.train_forward_model`, K = 16 000, D = 40) on 300, 3 000 and 10 000
 saccades of synthetic samples (about 400 motion vectors each, like a live saccade), each size in its
 own process so that its peak resident memory is its own (targets for 10 000 saccades, about 4 M
 motion vectors: <= 60 s and <= 4 GB).
@@ -41,18 +41,18 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "learner"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "model"))
 
 from geometry_reference import reference_predict
 from motion_model import synthetic_samples
 
 from saccade_core.head import HeadState, StereoPair
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head_geometry import HeadGeometry
-from saccade_learner.matching import FeatureExtractor, match_saccade
-from saccade_learner.prototypes import kmeans_prototypes
-from saccade_learner.samples import SaccadeRecord, SampleSet
-from saccade_learner.training import train_forward_model
+from saccade_model.forward_model import ForwardModel
+from saccade_model.head_geometry import HeadGeometry
+from saccade_model.matching import FeatureExtractor, match_saccade
+from saccade_model.prototypes import kmeans_prototypes
+from saccade_model.samples import SaccadeRecord, SampleSet
+from saccade_model.training import train_forward_model
 
 
 def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:

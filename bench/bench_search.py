@@ -32,14 +32,14 @@ import numpy as np
 import numpy.typing as npt
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "learner"))
+sys.path.insert(0, str(ROOT / "tests" / "model"))
 
 from motion_model import synthetic_samples  # noqa: E402
 
 from saccade_controller.objective import CentringObjective  # noqa: E402
 from saccade_controller.search import MinimumSearchResult, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
 from saccade_core.head import HeadLimits  # noqa: E402
-from saccade_learner.forward_model import ForwardModel  # noqa: E402
+from saccade_model.forward_model import ForwardModel  # noqa: E402
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)

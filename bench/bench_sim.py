@@ -5,10 +5,10 @@ medians over random states (seeded) per scene, on this machine:
 
 * ``render_pair_ms``: one 640x480 stereo pair, both cameras drawn in parallel (the default), and
   ``render_pair_serial_ms`` one after the other; target <= 30 ms;
-* ``sift_ms_per_image``: ``saccade_learner.matching.FeatureExtractor`` (OpenCV SIFT) on one
+* ``sift_ms_per_image``: ``saccade_model.matching.FeatureExtractor`` (OpenCV SIFT) on one
   640x480 image;
 * feature counts per image, and mutual matches (L0-R0, L1-R1, L0-L1, R0-R1, consistent
-  quadruples; ``saccade_learner.matching.match_saccade``) across 20 deg saccades, with the time
+  quadruples; ``saccade_model.matching.match_saccade``) across 20 deg saccades, with the time
   the matching took and the outlier rate of the motion vectors against the ground truth (left
   after pixel > 10 px from where the truth puts the point seen before), for ``MatchOptions()``
   (the paper's threshold-free mutual checks) and ``MatchOptions(ratio=0.8)`` (Lowe's ratio test
@@ -27,7 +27,7 @@ import numpy as np
 
 from saccade_bringup.offline_demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
 from saccade_core.head import HeadState, StereoPair
-from saccade_learner.matching import FeatureExtractor, match_saccade
+from saccade_model.matching import FeatureExtractor, match_saccade
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 from saccade_sim.rig import load_rig

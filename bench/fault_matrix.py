@@ -40,7 +40,7 @@ from sensor_msgs.msg import Image, JointState
 from saccade_bringup.graph import Graph, NodeSpec, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from saccade_sim.rig import load_rig
 
@@ -331,7 +331,7 @@ def _salvage(live: Live) -> tuple[str, bool]:
     data[len(data) // 2] ^= 0xFF
     damaged.write_bytes(bytes(data))
     total = SampleSet.load(source).n_saccades
-    done = _exit(["-m", "saccade_learner.salvage", str(damaged), str(out)])
+    done = _exit(["-m", "saccade_model.salvage", str(damaged), str(out)])
     kept = SampleSet.load(out).n_saccades if out.exists() else 0
     return f"exit {done.returncode}; kept {kept} of {total} saccades", done.returncode == 3 and kept >= total - 1
 

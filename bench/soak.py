@@ -42,11 +42,11 @@ from typing import Any
 import numpy as np
 import rclpy
 
-from saccade_bag.bag_learning import learn_from_bag
 from saccade_bag.reader import BagReader
 from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import Graph, simulated_graph
-from saccade_learner.samples import KIND_EXPLORE, SampleSet
+from saccade_learner.bag_learning import learn_from_bag
+from saccade_model.samples import KIND_EXPLORE, SampleSet
 from saccade_ros.node import malloc_thread_heaps
 
 TICKS = os.sysconf("SC_CLK_TCK")

@@ -59,8 +59,8 @@ from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import random_target
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.matching import FeatureExtractor, MatchOptions
+from saccade_model.forward_model import ForwardModel
+from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
 
 FloatArray = npt.NDArray[np.float64]

@@ -14,12 +14,12 @@ from tqdm import tqdm
 
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.matching import MatchOptions
-from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter, TornRecordWarning
+from saccade_model.matching import MatchOptions
+from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter, TornRecordWarning
 from saccade_sim.head import SimulatedHead
 
 if TYPE_CHECKING:
-    from saccade_learner.forward_model import ForwardModel
+    from saccade_model.forward_model import ForwardModel
 
 __all__ = ["DatasetSpec", "coordinate_rms", "dataset", "no_motion_prediction", "trained_model"]
 
@@ -157,7 +157,7 @@ def trained_model(train: SampleSet, name: str, directory: pathlib.Path, *, n_pro
     import json  # noqa: PLC0415
     import time  # noqa: PLC0415
 
-    from saccade_learner.forward_model import ForwardModel, ModelFileError  # noqa: PLC0415
+    from saccade_model.forward_model import ForwardModel, ModelFileError  # noqa: PLC0415
 
     k = 0 if n_prototypes == 0 or n_prototypes >= train.n_samples else int(n_prototypes)
     settings = {"n_prototypes": k, "random_state": seed, **params}

@@ -34,9 +34,9 @@ from common import COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_tru
 from report import Report, markdown_table, plt
 from tqdm import tqdm
 
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head_geometry import HeadGeometry
-from saccade_learner.samples import SampleSet
+from saccade_model.forward_model import ForwardModel
+from saccade_model.head_geometry import HeadGeometry
+from saccade_model.samples import SampleSet
 
 PAPER_TABLE1 = {
     "DS1": (2.2118, 1.9747, 2.2252, 1.9905),
@@ -378,7 +378,7 @@ def main(argv: list[str] | None = None) -> int:
                 "parallax, that DS1 never showed, so every local model extrapolates there and misses by tens of pixels. "
                 "Reweighting the metric (disparity weight), standardising or changing the local model does not fix it. The "
                 "physics does: a global model of the head (two pinhole cameras with lens distortion on the tilt platform, "
-                "the tilt and pan axes, `saccade_learner.head_geometry`) fitted to the motion vectors themselves, with each "
+                "the tilt and pan axes, `saccade_model.head_geometry`) fitted to the motion vectors themselves, with each "
                 "feature's depth triangulated from its stereo pair, predicts how near points move from how far ones do. "
                 "The prototypes then learn only what the geometry leaves (noise here: the simulator's head is such a "
                 "head; a real one departs from it). The default `ForwardModel` picks among these by held-out DS1 saccades.")  # fmt: skip

@@ -8,11 +8,13 @@ import subprocess
 import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
-PURE_PACKAGES = ["saccade_core", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
+PURE_PACKAGES = ["saccade_core", "saccade_model", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag",
+                 "saccade_stereo_camera"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
-# saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with it)
-PURE_SEAM_MODULES = ["saccade_ros.messages"]
+# saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with
+# it), and so are its request-path sandbox and the camera_info calibration files
+PURE_SEAM_MODULES = ["saccade_ros.messages", "saccade_ros.sandbox", "saccade_ros.calibration"]
 
 
 def core_modules() -> list[str]:
@@ -49,8 +51,9 @@ ALLOWED = {
     "saccade_core": set(),
     "saccade_sim": {"saccade_core"},
     "saccade_ptu_driver": {"saccade_core"},
-    "saccade_learner": {"saccade_core"},
-    "saccade_bag": {"saccade_core", "saccade_learner", "saccade_ros"},  # saccade_ros.messages only: pure
+    "saccade_model": {"saccade_core"},
+    "saccade_learner": {"saccade_core", "saccade_model", "saccade_bag", "saccade_ros"},  # saccade_ros: its pure modules only
+    "saccade_bag": {"saccade_core", "saccade_ros"},  # saccade_ros.messages only: pure; nothing of the learning
 }
 
 

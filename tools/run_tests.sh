@@ -30,7 +30,7 @@ fi
 # built once; the two quick reports, one module, share their DS1). Then every other folder, one test at a time as
 # before: node processes, DDS, serial lines and timing, which another test's load would disturb. A new folder runs
 # in the second.
-COMPUTE_ONLY=(tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
+COMPUTE_ONLY=(tests/model tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py)
 ignore=()
 for path in "${COMPUTE_ONLY[@]}"; do ignore+=("--ignore=$path"); done

@@ -17,7 +17,6 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
-  <exec_depend>saccade_learner</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

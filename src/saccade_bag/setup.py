@@ -23,7 +23,6 @@ setup(
         "console_scripts": [
             f"record = {PACKAGE}.record_node:main",
             f"play = {PACKAGE}.play_node:main",
-            f"learn_from_bag = {PACKAGE}.bag_learning:main",
         ]
     },
 )

@@ -15,6 +15,7 @@
   <exec_depend>saccade_ptu_driver</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
+  <exec_depend>saccade_model</exec_depend>
   <exec_depend>saccade_controller</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

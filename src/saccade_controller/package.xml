@@ -15,7 +15,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
-  <exec_depend>saccade_learner</exec_depend>
+  <exec_depend>saccade_model</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -3,7 +3,7 @@
 <package format="3">
   <name>saccade_learner</name>
   <version>0.1.0</version>
-  <description>Learning the forward model of feature motion: SIFT motion vectors, exploration, prototypes, locally weighted regression.</description>
+  <description>Learning by looking: exploratory saccades, motion vectors collected from them, learning from bags, the learner node.</description>
   <maintainer email="saccade-dev@example.org">saccade developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>python3-numpy</exec_depend>
@@ -17,6 +17,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>saccade_core</exec_depend>
+  <exec_depend>saccade_model</exec_depend>
+  <exec_depend>saccade_bag</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -20,7 +20,8 @@ setup(
     zip_safe=True,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",
-    description="Learning the forward model of feature motion: SIFT motion vectors, exploration, prototypes, locally weighted regression.",
+    description="Learning by looking: exploratory saccades, motion vectors collected from them, learning from bags, the learner node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main"]},
+    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main",
+                                    "learn_from_bag = saccade_learner.bag_learning:main"]},
 )

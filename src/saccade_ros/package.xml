@@ -11,6 +11,7 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

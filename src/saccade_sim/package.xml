@@ -14,7 +14,6 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>saccade_core</exec_depend>
-  <exec_depend>saccade_stereo_camera</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-skimage</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from bagutil import SAMPLE_BAG, encoder, load_generator, write_test_bag
 
-from saccade_bag.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
 from saccade_bag.reader import BagError, BagReader
 from saccade_bag.writer import BagWriter
 from saccade_core.pixels import to_centred
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.samples import SaccadeRecord, SampleSet
+from saccade_learner.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
+from saccade_model.forward_model import ForwardModel
+from saccade_model.samples import SaccadeRecord, SampleSet
 
 FIELDS = ("left_before", "right_before", "left_after", "right_after")
 

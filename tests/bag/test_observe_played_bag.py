@@ -13,10 +13,10 @@ from rclpy.parameter_client import AsyncParameterClient
 from rosclient import client_node, spin_until
 from rosproc import node_process
 
-from saccade_bag.bag_learning import learn_from_bag
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
-from saccade_learner.samples import SampleSet
+from saccade_learner.bag_learning import learn_from_bag
+from saccade_model.samples import SampleSet
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -16,7 +16,7 @@ PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "src" / "saccade_bag" / 
 
 def test_bag_core_modules_import_no_ros() -> None:
     modules = sorted(f"saccade_bag.{p.stem}" for p in PACKAGE.glob("*.py") if not p.stem.endswith(("_node", "_ros")))
-    assert {"saccade_bag.reader", "saccade_bag.writer", "saccade_bag.schemas", "saccade_bag.bag_learning"} <= set(modules)
+    assert {"saccade_bag.reader", "saccade_bag.writer", "saccade_bag.schemas"} <= set(modules)
     code = (
         "import importlib, json, sys\n"
         f"for m in {modules!r}: importlib.import_module(m)\n"
@@ -30,8 +30,8 @@ def test_bag_core_modules_import_no_ros() -> None:
 def test_a_saccade_record_takes_the_pair_nearest_its_stamp_not_the_first_within_the_tolerance(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """A stream frame and a pair exposed on request can lie within the pairing tolerance of each other: the bag's
     earlier one must not take the record's place (the live learner used the exact stamp)."""
-    from saccade_bag import bag_learning
     from saccade_core.saccade_record import SaccadeRecord
+    from saccade_learner import bag_learning
     from saccade_learner.segmentation import SettleCriteria
     from saccade_ros.messages import SaccadeMessage
 

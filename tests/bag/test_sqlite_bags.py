@@ -10,8 +10,8 @@ from bagutil import SAMPLE_BAG
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 
-from saccade_bag.bag_learning import learn_from_bag
 from saccade_bag.reader import BagError, BagReader
+from saccade_learner.bag_learning import learn_from_bag
 
 STANDARD = ("sensor_msgs/msg/JointState", "sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/CameraInfo")
 

@@ -19,9 +19,9 @@ from saccade_controller.targets import CentringTarget, nearest_target, random_ta
 from saccade_core.head import HeadState
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata
+from saccade_model.forward_model import ForwardModel
+from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
+from saccade_model.samples import SaccadeRecord, SampleSet, SampleSetMetadata
 from saccade_sim.head import SimulatedHead
 
 MATCH = MatchOptions(ratio=0.8)

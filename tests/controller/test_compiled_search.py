@@ -15,14 +15,14 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "learner"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
 
 from motion_model import synthetic_samples  # noqa: E402
 
 from saccade_controller.objective import CentringObjective  # noqa: E402
 from saccade_controller.search import SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
 from saccade_core.head import HeadLimits  # noqa: E402
-from saccade_learner.forward_model import ForwardModel  # noqa: E402
+from saccade_model.forward_model import ForwardModel  # noqa: E402
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)
@@ -73,7 +73,7 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
     from numba.core.registry import cpu_target  # noqa: PLC0415
 
     from saccade_controller import _grid_rules  # noqa: PLC0415
-    from saccade_learner import fast_predict, geometry_kernel  # noqa: PLC0415
+    from saccade_model import fast_predict, geometry_kernel  # noqa: PLC0415
 
     def digest(*paths: str | None) -> str:
         return hashlib.sha256(b"".join(Path(str(p)).read_bytes() for p in paths)).hexdigest()

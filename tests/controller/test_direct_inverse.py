@@ -10,7 +10,7 @@ from pinhole_head import PinholeMotionModel
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.direct_inverse import DirectInverseLearner, inverse_samples
 from saccade_core.head import HeadLimits
-from saccade_learner.samples import SaccadeRecord, SampleSet
+from saccade_model.samples import SaccadeRecord, SampleSet
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)

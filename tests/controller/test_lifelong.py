@@ -15,8 +15,8 @@ from saccade_controller.planning import Plan
 from saccade_controller.redetection import Redetection
 from saccade_controller.targets import CentringTarget
 from saccade_core.head import HeadState
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.matching import Features, StereoFeatures
+from saccade_model.forward_model import ForwardModel
+from saccade_model.matching import Features, StereoFeatures
 
 FloatArray = npt.NDArray[np.float64]
 TRUE_FOCAL = 460.0

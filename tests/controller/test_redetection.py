@@ -9,7 +9,7 @@ import numpy as np
 from saccade_controller.redetection import RedetectionOptions, redetect
 from saccade_controller.targets import CentringTarget, patches_of, random_target
 from saccade_core.head import HeadState
-from saccade_learner.matching import Features, MatchOptions, StereoFeatures
+from saccade_model.matching import Features, MatchOptions, StereoFeatures
 
 SIZE = (640, 480)
 
@@ -49,7 +49,7 @@ def test_both_sides_found_by_descriptor_must_be_a_stereo_match() -> None:
 
 def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_description() -> None:
     """A rendered pair: the target's keypoints are removed from the new pair's features (a missed detection)."""
-    from saccade_learner.matching import FeatureExtractor
+    from saccade_model.matching import FeatureExtractor
     from saccade_sim.head import SimulatedHead
 
     head = SimulatedHead(scene="lab", seed=8)

@@ -14,7 +14,7 @@ from saccade_bringup.graph import Graph, NodeSpec, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import HeadLimits, Saccade
 from saccade_interfaces.srv import CenterFeature, Train
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -22,8 +22,8 @@ from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import explore
-from saccade_learner.matching import MatchOptions
-from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_model.matching import MatchOptions
+from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

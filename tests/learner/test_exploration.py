@@ -7,7 +7,7 @@ import pytest
 
 from saccade_core.head import HeadLimits
 from saccade_learner.exploration import ExplorationPlanner, kernel_density
-from saccade_learner.forward_model import estimate_gain
+from saccade_model.gain import estimate_gain
 
 LIMITS = HeadLimits(pan_min=-90.0, pan_max=90.0, tilt_min=-47.0, tilt_max=31.0, resolution=0.0129)
 

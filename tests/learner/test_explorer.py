@@ -7,8 +7,8 @@ import pytest
 
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.matching import MatchOptions
-from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_model.matching import MatchOptions
+from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
 
 

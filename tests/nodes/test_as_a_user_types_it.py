@@ -25,7 +25,7 @@ from rosproc import ros_env
 from saccade_controller import controller_node
 from saccade_interfaces.srv import Train
 from saccade_learner import learner_node
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_model.samples import SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_ptu_driver import ptu_driver_node
 from saccade_ros.parameters import Choice
 from saccade_sim import sim_node

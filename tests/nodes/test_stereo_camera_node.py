@@ -16,9 +16,9 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from std_msgs.msg import Header
 from test_stereo_sources import pattern, write_folders, write_video
 
+from saccade_ros.calibration import load_calibration
 from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 from saccade_ros.messages import image_from_message
-from saccade_stereo_camera.calibration import load_calibration
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parents[2]

@@ -12,10 +12,10 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 
+from saccade_ros.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
+from saccade_ros.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import cdr_header_stamp, image_from_message
-from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
-from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_stereo_camera.sources import (
     CapturePair,
     ImageFolderPair,

@@ -1,7 +1,7 @@
 """The rendered images give SIFT real work: many features, and many mutual matches across a saccade
 that agree with the ground truth (so renderer and ground truth are consistent on real content).
 
-Features and matches are the learner's own (:mod:`saccade_learner.matching`); the ground truth
+Features and matches are the learner's own (:mod:`saccade_model.matching`); the ground truth
 also measures the outlier rate of the motion vectors, with the paper's mutual checks alone and
 with Lowe's ratio test in addition.
 """
@@ -13,7 +13,7 @@ import pytest
 
 from saccade_bringup.offline_demo import outlier_rate
 from saccade_core.head import HeadState, StereoPair
-from saccade_learner.matching import FeatureExtractor, MatchOptions, match_saccade
+from saccade_model.matching import FeatureExtractor, MatchOptions, match_saccade
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
 

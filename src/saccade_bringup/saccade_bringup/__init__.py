@@ -1,3 +1,8 @@
 """Bring-up of the saccade graph: process management, the one-command bring-up and the end-to-end demo."""
 
-__all__ = ["bringup", "demo", "graph"]
+__all__ = [
+    "bringup",
+    "demo",
+    "graph",
+    "offline_demo",
+]

@@ -5,7 +5,7 @@
 mutual matches of the first saccade drawn as motion vectors, like the paper's Fig. 2) into the
 output directory, and prints states, feature counts, matches, their outlier rates against the
 ground truth and render times. Features and matches are the learner's own
-(:mod:`saccade_learner.matching`): the paper's threshold-free mutual checks (``MatchOptions()``),
+(:mod:`saccade_model.matching`): the paper's threshold-free mutual checks (``MatchOptions()``),
 and for comparison the same with Lowe's ratio test (``MatchOptions(ratio=0.8)``).
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.pixels import to_image
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, match_saccade
+from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, match_saccade
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.head import SimulatedHead
 

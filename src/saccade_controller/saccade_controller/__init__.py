@@ -18,19 +18,26 @@ from saccade_controller.search import (
 )
 
 __all__: list[str] = [
-    "RELATIVE_RESOLUTION",
     "CentringObjective",
     "ForwardPredictor",
     "GeometricBaseline",
     "MinimumSearchResult",
+    "RELATIVE_RESOLUTION",
     "SearchHistory",
     "SearchStatus",
     "SearchStep",
+    "baselines",
     "centring",
     "centring_error",
+    "controller_node",
     "direct_inverse",
     "lifelong",
     "minimum_search",
     "minimum_search_loop",
+    "objective",
     "pinhole_target",
+    "planning",
+    "redetection",
+    "search",
+    "targets",
 ]

@@ -20,8 +20,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from saccade_learner import fast_predict
-from saccade_learner.fast_predict import Kernel, predict_into
+from saccade_model import fast_predict
+from saccade_model.fast_predict import Kernel, predict_into
 
 __all__ = ["COMPILED", "INTERPRETED", "N_PROGRESS", "NOT_FINITE", "Rules", "centring_search"]
 
@@ -212,7 +212,7 @@ def _centring_search(model_digest: str) -> Callable[..., int]:
     """:func:`centring_search`, compiled with the forward model's code in its cache key.
 
     numba's cache checks the cached function's own file only; the search compiles
-    :func:`~saccade_learner.fast_predict.predict_into` into itself, so without the digest of the model's code
+    :func:`~saccade_model.fast_predict.predict_into` into itself, so without the digest of the model's code
     (``fast_predict.SOURCES_DIGEST``, a closure variable: part of numba's cache key) a changed model would run stale
     cached code."""
 
@@ -220,7 +220,7 @@ def _centring_search(model_digest: str) -> Callable[..., int]:
     def centring_search(kernel: Kernel, progress: FloatArray, lo: FloatArray, hi: FloatArray, settings: FloatArray,
                         boxes: FloatArray, points: FloatArray, values: FloatArray, actions: IntArray) -> int:  # pragma: no cover  # fmt: skip
         """The whole search on a compiled centring objective: the forward model ``kernel`` of one feature
-        (:func:`saccade_learner.fast_predict.predict_into`) scored by the centring error ``||p_l + p_r||``.
+        (:func:`saccade_model.fast_predict.predict_into`) scored by the centring error ``||p_l + p_r||``.
         The same loop as ``search._search``, the same rules; ``settings`` = (shrink, grow, max_move, iters,
         fevs, h_max, stall_limit, resolution, xtol); each iteration's box (centre, step), points, values and
         action go into the history arrays (``iters`` rows). Returns the status (-2: a value was not finite).

@@ -41,7 +41,7 @@ from saccade_controller.redetection import Redetection, RedetectionOptions, rede
 from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget, random_target
 from saccade_core.head import Head, HeadLimits, HeadState
-from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
+from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
     "CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "reachable_random_target",

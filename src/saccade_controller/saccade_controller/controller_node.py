@@ -48,13 +48,13 @@ from saccade_core.pixels import to_centred
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
-from saccade_learner.forward_model import ForwardModel, ModelFileError
-from saccade_learner.matching import FeatureExtractor
-from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.visualize import draw_vectors
+from saccade_model.forward_model import ForwardModel, ModelFileError
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
+from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
@@ -98,7 +98,7 @@ class ControllerNode(Node):
         declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        self.match_options = match_options(self)
+        self.match_options = MatchOptions(ratio=match_ratio(self))
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         radius = float(p("redetect_radius_px").value)

@@ -38,8 +38,8 @@ from scipy.spatial import cKDTree
 
 from saccade_controller.planning import PolicyPlanner
 from saccade_core.head import HeadLimits
-from saccade_learner.forward_model import estimate_gain
-from saccade_learner.samples import SampleSet
+from saccade_model.gain import estimate_gain
+from saccade_model.samples import SampleSet
 
 __all__ = ["DirectInverseLearner", "inverse_samples"]
 

@@ -4,7 +4,7 @@ Every saccade of a centring request that re-detected its target (the first one a
 correction, whatever the request's final status) is an observation of eq. 3: the target's own
 motion vector ``(s(t), s(t+1), p_l(t), p_r(t)) -> (p_l(t+1), p_r(t+1))``, with the *measured* states
 and the re-detected pixels. Optionally (``use_all_vectors``) every feature matched
-across the centring saccade (:func:`~saccade_learner.matching.match_saccade`, all four mutual
+across the centring saccade (:func:`~saccade_model.matching.match_saccade`, all four mutual
 pairings) is an observation too; the target's own vector is then included once (it is added when the
 matcher did not find it). Observations are written into the prototype memory with
 ``model.add_prototypes(inputs, outputs, mode)``: ``"append"`` grows the memory by one prototype per
@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.centring import CentringResult, SaccadeStep
-from saccade_learner.matching import MatchOptions, StereoFeatures, match_saccade
+from saccade_model.matching import MatchOptions, StereoFeatures, match_saccade
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
 
@@ -33,7 +33,7 @@ _SAME_PX = 0.5  # a matched vector within this of the target's own (both images,
 
 
 class PrototypeMemory(Protocol):
-    """What life-long learning needs of a forward model (``saccade_learner.forward_model.ForwardModel``)."""
+    """What life-long learning needs of a forward model (``saccade_model.forward_model.ForwardModel``)."""
 
     def add_prototypes(
         self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append"

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
-    from saccade_learner.fast_predict import Kernel
+    from saccade_model.fast_predict import Kernel
 
 __all__ = ["CentringObjective", "ForwardPredictor", "centring_error"]
 
@@ -23,7 +23,7 @@ FloatArray = npt.NDArray[np.float64]
 
 @runtime_checkable
 class ForwardPredictor(Protocol):
-    """What the objective needs of a forward model (``saccade_learner.forward_model.ForwardModel``)."""
+    """What the objective needs of a forward model (``saccade_model.forward_model.ForwardModel``)."""
 
     def predict(self, inputs: FloatArray) -> FloatArray:
         """``inputs (M, 8) = [s(t), s(t+1), p_l(t), p_r(t)]`` (deg, deg, px, px) to
@@ -108,7 +108,7 @@ class CentringObjective:
 
     @property
     def kernel(self) -> Kernel | None:
-        """The compiled forward model of this feature (:mod:`saccade_learner.fast_predict`), which the
+        """The compiled forward model of this feature (:mod:`saccade_model.fast_predict`), which the
         minimum search evaluates without leaving compiled code; None when the model has none (or ``fast=False``)."""
         return None if self._feature is None else self._feature.kernel
 

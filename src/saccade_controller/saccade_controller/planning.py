@@ -106,7 +106,7 @@ class ModelPlanner:
     ----------
     model
         A fitted forward model (``predict``; ``pixels_per_degree``, ``novelty``, ``geometry_`` and
-        ``shift_range_`` are used when it has them, as :class:`~saccade_learner.forward_model.ForwardModel` does).
+        ``shift_range_`` are used when it has them, as :class:`~saccade_model.forward_model.ForwardModel` does).
     search
         Budgets of the search (:class:`~saccade_controller.search.SearchOptions`).
     """

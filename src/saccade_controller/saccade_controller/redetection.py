@@ -3,7 +3,7 @@
 Rule (per image, ``scope="image"``, the default): the target's **nearest descriptor in the whole
 new image** (L2, as in the matching of sec. 3) is accepted only if it lies within ``radius`` px of
 the expected position and passes the optional filters of
-:class:`~saccade_learner.matching.MatchOptions` (Lowe's ratio against the second nearest descriptor
+:class:`~saccade_model.matching.MatchOptions` (Lowe's ratio against the second nearest descriptor
 of the same image, a distance bound). With ``require_stereo=True`` (default) the left and right
 re-detections must also be a mutual left↔right best match of the new pair (the stereo check that
 made the target, with the same options); with ``False`` they are taken as they are. This rule never
@@ -33,7 +33,7 @@ import numpy.typing as npt
 from saccade_controller.targets import CentringTarget, _pixel, patches_of
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_centred, to_image
-from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
+from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 
 __all__ = ["Redetection", "RedetectionOptions", "redetect", "retarget"]
 

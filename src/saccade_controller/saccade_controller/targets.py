@@ -18,7 +18,7 @@ import numpy.typing as npt
 from saccade_controller.objective import centring_error
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_image
-from saccade_learner.matching import MatchOptions, StereoFeatures
+from saccade_model.matching import MatchOptions, StereoFeatures
 
 __all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "random_target"]
 

@@ -12,4 +12,12 @@
 Every other package imports these from here; this one imports none of them.
 """
 
-__all__: list[str] = []
+__all__: list[str] = [
+    "atomic",
+    "config_paths",
+    "head",
+    "pairing",
+    "pixels",
+    "saccade_record",
+    "validation",
+]

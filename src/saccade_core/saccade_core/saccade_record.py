@@ -1,7 +1,7 @@
 """One executed saccade as the algorithms see it: measured states in degrees, motion vectors in centred pixels.
 
 :class:`SaccadeRecord` is what exploration and centring produce, what a sample set stores
-(:mod:`saccade_learner.samples`) and what a ``saccade_interfaces/Saccade`` message carries
+(:mod:`saccade_model.samples`) and what a ``saccade_interfaces/Saccade`` message carries
 (:mod:`saccade_ros.saccade_msg_ros` writes one, :func:`saccade_ros.messages.saccade_from_message`
 reads one back). Pure: numpy only.
 """

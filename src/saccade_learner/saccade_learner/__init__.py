@@ -1,8 +1,19 @@
-"""Learning the forward model of feature motion: SIFT motion vectors, exploration, prototypes, locally weighted regression.
+"""Learning by looking: exploratory saccades, the pipelined collection of motion vectors, learning from
+bags and from observed streams, and the ``learner`` node. The learned model itself is ``saccade_model``.
 
-Submodules (imported on demand, so ``import saccade_learner`` stays light): ``matching`` (SIFT motion vectors), ``samples`` (crash-safe sample sets),
-``exploration`` (eqs. 4-5), ``prototypes`` (K-means), ``forward_model`` (LWR, eqs. 6-10). The head seam
-and the pixel conventions live in ``saccade_core``.
+Public modules, imported on demand (so ``import saccade_learner`` stays light): ``exploration`` (the
+planner, eqs. 4-5), ``explorer`` (the exploration loop against the ``Head`` seam), ``collector`` (SIFT
+and matching on worker threads, records in order), ``segmentation`` (saccades in an observed stream),
+``bag_views`` and ``bag_learning`` (settled views and saccades of a recorded bag, learning from it).
 """
 
-__all__: list[str] = ["exploration", "forward_model", "matching", "prototypes", "samples"]
+__all__: list[str] = [
+    "bag_learning",
+    "bag_views",
+    "collector",
+    "exploration",
+    "explorer",
+    "learner_node",
+    "observer_ros",
+    "segmentation",
+]

@@ -1,12 +1,12 @@
 """Sample sets from saccades: SIFT of the views and matching on worker threads, records appended in order.
 
 The one ordered, pipelined matching of the project: exploration (:func:`saccade_learner.explorer.explore`,
-one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing
+one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_learner.bag_learning.learn_from_bag`) and the learner node observing
 a live graph (its ``observe`` mode) both get settled stereo pairs and the saccades between them
 (from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
 view before the next), matches each saccade with the project's matching
-(:func:`~saccade_learner.matching.match_saccade`) and appends the records to a sample set in
+(:func:`~saccade_model.matching.match_saccade`) and appends the records to a sample set in
 saccade order, each fsynced, whatever order the threads finish in. OpenCV's SIFT and numpy release
 the GIL, so ``workers`` threads run views and saccades in parallel. Pure: no ROS.
 """
@@ -25,9 +25,9 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
-from saccade_learner.samples import SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettledView
+from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
+from saccade_model.samples import SampleSetWriter
 
 __all__ = ["Matched", "Pixels", "SaccadeCollector", "ViewFeatures"]
 
@@ -46,7 +46,7 @@ class SaccadeCollector:
         SIFT parameters (each thread builds its own extractor from ``extractor.params``) and matching.
     open_writer:
         Called with the image size ``(width, height)`` when the first record is ready; returns the
-        :class:`~saccade_learner.samples.SampleSetWriter` to append to (closed by :meth:`close`).
+        :class:`~saccade_model.samples.SampleSetWriter` to append to (closed by :meth:`close`).
     writer:
         Or a writer already open, to append to (the caller closes it). Neither: records are kept in
         memory only (:attr:`records`).

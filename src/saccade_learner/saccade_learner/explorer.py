@@ -3,7 +3,7 @@
 One exploratory saccade: take the stereo pair at ``s(t)`` (its SIFT features are reused from the
 previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlanner` choose
 ``s(t+1)``, move there and wait until settled, take the pair at ``s(t+1)``, match SIFT features across
-the move (:func:`~saccade_learner.matching.match_saccade`) and append the motion vectors durably to a
+the move (:func:`~saccade_model.matching.match_saccade`) and append the motion vectors durably to a
 sample set. The planner needs only the measured states, so the features of a saccade are extracted
 and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
 the same that learns from bags and observed streams. The offline experiments drive it with the direct
@@ -24,8 +24,8 @@ from saccade_core.head import Head, HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures
-from saccade_learner.samples import SampleSetWriter
+from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures
+from saccade_model.samples import SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
 

@@ -4,7 +4,7 @@ Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_lea
 through a :class:`~saccade_ros.head_ros.RosHead`, appending every saccade durably to the sample
 set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
-(:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
+(:func:`saccade_model.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
 (sensor_msgs/Image bgr8: the motion vectors of the latest saccade, like the paper's Fig. 2).
 
@@ -44,22 +44,22 @@ from saccade_interfaces.srv import Train
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.forward_model import ModelFileError
-from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
-from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
-from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
-from saccade_learner.training import train_forward_model
-from saccade_learner.visualize import draw_vectors
+from saccade_model.forward_model import ModelFileError
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_model.training import train_forward_model
+from saccade_model.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
+from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg
+from saccade_ros.sandbox import PathRefused, request_path
 
 __all__ = ["LearnerNode", "PARAMETERS", "main"]
 
@@ -101,7 +101,7 @@ class LearnerNode(Node):
         declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        self.match_options = match_options(self)
+        self.match_options = MatchOptions(ratio=match_ratio(self))
         self._planner: ExplorationPlanner | None = None  # made at the first goal: the unit's limits are known then
         self._busy = threading.Lock()
         self._stopping = False  # set by close(): an exploration in progress ends

@@ -4,7 +4,7 @@ Learning from an exploration that someone else drove (a recorded bag, a bag bein
 moved by another node) needs, for every saccade, the settled stereo pair before it, the one after
 it, the measured states and the commanded target. :class:`SaccadeSegmenter` finds them
 incrementally, message by message, so offline learning from a bag
-(:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing a live graph
+(:func:`saccade_learner.bag_learning.learn_from_bag`) and the learner node observing a live graph
 (its ``observe`` mode) cut the same stream into the same saccades.
 
 The rules (degrees and seconds; times are header stamps, i.e. acquisition times):

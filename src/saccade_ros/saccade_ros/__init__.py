@@ -5,4 +5,19 @@ SIGTERM. ``saccade_ros.parameters``: parameter tables with descriptors, ranges a
 at run time with the range or the allowed values in the message.
 """
 
-__all__ = ["node", "parameters"]
+__all__ = [
+    "calibration",
+    "camera_info_ros",
+    "head_parameters_ros",
+    "head_ros",
+    "image_transport_ros",
+    "images_ros",
+    "joint_states_ros",
+    "limits_ros",
+    "matching_params_ros",
+    "messages",
+    "node",
+    "parameters",
+    "saccade_msg_ros",
+    "sandbox",
+]

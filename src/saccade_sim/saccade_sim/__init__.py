@@ -10,7 +10,29 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__all__: list[str] = ["ConfigError", "GroundTruth", "Renderer", "Rig", "Scene", "SimulatedHead", "load_rig", "load_scene"]
+__all__: list[str] = [
+    "ConfigError",
+    "GroundTruth",
+    "Renderer",
+    "Rig",
+    "Scene",
+    "SimulatedHead",
+    "camera",
+    "config_io",
+    "ground_truth",
+    "head",
+    "load_rig",
+    "load_scene",
+    "motion",
+    "ptu_emulator",
+    "ptu_unit",
+    "render",
+    "rig",
+    "scene",
+    "sim_node",
+    "textures",
+    "transforms",
+]
 
 _LAZY = {
     "ConfigError": "config_io",

@@ -31,6 +31,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
 
+from saccade_ros.calibration import CameraCalibration
+from saccade_ros.camera_info_ros import camera_info_from_calibration
 from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
     CAPTURE_MODES,
@@ -43,8 +45,6 @@ from saccade_ros.images_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
-from saccade_stereo_camera.calibration import CameraCalibration
-from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 
 from .config_io import ConfigError
 from .ptu_emulator import PtuEmulator

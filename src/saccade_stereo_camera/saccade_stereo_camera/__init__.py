@@ -8,4 +8,7 @@ format). ROS adapters: :mod:`.camera_info_ros` and the node
 
 from __future__ import annotations
 
-__all__: list[str] = []
+__all__: list[str] = [
+    "sources",
+    "stereo_camera_node",
+]

@@ -31,13 +31,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
+from saccade_ros.calibration import CalibrationError, CameraCalibration, load_calibration
+from saccade_ros.camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
 from saccade_ros.image_transport_ros import CAPTURE_MODE_HELP, CAPTURE_MODES, COMPRESSED_FORMATS, TRIGGER_QOS, TRIGGER_TOPIC, CameraPublisher
 from saccade_ros.images_ros import ENCODINGS, IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 
-from .calibration import CalibrationError, CameraCalibration, load_calibration
-from .camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
 from .sources import ColourMode, ReopeningSource, SourceConfig, SourceExhausted, SourceKind, open_source
 
 __all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]

@@ -3,15 +3,15 @@
 From a bag holding the stereo images (``sensor_msgs/Image`` or ``CompressedImage``) and the joint
 states, :func:`learn_from_bag` finds for every saccade (state before, stereo pair, state after, stereo
 pair), matches SIFT features across it with the project's matching
-(:class:`~saccade_learner.matching.FeatureExtractor`, :func:`~saccade_learner.matching.match_saccade`,
+(:class:`~saccade_model.matching.FeatureExtractor`, :func:`~saccade_model.matching.match_saccade`,
 ``MatchOptions(ratio=0.6)`` by default), appends each saccade to a sample set
-(:class:`~saccade_learner.samples.SampleSetWriter`: durable, resumable) and optionally trains a
-:class:`~saccade_learner.forward_model.ForwardModel`. Same images, same states, same options: the
+(:class:`~saccade_model.samples.SampleSetWriter`: durable, resumable) and optionally trains a
+:class:`~saccade_model.forward_model.ForwardModel`. Same images, same states, same options: the
 same samples as the live exploration that recorded the bag; each saccade costs its SIFT and matching
 only (the live run spends that plus the move, the settling and the camera transport).
 
 Saccades are found from the bag's ``saccades`` records or from its joint states
-(:mod:`saccade_bag.bag_views` describes how; ``segmentation=`` chooses). Pure: no ROS.
+(:mod:`saccade_learner.bag_views` describes how; ``segmentation=`` chooses). Pure: no ROS.
 """
 
 from __future__ import annotations
@@ -30,7 +30,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from saccade_bag.bag_views import (
+from saccade_bag.reader import BagError, BagReader
+from saccade_core.head import HeadState, StereoPair
+from saccade_core.saccade_record import SaccadeRecord
+from saccade_learner.bag_views import (
     SACCADE_TYPE,
     BagTopics,
     Frame,
@@ -41,13 +44,10 @@ from saccade_bag.bag_views import (
     read_saccade_records,
     stationary_runs,
 )
-from saccade_bag.reader import BagError, BagReader
-from saccade_core.head import HeadState, StereoPair
-from saccade_core.saccade_record import SaccadeRecord
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
-from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_ros.messages import SaccadeMessage
 
 __all__ = [
@@ -188,7 +188,7 @@ def learn_from_bag(
     """Build the sample set of the exploration recorded in ``bag`` (and train a model if ``model_path``).
 
     ``samples_path``: a new sample-set file, appended saccade by saccade (None: in memory only).
-    ``model_params``: :class:`~saccade_learner.forward_model.ForwardModel` arguments; ``n_prototypes``
+    ``model_params``: :class:`~saccade_model.forward_model.ForwardModel` arguments; ``n_prototypes``
     is capped at the number of samples. ``workers``: threads for SIFT and matching [1]; the records
     do not depend on it (on a loaded 2-core machine 2 threads gained nothing; idle cores may). With ``segmentation="auto"``, a bag whose Saccade records
     name no stereo pair of the bag is segmented by its joint states instead. Raises
@@ -237,7 +237,7 @@ def learn_from_bag(
     sample_set = SampleSet(records, SampleSetMetadata(image_size=size))
     trained = None
     if model_path is not None and sample_set.n_samples:
-        from saccade_learner.forward_model import ForwardModel
+        from saccade_model.forward_model import ForwardModel
 
         params = dict(model_params or {})
         params["n_prototypes"] = min(int(params.get("n_prototypes", 16000)), sample_set.n_samples)

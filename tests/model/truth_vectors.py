@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
-from saccade_learner.head_geometry import PARAMETER_NAMES
+from saccade_model.head_geometry import PARAMETER_NAMES
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.rig import Rig, load_rig
 from saccade_sim.scene import load_scene

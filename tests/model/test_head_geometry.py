@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from truth_vectors import rig_parameters, truth_vectors
 
-from saccade_learner import geometry_kernel as kernel
-from saccade_learner.head_geometry import PARAMETER_NAMES, HeadGeometry
+from saccade_model import geometry_kernel as kernel
+from saccade_model.head_geometry import PARAMETER_NAMES, HeadGeometry
 from saccade_sim.rig import load_rig
 
 WIDE = str(Path(__file__).parent.parent / "data" / "rigs" / "wide_baseline_752.yaml")

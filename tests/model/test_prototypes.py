@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from motion_model import synthetic_samples
 
-from saccade_learner.prototypes import kmeans_prototypes
+from saccade_model.prototypes import kmeans_prototypes
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """Salvage a damaged sample set: keep every intact saccade record, drop only what is damaged.
 
-:meth:`SampleSet.load <saccade_learner.samples.SampleSet.load>` refuses a file with damage before
+:meth:`SampleSet.load <saccade_model.samples.SampleSet.load>` refuses a file with damage before
 its end (one flipped byte in a record's payload or length field), and a resuming writer cuts a torn
 tail; neither can tell how much of a file is still good. :func:`salvage` can: every record carries
 its own marker, length and CRC32, so after a damaged stretch the scan resumes at the next record
@@ -8,7 +8,7 @@ that is intact, and the copy holds every saccade that was (renumbered in order, 
 A record whose length field alone is damaged is kept too: its payload, up to the next intact record
 or the end of the file, still passes its CRC.
 
-    python -m saccade_learner.salvage DAMAGED.samples SALVAGED.samples
+    python -m saccade_model.salvage DAMAGED.samples SALVAGED.samples
 
 Exit status: 0 when the copy holds the whole file (nothing was damaged), 3 when a partial copy was
 written (what was lost is printed), 1 when nothing could be salvaged (the header is unreadable, or
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from saccade_learner.samples import (
+from saccade_model.samples import (
     _FRAME,
     _FRAME_SIZE,
     _HEADER,
@@ -155,8 +155,8 @@ def salvage(source: str | os.PathLike[str], destination: str | os.PathLike[str])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m saccade_learner.salvage DAMAGED OUT`` (see the module docstring for the exit status)."""
-    parser = argparse.ArgumentParser(prog="python -m saccade_learner.salvage", description=__doc__.split("\n\n")[0])
+    """``python -m saccade_model.salvage DAMAGED OUT`` (see the module docstring for the exit status)."""
+    parser = argparse.ArgumentParser(prog="python -m saccade_model.salvage", description=__doc__.split("\n\n")[0])
     parser.add_argument("source", help="the damaged sample set")
     parser.add_argument("destination", help="the new file to write (must not exist)")
     args = parser.parse_args(argv)

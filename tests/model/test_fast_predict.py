@@ -13,8 +13,8 @@ import numpy.typing as npt
 import pytest
 from motion_model import synthetic_samples
 
-from saccade_learner.fast_predict import FeaturePredictor
-from saccade_learner.forward_model import ForwardModel
+from saccade_model.fast_predict import FeaturePredictor
+from saccade_model.forward_model import ForwardModel
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """Reading an exploration out of a bag: joint states, commands, stereo pairs and Saccade records.
 
-How :func:`saccade_bag.bag_learning.learn_from_bag` finds the saccades (``segmentation=``):
+How :func:`saccade_learner.bag_learning.learn_from_bag` finds the saccades (``segmentation=``):
 
 * ``"saccades"``: the ``saccades`` records (``saccade_interfaces/Saccade``, written by the learner
   and the controller) name each saccade's start and end stereo pairs by their stamps and carry the

@@ -39,11 +39,11 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from saccade_learner import geometry_kernel
-from saccade_learner.geometry_kernel import N_GEOMETRY, geometry_add
+from saccade_model import geometry_kernel
+from saccade_model.geometry_kernel import N_GEOMETRY, geometry_add
 
 if TYPE_CHECKING:
-    from saccade_learner.forward_model import ForwardModel
+    from saccade_model.forward_model import ForwardModel
 
 __all__ = ["SOURCES_DIGEST", "FeaturePredictor", "Kernel", "predict_into"]
 
@@ -523,7 +523,7 @@ def _prepare(prototypes: FloatArray, z0: FloatArray, f0: int, f1: int, n_candida
 class FeaturePredictor:
     """``ForwardModel.predict`` for one feature ``(s(t), p_l(t), p_r(t))`` at any candidate states ``s(t+1)``.
 
-    Made by :meth:`saccade_learner.forward_model.ForwardModel.feature_predictor`; :meth:`predict` takes
+    Made by :meth:`saccade_model.forward_model.ForwardModel.feature_predictor`; :meth:`predict` takes
     ``states (M, 2)`` degrees and returns ``(M, 4)`` centred px, equal to ``model.predict`` of the full
     inputs to round-off. ``n_candidates``: how many prototypes, those nearest over the six fixed metric
     coordinates, that go into the per-feature tree; the others are scanned only when the tree's answer

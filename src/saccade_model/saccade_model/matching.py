@@ -325,7 +325,7 @@ class MotionVectors:
     def to_record(
         self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE
     ) -> SaccadeRecord:
-        """This saccade as a :class:`~saccade_learner.samples.SaccadeRecord` (``target`` defaults to the reached state)."""
+        """This saccade as a :class:`~saccade_model.samples.SaccadeRecord` (``target`` defaults to the reached state)."""
         return SaccadeRecord(
             start=self.state_before.as_array(), end=self.state_after.as_array(), points=self.points,
             target=None if target is None else np.asarray(target, dtype=np.float64), stamp=stamp, kind=kind,

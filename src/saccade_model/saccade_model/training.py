@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.samples import SampleSet
+from saccade_model.forward_model import ForwardModel
+from saccade_model.samples import SampleSet
 
 __all__ = ["TrainingResult", "rms", "train_forward_model"]
 

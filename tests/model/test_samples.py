@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from saccade_learner.samples import (
+from saccade_model.samples import (
     FORMAT_VERSION,
     KIND_CENTER,
     SaccadeRecord,
@@ -230,7 +230,7 @@ def test_sigkill_during_appends_keeps_every_completed_saccade(tmp_path: Path) ->
     path = tmp_path / "killed.samples"
     code = (
         "import sys, numpy as np\n"
-        "from saccade_learner.samples import SaccadeRecord, SampleSetMetadata, SampleSetWriter\n"
+        "from saccade_model.samples import SaccadeRecord, SampleSetMetadata, SampleSetWriter\n"
         "rng = np.random.default_rng(0)\n"
         "with SampleSetWriter(sys.argv[1], SampleSetMetadata(rig='r')) as writer:\n"
         "    while True:\n"

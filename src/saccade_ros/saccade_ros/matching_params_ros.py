@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from saccade_learner.matching import MatchOptions
 from saccade_ros.parameters import ParameterTable, floats
 
-__all__ = ["MATCH_PARAMETERS", "match_options"]
+__all__ = ["MATCH_PARAMETERS", "match_ratio"]
 
 
 MATCH_PARAMETERS: ParameterTable = (
@@ -15,7 +14,7 @@ MATCH_PARAMETERS: ParameterTable = (
 )  # fmt: skip
 
 
-def match_options(node: Node) -> MatchOptions:
-    """The :class:`MatchOptions` given by the ``MATCH_PARAMETERS`` of ``node`` (ratio 0: none)."""
+def match_ratio(node: Node) -> float | None:
+    """Lowe's ratio of the ``MATCH_PARAMETERS`` of ``node`` for ``saccade_model.matching.MatchOptions`` (0: None, none)."""
     ratio = float(node.get_parameter("ratio").value)
-    return MatchOptions(ratio=ratio if ratio > 0 else None)
+    return ratio if ratio > 0 else None

@@ -2,7 +2,7 @@
 
 Inputs ``a = (s(t), s(t+1), p_l(t), p_r(t))`` (8-D: degrees, then centred pixels), outputs
 ``u = (p_l(t+1), p_r(t+1))`` (4-D, centred pixels). :meth:`ForwardModel.fit` picks prototypes by
-K-means in the 12-D joint space (:mod:`saccade_learner.prototypes`) and arranges their inputs in a
+K-means in the 12-D joint space (:mod:`saccade_model.prototypes`) and arranges their inputs in a
 kd-tree. :meth:`ForwardModel.predict` answers a batch of queries: the ``D`` nearest prototypes of
 each query, Gaussian weights ``w_d = exp(-0.5 ||a_d - a||^2 / sigma^2)`` with
 ``sigma = r * mean of the D/2 nearest distances`` (eqs. 7-8), then one of three local models:
@@ -21,7 +21,7 @@ the inputs, so each local model family is the same; only which prototypes are ne
 weights, and the K-means clusters change.
 
 **Head geometry** (``geometry``). With ``"fit"`` the model first fits a global model of the head's
-geometry to the motion vectors (:class:`~saccade_learner.head_geometry.HeadGeometry`: cameras,
+geometry to the motion vectors (:class:`~saccade_model.head_geometry.HeadGeometry`: cameras,
 lens distortion, mounting, axes, self-calibrated from the data) and the prototypes then learn only
 what it leaves unexplained: ``u ≈ g(a) + LWR(a)``, the regression run on the residuals
 ``u - g(a)`` of the vectors the geometry does not flag as outliers. The geometry extrapolates the
@@ -52,11 +52,12 @@ import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from saccade_core.atomic import atomic_write
-from saccade_learner.head_geometry import HeadGeometry
-from saccade_learner.prototypes import PrototypeResult, kmeans_prototypes
+from saccade_model.gain import estimate_gain
+from saccade_model.head_geometry import HeadGeometry
+from saccade_model.prototypes import PrototypeResult, kmeans_prototypes
 
 if TYPE_CHECKING:
-    from saccade_learner.fast_predict import FeaturePredictor
+    from saccade_model.fast_predict import FeaturePredictor
 
 __all__ = ["FORMAT_VERSION", "N_INPUTS", "N_OUTPUTS", "ForwardModel", "ModelFileError", "NotFittedError"]
 
@@ -91,26 +92,6 @@ def metric_matrix(input_space: str, gain: float = 1.0, disparity_weight: float =
     m[6, 4] = m[7, 5] = disparity_weight  # w p_l
     m[6, 6] = m[7, 7] = -disparity_weight  # - w p_r
     return m
-
-
-def gain_norms(inputs: FloatArray, outputs: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Per motion vector: the gaze shift ``|s(t+1) - s(t)|`` [deg] and the left feature's motion ``|p_l(t+1) - p_l(t)|``
-    [px], what :func:`estimate_gain` takes the medians of (kept by callers that pool many saccades)."""
-    return np.linalg.norm(inputs[:, 2:4] - inputs[:, 0:2], axis=1), np.linalg.norm(outputs[:, 0:2] - inputs[:, 4:6], axis=1)
-
-
-def gain_from_norms(shifts: FloatArray, motions: FloatArray, default: float = 1.0) -> float:
-    """Median motion over median shift (see :func:`gain_norms`); ``default`` when they hold no motion."""
-    if shifts.shape[0] == 0:
-        return default
-    shift, motion = np.median(shifts), np.median(motions)
-    return float(motion / shift) if shift > 0 and motion > 0 else default
-
-
-def estimate_gain(inputs: FloatArray, outputs: FloatArray, default: float = 1.0) -> float:
-    """Pixels of feature motion per degree of gaze shift: median ``|p_l(t+1) - p_l(t)|`` over median
-    ``|s(t+1) - s(t)|``; ``default`` when the data hold no motion."""
-    return gain_from_norms(*gain_norms(inputs, outputs), default=default)
 
 
 class ModelFileError(ValueError):
@@ -208,12 +189,12 @@ class ForwardModel:
     disparity_weight:
         ``w`` of the ``"motion"`` metric [6.0], dimensionless.
     geometry:
-        ``"fit"``: learn the residuals of a fitted :class:`~saccade_learner.head_geometry.HeadGeometry`;
+        ``"fit"``: learn the residuals of a fitted :class:`~saccade_model.head_geometry.HeadGeometry`;
         ``"none"``: the paper's model alone; ``"auto"`` [default]: chosen on held-out saccades.
     validation_fraction:
         Share of the training saccades held out to make the ``"auto"`` choices [0.2].
     max_iter, tol, kmeans_method:
-        Passed to :func:`saccade_learner.prototypes.kmeans_prototypes`.
+        Passed to :func:`saccade_model.prototypes.kmeans_prototypes`.
     max_samples:
         ``fit`` uses at most this many motion vectors, drawn at random [200 000; 0: all of them]. Only
         large sample sets are thinned (beyond about 500 live saccades; the paper's 16 000 prototypes
@@ -567,10 +548,10 @@ class ForwardModel:
 
     def feature_predictor(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FeaturePredictor:
         """:meth:`predict` for one feature seen at ``state`` (degrees) at ``p_left``, ``p_right`` (centred px), as a
-        function of the candidate state alone, compiled (:class:`~saccade_learner.fast_predict.FeaturePredictor`):
+        function of the candidate state alone, compiled (:class:`~saccade_model.fast_predict.FeaturePredictor`):
         what a centring search evaluates; equal to :meth:`predict` to round-off."""
         self._check_fitted()
-        from saccade_learner.fast_predict import FeaturePredictor  # noqa: PLC0415 (numba compiles on first use)
+        from saccade_model.fast_predict import FeaturePredictor  # noqa: PLC0415 (numba compiles on first use)
 
         return FeaturePredictor(self, state, p_left, p_right)
 

@@ -1,11 +1,11 @@
-"""``sensor_msgs/CameraInfo`` <-> :class:`~saccade_stereo_camera.calibration.CameraCalibration`."""
+"""``sensor_msgs/CameraInfo`` <-> :class:`~saccade_ros.calibration.CameraCalibration`."""
 
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import CameraInfo
 
-from .calibration import CameraCalibration
+from saccade_ros.calibration import CameraCalibration
 
 __all__ = ["calibration_from_camera_info", "camera_info_from_calibration", "uncalibrated_camera_info"]
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from warped_views import apply_homography, mosaic, view, view_homography
 
-import saccade_learner.matching as matching
+import saccade_model.matching as matching
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.pixels import to_image
-from saccade_learner.matching import (
+from saccade_model.matching import (
     FeatureExtractor,
     Features,
     MatchOptions,
@@ -22,7 +22,7 @@ from saccade_learner.matching import (
     match_stereo,
     mutual_matches,
 )
-from saccade_learner.samples import SampleSet, SampleSetWriter
+from saccade_model.samples import SampleSet, SampleSetWriter
 
 SIZE = (640, 480)
 # Left/right views differ by a shift and a small roll (disparity, unaligned cameras); the saccade moves,

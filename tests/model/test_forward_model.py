@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from motion_model import synthetic_samples
 
-from saccade_learner.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
+from saccade_model.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
 
 
 def _inputs(n: int, rng: np.random.Generator) -> np.ndarray:

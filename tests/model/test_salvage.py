@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from saccade_learner.salvage import salvage
-from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_model.salvage import salvage
+from saccade_model.samples import SaccadeRecord, SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
 
 N_SACCADES = 6
 
@@ -40,7 +40,7 @@ def _damage(path: Path, offset: int) -> None:
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "saccade_learner.salvage", *args], capture_output=True, text=True, check=False, timeout=60)
+    return subprocess.run([sys.executable, "-m", "saccade_model.salvage", *args], capture_output=True, text=True, check=False, timeout=60)
 
 
 def test_one_flipped_byte_mid_file_costs_one_saccade(sample_set: tuple[Path, list[int]], tmp_path: Path) -> None:

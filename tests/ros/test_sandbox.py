@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from saccade_learner.sandbox import PathRefused, request_path
+from saccade_ros.sandbox import PathRefused, request_path
 
 
 def test_inside_relative_or_absolute_is_allowed_and_outside_is_refused(tmp_path: Path) -> None:

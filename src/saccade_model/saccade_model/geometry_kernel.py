@@ -1,7 +1,7 @@
 """The head geometry's arithmetic, compiled (``numba``): one motion vector at a time, in scalar arithmetic.
 
-:class:`saccade_learner.head_geometry.HeadGeometry` fits and predicts with these functions; the
-centring search's compiled forward model (:mod:`saccade_learner.fast_predict`) calls
+:class:`saccade_model.head_geometry.HeadGeometry` fits and predicts with these functions; the
+centring search's compiled forward model (:mod:`saccade_model.fast_predict`) calls
 :func:`geometry_add` for each candidate state. Every function reads the head's parameters from one
 packed ``(60,)`` array (:data:`N_GEOMETRY`; offsets ``G_*``, written by
 ``HeadGeometry.packed``): the axis signs, the tilt axis, the mount rotation and position, the tilt

@@ -1,5 +1,5 @@
 """The head geometry's formulas in vectorised numpy, as they stood before the compiled kernel: the reference
-:mod:`saccade_learner.geometry_kernel` is tested against (``test_geometry_kernel.py``)."""
+:mod:`saccade_model.geometry_kernel` is tested against (``test_geometry_kernel.py``)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.head_geometry import _CAMERA, _INDEX, HeadGeometry
+from saccade_model.head_geometry import _CAMERA, _INDEX, HeadGeometry
 
 __all__ = ["reference_camera", "reference_predict"]
 

@@ -1,6 +1,6 @@
 """A global model of the head's geometry, fitted to the motion vectors themselves (no calibration).
 
-The locally weighted forward model (:mod:`saccade_learner.forward_model`) interpolates well where it
+The locally weighted forward model (:mod:`saccade_model.forward_model`) interpolates well where it
 has seen data but extrapolates poorly: a nearer scene brings disparities, and hence parallax, that
 the exploration never produced. The physics behind the motion of a feature is simple, though: two
 cameras rigidly mounted on a tilt platform that turns about a tilt axis, carried by a pan axis. This
@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
-from saccade_learner import geometry_kernel as kernel
+from saccade_model import geometry_kernel as kernel
 
 __all__ = ["GeometryFitResult", "HeadGeometry", "PARAMETER_NAMES"]
 
@@ -90,7 +90,7 @@ class _Evaluator:
 
     A numerical Jacobian changes one parameter at a time: the rays of a camera whose intrinsics did
     not change are reused (keyed by value); the rest is one compiled pass over the rows
-    (:func:`saccade_learner.geometry_kernel.predict_rows`).
+    (:func:`saccade_model.geometry_kernel.predict_rows`).
     """
 
     def __init__(self, model: HeadGeometry, inputs: FloatArray) -> None:
@@ -232,7 +232,7 @@ class HeadGeometry:
     # --- the model ------------------------------------------------------------------------------
 
     def _packed(self, p: FloatArray) -> FloatArray:
-        """The parameters ``p`` in the compiled kernel's layout (:mod:`saccade_learner.geometry_kernel`, ``(60,)``), the
+        """The parameters ``p`` in the compiled kernel's layout (:mod:`saccade_model.geometry_kernel`, ``(60,)``), the
         feature slots zero: the axis signs, the tilt axis, the mount, the tilt axis offset, the right camera's
         orientation ``R_s`` and position ``t_s`` (unit length) in the left camera frame, the cameras, ``r2_max_``."""
         g = np.zeros(kernel.N_GEOMETRY)
@@ -253,7 +253,7 @@ class HeadGeometry:
         return _Evaluator(self, inputs).predict(p, parallax)
 
     def feature_arrays(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
-        """What the compiled one-feature path (:mod:`saccade_learner.fast_predict`) needs, packed in ``(60,)``:
+        """What the compiled one-feature path (:mod:`saccade_model.fast_predict`) needs, packed in ``(60,)``:
         the parameters and every quantity of :meth:`predict` that depends only on the start state and the
         feature's pixels (its rays, depth and start pose folded together, :func:`geometry_kernel.fold_start`)."""
         self._check_fitted()
