@@ -82,10 +82,18 @@ class _Camera:
         out_slope = (r * edge - rd) / (2.0 * r**3)
         return np.where(inside, factor, out_factor), np.where(inside, slope, out_slope)
 
+    def reach(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Rays beyond ``R`` = 4 times the trusted radius drawn in: radius ``r`` -> ``R (1 + log(r / R))``."""
+        r = np.hypot(x, y)
+        big = 4.0 * math.sqrt(self.r2_max)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shrink = np.where(r > big, big * (1.0 + np.log(np.maximum(r, big) / big)) / np.maximum(r, 1e-300), 1.0)
+        return x * shrink, y * shrink
+
     def project(self, v: FloatArray) -> FloatArray:
         """Camera-frame rays ``(n, 3)`` to centred pixels ``(n, 2)``."""
         z = np.maximum(v[:, 2], _MIN_DEPTH)
-        xd, yd = self.distort(v[:, 0] / z, v[:, 1] / z)
+        xd, yd = self.distort(*self.reach(v[:, 0] / z, v[:, 1] / z))
         return np.stack([self.fx * xd + self.cx, self.fy * yd + self.cy], axis=1)
 
     def rays(self, pixels: FloatArray) -> FloatArray:
@@ -111,10 +119,11 @@ class _Camera:
             y -= dy
             if max(float(np.max(np.abs(dx), initial=0.0)), float(np.max(np.abs(dy), initial=0.0))) < _NEWTON_TOLERANCE:
                 break  # converged (quadratically: a few steps for a real lens); the rest would change nothing
+        x, y = self.reach(x, y)
         return np.stack([x, y, np.ones_like(x)], axis=1)
 
 
-def _depths(d_l: FloatArray, d_r: FloatArray, r_s: FloatArray, t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+def _depths(d_l: FloatArray, d_r: FloatArray, r_s: FloatArray, t_s: FloatArray, rho_max: float) -> tuple[FloatArray, FloatArray]:
     """Inverse depths of features seen along the rays ``d_l``, ``d_r`` ``(n, 3)``: ``rho`` along the left ray
     (``X = d_l / rho``, baselines) and ``rho_r`` of the same point along the right ray.
 
@@ -127,7 +136,7 @@ def _depths(d_l: FloatArray, d_r: FloatArray, r_s: FloatArray, t_s: FloatArray) 
     uy = a[:, 1] - d_r[:, 1] * a[:, 2]
     vx = b[0] - d_r[:, 0] * b[2]
     vy = b[1] - d_r[:, 1] * b[2]
-    rho = (ux * vx + uy * vy) / np.maximum(vx * vx + vy * vy, 1e-12)
+    rho = np.clip((ux * vx + uy * vy) / np.maximum(vx * vx + vy * vy, 1e-12), 0.0, rho_max)
     rho_r = rho / np.maximum(a[:, 2] - rho * b[2], _MIN_DEPTH)
     return rho, rho_r
 
@@ -177,7 +186,7 @@ def reference_predict(model: HeadGeometry, p: FloatArray, inputs: FloatArray, pa
     d_l = left_cam.rays(inputs[:, 4:6])
     d_r = right_cam.rays(inputs[:, 6:8])
     if parallax:
-        rho, rho_r = _depths(d_l, d_r, r_s, t_s)
+        rho, rho_r = _depths(d_l, d_r, r_s, t_s, model.rho_max_)
     else:
         rho = rho_r = np.zeros(inputs.shape[0])
     rot0, trans0 = _poses(model, p, inputs[:, 0:2])

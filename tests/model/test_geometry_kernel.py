@@ -45,10 +45,11 @@ def test_the_compiled_prediction_equals_the_numpy_formulas(rig: str, scene: str)
             for parallax in (True, False):
                 ours = model._predict(model.params_, inputs, parallax)  # noqa: SLF001
                 reference = reference_predict(model, model.params_, inputs, parallax)
-                # round-off: 1e-13 px on the rigs; up to 1e-9 relative on the strongest random lens, whose undistortion
-                # Newton stops on each ray's own step where numpy's stopped on the largest step of all rays
+                # round-off: 1e-13 px on the rigs; up to 1e-8 relative on the strongest random lens far outside the view
+                # (thousands of px), whose undistortion Newton stops on each ray's own step where numpy's stopped on
+                # the largest step of all rays
                 scale = np.maximum(1.0, np.abs(reference))
-                assert np.max(np.abs(ours - reference) / scale) < 1e-8, (model.parameters(), parallax)
+                assert np.max(np.abs(ours - reference) / scale) < 1e-7, (model.parameters(), parallax)
 
 
 def test_the_compiled_rays_and_projection_equal_the_numpy_formulas() -> None:

@@ -151,7 +151,7 @@ def test_wrong_magic_version_and_garbage_give_clear_errors(tmp_path: Path) -> No
     data = bytearray(path.read_bytes())
     struct.pack_into("<I", data, 8, FORMAT_VERSION + 1)
     path.write_bytes(bytes(data))
-    with pytest.raises(SampleSetError, match=f"version {FORMAT_VERSION + 1}, this reader supports version {FORMAT_VERSION}"):
+    with pytest.raises(SampleSetError, match=f"version {FORMAT_VERSION + 1}, this reader supports versions 1, {FORMAT_VERSION}"):
         SampleSet.load(path)
     path.write_bytes(b"SACSAMP\x00\x01")
     with pytest.raises(SampleSetError, match="truncated header"):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from saccade_core.validation import finite_array, finite_state
+from saccade_core.validation import finite_array, finite_state, integer
 
 __all__ = ["KIND_CENTER", "KIND_EXPLORE", "SaccadeRecord"]
 
@@ -35,6 +35,8 @@ class SaccadeRecord:
 
     ``points`` is ``(n, 8)`` centred pixels ``[x_l(t), y_l(t), x_r(t), y_r(t), x_l(t+1), y_l(t+1),
     x_r(t+1), y_r(t+1)]``; ``n`` may be 0 (nothing matched). ``target`` defaults to ``end``.
+    ``n_rejected`` counts the motion vectors that were matched but that the saccade does not explain
+    (things moving on their own, parts fixed to the head, false matches): not in ``points``.
     """
 
     start: FloatArray
@@ -43,6 +45,7 @@ class SaccadeRecord:
     target: FloatArray | None = None
     stamp: float = float("nan")  # seconds
     kind: int = KIND_EXPLORE
+    n_rejected: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _frozen_state(self.start, "start"))
@@ -53,6 +56,7 @@ class SaccadeRecord:
         points.setflags(write=False)
         object.__setattr__(self, "points", points)
         object.__setattr__(self, "stamp", float(self.stamp))
+        object.__setattr__(self, "n_rejected", integer("n_rejected", self.n_rejected, 0))
         if self.kind not in (KIND_EXPLORE, KIND_CENTER):
             raise ValueError(f"kind must be KIND_EXPLORE (0) or KIND_CENTER (1), got {self.kind!r}")
 

@@ -12,7 +12,7 @@ from typing import SupportsFloat
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["finite_array", "finite_number", "finite_state"]
+__all__ = ["finite_array", "finite_number", "finite_state", "integer", "number_in_range", "one_of"]
 
 
 def finite_number(name: str, value: SupportsFloat) -> float:
@@ -27,6 +27,40 @@ def finite_number(name: str, value: SupportsFloat) -> float:
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return number
+
+
+def integer(name: str, value: object, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an int within ``[minimum, maximum]`` (either bound optional); a float with an integral value is
+    taken, a bool, a fraction or a string is not (``TypeError`` / ``ValueError`` naming it and the value)."""
+    if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    number = int(value)
+    if (minimum is not None and number < minimum) or (maximum is not None and number > maximum):
+        low = "-inf" if minimum is None else str(minimum)
+        high = "inf" if maximum is None else str(maximum)
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+    return number
+
+
+def number_in_range(
+    name: str, value: SupportsFloat, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False, high_open: bool = False
+) -> float:
+    """``value`` as a finite float within ``low .. high`` (bounds closed unless ``low_open`` / ``high_open``); the
+    error names the value and the interval."""
+    number = finite_number(name, value)
+    if number < low or number > high or (low_open and number == low) or (high_open and number == high):
+        interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return number
+
+
+def one_of(name: str, value: object, allowed: tuple[object, ...]) -> object:
+    """``value`` if it is one of ``allowed``; else ``ValueError`` naming it and the allowed values."""
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(repr(a) for a in allowed)}; got {value!r}")
+    return value
 
 
 def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *, what: str = "") -> npt.NDArray[np.float64]:

@@ -15,7 +15,9 @@ float64 target_tilt               # commanded state s(t+1), tilt (rad)
 float64 reached_pan               # state measured after the move settled, pan (rad)
 float64 reached_tilt              # state measured after the move settled, tilt (rad)
 
-saccade_interfaces/MotionVector[] motion_vectors   # correspondences matched across the move
+saccade_interfaces/MotionVector[] motion_vectors   # correspondences matched across the move that the move explains
+uint32 rejected_vectors           # correspondences matched but not explained by the move (things moving on their own,
+                                  # parts fixed to the head, false matches): left out of motion_vectors
 
 float32 predicted_error           # centring error eq. 2 the model predicted for the target (px); NaN for exploration
 float32 achieved_error            # centring error eq. 2 measured after the move (px); NaN if not measured

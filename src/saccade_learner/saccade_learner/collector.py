@@ -26,6 +26,7 @@ import numpy.typing as npt
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.segmentation import ObservedSaccade, SettledView
+from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, saccade_consensus
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_model.samples import SampleSetWriter
 
@@ -56,6 +57,9 @@ class SaccadeCollector:
         Threads for SIFT and matching (>= 1); the records do not depend on it.
     keep_records:
         Keep every record in :attr:`records` (``False``: only the count, for long explorations).
+    consensus:
+        Which matches a saccade explains (:func:`~saccade_model.consensus.saccade_consensus`): only those
+        reach the records, the rest are counted in ``SaccadeRecord.n_rejected``. ``None`` keeps every match.
 
     Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_views`, :attr:`image_size`, and
     :attr:`wait_seconds`, the time the caller spent blocked on unfinished matches.
@@ -71,11 +75,13 @@ class SaccadeCollector:
         workers: int = 1,
         writer: SampleSetWriter | None = None,
         keep_records: bool = True,
+        consensus: ConsensusOptions | None = DEFAULT_CONSENSUS,
     ) -> None:
         if isinstance(workers, bool) or int(workers) != workers or workers < 1:
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
         self.extractor = extractor if extractor is not None else FeatureExtractor()
         self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
+        self.consensus = consensus
         self.workers = int(workers)
         if writer is not None and open_writer is not None:
             raise ValueError("give open_writer or writer, not both")
@@ -126,7 +132,12 @@ class SaccadeCollector:
 
         def match() -> tuple[SaccadeRecord, MotionVectors]:
             motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
-            return motion.to_record(target=target, stamp=stamp, kind=kind), motion
+            if self.consensus is None:
+                return motion.to_record(target=target, stamp=stamp, kind=kind), motion
+            shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
+            explained = saccade_consensus(motion.points, motion.image_size[0], shift, self.consensus)
+            kept = motion.subset(explained.inliers)
+            return kept.to_record(target=target, stamp=stamp, kind=kind, n_rejected=explained.n_rejected), kept
 
         with self._lock:
             self._pending.append((self._pool.submit(match), then))

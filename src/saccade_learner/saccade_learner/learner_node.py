@@ -150,7 +150,7 @@ class LearnerNode(Node):
             goal_handle.abort()
             return result
         result.dataset = str(path)
-        total, done = [0], [0]  # motion vectors in the set, saccades appended by this goal (also when it fails)
+        total, done, rejected = [0], [0], [0]  # motion vectors in the set, saccades and rejected vectors of this goal
         with self._busy:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
@@ -169,12 +169,14 @@ class LearnerNode(Node):
                     self._publish_saccade(step)
                     pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
                     goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
+                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion),
+                        last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))
 
                 def on_saccade(step: ExplorationStep) -> None:
                     # the messages are built and sent on their own thread, in order, while the head makes the next
                     # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
                     total[0] += len(step.motion)
+                    rejected[0] += step.record.n_rejected
                     done[0] += 1
                     reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
 
@@ -184,17 +186,19 @@ class LearnerNode(Node):
                                   visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
                                   should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
-                result.saccades_done, result.samples = done[0], total[0]
+                result.saccades_done, result.samples, result.rejected = done[0], total[0], rejected[0]
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
                 result.message = f"exploration failed after {done[0]} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
-        result.saccades_done, result.samples = run.n_saccades, total[0]
+        result.saccades_done, result.samples, result.rejected = run.n_saccades, total[0], rejected[0]
         counts = self.head.image_counts
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
-        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}; {images}"
+        matched = total[0] - before + rejected[0]
+        share = f" ({rejected[0]} of the {matched} matches of this run not explained by their saccade, {rejected[0] / matched:.1%}: not kept)" if matched else ""
+        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}{share}; {images}"
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
@@ -210,7 +214,8 @@ class LearnerNode(Node):
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+                                           command_stamp=step.command_stamp,
+                                           message=f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)"))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
             self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))

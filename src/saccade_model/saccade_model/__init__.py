@@ -3,6 +3,8 @@
 Public modules, imported on demand (so ``import saccade_model`` stays light):
 
 * :mod:`~saccade_model.matching`: SIFT features and the mutual-best motion vectors of a saccade;
+* :mod:`~saccade_model.consensus`: which motion vectors a saccade explains (moving things, parts fixed to the
+  head and false matches are not);
 * :mod:`~saccade_model.samples`: crash-safe sample sets (append-only, CRC-framed) and
   :mod:`~saccade_model.salvage`, which copies every intact saccade of a damaged one;
 * :mod:`~saccade_model.gain`: image motion per degree of gaze, from the motion vectors;
@@ -19,6 +21,7 @@ Other packages import only the names these modules list in their ``__all__``
 """
 
 __all__: list[str] = [
+    "consensus",
     "fast_predict",
     "forward_model",
     "gain",

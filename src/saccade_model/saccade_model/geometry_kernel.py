@@ -3,10 +3,10 @@
 :class:`saccade_model.head_geometry.HeadGeometry` fits and predicts with these functions; the
 centring search's compiled forward model (:mod:`saccade_model.fast_predict`) calls
 :func:`geometry_add` for each candidate state. Every function reads the head's parameters from one
-packed ``(60,)`` array (:data:`N_GEOMETRY`; offsets ``G_*``, written by
+packed ``(61,)`` array (:data:`N_GEOMETRY`; offsets ``G_*``, written by
 ``HeadGeometry.packed``): the axis signs, the tilt axis, the mount rotation and position, the tilt
-axis offset, the stereo rotation and baseline, both cameras' intrinsics and the squared radius up
-to which each lens polynomial is trusted. Four slots hold one feature: its rays and depth folded
+axis offset, the stereo rotation and baseline, both cameras' intrinsics, the squared radius up
+to which each lens polynomial is trusted and the largest inverse depth the data showed. Four slots hold one feature: its rays and depth folded
 with its start pose (``G_QA``, ``G_QB``, ``G_RHO``, ``G_RHO_R``, see :func:`fold_start`).
 
 Conventions: rotations are row-major ``3 x 3``; states in degrees; pixels centred; rays
@@ -24,18 +24,19 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-__all__ = ["G_AXIS", "G_CAMS", "G_MOUNT_R", "G_MOUNT_T", "G_OFFSET", "G_QA", "G_QB", "G_R2", "G_RHO", "G_RHO_R", "G_RS",
-           "G_SIGNS", "G_TS", "MIN_DEPTH", "N_GEOMETRY", "fold_start", "geometry_add", "predict_rows", "project",
-           "radial", "rays_into"]  # fmt: skip
+__all__ = ["G_AXIS", "G_CAMS", "G_MOUNT_R", "G_MOUNT_T", "G_OFFSET", "G_QA", "G_QB", "G_R2", "G_RHO", "G_RHO_MAX", "G_RHO_R",
+           "G_RS", "G_SIGNS", "G_TS", "MIN_DEPTH", "N_GEOMETRY", "fold_start", "geometry_add", "inverse_depths", "predict_rows",
+           "project", "radial", "rays_into"]  # fmt: skip
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 MIN_DEPTH = 1e-3  # a ray component along the optical axis below this is clamped (behind the camera)
 G_SIGNS, G_AXIS, G_MOUNT_R, G_MOUNT_T, G_OFFSET = 0, 2, 5, 14, 17
-G_QA, G_QB, G_RHO, G_RHO_R, G_RS, G_TS, G_CAMS, G_R2 = 20, 23, 26, 27, 28, 37, 40, 58
-N_GEOMETRY = 60
+G_QA, G_QB, G_RHO, G_RHO_R, G_RS, G_TS, G_CAMS, G_R2, G_RHO_MAX = 20, 23, 26, 27, 28, 37, 40, 58, 60
+N_GEOMETRY = 61
 _NEWTON_STEPS = 8  # at most
+_RAY_REACH = 16.0  # beyond 4 times the radius the lens is trusted to (squared: 16) rays are drawn in, see _reach
 _NEWTON_TOLERANCE = 1e-13  # normalised image coordinates: far below a micro-pixel
 
 
@@ -67,11 +68,27 @@ def radial(r2: float, k1: float, k2: float, k3: float, m: float) -> float:  # pr
 
 
 @njit(cache=True)
+def _reach(x: float, y: float, m: float) -> tuple[float, float]:  # pragma: no cover - compiled
+    """``(x, y)`` drawn in along its direction beyond ``R`` = 4 times the trusted radius ``sqrt(m)``: a radius ``r``
+    becomes ``R (1 + log(r / R))``, still increasing (the search keeps a slope) but far outside the view (or
+    behind the camera) only logarithmically further, so every prediction, fit and search stays finite instead
+    of thousands of image widths away."""
+    r2 = x * x + y * y
+    reach2 = _RAY_REACH * m
+    if r2 <= reach2:
+        return x, y
+    r, reach = math.sqrt(r2), math.sqrt(reach2)
+    shrink = reach * (1.0 + math.log(r / reach)) / r
+    return x * shrink, y * shrink
+
+
+@njit(cache=True)
 def project(g: FloatArray, cam: int, v0: float, v1: float, v2: float) -> tuple[float, float]:  # pragma: no cover
-    """Centred pixel of the camera-frame ray ``v`` in camera ``cam`` (0 left, 1 right): OpenCV's lens model."""
+    """Centred pixel of the camera-frame ray ``v`` in camera ``cam`` (0 left, 1 right): OpenCV's lens model (rays far
+    outside the view held at a bounded distance, :func:`_reach`)."""
     c = G_CAMS + 9 * cam
     z = max(v2, MIN_DEPTH)
-    x, y = v0 / z, v1 / z
+    x, y = _reach(v0 / z, v1 / z, g[G_R2 + cam])
     r2 = x * x + y * y
     factor = radial(r2, g[c + 4], g[c + 5], g[c + 6], g[G_R2 + cam])
     p1, p2 = g[c + 7], g[c + 8]
@@ -109,8 +126,7 @@ def rays_into(g: FloatArray, cam: int, pixels: FloatArray, out: FloatArray) -> N
             y -= dy
             if abs(dx) < _NEWTON_TOLERANCE and abs(dy) < _NEWTON_TOLERANCE:
                 break  # converged (quadratically: a few steps for a real lens)
-        out[i, 0] = x
-        out[i, 1] = y
+        out[i, 0], out[i, 1] = _reach(x, y, m)
 
 
 @njit(cache=True)
@@ -135,7 +151,10 @@ def fold_start(g: FloatArray, pan_deg: float, tilt_deg: float, l0: float, l1: fl
     camera's frame, ``R0 = P T M`` and ``t0 = P o + P T m`` the left camera's pose.
 
     The depths: the right camera sees ``R_s^T (d_l - rho t_s)`` along ``d_r``; linear least squares of that
-    constraint in its cross-product form (exact for consistent rays, nearly the image error otherwise).
+    constraint in its cross-product form (exact for consistent rays, nearly the image error otherwise),
+    kept within ``[0, g[G_RHO_MAX]]``: no point lies beyond infinity, and none nearer than a disparity of the
+    image's width allows (a pair of rays that barely converge, a false stereo match, would otherwise put a
+    point at the lens and send its prediction thousands of pixels away).
     """
     r = G_RS
     # a = R_s^T d_l, b = R_s^T t_s
@@ -150,7 +169,7 @@ def fold_start(g: FloatArray, pan_deg: float, tilt_deg: float, l0: float, l1: fl
         b2 = g[r + 2] * t0 + g[r + 5] * t1 + g[r + 8] * t2
         ux, uy = a0 - r0 * a2, a1 - r1 * a2
         vx, vy = b0 - r0 * b2, b1 - r1 * b2
-        rho = (ux * vx + uy * vy) / max(vx * vx + vy * vy, 1e-12)
+        rho = min(max((ux * vx + uy * vy) / max(vx * vx + vy * vy, 1e-12), 0.0), g[G_RHO_MAX])
         rho_r = rho / max(a2 - rho * b2, MIN_DEPTH)
     pan = math.radians(pan_deg) * g[G_SIGNS]
     tilt = math.radians(tilt_deg) * g[G_SIGNS + 1]
@@ -217,6 +236,16 @@ def geometry_add(g: FloatArray, pan_deg: float, tilt_deg: float, out: FloatArray
         px, py = project(g, side, y0, y1, y2)
         out[2 * side] += px
         out[2 * side + 1] += py
+
+
+@njit(cache=True)
+def inverse_depths(g: FloatArray, states: FloatArray, rays_left: FloatArray, rays_right: FloatArray,
+                   out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+    """Each motion vector's triangulated inverse depth ``rho`` (in baselines^-1, within ``[0, g[G_RHO_MAX]]``) into
+    ``out (n,)``, from the same inputs as :func:`predict_rows`. ``g`` is used as scratch for each feature's slots."""
+    for i in range(states.shape[0]):
+        fold_start(g, states[i, 0], states[i, 1], rays_left[i, 0], rays_left[i, 1], rays_right[i, 0], rays_right[i, 1], True)
+        out[i] = g[G_RHO]
 
 
 @njit(cache=True)

@@ -99,6 +99,10 @@ class _Evaluator:
         self.pixels = (np.ascontiguousarray(inputs[:, 4:6]), np.ascontiguousarray(inputs[:, 6:8]))
         self._rays: dict[tuple[int, bytes], FloatArray] = {}
 
+    def rays(self, cam: int, g: FloatArray) -> FloatArray:
+        """The rays ``(n, 2)`` of camera ``cam``'s pixels under the packed parameters ``g`` (cached by intrinsics)."""
+        return self._cached_rays(cam, g)
+
     def _cached_rays(self, cam: int, g: FloatArray) -> FloatArray:
         c = kernel.G_CAMS + 9 * cam
         key = (cam, np.r_[g[c : c + 9], g[kernel.G_R2 + cam]].tobytes())
@@ -153,7 +157,9 @@ class HeadGeometry:
 
     Fitted attributes: ``params_ (31,)`` (see :data:`PARAMETER_NAMES`), ``pan_sign_``, ``tilt_sign_``
     (which way a positive command turns the cameras in the camera frame), ``r2_max_ (2,)`` (squared
-    normalised radius of the data per camera), ``fit_result_``.
+    normalised radius of the data per camera), ``rho_max_`` (the largest inverse depth the model gives a
+    feature, baselines^-1: that of a disparity of the images' whole width, which no stereo match can
+    exceed), ``fit_result_``.
     """
 
     def __init__(
@@ -181,7 +187,8 @@ class HeadGeometry:
     # --- parameters -----------------------------------------------------------------------------
 
     @classmethod
-    def from_params(cls, params: npt.ArrayLike, pan_sign: float, tilt_sign: float, r2_max: npt.ArrayLike) -> HeadGeometry:
+    def from_params(cls, params: npt.ArrayLike, pan_sign: float, tilt_sign: float, r2_max: npt.ArrayLike,
+                    rho_max: float = math.inf) -> HeadGeometry:  # fmt: skip
         """A fitted model from stored parameters (see :meth:`state_arrays`); raises ``ValueError`` on bad values."""
         p = np.asarray(params, dtype=np.float64)
         r2 = np.asarray(r2_max, dtype=np.float64)
@@ -189,6 +196,8 @@ class HeadGeometry:
             raise ValueError(f"head geometry parameters must be {_N} finite numbers, got shape {p.shape}")
         if r2.shape != (2,) or not np.all(np.isfinite(r2)) or not np.all(r2 > 0):
             raise ValueError(f"r2_max must be two positive numbers, got {r2_max!r}")
+        if not (isinstance(rho_max, (int, float, np.floating)) and rho_max > 0 and not math.isnan(rho_max)):
+            raise ValueError(f"rho_max must be a positive number or inf, got {rho_max!r}")
         if pan_sign not in (-1.0, 1.0) or tilt_sign not in (-1.0, 1.0):
             raise ValueError(f"pan_sign and tilt_sign must be -1 or +1, got {pan_sign!r}, {tilt_sign!r}")
         for side in ("left", "right"):
@@ -199,20 +208,22 @@ class HeadGeometry:
         model.params_ = p.copy()
         model.pan_sign_, model.tilt_sign_ = float(pan_sign), float(tilt_sign)
         model.r2_max_ = r2.copy()
+        model.rho_max_ = float(rho_max)
         return model
 
     def state_arrays(self) -> FloatArray:
-        """Everything a fitted model needs, as one ``(35,)`` array: params, pan sign, tilt sign, r2_max."""
+        """Everything a fitted model needs, as one ``(36,)`` array: params, pan sign, tilt sign, r2_max, rho_max."""
         self._check_fitted()
-        return np.concatenate([self.params_, [self.pan_sign_, self.tilt_sign_], self.r2_max_])
+        return np.concatenate([self.params_, [self.pan_sign_, self.tilt_sign_], self.r2_max_, [self.rho_max_]])
 
     @classmethod
     def from_state_array(cls, state: npt.ArrayLike) -> HeadGeometry:
-        """Inverse of :meth:`state_arrays`."""
+        """Inverse of :meth:`state_arrays`; a ``(35,)`` state (no ``rho_max``) bounds no inverse depth."""
         s = np.asarray(state, dtype=np.float64)
-        if s.shape != (_N + 4,):
-            raise ValueError(f"a head-geometry state must have shape ({_N + 4},), got {s.shape}")
-        return cls.from_params(s[:_N], float(s[_N]), float(s[_N + 1]), s[_N + 2 :])
+        if s.shape not in ((_N + 4,), (_N + 5,)):
+            raise ValueError(f"a head-geometry state must have shape ({_N + 5},) or ({_N + 4},), got {s.shape}")
+        rho_max = float(s[_N + 4]) if s.shape[0] == _N + 5 else math.inf
+        return cls.from_params(s[:_N], float(s[_N]), float(s[_N + 1]), s[_N + 2 : _N + 4], rho_max)
 
     def parameters(self) -> dict[str, float]:
         """The fitted parameters by name."""
@@ -232,7 +243,7 @@ class HeadGeometry:
     # --- the model ------------------------------------------------------------------------------
 
     def _packed(self, p: FloatArray) -> FloatArray:
-        """The parameters ``p`` in the compiled kernel's layout (:mod:`saccade_model.geometry_kernel`, ``(60,)``), the
+        """The parameters ``p`` in the compiled kernel's layout (:mod:`saccade_model.geometry_kernel`, ``(61,)``), the
         feature slots zero: the axis signs, the tilt axis, the mount, the tilt axis offset, the right camera's
         orientation ``R_s`` and position ``t_s`` (unit length) in the left camera frame, the cameras, ``r2_max_``."""
         g = np.zeros(kernel.N_GEOMETRY)
@@ -247,13 +258,14 @@ class HeadGeometry:
         g[kernel.G_TS : kernel.G_TS + 3] = math.cos(el) * math.cos(az), math.sin(el), math.cos(el) * math.sin(az)
         g[kernel.G_CAMS : kernel.G_CAMS + 18] = p[_CAMERAS]
         g[kernel.G_R2 : kernel.G_R2 + 2] = self.r2_max_
+        g[kernel.G_RHO_MAX] = getattr(self, "rho_max_", math.inf)
         return g
 
     def _predict(self, p: FloatArray, inputs: FloatArray, parallax: bool = True) -> FloatArray:
         return _Evaluator(self, inputs).predict(p, parallax)
 
     def feature_arrays(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
-        """What the compiled one-feature path (:mod:`saccade_model.fast_predict`) needs, packed in ``(60,)``:
+        """What the compiled one-feature path (:mod:`saccade_model.fast_predict`) needs, packed in ``(61,)``:
         the parameters and every quantity of :meth:`predict` that depends only on the start state and the
         feature's pixels (its rays, depth and start pose folded together, :func:`geometry_kernel.fold_start`)."""
         self._check_fitted()
@@ -344,45 +356,78 @@ class HeadGeometry:
         r2 = np.array([np.max(np.sum(np.vstack([a[:, 4:6], u[:, 0:2]]) ** 2, axis=1)),
                        np.max(np.sum(np.vstack([a[:, 6:8], u[:, 2:4]]) ** 2, axis=1))]) / focal**2  # fmt: skip
         self.r2_max_ = 1.5 * r2
-        nit = nfev = 0
-        messages = []
+        self.rho_max_ = math.inf  # set from the fitted model's depths at the end
+        counts = {"nit": 0, "nfev": 0}
+        messages: list[str] = []
         inliers = np.ones(a.shape[0], dtype=bool)
-        for free_index, parallax in _STAGES:
+        success = False
+        for stage, (free_index, parallax) in enumerate(_STAGES):
             mask = np.zeros(_N, dtype=bool)
             mask[free_index] = True
-            for _ in range(self.trim_rounds + 1):
-                evaluator = _Evaluator(self, a[inliers])
-                target = u[inliers].ravel()
-                base = p
-
-                def residuals(free: FloatArray) -> FloatArray:  # used by this iteration's fit only
-                    q = base.copy()  # noqa: B023
-                    q[mask] = free  # noqa: B023
-                    return evaluator.predict(q, parallax).ravel() - target  # noqa: B023
-
-                # Levenberg-Marquardt (MINPACK): on these small dense problems it needs a fraction of the
-                # evaluations of the trust-region method (narrow lens: 6 s instead of 28 s, the same fit)
-                result = least_squares(residuals, p[mask], x_scale="jac", max_nfev=self.max_nfev * (int(mask.sum()) + 1), method="lm")
-                p = p.copy()
-                p[mask] = result.x
-                nit += 1
-                nfev += int(result.nfev)
-                messages.append(str(result.message))
+            for round_ in range(self.trim_rounds + 1):
+                # The very first fit sees every vector, wrong ones included: a Cauchy loss (scale: a hundredth of the
+                # focal length) keeps them from pulling it into another basin; the later ones, on trimmed vectors,
+                # use Levenberg-Marquardt (MINPACK), which on these small dense problems needs a fraction of the
+                # trust-region method's evaluations (narrow lens: 6 s instead of 28 s, the same fit).
+                robust = stage == 0 and round_ == 0
+                p, success = self._fit_free(p, a[inliers], u[inliers], mask, parallax, robust, 0.01 * focal, counts, messages)
                 error = np.abs(_Evaluator(self, a).predict(p, parallax) - u).max(axis=1)
                 scale = 1.4826 * float(np.median(error[inliers]))
                 keep = error <= max(self.outlier_factor * scale, self.min_outlier_px)
                 if np.array_equal(keep, inliers) or keep.sum() < 50:
                     break
                 inliers = keep
+        self._check_result(p, focal, inliers)
         self.params_ = p
+        # no stereo match spans more than the image: a disparity of its whole width (as the data show it) bounds rho
+        width = float(np.ptp(np.concatenate([a[:, 4], a[:, 6], u[:, 0], u[:, 2]])))
+        self.rho_max_ = width / focal if width > 0 else math.inf
         error = _Evaluator(self, a).predict(p) - u
         good = error[inliers]
         self.fit_result_ = GeometryFitResult(
-            x=p.copy(), fun=float(0.5 * np.sum(good**2)), nit=nit, nfev=nfev, success=bool(result.success),
+            x=p.copy(), fun=float(0.5 * np.sum(good**2)), nit=counts["nit"], nfev=counts["nfev"], success=success,
             message=messages[-1], rms_px=float(np.sqrt(np.mean(good**2))),
             median_px=float(np.median(np.abs(good))), n_samples=int(a.shape[0]), n_inliers=int(inliers.sum()),
         )  # fmt: skip
         return self
+
+    def _fit_free(self, p: FloatArray, a: FloatArray, u: FloatArray, mask: npt.NDArray[np.bool_], parallax: bool, robust: bool,
+                  f_scale: float, counts: dict[str, int], messages: list[str]) -> tuple[FloatArray, bool]:  # fmt: skip
+        """One least-squares fit of the parameters ``mask`` frees, the rest as in ``p``; returns the new parameters
+        and scipy's success flag (``counts`` and ``messages`` collect what the fit result reports)."""
+        evaluator = _Evaluator(self, a)
+        target = u.ravel()
+
+        def residuals(free: FloatArray) -> FloatArray:
+            q = p.copy()
+            q[mask] = free
+            return evaluator.predict(q, parallax).ravel() - target
+
+        budget = self.max_nfev * (int(mask.sum()) + 1)
+        if robust:
+            result = least_squares(residuals, p[mask], x_scale="jac", max_nfev=budget, method="trf", loss="cauchy", f_scale=f_scale)
+        else:
+            result = least_squares(residuals, p[mask], x_scale="jac", max_nfev=budget, method="lm")
+        out = p.copy()
+        out[mask] = result.x
+        counts["nit"] += 1
+        counts["nfev"] += int(result.nfev)
+        messages.append(str(result.message))
+        return out, bool(result.success)
+
+    def _check_result(self, p: FloatArray, focal: float, inliers: npt.NDArray[np.bool_]) -> None:
+        """Refuse a fit that cannot describe a head (``ValueError`` saying why): non-finite parameters, a focal length
+        beyond half or twice the one the motion per degree shows, or fewer than half the vectors explained."""
+        if not np.all(np.isfinite(p)):
+            raise ValueError("the head geometry fit diverged: non-finite parameters")
+        for side in ("left", "right"):
+            for name in ("fx", "fy"):
+                value = p[_INDEX[f"{side}_{name}"]]
+                if not 0.5 * focal <= value <= 2.0 * focal:
+                    raise ValueError(f"the head geometry fit diverged: {side}_{name} {value:.1f} px, the motion per degree "
+                                     f"shows {focal:.1f} px")  # fmt: skip
+        if inliers.mean() < 0.5:
+            raise ValueError(f"the head geometry explains only {inliers.mean():.0%} of the motion vectors: no head fits them")
 
     def __repr__(self) -> str:
         fitted = f", focal_px={self.focal_px:.1f}" if hasattr(self, "params_") else ""

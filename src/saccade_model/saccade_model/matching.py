@@ -16,7 +16,7 @@ pixel); :class:`MotionVectors` and :class:`StereoMatches` give **centred** pixel
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import cv2
@@ -322,13 +322,20 @@ class MotionVectors:
         """``(n, 4)`` ``(p_l(t+1), p_r(t+1))``."""
         return np.hstack([self.left_after, self.right_after])
 
+    def subset(self, keep: npt.ArrayLike) -> MotionVectors:
+        """The motion vectors selected by ``keep`` (a boolean mask or indices), same states and image size."""
+        rows = np.asarray(keep)
+        return replace(self, left_before=self.left_before[rows], right_before=self.right_before[rows], left_after=self.left_after[rows],
+                       right_after=self.right_after[rows], indices=self.indices[rows])  # fmt: skip
+
     def to_record(
-        self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE
+        self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE, n_rejected: int = 0
     ) -> SaccadeRecord:
-        """This saccade as a :class:`~saccade_model.samples.SaccadeRecord` (``target`` defaults to the reached state)."""
+        """This saccade as a :class:`~saccade_model.samples.SaccadeRecord` (``target`` defaults to the reached state;
+        ``n_rejected``: matches left out as not explained by the saccade)."""
         return SaccadeRecord(
             start=self.state_before.as_array(), end=self.state_after.as_array(), points=self.points,
-            target=None if target is None else np.asarray(target, dtype=np.float64), stamp=stamp, kind=kind,
+            target=None if target is None else np.asarray(target, dtype=np.float64), stamp=stamp, kind=kind, n_rejected=n_rejected,
         )  # fmt: skip
 
 

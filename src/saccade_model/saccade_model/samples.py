@@ -5,12 +5,17 @@ commanded target, a stamp, a kind (exploration or centring) and the matched feat
 ``p_l(t), p_r(t), p_l(t+1), p_r(t+1)`` in **centred pixels**. One motion vector is then the 8-D input
 ``a = (s(t), s(t+1), p_l(t), p_r(t))`` and the 4-D output ``u = (p_l(t+1), p_r(t+1))``.
 
-File format (version 1, little-endian), a single append-only file of framed records::
+File format (version 2, little-endian), a single append-only file of framed records::
 
     header  = b"SACSAMP\\0" | u32 version | u32 json_length | u32 crc32(json) | json metadata (UTF-8)
     record  = b"SREC" | u32 payload_length | u32 crc32(payload) | payload
-    payload = u32 saccade_index | u8 kind | 3 pad | u32 n | f64 stamp | f64[2] start | f64[2] target
-              | f64[2] end | f64[n, 8] points
+    payload = u32 saccade_index | u8 kind | u8 0 | u16 n_rejected | u32 n | f64 stamp | f64[2] start
+              | f64[2] target | f64[2] end | f64[n, 8] points
+
+``n_rejected`` counts the vectors matched but not explained by the saccade (see
+:class:`~saccade_core.saccade_record.SaccadeRecord`; at most 65535 are counted). Version 1 files (the
+same layout, with three pad bytes where version 2 has ``u8 0 | u16 n_rejected``) are read with
+``n_rejected = 0``, and a writer resuming one appends version-1 records.
 
 :class:`SampleSetWriter` writes the header atomically, then appends each saccade with one write and
 an ``fsync``; it never rewrites bytes already on disk, so a run killed mid-way keeps every completed
@@ -51,13 +56,15 @@ __all__ = [
     "TornRecordWarning",
 ]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+_READABLE_VERSIONS = (1, 2)
 
 _MAGIC = b"SACSAMP\x00"
 _HEADER = struct.Struct("<III")  # version, json length, json crc32
 _RECORD_MARK = b"SREC"
 _FRAME = struct.Struct("<II")  # payload length, payload crc32
-_PAYLOAD_HEAD = struct.Struct("<IB3xId6d")  # index, kind, n, stamp, start, target, end
+_PAYLOAD_HEAD = struct.Struct("<IBxHId6d")  # index, kind, n_rejected (version 2; pad in 1), n, stamp, start, target, end
+_MAX_REJECTED = 0xFFFF
 _FRAME_SIZE = len(_RECORD_MARK) + _FRAME.size
 _POINT_BYTES = 8 * 8
 
@@ -117,19 +124,21 @@ def _encode_header(metadata: SampleSetMetadata) -> bytes:
     return _MAGIC + _HEADER.pack(FORMAT_VERSION, len(text), zlib.crc32(text)) + text
 
 
-def _encode_record(index: int, record: SaccadeRecord) -> bytes:
+def _encode_record(index: int, record: SaccadeRecord, version: int = FORMAT_VERSION) -> bytes:
     assert record.target is not None  # set by __post_init__
+    rejected = min(record.n_rejected, _MAX_REJECTED) if version >= 2 else 0
     payload = (
-        _PAYLOAD_HEAD.pack(index, record.kind, record.n_samples, record.stamp, *record.start, *record.target, *record.end)
+        _PAYLOAD_HEAD.pack(index, record.kind, rejected, record.n_samples, record.stamp, *record.start, *record.target, *record.end)
         + np.ascontiguousarray(record.points, dtype="<f8").tobytes()
     )
     return _RECORD_MARK + _FRAME.pack(len(payload), zlib.crc32(payload)) + payload
 
 
-def _decode_payload(payload: bytes, expected_index: int, where: str) -> SaccadeRecord:
+def _decode_payload(payload: bytes, expected_index: int, where: str, version: int = FORMAT_VERSION) -> SaccadeRecord:
     if len(payload) < _PAYLOAD_HEAD.size:
         raise SampleSetError(f"{where}: payload of {len(payload)} bytes is shorter than its {_PAYLOAD_HEAD.size}-byte head")
-    index, kind, n, stamp, *states = _PAYLOAD_HEAD.unpack_from(payload)
+    index, kind, rejected, n, stamp, *states = _PAYLOAD_HEAD.unpack_from(payload)
+    rejected = rejected if version >= 2 else 0
     if index != expected_index:
         raise SampleSetError(f"{where}: saccade index {index}, expected {expected_index} (records out of order)")
     if len(payload) != _PAYLOAD_HEAD.size + n * _POINT_BYTES:
@@ -137,13 +146,15 @@ def _decode_payload(payload: bytes, expected_index: int, where: str) -> SaccadeR
     points = np.frombuffer(payload, dtype="<f8", offset=_PAYLOAD_HEAD.size).reshape(n, 8)
     try:
         values = np.array(states, dtype=np.float64)
-        return SaccadeRecord(start=values[0:2], target=values[2:4], end=values[4:6], points=points, stamp=stamp, kind=kind)
+        return SaccadeRecord(start=values[0:2], target=values[2:4], end=values[4:6], points=points, stamp=stamp, kind=kind,
+                             n_rejected=rejected)  # fmt: skip
     except ValueError as err:
         raise SampleSetError(f"{where}: invalid contents: {err}") from err
 
 
 @dataclass(frozen=True)
 class _Parsed:
+    version: int
     metadata: SampleSetMetadata
     records: tuple[SaccadeRecord, ...]
     valid_end: int  # byte offset after the last intact record
@@ -166,8 +177,9 @@ def _parse(path: Path, data: bytes) -> _Parsed:
     if len(data) < fixed:
         raise SampleSetError(f"{path}: truncated header ({len(data)} bytes, the fixed header has {fixed})")
     version, json_length, json_crc = _HEADER.unpack_from(data, len(_MAGIC))
-    if version != FORMAT_VERSION:
-        raise SampleSetError(f"{path}: sample-set format version {version}, this reader supports version {FORMAT_VERSION}")
+    if version not in _READABLE_VERSIONS:
+        raise SampleSetError(f"{path}: sample-set format version {version}, this reader supports versions "
+                             f"{', '.join(map(str, _READABLE_VERSIONS))}")  # fmt: skip
     text = data[fixed : fixed + json_length]
     if len(text) != json_length:
         raise SampleSetError(f"{path}: truncated header (metadata of {json_length} bytes, {len(text)} present)")
@@ -191,14 +203,14 @@ def _parse(path: Path, data: bytes) -> _Parsed:
                 if _frame_is_intact(data, later):
                     raise SampleSetError(f"{where}: record length field overruns intact later records: corrupt file")
                 later = data.find(_RECORD_MARK, later + 1)
-            return _Parsed(metadata, tuple(records), offset, len(data) - offset)
+            return _Parsed(version, metadata, tuple(records), offset, len(data) - offset)
         crc = _FRAME.unpack_from(head, len(_RECORD_MARK))[1]
         payload = data[offset + _FRAME_SIZE : offset + _FRAME_SIZE + length]
         if zlib.crc32(payload) != crc:
             raise SampleSetError(f"{where}: payload fails its CRC32 check (corrupt record)")
-        records.append(_decode_payload(payload, len(records), where))
+        records.append(_decode_payload(payload, len(records), where, version))
         offset += _FRAME_SIZE + length
-    return _Parsed(metadata, tuple(records), offset, 0)
+    return _Parsed(version, metadata, tuple(records), offset, 0)
 
 
 def _read(path: str | os.PathLike[str]) -> tuple[Path, bytes]:
@@ -365,6 +377,7 @@ class SampleSetWriter:
             os.close(fd)
             raise
         self.metadata = parsed.metadata
+        self.version = parsed.version  # a resumed version-1 file gets version-1 records
         self._n_saccades = len(parsed.records)
         self._fd = fd
         fsync_directory(self.path.parent if str(self.path.parent) else Path("."))
@@ -380,7 +393,7 @@ class SampleSetWriter:
             raise ValueError(f"{self.path}: writer is closed")
         if not isinstance(record, SaccadeRecord):
             raise TypeError(f"append expects a SaccadeRecord, got {type(record).__name__}")
-        frame = memoryview(_encode_record(self._n_saccades, record))
+        frame = memoryview(_encode_record(self._n_saccades, record, self.version))
         while frame:
             written = os.write(self._fd, frame)
             frame = frame[written:]

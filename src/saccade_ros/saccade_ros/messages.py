@@ -202,7 +202,9 @@ def saccade_from_message(msg: Any, image_size: tuple[int, int] | None = None) ->
         raw = raw[np.all(np.isfinite(raw), axis=1)]
         points = to_centred(raw.reshape(-1, 4, 2), image_size).reshape(-1, 8)
     end_stamp = _known_stamp(msg.end_stamp)
-    record = SaccadeRecord(start=np.array(start), end=np.array(reached), target=np.array(target), points=points, stamp=end_stamp, kind=kind)
+    rejected = int(getattr(msg, "rejected_vectors", 0))  # absent in bags recorded before the field existed
+    record = SaccadeRecord(start=np.array(start), end=np.array(reached), target=np.array(target), points=points, stamp=end_stamp,
+                           kind=kind, n_rejected=rejected)  # fmt: skip
     return SaccadeMessage(record=record, start_stamp=_known_stamp(msg.start_stamp), end_stamp=end_stamp,
                           command_stamp=_known_stamp(msg.header.stamp), predicted_error=float(msg.predicted_error),
                           achieved_error=float(msg.achieved_error), success=bool(msg.success), message=str(msg.message),

@@ -79,6 +79,7 @@ def saccade_msg(
                      left_after_x=p[4], left_after_y=p[5], right_after_x=p[6], right_after_y=p[7])
         for p in points.tolist()
     ]  # fmt: skip
+    msg.rejected_vectors = int(record.n_rejected)
     msg.predicted_error, msg.achieved_error = float(predicted_error), float(achieved_error)
     msg.success, msg.message = bool(success), message
     return msg
