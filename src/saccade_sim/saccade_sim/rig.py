@@ -31,7 +31,9 @@ from .config_io import (
     reject_unknown,
     resolve_config,
 )
+from .head_fixed import head_fixed_from_list
 from .motion import move_duration
+from .surfaces import Rectangle
 from .transforms import FLU_FROM_OPENCV, Pose, rot_x, rot_y, rot_z
 
 __all__ = ["CameraSpec", "ImagingSpec", "PtuSpec", "Rig", "load_rig"]
@@ -129,6 +131,7 @@ class Rig:
     tilt_axis_m: tuple[float, float, float]  # tilt axis origin in the pan frame (x fwd, y left, z up)
     cameras: tuple[CameraSpec, CameraSpec]  # (left, right)
     imaging: ImagingSpec
+    head_fixed: tuple[Rectangle, ...] = ()  # parts fixed to the tilt platform, tilt frame (shown only in a world with head_fixed)
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -170,7 +173,7 @@ class Rig:
     @staticmethod
     def from_dict(data: dict[str, Any]) -> Rig:
         """Build and validate a rig from the mapping of a rig file."""
-        reject_unknown(data, ("name", "image_size", "ptu", "tilt_axis_m", "cameras", "imaging"))
+        reject_unknown(data, ("name", "image_size", "ptu", "tilt_axis_m", "cameras", "imaging", "head_fixed"))
         width, height = get_vector(data, "image_size", 2, positive=True)
         if width != int(width) or height != int(height):
             raise ConfigError(f"key 'image_size': expected integers, got {data['image_size']!r}")
@@ -178,12 +181,14 @@ class Rig:
         reject_unknown(cameras_data, ("left", "right"), "cameras")
         left = _camera_from_dict(cameras_data, "left", (int(width), int(height)))
         right = _camera_from_dict(cameras_data, "right", (int(width), int(height)))
+        name = get_str(data, "name")
         rig = Rig(
-            name=get_str(data, "name"),
+            name=name,
             ptu=_ptu_from_dict(get_mapping(data, "ptu")),
             tilt_axis_m=get_vector(data, "tilt_axis_m", 3),  # type: ignore[arg-type]
             cameras=(left, right),
             imaging=_imaging_from_dict(get_mapping(data, "imaging", default={})),
+            head_fixed=head_fixed_from_list(data.get("head_fixed", []), name),
         )
         if rig.baseline_m < 1e-3:
             raise ConfigError(f"cameras: baseline {rig.baseline_m:.4g} m is not a stereo pair")

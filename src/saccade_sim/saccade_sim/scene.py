@@ -11,90 +11,35 @@ World frame (REP 103, metres): x forward, y left, z up. Orientations are ``rotat
   outward normals, named ``front`` (-x), ``back`` (+x), ``left`` (+y), ``right`` (-y), ``top`` (+z)
   and ``bottom`` (-z); ``texture`` is used for every face unless ``faces: {front: {...}}`` overrides it.
 
-``include: [name_or_path, ...]`` adds the surfaces of other scene files (their head placement is
-ignored). A texture's ``seed`` defaults to one derived from the scene ``seed`` and the surface's
-index, so every surface looks different but the scene is the same on every load.
+``include: [name_or_path, ...]`` adds the surfaces of other scene files (their head placement and
+movers are ignored). ``movers: [...]`` lists things that move through the room on their own
+(:mod:`saccade_sim.movers`); they appear only in a world with the ``movers`` phenomenon
+(:mod:`saccade_sim.world`). A texture's ``seed`` defaults to one derived from the scene ``seed``
+and the surface's index, so every surface looks different but the scene is the same on every load.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import numpy.typing as npt
-
 from .config_io import (
     ConfigError,
-    get_bool,
     get_float,
     get_int,
     get_mapping,
     get_str,
-    get_vector,
     load_yaml_mapping,
     reject_unknown,
     resolve_config,
 )
-from .textures import TextureSpec, texture_size, texture_spec_from_dict
-from .transforms import Pose, rot_y, rot_z, rotation_from_ypr
+from .movers import Mover, movers_from_list
+from .surfaces import BOX_FACES, Rectangle, pose_from_dict, surface_from_dict
+from .transforms import Pose
 
 __all__ = ["BOX_FACES", "Rectangle", "Scene", "load_scene"]
-
-FloatArray = npt.NDArray[np.float64]
-
-# Canonical rectangle axes: texture columns (u), texture rows (v), front normal.
-_U_AXIS = np.array([0.0, -1.0, 0.0])
-_V_AXIS = np.array([0.0, 0.0, -1.0])
-
-# face name -> (rotation in the box frame, centre offset as fractions of the size, (width, height) size indices)
-BOX_FACES: dict[str, tuple[FloatArray, tuple[float, float, float], tuple[int, int]]] = {
-    "front": (np.eye(3), (-0.5, 0.0, 0.0), (1, 2)),
-    "back": (rot_z(180.0), (0.5, 0.0, 0.0), (1, 2)),
-    "left": (rot_z(-90.0), (0.0, 0.5, 0.0), (0, 2)),
-    "right": (rot_z(90.0), (0.0, -0.5, 0.0), (0, 2)),
-    "top": (rot_y(90.0), (0.0, 0.0, 0.5), (1, 0)),
-    "bottom": (rot_y(-90.0), (0.0, 0.0, -0.5), (1, 0)),
-}
-
-
-@dataclass(frozen=True)
-class Rectangle:
-    """A textured planar rectangle (metres, world frame)."""
-
-    name: str
-    pose: Pose  # world pose of the rectangle frame; origin at the centre
-    width_m: float
-    height_m: float
-    texture: TextureSpec
-    two_sided: bool = True  # False: seen only from the front (box faces)
-
-    @property
-    def u_axis(self) -> FloatArray:
-        """Unit world direction of increasing texture column."""
-        return np.asarray(self.pose.rotation @ _U_AXIS, dtype=np.float64)
-
-    @property
-    def v_axis(self) -> FloatArray:
-        """Unit world direction of increasing texture row."""
-        return np.asarray(self.pose.rotation @ _V_AXIS, dtype=np.float64)
-
-    @property
-    def normal(self) -> FloatArray:
-        """Unit world normal on the front side."""
-        return np.cross(self.v_axis, self.u_axis)
-
-    @property
-    def origin(self) -> FloatArray:
-        """World position of the texture's top-left corner (metres)."""
-        return self.pose.translation - 0.5 * self.width_m * self.u_axis - 0.5 * self.height_m * self.v_axis
-
-    def corners(self) -> FloatArray:
-        """The four world corners ``(4, 3)``: top-left, top-right, bottom-right, bottom-left."""
-        o, u, v = self.origin, self.width_m * self.u_axis, self.height_m * self.v_axis
-        return np.stack([o, o + u, o + u + v, o + v])
 
 
 @dataclass(frozen=True)
@@ -105,6 +50,7 @@ class Scene:
     head_pose: Pose  # world pose of the PTU base frame
     rectangles: tuple[Rectangle, ...]
     source: str = ""  # file it came from, for messages
+    movers: tuple[Mover, ...] = ()  # things that move on their own (shown only in a world with movers)
 
     def rectangle(self, name: str) -> Rectangle:
         """The rectangle called ``name`` (box faces are ``"<box>.<face>"``)."""
@@ -146,21 +92,8 @@ def _load_scene_file(path: Path, chain: tuple[Path, ...]) -> Scene:
         raise ConfigError(f"scene {str(path)!r}: {error}") from error
 
 
-def _pose_from(data: dict[str, Any], prefix: str) -> Pose:
-    position = get_vector(data, "position_m", 3, prefix)
-    rotation = get_mapping(data, "rotation_deg", prefix, default={})
-    where = f"{prefix}.rotation_deg" if prefix else "rotation_deg"
-    reject_unknown(rotation, ("yaw", "pitch", "roll"), where)
-    angles = [get_float(rotation, key, where, 0.0, minimum=-360.0, maximum=360.0) for key in ("yaw", "pitch", "roll")]
-    return Pose(rotation_from_ypr(*angles), np.array(position))
-
-
-def _derived_seed(scene_seed: int, *indices: int) -> int:
-    return int(np.random.SeedSequence([scene_seed, *indices]).generate_state(1)[0])
-
-
 def _scene_from_dict(data: dict[str, Any], base_dir: Path, source: str, chain: tuple[Path, ...]) -> Scene:
-    reject_unknown(data, ("name", "seed", "texels_per_m", "head", "include", "surfaces"))
+    reject_unknown(data, ("name", "seed", "texels_per_m", "head", "include", "surfaces", "movers"))
     name = get_str(data, "name")
     seed = get_int(data, "seed", default=0, minimum=0)
     density = get_float(data, "texels_per_m", default=250.0, minimum=1.0, maximum=1e5)
@@ -184,52 +117,16 @@ def _scene_from_dict(data: dict[str, Any], base_dir: Path, source: str, chain: t
         prefix = f"surfaces[{index}]"
         if not isinstance(surface, dict):
             raise ConfigError(f"key {prefix!r}: expected a mapping, got {surface!r}")
-        rectangles.extend(_surface_from_dict(surface, prefix, seed, index, density))
+        rectangles.extend(surface_from_dict(surface, prefix, seed, index, density))
     names = [rectangle.name for rectangle in rectangles]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ConfigError(f"duplicate surface names {duplicates}")
     if not rectangles:
         raise ConfigError("the scene has no surfaces")
-    return Scene(name=name, head_pose=_pose_from(head, "head"), rectangles=tuple(rectangles), source=source)
-
-
-def _check_texture_size(texture: TextureSpec, size_m: tuple[float, float], where: str) -> None:
-    if texture.kind == "photo":
-        return  # photos are stretched over the surface at their own size
-    try:
-        texture_size(texture, size_m)
-    except ValueError as error:
-        raise ConfigError(f"key {where!r}: {error}") from error
-
-
-def _surface_from_dict(data: dict[str, Any], prefix: str, seed: int, index: int, density: float) -> list[Rectangle]:
-    kind = get_str(data, "type", prefix, choices=("rectangle", "box"))
-    common = ("name", "type", "position_m", "rotation_deg", "size_m", "texture")
-    name = get_str(data, "name", prefix, default=f"surface{index}")
-    prefix = f"{prefix} ({name})"
-    pose = _pose_from(data, prefix)
-    texture_data = get_mapping(data, "texture", prefix)
-    if kind == "rectangle":
-        reject_unknown(data, common + ("two_sided",), prefix)
-        width, height = get_vector(data, "size_m", 2, prefix, positive=True)
-        texture = texture_spec_from_dict(texture_data, f"{prefix}.texture", _derived_seed(seed, index), density)
-        _check_texture_size(texture, (width, height), f"{prefix}.texture")
-        return [Rectangle(name, pose, width, height, texture, get_bool(data, "two_sided", prefix, True))]
-    reject_unknown(data, common + ("faces",), prefix)
-    size = get_vector(data, "size_m", 3, prefix, positive=True)
-    faces = get_mapping(data, "faces", prefix, default={})
-    reject_unknown(faces, tuple(BOX_FACES), f"{prefix}.faces")
-    rectangles = []
-    for face_index, (face, (rotation, offset, (wi, hi))) in enumerate(BOX_FACES.items()):
-        if face in faces:
-            texture = texture_spec_from_dict(get_mapping(faces, face, f"{prefix}.faces"), f"{prefix}.faces.{face}", _derived_seed(seed, index, face_index), density)
-        else:  # the shared texture: a different seed on every face, even when the seed is given
-            texture = texture_spec_from_dict(texture_data, f"{prefix}.texture", _derived_seed(seed, index, face_index), density)
-            if "seed" in texture_data:
-                texture = replace(texture, seed=_derived_seed(texture.seed, face_index))
-        _check_texture_size(texture, (size[wi], size[hi]), f"{prefix}.faces.{face}" if face in faces else f"{prefix}.texture")
-        centre = np.array([offset[0] * size[0], offset[1] * size[1], offset[2] * size[2]])
-        face_pose = pose @ Pose(rotation, centre)
-        rectangles.append(Rectangle(f"{name}.{face}", face_pose, size[wi], size[hi], texture, two_sided=False))
-    return rectangles
+    movers = movers_from_list(data.get("movers", []), seed, density)
+    mover_names = [mover.name for mover in movers]
+    clashes = sorted({n for n in mover_names if mover_names.count(n) > 1})
+    if clashes:
+        raise ConfigError(f"key 'movers': duplicate mover names {clashes}")
+    return Scene(name=name, head_pose=pose_from_dict(head, "head"), rectangles=tuple(rectangles), source=source, movers=movers)
