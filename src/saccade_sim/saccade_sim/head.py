@@ -7,21 +7,38 @@ its duration when ``speed_limited`` (else moves are instantaneous), and every ca
 with the clock and then advances it by one frame period (``1 / imaging.frame_rate_hz``).
 Captures are numbered from 0; the noise of capture ``f`` is drawn from ``SeedSequence([seed, f,
 camera])``, so two heads with the same seed and the same calls give byte-identical images.
+
+In a messy world (``world``, :mod:`saccade_sim.world`) a capture is the frame exposed from the
+clock on with every phenomenon applied (:class:`~saccade_sim.exposure.WorldRenderer`); a frame
+of which either image is lost is skipped and the next one taken (the clock advances a frame
+period per lost frame, the frame number too); the pair's stamp is the left camera's stamp, which
+with stamp jitter is not the true exposure start (:meth:`SimulatedHead.exposure_of` gives the
+truth). A world with time-dependent phenomena forces ``speed_limited`` timing: moves take their
+trapezoidal duration, captures a frame period, and movers move meanwhile.
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from pathlib import Path
 
-from saccade_core.head import HeadLimits, HeadState, StereoPair
+from saccade_core.head import HeadLimits, HeadState, HeadTimeout, StereoPair
 from saccade_core.validation import finite_number
 
+from .exposure import FrameExposure, WorldRenderer
 from .ground_truth import GroundTruth
+from .random_streams import stream
 from .render import Renderer
 from .rig import Rig, load_rig
 from .scene import Scene, load_scene
+from .scene_change import SceneChange, change_scene
+from .stream import FrameStream
+from .world import WorldProfile, load_world
 
 __all__ = ["SimulatedHead"]
+
+_MAX_LOST = 1000  # consecutive lost frames before a capture gives up (a drop probability <= 0.9 makes this ~1e-46)
+_KEPT_EXPOSURES = 100_000  # exposures remembered for exposure_of (a few hundred bytes each)
 
 
 class SimulatedHead:
@@ -34,13 +51,16 @@ class SimulatedHead:
         seed: int = 0,
         speed_limited: bool = False,
         *,
+        world: str | Path | WorldProfile = "clean",
         initial_state: tuple[float, float] = (0.0, 0.0),
         renderer: Renderer | None = None,
     ) -> None:
-        """``rig``/``scene`` are models or names/paths of YAML files; ``seed`` sets the sensor noise.
+        """``rig``/``scene`` are models or names/paths of YAML files; ``seed`` sets the sensor noise and every random
+        process of the world; ``world`` a :class:`~saccade_sim.world.WorldProfile` or anything
+        :func:`~saccade_sim.world.load_world` takes (``"clean"``, ``"messy"``, a phenomenon, a YAML path).
 
-        ``renderer`` may be passed to share one (and its textures) between heads of the same rig
-        and scene.
+        ``speed_limited`` is forced on when the world has time-dependent phenomena. ``renderer``
+        may be passed to share one (and its textures) between heads of the same rig and scene.
         """
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed must be a non-negative int, got {seed!r}")
@@ -49,13 +69,20 @@ class SimulatedHead:
         if renderer is not None and (renderer.rig != self.rig or renderer.scene is not self.scene):
             raise ValueError("renderer was built for another rig or scene")
         self.renderer: Renderer = renderer if renderer is not None else Renderer(self.rig, self.scene)
-        self.ground_truth: GroundTruth = GroundTruth(self.rig, self.scene)
+        self.world: WorldProfile = load_world(world, self.rig, self.scene)
+        self.ground_truth: GroundTruth = GroundTruth(self.rig, self.scene, self.world if not self.world.is_clean else None)
         self.seed = seed
-        self.speed_limited = bool(speed_limited)
+        self.speed_limited = bool(speed_limited) or self.world.time_dependent
         self.clock: float = 0.0  # simulated seconds
-        self.frame_index: int = 0  # number of captures so far
+        self.frame_index: int = 0  # number of frames exposed so far (lost ones included)
+        self.frames_lost: int = 0
+        self.scene_changes: int = 0
         self._check_target(*initial_state)
         self._steps = self.rig.ptu.to_steps(*initial_state)
+        self._exposer = WorldRenderer(self.renderer, self.world, seed) if not self.world.is_clean else None
+        self._stream = FrameStream(self.world.frame_drops, self.world.stamp_jitter, seed)
+        self._exposures: OrderedDict[tuple[float, float, float], FrameExposure] = OrderedDict()
+        self.last_exposure: FrameExposure | None = None
 
     @property
     def limits(self) -> HeadLimits:
@@ -102,10 +129,57 @@ class SimulatedHead:
         return reached
 
     def capture(self) -> StereoPair:
-        """Render the stereo pair at the current state, stamped with the simulated clock."""
+        """The next stereo pair at the current state that is not lost, stamped (see the module docstring)."""
         state = self.state()
-        left, right = self.renderer.render_pair(state.pan, state.tilt, seed=self.seed, frame=self.frame_index)
-        pair = StereoPair(left=left, right=right, stamp=self.clock, state=state)
-        self.frame_index += 1
-        self.clock += 1.0 / self.rig.imaging.frame_rate_hz
-        return pair
+        period = 1.0 / self.rig.imaging.frame_rate_hz
+        if self._exposer is None:
+            left, right = self.renderer.render_pair(state.pan, state.tilt, seed=self.seed, frame=self.frame_index)
+            pair = StereoPair(left=left, right=right, stamp=self.clock, state=state)
+            self.frame_index += 1
+            self.clock += period
+            return pair
+        for _ in range(_MAX_LOST):
+            frame, start = self.frame_index, self.clock
+            self.frame_index += 1
+            self.clock += period
+            if self._stream.pair_dropped(frame):
+                self.frames_lost += 1
+                continue
+            (left, right), exposure = self._exposer.render_pair(lambda _t: (state.pan, state.tilt), start, frame)
+            stamp = self._stream.stamp(start, frame, 0)
+            self._remember(stamp, state, exposure)
+            return StereoPair(left=left, right=right, stamp=stamp, state=state)
+        raise HeadTimeout(f"{_MAX_LOST} frames in a row were lost (frame_drops probability {self.world.frame_drops!r})")
+
+    def _remember(self, stamp: float, state: HeadState, exposure: FrameExposure) -> None:
+        self.last_exposure = exposure
+        self._exposures[(stamp, state.pan, state.tilt)] = exposure
+        while len(self._exposures) > _KEPT_EXPOSURES:
+            self._exposures.popitem(last=False)
+
+    def exposure_of(self, pair: StereoPair) -> FrameExposure:
+        """How ``pair`` (captured by this head in a messy world) was truly exposed: its frame, each camera's exposure
+        start, time, gain and readout (for the ground truth's ``time``). ``KeyError`` for a pair not known."""
+        key = (pair.stamp, pair.state.pan, pair.state.tilt)
+        if key not in self._exposures:
+            raise KeyError(f"no exposure recorded for a pair stamped {pair.stamp!r} at {pair.state!r} (clean world, or another head's pair)")
+        return self._exposures[key]
+
+    def change_scene(self) -> SceneChange | None:
+        """Apply the world's scene change (boxes moved, the light switched); None when the world has none.
+
+        The renderer, the ground truth (:attr:`ground_truth`, a new object) and :attr:`scene` follow
+        the changed scene; each call is a new change (the light switches back on every second one).
+        """
+        spec = self.world.scene_change
+        if spec is None:
+            return None
+        self.scene_changes += 1
+        scene, change = change_scene(self.scene, self.rig, spec, stream(self.seed, "scene_change", self.scene_changes), self.scene_changes)
+        self.scene = scene
+        self.renderer = self.renderer.for_scene(scene)
+        self.ground_truth = self.ground_truth.with_scene(scene)
+        assert self._exposer is not None  # the world is not clean
+        self._exposer.set_renderer(self.renderer)
+        self._exposer.light_factor = change.light_factor
+        return change
