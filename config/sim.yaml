@@ -19,3 +19,5 @@ sim:
     capture_mode: stream_and_request  # the 15 Hz stream, and a pair at once on stereo/trigger | stream | on_request (only those)
     compressed_format: png          # .../image_raw/compressed: png (lossless) | jpeg (about 4x smaller)
     jpeg_quality: 90
+    world: clean                    # what real cameras and rooms add: clean | messy | a phenomenon | a,b | config/worlds/<name> | a path (docs/world.md)
+    world_overrides: ""             # settings over the world, e.g. "{compression: {quality: 60}, frame_drops: null}"

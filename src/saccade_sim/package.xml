@@ -13,6 +13,7 @@
   <exec_depend>saccade_ros</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>saccade_core</exec_depend>
   <exec_depend>saccade_stereo_camera</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -18,7 +18,7 @@
 5. JPEG at the camera's quality.
 
 A world whose phenomena change no image (frame drops, stamp jitter, scene change alone, its light
-not switched) renders exactly as the plain renderer. State: the auto-exposure loops and the light switch.
+not switched) renders exactly as the plain renderer. State: the auto-exposure loops, the scene (changes) and its light switch.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from .head_fixed import defocus_sigma_px
 from .photometric import CameraPattern, SlowDrift, camera_pattern, flicker_gain, jpeg_roundtrip
 from .random_streams import stream
 from .render import Renderer, sensor_noise
+from .scene_change import SceneChange, change_scene
 from .shutter import row_starts, row_weights, sample_times
 from .tiles import TileSet
 from .world import WorldProfile
@@ -93,6 +94,7 @@ class WorldRenderer:
         self.world = world
         self.seed = int(seed)
         self.light_factor = 1.0  # the scene's light switch (scene changes)
+        self.scene_changes = 0
         rig = renderer.rig
         self._patterns = tuple(camera_pattern(renderer.canvases[c], rig.image_size, stream(world.seed, "camera_pattern", c),
                                               vignetting=world.vignetting, defects=world.sensor_defects, compression=world.compression)
@@ -108,11 +110,18 @@ class WorldRenderer:
         self._movers = tuple(world.movers.movers or ()) if world.movers is not None else ()
         self._overlays = tuple(self._head_fixed_overlay(c) for c in (0, 1))
 
-    def set_renderer(self, renderer: Renderer) -> None:
-        """Draw with ``renderer`` from now on (the same rig; e.g. the scene after a change)."""
-        if renderer.rig is not self.renderer.rig:
-            raise ValueError("set_renderer needs a renderer of the same rig")
-        self.renderer = renderer
+    def change_scene(self) -> SceneChange | None:
+        """Apply the world's scene change to the scene drawn from now on (see :mod:`saccade_sim.scene_change`); None
+        when the world has none. :attr:`renderer` is then the changed scene's."""
+        spec = self.world.scene_change
+        if spec is None:
+            return None
+        self.scene_changes += 1
+        rng = stream(self.seed, "scene_change", self.scene_changes)
+        scene, change = change_scene(self.renderer.scene, self.renderer.rig, spec, rng, self.scene_changes)
+        self.renderer = self.renderer.for_scene(scene)
+        self.light_factor = change.light_factor
+        return change
 
     def light(self, time_s: float) -> float:
         """The room's light level at ``time_s`` relative to the scene's nominal light."""

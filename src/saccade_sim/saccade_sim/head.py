@@ -27,11 +27,10 @@ from saccade_core.validation import finite_number
 
 from .exposure import FrameExposure, WorldRenderer
 from .ground_truth import GroundTruth
-from .random_streams import stream
 from .render import Renderer
 from .rig import Rig, load_rig
 from .scene import Scene, load_scene
-from .scene_change import SceneChange, change_scene
+from .scene_change import SceneChange
 from .stream import FrameStream
 from .world import WorldProfile, load_world
 
@@ -171,15 +170,11 @@ class SimulatedHead:
         The renderer, the ground truth (:attr:`ground_truth`, a new object) and :attr:`scene` follow
         the changed scene; each call is a new change (the light switches back on every second one).
         """
-        spec = self.world.scene_change
-        if spec is None:
+        change = self._exposer.change_scene() if self._exposer is not None else None
+        if change is None or self._exposer is None:
             return None
         self.scene_changes += 1
-        scene, change = change_scene(self.scene, self.rig, spec, stream(self.seed, "scene_change", self.scene_changes), self.scene_changes)
-        self.scene = scene
-        self.renderer = self.renderer.for_scene(scene)
-        self.ground_truth = self.ground_truth.with_scene(scene)
-        assert self._exposer is not None  # the world is not clean
-        self._exposer.set_renderer(self.renderer)
-        self._exposer.light_factor = change.light_factor
+        self.renderer = self._exposer.renderer
+        self.scene = self.renderer.scene
+        self.ground_truth = self.ground_truth.with_scene(self.scene)
         return change

@@ -181,6 +181,16 @@ class PtuEmulator:
         with self._lock:
             return self.unit.state(self._clock())
 
+    def now(self) -> float:
+        """The emulator's clock, seconds (monotonic)."""
+        return self._clock()
+
+    def state_at(self, when: float) -> EmulatorState:
+        """The state at ``when`` (the emulator's clock) as the current motion plan has it: exact within the plan (also
+        ahead of now), and before the latest command the position that command started from."""
+        with self._lock:
+            return self.unit.state(when)
+
     def position_deg(self) -> tuple[float, float]:
         """``(pan, tilt)`` in degrees, now."""
         s = self.state()

@@ -16,6 +16,18 @@ one: the stream goes on one frame period after it); optionally the true position
 ``(seed, f)``. With ``render_unsubscribed`` false (the default) no frame is rendered while
 nobody subscribes to either image topic, so an idle simulator costs little CPU.
 
+``world`` (default ``clean``: the images above) adds what real cameras and rooms do
+(:mod:`saccade_sim.world`: ``messy``, a phenomenon, a combination, a YAML path; ``world_overrides``
+changes settings, e.g. ``"{compression: {quality: 60}, frame_drops: null}"``). A frame is then
+exposed over a window ending at the tick (``exposure_s`` plus the rolling shutter's readout), the
+rendering following the emulated PTU's motion profile through it and the movers moving; its
+images carry the camera's stamp (the true exposure start plus the stamp jitter), a lost image is
+not published (a pair asked for on the trigger is exposed again a frame period later, as a camera
+delivers its next frame), and the ground truth is stamped with the true exposure start. World time
+(the movers', the drifts') is the seconds since the stamp latched on ``sim/world_epoch``
+(``std_msgs/Header``, ``frame_id`` the world's name). ``sim/change_scene`` (``std_srvs/Trigger``)
+applies the world's scene change (boxes moved, the light switched).
+
 Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
 """
 
@@ -25,11 +37,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import cv2
+import yaml
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from rclpy.timer import Timer
 from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
+from std_srvs.srv import Trigger
 
 from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
@@ -47,13 +63,16 @@ from saccade_stereo_camera.calibration import CameraCalibration
 from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 
 from .config_io import ConfigError
+from .exposure import WorldRenderer
 from .ptu_emulator import PtuEmulator
 from .ptu_unit import EmulatorConfig
 from .render import Renderer
 from .rig import Rig, load_rig
 from .scene import load_scene
+from .stream import FrameStream
+from .world import WORLD_NAMES, WorldProfile, load_world, override_world
 
-__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations"]
+__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations", "world_from_parameters"]
 
 NODE_NAME = "sim"
 
@@ -77,7 +96,23 @@ PARAMETERS: ParameterTable = (
     ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: about 4x smaller)",
                                         COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
+    ("world", "clean", text(f"what real cameras and rooms add: one of {', '.join(WORLD_NAMES)}, a comma-separated "
+                            "combination, a name in config/worlds or a world YAML path")),
+    ("world_overrides", "", text("settings over the world, a YAML mapping as a string, e.g. "
+                                 "'{compression: {quality: 60}, frame_drops: null}' ('': none)")),
 )  # fmt: skip
+
+
+def world_from_parameters(world: str, overrides: str, rig: Rig, scene: object) -> WorldProfile:
+    """The resolved world of the ``world`` and ``world_overrides`` parameters (``ConfigError`` naming a bad one)."""
+    profile = load_world(world)
+    if overrides.strip():
+        try:
+            mapping = yaml.safe_load(overrides)
+        except yaml.YAMLError as error:
+            raise ConfigError(f"world_overrides is not valid YAML: {error}") from error
+        profile = override_world(profile, mapping)
+    return load_world(profile, rig, scene)  # type: ignore[arg-type]
 
 
 def emulator_config(rig: Rig, *, baudrate: int | None = 9600, reset_duration: float = 3.0) -> EmulatorConfig:
@@ -116,6 +151,7 @@ class SimNode(Node):
         baud = int(get("emulator_baud"))  # type: ignore[call-overload]
         link = str(get("pty_link"))
         self.renderer = Renderer(self.rig, scene)  # seconds: builds the scene's textures
+        self.world = world_from_parameters(str(get("world")), str(get("world_overrides")), self.rig, scene)
         config = emulator_config(self.rig, baudrate=baud or None, reset_duration=float(get("reset_duration_s")))  # type: ignore[arg-type]
         self.emulator = PtuEmulator(config, link_path=Path(link) if link else None)
         pty = self.emulator.start()
@@ -136,6 +172,9 @@ class SimNode(Node):
         self._info_pubs = tuple(self.create_publisher(CameraInfo, f"stereo/{side}/camera_info", 10) for side in ("left", "right"))
         self._truth_pub = self.create_publisher(JointState, "sim/ground_truth_joint_states", 10) if get("publish_ground_truth") else None
         self._port_pub.publish(String(data=self.port))
+        self._exposer: WorldRenderer | None = None
+        if not self.world.is_clean:
+            self._start_world(latched)
         self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
         print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
@@ -143,6 +182,20 @@ class SimNode(Node):
             f"rig {self.rig.name!r}, scene {str(get('scene'))!r}, {self.rig.image_size[0]}x{self.rig.image_size[1]} "
             f"at {float(get('rate_hz')):g} Hz; PTU port {self.port!r}"  # type: ignore[arg-type]
         )
+
+    def _start_world(self, latched: QoSProfile) -> None:
+        """The world's exposures, stream and scene changes; its epoch published latched."""
+        self._exposer = WorldRenderer(self.renderer, self.world, self.seed)
+        self._frames = FrameStream(self.world.frame_drops, self.world.stamp_jitter, self.seed)
+        self._epoch_s = self.emulator.now()  # world time 0 on the emulator's clock
+        self._epoch_ns = self.get_clock().now().nanoseconds  # and on the ROS clock
+        readout = self.world.rolling_shutter.readout_s if self.world.rolling_shutter is not None else 0.0
+        self._lead_s = self.world.exposure_s + readout  # a frame is complete when published
+        self._retries: list[Timer] = []
+        epoch = self.create_publisher(Header, "sim/world_epoch", latched)
+        epoch.publish(Header(stamp=Time(nanoseconds=self._epoch_ns).to_msg(), frame_id=self.world.name))
+        self.create_service(Trigger, "sim/change_scene", self._on_change_scene)
+        self.get_logger().info(f"world {self.world.name!r}: {', '.join(self.world.active)}")
 
     def _value(self, name: str) -> object:
         return self.get_parameter(name).value
@@ -163,16 +216,29 @@ class SimNode(Node):
     def _on_trigger(self, _request: Header) -> None:
         """A pair asked for on ``stereo/trigger``: exposed now. Streaming, it takes the place of the stream's next
         pair, which follows one frame period after it (a sensor exposes one frame at a time)."""
-        self._expose()
+        self._expose(triggered=True)
         if self._stream:
             self._timer.reset()
+
+    def _on_change_scene(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        change = self._exposer.change_scene() if self._exposer is not None else None
+        response.success = change is not None
+        if change is None:
+            response.message = f"world {self.world.name!r} has no scene_change"
+        else:
+            moved = ", ".join(f"{name} by ({dx:+.2f}, {dy:+.2f}) m, {turn:+.0f} deg" for name, (dx, dy), turn in change.moved) or "nothing"
+            response.message = f"moved {moved}; light x{change.light_factor:g}"
+        return response
 
     def _tick(self) -> None:
         """A frame period: the ground truth, and the stream's pair when streaming."""
         self._expose(images=self._stream)
 
-    def _expose(self, *, images: bool = True) -> None:
+    def _expose(self, *, images: bool = True, triggered: bool = False) -> None:
         """The ground truth now and (when ``images`` and wanted) the pair rendered at it, all with one stamp."""
+        if self._exposer is not None:
+            self._expose_world(images, triggered)
+            return
         truth = self.emulator.state()
         stamp = self.get_clock().now().to_msg()
         if self._truth_pub is not None:
@@ -187,6 +253,55 @@ class SimNode(Node):
         ):
             camera.publish(image, "mono8", stamp, frame_id)
             info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
+
+    def _expose_world(self, images: bool, triggered: bool) -> None:
+        """A frame of the world exposed over the window ending now (see the module docstring)."""
+        assert self._exposer is not None
+        start = self.emulator.now() - self._epoch_s - self._lead_s  # world time
+        truth = self.emulator.state_at(self._epoch_s + start)
+        if self._truth_pub is not None:
+            self._truth_pub.publish(joint_state_message(self.joint_names, (truth.pan, truth.tilt), (truth.pan_velocity, truth.tilt_velocity),
+                                                        self._ros_stamp(start)))  # fmt: skip
+        if not (images and self._wanted()):
+            return
+        frame = self.frame
+        self.frame += 1
+        lost = [self._frames.dropped(frame, camera) for camera in (0, 1)]
+        if triggered and any(lost):  # the camera delivers its next frame
+            self._retry(1.0 / self.rig.imaging.frame_rate_hz)
+            return
+        if all(lost):
+            return
+
+        def trajectory(when: float) -> tuple[float, float]:
+            state = self.emulator.state_at(self._epoch_s + when)
+            return state.pan, state.tilt
+
+        pair, exposure = self._exposer.render_pair(trajectory, start, frame, noise=self.noise)
+        for index, (image, calibration, frame_id, camera, info_pub) in enumerate(zip(
+            pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True
+        )):  # fmt: skip
+            if lost[index]:
+                continue
+            stamp = self._ros_stamp(self._frames.stamp(exposure.cameras[index].start_s, frame, index))
+            camera.publish(image, "mono8", stamp, frame_id)
+            info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
+
+    def _retry(self, delay_s: float) -> None:
+        """Expose a triggered pair again after ``delay_s`` (a one-shot timer)."""
+
+        def fire() -> None:
+            timer.cancel()
+            self.destroy_timer(timer)
+            self._retries.remove(timer)
+            self._expose(triggered=True)
+
+        timer = self.create_timer(delay_s, fire)
+        self._retries.append(timer)
+
+    def _ros_stamp(self, world_s: float) -> object:
+        """The ROS time (message) of world time ``world_s``."""
+        return Time(nanoseconds=self._epoch_ns + round(world_s * 1e9)).to_msg()
 
     def close(self) -> None:
         """Stop the emulator (its pty vanishes, the symlink is removed)."""

@@ -53,7 +53,7 @@ if TYPE_CHECKING:
     from .rig import Rig
     from .scene import Scene
 
-__all__ = ["GROUPS", "PHENOMENA", "WORLD_NAMES", "WorldProfile", "load_world"]
+__all__ = ["GROUPS", "PHENOMENA", "WORLD_NAMES", "WorldProfile", "load_world", "override_world"]
 
 PHENOMENA: dict[str, type[Any]] = {
     "auto_exposure": AutoExposureSpec,
@@ -244,12 +244,19 @@ def _messy() -> WorldProfile:
 
 def _world_from_dict(data: dict[str, Any], source: str) -> WorldProfile:
     reject_unknown(data, ("name", "base", "seed", "exposure_s", *PHENOMENA))
-    base_name = get_str(data, "base", default="clean")
-    if base_name.strip() == get_str(data, "name", default="") or _is_path(base_name):
+    base_name = get_str(data, "base", default="clean").strip()
+    if base_name == get_str(data, "name", default="") or _is_path(base_name):
         raise ConfigError(f"key 'base': must name a world, not this file or another path, got {base_name!r}")
-    base = _world_from_name(base_name.strip()) if base_name.strip() != "clean" else WorldProfile()
+    base = _world_from_name(base_name) if base_name != "clean" else WorldProfile()
+    default_name = Path(source).stem if source != "<mapping>" else base.name
+    return _apply(base, {key: value for key, value in data.items() if key != "base"}, default_name)
+
+
+def _apply(base: WorldProfile, data: dict[str, Any], default_name: str) -> WorldProfile:
+    """``base`` with the settings of ``data`` (the keys of a world file but ``base``)."""
+    reject_unknown(data, ("name", "seed", "exposure_s", *PHENOMENA))
     changes: dict[str, Any] = {
-        "name": get_str(data, "name", default=Path(source).stem if source != "<mapping>" else base.name),
+        "name": get_str(data, "name", default=default_name),
         "seed": get_int(data, "seed", default=base.seed, minimum=0),
         "exposure_s": get_float(data, "exposure_s", default=base.exposure_s, minimum=1e-6, maximum=1.0),
     }
@@ -259,3 +266,14 @@ def _world_from_dict(data: dict[str, Any], source: str) -> WorldProfile:
         value = data[name]
         changes[name] = None if value is None or value is False else spec_from_dict(kind, value, name, getattr(base, name))
     return dataclasses.replace(base, **changes)
+
+
+def override_world(world: WorldProfile, overrides: dict[str, Any]) -> WorldProfile:
+    """``world`` with ``overrides`` applied: the keys of a world file but ``base`` (a phenomenon's settings, ``true``,
+    ``null``); a phenomenon that is off is switched on with the messy defaults under the settings given."""
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"world overrides must be a mapping, got {overrides!r}")
+    messy = _messy()
+    start = dataclasses.replace(world, **{name: getattr(messy, name) for name in PHENOMENA
+                                          if getattr(world, name) is None and overrides.get(name) not in (None, False)})  # fmt: skip
+    return _apply(start, overrides, world.name)
