@@ -171,9 +171,10 @@ class WorldRenderer:
         """The optical image of the frame (float32, after the optics' blur) and how many instants it was drawn at."""
         renderer, world = self.renderer, self.world
         integrate = world.motion_blur is not None
-        span = readout + (exposure if integrate else 0.0)
+        height = renderer.rig.image_size[1]
+        span = readout + exposure if integrate else readout * (height - 1) / height  # every row's window, or its start
         count = 1 if span <= 0.0 else self._sample_count(camera, trajectory, start, span)
-        times = sample_times(start, span, count) if count > 1 else np.array([start])
+        times = sample_times(start, span, count, integrate=integrate) if count > 1 else np.array([start])
         poses = [trajectory(float(t)) for t in times]
         dynamic = [self._mover_tiles(float(t)) for t in times]
         shown = [tiles if tiles is not None and renderer.in_view(camera, *pose, tiles) else None for pose, tiles in zip(poses, dynamic, strict=True)]
@@ -183,8 +184,7 @@ class WorldRenderer:
         drawn = [renderer.draw(camera, *pose, tiles) for pose, tiles in zip(poses, shown, strict=True)]
         if len(drawn) == 1:
             return renderer.optics(drawn[0]), 1
-        height = drawn[0].shape[0]
-        weights = row_weights(row_starts(start, readout, height), exposure if integrate else 0.0, start, span, len(drawn))
+        weights = row_weights(row_starts(start, readout, height), exposure, times, integrate=integrate)
         combined = np.zeros(drawn[0].shape, np.float32)
         for k, image in enumerate(drawn):
             combined += image.astype(np.float32) * weights[:, k : k + 1]

@@ -245,7 +245,7 @@ def _messy() -> WorldProfile:
 def _world_from_dict(data: dict[str, Any], source: str) -> WorldProfile:
     reject_unknown(data, ("name", "base", "seed", "exposure_s", *PHENOMENA))
     base_name = get_str(data, "base", default="clean").strip()
-    if base_name == get_str(data, "name", default="") or _is_path(base_name):
+    if base_name != "clean" and (base_name == Path(source).stem or _is_path(base_name)):
         raise ConfigError(f"key 'base': must name a world, not this file or another path, got {base_name!r}")
     base = _world_from_name(base_name) if base_name != "clean" else WorldProfile()
     default_name = Path(source).stem if source != "<mapping>" else base.name
