@@ -27,3 +27,22 @@ def gradient_energy(image: np.ndarray) -> float:
     """Mean squared finite-difference gradient."""
     values = image.astype(np.float64)
     return float((np.diff(values, axis=1) ** 2).mean() + (np.diff(values, axis=0) ** 2).mean())
+
+
+def room_yaml(seed: int = 11) -> str:
+    """A plain 6 x 5 x 2.6 m room with a table and a crate, the head 1.1 m above the floor: a scene no test of the
+    repository's configuration knows."""
+    return f"""
+name: plain_room
+seed: {seed}
+texels_per_m: 200
+surfaces:
+  - {{name: north, type: rectangle, position_m: [3.5, 0.0, 0.2], size_m: [5.0, 2.6], texture: {{type: clutter}}}}
+  - {{name: south, type: rectangle, position_m: [-2.5, 0.0, 0.2], rotation_deg: {{yaw: 180}}, size_m: [5.0, 2.6], texture: {{type: noise}}}}
+  - {{name: west, type: rectangle, position_m: [0.5, 2.5, 0.2], rotation_deg: {{yaw: 90}}, size_m: [6.0, 2.6], texture: {{type: collage}}}}
+  - {{name: east, type: rectangle, position_m: [0.5, -2.5, 0.2], rotation_deg: {{yaw: -90}}, size_m: [6.0, 2.6], texture: {{type: clutter}}}}
+  - {{name: floor, type: rectangle, position_m: [0.5, 0.0, -1.1], rotation_deg: {{pitch: 90}}, size_m: [6.0, 5.0], texture: {{type: checker}}}}
+  - {{name: ceiling, type: rectangle, position_m: [0.5, 0.0, 1.5], rotation_deg: {{pitch: -90}}, size_m: [6.0, 5.0], texture: {{type: noise}}}}
+  - {{name: table, type: box, position_m: [2.2, 1.2, -0.75], size_m: [0.8, 1.2, 0.7], texture: {{type: clutter, shapes_per_m2: 300}}}}
+  - {{name: crate, type: box, position_m: [2.5, -1.0, -0.85], rotation_deg: {{yaw: 20}}, size_m: [0.5, 0.5, 0.5], texture: {{type: checker}}}}
+"""
