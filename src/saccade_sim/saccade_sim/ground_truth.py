@@ -260,22 +260,29 @@ class GroundTruth:
         if margin_px > 0.0:
             angles = np.arange(8) * (np.pi / 4.0)
             offsets = np.concatenate([offsets, margin_px * np.stack([np.cos(angles), np.sin(angles)], axis=1)])
-        probes = uv[..., None, :] + offsets  # (..., O, 2)
+        finite = np.all(np.isfinite(uv), axis=-1)
+        probes = np.where(finite[..., None], uv, 0.0)[..., None, :] + offsets  # (..., O, 2)
         times = None if time is None else np.broadcast_to(np.asarray(time, dtype=np.float64), uv.shape[:-1])[..., None]
         times = None if times is None else np.broadcast_to(times, probes.shape[:-1])
         kind = self._pixel_cast(camera, probes, state, times, centred)[3]
-        return np.asarray(kind.max(axis=-1), dtype=np.int8)
+        return np.where(finite, kind.max(axis=-1), int(Seen.NOTHING)).astype(np.int8)
 
     def true_matches(
         self, camera: int, before: npt.ArrayLike, after: npt.ArrayLike, state_before: StateLike, state_after: StateLike, *,
         time_before: TimeLike = None, time_after: TimeLike = None, tolerance_px: float = 3.0, centred: bool = False, margin_px: float = 0.0,
     ) -> npt.NDArray[np.bool_]:  # fmt: skip
-        """For motion vectors ``before -> after`` ``(N, 2)`` of one camera: both ends see the static scene, the point
-        seen before is visible after, and ``after`` lies within ``tolerance_px`` of where it projects then."""
+        """For motion vectors ``before -> after`` ``(N, 2)`` of one camera: both ends lie in the image and see the static
+        scene, the point seen before is visible after, and ``after`` lies within ``tolerance_px`` of where it projects
+        then. ``time_before``/``time_after``: when each end was exposed (a float, or one per vector, e.g. from
+        :meth:`~saccade_sim.exposure.CameraExposure.row_time`); ``margin_px``: as :meth:`classify`."""
         start = np.asarray(before, dtype=np.float64).reshape(-1, 2)
         end = np.asarray(after, dtype=np.float64).reshape(-1, 2)
         if start.shape != end.shape:
             raise ValueError(f"before and after must have the same shape, got {start.shape} and {end.shape}")
+        width, height = self.rig.image_size
+        image = (to_image(start, self.rig.image_size), to_image(end, self.rig.image_size)) if centred else (start, end)
+        inside = [np.all(np.isfinite(p), axis=1) & np.all((p >= -0.5) & (p <= [width - 0.5, height - 0.5]), axis=1) for p in image]
+        start, end = (np.where(ok[:, None], p, np.nan) for ok, p in zip(inside, (start, end), strict=True))
         static_before = self.classify(camera, start, state_before, time=time_before, centred=centred, margin_px=margin_px) == Seen.STATIC
         static_after = self.classify(camera, end, state_after, time=time_after, centred=centred, margin_px=margin_px) == Seen.STATIC
         points = self.backproject(camera, start, state_before, centred=centred, time=time_before)
