@@ -209,3 +209,19 @@ def test_a_view_without_movers_is_the_clean_one(rig: Rig, lab: Scene, lab_render
     frame = head.frame_index
     pair = head.capture()
     assert not np.array_equal(pair.left, lab_renderer.render(0, pair.state.pan, pair.state.tilt, seed=6, frame=frame))
+
+
+def test_movers_over_a_resting_head_are_drawn_in_their_region_only(rig: Rig, lab: Scene) -> None:
+    """With the head at rest only the region the movers can reach is drawn per sub-exposure: the same image as
+    drawing everything at every instant (to a grey level: float rounding)."""
+    world = load_world("movers,motion_blur,rolling_shutter", rig, lab)
+    quick, full = Renderer(rig, lab, parallel=False), Renderer(rig, lab, parallel=False)
+    full.image_region = lambda *_args, **_kwargs: None  # type: ignore[method-assign]  # unbounded: the whole image
+    head = SimulatedHead(rig, lab, seed=2, world=world, renderer=quick)
+    when, _ = _look_at_person(head)
+    state = head.state()
+    for t in (when, when + 0.25):
+        (a, _), exposure = WorldRenderer(quick, world).render_pair(lambda _t: (state.pan, state.tilt), t, 0, noise=False)
+        (b, _), _ = WorldRenderer(full, world).render_pair(lambda _t: (state.pan, state.tilt), t, 0, noise=False)
+        assert exposure.cameras[0].samples > 2
+        assert np.abs(a.astype(int) - b.astype(int)).max() <= 1

@@ -35,7 +35,7 @@ from .auto_exposure import AutoExposure
 from .head_fixed import defocus_sigma_px
 from .photometric import CameraPattern, SlowDrift, camera_pattern, flicker_gain, jpeg_roundtrip
 from .random_streams import stream
-from .render import Renderer, sensor_noise
+from .render import Region, Renderer, sensor_noise
 from .scene_change import SceneChange, change_scene
 from .shutter import row_starts, row_weights, sample_times
 from .tiles import TileSet
@@ -108,6 +108,7 @@ class WorldRenderer:
             if world.illumination is not None else None  # fmt: skip
         self._flicker_phase = float(stream(self.seed, "flicker").uniform(0.0, 2.0 * math.pi))
         self._movers = tuple(world.movers.movers or ()) if world.movers is not None else ()
+        self._mover_local = tuple(TileSet.of(mover.surfaces, renderer.max_tile_m) for mover in self._movers)  # in each mover's frame
         self._overlays = tuple(self._head_fixed_overlay(c) for c in (0, 1))
 
     def change_scene(self) -> SceneChange | None:
@@ -173,46 +174,54 @@ class WorldRenderer:
         integrate = world.motion_blur is not None
         height = renderer.rig.image_size[1]
         span = readout + exposure if integrate else readout * (height - 1) / height  # every row's window, or its start
-        count = 1 if span <= 0.0 else self._sample_count(camera, trajectory, start, span)
+        shown = self._movers_in_view(camera, trajectory, start, span)
+        count = 1 if span <= 0.0 else self._sample_count(camera, trajectory, start, span, shown)
         times = sample_times(start, span, count, integrate=integrate) if count > 1 else np.array([start])
         poses = [trajectory(float(t)) for t in times]
-        dynamic = [self._mover_tiles(float(t)) for t in times]
-        shown = [tiles if tiles is not None and renderer.in_view(camera, *pose, tiles) else None for pose, tiles in zip(poses, dynamic, strict=True)]
-        if all(pose == poses[0] for pose in poses) and all(tiles is None for tiles in shown):
+        if not shown and all(pose == poses[0] for pose in poses):
             optical = renderer.optical(camera, *poses[0])
             return optical.astype(np.float32, copy=optical.dtype != np.float32), 1
-        drawn = [renderer.draw(camera, *pose, tiles) for pose, tiles in zip(poses, shown, strict=True)]
-        if len(drawn) == 1:
-            return renderer.optics(drawn[0]), 1
-        weights = row_weights(row_starts(start, readout, height), exposure, times, integrate=integrate)
-        combined = np.zeros(drawn[0].shape, np.float32)
-        for k, image in enumerate(drawn):
-            combined += image.astype(np.float32) * weights[:, k : k + 1]
-        return renderer.optics(combined), len(drawn)
+        tiles = [self._mover_tiles(shown, float(t)) for t in times]
+        weights = row_weights(row_starts(start, readout, height), exposure, times, integrate=integrate) if count > 1 else None
+        if all(pose == poses[0] for pose in poses):  # only movers move: the rest of the image is the resting head's
+            region = _union([renderer.image_region(camera, *poses[0], t) for t in tiles if t is not None])
+            if region is not None:
+                combined = renderer.draw(camera, *poses[0]).astype(np.float32)
+                x0, y0, x1, y1 = region
+                if x1 > x0 and y1 > y0:
+                    parts = [renderer.draw(camera, *poses[0], t, region=region) for t in tiles]
+                    combined[y0:y1, x0:x1] = _average(parts, None if weights is None else weights[y0:y1])
+                return renderer.optics(combined), count
+        drawn = [renderer.draw(camera, *pose, t) for pose, t in zip(poses, tiles, strict=True)]
+        return renderer.optics(_average(drawn, weights)), count
 
-    def _mover_tiles(self, time_s: float) -> TileSet | None:
-        if not self._movers:
+    def _mover_tiles(self, movers: list[int], time_s: float) -> TileSet | None:
+        """The tiles of the movers ``movers`` (indices) at ``time_s``, world frame (None: none)."""
+        if not movers:
             return None
-        return TileSet.of([r for mover in self._movers for r in mover.rectangles(time_s)], self.renderer.max_tile_m)
+        return TileSet.joined([self._mover_local[i].moved(self._movers[i].pose(time_s)) for i in movers])
 
-    def _sample_count(self, camera: int, trajectory: Trajectory, start: float, span: float) -> int:
-        """Instants to draw so that the image moves at most ``max_step_px`` between two (head and movers)."""
+    def _movers_in_view(self, camera: int, trajectory: Trajectory, start: float, span: float) -> list[int]:
+        """Indices of the movers camera ``camera`` sees at the start, middle or end of the frame's span."""
+        instants = [start] if span <= 0.0 else [start, start + 0.5 * span, start + span]
+        return [i for i, mover in enumerate(self._movers)
+                if any(self.renderer.in_view(camera, *trajectory(t), self._mover_local[i].moved(mover.pose(t))) for t in instants)]  # fmt: skip
+
+    def _sample_count(self, camera: int, trajectory: Trajectory, start: float, span: float, shown: list[int]) -> int:
+        """Instants to draw so that the image moves at most ``max_step_px`` between two (the head, the movers in view)."""
         spec = self.world.motion_blur or MotionBlurSpec()
         rig = self.renderer.rig
         intrinsics = rig.cameras[camera].intrinsics
         ends = [trajectory(start), trajectory(start + 0.5 * span), trajectory(start + span)]
         turn = max(math.hypot(a[0] - b[0], a[1] - b[1]) for a in ends for b in ends)
         moved = math.radians(turn) * max(intrinsics.fx, intrinsics.fy)
-        if self._movers:
-            pose = rig.camera_pose(camera, *ends[0], self.renderer.scene.head_pose).inverse()
-            before = pose.apply(np.concatenate([m.corners(start) for m in self._movers]))
-            after = pose.apply(np.concatenate([m.corners(start + span) for m in self._movers]))
+        if shown:
+            to_camera = rig.camera_pose(camera, *ends[0], self.renderer.scene.head_pose).inverse()
+            before = to_camera.apply(np.concatenate([self._mover_local[i].moved(self._movers[i].pose(start)).corners.reshape(-1, 3) for i in shown]))
+            after = to_camera.apply(np.concatenate([self._mover_local[i].moved(self._movers[i].pose(start + span)).corners.reshape(-1, 3) for i in shown]))
             ahead = (before[:, 2] > 0.05) & (after[:, 2] > 0.05)
             if np.any(ahead):
-                shift = np.linalg.norm(intrinsics.project(after[ahead]) - intrinsics.project(before[ahead]), axis=1)
-                width, height = rig.image_size
-                near = np.all(np.abs(intrinsics.project(before[ahead]) - [width / 2, height / 2]) < [width, height], axis=1)
-                moved += float(shift[near].max()) if np.any(near) else 0.0
+                moved += float(np.linalg.norm(intrinsics.project(after[ahead]) - intrinsics.project(before[ahead]), axis=1).max())
         if moved < 0.25:
             return 1
         return int(min(spec.max_samples, 1 + math.ceil(moved / spec.max_step_px)))
@@ -277,6 +286,26 @@ class WorldRenderer:
         if pattern.dead is not None:
             image.reshape(-1)[pattern.dead] = 0
         return image
+
+
+def _average(images: list[UInt8Image], weights: npt.NDArray[np.float32] | None) -> Float32Image:
+    """The sub-exposures ``images`` averaged with per-row ``weights`` ``(rows, len(images))`` (one image: itself)."""
+    if weights is None or len(images) == 1:
+        return images[0].astype(np.float32)
+    combined = np.zeros(images[0].shape, np.float32)
+    for k, image in enumerate(images):
+        combined += image.astype(np.float32) * weights[:, k : k + 1]
+    return combined
+
+
+def _union(regions: list[Region | None]) -> Region | None:
+    """The bounding rectangle of ``regions`` (empty ones ignored); None if any is None (unbounded)."""
+    if any(region is None for region in regions):
+        return None
+    filled = [r for r in regions if r is not None and r[2] > r[0] and r[3] > r[1]]
+    if not filled:
+        return (0, 0, 0, 0)
+    return min(r[0] for r in filled), min(r[1] for r in filled), max(r[2] for r in filled), max(r[3] for r in filled)
 
 
 def _thumbnail(image: Float32Image) -> Float32Image:

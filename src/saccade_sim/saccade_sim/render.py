@@ -35,14 +35,15 @@ from .camera import Intrinsics, border_pixels
 from .rig import Rig
 from .scene import Scene
 from .surfaces import Rectangle
-from .tiles import TileSet, draw_tiles, frustum_planes, surface_pyramid, visible_tiles
+from .tiles import NEAR_M, TileSet, draw_tiles, frustum_planes, surface_pyramid, visible_tiles
 
-__all__ = ["Canvas", "Renderer", "sensor_noise"]
+__all__ = ["Canvas", "Region", "Renderer", "sensor_noise"]
 
 FloatArray = npt.NDArray[np.float64]
 UInt8Image = npt.NDArray[np.uint8]
 Float32Image = npt.NDArray[np.float32]
 T = TypeVar("T")
+Region = tuple[int, int, int, int]  # (x0, y0, x1, y1): columns x0:x1, rows y0:y1 of an image
 
 # Standard normal deviates at the 65536 quantiles (tails at about +-4.3 sigma): noise by table lookup.
 _NOISE_TABLE = ndtri((np.arange(65536) + 0.5) / 65536.0).astype(np.float32)
@@ -191,11 +192,14 @@ class Renderer:
         right = _pool().submit(function, 1)
         return function(0), right.result()
 
-    def draw(self, camera: int, pan: float, tilt: float, dynamic: TileSet | None = None, *, distortion: bool = True) -> UInt8Image:
+    def draw(
+        self, camera: int, pan: float, tilt: float, dynamic: TileSet | None = None, *, distortion: bool = True, region: Region | None = None
+    ) -> UInt8Image:
         """The distorted 8-bit image (before blur and noise) of the static scene with ``dynamic`` tiles (world frame).
 
         The static canvas of the pose is drawn once and kept per camera; the moving tiles are drawn
-        over a copy of it, into the same z-buffer.
+        over a copy of it, into the same z-buffer. ``region`` ``(x0, y0, x1, y1)``: only that part of
+        the image (columns ``x0:x1``, rows ``y0:y1``).
         """
         pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
         r_cw, t_cw = _world_to_camera(pose.rotation, pose.translation)
@@ -210,7 +214,32 @@ class Renderer:
         if dynamic is not None:
             draw_tiles(image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)],
                        dynamic, r_cw, t_cw, pose.translation)  # fmt: skip
-        return self._resample(canvas, image)
+        return self._resample(canvas, image, region)
+
+    def image_region(self, camera: int, pan: float, tilt: float, tiles: TileSet, pad_px: int = 3) -> Region | None:
+        """The part ``(x0, y0, x1, y1)`` of camera ``camera``'s (distorted) image that ``tiles`` (world frame) can cover at
+        ``(pan, tilt)``, grown by ``pad_px``; empty when they are out of view; None when they reach behind the camera."""
+        pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
+        r_cw, t_cw = _world_to_camera(pose.rotation, pose.translation)
+        points = tiles.corners.reshape(-1, 3) @ r_cw.T + t_cw
+        if len(points) == 0:
+            return (0, 0, 0, 0)
+        if np.any(points[:, 2] <= NEAR_M):
+            return None
+        canvas = self.canvases[camera]
+        x = points[:, 0] / points[:, 2] * canvas.fx + canvas.cx
+        y = points[:, 1] / points[:, 2] * canvas.fy + canvas.cy
+        low, high = (float(x.min()) - pad_px, float(y.min()) - pad_px), (float(x.max()) + pad_px, float(y.max()) + pad_px)
+        width, height = self.rig.image_size
+        if not canvas.resample:
+            x0, y0 = max(int(math.floor(low[0])), 0), max(int(math.floor(low[1])), 0)
+            x1, y1 = min(int(math.ceil(high[0])) + 1, width), min(int(math.ceil(high[1])) + 1, height)
+            return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else (0, 0, 0, 0)
+        inside = (canvas.map_x >= low[0]) & (canvas.map_x <= high[0]) & (canvas.map_y >= low[1]) & (canvas.map_y <= high[1])
+        rows, columns = np.flatnonzero(inside.any(axis=1)), np.flatnonzero(inside.any(axis=0))
+        if len(rows) == 0:
+            return (0, 0, 0, 0)
+        return int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1
 
     def in_view(self, camera: int, pan: float, tilt: float, tiles: TileSet) -> bool:
         """Whether any of ``tiles`` (world frame) lies at least partly inside camera ``camera``'s view at ``(pan, tilt)``."""
@@ -246,8 +275,14 @@ class Renderer:
             return image.astype(np.float32)
         return np.asarray(cv2.GaussianBlur(image.astype(np.float32), (0, 0), sigma), dtype=np.float32)
 
-    def _resample(self, canvas: Canvas, image: UInt8Image) -> UInt8Image:
-        """The distorted image resampled from ``canvas`` (the canvas itself for an ideal lens)."""
+    def _resample(self, canvas: Canvas, image: UInt8Image, region: Region | None = None) -> UInt8Image:
+        """The distorted image (or its ``region``) resampled from ``canvas`` (the canvas itself for an ideal lens)."""
+        if region is not None:
+            x0, y0, x1, y1 = region
+            if not canvas.resample:
+                return image[y0:y1, x0:x1]
+            return np.asarray(cv2.remap(image, canvas.map_x[y0:y1, x0:x1], canvas.map_y[y0:y1, x0:x1], cv2.INTER_LINEAR,
+                                        borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)  # fmt: skip
         if not canvas.resample:
             return image
         return np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)

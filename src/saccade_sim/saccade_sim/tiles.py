@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from .surfaces import Rectangle
 from .textures import TextureSpec, make_texture, texture_pyramid
+from .transforms import Pose
 
 __all__ = ["NEAR_M", "TileSet", "draw_tiles", "frustum_planes", "surface_pyramid", "visible_tiles"]
 
@@ -95,6 +96,26 @@ class TileSet:
         return TileSet(
             np.array(rows["corners"]), np.array(rows["origin"]), np.array(rows["u"]), np.array(rows["v"]), np.array(rows["n"]),
             np.array(rows["two"], dtype=bool), np.array(rows["rho"]), np.array(rows["tex"], dtype=np.int64), tuple(pyramids),
+        )  # fmt: skip
+
+
+    def moved(self, pose: Pose) -> TileSet:
+        """The same tiles carried by the rigid motion ``pose`` (into a new parent frame), textures shared."""
+        rotation, translation = pose.rotation, pose.translation
+        return TileSet(self.corners @ rotation.T + translation, self.origin @ rotation.T + translation, self.u_axis @ rotation.T,
+                       self.v_axis @ rotation.T, self.normal @ rotation.T, self.two_sided, self.texels_per_m, self.texture, self.pyramids)  # fmt: skip
+
+    @staticmethod
+    def joined(sets: Sequence[TileSet]) -> TileSet:
+        """One set of all the tiles of ``sets`` (each keeping its textures)."""
+        if len(sets) == 1:
+            return sets[0]
+        offsets = np.cumsum([0] + [len(s.pyramids) for s in sets[:-1]])
+        return TileSet(
+            np.concatenate([s.corners for s in sets]), np.concatenate([s.origin for s in sets]), np.concatenate([s.u_axis for s in sets]),
+            np.concatenate([s.v_axis for s in sets]), np.concatenate([s.normal for s in sets]), np.concatenate([s.two_sided for s in sets]),
+            np.concatenate([s.texels_per_m for s in sets]), np.concatenate([s.texture + o for s, o in zip(sets, offsets, strict=True)]),
+            tuple(p for s in sets for p in s.pyramids),
         )  # fmt: skip
 
 
