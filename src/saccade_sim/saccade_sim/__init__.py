@@ -2,7 +2,8 @@
 
 The simulator's main names are importable from the package, lazily (importing ``saccade_sim``
 itself loads neither OpenCV nor the rig/scene machinery): ``SimulatedHead``, ``Renderer``,
-``GroundTruth``, ``Rig``/``load_rig``, ``Scene``/``load_scene``, ``ConfigError``.
+``GroundTruth``/``Seen``, ``Rig``/``load_rig``, ``Scene``/``load_scene``, ``ConfigError``, and the
+messy world's ``WorldProfile``/``load_world``/``WORLD_NAMES``/``WorldRenderer`` (docs/world.md).
 """
 
 from __future__ import annotations
@@ -10,7 +11,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__all__: list[str] = ["ConfigError", "GroundTruth", "Renderer", "Rig", "Scene", "SimulatedHead", "load_rig", "load_scene"]
+__all__: list[str] = [
+    "WORLD_NAMES", "ConfigError", "GroundTruth", "Renderer", "Rig", "Scene", "Seen", "SimulatedHead", "WorldProfile", "WorldRenderer",
+    "load_rig", "load_scene", "load_world",
+]  # fmt: skip
 
 _LAZY = {
     "ConfigError": "config_io",
@@ -21,6 +25,11 @@ _LAZY = {
     "Scene": "scene",
     "load_scene": "scene",
     "SimulatedHead": "head",
+    "Seen": "ground_truth",
+    "WORLD_NAMES": "world",
+    "WorldProfile": "world",
+    "load_world": "world",
+    "WorldRenderer": "exposure",
 }
 
 

@@ -112,7 +112,7 @@ class WorldRenderer:
         self._overlays = tuple(self._head_fixed_overlay(c) for c in (0, 1))
 
     def change_scene(self) -> SceneChange | None:
-        """Apply the world's scene change to the scene drawn from now on (see :mod:`saccade_sim.scene_change`); None
+        """Apply the world's scene change to the scene drawn in the frames that follow (:mod:`saccade_sim.scene_change`); None
         when the world has none. :attr:`renderer` is then the changed scene's."""
         spec = self.world.scene_change
         if spec is None:

@@ -88,10 +88,10 @@ class _Surfaces:
     def __add__(self, other: _Surfaces) -> _Surfaces:
         if len(other.names) == 0:
             return self
-        return _Surfaces(*(np.concatenate([a, b]) for a, b in zip(
-            (self.origin, self.u, self.v, self.normal, self.size, self.two_sided, self.kind),
-            (other.origin, other.u, other.v, other.normal, other.size, other.two_sided, other.kind), strict=True)),
-            self.names + other.names)  # type: ignore[call-arg]  # fmt: skip
+        join = np.concatenate
+        return _Surfaces(join([self.origin, other.origin]), join([self.u, other.u]), join([self.v, other.v]), join([self.normal, other.normal]),
+                         join([self.size, other.size]), join([self.two_sided, other.two_sided]), join([self.kind, other.kind]),
+                         self.names + other.names)  # fmt: skip
 
 
 class GroundTruth:

@@ -105,8 +105,8 @@ def _walking(room: _Room, rng: np.random.Generator, spec: MoversSpec, name: str,
         ends = _path(room, rng, spec, height, 0.5 * max(size[0], size[1]), levels)
         if ends is None:
             continue
-        waypoints = (tuple(ends[0].tolist()), tuple(ends[1].tolist()))
-        motion = PathMotion(waypoints, float(rng.uniform(*speeds)), pause_s=float(rng.uniform(0.3, 1.5)))  # type: ignore[arg-type]
+        waypoints = ((float(ends[0][0]), float(ends[0][1]), float(ends[0][2])), (float(ends[1][0]), float(ends[1][1]), float(ends[1][2])))
+        motion = PathMotion(waypoints, float(rng.uniform(*speeds)), pause_s=float(rng.uniform(0.3, 1.5)))
         motion = PathMotion(motion.waypoints_m, motion.speed_m_s, motion.pause_s, phase_s=float(rng.uniform(0.0, motion.period_s)))
         return Mover(name, kind, _textured(name, "box", size, texture, rng), motion)
     return None
@@ -128,7 +128,8 @@ def _door(room: _Room, rng: np.random.Generator, spec: MoversSpec, name: str) ->
         hinge = origin + distance[0] * direction + 0.03 * normal
         closed = math.degrees(math.atan2(-normal[1], -normal[0]))  # the panel faces the room, flat against the wall
         period = float(rng.uniform(6.0, 12.0))
-        motion = SwingMotion(tuple(hinge.tolist()), closed, closed - 80.0, period_s=period, phase_s=float(rng.uniform(0.0, period)))  # type: ignore[arg-type]
+        motion = SwingMotion((float(hinge[0]), float(hinge[1]), float(hinge[2])), closed, closed - 80.0, period_s=period,
+                             phase_s=float(rng.uniform(0.0, period)))
         panel = tuple(face.moved(Pose.from_translation([0.0, -0.45, 0.0])) for face in _textured(name, "rectangle", [0.9, height], _DOOR, rng))
         door = Mover(name, "door", panel, motion)
         if _sweep_is_clear(room, motion, height):

@@ -6,7 +6,9 @@ turns the cameras left, counter-clockwise seen from above); the **tilt** frame h
 tilt axis at ``tilt_axis_m`` in the pan frame and turns with the tilt axis (``Ry(-tilt)``, positive
 tilt turns the cameras up). Each camera's optical centre sits at ``position_m`` in the tilt frame,
 i.e. *off* both rotation axes, which is what makes near and far points move differently (parallax).
-Camera frames are OpenCV's (x right, y down, z along the optical axis).
+Camera frames are OpenCV's (x right, y down, z along the optical axis). ``head_fixed:`` lists parts
+fixed to the tilt platform that the cameras see (:mod:`saccade_sim.head_fixed`); they appear only in
+a world with the ``head_fixed`` phenomenon (:mod:`saccade_sim.world`).
 """
 
 from __future__ import annotations

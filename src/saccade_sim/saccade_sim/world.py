@@ -141,7 +141,8 @@ class WorldProfile:
         unknown = [name for name in names if name not in PHENOMENA]
         if unknown:
             raise ValueError(f"unknown phenomena {unknown}; known: {list(PHENOMENA)}")
-        return dataclasses.replace(self, **{name: None for name in PHENOMENA if name not in names})
+        off: dict[str, Any] = {name: None for name in PHENOMENA if name not in names}
+        return dataclasses.replace(self, **off)
 
     def resolve(self, rig: Rig, scene: Scene) -> WorldProfile:
         """This world with its movers and head-fixed parts filled in for ``rig`` and ``scene``; checks the timing

@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 
-def _num(default: float, low: float, high: float, unit: str) -> Any:
+def _num(default: float | tuple[float, float], low: float, high: float, unit: str) -> Any:
     return field(default=default, metadata={"range": (low, high), "unit": unit})
 
 
