@@ -160,6 +160,10 @@ def draw_tiles(
 ) -> None:  # fmt: skip
     """Draw ``tiles`` into ``image`` where they beat ``zbuffer`` (inverse depth, 0 = infinitely far); both updated in place.
 
+    One function on purpose: the culling, clipping, projection and homographies are computed for all
+    tiles at once as arrays and then consumed by the per-tile warp loop; split up, the arrays would
+    travel through several signatures for no gain.
+
     ``camera_matrix`` and ``frustum`` describe the canvas, ``grid`` its pixel coordinates;
     ``r_cw``, ``t_cw`` map the tiles' frame to the camera frame; ``centre`` is the optical centre in
     the tiles' frame (for back-face culling).
