@@ -4,6 +4,8 @@ emulator's motion profile the exposure windows follow."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -12,7 +14,7 @@ import numpy as np
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosclient import client_node, spin_until
-from rosproc import node_process
+from rosproc import node_process, ros_env
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -95,3 +97,18 @@ def test_the_emulators_motion_profile_is_known_through_the_window() -> None:
     now[0] = 100.2
     assert emulator.state().pan_positions == pytest.approx(ahead[2])
     assert emulator.now() == 100.2
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize(
+    ("setting", "words"),
+    [
+        ("world:=sparkles", "unknown world 'sparkles'"),
+        ("world_overrides:='{compression: {quality: 500}}'", "key 'compression.quality' must lie in [1, 100] (JPEG quality), got 500"),
+    ],
+)
+def test_a_bad_world_stops_the_node_naming_it(tmp_path: Path, ros_domain_id: int, setting: str, words: str) -> None:
+    args = [sys.executable, "-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={tmp_path / 'ptu'}", "-p", setting]
+    done = subprocess.run(args, env=ros_env(ros_domain_id), capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert words in done.stdout + done.stderr

@@ -68,7 +68,7 @@ from .ptu_emulator import PtuEmulator
 from .ptu_unit import EmulatorConfig
 from .render import Renderer
 from .rig import Rig, load_rig
-from .scene import load_scene
+from .scene import Scene, load_scene
 from .stream import FrameStream
 from .world import WORLD_NAMES, WorldProfile, load_world, override_world
 
@@ -103,7 +103,7 @@ PARAMETERS: ParameterTable = (
 )  # fmt: skip
 
 
-def world_from_parameters(world: str, overrides: str, rig: Rig, scene: object) -> WorldProfile:
+def world_from_parameters(world: str, overrides: str, rig: Rig, scene: Scene) -> WorldProfile:
     """The resolved world of the ``world`` and ``world_overrides`` parameters (``ConfigError`` naming a bad one)."""
     profile = load_world(world)
     if overrides.strip():
@@ -112,7 +112,7 @@ def world_from_parameters(world: str, overrides: str, rig: Rig, scene: object) -
         except yaml.YAMLError as error:
             raise ConfigError(f"world_overrides is not valid YAML: {error}") from error
         profile = override_world(profile, mapping)
-    return load_world(profile, rig, scene)  # type: ignore[arg-type]
+    return load_world(profile, rig, scene)
 
 
 def emulator_config(rig: Rig, *, baudrate: int | None = 9600, reset_duration: float = 3.0) -> EmulatorConfig:
