@@ -10,10 +10,10 @@ Prints medians over random states (seeded) per scene, on this machine:
 * with ``--world NAME`` (any name :func:`saccade_sim.world.load_world` takes): a pair of that world
   per call (wall and CPU ms) with the head at rest (movers move on: 0.2 s between frames) and while
   it pans at 60 deg/s (every frame then drawn at several instants), beside the clean fresh pair;
-* ``sift_ms_per_image``: ``saccade_learner.matching.FeatureExtractor`` (OpenCV SIFT) on one
+* ``sift_ms_per_image``: ``saccade_model.matching.FeatureExtractor`` (OpenCV SIFT) on one
   640x480 image;
 * feature counts per image, and mutual matches (L0-R0, L1-R1, L0-L1, R0-R1, consistent
-  quadruples; ``saccade_learner.matching.match_saccade``) across 20 deg saccades, with the time
+  quadruples; ``saccade_model.matching.match_saccade``) across 20 deg saccades, with the time
   the matching took and the outlier rate of the motion vectors against the ground truth (left
   after pixel > 10 px from where the truth puts the point seen before), for ``MatchOptions()``
   (the paper's threshold-free mutual checks) and ``MatchOptions(ratio=0.8)`` (Lowe's ratio test
@@ -33,7 +33,7 @@ import numpy as np
 
 from saccade_bringup.offline_demo import MATCH_OPTIONS, OUTLIER_PX, outlier_rate
 from saccade_core.head import HeadState, StereoPair
-from saccade_learner.matching import FeatureExtractor, match_saccade
+from saccade_model.matching import FeatureExtractor, match_saccade
 from saccade_sim.exposure import WorldRenderer
 from saccade_sim.ground_truth import GroundTruth
 from saccade_sim.render import Renderer
