@@ -2,7 +2,8 @@
 
 The simulator's main names are importable from the package, lazily (importing ``saccade_sim``
 itself loads neither OpenCV nor the rig/scene machinery): ``SimulatedHead``, ``Renderer``,
-``GroundTruth``, ``Rig``/``load_rig``, ``Scene``/``load_scene``, ``ConfigError``.
+``GroundTruth``/``Seen``, ``Rig``/``load_rig``, ``Scene``/``load_scene``, ``ConfigError``, and the
+messy world's ``WorldProfile``/``load_world``/``WORLD_NAMES``/``WorldRenderer`` (docs/world.md).
 """
 
 from __future__ import annotations
@@ -11,27 +12,45 @@ import importlib
 from typing import Any
 
 __all__: list[str] = [
+    "WORLD_NAMES",
     "ConfigError",
     "GroundTruth",
     "Renderer",
     "Rig",
     "Scene",
+    "Seen",
     "SimulatedHead",
+    "WorldProfile",
+    "WorldRenderer",
+    "auto_exposure",
     "camera",
     "config_io",
+    "exposure",
     "ground_truth",
     "head",
+    "head_fixed",
     "load_rig",
     "load_scene",
+    "load_world",
     "motion",
+    "mover_generation",
+    "movers",
+    "photometric",
     "ptu_emulator",
     "ptu_unit",
     "render",
     "rig",
     "scene",
+    "scene_change",
+    "shutter",
     "sim_node",
+    "stream",
+    "surfaces",
     "textures",
+    "tiles",
     "transforms",
+    "world",
+    "world_specs",
 ]
 
 _LAZY = {
@@ -43,6 +62,11 @@ _LAZY = {
     "Scene": "scene",
     "load_scene": "scene",
     "SimulatedHead": "head",
+    "Seen": "ground_truth",
+    "WORLD_NAMES": "world",
+    "WorldProfile": "world",
+    "load_world": "world",
+    "WorldRenderer": "exposure",
 }
 
 
