@@ -2,7 +2,7 @@
 # One idempotent set-up step for a fresh machine (and a fast no-op when nothing changed):
 #   1. a virtual environment in .venv with the pinned requirements (requirements.lock),
 #   2. the mend of the ROS wheels' exported CMake paths (tools/mend_ros_wheels.py),
-#   3. colcon build --symlink-install of every package in src/.
+#   3. colcon build --symlink-install of every package in src/ (and fallback/tf2_msgs where no tf2_msgs is installed).
 # Afterwards: `source tools/env.sh` puts the workspace on the paths of the current shell.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,16 +27,31 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "$want" > "$stamp"
 fi
 
-# colcon: rebuild only when a file under src/ changed since the last successful build.
+# tf2_msgs: the ROS wheels have none. fallback/tf2_msgs (TFMessage alone, Jazzy's definition) is built only where
+# no tf2_msgs is installed, neither in the venv nor in a prefix the caller's environment names (a sourced
+# /opt/ros/jazzy): it never shadows a system one, and a copy built earlier is removed once a system one appears.
+system_tf2_msgs=
+for prefix in "$VIRTUAL_ENV" $(tr ':' ' ' <<<"${AMENT_PREFIX_PATH:-}"); do
+  case $prefix in "$ROOT"/install*) continue ;; esac
+  if [ -f "$prefix/share/ament_index/resource_index/packages/tf2_msgs" ]; then system_tf2_msgs=$prefix; break; fi
+done
+base_paths=(.)
+if [ -n "$system_tf2_msgs" ]; then
+  rm -rf install/tf2_msgs build/tf2_msgs
+else
+  base_paths+=(fallback/tf2_msgs)
+fi
+
+# colcon: rebuild only when a file under src/ (or fallback/) changed since the last successful build.
 export AMENT_PREFIX_PATH=$VIRTUAL_ENV CMAKE_PREFIX_PATH=$VIRTUAL_ENV
 bstamp=build/.src.sha256
 # Python modules are symlinked (develop mode), so editing one needs no rebuild: hash the rest.
-have=$(find src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' \
-       -not \( -name '*.py' -not -name setup.py -not -path '*/launch/*' \) -print0 | sort -z \
-       | xargs -0 stat -c '%n %s %Y' | sha256sum | cut -d' ' -f1)
+have=$({ find src fallback -type f -not -name '*.pyc' -not -path '*/__pycache__/*' \
+         -not \( -name '*.py' -not -name setup.py -not -path '*/launch/*' \) -print0 | sort -z \
+         | xargs -0 stat -c '%n %s %Y'; echo "tf2_msgs from ${system_tf2_msgs:-fallback}"; } | sha256sum | cut -d' ' -f1)
 if [ ! -d install ] || [ ! -f "$bstamp" ] || [ "$(cat "$bstamp")" != "$have" ]; then
   echo "setup: colcon build --symlink-install"
-  colcon --log-base log build --symlink-install --event-handlers console_direct- \
+  colcon --log-base log build --base-paths "${base_paths[@]}" --symlink-install --event-handlers console_direct- \
     --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" >/tmp/colcon_build_$$.log 2>&1 \
     || { cat /tmp/colcon_build_$$.log; echo "setup: colcon build failed" >&2; exit 1; }
   mkdir -p build && echo "$have" > "$bstamp"
