@@ -8,7 +8,8 @@ import subprocess
 import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
-PURE_PACKAGES = ["saccade_core", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera"]
+PURE_PACKAGES = ["saccade_core", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag", "saccade_stereo_camera",
+                  "saccade_description"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
 # saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with it)
@@ -51,6 +52,7 @@ ALLOWED = {
     "saccade_ptu_driver": {"saccade_core"},
     "saccade_learner": {"saccade_core"},
     "saccade_bag": {"saccade_core", "saccade_learner", "saccade_ros"},  # saccade_ros.messages only: pure
+    "saccade_description": {"saccade_core", "saccade_sim", "saccade_learner"},  # the rig's kinematics, the fitted head geometry
 }
 
 
