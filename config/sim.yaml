@@ -10,8 +10,8 @@ sim:
     pty_link: /tmp/saccade_ptu      # the ptu_driver's port; '' publishes the bare pty path on sim/ptu_port only
     emulator_baud: 9600             # pace the line both ways like the unit's 9600-baud line (0: unpaced)
     reset_duration_s: 3.0
-    left_frame_id: stereo_left_optical
-    right_frame_id: stereo_right_optical
+    left_frame_id: left_camera_optical_frame    # the robot model's optical frames (saccade_description)
+    right_frame_id: right_camera_optical_frame
     publish_ground_truth: false
     joint_names: [ptu_pan, ptu_tilt]
     image_reliability: reliable     # reliable | best_effort (a reliable writer also serves sensor-data subscribers)

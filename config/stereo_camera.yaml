@@ -22,7 +22,7 @@ stereo_camera:
     # calibration paths are relative to the working directory (the repository root here)
     left_calibration: config/camera_info/bumblebee_ptu_d46_left.yaml
     right_calibration: config/camera_info/bumblebee_ptu_d46_right.yaml
-    left_frame_id: stereo_left_optical
-    right_frame_id: stereo_right_optical
+    left_frame_id: left_camera_optical_frame    # the robot model's optical frames (saccade_description)
+    right_frame_id: right_camera_optical_frame
     reopen_backoff_s: 0.5
     max_backoff_s: 10.0

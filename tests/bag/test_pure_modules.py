@@ -49,7 +49,7 @@ def test_a_saccade_record_takes_the_pair_nearest_its_stamp_not_the_first_within_
 
     def record(start_stamp: float, start: tuple[float, float], end: tuple[float, float]) -> SaccadeMessage:
         r = SaccadeRecord(start=np.array(start), end=np.array(end), points=np.empty((0, 8)), stamp=start_stamp + 1)
-        return SaccadeMessage(r, start_stamp, start_stamp + 1, start_stamp, math.nan, math.nan, True, "", 0, "ptu_base")
+        return SaccadeMessage(r, start_stamp, start_stamp + 1, start_stamp, math.nan, math.nan, True, "", 0, "base_link")
 
     records = [record(10.0, (0.0, 0.0), (1.0, 2.0)), record(11.0, (1.0, 2.0), (3.0, 4.0))]
     tol = SettleCriteria().pair_tolerance_s

@@ -85,7 +85,7 @@ def test_saccade_message_roundtrip(server, ros_domain_id: int) -> None:  # type:
         node.create_subscription(Saccade, "saccades_out", got.append, 10)
         pub = node.create_publisher(Saccade, "saccades_in", 10)
         msg = Saccade()
-        msg.header.frame_id = "ptu_base"
+        msg.header.frame_id = "base_link"
         msg.kind = Saccade.KIND_CENTER
         msg.start_stamp.sec, msg.end_stamp.sec = 10, 11
         msg.start_pan, msg.start_tilt, msg.target_pan, msg.target_tilt = 0.1, -0.2, 0.3, 0.05

@@ -14,6 +14,7 @@ from rosclient import client_node, spin_until
 from rosproc import node_process, ros_env
 from sensor_msgs.msg import JointState
 
+from saccade_description import state_publisher_node
 from saccade_ptu_driver import ptu_driver_node
 from saccade_sim import sim_node
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
@@ -25,6 +26,7 @@ NODES = {
     "ptu_driver": (ptu_driver_node, "saccade_ptu_driver.ptu_driver_node"),
     "sim": (sim_node, "saccade_sim.sim_node"),
     "stereo_camera": (stereo_camera_node, "saccade_stereo_camera.stereo_camera_node"),
+    "state_publisher": (state_publisher_node, "saccade_description.state_publisher_node"),
 }
 
 
@@ -79,6 +81,9 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
         ("stereo_camera", "source:=firewire", "source must be one of"),
         ("stereo_camera", "encoding:=yuv422", "encoding must be one of bgr8, mono8, rgb8; got 'yuv422'"),
         ("ptu_driver", "publish_rate:=5.0", "unknown parameter(s) for ptu_driver: 'publish_rate' (did you mean 'publish_rate_hz'?)"),
+        ("state_publisher", "frame_prefix:=/left", "frame prefix must be empty or letters"),
+        ("state_publisher", "joint_names:=[ptu_pan, ptu_pan]", "joint_names must be two different non-empty names"),
+        ("state_publisher", "urdf_file:=/no/such.urdf", "No such file or directory: '/no/such.urdf'"),
     ],
 )
 def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(

@@ -80,7 +80,7 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
     assert len(set(left_stamps)) == len(left_stamps) and left_stamps == sorted(left_stamps)
     for side in ("left", "right"):
         assert {stamp_ns(m) for m in info_msgs[side]} >= set(common[:-1])  # the last may still be on its way
-        assert all(m.encoding == "mono8" and m.header.frame_id == f"stereo_{side}_optical" for m in received[side])
+        assert all(m.encoding == "mono8" and m.header.frame_id == f"{side}_camera_optical_frame" for m in received[side])
 
     # camera_info is the rig's intrinsics.
     for index, side in enumerate(("left", "right")):

@@ -61,7 +61,7 @@ def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: P
         assert np.array_equal(l_img, pattern(index, 0)) and np.array_equal(r_img, pattern(index, 1))  # a true pair
         indices.append(index)
     assert all((b - a) % 4 == 1 for a, b in itertools.pairwise(indices))  # in file order, looping
-    assert left[common[0]].header.frame_id == "cam_l" and right[common[0]].header.frame_id == "stereo_right_optical"
+    assert left[common[0]].header.frame_id == "cam_l" and right[common[0]].header.frame_id == "right_camera_optical_frame"
     for side, path in zip(("left", "right"), CALIBRATION, strict=True):
         calibration = load_calibration(path)
         info = infos[side][-1]

@@ -222,7 +222,7 @@ def test_image_messages_round_trip() -> None:
 
 
 def test_cdr_header_stamp_reads_the_stamp_of_serialised_images_without_decoding_them() -> None:
-    msg = image_to_msg(pattern(3, 1), "mono8", stamp=Time(sec=1765700000, nanosec=123456789), frame_id="stereo_left_optical")
+    msg = image_to_msg(pattern(3, 1), "mono8", stamp=Time(sec=1765700000, nanosec=123456789), frame_id="left_camera_optical_frame")
     raw = serialize_message(msg)
     assert cdr_header_stamp(raw) == (1765700000, 123456789)
     big_endian = b"\x00\x00\x00\x00" + (1765700001).to_bytes(4, "big") + (7).to_bytes(4, "big")

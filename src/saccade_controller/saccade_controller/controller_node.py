@@ -7,9 +7,11 @@ is drawn again, :func:`saccade_controller.centring.reachable_random_target`), is
 through a :class:`~saccade_ros.head_ros.RosHead`, in a closed loop: corrective saccades while
 the re-detected error is above ``tolerance_deg`` (at most ``max_saccades``), success only within
 ``success_deg``; the response lists every saccade. Topic ``look_at``
-(geometry_msgs/PointStamped, a pixel of the left image: e.g. an image viewer's click) does the same.
+(geometry_msgs/PointStamped, a pixel of the left image) does the same, and so does a click on the left
+image in rqt_image_view (geometry_msgs/Point on ``look_at_click_topic``, ``stereo/left/image_raw_mouse_left``).
 Every saccade is published on ``saccades`` (saccade_interfaces/Saccade) and drawn on
-``controller/debug_image`` (predicted vs re-detected positions). Life-long learning (paper sec. 7):
+``controller/debug_image`` (the image after the last saccade, stamped with its stamp and camera frame: the
+target's start, predicted and re-detected positions and the image centre). Life-long learning (paper sec. 7):
 parameter ``lifelong_mode`` off/append/replace; the model file is saved atomically every
 ``save_every`` learned saccades. The model file is reloaded when it changes on disk (e.g. after
 ``learner/train``). Requests are refused with a clear message when no model is loaded, the pixel is
@@ -25,7 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import Point, PointStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import Image
@@ -51,10 +53,10 @@ from saccade_interfaces.srv import CenterFeature
 from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.visualize import draw_vectors
+from saccade_learner.visualize import draw_centring
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
-from saccade_ros.images_ros import image_to_msg
+from saccade_ros.images_ros import pair_image_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
@@ -83,6 +85,8 @@ PARAMETERS: ParameterTable = (
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
+    ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
+                                                                     "at, as rqt_image_view publishes them ('' for none)")),
     ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
                                   "baseline with nominal_focal_length_px (for comparison)", ("learned", "geometric"), read_only=False)),
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
@@ -114,7 +118,10 @@ class ControllerNode(Node):
         self._debug = self.create_publisher(Image, "controller/debug_image", 1)
         group = MutuallyExclusiveCallbackGroup()
         self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
-        self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
+        self.create_subscription(PointStamped, "look_at", lambda m: self._look_at(m.point.x, m.point.y), 1, callback_group=group)
+        click_topic = str(p("look_at_click_topic").value)
+        if click_topic:  # rqt_image_view: a left click on <image topic> publishes <image topic>_mouse_left (pixels)
+            self.create_subscription(Point, click_topic, lambda m: self._look_at(m.x, m.y), 1, callback_group=group)
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
         self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
@@ -169,9 +176,9 @@ class ControllerNode(Node):
 
     # --- requests -------------------------------------------------------------------------------
 
-    def _on_look_at(self, msg: PointStamped) -> None:
+    def _look_at(self, x: float, y: float) -> None:
         request = CenterFeature.Request()
-        request.left_pixel.x, request.left_pixel.y = msg.point.x, msg.point.y
+        request.left_pixel.x, request.left_pixel.y = x, y
         response = self._on_center(request, CenterFeature.Response())
         log_outcome(self.get_logger(), response.success, f"look_at: {response.message}", "warning")
 
@@ -253,15 +260,14 @@ class ControllerNode(Node):
             self._saccades.publish(saccade_msg(record, size, start_stamp=start_stamp, end_stamp=step.after_stamp,
                                                command_stamp=step.command_stamp, predicted_error=step.predicted_error,
                                                achieved_error=step.achieved_error, success=found,
-                                               message=step.found.message if step.found is not None else "not verified"))  # fmt: skip
+                                               message=step.found.message if step.found is not None else "not verified",
+                                               frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
             start_stamp = step.after_stamp
         last = result.last
         if self._debug.get_subscription_count() > 0 and last is not None and last.after is not None and last.predicted_left is not None:
-            image = self.head.capture().left
-            t = result.target
-            after_left = result.left if result.left is not None else t.left
-            picture = draw_vectors(image, t.left[None, :], after_left[None, :], predicted=last.predicted_left[None, :])
-            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+            pair = self.head.capture()
+            picture = draw_centring(pair.left, last.left, last.predicted_left, result.left)  # the last saccade's start, prediction, outcome
+            self._debug.publish(pair_image_msg(picture, "bgr8", pair))  # the shown image's stamp and camera frame
 
 
 def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request,

@@ -25,7 +25,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Head", "HeadError", "HeadLimits", "HeadState", "HeadTimeout", "StereoPair"]
+__all__ = ["Head", "HeadError", "HeadLimits", "HeadState", "HeadTimeout", "ImageHeader", "StereoPair"]
 
 
 class HeadTimeout(TimeoutError):
@@ -75,6 +75,15 @@ class HeadLimits:
 
 
 @dataclass(frozen=True)
+class ImageHeader:
+    """Where an image came from, as its message header says: the camera's frame id and the exact stamp."""
+
+    frame_id: str
+    sec: int
+    nanosec: int
+
+
+@dataclass(frozen=True)
 class StereoPair:
     """Two images taken at the same instant, and the head state at that instant."""
 
@@ -82,6 +91,7 @@ class StereoPair:
     right: npt.NDArray[np.uint8]
     stamp: float  # seconds (simulated or wall-clock time)
     state: HeadState  # measured state when the pair was taken
+    headers: tuple[ImageHeader, ImageHeader] | None = None  # (left, right) of images received as messages; None otherwise
 
     @property
     def image_size(self) -> tuple[int, int]:

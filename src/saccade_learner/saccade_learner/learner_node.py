@@ -55,7 +55,7 @@ from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
 from saccade_ros.head_ros import HeadTimeout
-from saccade_ros.images_ros import image_to_msg
+from saccade_ros.images_ros import pair_image_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
@@ -210,10 +210,11 @@ class LearnerNode(Node):
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors",
+                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
-            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+            self._debug.publish(pair_image_msg(picture, "bgr8", step.after_pair))  # the after image's stamp and frame
 
     # --- observe --------------------------------------------------------------------------------
 
@@ -277,7 +278,8 @@ class LearnerNode(Node):
 
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           message=f"observed: {record.n_samples} motion vectors"))  # fmt: skip
+                                           message=f"observed: {record.n_samples} motion vectors",
+                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""

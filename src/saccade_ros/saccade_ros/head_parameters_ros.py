@@ -19,6 +19,8 @@ __all__ = ["HEAD_PARAMETERS", "log_outcome", "ros_head"]
 _WHOLE = [-360.0, 360.0]
 HEAD_PARAMETERS: ParameterTable = (
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
+    ("base_frame_id", "base_link", text("frame id of the saccades messages: the PTU's base link in the robot model "
+                                        "(saccade_description; e.g. 'left_head/base_link' with a frame prefix)")),
     ("pan_limits_deg", _WHOLE, text("pan range [min, max] to keep within, inside the unit's (ptu/limits), deg; "
                                     "[-360, 360]: the unit's whole range")),
     ("tilt_limits_deg", _WHOLE, text("tilt range [min, max] to keep within, inside the unit's, deg; [-360, 360]: the unit's")),

@@ -50,7 +50,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CompressedImage, Image, JointState
 from std_msgs.msg import Bool, Header
 
-from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
+from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, ImageHeader, StereoPair
 from saccade_core.pairing import StampPairer
 from saccade_core.validation import finite_number
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
@@ -422,17 +422,18 @@ class RosHead:
             state = self._state
         if state is None:
             state = self.state()
-        left, right = (_mono(raw, side, self._image_class) for raw, side in ((left_raw, "left"), (right_raw, "right")))
+        (left, left_header), (right, right_header) = (_mono(raw, side, self._image_class)
+                                                      for raw, side in ((left_raw, "left"), (right_raw, "right")))  # fmt: skip
         if left.shape != right.shape:
             raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right "
                             f"{right.shape[1]}x{right.shape[0]} px")  # fmt: skip
         self._image_size = (int(left.shape[1]), int(left.shape[0]))
-        return StereoPair(left, right, stamp, state)
+        return StereoPair(left, right, stamp, state, (left_header, right_header))
 
 
-def _mono(raw: bytes, side: str, message_class: type = Image) -> npt.NDArray[np.uint8]:
-    """The grey pixels of a serialised ``Image`` (any supported encoding) or ``CompressedImage``; :class:`HeadError`
-    naming what cannot be used."""
+def _mono(raw: bytes, side: str, message_class: type = Image) -> tuple[npt.NDArray[np.uint8], ImageHeader]:
+    """The grey pixels and the header of a serialised ``Image`` (any supported encoding) or ``CompressedImage``;
+    :class:`HeadError` naming what cannot be used."""
     type_name = f"sensor_msgs/msg/{message_class.__name__}"
     try:
         msg = deserialize_message(raw, message_class)
@@ -445,4 +446,5 @@ def _mono(raw: bytes, side: str, message_class: type = Image) -> npt.NDArray[np.
         raise HeadError(f"the {side} image cannot be used: {error}") from error
     if min(image.shape[:2]) < _MIN_IMAGE_SIDE:
         raise HeadError(f"the {side} image of {image.shape[1]}x{image.shape[0]} px is too small to find features in")
-    return np.ascontiguousarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image)
+    header = ImageHeader(str(msg.header.frame_id), int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+    return np.ascontiguousarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image), header

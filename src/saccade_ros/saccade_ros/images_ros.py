@@ -8,11 +8,15 @@ shape. The other way, every common encoding and ``CompressedImage``:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
+
+from saccade_core.head import StereoPair
 
 __all__ = [
     "ENCODINGS",
@@ -20,6 +24,7 @@ __all__ = [
     "IMAGE_RELIABILITY_HELP",
     "image_publisher_qos",
     "image_to_msg",
+    "pair_image_msg",
 ]
 
 IMAGE_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
@@ -80,3 +85,14 @@ def image_to_msg(image: npt.NDArray[np.uint8], encoding: str, stamp: Time | None
     msg.step = msg.width * channels
     msg.data = np.ascontiguousarray(array).tobytes()
     return msg
+
+
+def pair_image_msg(image: npt.NDArray[np.uint8], encoding: str, pair: StereoPair, side: int = 0) -> Image:
+    """:func:`image_to_msg` of a picture of ``pair``'s image ``side`` (0 left, 1 right), e.g. a debug drawing on it: stamped
+    with that image's exact stamp and its camera's frame id, so that viewers and TF place it with the image it shows (a
+    pair not received as messages: its stamp, no frame id)."""
+    if pair.headers is None:
+        seconds = max(float(pair.stamp), 0.0) if math.isfinite(pair.stamp) else 0.0
+        return image_to_msg(image, encoding, Time(sec=int(seconds), nanosec=int((seconds % 1.0) * 1e9)), "")
+    header = pair.headers[side]
+    return image_to_msg(image, encoding, Time(sec=header.sec, nanosec=header.nanosec), header.frame_id)

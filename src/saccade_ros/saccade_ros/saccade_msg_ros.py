@@ -59,7 +59,7 @@ def saccade_msg(
     achieved_error: float = float("nan"),
     success: bool = True,
     message: str = "",
-    frame_id: str = "ptu_base",
+    frame_id: str = "base_link",
 ) -> Saccade:
     """The ``Saccade`` message of one saccade record.
 

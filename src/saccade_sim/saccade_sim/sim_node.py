@@ -67,8 +67,9 @@ PARAMETERS: ParameterTable = (
     ("pty_link", "/tmp/saccade_ptu", text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
     ("emulator_baud", 9600, ints("pace the emulator's line both ways like a serial line of this baud rate (0: unpaced)", 0, 115200)),
     ("reset_duration_s", 3.0, floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
-    ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
-    ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
+    ("left_frame_id", "left_camera_optical_frame", text("frame id of the left images and camera_info (the robot model's "
+                                                           "left optical frame, saccade_description)")),
+    ("right_frame_id", "right_camera_optical_frame", text("frame id of the right images and camera_info")),
     ("publish_ground_truth", False, text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("joint names of the ground-truth joint states [pan, tilt]")),
     ("image_reliability", "reliable", text(IMAGE_RELIABILITY_HELP)),

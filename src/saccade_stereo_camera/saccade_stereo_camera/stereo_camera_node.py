@@ -62,8 +62,9 @@ PARAMETERS: ParameterTable = (
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
     ("left_calibration", "", text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
     ("right_calibration", "", text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
-    ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
-    ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
+    ("left_frame_id", "left_camera_optical_frame", text("frame id of the left images and camera_info (the robot model's "
+                                                           "left optical frame, saccade_description)")),
+    ("right_frame_id", "right_camera_optical_frame", text("frame id of the right images and camera_info")),
     ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
     ("max_backoff_s", 10.0, floats("longest wait between reopen attempts, s", 0.01, 600.0)),
 )  # fmt: skip
