@@ -118,10 +118,10 @@ class ControllerNode(Node):
         self._debug = self.create_publisher(Image, "controller/debug_image", 1)
         group = MutuallyExclusiveCallbackGroup()
         self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
-        self.create_subscription(PointStamped, "look_at", lambda m: self._look_at(m.point.x, m.point.y), 1, callback_group=group)
+        self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
         click_topic = str(p("look_at_click_topic").value)
         if click_topic:  # rqt_image_view: a left click on <image topic> publishes <image topic>_mouse_left (pixels)
-            self.create_subscription(Point, click_topic, lambda m: self._look_at(m.x, m.y), 1, callback_group=group)
+            self.create_subscription(Point, click_topic, self._on_click, 1, callback_group=group)
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
         self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
@@ -175,6 +175,12 @@ class ControllerNode(Node):
             self.get_logger().info(f"life-long ({mode}): saved {self.model.n_prototypes_} prototypes to {self._model_path()}")
 
     # --- requests -------------------------------------------------------------------------------
+
+    def _on_look_at(self, msg: PointStamped) -> None:
+        self._look_at(msg.point.x, msg.point.y)
+
+    def _on_click(self, msg: Point) -> None:
+        self._look_at(msg.x, msg.y)
 
     def _look_at(self, x: float, y: float) -> None:
         request = CenterFeature.Request()
