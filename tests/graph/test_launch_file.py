@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parents[2]
 LAUNCH = ROOT / "src/saccade_bringup/launch/saccade_sim.launch.py"
 INSTALL = ROOT / "install"
 MODULES = {"sim": "saccade_sim.sim_node", "ptu_driver": "saccade_ptu_driver.ptu_driver_node",
-           "learner": "saccade_learner.learner_node", "controller": "saccade_controller.controller_node"}  # fmt: skip
+           "learner": "saccade_learner.learner_node", "controller": "saccade_controller.controller_node",
+           "state_publisher": "saccade_description.state_publisher_node"}  # fmt: skip
 
 
 def _nodes() -> list[dict[str, object]]:

@@ -1,4 +1,4 @@
-"""The simulated saccade graph for full ROS 2 installs: sim, ptu_driver, learner, controller.
+"""The simulated saccade graph for full ROS 2 installs: sim, ptu_driver, learner, controller, state_publisher.
 
     ros2 launch saccade_bringup saccade_sim.launch.py [scene:=lab] [workdir:=data] [lifelong_mode:=off]
 
@@ -37,4 +37,6 @@ def generate_launch_description() -> LaunchDescription:
         Node(package="saccade_controller", executable="controller", name="controller", output="screen",
              parameters=[os.path.join(config, "controller.yaml"),
                          {"model_path": data["model_path"], **head, "lifelong_mode": LaunchConfiguration("lifelong_mode")}]),
+        Node(package="saccade_description", executable="state_publisher", name="state_publisher", output="screen",
+             parameters=[os.path.join(config, "state_publisher.yaml"), {"model_path": data["model_path"]}]),
     ])  # fmt: skip

@@ -1,6 +1,7 @@
 """The simulated saccade graph as separate node processes (no ros2cli or launch needed).
 
-:class:`Graph` starts ``sim``, ``ptu_driver``, ``learner`` and ``controller`` as ``python -m <module>``
+:class:`Graph` starts ``sim``, ``ptu_driver``, ``learner``, ``controller`` and ``state_publisher`` (the robot model and TF,
+with the learned camera frames) as ``python -m <module>``
 processes, each with its parameter file from ``config/`` and per-run overrides (a private pty link,
 data paths), each in its own process group; :meth:`Graph.stop` sends SIGINT to every group so each
 node shuts down cleanly, then reaps them (SIGKILL after a grace period).
@@ -80,7 +81,7 @@ def simulated_graph(
     overrides: Mapping[str, Mapping[str, object]] | None = None,
     image_link: str = "stream_triggered",
 ) -> list[NodeSpec]:
-    """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``.
+    """sim + ptu_driver + learner + controller + state_publisher on a private pty, data under ``workdir``.
 
     ``pan_limits_deg``/``tilt_limits_deg`` narrow the states the learner and the controller use
     (default: the parameter files', the whole unit). The driver runs the unit at ``ptu_speed_deg_s``
@@ -112,6 +113,8 @@ def simulated_graph(
         NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**data, "scene": scene, "rig": rig}),
         NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml",
                  {"model_path": data["model_path"], "lifelong_mode": lifelong_mode, **head}),
+        NodeSpec("state_publisher", "saccade_description.state_publisher_node", cfg / "state_publisher.yaml",
+                 {"rig": rig, "model_path": data["model_path"]}),
     ]  # fmt: skip
     extra = overrides or {}
     unknown = set(extra) - {n.name for n in nodes}
