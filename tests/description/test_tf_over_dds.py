@@ -147,6 +147,12 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
         # a model file appears (as learner/train writes one): the controller loads it, the state publisher adds the learned frames
         staged.replace(model_file)
         assert spin_until(executor, lambda: set(LEARNED_OPTICAL_FRAMES) <= set(watcher.static), 30.0), sorted(watcher.static)
+        def controller_has_a_model() -> bool:  # a plan-only request is refused until the controller has loaded the file
+            future = centre.call_async(CenterFeature.Request(random_feature=True, verify=False, execute=False))
+            assert spin_until(executor, future.done, 60.0), f"no answer; exited: {graph.failed()}"
+            return "no model loaded" not in future.result().message
+
+        assert spin_until(executor, controller_has_a_model, 30.0), "the controller did not load the model file"
         # a click on the left image in rqt_image_view: a centring request for the correspondence nearest the pixel
         centred = len(watcher.headers.get("/saccades", []))
         clicks = node.create_publisher(Point, "stereo/left/image_raw_mouse_left", 1)
