@@ -9,7 +9,7 @@ import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
 PURE_PACKAGES = ["saccade_core", "saccade_model", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag",
-                 "saccade_stereo_camera"]
+                 "saccade_stereo_camera", "saccade_description"]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
 # saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with
@@ -54,6 +54,7 @@ ALLOWED = {
     "saccade_model": {"saccade_core"},
     "saccade_learner": {"saccade_core", "saccade_model", "saccade_bag", "saccade_ros"},  # saccade_ros: its pure modules only
     "saccade_bag": {"saccade_core", "saccade_ros"},  # saccade_ros.messages only: pure; nothing of the learning
+    "saccade_description": {"saccade_core", "saccade_sim", "saccade_model"},  # the rig's kinematics, the fitted head geometry
 }
 
 
