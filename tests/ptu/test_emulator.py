@@ -44,10 +44,35 @@ def test_power_up_echo_and_verbose_then_terse(manual: tuple[PtuEmulator, RawPort
     assert port.ask("PX TN ", 2) == ["PX * Maximum Pan position is 3090", "TN * Minimum Tilt position is -907"]
     assert port.ask("ED FT ", 2) == ["ED *", "*"]  # ED is echoed before it takes effect
     assert port.ask("PN PX TN TX PR TR ", 6) == ["* -3090", "* 3090", "* -907", "* 604", "* 185.1428", "* 185.1428"]
-    assert port.ask("PU PL PS PA PB F L C ", 8) == ["* 2902", "* 31", "* 1000", "* 2000", "* 100", "* T", "* E", "* I"]
+    assert port.ask("PU PL PS PA PB PO ", 6) == ["* 2902", "* 31", "* 1000", "* 2000", "* 100", "* 0"]
+    # the mode queries answer their sentence in terse feedback too (the manual: F * ASCII terse mode)
+    assert port.ask("E F L C ", 4) == ["* Echoing OFF", "* ASCII terse mode", "* Limit bounds are ENABLED (soft limits enabled)",
+                                       "* independent (default) speed control mode"]  # fmt: skip
     assert port.ask("pp\rtP\r", 2) == ["* 0", "* 0"]  # case-insensitive, CR ends a command too
     assert port.ask("V ") == ["* Pan-Tilt Controller v2.14.0, (C)2006 Directed Perception, Inc., All Rights Reserved"]
     assert port.ask("EE PP ", 2) == ["*", "PP * 0"]  # EE itself is typed with echo still off
+
+
+def test_verbose_replies_are_the_units_sentences(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
+    """Every verbose query reply as the unit words it (docs/ptu_emulator.md lists the sources), echo on as at power-up."""
+    _, port = manual
+    assert port.ask("PR ") == ["PR * 185.1428 seconds arc per position"]  # ARIA and MRPT read the number first
+    assert port.ask("TR E F L C ", 5) == [
+        "TR * 185.1428 seconds arc per position", "E * Echoing ON", "F * ASCII verbose mode",
+        "L * Limit bounds are ENABLED (soft limits enabled)", "C * independent (default) speed control mode",
+    ]  # fmt: skip
+    assert port.ask("PN PX TN TX ", 4) == ["PN * Minimum Pan position is -3090", "PX * Maximum Pan position is 3090",
+                                          "TN * Minimum Tilt position is -907", "TX * Maximum Tilt position is 604"]  # fmt: skip
+    assert port.ask("PU PL TS TA PB ", 5) == [
+        "PU * Maximum Pan speed is 2902 positions/sec", "PL * Minimum Pan speed is 31 positions/sec",
+        "TS * Target Tilt speed is 1000 positions/sec", "TA * Tilt acceleration is 2000 positions/sec^2",
+        "PB * Current Pan base speed is 100 positions/sec",
+    ]  # fmt: skip
+    # PO answers where the axis is going, PP where it is
+    assert port.ask("PP500 PO TO PP ", 4) == ["PP500 *", "PO * Target Pan position is 500", "TO * Target Tilt position is 0",
+                                             "PP * Current Pan position is 0"]  # fmt: skip
+    assert port.ask("LD L ED E ", 4) == ["LD *", "L * Limit bounds are DISABLED (hard limits only: use care)", "ED *",
+                                        "* Echoing OFF"]  # fmt: skip
 
 
 def test_errors_in_the_units_words(manual: tuple[PtuEmulator, RawPort]) -> None:
@@ -142,7 +167,7 @@ def test_limits_disabled_runs_into_the_stop_and_reports_it_asynchronously(
 ) -> None:
     emu, port = manual
     port.ask("ED FT ", 2)
-    assert port.ask("LD L PP5000 ", 3) == ["*", "* D", "*"]
+    assert port.ask("LD L PP5000 ", 3) == ["*", "* Limit bounds are DISABLED (hard limits only: use care)", "*"]
     clock.advance(10.0)
     time.sleep(0.1)  # the serving thread notices the stop on its next turn
     assert port.ask("PP ") == ["!P* 3090"]  # the event has no line end: it leads the next line
@@ -153,7 +178,7 @@ def test_limits_disabled_runs_into_the_stop_and_reports_it_asynchronously(
 def test_pure_velocity_mode(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
     emu, port = manual
     port.ask("ED FT ", 2)
-    assert port.ask("CV C PS-500 ", 3) == ["*", "* V", "*"]
+    assert port.ask("CV C PS-500 ", 3) == ["*", "* pure velocity speed control mode", "*"]
     clock.advance(2.0)
     assert emu.state().pan_velocity == pytest.approx(-500 * 185.1428 / 3600)
     assert port.ask("PS ") == ["* -500"]
@@ -201,7 +226,7 @@ def test_several_commands_unsolicited_help_and_unit_select(manual: tuple[PtuEmul
     lines = port.ask("? ", 6)
     assert lines[-1] == "*" and "PTU-D46 emulator" in lines[0]
     assert port.ask("_0 O ", 2) == ["*", "* 120,78,78"]
-    assert port.ask("FV O ", 2) == ["*", "* Input voltage is 12.0 volts, temperature is 78 F"]
+    assert port.ask("FV O ", 2) == ["*", "* Input 12 VDC @ 78 degF"]
 
 
 def _fastest_answer(port: RawPort, text: str, repeats: int) -> tuple[str, float]:

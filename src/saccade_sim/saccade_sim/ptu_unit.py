@@ -10,12 +10,13 @@ several to a line. Echo on (``EE``) and verbose feedback (``FV``) at power-up, a
 ``*``, ``* <value>`` (terse) or ``* <sentence>`` (verbose), ``! <message>`` in the unit's words,
 each ended by CR LF; echo happens as each command is taken up, so a query ended by a space reads
 ``PP * 0``. Implemented: ``PP TP PO TO PS TS PA TA PB TB PU TU PL TL PR TR PN TN PX TX`` (queries
-and, where writable, ``<cmd><int>``), ``A I S H HP HT R RP RT RE RD ED EE F FT FV L LE LD C CI
-CV V O ? DS DR DF _<n>``.
+and, where writable, ``<cmd><int>``), ``A I S H HP HT R RP RT RE RD E ED EE F FT FV L LE LD C CI
+CV V O ? DS DR DF _<n>``. The replies' words: :mod:`saccade_sim.ptu_replies`.
 
 Behaviour where the manual leaves room:
 
-* ``PO`` offsets from the commanded target (the position, once at rest).
+* ``PO`` offsets from the commanded target (the position, once at rest); the ``PO`` query answers
+  that target (``Target Pan position is ...``), the ``PP`` query where the axis is now.
 * Limit enforcement off (``LD``): targets beyond ``PN``/``PX`` are accepted; the axis runs into
   its mechanical stop at the limit, halts at once there and the unit sends ``!P`` / ``!T`` (no
   line end) asynchronously. The same happens if an on-the-fly re-target overshoots a limit.
@@ -37,6 +38,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, ClassVar
 
+from . import ptu_replies as words
 from .motion import TrapezoidalAxis
 
 if TYPE_CHECKING:
@@ -386,25 +388,13 @@ class PtuUnit:
         return "! Illegal Command"
 
     def _query(self, ax: _Axis, op: str, now: float) -> str:
-        s, w = ax.settings, ax.word
-        if op == "P":
-            n = round(ax.motion.position(now))
-            return self._ok(str(n), f"Current {w} position is {n}")
-        if op == "O":
-            return "! Illegal argument"
+        s = ax.settings
         speed = ax.velocity_mode_speed if self._unit.mode is _Mode.VELOCITY else s.speed
-        values: dict[str, tuple[str, str]] = {
-            "S": (str(speed), f"Target {w} speed is {{}} positions/sec"),
-            "A": (str(s.accel), f"{w} acceleration is {{}} positions/sec^2"),
-            "B": (str(s.base), f"{w} base speed is {{}} positions/sec"),
-            "U": (str(s.upper), f"Maximum {w} speed is {{}} positions/sec"),
-            "L": (str(s.lower), f"Minimum {w} speed is {{}} positions/sec"),
-            "R": (f"{ax.resolution:.4f}", f"{w} resolution is {{}} seconds arc per position"),
-            "N": (str(ax.lo), f"Minimum {w} position is {{}}"),
-            "X": (str(ax.hi), f"Maximum {w} position is {{}}"),
-        }
-        value, sentence = values[op]
-        return self._ok(value, sentence.format(value))
+        target = ax.pending if ax.pending is not None else round(ax.motion.target)
+        values = {"P": round(ax.motion.position(now)), "O": target, "S": speed, "A": s.accel, "B": s.base, "U": s.upper,
+                  "L": s.lower, "R": f"{ax.resolution:.4f}", "N": ax.lo, "X": ax.hi}  # fmt: skip
+        value = str(values[op])
+        return self._ok(value, words.AXIS_SENTENCES[op].format(axis=ax.word, value=value))
 
     def _position_error(self, ax: _Axis, target: int) -> str | None:
         if not self._unit.limits:
@@ -543,7 +533,7 @@ class PtuUnit:
             "PTU-D46 emulator commands (case-insensitive, ended by space or CR):",
             "PP TP [n] position, PO TO n offset, PS TS [n] speed, PA TA [n] acceleration,",
             "PB TB [n] base speed, PU TU PL TL [n] speed bounds, PR TR resolution, PN PX TN TX limits,",
-            "A await, I immediate, S slaved, H HP HT halt, R RP RT reset, ED EE echo, F FT FV feedback,",
+            "A await, I immediate, S slaved, H HP HT halt, R RP RT reset, E ED EE echo, F FT FV feedback,",
             "L LE LD limits, C CI CV speed control, V version, O voltage/temperature, DS DR DF defaults",
         ]
         return "\r\n".join(lines) + "\r\n*"
@@ -562,24 +552,18 @@ class PtuUnit:
         "RD": lambda self, now: "*",
         "ED": lambda self, now: self._flag("echo", False),
         "EE": lambda self, now: self._flag("echo", True),
-        "F": lambda self, now: self._ok("V" if self._unit.verbose else "T", "Verbose ASCII feedback mode"),
+        "E": lambda self, now: f"* {words.ECHO[self._unit.echo]}",  # the mode queries answer a sentence in both modes
+        "F": lambda self, now: f"* {words.FEEDBACK[self._unit.verbose]}",
         "FT": lambda self, now: self._flag("verbose", False),
         "FV": lambda self, now: self._flag("verbose", True),
-        "L": lambda self, now: self._ok(
-            "E" if self._unit.limits else "D", f"Position limits are {'enabled' if self._unit.limits else 'disabled'}"
-        ),
+        "L": lambda self, now: f"* {words.LIMITS[self._unit.limits]}",
         "LE": lambda self, now: self._flag("limits", True),
         "LD": lambda self, now: self._flag("limits", False),
-        "C": lambda self, now: self._ok(
-            self._unit.mode.value,
-            "independent (default) speed control mode"
-            if self._unit.mode is _Mode.INDEPENDENT
-            else "pure velocity speed control mode",
-        ),
+        "C": lambda self, now: f"* {words.CONTROL_MODE['independent' if self._unit.mode is _Mode.INDEPENDENT else 'velocity']}",
         "CI": lambda self, now: self._flag("mode", _Mode.INDEPENDENT),
         "CV": lambda self, now: self._flag("mode", _Mode.VELOCITY),
         "V": lambda self, now: f"* {self.config.firmware}",
-        "O": lambda self, now: self._ok("120,78,78", "Input voltage is 12.0 volts, temperature is 78 F"),
+        "O": lambda self, now: self._ok("120,78,78", words.voltage(12.0, 78.0)),
         "?": lambda self, now: self._help(),
         "DS": lambda self, now: self._save(),
         "DR": lambda self, now: self._restore(self._saved, now),
