@@ -15,14 +15,20 @@ from saccade_ros.parameters import Choice, ParameterTable, choice, floats, text
 __all__ = ["HEAD_PARAMETERS", "log_outcome", "ros_head"]
 
 
-# The head's reachable states come from the unit (the driver's latched ptu/limits); these only narrow them.
+# The head's reachable states come from the unit (our driver's latched ptu/limits), else from a URDF's joint limits; these
+# narrow them, and are the range itself with a driver that publishes no ptu/limits and no URDF (saccade_ros.limit_sources).
 _WHOLE = [-360.0, 360.0]
 HEAD_PARAMETERS: ParameterTable = (
-    ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states and ptu/cmd")),
-    ("pan_limits_deg", _WHOLE, text("pan range [min, max] to keep within, inside the unit's (ptu/limits), deg; "
-                                    "[-360, 360]: the unit's whole range")),
-    ("tilt_limits_deg", _WHOLE, text("tilt range [min, max] to keep within, inside the unit's, deg; [-360, 360]: the unit's")),
-    ("resolution_deg", 0.0, floats("PTU step, deg; 0: the unit's (ptu/limits)", 0.0, 1.0)),
+    ("joint_names", ["ptu_pan", "ptu_tilt"], text("pan and tilt joint names in joint_states, ptu/cmd and the URDF")),
+    ("pan_limits_deg", _WHOLE, text("pan range [min, max], deg: narrows the unit's (ptu/limits) or the URDF's joint limits; "
+                                    "with a driver that publishes neither, the range itself; [-360, 360]: not given")),
+    ("tilt_limits_deg", _WHOLE, text("tilt range [min, max], deg, as pan_limits_deg; [-360, 360]: not given")),
+    ("resolution_deg", 0.0, floats("PTU step, deg; 0: the unit's (ptu/limits), else learned from the joint_states "
+                                   "positions", 0.0, 1.0)),
+    ("urdf_path", "", text("URDF file whose joint limits (joint_names) are the range when the driver publishes no "
+                           "ptu/limits; '': the robot_description topic's, if one comes")),
+    ("limits_timeout_s", 5.0, floats("wait this long after the driver's first joint_states for its ptu/limits before "
+                                     "taking the URDF's or the parameters' range, s", 0.0, 120.0)),
     ("stereo_tolerance_s", 0.0, floats("largest stamp difference of a left and a right image that make a pair, s; "
                                        "0: half the measured frame interval", 0.0, 1.0)),
     ("settle_time_s", 0.1, floats("the state must stay at the target this long to count as settled, s", 0.0, 5.0)),
@@ -45,7 +51,8 @@ def ros_head(node: Node) -> RosHead:
     resolution = float(p("resolution_deg").value)
     tolerance = float(p("stereo_tolerance_s").value)
     return RosHead(node, narrow_pan=None if pan == tuple(_WHOLE) else pan, narrow_tilt=None if tilt == tuple(_WHOLE) else tilt,
-                   resolution=resolution if resolution > 0 else None, stereo_tolerance=tolerance if tolerance > 0 else None,
+                   resolution=resolution if resolution > 0 else None, urdf_path=str(p("urdf_path").value),
+                   limits_timeout=float(p("limits_timeout_s").value), stereo_tolerance=tolerance if tolerance > 0 else None,
                    joint_names=list(p("joint_names").value), settle_time=p("settle_time_s").value,
                    move_timeout=p("move_timeout_s").value, frame_timeout=p("frame_timeout_s").value,
                    image_reliability=choice(node, "image_reliability"), image_transport=choice(node, "image_transport"),

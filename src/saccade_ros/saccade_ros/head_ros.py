@@ -20,10 +20,13 @@ ask the camera for a pair on ``stereo/trigger`` (``std_msgs/Header``, stamped wh
 every ``_RETRIGGER_S`` while none comes) for a camera node in ``capture_mode`` ``on_request`` (one
 pair crosses the link per capture) or ``stream_and_request`` (no wait for the stream's next frame).
 
-Limits: the driver publishes what the unit reported (``saccade_interfaces/HeadLimits``, latched);
-:attr:`RosHead.limits` waits for it and narrows it to ``narrow_pan``/``narrow_tilt`` when given. A
-head given explicit ``limits`` (or a driver that publishes none, with the narrowing and the
-resolution given) uses those. Its blocking
+Limits: our driver publishes what the unit reported (``saccade_interfaces/HeadLimits``, latched);
+:attr:`RosHead.limits` waits for it and narrows it to ``narrow_pan``/``narrow_tilt`` when given. Any
+other driver (one that publishes only ``joint_states`` and takes ``ptu/cmd``, e.g. flir_ptu): the
+range comes from a URDF's joint limits or from ``narrow_pan``/``narrow_tilt``, the step is learned
+from the positions, and one line in the log says so (:mod:`saccade_ros.head_limits_ros`); without
+``ptu/moving`` and ``ptu/arrived`` the settling is judged from the positions alone
+(:mod:`saccade_ros.position_settling`). A head given explicit ``limits`` uses those. Its blocking
 calls (:meth:`RosHead.move_to`, :meth:`RosHead.capture`) wait on condition variables that the
 subscription callbacks signal, so the node must be spun by a multi-threaded executor and the
 blocking calls made from another callback (an action or service) or thread. Units: degrees at
@@ -53,12 +56,12 @@ from std_msgs.msg import Bool, Header
 from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
 from saccade_core.pairing import StampPairer
 from saccade_core.validation import finite_number
-from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
+from saccade_ros.head_limits_ros import HeadLimitsSource
 from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 from saccade_ros.images_ros import image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_command
-from saccade_ros.limits_ros import head_limits_from_message
 from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, pan_tilt_rad
+from saccade_ros.position_settling import PositionSettling
 
 __all__ = ["HeadError", "HeadTimeout", "RosHead"]
 
@@ -70,6 +73,7 @@ _MAX_RESENDS = 3
 _MAX_STATE_AGE_S = 0.05  # a joint state measured longer ago than this (by its stamp) counts as measured this long ago
 _STARTUP_S = 15.0  # a node just started may wait this long (from its creation) for the driver's and camera's first data
 _RETRIGGER_S = 1.0  # a capture asked for on stereo/trigger that brings no pair this long is asked for again
+_EXACT_DEG = 1e-6  # positions this close are the same (the step unknown yet): a stepper reports whole steps
 IMAGE_TRANSPORTS = {"raw": ("", Image), "compressed": ("/compressed", CompressedImage)}
 
 
@@ -86,7 +90,14 @@ class RosHead:
     narrow_pan, narrow_tilt:
         ``(min, max)`` [deg] to keep the head within, inside the unit's limits (``None``: the unit's).
     resolution:
-        The unit's step [deg] (``None``: from ``ptu/limits``, the coarser axis).
+        The unit's step [deg] (``None``: from ``ptu/limits``, the coarser axis; without them learned from the
+        ``joint_states`` positions).
+    urdf_path:
+        A URDF file whose joint limits (``joint_names``) are the range when the driver publishes no
+        ``ptu/limits`` (``""``: the ``robot_description`` topic's, if one comes).
+    limits_timeout:
+        How long after the driver's first ``joint_states`` to wait for its ``ptu/limits`` before the URDF's
+        or the parameters' range is used [s].
     stereo_tolerance:
         Largest stamp difference of a left and a right image that make a pair [s]; ``None``: half
         the frame interval measured on the stream (1 ms until measured).
@@ -102,7 +113,8 @@ class RosHead:
         after it) moves that start back to the end it reports for this move, placed by its distance
         from the ``joint_states`` stamp (one clock: no offset to learn) and never before the command.
     tolerance:
-        Distance from the target that counts as reached [deg] (default: two PTU steps).
+        Distance from the target that counts as reached [deg] (default: two PTU steps; while the step of a driver
+        without ``ptu/limits`` is not learned yet, a move counts as reached when the head has come to rest).
     move_timeout, frame_timeout:
         How long a move may take to settle, and a fresh stereo pair to arrive [s].
     image_reliability:
@@ -122,6 +134,8 @@ class RosHead:
         narrow_pan: tuple[float, float] | None = None,
         narrow_tilt: tuple[float, float] | None = None,
         resolution: float | None = None,
+        urdf_path: str = "",
+        limits_timeout: float = 5.0,
         stereo_tolerance: float | None = None,
         joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
         settle_time: float = 0.1,
@@ -145,9 +159,8 @@ class RosHead:
             raise ValueError(f"resolution must be > 0 deg, got {resolution!r}")
         if stereo_tolerance is not None and not (math.isfinite(stereo_tolerance) and stereo_tolerance >= 0):
             raise ValueError(f"stereo_tolerance must be >= 0 s, got {stereo_tolerance!r}")
-        self._narrow = (narrow_pan, narrow_tilt)
-        self._resolution = resolution
-        self._unit_limits: HeadLimits | None = None
+        if not (math.isfinite(limits_timeout) and limits_timeout >= 0):
+            raise ValueError(f"limits_timeout must be >= 0 s, got {limits_timeout!r}")
         self._names = (str(joint_names[0]), str(joint_names[1]))
         self._settle = float(settle_time)
         self._tolerance_arg = tolerance
@@ -163,6 +176,8 @@ class RosHead:
         self._state_measured = 0.0  # ... and when it was measured, in monotonic time (see settle_time)
         self._state_lags: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp of joint_states [s]
         self._state_stamp = -math.inf  # the latest joint_states stamp, in the driver's clock [s]
+        self._state_intervals: deque[float] = deque(maxlen=16)  # between joint_states arrivals [s]: the sample period
+        self._settling: PositionSettling | None = None  # the move in progress, judged from positions (no motion reports)
         self._arrived_stamp = -math.inf  # the latest ptu/arrived stamp (a move's end), in the driver's clock [s]
         self._moving = False
         self._pairer: StampPairer[bytes] = StampPairer(tolerance=1e-3)
@@ -174,11 +189,15 @@ class RosHead:
         self._image_size: tuple[int, int] | None = None
         self._trigger = node.create_publisher(Header, TRIGGER_TOPIC, TRIGGER_QOS) if trigger else None
         group = ReentrantCallbackGroup()
+        self._source = HeadLimitsSource(node, self._cond, narrow_pan=narrow_pan, narrow_tilt=narrow_tilt, resolution=resolution,
+                                        joint_names=self._names, urdf_path=urdf_path, limits_timeout=limits_timeout,
+                                        callback_group=group)  # fmt: skip
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
         node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
         node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
         node.create_subscription(Header, "ptu/arrived", self._on_arrived, _LATCHED, callback_group=group)
-        node.create_subscription(HeadLimitsMsg, "ptu/limits", self._on_limits, _LATCHED, callback_group=group)
+        if limits is None:  # settle the limits (and log where they came from) as soon as they can be, not at the first request
+            self._limits_timer = node.create_timer(0.5, self._settle_limits_early, callback_group=group)
         suffix, self._image_class = IMAGE_TRANSPORTS[image_transport]
         self.image_topics = (f"stereo/left/image_raw{suffix}", f"stereo/right/image_raw{suffix}")
         for side, topic in enumerate(self.image_topics):
@@ -213,17 +232,24 @@ class RosHead:
             # is under a second: latency), else the lag beyond the smallest (clock offset + least latency); capped
             least = min(self._state_lags)
             age = min(max(lag - (0.0 if 0.0 <= least < _SAME_CLOCK_S else least), 0.0), _MAX_STATE_AGE_S)
+            if self._state is not None:
+                self._state_intervals.append(now - self._state_time)
             self._state, self._state_time, self._state_measured = state, now, now - age
+            self._source.observe(position, now)
+            if self._settling is not None:
+                self._settling.add(self._state_measured, position)
             self._cond.notify_all()
 
     def _on_moving(self, msg: Bool) -> None:
         with self._cond:
             self._moving = bool(msg.data)
+            self._source.motion_reports = True
             self._cond.notify_all()
 
     def _on_arrived(self, msg: Header) -> None:
         with self._cond:
             self._arrived_stamp = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
+            self._source.motion_reports = True
             self._cond.notify_all()
 
     def _at_target_since(self, origin_stamp: float, commanded: float) -> float:
@@ -234,16 +260,6 @@ class RosHead:
             ended = self._state_measured - (self._state_stamp - self._arrived_stamp)  # its distance in the driver's clock
             since = min(since, max(ended, commanded))
         return since
-
-    def _on_limits(self, msg: HeadLimitsMsg) -> None:
-        try:
-            unit = head_limits_from_message(msg)
-        except ValueError as error:
-            self._node.get_logger().warning(f"ptu/limits ignored: {error}")
-            return
-        with self._cond:
-            self._unit_limits = unit
-            self._cond.notify_all()
 
     def _on_image(self, raw: bytes, side: int) -> None:
         arrival = self._node.get_clock().now().nanoseconds * 1e-9
@@ -276,28 +292,32 @@ class RosHead:
 
     @property
     def limits(self) -> HeadLimits:
-        """Pan/tilt limits and resolution [deg] (waits up to ``frame_timeout`` for the unit's ``ptu/limits``)."""
-        if self._limits is None:
-            self._limits = self._resolve_limits()
-        return self._limits
-
-    def _resolve_limits(self) -> HeadLimits:
-        narrow_pan, narrow_tilt = self._narrow
+        """Pan/tilt limits and step [deg]: given, or the unit's ``ptu/limits`` (waited for up to ``limits_timeout`` s after
+        the driver's first ``joint_states``), else the URDF's or the parameters' range (:mod:`saccade_ros.head_limits_ros`);
+        :class:`HeadTimeout` without joint states, ``ValueError`` naming what to give when nothing gives a range."""
+        if self._limits is not None:
+            return self._limits
         with self._cond:
-            self._cond.wait_for(lambda: self._unit_limits is not None or self._closed, timeout=self._patience())
+            self._cond.wait_for(lambda: self._state is not None or self._closed, timeout=self._patience())
             self._check_open()
-            unit = self._unit_limits
-        if unit is None:
-            if narrow_pan is None or narrow_tilt is None or self._resolution is None:
-                raise HeadTimeout(f"no ptu/limits from the PTU driver within {self._frame_timeout} s; with a driver that "
-                                  "publishes none, give the pan and tilt limits and the resolution")  # fmt: skip
-            return HeadLimits(narrow_pan[0], narrow_pan[1], narrow_tilt[0], narrow_tilt[1], self._resolution)
-        pan = (max(unit.pan_min, narrow_pan[0]), min(unit.pan_max, narrow_pan[1])) if narrow_pan else (unit.pan_min, unit.pan_max)
-        tilt = (max(unit.tilt_min, narrow_tilt[0]), min(unit.tilt_max, narrow_tilt[1])) if narrow_tilt else (unit.tilt_min, unit.tilt_max)
-        if not (pan[0] < pan[1] and tilt[0] < tilt[1]):
-            raise ValueError(f"the narrowing pan {narrow_pan}, tilt {narrow_tilt} deg leaves nothing of the unit's limits "
-                             f"pan [{unit.pan_min:.3f}, {unit.pan_max:.3f}], tilt [{unit.tilt_min:.3f}, {unit.tilt_max:.3f}] deg")  # fmt: skip
-        return HeadLimits(pan[0], pan[1], tilt[0], tilt[1], self._resolution or unit.resolution)
+            if self._state is None:
+                raise HeadTimeout(f"no joint_states with joints {list(self._names)} from the PTU driver within "
+                                  f"{self._frame_timeout} s: cannot tell its limits")  # fmt: skip
+            self._cond.wait_for(lambda: self._source.ready(time.monotonic()) or self._closed,
+                                timeout=max(self._source.deadline() - time.monotonic(), 0.0) + 0.05)  # fmt: skip
+            self._check_open()
+            return self._source.limits()
+
+    def _settle_limits_early(self) -> None:
+        """Timer: settle the limits once they can be without waiting, so the node logs where they came from at start-up."""
+        with self._cond:
+            if not self._source.ready(time.monotonic()):
+                return
+            self._limits_timer.cancel()
+            try:
+                self._source.limits()
+            except ValueError as error:  # a request will refuse with the same words
+                self._node.get_logger().error(str(error))
 
     @property
     def image_counts(self) -> dict[str, int]:
@@ -313,8 +333,14 @@ class RosHead:
         return max(self._frame_timeout, self._created + _STARTUP_S - time.monotonic())
 
     @property
-    def _tolerance(self) -> float:
-        return float(self._tolerance_arg) if self._tolerance_arg is not None else 2.0 * self.limits.resolution
+    def _tolerance(self) -> float | None:
+        """Distance from a target that counts as reached [deg]; ``None`` while the step is not known (see ``tolerance``)."""
+        if self._tolerance_arg is not None:
+            return float(self._tolerance_arg)
+        if self._limits is not None:
+            return 2.0 * self._limits.resolution
+        step = self._source.step
+        return 2.0 * step if step is not None else None
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -339,7 +365,11 @@ class RosHead:
             return self._state
 
     def move_to(self, pan: float, tilt: float) -> HeadState:
-        """Command ``(pan, tilt)`` [deg] and block until the state has settled there; return it."""
+        """Command ``(pan, tilt)`` [deg] and block until the state has settled there; return it.
+
+        Settled: from the driver's motion reports (``ptu/moving``, ``ptu/arrived``) where it publishes them, else
+        from the positions alone (:class:`saccade_ros.position_settling.PositionSettling`).
+        """
         pan, tilt = finite_number("pan target", pan), finite_number("tilt target", tilt)
         if not self.limits.contains(pan, tilt):
             raise ValueError(f"target (pan {pan:.4f}, tilt {tilt:.4f}) deg lies outside the limits {self.limits}")
@@ -348,41 +378,86 @@ class RosHead:
         command.header.stamp = commanded.to_msg()  # when it was commanded: bags and observers use it
         with self._cond:
             origin, origin_stamp = self._state, self._state_stamp
-        commanded_at = time.monotonic()
+            commanded_at = time.monotonic()
+            if not self._source.motion_reports or self._tolerance is None:  # motion reports, no step: not ours
+                step = self._source.step if self._limits is None else self._limits.resolution
+                self._settling = PositionSettling(None if origin is None else (origin.pan, origin.tilt), (pan, tilt), commanded_at,
+                                                  self._tolerance, 0.5 * step if step is not None else _EXACT_DEG)  # fmt: skip
         self._cmd.publish(command)
         self.last_command_stamp = commanded.nanoseconds * 1e-9
-        deadline = time.monotonic() + self._move_timeout
+        with self._cond:
+            try:
+                if self._settling is not None:
+                    return self._settle_by_positions(self._settling, command, commanded_at)
+                return self._settle_by_reports(pan, tilt, command, origin, origin_stamp, commanded_at)
+            finally:
+                self._settling = None
+
+    def _resend(self, command: JointState, sent_at: float, resent: int, moved: bool, near: bool) -> tuple[float, int]:
+        """Send ``command`` again when the move is not happening (a driver restarted, its command lost): no motion
+        ``_RESEND_AFTER_S`` after the latest send; the latest send and the count of resends."""
+        now = time.monotonic()
+        if near or moved or self._moving or now - sent_at < _RESEND_AFTER_S or resent >= _MAX_RESENDS:
+            return sent_at, resent
+        resent += 1
+        pan, tilt = (math.degrees(v) for v in command.position)
+        self._node.get_logger().warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
+                                        f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
+        self._cmd.publish(command)
+        return now, resent
+
+    def _settle_by_reports(self, pan: float, tilt: float, command: JointState, origin: HeadState | None, origin_stamp: float,
+                           commanded_at: float) -> HeadState:  # fmt: skip
+        """Wait (the cond held) until the head is at the target and the driver reports no motion, a settle time long."""
+        deadline = commanded_at + self._move_timeout
         sent_at, resent = commanded_at, 0  # the latest send (again after a resend)
         since: float | None = None
-        with self._cond:
-            while True:
-                self._check_open()
-                now = time.monotonic()
-                s = self._state
-                near = s is not None and abs(s.pan - pan) <= self._tolerance and abs(s.tilt - tilt) <= self._tolerance
-                if not near and not self._moving and now - sent_at >= _RESEND_AFTER_S and resent < _MAX_RESENDS and (
-                        s is None or origin is None or max(abs(s.pan - origin.pan), abs(s.tilt - origin.tilt)) <= self._tolerance):
-                    # the move is not happening (a driver restarted, its command lost): send it again, same target
-                    resent += 1
-                    self._node.get_logger().warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
-                                                    f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
-                    self._cmd.publish(command)
-                    sent_at = now
-                # settled counts from when the driver measured the head there (or says the move ended), not from when
-                # that reached us
-                if near and not self._moving:
-                    at = self._at_target_since(origin_stamp, commanded_at)
-                    since = at if since is None else min(since, at)
-                else:
-                    since = None
-                if since is not None and now - since >= self._settle:
-                    assert s is not None
-                    return s
-                if now >= deadline:
-                    raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
-                                      f"{self._move_timeout} s; last state {s}, moving={self._moving}")  # fmt: skip
-                wake = since + self._settle if since is not None else now + 0.02  # to the end of the settling, exactly
-                self._cond.wait(timeout=max(min(wake, deadline) - now, 0.0))
+        while True:
+            self._check_open()
+            now = time.monotonic()
+            s, tol = self._state, self._tolerance
+            assert tol is not None  # else move_to judges by the positions
+            near = s is not None and abs(s.pan - pan) <= tol and abs(s.tilt - tilt) <= tol
+            moved = s is not None and origin is not None and max(abs(s.pan - origin.pan), abs(s.tilt - origin.tilt)) > tol
+            sent_at, resent = self._resend(command, sent_at, resent, moved, near)
+            # settled counts from when the driver measured the head there (or says the move ended), not from when
+            # that reached us
+            if near and not self._moving:
+                at = self._at_target_since(origin_stamp, commanded_at)
+                since = at if since is None else min(since, at)
+            else:
+                since = None
+            if since is not None and now - since >= self._settle:
+                assert s is not None
+                return s
+            if now >= deadline:
+                raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
+                                  f"{self._move_timeout} s; last state {s}, moving={self._moving}")  # fmt: skip
+            wake = since + self._settle if since is not None else now + 0.02  # to the end of the settling, exactly
+            self._cond.wait(timeout=max(min(wake, deadline) - now, 0.0))
+
+    def _settle_by_positions(self, settling: PositionSettling, command: JointState, commanded_at: float) -> HeadState:
+        """Wait (the cond held) until ``settling`` finds the head at rest at its target a settle time long, counted from the
+        first sample that found it there; waking when that time is up or at the next sample the period makes expected."""
+        deadline = commanded_at + self._move_timeout
+        sent_at, resent = commanded_at, 0
+        while True:
+            self._check_open()
+            now = time.monotonic()
+            since = settling.settled_since
+            if since is not None and now - since >= self._settle:
+                assert self._state is not None
+                return self._state
+            sent_at, resent = self._resend(command, sent_at, resent, settling.moved, since is not None)
+            if now >= deadline:
+                raise HeadTimeout(f"PTU did not settle at (pan {settling.target[0]:.4f}, tilt {settling.target[1]:.4f}) deg "
+                                  f"within {self._move_timeout} s; last state {self._state}, judged from joint_states alone "
+                                  "(the driver publishes no ptu/moving)")  # fmt: skip
+            period = sorted(self._state_intervals)[len(self._state_intervals) // 2] if self._state_intervals else 0.1
+            # the next sample wakes the wait at once; without it, wake a quarter period after it was due
+            wake = since + self._settle if since is not None else max(self._state_time + 1.25 * period, now + 0.25 * period)
+            resend_at = sent_at + _RESEND_AFTER_S if resent < _MAX_RESENDS and not settling.moved else math.inf
+            self._cond.wait(timeout=max(min(wake, deadline, resend_at) - now, 0.001))
 
     def capture(self) -> StereoPair:
         """The first stereo pair exposed at or after this call (see the module docstring for the pairing).
