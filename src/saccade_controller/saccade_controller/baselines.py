@@ -16,6 +16,11 @@ that puts the optical axis on the ray is exactly
 
 At tilt 0 this is ``Δpan = -atan(x̄ / f)``, ``Δtilt = -atan(ȳ / sqrt(f² + x̄²))`` (degrees). The
 target is clipped to the head limits.
+
+A head whose axes turn the other way (a driver that inverts the pan, a unit mounted upside down) is
+the same pinhole head with its commands negated: :class:`GeometricBaseline` takes ``axis_signs``,
+``+1`` for an axis that follows the convention and ``-1`` for one that is reversed (the controller
+takes them from the learned head geometry, :attr:`saccade_learner.head_geometry.HeadGeometry.command_signs`).
 """
 
 from __future__ import annotations
@@ -108,24 +113,33 @@ class GeometricBaseline:
         Nominal focal length, px (e.g. 460 for the simulated 640x480 rig, 320 for the paper's).
     limits
         Reachable states; targets are clipped into them.
+    axis_signs
+        ``(pan, tilt)``: ``+1`` where a positive command turns the cameras as ``docs/CONVENTIONS.md`` says
+        (pan left, tilt up), ``-1`` where it turns them the other way [``(1, 1)``].
     """
 
-    def __init__(self, focal_length_px: float, limits: HeadLimits) -> None:
+    def __init__(self, focal_length_px: float, limits: HeadLimits, axis_signs: tuple[float, float] = (1.0, 1.0)) -> None:
         if not isinstance(limits, HeadLimits):
             raise TypeError(f"limits must be a HeadLimits, got {type(limits).__name__}")
         pinhole_target((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), focal_length_px)  # validates the focal length
+        if len(axis_signs) != 2 or any(v not in (-1.0, 1.0) for v in axis_signs):
+            raise ValueError(f"axis_signs must be (pan, tilt) of +1 or -1, got {axis_signs!r}")
         self.focal_length_px = float(focal_length_px)
         self.limits = limits
+        self.axis_signs = (float(axis_signs[0]), float(axis_signs[1]))
+        self._signs = np.asarray(self.axis_signs)
 
     def target(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> tuple[float, float]:
         """Target ``(pan, tilt)`` degrees for a feature at centred ``p_left``, ``p_right`` px seen at ``state``."""
-        pan, tilt = pinhole_target(state, p_left, p_right, self.focal_length_px)
-        return self.limits.clip(pan, tilt)
+        conventional = self._signs * np.asarray(state, dtype=np.float64).reshape(2)  # a sign is its own inverse
+        pan, tilt = self._signs * np.asarray(pinhole_target(conventional, p_left, p_right, self.focal_length_px))
+        return self.limits.clip(float(pan), float(tilt))
 
     def expect(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
         """Where the pinhole head expects the feature after moving to ``states (M, 2)``: ``(M, 4) = (p_l, p_r)`` px."""
         pixels = np.vstack([np.asarray(p_left, dtype=np.float64).reshape(1, 2), np.asarray(p_right, dtype=np.float64).reshape(1, 2)])
-        moved = pinhole_transfer(state, pixels, states, self.focal_length_px)
+        start = self._signs * np.asarray(state, dtype=np.float64).reshape(2)
+        moved = pinhole_transfer(start, pixels, self._signs * np.asarray(states, dtype=np.float64).reshape(-1, 2), self.focal_length_px)
         return moved.reshape(moved.shape[0], 4)
 
     @property
@@ -138,4 +152,4 @@ class GeometricBaseline:
         return PolicyPlanner(self.target, self.expect, self.pixels_per_degree)
 
     def __repr__(self) -> str:
-        return f"GeometricBaseline(focal_length_px={self.focal_length_px:g}, limits={self.limits!r})"
+        return f"GeometricBaseline(focal_length_px={self.focal_length_px:g}, limits={self.limits!r}, axis_signs={self.axis_signs})"

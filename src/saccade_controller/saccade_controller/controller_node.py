@@ -84,7 +84,8 @@ PARAMETERS: ParameterTable = (
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
     ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
-                                  "baseline with nominal_focal_length_px (for comparison)", ("learned", "geometric"), read_only=False)),
+                                  "baseline with nominal_focal_length_px and the axis directions the model learned (for "
+                                  "comparison)", ("learned", "geometric"), read_only=False)),
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
                                             "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
@@ -234,7 +235,9 @@ class ControllerNode(Node):
             return ModelPlanner(self.model, self.search)
         focal = float(self.get_parameter("nominal_focal_length_px").value)
         focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
-        return GeometricBaseline(focal, self.head.limits).planner()
+        geometry = self.model.geometry_  # which way the axes turn, as the model learned it (a driver may invert the pan)
+        signs = geometry.command_signs if geometry is not None else (1.0, 1.0)
+        return GeometricBaseline(focal, self.head.limits, signs).planner()
 
     def close(self) -> None:
         """When the node stops: a request in progress ends at once (its move or capture raises)."""

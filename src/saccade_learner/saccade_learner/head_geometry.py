@@ -214,6 +214,13 @@ class HeadGeometry:
             raise ValueError(f"a head-geometry state must have shape ({_N + 4},), got {s.shape}")
         return cls.from_params(s[:_N], float(s[_N]), float(s[_N + 1]), s[_N + 2 :])
 
+    @property
+    def command_signs(self) -> tuple[float, float]:
+        """``(pan, tilt)``: ``+1`` where a positive command turns the cameras as ``docs/CONVENTIONS.md`` says (pan left:
+        features move right; tilt up: features move down), ``-1`` where the fitted head turns them the other way."""
+        self._check_fitted()
+        return -self.pan_sign_, self.tilt_sign_
+
     def parameters(self) -> dict[str, float]:
         """The fitted parameters by name."""
         self._check_fitted()
