@@ -10,7 +10,9 @@ learner:
     joint_names: [ptu_pan, ptu_tilt]
     pan_limits_deg: [-360.0, 360.0]   # narrow the unit's limits (the driver's ptu/limits); [-360, 360]: all of them
     tilt_limits_deg: [-360.0, 360.0]
-    resolution_deg: 0.0               # 0: the unit's step (ptu/limits)
+    resolution_deg: 0.0               # 0: the unit's step (ptu/limits), else learned from the joint_states positions
+    urdf_path: ""                     # a URDF whose joint limits are the range if the driver publishes no ptu/limits
+    limits_timeout_s: 5.0             # wait this long after the driver's first joint_states for its ptu/limits
     stereo_tolerance_s: 0.0           # left/right stamps this close make a pair; 0: half the frame interval
     settle_time_s: 0.1
     move_timeout_s: 15.0
