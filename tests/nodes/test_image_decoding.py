@@ -8,8 +8,9 @@ import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 
-from saccade_ros.head_ros import HeadError, _mono
+from saccade_ros.head_ros import HeadError
 from saccade_ros.messages import IMAGE_ENCODINGS, image_from_message
+from saccade_ros.stereo_capture_ros import _mono
 
 RNG = np.random.default_rng(3)
 BGR = RNG.integers(0, 256, (24, 32, 3), dtype=np.uint8)

@@ -2,7 +2,8 @@
 
 :class:`RosHead` commands the PTU on ``ptu/cmd`` (``sensor_msgs/JointState``, radians), follows
 ``joint_states`` and the latched ``ptu/moving`` and ``ptu/limits`` of the driver node, and pairs
-``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their stamps. The images are
+``stereo/left/image_raw`` with ``stereo/right/image_raw`` by their stamps
+(:class:`saccade_ros.stereo_capture_ros.StereoCapture`). The images are
 subscribed raw (serialised CDR bytes): pairing reads only the header stamps, and only the pair a
 :meth:`RosHead.capture` returns is deserialised (any encoding of
 :data:`~saccade_ros.messages.IMAGE_ENCODINGS`), so an idle node costs little CPU.
@@ -35,46 +36,35 @@ this interface, radians on the wire (the conversion: :func:`saccade_ros.messages
 
 from __future__ import annotations
 
-import functools
 import math
 import threading
 import time
 from collections import deque
 from collections.abc import Sequence
 
-import cv2
-import numpy as np
-import numpy.typing as npt
-from rclpy._rclpy_pybind11 import RMWError
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import CompressedImage, Image, JointState
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 
 from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
-from saccade_core.pairing import StampPairer
 from saccade_core.validation import finite_number
 from saccade_ros.head_limits_ros import HeadLimitsSource
-from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
-from saccade_ros.images_ros import image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_command
-from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, pan_tilt_rad
+from saccade_ros.messages import joint_positions_deg, pan_tilt_rad
 from saccade_ros.position_settling import PositionSettling
+from saccade_ros.stereo_capture_ros import StereoCapture
 
 __all__ = ["HeadError", "HeadTimeout", "RosHead"]
 
 _LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
-_MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
 _RESEND_AFTER_S = 1.0  # a move that shows no motion this long after its command is sent again (same target)
 _MAX_RESENDS = 3
 _MAX_STATE_AGE_S = 0.05  # a joint state measured longer ago than this (by its stamp) counts as measured this long ago
 _STARTUP_S = 15.0  # a node just started may wait this long (from its creation) for the driver's and camera's first data
-_RETRIGGER_S = 1.0  # a capture asked for on stereo/trigger that brings no pair this long is asked for again
 _EXACT_DEG = 1e-6  # positions this close are the same (the step unknown yet): a stepper reports whole steps
-IMAGE_TRANSPORTS = {"raw": ("", Image), "compressed": ("/compressed", CompressedImage)}
 
 
 class RosHead:
@@ -148,8 +138,6 @@ class RosHead:
     ) -> None:
         if len(joint_names) != 2:
             raise ValueError(f"joint_names must be (pan, tilt), got {list(joint_names)!r}")
-        if image_transport not in IMAGE_TRANSPORTS:
-            raise ValueError(f"image_transport must be one of {sorted(IMAGE_TRANSPORTS)}, got {image_transport!r}")
         self._node = node
         self._limits = limits
         for name, pair in (("narrow_pan", narrow_pan), ("narrow_tilt", narrow_tilt)):
@@ -157,14 +145,11 @@ class RosHead:
                 raise ValueError(f"{name} must be (min, max) with min < max, got {pair!r}")
         if resolution is not None and not (math.isfinite(resolution) and resolution > 0):
             raise ValueError(f"resolution must be > 0 deg, got {resolution!r}")
-        if stereo_tolerance is not None and not (math.isfinite(stereo_tolerance) and stereo_tolerance >= 0):
-            raise ValueError(f"stereo_tolerance must be >= 0 s, got {stereo_tolerance!r}")
         if not (math.isfinite(limits_timeout) and limits_timeout >= 0):
             raise ValueError(f"limits_timeout must be >= 0 s, got {limits_timeout!r}")
         self._names = (str(joint_names[0]), str(joint_names[1]))
         self._settle = float(settle_time)
         self._tolerance_arg = tolerance
-        self._stereo_tolerance = stereo_tolerance
         self._move_timeout = float(move_timeout)
         self._frame_timeout = float(frame_timeout)
         self._created = time.monotonic()
@@ -180,14 +165,6 @@ class RosHead:
         self._settling: PositionSettling | None = None  # the move in progress, judged from positions (no motion reports)
         self._arrived_stamp = -math.inf  # the latest ptu/arrived stamp (a move's end), in the driver's clock [s]
         self._moving = False
-        self._pairer: StampPairer[bytes] = StampPairer(tolerance=1e-3)
-        self._last_stamp = [math.nan, math.nan]  # per side, to measure the frame interval
-        self._intervals: deque[float] = deque(maxlen=32)
-        self._offsets: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp [s]
-        self._pair: tuple[bytes, bytes, float] | None = None  # latest complete pair (serialised), its later stamp [s]
-        self._counts = {"left": 0, "right": 0, "pairs": 0, "missing": 0, "asked_again": 0}  # see image_counts
-        self._image_size: tuple[int, int] | None = None
-        self._trigger = node.create_publisher(Header, TRIGGER_TOPIC, TRIGGER_QOS) if trigger else None
         group = ReentrantCallbackGroup()
         self._source = HeadLimitsSource(node, self._cond, narrow_pan=narrow_pan, narrow_tilt=narrow_tilt, resolution=resolution,
                                         joint_names=self._names, urdf_path=urdf_path, limits_timeout=limits_timeout,
@@ -198,11 +175,10 @@ class RosHead:
         node.create_subscription(Header, "ptu/arrived", self._on_arrived, _LATCHED, callback_group=group)
         if limits is None:  # settle the limits (and log where they came from) as soon as they can be, not at the first request
             self._limits_timer = node.create_timer(0.5, self._settle_limits_early, callback_group=group)
-        suffix, self._image_class = IMAGE_TRANSPORTS[image_transport]
-        self.image_topics = (f"stereo/left/image_raw{suffix}", f"stereo/right/image_raw{suffix}")
-        for side, topic in enumerate(self.image_topics):
-            node.create_subscription(self._image_class, topic, functools.partial(self._on_image, side=side),
-                                     image_publisher_qos(image_reliability), callback_group=group, raw=True)  # fmt: skip
+        self._stereo = StereoCapture(node, self._cond, lambda: self._closed, stereo_tolerance=stereo_tolerance,
+                                     image_reliability=image_reliability, image_transport=image_transport, trigger=trigger,
+                                     frame_timeout=self._frame_timeout, callback_group=group)  # fmt: skip
+        self.image_topics = self._stereo.image_topics
 
     # --- callbacks ----------------------------------------------------------------------------
 
@@ -261,33 +237,6 @@ class RosHead:
             since = min(since, max(ended, commanded))
         return since
 
-    def _on_image(self, raw: bytes, side: int) -> None:
-        arrival = self._node.get_clock().now().nanoseconds * 1e-9
-        try:
-            sec, nanosec = cdr_header_stamp(raw)
-        except ValueError as error:
-            self._node.get_logger().warning(f"image dropped: {error}", throttle_duration_sec=5.0)
-            return
-        stamp = sec + 1e-9 * nanosec
-        with self._cond:
-            self._counts["right" if side else "left"] += 1
-            self._offsets.append(arrival - stamp)
-            last, self._last_stamp[side] = self._last_stamp[side], stamp
-            if side == 0 and stamp > last:
-                if self._trigger is None and len(self._intervals) >= 8:  # a stream: a gap of k frame intervals lost k - 1
-                    typical = sorted(self._intervals)[len(self._intervals) // 2]
-                    self._counts["missing"] += max(round((stamp - last) / typical) - 1, 0) if typical > 0 else 0
-                self._intervals.append(stamp - last)
-            if self._stereo_tolerance is not None:
-                self._pairer.tolerance = self._stereo_tolerance
-            elif len(self._intervals) >= 3:
-                self._pairer.tolerance = 0.5 * sorted(self._intervals)[len(self._intervals) // 2] * 0.99
-            pair = self._pairer.add(side, stamp, raw)
-            if pair is not None:
-                self._counts["pairs"] += 1
-                self._pair = (pair[1], pair[2], pair[0])  # the pair's own stamp, not the other side's latest image's
-                self._cond.notify_all()
-
     # --- the Head interface --------------------------------------------------------------------
 
     @property
@@ -321,11 +270,9 @@ class RosHead:
 
     @property
     def image_counts(self) -> dict[str, int]:
-        """Images received per side, stereo pairs made of them, stream frames missing (gaps in the left stamps of
-        a stream: lost on the way or dropped by a full queue; counted only without ``trigger``, whose exposures
-        break the stream's rhythm) and captures asked for again (``trigger``)."""
+        """Images received per side, pairs made and stream frames missing (see :attr:`StereoCapture.counts`)."""
         with self._cond:
-            return dict(self._counts)
+            return self._stereo.counts
 
     def _patience(self) -> float:
         """How long a wait for data may take: ``frame_timeout``, longer in the node's first seconds (its discovery of the
@@ -345,10 +292,10 @@ class RosHead:
     @property
     def image_size(self) -> tuple[int, int]:
         """``(width, height)`` of the camera images (waits for the first pair)."""
-        if self._image_size is None:
+        if self._stereo.image_size is None:
             self.capture()
-        assert self._image_size is not None
-        return self._image_size
+        assert self._stereo.image_size is not None
+        return self._stereo.image_size
 
     @property
     def silence_s(self) -> float:
@@ -460,64 +407,6 @@ class RosHead:
             self._cond.wait(timeout=max(min(wake, deadline, resend_at) - now, 0.001))
 
     def capture(self) -> StereoPair:
-        """The first stereo pair exposed at or after this call (see the module docstring for the pairing).
-
-        A pair exposed before the call (e.g. during the last move) is never returned: its later stamp,
-        moved into the node's clock by the learned offset, must not precede the node clock's time of the call.
-        """
-        now = self._node.get_clock().now()
-        start = now.nanoseconds * 1e-9
-        if self._trigger is not None:
-            self._trigger.publish(Header(stamp=now.to_msg()))
-
-        def fresh() -> bool:
-            if self._pair is None:
-                return False
-            offset = min(self._offsets) if self._offsets else 0.0
-            if abs(offset) < _SAME_CLOCK_S:  # stamped in the node's clock: the stamp itself must not precede the call
-                offset = 0.0
-            return self._pair[2] + offset >= start
-
-        deadline = time.monotonic() + self._patience()
-        with self._cond:
-            while True:
-                ok = self._cond.wait_for(lambda: fresh() or self._closed, timeout=min(deadline - time.monotonic(), _RETRIGGER_S))
-                self._check_open()
-                if ok or time.monotonic() >= deadline:
-                    break
-                if self._trigger is not None:  # the request or its pair was lost: ask again
-                    self._counts["asked_again"] += 1
-                    self._trigger.publish(Header(stamp=self._node.get_clock().now().to_msg()))
-            if not ok:
-                asked = f" (asked on {TRIGGER_TOPIC})" if self._trigger is not None else ""
-                raise HeadTimeout(f"no stereo pair with matching stamps on {' | '.join(self.image_topics)}{asked} "
-                                  f"within {self._frame_timeout} s")  # fmt: skip
-            assert self._pair is not None
-            left_raw, right_raw, stamp = self._pair
-            state = self._state
-        if state is None:
-            state = self.state()
-        left, right = (_mono(raw, side, self._image_class) for raw, side in ((left_raw, "left"), (right_raw, "right")))
-        if left.shape != right.shape:
-            raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right "
-                            f"{right.shape[1]}x{right.shape[0]} px")  # fmt: skip
-        self._image_size = (int(left.shape[1]), int(left.shape[0]))
-        return StereoPair(left, right, stamp, state)
-
-
-def _mono(raw: bytes, side: str, message_class: type = Image) -> npt.NDArray[np.uint8]:
-    """The grey pixels of a serialised ``Image`` (any supported encoding) or ``CompressedImage``; :class:`HeadError`
-    naming what cannot be used."""
-    type_name = f"sensor_msgs/msg/{message_class.__name__}"
-    try:
-        msg = deserialize_message(raw, message_class)
-    except RMWError as error:  # bytes that are no Image (a hostile or broken publisher)
-        raise HeadError(f"the {side} image does not deserialise as sensor_msgs/{message_class.__name__} ({len(raw)} bytes): "
-                        f"{error}") from error
-    try:
-        image = image_from_message(msg, type_name)
-    except ValueError as error:
-        raise HeadError(f"the {side} image cannot be used: {error}") from error
-    if min(image.shape[:2]) < _MIN_IMAGE_SIDE:
-        raise HeadError(f"the {side} image of {image.shape[1]}x{image.shape[0]} px is too small to find features in")
-    return np.ascontiguousarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image)
+        """The first stereo pair exposed at or after this call (:class:`saccade_ros.stereo_capture_ros.StereoCapture`),
+        with the head's latest state."""
+        return self._stereo.capture(self._patience(), lambda: self._state, self.state)
