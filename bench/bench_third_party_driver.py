@@ -40,7 +40,7 @@ from flir_standin import standin_graph  # noqa: E402
 
 from saccade_bringup.demo import run  # noqa: E402
 from saccade_bringup.graph import Graph, simulated_graph  # noqa: E402
-from saccade_learner.samples import SampleSet  # noqa: E402
+from saccade_model.samples import SampleSet  # noqa: E402
 from saccade_sim.rig import load_rig  # noqa: E402
 
 RIG = "bumblebee_ptu_d46"

@@ -16,10 +16,10 @@ from saccade_controller.targets import CentringTarget, random_target
 from saccade_core.head import HeadLimits, HeadState, StereoPair
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.head_geometry import HeadGeometry
-from saccade_learner.matching import FeatureExtractor, MatchOptions
-from saccade_learner.samples import SaccadeRecord, SampleSet
+from saccade_model.forward_model import ForwardModel
+from saccade_model.head_geometry import HeadGeometry
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.samples import SaccadeRecord, SampleSet
 from saccade_sim.head import SimulatedHead
 
 MATCH = MatchOptions(ratio=0.8)

@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from saccade_bringup.graph import Graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 from saccade_ros.joint_states_ros import joint_state_command
 from saccade_sim.rig import load_rig
 

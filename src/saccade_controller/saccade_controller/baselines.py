@@ -20,7 +20,7 @@ target is clipped to the head limits.
 A head whose axes turn the other way (a driver that inverts the pan, a unit mounted upside down) is
 the same pinhole head with its commands negated: :class:`GeometricBaseline` takes ``axis_signs``,
 ``+1`` for an axis that follows the convention and ``-1`` for one that is reversed (the controller
-takes them from the learned head geometry, :attr:`saccade_learner.head_geometry.HeadGeometry.command_signs`).
+takes them from the learned head geometry, :attr:`saccade_model.head_geometry.HeadGeometry.command_signs`).
 """
 
 from __future__ import annotations
