@@ -55,6 +55,19 @@ def test_the_step_is_learned_from_sampled_moves_and_not_before() -> None:
     assert shifted.step == pytest.approx(ARCSEC / 3600.0, rel=1e-6)
 
 
+def test_a_steady_cruise_does_not_pass_for_the_step() -> None:
+    """Samples 37 steps apart (a unit cruising at a constant speed) are all multiples of 37 steps: no answer from them
+    until the axis has stood at a few places."""
+    est = StepEstimator()
+    for k in range(30):
+        est.add(k * 37 * STEP)
+    assert est.step is None
+    for end in (1234, -567, 89, 3001, -2203, 640, 17, -998):  # moves that end, the ends reported twice
+        est.add(end * STEP)
+        est.add(end * STEP)
+    assert est.step == pytest.approx(STEP, rel=1e-9)
+
+
 def test_positions_on_no_grid_give_no_step() -> None:
     est = StepEstimator()
     for p in np.random.default_rng(2).uniform(-30, 30, 40):
