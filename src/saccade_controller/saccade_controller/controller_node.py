@@ -88,7 +88,8 @@ PARAMETERS: ParameterTable = (
     ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
                                                                      "at, as rqt_image_view publishes them ('' for none)")),
     ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
-                                  "baseline with nominal_focal_length_px (for comparison)", ("learned", "geometric"), read_only=False)),
+                                  "baseline with nominal_focal_length_px and the axis directions the model learned (for "
+                                  "comparison)", ("learned", "geometric"), read_only=False)),
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
                                             "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
@@ -247,7 +248,9 @@ class ControllerNode(Node):
             return ModelPlanner(self.model, self.search)
         focal = float(self.get_parameter("nominal_focal_length_px").value)
         focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
-        return GeometricBaseline(focal, self.head.limits).planner()
+        geometry = self.model.geometry_  # which way the axes turn, as the model learned it (a driver may invert the pan)
+        signs = geometry.command_signs if geometry is not None else (1.0, 1.0)
+        return GeometricBaseline(focal, self.head.limits, signs).planner()
 
     def close(self) -> None:
         """When the node stops: a request in progress ends at once (its move or capture raises)."""
