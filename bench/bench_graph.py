@@ -46,7 +46,7 @@ def emulator_baud(overrides: dict[str, object]) -> int:
     """The sim's ``emulator_baud``: an override, else its parameter file's (0: an unpaced line)."""
     if "emulator_baud" in overrides:
         return int(overrides["emulator_baud"])  # type: ignore[call-overload]
-    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["sim"]["ros__parameters"]["emulator_baud"])
+    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["/**"]["ros__parameters"]["emulator_baud"])
 
 
 def unit_floor(ptu: PtuSpec, baud: int, start: tuple[float, float], target: tuple[float, float]) -> float:

@@ -316,7 +316,7 @@ def _pty_link(live: Live) -> tuple[str, bool]:
 @case("malformed params YAML and an unknown parameter")
 def _bad_params(live: Live) -> tuple[str, bool]:
     bad = live.work / "bad.yaml"
-    bad.write_text("controller:\n  ros__parameters:\n    planner: [unclosed\n")
+    bad.write_text("/**:\n  ros__parameters:\n    planner: [unclosed\n")
     first = _exit(["-m", "saccade_controller.controller_node", "--ros-args", "--params-file", str(bad)])
     unknown = _exit(["-m", "saccade_controller.controller_node", "--ros-args", "-p", "plannr:=learned"])
     ok = first.returncode == 2 and unknown.returncode == 2 and "plannr" in unknown.stderr + unknown.stdout

@@ -1,6 +1,6 @@
 # Defaults of the controller node (saccade_controller), ROS 2 parameter-file format:
 #   ros2 run saccade_controller controller --ros-args --params-file config/controller.yaml
-controller:
+/**:  # the node this file is given to, in any namespace (a bare `controller:` key would match only /controller)
   ros__parameters:
     model_path: data/forward.model    # reloaded when learner/train rewrites it
     lifelong_mode: "off"              # off | append | replace (paper sec. 7)

@@ -1,7 +1,7 @@
 # Defaults of the learner node (saccade_learner), ROS 2 parameter-file format:
 #   ros2 run saccade_learner learner --ros-args --params-file config/learner.yaml
 # Angles here are degrees (the core's unit); on the wire (joint_states, ptu/cmd) they are radians.
-learner:
+/**:  # the node this file is given to, in any namespace (a bare `learner:` key would match only /learner)
   ros__parameters:
     dataset: data/explore.samples     # learner/explore appends here (resumed if it exists)
     model_path: data/forward.model    # learner/train writes here

@@ -1,7 +1,7 @@
 # Defaults of the ptu_driver node (saccade_ptu_driver), ROS 2 parameter-file format:
 #   ros2 run saccade_ptu_driver ptu_driver --ros-args --params-file config/ptu_driver.yaml
 # Angles on the ROS side are radians (joint_states, ptu/cmd); the values here say their units.
-ptu_driver:
+/**:  # the node this file is given to, in any namespace (a bare `ptu_driver:` key would match only /ptu_driver)
   ros__parameters:
     port: /tmp/saccade_ptu          # device, pty (the sim's pty_link) or pyserial URL, e.g. socket://host:4000
     baud: 9600

@@ -1,6 +1,6 @@
 # Defaults of the sim node (saccade_sim), ROS 2 parameter-file format:
 #   ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml
-sim:
+/**:  # the node this file is given to, in any namespace (a bare `sim:` key would match only /sim)
   ros__parameters:
     rig: bumblebee_ptu_d46          # config/rigs/<name>.yaml or a path
     scene: lab                      # config/scenes/<name>.yaml or a path

@@ -3,7 +3,7 @@
 # Other sources: -p source:=side_by_side -p device:=/dev/video0;
 #   -p source:=video_files -p left:=l.avi -p right:=r.avi -p loop:=true;
 #   -p source:=image_folders -p left:=dir/left -p right:=dir/right.
-stereo_camera:
+/**:  # the node this file is given to, in any namespace (a bare `stereo_camera:` key would match only /stereo_camera)
   ros__parameters:
     source: v4l2_pair               # v4l2_pair | side_by_side | video_files | image_folders
     left: "0"                       # device index or path, video file or folder

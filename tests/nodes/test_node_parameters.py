@@ -32,8 +32,8 @@ NODES = {
 def test_config_file_sets_every_declared_parameter_to_a_default_of_its_type(name: str) -> None:
     module, _ = NODES[name]
     data = yaml.safe_load((REPO / "config" / f"{name}.yaml").read_text())
-    assert list(data) == [name] and list(data[name]) == ["ros__parameters"]
-    values = data[name]["ros__parameters"]
+    assert list(data) == ["/**"] and list(data["/**"]) == ["ros__parameters"]  # a namespaced node gets them too
+    values = data["/**"]["ros__parameters"]
     declared = {p: default for p, default, _ in module.PARAMETERS}
     assert sorted(values) == sorted(declared)
     for key, value in values.items():
@@ -45,7 +45,9 @@ def test_config_file_sets_every_declared_parameter_to_a_default_of_its_type(name
 def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: int) -> None:
     link = tmp_path / "ptu"
     own = tmp_path / "head.yaml"
-    own.write_text(yaml.safe_dump({"ptu_driver": {"ros__parameters": {"joint_names": ["head_pan", "head_tilt"], "publish_rate_hz": 2.0}}}))
+    # keyed like config/*.yaml: rcl merges a node's sections in the order their keys first appear, and ``-p`` values
+    # join the ``/**`` section, so a section keyed by the node's own name would win over them
+    own.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"joint_names": ["head_pan", "head_tilt"], "publish_rate_hz": 2.0}}}))
     args = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "--params-file", str(REPO / "config" / "ptu_driver.yaml"),
             "--params-file", str(own), "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0"]  # fmt: skip
     unit = PtuEmulator(EmulatorConfig(baudrate=None), link_path=link)
@@ -65,6 +67,25 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
                               "joint_names": ["head_pan", "head_tilt"]}  # fmt: skip
     finally:
         unit.stop()
+
+
+def test_a_node_in_a_namespace_gets_the_config_file_and_a_users_node_keyed_file(tmp_path: Path, ros_domain_id: int) -> None:
+    """ROS 2 matches a bare ``controller:`` key only in the root namespace: the files' ``/**`` keys reach ``/head7/controller``
+    (its file's values that differ from the node's defaults), and a user's ``/**/controller`` section reaches it while
+    the same file's ``/**/learner`` section does not."""
+    own = tmp_path / "head7.yaml"
+    own.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": {"tolerance_deg": 0.3, "max_saccades": 2}},
+                                   "/**/learner": {"ros__parameters": {"n_candidates": 7}}}))  # fmt: skip
+    args = ["-m", "saccade_controller.controller_node", "--ros-args", "-r", "__ns:=/head7", "--params-file",
+            str(REPO / "config" / "controller.yaml"), "--params-file", str(own), "-p", f"model_path:={tmp_path / 'none.model'}"]  # fmt: skip
+    with node_process(args, ros_domain_id), client_node("namespace_params_test", ros_domain_id) as (node, executor):
+        values = get_parameters(node, executor, "head7/controller", ["redetect_radius_px", "nominal_focal_length_px", "tolerance_deg",
+                                                                     "max_saccades"])  # fmt: skip
+    from saccade_controller.controller_node import PARAMETERS
+
+    defaults = {name: default for name, default, _ in PARAMETERS}
+    assert (defaults["redetect_radius_px"], defaults["nominal_focal_length_px"]) != (30.0, 460.0)  # else the test shows nothing
+    assert values == {"redetect_radius_px": 30.0, "nominal_focal_length_px": 460.0, "tolerance_deg": 0.3, "max_saccades": 2}
 
 
 @pytest.mark.parametrize(
