@@ -3,7 +3,7 @@
 # Angles on the ROS side are radians (joint_states, ptu/cmd); the values here say their units.
 /**:  # the node this file is given to, in any namespace (a bare `ptu_driver:` key would match only /ptu_driver)
   ros__parameters:
-    port: /tmp/saccade_ptu          # device, pty (the sim's pty_link) or pyserial URL, e.g. socket://host:4000
+    port: auto                      # device, pty or pyserial URL (/dev/ttyUSB0, socket://host:4000); auto: the sim's pty link in this namespace
     baud: 9600
     timeout_s: 1.0                  # longest wait for one reply
     reset_timeout_s: 30.0

@@ -7,7 +7,7 @@
     rate_hz: 15.0
     seed: 0                         # sensor noise of frame f from (seed, f)
     noise: true
-    pty_link: /tmp/saccade_ptu      # the ptu_driver's port; '' publishes the bare pty path on sim/ptu_port only
+    pty_link: auto                  # the ptu_driver's port; auto: one per namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1); '': none, the pty's path on sim/ptu_port
     emulator_baud: 9600             # pace the line both ways like the unit's 9600-baud line (0: unpaced)
     reset_duration_s: 3.0
     left_frame_id: stereo_left_optical

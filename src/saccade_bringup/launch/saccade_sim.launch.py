@@ -1,40 +1,45 @@
 """The simulated saccade graph for full ROS 2 installs: sim, ptu_driver, learner, controller.
 
-    ros2 launch saccade_bringup saccade_sim.launch.py [scene:=lab] [workdir:=data] [lifelong_mode:=off]
+    ros2 launch saccade_bringup saccade_sim.launch.py [namespace:=head1] [scene:=lab] [rig:=bumblebee_ptu_d46]
+        [workdir:=data] [lifelong_mode:=off] [params_file:=my.yaml] [respawn:=false]
 
-The same graph as ``python -m saccade_bringup.bringup`` (which needs no launch), each node with its
-parameter file from this package's ``config/`` and the overrides of
-``saccade_bringup.graph.simulated_graph`` for the default rig (the PTU-D46-17.5: 60 deg/s, 0.05 s
-settling; joint states at 20 Hz); the head's limits and step come from the unit through the driver.
+The same graph as ``python -m saccade_bringup.bringup`` (which needs no launch): the rows of
+``saccade_bringup.graph.simulated_graph``, each node with its parameter file and the overrides that
+graph derives from the rig (the PTU's top speed, its settling time; joint states at 20 Hz); the
+head's limits and step come from the unit through the driver. The emulated PTU's pty is linked from
+``<workdir>/ptu``, so two simulated heads in two namespaces (and so two workdirs) never share it.
 """
 
-import os
+from pathlib import Path
 
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
-from launch_ros.actions import Node
+from launch.actions import OpaqueFunction
+
+from saccade_bringup.graph import default_workdir, simulated_graph
+from saccade_bringup.launch_actions import argument, declare_arguments, flag, launch_nodes
+
+ARGUMENTS = (
+    ("namespace", "", "ROS namespace of the head's nodes and topics, e.g. head1 ('': the root)"),
+    ("scene", "lab", "scene name (config/scenes) or YAML path"),
+    ("rig", "bumblebee_ptu_d46", "rig name (config/rigs) or YAML path"),
+    ("workdir", "", "sample set, model file and PTU pty link; '': data/<namespace> (data in the root namespace)"),
+    ("lifelong_mode", "off", "controller life-long mode: off, append, replace"),
+    ("params_file", "", "a parameter file given to every node last; its /**/<node>: sections win"),
+    ("respawn", "false", "start a node again when it exits"),
+    ("respawn_delay", "2.0", "seconds before a node is started again"),
+)  # fmt: skip
+
+
+def _nodes(context):  # type: ignore[no-untyped-def]
+    namespace = argument(context, "namespace")
+    workdir = argument(context, "workdir")
+    user = argument(context, "params_file")
+    data = Path(workdir).absolute() if workdir else default_workdir(namespace).absolute()
+    data.mkdir(parents=True, exist_ok=True)
+    specs = simulated_graph(data, namespace=namespace, scene=argument(context, "scene"), rig=argument(context, "rig"),
+                            lifelong_mode=argument(context, "lifelong_mode"), user_params_file=Path(user).absolute() if user else None)  # fmt: skip
+    return launch_nodes(specs, respawn=flag(context, "respawn"), respawn_delay=float(argument(context, "respawn_delay")))
 
 
 def generate_launch_description() -> LaunchDescription:
-    config = os.path.join(get_package_share_directory("saccade_bringup"), "config")
-    workdir = LaunchConfiguration("workdir")
-    port = PathJoinSubstitution([workdir, "ptu"])
-    data = {"dataset": PathJoinSubstitution([workdir, "explore.samples"]),
-            "model_path": PathJoinSubstitution([workdir, "forward.model"])}  # fmt: skip
-    head = {"settle_time_s": 0.05}  # the limits and the step come from the driver (ptu/limits)
-    return LaunchDescription([
-        DeclareLaunchArgument("scene", default_value="lab", description="scene name (config/scenes) or YAML path"),
-        DeclareLaunchArgument("workdir", default_value="data", description="sample set, model file and PTU pty link"),
-        DeclareLaunchArgument("lifelong_mode", default_value="off", description="controller life-long mode: off, append, replace"),
-        Node(package="saccade_sim", executable="sim", name="sim", output="screen",
-             parameters=[os.path.join(config, "sim.yaml"), {"pty_link": port, "scene": LaunchConfiguration("scene")}]),
-        Node(package="saccade_ptu_driver", executable="ptu_driver", name="ptu_driver", output="screen",
-             parameters=[os.path.join(config, "ptu_driver.yaml"), {"port": port, "default_speed_deg_s": 60.0, "publish_rate_hz": 20.0}]),
-        Node(package="saccade_learner", executable="learner", name="learner", output="screen",
-             parameters=[os.path.join(config, "learner.yaml"), {**data, **head, "scene": LaunchConfiguration("scene")}]),
-        Node(package="saccade_controller", executable="controller", name="controller", output="screen",
-             parameters=[os.path.join(config, "controller.yaml"),
-                         {"model_path": data["model_path"], **head, "lifelong_mode": LaunchConfiguration("lifelong_mode")}]),
-    ])  # fmt: skip
+    return LaunchDescription([*declare_arguments(ARGUMENTS), OpaqueFunction(function=_nodes)])

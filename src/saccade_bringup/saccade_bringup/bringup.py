@@ -1,6 +1,6 @@
 """``bringup``: start the simulated graph (sim, ptu_driver, learner, controller) as separate processes.
 
-    python -m saccade_bringup.bringup [--workdir data] [--scene lab] [--lifelong append]
+    python -m saccade_bringup.bringup [--namespace head1] [--workdir data/head1] [--scene lab] [--lifelong append]
 
 Runs until Ctrl-C (then stops every node cleanly) or until a node exits.
 """
@@ -16,30 +16,37 @@ from pathlib import Path
 
 from rclpy.utilities import remove_ros_args
 
-from saccade_bringup.graph import Graph, simulated_graph
+from saccade_bringup.graph import Graph, default_workdir, simulated_graph
 
 __all__ = ["main", "parse_args"]
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--workdir", type=Path, default=Path("data"), help="sample set, model file, pty link and logs [data]")
+    p.add_argument("--namespace", default="", help="ROS namespace of the nodes and their topics, e.g. head1 [the root]")
+    p.add_argument("--workdir", type=Path, help="sample set, model file, pty link and logs [data/<namespace>, data in the root]")
     p.add_argument("--scene", default="lab", help="scene name (config/scenes) or YAML path")
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name (config/rigs) or YAML path")
     p.add_argument("--ptu-speed", type=float, help="PTU speed, deg/s [the rig's top speed: 60 for the PTU-D46-17.5]")
     p.add_argument("--lifelong", choices=("off", "append", "replace"), default="off", help="controller's life-long mode")
+    p.add_argument("--params-file", type=Path, help="a parameter file given to every node last (its /**/<node>: sections win)")
     return p.parse_args(remove_ros_args(list(sys.argv if argv is None else ["bringup", *argv]))[1:])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    workdir = args.workdir.absolute()
+    try:
+        workdir = (args.workdir or default_workdir(args.namespace)).absolute()
+    except ValueError as error:  # not a ROS namespace
+        print(f"bringup: {error}", file=sys.stderr)
+        return 2
     workdir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     # the simulated graph is for this machine: no discovery beyond it unless the user asked for it
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    graph = Graph(simulated_graph(workdir, scene=args.scene, rig=args.rig, ptu_speed_deg_s=args.ptu_speed,
-                                  lifelong_mode=args.lifelong), env=env, log_dir=workdir / "logs")  # fmt: skip
+    user = None if args.params_file is None else args.params_file.absolute()
+    graph = Graph(simulated_graph(workdir, scene=args.scene, rig=args.rig, ptu_speed_deg_s=args.ptu_speed, lifelong_mode=args.lifelong,
+                                  namespace=args.namespace, user_params_file=user), env=env, log_dir=workdir / "logs")  # fmt: skip
     graph.start()
     print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them", flush=True)
     try:

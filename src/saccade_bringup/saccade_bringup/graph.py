@@ -1,13 +1,19 @@
-"""The simulated saccade graph as separate node processes (no ros2cli or launch needed).
+"""The saccade graph as separate node processes (no ros2cli or launch needed), and the one description of it.
 
-:class:`Graph` starts ``sim``, ``ptu_driver``, ``learner`` and ``controller`` as ``python -m <module>``
-processes, each with its parameter file from ``config/`` and per-run overrides (a private pty link,
-data paths), each in its own process group; :meth:`Graph.stop` sends SIGINT to every group so each
-node shuts down cleanly, then reaps them (SIGKILL after a grace period).
+:func:`simulated_graph` (sim, ptu_driver, learner, controller) and :func:`head_graph` (ptu_driver on a
+real unit, stereo_camera or an external camera driver, learner, controller, the robot description)
+list the nodes as :class:`NodeSpec` rows: each with its parameter file from ``config/``, the per-run
+overrides (data paths, the values derived from the rig by :func:`rig_overrides`) and its namespace.
+The launch files build their ``launch_ros`` nodes from these same rows, so the two ways to start a
+graph cannot drift apart. :class:`Graph` starts the rows as ``python -m <module>`` processes, each in
+its own process group; :meth:`Graph.stop` sends SIGINT to every group so each node shuts down
+cleanly, then reaps them (SIGKILL after a grace period).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
 import json
 import os
 import signal
@@ -20,9 +26,41 @@ from pathlib import Path
 from types import TracebackType
 
 from saccade_core.config_paths import config_root
+from saccade_core.pty_links import namespaced_pty_link
 from saccade_sim.rig import load_rig
 
-__all__ = ["IMAGE_LINKS", "Graph", "NodeSpec", "config_dir", "simulated_graph"]
+__all__ = [
+    "CAMERAS",
+    "EXECUTABLES",
+    "IMAGE_LINKS",
+    "Graph",
+    "NodeSpec",
+    "config_dir",
+    "default_workdir",
+    "frame_prefix_for",
+    "head_graph",
+    "installed_executable",
+    "namespaced",
+    "normalise_namespace",
+    "rig_overrides",
+    "simulated_graph",
+]
+
+EXECUTABLES: dict[str, tuple[str, str]] = {
+    "saccade_sim.sim_node": ("saccade_sim", "sim"),
+    "saccade_ptu_driver.ptu_driver_node": ("saccade_ptu_driver", "ptu_driver"),
+    "saccade_stereo_camera.stereo_camera_node": ("saccade_stereo_camera", "stereo_camera"),
+    "saccade_learner.learner_node": ("saccade_learner", "learner"),
+    "saccade_controller.controller_node": ("saccade_controller", "controller"),
+}
+"""Node module -> ``(package, executable)`` as ``ros2 run`` and launch name it (``lib/<package>/<executable>``)."""
+
+DESCRIPTION = ("saccade_description", "state_publisher")
+"""The robot model's publisher (``robot_description``, ``/tf``, ``/tf_static`` from ``joint_states``), run by its
+installed executable: with a full ROS 2 install ``robot_state_publisher`` does the same from the URDF."""
+
+CAMERAS = ("stereo_camera", "external")
+"""Where a real head's images come from: our ``stereo_camera`` node, or an external driver's topics (remapped)."""
 
 
 def config_dir() -> Path:
@@ -30,27 +68,97 @@ def config_dir() -> Path:
     return config_root()
 
 
+def normalise_namespace(namespace: str) -> str:
+    """``""``/``"/"`` -> ``""``; ``"head1"``, ``"/head1/"`` -> ``"/head1"``; ``ValueError`` quoting anything else."""
+    namespaced_pty_link(namespace)  # ValueError for what is not a ROS namespace
+    parts = [p for p in namespace.split("/") if p]
+    return "/" + "/".join(parts) if parts else ""
+
+
+def frame_prefix_for(namespace: str) -> str:
+    """The TF frame prefix of a head in ``namespace`` (``""`` in the root, ``"head1/"`` in ``/head1``): two heads in one
+    TF tree keep their frames apart, as ``robot_state_publisher``'s ``frame_prefix`` does."""
+    ns = normalise_namespace(namespace)
+    return f"{ns.strip('/')}/" if ns else ""
+
+
+def default_workdir(namespace: str) -> Path:
+    """Where a head's data files go unless told (relative to the working directory): ``data`` in the root namespace,
+    ``data/head1`` in ``/head1``, so two heads never share a sample set or a model."""
+    return Path("data", *[p for p in normalise_namespace(namespace).split("/") if p])
+
+
+def namespaced(namespace: str, name: str) -> str:
+    """A relative topic, service or node name resolved in ``namespace`` (``"/head1"``, ``"stereo/x"`` -> ``"/head1/stereo/x"``)."""
+    if name.startswith("/"):
+        return name
+    return f"{normalise_namespace(namespace)}/{name}"
+
+
 @dataclass(frozen=True)
 class NodeSpec:
-    """One node process: its module, parameter file and ``-p name:=value`` overrides."""
+    """One node process: its module, parameter file, ``-p name:=value`` overrides, remappings and namespace.
+
+    ``params_file`` is the node's defaults (``config/<node>.yaml``, keyed ``/**``); ``-p`` overrides join that
+    section, so they win over it; ``user_params_file`` comes last, and a section of it keyed by the node
+    (``/**/controller:``) wins over both (rcl merges a node's sections in the order their keys first appear).
+    ``module`` ``None``: a node of another package, run by its installed executable (:func:`installed_executable`).
+    """
 
     name: str
-    module: str
+    module: str | None
     params_file: Path | None = None
     overrides: Mapping[str, object] = field(default_factory=dict)  # JSON-able: str, float, int, bool, lists
     remaps: Mapping[str, str] = field(default_factory=dict)  # topic remappings, ``-r from:=to``
     prefix: Sequence[str] = ()  # a wrapper the command runs under, e.g. ``("ip", "netns", "exec", "robot")``
+    namespace: str = ""  # ROS namespace, e.g. "/head1" ("": the root)
+    user_params_file: Path | None = None
+    executable: tuple[str, str] | None = None  # (package, executable); None: EXECUTABLES[module]
+
+    @property
+    def package_executable(self) -> tuple[str, str]:
+        """``(package, executable)`` of the node: how ``ros2 run`` and a launch file start it."""
+        if self.executable is not None:
+            return self.executable
+        if self.module is None or self.module not in EXECUTABLES:
+            raise ValueError(f"node {self.name!r}: no executable known for module {self.module!r}; name one")
+        return EXECUTABLES[self.module]
+
+    def with_overrides(self, **changes: object) -> NodeSpec:
+        """A copy with more ``-p`` overrides (these win)."""
+        return dataclasses.replace(self, overrides={**self.overrides, **changes})
 
     def command(self) -> list[str]:
         """``python -m module --ros-args ...``; override values typed as YAML (a str stays a string)."""
-        args = [*self.prefix, sys.executable, "-m", self.module, "--ros-args"]
+        if self.module is not None:
+            args = [*self.prefix, sys.executable, "-m", self.module, "--ros-args"]
+        else:
+            package, executable = self.package_executable
+            path = installed_executable(package, executable)
+            if path is None:
+                raise FileNotFoundError(f"node {self.name!r}: {package}/{executable} is not installed under AMENT_PREFIX_PATH")
+            args = [*self.prefix, str(path), "--ros-args"]
+        if self.namespace:
+            args += ["-r", f"__ns:={normalise_namespace(self.namespace)}"]
         if self.params_file is not None:
             args += ["--params-file", str(self.params_file)]
         for key, value in self.overrides.items():
             args += ["-p", f"{key}:={json.dumps(value)}"]  # JSON is YAML: "off" stays a string, 90.0 a double
+        if self.user_params_file is not None:
+            args += ["--params-file", str(self.user_params_file)]
         for source, target in self.remaps.items():
             args += ["-r", f"{source}:={target}"]
         return args
+
+
+def installed_executable(package: str, executable: str) -> Path | None:
+    """``<prefix>/lib/<package>/<executable>`` under the first prefix of ``AMENT_PREFIX_PATH`` that has it (as
+    ``ros2 run`` finds it), else ``None``."""
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        path = Path(prefix) / "lib" / package / executable
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    return None
 
 
 IMAGE_LINKS: dict[str, dict[str, dict[str, object]]] = {
@@ -67,6 +175,47 @@ at once on request (the default); the raw stream only; one pair per capture aske
 or JPEG)."""
 
 
+def rig_overrides(rig: str, *, ptu_speed_deg_s: float | None = None) -> dict[str, dict[str, object]]:
+    """The parameters a graph derives from the rig file, per node: the driver runs the unit at ``ptu_speed_deg_s``
+    (default: the rig's top speed), the learner and the controller wait the rig's settling time after a move.
+    The head's limits and step are not here: the driver reads them from the unit (``ptu/limits``)."""
+    spec = load_rig(rig).ptu
+    speed = float(spec.max_speed_deg_s if ptu_speed_deg_s is None else ptu_speed_deg_s)
+    settle = {"settle_time_s": float(spec.settle_time_s)}
+    return {"ptu_driver": {"default_speed_deg_s": speed}, "learner": dict(settle), "controller": dict(settle)}
+
+
+def _frame_ids(module: str, prefix: str) -> dict[str, object]:
+    """The ``*frame_id`` parameters of a node module's table, each with ``prefix`` before its default."""
+    if not prefix:
+        return {}
+    table = importlib.import_module(module).PARAMETERS
+    return {name: f"{prefix}{default}" for name, default, _ in table if name.endswith("frame_id") and isinstance(default, str) and default}
+
+
+def _head_params(
+    workdir: Path, rig: str, *, ptu_speed_deg_s: float | None, lifelong_mode: str, joint_state_rate_hz: float | None
+) -> dict[str, dict[str, object]]:
+    """The overrides both graphs give the driver, the learner and the controller."""
+    derived = rig_overrides(rig, ptu_speed_deg_s=ptu_speed_deg_s)
+    if joint_state_rate_hz is not None:
+        derived["ptu_driver"]["publish_rate_hz"] = float(joint_state_rate_hz)
+    derived["learner"].update({"dataset": str(workdir / "explore.samples"), "model_path": str(workdir / "forward.model")})
+    derived["controller"].update({"model_path": str(workdir / "forward.model"), "lifelong_mode": lifelong_mode})
+    return derived
+
+
+def _finish(nodes: list[NodeSpec], overrides: Mapping[str, Mapping[str, object]] | None, namespace: str,
+            user_params_file: Path | None) -> list[NodeSpec]:  # fmt: skip
+    extra = overrides or {}
+    unknown = set(extra) - {n.name for n in nodes}
+    if unknown:
+        raise ValueError(f"overrides name unknown nodes {sorted(unknown)}; the nodes are {[n.name for n in nodes]}")
+    ns = normalise_namespace(namespace)
+    return [dataclasses.replace(n, overrides={**n.overrides, **extra.get(n.name, {})}, namespace=ns, user_params_file=user_params_file)
+            for n in nodes]  # fmt: skip
+
+
 def simulated_graph(
     workdir: Path,
     *,
@@ -79,45 +228,100 @@ def simulated_graph(
     tilt_limits_deg: tuple[float, float] | None = None,
     overrides: Mapping[str, Mapping[str, object]] | None = None,
     image_link: str = "stream_triggered",
+    namespace: str = "",
+    pty_link: str | None = None,
+    user_params_file: Path | None = None,
 ) -> list[NodeSpec]:
-    """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``.
+    """sim + ptu_driver + learner + controller on a private pty, data under ``workdir``, in ``namespace``.
 
     ``pan_limits_deg``/``tilt_limits_deg`` narrow the states the learner and the controller use
     (default: the parameter files', the whole unit). The driver runs the unit at ``ptu_speed_deg_s``
     (default: the rig's top speed) and publishes ``joint_states`` at ``joint_state_rate_hz`` (the
     parameter file's 10 Hz leaves room on a real unit's 9600-baud line; 20 Hz halves the time to see
     that a move ended); the learner and the controller wait the rig's settling time after a move and take the
-    limits and the step from the driver (``ptu/limits``, read from the unit).
-    ``image_link``: a key of :data:`IMAGE_LINKS`.
-    ``overrides`` maps a node name to more ``-p`` parameter overrides for it.
+    limits and the step from the driver (``ptu/limits``, read from the unit): :func:`rig_overrides`.
+    ``pty_link``: the emulated PTU's link (default ``workdir/ptu``; ``"auto"``: the namespace's, see
+    :mod:`saccade_core.pty_links`). ``image_link``: a key of :data:`IMAGE_LINKS`.
+    ``overrides`` maps a node name to more ``-p`` parameter overrides for it; ``user_params_file`` is given
+    to every node last (its ``/**/<node>:`` sections win).
     """
     if image_link not in IMAGE_LINKS:
         raise ValueError(f"image_link must be one of {sorted(IMAGE_LINKS)}, got {image_link!r}")
     link_params = IMAGE_LINKS[image_link]
-    spec = load_rig(rig).ptu
     cfg = config_dir()
-    link = workdir / "ptu"
-    head: dict[str, object] = {"settle_time_s": float(spec.settle_time_s), **link_params.get("head", {})}  # limits, step: ptu/limits
+    link = str(workdir / "ptu") if pty_link is None else pty_link
+    params = _head_params(workdir, rig, ptu_speed_deg_s=ptu_speed_deg_s, lifelong_mode=lifelong_mode, joint_state_rate_hz=joint_state_rate_hz)
+    head: dict[str, object] = {**link_params.get("head", {})}
     if pan_limits_deg is not None:
         head["pan_limits_deg"] = [float(v) for v in pan_limits_deg]
     if tilt_limits_deg is not None:
         head["tilt_limits_deg"] = [float(v) for v in tilt_limits_deg]
-    data = {"dataset": str(workdir / "explore.samples"), "model_path": str(workdir / "forward.model"), **head}
+    frames = _frame_ids("saccade_sim.sim_node", frame_prefix_for(namespace))
     nodes = [
-        NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": str(link), "scene": scene, "rig": rig,
-                                                                  **link_params.get("sim", {})}),
-        NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
-                 {"port": str(link), "publish_rate_hz": float(joint_state_rate_hz),
-                  "default_speed_deg_s": float(spec.max_speed_deg_s if ptu_speed_deg_s is None else ptu_speed_deg_s)}),
-        NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**data, "scene": scene, "rig": rig}),
-        NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml",
-                 {"model_path": data["model_path"], "lifelong_mode": lifelong_mode, **head}),
+        NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": link, "scene": scene, "rig": rig,
+                                                                  **frames, **link_params.get("sim", {})}),
+        NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml", {"port": link, **params["ptu_driver"]}),
+        NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**params["learner"], **head, "scene": scene, "rig": rig}),
+        NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml", {**params["controller"], **head}),
     ]  # fmt: skip
-    extra = overrides or {}
-    unknown = set(extra) - {n.name for n in nodes}
-    if unknown:
-        raise ValueError(f"overrides name unknown nodes {sorted(unknown)}; the nodes are {[n.name for n in nodes]}")
-    return [NodeSpec(n.name, n.module, n.params_file, {**n.overrides, **extra.get(n.name, {})}) for n in nodes]
+    return _finish(nodes, overrides, namespace, user_params_file)
+
+
+def head_graph(
+    workdir: Path,
+    *,
+    namespace: str = "",
+    port: str = "/dev/ttyUSB0",
+    baud: int = 9600,
+    camera: str = "stereo_camera",
+    left_image_topic: str = "",
+    right_image_topic: str = "",
+    rig: str = "bumblebee_ptu_d46",
+    lifelong_mode: str = "off",
+    description: bool = True,
+    frame_prefix: str | None = None,
+    ptu_speed_deg_s: float | None = None,
+    overrides: Mapping[str, Mapping[str, object]] | None = None,
+    user_params_file: Path | None = None,
+) -> list[NodeSpec]:
+    """A real head: ptu_driver on ``port`` at ``baud``, the cameras, learner and controller (data under ``workdir``),
+    and with ``description`` the robot model's publisher (:data:`DESCRIPTION`, parameters ``rig`` and
+    ``frame_prefix``), all in ``namespace``.
+
+    ``camera`` ``"stereo_camera"``: our node publishes ``stereo/{left,right}/image_raw`` (its parameter file
+    says which devices); ``"external"``: another driver does, and the learner and the controller subscribe
+    to ``left_image_topic``/``right_image_topic`` instead (relative names resolve in ``namespace``).
+    ``frame_prefix`` (default :func:`frame_prefix_for` the namespace) goes before the camera frames and the
+    model's frames, so two heads share one TF tree. The rig's top speed and settling time:
+    :func:`rig_overrides`; the limits and the step come from the unit.
+    """
+    if camera not in CAMERAS:
+        raise ValueError(f"camera must be one of {CAMERAS}, got {camera!r}")
+    if not port:
+        raise ValueError("port must name the PTU's serial device or a pyserial URL (e.g. /dev/ttyUSB0), got ''")
+    if int(baud) != baud or not 300 <= baud <= 115200:
+        raise ValueError(f"baud must be an integer within [300, 115200], got {baud!r}")
+    images = {side: topic for side, topic in (("left", left_image_topic), ("right", right_image_topic)) if topic}
+    if camera == "external" and len(images) != 2:
+        raise ValueError(f"camera 'external' needs left_image_topic and right_image_topic, got {left_image_topic!r}, {right_image_topic!r}")
+    if camera == "stereo_camera" and images:
+        raise ValueError(f"left_image_topic/right_image_topic name an external driver's topics: set camera 'external' (got {images})")
+    prefix = frame_prefix_for(namespace) if frame_prefix is None else frame_prefix
+    cfg = config_dir()
+    params = _head_params(workdir, rig, ptu_speed_deg_s=ptu_speed_deg_s, lifelong_mode=lifelong_mode, joint_state_rate_hz=None)
+    remaps = {f"stereo/{side}/image_raw": topic for side, topic in images.items()}
+    nodes = [NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
+                      {"port": port, "baud": int(baud), **params["ptu_driver"]})]  # fmt: skip
+    if camera == "stereo_camera":
+        module = "saccade_stereo_camera.stereo_camera_node"
+        nodes.append(NodeSpec("stereo_camera", module, cfg / "stereo_camera.yaml", _frame_ids(module, prefix)))
+    nodes += [
+        NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**params["learner"], "rig": rig}, remaps),
+        NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml", params["controller"], remaps),
+    ]
+    if description:
+        nodes.append(NodeSpec("state_publisher", None, None, {"rig": rig, "frame_prefix": prefix}, executable=DESCRIPTION))
+    return _finish(nodes, overrides, namespace, user_params_file)
 
 
 class Graph:

@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
+from saccade_core.pty_links import AUTO, resolve_pty_link
 from saccade_interfaces.msg import HeadLimits
 from saccade_ros.limits_ros import limits_message
 from saccade_ros.node import spin_node
@@ -55,7 +56,8 @@ NODE_NAME = "ptu_driver"
 # Every parameter of the node, in one place: (name, default, descriptor). Read-only ones take
 # effect at start-up; the others may also be changed while it runs.
 PARAMETERS: ParameterTable = (
-    ("port", "/tmp/saccade_ptu", text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, /tmp/saccade_ptu, socket://host:4000)")),
+    ("port", AUTO, text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, socket://host:4000); 'auto': the "
+                        "simulator's pty link in this namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1)")),
     ("baud", 9600, ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
     ("timeout_s", 1.0, floats("longest wait for one reply, s", 0.05, 30.0)),
     ("reset_timeout_s", 30.0, floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
@@ -95,7 +97,7 @@ class PtuDriverNode(Node):
         declare(self, PARAMETERS)  # out-of-range numbers and unknown limits modes are refused here
         get = self._value
         self.joint_names = _joint_names(get("joint_names"))
-        port = str(get("port"))
+        port = resolve_pty_link(str(get("port")), self.get_namespace())
         if not port:
             raise ValueError("port must name a device, pty or pyserial URL, got ''")
         default_speed = float(get("default_speed_deg_s"))  # type: ignore[arg-type]

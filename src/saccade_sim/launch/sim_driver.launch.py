@@ -1,6 +1,6 @@
 """Launch the simulated head and its PTU driver (full ROS 2 installs: needs launch and launch_ros).
 
-    ros2 launch saccade_sim sim_driver.launch.py [config_dir:=/path/to/config] [pty_link:=/tmp/saccade_ptu]
+    ros2 launch saccade_sim sim_driver.launch.py [config_dir:=/path/to/config] [pty_link:=auto]
 
 Starts ``sim`` (PTU-D46 emulator on a pty + stereo renderer) and ``ptu_driver`` on that pty, each
 with its parameter file from ``config_dir``; the driver may start before the pty exists and
@@ -28,7 +28,7 @@ def generate_launch_description() -> LaunchDescription:
     pty_link = LaunchConfiguration("pty_link")
     return LaunchDescription([
         DeclareLaunchArgument("config_dir", default_value=_default_config_dir(), description="folder of sim.yaml and ptu_driver.yaml"),
-        DeclareLaunchArgument("pty_link", default_value="/tmp/saccade_ptu", description="the emulated PTU's port (a symlink)"),
+        DeclareLaunchArgument("pty_link", default_value="auto", description="the emulated PTU's port (a symlink); auto: one per namespace (saccade_core.pty_links)"),
         Node(package="saccade_sim", executable="sim", name="sim", output="screen",
              parameters=[PathJoinSubstitution([config_dir, "sim.yaml"]), {"pty_link": pty_link}]),
         Node(package="saccade_ptu_driver", executable="ptu_driver", name="ptu_driver", output="screen",

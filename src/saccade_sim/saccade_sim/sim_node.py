@@ -2,8 +2,8 @@
 
 Runs the PTU-D46 emulator (:class:`~saccade_sim.ptu_emulator.PtuEmulator`, built from the rig's
 ``ptu`` section) on a pseudo-terminal that ``ptu_driver`` opens like the unit's serial port
-(``pty_link`` makes a stable symlink to it; the path is printed and published latched on
-``sim/ptu_port``). At ``rate_hz`` it renders the stereo pair for the emulated PTU's *actual*
+(``pty_link`` makes a stable symlink to it, by default one per namespace:
+:mod:`saccade_core.pty_links`; the path is printed and published latched on ``sim/ptu_port``). At ``rate_hz`` it renders the stereo pair for the emulated PTU's *actual*
 position at that instant (mid-move too) and publishes ``stereo/left/image_raw``,
 ``stereo/right/image_raw`` (mono8; sensor-data QoS, but from a reliable writer by default:
 see ``image_reliability``; also PNG or JPEG on ``.../image_raw/compressed`` while subscribed, see
@@ -31,6 +31,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
 
+from saccade_core.pty_links import AUTO, resolve_pty_link
 from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
     CAPTURE_MODES,
@@ -64,7 +65,8 @@ PARAMETERS: ParameterTable = (
     ("rate_hz", 15.0, floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
     ("seed", 0, ints("sensor noise seed; frame f uses (seed, f)", 0, 2**31 - 1)),
     ("noise", True, text("add the rig's sensor noise")),
-    ("pty_link", "/tmp/saccade_ptu", text("symlink created to the emulated PTU's pty ('' : none, use sim/ptu_port)")),
+    ("pty_link", AUTO, text("symlink created to the emulated PTU's pty; 'auto': one per namespace (/tmp/saccade_ptu, "
+                            "/tmp/saccade_ptu-head1 in /head1), what ptu_driver's port 'auto' opens; '': none, use sim/ptu_port")),
     ("emulator_baud", 9600, ints("pace the emulator's line both ways like a serial line of this baud rate (0: unpaced)", 0, 115200)),
     ("reset_duration_s", 3.0, floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
     ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
@@ -114,7 +116,7 @@ class SimNode(Node):
         self.frame_ids = (str(get("left_frame_id")), str(get("right_frame_id")))
         self.calibrations = rig_calibrations(self.rig)
         baud = int(get("emulator_baud"))  # type: ignore[call-overload]
-        link = str(get("pty_link"))
+        link = resolve_pty_link(str(get("pty_link")), self.get_namespace())
         self.renderer = Renderer(self.rig, scene)  # seconds: builds the scene's textures
         config = emulator_config(self.rig, baudrate=baud or None, reset_duration=float(get("reset_duration_s")))  # type: ignore[arg-type]
         self.emulator = PtuEmulator(config, link_path=Path(link) if link else None)
