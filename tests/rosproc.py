@@ -22,10 +22,12 @@ def ros_env(domain_id: int) -> dict[str, str]:
 
 
 @contextmanager
-def node_process(args: Sequence[str], domain_id: int, *, timeout: float = 10.0) -> Iterator[subprocess.Popen[str]]:
-    """Run ``python args...`` as a node process; on exit send SIGINT to its group and reap it."""
+def node_process(args: Sequence[str], domain_id: int, *, timeout: float = 10.0, cwd: str | os.PathLike[str] | None = None
+                 ) -> Iterator[subprocess.Popen[str]]:  # fmt: skip
+    """Run ``python args...`` (in ``cwd``) as a node process; on exit send SIGINT to its group and reap it."""
     proc = subprocess.Popen(
         [sys.executable, *args],
+        cwd=cwd,
         env=ros_env(domain_id),
         start_new_session=True,
         stdout=subprocess.PIPE,

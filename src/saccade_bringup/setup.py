@@ -1,11 +1,11 @@
-"""ament_python set-up of saccade_bringup (installs the workspace's config/ with it)."""
+"""ament_python set-up of saccade_bringup: its launch files and its config/ (node parameters, rigs, scenes, cameras)."""
 
 from glob import glob
 
 from setuptools import find_packages, setup
 
 PACKAGE = "saccade_bringup"
-CONFIG = "../../config"  # the workspace's node parameters, rigs and scenes
+CONFIG = "config"  # node parameters, rigs, scenes, camera calibrations (the repository's config/ links here)
 
 setup(
     name=PACKAGE,
@@ -19,6 +19,8 @@ setup(
         (f"share/{PACKAGE}/config", glob(f"{CONFIG}/*.yaml")),
         (f"share/{PACKAGE}/config/rigs", glob(f"{CONFIG}/rigs/*.yaml")),
         (f"share/{PACKAGE}/config/scenes", glob(f"{CONFIG}/scenes/*.yaml")),
+        (f"share/{PACKAGE}/config/camera_info", glob(f"{CONFIG}/camera_info/*.yaml")),
+        (f"share/{PACKAGE}/config/fastdds", glob(f"{CONFIG}/fastdds/*.xml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -58,7 +58,7 @@ def test_record_round_trip_read_by_rosbags_and_mcap_ros2(tmp_path: pathlib.Path,
     assert {t.name: (t.type, t.message_count) for t in ours.topics.values()} == {
         "/stereo/left/image_raw": (IMAGE, 20), "/joint_states": (JOINTS, 20), "/saccades": ("saccade_interfaces/msg/Saccade", 20)}  # fmt: skip
     qos = yaml.safe_load(ours.topics["/joint_states"].offered_qos_profiles)
-    assert (qos[0]["reliability"], qos[0]["durability"]) == (1, 2)  # the talker's reliable, volatile publisher (discovery carries no depth)
+    assert (qos[0]["reliability"], qos[0]["durability"]) == ("reliable", "volatile")  # the talker's reliable, volatile publisher (discovery carries no depth)
 
     seen: dict[str, list[int]] = {}
     with AnyReader([bag]) as reader:  # independent reader, types from the bag's own schemas

@@ -91,7 +91,7 @@ def test_rosbag2_directory_with_metadata(tmp_path: pathlib.Path) -> None:
     bag = tmp_path / "run"
     written = write_test_bag(bag, 30, chunk_size=8_000, split_size=60_000, rosbag2_dir=True)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    assert meta["storage_identifier"] == "mcap" and meta["version"] == 8 and meta["message_count"] == 60
+    assert meta["storage_identifier"] == "mcap" and meta["version"] == 9 and meta["message_count"] == 60
     assert meta["relative_file_paths"] == [f"run_{k}.mcap" for k in range(len(meta["relative_file_paths"]))]
     assert len(meta["relative_file_paths"]) >= 2
     assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == {"/cam": 30, "/js": 30}

@@ -27,8 +27,9 @@ CALIBRATION = [REPO / "config" / "camera_info" / f"bumblebee_ptu_d46_{side}.yaml
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def collect_pairs(args: list[str], domain_id: int, pairs: int = 8) -> tuple[dict[str, list[Image]], dict[str, list[CameraInfo]]]:
-    with node_process([*CAMERA, *args], domain_id), client_node("camera_test", domain_id) as (node, executor):
+def collect_pairs(args: list[str], domain_id: int, pairs: int = 8, cwd: Path | None = None
+                  ) -> tuple[dict[str, list[Image]], dict[str, list[CameraInfo]]]:  # fmt: skip
+    with node_process([*CAMERA, *args], domain_id, cwd=cwd), client_node("camera_test", domain_id) as (node, executor):
         images = {side: Collector() for side in ("left", "right")}
         infos = {side: Collector() for side in ("left", "right")}
         for side, collector in images.items():
@@ -67,6 +68,19 @@ def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: P
         info = infos[side][-1]
         assert list(info.k) == list(calibration.k) and list(info.p) == list(calibration.p) and list(info.d) == list(calibration.d)
         assert stamp_ns(info) in {stamp_ns(m) for m in images[side]}
+
+
+def test_the_config_files_calibrations_are_found_through_the_package_share_from_any_directory(tmp_path: Path, ros_domain_id: int) -> None:
+    """config/stereo_camera.yaml names its calibrations package://saccade_bringup/...: found from a working directory
+    with no config/ in it, through the installed share (camera_info_manager's URL form)."""
+    left_dir, right_dir = write_folders(tmp_path, 2)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    _, infos = collect_pairs(["--params-file", str(REPO / "config" / "stereo_camera.yaml"), "-p", "source:=image_folders",
+                              "-p", f"left:={left_dir}", "-p", f"right:={right_dir}", "-p", "loop:=true", "-p", "rate_hz:=20.0"],
+                             ros_domain_id, pairs=2, cwd=elsewhere)  # fmt: skip
+    for side, path in zip(("left", "right"), CALIBRATION, strict=True):
+        assert list(infos[side][-1].k) == list(load_calibration(path).k) and infos[side][-1].k[0] > 0
 
 
 def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:

@@ -2,7 +2,7 @@
 
 Like rosbag2, the recorder subscribes with a QoS every recorded publisher can serve (reliable only
 if all publishers are reliable, transient-local only if all are), stores the publishers' offered
-profiles with the topic (rosbag2 metadata format 8: a YAML list, enums as integers), and the player
+profiles with the topic (rosbag2 metadata format 9: a YAML list, policies by name; format 8's integers are read too), and the player
 publishes with the same adapted QoS, so latched topics stay latched and best-effort ones stay cheap.
 """
 
@@ -31,16 +31,17 @@ def _time(duration: Duration) -> dict[str, int]:
 
 
 def qos_to_yaml(profiles: Iterable[QoSProfile]) -> str:
-    """rosbag2's ``offered_qos_profiles`` text (format 8) for the publishers' ``profiles``; ``""`` for none."""
+    """rosbag2's ``offered_qos_profiles`` text (format 9: policies by name, as Jazzy writes it) for the publishers'
+    ``profiles``; ``""`` for none."""
     docs = [
         {
-            "history": int(p.history.value),
+            "history": p.history.name.lower(),
             "depth": int(p.depth),
-            "reliability": int(p.reliability.value),
-            "durability": int(p.durability.value),
+            "reliability": p.reliability.name.lower(),
+            "durability": p.durability.name.lower(),
             "deadline": _time(p.deadline),
             "lifespan": _time(p.lifespan),
-            "liveliness": int(p.liveliness.value),
+            "liveliness": p.liveliness.name.lower(),
             "liveliness_lease_duration": _time(p.liveliness_lease_duration),
             "avoid_ros_namespace_conventions": bool(p.avoid_ros_namespace_conventions),
         }

@@ -76,6 +76,7 @@ class TopicInfo:
     message_encoding: str  # "cdr"
     message_count: int
     offered_qos_profiles: str = ""  # rosbag2 QoS YAML of the recorded publishers ("" if unknown)
+    type_description_hash: str = ""  # the type's RIHS01 hash as recorded ("" if unknown)
 
 
 @dataclass(frozen=True)
@@ -291,6 +292,7 @@ class BagReader:
                     message_encoding=channel.message_encoding,
                     message_count=count,
                     offered_qos_profiles=channel.metadata.get("offered_qos_profiles", ""),
+                    type_description_hash=channel.metadata.get("topic_type_hash", ""),
                 )
         return topics
 
@@ -447,7 +449,8 @@ def _open_sqlite(path: Path) -> _FileInfo:
                 info.schemas[n] = Schema(id=n, name=msg_type, encoding="ros2msg", data=text.encode("utf-8"))
                 qos = getattr(connection.ext, "offered_qos_profiles", "")
                 info.channels[n] = Channel(id=n, schema_id=n, topic=connection.topic, message_encoding="cdr",
-                                           metadata={"offered_qos_profiles": qos if isinstance(qos, str) else ""})  # fmt: skip
+                                           metadata={"offered_qos_profiles": qos if isinstance(qos, str) else "",
+                                                     "topic_type_hash": str(getattr(connection, "digest", "") or "")})  # fmt: skip
                 info.counts[n] = int(connection.msgcount)
             if reader.message_count:
                 info.start_ns, info.end_ns = int(reader.start_time), int(reader.end_time) - 1
@@ -488,7 +491,7 @@ def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[s
                 except LookupError as err:
                     raise BagError(f"{src}: topic {record.topic!r} has type {name!r}, not a ROS 2 message type") from err
                 writer.add_topic(record.topic, msg_type, schema.data.decode("utf-8", "replace") if schema is not None else None,
-                                 record.metadata.get("offered_qos_profiles", ""))  # fmt: skip
+                                 record.metadata.get("offered_qos_profiles", ""), record.metadata.get("topic_type_hash", ""))  # fmt: skip
                 topics[record.id] = record.topic
             elif isinstance(record, Message) and record.channel_id in topics:
                 writer.write(topics[record.channel_id], record.data, record.log_time, record.publish_time, record.sequence)

@@ -4,7 +4,10 @@
            [--split-duration S] [--rosbag2] [--duration S] [--discovery-period S] [--queue N]
 
 Subscribes with ``raw=True`` and writes the CDR bytes exactly as received (re-serialising can add
-padding that other readers reject). Topic types are discovered from the graph
+padding that other readers reject). Each topic is stored as ``ros2 bag record`` (Jazzy) stores it:
+its schema, the publishers' QoS and the type hash the publishers announce (``topic_type_hash``;
+where they announce none, the installed type's). Relative topic names resolve in the recorder's
+namespace, :data:`DEFAULT_TOPICS` included. Topic types are discovered from the graph
 (``get_topic_names_and_types``) and re-checked every ``--discovery-period`` seconds, so publishers
 that start late are recorded from their first message on. A topic whose type cannot be imported or
 has no installed ``.msg`` definition is skipped with a warning. Ctrl-C (SIGINT) or SIGTERM stops
@@ -29,21 +32,27 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos, qos_to_yaml
-from saccade_bag.schemas import SchemaError, normalise_type
+from saccade_bag.schemas import SchemaError, installed_type_hash, normalise_type, stringify_type_hash
 from saccade_bag.writer import BagWriter
 from saccade_ros.node import StopSignals, init_ros
 
 __all__ = ["DEFAULT_TOPICS", "RecorderNode", "main", "message_class"]
 
 DEFAULT_TOPICS = (
-    "/stereo/left/image_raw",
-    "/stereo/right/image_raw",
-    "/stereo/left/camera_info",
-    "/stereo/right/camera_info",
-    "/joint_states",
-    "/ptu/cmd",
-    "/saccades",
+    "stereo/left/image_raw",
+    "stereo/right/image_raw",
+    "stereo/left/camera_info",
+    "stereo/right/camera_info",
+    "joint_states",
+    "ptu/cmd",
+    "ptu/limits",
+    "ptu/moving",
+    "ptu/arrived",
+    "saccades",
 )
+"""Recorded when no topic is named: one head's topics, relative, so resolved in the recorder's namespace
+(``record --ros-args -r __ns:=/head1`` records ``/head1/joint_states``, ...); the driver's latched ``ptu/*`` topics
+are recorded transient-local, so a replay latches them again."""
 
 
 def message_class(type_name: str) -> Any:
@@ -109,6 +118,22 @@ class RecorderNode(Node):
                 self.get_logger().info(f"no publisher yet for {missing}; they are recorded as soon as they appear")
             self._missing_reported = True
 
+    def _type_hash(self, topic: str, msg_type: str, publishers: Sequence[Any]) -> str | None:
+        """The type hash every publisher announces (as rosbag2's recorder takes it); ``""`` when they disagree (warned);
+        ``None`` when none announces one (the writer then takes the installed type's)."""
+        hashes = {stringify_type_hash(p.topic_type_hash.version, p.topic_type_hash.value) for p in publishers} - {""}
+        if len(hashes) > 1:
+            self.get_logger().warning(f"{topic}: its publishers announce different type hashes {sorted(hashes)}; recording none")
+            return ""
+        if not hashes:
+            return None
+        announced = hashes.pop()
+        installed = installed_type_hash(msg_type)
+        if installed and installed != announced:
+            self.get_logger().warning(f"{topic}: the publishers' {msg_type} ({announced}) is not the installed one ({installed}) "
+                                      "whose definition the bag stores: readers that check hashes will refuse it")  # fmt: skip
+        return announced
+
     def _subscribe(self, topic: str, types: Sequence[str]) -> None:
         if len(types) != 1:
             self.get_logger().warning(f"skipping {topic}: published with several types {list(types)}")
@@ -128,7 +153,7 @@ class RecorderNode(Node):
         publishers = self.get_publishers_info_by_topic(topic)
         profiles = [p.qos_profile for p in publishers]
         try:
-            self.writer.add_topic(topic, msg_type, offered_qos_profiles=qos_to_yaml(profiles))
+            self.writer.add_topic(topic, msg_type, offered_qos_profiles=qos_to_yaml(profiles), type_description_hash=self._type_hash(topic, msg_type, publishers))
         except SchemaError as err:
             self.get_logger().warning(f"skipping {topic}: {err}")
             self._skipped.add(topic)

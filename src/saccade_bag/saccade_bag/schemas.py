@@ -18,11 +18,15 @@ separator line of 80 ``=`` and a ``MSG: <package>/<Type>`` line, exactly as rosb
 
 The ``.msg`` files are looked up as ``<prefix>/share/<package>/msg/<Type>.msg`` for every prefix of
 ``AMENT_PREFIX_PATH`` (the venv holds the ROS wheels' packages, the colcon install space ours), in
-order. Pure: reads files only, imports no ROS.
+order. Each type's RIHS01 type description hash (what ``ros2 bag record`` stores as
+``topic_type_hash``) comes from the type description file rosidl installs beside it,
+``share/<package>/msg/<Type>.json`` (:func:`installed_type_hash`), and from the graph as two
+numbers (:func:`stringify_type_hash`). Pure: reads files only, imports no ROS.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
 from collections.abc import Sequence
@@ -34,10 +38,12 @@ __all__ = [
     "SEPARATOR",
     "SchemaError",
     "find_msg_file",
+    "installed_type_hash",
     "message_definition",
     "normalise_type",
     "search_prefixes",
     "split_type",
+    "stringify_type_hash",
 ]
 
 SEPARATOR = "=" * 80
@@ -136,3 +142,31 @@ def message_definition(type_name: str, prefixes: Sequence[str | os.PathLike[str]
     file (for example an action's internal ``*_FeedbackMessage`` types, which exist only as IDL).
     """
     return _definition(f"{split_type(type_name)[0]}/{split_type(type_name)[1]}", search_prefixes(prefixes))
+
+
+def stringify_type_hash(version: int, value: bytes) -> str:
+    """``RIHS01_<64 hex digits>`` for a version-1 hash of 32 bytes (as ``rosidl_stringify_type_hash``); ``""`` for version 0
+    (unset) and for versions this code does not know (as rosbag2's recorder writes them)."""
+    if version != 1 or len(value) != 32:
+        return ""
+    return f"RIHS01_{bytes(value).hex()}"
+
+
+def installed_type_hash(type_name: str, prefixes: Sequence[str | os.PathLike[str]] | None = None) -> str:
+    """The RIHS01 hash of ``type_name`` from its installed type description (``share/<pkg>/msg/<Type>.json``, the
+    first prefix that has one); ``""`` when no prefix has that file (rosidl before Iron wrote none)."""
+    package, name = split_type(type_name)
+    full = normalise_type(type_name)
+    for root in search_prefixes(prefixes):
+        path = root / "share" / package / "msg" / f"{name}.json"
+        if not path.is_file():
+            continue
+        try:
+            hashes = json.loads(path.read_text(encoding="utf-8")).get("type_hashes", [])
+        except (OSError, ValueError, AttributeError) as err:
+            raise SchemaError(f"type description {path} of {full!r} cannot be read: {err}") from err
+        found = [h.get("hash_string", "") for h in hashes if isinstance(h, dict) and h.get("type_name") == full]
+        if not found or not str(found[0]).startswith("RIHS01_"):
+            raise SchemaError(f"type description {path} holds no RIHS01 hash for {full!r}")
+        return str(found[0])
+    return ""

@@ -3,8 +3,11 @@
 :class:`BagWriter` takes already-serialised CDR messages (a recorder writes the bytes it received,
 untouched) and writes them chunked and compressed (``zstd``, ``lz4`` or none), with message
 indexes, chunk indexes, statistics and summary, so that any MCAP reader (``mcap``, ``rosbags``,
-``ros2 bag``, Foxglove) opens the file. Each channel carries rosbag2's ``offered_qos_profiles``
-metadata, and each file a ``rosbag2`` metadata record, as rosbag2's MCAP storage plugin writes them.
+``ros2 bag``, Foxglove) opens the file. As Jazzy's rosbag2 MCAP storage plugin writes them, each
+channel carries the metadata ``offered_qos_profiles`` (the publishers' QoS, rosbag2's YAML) and
+``topic_type_hash`` (the type's RIHS01 type description hash), and each file a ``rosbag2`` metadata
+record (the bag's metadata, format :data:`METADATA_VERSION`, with each topic's
+``type_description_hash``).
 
 Crash safety: a chunk is written to the file (one ``write`` system call, no user-space buffer) as soon
 as it holds ``chunk_size`` bytes or ``chunk_interval`` seconds of messages, so a writer killed hard
@@ -31,23 +34,25 @@ from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
-from saccade_bag.schemas import message_definition, normalise_type
+from saccade_bag.schemas import installed_type_hash, message_definition, normalise_type
 
 __all__ = ["COMPRESSIONS", "METADATA_VERSION", "BagSummary", "BagWriter", "TopicSpec", "rosbag2_metadata"]
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
-METADATA_VERSION = 8  # rosbag2 metadata.yaml format version (read by Iron, Jazzy and later; rosbags)
+METADATA_VERSION = 9  # rosbag2 metadata.yaml format version, Jazzy's (QoS policies by name; rosbags reads it)
 LIBRARY = "saccade_bag 0.1.0"
 
 
 @dataclass(frozen=True)
 class TopicSpec:
-    """A topic of a bag: name, type (``pkg/msg/Type``), its ``ros2msg`` schema text and the publishers' QoS (rosbag2 YAML)."""
+    """A topic of a bag: name, type (``pkg/msg/Type``), its ``ros2msg`` schema text, the publishers' QoS (rosbag2 YAML)
+    and the type's RIHS01 hash (``""``: unknown)."""
 
     name: str
     type: str
     schema_text: str
     offered_qos_profiles: str = ""
+    type_description_hash: str = ""
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,15 @@ class _FileState:
     chunk_start_ns: int | None = None
 
 
+def _qos_list(text: str) -> object:
+    """The channel's QoS YAML as metadata.yaml format 9 holds it: a list (``[]`` for none or unreadable text)."""
+    try:
+        docs = yaml.safe_load(text) if text else []
+    except yaml.YAMLError:
+        return []
+    return docs if isinstance(docs, list) else []
+
+
 def _duration(ns: int) -> dict[str, int]:
     return {"nanoseconds": int(ns)}
 
@@ -146,8 +160,8 @@ def rosbag2_metadata(
                     "name": spec.name,
                     "type": spec.type,
                     "serialization_format": "cdr",
-                    "offered_qos_profiles": spec.offered_qos_profiles,
-                    "type_description_hash": "",
+                    "offered_qos_profiles": _qos_list(spec.offered_qos_profiles),
+                    "type_description_hash": spec.type_description_hash,
                 },
                 "message_count": int(totals.get(spec.name, 0)),
             }
@@ -268,7 +282,8 @@ class BagWriter:
     def _register(self, state: _FileState, spec: TopicSpec) -> None:
         schema_id = state.mcap.register_schema(spec.type, SchemaEncoding.ROS2, spec.schema_text.encode("utf-8"))
         state.channel_ids[spec.name] = state.mcap.register_channel(
-            spec.name, MessageEncoding.CDR, schema_id, {"offered_qos_profiles": spec.offered_qos_profiles}
+            spec.name, MessageEncoding.CDR, schema_id,
+            {"offered_qos_profiles": spec.offered_qos_profiles, "topic_type_hash": spec.type_description_hash},
         )
         state.counts.setdefault(spec.name, 0)
 
@@ -297,8 +312,12 @@ class BagWriter:
         """Bytes on disk so far (all files; the chunk in progress is not yet on disk)."""
         return self._bytes_done + (self._file.sink.tell() if self._file is not None else 0)
 
-    def add_topic(self, topic: str, msg_type: str, schema_text: str | None = None, offered_qos_profiles: str = "") -> TopicSpec:
-        """Declare a topic of type ``msg_type`` (schema from the installed ``.msg`` files unless given).
+    def add_topic(
+        self, topic: str, msg_type: str, schema_text: str | None = None, offered_qos_profiles: str = "",
+        type_description_hash: str | None = None,
+    ) -> TopicSpec:  # fmt: skip
+        """Declare a topic of type ``msg_type`` (schema from the installed ``.msg`` files unless given; type hash from the
+        installed type description unless given, ``""`` where there is none).
 
         Raises ``ValueError`` for a topic added twice with another type, and
         :class:`~saccade_bag.schemas.SchemaError` when no schema can be found for the type.
@@ -313,7 +332,10 @@ class BagWriter:
                 raise ValueError(f"topic {topic!r} was added as {known.type}, not {norm}")
             return known
         text = schema_text if schema_text is not None else message_definition(norm)
-        spec = TopicSpec(topic, norm, text, offered_qos_profiles)
+        digest = installed_type_hash(norm) if type_description_hash is None else type_description_hash
+        if digest and not digest.startswith("RIHS01_"):
+            raise ValueError(f"type_description_hash of {topic!r} must be 'RIHS01_<hex>' or '', got {digest!r}")
+        spec = TopicSpec(topic, norm, text, offered_qos_profiles, digest)
         self._topics[topic] = spec
         assert self._file is not None
         self._register(self._file, spec)

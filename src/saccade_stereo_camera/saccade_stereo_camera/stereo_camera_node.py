@@ -8,7 +8,9 @@ folders of images, paired in sorted name order); ``loop`` restarts files at the 
 ``stereo/right/image_raw`` (``encoding``: mono8, bgr8 or rgb8; sensor-data QoS from a reliable
 writer unless ``image_reliability`` says otherwise) and
 ``stereo/{left,right}/camera_info``, all four with the pair's one stamp. ``left_calibration`` /
-``right_calibration`` are camera_calibration YAML files; empty means uncalibrated (K all zeros).
+``right_calibration`` are camera_calibration YAML files, named as camera_info_manager names them
+(``package://<package>/<path>``, ``file:///<path>``; or a path, relative to ``config/``: never to the
+working directory; :func:`saccade_core.config_paths.resolve_resource`); empty means uncalibrated (K all zeros).
 Also PNG or JPEG on ``.../image_raw/compressed`` while something subscribes
 (``compressed_format``, ``jpeg_quality``). ``capture_mode`` ``on_request``: the source is still read
 at ``rate_hz`` (the device's buffer stays fresh) but a pair is published only for a request on
@@ -31,6 +33,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
+from saccade_core.config_paths import ConfigNotFound, resolve_resource
 from saccade_ros.image_transport_ros import CAPTURE_MODE_HELP, CAPTURE_MODES, COMPRESSED_FORMATS, TRIGGER_QOS, TRIGGER_TOPIC, CameraPublisher
 from saccade_ros.images_ros import ENCODINGS, IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.node import spin_node
@@ -60,8 +63,9 @@ PARAMETERS: ParameterTable = (
     ("capture_mode", "stream", Choice(CAPTURE_MODE_HELP, CAPTURE_MODES)),
     ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: smaller)", COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
-    ("left_calibration", "", text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
-    ("right_calibration", "", text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
+    ("left_calibration", "", text("camera_calibration YAML of the left camera: package://<pkg>/<path> (in its share), "
+                                  "file:///<path>, an absolute path or one relative to config/ ('' : uncalibrated)")),
+    ("right_calibration", "", text("camera_calibration YAML of the right camera (as left_calibration)")),
     ("left_frame_id", "stereo_left_optical", text("frame id of the left images and camera_info")),
     ("right_frame_id", "stereo_right_optical", text("frame id of the right images and camera_info")),
     ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
@@ -128,7 +132,11 @@ class StereoCameraNode(Node):
         if not path:
             self.get_logger().warning("no calibration file given: publishing uncalibrated camera_info (K all zeros)")
             return None
-        return load_calibration(path)  # CalibrationError names the path and the key
+        try:
+            resolved = resolve_resource(path)
+        except (ValueError, ConfigNotFound) as error:
+            raise CalibrationError(f"calibration {path!r}: {error}") from error
+        return load_calibration(resolved)  # CalibrationError names the path and the key
 
     def _on_trigger(self, request: Header) -> None:
         stamp = request.stamp.sec + 1e-9 * request.stamp.nanosec

@@ -19,9 +19,10 @@
     capture_mode: stream            # stream | on_request (publish a pair only when asked on stereo/trigger) | stream_and_request
     compressed_format: png          # .../image_raw/compressed: png (lossless) | jpeg
     jpeg_quality: 90
-    # calibration paths are relative to the working directory (the repository root here)
-    left_calibration: config/camera_info/bumblebee_ptu_d46_left.yaml
-    right_calibration: config/camera_info/bumblebee_ptu_d46_right.yaml
+    # camera_info_manager's URLs: package://<pkg>/<path> (the package's installed share, else its source),
+    # file:///<path>; or a path, relative to this config/ directory (never to the working directory)
+    left_calibration: package://saccade_bringup/config/camera_info/bumblebee_ptu_d46_left.yaml
+    right_calibration: package://saccade_bringup/config/camera_info/bumblebee_ptu_d46_right.yaml
     left_frame_id: stereo_left_optical
     right_frame_id: stereo_right_optical
     reopen_backoff_s: 0.5
