@@ -1,4 +1,5 @@
-"""Every package's manifest declares what its code imports (ROS packages and Python libraries)."""
+"""Every package's manifest declares what its installed files use: what its code and its launch files import, and
+the packages whose nodes its launch files start."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ PIP_ONLY = {"mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "rosbags": "rosbag
 
 def imports(package: str) -> set[str]:
     found: set[str] = set()
-    for path in (SRC / package / package).rglob("*.py"):
+    for path in [*(SRC / package / package).rglob("*.py"), *(SRC / package / "launch").glob("*.py")]:
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Import):
                 found |= {a.name.split(".")[0] for a in node.names}
@@ -54,3 +55,37 @@ def test_the_learner_and_the_simulator_do_not_declare_the_driver_or_learning_the
     assert not {"saccade_ptu_driver", "saccade_stereo_camera"} & declared("saccade_learner")
     assert "saccade_learner" not in declared("saccade_sim")
     assert "saccade_stereo_camera" not in declared("saccade_controller")
+
+
+def test_the_launch_files_packages_declare_launch_and_every_package_whose_nodes_they_start() -> None:
+    """A launch file needs launch and launch_ros at run time (exec_depend), and each node's package."""
+    from saccade_bringup.graph import DESCRIPTION, EXECUTABLES
+
+    launching = sorted(p for p in PACKAGES if list((SRC / p / "launch").glob("*.py")))
+    assert "saccade_sim" in launching and "saccade_bringup" in launching
+    for package in launching:
+        assert {"launch", "launch_ros"} <= declared(package), package
+        for path in (SRC / package / "launch").glob("*.py"):
+            started = set(re.findall(r"package=\"([a-z_]+)\"", path.read_text()))
+            assert started <= declared(package) | {package}, (path.name, started - declared(package))
+    # the bring-up's launch files start the rows of saccade_bringup.graph; the robot description's publisher is
+    # optional (the launch goes on without it when its package is not installed)
+    assert {package for package, _ in EXECUTABLES.values()} <= declared("saccade_bringup")
+    assert DESCRIPTION[0] not in PACKAGES or DESCRIPTION[0] in declared("saccade_bringup")
+
+
+@pytest.mark.parametrize("package", [p for p in PACKAGES if (SRC / p / "setup.py").is_file()])
+def test_colcon_test_finds_a_quick_subset_of_each_python_package_s_tests(package: str) -> None:
+    """colcon picks pytest for a package whose setup.py names it as a test dependency, and runs it in the package's
+    folder: setup.cfg's [tool:pytest] testpaths name the repository's quick tests of that package."""
+    import configparser
+
+    assert re.search(r"extras_require=\{\"test\": \[\"pytest\"\]\}", (SRC / package / "setup.py").read_text()), package
+    cfg = configparser.ConfigParser()
+    cfg.read(SRC / package / "setup.cfg")
+    paths = cfg["tool:pytest"]["testpaths"].split()
+    assert paths, package
+    for path in paths:
+        test = (SRC / package / path).resolve()
+        assert test.is_file() and test.name.startswith("test_"), path
+        assert not re.search(r"^pytestmark = .*\bros\b", test.read_text(), re.MULTILINE), f"{path} starts node processes: not quick"

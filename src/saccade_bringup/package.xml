@@ -13,6 +13,7 @@
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_sim</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>
+  <exec_depend>saccade_stereo_camera</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
   <exec_depend>saccade_controller</exec_depend>

@@ -14,6 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg names the tests)
     zip_safe=False,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",

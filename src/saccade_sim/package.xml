@@ -17,6 +17,9 @@
   <exec_depend>saccade_stereo_camera</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-skimage</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>saccade_ptu_driver</exec_depend>  <!-- started by launch/sim_driver.launch.py -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -17,6 +17,7 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg names the tests)
     zip_safe=True,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",

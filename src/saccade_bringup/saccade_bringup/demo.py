@@ -1,12 +1,13 @@
 """``demo``: the simulated head end to end over real DDS: explore, train, centre random features.
 
-    python -m saccade_bringup.demo [--saccades 300] [--centre 20] [--workdir data]
+    python -m saccade_bringup.demo [--saccades 300] [--centre 20] [--workdir data] [--namespace head1]
 
 Starts the graph (sim, ptu_driver, learner, controller) as separate processes, sends the
 ``learner/explore`` action, calls ``learner/train``, then, from the home state (0, 0),
 ``controller/center_feature`` with ``random_feature`` for each trial, prints the achieved centring errors and where the model and the
 saccade log (the sample set) were written, and stops the graph. ``--no-graph`` talks to a graph
-that is already running (e.g. started with ``bringup`` or the launch file).
+that is already running (e.g. started with ``bringup`` or a launch file); ``--namespace`` names the
+head's namespace (the graph it starts runs there, and the demo's own node talks to it there).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from tqdm import tqdm
 
-from saccade_bringup.graph import Graph, simulated_graph
+from saccade_bringup.graph import Graph, default_workdir, normalise_namespace, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
@@ -42,7 +43,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--saccades", type=int, default=300, help="exploratory saccades [300]")
     p.add_argument("--centre", type=int, default=20, help="random features to centre [20]")
-    p.add_argument("--workdir", type=Path, default=Path("data"), help="sample set, model, logs [data]")
+    p.add_argument("--workdir", type=Path, help="sample set, model, logs [data/<namespace>, data in the root]")
+    p.add_argument("--namespace", default="", help="the head's ROS namespace, e.g. head1 [the root]")
     p.add_argument("--scene", default="lab")
     p.add_argument("--prototypes", type=int, default=16000, help="K for learner/train [16000]")
     p.add_argument("--fresh", action="store_true", help="start a new sample set instead of resuming the one in --workdir")
@@ -167,14 +169,19 @@ def summary(requests: list[dict[str, Any]], success_deg: float = 0.6) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    workdir = args.workdir.absolute()
+    try:
+        namespace = normalise_namespace(args.namespace)
+    except ValueError as error:
+        print(f"demo: {error}", file=sys.stderr)
+        return 2
+    workdir = args.workdir = (args.workdir or default_workdir(namespace)).absolute()
     workdir.mkdir(parents=True, exist_ok=True)
     if args.fresh:
         for name in ("explore.samples", "forward.model"):
             (workdir / name).unlink(missing_ok=True)
-    graph = nullcontext() if args.no_graph else Graph(simulated_graph(workdir, scene=args.scene), log_dir=workdir / "logs")
+    graph = nullcontext() if args.no_graph else Graph(simulated_graph(workdir, scene=args.scene, namespace=namespace), log_dir=workdir / "logs")
     rclpy.init()
-    node = rclpy.create_node("saccade_demo")
+    node = rclpy.create_node("saccade_demo", namespace=namespace or "/")
     try:
         with graph:
             if not args.no_graph:
