@@ -89,3 +89,14 @@ def test_colcon_test_finds_a_quick_subset_of_each_python_package_s_tests(package
         test = (SRC / package / path).resolve()
         assert test.is_file() and test.name.startswith("test_"), path
         assert not re.search(r"^pytestmark = .*\bros\b", test.read_text(), re.MULTILINE), f"{path} starts node processes: not quick"
+
+
+def test_the_full_ros_requirements_are_what_no_rosdep_key_provides() -> None:
+    """requirements-ros.txt (for a full ROS 2 install) lists only the pip-only libraries the packages import, pinned as in
+    requirements.txt: nothing that /opt/ros or a rosdep key already installs."""
+    pinned = dict(re.findall(r"^([A-Za-z0-9_.-]+)==(\S+)", (SRC.parent / "requirements.txt").read_text(), re.MULTILINE))
+    listed = dict(re.findall(r"^([A-Za-z0-9_.-]+)==(\S+)", (SRC.parent / "requirements-ros.txt").read_text(), re.MULTILINE))
+    used = {name for package in PACKAGES for name in imports(package)}
+    assert set(listed) == {PIP_ONLY[name] for name in used if name in PIP_ONLY}
+    assert all(pinned.get(name) == version for name, version in listed.items()), (listed, pinned)
+    assert not [name for name in listed if name.startswith("ros-")]
