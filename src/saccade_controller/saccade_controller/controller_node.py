@@ -52,15 +52,16 @@ from saccade_learner.forward_model import ForwardModel, ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.endpoints import RELIABLE, EndpointTable, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
-from saccade_ros.head_ros import HeadTimeout
+from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
-__all__ = ["ControllerNode", "PARAMETERS", "main"]
+__all__ = ["ControllerNode", "ENDPOINTS", "PARAMETERS", "main"]
 
 NODE_NAME = "controller"
 
@@ -88,6 +89,19 @@ PARAMETERS: ParameterTable = (
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
                                             "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *HEAD_ENDPOINTS,
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every centring saccade, with its "
+              "target, predicted and achieved errors"),
+    publishes("controller/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the target before and after the "
+              "latest request, drawn on the left image"),
+    service("controller/center_feature", "saccade_interfaces/srv/CenterFeature", "centre a feature (a left pixel, optionally "
+            "the right one, or a random visible one) closed-loop; every saccade in the response"),
+    subscribes("look_at", "geometry_msgs/msg/PointStamped", RELIABLE.format(depth=1), "a pixel of the left image to centre "
+               "(x, y in image pixels: a click in an image view)"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 class ControllerNode(Node):

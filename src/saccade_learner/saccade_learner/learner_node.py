@@ -53,15 +53,16 @@ from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
+from saccade_ros.endpoints import RELIABLE, EndpointTable, action, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
-from saccade_ros.head_ros import HeadTimeout
+from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg
 
-__all__ = ["LearnerNode", "PARAMETERS", "main"]
+__all__ = ["ENDPOINTS", "LearnerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "learner"
 
@@ -91,6 +92,26 @@ PARAMETERS: ParameterTable = (
     ("observe_settle_s", 0.1, floats("observe: the joints must rest this long before a stereo pair is a view, s", 0.0, 10.0)),
     ("observe_tolerance_deg", 1e-3, floats("observe: joint states within this of a run's first one count as resting, deg", 0.0, 10.0)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *HEAD_ENDPOINTS,
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every exploratory (or observed) saccade, "
+              "its motion vectors included"),
+    publishes("learner/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the matched motion vectors of the "
+              "latest saccade drawn on its left image (the paper's Fig. 2)"),
+    action("learner/explore", "saccade_interfaces/action/Explore", "explore N saccades, appending to dataset; feedback per saccade"),
+    service("learner/train", "saccade_interfaces/srv/Train", "prototypes and the forward model from the sample set, written to "
+            "model_path; held-out and training RMS"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the states to segment",
+               "observe true"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the targets someone else commands",
+               "observe true"),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_left_topic",
+               "observe true"),
+    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_right_topic",
+               "observe true"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 class LearnerNode(Node):

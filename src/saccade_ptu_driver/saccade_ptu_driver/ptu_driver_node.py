@@ -39,6 +39,7 @@ from std_srvs.srv import Trigger
 
 from saccade_core.pty_links import AUTO, resolve_pty_link
 from saccade_interfaces.msg import HeadLimits
+from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, service, subscribes
 from saccade_ros.limits_ros import limits_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
@@ -47,7 +48,7 @@ from .driver import PtuDriver
 from .joint_state_ros import command_from_joint_state, joint_state_from_state
 from .supervisor import LimitMode, PtuSupervisor, SupervisorSnapshot
 
-__all__ = ["NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
+__all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
 
 _COMMAND_DEPTH = 10  # ptu/cmd messages queued between callbacks (see where it is used)
 NODE_NAME = "ptu_driver"
@@ -73,6 +74,21 @@ PARAMETERS: ParameterTable = (
     ("reconnect_interval_s", 1.0, floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
     ("diagnostics_period_s", 1.0, floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    publishes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "pan and tilt, rad (REP 103), velocity "
+              "from measured positions; stamped when measured; at publish_rate_hz"),
+    publishes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "whether the unit moves (false: motion done), on each change"),
+    publishes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "stamped when the latest move ended"),
+    publishes("ptu/limits", "saccade_interfaces/msg/HeadLimits", LATCHED, "the unit's limits and step, read from it (PN/PX/TN/TX, PR/TR)"),
+    publishes("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", RELIABLE.format(depth=10),
+              "connection, error counters, limits; every diagnostics_period_s"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "targets [pan, tilt] rad (or by joint name), "
+               "optional velocity rad/s; the newest valid command wins"),
+    service("ptu/halt", "std_srvs/srv/Trigger", "stop both axes now"),
+    service("ptu/reset", "std_srvs/srv/Trigger", "reset (recalibrate) the unit"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 def _limits_mode(value: object) -> LimitMode:

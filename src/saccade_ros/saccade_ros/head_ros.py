@@ -54,15 +54,35 @@ from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, Ste
 from saccade_core.pairing import StampPairer
 from saccade_core.validation import finite_number
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
+from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, subscribes
 from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 from saccade_ros.images_ros import image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_command
 from saccade_ros.limits_ros import head_limits_from_message
 from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, pan_tilt_rad
 
-__all__ = ["HeadError", "HeadTimeout", "RosHead"]
+__all__ = ["HEAD_ENDPOINTS", "HeadError", "HeadTimeout", "RosHead"]
 
 _LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+_IMAGE_READER = "keep last 5, volatile; reliable (image_reliability: best_effort)"
+
+HEAD_ENDPOINTS: EndpointTable = (
+    publishes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=1), "each move's target [pan, tilt], rad (REP 103)"),
+    publishes(TRIGGER_TOPIC, "std_msgs/msg/Header", RELIABLE.format(depth=1), "asks the camera for the pair to capture",
+              "capture_trigger true"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "the head's measured state, rad"),
+    subscribes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "the driver's motion flag (false: motion done)"),
+    subscribes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "when the latest move ended (the driver's clock)"),
+    subscribes("ptu/limits", "saccade_interfaces/msg/HeadLimits", LATCHED, "the unit's limits and step, read from it by the driver"),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", _IMAGE_READER, "left images, paired with the right by stamp",
+               "image_transport raw"),
+    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", _IMAGE_READER, "right images", "image_transport raw"),
+    subscribes("stereo/left/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "left images, PNG or JPEG",
+               "image_transport compressed"),
+    subscribes("stereo/right/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "right images, PNG or JPEG",
+               "image_transport compressed"),
+)  # fmt: skip
+"""The endpoints of :class:`RosHead`, shared by the learner and the controller (``saccade_ros.endpoints``)."""
 _SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
 _MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
 _RESEND_AFTER_S = 1.0  # a move that shows no motion this long after its command is sent again (same target)

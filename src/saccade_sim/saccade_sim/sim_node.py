@@ -32,6 +32,7 @@ from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
 
 from saccade_core.pty_links import AUTO, resolve_pty_link
+from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, camera_endpoints, publishes
 from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
     CAPTURE_MODES,
@@ -54,7 +55,7 @@ from .render import Renderer
 from .rig import Rig, load_rig
 from .scene import load_scene
 
-__all__ = ["NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations"]
+__all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations"]
 
 NODE_NAME = "sim"
 
@@ -80,6 +81,14 @@ PARAMETERS: ParameterTable = (
                                         COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *camera_endpoints("capture_mode on_request or stream_and_request"),
+    publishes("sim/ptu_port", "std_msgs/msg/String", LATCHED, "the emulated PTU's pty path (what ptu_driver's port opens)"),
+    publishes("sim/ground_truth_joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10),
+              "the emulated PTU's true position at each frame, rad (evaluation only)", "publish_ground_truth true"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 def emulator_config(rig: Rig, *, baudrate: int | None = 9600, reset_duration: float = 3.0) -> EmulatorConfig:

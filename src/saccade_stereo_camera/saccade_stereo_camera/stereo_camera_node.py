@@ -34,6 +34,7 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
 from saccade_core.config_paths import ConfigNotFound, resolve_resource
+from saccade_ros.endpoints import EndpointTable, camera_endpoints
 from saccade_ros.image_transport_ros import CAPTURE_MODE_HELP, CAPTURE_MODES, COMPRESSED_FORMATS, TRIGGER_QOS, TRIGGER_TOPIC, CameraPublisher
 from saccade_ros.images_ros import ENCODINGS, IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.node import spin_node
@@ -43,7 +44,7 @@ from .calibration import CalibrationError, CameraCalibration, load_calibration
 from .camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
 from .sources import ColourMode, ReopeningSource, SourceConfig, SourceExhausted, SourceKind, open_source
 
-__all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
+__all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
 
 NODE_NAME = "stereo_camera"
 
@@ -71,6 +72,9 @@ PARAMETERS: ParameterTable = (
     ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
     ("max_backoff_s", 10.0, floats("longest wait between reopen attempts, s", 0.01, 600.0)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = camera_endpoints("capture_mode on_request or stream_and_request")
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 def time_from_seconds(seconds: float) -> Time:
