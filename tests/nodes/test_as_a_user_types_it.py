@@ -38,41 +38,35 @@ TABLES = {"controller": controller_node.PARAMETERS, "learner": learner_node.PARA
           "sim": sim_node.PARAMETERS, "stereo_camera": stereo_camera_node.PARAMETERS}  # fmt: skip
 
 
-def _launch_arguments() -> tuple[dict[str, str], dict[str, dict[str, str]]]:
-    """The launch file's arguments with their defaults, and which node parameter each one sets (read as Python)."""
-    tree = ast.parse((REPO / "src" / "saccade_bringup" / "launch" / "saccade_sim.launch.py").read_text())
-    defaults: dict[str, str] = {}
-    for call_node in ast.walk(tree):
-        if isinstance(call_node, ast.Call) and getattr(call_node.func, "id", "") == "DeclareLaunchArgument":
-            kw = {k.arg: k.value for k in call_node.keywords}
-            defaults[ast.literal_eval(call_node.args[0])] = ast.literal_eval(kw["default_value"])
-    uses: dict[str, dict[str, str]] = {}
-    for node_call in ast.walk(tree):
-        if isinstance(node_call, ast.Call) and getattr(node_call.func, "id", "") == "Node":
-            kw = {k.arg: k.value for k in node_call.keywords}
-            name = ast.literal_eval(kw["name"])
-            for d in ast.walk(kw["parameters"]):
-                if isinstance(d, ast.Dict):
-                    for key, value in zip(d.keys, d.values, strict=True):
-                        if isinstance(value, ast.Call) and getattr(value.func, "id", "") == "LaunchConfiguration" and key is not None:
-                            uses.setdefault(name, {})[ast.literal_eval(key)] = ast.literal_eval(value.args[0])
-    return defaults, uses
+def _launch_arguments() -> dict[str, dict[str, str]]:
+    """Each launch file's arguments with their defaults: its ``ARGUMENTS`` table (read as Python)."""
+    out = {}
+    for path in sorted((REPO / "src" / "saccade_bringup" / "launch").glob("*.launch.py")):
+        tree = ast.parse(path.read_text())
+        table = next(n.value for n in tree.body if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "ARGUMENTS")
+        out[path.name] = {row[0]: row[1] for row in ast.literal_eval(table)}
+    return out
 
 
 def test_every_launch_default_and_documented_choice_survives_yaml_typing() -> None:
-    """What ``ros2 launch`` and ``ros2 param set`` do to a value: ``yaml.safe_load`` (``off`` -> False)."""
-    defaults, uses = _launch_arguments()
-    assert uses["controller"]["lifelong_mode"] == "lifelong_mode"
-    for node, parameters in uses.items():
-        specs = {name: spec for name, _, spec in TABLES[node]}
-        for parameter, argument in parameters.items():
-            value = yaml.safe_load(defaults[argument])
-            spec = specs[parameter]
-            if isinstance(spec, Choice):
-                spec.resolve(parameter, value)  # raises with the allowed values if ros2 launch would break
-            else:
-                declared = next(d for n, d, _ in TABLES[node] if n == parameter)
-                assert isinstance(value, type(declared)) or isinstance(declared, str), (node, parameter, value)
+    """What ``ros2 launch`` and ``ros2 param set`` do to a value: ``yaml.safe_load`` (``off`` -> False). A launch argument
+    named like a node parameter must be accepted as typed, and read as YAML."""
+    arguments = _launch_arguments()
+    assert arguments["head.launch.py"]["lifelong_mode"] == arguments["saccade_sim.launch.py"]["lifelong_mode"] == "off"
+    checked = 0
+    for defaults in arguments.values():
+        for argument, default in defaults.items():
+            for node, table in TABLES.items():
+                row = next((r for r in table if r[0] == argument), None)
+                if row is None:
+                    continue
+                checked += 1
+                _, declared, spec = row
+                if isinstance(spec, Choice):
+                    assert spec.resolve(argument, default) == spec.resolve(argument, yaml.safe_load(default)), (node, argument)
+                elif not isinstance(declared, str):
+                    assert isinstance(yaml.safe_load(default), type(declared)), (node, argument, default)
+    assert checked >= 6  # lifelong_mode, rig, scene, port, baud at least
     for node, table in TABLES.items():
         for name, default, spec in table:
             if isinstance(spec, Choice):

@@ -4,7 +4,8 @@ Needs ``launch`` and ``launch_ros`` (a full ROS 2 install); imported only by the
 ``share/saccade_bringup/launch``. Each row keeps what the process bring-up gives it: the parameter
 file, then the overrides, then the user's file (later sources win: launch_ros writes the overrides
 to a file keyed by the node's full name), the remappings and the namespace (relative, so that a
-``PushRosNamespace`` around an included launch file still applies).
+``PushRosNamespace`` around an included launch file still applies). String values stay strings, as the process
+bring-up passes them (launch_ros reads a plain string as YAML).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from launch.actions import DeclareLaunchArgument, LogInfo
 from launch.launch_context import LaunchContext
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 from saccade_bringup.graph import NodeSpec, installed_executable
 
@@ -62,9 +64,11 @@ def launch_nodes(
             continue
         files: list[Path] = [spec.params_file] if spec.params_file is not None else []
         user = [str(spec.user_params_file)] if spec.user_params_file is not None else []
+        # a string stays a string, as the process bring-up passes it (launch_ros would read "off" as YAML: False)
+        overrides = {k: ParameterValue(v, value_type=str) if isinstance(v, str) else v for k, v in spec.overrides.items()}
         actions.append(Node(
             package=package, executable=executable, name=spec.name, namespace=spec.namespace.lstrip("/") or None,
-            output="screen", parameters=[*(str(f) for f in files), dict(spec.overrides), *user],
+            output="screen", parameters=[*(str(f) for f in files), overrides, *user],
             remappings=list(spec.remaps.items()), respawn=respawn, respawn_delay=float(respawn_delay),
         ))  # fmt: skip
     return actions
