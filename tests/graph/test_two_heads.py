@@ -29,8 +29,8 @@ from saccade_core.head import HeadLimits
 from saccade_interfaces.msg import Saccade
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import explore
-from saccade_learner.matching import MatchOptions
-from saccade_learner.samples import SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_model.matching import MatchOptions
+from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_sim.head import SimulatedHead
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

@@ -32,6 +32,8 @@ from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Header, String
 
 from saccade_core.pty_links import AUTO, resolve_pty_link
+from saccade_ros.calibration import CameraCalibration
+from saccade_ros.camera_info_ros import camera_info_from_calibration
 from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, camera_endpoints, publishes
 from saccade_ros.image_transport_ros import (
     CAPTURE_MODE_HELP,
@@ -45,8 +47,6 @@ from saccade_ros.images_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.joint_states_ros import joint_state_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
-from saccade_stereo_camera.calibration import CameraCalibration
-from saccade_stereo_camera.camera_info_ros import camera_info_from_calibration
 
 from .config_io import ConfigError
 from .ptu_emulator import PtuEmulator
