@@ -181,7 +181,9 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
         assert {(s, n) for s, n, _ in watcher.headers[topic]} <= left_stamps, topic
     # /tf is stamped with the joint states' stamps
     joint_stamps = {(s, n) for s, n, _ in watcher.headers["/joint_states"]}
-    assert watcher.tf_stamps and watcher.tf_stamps <= joint_stamps
+    since = (min(joint_stamps), max(joint_stamps))  # the two subscriptions were made at different moments
+    in_both = {stamp for stamp in watcher.tf_stamps if since[0] <= stamp <= since[1]}
+    assert in_both and in_both <= joint_stamps
     # the published robot model loads in the URDF parser
     assert URDF.from_xml_string(watcher.description[-1]).get_root() == root
     # the learned frames hang under the tilt link, near the rig's cameras (a 6-saccade model)

@@ -32,12 +32,13 @@ from saccade_description.robot_tree import RobotTree, Transform, UrdfError
 from saccade_description.tf_ros import LATCHED_QOS, TF_QOS, TF_STATIC_QOS, tf_message
 from saccade_description.urdf import head_urdf
 from saccade_model.forward_model import ForwardModel, ModelFileError
+from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, subscribes
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, text
 from saccade_sim.config_io import ConfigError
 from saccade_sim.rig import load_rig
 
-__all__ = ["PARAMETERS", "StatePublisherNode", "main"]
+__all__ = ["ENDPOINTS", "PARAMETERS", "StatePublisherNode", "main"]
 
 NODE_NAME = "state_publisher"
 _MODEL_POLL_S = 2.0
@@ -54,6 +55,15 @@ PARAMETERS: ParameterTable = (
                                               "(the controller's; '' for none); reloaded when it changes")),
     ("baseline_m", 0.0, floats("the known length that scales the learned frames to metres; 0: the robot model's "
                                "baseline (for a camera_info: -P[3] / P[0] of the right camera)", 0.0, 10.0)),
+)  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    publishes("/tf_static", "tf2_msgs/msg/TFMessage", LATCHED, "the fixed joints, and the learned camera frames under the tilt link"),
+    publishes("robot_description", "std_msgs/msg/String", LATCHED, "the URDF generated from the rig", "publish_robot true"),
+    publishes("/tf", "tf2_msgs/msg/TFMessage", RELIABLE.format(depth=100), "the pan and tilt joints, stamped as their joint_states",
+              "publish_robot true"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "the head's measured joints, rad",
+               "publish_robot true"),
 )  # fmt: skip
 
 

@@ -8,7 +8,9 @@ folders of images, paired in sorted name order); ``loop`` restarts files at the 
 ``stereo/right/image_raw`` (``encoding``: mono8, bgr8 or rgb8; sensor-data QoS from a reliable
 writer unless ``image_reliability`` says otherwise) and
 ``stereo/{left,right}/camera_info``, all four with the pair's one stamp. ``left_calibration`` /
-``right_calibration`` are camera_calibration YAML files; empty means uncalibrated (K all zeros).
+``right_calibration`` are camera_calibration YAML files, named as camera_info_manager names them
+(``package://<package>/<path>``, ``file:///<path>``; or a path, relative to ``config/``: never to the
+working directory; :func:`saccade_core.config_paths.resolve_resource`); empty means uncalibrated (K all zeros).
 Also PNG or JPEG on ``.../image_raw/compressed`` while something subscribes
 (``compressed_format``, ``jpeg_quality``). ``capture_mode`` ``on_request``: the source is still read
 at ``rate_hz`` (the device's buffer stays fresh) but a pair is published only for a request on
@@ -31,8 +33,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
+from saccade_core.config_paths import ConfigNotFound, resolve_resource
 from saccade_ros.calibration import CalibrationError, CameraCalibration, load_calibration
 from saccade_ros.camera_info_ros import camera_info_from_calibration, uncalibrated_camera_info
+from saccade_ros.endpoints import EndpointTable, camera_endpoints
 from saccade_ros.image_transport_ros import CAPTURE_MODE_HELP, CAPTURE_MODES, COMPRESSED_FORMATS, TRIGGER_QOS, TRIGGER_TOPIC, CameraPublisher
 from saccade_ros.images_ros import ENCODINGS, IMAGE_RELIABILITY_HELP, image_publisher_qos
 from saccade_ros.node import spin_node
@@ -40,7 +44,7 @@ from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floa
 
 from .sources import ColourMode, ReopeningSource, SourceConfig, SourceExhausted, SourceKind, open_source
 
-__all__ = ["NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
+__all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "StereoCameraNode", "main", "time_from_seconds"]
 
 NODE_NAME = "stereo_camera"
 
@@ -60,14 +64,18 @@ PARAMETERS: ParameterTable = (
     ("capture_mode", "stream", Choice(CAPTURE_MODE_HELP, CAPTURE_MODES)),
     ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: smaller)", COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
-    ("left_calibration", "", text("camera_calibration YAML of the left camera ('' : uncalibrated)")),
-    ("right_calibration", "", text("camera_calibration YAML of the right camera ('' : uncalibrated)")),
+    ("left_calibration", "", text("camera_calibration YAML of the left camera: package://<pkg>/<path> (in its share), "
+                                  "file:///<path>, an absolute path or one relative to config/ ('' : uncalibrated)")),
+    ("right_calibration", "", text("camera_calibration YAML of the right camera (as left_calibration)")),
     ("left_frame_id", "left_camera_optical_frame", text("frame id of the left images and camera_info (the robot model's "
                                                            "left optical frame, saccade_description)")),
     ("right_frame_id", "right_camera_optical_frame", text("frame id of the right images and camera_info")),
     ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
     ("max_backoff_s", 10.0, floats("longest wait between reopen attempts, s", 0.01, 600.0)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = camera_endpoints("capture_mode on_request or stream_and_request")
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 def time_from_seconds(seconds: float) -> Time:
@@ -129,7 +137,11 @@ class StereoCameraNode(Node):
         if not path:
             self.get_logger().warning("no calibration file given: publishing uncalibrated camera_info (K all zeros)")
             return None
-        return load_calibration(path)  # CalibrationError names the path and the key
+        try:
+            resolved = resolve_resource(path)
+        except (ValueError, ConfigNotFound) as error:
+            raise CalibrationError(f"calibration {path!r}: {error}") from error
+        return load_calibration(resolved)  # CalibrationError names the path and the key
 
     def _on_trigger(self, request: Header) -> None:
         stamp = request.stamp.sec + 1e-9 * request.stamp.nanosec

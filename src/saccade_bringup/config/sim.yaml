@@ -1,13 +1,13 @@
 # Defaults of the sim node (saccade_sim), ROS 2 parameter-file format:
 #   ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml
-sim:
+/**:  # the node this file is given to, in any namespace (a bare `sim:` key would match only /sim)
   ros__parameters:
     rig: bumblebee_ptu_d46          # config/rigs/<name>.yaml or a path
     scene: lab                      # config/scenes/<name>.yaml or a path
     rate_hz: 15.0
     seed: 0                         # sensor noise of frame f from (seed, f)
     noise: true
-    pty_link: /tmp/saccade_ptu      # the ptu_driver's port; '' publishes the bare pty path on sim/ptu_port only
+    pty_link: auto                  # the ptu_driver's port; auto: one per namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1); '': none, the pty's path on sim/ptu_port
     emulator_baud: 9600             # pace the line both ways like the unit's 9600-baud line (0: unpaced)
     reset_duration_s: 3.0
     left_frame_id: left_camera_optical_frame    # the robot model's optical frames (saccade_description)

@@ -2,7 +2,7 @@
 #   ros2 run saccade_description state_publisher --ros-args --params-file config/state_publisher.yaml
 # robot_description, /tf_static and /tf from joint_states (the same tree as robot_state_publisher makes from the same
 # URDF), and the learned camera frames from the controller's model file (docs/robot.md).
-state_publisher:
+/**:
   ros__parameters:
     rig: bumblebee_ptu_d46          # config/rigs/<name>.yaml or a path: the robot model is generated from it
     urdf_file: ""                   # a URDF file instead (e.g. xacro's output of a whole robot)
