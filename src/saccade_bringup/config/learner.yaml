@@ -26,3 +26,5 @@
     ratio: 0.6                        # Lowe's ratio test on top of the paper's mutual checks (0: off)
     random_seed: 0
     heldout_fraction: 0.1             # learner/train: last saccades held out for the RMS check
+    max_heldout_median_deg: 0.2       # learner/train: refuse a model whose median held-out error is above this (previous kept)
+    max_heldout_p90_deg: 1.8          # learner/train: ... or whose 90th-percentile held-out error is above this

@@ -49,7 +49,7 @@ from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_model.forward_model import ModelFileError
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_model.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
-from saccade_model.training import train_forward_model
+from saccade_model.training import Plausibility, train_forward_model
 from saccade_model.visualize import draw_vectors
 from saccade_ros.endpoints import RELIABLE, EndpointTable, action, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
@@ -85,6 +85,10 @@ PARAMETERS: ParameterTable = (
                                "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
                                "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
+    ("max_heldout_median_deg", 0.2, floats("train: a model whose median held-out error exceeds this is refused (the previous "
+                                           "one kept), deg", 0.001, 30.0, read_only=False)),
+    ("max_heldout_p90_deg", 1.8, floats("train: a model whose 90th-percentile held-out error exceeds this is refused, deg",
+                                        0.001, 90.0, read_only=False)),
     ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
                             "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
     ("observe_left_topic", "stereo/left/image_raw", text("observe: left images (sensor_msgs/Image; .../compressed: CompressedImage)")),
@@ -337,21 +341,32 @@ class LearnerNode(Node):
                 kernel_scale=float(request.kernel_scale),
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
+                plausibility=Plausibility(max_median_error_deg=float(self.get_parameter("max_heldout_median_deg").value),
+                                          max_p90_error_deg=float(self.get_parameter("max_heldout_p90_deg").value)),
             )  # fmt: skip
+            response.samples, response.rejected_fraction = trained.n_samples, trained.rejected_fraction
+            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            if not trained.plausible:  # a model that cannot centre is never written: the controller keeps the one it has
+                raise _Refused(trained.message + (f"; {model_path} left as it was" if model_path.exists() else "; no model written"))
             kept = _keep_previous(model_path)
             written = trained.model.save(model_path)
+        except _Refused as refused:
+            response.success, response.message = False, str(refused)
         except FileNotFoundError:
             response.success, response.message = False, f"no sample set at {dataset}: explore first or name one in 'dataset'"
         except (SampleSetError, ModelFileError, ValueError, OSError) as error:
             response.success, response.message = False, f"training failed: {error}"
         else:
-            response.model_path, response.samples = str(written), trained.n_samples
-            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            response.model_path = str(written)
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
         finally:
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
+
+
+class _Refused(Exception):
+    """A trained model that the held-out check refused (its message says why)."""
 
 
 class _Observation:
