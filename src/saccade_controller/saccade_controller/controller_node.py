@@ -45,8 +45,8 @@ from saccade_controller.lifelong import LifelongLearner
 from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
-from saccade_controller.targets import nearest_target
-from saccade_core.pixels import to_centred
+from saccade_controller.targets import CentringTarget, nearest_target
+from saccade_core.pixels import to_centred, to_image
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
@@ -207,6 +207,7 @@ class ControllerNode(Node):
 
     def _on_center(self, request: CenterFeature.Request, response: CenterFeature.Response) -> CenterFeature.Response:
         response.achieved_error = response.predicted_error = response.achieved_error_deg = float("nan")
+        response.target_offset_px = float("nan")
         response.status = CenterFeature.Response.STATUS_REFUSED
         if not self._busy.acquire(blocking=False):
             response.message = "refused: a saccade is already in progress"
@@ -246,12 +247,16 @@ class ControllerNode(Node):
                                     to_centred(pixels[2:], size) if request.has_right_pixel else None,
                                     radius=float(self.get_parameter("pick_radius_px").value),
                                     match_options=self.match_options, image_coordinates=True)  # fmt: skip
+        _fill_target(response, target, None if request.random_feature else (pixels, request.has_right_pixel), size)
         p = self.get_parameter
         options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
                                   max_saccades=int(p("max_saccades").value))  # fmt: skip
         result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
                                 extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
         _fill_response(response, result, request, size)
+        if not request.random_feature:
+            response.message += (f" (target: the correspondence at left ({response.target_left_pixel.x:.1f}, "
+                                 f"{response.target_left_pixel.y:.1f}) px, {response.target_offset_px:.1f} px from the request)")  # fmt: skip
         if refused:
             response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach, drawn again)"
         self._publish(result, size, pair.stamp, before)
@@ -293,6 +298,22 @@ class ControllerNode(Node):
             pair = self.head.capture()
             picture = draw_centring(pair.left, last.left, last.predicted_left, result.left)  # the last saccade's start, prediction, outcome
             self._debug.publish(pair_image_msg(picture, "bgr8", pair))  # the shown image's stamp and camera frame
+
+
+def _fill_target(response: CenterFeature.Response, target: CentringTarget, requested: tuple[list[float], bool] | None,
+                 size: tuple[int, int]) -> None:  # fmt: skip
+    """The target taken (image pixels) and, for a named pixel, how far it lies from the request (px)."""
+    left, right = to_image(target.left, size), to_image(target.right, size)
+    response.target_left_pixel.x, response.target_left_pixel.y = float(left[0]), float(left[1])
+    response.target_right_pixel.x, response.target_right_pixel.y = float(right[0]), float(right[1])
+    if requested is None:
+        response.target_offset_px = float("nan")
+        return
+    pixels, with_right = requested
+    offset = math.hypot(left[0] - pixels[0], left[1] - pixels[1])
+    if with_right:
+        offset = max(offset, math.hypot(right[0] - pixels[2], right[1] - pixels[3]))
+    response.target_offset_px = float(offset)
 
 
 def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request,
