@@ -184,3 +184,37 @@ def test_bad_arguments() -> None:
         LifelongLearner(object())  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="CentringResult"):
         observations("result")  # type: ignore[arg-type]
+
+
+def test_a_target_that_moved_on_its_own_is_not_learned(biased_model: ForwardModel) -> None:
+    """A re-detected target farther from the model's prediction than the bound (it walked off, or a mismatch) adds nothing;
+    one within it is learned."""
+    predicted = biased_model.predict(QUERY[None, :])[0]
+    k = biased_model.n_prototypes_
+    learner = LifelongLearner(biased_model, mode="append", max_surprise_px=5.0)
+    walked = predicted + np.array([30.0, -4.0, 30.0, -4.0])  # carried 30 px to the right during the saccade
+    assert learner.observe(_result(CentringStatus.CENTRED, QUERY, walked)).size == 0
+    assert biased_model.n_prototypes_ == k and learner.n_surprising == 1 and learner.n_learned == 0
+    assert learner.observe(_result(CentringStatus.CENTRED, QUERY, predicted + 2.0)).size == 1
+    assert biased_model.n_prototypes_ == k + 1 and learner.n_surprising == 1
+    with pytest.raises(ValueError, match="max_surprise_px"):
+        LifelongLearner(biased_model, max_surprise_px=0.0)
+
+
+def test_with_all_vectors_those_the_saccade_does_not_explain_are_left_out(biased_model: ForwardModel) -> None:
+    """A group of matched features that moved by another shift than the view (a person walking) is not learned."""
+    rng = np.random.default_rng(2)
+    n, movers = 60, 15
+    descriptors = rng.uniform(0, 255, (n, 128)).astype(np.float32)
+    left0 = rng.uniform([40, 40], [600, 440], (n, 2))
+    shift = np.tile([-25.0, 12.0], (n, 1))
+    shift[-movers:] += [40.0, 5.0]  # the last ones walked 40 px right while the head turned
+    s0, s1 = HeadState(5.0, -3.0), HeadState(8.0, -4.5)
+    before = StereoFeatures(_features(left0, descriptors), _features(left0 - [9.0, 0.0], descriptors), s0)
+    after = StereoFeatures(_features(left0 + shift, descriptors), _features(left0 - [9.0, 0.0] + shift, descriptors), s1)
+    centre = np.array([(SIZE[0] - 1) / 2, (SIZE[1] - 1) / 2])
+    query = np.r_[s0.as_array(), s1.as_array(), left0[0] - centre, left0[0] - [9.0, 0.0] - centre]
+    outcome = np.r_[query[4:6] + shift[0], query[6:8] + shift[0]]
+    a, u = observations(_result(CentringStatus.CENTRED, query, outcome), before, after, use_all_vectors=True)
+    assert a.shape == (n - movers, 8)  # the target once, the static features, none of the walkers
+    np.testing.assert_allclose(u - a[:, 4:8], np.tile(np.r_[shift[0], shift[0]], (n - movers, 1)))

@@ -181,6 +181,8 @@ class ControllerNode(Node):
             return
         self.lifelong.mode = mode  # type: ignore[assignment]
         self.lifelong.use_all_vectors = bool(self.get_parameter("lifelong_all_vectors").value)
+        # an observation the model did not see coming to within the success bound moved on its own: not learned
+        self.lifelong.max_surprise_px = float(self.get_parameter("success_deg").value) * self.model.pixels_per_degree
         if self.lifelong.observe(result, before, result.after).size == 0:  # type: ignore[arg-type]
             return
         self._learned_since_save += 1

@@ -11,6 +11,14 @@ matcher did not find it). Observations are written into the prototype memory wit
 observation; ``"replace"`` overwrites, per observation, the most similar prototype in the 12-D
 joint space, so the memory size stays fixed. Lost, diverged or unverified saccades give nothing.
 
+Nothing that moved on its own is learned. With ``use_all_vectors`` the matched vectors of a saccade
+pass the same consensus as exploration's (:func:`~saccade_model.consensus.saccade_consensus`): the
+vectors the saccade does not explain, the target's own among them, are left out. And an observation
+whose after-position lies farther than ``max_surprise_px`` from where the model predicted it (in
+either image) is left out: the model saw that feature's motion coming to within its accuracy, a
+feature that arrives elsewhere moved on its own (or was mismatched). The controller sets the bound to
+its success bound in pixels (``success_deg`` at the model's pixels per degree).
+
 Units: states degrees, pixels centred.
 """
 
@@ -22,6 +30,8 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.centring import CentringResult, SaccadeStep
+from saccade_core.validation import number_in_range
+from saccade_model.consensus import saccade_consensus
 from saccade_model.matching import MatchOptions, StereoFeatures, match_saccade
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
@@ -38,6 +48,8 @@ class PrototypeMemory(Protocol):
     def add_prototypes(
         self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append"
     ) -> npt.NDArray[np.int64]: ...
+
+    def predict(self, inputs: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
 
 
 def _step_vector(step: SaccadeStep) -> tuple[FloatArray, FloatArray]:
@@ -82,8 +94,13 @@ def observations(
             if len(motion):
                 own = np.concatenate([inputs[0, 4:], outputs[0]])
                 same = np.all(np.abs(np.hstack([motion.inputs[:, 4:], motion.outputs]) - own) <= _SAME_PX, axis=1)
-                parts_in.append(motion.inputs[~same])
-                parts_out.append(motion.outputs[~same])
+                shift = float(np.hypot(*(step.reached.as_array() - step.start.as_array())))
+                explained = saccade_consensus(np.vstack([own, motion.points[~same]]), motion.image_size[0], shift).inliers
+                if not explained[0]:  # the target's own vector: not explained by its saccade
+                    parts_in.pop()
+                    parts_out.pop()
+                parts_in.append(motion.inputs[~same][explained[1:]])
+                parts_out.append(motion.outputs[~same][explained[1:]])
         previous = pair_after
     if not parts_in:
         return np.empty((0, 8)), np.empty((0, 4))
@@ -103,9 +120,12 @@ class LifelongLearner:
         Learn from every motion vector matched across the centring saccade, not only the target's.
     match_options
         Matching options for ``use_all_vectors`` (the experiments: ``MatchOptions(ratio=0.8)``).
+    max_surprise_px
+        Observations farther than this from the model's prediction (either image) are not learned (module
+        docstring); ``None``: no bound.
 
     Attributes ``n_observed`` (centring saccades given), ``n_learned`` (saccades that were used),
-    ``n_vectors`` (observations written).
+    ``n_vectors`` (observations written), ``n_surprising`` (observations left out by ``max_surprise_px``).
     """
 
     def __init__(
@@ -115,7 +135,10 @@ class LifelongLearner:
         use_all_vectors: bool = False,
         *,
         match_options: MatchOptions | None = None,
+        max_surprise_px: float | None = None,
     ) -> None:
+        if max_surprise_px is not None:
+            number_in_range("max_surprise_px", max_surprise_px, 0.0, np.inf, low_open=True)
         if mode not in _MODES:
             raise ValueError(f"mode must be one of {_MODES}, got {mode!r}")
         if not callable(getattr(model, "add_prototypes", None)):
@@ -124,6 +147,8 @@ class LifelongLearner:
         self.mode: Mode = mode
         self.use_all_vectors = bool(use_all_vectors)
         self.match_options = match_options
+        self.max_surprise_px = max_surprise_px
+        self.n_surprising = 0
         self.n_observed = 0
         self.n_learned = 0
         self.n_vectors = 0
@@ -138,6 +163,14 @@ class LifelongLearner:
         )
         if self.mode == "off" or inputs.shape[0] == 0:
             return np.empty(0, np.int64)
+        if self.max_surprise_px is not None:
+            predicted = np.asarray(self.model.predict(inputs), dtype=np.float64)
+            miss = np.maximum(np.hypot(*(predicted[:, 0:2] - outputs[:, 0:2]).T), np.hypot(*(predicted[:, 2:4] - outputs[:, 2:4]).T))
+            expected = np.isfinite(miss) & (miss <= self.max_surprise_px)
+            self.n_surprising += int(np.count_nonzero(~expected))
+            inputs, outputs = inputs[expected], outputs[expected]
+            if inputs.shape[0] == 0:
+                return np.empty(0, np.int64)
         slots = np.asarray(self.model.add_prototypes(inputs, outputs, mode=self.mode), dtype=np.int64)
         self.n_learned += 1
         self.n_vectors += int(inputs.shape[0])
@@ -145,4 +178,4 @@ class LifelongLearner:
 
     def __repr__(self) -> str:
         return (f"LifelongLearner(mode={self.mode!r}, use_all_vectors={self.use_all_vectors}, "
-                f"observed={self.n_observed}, learned={self.n_learned}, vectors={self.n_vectors})")  # fmt: skip
+                f"observed={self.n_observed}, learned={self.n_learned}, vectors={self.n_vectors}, surprising={self.n_surprising})")  # fmt: skip
