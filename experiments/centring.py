@@ -49,6 +49,7 @@ from report import Report, markdown_table, plt
 from scipy.optimize import minimize
 from scipy.stats import gaussian_kde
 from tqdm import tqdm
+from world_truth import TrackedPoint
 
 from saccade_controller.baselines import GeometricBaseline
 from saccade_controller.centring import CentringOptions, CentringResult, centre_feature
@@ -96,6 +97,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--near-scene", default="lab_near", help="scene of the second condition (the main model, no new exploration)")
     p.add_argument("--second-rig", default=SECOND_RIG, help="rig of the third condition (its own DS1)")
     p.add_argument("--conditions", default="main,near,rig", help="comma-separated subset of main, near, rig")
+    p.add_argument("--world", default="clean", help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
+                   "phenomenon, a comma-separated combination or a world file; DS1 is explored in it and the requests are "
+                   "made in it, after the world's scene change [clean: the paper's protocol]")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/centring"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache directory [OUT/../datasets]")
     p.add_argument("--quick", action="store_true", help="tiny profile: about a minute")
@@ -144,6 +148,12 @@ class Request:
     search_ms_total: float  # every plan of the request
     seconds: float
     message: str
+    target_kind: str = "STATIC"  # what the target pixel showed when it was picked: STATIC, MOVER, HEAD_FIXED (ground truth)
+
+
+def _now(head: SimulatedHead) -> float | None:
+    """The head clock's time of its latest capture (None in a clean world, where nothing moves on its own)."""
+    return None if head.world.is_clean else float(head.last_exposure.start_s)
 
 
 def true_goal(head: SimulatedHead, point: FloatArray, start: FloatArray, guess: FloatArray) -> tuple[FloatArray, float]:
@@ -164,8 +174,10 @@ def _truth_at(head: SimulatedHead, point: FloatArray, state: tuple[float, float]
     return float(centring_error(left, right))
 
 
-def _record(condition: str, name: str, index: int, head: SimulatedHead, point: FloatArray, result: CentringResult,
+def _record(condition: str, name: str, index: int, head: SimulatedHead, tracked: TrackedPoint, result: CentringResult,
             goal: FloatArray) -> Request:  # fmt: skip
+    """One request's row; the truth of a target on a mover is where that point of the mover is at the final capture."""
+    point = tracked.at(_now(head))
     t = result.target
     start = (t.state.pan, t.state.tilt)
     first = result.saccades[0] if result.saccades else None
@@ -184,11 +196,12 @@ def _record(condition: str, name: str, index: int, head: SimulatedHead, point: F
         first_truth_px=_truth_at(head, point, (first.reached.pan, first.reached.tilt)) if first and first.reached else math.nan,
         final_truth_px=_truth_at(head, point, final_state), final_sift_px=float(result.achieved_error),
         first_sift_px=float(first.achieved_error) if first else math.nan, redetection_offset_px=offset,
-        reachable=bool(limits.contains(float(goal[0]), float(goal[1]))),
+        reachable=bool(limits.contains(float(goal[0]), float(goal[1]))) and not tracked.head_fixed,
         true_shift_deg=(float(goal[0] - start[0]), float(goal[1] - start[1])),
         novelty=float(first_plan.novelty) if first_plan is not None else math.nan,
         search_ms=1e3 * (result.saccades[0].search_seconds if result.saccades else result.plan_seconds),
         search_ms_total=1e3 * result.search_seconds, seconds=result.total_seconds, message=result.message,
+        target_kind=tracked.kind.name,
     )  # fmt: skip
 
 
@@ -208,21 +221,27 @@ def run_requests(condition: str, head: SimulatedHead, controllers: dict[str, Pla
     rng = np.random.default_rng(random_state)
     head.move_to(*HOME)
     home = extractor.stereo(head.capture())
+    home_time = _now(head)
     rows: dict[str, list[Request]] = {name: [] for name in controllers}
     obs_in, obs_out = [], []
     t0 = time.monotonic()
     first = next(iter(controllers))
     with tqdm(total=n, desc=condition, unit="request", disable=not progress) as bar:
         for i in range(n):
+            if not head.world.is_clean:  # things move on their own: each request picks from what the head sees now
+                head.move_to(*HOME)
+                home = extractor.stereo(head.capture())
+                home_time = _now(head)
             target = random_target(home, rng, match_options=match)
-            point = head.ground_truth.backproject(0, target.left, target.state, centred=True)
+            tracked = TrackedPoint(head.ground_truth, target.left, target.state, home_time)
+            point = tracked.world
             mean = 0.5 * (target.left + target.right)
             guess = np.array(HOME) + np.degrees(np.arctan2([-mean[0], -mean[1]], focal))  # a pinhole start for the truth
             goal, _ = true_goal(head, point, np.array(HOME), guess)
             for name, planner in controllers.items():
                 head.move_to(*HOME)
                 result = centre_feature(head, planner, target, redetection=redetection, extractor=extractor, options=options)
-                rows[name].append(_record(condition, name, i, head, point, result, goal))
+                rows[name].append(_record(condition, name, i, head, tracked, result, goal))
                 if name == first:
                     a, u = observations(result)
                     obs_in.append(a)
@@ -288,6 +307,9 @@ def summary(rows: list[Request], deg_per_px: float, success_deg: float) -> dict[
         "diverged_reachable": sum(r.reachable for r in diverged),
         "not_reachable": sum(not r.reachable for r in rows),
         "wrong_redetections": sum(1 for r in rows if r.redetection_offset_px > 3.0),
+        "centred_but_off": sum(1 for r, d in zip(rows, truth_deg) if r.status == "CENTRED" and not d <= 2.0 * success_deg),
+        "targets_on_movers": sum(r.target_kind == "MOVER" for r in rows),
+        "targets_head_fixed": sum(r.target_kind == "HEAD_FIXED" for r in rows),
         "search_total_median_ms": _median([r.search_ms_total for r in rows]),
         "seconds_median": _median([r.seconds for r in rows]),
     }
@@ -372,6 +394,13 @@ def fig_sweep(ns: list[int], stats: list[dict[str, Any]], success_deg: float) ->
 # --- the protocol -----------------------------------------------------------------------------
 
 
+def _centring_head(rig: str, scene: str, seed: int, world: str) -> SimulatedHead:
+    """The head the requests are made with: in ``world``, the scene changed since the exploration (``change_scene``)."""
+    head = SimulatedHead(rig, scene, seed=seed, world=world)
+    head.change_scene()
+    return head
+
+
 def _focal(head: SimulatedHead) -> float:
     cameras = head.rig.cameras
     return float(np.mean([c.intrinsics.fx for c in cameras] + [c.intrinsics.fy for c in cameras]))
@@ -414,10 +443,11 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.monotonic()
 
     def model_for(rig: str, n_saccades: int, extended: int | None = None) -> tuple[ForwardModel, Any, float]:
-        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio)
+        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio,
+                           world=args.world)  # fmt: skip
         ds1_ext = dataset(spec, data_dir, progress=progress)
         train = ds1_ext.subset(slice(0, n_saccades))
-        model, seconds = trained_model(train, f"ds1_{pathlib.Path(rig).stem}_{args.scene}_{n_saccades}", data_dir / "models",
+        model, seconds = trained_model(train, f"ds1_{pathlib.Path(rig).stem}_{pathlib.Path(args.scene).stem}_{n_saccades}", data_dir / "models",
                                        n_prototypes=k_main, seed=args.seed)  # fmt: skip
         return model, ds1_ext, seconds
 
@@ -446,7 +476,7 @@ def main(argv: list[str] | None = None) -> int:
     conditions: dict[str, dict[str, Any]] = {}
     all_rows: list[Request] = []
     main_run = None
-    head = SimulatedHead(args.rig, args.scene, seed=args.seed + 100)
+    head = _centring_head(args.rig, args.scene, args.seed + 100, args.world)
     deg_per_px = math.degrees(1.0 / _focal(head))
     if "main" in wanted:
         main_run = run_requests("main", head, controllers(model, head, ds1), n_main, options=options, redetection=redetection,
@@ -474,7 +504,7 @@ def main(argv: list[str] | None = None) -> int:
                         "final ground-truth error of every controller, same targets, same closed loop"))  # fmt: skip
 
     if "near" in wanted:
-        near_head = SimulatedHead(args.rig, args.near_scene, seed=args.seed + 110)
+        near_head = _centring_head(args.rig, args.near_scene, args.seed + 110, args.world)
         run = run_requests("lab_near", near_head, controllers(model, near_head, ds1), n_cond, options=options, redetection=redetection,
                            match=match, focal=_focal(near_head), random_state=args.seed + 210, progress=progress)  # fmt: skip
         stats = {name: summary(rows, deg_per_px, options.success_deg) for name, rows in run.requests.items()}
@@ -487,7 +517,7 @@ def main(argv: list[str] | None = None) -> int:
 
     if "rig" in wanted:
         rig_model, rig_ds1_ext, _ = model_for(args.second_rig, prof.saccades)
-        rig_head = SimulatedHead(args.second_rig, args.scene, seed=args.seed + 120)
+        rig_head = _centring_head(args.second_rig, args.scene, args.seed + 120, args.world)
         rig_deg = math.degrees(1.0 / _focal(rig_head))
         run = run_requests(pathlib.Path(args.second_rig).stem, rig_head,
                            controllers(rig_model, rig_head, rig_ds1_ext.subset(slice(0, prof.saccades))), n_cond,
@@ -514,7 +544,7 @@ def main(argv: list[str] | None = None) -> int:
             m = copy.deepcopy(model)
             if main_run.inputs.shape[0]:
                 m.add_prototypes(main_run.inputs, main_run.outputs, mode=mode)  # type: ignore[arg-type]
-            run = run_requests(mode, SimulatedHead(args.rig, args.scene, seed=args.seed + 300), {mode: ModelPlanner(m, search)},
+            run = run_requests(mode, _centring_head(args.rig, args.scene, args.seed + 300, args.world), {mode: ModelPlanner(m, search)},
                                n_life, options=options, redetection=redetection, match=match, focal=_focal(head),
                                random_state=args.seed + 400, progress=progress)  # fmt: skip
             life[mode] = run.requests[mode]
@@ -540,7 +570,7 @@ def main(argv: list[str] | None = None) -> int:
         sweep_stats = []
         for n in ns:
             m, _, _ = model_for(args.rig, n, prof.extended)
-            run = run_requests(f"{n} saccades", SimulatedHead(args.rig, args.scene, seed=args.seed + 500), {"forward model": ModelPlanner(m, search)},
+            run = run_requests(f"{n} saccades", _centring_head(args.rig, args.scene, args.seed + 500, args.world), {"forward model": ModelPlanner(m, search)},
                                n_sweep, options=options, redetection=redetection, match=match, focal=_focal(head),
                                random_state=args.seed + 600, progress=progress)  # fmt: skip
             sweep_stats.append(summary(run.requests["forward model"], deg_per_px, options.success_deg) | {"prototypes": m.n_prototypes_})

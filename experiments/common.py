@@ -11,7 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 from tqdm import tqdm
+from world_truth import ExposureLog, static_truth
 
+from saccade_core.saccade_record import SaccadeRecord
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_model.matching import MatchOptions
@@ -21,7 +23,7 @@ from saccade_sim.head import SimulatedHead
 if TYPE_CHECKING:
     from saccade_model.forward_model import ForwardModel
 
-__all__ = ["DatasetSpec", "coordinate_rms", "dataset", "no_motion_prediction", "trained_model"]
+__all__ = ["DatasetSpec", "coordinate_rms", "dataset", "dataset_truth", "no_motion_prediction", "trained_model", "true_vectors"]
 
 COORDINATES = ("x_l", "y_l", "x_r", "y_r")
 
@@ -38,14 +40,27 @@ class DatasetSpec:
     start: tuple[float, float] = (0.0, 0.0)  # first state [deg]
     ratio: float | None = None  # Lowe's ratio test in matching; None: the paper's threshold-free mutual checks
     box_side: float | str = "auto"  # exploration candidate box: "auto" (the field of view, learned) or the side in degrees
+    world: str = "clean"  # what real cameras and rooms add (saccade_sim.world: clean, messy, a phenomenon, a,b, a path)
+
+    def head(self) -> SimulatedHead:
+        """The simulated head this data set is explored with, at its start."""
+        return SimulatedHead(self.rig, self.scene, seed=self.seed, initial_state=self.start, world=self.world)
+
+    def stem(self) -> str:
+        """The cache file's name: rig, scene, world and settings (paths by their file names), so that data sets of other
+        rigs, scenes, worlds or settings never replace each other."""
+        tag = "mutual" if self.ratio is None else f"ratio{self.ratio:g}"
+        box = "autobox" if self.box_side == "auto" else f"box{float(self.box_side):g}"
+        world = "" if self.world == "clean" else "_" + "+".join(pathlib.Path(w).stem for w in self.world.split(","))
+        return f"{self.name.lower()}_{pathlib.Path(self.rig).stem}_{pathlib.Path(self.scene).stem}{world}_seed{self.seed}_{tag}_{box}"
 
     def metadata(self, head: SimulatedHead) -> SampleSetMetadata:
         # The models' contents, not only their names, key the cache: an edited scene file makes new data.
-        digest = hashlib.sha256(repr((head.rig, head.scene)).encode()).hexdigest()[:16]
+        digest = hashlib.sha256(repr((head.rig, head.scene, head.world)).encode()).hexdigest()[:16]
         return SampleSetMetadata(
             rig=self.rig, scene=self.scene, seed=self.seed, image_size=head.image_size,
             extra={"name": self.name, "start": list(self.start), "ratio": self.ratio, "box_side": self.box_side,
-                   "models_sha256": digest, "generator": "experiments.common.dataset"},
+                   "world": self.world, "models_sha256": digest, "generator": "experiments.common.dataset"},
         )  # fmt: skip
 
 
@@ -53,48 +68,79 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
     """The sample set of ``spec``, generated on the simulated head, cached in ``directory``.
 
     An existing file with the same metadata is reused and, when it holds fewer saccades than asked
-    for (an interrupted run), resumed where it stopped: the planner sees every visited state.
+    for (an interrupted run), resumed where it stopped: the planner sees every visited state. Beside
+    it, ``<stem>.truth.npy`` says which motion vectors the ground truth calls true
+    (:func:`world_truth.static_truth`; :func:`dataset_truth` reads it).
     """
     directory.mkdir(parents=True, exist_ok=True)
-    tag = "mutual" if spec.ratio is None else f"ratio{spec.ratio:g}"
-    box = "autobox" if spec.box_side == "auto" else f"box{float(spec.box_side):g}"
-    # rig, scene and settings all name the file: data sets of other rigs or settings never replace each other
-    stem = f"{spec.name.lower()}_{pathlib.Path(spec.rig).stem}_{pathlib.Path(spec.scene).stem}_seed{spec.seed}_{tag}_{box}"
-    path = directory / f"{stem}.samples"
-    head = SimulatedHead(spec.rig, spec.scene, seed=spec.seed, initial_state=spec.start)
+    path = directory / f"{spec.stem()}.samples"
+    truth_path = path.with_suffix(".truth.npy")
+    head = spec.head()
     metadata = spec.metadata(head)
     visited: npt.NDArray[np.float64] | None = None
+    truth: list[npt.NDArray[np.bool_]] = []
     if path.exists():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TornRecordWarning)
             existing = SampleSet.load(path)
-        if existing.metadata.to_json() != metadata.to_json():
-            warnings.warn(f"{path} was made with other settings or models ({existing.metadata}); making it anew", stacklevel=2)
+        known = np.load(truth_path) if truth_path.exists() else np.zeros(0, bool)
+        if existing.metadata.to_json() != metadata.to_json() or known.shape[0] != existing.n_samples:
+            warnings.warn(f"{path} was made with other settings or models ({existing.metadata}), or its truth is missing; "
+                          "making it anew", stacklevel=2)  # fmt: skip
             path.unlink()
+            truth_path.unlink(missing_ok=True)
             return dataset(spec, directory, progress=progress)
         if existing.n_saccades >= spec.n_saccades:
             return existing.subset(slice(0, spec.n_saccades))
+        if not head.world.is_clean:  # the world's time cannot be resumed: the data set is made anew
+            path.unlink()
+            truth_path.unlink()
+            return dataset(spec, directory, progress=progress)
         visited = existing.states
+        truth.append(known)
         head.move_to(*map(float, visited[-1]))
         writer = SampleSetWriter(path, metadata, resume=True)
     else:
         writer = SampleSetWriter(path, metadata)
+    log = ExposureLog(head)
     # The planner's random stream: a fresh generator per (seed, resume point) keeps reruns reproducible.
     planner = ExplorationPlanner(head.limits, box_side=spec.box_side, random_state=np.random.default_rng([spec.seed, writer.n_saccades]))
     if visited is not None:  # a resumed run: the box follows the motion already seen
         planner.observe(existing.inputs, existing.outputs, head.image_size)
     todo = spec.n_saccades - writer.n_saccades
-    with writer, tqdm(total=todo, desc=f"{spec.name} ({spec.scene})", unit="saccade", disable=not progress) as bar:
+    with writer, tqdm(total=todo, desc=f"{spec.name} ({pathlib.Path(spec.scene).stem}, {spec.world})", unit="saccade",
+                      disable=not progress) as bar:  # fmt: skip
 
         def step(s: ExplorationStep) -> None:
+            truth.append(static_truth(log, s.record, s.before.stamp, s.after.stamp))
+            np.save(truth_path, np.concatenate(truth))
             bar.update(1)
             bar.set_postfix(vectors=len(s.motion))
 
-        result = explore(head, todo, planner, writer=writer, visited=visited, on_saccade=step,
+        result = explore(log, todo, planner, writer=writer, visited=visited, on_saccade=step,
                          match_options=MatchOptions(ratio=spec.ratio))
     if not result.success:
         raise RuntimeError(f"{spec.name}: exploration stopped early: {result.message}")
     return SampleSet.load(path).subset(slice(0, spec.n_saccades))
+
+
+def dataset_truth(spec: DatasetSpec, directory: pathlib.Path, samples: SampleSet) -> npt.NDArray[np.bool_]:
+    """Per motion vector of ``samples`` (the data set of ``spec``, or its first saccades), whether the ground truth calls
+    it true (:func:`world_truth.static_truth`)."""
+    known = np.load(directory / f"{spec.stem()}.truth.npy")
+    if known.shape[0] < samples.n_samples:
+        raise ValueError(f"the truth of {spec.stem()} covers {known.shape[0]} motion vectors, the data set {samples.n_samples}")
+    return known[: samples.n_samples]
+
+
+def true_vectors(samples: SampleSet, keep: npt.NDArray[np.bool_]) -> SampleSet:
+    """``samples`` with only the motion vectors ``keep`` (one flag per vector, in order) of each saccade."""
+    records, start = [], 0
+    for r in samples.records:
+        mask = keep[start : start + r.n_samples]
+        start += r.n_samples
+        records.append(SaccadeRecord(start=r.start, end=r.end, points=r.points[mask], target=r.target, stamp=r.stamp, kind=r.kind))
+    return SampleSet(records, samples.metadata)
 
 
 def coordinate_rms(predicted: npt.ArrayLike, actual: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -163,7 +209,8 @@ def trained_model(train: SampleSet, name: str, directory: pathlib.Path, *, n_pro
     settings = {"n_prototypes": k, "random_state": seed, **params}
     digest = hashlib.sha256(train.inputs.tobytes() + train.outputs.tobytes() + json.dumps(settings, sort_keys=True).encode())
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"{name}_{digest.hexdigest()[:16]}.model"
+    safe = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in name)  # a scene or rig given as a path names no directory
+    path = directory / f"{safe}_{digest.hexdigest()[:16]}.model"
     if path.exists():
         try:
             return ForwardModel.load(path), 0.0

@@ -30,7 +30,18 @@ from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
-from common import COORDINATES, DatasetSpec, coordinate_rms, dataset, ground_truth_errors, matching_comparison, no_motion_prediction, trained_model
+from common import (
+    COORDINATES,
+    DatasetSpec,
+    coordinate_rms,
+    dataset,
+    dataset_truth,
+    ground_truth_errors,
+    matching_comparison,
+    no_motion_prediction,
+    trained_model,
+    true_vectors,
+)
 from report import Report, markdown_table, plt
 from tqdm import tqdm
 
@@ -67,6 +78,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name (config/rigs) or YAML path")
     p.add_argument("--scene", default="lab", help="scene of DS1/DS2 (name or YAML path)")
     p.add_argument("--near-scene", default="lab_near", help="scene of DS3, with nearer objects")
+    p.add_argument("--world", default="clean", help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
+                   "phenomenon, a comma-separated combination or a world file [clean: the paper's protocol]")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/forward_model"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set cache directory [OUT/../datasets]")
     p.add_argument("--quick", action="store_true", help="small data sets and K: about a minute")
@@ -283,9 +296,9 @@ def main(argv: list[str] | None = None) -> int:
 
     ratio = args.ratio if args.ratio > 0 else None
     specs = {
-        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, n_ext, (0.0, 0.0), ratio),
-        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, n_sacc, (20.0, -10.0), ratio),
-        "DS3": DatasetSpec("DS3", args.rig, args.near_scene, args.seed + 3, n_sacc, (0.0, 0.0), ratio),
+        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, n_ext, (0.0, 0.0), ratio, world=args.world),
+        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, n_sacc, (20.0, -10.0), ratio, world=args.world),
+        "DS3": DatasetSpec("DS3", args.rig, args.near_scene, args.seed + 3, n_sacc, (0.0, 0.0), ratio, world=args.world),
     }
     t0 = time.monotonic()
     ds1_ext = dataset(specs["DS1"], data_dir, progress=progress)
@@ -293,10 +306,17 @@ def main(argv: list[str] | None = None) -> int:
             "DS2": dataset(specs["DS2"], data_dir, progress=progress),
             "DS3": dataset(specs["DS3"], data_dir, progress=progress)}  # fmt: skip
     gen_seconds = time.monotonic() - t0
-    rows = [[n, s.n_saccades, s.n_samples, s.n_samples / max(s.n_saccades, 1), specs[n].scene] for n, s in sets.items()]
-    rep.metrics["datasets"] = {n: {"saccades": s.n_saccades, "samples": s.n_samples, "scene": specs[n].scene,
-                                   "seed": specs[n].seed} for n, s in sets.items()}  # fmt: skip
-    rep.section("Data sets", markdown_table(["set", "saccades", "motion vectors", "per saccade", "scene"], rows, ".1f")
+    truths = {n: dataset_truth(specs[n], data_dir, s) for n, s in sets.items()}
+    scored = {n: true_vectors(s, truths[n]) for n, s in sets.items()}  # the vectors the ground truth calls true
+    rejected = {n: sum(r.n_rejected for r in s.records) for n, s in sets.items()}
+    rows = [[n, s.n_saccades, s.n_samples, s.n_samples / max(s.n_saccades, 1), f"{rejected[n] / max(rejected[n] + s.n_samples, 1):.1%}",
+             f"{1 - truths[n].mean():.2%}", specs[n].scene] for n, s in sets.items()]  # fmt: skip
+    rep.metrics["world"] = args.world
+    rep.metrics["datasets"] = {n: {"saccades": s.n_saccades, "samples": s.n_samples, "scene": specs[n].scene, "seed": specs[n].seed,
+                                   "rejected": rejected[n], "kept_false": int(np.sum(~truths[n]))} for n, s in sets.items()}  # fmt: skip
+    rep.section(f"Data sets (world `{args.world}`)",
+                markdown_table(["set", "saccades", "motion vectors", "per saccade", "matches not explained (left out)",
+                                "kept but false (ground truth)", "scene"], rows, ".1f")
                 + "\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each. Exploration box: "
                 "the field of view, learned from the motion vectors (`ExplorationPlanner(box_side=\"auto\")`)."
                 f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir.name}`).")  # fmt: skip
@@ -327,8 +347,10 @@ def main(argv: list[str] | None = None) -> int:
     model, fit_seconds = trained_model(sets["DS1"], name, data_dir / "models", n_prototypes=k_main, seed=args.seed,
                                        **({} if defaults else params))  # fmt: skip
     rms, med = evaluate(model, sets), medians(model, sets)
+    true_rms, true_med = evaluate(model, scored), medians(model, scored)
     model.save(args.out / "ds1.model")
-    rep.metrics["table1"] = {"ours": rms, "median": med, "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
+    rep.metrics["table1"] = {"ours": rms, "median": med, "true_vectors": {"rms": true_rms, "median": true_med},
+                             "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
                              "r": args.kernel_scale, "geometry": model.geometry_ is not None, "local_model": model.local_model_,
                              "selection_px": model.selection_, "fit_seconds": fit_seconds}  # fmt: skip
     geometry_note = ""
@@ -344,7 +366,10 @@ def main(argv: list[str] | None = None) -> int:
                 "on held-out DS1 saccades (a random fifth, then refitted on all of DS1): "
                 + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + " (trimmed RMS, the 99 % best-predicted "
                 f"vectors). Fit {fit_seconds:.1f} s (0: loaded from the cache). DS1 is the training set, as in the paper. "
-                "`median` is the median absolute error over the four coordinates." + geometry_note)  # fmt: skip
+                "`median` is the median absolute error over the four coordinates." + geometry_note
+                + "\n\nOn the motion vectors the ground truth calls true (both images move as the static world makes them "
+                "move, to 3 px: no false match, nothing that moved on its own; `experiments/world_truth.py`):\n\n"
+                + table1(true_rms, true_med))  # fmt: skip
 
     # What was tried: the paper's model, our earlier default, the geometry with and without prototypes on its residuals.
     tried: dict[str, tuple[str, dict[str, Any]]] = {

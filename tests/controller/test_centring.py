@@ -133,7 +133,9 @@ def test_corrective_saccades_make_up_for_a_biased_model(model: ForwardModel, hom
     assert len(loop.saccades) >= 2
     errors = [s.achieved_error for s in loop.saccades]
     assert errors[-1] < 0.25 * errors[0]
-    assert _truth_error(head, target, loop.reached) * loop.degrees_per_px <= 0.2  # type: ignore[arg-type]
+    # truly centred within the success bound (the truth follows the target's left pixel; its right match may lie a pixel
+    # or two from that point's true right image, and the loop centres the pair it was given)
+    assert _truth_error(head, target, loop.reached) * loop.degrees_per_px <= CentringOptions().success_deg  # type: ignore[arg-type]
 
 
 def test_only_a_target_out_of_reach_diverges_and_the_head_then_stays() -> None:

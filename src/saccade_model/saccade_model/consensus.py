@@ -75,7 +75,7 @@ class ConsensusOptions:
     max_degree: int = 3
     n_starts: int = 96
     iterations: int = 10
-    min_vectors: int = 8
+    min_vectors: int = 5
 
     def __post_init__(self) -> None:
         number_in_range("outlier_factor", self.outlier_factor, 1.0, 100.0)

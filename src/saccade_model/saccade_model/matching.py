@@ -39,6 +39,7 @@ __all__ = [
     "match_saccade",
     "match_stereo",
     "mutual_matches",
+    "normalized_contrast",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -48,13 +49,22 @@ _BLOCK = 2048  # descriptor rows per distance block (bounds memory to _BLOCK x n
 
 @dataclass(frozen=True)
 class SiftParameters:
-    """``cv2.SIFT_create`` parameters (OpenCV's defaults, which are Lowe's)."""
+    """``cv2.SIFT_create`` parameters (OpenCV's defaults, which are Lowe's), and the image's contrast normalisation.
+
+    SIFT's contrast threshold is absolute (on grey levels over 255): a camera whose auto-exposure or gain
+    made its image darker or flatter than its partner's finds fewer keypoints, and different ones. With
+    ``normalize_contrast`` (default) each image is first stretched linearly to mid-grey and a standard
+    deviation of ``NORMALIZED_STD`` grey levels, so the threshold applies to the image's own contrast:
+    both cameras find the same keypoints whatever their exposures. Descriptors are normalised anyway, so
+    they do not change (but for clipping).
+    """
 
     n_features: int = 0  # 0: keep all
     n_octave_layers: int = 3
     contrast_threshold: float = 0.04
     edge_threshold: float = 10.0
     sigma: float = 1.6
+    normalize_contrast: bool = True
 
     def create(self) -> Any:
         """A new ``cv2.SIFT`` detector with these parameters."""
@@ -98,6 +108,21 @@ class MatchOptions:
             raise ValueError(f"ratio must be in (0, 1] or None, got {self.ratio!r}")
 
 
+NORMALIZED_MEAN = 128.0  # grey level of an image's mean after the contrast normalisation
+NORMALIZED_STD = 48.0  # its standard deviation [grey levels]: a well-exposed, well-lit scene's
+
+
+def normalized_contrast(gray: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    """``gray`` stretched linearly to mean :data:`NORMALIZED_MEAN` and standard deviation :data:`NORMALIZED_STD` (8-bit,
+    saturating); a flat image is returned as it is."""
+    mean, std = cv2.meanStdDev(gray)
+    spread = float(std[0, 0])
+    if spread < 1.0:
+        return gray
+    gain = NORMALIZED_STD / spread
+    return np.asarray(cv2.addWeighted(gray, gain, gray, 0.0, NORMALIZED_MEAN - gain * float(mean[0, 0])), dtype=np.uint8)  # saturating
+
+
 def _gray(image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
     array = np.asarray(image)
     if array.dtype != np.uint8:
@@ -116,9 +141,13 @@ class FeatureExtractor:
         self.params = params if params is not None else SiftParameters()
         self._sift = self.params.create()
 
+    def _prepared(self, image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
+        gray = _gray(image, name)
+        return normalized_contrast(gray) if self.params.normalize_contrast else gray
+
     def __call__(self, image: npt.ArrayLike, name: str = "image") -> Features:
         """SIFT features of a mono or BGR 8-bit image."""
-        gray = _gray(image, name)
+        gray = self._prepared(image, name)
         keypoints, descriptors = self._sift.detectAndCompute(gray, None)
         n = len(keypoints)
         xy = cv2.KeyPoint_convert(keypoints).astype(np.float64).reshape(n, 2) if n else np.empty((0, 2))  # type: ignore[attr-defined]
@@ -137,7 +166,7 @@ class FeatureExtractor:
         Every keypoint gets the given ``size`` [px], ``angle`` [deg] and packed ``octave``, e.g. those
         of a feature detected in another image, so the descriptors are comparable with its descriptor.
         """
-        gray = _gray(image, "image")
+        gray = self._prepared(image, "image")
         points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         keypoints = [cv2.KeyPoint(float(x), float(y), float(size), float(angle), 0.0, int(octave)) for x, y in points]
         _, descriptors = self._sift.compute(gray, keypoints)
