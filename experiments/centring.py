@@ -59,7 +59,7 @@ from saccade_controller.objective import centring_error
 from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
-from saccade_controller.targets import random_target
+from saccade_controller.targets import moving_correspondences, random_target
 from saccade_model.forward_model import ForwardModel
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
@@ -228,11 +228,13 @@ def run_requests(condition: str, head: SimulatedHead, controllers: dict[str, Pla
     first = next(iter(controllers))
     with tqdm(total=n, desc=condition, unit="request", disable=not progress) as bar:
         for i in range(n):
-            if not head.world.is_clean:  # things move on their own: each request picks from what the head sees now
-                head.move_to(*HOME)
+            moving: frozenset[int] = frozenset()
+            if not head.world.is_clean:  # things move on their own: each request picks from what the head sees now, and as
+                head.move_to(*HOME)     # the controller's random_feature does, a correspondence that kept still in a second look
                 home = extractor.stereo(head.capture())
                 home_time = _now(head)
-            target = random_target(home, rng, match_options=match)
+                moving = moving_correspondences(home, extractor.stereo(head.capture()), match_options=match)
+            target = random_target(home, rng, match_options=match, exclude=moving)
             tracked = TrackedPoint(head.ground_truth, target.left, target.state, home_time)
             point = tracked.world
             mean = 0.5 * (target.left + target.right)

@@ -21,6 +21,7 @@
     capture_trigger: true             # ask for each captured pair on stereo/trigger (camera capture_mode *request)
     ratio: 0.6
     pick_radius_px: 10.0              # a requested pixel must be this close to a stereo correspondence
+    random_still_check: true          # random_feature: look twice, pick only a correspondence that kept still
     redetect_radius_px: 30.0
     max_error_px: 5.0                 # a search predicting more than this has diverged
     random_seed: 0

@@ -39,8 +39,9 @@ from saccade_controller.objective import ForwardPredictor, centring_error
 from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
-from saccade_controller.targets import CentringTarget, random_target
+from saccade_controller.targets import CentringTarget, moving_correspondences, random_target
 from saccade_core.head import Head, HeadLimits, HeadState
+from saccade_core.validation import integer
 from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
@@ -242,25 +243,31 @@ def reachable_random_target(
     random_state: int | np.random.Generator | None = None,
     match_options: MatchOptions | None = None,
     max_picks: int = 10,
+    again: StereoFeatures | None = None,
 ) -> tuple[CentringTarget, int]:
     """A uniformly chosen stereo correspondence of ``features`` whose first saccade the planner accepts.
 
     Seen from near a limit of the head, a feature at the image's edge needs a state beyond it (out of
     reach); whoever asks for any feature wants one that can be centred. So a pick the planner refuses is
-    left out and another drawn, at most ``max_picks`` in all. Returns the target and how many picks were
-    refused before it; when every pick was refused, the last one (centring it then reports why).
+    left out and another drawn, at most ``max_picks`` in all. With ``again`` (a second view from the
+    same state a moment later) only correspondences that kept still are drawn
+    (:func:`~saccade_controller.targets.moving_correspondences`): whoever asks for any feature wants one
+    that stays where it is. Returns the target and how many picks were refused before it; when every
+    pick was refused, the last one (centring it then reports why).
     """
-    if isinstance(max_picks, bool) or not isinstance(max_picks, int) or max_picks < 1:
-        raise ValueError(f"max_picks must be an integer >= 1, got {max_picks!r}")
+    integer("max_picks", max_picks, 1)
     planner = _planner(model, search)
     rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    moving = moving_correspondences(features, again, match_options=match_options) if again is not None else frozenset()
+    if len(moving) == len(features.stereo_matches(match_options)):
+        moving = frozenset()  # nothing kept still (the second view failed): any correspondence
     refused: set[int] = set()
-    target = random_target(features, rng, match_options=match_options)
+    target = random_target(features, rng, match_options=match_options, exclude=moving)
     while not planner.plan(target, limits, features.left.image_size, correction=False).accepted:
         refused.add(target.index)
         if len(refused) >= max_picks or len(refused) >= len(features.stereo_matches(match_options)):
             break
-        target = random_target(features, rng, match_options=match_options, exclude=refused)
+        target = random_target(features, rng, match_options=match_options, exclude=refused | moving)
     return target, len(refused) - (target.index in refused)
 
 

@@ -79,6 +79,8 @@ PARAMETERS: ParameterTable = (
                                          read_only=False)),  # fmt: skip
     ("save_every", 10, ints("save the model file after this many learned saccades (0: never)", 0, 100000, read_only=False)),
     ("pick_radius_px", 10.0, floats("a requested pixel must lie this close to a stereo correspondence, px", 0.5, 200.0)),
+    ("random_still_check", True, text("random_feature: look twice from the same state and pick only a correspondence that "
+                                      "kept still (not on something moving on its own)", read_only=False)),
     ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth "
                                        "of the image width", 0.0, 1000.0)),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
@@ -239,8 +241,10 @@ class ControllerNode(Node):
         before = self.extractor.stereo(pair)
         refused = 0
         if request.random_feature:  # one the head can reach: a pick whose centring lies beyond its limits is drawn again
+            # and one that keeps still: a second look from the same state leaves out what moves on its own
+            again = self.extractor.stereo(self.head.capture()) if self.get_parameter("random_still_check").value else None
             target, refused = reachable_random_target(before, self._planner(), self.head.limits, random_state=self.rng,
-                                                      match_options=self.match_options)  # fmt: skip
+                                                      match_options=self.match_options, again=again)  # fmt: skip
         else:
             for name, (x, y) in (("left", pixels[:2]), ("right", pixels[2:])):
                 if (name == "left" or request.has_right_pixel) and not (0 <= x <= size[0] - 1 and 0 <= y <= size[1] - 1):

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial import cKDTree
 
 from saccade_controller.objective import centring_error
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_image
 from saccade_model.matching import MatchOptions, StereoFeatures
 
-__all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "random_target"]
+__all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "moving_correspondences", "random_target"]
 
 FloatArray = npt.NDArray[np.float64]
 PATCH_HALF = 15  # px: the image kept around a target (31 x 31), to find it again by its appearance
@@ -154,6 +155,30 @@ def random_target(
     if rows.size == 0:
         raise ValueError(f"no stereo correspondence to choose: {len(matches)} matched, {len(exclude)} excluded")
     return _target_from_match(features, int(_generator(random_state).choice(rows)), match_options)
+
+
+def moving_correspondences(features: StereoFeatures, again: StereoFeatures, tolerance_px: float = 1.0,
+                           match_options: MatchOptions | None = None) -> frozenset[int]:  # fmt: skip
+    """Rows of ``features``' stereo matches that did not keep still: ``again`` is a second view from the same state a
+    moment later, and a correspondence whose left or right keypoint it does not find again within ``tolerance_px`` px
+    is left out: it is on something that moves on its own (a person walking, a door swinging), or a keypoint that
+    sensor noise alone makes come and go (one that a saccade would lose too).
+
+    For the paper's trials (centre a randomly chosen visible correspondence) the head should pick what stays
+    put; a named pixel is centred whatever it shows.
+    """
+    if features.state != again.state:
+        raise ValueError(f"the second view must be taken from the same state, got {features.state} and {again.state}")
+    if not (isinstance(tolerance_px, (int, float)) and math.isfinite(tolerance_px) and tolerance_px > 0):
+        raise ValueError(f"tolerance_px must be a positive number of px, got {tolerance_px!r}")
+    matches = features.stereo_matches(match_options)
+    still = np.ones(len(matches), bool)
+    for mine, other in ((matches.left, again.left.centred), (matches.right, again.right.centred)):
+        if len(other) == 0 or len(mine) == 0:
+            return frozenset(range(len(matches)))
+        distance, _ = cKDTree(other).query(mine, k=1)
+        still &= distance <= tolerance_px
+    return frozenset(np.flatnonzero(~still).tolist())
 
 
 def nearest_target(
