@@ -32,6 +32,7 @@ import numpy.typing as npt
 
 from saccade_controller.planning import PolicyPlanner
 from saccade_core.head import HeadLimits
+from saccade_core.units import degrees, pixels_per_degree, radians
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -64,9 +65,9 @@ def pinhole_target(
     if not (math.isfinite(f) and f > 0.0):
         raise ValueError(f"focal_length_px must be a positive number of pixels, got {focal_length_px!r}")
     x, y = 0.5 * (xl + xr), 0.5 * (yl + yr)
-    t = math.radians(tilt)
+    t = radians(tilt)
     rx, ry, rz = x, y * math.cos(t) - f * math.sin(t), y * math.sin(t) + f * math.cos(t)
-    return pan - math.degrees(math.atan2(rx, rz)), math.degrees(math.atan2(-ry, math.hypot(rx, rz)))
+    return pan - degrees(math.atan2(rx, rz)), degrees(math.atan2(-ry, math.hypot(rx, rz)))
 
 
 def _rot_x(angle: FloatArray) -> FloatArray:
@@ -92,9 +93,9 @@ def pinhole_transfer(state: npt.ArrayLike, pixels: npt.ArrayLike, states: npt.Ar
     The ray ``d = (x, y, f)`` is ``R_y(-pan) R_x(tilt) d`` in the base frame (the convention of
     :func:`pinhole_target`); at the new state it is ``R_x(-tilt') R_y(pan')`` of that.
     """
-    s0 = np.radians(np.asarray(state, dtype=np.float64).reshape(2))
+    s0 = radians(np.asarray(state, dtype=np.float64).reshape(2))
     p = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
-    s1 = np.radians(np.asarray(states, dtype=np.float64).reshape(-1, 2))
+    s1 = radians(np.asarray(states, dtype=np.float64).reshape(-1, 2))
     f = float(focal_length_px)
     d = np.column_stack([p, np.full(p.shape[0], f)])
     base = d @ (_rot_y(np.array(-s0[0])) @ _rot_x(np.array(s0[1]))).T  # (n, 3)
@@ -145,7 +146,7 @@ class GeometricBaseline:
     @property
     def pixels_per_degree(self) -> float:
         """The image motion per degree the pinhole head assumes at the centre, px/deg."""
-        return self.focal_length_px * math.pi / 180.0
+        return pixels_per_degree(self.focal_length_px)
 
     def planner(self) -> PolicyPlanner:
         """This baseline as a planner for :func:`saccade_controller.centring.centre_feature` (corrections included)."""

@@ -48,6 +48,7 @@ from saccade_controller.search import SearchOptions
 from saccade_controller.targets import CentringTarget, nearest_target
 from saccade_core.pixels import to_centred, to_image
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
+from saccade_core.units import focal_from_pixels_per_degree
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
 from saccade_model.forward_model import ForwardModel, ModelFileError
@@ -274,7 +275,7 @@ class ControllerNode(Node):
         if choice(self, "planner") == "learned":
             return ModelPlanner(self.model, self.search)
         focal = float(self.get_parameter("nominal_focal_length_px").value)
-        focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
+        focal = focal if focal > 0 else focal_from_pixels_per_degree(self.model.pixels_per_degree)
         geometry = self.model.geometry_  # which way the axes turn, as the model learned it (a driver may invert the pan)
         signs = geometry.command_signs if geometry is not None else (1.0, 1.0)
         return GeometricBaseline(focal, self.head.limits, signs).planner()

@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
+from saccade_core.units import degrees
 from saccade_core.validation import finite_array, finite_number
 from saccade_description.frames import LEARNED_OPTICAL_FRAMES, OPTICAL_FRAMES, TILT_LINK, prefixed
 from saccade_description.robot_tree import RobotTree, Transform
@@ -70,7 +71,7 @@ def learned_camera_poses(geometry: HeadGeometry, baseline_m: float, tilt_origin_
     c = FLU_FROM_OPENCV  # the model's frame (x right, y down, z forward) -> the tilt link's (x forward, y left, z up)
     left = Pose(c @ mount, c @ left_position * baseline + origin)
     right = Pose(c @ mount @ stereo, c @ right_position * baseline + origin)
-    return LearnedCameraPoses(left, right, baseline, float(p["tilt_axis_offset"]) * baseline, math.degrees(p["tilt_axis_angle"]))
+    return LearnedCameraPoses(left, right, baseline, float(p["tilt_axis_offset"]) * baseline, degrees(p["tilt_axis_angle"]))
 
 
 def tilt_axis_origin(tree: RobotTree, pan_joint: str, tilt_joint: str) -> FloatArray:
@@ -129,5 +130,5 @@ def learned_frames_in_tree(tree: RobotTree, geometry: HeadGeometry, pan_joint: s
 def pose_errors(learned: Pose, true: Pose) -> tuple[float, float]:
     """``(rotation error in degrees, position error in metres)`` of ``learned`` against ``true`` (same parent frame)."""
     relative = learned.rotation.T @ true.rotation
-    angle = math.degrees(float(np.linalg.norm(Rotation.from_matrix(relative).as_rotvec())))
+    angle = degrees(float(np.linalg.norm(Rotation.from_matrix(relative).as_rotvec())))
     return angle, float(np.linalg.norm(learned.translation - true.translation))

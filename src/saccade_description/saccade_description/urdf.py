@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 
+from saccade_core.units import radians
 from saccade_description.frames import BASE_LINK, CAMERA_LINKS, CAMERA_MOUNT, DEFAULT_JOINT_NAMES, OPTICAL_FRAMES, PAN_LINK, TILT_LINK, check_prefix
 from saccade_sim.rig import Rig, load_rig
 
@@ -35,7 +36,7 @@ _COLOURS = {"body": (0.15, 0.15, 0.17, 1.0), "moving": (0.35, 0.35, 0.38, 1.0), 
 def camera_link_rpy(roll_deg: float, pitch_deg: float, yaw_deg: float) -> tuple[float, float, float]:
     """URDF ``rpy`` (radians, ``Rz(y) Ry(p) Rx(r)``) of a camera link mounted with the rig's angles: the rig turns a camera
     by ``Rz(yaw) Ry(-pitch) Rx(roll)`` (pitch positive up, while ``+y`` rotation tips ``x`` down)."""
-    return math.radians(roll_deg), -math.radians(pitch_deg), math.radians(yaw_deg)
+    return radians(roll_deg), -radians(pitch_deg), radians(yaw_deg)
 
 
 def _num(value: float) -> str:
@@ -105,8 +106,8 @@ def head_urdf(rig: Rig, *, prefix: str = "", joint_names: Sequence[str] = DEFAUL
     b.link(TILT_LINK, ("cylinder", (0.012, 0.08), (0.0, 0.0, 0.0), (math.pi / 2.0, 0.0, 0.0), "moving"),
            ("box", (0.03, 0.03, max(mid[2] - 0.02, 0.005)), (0.0, 0.0, max(mid[2] - 0.02, 0.005) / 2.0), (0.0, 0.0, 0.0), "moving"))  # fmt: skip
     b.link(CAMERA_MOUNT, ("box", (0.035, baseline + 0.05, 0.035), (-0.01, 0.0, 0.0), (0.0, 0.0, 0.0), "camera"))
-    pan_limits = (math.radians(ptu.pan_min_deg), math.radians(ptu.pan_max_deg), math.radians(ptu.max_speed_deg_s))
-    tilt_limits = (math.radians(ptu.tilt_min_deg), math.radians(ptu.tilt_max_deg), math.radians(ptu.max_speed_deg_s))
+    pan_limits = (radians(ptu.pan_min_deg), radians(ptu.pan_max_deg), radians(ptu.max_speed_deg_s))
+    tilt_limits = (radians(ptu.tilt_min_deg), radians(ptu.tilt_max_deg), radians(ptu.max_speed_deg_s))
     b.joint(joint_names[0], "revolute", BASE_LINK, PAN_LINK, (0.0, 0.0, 0.0), axis=(0.0, 0.0, 1.0), limits=pan_limits)
     b.joint(joint_names[1], "revolute", PAN_LINK, TILT_LINK, tilt_axis, axis=(0.0, -1.0, 0.0), limits=tilt_limits)
     b.joint(f"{prefix}{CAMERA_MOUNT}_joint", "fixed", TILT_LINK, CAMERA_MOUNT, mid)

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.units import radians
 from saccade_core.validation import finite_array, integer, number_in_range
 
 __all__ = ["DEFAULT_CONSENSUS", "ConsensusOptions", "ConsensusResult", "saccade_consensus"]
@@ -235,7 +236,7 @@ def saccade_consensus(
     opts = options if options is not None else DEFAULT_CONSENSUS
     p = finite_array("points", points, 8, what="(p_l(t), p_r(t), p_l(t+1), p_r(t+1))")
     scale = 0.5 * number_in_range("image_width", image_width, 0.0, math.inf, low_open=True)
-    theta = math.radians(number_in_range("shift_deg", shift_deg, 0.0, math.inf))
+    theta = radians(number_in_range("shift_deg", shift_deg, 0.0, math.inf))
     n = p.shape[0]
     if n < opts.min_vectors:
         return ConsensusResult(np.ones(n, bool), np.zeros(n), 0.0, 0, 0, f"{n} motion vectors: too few to judge, all kept")

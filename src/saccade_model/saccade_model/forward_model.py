@@ -52,6 +52,7 @@ import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from saccade_core.atomic import atomic_write
+from saccade_core.units import pixels_per_degree
 from saccade_model.gain import estimate_gain
 from saccade_model.head_geometry import HeadGeometry
 from saccade_model.prototypes import PrototypeResult, kmeans_prototypes
@@ -561,7 +562,7 @@ class ForwardModel:
         the median motion per degree of the training data (``gain_``) without one. Converts errors in px to degrees."""
         self._check_fitted()
         if self.geometry_ is not None:
-            return self.geometry_.focal_px * math.pi / 180.0
+            return pixels_per_degree(self.geometry_.focal_px)
         return float(self.gain_)
 
     def _predict_chunk(self, queries: FloatArray) -> FloatArray:

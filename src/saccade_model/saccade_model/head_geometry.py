@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
+from saccade_core.units import radians
 from saccade_model import geometry_kernel as kernel
 
 __all__ = ["GeometryFitResult", "HeadGeometry", "PARAMETER_NAMES"]
@@ -320,7 +321,7 @@ class HeadGeometry:
                 use = np.abs(shift[:, axis]) > 1e-6
             if not np.any(use):
                 raise ValueError(f"the motion vectors hold no {'pan' if axis == 0 else 'tilt'} motion: cannot fit the head geometry")
-            gains.append(float(np.median(motion[use, axis] / np.radians(shift[use, axis]))))
+            gains.append(float(np.median(motion[use, axis] / radians(shift[use, axis]))))
         if not all(math.isfinite(g) and g != 0 for g in gains):
             raise ValueError(f"cannot estimate the image motion per degree from the data (got {gains})")
         # a pan command that moves features right (+x) turns the camera about -y; tilt moving them down, about +x

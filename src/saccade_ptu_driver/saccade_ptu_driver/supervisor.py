@@ -24,6 +24,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from saccade_core.units import radians as to_radians
+
 from .driver import PtuDriver
 from .errors import PtuCommandError, PtuConnectionError, PtuError, PtuLimitError, PtuProtocolError, PtuTimeout
 from .state import PtuLimits, PtuState, PtuStats
@@ -71,7 +73,7 @@ def _bounded(what: str, value: float, low: float, high: float, unit: str, mode: 
     """``(value to use or None, message or "")`` for one value against ``[low, high]``."""
 
     def show(v: float) -> str:
-        return f"{v:+.4f} {unit} ({math.radians(v):+.5f} rad{'/s' if unit != 'deg' else ''})" if radians else f"{v:+.4f} {unit}"
+        return f"{v:+.4f} {unit} ({to_radians(v):+.5f} rad{'/s' if unit != 'deg' else ''})" if radians else f"{v:+.4f} {unit}"
 
     if not math.isfinite(value):
         return None, f"{what} {value!r} is not a finite number; command rejected, nothing sent"

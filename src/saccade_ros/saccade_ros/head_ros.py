@@ -49,6 +49,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 
 from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
+from saccade_core.units import degrees
 from saccade_core.validation import finite_number
 from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, subscribes
 from saccade_ros.head_limits_ros import HeadLimitsSource
@@ -370,7 +371,7 @@ class RosHead:
         if near or moved or self._moving or now - sent_at < _RESEND_AFTER_S or resent >= _MAX_RESENDS:
             return sent_at, resent
         resent += 1
-        pan, tilt = (math.degrees(v) for v in command.position)
+        pan, tilt = (degrees(v) for v in command.position)
         self._node.get_logger().warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
                                         f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
         self._cmd.publish(command)

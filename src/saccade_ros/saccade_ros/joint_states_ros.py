@@ -8,11 +8,12 @@ those two modules, every pan/tilt angle crossing the ROS boundary converts here.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
+
+from saccade_core.units import degrees, radians
 
 __all__ = ["command_deg", "joint_state_command", "joint_state_message"]
 
@@ -28,9 +29,9 @@ def joint_state_message(
     if stamp is not None:
         msg.header.stamp = stamp
     msg.name = list(joint_names)
-    msg.position = [math.radians(float(v)) for v in position_deg]
+    msg.position = [radians(float(v)) for v in position_deg]
     if velocity_deg is not None:
-        msg.velocity = [math.radians(float(v)) for v in velocity_deg]
+        msg.velocity = [radians(float(v)) for v in velocity_deg]
     return msg
 
 
@@ -73,6 +74,6 @@ def command_deg(msg: JointState, joint_names: Sequence[str]) -> tuple[Pair, Pair
         names = [pan_name, tilt_name]
     if velocities and len(velocities) != len(positions):
         raise ValueError(f"velocity must be empty or have one value per position ({len(positions)}), got {len(velocities)}")
-    target = dict(zip(names, (math.degrees(p) for p in positions), strict=True))
-    speed = dict(zip(names, (math.degrees(v) for v in velocities), strict=False)) if velocities else {}
+    target = dict(zip(names, (degrees(p) for p in positions), strict=True))
+    speed = dict(zip(names, (degrees(v) for v in velocities), strict=False)) if velocities else {}
     return (target.get(pan_name), target.get(tilt_name)), (speed.get(pan_name), speed.get(tilt_name))

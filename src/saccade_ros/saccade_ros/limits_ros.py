@@ -11,6 +11,7 @@ import math
 from builtin_interfaces.msg import Time
 
 from saccade_core.head import HeadLimits
+from saccade_core.units import degrees, radians
 from saccade_interfaces.msg import HeadLimits as HeadLimitsMsg
 
 __all__ = ["head_limits_from_message", "limits_message"]
@@ -21,7 +22,7 @@ def limits_message(
     speed_max_deg: tuple[float, float], stamp: Time | None = None,
 ) -> HeadLimitsMsg:  # fmt: skip
     """The ``ptu/limits`` message of ranges ``(min, max)``, steps ``(pan, tilt)`` and speed bounds ``(pan, tilt)``, degrees."""
-    r = math.radians
+    r = radians
     msg = HeadLimitsMsg(pan_min=r(pan_deg[0]), pan_max=r(pan_deg[1]), tilt_min=r(tilt_deg[0]), tilt_max=r(tilt_deg[1]),
                         pan_resolution=r(resolution_deg[0]), tilt_resolution=r(resolution_deg[1]),
                         pan_speed_max=r(speed_max_deg[0]), tilt_speed_max=r(speed_max_deg[1]))  # fmt: skip
@@ -37,5 +38,5 @@ def head_limits_from_message(msg: HeadLimitsMsg) -> HeadLimits:
     if not (all(math.isfinite(v) for v in values) and msg.pan_min < msg.pan_max and msg.tilt_min < msg.tilt_max
             and msg.pan_resolution > 0 and msg.tilt_resolution > 0):  # fmt: skip
         raise ValueError(f"not a range of states: {values}")
-    d = math.degrees
+    d = degrees
     return HeadLimits(d(msg.pan_min), d(msg.pan_max), d(msg.tilt_min), d(msg.tilt_max), d(max(msg.pan_resolution, msg.tilt_resolution)))

@@ -26,6 +26,7 @@ import numpy.typing as npt
 
 from saccade_core.pixels import to_centred
 from saccade_core.saccade_record import KIND_CENTER, KIND_EXPLORE, SaccadeRecord
+from saccade_core.units import degrees, radians
 
 __all__ = [
     "IMAGE_ENCODINGS",
@@ -57,13 +58,13 @@ IMAGE_ENCODINGS = tuple(sorted(_RAW))
 def pan_tilt_deg(pan_tilt_rad: npt.ArrayLike) -> tuple[float, float]:
     """``(pan, tilt)`` radians (messages, REP 103) as degrees (the core)."""
     pan, tilt = np.asarray(pan_tilt_rad, dtype=np.float64).reshape(2).tolist()
-    return math.degrees(pan), math.degrees(tilt)
+    return degrees(pan), degrees(tilt)
 
 
 def pan_tilt_rad(pan_tilt_deg: npt.ArrayLike) -> tuple[float, float]:
     """``(pan, tilt)`` degrees (the core) as radians (messages)."""
     pan, tilt = np.asarray(pan_tilt_deg, dtype=np.float64).reshape(2).tolist()
-    return math.radians(pan), math.radians(tilt)
+    return radians(pan), radians(tilt)
 
 
 def stamp_seconds(stamp: Any) -> float:

@@ -13,6 +13,8 @@ import xml.etree.ElementTree as ElementTree
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from saccade_core.units import degrees
+
 __all__ = ["JointLimits", "joint_limits_deg"]
 
 
@@ -54,5 +56,5 @@ def joint_limits_deg(urdf: str, joint_names: Sequence[str]) -> tuple[JointLimits
             raise ValueError(f"joint {name!r}: limit values must be numbers, got {dict(limit.attrib)!r}") from error
         if not (math.isfinite(lower) and math.isfinite(upper) and lower < upper):
             raise ValueError(f"joint {name!r}: limit lower {lower!r} must be below upper {upper!r} rad")
-        out.append(JointLimits(name, math.degrees(lower), math.degrees(upper), math.degrees(velocity)))
+        out.append(JointLimits(name, degrees(lower), degrees(upper), degrees(velocity)))
     return tuple(out)

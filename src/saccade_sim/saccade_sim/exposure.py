@@ -31,6 +31,8 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.units import radians
+
 from .auto_exposure import AutoExposure
 from .head_fixed import defocus_sigma_px
 from .photometric import CameraPattern, SlowDrift, camera_pattern, flicker_gain, jpeg_roundtrip
@@ -214,7 +216,7 @@ class WorldRenderer:
         intrinsics = rig.cameras[camera].intrinsics
         ends = [trajectory(start), trajectory(start + 0.5 * span), trajectory(start + span)]
         turn = max(math.hypot(a[0] - b[0], a[1] - b[1]) for a in ends for b in ends)
-        moved = math.radians(turn) * max(intrinsics.fx, intrinsics.fy)
+        moved = radians(turn) * max(intrinsics.fx, intrinsics.fy)
         if shown:
             to_camera = rig.camera_pose(camera, *ends[0], self.renderer.scene.head_pose).inverse()
             before = to_camera.apply(np.concatenate([self._mover_local[i].moved(self._movers[i].pose(start)).corners.reshape(-1, 3) for i in shown]))

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.units import degrees, radians
+
 from .ground_truth import GroundTruth
 from .movers import MOVER_PREFIX, Mover, PathMotion, SwingMotion
 from .random_streams import stream
@@ -53,7 +55,7 @@ class _Room:
         self.floor, self.ceiling = float(corners[:, 2].min()), float(corners[:, 2].max())
         self.head = np.asarray(scene.head_pose.translation, dtype=np.float64)
         forward = scene.head_pose.rotation[:, 0]
-        self.base_yaw = math.degrees(math.atan2(forward[1], forward[0]))
+        self.base_yaw = degrees(math.atan2(forward[1], forward[0]))
         self.pan = (rig.ptu.pan_min_deg, rig.ptu.pan_max_deg)
 
     def clearance(self, point_xy: FloatArray, heights: list[float], direction: FloatArray) -> float:
@@ -63,7 +65,7 @@ class _Room:
 
     def direction(self, rng: np.random.Generator) -> FloatArray:
         """A horizontal unit vector the head can look along (within its pan range)."""
-        yaw = math.radians(self.base_yaw + rng.uniform(*self.pan))
+        yaw = radians(self.base_yaw + rng.uniform(*self.pan))
         return np.array([math.cos(yaw), math.sin(yaw), 0.0])
 
 
@@ -126,7 +128,7 @@ def _door(room: _Room, rng: np.random.Generator, spec: MoversSpec, name: str) ->
             continue
         normal = -normal if float(normal @ direction) > 0.0 else normal  # toward the head
         hinge = origin + distance[0] * direction + 0.03 * normal
-        closed = math.degrees(math.atan2(-normal[1], -normal[0]))  # the panel faces the room, flat against the wall
+        closed = degrees(math.atan2(-normal[1], -normal[0]))  # the panel faces the room, flat against the wall
         period = float(rng.uniform(6.0, 12.0))
         motion = SwingMotion((float(hinge[0]), float(hinge[1]), float(hinge[2])), closed, closed - 80.0, period_s=period,
                              phase_s=float(rng.uniform(0.0, period)))
@@ -141,11 +143,11 @@ def _sweep_is_clear(room: _Room, motion: SwingMotion, height: float) -> bool:
     """Whether a door's free edge stays clear of the scene while it swings, and the wall lies right behind it closed."""
     hinge = np.asarray(motion.hinge_m)
     levels = [hinge[2] - 0.45 * height, hinge[2], hinge[2] + 0.45 * height]
-    for yaw in np.radians(np.linspace(motion.closed_yaw_deg, motion.open_yaw_deg, 6)):
+    for yaw in radians(np.linspace(motion.closed_yaw_deg, motion.open_yaw_deg, 6)):
         along = np.array([math.sin(yaw), -math.cos(yaw), 0.0])  # from the hinge to the free edge
         if room.clearance(hinge[:2] + 0.02 * along[:2], levels, along) < 0.95:
             return False
-    closed = math.radians(motion.closed_yaw_deg)
+    closed = radians(motion.closed_yaw_deg)
     along = np.array([math.sin(closed), -math.cos(closed), 0.0])
     into_wall = np.array([math.cos(closed), math.sin(closed), 0.0])
     return all(room.clearance(hinge[:2] + s * along[:2] - 0.05 * into_wall[:2], levels, into_wall) < 0.3 for s in (0.2, 0.5, 0.85))

@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.units import degrees
+
 from .config_io import ConfigError, get_float, get_mapping, get_str, get_vector, reject_unknown
 from .surfaces import Rectangle, pose_from_dict, surface_from_dict
 from .transforms import Pose, rot_z
@@ -96,7 +98,7 @@ class PathMotion:
         direction = (points[segment + 1] - points[segment]) / lengths[segment]
         position = points[segment] + along * direction
         heading = direction if forward else -direction
-        yaw = math.degrees(math.atan2(heading[1], heading[0])) if math.hypot(heading[0], heading[1]) > 1e-9 else 0.0
+        yaw = degrees(math.atan2(heading[1], heading[0])) if math.hypot(heading[0], heading[1]) > 1e-9 else 0.0
         return Pose(rot_z(yaw), position)
 
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.units import radians
+
 __all__ = ["FLU_FROM_OPENCV", "Pose", "rot_x", "rot_y", "rot_z", "rotation_from_ypr"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -19,19 +21,19 @@ FloatArray = npt.NDArray[np.float64]
 
 def rot_x(angle_deg: float) -> FloatArray:
     """Rotation by ``angle_deg`` about +x (right-handed)."""
-    c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+    c, s = math.cos(radians(angle_deg)), math.sin(radians(angle_deg))
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(angle_deg: float) -> FloatArray:
     """Rotation by ``angle_deg`` about +y (right-handed; with y left, positive tips +x down)."""
-    c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+    c, s = math.cos(radians(angle_deg)), math.sin(radians(angle_deg))
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(angle_deg: float) -> FloatArray:
     """Rotation by ``angle_deg`` about +z (right-handed; with z up, positive turns +x to the left)."""
-    c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+    c, s = math.cos(radians(angle_deg)), math.sin(radians(angle_deg))
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
