@@ -16,8 +16,9 @@ with ``P_k`` a polynomial of degree ``k`` (1 to 3, the most the vectors support)
 standard deviation ``parallax_prior * theta`` (pixels of parallax per pixel of disparity; ``theta`` the
 gaze shift in radians): a camera at distance ``r`` from the axes moves by about ``r * theta`` in a turn,
 and its parallax per disparity is that over the baseline, so the prior says "cameras within about
-``parallax_prior`` baselines of the axes". Without it, in a room whose disparity varies smoothly over
-the image, the parallax terms could bend to a compact group moving on its own.
+``parallax_prior`` baselines of the axes", and the fit never lets it exceed ``parallax_bound`` times
+that anywhere in the view. Without them, in a room whose disparity varies smoothly over the image,
+the parallax terms could bend to a compact group moving on its own (a person walking past).
 
 The fit starts twice, from least median of squares over random minimal samples (no threshold,
 robust to almost half the vectors being wrong) and from a Huber fit of all the vectors (which spans
@@ -52,6 +53,7 @@ _HUBER = 1.345  # Huber constant for 95 % efficiency under Gaussian noise
 _MAD = 1.4826  # MAD -> standard deviation under Gaussian noise
 _SAMPLES_PER_PARAMETER = 5  # vectors per fitted coefficient before a degree is used
 _N_PARALLAX = 3
+_CORNERS = np.array([[1.0, x, y] for x in (-1.0, 0.0, 1.0) for y in (-0.75, 0.0, 0.75)])  # (1, x, y) across a 4:3 view
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,8 @@ class ConsensusOptions:
     explained (SIFT locates a keypoint to a fraction of a pixel; the map's own approximation error).
     ``stationary_fraction``: a vector moving less than this share of the saccade's median motion is on
     something fixed to the head. ``parallax_prior``: the prior scale of the parallax per disparity per
-    radian of gaze shift (cameras within about this many baselines of the axes). ``max_degree``: the
+    radian of gaze shift (cameras within about this many baselines of the axes); ``parallax_bound``: its hard
+    limit (no camera farther than this many baselines from the axes). ``max_degree``: the
     highest polynomial degree of the map. ``n_starts``: random minimal samples of the least-median start.
     ``iterations``: reweighting rounds. ``min_vectors``: below this many vectors nothing is judged (all kept).
     """
@@ -73,6 +76,7 @@ class ConsensusOptions:
     min_residual_px: float = 2.0
     stationary_fraction: float = 0.1
     parallax_prior: float = 1.0
+    parallax_bound: float = 2.0
     max_degree: int = 3
     n_starts: int = 96
     iterations: int = 10
@@ -83,6 +87,7 @@ class ConsensusOptions:
         number_in_range("min_residual_px", self.min_residual_px, 0.0, math.inf)
         number_in_range("stationary_fraction", self.stationary_fraction, 0.0, 1.0)
         number_in_range("parallax_prior", self.parallax_prior, 0.0, math.inf, low_open=True)
+        number_in_range("parallax_bound", self.parallax_bound, self.parallax_prior, math.inf)
         integer("max_degree", self.max_degree, 1, 3)
         integer("n_starts", self.n_starts, 1)
         integer("iterations", self.iterations, 1)
@@ -123,14 +128,22 @@ def _monomials(x: FloatArray, y: FloatArray, degree: int) -> list[FloatArray]:
 class _View:
     """One saccade's vectors, normalised, with the map's design and its weighted fit."""
 
-    def __init__(self, points: FloatArray, scale: float, parallax_sd_px: float) -> None:
+    def __init__(self, points: FloatArray, scale: float, parallax_sd_px: float, parallax_bound_px: float) -> None:
         self.points = points
         self.scale = scale
         self.disparity = (points[:, 0] - points[:, 2]) / scale
         self.parallax_sd_px = parallax_sd_px  # prior standard deviation of each parallax coefficient [px]
+        self.parallax_bound_px = parallax_bound_px  # the most parallax per normalised disparity anywhere in view [px]
+        self._designs: dict[tuple[int, bool], tuple[FloatArray, FloatArray]] = {}
 
     def designs(self, degree: int, parallax: bool) -> tuple[FloatArray, FloatArray]:
-        """Design matrices ``(n, m)`` of the left and the right camera's map (parallax columns last)."""
+        """Design matrices ``(n, m)`` of the left and the right camera's map (parallax columns last), made once each."""
+        key = (degree, parallax)
+        if key not in self._designs:
+            self._designs[key] = self._make_designs(degree, parallax)
+        return self._designs[key]
+
+    def _make_designs(self, degree: int, parallax: bool) -> tuple[FloatArray, FloatArray]:
         out = []
         for cam in (0, 2):
             x, y = self.points[:, cam] / self.scale, self.points[:, cam + 1] / self.scale
@@ -142,18 +155,32 @@ class _View:
 
     def residuals(self, degree: int, parallax: bool, weights: FloatArray, sigma: float) -> FloatArray:
         """Largest absolute residual ``(n,)`` [px] of each vector under the map fitted by weighted least squares, the
-        parallax coefficients shrunk by their prior (residual noise ``sigma`` px)."""
+        parallax coefficients shrunk by their prior (residual noise ``sigma`` px) and held within their bound."""
         root = np.sqrt(weights)[:, None]
         residual = np.empty((self.points.shape[0], 4))
         for design, cols, out in zip(self.designs(degree, parallax), (slice(4, 6), slice(6, 8)), (slice(0, 2), slice(2, 4))):
             system, target = design * root, self.points[:, cols] * root
-            if parallax:  # the prior as extra rows: sigma / prior_sd on the parallax coefficients, target 0
-                prior = np.zeros((_N_PARALLAX, design.shape[1]))
-                prior[:, -_N_PARALLAX:] = np.eye(_N_PARALLAX) * (max(sigma, 1e-6) / self.parallax_sd_px)
-                system, target = np.vstack([system, prior]), np.vstack([target, np.zeros((_N_PARALLAX, 2))])
-            coef = np.linalg.lstsq(system, target, rcond=None)[0]
+            coef = self._fit(system, target, parallax, sigma)
             residual[:, out] = design @ coef - self.points[:, cols]
         return np.abs(residual).max(axis=1)
+
+    def _fit(self, system: FloatArray, target: FloatArray, parallax: bool, sigma: float) -> FloatArray:
+        """Least squares with the parallax prior as extra rows (``sigma / prior_sd`` on each parallax coefficient, target
+        0), its weight raised until the parallax per disparity stays within the bound everywhere in the view."""
+        gram, moment = system.T @ system, system.T @ target  # normal equations: the designs are small and well scaled
+        if not parallax:
+            return _solve(gram, moment)
+        strength = max(sigma, 1e-6) / self.parallax_sd_px
+        for _ in range(8):
+            prior = gram.copy()
+            prior[-_N_PARALLAX:, -_N_PARALLAX:] += np.eye(_N_PARALLAX) * strength**2
+            coef = _solve(prior, moment)
+            b = coef[-_N_PARALLAX:]  # (3, 2): parallax per normalised disparity at (1, x, y)
+            steepest = float(np.max(np.hypot(*(_CORNERS @ b).T)))  # over the view's corners and centre
+            if steepest <= self.parallax_bound_px:
+                break
+            strength *= 2.0 * steepest / self.parallax_bound_px
+        return coef
 
     def least_median_start(self, n_starts: int, rng: np.random.Generator) -> FloatArray:
         """Residuals ``(n,)`` of the affine map of the random minimal sample (three vectors) with the least median
@@ -204,6 +231,16 @@ class _View:
         return residual, sigma, degree, parallax
 
 
+def _solve(gram: FloatArray, moment: FloatArray) -> FloatArray:
+    """The least-squares coefficients from the normal equations ``gram x = moment`` (a tiny ridge keeps a degenerate
+    view, e.g. features on one line, solvable)."""
+    ridge = 1e-10 * max(float(np.trace(gram)), 1.0) / gram.shape[0]
+    try:
+        return np.asarray(np.linalg.solve(gram + ridge * np.eye(gram.shape[0]), moment))
+    except np.linalg.LinAlgError:
+        return np.asarray(np.linalg.lstsq(gram, moment, rcond=None)[0])
+
+
 def _degree_for(n: int, max_degree: int) -> tuple[int, bool]:
     """The highest degree (and whether the parallax terms) that ``n`` vectors support."""
     for degree in range(max_degree, 0, -1):
@@ -245,16 +282,14 @@ def saccade_consensus(
     residual = np.full(n, np.inf)
     sigma, degree, parallax = 0.0, 0, False
     if np.count_nonzero(moving) >= opts.min_vectors:
-        view = _View(p[moving], scale, max(opts.parallax_prior * theta * scale, 1e-9))
+        view = _View(p[moving], scale, max(opts.parallax_prior * theta * scale, 1e-9), max(opts.parallax_bound * theta * scale, 1e-9))
         rng = np.random.default_rng(random_state)
-        best: tuple[int, float, FloatArray, int, bool] | None = None
-        for start in (view.least_median_start(opts.n_starts, rng), view.huber_start(opts)):
-            res, sig, deg, par = view.refine(start, opts)
-            count = int(np.count_nonzero(res <= max(opts.outlier_factor * sig, opts.min_residual_px)))
-            if best is None or count > best[0] or (count == best[0] and sig < best[1]):  # as RANSAC's score
-                best = (count, sig, res, deg, par)
-        assert best is not None
-        _, sigma, residual[moving], degree, parallax = best
+        fits = [view.refine(start, opts) for start in (view.least_median_start(opts.n_starts, rng), view.huber_start(opts))]
+        # as RANSAC's score, under one limit for both: the tighter fit's (a map bent to a group that moved on its own
+        # explains it loosely, and the static scene too: it explains fewer vectors within the tighter limit)
+        common = max(opts.outlier_factor * min(f[1] for f in fits), opts.min_residual_px)
+        best = max(fits, key=lambda f: (int(np.count_nonzero(f[0] <= common)), -f[1]))
+        residual[moving], sigma, degree, parallax = best
     limit = max(opts.outlier_factor * sigma, opts.min_residual_px)
     inliers = residual <= limit
     message = (f"{n - int(inliers.sum())} of {n} motion vectors not explained by the saccade ({int(stationary.sum())} "
