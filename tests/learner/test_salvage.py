@@ -67,6 +67,7 @@ def test_a_damaged_length_field_loses_nothing(sample_set: tuple[Path, list[int]]
         _damage(path, offsets[k] + 5)
     result = salvage(path, tmp_path / "salvaged.samples")
     assert result.success and result.saccades == N_SACCADES, result.message
+    assert [offset for offset, _ in result.repaired] == [offsets[1], offsets[-1]] and "length field is damaged" in result.message
     kept = SampleSet.load(result.destination, strict=True)
     assert [r.n_samples for r in kept.records] == [r.n_samples for r in _records()]
 

@@ -20,6 +20,7 @@ from saccade_learner.samples import (
     SampleSet,
     SampleSetError,
     SampleSetMetadata,
+    RepairedRecordWarning,
     SampleSetWriter,
     TornRecordWarning,
 )
@@ -166,7 +167,14 @@ def test_garbage_between_records_is_corruption_not_a_tear(tmp_path: Path) -> Non
     _write(path, records)
     data = bytearray(path.read_bytes())
     first = data.index(b"SREC")
-    data[first + 4 : first + 8] = struct.pack("<I", 10**8)  # length field of record 0 overruns the file
+    second = data.index(b"SREC", first + 1)
+    data[second - 1] ^= 0x55  # the last payload byte of record 0: its CRC fails, its frame holds
+    path.write_bytes(bytes(data))
+    with pytest.raises(SampleSetError, match=r"record 0 at byte .*fails its CRC32.*saccade_learner\.salvage"):
+        SampleSet.load(path)
+    data[second - 1] ^= 0x55
+    data[first + 4 : first + 8] = struct.pack("<I", 10**8)  # and its length field overruns the file: damaged beyond repair
+    data[first + 20] ^= 0x01
     path.write_bytes(bytes(data))
     with pytest.raises(SampleSetError, match=r"record 0 .*overruns intact later records"):
         SampleSet.load(path)
@@ -248,3 +256,79 @@ def test_sigkill_during_appends_keeps_every_completed_saccade(tmp_path: Path) ->
     assert reported == list(range(25))
     assert loaded.n_saccades >= 25
     assert loaded.n_samples == 500 * loaded.n_saccades
+
+
+def _offsets(path: Path) -> list[int]:
+    """Where each record of an intact sample set starts."""
+    data, offsets = path.read_bytes(), []
+    offset = data.index(b"SREC")
+    while offset < len(data):
+        offsets.append(offset)
+        offset += 12 + struct.unpack_from("<I", data, offset + 4)[0]
+    return offsets
+
+
+@pytest.mark.parametrize("field", ["length", "marker"])
+def test_a_damaged_frame_field_of_the_last_record_loses_no_saccade(tmp_path: Path, field: str) -> None:
+    """Every single-byte flip of the last record's length field (or marker): read, resumed and salvaged alike, all kept."""
+    from saccade_learner.salvage import salvage
+
+    records = _records(5, seed=8)
+    records[-1] = SaccadeRecord(start=(1, 2), end=(3, 4), points=np.ones((40, 8)))
+    clean = tmp_path / "clean.samples"
+    _write(clean, records)
+    last = _offsets(clean)[-1]
+    positions = range(last + 4, last + 8) if field == "length" else range(last, last + 4)
+    for position in positions:
+        for flip in (0x01, 0x80, 0xFF):
+            data = bytearray(clean.read_bytes())
+            data[position] ^= flip
+            path = tmp_path / f"d{position}_{flip}.samples"
+            path.write_bytes(bytes(data))
+            with pytest.warns(RepairedRecordWarning, match=rf"record 4 at byte {last}: its {field} field is damaged"):
+                _assert_same(SampleSet.load(path), records)
+            with pytest.raises(SampleSetError, match=f"its {field} field"):
+                SampleSet.load(path, strict=True)
+            result = salvage(path, tmp_path / f"s{position}_{flip}.samples")
+            assert result.success and result.saccades == 5 and result.repaired[0][0] == last, result.message
+            assert ": intact;" not in result.message and f"its {field} field is damaged" in result.message
+            with pytest.warns(RepairedRecordWarning, match="rewritten before resuming"):
+                writer = SampleSetWriter(path, resume=True)
+            assert writer.n_saccades == 5  # nothing cut off
+            writer.append(records[0])
+            writer.close()
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # mended: it reads clean
+                _assert_same(SampleSet.load(path, strict=True), [*records, records[0]])
+
+
+def test_reader_resume_and_salvage_agree_on_every_byte_of_the_last_record(tmp_path: Path) -> None:
+    """One flipped byte anywhere in the last record: the reader, a resuming writer and salvage keep the same saccades."""
+    from saccade_learner.salvage import salvage
+
+    records = _records(4, seed=9)
+    records[-1] = SaccadeRecord(start=(1, 2), end=(3, 4), points=np.ones((2, 8)))
+    clean = tmp_path / "clean.samples"
+    _write(clean, records)
+    last, size = _offsets(clean)[-1], clean.stat().st_size
+    for position in range(last, size):
+        data = bytearray(clean.read_bytes())
+        data[position] ^= 0x10
+        path = tmp_path / "d.samples"
+        path.write_bytes(bytes(data))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RepairedRecordWarning)
+            try:
+                read: int | None = SampleSet.load(path).n_saccades
+            except SampleSetError:
+                read = None
+            kept = salvage(path, tmp_path / f"s{position}.samples")
+            try:
+                with SampleSetWriter(path, resume=True) as writer:
+                    resumed: int | None = writer.n_saccades
+            except SampleSetError:
+                resumed = None
+        if read is None:  # damage that costs the record: the reader and resume refuse, salvage drops it and says so
+            assert resumed is None and not kept.success and kept.saccades == 3, (position, kept.message)
+        else:
+            assert read == resumed == kept.saccades == 4 and kept.success, (position, read, resumed, kept.message)

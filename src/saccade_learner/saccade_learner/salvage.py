@@ -1,18 +1,19 @@
 """Salvage a damaged sample set: keep every intact saccade record, drop only what is damaged.
 
-:meth:`SampleSet.load <saccade_learner.samples.SampleSet.load>` refuses a file with damage before
-its end (one flipped byte in a record's payload or length field), and a resuming writer cuts a torn
-tail; neither can tell how much of a file is still good. :func:`salvage` can: every record carries
-its own marker, length and CRC32, so after a damaged stretch the scan resumes at the next record
-that is intact, and the copy holds every saccade that was (renumbered in order, the metadata kept).
-A record whose length field alone is damaged is kept too: its payload, up to the next intact record
-or the end of the file, still passes its CRC.
+:meth:`SampleSet.load <saccade_learner.samples.SampleSet.load>` refuses a file with damage that
+costs data (one flipped byte in a record's payload, garbage between records); :func:`salvage` copies
+what is left: every record carries its own marker, length and CRC32, so after a damaged stretch the
+scan resumes at the next record that is intact, and the copy holds every saccade that was (renumbered
+in order, the metadata kept). It classifies records with the reader's own scan
+(:mod:`saccade_learner.sample_frames`): a record whose marker or length field alone is damaged (its
+payload passes its CRC) is kept and reported as repaired, as the reader keeps it; a torn last record
+(a write cut short) is dropped and reported, as the reader drops it.
 
     python -m saccade_learner.salvage DAMAGED.samples SALVAGED.samples
 
-Exit status: 0 when the copy holds the whole file (nothing was damaged), 3 when a partial copy was
-written (what was lost is printed), 1 when nothing could be salvaged (the header is unreadable, or
-the input cannot be read), 2 on bad arguments.
+Exit status: 0 when the copy holds every saccade of the file (nothing was lost; the records whose frame
+was repaired are printed), 3 when a partial copy was written (what was lost is printed), 1 when
+nothing could be salvaged (the header is unreadable, or the input cannot be read), 2 on bad arguments.
 """
 
 from __future__ import annotations
@@ -20,39 +21,27 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from saccade_learner.samples import (
-    _FRAME,
-    _FRAME_SIZE,
-    _HEADER,
-    _MAGIC,
-    _RECORD_MARK,
-    SaccadeRecord,
-    SampleSet,
-    SampleSetError,
-    SampleSetMetadata,
-    _decode_payload,
-    _frame_is_intact,
-    _read,
-)
+from saccade_learner.sample_frames import Frame, scan_frames
+from saccade_learner.samples import SaccadeRecord, SampleSet, SampleSetError, _decode_payload, _header, _read
 
 __all__ = ["SalvageResult", "main", "salvage"]
 
 
 @dataclass(frozen=True)
 class SalvageResult:
-    """What :func:`salvage` kept and lost (``success``: nothing was lost)."""
+    """What :func:`salvage` kept, repaired and lost (``success``: nothing was lost)."""
 
     source: Path
     destination: Path
     saccades: int  # intact records kept
     samples: int  # their motion vectors
-    damaged: tuple[tuple[int, int], ...]  # (byte offset, length) of each stretch dropped
+    damaged: tuple[tuple[int, int], ...]  # (byte offset, length) of each stretch dropped (a torn last record included)
     file_size: int
+    repaired: tuple[tuple[int, str], ...] = ()  # (byte offset, what was damaged) of each record kept with a damaged frame field
 
     @property
     def lost_bytes(self) -> int:
@@ -61,61 +50,29 @@ class SalvageResult:
 
     @property
     def success(self) -> bool:
-        """Whether the copy holds the whole source."""
+        """Whether the copy holds every saccade of the source."""
         return not self.damaged
 
     @property
     def message(self) -> str:
         """One line for a person."""
         kept = f"{self.saccades} saccades ({self.samples} motion vectors) written to {self.destination}"
+        mended = "; ".join(f"the record at byte {offset} kept: {why}" for offset, why in self.repaired[:5])
+        mended += f" and {len(self.repaired) - 5} more" if len(self.repaired) > 5 else ""
         if self.success:
-            return f"{self.source}: intact; {kept}"
+            return f"{self.source}: {'intact' if not self.repaired else 'nothing lost; ' + mended}; {kept}"
         where = ", ".join(f"{length} bytes at byte {offset}" for offset, length in self.damaged[:5])
         more = f" and {len(self.damaged) - 5} more" if len(self.damaged) > 5 else ""
-        return f"{self.source}: {len(self.damaged)} damaged stretch(es) dropped ({where}{more}; {self.lost_bytes} bytes); {kept}"
-
-
-def _header(path: Path, data: bytes) -> tuple[SampleSetMetadata, int]:
-    """The metadata and where the records begin; :class:`SampleSetError` if the header itself is damaged."""
-    fixed = len(_MAGIC) + _HEADER.size
-    if data[: len(_MAGIC)] != _MAGIC or len(data) < fixed:
-        raise SampleSetError(f"{path}: not a sample-set file, or its header is cut (starts with {data[:len(_MAGIC)]!r}): nothing to salvage")
-    _, json_length, json_crc = _HEADER.unpack_from(data, len(_MAGIC))
-    text = data[fixed : fixed + json_length]
-    if len(text) != json_length or zlib.crc32(text) != json_crc:
-        raise SampleSetError(f"{path}: the header's metadata is damaged (length {json_length}, CRC mismatch): nothing to salvage")
-    try:
-        return SampleSetMetadata.from_json(text.decode("utf-8")), fixed + json_length
-    except (UnicodeDecodeError, ValueError, TypeError, KeyError, IndexError) as err:
-        raise SampleSetError(f"{path}: malformed header metadata: {err}") from err
-
-
-def _next_intact(data: bytes, offset: int) -> int:
-    """Offset of the first intact record at or after ``offset`` (``len(data)`` if none)."""
-    candidate = data.find(_RECORD_MARK, offset)
-    while candidate != -1:
-        if _frame_is_intact(data, candidate):
-            return candidate
-        candidate = data.find(_RECORD_MARK, candidate + 1)
-    return len(data)
+        return (f"{self.source}: {len(self.damaged)} damaged stretch(es) dropped ({where}{more}; {self.lost_bytes} bytes)"
+                f"{'; ' + mended if mended else ''}; {kept}")  # fmt: skip
 
 
 def _decoded(payload: bytes, where: str) -> SaccadeRecord | None:
-    """The record in a payload that passed its CRC, or ``None`` if its contents do not hold together."""
+    """The record in a payload that passed its CRC (numbered as it says), or ``None`` if its contents do not hold together."""
     try:
         return _decode_payload(payload, int.from_bytes(payload[:4], "little"), where)
     except SampleSetError:
         return None
-
-
-def _with_repaired_length(data: bytes, offset: int, end: int) -> bytes | None:
-    """The payload of a record at ``offset`` whose length field is damaged, if the bytes up to ``end`` (the next
-    intact record or the end of the file) pass the record's CRC; else ``None``."""
-    if data[offset : offset + len(_RECORD_MARK)] != _RECORD_MARK or end - offset < _FRAME_SIZE:
-        return None
-    crc = _FRAME.unpack_from(data, offset + len(_RECORD_MARK))[1]
-    payload = data[offset + _FRAME_SIZE : end]
-    return payload if zlib.crc32(payload) == crc else None
 
 
 def salvage(source: str | os.PathLike[str], destination: str | os.PathLike[str]) -> SalvageResult:
@@ -128,30 +85,26 @@ def salvage(source: str | os.PathLike[str], destination: str | os.PathLike[str])
     if dst.exists():
         raise FileExistsError(f"{dst}: exists; salvage writes a new file and never overwrites one")
     file, data = _read(src)
-    metadata, offset = _header(file, data)
+    try:
+        metadata, offset = _header(file, data)
+    except SampleSetError as err:
+        raise SampleSetError(f"{err}: nothing to salvage") from err
     records: list[SaccadeRecord] = []
     damaged: list[tuple[int, int]] = []
-    while offset < len(data):
-        if _frame_is_intact(data, offset):
-            length = _FRAME.unpack_from(data, offset + len(_RECORD_MARK))[0]
-            payload = data[offset + _FRAME_SIZE : offset + _FRAME_SIZE + length]
-            record = _decoded(payload, f"{file}: record at byte {offset}")
-            if record is not None:
-                records.append(record)
-            else:
-                damaged.append((offset, _FRAME_SIZE + length))
-            offset += _FRAME_SIZE + length
+    repaired: list[Frame] = []
+    for frame in scan_frames(data, offset):
+        record = None
+        if frame.status in ("intact", "repaired"):
+            record = _decoded(data[frame.payload_slice], f"{file}: record at byte {frame.offset}")
+        if record is None:
+            damaged.append((frame.offset, frame.end - frame.offset))
             continue
-        resume = _next_intact(data, offset + 1)
-        repaired = _with_repaired_length(data, offset, resume)
-        record = _decoded(repaired, f"{file}: record at byte {offset}") if repaired is not None else None
-        if record is not None:  # only the length field was damaged: the payload up to the next record passes its CRC
-            records.append(record)
-        else:
-            damaged.append((offset, resume - offset))
-        offset = resume
+        records.append(record)
+        if frame.status == "repaired":
+            repaired.append(frame)
     SampleSet(records, metadata).save(dst)
-    return SalvageResult(file, dst, len(records), sum(r.n_samples for r in records), tuple(damaged), len(data))
+    return SalvageResult(file, dst, len(records), sum(r.n_samples for r in records), tuple(damaged), len(data),
+                         tuple((f.offset, f.describe()) for f in repaired))  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -13,10 +13,19 @@ File format (version 1, little-endian), a single append-only file of framed reco
               | f64[2] end | f64[n, 8] points
 
 :class:`SampleSetWriter` writes the header atomically, then appends each saccade with one write and
-an ``fsync``; it never rewrites bytes already on disk, so a run killed mid-way keeps every completed
-saccade. :meth:`SampleSet.load` detects a torn last record (a write cut short), drops it with a
-warning (or raises with ``strict=True``) and keeps the earlier records; any other damage (bad magic,
-version, CRC, framing) raises :class:`SampleSetError` naming the file, the record and the offset.
+an ``fsync``, so a run killed mid-way keeps every completed saccade. Reading, resuming and
+:mod:`saccade_learner.salvage` classify each record with one scan
+(:mod:`saccade_learner.sample_frames`) and agree on every file:
+
+- a torn last record (a write cut short: its frame declares more bytes than the file holds, and
+  those fail its CRC) is dropped: :meth:`SampleSet.load` warns (:class:`TornRecordWarning`; raises
+  with ``strict=True``) and keeps the earlier records; a resuming writer cuts it off, saying so.
+- a record whose marker or length field alone is damaged, its payload passing its CRC, is kept:
+  :meth:`SampleSet.load` warns (:class:`RepairedRecordWarning`; raises with ``strict=True``); a
+  resuming writer rewrites the damaged field (the only bytes it ever rewrites), saying so.
+- any other damage (bad magic, version, a payload failing its CRC, garbage) raises
+  :class:`SampleSetError` naming the file, the record and the offset, and the salvage command that
+  copies every intact saccade.
 """
 
 from __future__ import annotations
@@ -38,6 +47,7 @@ import numpy.typing as npt
 
 from saccade_core.atomic import atomic_write, fsync_directory
 from saccade_core.saccade_record import KIND_CENTER, KIND_EXPLORE, SaccadeRecord
+from saccade_learner.sample_frames import RECORD_MARK, Frame, frame_field_bytes, scan_frames
 
 __all__ = [
     "FORMAT_VERSION",
@@ -47,6 +57,7 @@ __all__ = [
     "SampleSet",
     "SampleSetError",
     "SampleSetMetadata",
+    "RepairedRecordWarning",
     "SampleSetWriter",
     "TornRecordWarning",
 ]
@@ -55,10 +66,8 @@ FORMAT_VERSION = 1
 
 _MAGIC = b"SACSAMP\x00"
 _HEADER = struct.Struct("<III")  # version, json length, json crc32
-_RECORD_MARK = b"SREC"
 _FRAME = struct.Struct("<II")  # payload length, payload crc32
 _PAYLOAD_HEAD = struct.Struct("<IB3xId6d")  # index, kind, n, stamp, start, target, end
-_FRAME_SIZE = len(_RECORD_MARK) + _FRAME.size
 _POINT_BYTES = 8 * 8
 
 FloatArray = npt.NDArray[np.float64]
@@ -70,6 +79,10 @@ class SampleSetError(ValueError):
 
 class TornRecordWarning(UserWarning):
     """The last record of a sample-set file was cut short (a killed writer); it was dropped."""
+
+
+class RepairedRecordWarning(UserWarning):
+    """A record's marker or length field is damaged and its payload passes its CRC: the record was kept."""
 
 
 @dataclass(frozen=True)
@@ -123,7 +136,7 @@ def _encode_record(index: int, record: SaccadeRecord) -> bytes:
         _PAYLOAD_HEAD.pack(index, record.kind, record.n_samples, record.stamp, *record.start, *record.target, *record.end)
         + np.ascontiguousarray(record.points, dtype="<f8").tobytes()
     )
-    return _RECORD_MARK + _FRAME.pack(len(payload), zlib.crc32(payload)) + payload
+    return RECORD_MARK + _FRAME.pack(len(payload), zlib.crc32(payload)) + payload
 
 
 def _decode_payload(payload: bytes, expected_index: int, where: str) -> SaccadeRecord:
@@ -146,20 +159,13 @@ def _decode_payload(payload: bytes, expected_index: int, where: str) -> SaccadeR
 class _Parsed:
     metadata: SampleSetMetadata
     records: tuple[SaccadeRecord, ...]
-    valid_end: int  # byte offset after the last intact record
-    torn_bytes: int  # bytes of a torn last record (0 when the file ends cleanly)
+    valid_end: int  # byte offset after the last record kept
+    torn: Frame | None  # a torn last record (a write cut short), dropped
+    repaired: tuple[tuple[int, Frame], ...]  # (saccade, frame) of records with one damaged frame field: kept
 
 
-def _frame_is_intact(data: bytes, offset: int) -> bool:
-    """Whether a complete record with a correct CRC starts at ``offset``."""
-    if data[offset : offset + len(_RECORD_MARK)] != _RECORD_MARK or offset + _FRAME_SIZE > len(data):
-        return False
-    length, crc = _FRAME.unpack_from(data, offset + len(_RECORD_MARK))
-    payload = data[offset + _FRAME_SIZE : offset + _FRAME_SIZE + length]
-    return bool(len(payload) == length and zlib.crc32(payload) == crc)
-
-
-def _parse(path: Path, data: bytes) -> _Parsed:
+def _header(path: Path, data: bytes) -> tuple[SampleSetMetadata, int]:
+    """The metadata and where the records begin; :class:`SampleSetError` when the header is not a sample set's or damaged."""
     fixed = len(_MAGIC) + _HEADER.size
     if len(data) < len(_MAGIC) or data[: len(_MAGIC)] != _MAGIC:
         raise SampleSetError(f"{path}: not a sample-set file (starts with {data[:len(_MAGIC)]!r}, expected magic {_MAGIC!r})")
@@ -174,31 +180,39 @@ def _parse(path: Path, data: bytes) -> _Parsed:
     if zlib.crc32(text) != json_crc:
         raise SampleSetError(f"{path}: header metadata fails its CRC32 check (corrupt file)")
     try:
-        metadata = SampleSetMetadata.from_json(text.decode("utf-8"))
+        return SampleSetMetadata.from_json(text.decode("utf-8")), fixed + json_length
     except (UnicodeDecodeError, ValueError, TypeError, KeyError, IndexError) as err:
         raise SampleSetError(f"{path}: malformed header metadata: {err}") from err
+
+
+def _parse(path: Path, data: bytes) -> _Parsed:
+    """Every record of the file; :class:`SampleSetError` for damage that loses data (a torn last record does not raise)."""
+    metadata, offset = _header(path, data)
     records: list[SaccadeRecord] = []
-    offset = fixed + json_length
-    while offset < len(data):
-        where = f"{path}: record {len(records)} at byte {offset}"
-        head = data[offset : offset + _FRAME_SIZE]
-        if head[: len(_RECORD_MARK)] != _RECORD_MARK[: len(head)]:
-            raise SampleSetError(f"{where}: bad record marker {head[:len(_RECORD_MARK)]!r} (expected {_RECORD_MARK!r}): corrupt file")
-        length = _FRAME.unpack_from(head, len(_RECORD_MARK))[0] if len(head) == _FRAME_SIZE else None
-        if length is None or offset + _FRAME_SIZE + length > len(data):
-            later = data.find(_RECORD_MARK, offset + 1)
-            while later != -1:
-                if _frame_is_intact(data, later):
-                    raise SampleSetError(f"{where}: record length field overruns intact later records: corrupt file")
-                later = data.find(_RECORD_MARK, later + 1)
-            return _Parsed(metadata, tuple(records), offset, len(data) - offset)
-        crc = _FRAME.unpack_from(head, len(_RECORD_MARK))[1]
-        payload = data[offset + _FRAME_SIZE : offset + _FRAME_SIZE + length]
-        if zlib.crc32(payload) != crc:
-            raise SampleSetError(f"{where}: payload fails its CRC32 check (corrupt record)")
-        records.append(_decode_payload(payload, len(records), where))
-        offset += _FRAME_SIZE + length
-    return _Parsed(metadata, tuple(records), offset, 0)
+    repaired: list[tuple[int, Frame]] = []
+    for frame in scan_frames(data, offset):
+        where = f"{path}: record {len(records)} at byte {frame.offset}"
+        if frame.status == "damaged":
+            raise SampleSetError(f"{where}: {frame.reason}: corrupt file; python -m saccade_learner.salvage {path} "
+                                 "OUT.samples copies every intact saccade")  # fmt: skip
+        if frame.status == "torn":
+            return _Parsed(metadata, tuple(records), offset, frame, tuple(repaired))
+        if frame.status == "repaired":
+            repaired.append((len(records), frame))
+        records.append(_decode_payload(data[frame.payload_slice], len(records), where))
+        offset = frame.end
+    return _Parsed(metadata, tuple(records), offset, None, tuple(repaired))
+
+
+def _torn_message(path: Path, parsed: _Parsed) -> str:
+    assert parsed.torn is not None
+    torn = parsed.torn
+    return (f"{path}: last record (saccade {len(parsed.records)}) at byte {torn.offset} is torn, {torn.end - torn.offset} "
+            f"bytes: {torn.reason}")  # fmt: skip
+
+
+def _repair_message(path: Path, index: int, frame: Frame) -> str:
+    return f"{path}: record {index} at byte {frame.offset}: {frame.describe()}"
 
 
 def _read(path: str | os.PathLike[str]) -> tuple[Path, bytes]:
@@ -302,16 +316,19 @@ class SampleSet:
         """Read and validate a sample-set file.
 
         A torn last record (the writer was killed during an append) is dropped with a
-        :class:`TornRecordWarning`, or raises :class:`SampleSetError` when ``strict``. Everything else
-        that is wrong raises :class:`SampleSetError` naming the file and, for a record, its index and offset.
+        :class:`TornRecordWarning`; a record whose marker or length field alone is damaged is kept with
+        a :class:`RepairedRecordWarning`; both raise :class:`SampleSetError` when ``strict``. Everything
+        else that is wrong raises :class:`SampleSetError` naming the file and, for a record, its index and offset.
         """
         file, data = _read(path)
         parsed = _parse(file, data)
-        if parsed.torn_bytes:
-            message = (
-                f"{file}: last record (saccade {len(parsed.records)}) at byte {parsed.valid_end} is torn "
-                f"({parsed.torn_bytes} bytes); kept the {len(parsed.records)} complete saccades"
-            )
+        for index, frame in parsed.repaired:
+            message = _repair_message(file, index, frame) + "; kept"
+            if strict:
+                raise SampleSetError(message)
+            warnings.warn(message, RepairedRecordWarning, stacklevel=2)
+        if parsed.torn is not None:
+            message = _torn_message(file, parsed) + f"; kept the {len(parsed.records)} complete saccades"
             if strict:
                 raise SampleSetError(message)
             warnings.warn(message, TornRecordWarning, stacklevel=2)
@@ -323,7 +340,8 @@ class SampleSetWriter:
 
     ``resume=False`` creates a new file (``FileExistsError`` if ``path`` exists) whose header is written
     atomically. ``resume=True`` continues an existing file: it is validated, a torn last record is cut
-    off, and ``metadata`` (if given) must equal the file's. The file is locked (``flock``) against a
+    off, the damaged marker or length field of an intact record is rewritten (each with a warning saying
+    so), and ``metadata`` (if given) must equal the file's. The file is locked (``flock``) against a
     second writer for the writer's lifetime.
     """
 
@@ -354,13 +372,7 @@ class SampleSetWriter:
             parsed = _parse(file, data)
             if resume and metadata is not None and metadata.to_json() != parsed.metadata.to_json():
                 raise ValueError(f"{self.path}: metadata {metadata!r} differs from the file's {parsed.metadata!r}")
-            if parsed.torn_bytes:
-                warnings.warn(
-                    f"{self.path}: dropping a torn last record of {parsed.torn_bytes} bytes before resuming",
-                    TornRecordWarning,
-                    stacklevel=2,
-                )
-                os.truncate(self.path, parsed.valid_end)
+            self._mend(parsed)
         except BaseException:
             os.close(fd)
             raise
@@ -368,6 +380,22 @@ class SampleSetWriter:
         self._n_saccades = len(parsed.records)
         self._fd = fd
         fsync_directory(self.path.parent if str(self.path.parent) else Path("."))
+
+    def _mend(self, parsed: _Parsed) -> None:
+        """Before appending (under the lock): cut a torn last record off, rewrite the damaged field of a repaired one."""
+        for index, frame in parsed.repaired:
+            offset, fix = frame_field_bytes(frame)
+            fd = os.open(self.path, os.O_WRONLY)  # not the O_APPEND descriptor: pwrite would append there
+            try:
+                os.pwrite(fd, fix, offset)
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            warnings.warn(f"{_repair_message(self.path, index, frame)}: the {frame.field} field is rewritten before resuming",
+                          RepairedRecordWarning, stacklevel=3)  # fmt: skip
+        if parsed.torn is not None:
+            os.truncate(self.path, parsed.valid_end)
+            warnings.warn(f"{_torn_message(self.path, parsed)}: cut off before resuming", TornRecordWarning, stacklevel=3)
 
     @property
     def n_saccades(self) -> int:
