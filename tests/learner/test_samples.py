@@ -16,11 +16,11 @@ import pytest
 from saccade_learner.samples import (
     FORMAT_VERSION,
     KIND_CENTER,
+    RepairedRecordWarning,
     SaccadeRecord,
     SampleSet,
     SampleSetError,
     SampleSetMetadata,
-    RepairedRecordWarning,
     SampleSetWriter,
     TornRecordWarning,
 )

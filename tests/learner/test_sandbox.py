@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from saccade_learner.sandbox import PathRefused, request_path
+from saccade_learner.samples import SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_learner.sandbox import PathRefused, request_path, writable_path
 
 
 def test_inside_relative_or_absolute_is_allowed_and_outside_is_refused(tmp_path: Path) -> None:
@@ -45,3 +46,37 @@ def test_devices_fifos_directories_and_huge_files_are_refused_without_reading_th
     assert "root:x" not in str(info.value)
     with pytest.raises(PathRefused, match="NUL"):
         request_path(data, "a\x00b", read=False)
+
+
+def test_a_file_to_write_lies_in_an_existing_directory_ends_in_the_suffix_and_is_not_reserved(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    (data / "runs").mkdir(parents=True)
+    model = data / "forward.model"
+    reserved = (model, data / "forward.model.previous", data / "mine.samples")
+    assert writable_path(data, "run2.samples", suffix=".samples", reserved=reserved) == (data / "run2.samples").resolve()
+    assert writable_path(data, str(data / "runs" / "a.samples"), suffix=".samples") == (data / "runs" / "a.samples").resolve()
+    for bad, words in (("new/deeper/x.samples", "a request creates no directories"), ("notes.txt", "must end with '.samples'"),
+                       (".hidden.samples", "not start with a dot"), (".samples", "must end with"),
+                       ("forward.model", "one of the node.s own files"), ("mine.samples", "one of the node.s own files"),
+                       ("../x.samples", "outside the data directory")):  # fmt: skip
+        with pytest.raises(PathRefused, match=words):
+            writable_path(data, bad, suffix=".samples", reserved=reserved)
+    assert not (data / "new").exists()
+    os.symlink(model, data / "alias.samples")  # a link to a reserved file is that file
+    model.write_bytes(b"model")
+    with pytest.raises(PathRefused, match="own files"):
+        writable_path(data, "alias.samples", suffix=".samples", reserved=reserved)
+
+
+def test_an_existing_file_is_appended_to_only_when_it_is_a_sample_set_no_other_writer_holds(tmp_path: Path) -> None:
+    SampleSetWriter.check_appendable(tmp_path / "new.samples")  # a new file: fine
+    junk = tmp_path / "junk.samples"
+    junk.write_bytes(b"root:x:0:0:root:/root:/bin/bash\n")
+    with pytest.raises(SampleSetError, match="not a sample-set file") as info:
+        SampleSetWriter.check_appendable(junk)
+    assert "root" not in str(info.value).replace(str(tmp_path), "")
+    busy = tmp_path / "busy.samples"
+    with SampleSetWriter(busy, SampleSetMetadata()):
+        with pytest.raises(SampleSetError, match="another writer is appending"):
+            SampleSetWriter.check_appendable(busy)
+    SampleSetWriter.check_appendable(busy)  # the writer is gone

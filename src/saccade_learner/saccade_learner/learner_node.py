@@ -23,11 +23,14 @@ import math
 import os
 import shutil
 import threading
+import warnings
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -48,8 +51,15 @@ from saccade_learner.forward_model import ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
-from saccade_learner.sandbox import PathRefused, request_path
+from saccade_learner.samples import (
+    RepairedRecordWarning,
+    SampleSet,
+    SampleSetError,
+    SampleSetMetadata,
+    SampleSetWriter,
+    TornRecordWarning,
+)
+from saccade_learner.sandbox import PathRefused, request_path, writable_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_learner.training import train_forward_model
 from saccade_learner.visualize import draw_vectors
@@ -70,8 +80,9 @@ PARAMETERS: ParameterTable = (
     *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
-    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it); "
-                          "empty: the directory of 'dataset'", read_only=True)),
+    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it; an "
+                          "explore goal: a '.samples' file in it or in a directory that exists in it, not the model's "
+                          "files, not one another writer appends to); empty: the directory of 'dataset'", read_only=True)),
     ("max_dataset_mb", 4096.0, floats("largest sample set a train request may name, MB", 1.0, 1e6)),
     ("rig", "", text("rig name recorded in the sample set's metadata")),
     ("scene", "", text("scene name recorded in the sample set's metadata")),
@@ -124,9 +135,24 @@ class LearnerNode(Node):
         configured = Path(os.path.expanduser(str(self.get_parameter(name).value))).absolute()
         if not override:
             return configured
-        root = str(self.get_parameter("data_dir").value) or str(configured.parent)
         limit = int(float(self.get_parameter("max_dataset_mb").value) * 1e6)
-        return request_path(root, override, read=read, max_bytes=limit)
+        return request_path(self._data_dir(), override, read=read, max_bytes=limit)
+
+    def _data_dir(self) -> str:
+        return str(self.get_parameter("data_dir").value) or str(self._path("dataset").parent)
+
+    def _explore_path(self, requested: str) -> Path:
+        """Where an explore goal appends: ``dataset``, or the sample set the goal names, a file in the data directory (or a
+        directory that exists in it) whose name ends in ``.samples``, not the model's files, not one another writer is
+        appending to (:class:`PathRefused` naming the rule)."""
+        model = self._path("model_path")
+        path = writable_path(self._data_dir(), requested, suffix=".samples",
+                             reserved=(model, model.with_name(model.name + ".previous"))) if requested else self._path("dataset")  # fmt: skip
+        try:
+            SampleSetWriter.check_appendable(path)
+        except SampleSetError as error:
+            raise PathRefused(str(error)) from error
+        return path
 
     # --- explore --------------------------------------------------------------------------------
 
@@ -143,7 +169,7 @@ class LearnerNode(Node):
         goal: Explore.Goal = goal_handle.request
         result = Explore.Result(dataset=goal.dataset)
         try:
-            path = self._path("dataset", goal.dataset)
+            path = self._explore_path(goal.dataset)
         except PathRefused as error:
             result.message = f"refused: {error}"
             self.get_logger().warning(f"explore goal {result.message}")
@@ -151,11 +177,13 @@ class LearnerNode(Node):
             return result
         result.dataset = str(path)
         total, done = [0], [0]  # motion vectors in the set, saccades appended by this goal (also when it fails)
+        notes: list[str] = []  # what reading or resuming the sample set found (a torn last record dropped, ...)
         with self._busy:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 resume = path.exists()
-                existing = SampleSet.load(path) if resume else None
+                with _file_notes(self.get_logger(), notes):
+                    existing = SampleSet.load(path) if resume else None
                 visited = existing.states if existing is not None else None
                 before = existing.n_samples if existing is not None else 0
                 if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
@@ -178,8 +206,9 @@ class LearnerNode(Node):
                     done[0] += 1
                     reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
 
-                with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer, \
-                        ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:  # fmt: skip
+                with _file_notes(self.get_logger(), notes):
+                    writer = SampleSetWriter(path, None if resume else metadata, resume=resume)
+                with writer, ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:
                     run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
                                   visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
                                   should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
@@ -195,6 +224,7 @@ class LearnerNode(Node):
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
         result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}; {images}"
+        result.message += "".join(f"; {note}" for note in notes)
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
@@ -249,7 +279,8 @@ class LearnerNode(Node):
         path.parent.mkdir(parents=True, exist_ok=True)
         resume = path.exists()
         if resume:
-            SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
+            with _file_notes(self.get_logger(), []):
+                SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
         metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value),
                                      extra={"source": "observed"})  # fmt: skip
 
@@ -303,7 +334,9 @@ class LearnerNode(Node):
             return response
         try:
             _check_train_request(request)
-            samples = SampleSet.load(dataset)
+            notes: list[str] = []
+            with _file_notes(self.get_logger(), notes):
+                samples = SampleSet.load(dataset)
             trained = train_forward_model(
                 samples, n_prototypes=int(request.prototypes), n_neighbours=int(request.neighbours),
                 kernel_scale=float(request.kernel_scale),
@@ -320,6 +353,7 @@ class LearnerNode(Node):
             response.model_path, response.samples = str(written), trained.n_samples
             response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
+            response.message += "".join(f"; {note}" for note in notes)
         finally:
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
@@ -361,6 +395,21 @@ class _Observation:
         finally:
             self.collector.close()
         return self.collector.n_records
+
+
+@contextmanager
+def _file_notes(logger: Any, notes: list[str]) -> Iterator[None]:
+    """What reading or resuming a sample set said (a torn last record dropped, a damaged frame field kept or mended):
+    each warning is logged and kept in ``notes`` for the answer; other warnings pass on."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for warning in caught:
+        if issubclass(warning.category, (TornRecordWarning, RepairedRecordWarning)):
+            notes.append(str(warning.message))
+            logger.warning(str(warning.message))
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
 
 
 def _keep_previous(model_path: Path) -> Path | None:

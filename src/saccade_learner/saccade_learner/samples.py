@@ -397,6 +397,29 @@ class SampleSetWriter:
             os.truncate(self.path, parsed.valid_end)
             warnings.warn(f"{_torn_message(self.path, parsed)}: cut off before resuming", TornRecordWarning, stacklevel=3)
 
+    @staticmethod
+    def check_appendable(path: str | os.PathLike[str]) -> None:
+        """Refuse (:class:`SampleSetError`, quoting none of its bytes) an existing file that is no sample set or that
+        another writer (an exploration, an observation, ``bag_learning``: any process) is appending to; a path that does
+        not exist passes."""
+        file = Path(path)
+        try:
+            fd = os.open(file, os.O_RDONLY | os.O_NONBLOCK)
+        except FileNotFoundError:
+            return
+        except OSError as err:
+            raise SampleSetError(f"{file}: cannot open sample set: {err.strerror}") from err
+        try:
+            if os.pread(fd, len(_MAGIC), 0) != _MAGIC:
+                raise SampleSetError(f"{file}: not a sample-set file; only a sample set can be appended to")
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)  # taken only while no writer holds its exclusive lock
+            except OSError as err:
+                raise SampleSetError(f"{file}: another writer is appending to this sample set (an exploration, an "
+                                     "observation or bag_learning); name another file") from err  # fmt: skip
+        finally:
+            os.close(fd)
+
     @property
     def n_saccades(self) -> int:
         """Saccades safely on disk."""
