@@ -82,7 +82,7 @@ class Graph:
 
 def test_driver_moves_clamps_halts_and_survives_the_emulator_being_killed(tmp_path: Path, ros_domain_id: int) -> None:
     link = tmp_path / "ptu"
-    args = [*DRIVER, "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0", "-p", "reconnect_interval_s:=0.3"]
+    args = [*DRIVER, "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0", "-p", "reconnect_interval_s:=0.3", "-p", "error_warn_s:=3.0"]
     with emulator(link, ros_domain_id) as emu, node_process(args, ros_domain_id), client_node("driver_test", ros_domain_id) as (node, executor):
         g = Graph(node, executor)
         g.until(lambda: len(g.joints.messages) >= 3, 20.0, "joint_states")
@@ -138,6 +138,15 @@ def test_driver_moves_clamps_halts_and_survives_the_emulator_being_killed(tmp_pa
             assert g.position() == pytest.approx((0.0, 0.0), abs=STEP_RAD)  # a power-cycled unit starts at home
             g.move(-0.2, 0.15)
             assert g.position() == pytest.approx((-0.2, 0.15), abs=STEP_RAD)
+            # /diagnostics: WARN right after the recovery, then OK for good, saying what the link recovered from
+            levels = [ord(m.status[0].level) for m in g.diagnostics.since(back) if m.status[0].values[0].value == "True"]
+            assert levels and levels[0] == 1, levels
+            g.until(lambda: g.diagnostic()["_level"] == "0", 10.0, "/diagnostics OK after the recovery")
+            ok_from = time.monotonic()
+            g.until(lambda: time.monotonic() > ok_from + 2.5, 5.0, "OK a while")
+            assert {ord(m.status[0].level) for m in g.diagnostics.since(ok_from)} == {0}
+            message = g.diagnostic()["_message"]
+            assert message.startswith("connected; recovered from") and "1 reconnection" in message, message
             assert any("reconnected" in line for line in log_lines(g.rosout, "ptu_driver"))
 
 

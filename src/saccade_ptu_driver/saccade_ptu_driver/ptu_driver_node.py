@@ -6,7 +6,8 @@ stamped when the position was measured: the middle of the query's exchange) at
 done) whenever it changes, ``ptu/arrived`` (std_msgs/Header, latched: stamped when the latest move
 ended, sent when it is found done: the end the unit's motion profile predicts when the sample after
 it finds every axis at its target, else that sample's time) and ``/diagnostics`` (connection, error
-counters, limits). Subscribes
+counters, limits; ERROR while disconnected, WARN while exchanges fail and for ``error_warn_s`` after
+the last error, then OK again with the count of what the link recovered from). Subscribes
 ``ptu/cmd`` (sensor_msgs/JointState: ``position`` [pan, tilt] rad or by joint name, optional
 ``velocity`` rad/s; depth 1, the newest command wins). Services ``ptu/halt`` and ``ptu/reset``
 (std_srvs/Trigger). Out-of-limit targets are clamped or rejected (``limits_mode``) with a logged
@@ -21,6 +22,7 @@ the executor only takes commands and serves the services. Run:
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 import traceback
@@ -70,6 +72,8 @@ PARAMETERS: ParameterTable = (
     ("settle_s", 0.1, floats("an axis reporting the same position this long counts as stopped, s", 0.01, 5.0)),
     ("reconnect_interval_s", 1.0, floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
     ("diagnostics_period_s", 1.0, floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
+    ("error_warn_s", 10.0, floats("after a link error or fault, /diagnostics reads WARN this long; a link that has worked "
+                                  "since then reads OK, with the count of past faults, s", 0.0, 86400.0, read_only=False)),
 )  # fmt: skip
 
 
@@ -138,6 +142,7 @@ class PtuDriverNode(Node):
         self._moving: bool | None = None
         self._io_faults = 0  # exceptions the supervisor did not handle, each followed by a reconnection
         self._last_fault = ""
+        self._last_fault_at = -math.inf  # time.monotonic() of the last I/O fault
         self._stop = threading.Event()
         self._io = threading.Thread(target=self._io_loop, name="ptu_driver io", daemon=True)
         self._io.start()
@@ -237,7 +242,7 @@ class PtuDriverNode(Node):
             return self.supervisor.step()
         except Exception as error:  # noqa: BLE001 - reported with its traceback and counted, then recovered from
             self._io_faults += 1
-            self._last_fault = f"{type(error).__name__}: {error}"
+            self._last_fault, self._last_fault_at = f"{type(error).__name__}: {error}", time.monotonic()
             self.get_logger().error(f"PTU I/O fault {self._io_faults} (reconnecting): {self._last_fault}\n{traceback.format_exc()}")
             try:
                 self.supervisor.driver.close()
@@ -254,14 +259,7 @@ class PtuDriverNode(Node):
 
     def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
         status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)
-        if not s.connected:
-            status.level, status.message = DiagnosticStatus.ERROR, f"disconnected: {s.last_error or 'not connected yet'}"
-        elif s.stats.communication_errors and s.last_error:
-            status.level, status.message = DiagnosticStatus.WARN, f"connected; last error: {s.last_error}"
-        elif self._last_fault:
-            status.level, status.message = DiagnosticStatus.WARN, f"connected; {self._io_faults} I/O fault(s), last: {self._last_fault}"
-        else:
-            status.level, status.message = DiagnosticStatus.OK, "connected"
+        status.level, status.message = self._condition(s)
         values: dict[str, object] = {
             "connected": s.connected,
             "port": s.port,
@@ -273,6 +271,8 @@ class PtuDriverNode(Node):
             "commands_failed": s.commands_failed,
             "io_faults": self._io_faults,
             "last_io_fault": self._last_fault,
+            "last_error": s.last_error,
+            "last_error_age_s": f"{time.monotonic() - s.last_error_at:.1f}" if math.isfinite(s.last_error_at) else "",
             "error_count": s.stats.error_count,
             "communication_errors": s.stats.communication_errors,
             **{k: getattr(s.stats, k) for k in ("exchanges", "unit_errors", "timeouts", "protocol_errors",
@@ -289,6 +289,23 @@ class PtuDriverNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         return array
+
+    def _condition(self, s: SupervisorSnapshot) -> tuple[bytes, str]:
+        """The level and message of ``/diagnostics``: ERROR while disconnected; WARN while exchanges fail or for
+        ``error_warn_s`` after the last error or fault; OK otherwise, with what the link has recovered from."""
+        if not s.connected:
+            return DiagnosticStatus.ERROR, f"disconnected: {s.last_error or 'not connected yet'}"
+        now = time.monotonic()
+        warn_s = float(self._value("error_warn_s"))  # type: ignore[arg-type]
+        error_at, error = max((s.last_error_at, s.last_error), (self._last_fault_at, self._last_fault))
+        if s.failures_in_a_row or now - error_at < warn_s:
+            return DiagnosticStatus.WARN, f"connected; last error {now - error_at:.1f} s ago: {error}"
+        past = {"link error": s.stats.communication_errors, "reconnection": s.disconnects, "I/O fault": self._io_faults,
+                "refused command": s.commands_failed}  # fmt: skip
+        if not any(past.values()):
+            return DiagnosticStatus.OK, "connected"
+        counts = ", ".join(f"{n} {what}{'s' * (n != 1)}" for what, n in past.items() if n)
+        return DiagnosticStatus.OK, f"connected; recovered from {counts}; the last {(now - error_at) / 60.0:.1f} min ago: {error}"
 
     def close(self) -> None:
         """Stop the I/O thread and close the port."""

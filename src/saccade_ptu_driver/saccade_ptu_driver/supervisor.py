@@ -134,6 +134,8 @@ class SupervisorSnapshot:
     commands_failed: int
     disconnects: int
     last_error: str
+    last_error_at: float = -math.inf  # when it happened, on the supervisor's clock (-inf: never)
+    failures_in_a_row: int = 0  # failed exchanges since the last good one
 
 
 class PtuSupervisor:
@@ -173,6 +175,7 @@ class PtuSupervisor:
         self._state: PtuState | None = None
         self._sent = self._clamped = self._rejected = self._failed = self._disconnects = 0
         self._last_error = ""
+        self._last_error_at = -math.inf  # clock time of the last error
 
     # -- any thread ---------------------------------------------------------------------------
     def submit(self, command: PtuCommand) -> None:
@@ -214,7 +217,7 @@ class PtuSupervisor:
         return SupervisorSnapshot(
             self.driver.description, connected, self._state if connected else None, self._limits,
             self.driver.stats, self._sent, self._clamped, self._rejected, self._failed, self._disconnects,
-            self._last_error,
+            self._last_error, self._last_error_at, self._failures,
         )  # fmt: skip
 
     def halt(self) -> tuple[bool, str]:
@@ -239,7 +242,7 @@ class PtuSupervisor:
             self._lost(error)
             return False, f"{name} failed: {error}"
         except PtuError as error:
-            self._last_error = str(error)
+            self._note_error(str(error))
             return False, f"{name} failed: {error}"
         return True, done
 
@@ -263,7 +266,7 @@ class PtuSupervisor:
             if command is not None and self._handled() == handled_before:  # the exchange failed before the move went out
                 self._requeue(command)
             self._failures += 1
-            self._last_error = str(error)
+            self._note_error(str(error))
             self._report(logging.WARNING, f"PTU at {self.driver.description!r}: {error} ({self._failures} in a row)")
             if self._failures >= self._max_failures:
                 self.driver.close()
@@ -280,7 +283,7 @@ class PtuSupervisor:
             self._retry_at = now + self.reconnect_interval
             if str(error) != self._last_error:  # say it once, not every retry
                 self._report(logging.WARNING, f"{error}; retrying every {self.reconnect_interval:g} s")
-            self._last_error = str(error)
+            self._note_error(str(error))
             return False
         self._limits = self.driver.limits
         self._failures = 0
@@ -293,9 +296,12 @@ class PtuSupervisor:
         self._was_connected = True
         return True
 
+    def _note_error(self, error: str) -> None:
+        self._last_error, self._last_error_at = error, self._clock()
+
     def _lost(self, error: PtuConnectionError) -> None:
         self._disconnects += 1
-        self._last_error = str(error)
+        self._note_error(str(error))
         self._state = None
         self._retry_at = self._clock() + self.reconnect_interval
         self.driver.close()
@@ -314,7 +320,7 @@ class PtuSupervisor:
             self.driver.move_to(c.pan, c.tilt, speed=(c.pan_speed, c.tilt_speed))
         except PtuCommandError as error:  # a limit or a refusal the unit itself reported
             self._failed += 1
-            self._last_error = str(error)
+            self._note_error(str(error))
             self._report(logging.ERROR, f"the PTU refused the command: {error}")
             return
         self._sent += 1
