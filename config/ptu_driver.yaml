@@ -16,3 +16,4 @@ ptu_driver:
     settle_s: 0.1
     reconnect_interval_s: 1.0
     diagnostics_period_s: 1.0
+    error_warn_s: 10.0              # /diagnostics reads WARN this long after a link error, then OK again (with the count)
