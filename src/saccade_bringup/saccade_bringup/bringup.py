@@ -2,7 +2,10 @@
 
     python -m saccade_bringup.bringup [--workdir data] [--scene lab] [--lifelong append]
 
-Runs until Ctrl-C (then stops every node cleanly) or until a node exits.
+Runs until Ctrl-C, SIGTERM (``kill``, systemd's stop, ``timeout``) or SIGHUP (a closed terminal), then stops
+every node cleanly and exits 0; or until a node exits, then stops the others and exits 1. An error of its
+own stops the nodes too; should bringup die without a goodbye (SIGKILL), each node stops by itself
+(:mod:`saccade_bringup.graph`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from pathlib import Path
 
 from rclpy.utilities import remove_ros_args
 
-from saccade_bringup.graph import Graph, simulated_graph
+from saccade_bringup.graph import Graph, StopRequested, signals_stop, simulated_graph
 
 __all__ = ["main", "parse_args"]
 
@@ -40,18 +43,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     graph = Graph(simulated_graph(workdir, scene=args.scene, rig=args.rig, ptu_speed_deg_s=args.ptu_speed,
                                   lifelong_mode=args.lifelong), env=env, log_dir=workdir / "logs")  # fmt: skip
-    graph.start()
-    print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them", flush=True)
-    try:
-        while not graph.failed():
-            time.sleep(0.5)
-        print(f"bringup: a node exited: {graph.failed()}; stopping the others", file=sys.stderr, flush=True)
-        return 1
-    except KeyboardInterrupt:
-        return 0
-    finally:
-        statuses = graph.stop()
-        print(f"bringup: stopped ({statuses})", flush=True)
+    with signals_stop():
+        try:
+            graph.start()
+            print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them",
+                  flush=True)  # fmt: skip
+            while not graph.failed():
+                time.sleep(0.5)
+            print(f"bringup: a node exited: {graph.failed()}; stopping the others", file=sys.stderr, flush=True)
+            return 1
+        except StopRequested as stop:
+            print(f"bringup: {stop}; stopping the nodes", flush=True)
+            return 0
+        finally:
+            statuses = graph.stop()
+            print(f"bringup: stopped ({statuses})", flush=True)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ Starts the graph (sim, ptu_driver, learner, controller) as separate processes, s
 ``learner/explore`` action, calls ``learner/train``, then, from the home state (0, 0),
 ``controller/center_feature`` with ``random_feature`` for each trial, prints the achieved centring errors and where the model and the
 saccade log (the sample set) were written, and stops the graph. ``--no-graph`` talks to a graph
-that is already running (e.g. started with ``bringup`` or the launch file).
+that is already running (e.g. started with ``bringup`` or the launch file). Ctrl-C, SIGTERM or SIGHUP
+stop the graph it started and end it with exit status 128 + the signal's number; so does an error.
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ from typing import Any
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from tqdm import tqdm
 
-from saccade_bringup.graph import Graph, simulated_graph
+from saccade_bringup.graph import Graph, StopRequested, signals_stop, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
@@ -173,18 +175,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name in ("explore.samples", "forward.model"):
             (workdir / name).unlink(missing_ok=True)
     graph = nullcontext() if args.no_graph else Graph(simulated_graph(workdir, scene=args.scene), log_dir=workdir / "logs")
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # signals_stop stops the demo and its graph
     node = rclpy.create_node("saccade_demo")
     try:
-        with graph:
+        with signals_stop(), graph:
             if not args.no_graph:
                 print(f"graph: sim, ptu_driver, learner, controller started (logs: {workdir / 'logs'})", flush=True)
             out = run(node, args, None if args.no_graph else graph)  # type: ignore[arg-type]
     except (TimeoutError, RuntimeError) as error:
         print(f"demo: {error}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        return 130
+    except StopRequested as stop:
+        print(f"demo: {stop}; the graph is stopped", file=sys.stderr)
+        return 128 + stop.signum
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

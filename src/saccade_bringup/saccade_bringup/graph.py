@@ -4,6 +4,16 @@
 processes, each with its parameter file from ``config/`` and per-run overrides (a private pty link,
 data paths), each in its own process group; :meth:`Graph.stop` sends SIGINT to every group so each
 node shuts down cleanly, then reaps them (SIGKILL after a grace period).
+
+Every way the process that started a graph ends stops its nodes, as ``ros2 launch`` stops its own:
+within :func:`signals_stop`, SIGINT, SIGTERM and SIGHUP raise :class:`StopRequested` in the main
+thread (later ones are ignored, so the stop is not cut short), and the ``finally`` or ``with`` that
+owns the graph stops it; an exception does the same; a start that fails half-way stops the nodes it
+started. Should the process die without running any of that (SIGKILL, a crash of the interpreter),
+each node gets SIGTERM from the kernel (``PR_SET_PDEATHSIG``, set by the node itself when
+:data:`~saccade_ros.node.PARENT_VARIABLE` names its parent, :func:`saccade_ros.node.init_ros`) and
+stops. The kernel sends it when the *thread* that started the node ends: start and respawn nodes from
+a thread that lives as long as they should (the main thread).
 """
 
 from __future__ import annotations
@@ -14,15 +24,46 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import TracebackType
+from types import FrameType, TracebackType
 
 from saccade_core.config_paths import config_root
+from saccade_ros.node import PARENT_VARIABLE
 from saccade_sim.rig import load_rig
 
-__all__ = ["IMAGE_LINKS", "Graph", "NodeSpec", "config_dir", "simulated_graph"]
+__all__ = ["IMAGE_LINKS", "STOP_SIGNALS", "Graph", "NodeSpec", "StopRequested", "config_dir", "signals_stop", "simulated_graph"]
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+"""What stops a graph's owner (:func:`signals_stop`): Ctrl-C, ``kill``/systemd/``timeout``, a closed terminal."""
+
+
+class StopRequested(BaseException):
+    """One of :data:`STOP_SIGNALS` arrived (raised in the main thread, as ``KeyboardInterrupt`` is for SIGINT)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"{signal.Signals(signum).name} received")
+        self.signum = signum
+
+
+@contextmanager
+def signals_stop(signals: Sequence[int] = STOP_SIGNALS) -> Iterator[None]:
+    """Within: the first of ``signals`` raises :class:`StopRequested`; every later one is ignored, so the clean-up
+    that follows (stopping the graph) runs to its end. The previous handlers come back on exit."""
+
+    def handle(signum: int, frame: FrameType | None) -> None:
+        for number in signals:
+            signal.signal(number, signal.SIG_IGN)
+        raise StopRequested(signum)
+
+    previous = {number: signal.signal(number, handle) for number in signals}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def config_dir() -> Path:
@@ -130,18 +171,28 @@ class Graph:
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
 
     def start(self, *, stagger: float = 0.5) -> None:
-        """Start every node (``stagger`` seconds apart, so the sim's pty exists before the driver opens it)."""
-        for spec in self.nodes:
-            self._spawn(spec)
-            time.sleep(stagger)
+        """Start every node (``stagger`` seconds apart, so the sim's pty exists before the driver opens it); whatever
+        ends the start half-way (an exception, :class:`StopRequested`) stops the nodes already started."""
+        try:
+            for spec in self.nodes:
+                self._spawn(spec)
+                time.sleep(stagger)
+        except BaseException:
+            self.stop()
+            raise
 
     def _spawn(self, spec: NodeSpec) -> None:
         out = None
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115 (owned by the process)
-        self.processes[spec.name] = subprocess.Popen(spec.command(), env=self.env, start_new_session=True,
-                                                     stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+        env = {**self.env, PARENT_VARIABLE: str(os.getpid())}  # the node stops when this process ends, however it ends
+        try:
+            self.processes[spec.name] = subprocess.Popen(spec.command(), env=env, start_new_session=True,
+                                                         stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+        finally:
+            if out is not None:
+                out.close()  # the child has its own descriptor
 
     def kill(self, name: str, *, sig: int = signal.SIGKILL, timeout: float = 10.0) -> int:
         """Stop node ``name`` (SIGKILL by default: as a crash) and reap it; its exit status."""

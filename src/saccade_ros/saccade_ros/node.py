@@ -53,6 +53,7 @@ from rclpy.signals import SignalHandlerOptions
 
 __all__ = [
     "TRIM_PERIOD_S",
+    "PARENT_VARIABLE",
     "PARTICIPANT_PROFILE",
     "QueuedTaskAwareExecutor",
     "StopSignals",
@@ -60,6 +61,7 @@ __all__ = [
     "malloc_thread_heaps",
     "release_free_memory",
     "spin_node",
+    "stop_with_parent",
 ]
 
 PARTICIPANT_PROFILE = Path(str(files("saccade_ros") / "data" / "fastdds_participant.xml"))
@@ -67,6 +69,11 @@ PARTICIPANT_PROFILE = Path(str(files("saccade_ros") / "data" / "fastdds_particip
 _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+PARENT_VARIABLE = "SACCADE_STOP_WITH_PARENT"
+"""Environment variable naming a node's parent process id (``saccade_bringup.graph.Graph`` sets it): the node asks the
+kernel for a SIGTERM when that parent ends (``PR_SET_PDEATHSIG``), however it ends, and so stops with it."""
+_PR_SET_PDEATHSIG = 1
 
 TRIM_PERIOD_S = 30.0
 """How often a spinning node hands its free heap pages back to the system (:func:`release_free_memory`)."""
@@ -126,10 +133,26 @@ def malloc_thread_heaps(pid: int | str = "self") -> int:
     return heaps
 
 
+def stop_with_parent() -> bool:
+    """Where :data:`PARENT_VARIABLE` names this process's parent: have the kernel send SIGTERM when the parent ends (or
+    send it now, when the parent has already gone), and drop the variable so no child of ours inherits it. Linux only;
+    whether it was set up."""
+    wanted = os.environ.pop(PARENT_VARIABLE, "")
+    prctl = getattr(ctypes.CDLL(None), "prctl", None) if wanted and sys.platform.startswith("linux") else None
+    if prctl is None:
+        return False
+    prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    if str(os.getppid()) != wanted:  # the parent ended before the request took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+    return True
+
+
 def init_ros(args: Sequence[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (:class:`StopSignals` stops the process), with
     :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, and UDP only unless
-    ``FASTDDS_BUILTIN_TRANSPORTS`` is set."""
+    ``FASTDDS_BUILTIN_TRANSPORTS`` is set; a node started by a graph stops when the graph's process ends
+    (:func:`stop_with_parent`)."""
+    stop_with_parent()
     if not any(os.environ.get(name) for name in _PROFILE_VARIABLES) and PARTICIPANT_PROFILE.is_file():
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PARTICIPANT_PROFILE)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")  # see the module docstring: a killed subscriber
