@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -119,3 +121,20 @@ def test_bags_without_the_exploration_topics_are_clear_errors(tmp_path: pathlib.
     with pytest.raises(BagError, match=r"/joint_states: no joint states of joints \['pan', 'tilt'\] in the bag"):
         learn_from_bag(SAMPLE_BAG, segmentation="joint_states", topics=BagTopics(joint_names=("pan", "tilt")))
     assert main([str(path), "-o", str(tmp_path / "x.samples")]) == 2
+
+
+def test_a_damaged_chunk_in_the_middle_of_the_bag_costs_only_its_saccades(tmp_path: pathlib.Path) -> None:
+    """bag_learning (with or without --recover) passes over a damaged chunk, learns from the rest and says what it passed over."""
+    data = bytearray(SAMPLE_BAG.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 64] = bytes(64)
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    for extra in ([], ["--recover"]):
+        out = tmp_path / f"learned{len(extra)}.samples"
+        done = subprocess.run([sys.executable, "-m", "saccade_bag.bag_learning", str(damaged), "-o", str(out), *extra],
+                              capture_output=True, text=True, check=False, timeout=120)  # fmt: skip
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert "passed over 1 damaged stretch(es) of the bag" in done.stdout and "damaged chunk: crc validation failed" in done.stdout
+        kept = SampleSet.load(out)
+        assert 0 < kept.n_saccades < 6, done.stdout  # the saccades whose images lie in the damaged chunk are lost

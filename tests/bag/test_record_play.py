@@ -185,3 +185,34 @@ def test_play_decompresses_the_sample_bag_images(ros_domain_id: int) -> None:
         assert image.header.stamp == packed.header.stamp
         decoded = cv2.imdecode(np.frombuffer(bytes(packed.data), np.uint8), cv2.IMREAD_UNCHANGED)
         assert np.array_equal(np.asarray(image.data, np.uint8).reshape(480, 640), decoded)
+
+
+@pytest.mark.parametrize("recover", [False, True])
+def test_play_passes_over_a_damaged_chunk_in_the_middle(tmp_path: pathlib.Path, ros_domain_id: int, recover: bool) -> None:
+    """One chunk of a finished bag damaged: play (with or without --recover) plays every other chunk and says what it passed over."""
+    bag = tmp_path / "damaged.mcap"
+    enc_image, enc_joint = encoder(IMAGE), encoder(JOINTS)
+    with BagWriter(bag, chunk_size=20_000) as writer:  # 20 kB chunks: a few joint states and images each
+        writer.add_topic("/cam", IMAGE)
+        writer.add_topic("/js", JOINTS)
+        for i in range(60):
+            writer.write("/js", enc_joint(joint_msg(i)), 10**18 + i * 20_000_000)
+            writer.write("/cam", enc_image(image_msg(i)), 10**18 + i * 20_000_000 + 1000)
+    data = bytearray(bag.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 32] = bytes(32)
+    bag.write_bytes(bytes(data))
+    with client_node("bag_play_damaged", ros_domain_id) as (node, executor):
+        joints: list[JointState] = []
+        node.create_subscription(JointState, "/js", joints.append, 100)
+        args = [*PLAY, str(bag), "--rate", "4", "--topics", "/js", "--wait-for-subscribers", "20", "--delay", "0.3", *(["--recover"] if recover else [])]
+        with node_process(args, ros_domain_id) as player:
+            assert spin_until(executor, lambda: player.poll() is not None, 60.0), "play did not end"
+            spin_until(executor, lambda: False, 0.5)
+            output = finish(player)
+    assert player.returncode == 0, output
+    assert "play: warning:" in output and "damaged bytes at byte" in output and "passed over 1 damaged stretch(es)" in output, output
+    got = [round(m.position[0] * 100) for m in joints]
+    assert 40 <= len(got) < 60 and got == sorted(got) and got[0] == 0 and got[-1] == 59, got  # before and after the damage
+    missing = sorted(set(range(60)) - set(got))
+    assert missing == list(range(missing[0], missing[-1] + 1)), missing  # one stretch, where the damage is

@@ -19,9 +19,14 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_types_from_msg
 
-from saccade_bag.reader import BagError, BagReader, TruncatedBagError, TruncatedBagWarning, recover_bag
+from saccade_bag.reader import BagError, BagReader, DamagedBagWarning, TruncatedBagError, TruncatedBagWarning, recover_bag
 from saccade_bag.schemas import SchemaError, message_definition
 from saccade_bag.writer import BagWriter
+
+
+def stretch_time(read: list[tuple[str, int, bytes]], written: list[tuple[str, int, bytes]]) -> int:
+    """Log time of the first message lost."""
+    return next(w[1] for w in written if w not in set(read))
 
 
 def rosbags_messages(paths: list[pathlib.Path]) -> list[tuple[str, int, bytes]]:
@@ -177,7 +182,7 @@ def test_unfinished_writer_and_tiny_files(tmp_path: pathlib.Path) -> None:
         BagReader(tmp_path / "missing.mcap")
 
 
-def test_damaged_chunk_in_a_finished_file_is_a_clear_error(finished_bag, tmp_path: pathlib.Path) -> None:  # type: ignore[no-untyped-def]
+def test_a_damaged_chunk_in_the_middle_is_passed_over_by_every_reader(finished_bag, tmp_path: pathlib.Path) -> None:  # type: ignore[no-untyped-def]
     path, written = finished_bag
     data = bytearray(path.read_bytes())
     middle = len(data) // 2
@@ -185,9 +190,21 @@ def test_damaged_chunk_in_a_finished_file_is_a_clear_error(finished_bag, tmp_pat
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(bytes(data))
     reader = BagReader(broken)  # the summary is intact
-    with pytest.raises(BagError, match=r"broken\.mcap: damaged chunk"):
-        for _ in reader.messages():
-            pass
+    with pytest.warns(DamagedBagWarning, match=r"broken\.mcap: passed over \d+ damaged bytes at byte \d+ \(damaged chunk"):
+        read = [(m.topic, m.log_time_ns, m.data) for m in reader.messages()]
+    assert 0 < len(read) < len(written) and set(read) <= set(written) and read[-1] == written[-1]
+    assert read == [w for w in written if w in set(read)]  # in log-time order, the lost ones left out
+    (stretch,) = reader.skipped
+    assert stretch.offset < middle < stretch.offset + stretch.length
+    assert [(m.topic, m.log_time_ns, m.data) for m in reader.messages(["/js"])] == [w for w in read if w[0] == "/js"]
+    # a truncated copy of it, read with recover=True, passes over it too and keeps what follows up to the cut
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(bytes(data[: int(len(data) * 0.9)]))
+    with pytest.warns(TruncatedBagWarning), pytest.warns(DamagedBagWarning):
+        partial = BagReader(cut, recover=True)
+    salvaged = [(m.topic, m.log_time_ns, m.data) for m in partial.messages()]
+    assert len(salvaged) > len([w for w in read if w[1] < stretch_time(read, written)]) and set(salvaged) <= set(read)
+    assert [s.offset for s in partial.skipped] == [stretch.offset]
     # recovery passes over the damaged chunk and keeps every other one; the exit status says the copy is partial
     fixed = tmp_path / "fixed.mcap"
     done = subprocess.run([sys.executable, "-m", "saccade_bag.reader", "recover", str(broken), str(fixed)],

@@ -231,6 +231,7 @@ def learn_from_bag(
     finally:
         out.close()
     records, size, n_views = out.records, out.image_size, out.n_views
+    skipped += [str(stretch) for stretch in reader.skipped]  # damaged chunks passed over: their messages are lost
     if skipped:
         more = f" (and {len(skipped) - 5} more)" if len(skipped) > 5 else ""
         warnings.warn("; ".join(skipped[:5]) + more, stacklevel=2)
@@ -247,7 +248,8 @@ def learn_from_bag(
         samples=sample_set, n_saccades=len(records), n_samples=sample_set.n_samples, n_views=n_views, n_images=counter[0],
         segmentation=mode, skipped=tuple(skipped), seconds=time.monotonic() - started, bag_seconds=reader.duration_s,
         samples_path=None if samples_path is None else Path(samples_path), model_path=trained, success=ok,
-        message=f"{len(records)} saccades, {sample_set.n_samples} samples from {n_views} settled views" if ok else "no saccade found in the bag",
+        message=(f"{len(records)} saccades, {sample_set.n_samples} samples from {n_views} settled views" if ok else "no saccade found in the bag")
+                + (f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag: {reader.skipped[0]}" if reader.skipped else ""),
     )  # fmt: skip
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["BagError", "TruncatedBagError", "TruncatedBagWarning"]
+__all__ = ["BagError", "DamagedBagWarning", "TruncatedBagError", "TruncatedBagWarning"]
 
 
 class BagError(ValueError):
@@ -15,3 +15,7 @@ class TruncatedBagError(BagError):
 
 class TruncatedBagWarning(UserWarning):
     """A truncated MCAP file was read with ``recover=True``: the intact part was kept, the rest dropped."""
+
+
+class DamagedBagWarning(UserWarning):
+    """A damaged record inside an MCAP file (a chunk failing its CRC) was passed over; the records after it were read."""

@@ -1,31 +1,34 @@
-"""Record-by-record reading of MCAP files, for files without a usable summary (truncated by a killed writer).
+"""Record-by-record reading of MCAP files, for files without a usable summary (truncated by a killed writer), and
+chunk-by-chunk reading through a summary's chunk indexes, both passing over damaged chunks.
 
 :func:`iter_records` walks a file from its magic: each record's 9-byte head (opcode, length) is
 checked against the bytes that remain, complete records are parsed with ``mcap``'s record classes,
 chunks are decompressed and checked against their CRC, and the walk stops at the footer, at a given
 offset, or at the first incomplete or damaged record, saying in a :class:`ScanState` where and why.
-Pure: no ROS imports.
+:func:`indexed_messages` reads the chunks a summary indexes, in log-time order across chunks, and
+hands a damaged chunk to a callback instead of stopping. Pure: no ROS imports.
 """
 
 from __future__ import annotations
 
+import heapq
 import io
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, ChunkIndex, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 
 from saccade_bag.errors import BagError
 
-__all__ = ["DAMAGE_ERRORS", "MAGIC", "ScanState", "has_footer", "iter_records", "last_complete_record"]
+__all__ = ["DAMAGE_ERRORS", "MAGIC", "ScanState", "has_footer", "indexed_messages", "iter_records", "last_complete_record"]
 
 MAGIC = b"\x89MCAP0\r\n"
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
@@ -144,3 +147,45 @@ def last_complete_record(path: Path) -> int:
                 return offset
             f.seek(length, io.SEEK_CUR)
             offset += _RECORD_HEAD.size + length
+
+
+def _chunk_wanted(chunk: ChunkIndex, channels: Collection[int] | None, start_ns: int | None, end_ns: int | None) -> bool:
+    if (start_ns is not None and chunk.message_end_time < start_ns) or (end_ns is not None and chunk.message_start_time >= end_ns):
+        return False
+    # without message indexes the chunk's channels are unknown until it is opened
+    return channels is None or not chunk.message_index_offsets or any(c in channels for c in chunk.message_index_offsets)
+
+
+def indexed_messages(
+    f: BinaryIO,
+    chunk_indexes: Sequence[ChunkIndex],
+    channels: Collection[int] | None,
+    start_ns: int | None,
+    end_ns: int | None,
+    damaged: Callable[[ChunkIndex, str], None],
+) -> Iterator[Message]:
+    """The messages of the indexed chunks of ``f`` on ``channels`` (all: ``None``) with ``start_ns <= log time < end_ns``,
+    in log-time order across chunks (file order within equal times). A chunk that fails its CRC or does not decompress
+    goes to ``damaged(chunk_index, reason)`` and the reading goes on."""
+    chunks = sorted((c for c in chunk_indexes if _chunk_wanted(c, channels, start_ns, end_ns)),
+                    key=lambda c: (c.message_start_time, c.chunk_start_offset))  # fmt: skip
+    pending: list[tuple[int, int, int, Message]] = []  # (log time, chunk offset, index in chunk, message)
+    opened = 0
+    while opened < len(chunks) or pending:
+        # open every chunk that may hold a message before the earliest one pending
+        while opened < len(chunks) and (not pending or chunks[opened].message_start_time <= pending[0][0]):
+            chunk = chunks[opened]
+            opened += 1
+            try:
+                f.seek(chunk.chunk_start_offset + _RECORD_HEAD.size)
+                records = list(breakup_chunk(Chunk.read(ReadDataStream(f)), validate_crc=True))
+            except DAMAGE_ERRORS as err:
+                damaged(chunk, f"damaged chunk: {err}")
+                continue
+            for index, record in enumerate(r for r in records if isinstance(r, Message)):
+                heapq.heappush(pending, (record.log_time, chunk.chunk_start_offset, index, record))
+        if pending:
+            record = heapq.heappop(pending)[3]
+            in_range = (start_ns is None or record.log_time >= start_ns) and (end_ns is None or record.log_time < end_ns)
+            if in_range and (channels is None or record.channel_id in channels):
+                yield record

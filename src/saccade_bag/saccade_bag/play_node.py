@@ -13,7 +13,9 @@ whose messages are not CDR with a ``ros2msg`` schema, are skipped with a warning
 also republishes every ``sensor_msgs/CompressedImage`` topic ``X/compressed`` as a
 ``sensor_msgs/Image`` on ``X`` (as image_transport's republish does), so nodes that take raw images
 can run from a bag of compressed ones. Reads bags of any rosbag2-compatible writer (ours, rosbag2,
-rosbags) and, with ``--recover``, the intact part of a truncated one.
+rosbags) and, with ``--recover``, the intact part of a truncated one. A damaged chunk in the middle of
+a bag is passed over, as ``python -m saccade_bag.reader recover`` does: ``play`` plays the rest and
+prints each stretch it passed over (a warning when it is met, and the count at the end).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos
-from saccade_bag.reader import BagError, BagMessage, BagReader, TruncatedBagWarning
+from saccade_bag.reader import BagError, BagMessage, BagReader, DamagedBagWarning, TruncatedBagWarning
 from saccade_bag.record_node import message_class
 from saccade_ros.node import StopSignals, init_ros
 
@@ -259,11 +261,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             exclude=tuple(t if t.startswith("/") else f"/{t}" for t in args.exclude), remaps=parse_remaps(args.remap),
             clock_hz=args.clock, delay=args.delay, wait_for_subscribers=args.wait_for_subscribers, decompress=args.decompress,
         )  # fmt: skip
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings():
             warnings.simplefilter("always", TruncatedBagWarning)
+            warnings.showwarning = _show_warning
             reader = BagReader(args.bag, recover=args.recover)
-        for w in caught:
-            print(f"play: warning: {w.message}", file=sys.stderr)
     except (BagError, ValueError, OSError) as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
@@ -272,7 +273,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _play(reader, options, stop.event)
 
 
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+    """A bag's warnings (truncated, damaged stretches passed over) as ``play``'s own lines, when they happen."""
+    print(f"play: warning: {message}", file=sys.stderr, flush=True)
+
+
 def _play(reader: BagReader, options: PlayOptions, stop: threading.Event) -> int:
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DamagedBagWarning)
+        warnings.showwarning = _show_warning
+        return _play_bag(reader, options, stop)
+
+
+def _play_bag(reader: BagReader, options: PlayOptions, stop: threading.Event) -> int:
     player: Player | None = None
     try:
         player = Player(reader, options, stop)
@@ -284,7 +297,8 @@ def _play(reader: BagReader, options: PlayOptions, stop: threading.Event) -> int
         start = time.monotonic()
         total = player.play()
         counts = ", ".join(f"{t}: {n}" for t, n in sorted(player.published.items()))
-        print(f"play: published {total} messages in {time.monotonic() - start:.2f} s ({counts})", flush=True)
+        lost = f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag" if reader.skipped else ""
+        print(f"play: published {total} messages in {time.monotonic() - start:.2f} s ({counts}){lost}", flush=True)
         time.sleep(0.2)  # let the middleware deliver the last messages before the publishers go
     except BagError as err:
         print(f"play: {err}", file=sys.stderr)

@@ -25,8 +25,14 @@ saccade_bag.reader recover BROKEN.mcap FIXED.mcap`` rewrites every intact record
 which every MCAP tool then opens; it also passes over damage in the middle (a chunk failing its CRC)
 and keeps the chunks after it. Its exit status is 0 when nothing was lost, 3 when the copy is partial
 (what was lost is printed), 1 when nothing could be read. Recovered messages come in file (arrival)
-order. Reading a finished file with damage in the middle raises :class:`BagError` naming the chunk.
-Pure: no ROS imports.
+order.
+
+Damage in the middle. A record inside a file that is damaged but framed (a chunk failing its CRC, or
+one that does not decompress) is passed over wherever it is met, in a finished file, a truncated one
+read with ``recover=True`` and by ``recover``: the records after it are read, a
+:class:`DamagedBagWarning` names the file, the byte offset, the size and the reason, and
+:attr:`BagReader.skipped` lists every stretch passed over. The topics' message counts of a finished
+file are its summary's, the skipped messages included. Pure: no ROS imports.
 """
 
 from __future__ import annotations
@@ -45,10 +51,10 @@ from typing import Any
 import yaml
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, ChunkIndex, Message, Metadata, Schema
 
-from saccade_bag.errors import BagError, TruncatedBagError, TruncatedBagWarning
-from saccade_bag.mcap_scan import DAMAGE_ERRORS, MAGIC, ScanState, has_footer, iter_records, last_complete_record
+from saccade_bag.errors import BagError, DamagedBagWarning, TruncatedBagError, TruncatedBagWarning
+from saccade_bag.mcap_scan import MAGIC, ScanState, has_footer, indexed_messages, iter_records, last_complete_record
 from saccade_bag.schemas import normalise_type
 
 __all__ = [
@@ -56,7 +62,9 @@ __all__ = [
     "BagError",
     "BagMessage",
     "BagReader",
+    "DamagedBagWarning",
     "RecoveryReport",
+    "SkippedStretch",
     "TopicInfo",
     "TruncatedBagError",
     "TruncatedBagWarning",
@@ -112,6 +120,19 @@ class RecoveryReport:
         return self.lost_bytes == 0
 
 
+@dataclass(frozen=True)
+class SkippedStretch:
+    """A damaged record passed over in the middle of a file (its bytes and the messages in it are lost)."""
+
+    path: Path
+    offset: int  # where the record starts
+    length: int  # its bytes
+    reason: str
+
+    def __str__(self) -> str:
+        return f"{self.path}: passed over {self.length} damaged bytes at byte {self.offset} ({self.reason})"
+
+
 @dataclass
 class _FileInfo:
     path: Path
@@ -126,6 +147,7 @@ class _FileInfo:
     intact_end: int | None = None  # scan mode: stop reading here
     report: RecoveryReport | None = None
     sqlite: bool = False  # a rosbag2 sqlite3 bag directory, read through rosbags
+    skipped: dict[int, SkippedStretch] = field(default_factory=dict)  # by offset: damaged records passed over
 
 
 def _natural_key(path: Path) -> list[Any]:
@@ -212,11 +234,12 @@ class BagReader:
         info = _FileInfo(path=path, finished=False, indexed=False)
         state = ScanState()
         n = 0
-        for record in iter_records(path, state):
+        for record in iter_records(path, state, skip_damaged=True):
             self._collect(info, record)
             n += isinstance(record, Message)
         info.intact_end = state.offset
-        info.report = RecoveryReport(path, size, state.offset, n, state.reason or "complete")
+        self._note_skipped(info, state)
+        info.report = RecoveryReport(path, size, state.offset, n, state.reason or "complete", tuple(state.skipped))
         warnings.warn(
             f"{path}: truncated MCAP file: recovered {n} messages in the first {state.offset} of {size} bytes; "
             f"{size - state.offset} bytes lost ({state.reason})",
@@ -232,11 +255,12 @@ class BagReader:
             if summary is None or not summary.chunk_indexes:
                 info = _FileInfo(path=path, finished=True, indexed=False)
                 state = ScanState()
-                for record in iter_records(path, state):
+                for record in iter_records(path, state, skip_damaged=True):
                     self._collect(info, record)
                 if not state.finished:
                     raise BagError(f"{path}: damaged MCAP file: {state.reason}")
                 info.intact_end = state.offset
+                self._note_skipped(info, state)
                 return info
             info = _FileInfo(path=path, finished=True, schemas=dict(summary.schemas), channels=dict(summary.channels))
             stats = summary.statistics
@@ -251,6 +275,17 @@ class BagReader:
             for record in reader.iter_metadata():
                 info.metadata[record.name] = dict(record.metadata)
             return info
+
+    @staticmethod
+    def _skip(info: _FileInfo, offset: int, length: int, reason: str) -> None:
+        """Note a damaged record passed over (and warn, once per record however often the file is read)."""
+        if offset not in info.skipped:
+            info.skipped[offset] = SkippedStretch(info.path, offset, length, reason)
+            warnings.warn(str(info.skipped[offset]), DamagedBagWarning, stacklevel=4)
+
+    def _note_skipped(self, info: _FileInfo, state: ScanState) -> None:
+        for offset, length, reason in state.skipped:
+            self._skip(info, offset, length, reason)
 
     @staticmethod
     def _collect(info: _FileInfo, record: Any) -> None:
@@ -331,6 +366,11 @@ class BagReader:
         return merged
 
     @property
+    def skipped(self) -> tuple[SkippedStretch, ...]:
+        """Damaged records passed over so far, in every file (met when opening or reading: see the module docstring)."""
+        return tuple(stretch for info in self._files for _, stretch in sorted(info.skipped.items()))
+
+    @property
     def recovered(self) -> tuple[RecoveryReport, ...]:
         """One report per truncated file read with ``recover=True`` (empty when every file was finished)."""
         return tuple(f.report for f in self._files if f.report is not None)
@@ -360,15 +400,14 @@ class BagReader:
 
     def _indexed_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
         with open(info.path, "rb") as f:
-            reader = SeekingReader(f, validate_crcs=True)
-            iterator = reader.iter_messages(topics=None if wanted is None else sorted(wanted), start_time=start_ns, end_time=end_ns, log_time_order=True)
-            while True:
-                try:
-                    _, _, record = next(iterator)
-                except StopIteration:
-                    return
-                except DAMAGE_ERRORS as err:
-                    raise BagError(f"{info.path}: damaged chunk: {err}") from err
+            summary = SeekingReader(f, validate_crcs=True).get_summary()
+            assert summary is not None  # an indexed file has one
+            channels = None if wanted is None else {c.id for c in summary.channels.values() if c.topic in wanted}
+
+            def damaged(chunk: ChunkIndex, reason: str) -> None:
+                self._skip(info, chunk.chunk_start_offset, chunk.chunk_length, reason)
+
+            for record in indexed_messages(f, summary.chunk_indexes, channels, start_ns, end_ns, damaged):
                 message = self._make(info, record)
                 if message is not None:
                     yield message
@@ -388,7 +427,7 @@ class BagReader:
             raise BagError(f"{info.path}: unreadable sqlite3 bag: {err}") from err
 
     def _scanned_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
-        for record in iter_records(info.path, ScanState(), stop_at=info.intact_end, strict=True):
+        for record in iter_records(info.path, ScanState(), stop_at=info.intact_end, skip_damaged=True):
             if not isinstance(record, Message):
                 continue
             if (start_ns is not None and record.log_time < start_ns) or (end_ns is not None and record.log_time >= end_ns):
