@@ -6,10 +6,13 @@ Republishes ``sim/SIDE/image_raw`` (the simulator's mono8 images) on ``stereo/SI
 ``rgb8``, stamped with this process' own clock when the frame arrives plus ``clock_offset_s`` (a
 camera's hardware clock): left and right stamps then differ by the two processes' delivery jitter,
 as with two USB cameras, and lie in another clock than the nodes' when an offset is given.
+While the file ``cover_file`` exists (parameter; empty: never) the lens is capped: each frame goes out
+blank instead, in ``cover_encoding``: ``mono8`` uniform grey, or ``yuv422`` all zeros.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
@@ -25,6 +28,8 @@ def main() -> None:
     node = Node("camera_standin")
     side = str(node.declare_parameter("side", "left").value)
     offset = float(node.declare_parameter("clock_offset_s", 0.0).value)
+    cover_file = str(node.declare_parameter("cover_file", "").value)
+    cover_encoding = str(node.declare_parameter("cover_encoding", "mono8").value)
     reliable = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)  # what the learner subscribes by default
     pub = node.create_publisher(Image, f"stereo/{side}/image_raw", reliable)
 
@@ -32,6 +37,10 @@ def main() -> None:
         grey = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.step)[:, : msg.width]
         out = Image(height=msg.height, width=msg.width, encoding="rgb8", is_bigendian=0, step=3 * msg.width)
         out.data = np.repeat(grey[:, :, None], 3, axis=2).tobytes()
+        if cover_file and os.path.exists(cover_file):
+            blank = {"mono8": (1, 128), "yuv422": (2, 0)}[cover_encoding]
+            out.encoding, out.step = cover_encoding, blank[0] * msg.width
+            out.data = bytes([blank[1]]) * (out.step * msg.height)
         out.header.frame_id = f"{side}_camera"
         out.header.stamp = (node.get_clock().now() + Duration(seconds=offset)).to_msg()
         pub.publish(out)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from saccade_core.head import StereoPair
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_learner.matching import MatchOptions
@@ -100,3 +101,42 @@ def test_pipelined_exploration_gives_the_serial_records_and_keeps_them_when_a_mo
     kept = SampleSet.load(path)
     assert kept.n_saccades == 2
     np.testing.assert_array_equal(kept.records[1].points, runs[True].records[1].points)
+
+
+class _CoveredHead(_FailingHead):
+    """The simulated head whose camera shows a uniform grey pair for the captures in ``covered`` (a lens cap)."""
+
+    def __init__(self, head: SimulatedHead, covered: set[int]) -> None:
+        super().__init__(head, fail_at=0)
+        self.covered, self.captures = covered, 0
+
+    def capture(self):  # type: ignore[no-untyped-def]
+        pair = self._head.capture()
+        self.captures += 1
+        if self.captures in self.covered:
+            grey = np.full_like(pair.left, 128)
+            return StereoPair(grey, grey.copy(), pair.stamp, pair.state)
+        return pair
+
+
+def test_a_saccade_without_motion_vectors_is_reported_not_recorded_and_a_run_of_them_stops_the_exploration(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    head = _CoveredHead(SimulatedHead("bumblebee_ptu_d46", "lab", seed=6), covered={3})  # the view after saccade 2
+    steps: list[ExplorationStep] = []
+    path = tmp_path / "covered.samples"
+    with SampleSetWriter(path, SampleSetMetadata()) as writer:
+        result = explore(head, 5, ExplorationPlanner(head.limits, random_state=1), writer=writer, on_saccade=steps.append)
+    # saccades 2 and 3 see the grey frame (after and before the move): reported, not recorded; the run goes on
+    assert [s.recorded for s in steps] == [True, False, False, True, True]
+    assert "no image features in the view after the move" in steps[1].empty_reason
+    assert "no image features in the view before the move" in steps[2].empty_reason
+    assert result.success and (result.n_saccades, result.n_empty) == (3, 2) and "2 of them yielded no motion vectors" in result.message
+    loaded = SampleSet.load(path)
+    assert loaded.n_saccades == 3 and min(r.n_samples for r in loaded.records) > 0
+    # the lens stays capped: the third empty saccade in a row stops the run, saying why
+    capped = _CoveredHead(SimulatedHead("bumblebee_ptu_d46", "lab", seed=6), covered=set(range(3, 100)))
+    stopped = explore(capped, 20, ExplorationPlanner(capped.limits, random_state=1), max_empty=3, pipeline=False)
+    assert not stopped.success and (stopped.n_saccades, stopped.n_empty) == (1, 3), stopped.message
+    assert "stopped after 4 of 20 saccades: the last 3 saccades yielded no motion vectors" in stopped.message
+    assert "camera covered or blind" in stopped.message
+    with pytest.raises(ValueError, match="max_empty must be a positive integer, got 0"):
+        explore(head, 1, ExplorationPlanner(head.limits), max_empty=0)

@@ -249,6 +249,7 @@ def learn_from_bag(
         segmentation=mode, skipped=tuple(skipped), seconds=time.monotonic() - started, bag_seconds=reader.duration_s,
         samples_path=None if samples_path is None else Path(samples_path), model_path=trained, success=ok,
         message=(f"{len(records)} saccades, {sample_set.n_samples} samples from {n_views} settled views" if ok else "no saccade found in the bag")
+                + (f"; {out.n_empty} saccade(s) without motion vectors not recorded" if out.n_empty else "")
                 + (f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag: {reader.skipped[0]}" if reader.skipped else ""),
     )  # fmt: skip
 
@@ -280,7 +281,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             criteria=SettleCriteria(tolerance_deg=args.tolerance, settle_s=args.settle),
             match_options=MatchOptions(ratio=args.ratio) if args.ratio > 0 else MatchOptions(),
             model_path=args.model, model_params={"n_prototypes": args.prototypes}, workers=args.workers,
-            on_saccade=lambda k, r: print(f"saccade {k}: {r.n_samples} motion vectors", flush=True),
+            on_saccade=lambda k, r: print(f"saccade {k}: {r.n_samples} motion vectors" if k >= 0 else
+                                          "a saccade without motion vectors: not recorded", flush=True),
         )  # fmt: skip
     except (BagError, OSError, ValueError) as err:
         print(f"learn_from_bag: {err}", file=sys.stderr)

@@ -7,7 +7,9 @@ a live graph (its ``observe`` mode) both get settled stereo pairs and the saccad
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
 view before the next), matches each saccade with the project's matching
 (:func:`~saccade_learner.matching.match_saccade`) and appends the records to a sample set in
-saccade order, each fsynced, whatever order the threads finish in. OpenCV's SIFT and numpy release
+saccade order, each fsynced, whatever order the threads finish in. A saccade that yields no motion
+vector (views without features: a covered or blind camera, a surface without texture) is not
+recorded: it is counted (:attr:`SaccadeCollector.n_empty`) and reported to the callbacks with index -1. OpenCV's SIFT and numpy release
 the GIL, so ``workers`` threads run views and saccades in parallel. Pure: no ROS.
 """
 
@@ -51,14 +53,16 @@ class SaccadeCollector:
         Or a writer already open, to append to (the caller closes it). Neither: records are kept in
         memory only (:attr:`records`).
     on_saccade:
-        Called with ``(index, record)`` after each record is appended (on the caller's thread).
+        Called with ``(index, record)`` after each record is appended (on the caller's thread); index -1 for
+        a saccade that yielded no motion vector and was not recorded.
     workers:
         Threads for SIFT and matching (>= 1); the records do not depend on it.
     keep_records:
         Keep every record in :attr:`records` (``False``: only the count, for long explorations).
 
-    Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_views`, :attr:`image_size`, and
-    :attr:`wait_seconds`, the time the caller spent blocked on unfinished matches.
+    Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_empty` (saccades without motion vectors, not
+    recorded), :attr:`n_views`, :attr:`image_size`, and :attr:`wait_seconds`, the time the caller spent
+    blocked on unfinished matches.
     """
 
     def __init__(
@@ -82,6 +86,7 @@ class SaccadeCollector:
         self.records: list[SaccadeRecord] = []
         self.keep_records = bool(keep_records)
         self.n_records = 0
+        self.n_empty = 0
         self.wait_seconds = 0.0
         self.writer: SampleSetWriter | None = writer
         self._owns_writer = writer is None
@@ -119,7 +124,8 @@ class SaccadeCollector:
     ) -> None:
         """Match one saccade (``states``: measured start and end, default the views'); appended once all before it are.
 
-        ``then(index, record, motion)`` runs once it is appended (on the caller's thread). Afterwards at
+        ``then(index, record, motion)`` runs once it is appended (on the caller's thread; index -1: it yielded no
+        motion vector and was not recorded). Afterwards at
         most ``keep`` saccades stay unfinished (default ``2 * workers``): the caller waits for the rest.
         """
         start, end = states if states is not None else (None, None)
@@ -151,7 +157,7 @@ class SaccadeCollector:
         self.saccade(before, after, saccade.target, saccade.after.stamp, KIND_EXPLORE)
 
     def append_done(self) -> int:
-        """Append the records already matched, in order, without waiting; returns how many."""
+        """Append the records already matched, in order, without waiting; returns how many were appended."""
         with self._lock:
             return self._drain(keep=len(self._pending))
 
@@ -167,13 +173,17 @@ class SaccadeCollector:
             t = time.monotonic()
             record, motion = future.result()
             self.wait_seconds += time.monotonic() - t
-            if self.open_writer is not None and self.writer is None:
-                self.writer = self.open_writer(self.image_size)
-            index = self.writer.append(record) if self.writer is not None else self.n_records
-            if self.keep_records:
-                self.records.append(record)
-            self.n_records += 1
-            appended += 1
+            if len(motion) == 0:  # nothing to learn from: counted, not recorded
+                index = -1
+                self.n_empty += 1
+            else:
+                if self.open_writer is not None and self.writer is None:
+                    self.writer = self.open_writer(self.image_size)
+                index = self.writer.append(record) if self.writer is not None else self.n_records
+                if self.keep_records:
+                    self.records.append(record)
+                self.n_records += 1
+                appended += 1
             if self.on_saccade is not None:
                 self.on_saccade(index, record)
             if then is not None:

@@ -8,6 +8,11 @@ sample set. The planner needs only the measured states, so the features of a sac
 and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
 the same that learns from bags and observed streams. The offline experiments drive it with the direct
 simulated head; the learner node drives it with the live ROS head. There is no second copy of this loop.
+
+A saccade whose views share no feature (a covered or blind camera, frames of a surface without
+texture) yields no motion vector: it is not recorded, it is reported (:attr:`ExplorationStep.recorded`
+false, with the reason) and counted (:attr:`ExplorationResult.n_empty`), and ``max_empty`` of them in a
+row stop the exploration, saying why.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from saccade_core.head import Head, HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures
+from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, why_no_motion
 from saccade_learner.samples import SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
@@ -33,7 +38,7 @@ __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
 class ExplorationStep:
     """What one exploratory saccade produced (given to the ``on_saccade`` callback)."""
 
-    index: int  # saccade index in the sample set
+    index: int  # saccade index in the sample set; -1: it yielded no motion vector and was not recorded
     target: HeadState  # commanded state s(t+1) [deg]
     motion: MotionVectors  # matched motion vectors (start/end states are the measured ones)
     record: SaccadeRecord  # what was appended to the sample set
@@ -42,22 +47,29 @@ class ExplorationStep:
     after_pair: StereoPair  # the images after the saccade (for debug pictures)
     seconds: float  # wall-clock time of this saccade (move + capture + SIFT + matching + write)
     command_stamp: float = float("nan")  # when the move was commanded, in the head's clock (NaN: the head does not say)
+    empty_reason: str = ""  # why it yielded no motion vector (not recorded)
+
+    @property
+    def recorded(self) -> bool:
+        """Whether the saccade was recorded (it yielded motion vectors)."""
+        return self.index >= 0
 
 
 @dataclass(frozen=True, eq=False)
 class ExplorationResult:
     """Outcome of :func:`explore`."""
 
-    n_saccades: int  # saccades completed in this call
+    n_saccades: int  # saccades recorded in this call
     n_samples: int  # motion vectors collected in this call
     states: npt.NDArray[np.float64]  # (n_saccades + 1, 2) measured states visited in this call [deg]
-    success: bool  # all requested saccades done
+    success: bool  # all requested saccades made (those without motion vectors counted in n_empty), not stopped
     message: str
     seconds: float  # wall-clock duration
     move_seconds: float = 0.0  # of it: planning and head.move_to (the move and its settling)
     plan_seconds: float = 0.0  # of move_seconds: choosing the next states
     capture_seconds: float = 0.0  # in head.capture (waiting for a fresh stereo pair)
     wait_seconds: float = 0.0  # waiting for SIFT and matching not hidden behind a move (all of it without pipeline)
+    n_empty: int = 0  # saccades made that yielded no motion vector (not recorded)
 
 
 def explore(
@@ -73,6 +85,7 @@ def explore(
     should_stop: Callable[[], bool] | None = None,
     pipeline: bool = True,
     depth: int = 1,
+    max_empty: int = 5,
 ) -> ExplorationResult:
     """Make ``n_saccades`` exploratory saccades with ``head``.
 
@@ -111,6 +124,8 @@ def explore(
         raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
     if isinstance(depth, bool) or int(depth) != depth or depth < 1:
         raise ValueError(f"depth must be a positive integer, got {depth!r}")
+    if isinstance(max_empty, bool) or int(max_empty) != max_empty or max_empty < 1:
+        raise ValueError(f"max_empty must be a positive integer, got {max_empty!r}")
     extractor = extractor if extractor is not None else FeatureExtractor()
     history: list[tuple[float, float]] = [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
     start_time = time.monotonic()
@@ -121,7 +136,8 @@ def explore(
     collector = SaccadeCollector(extractor, match_options, writer=writer, workers=1, keep_records=False)
     keep = int(depth) if pipeline else 0
     spent = {"move": 0.0, "plan": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
-    counts = {"samples": 0}
+    counts = {"samples": 0, "empty_in_a_row": 0}
+    stop_reason: list[str] = []  # set when max_empty saccades in a row yielded nothing
     # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
     # saccade k + depth + 1, the latest that is always matched by then, pipelined or not: the same trajectory either way.
     matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
@@ -139,10 +155,15 @@ def explore(
         def then(index: int, record: SaccadeRecord, motion: MotionVectors) -> None:
             matched.append(motion)
             counts["samples"] += len(motion)
+            why = "" if index >= 0 else why_no_motion(before.result(), after.result(), match_options)
+            counts["empty_in_a_row"] = 0 if index >= 0 else counts["empty_in_a_row"] + 1
+            if counts["empty_in_a_row"] >= max_empty and not stop_reason:
+                stop_reason.append(f"the last {counts['empty_in_a_row']} saccades yielded no motion vectors ({why}): is the "
+                                   "camera covered or blind, or facing a surface without texture?")  # fmt: skip
             if on_saccade is not None:
                 on_saccade(ExplorationStep(index=index, target=target, motion=motion, record=record, before=before.result(),
                                            after=after.result(), after_pair=pair, seconds=time.monotonic() - started,
-                                           command_stamp=command_stamp))  # fmt: skip
+                                           command_stamp=command_stamp, empty_reason=why))  # fmt: skip
 
         return then
 
@@ -156,6 +177,9 @@ def explore(
         for started in range(int(n_saccades)):
             if should_stop is not None and should_stop():
                 message = f"stopped on request after {started} of {n_saccades} saccades"
+                break
+            if stop_reason:
+                message = f"stopped after {started} of {n_saccades} saccades: {stop_reason[0]}"
                 break
             t0 = time.monotonic()
             feed_planner(started - int(depth))
@@ -177,7 +201,11 @@ def explore(
             collector.finish()  # saccades already matched (or being matched) are kept, also when a move failed
         finally:
             collector.close()
-    done = collector.n_records
+    done, empty = collector.n_records, collector.n_empty
+    if empty:
+        message += f" ({empty} of them yielded no motion vectors and {'were' if empty > 1 else 'was'} not recorded)"
+    if stop_reason and not message.startswith("stopped"):  # the last saccades of the run were the empty ones
+        message += f"; {stop_reason[0]}"
     if done:
         message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s "
                     f"(plan {spent['plan'] / done:.4f} s), "
@@ -186,11 +214,12 @@ def explore(
         n_saccades=done,
         n_samples=counts["samples"],
         states=np.array(states, dtype=np.float64),
-        success=done == n_saccades,
+        success=done + empty == n_saccades and not stop_reason,
         message=message,
         seconds=time.monotonic() - start_time,
         move_seconds=spent["move"],
         plan_seconds=spent["plan"],
         capture_seconds=spent["capture"],
         wait_seconds=collector.wait_seconds,
+        n_empty=empty,
     )

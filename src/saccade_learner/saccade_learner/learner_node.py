@@ -3,6 +3,9 @@
 Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_learner.explorer.explore`
 through a :class:`~saccade_ros.head_ros.RosHead`, appending every saccade durably to the sample
 set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
+A saccade that yields no motion vector (a covered or blind camera, frames without texture) is not
+recorded: the feedback and the result count it (``saccades_empty``), its ``Saccade`` message has
+``success`` false and says why, and ``max_empty_saccades`` of them in a row stop the run.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
 (:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
@@ -28,7 +31,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +49,7 @@ from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import Train
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.explorer import ExplorationResult, ExplorationStep, explore
 from saccade_learner.forward_model import ModelFileError
 from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
@@ -91,6 +94,9 @@ PARAMETERS: ParameterTable = (
                                  "view, learned from the motion vectors (the paper: 50)", 0.0, 360.0)),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
+    ("max_empty_saccades", 5, ints("exploration: this many saccades in a row that yield no motion vector (views without "
+                                   "features: a covered or blind camera, a surface without texture) stop the run; none "
+                                   "of them is recorded", 1, 100000)),
     ("pipeline_depth", 1, ints("exploration: saccades whose SIFT and matching may still run while the head makes the next "
                                "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
                                "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
@@ -176,60 +182,67 @@ class LearnerNode(Node):
             goal_handle.abort()
             return result
         result.dataset = str(path)
-        total, done = [0], [0]  # motion vectors in the set, saccades appended by this goal (also when it fails)
-        notes: list[str] = []  # what reading or resuming the sample set found (a torn last record dropped, ...)
+        progress = _Progress()  # also when the run fails: what it appended
         with self._busy:
             try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                resume = path.exists()
-                with _file_notes(self.get_logger(), notes):
-                    existing = SampleSet.load(path) if resume else None
-                visited = existing.states if existing is not None else None
-                before = existing.n_samples if existing is not None else 0
-                if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
-                    self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
-                metadata = SampleSetMetadata(rig=str(self.get_parameter("rig").value),
-                                             scene=str(self.get_parameter("scene").value),
-                                             seed=int(self.get_parameter("random_seed").value))  # fmt: skip
-                total[0] = before
-
-                def report(step: ExplorationStep, saccades_done: int, samples: int) -> None:
-                    self._publish_saccade(step)
-                    pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
-                    goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
-
-                def on_saccade(step: ExplorationStep) -> None:
-                    # the messages are built and sent on their own thread, in order, while the head makes the next
-                    # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
-                    total[0] += len(step.motion)
-                    done[0] += 1
-                    reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
-
-                with _file_notes(self.get_logger(), notes):
-                    writer = SampleSetWriter(path, None if resume else metadata, resume=resume)
-                with writer, ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:
-                    run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
-                                  visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
-                                  should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
+                run = self._explore_into(path, goal_handle, progress)
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
-                result.saccades_done, result.samples = done[0], total[0]
+                result.saccades_done, result.saccades_empty, result.samples = progress.done, progress.empty, progress.samples
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
-                result.message = f"exploration failed after {done[0]} saccades (saved in {path}): {error}{why}"
+                result.message = f"exploration failed after {progress.done} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
-        result.saccades_done, result.samples = run.n_saccades, total[0]
+        result.saccades_done, result.saccades_empty, result.samples = run.n_saccades, run.n_empty, progress.samples
         counts = self.head.image_counts
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
-        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}; {images}"
-        result.message += "".join(f"; {note}" for note in notes)
+        result.success, result.message = run.success, f"{run.message}; {progress.samples} motion vectors in {path}; {images}"
+        result.message += "".join(f"; {note}" for note in progress.notes)
+        log_outcome(self.get_logger(), run.success, f"explore: {run.message}", "warning")
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
             goal_handle.succeed()
         return result
+
+    def _explore_into(self, path: Path, goal_handle: ServerGoalHandle, progress: _Progress) -> ExplorationResult:
+        """The exploration of one goal, appended to the sample set at ``path`` (resumed if it exists)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        resume = path.exists()
+        with _file_notes(self.get_logger(), progress.notes):
+            existing = SampleSet.load(path) if resume else None
+        visited = existing.states if existing is not None else None
+        progress.samples = existing.n_samples if existing is not None else 0
+        if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
+            self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
+        p = self.get_parameter
+        metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value))
+
+        def report(step: ExplorationStep, done: int, empty: int, samples: int) -> None:
+            self._publish_saccade(step)
+            pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
+            goal_handle.publish_feedback(Explore.Feedback(saccades_done=done, saccades_empty=empty, samples=samples,
+                                                          last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))  # fmt: skip
+
+        def on_saccade(step: ExplorationStep) -> None:
+            # the messages are built and sent on their own thread, in order, while the head makes the next
+            # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
+            progress.samples += len(step.motion)
+            progress.done += step.recorded
+            progress.empty += not step.recorded
+            if not step.recorded:
+                self.get_logger().warning(f"explore: a saccade to ({step.target.pan:.2f}, {step.target.tilt:.2f}) deg yielded no "
+                                          f"motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
+            reporter.submit(report, step, progress.done, progress.empty, progress.samples).add_done_callback(self._report_failed)
+
+        with _file_notes(self.get_logger(), progress.notes):
+            writer = SampleSetWriter(path, None if resume else metadata, resume=resume)
+        with writer, ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:
+            return explore(self.head, int(goal_handle.request.saccades), self.planner, writer=writer, match_options=self.match_options,
+                           visited=visited, on_saccade=on_saccade, depth=int(p("pipeline_depth").value),
+                           max_empty=int(p("max_empty_saccades").value),
+                           should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
 
     def _report_failed(self, future: Future[None]) -> None:
         """Log a saccade's report that failed (its record is in the sample set all the same)."""
@@ -239,8 +252,9 @@ class LearnerNode(Node):
 
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
+        message = f"{len(step.motion)} motion vectors" if step.recorded else f"no motion vectors, not recorded: {step.empty_reason}"
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+                                           command_stamp=step.command_stamp, success=step.recorded, message=message))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
             self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
@@ -307,8 +321,10 @@ class LearnerNode(Node):
             observation.collector.append_done()
 
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
+        recorded = record.n_samples > 0  # one without motion vectors is not recorded
+        message = f"observed: {record.n_samples} motion vectors" if recorded else "observed: no motion vectors, not recorded"
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           message=f"observed: {record.n_samples} motion vectors"))  # fmt: skip
+                                           success=recorded, message=message))  # fmt: skip
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
@@ -358,6 +374,16 @@ class LearnerNode(Node):
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
+
+
+@dataclass
+class _Progress:
+    """What an explore goal has appended so far (its feedback, and its result when it fails)."""
+
+    samples: int = 0  # motion vectors in the sample set
+    done: int = 0  # saccades recorded
+    empty: int = 0  # saccades that yielded no motion vectors
+    notes: list[str] = field(default_factory=list)  # what reading or resuming the sample set found
 
 
 class _Observation:

@@ -39,6 +39,7 @@ __all__ = [
     "match_saccade",
     "match_stereo",
     "mutual_matches",
+    "why_no_motion",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -410,3 +411,18 @@ def match_saccade(
         indices=quad,
         image_size=before.left.image_size,
     )
+
+
+def why_no_motion(before: StereoFeatures, after: StereoFeatures, options: MatchOptions | None = None) -> str:
+    """Why a saccade from ``before`` to ``after`` yielded no motion vector, for a person: a view without features
+    (a covered, blind or dark camera, a surface without texture), a view without stereo correspondences, or views
+    that share no feature (the scene changed, the move was too large for the field of view)."""
+    opts = options if options is not None else MatchOptions()
+    for name, view in (("before", before), ("after", after)):
+        if not len(view.left) or not len(view.right):
+            return (f"no image features in the view {name} the move ({len(view.left)} left, {len(view.right)} right: "
+                    "a textureless, blank or dark image)")  # fmt: skip
+    pairs = (len(before.stereo_matches(opts)), len(after.stereo_matches(opts)))
+    if not all(pairs):
+        return f"no stereo correspondences in the view {'before' if not pairs[0] else 'after'} the move"
+    return f"{pairs[0]} and {pairs[1]} stereo correspondences before and after the move, none of them seen in both"
