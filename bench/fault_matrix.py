@@ -41,6 +41,7 @@ from saccade_bringup.graph import Graph, NodeSpec, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_learner.samples import SampleSet
+from saccade_ros.requests_ros import Requests
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 from saccade_sim.rig import load_rig
 
@@ -50,7 +51,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 @dataclass
 class Live:
-    """The running graph and the script's client node."""
+    """The running graph and the script's client node (its requests through :class:`~saccade_ros.requests_ros.Requests`:
+    one lost to a restarting server is sent again, as every client of ours does)."""
 
     graph: Graph
     node: Node
@@ -59,36 +61,34 @@ class Live:
     train: Any
     centre: Any
     states: list[JointState] = field(default_factory=list)
+    resent: list[str] = field(default_factory=list)  # what the requests said when they sent a request again
+
+    def __post_init__(self) -> None:
+        self.requests = Requests(self.node, log=self.resent.append)
 
     def spin(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            rclpy.spin_once(self.node, timeout_sec=0.05)
+        self.requests.spin(seconds)
 
     def wait(self, future: Any, timeout: float, what: str) -> Any:
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"no answer from {what} within {timeout:.0f} s")
-            rclpy.spin_once(self.node, timeout_sec=0.05)
-        return future.result()
+        """One request's answer, as it is (not sent again)."""
+        return self.requests.wait(future, timeout, what)
 
     def ready(self, timeout: float = 60.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if self.explore.server_is_ready() and self.train.service_is_ready() and self.centre.service_is_ready():
-                return True
-            rclpy.spin_once(self.node, timeout_sec=0.1)
-        return False
+        try:
+            self.requests.wait_for(lambda: self.explore.server_is_ready() and self.train.service_is_ready()
+                                   and self.centre.service_is_ready(), timeout, "the servers")  # fmt: skip
+        except TimeoutError:
+            return False
+        return True
 
     def run_explore(self, saccades: int, dataset: str = "", timeout: float = 90.0) -> Explore.Result:
-        handle = self.wait(self.explore.send_goal_async(Explore.Goal(saccades=saccades, dataset=dataset)), 30.0, "learner/explore")
+        handle = self.requests.send_goal(self.explore, Explore.Goal(saccades=saccades, dataset=dataset), timeout=10.0)
         if not handle.accepted:
             raise RuntimeError("explore goal rejected")
-        return self.wait(handle.get_result_async(), timeout, "learner/explore result").result
+        return self.requests.result(handle, timeout=timeout).result
 
     def call(self, client: Any, request: Any, timeout: float = 120.0) -> Any:
-        return self.wait(client.call_async(request), timeout, client.srv_name)
+        return self.requests.call(client, request, timeout=timeout)
 
     def alive(self, *names: str) -> bool:
         failed = self.graph.failed()
@@ -219,7 +219,7 @@ def _foreign_model(live: Live) -> tuple[str, bool]:
             f"restored: {after.message[:30]!r}"), ok  # fmt: skip
 
 
-@case("request paths outside the data directory, /etc/passwd, /dev/zero, a FIFO")
+@case("request paths outside the data directory, new directories, the model file, /etc/passwd, /dev/zero, a FIFO")
 def _paths(live: Live) -> tuple[str, bool]:
     outside = Path(tempfile.mkdtemp()) / "new" / "x.samples"
     fifo = live.work / "pipe.samples"
@@ -227,6 +227,10 @@ def _paths(live: Live) -> tuple[str, bool]:
     answers = []
     explore = live.run_explore(1, dataset=str(outside), timeout=30.0)
     answers.append(("explore outside", not explore.success and not outside.exists(), explore.message))
+    for name, dataset in (("explore new dirs", "new/deeper/x.samples"), ("explore onto the model", "forward.model")):
+        refused = live.run_explore(1, dataset=dataset, timeout=30.0)
+        answers.append((name, not refused.success and refused.message.startswith("refused") and not (live.work / "new").exists(),
+                        refused.message))  # fmt: skip
     for name, path in (("passwd", "/etc/passwd"), ("zero", "/dev/zero"), ("fifo", str(fifo))):
         t0 = time.monotonic()
         res = live.call(live.train, Train.Request(prototypes=100, dataset=path), timeout=30.0)
@@ -278,6 +282,175 @@ def _controller_restart(live: Live) -> tuple[str, bool]:
         return bool(res.message), str(res.message)
 
     return _killed_server(live, "controller", live.centre, ask)
+
+
+def _respawned_under_old_client(live: Live, name: str) -> float:
+    """SIGKILL ``name`` and start it again at once (a supervisor's respawn, the client never sees it gone); wait for the
+    new one's "ready" line; the seconds from the kill to it."""
+    log = live.work / "logs" / f"{name}.log"
+    before = log.read_text(errors="replace").count("ready:")
+    t0 = time.monotonic()
+    live.graph.restart(name)
+    while log.read_text(errors="replace").count("ready:") == before:
+        if time.monotonic() - t0 > 60.0:
+            raise TimeoutError(f"the restarted {name} did not log ready within 60 s")
+        live.spin(0.1)
+    return time.monotonic() - t0
+
+
+def _old_client(live: Live, name: str, raw: Callable[[], tuple[bool, str]], remedy: Callable[[], tuple[bool, str]]) -> tuple[str, bool]:
+    """Respawned at once under a client that never saw it gone: one plain request (no retry) sent right after the new
+    server's "ready" line must be answered (the server's part); one sent at once after a second respawn, to the dead
+    server, must be answered through the requests' retry (the client's part)."""
+    ready_s = _respawned_under_old_client(live, name)
+    raw_ok, raw_message = raw()
+    live.resent.clear()
+    live.graph.restart(name)
+    t0 = time.monotonic()
+    remedy_ok, remedy_message = remedy()
+    took = time.monotonic() - t0
+    return (f"ready {ready_s:.1f} s after the kill; a plain request then: {'answered' if raw_ok else 'LOST'} "
+            f"({raw_message[:40]!r}); one sent at once: {'answered' if remedy_ok else 'LOST'} in {took:.1f} s after "
+            f"{len(live.resent)} resend(s)"), raw_ok and remedy_ok  # fmt: skip
+
+
+@case("learner SIGKILLed and respawned at once under an old client: the first goal after 'ready' and one sent at once")
+def _learner_old_client(live: Live) -> tuple[str, bool]:
+    def raw() -> tuple[bool, str]:
+        try:
+            handle = live.wait(live.explore.send_goal_async(Explore.Goal(saccades=1)), 30.0, "learner/explore goal")
+            result = live.wait(handle.get_result_async(), 60.0, "learner/explore result").result
+        except TimeoutError as error:
+            return False, str(error)
+        return bool(result.success), str(result.message)
+
+    def remedy() -> tuple[bool, str]:
+        result = live.run_explore(1, timeout=60.0)
+        return bool(result.success), str(result.message)
+
+    return _old_client(live, "learner", raw, remedy)
+
+
+@case("controller SIGKILLed and respawned at once under an old client: the first request after 'ready' and one sent at once")
+def _controller_old_client(live: Live) -> tuple[str, bool]:
+    def raw() -> tuple[bool, str]:
+        try:
+            res = live.wait(live.centre.call_async(CenterFeature.Request(random_feature=True)), 60.0, "controller/center_feature")
+        except TimeoutError as error:
+            return False, str(error)
+        return bool(res.message), str(res.message)
+
+    def remedy() -> tuple[bool, str]:
+        res = live.call(live.centre, CenterFeature.Request(random_feature=True), timeout=60.0)
+        return bool(res.message), str(res.message)
+
+    return _old_client(live, "controller", raw, remedy)
+
+
+@case("a flipped byte in the last record's length field, then explore (the learner resumes)")
+def _last_record(live: Live) -> tuple[str, bool]:
+    path = live.work / "explore.samples"
+    before = SampleSet.load(path)
+    data = bytearray(path.read_bytes())
+    last = data.rindex(b"SREC")
+    data[last + 5] ^= 0x20
+    path.write_bytes(bytes(data))
+    result = live.run_explore(1, timeout=60.0)
+    after = SampleSet.load(path, strict=True)  # mended on resume: it reads clean
+    kept = after.n_saccades == before.n_saccades + 1 and after.records[before.n_saccades - 1].n_samples == before.records[-1].n_samples
+    said = "length field is damaged" in result.message and "rewritten" in result.message
+    return (f"{before.n_saccades} -> {after.n_saccades} saccades; the answer says so: {said}; "
+            f"{result.message[:50]!r}"), result.success and kept and said  # fmt: skip
+
+
+def _blank_images(live: Live, seconds: float) -> int:
+    """Publish textureless stereo pairs (uniform grey mono8, all-zero yuv422) for ``seconds``; how many."""
+    pubs = [live.node.create_publisher(Image, f"stereo/{side}/image_raw", RELIABLE) for side in ("left", "right")]
+    live.spin(0.5)
+    kinds = [("mono8", 1, 128), ("yuv422", 2, 0)]
+    sent, deadline = 0, time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        encoding, depth, value = kinds[sent % 2]
+        stamp = live.node.get_clock().now().to_msg()
+        for pub in pubs:
+            msg = Image(height=480, width=640, encoding=encoding, step=640 * depth, data=bytes([value]) * (640 * 480 * depth))
+            msg.header.stamp = stamp
+            pub.publish(msg)
+        sent += 1
+        live.spin(0.02)
+    return sent
+
+
+@case("textureless frames (uniform grey, all-zero yuv422) during an explore")
+def _textureless(live: Live) -> tuple[str, bool]:
+    before = SampleSet.load(live.work / "explore.samples").n_saccades
+    handle = live.requests.send_goal(live.explore, Explore.Goal(saccades=6), timeout=10.0)
+    future = handle.get_result_async()
+    sent = _blank_images(live, 8.0)
+    result = live.wait(future, 120.0, "learner/explore result").result
+    samples = SampleSet.load(live.work / "explore.samples")
+    new = samples.records[before:]
+    empty_stored = sum(1 for r in new if r.n_samples == 0)
+    ok = (live.alive("learner") and result.saccades_empty >= 1 and empty_stored == 0 and len(new) == result.saccades_done
+          and "no motion vectors" in result.message)  # fmt: skip
+    return (f"{sent} blank pairs; {result.saccades_done} saccades recorded, {result.saccades_empty} without motion vectors "
+            f"(reported, {empty_stored} stored); {result.message[:60]!r}"), ok  # fmt: skip
+
+
+@case("a bag with a damaged chunk in the middle: play and bag_learning read past it")
+def _damaged_bag(live: Live) -> tuple[str, bool]:
+    bag = live.work / "damaged.mcap"
+    data = bytearray((Path(__file__).resolve().parents[1] / "bags" / "sim_explore_small.mcap").read_bytes())
+    data[len(data) // 2 : len(data) // 2 + 64] = bytes(64)
+    bag.write_bytes(bytes(data))
+    outcomes, ok = [], True
+    for extra in ([], ["--recover"]):
+        played = _exit(["-m", "saccade_bag.play_node", str(bag), "--rate", "20", "--topics", "/joint_states", *extra])
+        learned = _exit(["-m", "saccade_bag.bag_learning", str(bag), "-o", str(live.work / f"bag{len(extra)}.samples"), *extra])
+        count = SampleSet.load(live.work / f"bag{len(extra)}.samples").n_saccades if learned.returncode == 0 else 0
+        ok = ok and played.returncode == 0 and "passed over 1 damaged" in played.stdout and learned.returncode == 0 and count > 0
+        ok = ok and "passed over 1 damaged" in learned.stdout
+        outcomes.append(f"play{' --recover' * bool(extra)}: exit {played.returncode}; bag_learning: exit {learned.returncode}, {count} saccades")
+    return "; ".join(outcomes), ok
+
+
+@case("SIGTERM to bringup: every node it started stops")
+def _bringup_sigterm(live: Live) -> tuple[str, bool]:
+    work = live.work / "bringup"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50))
+    proc = subprocess.Popen([sys.executable, "-m", "saccade_bringup.bringup", "--workdir", str(work)], env=env,
+                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+
+    def nodes() -> list[int]:
+        found = []
+        for entry in Path("/proc").iterdir():
+            try:
+                if entry.name.isdigit() and int(entry.name) != proc.pid and str(work) in (entry / "cmdline").read_text(errors="replace"):
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+        return found
+
+    try:
+        deadline = time.monotonic() + 60.0
+        while not all((work / "logs" / f"{n}.log").is_file() and "ready" in (work / "logs" / f"{n}.log").read_text(errors="replace")
+                      for n in ("learner", "controller")):  # fmt: skip
+            if time.monotonic() > deadline:
+                return f"bringup's nodes did not come up; {nodes()}", False
+            time.sleep(0.2)
+        started = len(nodes())
+        t0 = time.monotonic()
+        os.kill(proc.pid, signal.SIGTERM)  # bringup alone, as kill, systemd or timeout do
+        code = proc.wait(timeout=30)
+        while nodes() and time.monotonic() - t0 < 20.0:
+            time.sleep(0.1)
+        left = nodes()
+        return f"{started} nodes; bringup exit {code}; {len(left)} left {time.monotonic() - t0:.1f} s after the SIGTERM", started == 4 and code == 0 and not left
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        for pid in nodes():
+            os.kill(pid, signal.SIGKILL)
 
 
 @case("ptu_driver SIGKILLed and restarted: the next moves happen")

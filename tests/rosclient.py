@@ -1,4 +1,8 @@
-"""An in-test rclpy node (own context and domain) for talking to node processes over real DDS."""
+"""An in-test rclpy node (own context and domain) for talking to node processes over real DDS.
+
+Requests go through :class:`saccade_ros.requests_ros.Requests` (:func:`requests`): one sent to a server
+that has died or is restarting is sent again, as every client of ours does.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,9 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-__all__ = ["client_node", "spin_until"]
+from saccade_ros.requests_ros import Requests
+
+__all__ = ["client_node", "requests", "spin_until"]
 
 
 @contextmanager
@@ -41,3 +47,8 @@ def spin_until(executor: SingleThreadedExecutor, done: Callable[[], Any], timeou
             return True
         executor.spin_once(timeout_sec=0.05)
     return bool(done())
+
+
+def requests(node: Node, executor: SingleThreadedExecutor) -> Requests:
+    """Service calls, action goals and results of ``node`` over ``executor``, sent again when lost (a server's restart)."""
+    return Requests(node, executor)

@@ -15,7 +15,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosclient import spin_until
+from rosclient import requests
 from rosproc import ros_env
 from std_srvs.srv import Trigger
 
@@ -71,18 +71,13 @@ def wait_for_path(path: Path, timeout: float = 10.0) -> None:
 
 def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str, request: Any, timeout: float = 15.0,
          attempts: int = 1) -> Any:  # fmt: skip
-    """One service call. ``attempts > 1`` re-sends an unanswered request (for idempotent services only): a
-    fresh client's first request can go unanswered under Fast DDS when the service's reply writer has not
-    yet matched the client's reader, though ``wait_for_service`` returned (seen once in CI)."""
+    """One service call (:func:`rosclient.requests`: sent again when the server it went to is gone). ``attempts > 1``
+    also re-sends a request unanswered for ``timeout / attempts`` s (for idempotent services only)."""
     client = node.create_client(srv_type, name)
     try:
-        assert client.wait_for_service(timeout_sec=timeout), f"service {name} did not appear"
-        for _ in range(attempts):
-            future = client.call_async(request)
-            if spin_until(executor, future.done, timeout / attempts):
-                return future.result()
-            client.remove_pending_request(future)
-        raise AssertionError(f"no answer from {name} in {attempts} attempt(s) within {timeout} s")
+        return requests(node, executor).call(client, request, timeout=timeout / attempts, attempts=attempts, ready_timeout=timeout)
+    except TimeoutError as error:
+        raise AssertionError(f"{name}: {error}") from error
     finally:
         node.destroy_client(client)
 

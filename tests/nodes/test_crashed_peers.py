@@ -1,9 +1,12 @@
 """A peer that dies without a goodbye (SIGKILL) must neither stall the others nor linger as a ghost, over real DDS.
 
-Two faults the fault matrix found: with Fast DDS's shared memory a SIGKILLed image subscriber stalled
-the sim's image stream to every subscriber for good (eProsima/Fast-DDS#5469); and a SIGKILLed server
-stayed "ready" for its clients for Fast DDS's 20 s lease, every request sent to it lost. Our nodes
-talk UDP and announce a 4 s lease (``saccade_ros.node.init_ros``).
+Faults the fault matrix found: with Fast DDS's shared memory a SIGKILLed image subscriber stalled
+the sim's image stream to every subscriber for good (eProsima/Fast-DDS#5469); a SIGKILLed server
+stayed "ready" for its clients for Fast DDS's 20 s lease, every request sent to it lost; and a server
+respawned at once lost the requests of a running client until the dead one's lease was over. Our
+nodes talk UDP, announce a 4 s lease (``saccade_ros.node.init_ros``) and offer their services once a
+predecessor's lease is surely over (``saccade_ros.request_servers_ros``); our clients send a lost
+request again (``saccade_ros.requests_ros``).
 """
 
 from __future__ import annotations
@@ -18,10 +21,14 @@ from pathlib import Path
 import pytest
 from node_helpers import Collector
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosclient import client_node, spin_until
+from rosclient import client_node, requests, spin_until
 from rosproc import node_process, ros_env
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
+
+from saccade_bringup.graph import Graph, simulated_graph
+from saccade_interfaces.srv import CenterFeature
+from saccade_ros.requests_ros import Requests
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 RELIABLE = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
@@ -69,3 +76,33 @@ def test_a_killed_subscriber_stalls_no_one_and_a_killed_server_is_seen_gone_with
         assert spin_until(executor, lambda: not halt.service_is_ready(), 15.0)
         gone = time.monotonic() - t0
     assert gone < 8.0, f"the SIGKILLed driver's ptu/halt looked ready for {gone:.1f} s (4 s lease expected)"
+
+
+def test_a_server_respawned_at_once_under_a_running_client_answers_from_its_ready_and_a_lost_request_is_sent_again(
+    tmp_path: Path, ros_domain_id: int
+) -> None:
+    """The controller SIGKILLed and started again at once (a supervisor's respawn) while a client runs, the sim streaming
+    its images to it, the driver up: every request the client sends after the new controller's "ready" line is answered (it offers its service
+    once the dead one's lease is over: before, the requests of the first 1-2.5 s after "ready" were lost), and one the
+    client sends at once, to the dead controller, is answered through the retry of saccade_ros.requests_ros."""
+    specs = [s for s in simulated_graph(tmp_path) if s.name in ("sim", "ptu_driver", "controller")]
+    log = tmp_path / "logs" / "controller.log"
+    with Graph(specs, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, \
+            client_node("respawn_probe", ros_domain_id) as (node, executor):  # fmt: skip
+        centre = node.create_client(CenterFeature, "controller/center_feature")
+        ask = requests(node, executor)
+        first = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=30.0)
+        assert "no model loaded" in first.message, first.message  # an answer at once: the model is not there
+        readies = log.read_text().count("ready:")
+        graph.restart("controller")
+        assert spin_until(executor, lambda: log.read_text().count("ready:") > readies, 60.0), "the new controller never got ready"
+        calls = []
+        for _ in range(12):  # one every 0.25 s for 3 s, each sent once
+            calls.append(centre.call_async(CenterFeature.Request(random_feature=True)))
+            spin_until(executor, lambda: False, 0.25)
+        spin_until(executor, lambda: all(c.done() for c in calls), 10.0)
+        assert [c.done() for c in calls] == [True] * 12, "requests sent after the new controller's ready line were lost"
+        resent: list[str] = []
+        graph.restart("controller")
+        retried = Requests(node, executor, log=resent.append).call(centre, CenterFeature.Request(random_feature=True), timeout=30.0)
+    assert "no model loaded" in retried.message and resent, (retried.message, resent)  # lost to the dead one, sent again

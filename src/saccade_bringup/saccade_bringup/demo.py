@@ -36,6 +36,7 @@ from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
 from saccade_ros.messages import saccade_states_deg
+from saccade_ros.requests_ros import Requests
 
 __all__ = ["main", "parse_args", "run"]
 
@@ -55,15 +56,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.saccades < 0 or args.centre < 0:
         p.error(f"--saccades and --centre must be >= 0, got {args.saccades} and {args.centre}")
     return args
-
-
-def _wait(node: Node, future: Any, timeout: float, what: str) -> Any:
-    deadline = time.monotonic() + timeout
-    while not future.done():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"no answer from {what} within {timeout:.0f} s")
-        rclpy.spin_once(node, timeout_sec=0.1)
-    return future.result()
 
 
 class _Home:
@@ -95,16 +87,17 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     trial does not inherit a state near the unit's limits from the exploration or the trial before.
     """
     home = _Home(node)
+    ask = Requests(node)  # a request lost to a restarting server is sent again (saccade_ros.requests_ros)
     explore = ActionClient(node, Explore, "learner/explore")
     train = node.create_client(Train, "learner/train")
     centre = node.create_client(CenterFeature, "controller/center_feature")
-    deadline = time.monotonic() + args.timeout
-    while not (explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready()):
+
+    def up() -> bool:
         if graph is not None and graph.failed():
             raise RuntimeError(f"a node exited while starting: {graph.failed()} (see {args.workdir / 'logs'})")
-        if time.monotonic() > deadline:
-            raise TimeoutError("learner/explore, learner/train or controller/center_feature did not come up")
-        rclpy.spin_once(node, timeout_sec=0.2)
+        return bool(explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready())
+
+    ask.wait_for(up, args.timeout, "learner/explore, learner/train and controller/center_feature")
     t0 = time.monotonic()
     out: dict[str, Any] = {"explore_started_monotonic": t0}
     with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
@@ -113,10 +106,10 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
             bar.set_postfix(vectors=msg.feedback.samples)
             bar.refresh()
 
-        handle = _wait(node, explore.send_goal_async(Explore.Goal(saccades=args.saccades), feedback_callback=feedback), 30, "explore")
+        handle = ask.send_goal(explore, Explore.Goal(saccades=args.saccades), feedback_callback=feedback)
         if not handle.accepted:
             raise RuntimeError("learner/explore refused the goal")
-        result = _wait(node, handle.get_result_async(), 60 + 30 * args.saccades, "explore").result
+        result = ask.result(handle, timeout=60 + 30 * args.saccades).result
     out["explore_seconds"] = time.monotonic() - t0
     out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
     out["explore_message"] = result.message
@@ -124,7 +117,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
           f"({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)  # fmt: skip
     if not result.success:
         raise RuntimeError(result.message)
-    trained = _wait(node, train.call_async(Train.Request(prototypes=args.prototypes)), 600, "train")
+    trained = ask.call(train, Train.Request(prototypes=args.prototypes), timeout=600)
     out["trained_monotonic"] = time.monotonic()
     print(f"trained: {trained.message}", flush=True)
     if not trained.success:
@@ -134,7 +127,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     for i in range(args.centre):
         home.go()
         t1 = time.monotonic()
-        res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
+        res = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=120)
         latency = time.monotonic() - t1
         requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
                          "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,

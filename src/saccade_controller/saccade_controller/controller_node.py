@@ -58,6 +58,7 @@ from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
+from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
 __all__ = ["ControllerNode", "PARAMETERS", "main"]
@@ -113,11 +114,14 @@ class ControllerNode(Node):
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
         self._debug = self.create_publisher(Image, "controller/debug_image", 1)
         group = MutuallyExclusiveCallbackGroup()
-        self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
         self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
-        self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
+        # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
+        self._servers = RequestServers(self, {
+            "controller/center_feature": lambda: self.create_service(CenterFeature, "controller/center_feature", self._on_center,
+                                                                     callback_group=group),
+        }, on_ready=lambda: self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})"))  # fmt: skip
 
     # --- the model ------------------------------------------------------------------------------
 

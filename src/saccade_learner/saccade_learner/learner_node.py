@@ -72,6 +72,7 @@ from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
+from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg
 
 __all__ = ["LearnerNode", "PARAMETERS", "main"]
@@ -124,17 +125,20 @@ class LearnerNode(Node):
         self._stopping = False  # set by close(): an exploration in progress ends
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
         self._debug = self.create_publisher(Image, "learner/debug_image", 1)
-        group = MutuallyExclusiveCallbackGroup()
-        self._action = ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
-                                    cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)  # fmt: skip
-        self.create_service(Train, "learner/train", self._on_train, callback_group=MutuallyExclusiveCallbackGroup())
         self._observing: _Observation | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(0.2, self._append_observed, callback_group=MutuallyExclusiveCallbackGroup())
         if p("observe").value:
             self._start_observing()
-        self.get_logger().info(f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes "
-                               f"{self._path('model_path')}")  # fmt: skip
+        # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
+        self._servers = RequestServers(self, {
+            "learner/explore": lambda: ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
+                                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                                    callback_group=MutuallyExclusiveCallbackGroup()),
+            "learner/train": lambda: self.create_service(Train, "learner/train", self._on_train,
+                                                         callback_group=MutuallyExclusiveCallbackGroup()),
+        }, on_ready=lambda: self.get_logger().info(
+            f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes {self._path('model_path')}"))  # fmt: skip
 
     def _path(self, name: str, override: str = "", *, read: bool = False) -> Path:
         """The parameter's path, or ``override`` from a request: then only inside ``data_dir`` (:class:`PathRefused`)."""

@@ -43,6 +43,7 @@ from saccade_interfaces.msg import HeadLimits
 from saccade_ros.limits_ros import limits_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
+from saccade_ros.request_servers_ros import RequestServers
 
 from .driver import PtuDriver
 from .joint_state_ros import command_from_joint_state, joint_state_from_state
@@ -136,8 +137,9 @@ class PtuDriverNode(Node):
         # overwrite a good one before the callback sees it; the supervisor's slot keeps only the latest valid one.
         command_qos = QoSProfile(depth=_COMMAND_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "ptu/cmd", self._on_command, command_qos)
-        self.create_service(Trigger, "ptu/halt", self._on_halt)
-        self.create_service(Trigger, "ptu/reset", self._on_reset)
+        # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
+        self._servers = RequestServers(self, {"ptu/halt": lambda: self.create_service(Trigger, "ptu/halt", self._on_halt),
+                                              "ptu/reset": lambda: self.create_service(Trigger, "ptu/reset", self._on_reset)})
 
         self._moving: bool | None = None
         self._io_faults = 0  # exceptions the supervisor did not handle, each followed by a reconnection

@@ -43,6 +43,7 @@ from importlib.resources import files
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any
+from xml.etree import ElementTree
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -58,6 +59,7 @@ __all__ = [
     "QueuedTaskAwareExecutor",
     "StopSignals",
     "init_ros",
+    "lease_duration_s",
     "malloc_thread_heaps",
     "release_free_memory",
     "spin_node",
@@ -67,6 +69,8 @@ __all__ = [
 PARTICIPANT_PROFILE = Path(str(files("saccade_ros") / "data" / "fastdds_participant.xml"))
 """The Fast DDS profile of every node: a 4 s lease (a dead node is forgotten 4 s after its last announcement)."""
 _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+FAST_DDS_DEFAULT_LEASE_S = 20.0
+"""Fast DDS's lease where no profile sets one."""
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -131,6 +135,28 @@ def malloc_thread_heaps(pid: int | str = "self") -> int:
         if end - start == _HEAP_BYTES or (following[0] == end and following[2] == "---p" and following[1] - start == _HEAP_BYTES):
             heaps += 1
     return heaps
+
+
+def lease_duration_s() -> float:
+    """The DDS lease of this process's participants, in s: the ``leaseDuration`` of the default participant profile of
+    the Fast DDS profile file in effect (:data:`PARTICIPANT_PROFILE` unless the environment names another; read as
+    :func:`init_ros` leaves it), else :data:`FAST_DDS_DEFAULT_LEASE_S`."""
+    named = next((os.environ[n] for n in _PROFILE_VARIABLES if os.environ.get(n)), "")
+    path = Path(named) if named else PARTICIPANT_PROFILE
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError):
+        return FAST_DDS_DEFAULT_LEASE_S
+    local = {element: element.tag.rsplit("}", 1)[-1] for element in root.iter()}
+    for participant in (e for e, tag in local.items() if tag == "participant" and e.get("is_default_profile") == "true"):
+        for lease in (e for e in participant.iter() if local.get(e) == "leaseDuration"):
+            parts = {local.get(e): (e.text or "").strip() for e in lease}
+            try:
+                seconds = float(parts.get("sec", "0") or 0) + float(parts.get("nanosec", "0") or 0) * 1e-9
+            except ValueError:  # DURATION_INFINITY and the like
+                return FAST_DDS_DEFAULT_LEASE_S
+            return seconds if seconds > 0 else FAST_DDS_DEFAULT_LEASE_S
+    return FAST_DDS_DEFAULT_LEASE_S
 
 
 def stop_with_parent() -> bool:
