@@ -208,3 +208,18 @@ def test_ctrl_c_twice_on_the_process_group_stops_cleanly(name: str, tmp_path: Pa
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and "was never" not in err, err
     if name == "sim":
         assert not link.exists()  # its own link removed when it stopped
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_stop_a_node_cleanly(sig: signal.Signals, tmp_path: Path, ros_domain_id: int) -> None:
+    """What systemd, kill, ros2 launch (SIGTERM) and a closed terminal (SIGHUP) send: a clean stop, exit status 0."""
+    proc = _start(["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={tmp_path / 'x.samples'}"], ros_domain_id)
+    try:
+        with client_node("signal_test", ros_domain_id) as (node, executor):
+            up = spin_until(executor, lambda: "learner" in node.get_node_names(), 30.0)
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=15.0)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert up and proc.returncode == 0 and "Traceback" not in err, (proc.returncode, err)

@@ -318,7 +318,7 @@ class PtuDriverNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin the node until SIGINT or SIGTERM (exit 0); exit status 2 on bad parameters."""
+    """Entry point: spin the node until SIGINT, SIGTERM or SIGHUP (exit 0); exit status 2 on bad parameters."""
     return spin_node(PtuDriverNode, NODE_NAME, args, threads=1)
 
 

@@ -1,12 +1,12 @@
-"""Running a node process: the one ``main`` of every node, and a clean stop on SIGINT or SIGTERM.
+"""Running a node process: the one ``main`` of every node, and a clean stop on SIGINT, SIGTERM or SIGHUP.
 
 A terminal's Ctrl-C reaches the whole process group, so under ``ros2 launch`` a node gets SIGINT
 twice (the terminal's and launch's), then SIGTERM if it is slow. rclpy's own handler turns the first
 into a ``KeyboardInterrupt`` wherever the main thread happens to be, shuts the context down under
 threads still publishing ("publisher's context is invalid"), and the second signal interrupts the
-clean-up with a traceback. :class:`StopSignals` instead turns the first SIGINT or SIGTERM into a
-request to stop (an event the spin loop polls) and ignores the rest; the node's ``close()`` then
-stops its own threads before the context goes, and the process exits 0.
+clean-up with a traceback. :class:`StopSignals` instead turns the first SIGINT, SIGTERM or SIGHUP (a
+closed terminal) into a request to stop (an event the spin loop polls) and ignores the rest; the
+node's ``close()`` then stops its own threads before the context goes, and the process exits 0.
 
 A node that dies without a goodbye (SIGKILL, a crash) stays "ready" for its peers until its DDS lease
 runs out: 20 s by Fast DDS's default, and a request a client sends to that ghost is lost. Unless the
@@ -72,7 +72,7 @@ _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILE
 FAST_DDS_DEFAULT_LEASE_S = 20.0
 """Fast DDS's lease where no profile sets one."""
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C; kill, systemd, ros2 launch; a closed terminal
 
 PARENT_VARIABLE = "SACCADE_STOP_WITH_PARENT"
 """Environment variable naming a node's parent process id (``saccade_bringup.graph.Graph`` sets it): the node asks the
@@ -85,8 +85,8 @@ _HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap
 
 
 class StopSignals:
-    """Within ``with StopSignals() as stop``: the first SIGINT or SIGTERM sets ``stop`` (a request to stop), later
-    ones are ignored, until the process ends (the clean-up after the loop is never interrupted)."""
+    """Within ``with StopSignals() as stop``: the first SIGINT, SIGTERM or SIGHUP sets ``stop`` (a request to stop),
+    later ones are ignored, until the process ends (the clean-up after the loop is never interrupted)."""
 
     def __init__(self) -> None:
         self.event = threading.Event()
@@ -242,7 +242,8 @@ def spin_node(
     threads: int = 4,
     errors: tuple[type[Exception], ...] = (),
 ) -> int:
-    """Create the node with ``make`` and spin it until SIGINT or SIGTERM; the node's ``close()`` runs first when it stops.
+    """Create the node with ``make`` and spin it until SIGINT, SIGTERM or SIGHUP; the node's ``close()`` runs first when
+    it stops.
 
     ``threads`` > 1: a multi-threaded executor, for nodes whose requests (an action goal, a service
     call) block on the head while the subscriptions that feed the head must keep running. Exit

@@ -176,7 +176,7 @@ class StereoCameraNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Entry point: spin until SIGINT or SIGTERM (exit 0); exit status 2 on bad parameters or calibration files."""
+    """Entry point: spin until SIGINT, SIGTERM or SIGHUP (exit 0); exit status 2 on bad parameters or calibration files."""
     return spin_node(StereoCameraNode, NODE_NAME, args, threads=1, errors=(CalibrationError,))
 
 
