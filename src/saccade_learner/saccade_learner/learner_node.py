@@ -316,8 +316,10 @@ class LearnerNode(Node):
             return
         n = observation.close()
         seen = observation.observer.segmenter
+        empty = observation.collector.n_empty
         self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path} ({seen.n_joint_states} joint states, "
-                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen)")  # fmt: skip
+                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen"
+                               f"{f'; {empty} saccades without motion vectors not recorded' if empty else ''})")  # fmt: skip
 
     def _append_observed(self) -> None:
         observation = self._observing
