@@ -33,7 +33,7 @@ import yaml
 
 from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import IMAGE_LINKS, Graph, simulated_graph
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 from saccade_ptu_driver.protocol import Axis, axis_command, encode
 from saccade_sim.motion import move_duration
 from saccade_sim.rig import PtuSpec, load_rig
@@ -46,7 +46,7 @@ def emulator_baud(overrides: dict[str, object]) -> int:
     """The sim's ``emulator_baud``: an override, else its parameter file's (0: an unpaced line)."""
     if "emulator_baud" in overrides:
         return int(overrides["emulator_baud"])  # type: ignore[call-overload]
-    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["sim"]["ros__parameters"]["emulator_baud"])
+    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["/**"]["ros__parameters"]["emulator_baud"])
 
 
 def unit_floor(ptu: PtuSpec, baud: int, start: tuple[float, float], target: tuple[float, float]) -> float:

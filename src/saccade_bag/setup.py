@@ -14,6 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg names the tests)
     zip_safe=True,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",
@@ -23,7 +24,6 @@ setup(
         "console_scripts": [
             f"record = {PACKAGE}.record_node:main",
             f"play = {PACKAGE}.play_node:main",
-            f"learn_from_bag = {PACKAGE}.bag_learning:main",
         ]
     },
 )

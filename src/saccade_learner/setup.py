@@ -17,10 +17,12 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg names the tests)
     zip_safe=True,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",
-    description="Learning the forward model of feature motion: SIFT motion vectors, exploration, prototypes, locally weighted regression.",
+    description="Learning by looking: exploratory saccades, motion vectors collected from them, learning from bags, the learner node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main"]},
+    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main",
+                                    "learn_from_bag = saccade_learner.bag_learning:main"]},
 )

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from bagutil import SAMPLE_BAG, encoder, load_generator, write_test_bag
 
-from saccade_bag.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
 from saccade_bag.reader import BagError, BagReader
 from saccade_bag.writer import BagWriter
 from saccade_core.pixels import to_centred
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.samples import SaccadeRecord, SampleSet
+from saccade_learner.bag_learning import BagTopics, SettleCriteria, learn_from_bag, main, stationary_runs
+from saccade_model.forward_model import ForwardModel
+from saccade_model.samples import SaccadeRecord, SampleSet
 
 FIELDS = ("left_before", "right_before", "left_after", "right_after")
 
@@ -132,7 +132,7 @@ def test_a_damaged_chunk_in_the_middle_of_the_bag_costs_only_its_saccades(tmp_pa
     damaged.write_bytes(bytes(data))
     for extra in ([], ["--recover"]):
         out = tmp_path / f"learned{len(extra)}.samples"
-        done = subprocess.run([sys.executable, "-m", "saccade_bag.bag_learning", str(damaged), "-o", str(out), *extra],
+        done = subprocess.run([sys.executable, "-m", "saccade_learner.bag_learning", str(damaged), "-o", str(out), *extra],
                               capture_output=True, text=True, check=False, timeout=120)  # fmt: skip
         assert done.returncode == 0, done.stdout + done.stderr
         assert "passed over 1 damaged stretch(es) of the bag" in done.stdout and "damaged chunk: crc validation failed" in done.stdout

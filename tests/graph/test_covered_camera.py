@@ -15,7 +15,7 @@ from rosproc import ros_env
 from saccade_bringup.graph import Graph, NodeSpec, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.msg import Saccade
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 HERE = Path(__file__).resolve().parent

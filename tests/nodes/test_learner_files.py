@@ -20,7 +20,7 @@ from rosproc import node_process
 
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import Train
-from saccade_learner.samples import RepairedRecordWarning, SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
+from saccade_model.samples import RepairedRecordWarning, SaccadeRecord, SampleSet, SampleSetMetadata, SampleSetWriter
 
 pytestmark = pytest.mark.ros
 

@@ -1,12 +1,12 @@
 """Sample sets from saccades: SIFT of the views and matching on worker threads, records appended in order.
 
 The one ordered, pipelined matching of the project: exploration (:func:`saccade_learner.explorer.explore`,
-one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_bag.bag_learning.learn_from_bag`) and the learner node observing
+one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_learner.bag_learning.learn_from_bag`) and the learner node observing
 a live graph (its ``observe`` mode) both get settled stereo pairs and the saccades between them
 (from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
 view before the next), matches each saccade with the project's matching
-(:func:`~saccade_learner.matching.match_saccade`) and appends the records to a sample set in
+(:func:`~saccade_model.matching.match_saccade`) and appends the records to a sample set in
 saccade order, each fsynced, whatever order the threads finish in. A saccade that yields no motion
 vector (views without features: a covered or blind camera, a surface without texture) is not
 recorded: it is counted (:attr:`SaccadeCollector.n_empty`) and reported to the callbacks with index -1. OpenCV's SIFT and numpy release
@@ -27,9 +27,10 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
-from saccade_learner.samples import SampleSetWriter
 from saccade_learner.segmentation import ObservedSaccade, SettledView
+from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, saccade_consensus
+from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
+from saccade_model.samples import SampleSetWriter
 
 __all__ = ["Matched", "Pixels", "SaccadeCollector", "ViewFeatures"]
 
@@ -48,7 +49,7 @@ class SaccadeCollector:
         SIFT parameters (each thread builds its own extractor from ``extractor.params``) and matching.
     open_writer:
         Called with the image size ``(width, height)`` when the first record is ready; returns the
-        :class:`~saccade_learner.samples.SampleSetWriter` to append to (closed by :meth:`close`).
+        :class:`~saccade_model.samples.SampleSetWriter` to append to (closed by :meth:`close`).
     writer:
         Or a writer already open, to append to (the caller closes it). Neither: records are kept in
         memory only (:attr:`records`).
@@ -59,6 +60,9 @@ class SaccadeCollector:
         Threads for SIFT and matching (>= 1); the records do not depend on it.
     keep_records:
         Keep every record in :attr:`records` (``False``: only the count, for long explorations).
+    consensus:
+        Which matches a saccade explains (:func:`~saccade_model.consensus.saccade_consensus`): only those
+        reach the records, the rest are counted in ``SaccadeRecord.n_rejected``. ``None`` keeps every match.
 
     Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_empty` (saccades without motion vectors, not
     recorded), :attr:`n_views`, :attr:`image_size`, and :attr:`wait_seconds`, the time the caller spent
@@ -75,11 +79,13 @@ class SaccadeCollector:
         workers: int = 1,
         writer: SampleSetWriter | None = None,
         keep_records: bool = True,
+        consensus: ConsensusOptions | None = DEFAULT_CONSENSUS,
     ) -> None:
         if isinstance(workers, bool) or int(workers) != workers or workers < 1:
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
         self.extractor = extractor if extractor is not None else FeatureExtractor()
         self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
+        self.consensus = consensus
         self.workers = int(workers)
         if writer is not None and open_writer is not None:
             raise ValueError("give open_writer or writer, not both")
@@ -132,7 +138,12 @@ class SaccadeCollector:
 
         def match() -> tuple[SaccadeRecord, MotionVectors]:
             motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
-            return motion.to_record(target=target, stamp=stamp, kind=kind), motion
+            if self.consensus is None:
+                return motion.to_record(target=target, stamp=stamp, kind=kind), motion
+            shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
+            explained = saccade_consensus(motion.points, motion.image_size[0], shift, self.consensus)
+            kept = motion.subset(explained.inliers)
+            return kept.to_record(target=target, stamp=stamp, kind=kind, n_rejected=explained.n_rejected), kept
 
         with self._lock:
             self._pending.append((self._pool.submit(match), then))

@@ -3,7 +3,7 @@
 One exploratory saccade: take the stereo pair at ``s(t)`` (its SIFT features are reused from the
 previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlanner` choose
 ``s(t+1)``, move there and wait until settled, take the pair at ``s(t+1)``, match SIFT features across
-the move (:func:`~saccade_learner.matching.match_saccade`) and append the motion vectors durably to a
+the move (:func:`~saccade_model.matching.match_saccade`) and append the motion vectors durably to a
 sample set. The planner needs only the measured states, so the features of a saccade are extracted
 and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
 the same that learns from bags and observed streams. The offline experiments drive it with the direct
@@ -29,8 +29,8 @@ from saccade_core.head import Head, HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, why_no_motion
-from saccade_learner.samples import SampleSetWriter
+from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, why_no_motion
+from saccade_model.samples import SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
 
@@ -155,7 +155,9 @@ def explore(
         def then(index: int, record: SaccadeRecord, motion: MotionVectors) -> None:
             matched.append(motion)
             counts["samples"] += len(motion)
-            why = "" if index >= 0 else why_no_motion(before.result(), after.result(), match_options)
+            why = "" if index >= 0 else (
+                f"{record.n_rejected} matches, none of them moving as the saccade moves the view (a moving scene?)"
+                if record.n_rejected else why_no_motion(before.result(), after.result(), match_options))
             counts["empty_in_a_row"] = 0 if index >= 0 else counts["empty_in_a_row"] + 1
             if counts["empty_in_a_row"] >= max_empty and not stop_reason:
                 stop_reason.append(f"the last {counts['empty_in_a_row']} saccades yielded no motion vectors ({why}): is the "

@@ -7,7 +7,7 @@ A saccade that yields no motion vector (a covered or blind camera, frames withou
 recorded: the feedback and the result count it (``saccades_empty``), its ``Saccade`` message has
 ``success`` false and says why, and ``max_empty_saccades`` of them in a row stop the run.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
-(:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
+(:func:`saccade_model.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
 (sensor_msgs/Image bgr8: the motion vectors of the latest saccade, like the paper's Fig. 2).
 
@@ -50,11 +50,11 @@ from saccade_interfaces.srv import Train
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationResult, ExplorationStep, explore
-from saccade_learner.forward_model import ModelFileError
-from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
-from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.samples import (
+from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
+from saccade_model.forward_model import ModelFileError
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.samples import (
     RepairedRecordWarning,
     SampleSet,
     SampleSetError,
@@ -62,20 +62,21 @@ from saccade_learner.samples import (
     SampleSetWriter,
     TornRecordWarning,
 )
-from saccade_learner.sandbox import PathRefused, request_path, writable_path
-from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
-from saccade_learner.training import train_forward_model
-from saccade_learner.visualize import draw_vectors
+from saccade_model.training import Plausibility, train_forward_model
+from saccade_model.visualize import draw_vectors
+from saccade_ros.endpoints import RELIABLE, EndpointTable, action, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
-from saccade_ros.head_ros import HeadTimeout
-from saccade_ros.images_ros import image_to_msg
+from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
+from saccade_ros.images_ros import pair_image_msg
+from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg
+from saccade_ros.sandbox import PathRefused, request_path, writable_path
 
-__all__ = ["LearnerNode", "PARAMETERS", "main"]
+__all__ = ["ENDPOINTS", "LearnerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "learner"
 
@@ -102,6 +103,10 @@ PARAMETERS: ParameterTable = (
                                "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
                                "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
+    ("max_heldout_median_deg", 0.2, floats("train: a model whose median held-out error exceeds this is refused (the previous "
+                                           "one kept), deg", 0.001, 30.0, read_only=False)),
+    ("max_heldout_p90_deg", 1.8, floats("train: a model whose 90th-percentile held-out error exceeds this is refused, deg",
+                                        0.001, 90.0, read_only=False)),
     ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
                             "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
     ("observe_left_topic", "stereo/left/image_raw", text("observe: left images (sensor_msgs/Image; .../compressed: CompressedImage)")),
@@ -109,6 +114,26 @@ PARAMETERS: ParameterTable = (
     ("observe_settle_s", 0.1, floats("observe: the joints must rest this long before a stereo pair is a view, s", 0.0, 10.0)),
     ("observe_tolerance_deg", 1e-3, floats("observe: joint states within this of a run's first one count as resting, deg", 0.0, 10.0)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *HEAD_ENDPOINTS,
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every exploratory (or observed) saccade, "
+              "its motion vectors included"),
+    publishes("learner/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the matched motion vectors of the "
+              "latest saccade drawn on its left image (the paper's Fig. 2)"),
+    action("learner/explore", "saccade_interfaces/action/Explore", "explore N saccades, appending to dataset; feedback per saccade"),
+    service("learner/train", "saccade_interfaces/srv/Train", "prototypes and the forward model from the sample set, written to "
+            "model_path; held-out and training RMS"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the states to segment",
+               "observe true"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the targets someone else commands",
+               "observe true"),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_left_topic",
+               "observe true"),
+    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_right_topic",
+               "observe true"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 class LearnerNode(Node):
@@ -119,7 +144,7 @@ class LearnerNode(Node):
         declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        self.match_options = match_options(self)
+        self.match_options = MatchOptions(ratio=match_ratio(self))
         self._planner: ExplorationPlanner | None = None  # made at the first goal: the unit's limits are known then
         self._busy = threading.Lock()
         self._stopping = False  # set by close(): an exploration in progress ends
@@ -192,16 +217,21 @@ class LearnerNode(Node):
                 run = self._explore_into(path, goal_handle, progress)
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
                 result.saccades_done, result.saccades_empty, result.samples = progress.done, progress.empty, progress.samples
+                result.rejected = progress.rejected
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
                 result.message = f"exploration failed after {progress.done} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
         result.saccades_done, result.saccades_empty, result.samples = run.n_saccades, run.n_empty, progress.samples
+        result.rejected = progress.rejected
         counts = self.head.image_counts
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
-        result.success, result.message = run.success, f"{run.message}; {progress.samples} motion vectors in {path}; {images}"
+        matched = progress.samples - progress.before + progress.rejected
+        share = (f" ({progress.rejected} of the {matched} matches of this run not explained by their saccade, "
+                 f"{progress.rejected / matched:.1%}: not kept)" if matched else "")  # fmt: skip
+        result.success, result.message = run.success, f"{run.message}; {progress.samples} motion vectors in {path}{share}; {images}"
         result.message += "".join(f"; {note}" for note in progress.notes)
         log_outcome(self.get_logger(), run.success, f"explore: {run.message}", "warning")
         if goal_handle.is_cancel_requested:
@@ -217,7 +247,7 @@ class LearnerNode(Node):
         with _file_notes(self.get_logger(), progress.notes):
             existing = SampleSet.load(path) if resume else None
         visited = existing.states if existing is not None else None
-        progress.samples = existing.n_samples if existing is not None else 0
+        progress.samples = progress.before = existing.n_samples if existing is not None else 0
         if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
             self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
         p = self.get_parameter
@@ -227,12 +257,14 @@ class LearnerNode(Node):
             self._publish_saccade(step)
             pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
             goal_handle.publish_feedback(Explore.Feedback(saccades_done=done, saccades_empty=empty, samples=samples,
-                                                          last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))  # fmt: skip
+                                                          last_saccade_samples=len(step.motion),
+                                                          last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))  # fmt: skip
 
         def on_saccade(step: ExplorationStep) -> None:
             # the messages are built and sent on their own thread, in order, while the head makes the next
             # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
             progress.samples += len(step.motion)
+            progress.rejected += step.record.n_rejected
             progress.done += step.recorded
             progress.empty += not step.recorded
             if not step.recorded:
@@ -256,12 +288,14 @@ class LearnerNode(Node):
 
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
-        message = f"{len(step.motion)} motion vectors" if step.recorded else f"no motion vectors, not recorded: {step.empty_reason}"
+        message = (f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)" if step.recorded
+                   else f"no motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, success=step.recorded, message=message))  # fmt: skip
+                                           command_stamp=step.command_stamp, success=step.recorded, message=message,
+                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
-            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+            self._debug.publish(pair_image_msg(picture, "bgr8", step.after_pair))  # the after image's stamp and frame
 
     # --- observe --------------------------------------------------------------------------------
 
@@ -330,7 +364,7 @@ class LearnerNode(Node):
         recorded = record.n_samples > 0  # one without motion vectors is not recorded
         message = f"observed: {record.n_samples} motion vectors" if recorded else "observed: no motion vectors, not recorded"
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           success=recorded, message=message))  # fmt: skip
+                                           success=recorded, message=message, frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
@@ -364,16 +398,23 @@ class LearnerNode(Node):
                 kernel_scale=float(request.kernel_scale),
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
+                plausibility=Plausibility(max_median_error_deg=float(self.get_parameter("max_heldout_median_deg").value),
+                                          max_p90_error_deg=float(self.get_parameter("max_heldout_p90_deg").value)),
             )  # fmt: skip
+            response.samples, response.rejected_fraction = trained.n_samples, trained.rejected_fraction
+            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            if not trained.plausible:  # a model that cannot centre is never written: the controller keeps the one it has
+                raise _Refused(trained.message + (f"; {model_path} left as it was" if model_path.exists() else "; no model written"))
             kept = _keep_previous(model_path)
             written = trained.model.save(model_path)
+        except _Refused as refused:
+            response.success, response.message = False, str(refused)
         except FileNotFoundError:
             response.success, response.message = False, f"no sample set at {dataset}: explore first or name one in 'dataset'"
         except (SampleSetError, ModelFileError, ValueError, OSError) as error:
             response.success, response.message = False, f"training failed: {error}"
         else:
-            response.model_path, response.samples = str(written), trained.n_samples
-            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            response.model_path = str(written)
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
             response.message += "".join(f"; {note}" for note in notes)
         finally:
@@ -387,9 +428,15 @@ class _Progress:
     """What an explore goal has appended so far (its feedback, and its result when it fails)."""
 
     samples: int = 0  # motion vectors in the sample set
+    before: int = 0  # of them, there before this goal
     done: int = 0  # saccades recorded
     empty: int = 0  # saccades that yielded no motion vectors
+    rejected: int = 0  # matches of this goal not explained by their saccade (not kept)
     notes: list[str] = field(default_factory=list)  # what reading or resuming the sample set found
+
+
+class _Refused(Exception):
+    """A trained model that the held-out check refused (its message says why)."""
 
 
 class _Observation:

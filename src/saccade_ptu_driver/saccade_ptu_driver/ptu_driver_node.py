@@ -39,7 +39,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
+from saccade_core.pty_links import AUTO, resolve_pty_link
 from saccade_interfaces.msg import HeadLimits
+from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, service, subscribes
 from saccade_ros.limits_ros import limits_message
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, declare, floats, ints, text
@@ -49,7 +51,7 @@ from .driver import PtuDriver
 from .joint_state_ros import command_from_joint_state, joint_state_from_state
 from .supervisor import LimitMode, PtuSupervisor, SupervisorSnapshot
 
-__all__ = ["NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
+__all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
 
 _COMMAND_DEPTH = 10  # ptu/cmd messages queued between callbacks (see where it is used)
 NODE_NAME = "ptu_driver"
@@ -58,7 +60,8 @@ NODE_NAME = "ptu_driver"
 # Every parameter of the node, in one place: (name, default, descriptor). Read-only ones take
 # effect at start-up; the others may also be changed while it runs.
 PARAMETERS: ParameterTable = (
-    ("port", "/tmp/saccade_ptu", text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, /tmp/saccade_ptu, socket://host:4000)")),
+    ("port", AUTO, text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, socket://host:4000); 'auto': the "
+                        "simulator's pty link in this namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1)")),
     ("baud", 9600, ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
     ("timeout_s", 1.0, floats("longest wait for one reply, s", 0.05, 30.0)),
     ("reset_timeout_s", 30.0, floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
@@ -76,6 +79,21 @@ PARAMETERS: ParameterTable = (
     ("error_warn_s", 10.0, floats("after a link error or fault, /diagnostics reads WARN this long; a link that has worked "
                                   "since then reads OK, with the count of past faults, s", 0.0, 86400.0, read_only=False)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    publishes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "pan and tilt, rad (REP 103), velocity "
+              "from measured positions; stamped when measured; at publish_rate_hz"),
+    publishes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "whether the unit moves (false: motion done), on each change"),
+    publishes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "stamped when the latest move ended"),
+    publishes("ptu/limits", "saccade_interfaces/msg/HeadLimits", LATCHED, "the unit's limits and step, read from it (PN/PX/TN/TX, PR/TR)"),
+    publishes("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", RELIABLE.format(depth=10),
+              "connection, error counters, limits; every diagnostics_period_s"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "targets [pan, tilt] rad (or by joint name), "
+               "optional velocity rad/s; the newest valid command wins"),
+    service("ptu/halt", "std_srvs/srv/Trigger", "stop both axes now"),
+    service("ptu/reset", "std_srvs/srv/Trigger", "reset (recalibrate) the unit"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 def _limits_mode(value: object) -> LimitMode:
@@ -100,7 +118,7 @@ class PtuDriverNode(Node):
         declare(self, PARAMETERS)  # out-of-range numbers and unknown limits modes are refused here
         get = self._value
         self.joint_names = _joint_names(get("joint_names"))
-        port = str(get("port"))
+        port = resolve_pty_link(str(get("port")), self.get_namespace())
         if not port:
             raise ValueError("port must name a device, pty or pyserial URL, got ''")
         default_speed = float(get("default_speed_deg_s"))  # type: ignore[arg-type]
