@@ -18,8 +18,9 @@ from pathlib import Path
 import pytest
 from rosproc import ros_env
 
+from saccade_bringup.graph import simulated_graph
+
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
-NODES = ("sim", "ptu_driver", "learner", "controller")
 
 
 def _node_pids(workdir: Path, exclude: int) -> list[int]:
@@ -72,7 +73,7 @@ def test_bringup_stops_its_nodes_however_it_ends(tmp_path: Path, ros_domain_id: 
     try:
         if how != "error":
             _wait_for(lambda: _all_ready(workdir), 90.0, "the learner and the controller ready")
-            assert len(_node_pids(workdir, proc.pid)) == len(NODES)
+            assert len(_node_pids(workdir, proc.pid)) == len(simulated_graph(workdir))  # every node of the graph
             os.kill(proc.pid, getattr(signal, how))  # bringup alone, as kill, systemd or timeout do
         out, _ = proc.communicate(timeout=60)
     finally:
