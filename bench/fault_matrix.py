@@ -309,24 +309,25 @@ def _old_client(live: Live, name: str, raw: Callable[[], tuple[bool, str]], reme
     t0 = time.monotonic()
     remedy_ok, remedy_message = remedy()
     took = time.monotonic() - t0
+    why = "; ".join(line.split(": ", 1)[-1][:45] for line in live.resent)
     return (f"ready {ready_s:.1f} s after the kill; a plain request then: {'answered' if raw_ok else 'LOST'} "
             f"({raw_message[:40]!r}); one sent at once: {'answered' if remedy_ok else 'LOST'} in {took:.1f} s after "
-            f"{len(live.resent)} resend(s)"), raw_ok and remedy_ok  # fmt: skip
+            f"{len(live.resent)} resend(s) ({why})"), raw_ok and remedy_ok  # fmt: skip
 
 
 @case("learner SIGKILLed and respawned at once under an old client: the first goal after 'ready' and one sent at once")
 def _learner_old_client(live: Live) -> tuple[str, bool]:
-    def raw() -> tuple[bool, str]:
+    def raw() -> tuple[bool, str]:  # answered: a result came (it may say the exploration failed)
         try:
             handle = live.wait(live.explore.send_goal_async(Explore.Goal(saccades=1)), 30.0, "learner/explore goal")
             result = live.wait(handle.get_result_async(), 60.0, "learner/explore result").result
         except TimeoutError as error:
             return False, str(error)
-        return bool(result.success), str(result.message)
+        return bool(result.message), str(result.message)
 
     def remedy() -> tuple[bool, str]:
         result = live.run_explore(1, timeout=60.0)
-        return bool(result.success), str(result.message)
+        return bool(result.message), str(result.message)
 
     return _old_client(live, "learner", raw, remedy)
 

@@ -12,7 +12,7 @@ even see that client in the graph meanwhile, so it cannot tell a restart from a 
 
 :class:`RequestServers` therefore creates the servers only when the lease of any predecessor has
 surely run out: :func:`~saccade_ros.node.lease_duration_s` plus :data:`LEASE_MARGIN_S` after this
-process started (a predecessor died before it did), 4.5 s with our profile; a node whose start-up
+process started (a predecessor died before it did), 5.5 s with our profile; a node whose start-up
 takes longer than that offers them at once. A request a client sends *before* that, to the ghost, is
 still lost: clients must time out and send again (:mod:`saccade_ros.requests_ros`).
 """
@@ -30,8 +30,10 @@ from saccade_ros.node import lease_duration_s
 
 __all__ = ["LEASE_MARGIN_S", "RequestServers", "process_age_s"]
 
-LEASE_MARGIN_S = 0.5
-"""Added to the lease: a peer checks its leases on a timer (ghosts measured gone 3.3-4.0 s after a kill, 4 s lease)."""
+LEASE_MARGIN_S = 1.5
+"""Added to the lease: a peer checks its leases on a timer, late on a busy machine (ghosts measured gone 3.3-4.0 s after
+a kill with a 4 s lease on a quiet one; with 0.5 s a request sent after "ready" was still lost at a load of 13 on 2
+cores)."""
 
 
 def process_age_s() -> float:
