@@ -82,9 +82,10 @@ def test_a_server_respawned_at_once_under_a_running_client_answers_from_its_read
     tmp_path: Path, ros_domain_id: int
 ) -> None:
     """The controller SIGKILLed and started again at once (a supervisor's respawn) while a client runs, the sim streaming
-    its images to it, the driver up: every request the client sends after the new controller's "ready" line is answered (it offers its service
-    once the dead one's lease is over: before, the requests of the first 1-2.5 s after "ready" were lost), and one the
-    client sends at once, to the dead controller, is answered through the retry of saccade_ros.requests_ros."""
+    its images to it, the driver up: every request the client sends after the new controller's "ready" line is answered
+    (it offers its service once the dead one's lease is over; without that wait the requests of the first 1-2.5 s after
+    "ready" were lost), and one the client sends at once, to the dead controller, is answered through the retry of
+    saccade_ros.requests_ros."""
     specs = [s for s in simulated_graph(tmp_path) if s.name in ("sim", "ptu_driver", "controller")]
     log = tmp_path / "logs" / "controller.log"
     with Graph(specs, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, \
