@@ -5,4 +5,5 @@ __all__ = [
     "demo",
     "graph",
     "offline_demo",
+    "stopping",
 ]

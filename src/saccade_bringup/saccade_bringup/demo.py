@@ -7,7 +7,9 @@ Starts the graph (sim, ptu_driver, learner, controller) as separate processes, s
 ``controller/center_feature`` with ``random_feature`` for each trial, prints the achieved centring errors and where the model and the
 saccade log (the sample set) were written, and stops the graph. ``--no-graph`` talks to a graph
 that is already running (e.g. started with ``bringup`` or a launch file); ``--namespace`` names the
-head's namespace (the graph it starts runs there, and the demo's own node talks to it there).
+head's namespace (the graph it starts runs there, and the demo's own node talks to it there). Ctrl-C,
+SIGTERM or SIGHUP stop the graph it started and end it with exit status 128 + the signal's number; so
+does an error.
 """
 
 from __future__ import annotations
@@ -26,15 +28,18 @@ from typing import Any
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from tqdm import tqdm
 
 from saccade_bringup.graph import Graph, default_workdir, normalise_namespace, simulated_graph
+from saccade_bringup.stopping import StopRequested, signals_stop
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
 from saccade_ros.messages import saccade_states_deg
+from saccade_ros.requests_ros import Requests
 
 __all__ = ["main", "parse_args", "run"]
 
@@ -55,15 +60,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.saccades < 0 or args.centre < 0:
         p.error(f"--saccades and --centre must be >= 0, got {args.saccades} and {args.centre}")
     return args
-
-
-def _wait(node: Node, future: Any, timeout: float, what: str) -> Any:
-    deadline = time.monotonic() + timeout
-    while not future.done():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"no answer from {what} within {timeout:.0f} s")
-        rclpy.spin_once(node, timeout_sec=0.1)
-    return future.result()
 
 
 class _Home:
@@ -95,16 +91,17 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     trial does not inherit a state near the unit's limits from the exploration or the trial before.
     """
     home = _Home(node)
+    ask = Requests(node)  # a request lost to a restarting server is sent again (saccade_ros.requests_ros)
     explore = ActionClient(node, Explore, "learner/explore")
     train = node.create_client(Train, "learner/train")
     centre = node.create_client(CenterFeature, "controller/center_feature")
-    deadline = time.monotonic() + args.timeout
-    while not (explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready()):
+
+    def up() -> bool:
         if graph is not None and graph.failed():
             raise RuntimeError(f"a node exited while starting: {graph.failed()} (see {args.workdir / 'logs'})")
-        if time.monotonic() > deadline:
-            raise TimeoutError("learner/explore, learner/train or controller/center_feature did not come up")
-        rclpy.spin_once(node, timeout_sec=0.2)
+        return bool(explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready())
+
+    ask.wait_for(up, args.timeout, "learner/explore, learner/train and controller/center_feature")
     t0 = time.monotonic()
     out: dict[str, Any] = {"explore_started_monotonic": t0}
     with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
@@ -113,10 +110,10 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
             bar.set_postfix(vectors=msg.feedback.samples)
             bar.refresh()
 
-        handle = _wait(node, explore.send_goal_async(Explore.Goal(saccades=args.saccades), feedback_callback=feedback), 30, "explore")
+        handle = ask.send_goal(explore, Explore.Goal(saccades=args.saccades), feedback_callback=feedback)
         if not handle.accepted:
             raise RuntimeError("learner/explore refused the goal")
-        result = _wait(node, handle.get_result_async(), 60 + 30 * args.saccades, "explore").result
+        result = ask.result(handle, timeout=60 + 30 * args.saccades).result
     out["explore_seconds"] = time.monotonic() - t0
     out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
     out["explore_message"] = result.message
@@ -124,7 +121,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
           f"({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)  # fmt: skip
     if not result.success:
         raise RuntimeError(result.message)
-    trained = _wait(node, train.call_async(Train.Request(prototypes=args.prototypes)), 600, "train")
+    trained = ask.call(train, Train.Request(prototypes=args.prototypes), timeout=600)
     out["trained_monotonic"] = time.monotonic()
     print(f"trained: {trained.message}", flush=True)
     if not trained.success:
@@ -134,7 +131,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     for i in range(args.centre):
         home.go()
         t1 = time.monotonic()
-        res = _wait(node, centre.call_async(CenterFeature.Request(random_feature=True)), 120, "center_feature")
+        res = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=120)
         latency = time.monotonic() - t1
         requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
                          "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,
@@ -180,18 +177,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name in ("explore.samples", "forward.model"):
             (workdir / name).unlink(missing_ok=True)
     graph = nullcontext() if args.no_graph else Graph(simulated_graph(workdir, scene=args.scene, namespace=namespace), log_dir=workdir / "logs")
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # signals_stop stops the demo and its graph
     node = rclpy.create_node("saccade_demo", namespace=namespace or "/")
     try:
-        with graph:
+        with signals_stop(), graph:
             if not args.no_graph:
                 print(f"graph: sim, ptu_driver, learner, controller started (logs: {workdir / 'logs'})", flush=True)
             out = run(node, args, None if args.no_graph else graph)  # type: ignore[arg-type]
     except (TimeoutError, RuntimeError) as error:
         print(f"demo: {error}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        return 130
+    except StopRequested as stop:
+        print(f"demo: {stop}; the graph is stopped", file=sys.stderr)
+        return 128 + stop.signum
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

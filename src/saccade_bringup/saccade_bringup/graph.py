@@ -8,6 +8,16 @@ The launch files build their ``launch_ros`` nodes from these same rows, so the t
 graph cannot drift apart. :class:`Graph` starts the rows as ``python -m <module>`` processes, each in
 its own process group; :meth:`Graph.stop` sends SIGINT to every group so each node shuts down
 cleanly, then reaps them (SIGKILL after a grace period).
+
+Every way the process that started a graph ends stops its nodes, as ``ros2 launch`` stops its own:
+within :func:`saccade_bringup.stopping.signals_stop` SIGINT, SIGTERM and SIGHUP raise an exception in
+the main thread and the ``finally`` or ``with`` that owns the graph stops it; an exception does the
+same; a start that fails half-way stops the nodes it started. Should the process die without running
+any of that (SIGKILL, a crash of the interpreter), each node gets SIGTERM from the kernel
+(``PR_SET_PDEATHSIG``, asked for by the node itself when :data:`~saccade_ros.node.PARENT_VARIABLE`
+names its parent: :func:`saccade_ros.node.init_ros`) and stops. The kernel sends it when the *thread*
+that started the node ends: start and respawn nodes from a thread that lives as long as they should
+(the main thread).
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ from types import TracebackType
 
 from saccade_core.config_paths import config_root
 from saccade_core.pty_links import namespaced_pty_link
+from saccade_ros.node import PARENT_VARIABLE
 from saccade_sim.rig import load_rig
 
 __all__ = [
@@ -347,18 +358,28 @@ class Graph:
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
 
     def start(self, *, stagger: float = 0.5) -> None:
-        """Start every node (``stagger`` seconds apart, so the sim's pty exists before the driver opens it)."""
-        for spec in self.nodes:
-            self._spawn(spec)
-            time.sleep(stagger)
+        """Start every node (``stagger`` seconds apart, so the sim's pty exists before the driver opens it); whatever
+        ends the start half-way (an exception, a stop signal) stops the nodes already started."""
+        try:
+            for spec in self.nodes:
+                self._spawn(spec)
+                time.sleep(stagger)
+        except BaseException:
+            self.stop()
+            raise
 
     def _spawn(self, spec: NodeSpec) -> None:
         out = None
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115 (owned by the process)
-        self.processes[spec.name] = subprocess.Popen(spec.command(), env=self.env, start_new_session=True,
-                                                     stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+        env = {**self.env, PARENT_VARIABLE: str(os.getpid())}  # the node stops when this process ends, however it ends
+        try:
+            self.processes[spec.name] = subprocess.Popen(spec.command(), env=env, start_new_session=True,
+                                                         stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+        finally:
+            if out is not None:
+                out.close()  # the child has its own descriptor
 
     def kill(self, name: str, *, sig: int = signal.SIGKILL, timeout: float = 10.0) -> int:
         """Stop node ``name`` (SIGKILL by default: as a crash) and reap it; its exit status."""

@@ -62,6 +62,7 @@ from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
+from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
 __all__ = ["ControllerNode", "ENDPOINTS", "PARAMETERS", "main"]
@@ -137,14 +138,17 @@ class ControllerNode(Node):
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
         self._debug = self.create_publisher(Image, "controller/debug_image", 1)
         group = MutuallyExclusiveCallbackGroup()
-        self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
         self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
         click_topic = str(p("look_at_click_topic").value)
         if click_topic:  # rqt_image_view: a left click on <image topic> publishes <image topic>_mouse_left (pixels)
             self.create_subscription(Point, click_topic, self._on_click, 1, callback_group=group)
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
-        self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
+        # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
+        self._servers = RequestServers(self, {
+            "controller/center_feature": lambda: self.create_service(CenterFeature, "controller/center_feature", self._on_center,
+                                                                     callback_group=group),
+        }, on_ready=lambda: self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})"))  # fmt: skip
 
     # --- the model ------------------------------------------------------------------------------
 

@@ -3,6 +3,9 @@
 Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_learner.explorer.explore`
 through a :class:`~saccade_ros.head_ros.RosHead`, appending every saccade durably to the sample
 set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
+A saccade that yields no motion vector (a covered or blind camera, frames without texture) is not
+recorded: the feedback and the result count it (``saccades_empty``), its ``Saccade`` message has
+``success`` false and says why, and ``max_empty_saccades`` of them in a row stop the run.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
 (:func:`saccade_model.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
@@ -23,11 +26,14 @@ import math
 import os
 import shutil
 import threading
+import warnings
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import replace
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -43,12 +49,19 @@ from saccade_interfaces.msg import Saccade
 from saccade_interfaces.srv import Train
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.explorer import ExplorationResult, ExplorationStep, explore
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_model.forward_model import ModelFileError
 from saccade_model.matching import FeatureExtractor, MatchOptions
-from saccade_model.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_model.samples import (
+    RepairedRecordWarning,
+    SampleSet,
+    SampleSetError,
+    SampleSetMetadata,
+    SampleSetWriter,
+    TornRecordWarning,
+)
 from saccade_model.training import Plausibility, train_forward_model
 from saccade_model.visualize import draw_vectors
 from saccade_ros.endpoints import RELIABLE, EndpointTable, action, publishes, service, subscribes
@@ -59,8 +72,9 @@ from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
+from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg
-from saccade_ros.sandbox import PathRefused, request_path
+from saccade_ros.sandbox import PathRefused, request_path, writable_path
 
 __all__ = ["ENDPOINTS", "LearnerNode", "PARAMETERS", "main"]
 
@@ -71,8 +85,9 @@ PARAMETERS: ParameterTable = (
     *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
-    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it); "
-                          "empty: the directory of 'dataset'", read_only=True)),
+    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it; an "
+                          "explore goal: a '.samples' file in it or in a directory that exists in it, not the model's "
+                          "files, not one another writer appends to); empty: the directory of 'dataset'", read_only=True)),
     ("max_dataset_mb", 4096.0, floats("largest sample set a train request may name, MB", 1.0, 1e6)),
     ("rig", "", text("rig name recorded in the sample set's metadata")),
     ("scene", "", text("scene name recorded in the sample set's metadata")),
@@ -81,6 +96,9 @@ PARAMETERS: ParameterTable = (
                                  "view, learned from the motion vectors (the paper: 50)", 0.0, 360.0)),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
+    ("max_empty_saccades", 5, ints("exploration: this many saccades in a row that yield no motion vector (views without "
+                                   "features: a covered or blind camera, a surface without texture) stop the run; none "
+                                   "of them is recorded", 1, 100000)),
     ("pipeline_depth", 1, ints("exploration: saccades whose SIFT and matching may still run while the head makes the next "
                                "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
                                "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
@@ -132,26 +150,44 @@ class LearnerNode(Node):
         self._stopping = False  # set by close(): an exploration in progress ends
         self._saccades = self.create_publisher(Saccade, "saccades", 10)
         self._debug = self.create_publisher(Image, "learner/debug_image", 1)
-        group = MutuallyExclusiveCallbackGroup()
-        self._action = ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
-                                    cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)  # fmt: skip
-        self.create_service(Train, "learner/train", self._on_train, callback_group=MutuallyExclusiveCallbackGroup())
         self._observing: _Observation | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(0.2, self._append_observed, callback_group=MutuallyExclusiveCallbackGroup())
         if p("observe").value:
             self._start_observing()
-        self.get_logger().info(f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes "
-                               f"{self._path('model_path')}")  # fmt: skip
+        # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
+        self._servers = RequestServers(self, {
+            "learner/explore": lambda: ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
+                                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                                    callback_group=MutuallyExclusiveCallbackGroup()),
+            "learner/train": lambda: self.create_service(Train, "learner/train", self._on_train,
+                                                         callback_group=MutuallyExclusiveCallbackGroup()),
+        }, on_ready=lambda: self.get_logger().info(
+            f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes {self._path('model_path')}"))  # fmt: skip
 
     def _path(self, name: str, override: str = "", *, read: bool = False) -> Path:
         """The parameter's path, or ``override`` from a request: then only inside ``data_dir`` (:class:`PathRefused`)."""
         configured = Path(os.path.expanduser(str(self.get_parameter(name).value))).absolute()
         if not override:
             return configured
-        root = str(self.get_parameter("data_dir").value) or str(configured.parent)
         limit = int(float(self.get_parameter("max_dataset_mb").value) * 1e6)
-        return request_path(root, override, read=read, max_bytes=limit)
+        return request_path(self._data_dir(), override, read=read, max_bytes=limit)
+
+    def _data_dir(self) -> str:
+        return str(self.get_parameter("data_dir").value) or str(self._path("dataset").parent)
+
+    def _explore_path(self, requested: str) -> Path:
+        """Where an explore goal appends: ``dataset``, or the sample set the goal names, a file in the data directory (or a
+        directory that exists in it) whose name ends in ``.samples``, not the model's files, not one another writer is
+        appending to (:class:`PathRefused` naming the rule)."""
+        model = self._path("model_path")
+        path = writable_path(self._data_dir(), requested, suffix=".samples",
+                             reserved=(model, model.with_name(model.name + ".previous"))) if requested else self._path("dataset")  # fmt: skip
+        try:
+            SampleSetWriter.check_appendable(path)
+        except SampleSetError as error:
+            raise PathRefused(str(error)) from error
+        return path
 
     # --- explore --------------------------------------------------------------------------------
 
@@ -168,67 +204,81 @@ class LearnerNode(Node):
         goal: Explore.Goal = goal_handle.request
         result = Explore.Result(dataset=goal.dataset)
         try:
-            path = self._path("dataset", goal.dataset)
+            path = self._explore_path(goal.dataset)
         except PathRefused as error:
             result.message = f"refused: {error}"
             self.get_logger().warning(f"explore goal {result.message}")
             goal_handle.abort()
             return result
         result.dataset = str(path)
-        total, done, rejected = [0], [0], [0]  # motion vectors in the set, saccades and rejected vectors of this goal
+        progress = _Progress()  # also when the run fails: what it appended
         with self._busy:
             try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                resume = path.exists()
-                existing = SampleSet.load(path) if resume else None
-                visited = existing.states if existing is not None else None
-                before = existing.n_samples if existing is not None else 0
-                if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
-                    self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
-                metadata = SampleSetMetadata(rig=str(self.get_parameter("rig").value),
-                                             scene=str(self.get_parameter("scene").value),
-                                             seed=int(self.get_parameter("random_seed").value))  # fmt: skip
-                total[0] = before
-
-                def report(step: ExplorationStep, saccades_done: int, samples: int) -> None:
-                    self._publish_saccade(step)
-                    pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
-                    goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion),
-                        last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))
-
-                def on_saccade(step: ExplorationStep) -> None:
-                    # the messages are built and sent on their own thread, in order, while the head makes the next
-                    # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
-                    total[0] += len(step.motion)
-                    rejected[0] += step.record.n_rejected
-                    done[0] += 1
-                    reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
-
-                with SampleSetWriter(path, None if resume else metadata, resume=resume) as writer, \
-                        ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:  # fmt: skip
-                    run = explore(self.head, int(goal.saccades), self.planner, writer=writer, match_options=self.match_options,
-                                  visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
-                                  should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
+                run = self._explore_into(path, goal_handle, progress)
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
-                result.saccades_done, result.samples, result.rejected = done[0], total[0], rejected[0]
+                result.saccades_done, result.saccades_empty, result.samples = progress.done, progress.empty, progress.samples
+                result.rejected = progress.rejected
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
-                result.message = f"exploration failed after {done[0]} saccades (saved in {path}): {error}{why}"
+                result.message = f"exploration failed after {progress.done} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
-        result.saccades_done, result.samples, result.rejected = run.n_saccades, total[0], rejected[0]
+        result.saccades_done, result.saccades_empty, result.samples = run.n_saccades, run.n_empty, progress.samples
+        result.rejected = progress.rejected
         counts = self.head.image_counts
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
-        matched = total[0] - before + rejected[0]
-        share = f" ({rejected[0]} of the {matched} matches of this run not explained by their saccade, {rejected[0] / matched:.1%}: not kept)" if matched else ""
-        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}{share}; {images}"
+        matched = progress.samples - progress.before + progress.rejected
+        share = (f" ({progress.rejected} of the {matched} matches of this run not explained by their saccade, "
+                 f"{progress.rejected / matched:.1%}: not kept)" if matched else "")  # fmt: skip
+        result.success, result.message = run.success, f"{run.message}; {progress.samples} motion vectors in {path}{share}; {images}"
+        result.message += "".join(f"; {note}" for note in progress.notes)
+        log_outcome(self.get_logger(), run.success, f"explore: {run.message}", "warning")
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
             goal_handle.succeed()
         return result
+
+    def _explore_into(self, path: Path, goal_handle: ServerGoalHandle, progress: _Progress) -> ExplorationResult:
+        """The exploration of one goal, appended to the sample set at ``path`` (resumed if it exists)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        resume = path.exists()
+        with _file_notes(self.get_logger(), progress.notes):
+            existing = SampleSet.load(path) if resume else None
+        visited = existing.states if existing is not None else None
+        progress.samples = progress.before = existing.n_samples if existing is not None else 0
+        if existing is not None and existing.n_samples:  # the exploration box follows the motion already seen
+            self.planner.observe(existing.inputs, existing.outputs, self.head.image_size)
+        p = self.get_parameter
+        metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value))
+
+        def report(step: ExplorationStep, done: int, empty: int, samples: int) -> None:
+            self._publish_saccade(step)
+            pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
+            goal_handle.publish_feedback(Explore.Feedback(saccades_done=done, saccades_empty=empty, samples=samples,
+                                                          last_saccade_samples=len(step.motion),
+                                                          last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))  # fmt: skip
+
+        def on_saccade(step: ExplorationStep) -> None:
+            # the messages are built and sent on their own thread, in order, while the head makes the next
+            # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
+            progress.samples += len(step.motion)
+            progress.rejected += step.record.n_rejected
+            progress.done += step.recorded
+            progress.empty += not step.recorded
+            if not step.recorded:
+                self.get_logger().warning(f"explore: a saccade to ({step.target.pan:.2f}, {step.target.tilt:.2f}) deg yielded no "
+                                          f"motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
+            reporter.submit(report, step, progress.done, progress.empty, progress.samples).add_done_callback(self._report_failed)
+
+        with _file_notes(self.get_logger(), progress.notes):
+            writer = SampleSetWriter(path, None if resume else metadata, resume=resume)
+        with writer, ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:
+            return explore(self.head, int(goal_handle.request.saccades), self.planner, writer=writer, match_options=self.match_options,
+                           visited=visited, on_saccade=on_saccade, depth=int(p("pipeline_depth").value),
+                           max_empty=int(p("max_empty_saccades").value),
+                           should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
 
     def _report_failed(self, future: Future[None]) -> None:
         """Log a saccade's report that failed (its record is in the sample set all the same)."""
@@ -238,9 +288,10 @@ class LearnerNode(Node):
 
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
+        message = (f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)" if step.recorded
+                   else f"no motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp,
-                                           message=f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)",
+                                           command_stamp=step.command_stamp, success=step.recorded, message=message,
                                            frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
@@ -280,7 +331,8 @@ class LearnerNode(Node):
         path.parent.mkdir(parents=True, exist_ok=True)
         resume = path.exists()
         if resume:
-            SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
+            with _file_notes(self.get_logger(), []):
+                SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
         metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value),
                                      extra={"source": "observed"})  # fmt: skip
 
@@ -298,8 +350,10 @@ class LearnerNode(Node):
             return
         n = observation.close()
         seen = observation.observer.segmenter
+        empty = observation.collector.n_empty
         self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path} ({seen.n_joint_states} joint states, "
-                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen)")  # fmt: skip
+                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen"
+                               f"{f'; {empty} saccades without motion vectors not recorded' if empty else ''})")  # fmt: skip
 
     def _append_observed(self) -> None:
         observation = self._observing
@@ -307,9 +361,10 @@ class LearnerNode(Node):
             observation.collector.append_done()
 
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
+        recorded = record.n_samples > 0  # one without motion vectors is not recorded
+        message = f"observed: {record.n_samples} motion vectors" if recorded else "observed: no motion vectors, not recorded"
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           message=f"observed: {record.n_samples} motion vectors",
-                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
+                                           success=recorded, message=message, frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
@@ -335,7 +390,9 @@ class LearnerNode(Node):
             return response
         try:
             _check_train_request(request)
-            samples = SampleSet.load(dataset)
+            notes: list[str] = []
+            with _file_notes(self.get_logger(), notes):
+                samples = SampleSet.load(dataset)
             trained = train_forward_model(
                 samples, n_prototypes=int(request.prototypes), n_neighbours=int(request.neighbours),
                 kernel_scale=float(request.kernel_scale),
@@ -359,10 +416,23 @@ class LearnerNode(Node):
         else:
             response.model_path = str(written)
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
+            response.message += "".join(f"; {note}" for note in notes)
         finally:
             self._busy.release()
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
+
+
+@dataclass
+class _Progress:
+    """What an explore goal has appended so far (its feedback, and its result when it fails)."""
+
+    samples: int = 0  # motion vectors in the sample set
+    before: int = 0  # of them, there before this goal
+    done: int = 0  # saccades recorded
+    empty: int = 0  # saccades that yielded no motion vectors
+    rejected: int = 0  # matches of this goal not explained by their saccade (not kept)
+    notes: list[str] = field(default_factory=list)  # what reading or resuming the sample set found
 
 
 class _Refused(Exception):
@@ -404,6 +474,21 @@ class _Observation:
         finally:
             self.collector.close()
         return self.collector.n_records
+
+
+@contextmanager
+def _file_notes(logger: Any, notes: list[str]) -> Iterator[None]:
+    """What reading or resuming a sample set said (a torn last record dropped, a damaged frame field kept or mended):
+    each warning is logged and kept in ``notes`` for the answer; other warnings pass on."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for warning in caught:
+        if issubclass(warning.category, (TornRecordWarning, RepairedRecordWarning)):
+            notes.append(str(warning.message))
+            logger.warning(str(warning.message))
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
 
 
 def _keep_previous(model_path: Path) -> Path | None:

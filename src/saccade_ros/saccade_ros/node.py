@@ -1,12 +1,12 @@
-"""Running a node process: the one ``main`` of every node, and a clean stop on SIGINT or SIGTERM.
+"""Running a node process: the one ``main`` of every node, and a clean stop on SIGINT, SIGTERM or SIGHUP.
 
 A terminal's Ctrl-C reaches the whole process group, so under ``ros2 launch`` a node gets SIGINT
 twice (the terminal's and launch's), then SIGTERM if it is slow. rclpy's own handler turns the first
 into a ``KeyboardInterrupt`` wherever the main thread happens to be, shuts the context down under
 threads still publishing ("publisher's context is invalid"), and the second signal interrupts the
-clean-up with a traceback. :class:`StopSignals` instead turns the first SIGINT or SIGTERM into a
-request to stop (an event the spin loop polls) and ignores the rest; the node's ``close()`` then
-stops its own threads before the context goes, and the process exits 0.
+clean-up with a traceback. :class:`StopSignals` instead turns the first SIGINT, SIGTERM or SIGHUP (a
+closed terminal) into a request to stop (an event the spin loop polls) and ignores the rest; the
+node's ``close()`` then stops its own threads before the context goes, and the process exits 0.
 
 A node that dies without a goodbye (SIGKILL, a crash) stays "ready" for its peers until its DDS lease
 runs out: 20 s by Fast DDS's default, and a request a client sends to that ghost is lost. Unless the
@@ -43,6 +43,7 @@ from importlib.resources import files
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any
+from xml.etree import ElementTree
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -53,20 +54,30 @@ from rclpy.signals import SignalHandlerOptions
 
 __all__ = [
     "TRIM_PERIOD_S",
+    "PARENT_VARIABLE",
     "PARTICIPANT_PROFILE",
     "QueuedTaskAwareExecutor",
     "StopSignals",
     "init_ros",
+    "lease_duration_s",
     "malloc_thread_heaps",
     "release_free_memory",
     "spin_node",
+    "stop_with_parent",
 ]
 
 PARTICIPANT_PROFILE = Path(str(files("saccade_ros") / "data" / "fastdds_participant.xml"))
 """The Fast DDS profile of every node: a 4 s lease (a dead node is forgotten 4 s after its last announcement)."""
 _PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+FAST_DDS_DEFAULT_LEASE_S = 20.0
+"""Fast DDS's lease where no profile sets one."""
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C; kill, systemd, ros2 launch; a closed terminal
+
+PARENT_VARIABLE = "SACCADE_STOP_WITH_PARENT"
+"""Environment variable naming a node's parent process id (``saccade_bringup.graph.Graph`` sets it): the node asks the
+kernel for a SIGTERM when that parent ends (``PR_SET_PDEATHSIG``), however it ends, and so stops with it."""
+_PR_SET_PDEATHSIG = 1
 
 TRIM_PERIOD_S = 30.0
 """How often a spinning node hands its free heap pages back to the system (:func:`release_free_memory`)."""
@@ -74,8 +85,8 @@ _HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap
 
 
 class StopSignals:
-    """Within ``with StopSignals() as stop``: the first SIGINT or SIGTERM sets ``stop`` (a request to stop), later
-    ones are ignored, until the process ends (the clean-up after the loop is never interrupted)."""
+    """Within ``with StopSignals() as stop``: the first SIGINT, SIGTERM or SIGHUP sets ``stop`` (a request to stop),
+    later ones are ignored, until the process ends (the clean-up after the loop is never interrupted)."""
 
     def __init__(self) -> None:
         self.event = threading.Event()
@@ -126,10 +137,48 @@ def malloc_thread_heaps(pid: int | str = "self") -> int:
     return heaps
 
 
+def lease_duration_s() -> float:
+    """The DDS lease of this process's participants, in s: the ``leaseDuration`` of the default participant profile of
+    the Fast DDS profile file in effect (:data:`PARTICIPANT_PROFILE` unless the environment names another; read as
+    :func:`init_ros` leaves it), else :data:`FAST_DDS_DEFAULT_LEASE_S`."""
+    named = next((os.environ[n] for n in _PROFILE_VARIABLES if os.environ.get(n)), "")
+    path = Path(named) if named else PARTICIPANT_PROFILE
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError):
+        return FAST_DDS_DEFAULT_LEASE_S
+    local = {element: element.tag.rsplit("}", 1)[-1] for element in root.iter()}
+    for participant in (e for e, tag in local.items() if tag == "participant" and e.get("is_default_profile") == "true"):
+        for lease in (e for e in participant.iter() if local.get(e) == "leaseDuration"):
+            parts = {local.get(e): (e.text or "").strip() for e in lease}
+            try:
+                seconds = float(parts.get("sec", "0") or 0) + float(parts.get("nanosec", "0") or 0) * 1e-9
+            except ValueError:  # DURATION_INFINITY and the like
+                return FAST_DDS_DEFAULT_LEASE_S
+            return seconds if seconds > 0 else FAST_DDS_DEFAULT_LEASE_S
+    return FAST_DDS_DEFAULT_LEASE_S
+
+
+def stop_with_parent() -> bool:
+    """Where :data:`PARENT_VARIABLE` names this process's parent: have the kernel send SIGTERM when the parent ends (or
+    send it now, when the parent has already gone), and drop the variable so no child of ours inherits it. Linux only;
+    whether it was set up."""
+    wanted = os.environ.pop(PARENT_VARIABLE, "")
+    prctl = getattr(ctypes.CDLL(None), "prctl", None) if wanted and sys.platform.startswith("linux") else None
+    if prctl is None:
+        return False
+    prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    if str(os.getppid()) != wanted:  # the parent ended before the request took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+    return True
+
+
 def init_ros(args: Sequence[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (:class:`StopSignals` stops the process), with
     :data:`PARTICIPANT_PROFILE` unless a Fast DDS profile is named in the environment, and UDP only unless
-    ``FASTDDS_BUILTIN_TRANSPORTS`` is set."""
+    ``FASTDDS_BUILTIN_TRANSPORTS`` is set; a node started by a graph stops when the graph's process ends
+    (:func:`stop_with_parent`)."""
+    stop_with_parent()
     if not any(os.environ.get(name) for name in _PROFILE_VARIABLES) and PARTICIPANT_PROFILE.is_file():
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PARTICIPANT_PROFILE)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")  # see the module docstring: a killed subscriber
@@ -193,7 +242,8 @@ def spin_node(
     threads: int = 4,
     errors: tuple[type[Exception], ...] = (),
 ) -> int:
-    """Create the node with ``make`` and spin it until SIGINT or SIGTERM; the node's ``close()`` runs first when it stops.
+    """Create the node with ``make`` and spin it until SIGINT, SIGTERM or SIGHUP; the node's ``close()`` runs first when
+    it stops.
 
     ``threads`` > 1: a multi-threaded executor, for nodes whose requests (an action goal, a service
     call) block on the head while the subscriptions that feed the head must keep running. Exit

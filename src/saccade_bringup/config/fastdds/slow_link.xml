@@ -5,7 +5,8 @@
   max_bytes_per_period bytes every period_ms. Without it a 300 kB image leaves in one burst that overflows
   the link's queue; the lost fragments are repaired only at the next heartbeat, and a capture can wait
   seconds. Size it to about 80 % of the link: 20 Mbit/s = 25 000 bytes per 10 ms, so 20 000 here. It also
-  keeps the 4 s lease of the nodes' own profile (a named profile replaces theirs). Use it with pairs on
+  keeps the 4 s lease of the nodes' own profile (a named profile replaces theirs) and its 2 s wait of a service's
+  reply for the client's reply reader (the "service" writer profile, through the same flow controller). Use it with pairs on
   request (capture_mode on_request, capture_trigger true): a 15 Hz raw stream does not fit through it.
 
   Use (robot side, where the images are published; Fast DDS 2.x as in ROS 2 Jazzy):
@@ -38,6 +39,17 @@
           <kind>ASYNCHRONOUS</kind>
           <flow_controller_name>saccade_slow_link</flow_controller_name>
         </publishMode>
+      </qos>
+    </data_writer>
+    <data_writer profile_name="service">
+      <qos>
+        <publishMode>
+          <kind>ASYNCHRONOUS</kind>
+          <flow_controller_name>saccade_slow_link</flow_controller_name>
+        </publishMode>
+        <reliability>
+          <max_blocking_time><sec>2</sec></max_blocking_time>
+        </reliability>
       </qos>
     </data_writer>
   </profiles>
