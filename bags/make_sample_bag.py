@@ -40,6 +40,7 @@ from saccade_bag.schemas import message_definition
 from saccade_bag.writer import BagWriter
 from saccade_core.head import HeadLimits, HeadState, StereoPair
 from saccade_core.pixels import to_image
+from saccade_core.units import radians
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
@@ -113,7 +114,7 @@ class RecordingHead:
         self.joints_until(t_cmd)
         self.last_command_time = t_cmd
         self._write("/ptu/cmd", "joints", t_cmd, {"header": {"stamp": _stamp(t_cmd), "frame_id": ""}, "name": list(JOINTS),
-                    "position": [math.radians(pan), math.radians(tilt)], "velocity": [], "effort": []})  # fmt: skip
+                    "position": [radians(pan), radians(tilt)], "velocity": [], "effort": []})  # fmt: skip
         reached = self.head.move_to(pan, tilt)
         ptu = self.head.rig.ptu
         axes = [TrapezoidalAxis(speed=ptu.max_speed_deg_s, accel=ptu.acceleration_deg_s2, base_speed=ptu.base_speed_deg_s,
@@ -145,7 +146,7 @@ class RecordingHead:
         while self._next_joint <= t + 1e-9:
             pan, tilt = self._position(self._next_joint)
             self._write("/joint_states", "joints", self._next_joint, {"header": {"stamp": _stamp(self._next_joint), "frame_id": ""},
-                        "name": list(JOINTS), "position": [math.radians(pan), math.radians(tilt)], "velocity": [], "effort": []})  # fmt: skip
+                        "name": list(JOINTS), "position": [radians(pan), radians(tilt)], "velocity": [], "effort": []})  # fmt: skip
             self._next_joint += self.joint_period
 
     def _write(self, topic: str, kind: str, t: float, msg: dict[str, Any]) -> None:
@@ -153,7 +154,7 @@ class RecordingHead:
 
     def _write_pair(self, t: float, left: np.ndarray, right: np.ndarray) -> None:
         for side, image, topic, camera in zip(("left", "right"), (left, right), self.image_topics, self.head.rig.cameras, strict=True):
-            header = {"stamp": _stamp(t), "frame_id": f"{side}_camera_optical"}
+            header = {"stamp": _stamp(t), "frame_id": f"{side}_camera_optical_frame"}
             if self.image_format == "png":
                 ok, png = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 9])
                 assert ok
@@ -180,13 +181,14 @@ class RecordingHead:
                    for i in range(len(m))]  # fmt: skip
         t = step.after.stamp + 0.25  # matching takes a while
         self._write("/saccades", "saccade", t, {
-            "header": {"stamp": _stamp(self.last_command_time), "frame_id": "ptu_base"}, "kind": 0,
+            "header": {"stamp": _stamp(self.last_command_time), "frame_id": "base_link"}, "kind": 0,
             "start_stamp": _stamp(step.before.stamp), "end_stamp": _stamp(step.after.stamp),
-            "start_pan": math.radians(m.state_before.pan), "start_tilt": math.radians(m.state_before.tilt),
-            "target_pan": math.radians(step.target.pan), "target_tilt": math.radians(step.target.tilt),
-            "reached_pan": math.radians(m.state_after.pan), "reached_tilt": math.radians(m.state_after.tilt),
-            "motion_vectors": vectors, "predicted_error": math.nan, "achieved_error": math.nan, "success": True,
-            "message": f"exploratory saccade {step.index}: {len(m)} motion vectors",
+            "start_pan": radians(m.state_before.pan), "start_tilt": radians(m.state_before.tilt),
+            "target_pan": radians(step.target.pan), "target_tilt": radians(step.target.tilt),
+            "reached_pan": radians(m.state_after.pan), "reached_tilt": radians(m.state_after.tilt),
+            "motion_vectors": vectors, "rejected_vectors": int(step.record.n_rejected), "predicted_error": math.nan,
+            "achieved_error": math.nan, "success": True,
+            "message": f"exploratory saccade {step.index}: {len(m)} motion vectors ({step.record.n_rejected} not explained)",
         })  # fmt: skip
 
 

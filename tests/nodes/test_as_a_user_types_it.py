@@ -158,9 +158,15 @@ def test_train_refuses_numbers_without_meaning_and_says_when_it_caps(tmp_path: P
             held_out = SampleSet.load(dataset).subset(slice(0, 11)).n_samples  # the last saccade is held out
             assert f"(asked for 16000: capped at half the {held_out} training motion vectors)" in answer.message, answer.message
             first = (tmp_path / "forward.model").read_bytes()
+            # a bad retrain loses nothing: refused by the held-out check (the model file as it was), or, when the check
+            # passes it, written with the one it replaces kept beside it
             again = call(node, executor, Train, "learner/train", Train.Request(prototypes=1), timeout=120.0)
-            assert again.success and "the previous model kept as" in again.message, again.message
-            assert (tmp_path / "forward.model.previous").read_bytes() == first  # a bad retrain loses nothing
+            if again.success:
+                assert "the previous model kept as" in again.message, again.message
+                assert (tmp_path / "forward.model.previous").read_bytes() == first
+            else:
+                assert again.message.startswith("refused") and "left as it was" in again.message, again.message
+                assert (tmp_path / "forward.model").read_bytes() == first
     finally:
         code, err = _stop_like_a_terminal(proc)
     assert code == 0 and "Traceback" not in err, err

@@ -16,8 +16,7 @@ float64 reached_pan               # state measured after the move settled, pan (
 float64 reached_tilt              # state measured after the move settled, tilt (rad)
 
 saccade_interfaces/MotionVector[] motion_vectors   # correspondences matched across the move that the move explains
-uint32 rejected_vectors           # correspondences matched but not explained by the move (things moving on their own,
-                                  # parts fixed to the head, false matches): left out of motion_vectors
+uint32 rejected_vectors           # matches the move does not explain (moving things, head-fixed parts, false matches): left out
 
 float32 predicted_error           # centring error eq. 2 the model predicted for the target (px); NaN for exploration
 float32 achieved_error            # centring error eq. 2 measured after the move (px); NaN if not measured
