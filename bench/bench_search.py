@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT / "tests" / "model"))
 from motion_model import synthetic_samples  # noqa: E402
 
 from saccade_controller.objective import CentringObjective  # noqa: E402
-from saccade_controller.search import MinimumSearchResult, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_controller.search import PAPER_RULES, MinimumSearchResult, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
 from saccade_core.head import HeadLimits  # noqa: E402
 from saccade_model.forward_model import ForwardModel  # noqa: E402
 
@@ -69,8 +69,8 @@ def _objectives(model: ForwardModel, requests: list[Request], fast: bool) -> lis
 def _search_ms(model: ForwardModel, requests: list[Request]) -> float:
     objectives = _objectives(model, requests, True)
     by_request = dict(zip(map(id, requests), objectives, strict=True))
-    minimum_search(objectives[0], requests[0][0], LIMITS)  # warm-up (compiled code from the cache)
-    ms, _ = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), requests)
+    minimum_search(objectives[0], requests[0][0], LIMITS, PAPER_RULES)  # warm-up (compiled code from the cache)
+    ms, _ = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS, PAPER_RULES), requests)
     return ms
 
 
@@ -101,16 +101,16 @@ def main() -> None:
     fast_objectives = _objectives(model, requests, True)
     setup_ms = 1e3 * (time.perf_counter() - t0) / len(requests)
     by_request = dict(zip(map(id, requests), fast_objectives, strict=True))
-    minimum_search(fast_objectives[0], requests[0][0], LIMITS)  # warm-up
-    ours_ms, ours = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), requests)
+    minimum_search(fast_objectives[0], requests[0][0], LIMITS, PAPER_RULES)  # warm-up
+    ours_ms, ours = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS, PAPER_RULES), requests)
 
     n_ref = min(args.reference_trials, len(requests))
     subset = requests[:n_ref]
     slow = dict(zip(map(id, subset), _objectives(model, subset, False), strict=True))
-    minimum_search(slow[id(subset[0])], subset[0][0], LIMITS, compiled=False)
-    ours_sub_ms, ours_sub = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS), subset)
-    batched_ms, batched = _timed(lambda r: minimum_search(slow[id(r)], r[0], LIMITS, compiled=False), subset)
-    loop_ms, loop = _timed(lambda r: minimum_search_loop(slow[id(r)], r[0], LIMITS), subset)
+    minimum_search(slow[id(subset[0])], subset[0][0], LIMITS, PAPER_RULES, compiled=False)
+    ours_sub_ms, ours_sub = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS, PAPER_RULES), subset)
+    batched_ms, batched = _timed(lambda r: minimum_search(slow[id(r)], r[0], LIMITS, PAPER_RULES, compiled=False), subset)
+    loop_ms, loop = _timed(lambda r: minimum_search_loop(slow[id(r)], r[0], LIMITS, PAPER_RULES), subset)
     identical = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status and a.nit == b.nit
                     for a, b in zip(ours_sub, batched, strict=True))  # fmt: skip
     identical_loop = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status for a, b in zip(ours_sub, loop, strict=True))

@@ -178,7 +178,7 @@ def test_a_random_feature_is_one_the_head_can_reach(model: ForwardModel) -> None
     first = random_target(features, np.random.default_rng(3), match_options=MATCH)
     only, refused = reachable_random_target(features, planner, head.limits, random_state=3, match_options=MATCH, max_picks=1)
     assert only.index == first.index and refused == 0
-    with pytest.raises(ValueError, match=r"max_picks must be an integer in \[1, inf\], got 0"):
+    with pytest.raises(ValueError, match="max_picks must be an integer >= 1, got 0"):
         reachable_random_target(features, planner, head.limits, max_picks=0)
     result = centre_feature(head, planner, target, redetection=REDETECT)
     assert result.reached is not None and _truth_error(head, target, result.reached) < 0.60 * model.pixels_per_degree

@@ -11,7 +11,7 @@ from pinhole_head import PinholeMotionModel
 
 from saccade_controller.baselines import pinhole_target
 from saccade_controller.objective import CentringObjective, ForwardPredictor, centring_error
-from saccade_controller.search import minimum_search
+from saccade_controller.search import PAPER_RULES, minimum_search
 from saccade_core.head import HeadLimits
 
 FloatArray = npt.NDArray[np.float64]
@@ -59,7 +59,7 @@ def test_linear_model_zero_error_at_the_analytic_centring_state_and_search_finds
     target = state - np.linalg.solve(j, pl + pr)
     obj = CentringObjective(LinearMotionModel(), state, pl, pr)
     assert obj(target[None, :])[0] == pytest.approx(0.0, abs=1e-9)
-    res = minimum_search(obj, state, LIMITS)
+    res = minimum_search(obj, state, LIMITS, PAPER_RULES)
     assert res.success, res.message
     assert np.max(np.abs(res.x - target)) < LIMITS.resolution
     assert res.fun < 0.2  # px: within one PTU step of a zero
@@ -73,7 +73,7 @@ def test_search_on_an_exact_pinhole_model_agrees_with_the_geometric_baseline(
 ) -> None:
     model = PinholeMotionModel(focal=460.0)
     obj = CentringObjective(model, state, pixel, pixel, image_size=(640, 480))
-    res = minimum_search(obj, state, LIMITS)
+    res = minimum_search(obj, state, LIMITS, PAPER_RULES)
     assert res.success, res.message
     assert len(model.calls) == res.nit and all(c.shape == (9, 8) for c in model.calls)
     expected = pinhole_target(state, pixel, pixel, 460.0)

@@ -9,6 +9,7 @@ same centring requests; the results must agree in ``x`` (1e-9°), status, iterat
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
 from motion_model import synthetic_samples  # noqa: E402
 
 from saccade_controller.objective import CentringObjective  # noqa: E402
-from saccade_controller.search import SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
+from saccade_controller.search import PAPER_RULES, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
 from saccade_core.head import HeadLimits  # noqa: E402
 from saccade_model.forward_model import ForwardModel  # noqa: E402
 
@@ -50,9 +51,8 @@ def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: Fo
     for state, p_left, p_right in _requests(12):
         now_objective = CentringObjective(model, state, p_left, p_right)
         assert now_objective.kernel is not None
-        now = minimum_search(now_objective, state, LIMITS, xtol=0.01)
-        before = minimum_search(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, xtol=0.01,
-                                compiled=False)  # fmt: skip
+        now = minimum_search(now_objective, state, LIMITS, replace(PAPER_RULES, xtol=0.01))
+        before = minimum_search(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, replace(PAPER_RULES, xtol=0.01), compiled=False)  # fmt: skip
         np.testing.assert_allclose(now.x, before.x, atol=1e-9, rtol=0)
         assert (now.status, now.nit, now.n_fallback, now.n_grow) == (before.status, before.nit, before.n_fallback, before.n_grow)
         assert now.fun == pytest.approx(before.fun, abs=1e-9)
@@ -94,8 +94,8 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
 
 def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model: ForwardModel) -> None:
     for state, p_left, p_right in _requests(3):
-        loop = minimum_search_loop(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, xtol=0.01)
-        now = minimum_search(CentringObjective(model, state, p_left, p_right), state, LIMITS, xtol=0.01)
+        loop = minimum_search_loop(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, replace(PAPER_RULES, xtol=0.01))
+        now = minimum_search(CentringObjective(model, state, p_left, p_right), state, LIMITS, replace(PAPER_RULES, xtol=0.01))
         np.testing.assert_allclose(now.x, loop.x, atol=1e-9, rtol=0)
         assert now.status == loop.status and now.nit == loop.nit
         coarse_now = coarse_to_fine(CentringObjective(model, state, p_left, p_right), state, LIMITS, (40.0, 30.0), SearchOptions())

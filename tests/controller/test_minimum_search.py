@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
 import pytest
 
 from saccade_controller.search import (
+    PAPER_RULES,
     RELATIVE_RESOLUTION,
     MinimumSearchResult,
     SearchOptions,
@@ -52,7 +54,7 @@ def assert_in_bounds(res: MinimumSearchResult) -> None:
 
 @pytest.mark.parametrize("target", [(12.3, -7.1), (-44.0, 22.5), (0.004, 0.0)])
 def test_quadratic_bowl_found_to_resolution_in_about_20_iterations(target: tuple[float, float]) -> None:
-    res = minimum_search(bowl(target), (0.0, 0.0), LIMITS)
+    res = minimum_search(bowl(target), (0.0, 0.0), LIMITS, PAPER_RULES)
     assert res.success and res.status is SearchStatus.CONVERGED_RESOLUTION, res.message
     assert np.max(np.abs(res.x - target)) < LIMITS.resolution
     assert res.step < LIMITS.resolution
@@ -64,7 +66,7 @@ def test_quadratic_bowl_found_to_resolution_in_about_20_iterations(target: tuple
     ("target", "x0"), [((33.3, -20.2), (0.0, 0.0)), ((-5.0, 4.0), (10.0, -10.0)), ((70.0, 25.0), (40.0, 0.0)), ((1.0, -40.0), (-30.0, -10.0))]
 )
 def test_cone_shaped_centring_error_found_to_005_degrees(target: tuple[float, float], x0: tuple[float, float]) -> None:
-    res = minimum_search(cone(target), x0, LIMITS)
+    res = minimum_search(cone(target), x0, LIMITS, PAPER_RULES)
     assert res.success, res.message
     assert np.max(np.abs(res.x - target)) < 0.05
     assert res.fun < 0.5
@@ -78,7 +80,7 @@ def test_first_grid_is_the_papers_and_one_batched_call_per_iteration() -> None:
         calls.append(points.shape)
         return f(points)
 
-    res = minimum_search(counted, (1.0, -2.0), LIMITS)
+    res = minimum_search(counted, (1.0, -2.0), LIMITS, PAPER_RULES)
     assert calls == [(9, 2)] * res.nit
     first = res.history.points[0]
     assert sorted({p for p in first[:, 0]}) == [-29.0, 1.0, 31.0]
@@ -88,7 +90,7 @@ def test_first_grid_is_the_papers_and_one_batched_call_per_iteration() -> None:
 
 
 def test_far_minimum_grows_the_box_first_like_fig5() -> None:
-    res = minimum_search(cone((25.0, 20.0)), (-15.0, -10.0), LIMITS)
+    res = minimum_search(cone((25.0, 20.0)), (-15.0, -10.0), LIMITS, PAPER_RULES)
     assert res.success, res.message
     assert res.history.actions[0] == SearchStep.GROW and res.n_grow >= 1
     grown = np.flatnonzero(res.history.actions == SearchStep.GROW)
@@ -99,7 +101,7 @@ def test_far_minimum_grows_the_box_first_like_fig5() -> None:
 
 @pytest.mark.parametrize("maxfev", [9, 50, 100, 179])
 def test_evaluation_budget_respected_in_multiples_of_9(maxfev: int) -> None:
-    res = minimum_search(cone((33.3, -20.2)), (0.0, 0.0), LIMITS, maxfev=maxfev)
+    res = minimum_search(cone((33.3, -20.2)), (0.0, 0.0), LIMITS, replace(PAPER_RULES, maxfev=maxfev))
     assert res.nfev <= maxfev and res.nfev % 9 == 0 and res.nfev == 9 * (maxfev // 9)
     assert res.status is SearchStatus.MAXFEV and not res.success
     assert f"maxfev={maxfev}" in res.message
@@ -107,13 +109,13 @@ def test_evaluation_budget_respected_in_multiples_of_9(maxfev: int) -> None:
 
 
 def test_iteration_budget_respected() -> None:
-    res = minimum_search(cone((33.3, -20.2)), (0.0, 0.0), LIMITS, maxiter=4)
+    res = minimum_search(cone((33.3, -20.2)), (0.0, 0.0), LIMITS, replace(PAPER_RULES, maxiter=4))
     assert res.nit == 4 and res.nfev == 36 and res.status is SearchStatus.MAXITER and not res.success
 
 
 def test_accuracy_stop_before_resolution() -> None:
-    fine = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS)
-    coarse = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, xtol=0.5)
+    fine = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, PAPER_RULES)
+    coarse = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, replace(PAPER_RULES, xtol=0.5))
     assert coarse.success and coarse.status is SearchStatus.CONVERGED_ACCURACY
     assert coarse.nit < fine.nit and coarse.step < 0.5
     assert np.max(np.abs(coarse.x - 10.0)) < 0.5
@@ -121,15 +123,15 @@ def test_accuracy_stop_before_resolution() -> None:
 
 def test_resolution_from_head_limits_and_from_parameter() -> None:
     coarse_unit = HeadLimits(-90.0, 90.0, -47.0, 31.0, resolution=0.5)
-    a = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), coarse_unit)
-    b = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS)
-    c = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS, resolution=0.5)
+    a = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), coarse_unit, PAPER_RULES)
+    b = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS, PAPER_RULES)
+    c = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), BOUNDS, replace(PAPER_RULES, resolution=0.5))
     assert a.step < 0.5 <= a.step * 1.5 and a.nit == c.nit < b.nit
     assert b.step < RELATIVE_RESOLUTION * 78.0  # the tilt side of BOUNDS
 
 
 def test_minimum_outside_bounds_is_reported_and_x_stays_in_bounds() -> None:
-    res = minimum_search(bowl((110.0, 10.0)), (70.0, 0.0), LIMITS)
+    res = minimum_search(bowl((110.0, 10.0)), (70.0, 0.0), LIMITS, PAPER_RULES)
     assert res.status is SearchStatus.OUT_OF_BOUNDS and not res.success
     assert "pan upper limit 90" in res.message
     assert_in_bounds(res)
@@ -147,7 +149,7 @@ def test_minimum_outside_bounds_is_reported_and_x_stays_in_bounds() -> None:
     ],
 )
 def test_functions_without_a_minimum_fail_cleanly(name: str, fun: callable, x0: tuple[float, float]) -> None:
-    res = minimum_search(fun, x0, LIMITS)
+    res = minimum_search(fun, x0, LIMITS, PAPER_RULES)
     assert not res.success, f"{name}: {res.message}"
     assert res.status is SearchStatus.OUT_OF_BOUNDS
     assert res.n_fallback >= 1
@@ -156,7 +158,7 @@ def test_functions_without_a_minimum_fail_cleanly(name: str, fun: callable, x0: 
 
 
 def test_saddle_triggers_the_best_grid_point_fallback() -> None:
-    res = minimum_search(lambda p: (p[:, 0] - 5.0) ** 2 - (p[:, 1] - 2.0) ** 2, (5.0, 2.0), LIMITS)
+    res = minimum_search(lambda p: (p[:, 0] - 5.0) ** 2 - (p[:, 1] - 2.0) ** 2, (5.0, 2.0), LIMITS, PAPER_RULES)
     assert res.history.actions[0] == SearchStep.FALLBACK_MOVE
     first = res.history.points[0]
     # the two best points of the saddle grid tie at tilt 2 -/+ 30; the first in grid order wins
@@ -165,13 +167,13 @@ def test_saddle_triggers_the_best_grid_point_fallback() -> None:
 
 
 def test_fallback_shrinks_in_place_when_the_centre_is_best() -> None:
-    res = minimum_search(lambda p: np.zeros(p.shape[0]), (10.0, 10.0), LIMITS)  # flat: no curvature
+    res = minimum_search(lambda p: np.zeros(p.shape[0]), (10.0, 10.0), LIMITS, PAPER_RULES)  # flat: no curvature
     assert set(res.history.actions.tolist()) == {SearchStep.FALLBACK_SHRINK}
     assert np.array_equal(res.x, [10.0, 10.0]) and res.success
 
 
 def test_repeated_growth_is_divergence() -> None:
-    res = minimum_search(cone((85.0, 28.0)), (-80.0, -40.0), LIMITS, max_step=35.0)
+    res = minimum_search(cone((85.0, 28.0)), (-80.0, -40.0), LIMITS, replace(PAPER_RULES, max_step=35.0))
     assert res.status is SearchStatus.DIVERGED_GROWTH and not res.success
     assert "max_step 35" in res.message and res.step > 35.0
     assert_in_bounds(res)
@@ -185,7 +187,7 @@ def test_growth_without_decrease_is_reported() -> None:
         u, v = (points[:, 0] - c[0]) / h, (points[:, 1] - c[1]) / h
         return 10.0 * u + u * u + v * v - 100.0 * (u * u - 2.0 / 3.0) * (v * v - 2.0 / 3.0)
 
-    res = minimum_search(adversarial, (0.0, 0.0), ((-170.0, 170.0), (-170.0, 170.0)), patience=3)
+    res = minimum_search(adversarial, (0.0, 0.0), ((-170.0, 170.0), (-170.0, 170.0)), replace(PAPER_RULES, patience=3))
     assert res.status is SearchStatus.NO_DECREASE and not res.success
     assert "3 iterations without a lower value" in res.message and "outside the box" in res.message
     assert res.nit == 4 and list(res.history.actions) == [SearchStep.GROW] * 4
@@ -201,26 +203,26 @@ def test_objective_rough_at_small_scale_stalls_or_stops_at_accuracy() -> None:
         q = np.round(points / 0.05)
         return smooth(points) + 0.3 * (1.0 + np.sin(1e3 * q[:, 0] + 7e2 * q[:, 1]))
 
-    stalled = minimum_search(rough, (0.0, 0.0), LIMITS)
+    stalled = minimum_search(rough, (0.0, 0.0), LIMITS, PAPER_RULES)
     assert stalled.status is SearchStatus.NO_DECREASE and not stalled.success
     assert "not smooth at this scale" in stalled.message and stalled.nit < 60
     assert np.max(np.abs(stalled.x - target)) < 0.05
-    stopped = minimum_search(rough, (0.0, 0.0), LIMITS, xtol=0.2)
+    stopped = minimum_search(rough, (0.0, 0.0), LIMITS, replace(PAPER_RULES, xtol=0.2))
     assert stopped.status is SearchStatus.CONVERGED_ACCURACY and stopped.success
     assert np.max(np.abs(stopped.x - target)) < 0.2 and stopped.nit < stalled.nit
 
 
 def test_final_error_above_bound_is_a_failure() -> None:
-    res = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, max_error=2.0)
+    res = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, replace(PAPER_RULES, max_error=2.0))
     assert res.status is SearchStatus.ERROR_TOO_LARGE and not res.success
     assert "above max_error 2" in res.message
     assert np.max(np.abs(res.x - 10.0)) < LIMITS.resolution  # the state is still the honest best
-    ok = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, max_error=3.5)
+    ok = minimum_search(bowl((10.0, 10.0)), (0.0, 0.0), LIMITS, replace(PAPER_RULES, max_error=3.5))
     assert ok.success
 
 
 def test_start_outside_bounds_is_clipped() -> None:
-    res = minimum_search(bowl((10.0, 0.0)), (120.0, -80.0), LIMITS)
+    res = minimum_search(bowl((10.0, 0.0)), (120.0, -80.0), LIMITS, PAPER_RULES)
     assert np.array_equal(res.history.centres[0], [90.0, -47.0])
     assert res.success and np.max(np.abs(res.x - [10.0, 0.0])) < LIMITS.resolution
     assert_in_bounds(res)
@@ -244,15 +246,15 @@ def _grid_fun(points: FloatArray) -> FloatArray:
         ({"maxiter": 2.5}, "got 2.5"),
         ({"maxfev": 8}, "maxfev must be an integer >= 9, got 8"),
         ({"maxfev": -9}, "got -9"),
-        ({"initial_step": -30.0}, "initial_step must be a positive number, got -30.0"),
+        ({"initial_step": -30.0}, "initial_step must be in (0, inf), got -30.0"),
         ({"initial_step": math.nan}, "got nan"),
-        ({"resolution": 0.0}, "resolution must be a positive number, got 0.0"),
-        ({"xtol": -1.0}, "xtol must be a non-negative number, got -1.0"),
+        ({"resolution": 0.0}, "resolution must be in (0, inf), got 0.0"),
+        ({"xtol": -1.0}, "xtol must be in [0, inf), got -1.0"),
         ({"max_error": 0.0}, "got 0.0"),
         ({"max_step": 10.0}, "max_step must be >= initial_step 30.0, got 10.0"),
         ({"patience": 0}, "patience must be an integer >= 1, got 0"),
-        ({"shrink": 1.5}, "shrink=1.5"),
-        ({"grow": 0.9}, "grow=0.9"),
+        ({"shrink": 1.5}, "shrink must be in (0, 1), got 1.5"),
+        ({"grow": 0.9}, "grow must be in (1, inf), got 0.9"),
     ],
 )
 def test_bad_inputs_rejected_with_the_value_quoted(kwargs: dict[str, object], quoted: str) -> None:
@@ -260,8 +262,8 @@ def test_bad_inputs_rejected_with_the_value_quoted(kwargs: dict[str, object], qu
     args.update(kwargs)
     x0, bounds = args.pop("x0"), args.pop("bounds")
     for search in (minimum_search, minimum_search_loop):
-        with pytest.raises(ValueError) as info:
-            search(_grid_fun, x0, bounds, **args)  # type: ignore[arg-type]
+        with pytest.raises(ValueError) as info:  # the options refuse a bad budget as they are made, the search bad states
+            search(_grid_fun, x0, bounds, SearchOptions(**args))  # type: ignore[arg-type]
         assert quoted in str(info.value)
 
 
@@ -271,7 +273,7 @@ def test_bad_inputs_rejected_with_the_value_quoted(kwargs: dict[str, object], qu
 )
 def test_bad_objective_values_rejected(result: callable, quoted: str) -> None:
     with pytest.raises(ValueError, match=r".*") as info:
-        minimum_search(result, (0.0, 0.0), BOUNDS)
+        minimum_search(result, (0.0, 0.0), BOUNDS, PAPER_RULES)
     assert quoted in str(info.value)
 
 
@@ -296,8 +298,8 @@ def test_per_point_loop_reference_gives_the_same_result(fun: callable, x0: tuple
         calls.append(points.shape[0])
         return fun(points)
 
-    batched = minimum_search(fun, x0, LIMITS, **kwargs)  # type: ignore[arg-type]
-    loop = minimum_search_loop(counted, x0, LIMITS, **kwargs)  # type: ignore[arg-type]
+    batched = minimum_search(fun, x0, LIMITS, replace(PAPER_RULES, **kwargs))  # type: ignore[arg-type]
+    loop = minimum_search_loop(counted, x0, LIMITS, replace(PAPER_RULES, **kwargs))  # type: ignore[arg-type]
     assert set(calls) == {1} and len(calls) == loop.nfev
     assert (loop.status, loop.nit, loop.nfev, loop.n_fallback, loop.n_grow) == (batched.status, batched.nit, batched.nfev, batched.n_fallback, batched.n_grow)
     np.testing.assert_allclose(loop.x, batched.x, rtol=0, atol=1e-9)
@@ -307,7 +309,7 @@ def test_per_point_loop_reference_gives_the_same_result(fun: callable, x0: tuple
 
 
 def test_result_is_frozen_and_read_only() -> None:
-    res = minimum_search(bowl((1.0, 1.0)), (0.0, 0.0), LIMITS)
+    res = minimum_search(bowl((1.0, 1.0)), (0.0, 0.0), LIMITS, PAPER_RULES)
     with pytest.raises(AttributeError):
         res.x = np.zeros(2)  # type: ignore[misc]
     with pytest.raises(ValueError):
@@ -320,7 +322,7 @@ def test_the_coarse_look_finds_minima_the_local_search_cannot_reach(start: tuple
     """Minima 60-80 deg away, one on a limit: the paper's search from +-30 deg fails (grows, or stalls), the coarse
     look over the window finds the basin first (one batch of 13 x 13 + 1 evaluations) and the search converges."""
     fun = cone(target)
-    plain = minimum_search(fun, start, LIMITS)
+    plain = minimum_search(fun, start, LIMITS, PAPER_RULES)
     assert not plain.success
     calls: list[int] = []
 
@@ -339,7 +341,7 @@ def test_the_coarse_look_finds_minima_the_local_search_cannot_reach(start: tuple
 def test_search_options_validate_and_accept() -> None:
     with pytest.raises(ValueError, match="coarse_points must be an integer >= 2, got 1"):
         SearchOptions(coarse_points=1)
-    with pytest.raises(ValueError, match="xtol must be a non-negative number, got -1"):
+    with pytest.raises(ValueError, match=r"xtol must be in \[0, inf\), got -1"):
         SearchOptions(xtol=-1.0)
     with pytest.raises(ValueError, match="window must be two positive half-widths"):
         coarse_to_fine(cone((0.0, 0.0)), (0.0, 0.0), LIMITS, (0.0, 10.0))

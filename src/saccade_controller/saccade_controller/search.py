@@ -69,6 +69,7 @@ from saccade_controller._grid_rules import (
     centring_search,
 )
 from saccade_core.head import HeadLimits
+from saccade_core.validation import integer, number_in_range
 
 __all__ = [
     "Bounds",
@@ -76,6 +77,7 @@ __all__ = [
     "GridObjective",
     "MinimumSearchResult",
     "SearchHistory",
+    "PAPER_RULES",
     "SearchOptions",
     "SearchStatus",
     "SearchStep",
@@ -165,22 +167,6 @@ def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
     return arr[:, 0].copy(), arr[:, 1].copy()
 
 
-def _positive(name: str, value: float, *, allow_zero: bool = False, allow_inf: bool = False) -> float:
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
-    number = float(value) if ok else math.nan
-    if not ok or math.isnan(number) or (number == math.inf and not allow_inf) or number < 0 or (number == 0 and not allow_zero):
-        raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} number, got {value!r}")
-    return number
-
-
-def _count(name: str, value: int | None, minimum: int) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float) -> str | None:
     names = ("pan", "tilt")
     for axis in range(2):
@@ -191,24 +177,8 @@ def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float
     return None
 
 
-def _search(
-    fun: GridObjective,
-    per_point: bool,
-    compiled: bool,
-    x0: npt.ArrayLike,
-    bounds: Bounds,
-    initial_step: float,
-    resolution: float | None,
-    xtol: float,
-    maxiter: int,
-    maxfev: int | None,
-    max_error: float,
-    max_step: float | None,
-    patience: int | None,
-    shrink: float,
-    grow: float,
-    max_move: float,
-) -> MinimumSearchResult:
+def _search(fun: GridObjective, per_point: bool, compiled: bool, x0: npt.ArrayLike, bounds: Bounds, o: SearchOptions) -> MinimumSearchResult:
+    """The search of :func:`minimum_search` and :func:`minimum_search_loop` (``o`` validated by :class:`SearchOptions`)."""
     lo, hi = _bounds_array(bounds)
     try:
         start = np.asarray(x0, dtype=np.float64)
@@ -216,26 +186,12 @@ def _search(
         raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}") from exc
     if start.shape != (2,) or not np.all(np.isfinite(start)):
         raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}")
-    if resolution is None:
-        resolution = _default_resolution(bounds, lo, hi)
-    h0 = _positive("initial_step", initial_step)
-    resolution = _positive("resolution", resolution)
-    xtol = _positive("xtol", xtol, allow_zero=True)
-    max_error = _positive("max_error", max_error, allow_inf=True)
-    h_max = 3.0 * h0 if max_step is None else _positive("max_step", max_step, allow_inf=True)
-    if h_max < h0:
-        raise ValueError(f"max_step must be >= initial_step {h0!r}, got {max_step!r}")
-    shrink = _positive("shrink", shrink)
-    grow = _positive("grow", grow)
-    max_move = _positive("max_move", max_move)
-    if not (shrink < 1.0 < grow):
-        raise ValueError(f"need shrink < 1 < grow, got shrink={shrink!r}, grow={grow!r}")
-    iters = _count("maxiter", maxiter, 1)
-    fevs = _count("maxfev", maxfev, 9)
-    stall_limit = _count("patience", patience, 1)
-    assert iters is not None
-    fevs = 9 * iters if fevs is None else fevs
-    stall = 0 if stall_limit is None else stall_limit
+    resolution = _default_resolution(bounds, lo, hi) if o.resolution is None else o.resolution
+    h0, xtol, max_error, shrink, grow, max_move = o.initial_step, o.xtol, o.max_error, o.shrink, o.grow, o.max_move
+    h_max = 3.0 * h0 if o.max_step is None else o.max_step
+    iters = o.maxiter
+    fevs = 9 * iters if o.maxfev is None else o.maxfev
+    stall = 0 if o.patience is None else o.patience
 
     first = np.clip(start, lo, hi)
     progress = np.zeros(N_PROGRESS)
@@ -359,22 +315,7 @@ def _checked(values: npt.ArrayLike, points: FloatArray) -> FloatArray:
 
 
 def minimum_search(
-    fun: GridObjective,
-    x0: npt.ArrayLike,
-    bounds: Bounds,
-    *,
-    initial_step: float = 30.0,
-    resolution: float | None = None,
-    xtol: float = 0.0,
-    maxiter: int = 100,
-    maxfev: int | None = None,
-    max_error: float = math.inf,
-    max_step: float | None = None,
-    patience: int | None = 10,
-    shrink: float = 2.0 / 3.0,
-    grow: float = 1.1,
-    max_move: float = 0.5,
-    compiled: bool = True,
+    fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, options: SearchOptions | None = None, *, compiled: bool = True
 ) -> MinimumSearchResult:
     """Minimise ``fun`` over pan-tilt states by the paper's 3x3-grid quadratic search (sec. 5.1).
 
@@ -392,28 +333,9 @@ def minimum_search(
     bounds
         A :class:`~saccade_core.head.HeadLimits` or ``((pan_min, pan_max), (tilt_min, tilt_max))``
         degrees. States outside are never evaluated nor returned.
-    initial_step
-        First grid spacing (offsets ``-h, 0, +h``), degrees [30].
-    resolution
-        Stop when the grid spacing drops below this, degrees [``bounds.resolution`` of a
-        ``HeadLimits`` (the unit's step), else ``RELATIVE_RESOLUTION`` of the bounds' smaller side].
-    xtol
-        Stop earlier when the spacing drops below the model's local accuracy, degrees [0: off].
-    maxiter, maxfev
-        Iteration budget [100] and evaluation budget [``9 * maxiter``]; ``nfev <= maxfev`` always.
-    max_error
-        A converged search whose best value exceeds this reports ``ERROR_TOO_LARGE`` [inf].
-    max_step
-        A box grown beyond this grid spacing reports ``DIVERGED_GROWTH``, degrees
-        [``3 * initial_step``: 90°, half the pan range].
-    patience
-        Iterations in a row that neither find a lower value nor shrink the box by ``shrink`` below
-        its last shrunk size before ``NO_DECREASE`` [10; ``None``: off]. Catches boxes that keep
-        growing and grow/shrink limit cycles on objectives that are not smooth at the scale of the
-        box (a learned model's neighbour switches).
-    shrink, grow, max_move
-        The paper's box factors (2/3, 1.1) and largest accepted move as a fraction of the box side
-        (1/2, per coordinate).
+    options
+        The search's step, stops and budgets (:class:`SearchOptions`; default ``SearchOptions()``, what a
+        controller uses; :data:`PAPER_RULES` is the paper's search as sec. 5.1 gives it).
     compiled
         Run the iteration's rules compiled (numba) [True], or interpreted in Python: the same code and
         results, slower (benchmarks, debugging).
@@ -429,77 +351,74 @@ def minimum_search(
         For malformed inputs or budgets (the message quotes the value) and for an objective that
         returns a wrong shape or a non-finite value (the message names the state).
     """
-    return _search(
-        fun, False, compiled, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
-        max_error, max_step, patience, shrink, grow, max_move,
-    )  # fmt: skip
+    return _search(fun, False, compiled, x0, bounds, options if options is not None else SearchOptions())
 
 
-def minimum_search_loop(
-    fun: GridObjective,
-    x0: npt.ArrayLike,
-    bounds: Bounds,
-    *,
-    initial_step: float = 30.0,
-    resolution: float | None = None,
-    xtol: float = 0.0,
-    maxiter: int = 100,
-    maxfev: int | None = None,
-    max_error: float = math.inf,
-    max_step: float | None = None,
-    patience: int | None = 10,
-    shrink: float = 2.0 / 3.0,
-    grow: float = 1.1,
-    max_move: float = 0.5,
-) -> MinimumSearchResult:
+def minimum_search_loop(fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, options: SearchOptions | None = None) -> MinimumSearchResult:
     """:func:`minimum_search` evaluated one point at a time (``fun`` on ``(1, 2)`` arrays) with the
     iteration's rules interpreted in plain Python: the straightforward reference for benchmarks and
-    equivalence tests. Same parameters, rules and result."""
-
-    return _search(
-        fun, True, False, x0, bounds, initial_step, resolution, xtol, maxiter, maxfev,
-        max_error, max_step, patience, shrink, grow, max_move,
-    )  # fmt: skip
+    equivalence tests. Same options, rules and result."""
+    return _search(fun, True, False, x0, bounds, options if options is not None else SearchOptions())
 
 
 @dataclass(frozen=True)
 class SearchOptions:
-    """Budgets and stops of the search a controller runs (:func:`coarse_to_fine`, :func:`minimum_search`).
+    """The one declaration of the search's step, stops and budgets, taken by :func:`minimum_search`,
+    :func:`minimum_search_loop` and :func:`coarse_to_fine`. The defaults are a controller's.
 
-    ``xtol`` [0.01°]: stop when the grid spacing falls below it (the result is the best evaluated
-    grid point, so its spacing bounds the answer's precision: 0.01° keeps that well below the
-    centring tolerance of 0.1°). ``max_error`` [5 px]: a converged search whose predicted error is
-    larger found no state that centres the target and is not accepted. ``accept_stall_below`` [1°]:
-    a search that stalled (``NO_DECREASE``) with its grid spacing already below this, and its best
-    predicted error within ``max_error``, has reached the accuracy of the map (a learned objective
-    is not smooth below a few tenths of a degree; the paper: "stopped when the accuracy of the map
-    is reached") and is accepted; 0 turns this off. ``coarse_points`` [13]: points per axis of the
-    coarse look (0: off). ``resolution`` defaults to the head's step. The rest as in
-    :func:`minimum_search` (initial step 30° when there is no coarse look, box growth bound 3x the
-    initial step, 10 iterations of patience).
+    ``initial_step`` [30°]: the first grid spacing (offsets ``-h, 0, +h``). ``resolution``: stop when
+    the spacing drops below it [None: ``bounds.resolution`` of a ``HeadLimits`` (the unit's step),
+    else ``RELATIVE_RESOLUTION`` of the bounds' smaller side]. ``xtol`` [0.01°]: stop earlier, below
+    the model's accuracy (the result is the best evaluated grid point, so its spacing bounds the
+    answer's precision: 0.01° keeps that well below the centring tolerance of 0.1°; 0: off).
+    ``maxiter`` [100] and ``maxfev`` [None: ``9 * maxiter``]: the budgets (``nfev <= maxfev`` always).
+    ``max_error`` [5 px]: a converged search whose best value exceeds this reports
+    ``ERROR_TOO_LARGE`` (it found no state that centres the target) and is not accepted. ``max_step``
+    [None: ``3 * initial_step``, 90°, half the pan range]: a box grown beyond this reports
+    ``DIVERGED_GROWTH``. ``patience`` [10; None: off]: iterations in a row that neither find a lower
+    value nor shrink the box below its last shrunk size before ``NO_DECREASE`` (boxes that keep
+    growing, grow/shrink cycles on objectives that are not smooth at the box's scale: a learned
+    model's neighbour switches). ``shrink``, ``grow``, ``max_move``: the paper's box factors (2/3,
+    1.1) and largest accepted move as a fraction of the box side (1/2, per coordinate).
+    ``accept_stall_below`` [1°]: a search that stalled (``NO_DECREASE``) with its spacing already
+    below this and its best value within ``max_error`` has reached the accuracy of the map (the
+    paper: "stopped when the accuracy of the map is reached") and is accepted; 0: off.
+    ``coarse_points`` [13]: points per axis of :func:`coarse_to_fine`'s coarse look (0: off).
     """
 
     initial_step: float = 30.0  # degrees
+    resolution: float | None = None  # degrees; None: the bounds' resolution
     xtol: float = 0.01  # degrees
-    max_error: float = 5.0  # px
     maxiter: int = 100
     maxfev: int | None = None
+    max_error: float = 5.0  # px
     max_step: float | None = None  # degrees; None: 3 * initial_step
     patience: int | None = 10
-    resolution: float | None = None  # degrees; None: the bounds' resolution
+    shrink: float = 2.0 / 3.0
+    grow: float = 1.1
+    max_move: float = 0.5
     accept_stall_below: float = 1.0  # degrees; 0: off
     coarse_points: int = 13  # per axis; 0: no coarse look
 
     def __post_init__(self) -> None:
-        _positive("initial_step", self.initial_step)
-        _positive("xtol", self.xtol, allow_zero=True)
-        _positive("max_error", self.max_error, allow_inf=True)
-        _positive("accept_stall_below", self.accept_stall_below, allow_zero=True)
-        _count("maxiter", self.maxiter, 1)
-        _count("maxfev", self.maxfev, 9)
-        _count("patience", self.patience, 1)
+        number_in_range("initial_step", self.initial_step, 0.0, math.inf, low_open=True, high_open=True)
+        if self.resolution is not None:
+            number_in_range("resolution", self.resolution, 0.0, math.inf, low_open=True, high_open=True)
+        number_in_range("xtol", self.xtol, 0.0, math.inf, high_open=True)
+        integer("maxiter", self.maxiter, 1)
+        if self.maxfev is not None:
+            integer("maxfev", self.maxfev, 9)
+        number_in_range("max_error", self.max_error, 0.0, math.inf, low_open=True, allow_inf=True)  # inf: every converged value
+        if self.max_step is not None and number_in_range("max_step", self.max_step, 0.0, math.inf, allow_inf=True) < self.initial_step:
+            raise ValueError(f"max_step must be >= initial_step {self.initial_step!r}, got {self.max_step!r}")
+        if self.patience is not None:
+            integer("patience", self.patience, 1)
+        number_in_range("shrink", self.shrink, 0.0, 1.0, low_open=True, high_open=True)
+        number_in_range("grow", self.grow, 1.0, math.inf, low_open=True, high_open=True)
+        number_in_range("max_move", self.max_move, 0.0, math.inf, low_open=True, high_open=True)
+        number_in_range("accept_stall_below", self.accept_stall_below, 0.0, math.inf, high_open=True)
         if self.coarse_points != 0:
-            _count("coarse_points", self.coarse_points, 2)
+            integer("coarse_points", self.coarse_points, 2)
 
     def accepts(self, result: MinimumSearchResult) -> bool:
         """Whether ``result`` is good enough to move: converged, or stalled at the map's accuracy (see above)."""
@@ -509,12 +428,12 @@ class SearchOptions:
                 and result.fun <= self.max_error)  # fmt: skip
 
     def run(self, fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, *, initial_step: float | None = None) -> MinimumSearchResult:
-        """The local search alone: :func:`minimum_search` from ``x0`` with these budgets."""
-        step = self.initial_step if initial_step is None else initial_step
-        return minimum_search(
-            fun, x0, bounds, initial_step=step, xtol=self.xtol, max_error=self.max_error, maxiter=self.maxiter,
-            maxfev=self.maxfev, max_step=self.max_step, patience=self.patience, resolution=self.resolution,
-        )  # fmt: skip
+        """The local search alone: :func:`minimum_search` from ``x0`` with these options (another first step if given)."""
+        return minimum_search(fun, x0, bounds, self if initial_step is None else replace(self, initial_step=initial_step))
+
+
+PAPER_RULES = SearchOptions(xtol=0.0, max_error=math.inf, accept_stall_below=0.0, coarse_points=0)
+"""The paper's search as sec. 5.1 gives it: to the unit's resolution, every converged value accepted, no coarse look."""
 
 
 def coarse_to_fine(

@@ -38,17 +38,24 @@ def integer(name: str, value: object, minimum: int | None = None, maximum: int |
         raise ValueError(f"{name} must be an integer, got {value!r}")
     number = int(value)
     if (minimum is not None and number < minimum) or (maximum is not None and number > maximum):
-        low = "-inf" if minimum is None else str(minimum)
-        high = "inf" if maximum is None else str(maximum)
-        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+        if maximum is None:
+            bound = f">= {minimum}"
+        elif minimum is None:
+            bound = f"<= {maximum}"
+        else:
+            bound = f"in [{minimum}, {maximum}]"
+        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
     return number
 
 
 def number_in_range(
-    name: str, value: SupportsFloat, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False, high_open: bool = False
-) -> float:
-    """``value`` as a finite float within ``low .. high`` (bounds closed unless ``low_open`` / ``high_open``); the
-    error names the value and the interval."""
+    name: str, value: SupportsFloat, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False,
+    high_open: bool = False, allow_inf: bool = False,
+) -> float:  # fmt: skip
+    """``value`` as a finite float within ``low .. high`` (bounds closed unless ``low_open`` / ``high_open``; with
+    ``allow_inf``, ``inf`` is taken where ``high`` is ``inf``); the error names the value and the interval."""
+    if allow_inf and high == math.inf and not isinstance(value, (bool, str, bytes)) and float(value) == math.inf:
+        return math.inf
     number = finite_number(name, value)
     if number < low or number > high or (low_open and number == low) or (high_open and number == high):
         interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
