@@ -7,7 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from saccade_core.validation import finite_array, finite_number
+from saccade_core.validation import (
+    centred_pixel,
+    finite_array,
+    finite_number,
+    image_size,
+    integer,
+    interval,
+    non_negative_number,
+    optional,
+    positive_number,
+)
 
 
 @pytest.mark.parametrize(("value", "error", "message"), [
@@ -32,3 +42,40 @@ def test_finite_array_checks_the_shape_and_counts_bad_entries() -> None:
         finite_array("states", [1.0, 2.0, 3.0], 2, what="(pan, tilt)")
     with pytest.raises(ValueError, match=r"states must be finite; 2 entries of \(2, 2\) are NaN or inf"):
         finite_array("states", [[1.0, math.nan], [math.inf, 0.0]], 2)
+
+
+def test_bounds_at_zero_name_the_value_and_unit() -> None:
+    assert positive_number("rate", 2) == 2.0 and non_negative_number("offset", 0) == 0.0
+    with pytest.raises(ValueError, match=r"^rate must be > 0 Hz, got 0$"):
+        positive_number("rate", 0, unit="Hz")
+    with pytest.raises(ValueError, match=r"^offset must be >= 0 s, got -0.5$"):
+        non_negative_number("offset", -0.5, unit="s")
+    with pytest.raises(ValueError, match="rate must be finite, got inf"):
+        positive_number("rate", math.inf)
+    assert positive_number("timeout", math.inf, allow_inf=True) == math.inf
+    with pytest.raises(TypeError, match="rate must be a number, got '1'"):
+        positive_number("rate", "1")  # type: ignore[arg-type]
+
+
+def test_optional_lets_none_through_and_checks_the_rest() -> None:
+    assert optional(positive_number, "timeout", None, unit="s") is None
+    assert optional(integer, "size", 4.0, minimum=1) == 4
+    with pytest.raises(ValueError, match=r"size must be an integer >= 1, got 0"):
+        optional(integer, "size", 0, minimum=1)
+
+
+def test_interval_image_size_and_centred_pixel() -> None:
+    assert interval("pan", (-1, 2)) == (-1.0, 2.0)
+    for bad in [(2, 1), (0, math.nan), (1,), "ab"]:
+        with pytest.raises(ValueError, match=r"pan must be \(min, max\) deg with min < max"):
+            interval("pan", bad, unit="deg")
+    assert image_size("size", (640, np.int64(480))) == (640, 480)
+    for bad_size in [(0, 480), (640.0, 480), (True, 2), (640,), None]:
+        with pytest.raises(ValueError, match=r"size must be positive integers \(width, height\)"):
+            image_size("size", bad_size)
+    pixel = centred_pixel("p", [1.0, -2.0], (11, 11))
+    assert pixel.tolist() == [1.0, -2.0] and not pixel.flags.writeable
+    with pytest.raises(ValueError, match=r"p \(6.0, 0.0\) px lies outside the 11x11 image \(centred x in \[-5, 5\]"):
+        centred_pixel("p", (6, 0), (11, 11))
+    with pytest.raises(ValueError, match="p must be a finite centred pixel"):
+        centred_pixel("p", (math.nan, 0))

@@ -1,18 +1,38 @@
 """The checks every public boundary makes, with messages that quote the offending value or shape.
 
-``finite_number`` for one number, ``finite_array`` for an array of a given trailing shape (the
-message counts the NaN and inf entries rather than printing a large array). Pure: numpy only.
+``finite_number`` for one number, ``positive_number`` / ``non_negative_number`` for a bound at zero
+(``optional`` lets ``None`` through any check), ``integer`` and ``number_in_range`` for other bounds,
+``finite_array`` for an array of a given trailing shape (the message counts the NaN and inf entries
+rather than printing a large array), ``interval`` for a ``(min, max)`` pair, ``image_size`` and
+``centred_pixel`` for image coordinates. Pure: numpy only.
 """
 
 from __future__ import annotations
 
 import math
-from typing import SupportsFloat
+from collections.abc import Callable
+from typing import Concatenate, ParamSpec, SupportsFloat, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["finite_array", "finite_number", "finite_state", "integer", "number_in_range", "one_of"]
+__all__ = [
+    "centred_pixel",
+    "finite_array",
+    "finite_number",
+    "finite_state",
+    "image_size",
+    "integer",
+    "interval",
+    "non_negative_number",
+    "number_in_range",
+    "one_of",
+    "optional",
+    "positive_number",
+]
+
+P = ParamSpec("P")
+T = TypeVar("T")
 
 
 def finite_number(name: str, value: SupportsFloat) -> float:
@@ -27,6 +47,35 @@ def finite_number(name: str, value: SupportsFloat) -> float:
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return number
+
+
+def _at_zero(name: str, value: SupportsFloat, unit: str, allow_inf: bool, strict: bool) -> float:
+    if allow_inf and not isinstance(value, (bool, str, bytes)):
+        try:
+            if float(value) == math.inf:
+                return math.inf
+        except (TypeError, ValueError):
+            pass  # finite_number below names the value
+    number = finite_number(name, value)
+    if number < 0.0 or (strict and number == 0.0):
+        raise ValueError(f"{name} must be {'>' if strict else '>='} 0{' ' + unit if unit else ''}, got {value!r}")
+    return number
+
+
+def positive_number(name: str, value: SupportsFloat, *, unit: str = "", allow_inf: bool = False) -> float:
+    """``value`` as a finite float ``> 0`` (``inf`` too with ``allow_inf``); the error names it, the value and ``unit``
+    (e.g. ``"tolerance must be > 0 deg, got -1"``)."""
+    return _at_zero(name, value, unit, allow_inf, strict=True)
+
+
+def non_negative_number(name: str, value: SupportsFloat, *, unit: str = "", allow_inf: bool = False) -> float:
+    """``value`` as a finite float ``>= 0`` (``inf`` too with ``allow_inf``); the error names it, the value and ``unit``."""
+    return _at_zero(name, value, unit, allow_inf, strict=False)
+
+
+def optional(check: Callable[Concatenate[str, T, P], T], name: str, value: T | None, *args: P.args, **kwargs: P.kwargs) -> T | None:
+    """``None`` if ``value`` is ``None``, else ``check(name, value, ...)``: e.g. ``optional(positive_number, "timeout", t, unit="s")``."""
+    return None if value is None else check(name, value, *args, **kwargs)
 
 
 def integer(name: str, value: object, minimum: int | None = None, maximum: int | None = None) -> int:
@@ -68,6 +117,45 @@ def one_of(name: str, value: object, allowed: tuple[object, ...]) -> object:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(repr(a) for a in allowed)}; got {value!r}")
     return value
+
+
+def interval(name: str, value: object, *, unit: str = "") -> tuple[float, float]:
+    """``value`` as a finite ``(min, max)`` pair with ``min < max``; the error names it and quotes the value."""
+    try:
+        low, high = (float(v) for v in value)  # type: ignore[attr-defined]
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be (min, max){' ' + unit if unit else ''} with min < max, got {value!r}") from error
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ValueError(f"{name} must be (min, max){' ' + unit if unit else ''} with min < max, got {value!r}")
+    return low, high
+
+
+def image_size(name: str, value: object) -> tuple[int, int]:
+    """``value`` as ``(width, height)``, two positive integers; the error names it and quotes the value."""
+    sides: tuple[object, ...] = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else ()
+    if len(sides) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0 for v in sides):
+        raise ValueError(f"{name} must be positive integers (width, height), got {value!r}")
+    return int(sides[0]), int(sides[1])  # type: ignore[call-overload]
+
+
+def centred_pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None = None) -> npt.NDArray[np.float64]:
+    """``value`` as a read-only finite centred pixel ``(x, y)`` (``saccade_core.pixels``); with ``image_size``, inside
+    that image (the error gives the centred bounds)."""
+    try:
+        pixel = np.array(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}") from error
+    if pixel.shape != (2,) or not np.all(np.isfinite(pixel)):
+        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
+    if image_size is not None:
+        half = 0.5 * (np.asarray(image_size, dtype=np.float64) - 1.0)
+        if np.any(np.abs(pixel) > half + 1e-9):
+            raise ValueError(
+                f"{name} {tuple(pixel.tolist())} px lies outside the {image_size[0]}x{image_size[1]} image "
+                f"(centred x in [-{half[0]:g}, {half[0]:g}], y in [-{half[1]:g}, {half[1]:g}])"
+            )
+    pixel.setflags(write=False)
+    return pixel
 
 
 def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *, what: str = "") -> npt.NDArray[np.float64]:
