@@ -89,7 +89,7 @@ def test_search_on_an_exact_pinhole_model_agrees_with_the_geometric_baseline(
         ({"p_left": (1.0, 2.0, 3.0)}, "got (1.0, 2.0, 3.0)"),
         ({"p_left": (320.0, 0.0)}, "p_left (320.0, 0.0) px lies outside the 640x480 image (centred x in [-319.5, 319.5]"),
         ({"p_right": (0.0, -240.0)}, "p_right (0.0, -240.0) px lies outside the 640x480 image"),
-        ({"state": (math.nan, 0.0)}, "state must be a finite (pan, tilt) in degrees, got (nan, 0.0)"),
+        ({"state": (math.nan, 0.0)}, "state must be a finite (pan, tilt) pair in degrees, got (nan, 0.0)"),
         ({"image_size": (640, 0)}, "image_size must be positive integers (width, height), got (640, 0)"),
     ],
 )

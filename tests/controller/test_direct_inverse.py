@@ -81,7 +81,7 @@ def test_bad_inputs() -> None:
         DirectInverseLearner(LIMITS, method="gp")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="n_neighbours must be an integer >= 1, got 0"):
         DirectInverseLearner(LIMITS, n_neighbours=0)
-    with pytest.raises(ValueError, match="kernel_scale must be a positive number, got -1"):
+    with pytest.raises(ValueError, match="kernel_scale must be > 0, got -1"):
         DirectInverseLearner(LIMITS, kernel_scale=-1.0)
     with pytest.raises(TypeError, match="HeadLimits"):
         DirectInverseLearner(((-90, 90), (-47, 31)))  # type: ignore[arg-type]

@@ -63,7 +63,7 @@ def test_target_clipped_to_limits() -> None:
         (((0.0, 0.0), (math.nan, 1.0), (0.0, 0.0), 460.0), "p_left must be a finite centred pixel (x, y) in px, got (nan, 1.0)"),
         (((0.0, 0.0), (0.0, 0.0), (0.0,), 460.0), "p_right must be a finite centred pixel (x, y) in px, got (0.0,)"),
         (((math.inf, 0.0), (0.0, 0.0), (0.0, 0.0), 460.0), "got (inf, 0.0)"),
-        (((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.0), "focal_length_px must be a positive number of pixels, got 0.0"),
+        (((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.0), "focal_length_px must be > 0 px, got 0.0"),
         (((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), -460.0), "got -460.0"),
     ],
 )

@@ -33,20 +33,12 @@ import numpy.typing as npt
 from saccade_controller.planning import PolicyPlanner
 from saccade_core.head import HeadLimits
 from saccade_core.units import degrees, pixels_per_degree, radians
+from saccade_core.validation import centred_pixel, finite_state, positive_number
 
 FloatArray = npt.NDArray[np.float64]
 
 __all__ = ["GeometricBaseline", "pinhole_target", "pinhole_transfer"]
 
-
-def _pixel(name: str, value: npt.ArrayLike) -> tuple[float, float]:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}") from exc
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
-    return float(arr[0]), float(arr[1])
 
 
 def pinhole_target(
@@ -56,14 +48,10 @@ def pinhole_target(
 
     ``state`` is the current ``(pan, tilt)`` degrees; ``p_left``, ``p_right`` centred px.
     """
-    pan, tilt = _pixel("state", state)
-    xl, yl = _pixel("p_left", p_left)
-    xr, yr = _pixel("p_right", p_right)
-    if isinstance(focal_length_px, bool) or not isinstance(focal_length_px, (int, float, np.number)):
-        raise ValueError(f"focal_length_px must be a positive number of pixels, got {focal_length_px!r}")
-    f = float(focal_length_px)
-    if not (math.isfinite(f) and f > 0.0):
-        raise ValueError(f"focal_length_px must be a positive number of pixels, got {focal_length_px!r}")
+    pan, tilt = finite_state("state", state).tolist()
+    xl, yl = centred_pixel("p_left", p_left).tolist()
+    xr, yr = centred_pixel("p_right", p_right).tolist()
+    f = positive_number("focal_length_px", focal_length_px, unit="px")
     x, y = 0.5 * (xl + xr), 0.5 * (yl + yr)
     t = radians(tilt)
     rx, ry, rz = x, y * math.cos(t) - f * math.sin(t), y * math.sin(t) + f * math.cos(t)

@@ -38,6 +38,7 @@ from scipy.spatial import cKDTree
 
 from saccade_controller.planning import PolicyPlanner
 from saccade_core.head import HeadLimits
+from saccade_core.validation import finite_array, integer, positive_number
 from saccade_model.gain import estimate_gain
 from saccade_model.samples import SampleSet
 
@@ -112,16 +113,11 @@ class DirectInverseLearner:
             raise TypeError(f"limits must be a HeadLimits, got {type(limits).__name__}")
         if method not in _METHODS:
             raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-        if isinstance(n_neighbours, bool) or not isinstance(n_neighbours, (int, np.integer)) or n_neighbours < 1:
-            raise ValueError(f"n_neighbours must be an integer >= 1, got {n_neighbours!r}")
-        for name, value in (("kernel_scale", kernel_scale), ("ridge", ridge)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
         self.limits = limits
         self.method: Method = method
-        self.n_neighbours = int(n_neighbours)
-        self.kernel_scale = float(kernel_scale)
-        self.ridge = float(ridge)
+        self.n_neighbours = integer("n_neighbours", n_neighbours, minimum=1)
+        self.kernel_scale = positive_number("kernel_scale", kernel_scale)
+        self.ridge = positive_number("ridge", ridge)
 
     def fit(self, samples: SampleSet) -> DirectInverseLearner:
         """Fit on one sample per saccade of ``samples`` (:func:`inverse_samples`); ``pixels_per_degree_`` is the
@@ -133,14 +129,12 @@ class DirectInverseLearner:
 
     def fit_arrays(self, inputs: npt.ArrayLike, targets: npt.ArrayLike, residual: npt.ArrayLike | None = None) -> DirectInverseLearner:
         """Fit on ``inputs (N, 6) = (s(t), p_l(t), p_r(t))`` and ``targets (N, 2) = s(t+1)``."""
-        x = np.asarray(inputs, dtype=np.float64)
-        y = np.asarray(targets, dtype=np.float64)
-        if x.ndim != 2 or x.shape[1] != 6 or y.shape != (x.shape[0], 2):
-            raise ValueError(f"inputs must be (N, 6) and targets (N, 2), got {x.shape} and {y.shape}")
+        x = finite_array("inputs", inputs, 6, what="(s(t), p_l(t), p_r(t))")
+        y = finite_array("targets", targets, 2, what="(s(t+1))")
+        if y.shape[0] != x.shape[0]:
+            raise ValueError(f"inputs (N, 6) and targets (N, 2) must have as many rows, got {x.shape} and {y.shape}")
         if x.shape[0] < 2:
             raise ValueError(f"need at least 2 samples (saccades with motion vectors), got {x.shape[0]}")
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-            raise ValueError("inputs and targets must be finite")
         self.inputs_ = x.copy()
         self.displacements_ = y - x[:, :2]
         self.residual_ = np.full(x.shape[0], np.nan) if residual is None else np.asarray(residual, dtype=np.float64).copy()

@@ -13,6 +13,9 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.validation import centred_pixel, finite_state
+from saccade_core.validation import image_size as checked_image_size
+
 if TYPE_CHECKING:
     from saccade_model.fast_predict import Kernel
 
@@ -36,22 +39,6 @@ def centring_error(p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
     total = np.asarray(p_left, dtype=np.float64) + np.asarray(p_right, dtype=np.float64)
     return np.sqrt(np.sum(total * total, axis=-1))
 
-
-def _pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None) -> FloatArray:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a centred pixel (x, y) in px, got {value!r}") from exc
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
-    if image_size is not None:
-        half = 0.5 * (np.asarray(image_size, dtype=np.float64) - 1.0)
-        if np.any(np.abs(arr) > half):
-            raise ValueError(
-                f"{name} {tuple(arr.tolist())} px lies outside the {image_size[0]}x{image_size[1]} image "
-                f"(centred x in [-{half[0]:g}, {half[0]:g}], y in [-{half[1]:g}, {half[1]:g}])"
-            )
-    return arr
 
 
 class CentringObjective:
@@ -91,16 +78,11 @@ class CentringObjective:
         if not callable(getattr(model, "predict", None)):
             raise TypeError(f"model must have predict(inputs (M, 8)) -> (M, 4), got {type(model).__name__}")
         if image_size is not None:
-            if len(image_size) != 2 or any(isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s <= 0 for s in image_size):
-                raise ValueError(f"image_size must be positive integers (width, height), got {image_size!r}")
-        try:
-            s = np.asarray(state, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"state must be a finite (pan, tilt) in degrees, got {state!r}") from exc
-        if s.shape != (2,) or not np.all(np.isfinite(s)):
-            raise ValueError(f"state must be a finite (pan, tilt) in degrees, got {state!r}")
+            image_size = checked_image_size("image_size", image_size)
+        s = finite_state("state", state)
         self._model = model
-        self._prefix = np.concatenate([s, np.zeros(2), _pixel("p_left", p_left, image_size), _pixel("p_right", p_right, image_size)])
+        pixels = [centred_pixel("p_left", p_left, image_size), centred_pixel("p_right", p_right, image_size)]
+        self._prefix = np.concatenate([s, np.zeros(2), *pixels])
         self.image_size = image_size
         # a model that can answer for one feature at many states (ForwardModel.feature_predictor) does so compiled
         factory = getattr(model, "feature_predictor", None) if fast else None

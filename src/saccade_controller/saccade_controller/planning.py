@@ -34,6 +34,7 @@ from saccade_controller.objective import CentringObjective, ForwardPredictor
 from saccade_controller.search import MinimumSearchResult, SearchOptions, SearchStatus, coarse_to_fine
 from saccade_controller.targets import CentringTarget
 from saccade_core.head import HeadLimits, HeadState
+from saccade_core.validation import positive_number
 
 __all__ = ["ModelPlanner", "Plan", "Planner", "PolicyPlanner", "fov_half_widths"]
 
@@ -84,9 +85,7 @@ class Planner(Protocol):
 
 def fov_half_widths(pixels_per_degree: float, image_size: tuple[int, int]) -> FloatArray:
     """Half the field of view (pan, tilt) in degrees, at the centre's scale: ``(w / 2, h / 2) / pixels_per_degree``."""
-    if not (math.isfinite(pixels_per_degree) and pixels_per_degree > 0):
-        raise ValueError(f"pixels_per_degree must be a positive number, got {pixels_per_degree!r}")
-    return 0.5 * np.asarray(image_size, dtype=np.float64) / pixels_per_degree
+    return 0.5 * np.asarray(image_size, dtype=np.float64) / positive_number("pixels_per_degree", pixels_per_degree)
 
 
 def _local_pixels_per_degree(objective: CentringObjective, state: FloatArray) -> float:
@@ -229,11 +228,9 @@ class PolicyPlanner:
         expect: Callable[[FloatArray, FloatArray, FloatArray, FloatArray], FloatArray],
         pixels_per_degree: float,
     ) -> None:
-        if not (math.isfinite(pixels_per_degree) and pixels_per_degree > 0):
-            raise ValueError(f"pixels_per_degree must be a positive number, got {pixels_per_degree!r}")
         self.policy = policy
         self.expect = expect
-        self._ppd = float(pixels_per_degree)
+        self._ppd = positive_number("pixels_per_degree", pixels_per_degree)
 
     @property
     def pixels_per_degree(self) -> float:

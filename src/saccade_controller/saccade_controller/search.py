@@ -69,7 +69,7 @@ from saccade_controller._grid_rules import (
     centring_search,
 )
 from saccade_core.head import HeadLimits
-from saccade_core.validation import integer, number_in_range
+from saccade_core.validation import finite_state, integer, interval, number_in_range
 
 __all__ = [
     "Bounds",
@@ -158,12 +158,11 @@ def _bounds_array(bounds: Bounds) -> tuple[FloatArray, FloatArray]:
         pairs: object = ((bounds.pan_min, bounds.pan_max), (bounds.tilt_min, bounds.tilt_max))
     else:
         pairs = bounds
-    try:
-        arr = np.asarray(pairs, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"bounds must be ((pan_min, pan_max), (tilt_min, tilt_max)) degrees, got {bounds!r}") from exc
-    if arr.shape != (2, 2) or not np.all(np.isfinite(arr)) or not np.all(arr[:, 0] < arr[:, 1]):
-        raise ValueError(f"bounds must be finite ((pan_min, pan_max), (tilt_min, tilt_max)) with min < max, got {bounds!r}")
+    rows: tuple[object, ...] = tuple(pairs) if isinstance(pairs, (tuple, list, np.ndarray)) else ()
+    if len(rows) != 2:
+        raise ValueError(f"bounds must be ((pan_min, pan_max), (tilt_min, tilt_max)) degrees, got {bounds!r}")
+    arr = np.array([interval("pan bounds", rows[0], unit="deg"), interval("tilt bounds", rows[1], unit="deg")])
+
     return arr[:, 0].copy(), arr[:, 1].copy()
 
 
@@ -180,12 +179,7 @@ def _on_bound(x: tuple[float, float], lo: FloatArray, hi: FloatArray, tol: float
 def _search(fun: GridObjective, per_point: bool, compiled: bool, x0: npt.ArrayLike, bounds: Bounds, o: SearchOptions) -> MinimumSearchResult:
     """The search of :func:`minimum_search` and :func:`minimum_search_loop` (``o`` validated by :class:`SearchOptions`)."""
     lo, hi = _bounds_array(bounds)
-    try:
-        start = np.asarray(x0, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}") from exc
-    if start.shape != (2,) or not np.all(np.isfinite(start)):
-        raise ValueError(f"x0 must be a finite (pan, tilt) pair in degrees, got {x0!r}")
+    start = finite_state("x0", x0)
     resolution = _default_resolution(bounds, lo, hi) if o.resolution is None else o.resolution
     h0, xtol, max_error, shrink, grow, max_move = o.initial_step, o.xtol, o.max_error, o.shrink, o.grow, o.max_move
     h_max = 3.0 * h0 if o.max_step is None else o.max_step

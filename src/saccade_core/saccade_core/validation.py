@@ -176,7 +176,11 @@ def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *,
 
 def finite_state(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """``value`` as a finite ``(pan, tilt)`` pair in degrees, shape ``(2,)`` (the message quotes the value)."""
-    state = np.array(value, dtype=np.float64).reshape(-1)
+    try:
+        state = np.array(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {value!r}") from error
     if state.shape != (2,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {np.asarray(value)!r}")
+        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {value!r}")
     return state
+

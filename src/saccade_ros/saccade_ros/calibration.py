@@ -18,15 +18,17 @@ flat tuples, exactly like the message fields.
 
 from __future__ import annotations
 
-import math
+import contextlib
 import os
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from saccade_core.validation import finite_number, integer
 
 __all__ = ["CalibrationError", "CameraCalibration", "load_calibration", "save_calibration"]
 
@@ -62,8 +64,8 @@ class CameraCalibration:
 
     def __post_init__(self) -> None:
         for name, value in (("width", self.width), ("height", self.height)):
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise CalibrationError(f"image_{name} must be a positive integer, got {value!r}")
+            with _refused():
+                integer(f"image_{name}", value, minimum=1)
         for attr, name, size in (("k", "camera_matrix", 9), ("r", "rectification_matrix", 9)):
             object.__setattr__(self, attr, _floats(name, getattr(self, attr), size))
         if not self.p:
@@ -190,20 +192,27 @@ def save_calibration(calibration: CameraCalibration, path: str | os.PathLike[str
     return path
 
 
+@contextlib.contextmanager
+def _refused() -> Iterator[None]:
+    """Turns a refusal of ``saccade_core.validation`` into a :class:`CalibrationError` with the same message."""
+    try:
+        yield
+    except CalibrationError:
+        raise
+    except (TypeError, ValueError) as error:
+        raise CalibrationError(str(error)) from error
+
+
 def _floats(name: str, values: Sequence[float], size: int) -> tuple[float, ...]:
     if len(values) != size:
         raise CalibrationError(f"{name}: expected {size} numbers, got {len(values)}")
-    bad = [v for v in values if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)]
-    if bad:
-        raise CalibrationError(f"{name}: every entry must be a finite number, got {bad[0]!r}")
-    return tuple(float(v) for v in values)
+    with _refused():
+        return tuple(finite_number(f"{name}[{index}]", value) for index, value in enumerate(values))
 
 
 def _integer(data: Mapping[str, Any], key: str) -> int:
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise CalibrationError(f"key {key!r}: expected a positive integer, got {value!r}")
-    return value
+    with _refused():
+        return integer(f"key {key!r}", data[key], minimum=1)
 
 
 def _matrix(data: Mapping[str, Any], key: str, rows: int, cols: int | None) -> tuple[float, ...]:
@@ -217,9 +226,5 @@ def _matrix(data: Mapping[str, Any], key: str, rows: int, cols: int | None) -> t
         raise CalibrationError(f"key {key!r}: expected a {want} matrix, got {got_rows!r}x{got_cols!r}")
     if not isinstance(values, list) or len(values) != got_rows * got_cols:
         raise CalibrationError(f"key '{key}.data': expected {got_rows}*{got_cols} numbers, got {values!r}")
-    out = []
-    for value in values:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise CalibrationError(f"key '{key}.data': expected finite numbers, got {value!r}")
-        out.append(float(value))
-    return tuple(out)
+    with _refused():
+        return tuple(finite_number(f"key '{key}.data[{index}]'", value) for index, value in enumerate(values))

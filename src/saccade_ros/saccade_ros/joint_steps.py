@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from saccade_core.validation import finite_number
+from saccade_core.validation import finite_number, positive_number
 
 __all__ = ["StepEstimator", "float_gcd"]
 
@@ -50,9 +50,7 @@ class StepEstimator:
     MIN_RESTS = 3  # where the axis stood: the start and the ends of two moves
 
     def __init__(self, tolerance: float = 1e-7) -> None:
-        self.tolerance = finite_number("tolerance", tolerance)
-        if not self.tolerance > 0:
-            raise ValueError(f"tolerance must be > 0 deg, got {tolerance!r}")
+        self.tolerance = positive_number("tolerance", tolerance, unit="deg")
         self._first: float | None = None
         self._last: float | None = None
         self._low = self._high = math.nan

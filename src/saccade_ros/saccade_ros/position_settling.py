@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from saccade_core.validation import optional, positive_number
+
 __all__ = ["PositionSettling"]
 
 Position = tuple[float, float]
@@ -32,10 +34,9 @@ class PositionSettling:
     REST_SAMPLES = 5  # at rest where it started, step unknown: this many samples (0.5 s at 10 Hz) say it stays
 
     def __init__(self, origin: Position | None, target: Position, commanded_at: float, tolerance: float | None, agree: float) -> None:
-        if not agree > 0 or (tolerance is not None and not tolerance > 0):
-            raise ValueError(f"agree and tolerance must be > 0 deg, got {agree!r}, {tolerance!r}")
         self.origin, self.target, self.commanded_at = origin, target, float(commanded_at)
-        self.tolerance, self.agree = tolerance, float(agree)
+        self.tolerance = optional(positive_number, "tolerance", tolerance, unit="deg")
+        self.agree = positive_number("agree", agree, unit="deg")
         self._last: tuple[float, Position] | None = None
         self._run_start: float | None = None  # when the current run of agreeing samples at the target began
         self._run_length = 0

@@ -29,6 +29,7 @@ from std_msgs.msg import Header
 
 from saccade_core.head import HeadError, HeadState, HeadTimeout, ImageHeader, StereoPair
 from saccade_core.pairing import StampPairer
+from saccade_core.validation import non_negative_number, optional
 from saccade_ros.image_transport_ros import TRIGGER_QOS, TRIGGER_TOPIC
 from saccade_ros.images_ros import image_publisher_qos
 from saccade_ros.messages import cdr_header_stamp, image_from_message
@@ -51,8 +52,7 @@ class StereoCapture:
     ) -> None:  # fmt: skip
         if image_transport not in IMAGE_TRANSPORTS:
             raise ValueError(f"image_transport must be one of {sorted(IMAGE_TRANSPORTS)}, got {image_transport!r}")
-        if stereo_tolerance is not None and not (math.isfinite(stereo_tolerance) and stereo_tolerance >= 0):
-            raise ValueError(f"stereo_tolerance must be >= 0 s, got {stereo_tolerance!r}")
+        optional(non_negative_number, "stereo_tolerance", stereo_tolerance, unit="s")
         self._node, self._cond, self._closed = node, cond, closed
         self._stereo_tolerance = stereo_tolerance
         self._frame_timeout = float(frame_timeout)
