@@ -121,7 +121,7 @@ def test_validation() -> None:
         planner.next_state((0.0, 0.0), np.zeros((3, 3)))
     with pytest.raises(ValueError, match="n_candidates"):
         ExplorationPlanner(LIMITS, n_candidates=0)
-    with pytest.raises(ValueError, match="box_side must be 'auto' or a positive number"):
+    with pytest.raises(ValueError, match=r"box_side \(or 'auto'\) must be > 0 deg, got -1.0"):
         ExplorationPlanner(LIMITS, box_side=-1.0)
     with pytest.raises(ValueError, match="image_size"):
         planner.observe(np.zeros((1, 8)), np.zeros((1, 4)), (0, 480))

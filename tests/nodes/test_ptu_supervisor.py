@@ -1,4 +1,4 @@
-"""The ptu_driver node's cores without ROS: limit policy, ptu/cmd parsing, the supervisor over a real pty."""
+"""The ptu_driver node's cores without ROS: limit policy, the supervisor over a real pty (ptu/cmd: tests/ros/test_ptu_command.py)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,9 @@ import time
 from pathlib import Path
 
 import pytest
-from sensor_msgs.msg import JointState
 
 from saccade_ptu_driver import PtuDriver, PtuLimits
-from saccade_ptu_driver.joint_state_ros import command_from_joint_state
 from saccade_ptu_driver.supervisor import LimitMode, PtuCommand, PtuSupervisor, decide
-from saccade_ros.joint_states_ros import joint_state_command
 from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 
 LIMITS = PtuLimits(-90.0, 90.0, -47.0, 31.0, 1.6, 150.0, 1.6, 150.0)
@@ -52,25 +49,6 @@ def test_non_finite_values_are_refused_in_every_mode(mode: LimitMode) -> None:
         d = decide(command, LIMITS, mode)
         assert d.rejected and "not a finite number" in d.messages[0]
     assert decide(PtuCommand(None, None), LIMITS, mode).rejected
-
-
-def test_cmd_messages_by_name_or_position_in_radians() -> None:
-    names = ("ptu_pan", "ptu_tilt")
-    msg = JointState(position=[math.radians(10.0), math.radians(-5.0)], velocity=[math.radians(20.0), 0.0])
-    assert command_from_joint_state(msg, names) == pytest.approx(PtuCommand(10.0, -5.0, 20.0, 0.0))
-    by_name = JointState(name=["ptu_tilt"], position=[math.radians(3.0)])
-    assert command_from_joint_state(by_name, names) == PtuCommand(None, pytest.approx(3.0), None, None)
-    built = joint_state_command(0.1, None, names, pan_speed=0.2)
-    assert command_from_joint_state(built, names) == PtuCommand(pytest.approx(math.degrees(0.1)), None, pytest.approx(math.degrees(0.2)), None)
-    for bad, words in (
-        (JointState(position=[0.1]), "2 values"),
-        (JointState(name=["elbow"], position=[0.1]), "'elbow'"),
-        (JointState(name=["ptu_pan", "ptu_pan"], position=[0.1, 0.2]), "distinct"),
-        (JointState(name=["ptu_pan"], position=[0.1, 0.2]), "1 joint names but 2 positions"),
-        (JointState(position=[0.1, 0.2], velocity=[1.0]), "one value per position"),
-    ):
-        with pytest.raises(ValueError, match=words):
-            command_from_joint_state(bad, names)
 
 
 def _steps_until(supervisor: PtuSupervisor, done, timeout: float = 5.0):  # type: ignore[no-untyped-def]

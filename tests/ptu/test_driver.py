@@ -179,7 +179,7 @@ def test_a_slow_command_does_not_slow_later_moves_and_known_speeds_are_not_resen
 
 
 def test_default_speed_is_applied_and_zero_is_refused(emulator: PtuEmulator) -> None:
-    with pytest.raises(ValueError, match="default_speed must be > 0 deg/s, or None to keep the unit's speed; got 0"):
+    with pytest.raises(ValueError, match="default_speed must be > 0 deg/s, got 0"):
         PtuDriver(emulator.port, default_speed=0)
     with PtuDriver(emulator.port, default_speed=25.0) as drv:
         assert drv.speed() == pytest.approx((25.0, 25.0), abs=DEG)

@@ -27,10 +27,10 @@ def test_move_duration_trapezoid_triangle_and_base_speed() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "needle"),
     [
-        ({"distance": 1, "speed": 0, "accel": 1}, "speed must be a finite number > 0, got 0.0"),
-        ({"distance": 1, "speed": 1, "accel": -2}, "accel must be a finite number > 0, got -2.0"),
+        ({"distance": 1, "speed": 0, "accel": 1}, "speed must be > 0, got 0"),
+        ({"distance": 1, "speed": 1, "accel": -2}, "accel must be > 0, got -2"),
         ({"distance": math.nan, "speed": 1, "accel": 1}, "distance must be finite, got nan"),
-        ({"distance": 1, "speed": 1, "accel": 1, "base_speed": -1}, "base_speed must be a finite number >= 0"),
+        ({"distance": 1, "speed": 1, "accel": 1, "base_speed": -1}, "base_speed must be >= 0, got -1"),
     ],
 )
 def test_move_duration_rejects_bad_arguments(kwargs: dict[str, float], needle: str) -> None:
@@ -120,7 +120,7 @@ def test_speed_change_on_the_fly_and_acceleration_at_next_command() -> None:
     axis.command(20_000.0, now=5.0)
     axis.set_speed(100.0, now=5.0)
     assert axis.velocity(6.0) == pytest.approx(30.0)  # now ramps at 10 u/s^2
-    with pytest.raises(ValueError, match=r"speed must be a finite number > 0, got 0\.0"):
+    with pytest.raises(ValueError, match=r"speed must be > 0, got 0\.0"):
         axis.set_speed(0.0, now=6.0)
 
 

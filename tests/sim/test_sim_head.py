@@ -102,7 +102,7 @@ def test_same_seed_same_bytes_other_seed_other_noise(rig: Rig, lab: Scene, lab_r
 
 
 def test_constructor_validation(rig: Rig, lab: Scene, lab_near: Scene, lab_renderer: Renderer) -> None:
-    with pytest.raises(ValueError, match="seed must be a non-negative int, got -1"):
+    with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
         SimulatedHead(rig, lab, seed=-1, renderer=lab_renderer)
     with pytest.raises(ValueError, match="renderer was built for another rig or scene"):
         SimulatedHead(rig, lab_near, renderer=lab_renderer)

@@ -71,7 +71,7 @@ def test_scene_files_define_movers() -> None:
         ({"position_m": [1, 2, 3]}, r"movers\[0\] \(walker\).position_m': a mover's position comes from its path"),
         ({"kind": "ghost"}, r"must be one of \['person', 'door', 'object'\], got 'ghost'"),
         ({"path": {"waypoints_m": [[0, 0, 0]], "speed_m_s": 1.0}}, "expected a list of at least two"),
-        ({"path": {"waypoints_m": [[0, 0, 0], [1, 0, 0]], "speed_m_s": -1.0}}, r"speed_m_s': must be > 0.0, got -1.0"),
+        ({"path": {"waypoints_m": [[0, 0, 0], [1, 0, 0]], "speed_m_s": -1.0}}, r"speed_m_s' must be in \(0, 20\], got -1.0"),
         ({"path": {"waypoints_m": [[0, 0, 0], [1, 0, 0]], "sped": 1.0}}, r"unknown key\(s\) \['movers\[0\] \(walker\).path.sped'\]"),
     ],
 )

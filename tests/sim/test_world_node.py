@@ -104,7 +104,7 @@ def test_the_emulators_motion_profile_is_known_through_the_window() -> None:
     ("setting", "words"),
     [
         ("world:=sparkles", "unknown world 'sparkles'"),
-        ("world_overrides:='{compression: {quality: 500}}'", "key 'compression.quality' must lie in [1, 100] (JPEG quality), got 500"),
+        ("world_overrides:='{compression: {quality: 500}}'", "key 'compression.quality' (JPEG quality) must be an integer in [1, 100], got 500"),
     ],
 )
 def test_a_bad_world_stops_the_node_naming_it(tmp_path: Path, ros_domain_id: int, setting: str, words: str) -> None:

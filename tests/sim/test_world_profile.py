@@ -88,15 +88,15 @@ def test_bad_names_are_named(text: str, words: str) -> None:
 @pytest.mark.parametrize(
     ("content", "words"),
     [
-        ("compression: {quality: 500}", r"key 'compression.quality' must lie in \[1, 100\] \(JPEG quality\), got 500"),
+        ("compression: {quality: 500}", r"key 'compression.quality' \(JPEG quality\) must be an integer in \[1, 100\], got 500"),
         ("compression: {quality: 80.5}", "key 'compression.quality' must be an integer, got 80.5"),
         ("compression: {qualty: 80}", r"unknown key\(s\) \['compression.qualty'\]"),
         ("auto_exposure: {drift_period_s: [40, 4]}", "key 'auto_exposure.drift_period_s' must be a \\[low, high\\] pair with low <= high"),
         ("auto_exposure: {min_exposure_s: 0.05, max_exposure_s: 0.01}", "min_exposure_s 0.05 exceeds max_exposure_s 0.01"),
-        ("frame_drops: {probability: 1.5}", r"key 'frame_drops.probability' must lie in \[0.0, 0.9\]"),
+        ("frame_drops: {probability: 1.5}", r"key 'frame_drops.probability' \(probability that a camera's frame is lost\) must be in \[0, 0.9\]"),
         ("flicker: 3", "key 'flicker': expected a mapping of settings, true or null, got 3"),
         ("sparkle: true", r"unknown key\(s\) \['sparkle'\]"),
-        ("exposure_s: 0", "key 'exposure_s': must be >= 1e-06, got 0.0"),
+        ("exposure_s: 0", r"key 'exposure_s' must be in \[1e-06, 1\], got 0"),
         ("base: clean.yaml", "key 'base': must name a world"),
     ],
 )
@@ -109,9 +109,9 @@ def test_bad_world_files_are_named_with_their_value(tmp_path: Path, content: str
 
 
 def test_specs_built_in_code_are_checked() -> None:
-    with pytest.raises(ValueError, match=r"FrameDropSpec.probability must lie in \[0.0, 0.9\] .*got 2.0"):
+    with pytest.raises(ValueError, match=r"FrameDropSpec.probability .* must be in \[0, 0.9\], got 2.0"):
         FrameDropSpec(probability=2.0)
-    with pytest.raises(ValueError, match="WorldProfile.seed must be a non-negative int, got -1"):
+    with pytest.raises(ValueError, match="WorldProfile.seed must be an integer >= 0, got -1"):
         WorldProfile(seed=-1)
     with pytest.raises(TypeError, match="WorldProfile.compression must be a CompressionSpec or None"):
         WorldProfile(compression=FrameDropSpec())  # type: ignore[arg-type]

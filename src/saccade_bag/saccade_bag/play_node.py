@@ -40,6 +40,7 @@ from rosgraph_msgs.msg import Clock
 from saccade_bag.qos_ros import adapted_qos, parse_offered_qos
 from saccade_bag.reader import BagError, BagMessage, BagReader, DamagedBagWarning, TruncatedBagWarning
 from saccade_bag.record_node import message_class
+from saccade_core.validation import non_negative_number, optional, positive_number
 from saccade_ros.node import StopSignals, init_ros
 
 __all__ = ["PlayOptions", "Player", "main", "parse_remaps", "split_ros_args"]
@@ -63,12 +64,10 @@ class PlayOptions:
     decompress: bool = False
 
     def __post_init__(self) -> None:
-        if not self.rate > 0:
-            raise ValueError(f"rate must be > 0, got {self.rate!r}")
-        if not self.start_offset >= 0:
-            raise ValueError(f"start_offset must be >= 0 seconds, got {self.start_offset!r}")
-        if self.clock_hz is not None and not self.clock_hz > 0:
-            raise ValueError(f"clock rate must be > 0 Hz, got {self.clock_hz!r}")
+        positive_number("rate", self.rate)
+        non_negative_number("start_offset", self.start_offset, unit="s")
+        optional(positive_number, "clock_hz", self.clock_hz, unit="Hz")
+
 
 
 def parse_remaps(items: Sequence[str]) -> tuple[tuple[str, str], ...]:

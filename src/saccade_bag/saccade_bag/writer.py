@@ -35,6 +35,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from saccade_bag.schemas import installed_type_hash, message_definition, normalise_type
+from saccade_core.validation import integer, optional, positive_number
 
 __all__ = ["COMPRESSIONS", "METADATA_VERSION", "BagSummary", "BagWriter", "TopicSpec", "rosbag2_metadata"]
 
@@ -221,14 +222,11 @@ class BagWriter:
     ) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}")
-        if int(chunk_size) != chunk_size or chunk_size < 1:
-            raise ValueError(f"chunk_size must be a positive number of bytes, got {chunk_size!r}")
-        if chunk_interval is not None and not chunk_interval > 0:
-            raise ValueError(f"chunk_interval must be > 0 seconds or None, got {chunk_interval!r}")
-        if split_size is not None and (int(split_size) != split_size or split_size < 1):
-            raise ValueError(f"split_size must be a positive number of bytes or None, got {split_size!r}")
-        if split_duration is not None and not split_duration > 0:
-            raise ValueError(f"split_duration must be > 0 seconds or None, got {split_duration!r}")
+        integer("chunk_size (bytes)", chunk_size, minimum=1)
+        optional(positive_number, "chunk_interval", chunk_interval, unit="s")
+        optional(integer, "split_size (bytes)", split_size, minimum=1)
+        optional(positive_number, "split_duration", split_duration, unit="s")
+
         self.path = Path(path)
         if self.path.exists():
             raise FileExistsError(f"{self.path}: exists; bags are never overwritten")

@@ -35,6 +35,7 @@ from tqdm import tqdm
 
 from saccade_bringup.graph import Graph, default_workdir, normalise_namespace, simulated_graph
 from saccade_bringup.stopping import StopRequested, signals_stop
+from saccade_core.validation import integer
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature, Train
 from saccade_ros.joint_states_ros import joint_state_command
@@ -57,9 +58,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--timeout", type=float, default=120.0, help="longest wait for the graph to come up, s")
     p.add_argument("--json", type=Path, help="write the outcome (exploration rate, every request) here")
     args = p.parse_args(remove_ros_args(["demo", *(sys.argv[1:] if argv is None else argv)])[1:])
-    if args.saccades < 0 or args.centre < 0:
-        p.error(f"--saccades and --centre must be >= 0, got {args.saccades} and {args.centre}")
+    for flag, value in (("--saccades", args.saccades), ("--centre", args.centre)):
+        try:
+            integer(flag, value, minimum=0)
+        except ValueError as error:
+            p.error(str(error))
     return args
+
 
 
 class _Home:

@@ -18,12 +18,13 @@ Units and conventions (the paper's, used by every core module):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
+
+from saccade_core.validation import finite_number, positive_number
 
 __all__ = ["Head", "HeadError", "HeadLimits", "HeadState", "HeadTimeout", "ImageHeader", "StereoPair"]
 
@@ -59,11 +60,11 @@ class HeadLimits:
     resolution: float  # degrees per PTU position (step)
 
     def __post_init__(self) -> None:
-        values = (self.pan_min, self.pan_max, self.tilt_min, self.tilt_max, self.resolution)
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
-            raise ValueError(f"head limits must be finite numbers, got {self!r}")
-        if not (self.pan_min <= self.pan_max and self.tilt_min <= self.tilt_max and self.resolution > 0):  # a fixed axis may be one state
-            raise ValueError(f"head limits need pan_min <= pan_max, tilt_min <= tilt_max and a resolution > 0, got {self!r}")
+        for name in ("pan_min", "pan_max", "tilt_min", "tilt_max"):
+            finite_number(f"head limits' {name}", getattr(self, name))
+        positive_number("head limits' resolution", self.resolution, unit="deg per step")
+        if not (self.pan_min <= self.pan_max and self.tilt_min <= self.tilt_max):  # a fixed axis may be one state
+            raise ValueError(f"head limits need pan_min <= pan_max and tilt_min <= tilt_max, got {self!r}")
 
     def contains(self, pan: float, tilt: float) -> bool:
         """Whether ``(pan, tilt)`` lies within the limits (inclusive)."""

@@ -11,15 +11,16 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.validation import positive_number
+
 __all__ = ["image_centre", "to_centred", "to_image"]
 
 
 def image_centre(image_size: tuple[int, int]) -> npt.NDArray[np.float64]:
     """The centre ``((w - 1) / 2, (h - 1) / 2)`` of an image of size ``(width, height)``."""
     width, height = image_size
-    if width <= 0 or height <= 0:
-        raise ValueError(f"image_size must be positive (width, height), got {image_size!r}")
-    return np.array([(width - 1) / 2.0, (height - 1) / 2.0])
+    return np.array([(positive_number("image width", width, unit="px") - 1) / 2.0, (positive_number("image height", height, unit="px") - 1) / 2.0])
+
 
 
 def to_centred(xy: npt.ArrayLike, image_size: tuple[int, int]) -> npt.NDArray[np.float64]:

@@ -107,7 +107,8 @@ def number_in_range(
         return math.inf
     number = finite_number(name, value)
     if number < low or number > high or (low_open and number == low) or (high_open and number == high):
-        interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        interval = f"{'(' if low_open or low == -math.inf else '['}{low:g}, {high:g}{')' if high_open or high == math.inf else ']'}"
+
         raise ValueError(f"{name} must be in {interval}, got {value!r}")
     return number
 

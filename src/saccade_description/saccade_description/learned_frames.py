@@ -30,7 +30,7 @@ import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
 from saccade_core.units import degrees
-from saccade_core.validation import finite_array, finite_number
+from saccade_core.validation import finite_array, finite_number, positive_number
 from saccade_description.frames import LEARNED_OPTICAL_FRAMES, OPTICAL_FRAMES, TILT_LINK, prefixed
 from saccade_description.robot_tree import RobotTree, Transform
 from saccade_model.head_geometry import HeadGeometry
@@ -55,9 +55,7 @@ class LearnedCameraPoses:
 
 def learned_camera_poses(geometry: HeadGeometry, baseline_m: float, tilt_origin_m: npt.ArrayLike = (0.0, 0.0, 0.0)) -> LearnedCameraPoses:
     """The fitted ``geometry``'s cameras in the tilt link, scaled by ``baseline_m`` (module docstring)."""
-    baseline = finite_number("baseline_m", baseline_m)
-    if not baseline > 0:
-        raise ValueError(f"baseline_m must be positive, got {baseline_m!r}")
+    baseline = positive_number("baseline_m", baseline_m, unit="m")
     origin = finite_array("tilt_origin_m", tilt_origin_m).reshape(-1)
     if origin.shape != (3,):
         raise ValueError(f"tilt_origin_m must be three numbers, got shape {origin.shape}")

@@ -29,7 +29,14 @@ import numpy.typing as npt
 from saccade_bag.reader import BagError, BagReader
 from saccade_core.pairing import StampPairer
 from saccade_learner.segmentation import SettleCriteria, StationaryRun, stationary_runs
-from saccade_ros.messages import SaccadeMessage, image_from_message, joint_positions_deg, saccade_from_message, stamp_seconds
+from saccade_ros.messages import (
+    SaccadeMessage,
+    command_target_deg,
+    image_from_message,
+    joint_positions_deg,
+    saccade_from_message,
+    stamp_seconds,
+)
 
 __all__ = [
     "SACCADE_TYPE",
@@ -124,9 +131,13 @@ def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, c
             if paired is not None:
                 yield "pair", paired[0], (paired[1], paired[2])
         else:
-            target = joint_positions_deg(msg, topics.joint_names, partial=True)
-            if target is not None:
-                yield "command", stamp_seconds(msg.header.stamp) or message.log_time_ns / 1e9, target
+            try:
+                target = command_target_deg(msg, topics.joint_names)
+            except ValueError as err:  # the driver refused it too: the head did not move
+                warnings.warn(f"{message.topic}: command at log time {message.log_time_ns} ns skipped: {err}", stacklevel=2)
+                continue
+            yield "command", stamp_seconds(msg.header.stamp) or message.log_time_ns / 1e9, target
+
 
 
 def frame_pixels(frame: Frame) -> npt.NDArray[np.uint8]:

@@ -27,6 +27,7 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
+from saccade_core.validation import integer
 from saccade_learner.segmentation import ObservedSaccade, SettledView
 from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, saccade_consensus
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
@@ -81,8 +82,7 @@ class SaccadeCollector:
         keep_records: bool = True,
         consensus: ConsensusOptions | None = DEFAULT_CONSENSUS,
     ) -> None:
-        if isinstance(workers, bool) or int(workers) != workers or workers < 1:
-            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        integer("workers", workers, minimum=1)
         self.extractor = extractor if extractor is not None else FeatureExtractor()
         self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
         self.consensus = consensus

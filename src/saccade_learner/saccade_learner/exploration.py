@@ -21,7 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadLimits
-from saccade_core.validation import finite_array, finite_state
+from saccade_core.validation import finite_array, finite_state, integer, one_of, positive_number
+
 from saccade_model.gain import gain_from_norms, gain_norms
 
 __all__ = ["ExplorationPlanner", "kernel_density"]
@@ -41,8 +42,7 @@ def kernel_density(points: npt.ArrayLike, visited: npt.ArrayLike, bandwidth: flo
     """
     x = _as_states(points, "points")
     s = _as_states(visited, "visited")
-    if not bandwidth > 0:
-        raise ValueError(f"bandwidth must be > 0 degrees, got {bandwidth!r}")
+    positive_number("bandwidth", bandwidth, unit="deg")
     if s.shape[0] == 0:
         return np.zeros(x.shape[0])
     # ||s - x||^2 expanded; clipped at 0 against round-off.
@@ -85,19 +85,14 @@ class ExplorationPlanner:
             raise TypeError(f"limits must be a HeadLimits, got {type(limits).__name__}")
         if limits.pan_min > limits.pan_max or limits.tilt_min > limits.tilt_max:
             raise ValueError(f"limits are empty: {limits!r}")
-        if int(n_candidates) != n_candidates or n_candidates < 1:
-            raise ValueError(f"n_candidates must be a positive integer, got {n_candidates!r}")
-        if box_side != "auto" and not (isinstance(box_side, (int, float)) and np.isfinite(box_side) and box_side > 0):
-            raise ValueError(f"box_side must be 'auto' or a positive number of degrees, got {box_side!r}")
-        if not (isinstance(initial_box_side, (int, float)) and np.isfinite(initial_box_side) and initial_box_side > 0):
-            raise ValueError(f"initial_box_side must be a positive number of degrees, got {initial_box_side!r}")
-        if not (np.isfinite(bandwidth) and bandwidth > 0):
-            raise ValueError(f"bandwidth must be a positive number of degrees, got {bandwidth!r}")
         self.limits = limits
-        self.n_candidates = int(n_candidates)
-        self.box_side: float | str = box_side if box_side == "auto" else float(box_side)
-        self.initial_box_side = float(initial_box_side)
-        self.bandwidth = float(bandwidth)
+        self.n_candidates = integer("n_candidates", n_candidates, minimum=1)
+        self.box_side: float | str = (
+            str(one_of("box_side", box_side, ("auto",))) if isinstance(box_side, str)
+            else positive_number("box_side (or 'auto')", box_side, unit="deg")
+        )  # fmt: skip
+        self.initial_box_side = positive_number("initial_box_side", initial_box_side, unit="deg")
+        self.bandwidth = positive_number("bandwidth", bandwidth, unit="deg")
         self._rng = np.random.default_rng(random_state)
         self._seen: list[tuple[FloatArray, FloatArray]] = []  # gaze shift and motion norms observed (a bounded sample)
         self._image_size: tuple[int, int] | None = None
@@ -158,9 +153,8 @@ class ExplorationPlanner:
 
     def trajectory(self, start: npt.ArrayLike, n_saccades: int) -> FloatArray:
         """``(n_saccades + 1, 2)`` states [deg]: ``start`` then each next state given all states visited so far."""
-        if int(n_saccades) != n_saccades or n_saccades < 0:
-            raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
-        states = np.empty((int(n_saccades) + 1, 2))
+        n_saccades = integer("n_saccades", n_saccades, minimum=0)
+        states = np.empty((n_saccades + 1, 2))
         states[0] = finite_state("start", start)
         for k in range(int(n_saccades)):
             states[k + 1] = self.next_state(states[k], states[: k + 1])

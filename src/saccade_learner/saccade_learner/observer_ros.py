@@ -29,7 +29,7 @@ from sensor_msgs.msg import CompressedImage, Image, JointState
 
 from saccade_core.pairing import StampPairer
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter, SettleCriteria
-from saccade_ros.messages import cdr_header_stamp, image_from_message, joint_positions_deg, stamp_seconds
+from saccade_ros.messages import cdr_header_stamp, command_target_deg, image_from_message, joint_positions_deg, stamp_seconds
 
 __all__ = ["RawPair", "RosObserver"]
 
@@ -109,13 +109,16 @@ class RosObserver:
         self._flush()
 
     def _on_command(self, msg: JointState) -> None:
-        target = joint_positions_deg(msg, self._names, partial=True)
-        if target is None:
+        try:
+            target = command_target_deg(msg, self._names)
+        except ValueError as error:  # the driver refuses it too: the head does not move
+            self._node.get_logger().warning(f"observe: ptu/cmd not taken: {error}", throttle_duration_sec=5.0)
             return
         with self._lock:
             stamp = stamp_seconds(msg.header.stamp) or self._last_joint_stamp
             if math.isfinite(stamp):
                 self._segmenter.command(stamp, *target)
+
 
     def _on_image(self, side: int, raw: bytes) -> None:
         try:

@@ -39,6 +39,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from saccade_core.validation import finite_array, integer
 from saccade_model import geometry_kernel
 from saccade_model.geometry_kernel import N_GEOMETRY, geometry_add
 
@@ -544,9 +545,7 @@ class FeaturePredictor:
         if free.size != 2:
             raise ValueError(f"the candidate state must move two metric coordinates, it moves {free.size}")
         d = min(int(model.n_neighbours), model.n_prototypes_)
-        wanted = max(2048, 64 * d, model.n_prototypes_ // 4) if n_candidates is None else int(n_candidates)
-        if wanted < d:
-            raise ValueError(f"n_candidates must be at least the {d} neighbours, got {n_candidates!r}")
+        wanted = max(2048, 64 * d, model.n_prototypes_ // 4) if n_candidates is None else integer("n_candidates", n_candidates, minimum=d)
         prototypes = np.ascontiguousarray(model._scaled_inputs)  # noqa: SLF001 (the model's own metric-space prototypes)
         if prototypes.shape[1] != z0.shape[0]:
             raise ValueError(f"prototypes have {prototypes.shape[1]} metric coordinates, the metric gives {z0.shape[0]}")
@@ -568,11 +567,8 @@ class FeaturePredictor:
 
     def predict(self, states: npt.ArrayLike) -> FloatArray:
         """``(M, 4)`` predicted ``(p_l(t+1), p_r(t+1))`` centred px for candidate ``states (M, 2)`` degrees."""
-        s1 = np.ascontiguousarray(states, dtype=np.float64)
-        if s1.ndim != 2 or s1.shape[1] != 2:
-            s1 = s1.reshape(-1, 2)
-        if not np.isfinite(s1).all():
-            raise ValueError(f"states must be finite (pan, tilt) degrees, got {s1.tolist()!r}")
+        s1 = np.ascontiguousarray(finite_array("states", np.reshape(states, (-1, 2)), 2, what="(pan, tilt) degrees"))
+
         out = np.empty((s1.shape[0], 4))
         predict_into(s1, self.kernel, out)
         return out

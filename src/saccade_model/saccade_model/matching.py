@@ -26,6 +26,7 @@ import numpy.typing as npt
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.pixels import to_centred
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
+from saccade_core.validation import optional, positive_number
 
 __all__ = [
     "FeatureExtractor",
@@ -103,8 +104,8 @@ class MatchOptions:
     ratio: float | None = None  # Lowe's test: best < ratio * second best, checked in both directions
 
     def __post_init__(self) -> None:
-        if self.max_distance is not None and not self.max_distance > 0:
-            raise ValueError(f"max_distance must be > 0 or None, got {self.max_distance!r}")
+        optional(positive_number, "max_distance", self.max_distance)
+
         if self.ratio is not None and not 0 < self.ratio <= 1:
             raise ValueError(f"ratio must be in (0, 1] or None, got {self.ratio!r}")
 

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-from saccade_core.validation import finite_array
+from saccade_core.validation import finite_array, integer, non_negative_number
 
 __all__ = ["PrototypeResult", "kmeans_prototypes"]
 
@@ -132,12 +132,10 @@ def kmeans_prototypes(
         raise ValueError(f"samples must be a non-empty 2-D array (N, n_features), got shape {x.shape}")
     finite_array("samples", x)
     n = x.shape[0]
-    if int(n_prototypes) != n_prototypes or not 0 <= n_prototypes <= n:
-        raise ValueError(f"n_prototypes must be an integer with 0 <= K <= N: got K = {n_prototypes!r}, N = {n}")
-    if int(max_iter) != max_iter or max_iter < 1:
-        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
-    if not (np.isfinite(tol) and tol >= 0):
-        raise ValueError(f"tol must be >= 0, got {tol!r}")
+    integer(f"n_prototypes (at most the {n} samples)", n_prototypes, 0, n)
+    integer("max_iter", max_iter, minimum=1)
+    non_negative_number("tol", tol)
+
     if method not in ("kdtree", "sklearn"):
         raise ValueError(f"method must be 'kdtree' or 'sklearn', got {method!r}")
     k = int(n_prototypes)

@@ -26,7 +26,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
-from saccade_core.validation import finite_number
+from saccade_core.validation import finite_number, optional, positive_number
 
 from .errors import PtuCommandError, PtuConnectionError, PtuLimitError, PtuProtocolError, PtuTimeout
 from .link import PtuLink
@@ -75,12 +75,8 @@ class PtuDriver:
         connect: bool = True,
     ) -> None:
         for name, value in (("timeout", timeout), ("reset_timeout", reset_timeout), ("poll_interval", poll_interval)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number of seconds > 0, got {value!r}")
-        if default_speed is not None and not (math.isfinite(default_speed) and default_speed > 0):
-            raise ValueError(
-                f"default_speed must be > 0 deg/s, or None to keep the unit's speed; got {default_speed!r}"
-            )
+            positive_number(name, value, unit="s")
+        optional(positive_number, "default_speed", default_speed, unit="deg/s")  # None: keep the unit's speed
         if isinstance(transport, str):
             transport = SerialTransport(transport, baudrate=baudrate)
         self._link = PtuLink(transport, timeout=timeout, on_events=self._on_events)

@@ -12,7 +12,8 @@ from collections.abc import Sequence
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 
-from saccade_ros.joint_states_ros import command_deg, joint_state_message
+from saccade_ros.joint_states_ros import joint_state_message
+from saccade_ros.messages import command_deg
 
 from .state import PtuState
 from .supervisor import PtuCommand
@@ -26,7 +27,8 @@ def joint_state_from_state(state: PtuState, joint_names: Sequence[str], stamp: T
 
 
 def command_from_joint_state(msg: JointState, joint_names: Sequence[str]) -> PtuCommand:
-    """The command a ``ptu/cmd`` message asks for, in degrees and deg/s (:func:`saccade_ros.joint_states_ros.command_deg`:
+    """The command a ``ptu/cmd`` message asks for, in degrees and deg/s (:func:`saccade_ros.messages.command_deg`:
     by name, a joint left out keeps its position; ``ValueError`` naming the problem if the message does not fit)."""
-    (pan, tilt), (pan_speed, tilt_speed) = command_deg(msg, joint_names)
-    return PtuCommand(pan, tilt, pan_speed, tilt_speed)
+    command = command_deg(msg, joint_names)
+    return PtuCommand(command.pan, command.tilt, command.pan_speed, command.tilt_speed)
+

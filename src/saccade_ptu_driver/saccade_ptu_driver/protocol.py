@@ -21,10 +21,11 @@ with the resolution the unit reports.
 from __future__ import annotations
 
 import enum
-import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
+
+from saccade_core.validation import finite_number, integer, positive_number
 
 from .errors import PtuCommandError, PtuError, PtuLimitError, PtuProtocolError
 
@@ -101,9 +102,7 @@ def axis_command(axis: Axis, op: str, value: int | None = None) -> Command:
         raise ValueError(f"not an axis operation: {op!r} (one of P O S A B U L R N X)")
     if value is None:
         return Command(f"{axis.value}{op.upper()}", Expect.NUMBER)
-    if isinstance(value, bool) or int(value) != value:
-        raise ValueError(f"axis command argument must be an integer, got {value!r}")
-    return Command(f"{axis.value}{op.upper()}{int(value)}", Expect.ACK)
+    return Command(f"{axis.value}{op.upper()}{integer('axis command argument', value)}", Expect.ACK)
 
 
 def unit(text: str, expect: Expect = Expect.ACK) -> Command:
@@ -238,11 +237,8 @@ def positions_to_degrees(positions: float, resolution_arcsec: float) -> float:
 
 def degrees_to_positions(degrees: float, resolution_arcsec: float) -> int:
     """The nearest whole number of positions for ``degrees``; ``ValueError`` if not finite."""
-    if not math.isfinite(degrees):
-        raise ValueError(f"angle must be finite, got {degrees!r}")
-    if not (math.isfinite(resolution_arcsec) and resolution_arcsec > 0):
-        raise ValueError(f"resolution must be > 0 arc-seconds per position, got {resolution_arcsec!r}")
-    return round(float(degrees) * ARCSEC_PER_DEGREE / float(resolution_arcsec))
+    angle = finite_number("angle", degrees)
+    return round(angle * ARCSEC_PER_DEGREE / positive_number("resolution", resolution_arcsec, unit="arc-seconds per position"))
 
 
 def require_number(command: Command, reply: OkReply) -> float:

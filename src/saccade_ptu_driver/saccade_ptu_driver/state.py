@@ -6,13 +6,12 @@ only where a field says so).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from saccade_core.validation import finite_number
+from saccade_core.validation import finite_number, positive_number
 
 from .errors import PtuLimitError
-from .protocol import ARCSEC_PER_DEGREE, Axis
+from .protocol import ARCSEC_PER_DEGREE, Axis, degrees_to_positions
 
 __all__ = ["AxisInfo", "PtuLimits", "PtuResolution", "PtuState", "PtuStats"]
 
@@ -38,8 +37,7 @@ class AxisInfo:
     axis: Axis = Axis.PAN
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.resolution_arcsec) and self.resolution_arcsec > 0):
-            raise ValueError(f"resolution must be > 0 arc-seconds per position, got {self.resolution_arcsec!r}")
+        positive_number("resolution", self.resolution_arcsec, unit="arc-seconds per position")
         if not self.min_position < self.max_position:
             raise ValueError(f"position limits must satisfy min < max, got {self.min_position}..{self.max_position}")
         if not 0 <= self.min_speed <= self.max_speed or self.max_speed <= 0:
@@ -60,9 +58,7 @@ class AxisInfo:
 
     def to_positions(self, degrees: float) -> int:
         """The nearest unit position for ``degrees`` (our sign); ``ValueError`` if not finite."""
-        if not math.isfinite(degrees):
-            raise ValueError(f"angle must be finite, got {degrees!r}")
-        return round(self.sign * float(degrees) / self.degrees_per_position)
+        return degrees_to_positions(self.sign * finite_number("angle", degrees), self.resolution_arcsec)
 
     def speed_to_degrees(self, positions_per_s: float) -> float:
         """Degrees/s for a speed in positions/s (speeds carry no sign)."""

@@ -25,6 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from saccade_core.units import radians as to_radians
+from saccade_core.validation import integer, positive_number
 
 from .driver import PtuDriver
 from .errors import PtuCommandError, PtuConnectionError, PtuError, PtuLimitError, PtuProtocolError, PtuTimeout
@@ -157,14 +158,10 @@ class PtuSupervisor:
         clock: Callable[[], float] = time.monotonic,
         report: Report | None = None,
     ) -> None:
-        if not (math.isfinite(reconnect_interval) and reconnect_interval > 0):
-            raise ValueError(f"reconnect_interval must be > 0 s, got {reconnect_interval!r}")
-        if max_failures < 1:
-            raise ValueError(f"max_failures must be >= 1, got {max_failures!r}")
         self.driver = driver
         self.mode = LimitMode(mode)
-        self.reconnect_interval = float(reconnect_interval)
-        self._max_failures = int(max_failures)
+        self.reconnect_interval = positive_number("reconnect_interval", reconnect_interval, unit="s")
+        self._max_failures = integer("max_failures", max_failures, minimum=1)
         self._clock = clock
         self._report: Report = report or (lambda level, message: _log.log(level, "%s", message))
         self._slot_lock = threading.Lock()

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from saccade_core.validation import positive_number
+
 __all__ = ["AxisTracker", "MoveEnd"]
 
 
@@ -35,9 +37,7 @@ class AxisTracker:
     """Tracks one axis: its commanded target and when its reported position last changed."""
 
     def __init__(self, settle: float = 0.1) -> None:
-        if not settle > 0:
-            raise ValueError(f"settle must be > 0 s, got {settle!r}")
-        self._settle = float(settle)
+        self._settle = positive_number("settle", settle, unit="s")
         self._speed = 0.0  # positions/s, 0 if unknown
         self.target: int | None = None
         self._seen: _Seen | None = None

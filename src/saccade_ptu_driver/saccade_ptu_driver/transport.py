@@ -19,6 +19,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import serial
 
+from saccade_core.validation import integer, positive_number
+
 from .errors import PtuConnectionError
 
 __all__ = ["LineReader", "SerialTransport", "Transport"]
@@ -79,10 +81,8 @@ class SerialTransport:
     ) -> None:
         if not isinstance(url, str) or not url:
             raise ValueError(f"url must be a non-empty device path or pyserial URL, got {url!r}")
-        if baudrate <= 0:
-            raise ValueError(f"baudrate must be > 0, got {baudrate!r}")
-        if read_slice <= 0:
-            raise ValueError(f"read_slice must be > 0 s, got {read_slice!r}")
+        integer("baudrate", baudrate, minimum=1)
+        positive_number("read_slice", read_slice, unit="s")
         self._url = url
         self._baudrate = int(baudrate)
         self._write_timeout = float(write_timeout)

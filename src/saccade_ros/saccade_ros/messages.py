@@ -31,8 +31,11 @@ from saccade_core.units import degrees, radians
 __all__ = [
     "IMAGE_ENCODINGS",
     "IMAGE_TYPES",
+    "JointCommand",
     "SaccadeMessage",
     "cdr_header_stamp",
+    "command_deg",
+    "command_target_deg",
     "image_from_message",
     "joint_positions_deg",
     "pan_tilt_deg",
@@ -53,6 +56,18 @@ _RAW = {"mono8": (1, 1, None), "8UC1": (1, 1, None), "bgr8": (1, 3, None), "rgb8
         "bayer_rggb8": (1, 1, cv2.COLOR_BayerBG2BGR), "bayer_bggr8": (1, 1, cv2.COLOR_BayerRG2BGR),
         "bayer_gbrg8": (1, 1, cv2.COLOR_BayerGR2BGR), "bayer_grbg8": (1, 1, cv2.COLOR_BayerGB2BGR)}  # fmt: skip
 IMAGE_ENCODINGS = tuple(sorted(_RAW))
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """What a ``ptu/cmd`` message asks for: targets in degrees, speeds in deg/s (``None``: the joint, or its speed,
+    left out; a speed of 0: the unit's current speed). Every value given is finite."""
+
+    pan: float | None
+    tilt: float | None
+    pan_speed: float | None = None
+    tilt_speed: float | None = None
+
 
 
 def pan_tilt_deg(pan_tilt_rad: npt.ArrayLike) -> tuple[float, float]:
@@ -113,12 +128,10 @@ def image_from_message(msg: Any, msg_type: str) -> npt.NDArray[np.uint8]:
     return np.ascontiguousarray(image, dtype=np.uint8)
 
 
-def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool = False) -> tuple[float, float] | None:
+def joint_positions_deg(msg: Any, joint_names: Sequence[str]) -> tuple[float, float] | None:
     """``(pan, tilt)`` degrees of a decoded ``JointState`` (matched by name; by order when it has no names).
 
-    ``None`` when the message does not hold both joints (e.g. another joint group on the same topic);
-    with ``partial`` (commands may name one joint only) a missing joint is NaN instead, and ``None``
-    comes only when neither is there.
+    ``None`` when the message does not hold both joints finite (e.g. another joint group on the same topic).
     """
     names = list(msg.name)
     positions = [float(p) for p in msg.position]
@@ -127,10 +140,47 @@ def joint_positions_deg(msg: Any, joint_names: Sequence[str], *, partial: bool =
         values = [positions[index[j]] if j in index and index[j] < len(positions) else math.nan for j in joint_names]
     else:
         values = positions[:2] if len(positions) >= 2 else [math.nan, math.nan]
-    finite = [math.isfinite(v) for v in values]
-    if not all(finite) and not (partial and any(finite)):
+    if not all(math.isfinite(v) for v in values):
         return None
     return pan_tilt_deg(values)
+
+
+def command_deg(msg: Any, joint_names: Sequence[str]) -> JointCommand:
+    """What a ``ptu/cmd`` message (``sensor_msgs/JointState``, rclpy's or a bag's decoded one) asks for.
+
+    The rules: with ``name`` set, the names are distinct and among ``joint_names`` (another joint
+    group on the topic is refused, not half-read), positions (and velocities, if any) are matched
+    to them by name, and a joint left out keeps its position; without names, ``position`` is
+    ``[pan, tilt]``. ``velocity`` is empty or one speed per position (0: the unit's current speed).
+    Every position and velocity is finite. ``ValueError`` naming the problem and the value otherwise.
+    """
+    pan_name, tilt_name = joint_names
+    positions, velocities, names = [float(p) for p in msg.position], [float(v) for v in msg.velocity], list(msg.name)
+    if names:
+        unknown = [n for n in names if n not in (pan_name, tilt_name)]
+        if unknown or len(set(names)) != len(names):
+            raise ValueError(f"joint names {names!r} must be distinct and among {[pan_name, tilt_name]!r}")
+        if len(positions) != len(names):
+            raise ValueError(f"{len(names)} joint names but {len(positions)} positions")
+    else:
+        if len(positions) != 2:
+            raise ValueError(f"without joint names position must be [pan, tilt] (2 values), got {len(positions)}")
+        names = [pan_name, tilt_name]
+    if velocities and len(velocities) != len(positions):
+        raise ValueError(f"velocity must be empty or have one value per position ({len(positions)}), got {len(velocities)}")
+    for what, values in (("position", positions), ("velocity", velocities)):
+        bad = [(n, v) for n, v in zip(names, values, strict=False) if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"{bad[0][0]} {what} {bad[0][1]!r} rad{'/s' if what == 'velocity' else ''} is not a finite number")
+    target = dict(zip(names, (degrees(p) for p in positions), strict=True))
+    speed = dict(zip(names, (degrees(v) for v in velocities), strict=False)) if velocities else {}
+    return JointCommand(target.get(pan_name), target.get(tilt_name), speed.get(pan_name), speed.get(tilt_name))
+
+
+def command_target_deg(msg: Any, joint_names: Sequence[str]) -> tuple[float, float]:
+    """The targets of a ``ptu/cmd`` message read by :func:`command_deg`: ``(pan, tilt)`` degrees, NaN for a joint left out."""
+    command = command_deg(msg, joint_names)
+    return (math.nan if command.pan is None else command.pan), (math.nan if command.tilt is None else command.tilt)
 
 
 def cdr_header_stamp(raw: bytes) -> tuple[int, int]:

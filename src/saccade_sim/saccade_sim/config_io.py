@@ -6,14 +6,16 @@ value it got, so a bad file gives an error a person can act on.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from saccade_core.config_paths import ConfigNotFound, config_root
+from saccade_core.validation import finite_number, integer, number_in_range, positive_number
 
 __all__ = [
     "ConfigError",
@@ -86,13 +88,20 @@ def get_mapping(data: Mapping[str, Any], key: str, prefix: str = "", default: An
     return value
 
 
+@contextlib.contextmanager
+def _refused() -> Iterator[None]:
+    """Turns a refusal of ``saccade_core.validation`` into a :class:`ConfigError` with the same message."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as error:
+        raise ConfigError(str(error)) from error
+
+
 def _as_float(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"key {where!r}: expected a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ConfigError(f"key {where!r}: expected a finite number, got {value!r}")
-    return number
+    with _refused():
+        return finite_number(f"key {where!r}", value)
 
 
 def get_float(
@@ -107,24 +116,19 @@ def get_float(
 ) -> float:
     """``data[key]`` as a finite float within ``[minimum, maximum]`` (``(minimum, ...`` if strict)."""
     where = _key(prefix, key)
-    number = _as_float(_fetch(data, key, prefix, default), where)
-    if minimum is not None and (number < minimum or (strict_minimum and number == minimum)):
-        bound = ">" if strict_minimum else ">="
-        raise ConfigError(f"key {where!r}: must be {bound} {minimum}, got {number!r}")
-    if maximum is not None and number > maximum:
-        raise ConfigError(f"key {where!r}: must be <= {maximum}, got {number!r}")
-    return number
+    low, high = -math.inf if minimum is None else minimum, math.inf if maximum is None else maximum
+    with _refused():
+        return number_in_range(f"key {where!r}", _fetch(data, key, prefix, default), low, high, low_open=strict_minimum)
 
 
 def get_int(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING, *, minimum: int | None = None) -> int:
     """``data[key]`` as an int (not a bool), at least ``minimum``."""
     where = _key(prefix, key)
     value = _fetch(data, key, prefix, default)
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"key {where!r}: expected an integer, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ConfigError(f"key {where!r}: must be >= {minimum}, got {value!r}")
-    return value
+    if isinstance(value, float):  # a YAML integer: 2.0 is a typo for a float key, refused here
+        raise ConfigError(f"key {where!r} must be an integer, got {value!r}")
+    with _refused():
+        return integer(f"key {where!r}", value, minimum)
 
 
 def get_bool(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING) -> bool:
@@ -156,10 +160,10 @@ def get_vector(
     value = _fetch(data, key, prefix, default)
     if not isinstance(value, (list, tuple)) or len(value) != length:
         raise ConfigError(f"key {where!r}: expected a list of {length} numbers, got {value!r}")
-    numbers = tuple(_as_float(item, f"{where}[{index}]") for index, item in enumerate(value))
-    if positive and any(number <= 0.0 for number in numbers):
-        raise ConfigError(f"key {where!r}: all entries must be > 0, got {value!r}")
-    return numbers
+    check = positive_number if positive else finite_number
+    with _refused():
+        return tuple(check(f"key '{where}[{index}]'", item) for index, item in enumerate(value))
+
 
 
 def reject_unknown(data: Mapping[str, Any], allowed: tuple[str, ...], prefix: str = "") -> None:

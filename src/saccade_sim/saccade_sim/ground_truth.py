@@ -26,6 +26,7 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_centred, to_image
+from saccade_core.validation import non_negative_number
 
 from .rig import Rig
 from .scene import Scene
@@ -254,8 +255,8 @@ class GroundTruth:
         rolling-shutter row time) is not called static.
         """
         uv = np.asarray(pixels, dtype=np.float64)
-        if margin_px < 0.0 or not np.isfinite(margin_px):
-            raise ValueError(f"margin_px must be a finite number >= 0, got {margin_px!r}")
+        margin_px = non_negative_number("margin_px", margin_px, unit="px")
+
         offsets = np.zeros((1, 2))
         if margin_px > 0.0:
             angles = np.arange(8) * (np.pi / 4.0)

@@ -23,7 +23,7 @@ from collections import OrderedDict
 from pathlib import Path
 
 from saccade_core.head import HeadLimits, HeadState, HeadTimeout, StereoPair
-from saccade_core.validation import finite_number
+from saccade_core.validation import finite_number, integer
 
 from .exposure import FrameExposure, WorldRenderer
 from .ground_truth import GroundTruth
@@ -61,8 +61,7 @@ class SimulatedHead:
         ``speed_limited`` is forced on when the world has time-dependent phenomena. ``renderer``
         may be passed to share one (and its textures) between heads of the same rig and scene.
         """
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"seed must be a non-negative int, got {seed!r}")
+        integer("seed", seed, minimum=0)
         self.rig: Rig = rig if isinstance(rig, Rig) else load_rig(rig)
         self.scene: Scene = scene if isinstance(scene, Scene) else load_scene(scene)
         if renderer is not None and (renderer.rig != self.rig or renderer.scene is not self.scene):

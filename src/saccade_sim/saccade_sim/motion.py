@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from saccade_core.validation import finite_number, non_negative_number, positive_number
+
 __all__ = ["TrapezoidalAxis", "move_duration"]
 
 _EPS = 1e-9
@@ -47,19 +49,6 @@ class _Segment:
         dt = min(max(t - self.t0, 0.0), self.duration)
         return self.v0 + self.a * dt
 
-
-def _check_positive(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return value
-
-
-def _check_non_negative(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value
 
 
 def _stop_distance(speed: float, accel: float, base: float) -> float:
@@ -126,12 +115,10 @@ def move_duration(distance: float, speed: float, accel: float, base_speed: float
     deceleration, ``base_speed`` (u/s) the start/stop speed reached at once (0: a pure
     trapezoid). ``base_speed`` above ``speed`` is taken as ``speed``.
     """
-    distance = abs(float(distance))
-    if not math.isfinite(distance):
-        raise ValueError(f"distance must be finite, got {distance!r}")
-    speed = _check_positive("speed", speed)
-    accel = _check_positive("accel", accel)
-    base_speed = _check_non_negative("base_speed", base_speed)
+    distance = abs(finite_number("distance", distance))
+    speed = positive_number("speed", speed)
+    accel = positive_number("accel", accel)
+    base_speed = non_negative_number("base_speed", base_speed)
     segs = _plan(0.0, 0.0, distance, speed, accel, base_speed, 0.0)
     return segs[-1].t1 if segs else 0.0
 
@@ -153,10 +140,10 @@ class TrapezoidalAxis:
         now: float = 0.0,
     ) -> None:
         """``speed`` (u/s) desired speed, ``accel`` (u/s^2), ``base_speed`` (u/s) start/stop speed."""
-        self._speed = _check_positive("speed", speed)
-        self._accel = _check_positive("accel", accel)
+        self._speed = positive_number("speed", speed)
+        self._accel = positive_number("accel", accel)
         self._pending_accel = self._accel
-        self._base = _check_non_negative("base_speed", base_speed)
+        self._base = non_negative_number("base_speed", base_speed)
         self._target = float(position)
         self._rest = float(position)
         self._t0 = float(now)
@@ -180,17 +167,17 @@ class TrapezoidalAxis:
 
     def set_speed(self, speed: float, now: float) -> None:
         """Change the desired speed on the fly (a moving axis re-plans from ``now``)."""
-        self._speed = _check_positive("speed", speed)
+        self._speed = positive_number("speed", speed)
         if self.is_moving(now):
             self._replan(self._target, now)
 
     def set_accel(self, accel: float) -> None:
         """Change the acceleration; it takes effect at the next :meth:`command` or :meth:`halt`."""
-        self._pending_accel = _check_positive("accel", accel)
+        self._pending_accel = positive_number("accel", accel)
 
     def set_base_speed(self, base_speed: float) -> None:
         """Change the base (start/stop) speed; takes effect at the next plan."""
-        self._base = _check_non_negative("base_speed", base_speed)
+        self._base = non_negative_number("base_speed", base_speed)
 
     # -- motion -----------------------------------------------------------------------------
     @property
@@ -204,9 +191,7 @@ class TrapezoidalAxis:
 
     def command(self, target: float, now: float) -> float:
         """Head for ``target`` (u) from the state at ``now``; returns the seconds until arrival."""
-        target = float(target)
-        if not math.isfinite(target):
-            raise ValueError(f"target must be finite, got {target!r}")
+        target = finite_number("target", target)
         self._accel = self._pending_accel
         self._replan(target, now)
         return max(self.arrival_time() - max(now, self._t0), 0.0)

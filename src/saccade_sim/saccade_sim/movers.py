@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.units import degrees
+from saccade_core.validation import finite_array, finite_number, non_negative_number, number_in_range
 
 from .config_io import ConfigError, get_float, get_mapping, get_str, get_vector, reject_unknown
 from .surfaces import Rectangle, pose_from_dict, surface_from_dict
@@ -58,15 +59,15 @@ class PathMotion:
     phase_s: float = 0.0  # the time already walked at t = 0
 
     def __post_init__(self) -> None:
-        points = np.asarray(self.waypoints_m, dtype=np.float64)
-        if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or not np.all(np.isfinite(points)):
-            raise ValueError(f"waypoints_m must be at least two finite [x, y, z] points, got {self.waypoints_m!r}")
+        points = finite_array("waypoints_m", self.waypoints_m, 3, what="[x, y, z] in m")
+        if len(points) < 2:
+            raise ValueError(f"waypoints_m must be at least two [x, y, z] points, got {self.waypoints_m!r}")
+
         if np.any(np.linalg.norm(np.diff(points, axis=0), axis=1) < 1e-3):
             raise ValueError(f"waypoints_m must not repeat a point, got {self.waypoints_m!r}")
-        if not (math.isfinite(self.speed_m_s) and 0.0 < self.speed_m_s <= 20.0):
-            raise ValueError(f"speed_m_s must be in (0, 20] m/s, got {self.speed_m_s!r}")
-        if not (math.isfinite(self.pause_s) and self.pause_s >= 0.0) or not math.isfinite(self.phase_s):
-            raise ValueError(f"pause_s must be >= 0 and phase_s finite, got {self.pause_s!r}, {self.phase_s!r}")
+        number_in_range("speed_m_s", self.speed_m_s, 0.0, 20.0, low_open=True)
+        non_negative_number("pause_s", self.pause_s, unit="s")
+        finite_number("phase_s", self.phase_s)
 
     @property
     def length_m(self) -> float:

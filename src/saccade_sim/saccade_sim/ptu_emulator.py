@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import os
 import queue
 import select
@@ -43,6 +42,8 @@ import tty
 from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
+
+from saccade_core.validation import positive_number
 
 from .ptu_unit import ARCSEC_PER_DEGREE, EmulatorConfig, EmulatorState, PtuUnit
 from .rig import load_rig
@@ -311,9 +312,10 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from exc
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return value
+    try:
+        return positive_number("value", value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}") from exc
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:

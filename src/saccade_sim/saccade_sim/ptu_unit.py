@@ -38,6 +38,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, ClassVar
 
+from saccade_core.validation import integer, optional, positive_number
+
 from . import ptu_replies as words
 from .motion import TrapezoidalAxis
 
@@ -87,9 +89,7 @@ class EmulatorConfig:
             lo, hi = getattr(self, f"{axis}_min"), getattr(self, f"{axis}_max")
             if not lo < 0 < hi:
                 raise ValueError(f"{axis} limits must satisfy min < 0 < max positions, got {lo!r}..{hi!r}")
-            res = getattr(self, f"{axis}_resolution")
-            if not (math.isfinite(res) and res > 0):
-                raise ValueError(f"{axis}_resolution must be > 0 arc-seconds per position, got {res!r}")
+            positive_number(f"{axis}_resolution", getattr(self, f"{axis}_resolution"), unit="arc-seconds per position")
         if not 1 <= self.min_speed <= self.speed <= self.max_speed:
             raise ValueError(
                 "speeds must satisfy 1 <= min_speed <= speed <= max_speed positions/s, got "
@@ -97,12 +97,9 @@ class EmulatorConfig:
             )
         if not 0 <= self.base_speed <= self.max_speed:
             raise ValueError(f"base_speed must be within 0..{self.max_speed} positions/s, got {self.base_speed!r}")
-        if self.accel <= 0:
-            raise ValueError(f"accel must be > 0 positions/s^2, got {self.accel!r}")
-        if not self.reset_duration > 0:
-            raise ValueError(f"reset_duration must be > 0 s, got {self.reset_duration!r}")
-        if self.baudrate is not None and self.baudrate <= 0:
-            raise ValueError(f"baudrate must be > 0 or None, got {self.baudrate!r}")
+        positive_number("accel", self.accel, unit="positions/s^2")
+        positive_number("reset_duration", self.reset_duration, unit="s")
+        optional(integer, "baudrate", self.baudrate, minimum=1)
 
     @classmethod
     def from_degrees(

@@ -31,6 +31,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.special import ndtri
 
+from saccade_core.validation import positive_number
+
 from .camera import Intrinsics, border_pixels
 from .rig import Rig
 from .scene import Scene
@@ -113,8 +115,7 @@ class Renderer:
     """Renders the stereo images of a rig in a scene (thread-safe for distinct cameras; one per rig and scene)."""
 
     def __init__(self, rig: Rig, scene: Scene, *, max_tile_m: float = 1.5, parallel: bool = True) -> None:
-        if not max_tile_m > 0.0:
-            raise ValueError(f"max_tile_m must be > 0, got {max_tile_m!r}")
+        positive_number("max_tile_m", max_tile_m, unit="m")
         self.rig = rig
         self.scene = scene
         self.max_tile_m = float(max_tile_m)

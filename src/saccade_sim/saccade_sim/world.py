@@ -30,6 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from saccade_core.validation import integer
+
 from .config_io import ConfigError, get_float, get_int, get_str, load_yaml_mapping, reject_unknown, resolve_config
 from .world_specs import (
     AutoExposureSpec,
@@ -102,8 +104,7 @@ class WorldProfile:
     stereo_desync: StereoDesyncSpec | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"WorldProfile.seed must be a non-negative int, got {self.seed!r}")
+        integer("WorldProfile.seed", self.seed, minimum=0)
         if not (isinstance(self.exposure_s, (int, float)) and 1e-6 <= self.exposure_s <= 1.0):
             raise ValueError(f"WorldProfile.exposure_s must lie in [1e-06, 1.0] s, got {self.exposure_s!r}")
         for name, kind in PHENOMENA.items():

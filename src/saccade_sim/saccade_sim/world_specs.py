@@ -11,9 +11,10 @@ does to the images is in ``docs/world.md``; the modules that apply them are
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
+
+from saccade_core.validation import integer, number_in_range
 
 from .config_io import ConfigError
 from .movers import Mover
@@ -49,12 +50,11 @@ def _check_field(item: dataclasses.Field[Any], value: Any, where: str) -> None:
     if pair and not (isinstance(value, tuple) and len(value) == 2):
         raise ValueError(f"{where} must be a [low, high] pair ({item.metadata['unit']}), got {value!r}")
     for number in value if pair else (value,):
-        if isinstance(number, bool) or not isinstance(number, (int, float)) or not math.isfinite(number):
-            raise ValueError(f"{where} must be a finite number, got {value!r}")
-        if isinstance(item.default, int) and not isinstance(number, int):
+        if isinstance(item.default, int) and isinstance(number, float):  # an integer field: 2.0 is refused as a typo
             raise ValueError(f"{where} must be an integer, got {value!r}")
-        if not low <= number <= high:
-            raise ValueError(f"{where} must lie in [{low}, {high}] ({item.metadata['unit']}), got {value!r}")
+        check = integer if isinstance(item.default, int) else number_in_range
+        check(f"{where} ({item.metadata['unit']})", number, low, high)
+
     if pair and value[0] > value[1]:
         raise ValueError(f"{where} must be a [low, high] pair with low <= high, got {value!r}")
 

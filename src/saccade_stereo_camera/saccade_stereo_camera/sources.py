@@ -27,6 +27,8 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from saccade_core.validation import integer, non_negative_number, number_in_range, positive_number
+
 __all__ = [
     "CapturePair",
     "ColourMode",
@@ -342,10 +344,9 @@ class ReopeningSource:
         clock: Callable[[], float] = time.monotonic,
         on_error: Callable[[str], None] | None = None,
     ) -> None:
-        if not (math.isfinite(backoff) and backoff > 0 and math.isfinite(max_backoff) and max_backoff >= backoff):
-            raise ValueError(f"need 0 < backoff <= max_backoff seconds, got {backoff!r}, {max_backoff!r}")
         self._factory = factory
-        self._backoff, self._max_backoff = float(backoff), float(max_backoff)
+        self._backoff = positive_number("backoff", backoff, unit="s")
+        self._max_backoff = number_in_range("max_backoff (s, at least the backoff)", max_backoff, self._backoff)
         self._clock = clock
         self._on_error = on_error or (lambda message: _log.warning("%s", message))
         self._source: StereoSource | None = None
@@ -439,8 +440,10 @@ class SourceConfig:
         empty = [name for name in needed if not str(getattr(self, name)).strip()]
         if empty:
             raise ValueError(f"source kind {self.kind.value!r} needs {' and '.join(needed)}; empty: {empty}")
-        if self.width < 0 or self.height < 0 or not (math.isfinite(self.fps) and self.fps >= 0):
-            raise ValueError(f"width, height and fps must be >= 0, got {self.width!r}, {self.height!r}, {self.fps!r}")
+        integer("width (0: the device's)", self.width, minimum=0)
+        integer("height (0: the device's)", self.height, minimum=0)
+        non_negative_number("fps (0: the device's)", self.fps)
+
 
 
 def open_source(config: SourceConfig, *, clock: Callable[[], float] = time.time) -> StereoSource:
