@@ -40,7 +40,7 @@ def test_finite_array_checks_the_shape_and_counts_bad_entries() -> None:
     assert finite_array("states", [], 2).shape == (0, 2)
     with pytest.raises(ValueError, match=r"states must have shape \(n, 2\) \(pan, tilt\), got \(3,\)"):
         finite_array("states", [1.0, 2.0, 3.0], 2, what="(pan, tilt)")
-    with pytest.raises(ValueError, match=r"states must be finite; 2 entries of \(2, 2\) are NaN or inf"):
+    with pytest.raises(ValueError, match=r"states must be finite; 2 entries of \(2, 2\) are NaN or inf \(first in row 0\)"):
         finite_array("states", [[1.0, math.nan], [math.inf, 0.0]], 2)
 
 

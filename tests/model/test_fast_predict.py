@@ -71,9 +71,9 @@ def test_the_factory_and_the_class_agree(model: ForwardModel) -> None:
 
 
 def test_bad_arguments_are_refused_with_the_value(model: ForwardModel) -> None:
-    with pytest.raises(ValueError, match="n_candidates must be at least the 24 neighbours, got 5"):
+    with pytest.raises(ValueError, match="n_candidates must be an integer >= 24, got 5"):
         FeaturePredictor(model, (0.0, 0.0), (0.0, 0.0), (-10.0, 0.0), n_candidates=5)
     fast = FeaturePredictor(model, (0.0, 0.0), (0.0, 0.0), (-10.0, 0.0))
-    with pytest.raises(ValueError, match="nan"):
+    with pytest.raises(ValueError, match=r"states must be finite; 1 entries of \(1, 2\) are NaN or inf"):
         fast.predict([[1.0, float("nan")]])
     assert fast.predict(np.empty((0, 2))).shape == (0, 4)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from motion_model import synthetic_samples
 
+from saccade_model import model_selection
 from saccade_model.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
 
 
@@ -124,7 +125,7 @@ def test_k_larger_than_n_and_bad_shapes_are_clear_errors() -> None:
         model.predict(np.zeros(8))
     bad = a[:4].copy()
     bad[2, 3] = np.nan
-    with pytest.raises(ValueError, match=r"\(4, 8\) has NaN or inf in 1 rows \(first: row 2\)"):
+    with pytest.raises(ValueError, match=r"inputs must be finite; 1 entries of \(4, 8\) are NaN or inf \(first in row 2\)"):
         model.predict(bad)
     with pytest.raises(ValueError, match=r"\(30, 8\) and outputs \(29, 4\)"):
         ForwardModel(geometry="none", n_prototypes=0).fit(a, u[:29])
@@ -285,7 +286,7 @@ def test_a_geometry_refit_that_goes_astray_is_not_kept(motion: dict[str, np.ndar
     """The choice is made on held-out saccades with a geometry fitted on the rest; the refit on all the data is
     kept only if it predicts them about as well (a fit can land in a wrong basin: that must not reach a user)."""
     fits: list[object] = []
-    real = ForwardModel._fit_geometry
+    real = model_selection.fit_geometry
 
     def second_goes_astray(self: ForwardModel, a: np.ndarray, u: np.ndarray) -> object:
         geometry = real(self, a, u)
@@ -295,7 +296,7 @@ def test_a_geometry_refit_that_goes_astray_is_not_kept(motion: dict[str, np.ndar
             geometry.params_[0] *= 1.3  # a focal length 30 % off
         return geometry
 
-    monkeypatch.setattr(ForwardModel, "_fit_geometry", second_goes_astray)
+    monkeypatch.setattr(model_selection, "fit_geometry", second_goes_astray)
     model = ForwardModel(n_prototypes=2000, random_state=0).fit(motion["a"], motion["u"])
     assert len(fits) == 2 and model.geometry_ is fits[0]
     assert any("kept that one" in p for p in model.selection_problems_)

@@ -41,7 +41,7 @@ def test_result_is_a_lloyd_fixed_point(joint: np.ndarray) -> None:
 
 def test_k_limits(joint: np.ndarray) -> None:
     n = len(joint)
-    with pytest.raises(ValueError, match=rf"K = {n + 1}, N = {n}"):
+    with pytest.raises(ValueError, match=rf"n_prototypes \(at most the {n} samples\) must be an integer in \[0, {n}\], got {n + 1}"):
         kmeans_prototypes(joint, n + 1)
     for k in (0, n):
         res = kmeans_prototypes(joint, k)

@@ -60,9 +60,13 @@ class HeadLimits:
     resolution: float  # degrees per PTU position (step)
 
     def __post_init__(self) -> None:
-        for name in ("pan_min", "pan_max", "tilt_min", "tilt_max"):
-            finite_number(f"head limits' {name}", getattr(self, name))
-        positive_number("head limits' resolution", self.resolution, unit="deg per step")
+        try:
+            for name in ("pan_min", "pan_max", "tilt_min", "tilt_max"):
+                finite_number(name, getattr(self, name))
+            positive_number("resolution", self.resolution, unit="deg per step")
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"head limits: {error}; in {self!r}") from error
+
         if not (self.pan_min <= self.pan_max and self.tilt_min <= self.tilt_max):  # a fixed axis may be one state
             raise ValueError(f"head limits need pan_min <= pan_max and tilt_min <= tilt_max, got {self!r}")
 

@@ -171,7 +171,10 @@ def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *,
         if array.ndim != 2 or array.shape[1] != columns:
             raise ValueError(f"{name} must have shape (n, {columns}){' ' + what if what else ''}, got {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite; {int(np.sum(~np.isfinite(array)))} entries of {array.shape} are NaN or inf")
+        bad = ~np.isfinite(array)
+        first = f" (first in row {int(np.flatnonzero(bad.any(axis=tuple(range(1, array.ndim))))[0])})" if array.ndim > 1 else ""
+        raise ValueError(f"{name} must be finite; {int(np.sum(bad))} entries of {array.shape} are NaN or inf{first}")
+
     return array
 
 

@@ -22,7 +22,6 @@ import numpy.typing as npt
 
 from saccade_core.head import HeadLimits
 from saccade_core.validation import finite_array, finite_state, integer, one_of, positive_number
-
 from saccade_model.gain import gain_from_norms, gain_norms
 
 __all__ = ["ExplorationPlanner", "kernel_density"]

@@ -39,131 +39,41 @@ solved together (``numpy`` batched ``matmul``/``solve`` on chunks, chunks spread
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, BinaryIO, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-from saccade_core.atomic import atomic_write
 from saccade_core.units import pixels_per_degree
+from saccade_core.validation import finite_array, integer, number_in_range, one_of, positive_number
 from saccade_model.gain import estimate_gain
 from saccade_model.head_geometry import HeadGeometry
-from saccade_model.prototypes import PrototypeResult, kmeans_prototypes
+from saccade_model.local_regression import LOCAL_MODELS, N_INPUTS, N_OUTPUTS, metric_matrix, predict_local, predict_local_reference
+from saccade_model.model_files import FORMAT_VERSION, ModelFileError, load_model, save_model
+from saccade_model.model_selection import candidates, derived_seed, refit_geometry, select
+from saccade_model.prototypes import PrototypeResult, kmeans_prototypes, replace_nearest
 
 if TYPE_CHECKING:
     from saccade_model.fast_predict import FeaturePredictor
 
 __all__ = ["FORMAT_VERSION", "N_INPUTS", "N_OUTPUTS", "ForwardModel", "ModelFileError", "NotFittedError"]
 
-FORMAT_VERSION = 3  # 2: the neighbour metric (input_space, disparity_weight, gain); 3: head geometry, chosen local model
-_READABLE_VERSIONS = (2, 3)
-N_INPUTS = 8
-N_OUTPUTS = 4
-_FORMAT_NAME = "saccade_learner.ForwardModel"
-_LOCAL_MODELS = ("affine", "linear", "average")
-_LOCAL_CHOICES = ("auto", *_LOCAL_MODELS)
+_LOCAL_CHOICES = ("auto", *LOCAL_MODELS)
 _GEOMETRIES = ("auto", "fit", "none")
 _INPUT_SPACES = ("paper", "motion")
-_AUTO_LOCAL_MODELS = ("affine", "average")  # what local_model="auto" compares (linear is never better than affine here)
-_TRIM = 0.99  # validation score: RMS of the 99 % best-predicted vectors (a few false matches must not decide)
-_REPLACE_BLOCK = 256
-
 FloatArray = npt.NDArray[np.float64]
 LocalModel = Literal["auto", "affine", "linear", "average"]
 Geometry = Literal["auto", "fit", "none"]
 InputSpace = Literal["paper", "motion"]
 
 
-def metric_matrix(input_space: str, gain: float = 1.0, disparity_weight: float = 1.0) -> FloatArray:
-    """The ``(8, 8)`` map from inputs ``a`` to the metric space ``z = M a`` (see the module docstring)."""
-    if input_space == "paper":
-        return np.eye(N_INPUTS)
-    m = np.zeros((N_INPUTS, N_INPUTS))
-    m[0, 0] = m[1, 1] = 1.0  # s(t)
-    m[2, 2] = m[3, 3] = gain  # g s(t+1)
-    m[2, 0] = m[3, 1] = -gain  # - g s(t)
-    m[4, 4] = m[4, 6] = m[5, 5] = m[5, 7] = 0.5  # (p_l + p_r) / 2
-    m[6, 4] = m[7, 5] = disparity_weight  # w p_l
-    m[6, 6] = m[7, 7] = -disparity_weight  # - w p_r
-    return m
-
-
-class ModelFileError(ValueError):
-    """A forward-model file is unreadable, damaged, of another kind or of another format version."""
-
-
 class NotFittedError(ValueError, AttributeError):
     """The model has no prototypes yet: call ``fit`` (or ``load`` a model file) first."""
-
-
-def _check_array(value: npt.ArrayLike, n_columns: int, name: str) -> FloatArray:
-    array = np.asarray(value, dtype=np.float64)
-    if array.ndim != 2 or array.shape[1] != n_columns:
-        raise ValueError(f"{name} must have shape (n, {n_columns}), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        bad = np.flatnonzero(~np.all(np.isfinite(array), axis=1))
-        raise ValueError(f"{name} of shape {array.shape} has NaN or inf in {bad.size} rows (first: row {bad[0]})")
-    return array
-
-
-def _kernel_weights(distances: FloatArray, kernel_scale: float) -> tuple[FloatArray, FloatArray]:
-    """Weights (eq. 7) normalised to sum 1 per query, and ``sigma`` (eq. 8); ``distances (m, D)`` ascending.
-
-    The weights are computed relative to the nearest neighbour (a common factor that leaves every
-    local model unchanged), so they never all underflow; ``sigma = 0`` (the query coincides with
-    its D/2 nearest prototypes) is the limit: weight 1 at zero distance, 0 elsewhere.
-    """
-    half = max(1, distances.shape[1] // 2)
-    sigma = kernel_scale * distances[:, :half].mean(axis=1)
-    sigma2 = sigma**2
-    relative = distances**2 - distances[:, :1] ** 2
-    positive = sigma2 > 0
-    with np.errstate(over="ignore", divide="ignore", under="ignore"):
-        w = np.exp(relative * (-0.5 / np.where(positive, sigma2, 1.0))[:, None])
-    if not positive.all():
-        w[~positive] = relative[~positive] == 0
-    w /= w.sum(axis=1, keepdims=True)
-    return w, sigma
-
-
-def _weighted_solve(system: FloatArray, w: FloatArray, p: int, ridge: float) -> FloatArray:
-    """Batched weighted ridge least squares on ``system (m, D, p + 4)`` = ``[design | responses]``; returns ``C (m, p, 4)``.
-
-    Minimises ``sum_d w_d ||u_d - C^T x_d||^2 + ridge * sum(w) * ||C||^2`` by the normal equations
-    (``w`` sums to 1, so the ridge is relative); ``system`` is overwritten.
-    """
-    system *= np.sqrt(w)[:, :, None]
-    gram = np.matmul(system.transpose(0, 2, 1), system)
-    diagonal = np.arange(p)
-    gram[:, diagonal, diagonal] += ridge
-    return np.linalg.solve(gram[:, :p, :p], gram[:, :p, p:])
-
-
-def _derived_seed(random_state: int | np.random.Generator | None, stream: int) -> int | np.random.Generator | None:
-    """An independent, reproducible seed for one use of ``random_state`` (a Generator is shared as it is)."""
-    if isinstance(random_state, (int, np.integer)):
-        return int(np.random.SeedSequence([int(random_state), stream]).generate_state(1)[0])
-    return random_state
-
-
-def _saccade_groups(inputs: FloatArray) -> npt.NDArray[np.int64]:
-    """Group index of each row: rows with the same ``(s(t), s(t+1))`` belong to one saccade."""
-    _, groups = np.unique(inputs[:, 0:4], axis=0, return_inverse=True)
-    return np.asarray(groups, dtype=np.int64).reshape(-1)
-
-
-def _trimmed_rms(predicted: FloatArray, actual: FloatArray) -> float:
-    """RMS over the four coordinates of the ``_TRIM`` best-predicted rows (the validation score)."""
-    e2 = np.sum((predicted - actual) ** 2, axis=1)
-    keep = max(1, int(np.ceil(_TRIM * e2.size)))
-    return float(np.sqrt(np.mean(np.partition(e2, keep - 1)[:keep]) / N_OUTPUTS))
 
 
 class ForwardModel:
@@ -273,53 +183,26 @@ class ForwardModel:
         return {name: getattr(self, name) for name in names}
 
     def _validate_params(self) -> None:
-        def positive_int(name: str, minimum: int) -> None:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-
-        positive_int("n_prototypes", 0)
-        positive_int("n_neighbours", 1)
-        positive_int("max_iter", 1)
-        positive_int("max_samples", 0)
-        positive_int("leafsize", 1)
-        positive_int("chunk_size", 1)
-        if not (isinstance(self.kernel_scale, (int, float)) and np.isfinite(self.kernel_scale) and self.kernel_scale > 0):
-            raise ValueError(f"kernel_scale must be > 0, got {self.kernel_scale!r}")
-        if not (np.isfinite(self.ridge) and self.ridge > 0):
-            raise ValueError(f"ridge must be > 0 (it keeps degenerate neighbourhoods solvable), got {self.ridge!r}")
-        if self.input_space not in _INPUT_SPACES:
-            raise ValueError(f"input_space must be one of {_INPUT_SPACES}, got {self.input_space!r}")
-        if not (np.isfinite(self.disparity_weight) and self.disparity_weight > 0):
-            raise ValueError(f"disparity_weight must be > 0, got {self.disparity_weight!r}")
-        if self.local_model not in _LOCAL_CHOICES:
-            raise ValueError(f"local_model must be one of {_LOCAL_CHOICES}, got {self.local_model!r}")
-        if self.geometry not in _GEOMETRIES:
-            raise ValueError(f"geometry must be one of {_GEOMETRIES}, got {self.geometry!r}")
-        if not (isinstance(self.validation_fraction, (int, float)) and 0.0 < self.validation_fraction < 1.0):
-            raise ValueError(f"validation_fraction must be in (0, 1), got {self.validation_fraction!r}")
-        if isinstance(self.n_jobs, bool) or int(self.n_jobs) != self.n_jobs or self.n_jobs == 0 or self.n_jobs < -1:
+        for name, minimum in (("n_prototypes", 0), ("n_neighbours", 1), ("max_iter", 1), ("max_samples", 0), ("leafsize", 1), ("chunk_size", 1)):
+            integer(name, getattr(self, name), minimum)
+        positive_number("kernel_scale", self.kernel_scale)
+        positive_number("ridge (it keeps degenerate neighbourhoods solvable)", self.ridge)
+        one_of("input_space", self.input_space, _INPUT_SPACES)
+        positive_number("disparity_weight", self.disparity_weight)
+        one_of("local_model", self.local_model, _LOCAL_CHOICES)
+        one_of("geometry", self.geometry, _GEOMETRIES)
+        number_in_range("validation_fraction", self.validation_fraction, 0.0, 1.0, low_open=True, high_open=True)
+        if integer("n_jobs (-1: all cores)", self.n_jobs, minimum=-1) == 0:
             raise ValueError(f"n_jobs must be a positive integer or -1, got {self.n_jobs!r}")
 
     # --- learning ---------------------------------------------------------------------------
-
-    def _candidates(self) -> list[tuple[bool, str]]:
-        geometries = (True, False) if self.geometry == "auto" else (self.geometry == "fit",)
-        local_models = _AUTO_LOCAL_MODELS if self.local_model == "auto" else (str(self.local_model),)
-        out = [(g, m) for g in geometries for m in local_models]
-        if self.local_model == "auto":  # without a geometry the weighted average is the paper's weakest (eq. 10)
-            out = [(g, m) for g, m in out if g or m != "average"]
-        return out
-
-    def _fit_geometry(self, a: FloatArray, u: FloatArray) -> HeadGeometry:
-        return HeadGeometry(random_state=_derived_seed(self.random_state, 1)).fit(a, u)
 
     def fit(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike) -> ForwardModel:
         """Fit on ``inputs (N, 8)``, ``outputs (N, 4)``: the geometry (if any), then prototypes by K-means in the
         joint space of inputs and what the geometry leaves unexplained; the ``"auto"`` choices on held-out saccades."""
         self._validate_params()
-        a = _check_array(inputs, N_INPUTS, "inputs")
-        u = _check_array(outputs, N_OUTPUTS, "outputs")
+        a = finite_array("inputs", inputs, N_INPUTS)
+        u = finite_array("outputs", outputs, N_OUTPUTS)
         if a.shape[0] != u.shape[0]:
             raise ValueError(f"inputs {a.shape} and outputs {u.shape} must have the same number of rows")
         if a.shape[0] == 0:
@@ -329,72 +212,24 @@ class ForwardModel:
         cap = max(int(self.max_samples), int(self.n_prototypes)) if self.max_samples else 0  # never fewer than K
         self.n_samples_seen_, self.n_samples_used_ = a.shape[0], a.shape[0]
         if 0 < cap < a.shape[0]:  # a random share of a huge set (the parameter's docstring)
-            thin = np.sort(np.random.default_rng(_derived_seed(self.random_state, 4)).choice(a.shape[0], cap, replace=False))
+            thin = np.sort(np.random.default_rng(derived_seed(self.random_state, 4)).choice(a.shape[0], cap, replace=False))
             a, u = a[thin], u[thin]
             self.n_samples_used_ = cap
-        candidates = self._candidates()
+        choices = candidates(str(self.geometry), str(self.local_model))
         self.selection_: dict[str, float] = {}
         problems: list[str] = []
         validated = None
-        if len(candidates) > 1:
-            candidates, problems, validated = self._select(a, u, candidates)
-        use_geometry, local_model = candidates[0]
+        if len(choices) > 1:
+            choices, problems, validated, self.selection_ = select(self, a, u, choices)
+        use_geometry, local_model = choices[0]
         geometry = None
         if use_geometry:
-            try:
-                geometry = self._fit_geometry(a, u)
-            except ValueError as error:
-                if self.geometry == "fit" and validated is None:
-                    raise ValueError(f"cannot fit the head geometry: {error}") from error
-                problems.append(f"geometry on all the data: {error}")
-            if validated is not None and (geometry is None or _trimmed_rms(geometry.predict(a), u) > 1.5 * _trimmed_rms(validated.predict(a), u)):
-                problems.append("the geometry refitted on all the data predicts them worse than the one fitted on the "
-                                "training part: kept that one")  # fmt: skip
-                geometry = validated
+            geometry = refit_geometry(self, a, u, validated, problems)
             if geometry is None:
                 local_model = "affine" if self.local_model == "auto" else local_model
         self.selection_problems_ = tuple(problems)
         self._fit_core(a, u, geometry, local_model)
         return self
-
-    def _select(
-        self, a: FloatArray, u: FloatArray, candidates: list[tuple[bool, str]]
-    ) -> tuple[list[tuple[bool, str]], list[str], HeadGeometry | None]:
-        """Score each candidate on held-out saccades; returns the candidates best first, any problems, and the
-        geometry fitted on the training part (None if none was)."""
-        groups = _saccade_groups(a)
-        n_groups = int(groups.max()) + 1
-        rng = np.random.default_rng(_derived_seed(self.random_state, 2))
-        n_val = int(round(self.validation_fraction * n_groups))
-        if n_groups < 5 or n_val < 1:
-            return candidates, [f"{n_groups} saccades: too few to hold some out, took {candidates[0]}"], None
-        held = np.isin(groups, rng.choice(n_groups, n_val, replace=False))
-        train, val = ~held, held
-        problems: list[str] = []
-        geometry = None
-        if any(g for g, _ in candidates):
-            try:
-                geometry = self._fit_geometry(a[train], u[train])
-            except ValueError as error:
-                if self.geometry == "fit":
-                    raise ValueError(f"cannot fit the head geometry: {error}") from error
-                problems.append(f"geometry: {error}")
-                candidates = [c for c in candidates if not c[0]] or [(False, "affine")]
-        scores = []
-        trials: dict[bool, ForwardModel] = {}  # the local model does not change the prototypes: one K-means per geometry
-        for use_geometry, local_model in candidates:
-            trial = trials.get(use_geometry)
-            if trial is None:
-                trial = ForwardModel(**(self.get_params() | {"geometry": "fit" if use_geometry else "none", "local_model": local_model}))
-                trial.n_prototypes = min(int(self.n_prototypes), int(train.sum()))
-                trial._fit_core(a[train], u[train], geometry if use_geometry else None, local_model)
-                trials[use_geometry] = trial
-            trial.local_model_ = local_model
-            score = _trimmed_rms(trial.predict(a[val]), u[val])
-            self.selection_[f"{'geometry + ' if use_geometry else ''}{local_model}"] = score
-            scores.append(score)
-        order = np.argsort(scores, kind="stable")
-        return [candidates[int(i)] for i in order], problems, geometry
 
     def _fit_core(self, a: FloatArray, u: FloatArray, geometry: HeadGeometry | None, local_model: str) -> None:
         """Set every fitted attribute from ``(a, u)`` with the given geometry and local model."""
@@ -420,7 +255,7 @@ class ForwardModel:
         self.scale_ = scale
         self.kmeans_: PrototypeResult | None = result
         self._set_prototypes(self._from_metric(prototypes[:, :N_INPUTS]), prototypes[:, N_INPUTS:])
-        rng = np.random.default_rng(_derived_seed(self.random_state, 3))
+        rng = np.random.default_rng(derived_seed(self.random_state, 3))
         spread = self._neighbourhood(a[rng.permutation(a.shape[0])[:5000]])
         self.novelty_scale_ = float(np.percentile(spread, 95)) if spread.size else 1.0
         if not (math.isfinite(self.novelty_scale_) and self.novelty_scale_ > 0):
@@ -466,8 +301,8 @@ class ForwardModel:
         as residuals ``u - g(a)``.
         """
         self._check_fitted()
-        a = _check_array(inputs, N_INPUTS, "inputs")
-        u = _check_array(outputs, N_OUTPUTS, "outputs")
+        a = finite_array("inputs", inputs, N_INPUTS)
+        u = finite_array("outputs", outputs, N_OUTPUTS)
         if a.shape[0] != u.shape[0]:
             raise ValueError(f"inputs {a.shape} and outputs {u.shape} must have the same number of rows")
         if self.geometry_ is not None and a.shape[0]:
@@ -480,33 +315,8 @@ class ForwardModel:
             raise ValueError(f"mode must be 'append' or 'replace', got {mode!r}")
         out_scale = self.scale_[N_INPUTS:]
         memory = np.hstack([self._scaled_inputs, self.prototype_outputs_ / out_scale])
-        new = np.hstack([self._to_metric(a), u / out_scale])
-        slots = np.empty(a.shape[0], dtype=np.int64)
-        for start in range(0, new.shape[0], _REPLACE_BLOCK):
-            slots[start : start + _REPLACE_BLOCK] = self._replace_block(memory, new[start : start + _REPLACE_BLOCK])
+        slots = replace_nearest(memory, np.hstack([self._to_metric(a), u / out_scale]))
         self._set_prototypes(self._from_metric(memory[:, :N_INPUTS] * self.scale_[:N_INPUTS]), memory[:, N_INPUTS:] * out_scale)
-        return slots
-
-    @staticmethod
-    def _replace_block(memory: FloatArray, block: FloatArray) -> npt.NDArray[np.int64]:
-        """Write each row of ``block`` over its nearest row of ``memory`` (in place), in order."""
-        k = min(block.shape[0] + 1, memory.shape[0])  # at most len(block) slots change: one candidate survives
-        dist, idx = cKDTree(memory).query(block, k=k)
-        dist, idx = dist.reshape(block.shape[0], k), idx.reshape(block.shape[0], k)
-        written: list[int] = []  # slots overwritten within this block, in order
-        slots = np.empty(block.shape[0], dtype=np.int64)
-        for i, row in enumerate(block):
-            fresh = ~np.isin(idx[i], written)
-            best, best_d = (int(idx[i][fresh][0]), float(dist[i][fresh][0])) if fresh.any() else (-1, np.inf)
-            if written:
-                d_new = np.sqrt(np.sum((memory[written] - row) ** 2, axis=1))
-                j = int(np.argmin(d_new))
-                if d_new[j] < best_d:
-                    best = written[j]
-            memory[best] = row
-            if best not in written:
-                written.append(best)
-            slots[i] = best
         return slots
 
     # --- prediction -------------------------------------------------------------------------
@@ -514,7 +324,7 @@ class ForwardModel:
     def predict(self, inputs: npt.ArrayLike) -> FloatArray:
         """Predicted ``(M, 4)`` positions ``(p_l(t+1), p_r(t+1))`` [centred px] for ``inputs (M, 8)``."""
         self._check_fitted()
-        a = _check_array(inputs, N_INPUTS, "inputs")
+        a = finite_array("inputs", inputs, N_INPUTS)
         queries = self._to_metric(a)
         if queries.shape[0] == 0:
             return np.empty((0, N_OUTPUTS))
@@ -542,7 +352,7 @@ class ForwardModel:
         geometry, only its physics carries the prediction there).
         """
         self._check_fitted()
-        a = _check_array(inputs, N_INPUTS, "inputs")
+        a = finite_array("inputs", inputs, N_INPUTS)
         if a.shape[0] == 0:
             return np.empty(0)
         return self._neighbourhood(a) / self.novelty_scale_
@@ -566,210 +376,34 @@ class ForwardModel:
         return float(self.gain_)
 
     def _predict_chunk(self, queries: FloatArray) -> FloatArray:
-        """Batched eqs. 6-10 for scaled ``queries (m, 8)``."""
-        d = min(int(self.n_neighbours), self.n_prototypes_)
-        dist, idx = self.tree_.query(queries, k=d)
-        dist, idx = dist.reshape(queries.shape[0], d), idx.reshape(queries.shape[0], d)
-        w, sigma = _kernel_weights(dist, float(self.kernel_scale))
-        m = queries.shape[0]
-        if self.local_model_ == "average":
-            average: FloatArray = np.matmul(w[:, None, :], self.prototype_outputs_[idx])[:, 0]
-            return average
-        x = self._scaled_inputs[idx]
-        if self.local_model_ == "affine":
-            # u_d ≈ b + C (a_d - a) / sigma, solved centred on the weighted means (well conditioned even
-            # when the neighbours' states barely vary); the offset b, the prediction, is u_mean - x_mean C
-            np.subtract(x, queries[:, None, :], out=x)
-            x /= np.where(sigma > 0, sigma, 1.0)[:, None, None]
-            u = self.prototype_outputs_[idx]
-            x_mean = np.matmul(w[:, None, :], x)  # (m, 1, 8)
-            u_mean = np.matmul(w[:, None, :], u)  # (m, 1, 4)
-            system = np.empty((m, d, N_INPUTS + N_OUTPUTS))
-            np.subtract(x, x_mean, out=system[:, :, :N_INPUTS])
-            np.subtract(u, u_mean, out=system[:, :, N_INPUTS:])
-            c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
-            offset: FloatArray = (u_mean - np.matmul(x_mean, c))[:, 0]
-            return offset
-        # rows [a_d / s | u_d], s the weighted RMS norm of the a_d: the paper's u = C a
-        spread = np.sqrt(np.einsum("md,mdi,mdi->m", w, x, x))
-        spread = np.where(spread > 0, spread, 1.0)
-        system = np.empty((m, d, N_INPUTS + N_OUTPUTS))
-        np.divide(x, spread[:, None, None], out=system[:, :, :N_INPUTS])
-        system[:, :, N_INPUTS:] = self.prototype_outputs_[idx]
-        c = _weighted_solve(system, w, N_INPUTS, float(self.ridge))
-        linear: FloatArray = np.matmul((queries / spread[:, None])[:, None, :], c)[:, 0]
-        return linear
+        """Batched eqs. 6-10 for scaled ``queries (m, 8)`` (:func:`saccade_model.local_regression.predict_local`)."""
+        return predict_local(self.tree_, self._scaled_inputs, self.prototype_outputs_, queries, min(int(self.n_neighbours), self.n_prototypes_),
+                             float(self.kernel_scale), float(self.ridge), str(self.local_model_))  # fmt: skip
 
     def _predict_reference(self, inputs: npt.ArrayLike) -> FloatArray:
-        """The same maths as :meth:`predict`, one query at a time in plain form (tests and benchmarks only).
-
-        Unnormalised weights of eq. 7 and, for the regressions, the weighted least-squares problem with
-        its ridge rows (``"affine"``: offset unpenalised, 9 coefficients, not centred) solved per query by
-        SVD (``numpy.linalg.lstsq``) rather than by normal equations.
-        """
+        """The same maths as :meth:`predict`, one query at a time in plain form, solved by SVD (tests and benchmarks
+        only: :func:`saccade_model.local_regression.predict_local_reference`)."""
         self._check_fitted()
-        a = self._to_metric(_check_array(inputs, N_INPUTS, "inputs"))
-        d = min(int(self.n_neighbours), self.n_prototypes_)
-        out = np.empty((a.shape[0], N_OUTPUTS))
-        for m, query in enumerate(a):
-            dist, idx = self.tree_.query(query, k=d)
-            dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
-            sigma = self.kernel_scale * np.mean(dist[: max(1, d // 2)])
-            w = np.exp(-0.5 * dist**2 / sigma**2) if sigma > 0 else (dist == 0).astype(float)
-            neighbours, responses = self._scaled_inputs[idx], self.prototype_outputs_[idx]
-            if self.local_model_ == "average":
-                out[m] = w @ responses / w.sum()
-                continue
-            if self.local_model_ == "affine":
-                spread = sigma if sigma > 0 else 1.0
-                design = np.hstack([np.ones((d, 1)), (neighbours - query) / spread])
-                penalised = np.arange(1, 1 + N_INPUTS)
-            else:
-                spread = np.sqrt(w @ np.sum(neighbours**2, axis=1) / w.sum()) or 1.0
-                design = neighbours / spread
-                penalised = np.arange(N_INPUTS)
-            # weighted rows, plus one ridge row per penalised coefficient, solved by SVD least squares
-            ridge_rows = np.zeros((penalised.size, design.shape[1]))
-            ridge_rows[np.arange(penalised.size), penalised] = np.sqrt(self.ridge * w.sum())
-            lhs = np.vstack([np.sqrt(w)[:, None] * design, ridge_rows])
-            rhs = np.vstack([np.sqrt(w)[:, None] * responses, np.zeros((penalised.size, N_OUTPUTS))])
-            beta = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
-            out[m] = beta[0] if self.local_model_ == "affine" else (query / spread) @ beta
+        a = finite_array("inputs", inputs, N_INPUTS)
+        out = predict_local_reference(self.tree_, self._scaled_inputs, self.prototype_outputs_, self._to_metric(a),
+                                      min(int(self.n_neighbours), self.n_prototypes_), float(self.kernel_scale), float(self.ridge),
+                                      str(self.local_model_))  # fmt: skip
         if self.geometry_ is not None:
-            out += self.geometry_.predict(_check_array(inputs, N_INPUTS, "inputs"))
+            out += self.geometry_.predict(a)
         return out
 
-    # --- persistence ------------------------------------------------------------------------
+    # --- persistence (saccade_model.model_files) ----------------------------------------------
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write hyper-parameters, prototypes, scale and geometry to one ``.npz`` file, atomically; returns the path."""
         self._check_fitted()
-        params = self.get_params()
-        if not (params["random_state"] is None or isinstance(params["random_state"], int)):
-            params["random_state"] = None  # a Generator has no portable form; it only seeded the K-means start
-        arrays = {
-            "format": np.array(_FORMAT_NAME),
-            "format_version": np.array(FORMAT_VERSION),
-            "params": np.array(json.dumps(params, sort_keys=True)),
-            "fitted": np.array(json.dumps({"local_model": self.local_model_, "selection": self.selection_}, sort_keys=True)),
-            "prototype_inputs": self.prototype_inputs_,
-            "prototype_outputs": self.prototype_outputs_,
-            "scale": self.scale_,
-            "gain": np.array(self.gain_),
-            "novelty_scale": np.array(self.novelty_scale_),
-            "shift_range": self.shift_range_,
-        }
-        if self.geometry_ is not None:
-            arrays["geometry"] = self.geometry_.state_arrays()
-
-        def write(stream: BinaryIO) -> None:
-            np.savez(stream, **arrays)  # type: ignore[arg-type]
-
-        return atomic_write(path, write)
+        return save_model(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> ForwardModel:
         """Read a model written by :meth:`save` (format 2 or 3); raises :class:`ModelFileError` naming the file and
         the problem for anything else: unreadable, damaged, foreign, or with arrays of the wrong shape or kind."""
-        file = Path(path)
-        try:
-            archive = np.load(file, allow_pickle=False)
-        except (OSError, EOFError, ValueError, zipfile.BadZipFile, zipfile.LargeZipFile) as err:
-            raise ModelFileError(f"{file}: cannot read a forward-model file: {err}") from err
-        if not isinstance(archive, np.lib.npyio.NpzFile):
-            raise ModelFileError(f"{file}: not a forward-model file (a single array, not an .npz archive)")
-        try:
-            with archive:
-                contents = {name: archive[name] for name in archive.files}
-        except (OSError, EOFError, ValueError, zipfile.BadZipFile, zipfile.LargeZipFile) as err:
-            raise ModelFileError(f"{file}: cannot read a forward-model file: {err}") from err
-        try:
-            return cls._from_arrays(contents)
-        except ModelFileError as err:
-            raise ModelFileError(f"{file}: {err}") from err
-
-    @classmethod
-    def _from_arrays(cls, contents: dict[str, np.ndarray]) -> ForwardModel:
-        for name in ("format", "format_version", "params", "prototype_inputs", "prototype_outputs", "scale"):
-            if name not in contents:
-                raise ModelFileError(f"not a forward-model file (no '{name}' array)")
-
-        def text(name: str) -> str:
-            value = contents[name]
-            if value.shape != () or value.dtype.kind != "U":
-                raise ModelFileError(f"'{name}' must be a text scalar, got {value.dtype} of shape {value.shape}")
-            return str(value)
-
-        def number(name: str, default: float | None = None) -> float:
-            if name not in contents:
-                if default is None:
-                    raise ModelFileError(f"no '{name}' array")
-                return default
-            value = contents[name]
-            if value.shape != () or value.dtype.kind not in "fiu" or not np.isfinite(value) or not float(value) > 0:
-                raise ModelFileError(f"'{name}' must be a positive number, got {value.dtype} of shape {value.shape}: {value!r}")
-            return float(value)
-
-        def floats(name: str, shape: tuple[int, ...]) -> FloatArray:
-            value = contents[name]
-            if value.dtype.kind not in "fiu" or value.shape != shape:
-                raise ModelFileError(f"'{name}' must be numbers of shape {shape}, got {value.dtype} of shape {value.shape}")
-            array = value.astype(np.float64)
-            if not np.all(np.isfinite(array)):
-                raise ModelFileError(f"'{name}' contains NaN or inf")
-            return array
-
-        if text("format") != _FORMAT_NAME:
-            raise ModelFileError(f"not a forward-model file (format {contents['format']!r})")
-        version = contents["format_version"]
-        if version.shape != () or version.dtype.kind not in "iu" or int(version) not in _READABLE_VERSIONS:
-            shown = version.item() if version.shape == () else version.tolist()
-            raise ModelFileError(f"forward-model format version {shown!r}, this reader supports "
-                                 f"{' and '.join(str(v) for v in _READABLE_VERSIONS)}")  # fmt: skip
-        try:
-            params = json.loads(text("params"))
-            if not isinstance(params, dict):
-                raise TypeError(f"the hyper-parameters are a {type(params).__name__}, not a mapping")
-            if int(version) == 2:  # before the geometry: the paper's model with the chosen local model
-                params["geometry"] = "none"
-            model = cls(**params)
-        except (ValueError, TypeError) as err:
-            raise ModelFileError(f"invalid hyper-parameters: {err}") from err
-        pin = contents["prototype_inputs"]
-        k = pin.shape[0] if pin.ndim == 2 else -1
-        if k < 1:
-            raise ModelFileError(f"prototype_inputs must be (K, {N_INPUTS}) with K >= 1, got shape {pin.shape}")
-        pin = floats("prototype_inputs", (k, N_INPUTS))
-        pout = floats("prototype_outputs", (k, N_OUTPUTS))
-        scale = floats("scale", (N_INPUTS + N_OUTPUTS,))
-        if not np.all(scale > 0):
-            raise ModelFileError("the scale must be positive")
-        model.scale_ = scale
-        model.gain_ = number("gain", 1.0)
-        model.metric_ = metric_matrix(model.input_space, model.gain_, float(model.disparity_weight))
-        model.kmeans_ = None
-        model.selection_ = {}
-        model.local_model_ = str(model.local_model)
-        if "fitted" in contents:
-            try:
-                fitted = json.loads(text("fitted"))
-                model.local_model_ = str(fitted["local_model"])
-                model.selection_ = {str(k): float(v) for k, v in dict(fitted.get("selection", {})).items()}
-            except (ValueError, TypeError, KeyError, AttributeError) as err:
-                raise ModelFileError(f"invalid fitted settings: {err}") from err
-        if model.local_model_ not in _LOCAL_MODELS:
-            raise ModelFileError(f"the fitted local model must be one of {_LOCAL_MODELS}, got {model.local_model_!r}")
-        model.geometry_ = None
-        if "geometry" in contents:
-            try:
-                model.geometry_ = HeadGeometry.from_state_array(floats("geometry", contents["geometry"].shape))
-            except ValueError as err:
-                raise ModelFileError(f"invalid head geometry: {err}") from err
-        model._set_prototypes(pin, pout)
-        model.novelty_scale_ = number("novelty_scale", 1.0)
-        model.shift_range_ = floats("shift_range", (2,)) if "shift_range" in contents else np.full(2, np.inf)
-        model.selection_problems_ = ()
-        return model
+        return load_model(cls, path)
 
     def __repr__(self) -> str:
         fitted = f", n_prototypes_={self.n_prototypes_}" if hasattr(self, "tree_") else ""

@@ -29,7 +29,7 @@ from scipy.spatial import cKDTree
 
 from saccade_core.validation import finite_array, integer, non_negative_number
 
-__all__ = ["PrototypeResult", "kmeans_prototypes"]
+__all__ = ["PrototypeResult", "kmeans_prototypes", "replace_nearest"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -161,3 +161,39 @@ def kmeans_prototypes(
         inertia=float(np.sum(distances**2)), converged=converged, n_empty=n_empty,
         message=f"K-means ({method}) with K = {k}, N = {n}: {state}{empties}",
     )  # fmt: skip
+
+
+_REPLACE_BLOCK = 256  # observations placed per kd-tree over the memory
+
+
+def replace_nearest(memory: FloatArray, rows: FloatArray) -> npt.NDArray[np.int64]:
+    """Write each of ``rows`` over its nearest row of ``memory`` (in place), in order; returns the rows written.
+
+    The life-long update of a fixed-size prototype memory (paper sec. 7): a row may land on one
+    written earlier in the same call when that is the nearest.
+    """
+    slots = np.empty(rows.shape[0], dtype=np.int64)
+    for start in range(0, rows.shape[0], _REPLACE_BLOCK):
+        slots[start : start + _REPLACE_BLOCK] = _replace_block(memory, rows[start : start + _REPLACE_BLOCK])
+    return slots
+
+
+def _replace_block(memory: FloatArray, block: FloatArray) -> npt.NDArray[np.int64]:
+    k = min(block.shape[0] + 1, memory.shape[0])  # at most len(block) slots change: one candidate survives
+    dist, idx = cKDTree(memory).query(block, k=k)
+    dist, idx = dist.reshape(block.shape[0], k), idx.reshape(block.shape[0], k)
+    written: list[int] = []  # slots overwritten within this block, in order
+    slots = np.empty(block.shape[0], dtype=np.int64)
+    for i, row in enumerate(block):
+        fresh = ~np.isin(idx[i], written)
+        best, best_d = (int(idx[i][fresh][0]), float(dist[i][fresh][0])) if fresh.any() else (-1, np.inf)
+        if written:
+            d_new = np.sqrt(np.sum((memory[written] - row) ** 2, axis=1))
+            j = int(np.argmin(d_new))
+            if d_new[j] < best_d:
+                best = written[j]
+        memory[best] = row
+        if best not in written:
+            written.append(best)
+        slots[i] = best
+    return slots
