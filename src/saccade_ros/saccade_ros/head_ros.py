@@ -39,29 +39,26 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import deque
 from collections.abc import Sequence
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Header
 
 from saccade_core.head import HeadError, HeadLimits, HeadState, HeadTimeout, StereoPair
-from saccade_core.units import degrees
-from saccade_core.validation import finite_number
+from saccade_core.validation import finite_number, interval, non_negative_number, optional, positive_number
 from saccade_ros.endpoints import LATCHED, RELIABLE, EndpointTable, publishes, subscribes
 from saccade_ros.head_limits_ros import HeadLimitsSource
 from saccade_ros.image_transport_ros import TRIGGER_TOPIC
 from saccade_ros.joint_states_ros import joint_state_command
-from saccade_ros.messages import joint_positions_deg, pan_tilt_rad
+from saccade_ros.joint_tracker_ros import JointStateTracker
+from saccade_ros.messages import pan_tilt_rad
+from saccade_ros.move_settling_ros import MoveSettler
 from saccade_ros.position_settling import PositionSettling
 from saccade_ros.stereo_capture_ros import StereoCapture
 
 __all__ = ["HEAD_ENDPOINTS", "HeadError", "HeadTimeout", "RosHead"]
 
-_LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _IMAGE_READER = "keep last 5, volatile; reliable (image_reliability: best_effort)"
 
 HEAD_ENDPOINTS: EndpointTable = (
@@ -83,10 +80,6 @@ HEAD_ENDPOINTS: EndpointTable = (
                "image_transport compressed"),
 )  # fmt: skip
 """The endpoints of :class:`RosHead`, shared by the learner and the controller (``saccade_ros.endpoints``)."""
-_SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
-_RESEND_AFTER_S = 1.0  # a move that shows no motion this long after its command is sent again (same target)
-_MAX_RESENDS = 3
-_MAX_STATE_AGE_S = 0.05  # a joint state measured longer ago than this (by its stamp) counts as measured this long ago
 _STARTUP_S = 15.0  # a node just started may wait this long (from its creation) for the driver's and camera's first data
 _EXACT_DEG = 1e-6  # positions this close are the same (the step unknown yet): a stepper reports whole steps
 
@@ -165,38 +158,24 @@ class RosHead:
         self._node = node
         self._limits = limits
         for name, pair in (("narrow_pan", narrow_pan), ("narrow_tilt", narrow_tilt)):
-            if pair is not None and not (len(pair) == 2 and math.isfinite(pair[0]) and math.isfinite(pair[1]) and pair[0] < pair[1]):
-                raise ValueError(f"{name} must be (min, max) with min < max, got {pair!r}")
-        if resolution is not None and not (math.isfinite(resolution) and resolution > 0):
-            raise ValueError(f"resolution must be > 0 deg, got {resolution!r}")
-        if not (math.isfinite(limits_timeout) and limits_timeout >= 0):
-            raise ValueError(f"limits_timeout must be >= 0 s, got {limits_timeout!r}")
+            optional(interval, name, pair, unit="deg")
+        optional(positive_number, "resolution", resolution, unit="deg")
+        non_negative_number("limits_timeout", limits_timeout, unit="s")
         self._names = (str(joint_names[0]), str(joint_names[1]))
-        self._settle = float(settle_time)
         self._tolerance_arg = tolerance
-        self._move_timeout = float(move_timeout)
         self._frame_timeout = float(frame_timeout)
         self._created = time.monotonic()
         self._cond = threading.Condition()
         self.last_command_stamp = float("nan")  # ROS time of the latest move command [s]
         self._closed = False
-        self._state: HeadState | None = None
-        self._state_time = 0.0  # monotonic time of the latest joint state
-        self._state_measured = 0.0  # ... and when it was measured, in monotonic time (see settle_time)
-        self._state_lags: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp of joint_states [s]
-        self._state_stamp = -math.inf  # the latest joint_states stamp, in the driver's clock [s]
-        self._state_intervals: deque[float] = deque(maxlen=16)  # between joint_states arrivals [s]: the sample period
         self._settling: PositionSettling | None = None  # the move in progress, judged from positions (no motion reports)
-        self._arrived_stamp = -math.inf  # the latest ptu/arrived stamp (a move's end), in the driver's clock [s]
-        self._moving = False
         group = ReentrantCallbackGroup()
         self._source = HeadLimitsSource(node, self._cond, narrow_pan=narrow_pan, narrow_tilt=narrow_tilt, resolution=resolution,
                                         joint_names=self._names, urdf_path=urdf_path, limits_timeout=limits_timeout,
                                         callback_group=group)  # fmt: skip
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
-        node.create_subscription(JointState, "joint_states", self._on_joint_state, 10, callback_group=group)
-        node.create_subscription(Bool, "ptu/moving", self._on_moving, _LATCHED, callback_group=group)
-        node.create_subscription(Header, "ptu/arrived", self._on_arrived, _LATCHED, callback_group=group)
+        self._joints = JointStateTracker(node, self._cond, self._names, self._source, self._on_sample, group)
+        self._settler = MoveSettler(self._cond, self._joints, self._cmd, node.get_logger(), self._check_open, settle_time, move_timeout)
         if limits is None:  # settle the limits (and log where they came from) as soon as they can be, not at the first request
             self._limits_timer = node.create_timer(0.5, self._settle_limits_early, callback_group=group)
         self._stereo = StereoCapture(node, self._cond, lambda: self._closed, stereo_tolerance=stereo_tolerance,
@@ -216,50 +195,9 @@ class RosHead:
         if self._closed:
             raise HeadTimeout("the node is stopping")
 
-    def _on_joint_state(self, msg: JointState) -> None:
-        position = joint_positions_deg(msg, self._names)
-        if position is None:
-            return
-        state = HeadState(*position)
-        arrival = self._node.get_clock().now().nanoseconds * 1e-9
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        lag = arrival - stamp
-        with self._cond:
-            self._state_stamp = stamp
-            self._state_lags.append(lag)
-            now = time.monotonic()
-            # how long ago it was measured: by its stamp when the driver shares our clock (the smallest recent lag
-            # is under a second: latency), else the lag beyond the smallest (clock offset + least latency); capped
-            least = min(self._state_lags)
-            age = min(max(lag - (0.0 if 0.0 <= least < _SAME_CLOCK_S else least), 0.0), _MAX_STATE_AGE_S)
-            if self._state is not None:
-                self._state_intervals.append(now - self._state_time)
-            self._state, self._state_time, self._state_measured = state, now, now - age
-            self._source.observe(position, now)
-            if self._settling is not None:
-                self._settling.add(self._state_measured, position)
-            self._cond.notify_all()
-
-    def _on_moving(self, msg: Bool) -> None:
-        with self._cond:
-            self._moving = bool(msg.data)
-            self._source.motion_reports = True
-            self._cond.notify_all()
-
-    def _on_arrived(self, msg: Header) -> None:
-        with self._cond:
-            self._arrived_stamp = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
-            self._source.motion_reports = True
-            self._cond.notify_all()
-
-    def _at_target_since(self, origin_stamp: float, commanded: float) -> float:
-        """When the head was last measured reaching the target (monotonic): the move's end the driver reported
-        for this move (a ``ptu/arrived`` newer than the last joint state before the command) if earlier."""
-        since = min(self._state_measured, time.monotonic())
-        if self._arrived_stamp > origin_stamp:
-            ended = self._state_measured - (self._state_stamp - self._arrived_stamp)  # its distance in the driver's clock
-            since = min(since, max(ended, commanded))
-        return since
+    def _on_sample(self, measured: float, position: tuple[float, float]) -> None:
+        if self._settling is not None:
+            self._settling.add(measured, position)
 
     # --- the Head interface --------------------------------------------------------------------
 
@@ -271,9 +209,9 @@ class RosHead:
         if self._limits is not None:
             return self._limits
         with self._cond:
-            self._cond.wait_for(lambda: self._state is not None or self._closed, timeout=self._patience())
+            self._cond.wait_for(lambda: self._joints.state is not None or self._closed, timeout=self._patience())
             self._check_open()
-            if self._state is None:
+            if self._joints.state is None:
                 raise HeadTimeout(f"no joint_states with joints {list(self._names)} from the PTU driver within "
                                   f"{self._frame_timeout} s: cannot tell its limits")  # fmt: skip
             self._cond.wait_for(lambda: self._source.ready(time.monotonic()) or self._closed,
@@ -324,16 +262,16 @@ class RosHead:
     @property
     def silence_s(self) -> float:
         """Seconds since the latest ``joint_states`` (infinite before the first): a dead driver shows here."""
-        return time.monotonic() - self._state_time if self._state is not None else math.inf
+        return time.monotonic() - self._joints.state_time if self._joints.state is not None else math.inf
 
     def state(self) -> HeadState:
         """The latest measured state [deg] (waits for the first ``joint_states``)."""
         with self._cond:
-            if not self._cond.wait_for(lambda: self._state is not None or self._closed, timeout=self._patience()):
+            if not self._cond.wait_for(lambda: self._joints.state is not None or self._closed, timeout=self._patience()):
                 raise HeadTimeout(f"no joint_states with joints {list(self._names)} within {self._frame_timeout} s")
             self._check_open()
-            assert self._state is not None
-            return self._state
+            assert self._joints.state is not None
+            return self._joints.state
 
     def move_to(self, pan: float, tilt: float) -> HeadState:
         """Command ``(pan, tilt)`` [deg] and block until the state has settled there; return it.
@@ -348,7 +286,7 @@ class RosHead:
         commanded = self._node.get_clock().now()
         command.header.stamp = commanded.to_msg()  # when it was commanded: bags and observers use it
         with self._cond:
-            origin, origin_stamp = self._state, self._state_stamp
+            origin, origin_stamp = self._joints.state, self._joints.stamp
             commanded_at = time.monotonic()
             if not self._source.motion_reports or self._tolerance is None:  # motion reports, no step: not ours
                 step = self._source.step if self._limits is None else self._limits.resolution
@@ -359,78 +297,14 @@ class RosHead:
         with self._cond:
             try:
                 if self._settling is not None:
-                    return self._settle_by_positions(self._settling, command, commanded_at)
-                return self._settle_by_reports(pan, tilt, command, origin, origin_stamp, commanded_at)
+                    return self._settler.by_positions(self._settling, command, commanded_at)
+                tolerance = self._tolerance
+                assert tolerance is not None  # else judged by the positions
+                return self._settler.by_reports((pan, tilt), tolerance, command, origin, origin_stamp, commanded_at)
             finally:
                 self._settling = None
-
-    def _resend(self, command: JointState, sent_at: float, resent: int, moved: bool, near: bool) -> tuple[float, int]:
-        """Send ``command`` again when the move is not happening (a driver restarted, its command lost): no motion
-        ``_RESEND_AFTER_S`` after the latest send; the latest send and the count of resends."""
-        now = time.monotonic()
-        if near or moved or self._moving or now - sent_at < _RESEND_AFTER_S or resent >= _MAX_RESENDS:
-            return sent_at, resent
-        resent += 1
-        pan, tilt = (degrees(v) for v in command.position)
-        self._node.get_logger().warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
-                                        f"tilt {tilt:.4f}) deg: sending it again ({resent}/{_MAX_RESENDS})")  # fmt: skip
-        self._cmd.publish(command)
-        return now, resent
-
-    def _settle_by_reports(self, pan: float, tilt: float, command: JointState, origin: HeadState | None, origin_stamp: float,
-                           commanded_at: float) -> HeadState:  # fmt: skip
-        """Wait (the cond held) until the head is at the target and the driver reports no motion, a settle time long."""
-        deadline = commanded_at + self._move_timeout
-        sent_at, resent = commanded_at, 0  # the latest send (again after a resend)
-        since: float | None = None
-        while True:
-            self._check_open()
-            now = time.monotonic()
-            s, tol = self._state, self._tolerance
-            assert tol is not None  # else move_to judges by the positions
-            near = s is not None and abs(s.pan - pan) <= tol and abs(s.tilt - tilt) <= tol
-            moved = s is not None and origin is not None and max(abs(s.pan - origin.pan), abs(s.tilt - origin.tilt)) > tol
-            sent_at, resent = self._resend(command, sent_at, resent, moved, near)
-            # settled counts from when the driver measured the head there (or says the move ended), not from when
-            # that reached us
-            if near and not self._moving:
-                at = self._at_target_since(origin_stamp, commanded_at)
-                since = at if since is None else min(since, at)
-            else:
-                since = None
-            if since is not None and now - since >= self._settle:
-                assert s is not None
-                return s
-            if now >= deadline:
-                raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
-                                  f"{self._move_timeout} s; last state {s}, moving={self._moving}")  # fmt: skip
-            wake = since + self._settle if since is not None else now + 0.02  # to the end of the settling, exactly
-            self._cond.wait(timeout=max(min(wake, deadline) - now, 0.0))
-
-    def _settle_by_positions(self, settling: PositionSettling, command: JointState, commanded_at: float) -> HeadState:
-        """Wait (the cond held) until ``settling`` finds the head at rest at its target a settle time long, counted from the
-        first sample that found it there; waking when that time is up or at the next sample the period makes expected."""
-        deadline = commanded_at + self._move_timeout
-        sent_at, resent = commanded_at, 0
-        while True:
-            self._check_open()
-            now = time.monotonic()
-            since = settling.settled_since
-            if since is not None and now - since >= self._settle:
-                assert self._state is not None
-                return self._state
-            sent_at, resent = self._resend(command, sent_at, resent, settling.moved, since is not None)
-            if now >= deadline:
-                raise HeadTimeout(f"PTU did not settle at (pan {settling.target[0]:.4f}, tilt {settling.target[1]:.4f}) deg "
-                                  f"within {self._move_timeout} s; last state {self._state}, judged from joint_states alone "
-                                  "(the driver publishes no ptu/moving)")  # fmt: skip
-            period = sorted(self._state_intervals)[len(self._state_intervals) // 2] if self._state_intervals else 0.1
-            # the next sample wakes the wait at once; without it, wake a quarter period after it was due
-            wake = since + self._settle if since is not None else max(self._state_time + 1.25 * period, now + 0.25 * period)
-            resend_at = sent_at + _RESEND_AFTER_S if resent < _MAX_RESENDS and not settling.moved else math.inf
-            self._cond.wait(timeout=max(min(wake, deadline, resend_at) - now, 0.001))
 
     def capture(self) -> StereoPair:
         """The first stereo pair exposed at or after this call (:class:`saccade_ros.stereo_capture_ros.StereoCapture`),
         with the head's latest state."""
-        return self._stereo.capture(self._patience(), lambda: self._state, self.state)
+        return self._stereo.capture(self._patience(), lambda: self._joints.state, self.state)
