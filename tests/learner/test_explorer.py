@@ -54,7 +54,7 @@ def test_explore_resumes_with_the_visited_states_and_can_stop(head: SimulatedHea
 def test_explore_rejects_a_bad_count(head: SimulatedHead) -> None:
     with pytest.raises(ValueError, match="-1"):
         explore(head, -1, ExplorationPlanner(head.limits))
-    with pytest.raises(ValueError, match="depth must be a positive integer, got 0"):
+    with pytest.raises(ValueError, match="depth must be an integer >= 1, got 0"):
         explore(head, 1, ExplorationPlanner(head.limits), depth=0)
 
 
@@ -138,5 +138,5 @@ def test_a_saccade_without_motion_vectors_is_reported_not_recorded_and_a_run_of_
     assert not stopped.success and (stopped.n_saccades, stopped.n_empty) == (1, 3), stopped.message
     assert "stopped after 4 of 20 saccades: the last 3 saccades yielded no motion vectors" in stopped.message
     assert "camera covered or blind" in stopped.message
-    with pytest.raises(ValueError, match="max_empty must be a positive integer, got 0"):
+    with pytest.raises(ValueError, match="max_empty must be an integer >= 1, got 0"):
         explore(head, 1, ExplorationPlanner(head.limits), max_empty=0)

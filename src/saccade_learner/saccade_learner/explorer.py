@@ -17,6 +17,7 @@ row stop the exploration, saying why.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections import deque
 from collections.abc import Callable
@@ -27,7 +28,8 @@ import numpy.typing as npt
 
 from saccade_core.head import Head, HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
-from saccade_learner.collector import Matched, SaccadeCollector, ViewFeatures
+from saccade_core.validation import integer
+from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, why_no_motion
 from saccade_model.samples import SampleSetWriter
@@ -120,108 +122,126 @@ def explore(
         or without ``pipeline``: the trajectory depends on ``depth``, not on ``pipeline``. A deeper
         pipeline hides SIFT behind more moves where one move is shorter than SIFT of a pair.
     """
-    if int(n_saccades) != n_saccades or n_saccades < 0:
-        raise ValueError(f"n_saccades must be a non-negative integer, got {n_saccades!r}")
-    if isinstance(depth, bool) or int(depth) != depth or depth < 1:
-        raise ValueError(f"depth must be a positive integer, got {depth!r}")
-    if isinstance(max_empty, bool) or int(max_empty) != max_empty or max_empty < 1:
-        raise ValueError(f"max_empty must be a positive integer, got {max_empty!r}")
-    extractor = extractor if extractor is not None else FeatureExtractor()
-    history: list[tuple[float, float]] = [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
-    start_time = time.monotonic()
-    # The collector's one worker thread runs every SIFT extraction and match in submission order (OpenCV and
-    # numpy release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched
-    # while the head already moves on to s(t+2); without, each saccade is appended before the next move.
-    # Same calls, same order, same records either way.
-    collector = SaccadeCollector(extractor, match_options, writer=writer, workers=1, keep_records=False)
-    keep = int(depth) if pipeline else 0
-    spent = {"move": 0.0, "plan": 0.0, "capture": 0.0}  # seconds, see ExplorationResult
-    counts = {"samples": 0, "empty_in_a_row": 0}
-    stop_reason: list[str] = []  # set when max_empty saccades in a row yielded nothing
-    # The planner learns the field of view from the motion vectors; it sees those of saccade k when planning
-    # saccade k + depth + 1, the latest that is always matched by then, pipelined or not: the same trajectory either way.
-    matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
-    fed = [0]  # saccades shown to the planner
-
-    def feed_planner(upto: int) -> None:
-        while fed[0] < upto and matched:
-            motion = matched.popleft()
-            if len(motion):
-                planner.observe(motion.inputs, motion.outputs, motion.image_size)
-            fed[0] += 1
-
-    def appended(target: HeadState, pair: StereoPair, before: ViewFeatures, after: ViewFeatures, started: float,
-                 command_stamp: float) -> Matched:  # fmt: skip
-        def then(index: int, record: SaccadeRecord, motion: MotionVectors) -> None:
-            matched.append(motion)
-            counts["samples"] += len(motion)
-            why = "" if index >= 0 else (
-                f"{record.n_rejected} matches, none of them moving as the saccade moves the view (a moving scene?)"
-                if record.n_rejected else why_no_motion(before.result(), after.result(), match_options))
-            counts["empty_in_a_row"] = 0 if index >= 0 else counts["empty_in_a_row"] + 1
-            if counts["empty_in_a_row"] >= max_empty and not stop_reason:
-                stop_reason.append(f"the last {counts['empty_in_a_row']} saccades yielded no motion vectors ({why}): is the "
-                                   "camera covered or blind, or facing a surface without texture?")  # fmt: skip
-            if on_saccade is not None:
-                on_saccade(ExplorationStep(index=index, target=target, motion=motion, record=record, before=before.result(),
-                                           after=after.result(), after_pair=pair, seconds=time.monotonic() - started,
-                                           command_stamp=command_stamp, empty_reason=why))  # fmt: skip
-
-        return then
-
-    states: list[tuple[float, float]] = []
+    n_saccades = integer("n_saccades", n_saccades, minimum=0)
+    run = _ExplorationRun(head, planner, SaccadeCollector(extractor if extractor is not None else FeatureExtractor(), match_options,
+                                                          writer=writer, workers=1, keep_records=False),
+                          match_options, on_saccade, integer("depth", depth, minimum=1), integer("max_empty", max_empty, minimum=1),
+                          visited)  # fmt: skip
     message = f"completed {n_saccades} saccades"
     try:
-        first = head.capture()
-        before = collector.view(first)
-        history.append((first.state.pan, first.state.tilt))
-        states.append(history[-1])
-        for started in range(int(n_saccades)):
+        before = run.first_view()
+        for started in range(n_saccades):
             if should_stop is not None and should_stop():
                 message = f"stopped on request after {started} of {n_saccades} saccades"
                 break
-            if stop_reason:
-                message = f"stopped after {started} of {n_saccades} saccades: {stop_reason[0]}"
+            if run.stop_reason:
+                message = f"stopped after {started} of {n_saccades} saccades: {run.stop_reason}"
                 break
-            t0 = time.monotonic()
-            feed_planner(started - int(depth))
-            pan, tilt = planner.next_state(np.array(history[-1]), np.array(history))
-            spent["plan"] += time.monotonic() - t0
-            head.move_to(pan, tilt)
-            t1 = time.monotonic()
-            pair = head.capture()
-            spent["move"], spent["capture"] = spent["move"] + t1 - t0, spent["capture"] + time.monotonic() - t1
-            after = collector.view(pair)
-            stamp = float(getattr(head, "last_command_stamp", float("nan")))
-            then = appended(HeadState(pan, tilt), pair, before, after, t0, stamp)
-            collector.saccade(before, after, (pan, tilt), pair.stamp, KIND_EXPLORE, then=then, keep=keep)
-            history.append((pair.state.pan, pair.state.tilt))
-            states.append(history[-1])
-            before = after
+            before = run.saccade(started, before, keep=run.depth if pipeline else 0)
     finally:
         try:
-            collector.finish()  # saccades already matched (or being matched) are kept, also when a move failed
+            run.collector.finish()  # saccades already matched (or being matched) are kept, also when a move failed
         finally:
-            collector.close()
-    done, empty = collector.n_records, collector.n_empty
-    if empty:
-        message += f" ({empty} of them yielded no motion vectors and {'were' if empty > 1 else 'was'} not recorded)"
-    if stop_reason and not message.startswith("stopped"):  # the last saccades of the run were the empty ones
-        message += f"; {stop_reason[0]}"
-    if done:
-        message += (f" in {time.monotonic() - start_time:.1f} s; per saccade: plan, move and settle {spent['move'] / done:.3f} s "
-                    f"(plan {spent['plan'] / done:.4f} s), "
-                    f"capture {spent['capture'] / done:.3f} s, waiting for matching {collector.wait_seconds / done:.3f} s")  # fmt: skip
-    return ExplorationResult(
-        n_saccades=done,
-        n_samples=counts["samples"],
-        states=np.array(states, dtype=np.float64),
-        success=done + empty == n_saccades and not stop_reason,
-        message=message,
-        seconds=time.monotonic() - start_time,
-        move_seconds=spent["move"],
-        plan_seconds=spent["plan"],
-        capture_seconds=spent["capture"],
-        wait_seconds=collector.wait_seconds,
-        n_empty=empty,
-    )
+            run.collector.close()
+    return run.result(n_saccades, message)
+
+
+class _ExplorationRun:
+    """The state of one :func:`explore` call: the states visited, the motion vectors not yet shown to the planner,
+    the count of empty saccades in a row and the time spent in each part.
+
+    The collector's one worker thread runs every SIFT extraction and match in submission order (OpenCV and
+    numpy release the GIL): with ``pipeline`` the features of the pair at s(t+1) are computed and matched
+    while the head already moves on to s(t+2); without, each saccade is appended before the next move.
+    Same calls, same order, same records either way. The planner learns the field of view from the motion
+    vectors; it sees those of saccade k when planning saccade k + depth + 1, the latest that is always matched
+    by then, pipelined or not: the same trajectory either way.
+    """
+
+    def __init__(
+        self, head: Head, planner: ExplorationPlanner, collector: SaccadeCollector, match_options: MatchOptions | None,
+        on_saccade: Callable[[ExplorationStep], None] | None, depth: int, max_empty: int, visited: npt.ArrayLike | None,
+    ) -> None:  # fmt: skip
+        self.head, self.planner, self.collector, self.match_options = head, planner, collector, match_options
+        self.on_saccade, self.depth, self.max_empty = on_saccade, depth, max_empty
+        self.history: list[tuple[float, float]] = [] if visited is None else [
+            (float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]  # fmt: skip
+        self.states: list[tuple[float, float]] = []  # visited in this call
+        self.matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
+        self.fed = 0  # saccades shown to the planner
+        self.n_samples = 0
+        self.empty_in_a_row = 0
+        self.stop_reason = ""  # set when max_empty saccades in a row yielded nothing
+        self.start_time = time.monotonic()
+        self.move_seconds = self.plan_seconds = self.capture_seconds = 0.0  # see ExplorationResult
+
+    def _visit(self, state: HeadState) -> None:
+        self.history.append((state.pan, state.tilt))
+        self.states.append(self.history[-1])
+
+    def first_view(self) -> ViewFeatures:
+        """The view at the start state."""
+        first = self.head.capture()
+        self._visit(first.state)
+        return self.collector.view(first)
+
+    def _feed_planner(self, upto: int) -> None:
+        while self.fed < upto and self.matched:
+            motion = self.matched.popleft()
+            if len(motion):
+                self.planner.observe(motion.inputs, motion.outputs, motion.image_size)
+            self.fed += 1
+
+    def saccade(self, started: int, before: ViewFeatures, *, keep: int) -> ViewFeatures:
+        """Plan, move, capture and submit saccade ``started`` from the view ``before``; returns the view after it."""
+        t0 = time.monotonic()
+        self._feed_planner(started - self.depth)
+        pan, tilt = self.planner.next_state(np.array(self.history[-1]), np.array(self.history))
+        self.plan_seconds += time.monotonic() - t0
+        self.head.move_to(pan, tilt)
+        t1 = time.monotonic()
+        pair = self.head.capture()
+        self.move_seconds += t1 - t0
+        self.capture_seconds += time.monotonic() - t1
+        after = self.collector.view(pair)
+        stamp = float(getattr(self.head, "last_command_stamp", float("nan")))
+        then = functools.partial(self._matched, HeadState(pan, tilt), pair, before, after, t0, stamp)
+        self.collector.saccade(before, after, (pan, tilt), pair.stamp, KIND_EXPLORE, then=then, keep=keep)
+        self._visit(pair.state)
+        return after
+
+    def _matched(self, target: HeadState, pair: StereoPair, before: ViewFeatures, after: ViewFeatures, started: float,
+                 command_stamp: float, index: int, record: SaccadeRecord, motion: MotionVectors) -> None:  # fmt: skip
+        """The collector's callback once a saccade is matched (and appended when it yielded motion vectors)."""
+        self.matched.append(motion)
+        self.n_samples += len(motion)
+        why = "" if index >= 0 else (
+            f"{record.n_rejected} matches, none of them moving as the saccade moves the view (a moving scene?)"
+            if record.n_rejected else why_no_motion(before.result(), after.result(), self.match_options))  # fmt: skip
+        self.empty_in_a_row = 0 if index >= 0 else self.empty_in_a_row + 1
+        if self.empty_in_a_row >= self.max_empty and not self.stop_reason:
+            self.stop_reason = (f"the last {self.empty_in_a_row} saccades yielded no motion vectors ({why}): is the "
+                                "camera covered or blind, or facing a surface without texture?")  # fmt: skip
+        if self.on_saccade is not None:
+            self.on_saccade(ExplorationStep(index=index, target=target, motion=motion, record=record, before=before.result(),
+                                            after=after.result(), after_pair=pair, seconds=time.monotonic() - started,
+                                            command_stamp=command_stamp, empty_reason=why))  # fmt: skip
+
+    def result(self, n_saccades: int, message: str) -> ExplorationResult:
+        """The outcome, ``message`` completed with the empty saccades, why the run stopped and the time per saccade."""
+        done, empty = self.collector.n_records, self.collector.n_empty
+        if empty:
+            message += f" ({empty} of them yielded no motion vectors and {'were' if empty > 1 else 'was'} not recorded)"
+        if self.stop_reason and not message.startswith("stopped"):  # the last saccades of the run were the empty ones
+            message += f"; {self.stop_reason}"
+        wait = self.collector.wait_seconds
+        if done:
+            message += (f" in {time.monotonic() - self.start_time:.1f} s; per saccade: plan, move and settle {self.move_seconds / done:.3f} s "
+                        f"(plan {self.plan_seconds / done:.4f} s), "
+                        f"capture {self.capture_seconds / done:.3f} s, waiting for matching {wait / done:.3f} s")  # fmt: skip
+        return ExplorationResult(
+            n_saccades=done, n_samples=self.n_samples, states=np.array(self.states, dtype=np.float64),
+            success=done + empty == n_saccades and not self.stop_reason, message=message,
+            seconds=time.monotonic() - self.start_time, move_seconds=self.move_seconds, plan_seconds=self.plan_seconds,
+            capture_seconds=self.capture_seconds, wait_seconds=wait, n_empty=empty,
+        )  # fmt: skip
