@@ -91,7 +91,7 @@ def test_bad_inputs() -> None:
     with pytest.raises(ValueError, match="need at least 2 samples"):
         learner.fit(SampleSet([]))
     learner.fit(_pinhole_saccades(20, 3))
-    with pytest.raises(ValueError, match=r"p_left must be a finite pair, got \(nan, 0.0\)"):
+    with pytest.raises(ValueError, match=r"p_left must be a finite centred pixel \(x, y\) in px, got \(nan, 0.0\)"):
         learner.target((0.0, 0.0), (float("nan"), 0.0), (0.0, 0.0))
     with pytest.raises(TypeError, match="SampleSet"):
         inverse_samples([])  # type: ignore[arg-type]

@@ -208,7 +208,8 @@ def _verdict(progress: FloatArray, h_max: float, stall_limit: int, resolution: f
     return _GO_ON
 
 
-def _centring_search(model_digest: str) -> Callable[..., int]:
+def _centring_search(model_digest: str) -> Callable[..., int]:  # long: its body is the compiled search loop, which calls the rules above
+
     """:func:`centring_search`, compiled with the forward model's code in its cache key.
 
     numba's cache checks the cached function's own file only; the search compiles

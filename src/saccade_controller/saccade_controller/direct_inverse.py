@@ -38,7 +38,7 @@ from scipy.spatial import cKDTree
 
 from saccade_controller.planning import PolicyPlanner
 from saccade_core.head import HeadLimits
-from saccade_core.validation import finite_array, integer, positive_number
+from saccade_core.validation import centred_pixel, finite_array, finite_state, integer, positive_number
 from saccade_model.gain import estimate_gain
 from saccade_model.samples import SampleSet
 
@@ -69,16 +69,6 @@ def inverse_samples(samples: SampleSet) -> tuple[FloatArray, FloatArray, FloatAr
     if not inputs:
         return np.empty((0, 6)), np.empty((0, 2)), np.empty(0)
     return np.array(inputs), np.array(targets), np.array(residual)
-
-
-def _finite_vector(name: str, value: npt.ArrayLike) -> FloatArray:
-    try:
-        arr = np.array(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a finite pair, got {value!r}") from exc
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite pair, got {value!r}")
-    return arr
 
 
 class DirectInverseLearner:
@@ -190,8 +180,8 @@ class DirectInverseLearner:
 
     def target(self, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> tuple[float, float]:
         """Target ``(pan, tilt)`` degrees, clipped to the limits, for a feature at centred ``p_left``, ``p_right`` px seen at ``state``."""
-        s = _finite_vector("state", state)
-        x = np.concatenate([s, _finite_vector("p_left", p_left), _finite_vector("p_right", p_right)])[None, :]
+        s = finite_state("state", state)
+        x = np.concatenate([s, centred_pixel("p_left", p_left), centred_pixel("p_right", p_right)])[None, :]
         goal = s + self.predict_displacement(x)[0]
         return self.limits.clip(float(goal[0]), float(goal[1]))
 

@@ -9,8 +9,9 @@ rather than printing a large array), ``interval`` for a ``(min, max)`` pair, ``i
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Concatenate, ParamSpec, SupportsFloat, TypeVar
 
 import numpy as np
@@ -29,6 +30,7 @@ __all__ = [
     "one_of",
     "optional",
     "positive_number",
+    "reraised_as",
 ]
 
 P = ParamSpec("P")
@@ -139,15 +141,21 @@ def image_size(name: str, value: object) -> tuple[int, int]:
     return int(sides[0]), int(sides[1])  # type: ignore[call-overload]
 
 
+def _finite_pair(value: object, refusal: str) -> npt.NDArray[np.float64]:
+    """``value`` as a finite float64 ``(2,)``; ``ValueError(refusal)`` otherwise."""
+    try:
+        pair = np.array(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as error:
+        raise ValueError(refusal) from error
+    if pair.shape != (2,) or not np.all(np.isfinite(pair)):
+        raise ValueError(refusal)
+    return pair
+
+
 def centred_pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None = None) -> npt.NDArray[np.float64]:
     """``value`` as a read-only finite centred pixel ``(x, y)`` (``saccade_core.pixels``); with ``image_size``, inside
     that image (the error gives the centred bounds)."""
-    try:
-        pixel = np.array(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}") from error
-    if pixel.shape != (2,) or not np.all(np.isfinite(pixel)):
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
+    pixel = _finite_pair(value, f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
     if image_size is not None:
         half = 0.5 * (np.asarray(image_size, dtype=np.float64) - 1.0)
         if np.any(np.abs(pixel) > half + 1e-9):
@@ -180,11 +188,16 @@ def finite_array(name: str, value: npt.ArrayLike, columns: int | None = None, *,
 
 def finite_state(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """``value`` as a finite ``(pan, tilt)`` pair in degrees, shape ``(2,)`` (the message quotes the value)."""
-    try:
-        state = np.array(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {value!r}") from error
-    if state.shape != (2,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"{name} must be a finite (pan, tilt) pair in degrees, got {value!r}")
-    return state
+    return _finite_pair(value, f"{name} must be a finite (pan, tilt) pair in degrees, got {value!r}")
 
+
+@contextlib.contextmanager
+def reraised_as(error_type: type[ValueError]) -> Iterator[None]:
+    """Turns a refusal of these checks (``TypeError`` / ``ValueError``) inside the block into ``error_type`` with the
+    same message, raised from it (e.g. a configuration reader's own error class); ``error_type`` passes unchanged."""
+    try:
+        yield
+    except error_type:
+        raise
+    except (TypeError, ValueError) as error:
+        raise error_type(str(error)) from error

@@ -314,8 +314,9 @@ def _solve(gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover
     return x
 
 
-@njit(cache=True)
-def _local_model(z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: FloatArray, outputs: FloatArray,
+@njit(cache=True)  # one compiled loop over the neighbours per local model: its length is the three models' maths side by side
+def _local_model(
+z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: FloatArray, outputs: FloatArray,
                  kernel_scale: float, model: int, ridge: float, out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
     """ForwardModel._predict_chunk for one query ``z`` (scaled metric coordinates) with its ``d`` neighbours
     (ascending squared distances, rows of ``prototypes``/``outputs``) into ``out (4,)``; ``model``: 0 average,

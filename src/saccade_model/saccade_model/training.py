@@ -87,7 +87,22 @@ def _verdict(errors: npt.NDArray[np.float64], px_per_deg: float, bounds: Plausib
     return ""
 
 
+def _split_heldout(samples: SampleSet, heldout_fraction: float) -> tuple[SampleSet, SampleSet]:
+    """``(training, held-out)``: the last ``heldout_fraction`` of the saccades held out (at least one, from 10 saccades)."""
+    number_in_range("heldout_fraction", heldout_fraction, 0.0, 1.0, high_open=True)
+    if samples.n_samples == 0:
+        raise ValueError(f"the sample set has no motion vectors ({samples.n_saccades} saccades)")
+    n_held = int(round(samples.n_saccades * heldout_fraction)) if samples.n_saccades >= 10 else 0
+    if heldout_fraction > 0 and samples.n_saccades >= 10:
+        n_held = max(n_held, 1)
+    train = samples.subset(slice(0, samples.n_saccades - n_held))
+    if train.n_samples == 0:
+        raise ValueError("no motion vectors left to train on after holding out saccades")
+    return train, samples.subset(slice(samples.n_saccades - n_held, samples.n_saccades))
+
+
 def train_forward_model(
+
     samples: SampleSet,
     *,
     n_prototypes: int = 16000,
@@ -108,17 +123,8 @@ def train_forward_model(
     ``max_eval_samples`` randomly chosen motion vectors each. ``plausibility`` (default
     :class:`Plausibility`) decides :attr:`TrainingResult.plausible` (module docstring).
     """
-    number_in_range("heldout_fraction", heldout_fraction, 0.0, 1.0, high_open=True)
     bounds = plausibility if plausibility is not None else Plausibility()
-    if samples.n_samples == 0:
-        raise ValueError(f"the sample set has no motion vectors ({samples.n_saccades} saccades)")
-    n_held = int(round(samples.n_saccades * heldout_fraction)) if samples.n_saccades >= 10 else 0
-    if heldout_fraction > 0 and samples.n_saccades >= 10:
-        n_held = max(n_held, 1)
-    train = samples.subset(slice(0, samples.n_saccades - n_held))
-    held = samples.subset(slice(samples.n_saccades - n_held, samples.n_saccades))
-    if train.n_samples == 0:
-        raise ValueError("no motion vectors left to train on after holding out saccades")
+    train, held = _split_heldout(samples, heldout_fraction)
     k_asked = integer("prototypes", n_prototypes, 0)
     k = 0 if k_asked == 0 else max(1, min(k_asked, train.n_samples // 2))
     capped = "" if k in (0, k_asked) else f" (asked for {k_asked}: capped at half the {train.n_samples} training motion vectors)"

@@ -18,17 +18,16 @@ flat tuples, exactly like the message fields.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from saccade_core.validation import finite_number, integer
+from saccade_core.validation import finite_number, integer, reraised_as
 
 __all__ = ["CalibrationError", "CameraCalibration", "load_calibration", "save_calibration"]
 
@@ -64,7 +63,7 @@ class CameraCalibration:
 
     def __post_init__(self) -> None:
         for name, value in (("width", self.width), ("height", self.height)):
-            with _refused():
+            with reraised_as(CalibrationError):
                 integer(f"image_{name}", value, minimum=1)
         for attr, name, size in (("k", "camera_matrix", 9), ("r", "rectification_matrix", 9)):
             object.__setattr__(self, attr, _floats(name, getattr(self, attr), size))
@@ -192,26 +191,15 @@ def save_calibration(calibration: CameraCalibration, path: str | os.PathLike[str
     return path
 
 
-@contextlib.contextmanager
-def _refused() -> Iterator[None]:
-    """Turns a refusal of ``saccade_core.validation`` into a :class:`CalibrationError` with the same message."""
-    try:
-        yield
-    except CalibrationError:
-        raise
-    except (TypeError, ValueError) as error:
-        raise CalibrationError(str(error)) from error
-
-
 def _floats(name: str, values: Sequence[float], size: int) -> tuple[float, ...]:
     if len(values) != size:
         raise CalibrationError(f"{name}: expected {size} numbers, got {len(values)}")
-    with _refused():
+    with reraised_as(CalibrationError):
         return tuple(finite_number(f"{name}[{index}]", value) for index, value in enumerate(values))
 
 
 def _integer(data: Mapping[str, Any], key: str) -> int:
-    with _refused():
+    with reraised_as(CalibrationError):
         return integer(f"key {key!r}", data[key], minimum=1)
 
 
@@ -226,5 +214,5 @@ def _matrix(data: Mapping[str, Any], key: str, rows: int, cols: int | None) -> t
         raise CalibrationError(f"key {key!r}: expected a {want} matrix, got {got_rows!r}x{got_cols!r}")
     if not isinstance(values, list) or len(values) != got_rows * got_cols:
         raise CalibrationError(f"key '{key}.data': expected {got_rows}*{got_cols} numbers, got {values!r}")
-    with _refused():
+    with reraised_as(CalibrationError):
         return tuple(finite_number(f"key '{key}.data[{index}]'", value) for index, value in enumerate(values))

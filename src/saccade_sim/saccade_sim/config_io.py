@@ -6,16 +6,15 @@ value it got, so a bad file gives an error a person can act on.
 
 from __future__ import annotations
 
-import contextlib
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from saccade_core.config_paths import ConfigNotFound, config_root
-from saccade_core.validation import finite_number, integer, number_in_range, positive_number
+from saccade_core.validation import finite_number, integer, number_in_range, positive_number, reraised_as
 
 __all__ = [
     "ConfigError",
@@ -88,19 +87,8 @@ def get_mapping(data: Mapping[str, Any], key: str, prefix: str = "", default: An
     return value
 
 
-@contextlib.contextmanager
-def _refused() -> Iterator[None]:
-    """Turns a refusal of ``saccade_core.validation`` into a :class:`ConfigError` with the same message."""
-    try:
-        yield
-    except ConfigError:
-        raise
-    except (TypeError, ValueError) as error:
-        raise ConfigError(str(error)) from error
-
-
 def _as_float(value: Any, where: str) -> float:
-    with _refused():
+    with reraised_as(ConfigError):
         return finite_number(f"key {where!r}", value)
 
 
@@ -117,7 +105,7 @@ def get_float(
     """``data[key]`` as a finite float within ``[minimum, maximum]`` (``(minimum, ...`` if strict)."""
     where = _key(prefix, key)
     low, high = -math.inf if minimum is None else minimum, math.inf if maximum is None else maximum
-    with _refused():
+    with reraised_as(ConfigError):
         return number_in_range(f"key {where!r}", _fetch(data, key, prefix, default), low, high, low_open=strict_minimum)
 
 
@@ -127,7 +115,7 @@ def get_int(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = 
     value = _fetch(data, key, prefix, default)
     if isinstance(value, float):  # a YAML integer: 2.0 is a typo for a float key, refused here
         raise ConfigError(f"key {where!r} must be an integer, got {value!r}")
-    with _refused():
+    with reraised_as(ConfigError):
         return integer(f"key {where!r}", value, minimum)
 
 
@@ -161,7 +149,7 @@ def get_vector(
     if not isinstance(value, (list, tuple)) or len(value) != length:
         raise ConfigError(f"key {where!r}: expected a list of {length} numbers, got {value!r}")
     check = positive_number if positive else finite_number
-    with _refused():
+    with reraised_as(ConfigError):
         return tuple(check(f"key '{where}[{index}]'", item) for index, item in enumerate(value))
 
 
