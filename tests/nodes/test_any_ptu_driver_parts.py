@@ -103,7 +103,7 @@ def test_urdf_joint_limits_in_degrees() -> None:
     (URDF, ("ptu_pan", "spin"), "joint 'spin' (continuous) has no <limit"),
     (URDF.replace('lower="-1.5707963"', 'lower="left"'), ("ptu_pan", "ptu_tilt"), "must be numbers"),
     (URDF.replace('upper="1.5707963"', 'upper="-2"'), ("ptu_pan", "ptu_tilt"), "must be below upper"),
-    ("<robot", ("ptu_pan", "ptu_tilt"), "not XML"),
+    ("<robot", ("ptu_pan", "ptu_tilt"), "not valid XML"),
     ("<sdf/>", ("ptu_pan", "ptu_tilt"), "not <robot>"),
 ])  # fmt: skip
 def test_urdf_errors_name_the_joint(text: str, names: tuple[str, str], quoted: str) -> None:

@@ -21,6 +21,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
+from saccade_core.validation import reraised_as
+from saccade_ros.urdf_limits import robot_element
+
 __all__ = ["Joint", "RobotTree", "Transform", "UrdfError"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -146,12 +149,8 @@ class RobotTree:
     @classmethod
     def from_urdf(cls, text: str) -> RobotTree:
         """Parse URDF ``text``; :class:`UrdfError` naming what is wrong."""
-        try:
-            robot = ET.fromstring(text)
-        except ET.ParseError as error:
-            raise UrdfError(f"not valid XML: {error}") from error
-        if robot.tag != "robot":
-            raise UrdfError(f"the root element must be <robot>, got <{robot.tag}>")
+        with reraised_as(UrdfError):
+            robot = robot_element(text)
         links = [str(link.get("name", "")) for link in robot.findall("link")]
         joints = [_joint(j) for j in robot.findall("joint")]
         if len(set(links)) != len(links) or "" in links:

@@ -33,6 +33,7 @@ import numpy.typing as npt
 from saccade_bag.reader import BagError, BagReader
 from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import SaccadeRecord
+from saccade_core.validation import one_of
 from saccade_learner.bag_views import (
     SACCADE_TYPE,
     BagTopics,
@@ -169,7 +170,26 @@ def _by_records(events: Iterator[tuple[str, float, Any]], all_records: list[Sacc
         skipped.append(f"saccade record {k} (start {records[k].start_stamp:.3f} s): its stereo pairs are not in the bag")
 
 
+def _segmentation(reader: BagReader, topics: BagTopics, segmentation: str) -> str:
+    """``"saccades"`` (the bag's Saccade records) or ``"joint_states"``: what ``segmentation`` asks of this bag."""
+    info = reader.topics.get(topics.saccades)
+    has_records = info is not None and info.type == SACCADE_TYPE and info.message_count > 0
+    if segmentation == "saccades" and not has_records:
+        raise BagError(f"segmentation 'saccades' needs {SACCADE_TYPE} records on {topics.saccades!r}; the bag has none")
+    return "saccades" if segmentation == "saccades" or (segmentation == "auto" and has_records) else "joint_states"
+
+
+def _train(sample_set: SampleSet, model_path: str | Path, model_params: dict[str, Any] | None) -> Path:
+    """A forward model fitted on ``sample_set`` with ``model_params`` (``n_prototypes`` capped at its samples), saved."""
+    from saccade_model.forward_model import ForwardModel
+
+    params = dict(model_params or {})
+    params["n_prototypes"] = min(int(params.get("n_prototypes", 16000)), sample_set.n_samples)
+    return ForwardModel(**params).fit(sample_set.inputs, sample_set.outputs).save(model_path)
+
+
 def learn_from_bag(
+
     bag: str | Path | Sequence[str | Path],
     samples_path: str | Path | None = None,
     *,
@@ -194,17 +214,12 @@ def learn_from_bag(
     name no stereo pair of the bag is segmented by its joint states instead. Raises
     :class:`~saccade_bag.reader.BagError` for a bag that lacks the topics or cannot be read.
     """
-    if segmentation not in ("auto", "saccades", "joint_states"):
-        raise ValueError(f"segmentation must be 'auto', 'saccades' or 'joint_states', got {segmentation!r}")
+    one_of("segmentation", segmentation, ("auto", "saccades", "joint_states"))
     started = time.monotonic()
     criteria = criteria if criteria is not None else SettleCriteria()
     reader = BagReader(bag, recover=recover)
     topics = (topics if topics is not None else BagTopics()).resolve(reader)
-    info = reader.topics.get(topics.saccades)
-    has_records = info is not None and info.type == SACCADE_TYPE and info.message_count > 0
-    if segmentation == "saccades" and not has_records:
-        raise BagError(f"segmentation 'saccades' needs {SACCADE_TYPE} records on {topics.saccades!r}; the bag has none")
-    mode = "saccades" if segmentation == "saccades" or (segmentation == "auto" and has_records) else "joint_states"
+    mode = _segmentation(reader, topics, segmentation)
     counter = [0]
 
     def open_writer(size: tuple[int, int] | None) -> SampleSetWriter:
@@ -236,13 +251,7 @@ def learn_from_bag(
         more = f" (and {len(skipped) - 5} more)" if len(skipped) > 5 else ""
         warnings.warn("; ".join(skipped[:5]) + more, stacklevel=2)
     sample_set = SampleSet(records, SampleSetMetadata(image_size=size))
-    trained = None
-    if model_path is not None and sample_set.n_samples:
-        from saccade_model.forward_model import ForwardModel
-
-        params = dict(model_params or {})
-        params["n_prototypes"] = min(int(params.get("n_prototypes", 16000)), sample_set.n_samples)
-        trained = ForwardModel(**params).fit(sample_set.inputs, sample_set.outputs).save(model_path)
+    trained = _train(sample_set, model_path, model_params) if model_path is not None and sample_set.n_samples else None
     ok = bool(records)
     return BagLearningResult(
         samples=sample_set, n_saccades=len(records), n_samples=sample_set.n_samples, n_views=n_views, n_images=counter[0],

@@ -44,8 +44,11 @@ _AXES = (Axis.PAN, Axis.TILT)
 Pair = tuple[float | None, float | None]
 
 
-class PtuDriver:
+class PtuDriver:  # one class past ~300 lines: every call shares one link under one lock, and what a reconnect restores
+    # (speeds, accelerations, the axes' tracking) is its state; the protocol, link, transport, axis scaling and tracking
+    # are modules of their own
     """A PTU-D46 (or anything speaking its protocol) in degrees and degrees/s.
+
 
     ``transport``: a :class:`Transport`, or a device path / pyserial URL opened with
     :class:`SerialTransport` at ``baudrate``. ``timeout`` (s): longest wait for each reply;
@@ -346,25 +349,24 @@ class PtuDriver:
         for ax, c in zip(wish, cmds, strict=True):
             self._accel_positions[ax] = float(c.text[2:])
 
-    def set_speed(self, pan: float | None = None, tilt: float | None = None) -> None:
-        """Desired speeds in deg/s (``None``: unchanged); applied on the fly, kept across reconnects."""
-        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt), strict=True) if v is not None}
+    def _set(self, values: Pair, apply: Callable[[dict[Axis, float]], None], kept: dict[Axis, float]) -> None:
+        """Apply the ``(pan, tilt)`` values given (``None``: unchanged) and keep them for reconnects."""
+        wish = {ax: v for ax, v in zip(_AXES, values, strict=True) if v is not None}
         if not wish:
             return
         with self._lock:
             self._ensure_connected()
-            self._apply_speeds(wish)
-            self._speed_wish.update(wish)
+            apply(wish)
+            kept.update(wish)
+
+    def set_speed(self, pan: float | None = None, tilt: float | None = None) -> None:
+        """Desired speeds in deg/s (``None``: unchanged); applied on the fly, kept across reconnects."""
+        self._set((pan, tilt), self._apply_speeds, self._speed_wish)
 
     def set_acceleration(self, pan: float | None = None, tilt: float | None = None) -> None:
         """Accelerations in deg/s^2 (``None``: unchanged); the unit applies them from the next move."""
-        wish = {ax: v for ax, v in zip(_AXES, (pan, tilt), strict=True) if v is not None}
-        if not wish:
-            return
-        with self._lock:
-            self._ensure_connected()
-            self._apply_accels(wish)
-            self._accel_wish.update(wish)
+        self._set((pan, tilt), self._apply_accels, self._accel_wish)
+
 
     # -- motion -----------------------------------------------------------------------------
     def _target_positions(self, targets: Pair) -> dict[Axis, int]:

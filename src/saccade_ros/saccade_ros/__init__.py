@@ -26,4 +26,5 @@ __all__ = [
     "requests_ros",
     "saccade_msg_ros",
     "sandbox",
+    "urdf_limits",
 ]

@@ -15,7 +15,18 @@ from dataclasses import dataclass
 
 from saccade_core.units import degrees
 
-__all__ = ["JointLimits", "joint_limits_deg"]
+__all__ = ["JointLimits", "joint_limits_deg", "robot_element"]
+
+
+def robot_element(urdf: str) -> ElementTree.Element:
+    """The ``<robot>`` root of a URDF text; ``ValueError`` when the text is not XML or its root is another element."""
+    try:
+        root = ElementTree.fromstring(urdf)
+    except ElementTree.ParseError as error:
+        raise ValueError(f"the robot description is not valid XML: {error}") from error
+    if root.tag != "robot":
+        raise ValueError(f"the robot description's root element must be <robot>, got <{root.tag}>")
+    return root
 
 
 @dataclass(frozen=True)
@@ -34,12 +45,7 @@ def joint_limits_deg(urdf: str, joint_names: Sequence[str]) -> tuple[JointLimits
     ``ValueError`` (quoting the joint) when the text is no XML robot, a joint is missing, has no
     ``<limit>`` with ``lower`` and ``upper`` (a ``continuous`` joint has none), or the range is empty.
     """
-    try:
-        root = ElementTree.fromstring(urdf)
-    except ElementTree.ParseError as error:
-        raise ValueError(f"the robot description is not XML: {error}") from error
-    if root.tag != "robot":
-        raise ValueError(f"the robot description's root element is <{root.tag}>, not <robot>")
+    root = robot_element(urdf)
     joints = {j.get("name"): j for j in root.iter("joint")}
     out = []
     for name in joint_names:

@@ -260,8 +260,9 @@ class _Reset:
         return self.final
 
 
-class PtuUnit:
-    """The emulated unit: :meth:`receive` bytes as text, :meth:`poll` as time goes by.
+class PtuUnit:  # ~300 lines: the unit's one command interpreter (its replies in ptu_replies, its motion in motion)
+    """The emulated unit:
+ :meth:`receive` bytes as text, :meth:`poll` as time goes by.
 
     Both return the text the unit sends (in order). Not thread-safe: the caller serialises.
     """
