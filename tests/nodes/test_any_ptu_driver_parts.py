@@ -104,7 +104,7 @@ def test_urdf_joint_limits_in_degrees() -> None:
     (URDF.replace('lower="-1.5707963"', 'lower="left"'), ("ptu_pan", "ptu_tilt"), "must be numbers"),
     (URDF.replace('upper="1.5707963"', 'upper="-2"'), ("ptu_pan", "ptu_tilt"), "must be below upper"),
     ("<robot", ("ptu_pan", "ptu_tilt"), "not valid XML"),
-    ("<sdf/>", ("ptu_pan", "ptu_tilt"), "not <robot>"),
+    ("<sdf/>", ("ptu_pan", "ptu_tilt"), "must be <robot>, got <sdf>"),
 ])  # fmt: skip
 def test_urdf_errors_name_the_joint(text: str, names: tuple[str, str], quoted: str) -> None:
     with pytest.raises(ValueError, match=quoted.replace("(", r"\(").replace(")", r"\)")):

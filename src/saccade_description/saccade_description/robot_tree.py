@@ -21,8 +21,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
+from saccade_core.urdf import robot_element
 from saccade_core.validation import reraised_as
-from saccade_ros.urdf_limits import robot_element
 
 __all__ = ["Joint", "RobotTree", "Transform", "UrdfError"]
 

@@ -26,5 +26,4 @@ __all__ = [
     "requests_ros",
     "saccade_msg_ros",
     "sandbox",
-    "urdf_limits",
 ]

@@ -9,24 +9,13 @@ the head's ``joint_names`` name (as in ``joint_states``) with the standard libra
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from saccade_core.units import degrees
+from saccade_core.urdf import robot_element
 
-__all__ = ["JointLimits", "joint_limits_deg", "robot_element"]
-
-
-def robot_element(urdf: str) -> ElementTree.Element:
-    """The ``<robot>`` root of a URDF text; ``ValueError`` when the text is not XML or its root is another element."""
-    try:
-        root = ElementTree.fromstring(urdf)
-    except ElementTree.ParseError as error:
-        raise ValueError(f"the robot description is not valid XML: {error}") from error
-    if root.tag != "robot":
-        raise ValueError(f"the robot description's root element must be <robot>, got <{root.tag}>")
-    return root
+__all__ = ["JointLimits", "joint_limits_deg"]
 
 
 @dataclass(frozen=True)
