@@ -17,6 +17,7 @@ from saccade_core.validation import (
     non_negative_number,
     optional,
     positive_number,
+    reraised_as,
 )
 
 
@@ -79,3 +80,19 @@ def test_interval_image_size_and_centred_pixel() -> None:
         centred_pixel("p", (6, 0), (11, 11))
     with pytest.raises(ValueError, match="p must be a finite centred pixel"):
         centred_pixel("p", (math.nan, 0))
+
+
+def test_integer_refuses_a_float_where_a_file_must_hold_an_integer() -> None:
+    assert integer("quality", 80.0) == 80
+    with pytest.raises(ValueError, match=r"^quality must be an integer, got 80.0$"):
+        integer("quality", 80.0, floats=False)
+
+
+def test_reraised_as_keeps_the_message_in_the_readers_own_error() -> None:
+    class ReaderError(ValueError):
+        pass
+
+    with pytest.raises(ReaderError, match="^rate must be > 0, got -1$") as caught:
+        with reraised_as(ReaderError):
+            positive_number("rate", -1)
+    assert isinstance(caught.value.__cause__, ValueError)

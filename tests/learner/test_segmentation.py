@@ -105,7 +105,7 @@ def test_views_wait_for_the_end_of_their_run_and_the_last_one_for_finish() -> No
     assert len(out) == 1 and out[0].before.payload == "A" and out[0].after.payload == "B"
     assert out[0].target == (10.0, 0.0)  # the tilt the command left out is the reached one
     assert out[0].skipped_runs == 0
-    with pytest.raises(ValueError, match="settle_s must be a finite number >= 0, got nan"):
+    with pytest.raises(ValueError, match="settle_s must be finite, got nan"):
         SettleCriteria(settle_s=math.nan)
 
 

@@ -36,9 +36,9 @@ def test_by_order_by_name_and_with_speeds_in_degrees() -> None:
     (JointState(name=["ptu_pan", "ptu_pan"], position=[0.1, 0.2]), "distinct"),
     (JointState(name=["ptu_pan"], position=[0.1, 0.2]), "1 joint names but 2 positions"),
     (JointState(position=[0.1, 0.2], velocity=[1.0]), "one value per position"),
-    (JointState(position=[math.nan, 0.2]), "ptu_pan position nan rad is not a finite number"),
-    (JointState(name=["ptu_tilt"], position=[math.inf]), "ptu_tilt position inf rad is not a finite number"),
-    (JointState(position=[0.1, 0.2], velocity=[0.0, -math.inf]), "ptu_tilt velocity -inf rad/s is not a finite number"),
+    (JointState(position=[math.nan, 0.2]), r"ptu_pan position \(rad\) must be finite, got nan"),
+    (JointState(name=["ptu_tilt"], position=[math.inf]), r"ptu_tilt position \(rad\) must be finite, got inf"),
+    (JointState(position=[0.1, 0.2], velocity=[0.0, -math.inf]), r"ptu_tilt velocity \(rad/s\) must be finite, got -inf"),
 ])  # fmt: skip
 def test_a_message_that_does_not_fit_is_refused_naming_the_problem(msg: JointState, words: str) -> None:
     with pytest.raises(ValueError, match=words):

@@ -89,7 +89,7 @@ def test_bad_names_are_named(text: str, words: str) -> None:
     ("content", "words"),
     [
         ("compression: {quality: 500}", r"key 'compression.quality' \(JPEG quality\) must be an integer in \[1, 100\], got 500"),
-        ("compression: {quality: 80.5}", "key 'compression.quality' must be an integer, got 80.5"),
+        ("compression: {quality: 80.5}", r"key 'compression.quality' \(JPEG quality\) must be an integer, got 80.5"),
         ("compression: {qualty: 80}", r"unknown key\(s\) \['compression.qualty'\]"),
         ("auto_exposure: {drift_period_s: [40, 4]}", "key 'auto_exposure.drift_period_s' must be a \\[low, high\\] pair with low <= high"),
         ("auto_exposure: {min_exposure_s: 0.05, max_exposure_s: 0.01}", "min_exposure_s 0.05 exceeds max_exposure_s 0.01"),

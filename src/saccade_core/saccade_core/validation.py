@@ -80,13 +80,15 @@ def optional(check: Callable[Concatenate[str, T, P], T], name: str, value: T | N
     return None if value is None else check(name, value, *args, **kwargs)
 
 
-def integer(name: str, value: object, minimum: int | None = None, maximum: int | None = None) -> int:
+def integer(name: str, value: object, minimum: int | None = None, maximum: int | None = None, *, floats: bool = True) -> int:
     """``value`` as an int within ``[minimum, maximum]`` (either bound optional); a float with an integral value is
-    taken, a bool, a fraction or a string is not (``TypeError`` / ``ValueError`` naming it and the value)."""
+    taken (unless ``floats`` is false: a file's ``2.0`` for an integer key is a typo), a bool, a fraction or a string is
+    not (``TypeError`` / ``ValueError`` naming it and the value)."""
     if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} must be an integer, got {value!r}")
-    if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
+    if isinstance(value, (float, np.floating)) and not (floats and math.isfinite(value) and float(value).is_integer()):
         raise ValueError(f"{name} must be an integer, got {value!r}")
+
     number = int(value)
     if (minimum is not None and number < minimum) or (maximum is not None and number > maximum):
         if maximum is None:

@@ -36,6 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.head import HeadState
+from saccade_core.validation import non_negative_number
 
 __all__ = [
     "ObservedSaccade",
@@ -62,9 +63,7 @@ class SettleCriteria:
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "settle_s", "end_margin_s", "pair_tolerance_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+            non_negative_number(name, getattr(self, name))
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ import numpy.typing as npt
 from saccade_core.pixels import to_centred
 from saccade_core.saccade_record import KIND_CENTER, KIND_EXPLORE, SaccadeRecord
 from saccade_core.units import degrees, radians
+from saccade_core.validation import finite_number
 
 __all__ = [
     "IMAGE_ENCODINGS",
@@ -168,10 +169,9 @@ def command_deg(msg: Any, joint_names: Sequence[str]) -> JointCommand:
         names = [pan_name, tilt_name]
     if velocities and len(velocities) != len(positions):
         raise ValueError(f"velocity must be empty or have one value per position ({len(positions)}), got {len(velocities)}")
-    for what, values in (("position", positions), ("velocity", velocities)):
-        bad = [(n, v) for n, v in zip(names, values, strict=False) if not math.isfinite(v)]
-        if bad:
-            raise ValueError(f"{bad[0][0]} {what} {bad[0][1]!r} rad{'/s' if what == 'velocity' else ''} is not a finite number")
+    for what, values in (("position (rad)", positions), ("velocity (rad/s)", velocities)):
+        for name, value in zip(names, values, strict=False):
+            finite_number(f"{name} {what}", value)
     target = dict(zip(names, (degrees(p) for p in positions), strict=True))
     speed = dict(zip(names, (degrees(v) for v in velocities), strict=False)) if velocities else {}
     return JointCommand(target.get(pan_name), target.get(tilt_name), speed.get(pan_name), speed.get(tilt_name))

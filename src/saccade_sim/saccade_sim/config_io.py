@@ -113,10 +113,9 @@ def get_int(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = 
     """``data[key]`` as an int (not a bool), at least ``minimum``."""
     where = _key(prefix, key)
     value = _fetch(data, key, prefix, default)
-    if isinstance(value, float):  # a YAML integer: 2.0 is a typo for a float key, refused here
-        raise ConfigError(f"key {where!r} must be an integer, got {value!r}")
     with reraised_as(ConfigError):
-        return integer(f"key {where!r}", value, minimum)
+        return integer(f"key {where!r}", value, minimum, floats=False)
+
 
 
 def get_bool(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING) -> bool:

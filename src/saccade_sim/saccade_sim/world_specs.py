@@ -50,10 +50,11 @@ def _check_field(item: dataclasses.Field[Any], value: Any, where: str) -> None:
     if pair and not (isinstance(value, tuple) and len(value) == 2):
         raise ValueError(f"{where} must be a [low, high] pair ({item.metadata['unit']}), got {value!r}")
     for number in value if pair else (value,):
-        if isinstance(item.default, int) and isinstance(number, float):  # an integer field: 2.0 is refused as a typo
-            raise ValueError(f"{where} must be an integer, got {value!r}")
-        check = integer if isinstance(item.default, int) else number_in_range
-        check(f"{where} ({item.metadata['unit']})", number, low, high)
+        if isinstance(item.default, int):
+            integer(f"{where} ({item.metadata['unit']})", number, low, high, floats=False)
+        else:
+            number_in_range(f"{where} ({item.metadata['unit']})", number, low, high)
+
 
     if pair and value[0] > value[1]:
         raise ValueError(f"{where} must be a [low, high] pair with low <= high, got {value!r}")
