@@ -7,9 +7,10 @@ correspondence seen at the current state). :func:`centre_feature` repeats, up to
 1. plan a saccade (:mod:`saccade_controller.planning`: the learned controller searches the forward
    model, a baseline applies its policy); a plan that is not accepted means the target is out of
    reach: on the first saccade the request reports ``DIVERGED`` and **the head is not moved**;
-2. move, capture a stereo pair, extract SIFT features and re-detect the target near where the
-   planner expects it (:func:`~saccade_controller.redetection.redetect`); a target not found again
-   ends the request as ``LOST``;
+2. move, capture a stereo pair, extract SIFT features (in a window around each expected position
+   where the planner is confident: :func:`~saccade_controller.windows.features_after`) and re-detect
+   the target near where the planner expects it (:func:`~saccade_controller.redetection.redetect`);
+   a target not found again ends the request as ``LOST``;
 3. measure the achieved error, eq. 2 on the re-detected pixels; below ``tolerance_deg`` the request
    stops, else the re-detected target is the start of a corrective saccade.
 
@@ -40,6 +41,7 @@ from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget, random_target
+from saccade_controller.windows import features_after
 from saccade_core.head import Head, HeadLimits, HeadState
 from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
@@ -98,7 +100,8 @@ class SaccadeStep:
     predicted_right: FloatArray | None
     found: Redetection | None  # re-detection after the move (None: not verified)
     achieved_error: float  # eq. 2 on the re-detected pixels; NaN when lost or not verified
-    after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move
+    after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move (see windowed)
+    windowed: bool = False  # ``after`` holds only the features of the re-detection windows (saccade_controller.windows)
     after_stamp: float = math.nan  # stamp of that pair
     command_stamp: float = math.nan  # when the move was commanded, in the head's clock (NaN: the head does not say)
     search_seconds: float = 0.0  # the minimum search (and the plan around it)
@@ -283,15 +286,18 @@ def _saccade(
         return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)  # type: ignore[arg-type]
     pair = head.capture()
     t_captured = time.monotonic()
-    after = extractor.stereo(pair)
+    windowed = False
     if pl is None or pr is None:
+        after = extractor.stereo(pair)
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
     else:
+        opts = redetection if redetection is not None else RedetectionOptions()
+        after, windowed = features_after(extractor, pair, current, (pl, pr), opts, novelty=plan.novelty, scales=plan.scales)
         images = after.images if after.images is not None else (pair.left, pair.right)
-        found = redetect(current, after, pl, pr, redetection, images=images, extractor=extractor, warps=plan.warps)
+        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, windowed=windowed)
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
-    return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, after_stamp=pair.stamp,  # type: ignore[arg-type]
+    return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, windowed=windowed, after_stamp=pair.stamp,  # type: ignore[arg-type]
                        seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
                        detect_seconds=t_end - t_captured)  # fmt: skip
 

@@ -157,7 +157,7 @@ class ControllerNode(Node):
             return
         self.lifelong.mode = mode  # type: ignore[assignment]
         self.lifelong.use_all_vectors = bool(self.get_parameter("lifelong_all_vectors").value)
-        if self.lifelong.observe(result, before, result.after).size == 0:  # type: ignore[arg-type]
+        if self.lifelong.observe(result, before).size == 0:  # type: ignore[arg-type]
             return
         self._learned_since_save += 1
         every = int(self.get_parameter("save_every").value)

@@ -22,7 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.centring import CentringResult, SaccadeStep
-from saccade_learner.matching import MatchOptions, StereoFeatures, match_saccade
+from saccade_core.head import StereoPair
+from saccade_learner.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
 
@@ -67,8 +68,9 @@ def observations(
     parts_in: list[FloatArray] = []
     parts_out: list[FloatArray] = []
     previous = before
+    extractor = FeatureExtractor() if use_all_vectors else None
     for k, step in enumerate(result.saccades):
-        pair_after = after if (after is not None and k == len(result.saccades) - 1) else step.after
+        pair_after = after if (after is not None and k == len(result.saccades) - 1) else _whole(step, extractor)
         if step.found is None or not step.found.found or step.reached is None:
             previous = pair_after
             continue
@@ -88,6 +90,15 @@ def observations(
     if not parts_in:
         return np.empty((0, 8)), np.empty((0, 4))
     return np.vstack(parts_in), np.vstack(parts_out)
+
+
+def _whole(step: SaccadeStep, extractor: FeatureExtractor | None) -> StereoFeatures | None:
+    """The features of the pair after ``step``: as kept, or (given an ``extractor``) of the whole pair where the step
+    kept only its re-detection windows."""
+    after = step.after
+    if after is None or not step.windowed or extractor is None or after.images is None:
+        return after
+    return extractor.stereo(StereoPair(after.images[0], after.images[1], after.stamp, after.state))
 
 
 class LifelongLearner:

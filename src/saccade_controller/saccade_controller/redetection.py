@@ -16,6 +16,17 @@ neighbour. ``scope="radius"`` looks for the nearest descriptor only among the fe
 radius (and applies the ratio test among those): it finds more targets whose appearance changed, at
 the price of occasional impostors when the target itself was not detected.
 
+``scope="window"`` (the default) extracts SIFT only in a window around each expected position
+(:mod:`saccade_controller.windows`, some 5 ms instead of 130 ms for the pair) and stands in for the
+rest of the image with the target's distinctiveness measured before the saccade
+(:mod:`saccade_controller.distinctiveness`: at least as strict as the whole-image rule under a stated
+assumption): the window's nearest descriptor must also be nearer than the target's nearest other
+feature before the saccade, the ratio test counts that feature as a second nearest, the stereo check
+adds the same bound, and every fallback (a keypoint near the prediction, a description at the
+prediction) must beat it too. Where the planner is unsure (``Plan.novelty`` above
+``window_max_novelty``), the target has no distinctiveness, or the windows would cover most of the
+pair, the whole pair is extracted and the image rule applies.
+
 The expected position comes from whoever planned the saccade: the forward model's prediction for
 the learned controller, each baseline's own expectation for the baselines. Units: pixels centred.
 """
@@ -31,6 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.targets import CentringTarget, _pixel, patches_of
+from saccade_controller.windows import mono
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_centred, to_image
 from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
@@ -69,7 +81,9 @@ class RedetectionOptions:
     """
 
     radius: float | None = None  # px; None: a twentieth of the image width
-    scope: Literal["image", "radius"] = "image"
+    scope: Literal["image", "radius", "window"] = "window"
+    window_max_novelty: float = 3.0  # a plan whose novelty (ForwardModel.novelty) exceeds this re-detects in the whole pair
+    window_max_fraction: float = 0.5  # windows larger than this fraction of the pair: the whole pair instead
     require_stereo: bool = True
     match_options: MatchOptions | None = None
     describe_prediction: bool = True  # a side SIFT did not re-detect: describe the image around the prediction
@@ -86,8 +100,12 @@ class RedetectionOptions:
     confirm_px: float = 2.0  # re-detections this close to the expected position in both images need no stereo check
 
     def __post_init__(self) -> None:
-        if self.scope not in ("image", "radius"):
-            raise ValueError(f"scope must be 'image' or 'radius', got {self.scope!r}")
+        if self.scope not in ("image", "radius", "window"):
+            raise ValueError(f"scope must be 'image', 'radius' or 'window', got {self.scope!r}")
+        for name in ("window_max_novelty", "window_max_fraction"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value!r}")
         if self.radius is not None and (isinstance(self.radius, bool) or not isinstance(self.radius, (int, float))
                                         or not (math.isfinite(self.radius) and self.radius > 0)):  # fmt: skip
             raise ValueError(f"radius must be a positive number of px (or None), got {self.radius!r}")
@@ -171,8 +189,13 @@ def redetect(
     images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = None,
     extractor: FeatureExtractor | None = None,
     warps: tuple[FloatArray, FloatArray] | None = None,
+    windowed: bool = False,
 ) -> Redetection:
     """Find ``target`` in the pair ``after`` near the predicted centred pixels (px), by the module's rule.
+
+    ``windowed``: ``after`` holds only the features of a window around each prediction
+    (:func:`saccade_controller.windows.windowed_pair`); the window rule then applies, with the target's
+    ``distinctiveness`` (required) standing in for the rest of the image.
 
     With ``options.describe_prediction``, the pair's ``images`` and the target's ``keypoints``, a side
     whose nearest descriptor fails is looked for by its appearance: its patch (the target's ``patches``)
@@ -182,6 +205,9 @@ def redetect(
     same map (lens distortion shrinks and shears features towards the edges of the image).
     """
     opts = options if options is not None else RedetectionOptions()
+    margins = target.distinctiveness if windowed else None
+    if windowed and margins is None:
+        raise ValueError("a windowed re-detection needs the target's distinctiveness (CentringTarget.distinctiveness)")
     radius = opts.radius_for(after.left.image_size)
     predicted = (_pixel("predicted_left", predicted_left, None), _pixel("predicted_right", predicted_right, None))
     dense = opts.describe_prediction and images is not None and target.keypoints is not None
@@ -195,10 +221,11 @@ def redetect(
             size, angle, octave = target.keypoints[k]
             scale = 1.0 if warp is None else float(np.sqrt(abs(np.linalg.det(warp))))
             keypoint = (size * scale, angle, octave)
-        image = None if images is None else _mono(images[k])
+        image = None if images is None else mono(images[k])
         patch = target.patches[k] if (target.patches is not None and opts.match_appearance) else None
+        margin = None if margins is None else (margins.left, margins.right)[k]
         found.append(_find(side, features, query, predicted[k], radius, opts, image, keypoint,
-                           extractor if extractor is not None else FeatureExtractor(), patch, warp))  # fmt: skip
+                           extractor if extractor is not None else FeatureExtractor(), patch, warp, margin))  # fmt: skip
     distances = (found[0].distance, found[1].distance)
     problems = [f.problem for f in found if f.problem]
     if not problems:
@@ -207,6 +234,9 @@ def redetect(
         confirmed = all(float(np.hypot(*(f.position - g))) <= opts.confirm_px for f, g in zip(found, predicted, strict=True))  # type: ignore[operator]
         drift = float(np.hypot(*((left - right) - (predicted[0] - predicted[1]))))
         stereo = found[0].index is not None and found[1].index is not None and after.is_stereo_match(found[0].index, found[1].index, opts.match_options)
+        if stereo and margins is not None:  # the rest of the other image: nothing there nearer than the target's stereo margin
+            ratio = opts.match_options.ratio if opts.match_options is not None and opts.match_options.ratio is not None else 1.0
+            stereo = bool(np.linalg.norm(found[0].descriptor - found[1].descriptor) < ratio * margins.stereo)  # type: ignore[operator]
         if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
             problems.append(f"left and right re-detections are neither a stereo match nor where the planner expects them "
                             f"(their offset differs from the expected one by {drift:.1f} px)")  # fmt: skip
@@ -232,10 +262,6 @@ class _Side:
     distance: float
     how: str  # "nearest descriptor", "keypoint near the prediction" or "described at the prediction"
     problem: str = ""
-
-
-def _mono(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
-    return image if image.ndim == 2 else np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
 
 
 def _by_appearance(image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32], warp: FloatArray | None, guess: FloatArray,
@@ -283,10 +309,11 @@ def _by_appearance(image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32],
 def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: FloatArray, radius: float,
           opts: RedetectionOptions, image: npt.NDArray[np.uint8] | None, keypoint: tuple[float, float, int] | None,
           extractor: FeatureExtractor, patch: npt.NDArray[np.float32] | None = None,
-          warp: FloatArray | None = None) -> _Side:  # fmt: skip
+          warp: FloatArray | None = None, margin: float | None = None) -> _Side:  # fmt: skip
     """One image: the nearest descriptor of the whole image if it passes; else the target's appearance (its warped
     patch) within the radius; else the best of the keypoints near the prediction and of the image described around
-    it (see :class:`RedetectionOptions`)."""
+    it (see :class:`RedetectionOptions`). ``margin`` (the window rule): the target's distinctiveness on this side,
+    which every descriptor taken as the target must beat, and which counts as a second nearest."""
     match = opts.match_options if opts.match_options is not None else MatchOptions()
     centred = features.centred
     offsets = np.hypot(*(centred - guess).T) if len(features) else np.empty(0)
@@ -301,8 +328,11 @@ def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: 
         problem = f"no features {'within the radius ' if near is not None else ''}in the {side} image"
     elif offsets[index] > radius:
         problem = f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {radius:g})"
-    elif match.ratio is not None and not distance < match.ratio * second:
-        problem = f"{side}: ratio test failed ({distance:.0f} vs second {second:.0f})"
+    elif margin is not None and not distance < margin:
+        problem = (f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the target's nearest other "
+                   f"feature before the saccade ({margin:.0f})")  # fmt: skip
+    elif match.ratio is not None and not distance < match.ratio * (second if margin is None else min(second, margin)):
+        problem = f"{side}: ratio test failed ({distance:.0f} vs second {min(second, margin if margin is not None else math.inf):.0f})"
     elif match.max_distance is not None and distance > match.max_distance:
         problem = f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}"
     else:
@@ -319,17 +349,18 @@ def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: 
         d = np.linalg.norm(features.descriptors[local] - query, axis=1)
         best = int(np.argmin(d))
         bound = opts.confirmed_max_distance if offsets[local[best]] <= opts.confirm_px else opts.describe_max_distance
-        if d[best] <= bound:
+        if d[best] <= bound and (margin is None or d[best] < margin):
             candidates.append(detected(int(local[best]), "keypoint near the prediction", float(d[best])))
     described_distance = math.nan
     if image is not None and keypoint is not None:
         where, described_distance, descriptor = _described(image, features.image_size, keypoint, query, guess, opts, extractor)
-        if where is not None:
+        if where is not None and (margin is None or described_distance < margin):
             candidates.append(_Side(side, where, None, descriptor, keypoint, described_distance, "described at the prediction"))
     if candidates:
         return min(candidates, key=lambda c: c.distance)
     if image is not None and keypoint is not None:
-        problem += f"; not described near the prediction either (best distance {described_distance:.0f})"
+        problem += f"; not described near the prediction either (best distance {described_distance:.0f}"
+        problem += ")" if margin is None else f", the target's distinctiveness {margin:.0f})"
     return _Side(side, None, None, None, None, distance, "", problem)
 
 
@@ -341,6 +372,13 @@ def retarget(target: CentringTarget, found: Redetection, state: HeadState, after
     descriptors = found.descriptors if found.descriptors is not None else (target.left_descriptor, target.right_descriptor)
     keypoints = found.keypoints if found.keypoints is not None else target.keypoints
     patches = patches_of(after, found.left, found.right) if after is not None else None
+    margins = target.distinctiveness
+    if margins is not None:  # bounds for the descriptors found (triangle inequality), and the features seen around them
+        moved = [float(np.linalg.norm(np.asarray(new, np.float32) - old)) for new, old in
+                 zip(descriptors, (target.left_descriptor, target.right_descriptor), strict=True)]  # fmt: skip
+        margins = margins.moved_by(*moved)
+        if after is not None:
+            margins = margins.within(after, found.left, found.right, descriptors)
     return replace(target, state=state, left=found.left, right=found.right, left_descriptor=descriptors[0],
                    right_descriptor=descriptors[1], keypoints=keypoints,
-                   patches=patches if patches is not None else target.patches)  # fmt: skip
+                   patches=patches if patches is not None else target.patches, distinctiveness=margins)  # fmt: skip

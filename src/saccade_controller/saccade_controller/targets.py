@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from saccade_controller.distinctiveness import Distinctiveness, distinctiveness
 from saccade_controller.objective import centring_error
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_image
@@ -61,6 +62,9 @@ class CentringTarget:
 
     ``image_size`` (width, height), when given, rejects pixels outside the image. ``index`` is the
     row of the correspondence in the stereo matches it was taken from (-1: unknown).
+    ``distinctiveness``: how far its descriptors lie from every other feature of the pair it was seen
+    in (:mod:`saccade_controller.distinctiveness`; ``None``: unknown, re-detection then looks at the
+    whole new image).
     """
 
     state: HeadState  # s(t), degrees
@@ -72,6 +76,7 @@ class CentringTarget:
     index: int = -1
     keypoints: tuple[tuple[float, float, int], tuple[float, float, int]] | None = None  # (size px, angle deg, octave) left, right
     patches: tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]] | None = field(default=None, repr=False)  # image around it, per side
+    distinctiveness: Distinctiveness | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, HeadState):
@@ -91,6 +96,8 @@ class CentringTarget:
             raise ValueError(f"left and right descriptors differ in length: {left_d.shape} and {right_d.shape}")
         object.__setattr__(self, "left_descriptor", left_d)
         object.__setattr__(self, "right_descriptor", right_d)
+        if self.distinctiveness is not None and not isinstance(self.distinctiveness, Distinctiveness):
+            raise TypeError(f"distinctiveness must be a Distinctiveness or None, got {type(self.distinctiveness).__name__}")
 
     @property
     def error(self) -> float:
@@ -124,7 +131,7 @@ def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions
         state=features.state, left=matches.left[row], right=matches.right[row],
         left_descriptor=features.left.descriptors[i], right_descriptor=features.right.descriptors[j],
         image_size=features.left.image_size, index=int(row), keypoints=_keypoints(features, i, j),
-        patches=patches_of(features, matches.left[row], matches.right[row]),
+        patches=patches_of(features, matches.left[row], matches.right[row]), distinctiveness=distinctiveness(features, i, j),
     )  # fmt: skip
 
 
