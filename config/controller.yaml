@@ -20,6 +20,7 @@ controller:
     ratio: 0.6
     pick_radius_px: 10.0              # a requested pixel must be this close to a stereo correspondence
     redetect_radius_px: 30.0
+    redetect_scope: window            # window (SIFT around the expected position) | image (the whole pair) | radius
     max_error_px: 5.0                 # a search predicting more than this has diverged
     random_seed: 0
     planner: learned                  # learned (the forward model) | geometric (no-learning pinhole baseline)

@@ -21,7 +21,8 @@ Counted against the simulator's ground truth (the target's 3-D point, evaluation
 * **lost**: requests whose target was not re-detected; **false centred**: requests answered ``CENTRED``
   whose true final error exceeds the success bound (and 1.2°);
 * first saccades, paired: how often the window rule accepted what the image rule refused, and the
-  reverse (the assumption behind the window rule's strictness, :mod:`saccade_controller.distinctiveness`);
+  reverse; and how often a feature outside the window came nearer to the target than the bound the
+  window rule stands in for it with (:mod:`saccade_controller.distinctiveness`: 1 % asked);
 * detection cost per saccade: CPU seconds of the process in SIFT and description (``time.process_time``:
   OpenCV's threads included) and the wall-clock ``detect_s`` the controller reports.
 
@@ -50,6 +51,7 @@ from saccade_controller.objective import centring_error
 from saccade_controller.planning import ModelPlanner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.targets import random_target
+from saccade_controller.windows import EDGE_PX, window_bounds
 from saccade_learner.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
 
@@ -109,6 +111,9 @@ class Row:
     detect_cpu_s: list[float] = field(default_factory=list)
     detect_wall_s: list[float] = field(default_factory=list)
     how: list[str] = field(default_factory=list)
+    offsets_px: list[float] = field(default_factory=list)  # accepted saccades: farther image's distance from the truth
+    outside_over_bound: list[float] = field(default_factory=list)  # image rule, first saccade: per side, below 1: the bound crossed
+    nearest_over_bound: list[float] = field(default_factory=list)  # first saccade: the nearest descriptor over the bound, per side
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -138,14 +143,44 @@ def _truth(head: PerturbedHead, point: FloatArray, state: tuple[float, float]) -
     return np.asarray(left, dtype=np.float64).reshape(2), np.asarray(right, dtype=np.float64).reshape(2)
 
 
+def outside_over_bound(result: CentringResult, options: RedetectionOptions) -> list[float]:
+    """The bound on unseen features tested on the first saccade of a whole-image run, per side: the nearest descriptor
+    to the target's among the new image's features outside the window the window rule would have used, over the
+    target's distinctiveness bound (below 1: an unseen feature came nearer than the bound)."""
+    target, step = result.target, result.saccades[0] if result.saccades else None
+    if step is None or step.windowed or step.after is None or step.predicted_left is None or step.predicted_right is None:
+        return []
+    if target.distinctiveness is None or target.keypoints is None:
+        return []
+    out = []
+    margins = (target.distinctiveness.left, target.distinctiveness.right)
+    for k, (features, expected, query) in enumerate(((step.after.left, step.predicted_left, target.left_descriptor),
+                                                     (step.after.right, step.predicted_right, target.right_descriptor))):  # fmt: skip
+        x0, y0, x1, y1 = window_bounds(expected, options.radius_for(features.image_size), target.keypoints[k][0] * step.plan.scales[k],
+                                       features.image_size)  # fmt: skip
+        xy = features.xy
+        inside = (xy[:, 0] >= x0 + EDGE_PX) & (xy[:, 0] <= x1 - 1 - EDGE_PX) & (xy[:, 1] >= y0 + EDGE_PX) & (xy[:, 1] <= y1 - 1 - EDGE_PX)
+        if (~inside).any():
+            out.append(float(np.linalg.norm(features.descriptors[~inside] - query, axis=1).min()) / margins[k])
+    return out
+
+
+def _nearest_over_bound(result: CentringResult) -> list[float]:
+    first, margins = (result.saccades[0] if result.saccades else None), result.target.distinctiveness
+    if first is None or first.found is None or margins is None:
+        return []
+    return [d / m for d, m in zip(first.found.distances, (margins.left, margins.right), strict=True) if math.isfinite(d)]
+
+
 def _row(world: str, rule: str, index: int, head: PerturbedHead, point: FloatArray, result: CentringResult, hidden: bool,
-         cpu: list[float], focal: float) -> Row:  # fmt: skip
-    false = 0
+         cpu: list[float], focal: float, options: RedetectionOptions) -> Row:  # fmt: skip
+    false, offsets = 0, []
     for step in result.saccades:
         if step.found is None or not step.found.found or step.reached is None:
             continue
         tl, tr = _truth(head, point, (step.reached.pan, step.reached.tilt))
         off = max(float(np.hypot(*(step.found.left - tl))), float(np.hypot(*(step.found.right - tr))))  # type: ignore[operator]
+        offsets.append(off)
         false += int(hidden or not off <= FALSE_PX)
     last = result.last
     start = (result.target.state.pan, result.target.state.tilt)
@@ -155,7 +190,8 @@ def _row(world: str, rule: str, index: int, head: PerturbedHead, point: FloatArr
     return Row(world, rule, index, result.status.name, len(result.saccades), math.degrees(float(centring_error(tl, tr)) / focal),
                false, bool(first is not None and first.found is not None and first.found.found),
                [s.windowed for s in result.saccades], cpu, [s.detect_seconds for s in result.saccades],
-               [s.found.message if s.found is not None else "" for s in result.saccades])  # fmt: skip
+               [s.found.message if s.found is not None else "" for s in result.saccades], offsets,
+               outside_over_bound(result, options), _nearest_over_bound(result))  # fmt: skip
 
 
 def run_world(world: str, model: Any, args: argparse.Namespace, n: int, world_index: int) -> list[Row]:
@@ -177,17 +213,19 @@ def run_world(world: str, model: Any, args: argparse.Namespace, n: int, world_in
     for i in tqdm(range(n), desc=world, unit="request", disable=args.no_progress):
         target = random_target(home, rng, match_options=match)
         point = head.ground_truth.backproject(0, target.left, target.state, centred=True).reshape(3)
+        frame = sim.frame_index
         for rule in RULES:
             head.move_to(*HOME)
-            head.rng = np.random.default_rng([args.seed, world_index, 2, i])  # the same perturbations under both rules
+            sim.frame_index = frame  # the same sensor noise and perturbations under both rules
+            head.rng = np.random.default_rng([args.seed, world_index, 2, i])
             head.hide(point)
             head.marks = []
-            result = centre_feature(head, planner, target, redetection=RedetectionOptions(scope=rule, match_options=redetect),  # type: ignore[arg-type]
-                                    extractor=extractor, options=options)  # fmt: skip
+            redetection = RedetectionOptions(scope=rule, match_options=redetect)  # type: ignore[arg-type]
+            result = centre_feature(head, planner, target, redetection=redetection, extractor=extractor, options=options)
             head.hide(None)
             marks = [*head.marks, extractor.cpu_seconds]
             cpu = [b - a for a, b in zip(marks[:-1], marks[1:], strict=True)]  # each capture to the next (or the end)
-            rows.append(_row(world, rule, i, head, point, result, perturbation.occluder_px > 0, cpu, focal))
+            rows.append(_row(world, rule, i, head, point, result, perturbation.occluder_px > 0, cpu, focal, redetection))
     return rows
 
 
@@ -197,6 +235,7 @@ def summary(rows: list[Row], success_deg: float) -> dict[str, Any]:
     cpu = [c for r in rows for c in r.detect_cpu_s]
     wall = [w for r in rows for w in r.detect_wall_s]
     found_steps = sum(r.saccades - (r.status == "LOST") for r in rows)
+    h = np.array([v for r in rows for v in r.outside_over_bound])
     return {
         "requests": n,
         "centred_pct": 100.0 * sum(r.status == "CENTRED" for r in rows) / max(n, 1),
@@ -211,6 +250,9 @@ def summary(rows: list[Row], success_deg: float) -> dict[str, Any]:
         "windowed_fraction": float(np.mean([w for r in rows for w in r.windowed])) if saccades else math.nan,
         "detect_cpu_ms_median": 1e3 * statistics.median(cpu) if cpu else math.nan,
         "detect_wall_ms_median": 1e3 * statistics.median(wall) if wall else math.nan,
+        "outside_over_bound_below_1_pct": 100.0 * float(np.mean(h < 1.0)) if h.size else math.nan,
+        "outside_over_bound_p1": float(np.percentile(h, 1)) if h.size else math.nan,
+        "outside_over_bound_min": float(h.min()) if h.size else math.nan,
     }
 
 
@@ -242,8 +284,8 @@ def main(argv: list[str] | None = None) -> int:
     success = CentringOptions().success_deg
     t0 = time.monotonic()
     table, metrics = [], {}
-    for w, world in enumerate(args.worlds.split(",")):
-        rows = run_world(world, model, args, n, w)
+    for world in args.worlds.split(","):
+        rows = run_world(world, model, args, n, list(WORLDS).index(world))
         metrics[world] = {rule: summary([r for r in rows if r.rule == rule], success) for rule in RULES}
         metrics[world]["paired_first_saccade"] = paired(rows)
         metrics[world]["rows"] = [asdict(r) for r in rows]
@@ -251,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
             s = metrics[world][rule]
             table.append([world, rule, s["requests"], s["truth_within_060_pct"], s["truth_within_020_pct"], s["lost_pct"],
                           f"{s['false_accepts']} / {s['accepted_saccades']}", s["false_centred"], s["detect_cpu_ms_median"],
-                          s["detect_wall_ms_median"], s["windowed_fraction"]])  # fmt: skip
+                          s["detect_wall_ms_median"], s["windowed_fraction"], s["outside_over_bound_below_1_pct"]])  # fmt: skip
         rep.metrics["worlds"] = {k2: {k3: v3 for k3, v3 in v2.items() if k3 != "rows"} for k2, v2 in metrics.items()}
         rep.metrics["rows"] = {k2: v2["rows"] for k2, v2 in metrics.items()}
         print(world, {rule: {k3: metrics[world][rule][k3] for k3 in ("truth_within_060_pct", "lost_pct", "false_accepts",
@@ -263,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.section("Both rules on the same requests", (
         markdown_table(["world", "rule", "requests", "truth ≤ 0.60° %", "truth ≤ 0.20° %", "lost %", "false accepts / accepted saccades",
                         "answered centred, truth > 0.60°", "detection CPU ms / saccade", "detection wall ms / saccade",
-                        "windowed saccades"], table, ".1f")
+                        "windowed saccades", "bound crossed outside the window %"], table, ".1f")
         + f"\n\nDS1 {n_saccades} saccades, K = {model.n_prototypes_}; {n} requests per world from home, each under both rules. "
         f"First saccades paired (same target, same images): {pairs}. A false accept is a re-detection more than {FALSE_PX:g} px "
         "from the truth in either image, or any re-detection while the occluder covers the target. CPU: process time of SIFT "

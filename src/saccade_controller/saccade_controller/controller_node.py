@@ -78,6 +78,10 @@ PARAMETERS: ParameterTable = (
     ("pick_radius_px", 10.0, floats("a requested pixel must lie this close to a stereo correspondence, px", 0.5, 200.0)),
     ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth "
                                        "of the image width", 0.0, 1000.0)),
+    ("redetect_scope", "window", Choice("'window': SIFT of a window around each expected position, judged against the "
+                                        "target's distinctiveness before the saccade (the whole pair where the model is "
+                                        "unsure); 'image': SIFT of the whole pair, the nearest descriptor of the whole image; "
+                                        "'radius': the nearest among the features within the radius", ("window", "image", "radius"))),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
     ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
@@ -102,7 +106,8 @@ class ControllerNode(Node):
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         radius = float(p("redetect_radius_px").value)
-        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options)
+        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options,
+                                              scope=choice(self, "redetect_scope"))  # type: ignore[arg-type]
         self.rng = np.random.default_rng(int(p("random_seed").value))
         self.model: ForwardModel | None = None
         self._model_mtime: float | None = None
