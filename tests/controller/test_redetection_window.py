@@ -197,7 +197,7 @@ def test_the_window_rule_accepts_nothing_the_whole_image_rule_refuses(views) -> 
     no_appearance = dataclasses.replace(options, match_appearance=False)
     refused = redetect(dataclasses.replace(target, distinctiveness=margins), window, *expected, no_appearance, images=window.images,
                        extractor=extractor, windowed=True)  # fmt: skip
-    assert not refused.found and "not nearer than the target's nearest other feature before the saccade" in refused.message
+    assert not refused.found and "not nearer than the bound on the features the window does not see" in refused.message
 
 
 def _pair(seen: StereoFeatures):  # type: ignore[no-untyped-def]
@@ -226,7 +226,12 @@ def test_centring_survives_exposure_and_jpeg_and_loses_a_covered_target(world: s
         result = centre_feature(head, planner, target, redetection=RedetectionOptions(match_options=REDETECT), extractor=extractor)
         head.hide(None)
         statuses.append(result.status)
-        assert result.saccades and result.saccades[0].windowed
+        first = result.saccades[0]
+        assert first.found is not None
+        if WORLDS[world].occluder_px:  # refused in the window, then looked for in the whole pair: not there either
+            assert not first.windowed and "in the whole pair (the window's rule: " in first.found.message, first.found.message
+        else:
+            assert first.windowed or "in the whole pair" in first.found.message
         for step in result.saccades:
             if step.found is not None and step.found.found:
                 assert WORLDS[world].occluder_px == 0, f"taken for the target behind the occluder: {step.found.message}"

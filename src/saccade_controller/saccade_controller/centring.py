@@ -10,7 +10,8 @@ correspondence seen at the current state). :func:`centre_feature` repeats, up to
 2. move, capture a stereo pair, extract SIFT features (in a window around each expected position
    where the planner is confident: :func:`~saccade_controller.windows.features_after`) and re-detect
    the target near where the planner expects it (:func:`~saccade_controller.redetection.redetect`);
-   a target not found again ends the request as ``LOST``;
+   a target the window rule refuses is looked for in the whole pair by the whole-image rule
+   (``RedetectionOptions.window_fallback``); a target not found again ends the request as ``LOST``;
 3. measure the achieved error, eq. 2 on the re-detected pixels; below ``tolerance_deg`` the request
    stops, else the re-detected target is the start of a corrective saccade.
 
@@ -27,6 +28,7 @@ calls the same functions.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -295,6 +297,11 @@ def _saccade(
         after, windowed = features_after(extractor, pair, current, (pl, pr), opts, novelty=plan.novelty, scales=plan.scales)
         images = after.images if after.images is not None else (pair.left, pair.right)
         found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, windowed=windowed)
+        if windowed and not found.found and opts.window_fallback:  # what the window cannot decide, the whole pair does
+            refused = found.message.removeprefix("not re-detected: ")
+            after, windowed = extractor.stereo(pair), False
+            found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps)
+            found = dataclasses.replace(found, message=f"{found.message} in the whole pair (the window's rule: {refused})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
     return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, windowed=windowed, after_stamp=pair.stamp,  # type: ignore[arg-type]

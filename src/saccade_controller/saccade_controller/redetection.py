@@ -25,7 +25,9 @@ feature before the saccade, the ratio test counts that feature as a second neare
 adds the same bound, and every fallback (a keypoint near the prediction, a description at the
 prediction) must beat it too. Where the planner is unsure (``Plan.novelty`` above
 ``window_max_novelty``), the target has no distinctiveness, or the windows would cover most of the
-pair, the whole pair is extracted and the image rule applies.
+pair, the whole pair is extracted and the image rule applies; and with ``window_fallback`` (default)
+a target the window rule refuses is looked for in the whole pair by the image rule before it counts
+as lost (so the window rule loses no target the image rule finds; it only decides sooner what it can).
 
 The expected position comes from whoever planned the saccade: the forward model's prediction for
 the learned controller, each baseline's own expectation for the baselines. Units: pixels centred.
@@ -84,6 +86,7 @@ class RedetectionOptions:
     scope: Literal["image", "radius", "window"] = "window"
     window_max_novelty: float = 3.0  # a plan whose novelty (ForwardModel.novelty) exceeds this re-detects in the whole pair
     window_max_fraction: float = 0.5  # windows larger than this fraction of the pair: the whole pair instead
+    window_fallback: bool = True  # a target the window rule refuses is looked for in the whole pair (the image rule)
     require_stereo: bool = True
     match_options: MatchOptions | None = None
     describe_prediction: bool = True  # a side SIFT did not re-detect: describe the image around the prediction
@@ -329,8 +332,8 @@ def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: 
     elif offsets[index] > radius:
         problem = f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {radius:g})"
     elif margin is not None and not distance < margin:
-        problem = (f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the target's nearest other "
-                   f"feature before the saccade ({margin:.0f})")  # fmt: skip
+        problem = (f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the bound on the features "
+                   f"the window does not see ({margin:.0f}, from the view before the saccade)")  # fmt: skip
     elif match.ratio is not None and not distance < match.ratio * (second if margin is None else min(second, margin)):
         problem = f"{side}: ratio test failed ({distance:.0f} vs second {min(second, margin if margin is not None else math.inf):.0f})"
     elif match.max_distance is not None and distance > match.max_distance:
@@ -360,7 +363,7 @@ def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: 
         return min(candidates, key=lambda c: c.distance)
     if image is not None and keypoint is not None:
         problem += f"; not described near the prediction either (best distance {described_distance:.0f}"
-        problem += ")" if margin is None else f", the target's distinctiveness {margin:.0f})"
+        problem += ")" if margin is None else f", the bound on the features the window does not see {margin:.0f})"
     return _Side(side, None, None, None, None, distance, "", problem)
 
 

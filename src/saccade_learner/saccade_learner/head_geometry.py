@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
 
 from saccade_learner import geometry_kernel as kernel
 
@@ -326,6 +325,8 @@ class HeadGeometry:
         vectors whose error exceeds ``outlier_factor`` robust standard deviations (false matches,
         features on moving or occluding edges), so they do not pull the fit.
         """
+        from scipy.optimize import least_squares  # noqa: PLC0415 (only a fit needs it: a controller only predicts, 11 MB less)
+
         a = np.asarray(inputs, dtype=np.float64)
         u = np.asarray(outputs, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != 8 or u.shape != (a.shape[0], 4):
