@@ -326,8 +326,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--pipeline-depth", type=int, help="learner pipeline_depth (default: the parameter file's)")
     p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
     p.add_argument("--redetect-scope", choices=("window", "image", "radius"), help="controller redetect_scope (default: its file's)")
-    p.add_argument("--image-link", default="stream_triggered", choices=sorted(IMAGE_LINKS), help="how the images reach the learner "
-                   "and controller (saccade_bringup.graph.IMAGE_LINKS): the raw stream, or pairs asked on stereo/trigger")
+    p.add_argument("--image-link", default="triggered", choices=sorted(IMAGE_LINKS), help="how the images reach the learner "
+                   "and controller (saccade_bringup.graph.IMAGE_LINKS): pairs asked on stereo/trigger (the simulated graph's "
+                   "default), also the stream, or the stream only")
     p.add_argument("--json", type=Path, help="write the figures here")
     a = p.parse_args(argv)
     cores = os.cpu_count() or 1

@@ -56,7 +56,7 @@ from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_he
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
-from saccade_ros.node import spin_node
+from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
@@ -197,6 +197,7 @@ class ControllerNode(Node):
             response.status = CenterFeature.Response.STATUS_REFUSED
         finally:
             self._busy.release()
+            release_memory_soon()  # the request's SIFT of the whole pair: its buffers back to the system
         log_outcome(self.get_logger(), response.success, response.message, "warning")
         return response
 

@@ -57,7 +57,7 @@ from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_he
 from saccade_ros.head_ros import HeadTimeout
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import pan_tilt_rad
-from saccade_ros.node import spin_node
+from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg
 
@@ -199,6 +199,7 @@ class LearnerNode(Node):
             goal_handle.canceled()
         else:
             goal_handle.succeed()
+        release_memory_soon()  # the exploration's SIFT buffers, while the head rests
         return result
 
     def _report_failed(self, future: Future[None]) -> None:
@@ -322,6 +323,7 @@ class LearnerNode(Node):
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
         finally:
             self._busy.release()
+            release_memory_soon()  # the training's temporaries (K-means, trees) back to the system
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
 

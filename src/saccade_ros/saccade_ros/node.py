@@ -21,7 +21,9 @@ eProsima/Fast-DDS#5469, open for Fast DDS 2.14). ``FASTDDS_BUILTIN_TRANSPORTS=DE
 memory back.
 
 Every ``TRIM_PERIOD_S`` the spinning node hands its free heap pages back to the system
-(:func:`release_free_memory`, glibc's ``malloc_trim``). glibc gives a thread that finds its malloc
+(:func:`release_free_memory`, glibc's ``malloc_trim``), and soon after a node says that a burst of large
+temporaries is over (:func:`release_memory_soon`: a centring request's SIFT of the whole pair, some 60 MB
+a request kept in the arenas of OpenCV's threads until the next trim; a training's K-means and trees). glibc gives a thread that finds its malloc
 arena locked a new one (up to 8 per core, each a 64 MB heap), and the free pages of an arena stay
 resident: a node's memory then steps up by tens of MB at a random moment, hours in (measured in the
 soak: the controller flat at 510-515 MB for 7 minutes of centring, then +55 MB at once, and flat
@@ -33,6 +35,7 @@ from __future__ import annotations
 
 import ctypes
 import difflib
+import math
 import os
 import signal
 import sys
@@ -59,6 +62,7 @@ __all__ = [
     "init_ros",
     "malloc_thread_heaps",
     "release_free_memory",
+    "release_memory_soon",
     "spin_node",
 ]
 
@@ -71,6 +75,7 @@ _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 TRIM_PERIOD_S = 30.0
 """How often a spinning node hands its free heap pages back to the system (:func:`release_free_memory`)."""
 _HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap is one aligned 64 MB reservation
+_SOON: list[float] = [math.inf]  # when the spinning loop is asked to release free memory next (monotonic s)
 
 
 class StopSignals:
@@ -107,6 +112,12 @@ def release_free_memory() -> bool:
     burst of large temporaries takes tens of ms, later ones well under one); ``False`` where the C library is not glibc."""
     trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
     return bool(trim(ctypes.c_size_t(0))) if trim is not None else False
+
+
+def release_memory_soon(delay_s: float = 0.5) -> None:
+    """Ask the spinning node (:func:`spin_node`) to :func:`release_free_memory` ``delay_s`` from now: once a request's
+    large temporaries are freed and its answer is on its way (a trim while a thread allocates only delays it)."""
+    _SOON[0] = min(_SOON[0], time.monotonic() + float(delay_s))
 
 
 def malloc_thread_heaps(pid: int | str = "self") -> int:
@@ -220,7 +231,8 @@ def spin_node(
             try:
                 while not stop.is_set() and rclpy.ok():
                     executor.spin_once(timeout_sec=0.1)
-                    if time.monotonic() >= next_trim:
+                    if time.monotonic() >= min(next_trim, _SOON[0]):
+                        _SOON[0] = math.inf
                         release_free_memory()
                         next_trim = time.monotonic() + TRIM_PERIOD_S
             except ExternalShutdownException:
