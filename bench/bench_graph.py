@@ -66,6 +66,7 @@ from saccade_sim.rig import PtuSpec, load_rig
 TICKS = os.sysconf("SC_CLK_TCK")
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 READY_TIMEOUT_S = 180.0
+REST_S = 3.0  # the rest after the work before each node's memory is read
 
 
 def emulator_baud(overrides: dict[str, object]) -> int:
@@ -234,6 +235,7 @@ def work_run(setup: Setup, a: argparse.Namespace, work: Path, node: Node) -> dic
         t_explore = out["explore_started_monotonic"]
         explore_cpu = sampler.between(t_explore, t_explore + out["explore_seconds"])
         centre_cpu = sampler.between(out["trained_monotonic"], out["requests"][-1]["done_monotonic"]) if out["requests"] else {}
+        time.sleep(REST_S)  # the graph at rest after its work (a node hands a request's buffers back soon after it)
         rss = {n: rss_mb(p) for n, p in pids.items()}
         memory = {n: breakdown(p) for n, p in pids.items()}
     samples = SampleSet.load(work / "explore.samples")
