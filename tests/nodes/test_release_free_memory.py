@@ -84,3 +84,43 @@ def test_a_node_that_asks_gets_its_free_memory_released_soon(ros_domain_id: int)
     assert out.returncode == 0, out.stderr[-3000:]
     before, after = out.stdout.strip().splitlines()[-1].split()  # the node's own log lines come first
     assert float(before) - float(after) > 20.0, f"resident {before} MB after the burst, {after} MB a second after asking"
+
+
+_COMPILER = """
+import re
+from numba import njit
+from saccade_ros.node import release_library_pages
+
+def llvm_rss_mb():
+    total, inside = 0, False
+    for line in open("/proc/self/smaps"):
+        if re.match(r"^[0-9a-f]+-[0-9a-f]+ ", line):
+            inside = "libllvmlite" in line
+        elif inside and line.startswith("Rss:"):
+            total += int(line.split()[1])
+    return total / 1024
+
+@njit
+def twice(x):
+    return 2.0 * x + 1.0
+
+assert twice(3.0) == 7.0
+before = llvm_rss_mb()
+released = release_library_pages()
+after = llvm_rss_mb()
+
+@njit
+def thrice(x):  # LLVM compiles again: its pages come back from the page cache
+    return 3.0 * x
+
+assert thrice(2.0) == 6.0 and twice(1.0) == 3.0
+print(before, released / 1024, after, llvm_rss_mb())
+"""
+
+
+def test_the_compilers_pages_leave_the_resident_set_and_come_back_when_it_compiles_again() -> None:
+    out = subprocess.run([sys.executable, "-c", _COMPILER], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-3000:]
+    before, released, after, again = (float(v) for v in out.stdout.split())
+    assert before > 20.0 and released > 0.5 * before and after < 0.5 * before, (before, released, after)
+    assert again > after  # compiling used LLVM's code again

@@ -155,6 +155,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"warming up the search failed: {error}")
             return
         self.get_logger().info(f"search compiled and ready ({seconds:.1f} s)")
+        release_memory_soon()  # the compiler's pages and the compilation's temporaries
 
     def _learn(self, result: CentringResult, before: object) -> None:
         mode = choice(self, "lifelong_mode")

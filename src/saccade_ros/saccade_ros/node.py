@@ -23,7 +23,10 @@ memory back.
 Every ``TRIM_PERIOD_S`` the spinning node hands its free heap pages back to the system
 (:func:`release_free_memory`, glibc's ``malloc_trim``), and soon after a node says that a burst of large
 temporaries is over (:func:`release_memory_soon`: a centring request's SIFT of the whole pair, some 60 MB
-a request kept in the arenas of OpenCV's threads until the next trim; a training's K-means and trees). glibc gives a thread that finds its malloc
+a request kept in the arenas of OpenCV's threads until the next trim; a training's K-means and trees).
+Each time it also unmaps the pages of numba's compiler it holds (:func:`release_library_pages`: LLVM's code,
+some 70 MB, is needed only while a model's code is compiled or loaded from numba's cache; the pages stay in
+the system's page cache, shared, and come back from there when the next compilation needs them). glibc gives a thread that finds its malloc
 arena locked a new one (up to 8 per core, each a 64 MB heap), and the free pages of an arena stay
 resident: a node's memory then steps up by tens of MB at a random moment, hours in (measured in the
 soak: the controller flat at 510-515 MB for 7 minutes of centring, then +55 MB at once, and flat
@@ -61,7 +64,9 @@ __all__ = [
     "StopSignals",
     "init_ros",
     "malloc_thread_heaps",
+    "COMPILER_LIBRARIES",
     "release_free_memory",
+    "release_library_pages",
     "release_memory_soon",
     "spin_node",
 ]
@@ -75,6 +80,9 @@ _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 TRIM_PERIOD_S = 30.0
 """How often a spinning node hands its free heap pages back to the system (:func:`release_free_memory`)."""
 _HEAP_BYTES = 64 << 20  # glibc's HEAP_MAX_SIZE on 64-bit: a thread arena's heap is one aligned 64 MB reservation
+COMPILER_LIBRARIES = ("libllvmlite",)
+"""Shared libraries a node needs only at times: numba's LLVM, while compiling (:func:`release_library_pages`)."""
+_MADV_DONTNEED = 4
 _SOON: list[float] = [math.inf]  # when the spinning loop is asked to release free memory next (monotonic s)
 
 
@@ -112,6 +120,33 @@ def release_free_memory() -> bool:
     burst of large temporaries takes tens of ms, later ones well under one); ``False`` where the C library is not glibc."""
     trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
     return bool(trim(ctypes.c_size_t(0))) if trim is not None else False
+
+
+def release_library_pages(names: Sequence[str] = COMPILER_LIBRARIES) -> int:
+    """Unmap this process's pages of the shared libraries whose path holds one of ``names``: ``madvise(MADV_DONTNEED)``
+    on each of their read-only mappings that holds no page of its own (a relocated one does: it is left alone), so
+    the pages leave the resident set and stay in the page cache, shared, until the library is used again. Returns
+    the kB unmapped (0 where ``/proc/self/smaps`` or ``madvise`` is missing)."""
+    try:
+        text = Path("/proc/self/smaps").read_text()
+        madvise = ctypes.CDLL(None, use_errno=True).madvise
+    except (OSError, AttributeError):
+        return 0
+    madvise.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
+    released, current = 0, None
+    for line in text.splitlines():
+        fields = line.split()
+        if len(fields) >= 5 and "-" in fields[0] and ":" not in fields[0]:  # a mapping's header line
+            wanted = len(fields) >= 6 and any(n in fields[5] for n in names) and "w" not in fields[1]
+            start, end = (int(x, 16) for x in fields[0].split("-"))
+            current = [start, end, 0, 0] if wanted else None  # start, end, Rss kB, Private_Dirty kB
+        elif current is not None and fields[0] in ("Rss:", "Private_Dirty:"):
+            current[2 if fields[0] == "Rss:" else 3] = int(fields[1])
+            if fields[0] == "Private_Dirty:" and current[3] == 0 and current[2] > 0:
+                if madvise(current[0], current[1] - current[0], _MADV_DONTNEED) == 0:
+                    released += current[2]
+                current = None
+    return released
 
 
 def release_memory_soon(delay_s: float = 0.5) -> None:
@@ -234,6 +269,7 @@ def spin_node(
                     if time.monotonic() >= min(next_trim, _SOON[0]):
                         _SOON[0] = math.inf
                         release_free_memory()
+                        release_library_pages()
                         next_trim = time.monotonic() + TRIM_PERIOD_S
             except ExternalShutdownException:
                 pass
