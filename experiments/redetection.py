@@ -247,7 +247,7 @@ def summary(rows: list[Row], success_deg: float) -> dict[str, Any]:
         "false_centred": sum(r.status == "CENTRED" and r.final_truth_deg > success_deg for r in rows),
         "false_centred_above_1_2_deg": sum(r.status == "CENTRED" and r.final_truth_deg > 1.2 for r in rows),
         "saccades": len(saccades),
-        "windowed_fraction": float(np.mean([w for r in rows for w in r.windowed])) if saccades else math.nan,
+        "windowed_pct": 100.0 * float(np.mean([w for r in rows for w in r.windowed])) if saccades else math.nan,
         "detect_cpu_ms_median": 1e3 * statistics.median(cpu) if cpu else math.nan,
         "detect_wall_ms_median": 1e3 * statistics.median(wall) if wall else math.nan,
         "outside_over_bound_below_1_pct": 100.0 * float(np.mean(h < 1.0)) if h.size else math.nan,
@@ -293,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
             s = metrics[world][rule]
             table.append([world, rule, s["requests"], s["truth_within_060_pct"], s["truth_within_020_pct"], s["lost_pct"],
                           f"{s['false_accepts']} / {s['accepted_saccades']}", s["false_centred"], s["detect_cpu_ms_median"],
-                          s["detect_wall_ms_median"], s["windowed_fraction"], s["outside_over_bound_below_1_pct"]])  # fmt: skip
+                          s["detect_wall_ms_median"], s["windowed_pct"], s["outside_over_bound_below_1_pct"]])  # fmt: skip
         rep.metrics["worlds"] = {k2: {k3: v3 for k3, v3 in v2.items() if k3 != "rows"} for k2, v2 in metrics.items()}
         rep.metrics["rows"] = {k2: v2["rows"] for k2, v2 in metrics.items()}
         print(world, {rule: {k3: metrics[world][rule][k3] for k3 in ("truth_within_060_pct", "lost_pct", "false_accepts",
@@ -305,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.section("Both rules on the same requests", (
         markdown_table(["world", "rule", "requests", "truth ≤ 0.60° %", "truth ≤ 0.20° %", "lost %", "false accepts / accepted saccades",
                         "answered centred, truth > 0.60°", "detection CPU ms / saccade", "detection wall ms / saccade",
-                        "windowed saccades", "bound crossed outside the window %"], table, ".1f")
+                        "saccades decided in the window %", "bound crossed outside the window %"], table, ".1f")
         + f"\n\nDS1 {n_saccades} saccades, K = {model.n_prototypes_}; {n} requests per world from home, each under both rules. "
         f"First saccades paired (same target, same images): {pairs}. A false accept is a re-detection more than {FALSE_PX:g} px "
         "from the truth in either image, or any re-detection while the occluder covers the target. CPU: process time of SIFT "

@@ -82,3 +82,27 @@ def test_quick_centring_report(tmp_path: pathlib.Path, experiment_data: pathlib.
     assert all(r["final_truth_px"] is not None for r in requests)  # every request measured against the ground truth
     report = (out / "report.md").read_text()
     assert "ours beside the paper" in report and "5.5 px = 0.60°" in report and "/tmp" not in report
+
+
+@pytest.mark.slow
+def test_quick_redetection_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
+    """Both re-detection rules on the same requests: the window's decides nothing the whole image's refuses, a covered
+    target is lost under both, and the window costs a fraction of the whole pair's SIFT."""
+    out = tmp_path / "redetection"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / "redetection.py"), "--quick", "--requests", "5", "--no-progress",
+         "--out", str(out), "--data", str(experiment_data), "--worlds", "exposure+jpeg,occluded"],
+        cwd=ROOT, capture_output=True, text=True, timeout=280, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    worlds = json.loads((out / "metrics.json").read_text())["worlds"]
+    assert set(worlds) == {"exposure+jpeg", "occluded"}
+    for name, world in worlds.items():
+        assert world["paired_first_saccade"]["window_only"] == 0, name
+        for rule in ("image", "window"):
+            assert world[rule]["requests"] == 5 and world[rule]["false_accepts"] == 0 and world[rule]["false_centred"] == 0
+    assert worlds["occluded"]["window"]["lost_pct"] == worlds["occluded"]["image"]["lost_pct"] == 100.0
+    clear = worlds["exposure+jpeg"]
+    assert clear["window"]["lost_pct"] <= clear["image"]["lost_pct"] and clear["window"]["windowed_pct"] > 50.0
+    assert clear["window"]["detect_cpu_ms_median"] < 0.5 * clear["image"]["detect_cpu_ms_median"]
+    assert "Both rules on the same requests" in (out / "report.md").read_text()
