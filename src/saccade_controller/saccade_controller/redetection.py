@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.targets import CentringTarget, _pixel, patches_of
-from saccade_controller.windows import mono
+from saccade_controller.windows import mono, window_bounds
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_centred, to_image
 from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
@@ -160,8 +160,11 @@ def _described(
     inside = (grid[..., 0] >= 0) & (grid[..., 1] >= 0) & (grid[..., 0] <= size[0] - 1) & (grid[..., 1] <= size[1] - 1)
     if not inside.any():
         return None, math.nan, None
+    # described in a window around the guess: the whole image's descriptors (saccade_controller.windows), at a fraction
+    # of the cost of SIFT's pyramid of the whole image
+    x0, y0, x1, y1 = window_bounds(guess, g + 1.0, max(float(keypoint[0]), 1.0), size)
     try:
-        descriptors = extractor.describe(image, grid[inside], *keypoint)
+        descriptors = extractor.describe(np.ascontiguousarray(image[y0:y1, x0:x1]), grid[inside] - (x0, y0), *keypoint)
     except ValueError:
         return None, math.nan, None
     d = np.full(inside.shape, np.inf)
