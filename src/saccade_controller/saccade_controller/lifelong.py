@@ -6,7 +6,8 @@ motion vector ``(s(t), s(t+1), p_l(t), p_r(t)) -> (p_l(t+1), p_r(t+1))``, with t
 and the re-detected pixels. Optionally (``use_all_vectors``) every feature matched
 across the centring saccade (:func:`~saccade_learner.matching.match_saccade`, all four mutual
 pairings) is an observation too; the target's own vector is then included once (it is added when the
-matcher did not find it). Observations are written into the prototype memory with
+matcher did not find it), and a saccade whose re-detection kept only its windows' features
+(``SaccadeStep.windowed``) has the whole pair after it extracted for this. Observations are written into the prototype memory with
 ``model.add_prototypes(inputs, outputs, mode)``: ``"append"`` grows the memory by one prototype per
 observation; ``"replace"`` overwrites, per observation, the most similar prototype in the 12-D
 joint space, so the memory size stays fixed. Lost, diverged or unverified saccades give nothing.

@@ -80,6 +80,12 @@ class RedetectionOptions:
     described position within ``confirm_px`` of the expected one (the appearance of a feature moved
     from the edge of the view to its centre changes more than 150 allows; an impostor that close to
     an accurate expectation is the same image structure).
+
+    ``scope`` ["window"]: see the module docstring; ``window_max_novelty`` [3]: a plan whose
+    ``novelty`` (``ForwardModel.novelty``: about 1 within the training data) is above it re-detects in
+    the whole pair; ``window_max_fraction`` [0.5]: windows that would cover more of the pair than this
+    give way to the whole pair (as cheap); ``window_fallback`` [True]: a target the window rule refuses
+    is looked for in the whole pair by the whole-image rule before it counts as lost.
     """
 
     radius: float | None = None  # px; None: a twentieth of the image width
