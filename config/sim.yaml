@@ -16,6 +16,6 @@ sim:
     joint_names: [ptu_pan, ptu_tilt]
     image_reliability: reliable     # reliable | best_effort (a reliable writer also serves sensor-data subscribers)
     render_unsubscribed: false      # render only while someone subscribes to an image topic
-    capture_mode: stream_and_request  # the 15 Hz stream, and a pair at once on stereo/trigger | stream | on_request (only those)
+    capture_mode: on_request        # a pair only when asked on stereo/trigger (the graph's nodes ask) | stream_and_request (also the 15 Hz stream, for a viewer) | stream
     compressed_format: png          # .../image_raw/compressed: png (lossless) | jpeg (about 4x smaller)
     jpeg_quality: 90

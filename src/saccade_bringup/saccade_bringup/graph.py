@@ -55,19 +55,18 @@ class NodeSpec:
 
 IMAGE_LINKS: dict[str, dict[str, dict[str, object]]] = {
     "raw": {"sim": {"capture_mode": "stream"}, "head": {"capture_trigger": False}},
-    "stream_triggered": {},  # the parameter files' defaults: sim stream_and_request, learner/controller capture_trigger
-    "triggered": {"sim": {"capture_mode": "on_request"}, "head": {"capture_trigger": True}},  # simulated_graph's default
+    "stream_triggered": {"sim": {"capture_mode": "stream_and_request"}, "head": {"capture_trigger": True}},
+    "triggered": {},  # the parameter files' defaults: sim on_request, learner/controller capture_trigger
     "triggered_png": {"sim": {"capture_mode": "on_request", "compressed_format": "png"},
                       "head": {"capture_trigger": True, "image_transport": "compressed"}},
     "triggered_jpeg": {"sim": {"capture_mode": "on_request", "compressed_format": "jpeg"},
                        "head": {"capture_trigger": True, "image_transport": "compressed"}},
 }  # fmt: skip
 """How the images reach the learner and controller (``simulated_graph(image_link=...)``): one pair per capture asked
-on ``stereo/trigger`` (``triggered``, the default: the graph's own nodes ask for every pair they use, and a resting
-graph renders and sends nothing: 2 % of a core for the sim instead of 7 %, 2 % each for the learner and the
-controller instead of 4-5 %, measured with ``bench/bench_graph.py``); the stream plus a pair at once on request (the
-parameter files' defaults, for a viewer that wants the live picture); the raw stream only; the requested pairs as PNG
-or JPEG."""
+on ``stereo/trigger`` (``triggered``, the parameter files' and the default: the graph's own nodes ask for every pair
+they use, and a resting graph renders and sends nothing: 2 % of a core for the sim instead of 7 %, 2 % each for the
+learner and the controller instead of 4-5 %, measured with ``bench/bench_graph.py``); the stream plus a pair at once
+on request (for a viewer that wants the live picture); the raw stream only; the requested pairs as PNG or JPEG."""
 
 
 def simulated_graph(
