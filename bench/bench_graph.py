@@ -270,6 +270,15 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
         parts["total"].append(st["search_s"] + beyond + st["capture_s"] + st["detect_s"])
     lat = [r["latency_s"] for r in out["requests"]]
     n_requests = max(len(out["requests"]), 1)
+    # a request's latency: the unit's own motion of its saccades, their software, and the rest (the capture and SIFT of
+    # the view the target is picked in, the pick, the answer on its way back)
+    latency_parts: dict[str, list[float]] = {"the unit's motion": [], "saccades' software": [], "the view, the pick, the answer": []}
+    for r in out["requests"]:
+        unit = sum(unit_floor(ptu, baud, tuple(st["start_deg"]), tuple(st["target_deg"])) for st in r["steps"])
+        steps_s = sum(st["search_s"] + st["move_s"] + st["capture_s"] + st["detect_s"] for st in r["steps"])
+        latency_parts["the unit's motion"].append(unit)
+        latency_parts["saccades' software"].append(steps_s - unit)
+        latency_parts["the view, the pick, the answer"].append(r["latency_s"] - steps_s)
     return {
         "rig": a.rig, "saccades_per_s": rate, "floor_saccades_per_s": 1 / floor,
         "exploration_fraction_of_floor": rate * floor, "exploration_steady_fraction_of_floor": steady * steady_floor,
@@ -277,6 +286,7 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
         "center_latency_s_median": statistics.median(lat) if lat else None,
         "centring_software_s_median": statistics.median(parts["total"]) if steps else None,
         "centring_software_parts_s_median": {k: statistics.median(v) for k, v in parts.items()} if steps else {},
+        "center_latency_parts_s_median": {k: statistics.median(v) for k, v in latency_parts.items()} if lat else {},
         "centring_saccades": len(steps), "requests": len(lat),
         "cpu_s_per_saccade": {n: v / a.saccades for n, v in run_out["explore_cpu"].items()},
         "cpu_s_per_request": {n: v / n_requests for n, v in run_out["centre_cpu"].items()},
@@ -302,7 +312,8 @@ def report(label: str, f: dict[str, Any], reference: dict[str, Any] | None) -> N
           + f"; all {sum(f['cpu_s_per_saccade'].values()):.3f}")  # fmt: skip
     print("CPU seconds per centring request: " + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_request"].items()))
     if f["center_latency_s_median"] is not None:
-        print(f"center_feature latency median {f['center_latency_s_median']:.3f} s{vs('center_latency_s_median')}")
+        print(f"center_feature latency median {f['center_latency_s_median']:.3f} s{vs('center_latency_s_median')}: "
+              + ", ".join(f"{k} {v:.3f}" for k, v in f["center_latency_parts_s_median"].items()))  # fmt: skip
         print(f"centring software per saccade, median {f['centring_software_s_median']:.3f} s{vs('centring_software_s_median')} "
               "[target <= 0.05 s]: " + ", ".join(f"{k} {v:.4f}" for k, v in f["centring_software_parts_s_median"].items()))  # fmt: skip
     print(f"idle CPU of the resting graph: {100 * f['idle_cpu_fraction']:.1f} % of one core [target <= 10 %]: "
