@@ -5,7 +5,7 @@
 
 An exploration of ``--saccades`` on the simulated head (the ``lab`` scene, the default rig); for every
 saccade each detector describes the pairs before and after it and the project's matching
-(:func:`saccade_learner.matching.match_saccade`: mutual best matches in all four pairings, Lowe's
+(:func:`saccade_model.matching.match_saccade`: mutual best matches in all four pairings, Lowe's
 ratio) makes its motion vectors, scored against the simulator's ground truth (the 3-D point behind
 each left pixel before the saccade, projected after it). Binary descriptors (ORB) are unpacked to
 bits, so the L2 distance the matching uses is the square root of their Hamming distance (the same
@@ -33,7 +33,7 @@ import numpy.typing as npt
 
 from saccade_core.head import StereoPair
 from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures, match_saccade
+from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures, match_saccade
 from saccade_sim.head import SimulatedHead
 
 Detect = Callable[[npt.NDArray[np.uint8]], Features]

@@ -58,7 +58,7 @@ from saccade_bringup.demo import run, summary
 from saccade_bringup.graph import IMAGE_LINKS, Graph, simulated_graph
 from saccade_interfaces.action import Explore
 from saccade_interfaces.srv import CenterFeature
-from saccade_learner.samples import SampleSet
+from saccade_model.samples import SampleSet
 from saccade_ptu_driver.protocol import Axis, axis_command, encode
 from saccade_sim.motion import move_duration
 from saccade_sim.rig import PtuSpec, load_rig
@@ -73,7 +73,7 @@ def emulator_baud(overrides: dict[str, object]) -> int:
     """The sim's ``emulator_baud``: an override, else its parameter file's (0: an unpaced line)."""
     if "emulator_baud" in overrides:
         return int(overrides["emulator_baud"])  # type: ignore[call-overload]
-    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["sim"]["ros__parameters"]["emulator_baud"])
+    return int(yaml.safe_load((CONFIG / "sim.yaml").read_text())["/**"]["ros__parameters"]["emulator_baud"])
 
 
 def unit_floor(ptu: PtuSpec, baud: int, start: tuple[float, float], target: tuple[float, float]) -> float:
@@ -154,8 +154,8 @@ _WARM_UP = """
 from saccade_controller.planning import ModelPlanner
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import explore
-from saccade_learner.forward_model import ForwardModel
-from saccade_learner.samples import SampleSet, SampleSetMetadata
+from saccade_model.forward_model import ForwardModel
+from saccade_model.samples import SampleSet, SampleSetMetadata
 from saccade_sim.head import SimulatedHead
 
 head, records = SimulatedHead(), []

@@ -52,7 +52,7 @@ from saccade_controller.planning import ModelPlanner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.targets import random_target
 from saccade_controller.windows import EDGE_PX, window_bounds
-from saccade_learner.matching import FeatureExtractor, MatchOptions
+from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
 
 FloatArray = npt.NDArray[np.float64]

@@ -13,9 +13,12 @@
   <exec_depend>saccade_interfaces</exec_depend>
   <exec_depend>saccade_sim</exec_depend>
   <exec_depend>saccade_ptu_driver</exec_depend>
+  <exec_depend>saccade_stereo_camera</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>saccade_learner</exec_depend>
+  <exec_depend>saccade_model</exec_depend>
   <exec_depend>saccade_controller</exec_depend>
+  <exec_depend>saccade_description</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

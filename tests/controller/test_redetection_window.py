@@ -22,7 +22,7 @@ from saccade_controller.redetection import RedetectionOptions, redetect
 from saccade_controller.targets import CentringTarget, random_target
 from saccade_controller.windows import window_bounds, window_features, windowed_pair
 from saccade_core.head import HeadState
-from saccade_learner.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
+from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 from saccade_sim.head import SimulatedHead
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "experiments"))

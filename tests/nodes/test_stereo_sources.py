@@ -12,10 +12,10 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 
+from saccade_ros.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
+from saccade_ros.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_ros.images_ros import image_to_msg
 from saccade_ros.messages import cdr_header_stamp, image_from_message
-from saccade_stereo_camera.calibration import CalibrationError, CameraCalibration, load_calibration, save_calibration
-from saccade_stereo_camera.camera_info_ros import calibration_from_camera_info, camera_info_from_calibration
 from saccade_stereo_camera.sources import (
     CapturePair,
     ImageFolderPair,
@@ -222,7 +222,7 @@ def test_image_messages_round_trip() -> None:
 
 
 def test_cdr_header_stamp_reads_the_stamp_of_serialised_images_without_decoding_them() -> None:
-    msg = image_to_msg(pattern(3, 1), "mono8", stamp=Time(sec=1765700000, nanosec=123456789), frame_id="stereo_left_optical")
+    msg = image_to_msg(pattern(3, 1), "mono8", stamp=Time(sec=1765700000, nanosec=123456789), frame_id="left_camera_optical_frame")
     raw = serialize_message(msg)
     assert cdr_header_stamp(raw) == (1765700000, 123456789)
     big_endian = b"\x00\x00\x00\x00" + (1765700001).to_bytes(4, "big") + (7).to_bytes(4, "big")

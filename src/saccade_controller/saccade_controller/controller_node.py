@@ -7,9 +7,11 @@ is drawn again, :func:`saccade_controller.centring.reachable_random_target`), is
 through a :class:`~saccade_ros.head_ros.RosHead`, in a closed loop: corrective saccades while
 the re-detected error is above ``tolerance_deg`` (at most ``max_saccades``), success only within
 ``success_deg``; the response lists every saccade. Topic ``look_at``
-(geometry_msgs/PointStamped, a pixel of the left image: e.g. an image viewer's click) does the same.
+(geometry_msgs/PointStamped, a pixel of the left image) does the same, and so does a click on the left
+image in rqt_image_view (geometry_msgs/Point on ``look_at_click_topic``, ``stereo/left/image_raw_mouse_left``).
 Every saccade is published on ``saccades`` (saccade_interfaces/Saccade) and drawn on
-``controller/debug_image`` (predicted vs re-detected positions). Life-long learning (paper sec. 7):
+``controller/debug_image`` (the image after the last saccade, stamped with its stamp and camera frame: the
+target's start, predicted and re-detected positions and the image centre). Life-long learning (paper sec. 7):
 parameter ``lifelong_mode`` off/append/replace; the model file is saved atomically every
 ``save_every`` learned saccades. The model file is reloaded when it changes on disk (e.g. after
 ``learner/train``). Requests are refused with a clear message when no model is loaded, the pixel is
@@ -25,7 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import Point, PointStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import Image
@@ -43,24 +45,25 @@ from saccade_controller.lifelong import LifelongLearner
 from saccade_controller.planning import ModelPlanner, Planner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
-from saccade_controller.targets import nearest_target
-from saccade_core.pixels import to_centred
+from saccade_controller.targets import CentringTarget, nearest_target
+from saccade_core.pixels import to_centred, to_image
 from saccade_core.saccade_record import KIND_CENTER, SaccadeRecord
 from saccade_interfaces.msg import CentringSaccade, Saccade
 from saccade_interfaces.srv import CenterFeature
-from saccade_learner.forward_model import ForwardModel, ModelFileError
-from saccade_learner.matching import FeatureExtractor
-from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.visualize import draw_vectors
+from saccade_model.forward_model import ForwardModel, ModelFileError
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.visualize import draw_centring
+from saccade_ros.endpoints import RELIABLE, EndpointTable, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
-from saccade_ros.head_ros import HeadTimeout
-from saccade_ros.images_ros import image_to_msg
+from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
+from saccade_ros.images_ros import pair_image_msg
+from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
 
-__all__ = ["ControllerNode", "PARAMETERS", "main"]
+__all__ = ["ControllerNode", "ENDPOINTS", "PARAMETERS", "main"]
 
 NODE_NAME = "controller"
 
@@ -87,11 +90,29 @@ PARAMETERS: ParameterTable = (
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
+    ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
+                                                                     "at, as rqt_image_view publishes them ('' for none)")),
     ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
-                                  "baseline with nominal_focal_length_px (for comparison)", ("learned", "geometric"), read_only=False)),
+                                  "baseline with nominal_focal_length_px and the axis directions the model learned (for "
+                                  "comparison)", ("learned", "geometric"), read_only=False)),
     ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
                                             "pixels per degree", 0.0, 100000.0, read_only=False)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *HEAD_ENDPOINTS,
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every centring saccade, with its "
+              "target, predicted and achieved errors"),
+    publishes("controller/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the target before and after the "
+              "latest request, drawn on the left image"),
+    service("controller/center_feature", "saccade_interfaces/srv/CenterFeature", "centre a feature (a left pixel, optionally "
+            "the right one, or a random visible one) closed-loop; every saccade in the response"),
+    subscribes("look_at", "geometry_msgs/msg/PointStamped", RELIABLE.format(depth=1), "a pixel of the left image to centre "
+               "(x, y in image pixels: a click in an image view)"),
+    subscribes("stereo/left/image_raw_mouse_left", "geometry_msgs/msg/Point", RELIABLE.format(depth=1), "rqt_image_view's "
+               "clicks on the left image: look there (the topic is the look_at_click_topic parameter)"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 class ControllerNode(Node):
@@ -102,7 +123,7 @@ class ControllerNode(Node):
         declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        self.match_options = match_options(self)
+        self.match_options = MatchOptions(ratio=match_ratio(self))
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         radius = float(p("redetect_radius_px").value)
@@ -120,6 +141,9 @@ class ControllerNode(Node):
         group = MutuallyExclusiveCallbackGroup()
         self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group)
         self.create_subscription(PointStamped, "look_at", self._on_look_at, 1, callback_group=group)
+        click_topic = str(p("look_at_click_topic").value)
+        if click_topic:  # rqt_image_view: a left click on <image topic> publishes <image topic>_mouse_left (pixels)
+            self.create_subscription(Point, click_topic, self._on_click, 1, callback_group=group)
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
         self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})")
@@ -163,6 +187,8 @@ class ControllerNode(Node):
             return
         self.lifelong.mode = mode  # type: ignore[assignment]
         self.lifelong.use_all_vectors = bool(self.get_parameter("lifelong_all_vectors").value)
+        # an observation the model did not see coming to within the success bound moved on its own: not learned
+        self.lifelong.max_surprise_px = float(self.get_parameter("success_deg").value) * self.model.pixels_per_degree
         if self.lifelong.observe(result, before).size == 0:  # type: ignore[arg-type]
             return
         self._learned_since_save += 1
@@ -176,13 +202,20 @@ class ControllerNode(Node):
     # --- requests -------------------------------------------------------------------------------
 
     def _on_look_at(self, msg: PointStamped) -> None:
+        self._look_at(msg.point.x, msg.point.y)
+
+    def _on_click(self, msg: Point) -> None:
+        self._look_at(msg.x, msg.y)
+
+    def _look_at(self, x: float, y: float) -> None:
         request = CenterFeature.Request()
-        request.left_pixel.x, request.left_pixel.y = msg.point.x, msg.point.y
+        request.left_pixel.x, request.left_pixel.y = x, y
         response = self._on_center(request, CenterFeature.Response())
         log_outcome(self.get_logger(), response.success, f"look_at: {response.message}", "warning")
 
     def _on_center(self, request: CenterFeature.Request, response: CenterFeature.Response) -> CenterFeature.Response:
         response.achieved_error = response.predicted_error = response.achieved_error_deg = float("nan")
+        response.target_offset_px = float("nan")
         response.status = CenterFeature.Response.STATUS_REFUSED
         if not self._busy.acquire(blocking=False):
             response.message = "refused: a saccade is already in progress"
@@ -223,12 +256,16 @@ class ControllerNode(Node):
                                     to_centred(pixels[2:], size) if request.has_right_pixel else None,
                                     radius=float(self.get_parameter("pick_radius_px").value),
                                     match_options=self.match_options, image_coordinates=True)  # fmt: skip
+        _fill_target(response, target, None if request.random_feature else (pixels, request.has_right_pixel), size)
         p = self.get_parameter
         options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
                                   max_saccades=int(p("max_saccades").value))  # fmt: skip
         result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
                                 extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
         _fill_response(response, result, request, size)
+        if not request.random_feature:
+            response.message += (f" (target: the correspondence at left ({response.target_left_pixel.x:.1f}, "
+                                 f"{response.target_left_pixel.y:.1f}) px, {response.target_offset_px:.1f} px from the request)")  # fmt: skip
         if refused:
             response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach, drawn again)"
         self._publish(result, size, pair.stamp, before)
@@ -241,7 +278,9 @@ class ControllerNode(Node):
             return ModelPlanner(self.model, self.search)
         focal = float(self.get_parameter("nominal_focal_length_px").value)
         focal = focal if focal > 0 else self.model.pixels_per_degree * 180.0 / math.pi
-        return GeometricBaseline(focal, self.head.limits).planner()
+        geometry = self.model.geometry_  # which way the axes turn, as the model learned it (a driver may invert the pan)
+        signs = geometry.command_signs if geometry is not None else (1.0, 1.0)
+        return GeometricBaseline(focal, self.head.limits, signs).planner()
 
     def close(self) -> None:
         """When the node stops: a request in progress ends at once (its move or capture raises)."""
@@ -260,15 +299,30 @@ class ControllerNode(Node):
             self._saccades.publish(saccade_msg(record, size, start_stamp=start_stamp, end_stamp=step.after_stamp,
                                                command_stamp=step.command_stamp, predicted_error=step.predicted_error,
                                                achieved_error=step.achieved_error, success=found,
-                                               message=step.found.message if step.found is not None else "not verified"))  # fmt: skip
+                                               message=step.found.message if step.found is not None else "not verified",
+                                               frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
             start_stamp = step.after_stamp
         last = result.last
         if self._debug.get_subscription_count() > 0 and last is not None and last.after is not None and last.predicted_left is not None:
-            image = self.head.capture().left
-            t = result.target
-            after_left = result.left if result.left is not None else t.left
-            picture = draw_vectors(image, t.left[None, :], after_left[None, :], predicted=last.predicted_left[None, :])
-            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+            pair = self.head.capture()
+            picture = draw_centring(pair.left, last.left, last.predicted_left, result.left)  # the last saccade's start, prediction, outcome
+            self._debug.publish(pair_image_msg(picture, "bgr8", pair))  # the shown image's stamp and camera frame
+
+
+def _fill_target(response: CenterFeature.Response, target: CentringTarget, requested: tuple[list[float], bool] | None,
+                 size: tuple[int, int]) -> None:  # fmt: skip
+    """The target taken (image pixels) and, for a named pixel, how far it lies from the request (px)."""
+    left, right = to_image(target.left, size), to_image(target.right, size)
+    response.target_left_pixel.x, response.target_left_pixel.y = float(left[0]), float(left[1])
+    response.target_right_pixel.x, response.target_right_pixel.y = float(right[0]), float(right[1])
+    if requested is None:
+        response.target_offset_px = float("nan")
+        return
+    pixels, with_right = requested
+    offset = math.hypot(left[0] - pixels[0], left[1] - pixels[1])
+    if with_right:
+        offset = max(offset, math.hypot(right[0] - pixels[2], right[1] - pixels[3]))
+    response.target_offset_px = float(offset)
 
 
 def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request,

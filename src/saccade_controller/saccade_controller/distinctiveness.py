@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from saccade_learner.matching import Features, StereoFeatures
+from saccade_model.matching import Features, StereoFeatures
 
 __all__ = ["SAME_PLACE_PX", "TAIL_NEIGHBOURS", "UNSEEN_PROBABILITY", "Distinctiveness", "distinctiveness", "unseen_bound"]
 

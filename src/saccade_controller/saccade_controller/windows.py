@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from saccade_core.head import StereoPair
 from saccade_core.pixels import to_image
-from saccade_learner.matching import FeatureExtractor, Features, StereoFeatures
+from saccade_model.matching import FeatureExtractor, Features, StereoFeatures
 
 if TYPE_CHECKING:
     from saccade_controller.redetection import RedetectionOptions

@@ -4,7 +4,7 @@ Action ``learner/explore`` (saccade_interfaces/Explore): runs :func:`saccade_lea
 through a :class:`~saccade_ros.head_ros.RosHead`, appending every saccade durably to the sample
 set (resumed if it exists) and sending feedback per saccade; cancel stops after the current saccade.
 Service ``learner/train`` (saccade_interfaces/Train): fits the forward model on a sample set
-(:func:`saccade_learner.training.train_forward_model`) and writes the model file atomically.
+(:func:`saccade_model.training.train_forward_model`) and writes the model file atomically.
 Topics: ``saccades`` (saccade_interfaces/Saccade, one per saccade), ``learner/debug_image``
 (sensor_msgs/Image bgr8: the motion vectors of the latest saccade, like the paper's Fig. 2).
 
@@ -44,24 +44,25 @@ from saccade_interfaces.srv import Train
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
-from saccade_learner.forward_model import ModelFileError
-from saccade_learner.matching import FeatureExtractor
 from saccade_learner.observer_ros import RawPair, RosObserver
-from saccade_learner.params_ros import MATCH_PARAMETERS, match_options
-from saccade_learner.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
-from saccade_learner.sandbox import PathRefused, request_path
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
-from saccade_learner.training import train_forward_model
-from saccade_learner.visualize import draw_vectors
+from saccade_model.forward_model import ModelFileError
+from saccade_model.matching import FeatureExtractor, MatchOptions
+from saccade_model.samples import SampleSet, SampleSetError, SampleSetMetadata, SampleSetWriter
+from saccade_model.training import Plausibility, train_forward_model
+from saccade_model.visualize import draw_vectors
+from saccade_ros.endpoints import RELIABLE, EndpointTable, action, publishes, service, subscribes
 from saccade_ros.head_parameters_ros import HEAD_PARAMETERS, log_outcome, ros_head
-from saccade_ros.head_ros import HeadTimeout
-from saccade_ros.images_ros import image_to_msg
+from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
+from saccade_ros.images_ros import pair_image_msg
+from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
 from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.saccade_msg_ros import saccade_msg
+from saccade_ros.sandbox import PathRefused, request_path
 
-__all__ = ["LearnerNode", "PARAMETERS", "main"]
+__all__ = ["ENDPOINTS", "LearnerNode", "PARAMETERS", "main"]
 
 NODE_NAME = "learner"
 
@@ -84,6 +85,10 @@ PARAMETERS: ParameterTable = (
                                "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
                                "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
+    ("max_heldout_median_deg", 0.2, floats("train: a model whose median held-out error exceeds this is refused (the previous "
+                                           "one kept), deg", 0.001, 30.0, read_only=False)),
+    ("max_heldout_p90_deg", 1.8, floats("train: a model whose 90th-percentile held-out error exceeds this is refused, deg",
+                                        0.001, 90.0, read_only=False)),
     ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
                             "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
     ("observe_left_topic", "stereo/left/image_raw", text("observe: left images (sensor_msgs/Image; .../compressed: CompressedImage)")),
@@ -91,6 +96,26 @@ PARAMETERS: ParameterTable = (
     ("observe_settle_s", 0.1, floats("observe: the joints must rest this long before a stereo pair is a view, s", 0.0, 10.0)),
     ("observe_tolerance_deg", 1e-3, floats("observe: joint states within this of a run's first one count as resting, deg", 0.0, 10.0)),
 )  # fmt: skip
+
+ENDPOINTS: EndpointTable = (
+    *HEAD_ENDPOINTS,
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every exploratory (or observed) saccade, "
+              "its motion vectors included"),
+    publishes("learner/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the matched motion vectors of the "
+              "latest saccade drawn on its left image (the paper's Fig. 2)"),
+    action("learner/explore", "saccade_interfaces/action/Explore", "explore N saccades, appending to dataset; feedback per saccade"),
+    service("learner/train", "saccade_interfaces/srv/Train", "prototypes and the forward model from the sample set, written to "
+            "model_path; held-out and training RMS"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the states to segment",
+               "observe true"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the targets someone else commands",
+               "observe true"),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_left_topic",
+               "observe true"),
+    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_right_topic",
+               "observe true"),
+)  # fmt: skip
+"""Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
 class LearnerNode(Node):
@@ -101,7 +126,7 @@ class LearnerNode(Node):
         declare(self, PARAMETERS)
         p = self.get_parameter
         self.head = ros_head(self)
-        self.match_options = match_options(self)
+        self.match_options = MatchOptions(ratio=match_ratio(self))
         self._planner: ExplorationPlanner | None = None  # made at the first goal: the unit's limits are known then
         self._busy = threading.Lock()
         self._stopping = False  # set by close(): an exploration in progress ends
@@ -150,7 +175,7 @@ class LearnerNode(Node):
             goal_handle.abort()
             return result
         result.dataset = str(path)
-        total, done = [0], [0]  # motion vectors in the set, saccades appended by this goal (also when it fails)
+        total, done, rejected = [0], [0], [0]  # motion vectors in the set, saccades and rejected vectors of this goal
         with self._busy:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
@@ -169,12 +194,14 @@ class LearnerNode(Node):
                     self._publish_saccade(step)
                     pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
                     goal_handle.publish_feedback(Explore.Feedback(
-                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion), pan=pan, tilt=tilt))
+                        saccades_done=saccades_done, samples=samples, last_saccade_samples=len(step.motion),
+                        last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))
 
                 def on_saccade(step: ExplorationStep) -> None:
                     # the messages are built and sent on their own thread, in order, while the head makes the next
                     # move: building a Saccade message of some 300 motion vectors takes a millisecond or two
                     total[0] += len(step.motion)
+                    rejected[0] += step.record.n_rejected
                     done[0] += 1
                     reporter.submit(report, step, done[0], total[0]).add_done_callback(self._report_failed)
 
@@ -184,17 +211,19 @@ class LearnerNode(Node):
                                   visited=visited, on_saccade=on_saccade, depth=int(self.get_parameter("pipeline_depth").value),
                                   should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
             except (HeadTimeout, SampleSetError, ValueError, OSError) as error:
-                result.saccades_done, result.samples = done[0], total[0]
+                result.saccades_done, result.samples, result.rejected = done[0], total[0], rejected[0]
                 why = f" (no joint_states for {self.head.silence_s:.1f} s: is the PTU driver running?)" if self.head.silence_s > 2.0 else ""
                 result.message = f"exploration failed after {done[0]} saccades (saved in {path}): {error}{why}"
                 self.get_logger().error(result.message)
                 goal_handle.abort()
                 return result
-        result.saccades_done, result.samples = run.n_saccades, total[0]
+        result.saccades_done, result.samples, result.rejected = run.n_saccades, total[0], rejected[0]
         counts = self.head.image_counts
         images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
                   f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
-        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}; {images}"
+        matched = total[0] - before + rejected[0]
+        share = f" ({rejected[0]} of the {matched} matches of this run not explained by their saccade, {rejected[0] / matched:.1%}: not kept)" if matched else ""
+        result.success, result.message = run.success, f"{run.message}; {total[0]} motion vectors in {path}{share}; {images}"
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         else:
@@ -211,10 +240,12 @@ class LearnerNode(Node):
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
         self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, message=f"{len(step.motion)} motion vectors"))  # fmt: skip
+                                           command_stamp=step.command_stamp,
+                                           message=f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)",
+                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
-            self._debug.publish(image_to_msg(picture, "bgr8", frame_id="stereo_left_optical"))
+            self._debug.publish(pair_image_msg(picture, "bgr8", step.after_pair))  # the after image's stamp and frame
 
     # --- observe --------------------------------------------------------------------------------
 
@@ -278,7 +309,8 @@ class LearnerNode(Node):
 
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
         self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           message=f"observed: {record.n_samples} motion vectors"))  # fmt: skip
+                                           message=f"observed: {record.n_samples} motion vectors",
+                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
@@ -310,22 +342,33 @@ class LearnerNode(Node):
                 kernel_scale=float(request.kernel_scale),
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
+                plausibility=Plausibility(max_median_error_deg=float(self.get_parameter("max_heldout_median_deg").value),
+                                          max_p90_error_deg=float(self.get_parameter("max_heldout_p90_deg").value)),
             )  # fmt: skip
+            response.samples, response.rejected_fraction = trained.n_samples, trained.rejected_fraction
+            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            if not trained.plausible:  # a model that cannot centre is never written: the controller keeps the one it has
+                raise _Refused(trained.message + (f"; {model_path} left as it was" if model_path.exists() else "; no model written"))
             kept = _keep_previous(model_path)
             written = trained.model.save(model_path)
+        except _Refused as refused:
+            response.success, response.message = False, str(refused)
         except FileNotFoundError:
             response.success, response.message = False, f"no sample set at {dataset}: explore first or name one in 'dataset'"
         except (SampleSetError, ModelFileError, ValueError, OSError) as error:
             response.success, response.message = False, f"training failed: {error}"
         else:
-            response.model_path, response.samples = str(written), trained.n_samples
-            response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
+            response.model_path = str(written)
             response.success, response.message = True, trained.message + (f"; the previous model kept as {kept}" if kept else "")
         finally:
             self._busy.release()
             release_memory_soon()  # the training's temporaries (K-means, trees) back to the system
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
+
+
+class _Refused(Exception):
+    """A trained model that the held-out check refused (its message says why)."""
 
 
 class _Observation:
