@@ -14,10 +14,15 @@ closed loop (:func:`saccade_controller.centring.centre_feature`) once with each 
 distinctiveness before the saccade). Both rules see the same target and, for their first saccade,
 the very same images (the perturbations are drawn from one seed per request).
 
+``--worlds sim:<world>`` runs the simulator's own world instead (``SimulatedHead(world=...)``: e.g.
+``sim:messy``, ``sim:movers``, ``sim:photometric``; docs/world.md), where things that move on their
+own and parts fixed to the head may cover the target.
+
 Counted against the simulator's ground truth (the target's 3-D point, evaluation only):
 
 * **false accept**: a saccade whose re-detection was accepted more than 3 px (either image) from where
-  the target truly is, or at all while the occluder covers it;
+  the target truly is, or at all while the occluder covers it or (a simulator's world) while the
+  ground truth says it is hidden in either image (``GroundTruth.visible`` at the pair's exposure);
 * **lost**: requests whose target was not re-detected; **false centred**: requests answered ``CENTRED``
   whose true final error exceeds the success bound (and 1.2°);
 * first saccades, paired: how often the window rule accepted what the image rule refused, and the
@@ -36,6 +41,7 @@ import math
 import pathlib
 import statistics
 import time
+import zlib
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -54,6 +60,7 @@ from saccade_controller.targets import random_target
 from saccade_controller.windows import EDGE_PX, window_bounds
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_sim.head import SimulatedHead
+from saccade_sim.world import WORLD_NAMES
 
 FloatArray = npt.NDArray[np.float64]
 HOME = (0.0, 0.0)
@@ -84,15 +91,27 @@ class TimedExtractor(FeatureExtractor):
 
 
 class _MarkedHead(PerturbedHead):
-    """Notes the extractor's CPU seconds at every capture: what a saccade's detection cost lies between two marks."""
+    """Notes the extractor's CPU seconds at every capture (what a saccade's detection cost lies between two marks) and,
+    in a messy simulated world, each pair's true exposure time (for the ground truth's visibility)."""
 
     extractor: TimedExtractor
     marks: list[float]
+    times: dict[float, float]
 
     def capture(self) -> Any:
         pair = super().capture()
         self.marks.append(self.extractor.cpu_seconds)
+        if not self.head.world.is_clean:
+            self.times[pair.stamp] = self.head.exposure_of(pair).start_s
         return pair
+
+    def visible(self, point: FloatArray, step: Any) -> bool:
+        """Whether ``point`` was in view and unoccluded in both images of the pair after ``step`` (clean: always)."""
+        if self.head.world.is_clean or step.reached is None:
+            return True
+        time = self.times.get(step.after_stamp)
+        state = (step.reached.pan, step.reached.tilt)
+        return bool(np.all(self.head.ground_truth.visible(point, state, time=time)))
 
 
 @dataclass
@@ -124,7 +143,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--saccades", type=int, default=None, help="DS1 saccades [300; quick 24]")
     p.add_argument("--prototypes", "-K", type=int, default=None, help="K [16000; quick 1500]")
     p.add_argument("--requests", type=int, default=None, help="requests per world [100; quick 12]")
-    p.add_argument("--worlds", default=",".join(WORLDS), help=f"comma-separated subset of {', '.join(WORLDS)}")
+    p.add_argument("--worlds", default=",".join(WORLDS), help=f"comma-separated: {', '.join(WORLDS)} (perturbed_head.py), or "
+                   "sim:<world> for the simulator's own world (e.g. sim:messy, sim:movers; docs/world.md)")
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio of DS1 and the targets [0.6]")
     p.add_argument("--redetect-ratio", type=float, default=0.8, help="Lowe's ratio of the re-detection [0.8]")
     p.add_argument("--seed", type=int, default=0)
@@ -132,9 +152,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache [OUT/../datasets]")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    unknown = set(args.worlds.split(",")) - set(WORLDS)
+    unknown = {w for w in args.worlds.split(",") if w not in WORLDS and not (w.startswith("sim:") and w[4:] in WORLD_NAMES)}
     if unknown:
-        p.error(f"unknown worlds {sorted(unknown)}; known: {list(WORLDS)}")
+        p.error(f"unknown worlds {sorted(unknown)}; known: {list(WORLDS)} and sim:<the simulator's world> ({', '.join(WORLD_NAMES)})")
     return args
 
 
@@ -172,7 +192,7 @@ def _nearest_over_bound(result: CentringResult) -> list[float]:
     return [d / m for d, m in zip(first.found.distances, (margins.left, margins.right), strict=True) if math.isfinite(d)]
 
 
-def _row(world: str, rule: str, index: int, head: PerturbedHead, point: FloatArray, result: CentringResult, hidden: bool,
+def _row(world: str, rule: str, index: int, head: _MarkedHead, point: FloatArray, result: CentringResult, hidden: bool,
          cpu: list[float], focal: float, options: RedetectionOptions) -> Row:  # fmt: skip
     false, offsets = 0, []
     for step in result.saccades:
@@ -181,7 +201,7 @@ def _row(world: str, rule: str, index: int, head: PerturbedHead, point: FloatArr
         tl, tr = _truth(head, point, (step.reached.pan, step.reached.tilt))
         off = max(float(np.hypot(*(step.found.left - tl))), float(np.hypot(*(step.found.right - tr))))  # type: ignore[operator]
         offsets.append(off)
-        false += int(hidden or not off <= FALSE_PX)
+        false += int(hidden or not off <= FALSE_PX or not head.visible(point, step))
     last = result.last
     start = (result.target.state.pan, result.target.state.tilt)
     final = (last.reached.pan, last.reached.tilt) if last is not None and last.reached is not None else start
@@ -196,12 +216,12 @@ def _row(world: str, rule: str, index: int, head: PerturbedHead, point: FloatArr
 
 def run_world(world: str, model: Any, args: argparse.Namespace, n: int, world_index: int) -> list[Row]:
     """``n`` requests from home in ``world``, each under both rules, the same target and first images for both."""
-    perturbation = WORLDS[world]
-    sim = SimulatedHead(args.rig, args.scene, seed=args.seed + 100)
+    perturbation = WORLDS.get(world, WORLDS["clean"])
+    sim = SimulatedHead(args.rig, args.scene, seed=args.seed + 100, world=world.removeprefix("sim:") if world.startswith("sim:") else "clean")
     focal = float(np.mean([c.intrinsics.fx for c in sim.rig.cameras] + [c.intrinsics.fy for c in sim.rig.cameras]))
     extractor = TimedExtractor()
     head = _MarkedHead(sim, perturbation, np.random.default_rng([args.seed, world_index]))
-    head.extractor, head.marks = extractor, []
+    head.extractor, head.marks, head.times = extractor, [], {}
     match = MatchOptions(ratio=args.ratio if args.ratio > 0 else None)
     redetect = MatchOptions(ratio=args.redetect_ratio if args.redetect_ratio > 0 else None)
     planner = ModelPlanner(model)
@@ -213,10 +233,10 @@ def run_world(world: str, model: Any, args: argparse.Namespace, n: int, world_in
     for i in tqdm(range(n), desc=world, unit="request", disable=args.no_progress):
         target = random_target(home, rng, match_options=match)
         point = head.ground_truth.backproject(0, target.left, target.state, centred=True).reshape(3)
-        frame = sim.frame_index
+        frame, clock = sim.frame_index, sim.clock
         for rule in RULES:
             head.move_to(*HOME)
-            sim.frame_index = frame  # the same sensor noise and perturbations under both rules
+            sim.frame_index, sim.clock = frame, clock  # the same sensor noise, world and perturbations under both rules
             head.rng = np.random.default_rng([args.seed, world_index, 2, i])
             head.hide(point)
             head.marks = []
@@ -285,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     table, metrics = [], {}
     for world in args.worlds.split(","):
-        rows = run_world(world, model, args, n, list(WORLDS).index(world))
+        rows = run_world(world, model, args, n, list(WORLDS).index(world) if world in WORLDS else zlib.crc32(world.encode()))
         metrics[world] = {rule: summary([r for r in rows if r.rule == rule], success) for rule in RULES}
         metrics[world]["paired_first_saccade"] = paired(rows)
         metrics[world]["rows"] = [asdict(r) for r in rows]
