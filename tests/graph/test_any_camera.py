@@ -30,7 +30,8 @@ def _call(executor, client, request, timeout=120.0):  # type: ignore[no-untyped-
 
 def test_explore_and_centre_with_separately_stamped_colour_cameras_and_the_units_limits(tmp_path: Path, ros_domain_id: int) -> None:
     nodes = []
-    for spec in simulated_graph(tmp_path, overrides={"controller": {"pick_radius_px": 40.0}}):
+    # the stand-ins are free-running cameras: the sim streams (and answers the nodes' triggers at once)
+    for spec in simulated_graph(tmp_path, overrides={"controller": {"pick_radius_px": 40.0}}, image_link="stream_triggered"):
         if spec.name == "sim":  # the simulator's cameras go to the stand-ins, not to the learner
             spec = NodeSpec(spec.name, spec.module, spec.params_file, spec.overrides,
                             {f"stereo/{s}/image_raw": f"sim/{s}/image_raw" for s in ("left", "right")})  # fmt: skip
