@@ -343,6 +343,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    "and controller (saccade_bringup.graph.IMAGE_LINKS): pairs asked on stereo/trigger (the simulated graph's "
                    "default), also the stream, or the stream only")
     p.add_argument("--json", type=Path, help="write the figures here")
+    p.add_argument("--keep", type=Path, help="work in this directory and keep it (the nodes' logs, sample sets, models)")
     a = p.parse_args(argv)
     cores = os.cpu_count() or 1
     if a.cores is not None and not 1 <= a.cores <= cores:
@@ -372,7 +373,8 @@ def main(argv: list[str] | None = None) -> int:
     ptu, baud = load_rig(a.rig).ptu, emulator_baud(_overrides(a)["sim"])
     result: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
+        root = Path(tmp) if a.keep is None else a.keep
+        root.mkdir(parents=True, exist_ok=True)
         warm_cache = root / "numba_cache"
         print(f"numba's cache filled in {warm_numba_cache(warm_cache):.0f} s (every run below starts with it warm)", flush=True)
         rclpy.init()
