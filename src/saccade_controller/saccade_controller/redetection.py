@@ -19,11 +19,11 @@ the price of occasional impostors when the target itself was not detected.
 ``scope="window"`` (the default) extracts SIFT only in a window around each expected position
 (:mod:`saccade_controller.windows`, some 5 ms instead of 130 ms for the pair) and stands in for the
 rest of the image with the target's distinctiveness measured before the saccade
-(:mod:`saccade_controller.distinctiveness`: at least as strict as the whole-image rule under a stated
-assumption): the window's nearest descriptor must also be nearer than the target's nearest other
-feature before the saccade, the ratio test counts that feature as a second nearest, the stereo check
-adds the same bound, and every fallback (a keypoint near the prediction, a description at the
-prediction) must beat it too. Where the planner is unsure (``Plan.novelty`` above
+(:mod:`saccade_controller.distinctiveness`: a bound below which a new view's nearest other feature
+comes with about 1 % probability; where none does, the window rule is at least as strict as the
+whole-image rule): the window's nearest descriptor must also be nearer than that bound, the ratio
+test counts the bound as a second nearest, the stereo check adds its own bound, and every fallback
+(a keypoint near the prediction, a description at the prediction) must beat it too. Where the planner is unsure (``Plan.novelty`` above
 ``window_max_novelty``), the target has no distinctiveness, or the windows would cover most of the
 pair, the whole pair is extracted and the image rule applies; and with ``window_fallback`` (default)
 a target the window rule refuses is looked for in the whole pair by the image rule before it counts
