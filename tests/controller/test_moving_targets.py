@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from saccade_controller.targets import moving_correspondences
+from saccade_controller.targets import random_target
+from saccade_controller.windows import kept_still
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_sim.ground_truth import Seen
 from saccade_sim.head import SimulatedHead
@@ -34,19 +35,23 @@ def test_what_moved_between_two_looks_is_left_out_and_most_of_what_kept_still_is
     extractor = FeatureExtractor()
     first = head.capture()
     time = head.last_exposure.start_s
-    again = extractor.stereo(head.capture())  # a frame later, same state
+    again = head.capture()  # a frame later, same state
     view = extractor.stereo(first)
     matches = view.stereo_matches(MATCH)
     kind = head.ground_truth.classify(0, matches.left, first.state, time=time, centred=True, margin_px=2.0)
     on_person = np.flatnonzero(kind == Seen.MOVER)
     static = np.flatnonzero(kind == Seen.STATIC)
     assert on_person.size >= 10 and static.size >= 100  # the walker is in view and textured
-    moving = moving_correspondences(view, again, match_options=MATCH)
-    caught = np.isin(on_person, list(moving)).mean()
-    false_alarms = np.isin(static, list(moving)).mean()
+    every = set(range(len(matches)))
+
+    def still(row: int) -> bool:
+        return kept_still(extractor, random_target(view, 0, match_options=MATCH, exclude=every - {int(row)}), again)
+
+    caught = np.mean([not still(r) for r in on_person])
+    false_alarms = np.mean([not still(r) for r in static])
     # every feature of the walker is left out; of the static ones, those whose keypoint sensor noise alone makes come and
     # go (they would be hard to find again after a saccade too), most are kept
     assert caught >= 0.9 and false_alarms <= 0.3, (caught, false_alarms)
-    with pytest.raises(ValueError, match="same state"):
+    with pytest.raises(ValueError, match="same state|from the target's state"):
         head.move_to(5.0, 0.0)
-        moving_correspondences(view, extractor.stereo(head.capture()))
+        kept_still(extractor, random_target(view, 0, match_options=MATCH), head.capture())

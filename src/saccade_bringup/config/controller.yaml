@@ -23,6 +23,7 @@
     pick_radius_px: 10.0              # a requested pixel must be this close to a stereo correspondence
     random_still_check: true          # random_feature: look twice, pick only a correspondence that kept still
     redetect_radius_px: 30.0
+    redetect_scope: window            # window (SIFT around the expected position) | image (the whole pair) | radius
     max_error_px: 5.0                 # a search predicting more than this has diverged
     random_seed: 0
     planner: learned                  # learned (the forward model) | geometric (no-learning pinhole baseline)

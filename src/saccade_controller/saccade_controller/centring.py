@@ -7,9 +7,11 @@ correspondence seen at the current state). :func:`centre_feature` repeats, up to
 1. plan a saccade (:mod:`saccade_controller.planning`: the learned controller searches the forward
    model, a baseline applies its policy); a plan that is not accepted means the target is out of
    reach: on the first saccade the request reports ``DIVERGED`` and **the head is not moved**;
-2. move, capture a stereo pair, extract SIFT features and re-detect the target near where the
-   planner expects it (:func:`~saccade_controller.redetection.redetect`); a target not found again
-   ends the request as ``LOST``;
+2. move, capture a stereo pair, extract SIFT features (in a window around each expected position
+   where the planner is confident: :func:`~saccade_controller.windows.features_after`) and re-detect
+   the target near where the planner expects it (:func:`~saccade_controller.redetection.redetect`);
+   a target the window rule refuses is looked for in the whole pair by the whole-image rule
+   (``RedetectionOptions.window_fallback``); a target not found again ends the request as ``LOST``;
 3. measure the achieved error, eq. 2 on the re-detected pixels; below ``tolerance_deg`` the request
    stops, else the re-detected target is the start of a corrective saccade.
 
@@ -26,6 +28,7 @@ calls the same functions.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -39,8 +42,9 @@ from saccade_controller.objective import ForwardPredictor, centring_error
 from saccade_controller.planning import ModelPlanner, Plan, Planner
 from saccade_controller.redetection import Redetection, RedetectionOptions, redetect, retarget
 from saccade_controller.search import MinimumSearchResult, SearchOptions
-from saccade_controller.targets import CentringTarget, moving_correspondences, random_target
-from saccade_core.head import Head, HeadLimits, HeadState
+from saccade_controller.targets import CentringTarget, random_target
+from saccade_controller.windows import features_after, kept_still
+from saccade_core.head import Head, HeadLimits, HeadState, StereoPair
 from saccade_core.validation import integer
 from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
@@ -99,7 +103,8 @@ class SaccadeStep:
     predicted_right: FloatArray | None
     found: Redetection | None  # re-detection after the move (None: not verified)
     achieved_error: float  # eq. 2 on the re-detected pixels; NaN when lost or not verified
-    after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move
+    after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move (see windowed)
+    windowed: bool = False  # ``after`` holds only the features of the re-detection windows (saccade_controller.windows)
     after_stamp: float = math.nan  # stamp of that pair
     command_stamp: float = math.nan  # when the move was commanded, in the head's clock (NaN: the head does not say)
     search_seconds: float = 0.0  # the minimum search (and the plan around it)
@@ -243,31 +248,32 @@ def reachable_random_target(
     random_state: int | np.random.Generator | None = None,
     match_options: MatchOptions | None = None,
     max_picks: int = 10,
-    again: StereoFeatures | None = None,
+    again: StereoPair | None = None,
+    extractor: FeatureExtractor | None = None,
 ) -> tuple[CentringTarget, int]:
     """A uniformly chosen stereo correspondence of ``features`` whose first saccade the planner accepts.
 
     Seen from near a limit of the head, a feature at the image's edge needs a state beyond it (out of
     reach); whoever asks for any feature wants one that can be centred. So a pick the planner refuses is
-    left out and another drawn, at most ``max_picks`` in all. With ``again`` (a second view from the
-    same state a moment later) only correspondences that kept still are drawn
-    (:func:`~saccade_controller.targets.moving_correspondences`): whoever asks for any feature wants one
-    that stays where it is. Returns the target and how many picks were refused before it; when every
-    pick was refused, the last one (centring it then reports why).
+    left out and another drawn, at most ``max_picks`` in all. With ``again`` (a second look from the
+    same state a moment later) a pick that did not keep still is left out too
+    (:func:`~saccade_controller.windows.kept_still`, SIFT of two small windows ``extractor`` makes):
+    whoever asks for any feature wants one that stays where it is. Returns the target and how many picks
+    were refused before it; when every pick was refused, the last one (centring it then reports why).
     """
     integer("max_picks", max_picks, 1)
     planner = _planner(model, search)
     rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
-    moving = moving_correspondences(features, again, match_options=match_options) if again is not None else frozenset()
-    if len(moving) == len(features.stereo_matches(match_options)):
-        moving = frozenset()  # nothing kept still (the second view failed): any correspondence
+    look = extractor if extractor is not None else FeatureExtractor()
+    n_matches = len(features.stereo_matches(match_options))
     refused: set[int] = set()
-    target = random_target(features, rng, match_options=match_options, exclude=moving)
-    while not planner.plan(target, limits, features.left.image_size, correction=False).accepted:
+    target = random_target(features, rng, match_options=match_options)
+    while not (planner.plan(target, limits, features.left.image_size, correction=False).accepted
+               and (again is None or kept_still(look, target, again))):  # fmt: skip
         refused.add(target.index)
-        if len(refused) >= max_picks or len(refused) >= len(features.stereo_matches(match_options)):
+        if len(refused) >= max_picks or len(refused) >= n_matches:
             break
-        target = random_target(features, rng, match_options=match_options, exclude=refused | moving)
+        target = random_target(features, rng, match_options=match_options, exclude=refused)
     return target, len(refused) - (target.index in refused)
 
 
@@ -290,15 +296,23 @@ def _saccade(
         return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)  # type: ignore[arg-type]
     pair = head.capture()
     t_captured = time.monotonic()
-    after = extractor.stereo(pair)
+    windowed = False
     if pl is None or pr is None:
+        after = extractor.stereo(pair)
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
     else:
+        opts = redetection if redetection is not None else RedetectionOptions()
+        after, windowed = features_after(extractor, pair, current, (pl, pr), opts, novelty=plan.novelty, scales=plan.scales)
         images = after.images if after.images is not None else (pair.left, pair.right)
-        found = redetect(current, after, pl, pr, redetection, images=images, extractor=extractor, warps=plan.warps)
+        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, windowed=windowed)
+        if windowed and not found.found and opts.window_fallback:  # what the window cannot decide, the whole pair does
+            refused = found.message.removeprefix("not re-detected: ")
+            after, windowed = extractor.stereo(pair), False
+            found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps)
+            found = dataclasses.replace(found, message=f"{found.message} in the whole pair (the window's rule: {refused})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
-    return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, after_stamp=pair.stamp,  # type: ignore[arg-type]
+    return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, windowed=windowed, after_stamp=pair.stamp,  # type: ignore[arg-type]
                        seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
                        detect_seconds=t_end - t_captured)  # fmt: skip
 

@@ -6,7 +6,8 @@ motion vector ``(s(t), s(t+1), p_l(t), p_r(t)) -> (p_l(t+1), p_r(t+1))``, with t
 and the re-detected pixels. Optionally (``use_all_vectors``) every feature matched
 across the centring saccade (:func:`~saccade_model.matching.match_saccade`, all four mutual
 pairings) is an observation too; the target's own vector is then included once (it is added when the
-matcher did not find it). Observations are written into the prototype memory with
+matcher did not find it), and a saccade whose re-detection kept only its windows' features
+(``SaccadeStep.windowed``) has the whole pair after it extracted for this. Observations are written into the prototype memory with
 ``model.add_prototypes(inputs, outputs, mode)``: ``"append"`` grows the memory by one prototype per
 observation; ``"replace"`` overwrites, per observation, the most similar prototype in the 12-D
 joint space, so the memory size stays fixed. Lost, diverged or unverified saccades give nothing.
@@ -30,9 +31,10 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_controller.centring import CentringResult, SaccadeStep
+from saccade_core.head import StereoPair
 from saccade_core.validation import number_in_range
 from saccade_model.consensus import saccade_consensus
-from saccade_model.matching import MatchOptions, StereoFeatures, match_saccade
+from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures, match_saccade
 
 __all__ = ["LifelongLearner", "PrototypeMemory", "observations"]
 
@@ -79,8 +81,9 @@ def observations(
     parts_in: list[FloatArray] = []
     parts_out: list[FloatArray] = []
     previous = before
+    extractor = FeatureExtractor() if use_all_vectors else None
     for k, step in enumerate(result.saccades):
-        pair_after = after if (after is not None and k == len(result.saccades) - 1) else step.after
+        pair_after = after if (after is not None and k == len(result.saccades) - 1) else _whole(step, extractor)
         if step.found is None or not step.found.found or step.reached is None:
             previous = pair_after
             continue
@@ -105,6 +108,15 @@ def observations(
     if not parts_in:
         return np.empty((0, 8)), np.empty((0, 4))
     return np.vstack(parts_in), np.vstack(parts_out)
+
+
+def _whole(step: SaccadeStep, extractor: FeatureExtractor | None) -> StereoFeatures | None:
+    """The features of the pair after ``step``: as kept, or (given an ``extractor``) of the whole pair where the step
+    kept only its re-detection windows."""
+    after = step.after
+    if after is None or not step.windowed or extractor is None or after.images is None:
+        return after
+    return extractor.stereo(StereoPair(after.images[0], after.images[1], after.stamp, after.state))
 
 
 class LifelongLearner:

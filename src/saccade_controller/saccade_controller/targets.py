@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
 
+from saccade_controller.distinctiveness import Distinctiveness, distinctiveness
 from saccade_controller.objective import centring_error
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_image
 from saccade_model.matching import MatchOptions, StereoFeatures
 
-__all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "moving_correspondences", "random_target"]
+__all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "random_target"]
 
 FloatArray = npt.NDArray[np.float64]
 PATCH_HALF = 15  # px: the image kept around a target (31 x 31), to find it again by its appearance
@@ -62,6 +62,9 @@ class CentringTarget:
 
     ``image_size`` (width, height), when given, rejects pixels outside the image. ``index`` is the
     row of the correspondence in the stereo matches it was taken from (-1: unknown).
+    ``distinctiveness``: how far its descriptors lie from every other feature of the pair it was seen
+    in (:mod:`saccade_controller.distinctiveness`; ``None``: unknown, re-detection then looks at the
+    whole new image).
     """
 
     state: HeadState  # s(t), degrees
@@ -73,6 +76,7 @@ class CentringTarget:
     index: int = -1
     keypoints: tuple[tuple[float, float, int], tuple[float, float, int]] | None = None  # (size px, angle deg, octave) left, right
     patches: tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]] | None = field(default=None, repr=False)  # image around it, per side
+    distinctiveness: Distinctiveness | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, HeadState):
@@ -92,6 +96,8 @@ class CentringTarget:
             raise ValueError(f"left and right descriptors differ in length: {left_d.shape} and {right_d.shape}")
         object.__setattr__(self, "left_descriptor", left_d)
         object.__setattr__(self, "right_descriptor", right_d)
+        if self.distinctiveness is not None and not isinstance(self.distinctiveness, Distinctiveness):
+            raise TypeError(f"distinctiveness must be a Distinctiveness or None, got {type(self.distinctiveness).__name__}")
 
     @property
     def error(self) -> float:
@@ -125,7 +131,7 @@ def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions
         state=features.state, left=matches.left[row], right=matches.right[row],
         left_descriptor=features.left.descriptors[i], right_descriptor=features.right.descriptors[j],
         image_size=features.left.image_size, index=int(row), keypoints=_keypoints(features, i, j),
-        patches=patches_of(features, matches.left[row], matches.right[row]),
+        patches=patches_of(features, matches.left[row], matches.right[row]), distinctiveness=distinctiveness(features, i, j),
     )  # fmt: skip
 
 
@@ -155,30 +161,6 @@ def random_target(
     if rows.size == 0:
         raise ValueError(f"no stereo correspondence to choose: {len(matches)} matched, {len(exclude)} excluded")
     return _target_from_match(features, int(_generator(random_state).choice(rows)), match_options)
-
-
-def moving_correspondences(features: StereoFeatures, again: StereoFeatures, tolerance_px: float = 1.0,
-                           match_options: MatchOptions | None = None) -> frozenset[int]:  # fmt: skip
-    """Rows of ``features``' stereo matches that did not keep still: ``again`` is a second view from the same state a
-    moment later, and a correspondence whose left or right keypoint it does not find again within ``tolerance_px`` px
-    is left out: it is on something that moves on its own (a person walking, a door swinging), or a keypoint that
-    sensor noise alone makes come and go (one that a saccade would lose too).
-
-    For the paper's trials (centre a randomly chosen visible correspondence) the head should pick what stays
-    put; a named pixel is centred whatever it shows.
-    """
-    if features.state != again.state:
-        raise ValueError(f"the second view must be taken from the same state, got {features.state} and {again.state}")
-    if not (isinstance(tolerance_px, (int, float)) and math.isfinite(tolerance_px) and tolerance_px > 0):
-        raise ValueError(f"tolerance_px must be a positive number of px, got {tolerance_px!r}")
-    matches = features.stereo_matches(match_options)
-    still = np.ones(len(matches), bool)
-    for mine, other in ((matches.left, again.left.centred), (matches.right, again.right.centred)):
-        if len(other) == 0 or len(mine) == 0:
-            return frozenset(range(len(matches)))
-        distance, _ = cKDTree(other).query(mine, k=1)
-        still &= distance <= tolerance_px
-    return frozenset(np.flatnonzero(~still).tolist())
 
 
 def nearest_target(
