@@ -65,8 +65,10 @@ def test_the_head_graph_rows_are_installed_nodes_with_declared_parameters(tmp_pa
     assert all(s.namespace == "/head1" for s in specs)
     assert rows["ptu_driver"].overrides["port"] == "/dev/ttyUSB3" and rows["ptu_driver"].overrides["baud"] == 19200
     # the camera frames and the model's frames carry the namespace's prefix: two heads share one TF tree
-    assert rows["stereo_camera"].overrides["left_frame_id"] == "head1/stereo_left_optical"
-    assert rows["state_publisher"].overrides == {"rig": "bumblebee_ptu_d46", "frame_prefix": "head1/"}
+    assert rows["stereo_camera"].overrides["left_frame_id"] == "head1/left_camera_optical_frame"
+    assert rows["learner"].overrides["base_frame_id"] == rows["controller"].overrides["base_frame_id"] == "head1/base_link"
+    assert rows["state_publisher"].overrides == {"rig": "bumblebee_ptu_d46", "frame_prefix": "head1/",
+                                                 "model_path": str(tmp_path / "forward.model")}  # fmt: skip
     assert rows["learner"].overrides["dataset"] == str(tmp_path / "explore.samples")
 
 

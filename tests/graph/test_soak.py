@@ -28,5 +28,5 @@ def test_a_short_soak_drops_nothing_and_its_bag_teaches_the_same_samples(tmp_pat
     assert out["bag_saccade_records"] == 40 + out["centring_saccades"] and out["centring_saccades"] >= 6
     assert all(out["checks"].values()) and len(out["checks"]) == 4  # memory is not judged in a run this short
     assert out["pace_last_third"] >= 0.9 * out["pace_first_third"] > 0.5
-    assert len(out["samples"]) >= 4 and set(out["peak_rss_mb"]) == {"sim", "ptu_driver", "learner", "controller", "recorder"}
+    assert len(out["samples"]) >= 4 and set(out["peak_rss_mb"]) == {"sim", "ptu_driver", "learner", "controller", "state_publisher", "recorder"}
     assert out["centred_within_0_6_deg"] >= 5

@@ -20,8 +20,10 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosclient import client_node, spin_until
 from rosproc import ros_env
+from tf2_msgs.msg import TFMessage
 
 from saccade_bag.reader import BagReader
 from saccade_bringup.graph import Graph, simulated_graph
@@ -38,7 +40,9 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 HEADS = ("head1", "head2")
 PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that the seeded and the live saccades cover
 SEEDED, SACCADES, REQUESTS = 40, 25, 5
-GLOBAL = {"/rosout", "/parameter_events", "/diagnostics"}  # the ROS-wide topics every node may use
+# the ROS-wide topics every node may use: TF is one tree for the whole robot, each head's frames under its own prefix
+# (checked below: every frame a head sends on them carries its prefix)
+GLOBAL = {"/rosout", "/parameter_events", "/diagnostics", "/tf", "/tf_static"}
 
 
 def _seed(path: Path, seed: int) -> None:
@@ -80,6 +84,10 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
         records: dict[str, list[Saccade]] = {head: [] for head in HEADS}
         for head in HEADS:
             node.create_subscription(Saccade, f"/{head}/saccades", records[head].append, 50)
+        frames: set[tuple[str, str]] = set()  # (parent, child) of every transform on the shared TF topics
+        tf_qos = {"/tf": QoSProfile(depth=100), "/tf_static": QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)}
+        for topic, qos in tf_qos.items():
+            node.create_subscription(TFMessage, topic, lambda m: frames.update((t.header.frame_id, t.child_frame_id) for t in m.transforms), qos)
         demos = {head: subprocess.Popen([sys.executable, "-m", "saccade_bringup.demo", "--no-graph", "--namespace", head,
                                          "--saccades", str(SACCADES), "--centre", str(REQUESTS), "--workdir", str(tmp_path / head),
                                          "--timeout", "90", "--json", str(tmp_path / f"{head}.json")],
@@ -113,6 +121,9 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
             assert demo.returncode == 0, f"{head}: {outputs[head][-3000:]}"
         assert not any(g.failed() for g in graphs.values()), [g.failed() for g in graphs.values()]
         spin_until(executor, lambda: False, 1.0)
+    # one TF tree for the robot: every frame each head sends carries that head's prefix, and both heads' models are in it
+    assert frames and all(a.split("/")[0] == b.split("/")[0] and a.split("/")[0] in HEADS for a, b in frames), sorted(frames)
+    assert {a.split("/")[0] for a, _ in frames} == set(HEADS)
 
     for head in HEADS:
         result = json.loads((tmp_path / f"{head}.json").read_text())

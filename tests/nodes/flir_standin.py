@@ -115,10 +115,13 @@ class FlirStandIn(Node):
 def standin_graph(workdir: Path, *, invert_pan: bool = False, hz: int = 10, rig: str = "bumblebee_ptu_d46",
                   overrides: Mapping[str, Mapping[str, object]] | None = None) -> list[NodeSpec]:  # fmt: skip
     """:func:`saccade_bringup.graph.simulated_graph` with this stand-in in place of our ``ptu_driver``, running the unit at
-    the rig's top speed as ours does there (the module must be importable: put this folder on ``PYTHONPATH``)."""
+    the rig's top speed as ours does there (the module must be importable: put this folder on ``PYTHONPATH``), and
+    without our robot model's publisher (a lab with flir_ptu publishes its own robot model, or none)."""
     speed = math.radians(load_rig(rig).ptu.max_speed_deg_s)
     out = []
     for spec in simulated_graph(workdir, rig=rig, overrides=overrides):
+        if spec.name == "state_publisher":
+            continue
         if spec.name == "ptu_driver":
             spec = NodeSpec("ptu_driver", "flir_standin", None, {"port": str(workdir / "ptu"), "hz": hz, "invert_pan": invert_pan,
                                                                  "default_velocity": speed})  # fmt: skip
