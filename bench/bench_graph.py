@@ -279,8 +279,9 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
         latency_parts["the unit's motion"].append(unit)
         latency_parts["saccades' software"].append(steps_s - unit)
         latency_parts["the view, the pick, the answer"].append(r["latency_s"] - steps_s)
+    vectors = [r.n_samples for r in records]
     return {
-        "rig": a.rig, "saccades_per_s": rate, "floor_saccades_per_s": 1 / floor,
+        "rig": a.rig, "world": a.world or "clean", "saccades_per_s": rate, "floor_saccades_per_s": 1 / floor,
         "exploration_fraction_of_floor": rate * floor, "exploration_steady_fraction_of_floor": steady * steady_floor,
         "exploration_overhead_s_per_saccade": out["explore_seconds"] / max(len(moves), 1) - floor,
         "center_latency_s_median": statistics.median(lat) if lat else None,
@@ -294,6 +295,7 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
         "rss_mb_by_node": run_out["rss"], "rss_breakdown_mb_by_node": run_out["memory"],
         "first_explore_answered_s": run_out["cold_explore_s"], "summary": summary(out["requests"]),
         "explore_message": out["explore_message"],
+        "motion_vectors_per_saccade_median": statistics.median(vectors) if vectors else None,
     }  # fmt: skip
 
 
@@ -308,6 +310,8 @@ def report(label: str, f: dict[str, Any], reference: dict[str, Any] | None) -> N
     print(f"exploration: {f['saccades_per_s']:.2f} saccades/s = {100 * f['exploration_fraction_of_floor']:.0f} % of the unit's floor "
           f"{f['floor_saccades_per_s']:.2f}/s end to end, {100 * f['exploration_steady_fraction_of_floor']:.0f} % steady; overhead "
           f"{f['exploration_overhead_s_per_saccade']:.3f} s a saccade")  # fmt: skip
+    if f.get("motion_vectors_per_saccade_median") is not None:
+        print(f"motion vectors kept per saccade, median {f['motion_vectors_per_saccade_median']:.0f} (world {f['world']})")
     print("CPU seconds per exploratory saccade: " + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_saccade"].items())
           + f"; all {sum(f['cpu_s_per_saccade'].values()):.3f}")  # fmt: skip
     print("CPU seconds per centring request: " + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_request"].items()))
@@ -338,6 +342,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
     p.add_argument("--pipeline-depth", type=int, help="learner pipeline_depth (default: the parameter file's)")
     p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
+    p.add_argument("--world", help="sim world (saccade_sim.world: messy, a phenomenon, a combination, a YAML path; "
+                   "default: the simulated graph's, clean)")
     p.add_argument("--redetect-scope", choices=("window", "image", "radius"), help="controller redetect_scope (default: its file's)")
     p.add_argument("--image-link", default="triggered", choices=sorted(IMAGE_LINKS), help="how the images reach the learner "
                    "and controller (saccade_bringup.graph.IMAGE_LINKS): pairs asked on stereo/trigger (the simulated graph's "
@@ -355,6 +361,7 @@ def _overrides(a: argparse.Namespace) -> dict[str, dict[str, object]]:
     overrides: dict[str, dict[str, object]] = {"sim": {}, "ptu_driver": {}, "learner": {}, "controller": {}}
     for node, key, value in (("ptu_driver", "publish_rate_hz", a.joint_rate), ("learner", "settle_time_s", a.settle),
                              ("learner", "pipeline_depth", a.pipeline_depth), ("sim", "rate_hz", a.camera_rate),
+                             ("sim", "world", a.world),
                              ("controller", "redetect_scope", a.redetect_scope)):  # fmt: skip
         if value is not None:
             overrides[node][key] = value
