@@ -75,10 +75,10 @@ class TimedExtractor(FeatureExtractor):
         super().__init__()
         self.cpu_seconds = 0.0
 
-    def __call__(self, image: Any, name: str = "image") -> Any:
+    def __call__(self, image: Any, name: str = "image", *, stretch: tuple[float, float] | None = None) -> Any:
         t0 = time.process_time()
         try:
-            return super().__call__(image, name)
+            return super().__call__(image, name, stretch=stretch)
         finally:
             self.cpu_seconds += time.process_time() - t0
 

@@ -147,17 +147,23 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
         # a model file appears (as learner/train writes one): the controller loads it, the state publisher adds the learned frames
         staged.replace(model_file)
         assert spin_until(executor, lambda: set(LEARNED_OPTICAL_FRAMES) <= set(watcher.static), 30.0), sorted(watcher.static)
-        def controller_has_a_model() -> bool:  # a plan-only request is refused until the controller has loaded the file
+        planned: list[Any] = []
+
+        def controller_has_a_plan() -> bool:  # a plan-only request is refused until the controller has loaded the file
             future = centre.call_async(CenterFeature.Request(random_feature=True, verify=False, execute=False))
             assert spin_until(executor, future.done, 60.0), f"no answer; exited: {graph.failed()}"
-            return "no model loaded" not in future.result().message
+            if future.result().status == CenterFeature.Response.STATUS_PLANNED:
+                planned.append(future.result())
+            return bool(planned)
 
-        assert spin_until(executor, controller_has_a_model, 30.0), "the controller did not load the model file"
-        # a click on the left image in rqt_image_view: a centring request for the correspondence nearest the pixel
+        assert spin_until(executor, controller_has_a_plan, 60.0), "the controller did not load the model file or plan"
+        # a click on the left image in rqt_image_view, on a pixel that has a correspondence (the planned target):
+        # a centring request for the correspondence nearest the pixel
         centred = len(watcher.headers.get("/saccades", []))
         clicks = node.create_publisher(Point, "stereo/left/image_raw_mouse_left", 1)
         assert spin_until(executor, lambda: clicks.get_subscription_count() > 0, 10.0)
-        clicks.publish(Point(x=300.0, y=260.0, z=0.0))
+        target = planned[-1].target_left_pixel
+        clicks.publish(Point(x=target.x, y=target.y, z=0.0))
         assert spin_until(executor, lambda: len(watcher.headers.get("/saccades", [])) > centred, 90.0), "the click made no saccade"
         watcher.subscribe_all()
         spin_until(executor, lambda: False, 1.0)

@@ -35,6 +35,7 @@ __all__ = [
     "SiftParameters",
     "StereoFeatures",
     "StereoMatches",
+    "contrast_stretch",
     "is_mutual_match",
     "match_saccade",
     "match_stereo",
