@@ -2,7 +2,8 @@
 
 Submodules imported on demand (so ``import saccade_controller`` stays light): ``centring`` (verified
 centring saccades against the ``Head`` seam), ``lifelong`` (sec. 7 prototype updates),
-``direct_inverse`` (the one-sample-per-saccade baseline learner).
+``direct_inverse`` (the one-sample-per-saccade baseline learner), ``windows`` and ``distinctiveness`` (the
+re-detection's windows and the bound it judges them by).
 """
 
 from saccade_controller.baselines import GeometricBaseline, pinhole_target
@@ -31,6 +32,7 @@ __all__: list[str] = [
     "centring_error",
     "controller_node",
     "direct_inverse",
+    "distinctiveness",
     "lifelong",
     "minimum_search",
     "minimum_search_loop",
@@ -40,4 +42,5 @@ __all__: list[str] = [
     "redetection",
     "search",
     "targets",
+    "windows",
 ]

@@ -60,7 +60,7 @@ from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
 from saccade_ros.images_ros import pair_image_msg
 from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
-from saccade_ros.node import spin_node
+from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import Choice, ParameterTable, choice, declare, floats, ints, text
 from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg, set_states_deg
@@ -85,6 +85,10 @@ PARAMETERS: ParameterTable = (
                                       "kept still (not on something moving on its own)", read_only=False)),
     ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth "
                                        "of the image width", 0.0, 1000.0)),
+    ("redetect_scope", "window", Choice("'window': SIFT of a window around each expected position, judged against the "
+                                        "target's distinctiveness before the saccade (the whole pair where the model is "
+                                        "unsure); 'image': SIFT of the whole pair, the nearest descriptor of the whole image; "
+                                        "'radius': the nearest among the features within the radius", ("window", "image", "radius"))),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
     ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
@@ -127,7 +131,8 @@ class ControllerNode(Node):
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         radius = float(p("redetect_radius_px").value)
-        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options)
+        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options,
+                                              scope=choice(self, "redetect_scope"))  # type: ignore[arg-type]
         self.rng = np.random.default_rng(int(p("random_seed").value))
         self.model: ForwardModel | None = None
         self._model_mtime: float | None = None
@@ -181,6 +186,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"warming up the search failed: {error}")
             return
         self.get_logger().info(f"search compiled and ready ({seconds:.1f} s)")
+        release_memory_soon()  # the compiler's pages and the compilation's temporaries
 
     def _learn(self, result: CentringResult, before: object) -> None:
         mode = choice(self, "lifelong_mode")
@@ -190,7 +196,7 @@ class ControllerNode(Node):
         self.lifelong.use_all_vectors = bool(self.get_parameter("lifelong_all_vectors").value)
         # an observation the model did not see coming to within the success bound moved on its own: not learned
         self.lifelong.max_surprise_px = float(self.get_parameter("success_deg").value) * self.model.pixels_per_degree
-        if self.lifelong.observe(result, before, result.after).size == 0:  # type: ignore[arg-type]
+        if self.lifelong.observe(result, before).size == 0:  # type: ignore[arg-type]
             return
         self._learned_since_save += 1
         every = int(self.get_parameter("save_every").value)
@@ -232,6 +238,7 @@ class ControllerNode(Node):
             response.status = CenterFeature.Response.STATUS_REFUSED
         finally:
             self._busy.release()
+            release_memory_soon()  # the request's SIFT of the whole pair: its buffers back to the system
         log_outcome(self.get_logger(), response.success, response.message, "warning")
         return response
 
@@ -247,9 +254,9 @@ class ControllerNode(Node):
         refused = 0
         if request.random_feature:  # one the head can reach: a pick whose centring lies beyond its limits is drawn again
             # and one that keeps still: a second look from the same state leaves out what moves on its own
-            again = self.extractor.stereo(self.head.capture()) if self.get_parameter("random_still_check").value else None
+            again = self.head.capture() if self.get_parameter("random_still_check").value else None
             target, refused = reachable_random_target(before, self._planner(), self.head.limits, random_state=self.rng,
-                                                      match_options=self.match_options, again=again)  # fmt: skip
+                                                      match_options=self.match_options, again=again, extractor=self.extractor)  # fmt: skip
         else:
             for name, (x, y) in (("left", pixels[:2]), ("right", pixels[2:])):
                 if (name == "left" or request.has_right_pixel) and not (0 <= x <= size[0] - 1 and 0 <= y <= size[1] - 1):
@@ -269,7 +276,7 @@ class ControllerNode(Node):
             response.message += (f" (target: the correspondence at left ({response.target_left_pixel.x:.1f}, "
                                  f"{response.target_left_pixel.y:.1f}) px, {response.target_offset_px:.1f} px from the request)")  # fmt: skip
         if refused:
-            response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach, drawn again)"
+            response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach or not still, drawn again)"
         self._publish(result, size, pair.stamp, before)
         if any(step.found is not None and step.found.found for step in result.saccades):
             self._learn(result, before)

@@ -70,7 +70,7 @@ from saccade_ros.head_ros import HEAD_ENDPOINTS, HeadTimeout
 from saccade_ros.images_ros import pair_image_msg
 from saccade_ros.matching_params_ros import MATCH_PARAMETERS, match_ratio
 from saccade_ros.messages import pan_tilt_rad
-from saccade_ros.node import spin_node
+from saccade_ros.node import release_memory_soon, spin_node
 from saccade_ros.parameters import ParameterTable, declare, floats, ints, text
 from saccade_ros.request_servers_ros import RequestServers
 from saccade_ros.saccade_msg_ros import saccade_msg
@@ -238,6 +238,7 @@ class LearnerNode(Node):
             goal_handle.canceled()
         else:
             goal_handle.succeed()
+        release_memory_soon()  # the exploration's SIFT buffers, while the head rests
         return result
 
     def _explore_into(self, path: Path, goal_handle: ServerGoalHandle, progress: _Progress) -> ExplorationResult:
@@ -419,6 +420,7 @@ class LearnerNode(Node):
             response.message += "".join(f"; {note}" for note in notes)
         finally:
             self._busy.release()
+            release_memory_soon()  # the training's temporaries (K-means, trees) back to the system
         log_outcome(self.get_logger(), response.success, response.message, "error")
         return response
 

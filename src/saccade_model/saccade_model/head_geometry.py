@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
 
 from saccade_core.units import radians
 from saccade_model import geometry_kernel as kernel
@@ -346,6 +345,7 @@ class HeadGeometry:
         vectors whose error exceeds ``outlier_factor`` robust standard deviations (false matches,
         features on moving or occluding edges), so they do not pull the fit.
         """
+
         a = np.asarray(inputs, dtype=np.float64)
         u = np.asarray(outputs, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != 8 or u.shape != (a.shape[0], 4):
@@ -403,6 +403,8 @@ class HeadGeometry:
                   f_scale: float, counts: dict[str, int], messages: list[str]) -> tuple[FloatArray, bool]:  # fmt: skip
         """One least-squares fit of the parameters ``mask`` frees, the rest as in ``p``; returns the new parameters
         and scipy's success flag (``counts`` and ``messages`` collect what the fit result reports)."""
+        from scipy.optimize import least_squares  # noqa: PLC0415 (only a fit needs it: a controller only predicts, 11 MB less)
+
         evaluator = _Evaluator(self, a)
         target = u.ravel()
 

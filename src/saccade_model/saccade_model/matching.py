@@ -36,6 +36,7 @@ __all__ = [
     "SiftParameters",
     "StereoFeatures",
     "StereoMatches",
+    "contrast_stretch",
     "is_mutual_match",
     "match_saccade",
     "match_stereo",
@@ -114,15 +115,24 @@ NORMALIZED_MEAN = 128.0  # grey level of an image's mean after the contrast norm
 NORMALIZED_STD = 48.0  # its standard deviation [grey levels]: a well-exposed, well-lit scene's
 
 
-def normalized_contrast(gray: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
-    """``gray`` stretched linearly to mean :data:`NORMALIZED_MEAN` and standard deviation :data:`NORMALIZED_STD` (8-bit,
-    saturating); a flat image is returned as it is."""
+def contrast_stretch(gray: npt.NDArray[np.uint8]) -> tuple[float, float]:
+    """``(gain, offset)`` that map ``gray``'s grey levels to mean :data:`NORMALIZED_MEAN` and standard deviation
+    :data:`NORMALIZED_STD` (``(1, 0)`` for a flat image)."""
     mean, std = cv2.meanStdDev(gray)
     spread = float(std[0, 0])
     if spread < 1.0:
-        return gray
+        return 1.0, 0.0
     gain = NORMALIZED_STD / spread
-    return np.asarray(cv2.addWeighted(gray, gain, gray, 0.0, NORMALIZED_MEAN - gain * float(mean[0, 0])), dtype=np.uint8)  # saturating
+    return gain, NORMALIZED_MEAN - gain * float(mean[0, 0])
+
+
+def normalized_contrast(gray: npt.NDArray[np.uint8], stretch: tuple[float, float] | None = None) -> npt.NDArray[np.uint8]:
+    """``gray`` stretched linearly by ``stretch`` (default: its own :func:`contrast_stretch`; a part of an image takes
+    the whole image's), 8-bit and saturating."""
+    gain, offset = contrast_stretch(gray) if stretch is None else stretch
+    if gain == 1.0 and offset == 0.0:
+        return gray
+    return np.asarray(cv2.addWeighted(gray, gain, gray, 0.0, offset), dtype=np.uint8)
 
 
 def _gray(image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
@@ -143,13 +153,14 @@ class FeatureExtractor:
         self.params = params if params is not None else SiftParameters()
         self._sift = self.params.create()
 
-    def _prepared(self, image: npt.ArrayLike, name: str) -> npt.NDArray[np.uint8]:
+    def _prepared(self, image: npt.ArrayLike, name: str, stretch: tuple[float, float] | None = None) -> npt.NDArray[np.uint8]:
         gray = _gray(image, name)
-        return normalized_contrast(gray) if self.params.normalize_contrast else gray
+        return normalized_contrast(gray, stretch) if self.params.normalize_contrast else gray
 
-    def __call__(self, image: npt.ArrayLike, name: str = "image") -> Features:
-        """SIFT features of a mono or BGR 8-bit image."""
-        gray = self._prepared(image, name)
+    def __call__(self, image: npt.ArrayLike, name: str = "image", *, stretch: tuple[float, float] | None = None) -> Features:
+        """SIFT features of a mono or BGR 8-bit image. ``stretch``: the contrast normalisation to use (a window of an
+        image takes the whole image's :func:`contrast_stretch`, so that its features are the whole image's)."""
+        gray = self._prepared(image, name, stretch)
         keypoints, descriptors = self._sift.detectAndCompute(gray, None)
         n = len(keypoints)
         xy = cv2.KeyPoint_convert(keypoints).astype(np.float64).reshape(n, 2) if n else np.empty((0, 2))  # type: ignore[attr-defined]
