@@ -301,6 +301,7 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
 
 def report(label: str, f: dict[str, Any], reference: dict[str, Any] | None) -> None:
     """Print one run's figures, as ratios to the unit's floor and (when given) to the reference run."""
+
     def vs(key: str) -> str:
         if reference is None or not reference.get(key) or f.get(key) is None:
             return ""
@@ -342,12 +343,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
     p.add_argument("--pipeline-depth", type=int, help="learner pipeline_depth (default: the parameter file's)")
     p.add_argument("--camera-rate", type=float, help="sim rate_hz (default: the simulated graph's)")
-    p.add_argument("--world", help="sim world (saccade_sim.world: messy, a phenomenon, a combination, a YAML path; "
-                   "default: the simulated graph's, clean)")
+    p.add_argument("--world", help="sim world (saccade_sim.world: messy, a phenomenon, a combination, a YAML path; default: the simulated graph's, clean)")
     p.add_argument("--redetect-scope", choices=("window", "image", "radius"), help="controller redetect_scope (default: its file's)")
-    p.add_argument("--image-link", default="triggered", choices=sorted(IMAGE_LINKS), help="how the images reach the learner "
-                   "and controller (saccade_bringup.graph.IMAGE_LINKS): pairs asked on stereo/trigger (the simulated graph's "
-                   "default), also the stream, or the stream only")
+    p.add_argument(
+        "--image-link",
+        default="triggered",
+        choices=sorted(IMAGE_LINKS),
+        help="how the images reach the learner "
+        "and controller (saccade_bringup.graph.IMAGE_LINKS): pairs asked on stereo/trigger (the simulated graph's "
+        "default), also the stream, or the stream only",
+    )
     p.add_argument("--json", type=Path, help="write the figures here")
     p.add_argument("--keep", type=Path, help="work in this directory and keep it (the nodes' logs, sample sets, models)")
     a = p.parse_args(argv)

@@ -81,10 +81,19 @@ def run_once(rate: str | None, saccades: int, centre: int, domain: int, image_li
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--rates", nargs="+", default=["1gbit", "100mbit", "20mbit"], help="tc tbf rates of the link")
-    p.add_argument("--image-links", nargs="+", default=["raw", "triggered_png"], choices=sorted(IMAGE_LINKS),
-                   help="how the images cross each link (the one-host baseline is always the raw stream)")
-    p.add_argument("--fastdds-profile", type=Path, help="Fast DDS XML profile for the two-host runs (not the one-host "
-                   "baseline), e.g. config/fastdds/slow_link.xml: a flow controller for links slower than the images")
+    p.add_argument(
+        "--image-links",
+        nargs="+",
+        default=["raw", "triggered_png"],
+        choices=sorted(IMAGE_LINKS),
+        help="how the images cross each link (the one-host baseline is always the raw stream)",
+    )
+    p.add_argument(
+        "--fastdds-profile",
+        type=Path,
+        help="Fast DDS XML profile for the two-host runs (not the one-host "
+        "baseline), e.g. config/fastdds/slow_link.xml: a flow controller for links slower than the images",
+    )
     p.add_argument("--saccades", type=int, default=30)
     p.add_argument("--centre", type=int, default=5)
     p.add_argument("--json", type=Path, help="write the figures here")

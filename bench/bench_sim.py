@@ -87,8 +87,10 @@ def bench_world(renderer: Renderer, world_name: str, poses: list[tuple[float, fl
             pans = _panning(pan, tilt, 0.2 * frame)
             panning.append(_timed(lambda f=frame, trajectory=pans: exposer.render_pair(trajectory, 0.2 * f, f)))
     clean = bench_fresh(renderer, poses)
-    print(f"  world {world.name!r} ({', '.join(world.active) or 'nothing'}): pair at rest {_medians(resting)}; "
-          f"while panning 60 deg/s {_medians(panning)}; clean fresh pair {_medians(clean)}; over {len(resting)} pairs each")
+    print(
+        f"  world {world.name!r} ({', '.join(world.active) or 'nothing'}): pair at rest {_medians(resting)}; "
+        f"while panning 60 deg/s {_medians(panning)}; clean fresh pair {_medians(clean)}; over {len(resting)} pairs each"
+    )
 
 
 def bench_scene(scene_name: str, states: int, saccades: int, repeats: int, world: str | None = None) -> None:

@@ -446,7 +446,9 @@ def _bringup_sigterm(live: Live) -> tuple[str, bool]:
         while nodes() and time.monotonic() - t0 < 20.0:
             time.sleep(0.1)
         left = nodes()
-        return f"{started} nodes; bringup exit {code}; {len(left)} left {time.monotonic() - t0:.1f} s after the SIGTERM", started == len(simulated_graph(work)) and code == 0 and not left
+        return f"{started} nodes; bringup exit {code}; {len(left)} left {time.monotonic() - t0:.1f} s after the SIGTERM", started == len(
+            simulated_graph(work)
+        ) and code == 0 and not left
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

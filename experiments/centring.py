@@ -98,9 +98,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--near-scene", default="lab_near", help="scene of the second condition (the main model, no new exploration)")
     p.add_argument("--second-rig", default=SECOND_RIG, help="rig of the third condition (its own DS1)")
     p.add_argument("--conditions", default="main,near,rig", help="comma-separated subset of main, near, rig")
-    p.add_argument("--world", default="clean", help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
-                   "phenomenon, a comma-separated combination or a world file; DS1 is explored in it and the requests are "
-                   "made in it, after the world's scene change [clean: the paper's protocol]")
+    p.add_argument(
+        "--world",
+        default="clean",
+        help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
+        "phenomenon, a comma-separated combination or a world file; DS1 is explored in it and the requests are "
+        "made in it, after the world's scene change [clean: the paper's protocol]",
+    )
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/centring"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache directory [OUT/../datasets]")
     p.add_argument("--quick", action="store_true", help="tiny profile: about a minute")

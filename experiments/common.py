@@ -117,8 +117,7 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
             bar.update(1)
             bar.set_postfix(vectors=len(s.motion))
 
-        result = explore(log, todo, planner, writer=writer, visited=visited, on_saccade=step,
-                         match_options=MatchOptions(ratio=spec.ratio))
+        result = explore(log, todo, planner, writer=writer, visited=visited, on_saccade=step, match_options=MatchOptions(ratio=spec.ratio))
     if not result.success:
         raise RuntimeError(f"{spec.name}: exploration stopped early: {result.message}")
     return SampleSet.load(path).subset(slice(0, spec.n_saccades))

@@ -78,8 +78,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name (config/rigs) or YAML path")
     p.add_argument("--scene", default="lab", help="scene of DS1/DS2 (name or YAML path)")
     p.add_argument("--near-scene", default="lab_near", help="scene of DS3, with nearer objects")
-    p.add_argument("--world", default="clean", help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
-                   "phenomenon, a comma-separated combination or a world file [clean: the paper's protocol]")
+    p.add_argument(
+        "--world",
+        default="clean",
+        help="what real cameras and rooms add (saccade_sim.world): clean, messy, a "
+        "phenomenon, a comma-separated combination or a world file [clean: the paper's protocol]",
+    )
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/forward_model"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set cache directory [OUT/../datasets]")
     p.add_argument("--quick", action="store_true", help="small data sets and K: about a minute")
@@ -87,16 +91,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--prototypes", "-K", type=int, default=None, help="K [16000, or all samples if fewer]")
     p.add_argument("--neighbours", "-D", type=int, default=40)
     p.add_argument("--kernel-scale", "-r", type=float, default=1.0)
-    p.add_argument("--local-model", choices=("auto", "affine", "linear", "average"), default="auto",
-                   help="local model of the prototypes [auto: chosen on held-out DS1 saccades]")
-    p.add_argument("--geometry", choices=("auto", "fit", "none"), default="auto",
-                   help="fitted head geometry under the prototypes [auto: chosen on held-out DS1 saccades]")
+    p.add_argument(
+        "--local-model",
+        choices=("auto", "affine", "linear", "average"),
+        default="auto",
+        help="local model of the prototypes [auto: chosen on held-out DS1 saccades]",
+    )
+    p.add_argument(
+        "--geometry", choices=("auto", "fit", "none"), default="auto", help="fitted head geometry under the prototypes [auto: chosen on held-out DS1 saccades]"
+    )
     p.add_argument("--sweep-r", action="store_true", help="also sweep r in 0.2..2.0 (the paper's choice of r)")
     p.add_argument("--sweep-d", action="store_true", help="also sweep D in 10..60")
     p.add_argument("--no-k-sweep", action="store_true")
     p.add_argument("--no-saccade-sweep", action="store_true")
-    p.add_argument("--ratio", type=float, default=0.6,
-                   help="Lowe's ratio test on top of the paper's mutual checks [0.6]; 0: the paper's checks alone")
+    p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio test on top of the paper's mutual checks [0.6]; 0: the paper's checks alone")
     p.add_argument("--seed", type=int, default=0, help="base seed: DS1/DS2/DS3 use seed+1, +2, +3")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
@@ -179,10 +187,12 @@ def needed_shifts(rig: str, scene: str, n: int, seed: int) -> FloatArray:
     points = truth.backproject(0, pixels, (0.0, 0.0), centred=True)
     out = []
     for point in points[np.all(np.isfinite(points), axis=1)]:
+
         def error(x: FloatArray, p: FloatArray = point) -> float:
             left, right = truth.project(p, (float(x[0]), float(x[1])), centred=True)
             value = float(centring_error(left, right))
             return value if np.isfinite(value) else 1e9
+
         best = minimize(error, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4})
         if best.fun < 1.0:
             out.append(-best.x)
@@ -254,9 +264,9 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     for side, (ax, image) in enumerate(zip(axes, (pair.left, pair.right))):
         ax.imshow(image, cmap="gray", vmin=0, vmax=255)
-        p0 = one_inputs[:, 4 + 2 * side: 6 + 2 * side] + centre
-        p1 = one_outputs[:, 2 * side: 2 * side + 2] + centre
-        q1 = pred[:, 2 * side: 2 * side + 2] + centre
+        p0 = one_inputs[:, 4 + 2 * side : 6 + 2 * side] + centre
+        p1 = one_outputs[:, 2 * side : 2 * side + 2] + centre
+        q1 = pred[:, 2 * side : 2 * side + 2] + centre
         for a, b, q in zip(p0, p1, q1):
             ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="yellow", lw=1.2)
             ax.plot([a[0], q[0]], [a[1], q[1]], "-", color="blue", lw=0.9)

@@ -143,8 +143,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--saccades", type=int, default=None, help="DS1 saccades [300; quick 24]")
     p.add_argument("--prototypes", "-K", type=int, default=None, help="K [16000; quick 1500]")
     p.add_argument("--requests", type=int, default=None, help="requests per world [100; quick 12]")
-    p.add_argument("--worlds", default=",".join(WORLDS), help=f"comma-separated: {', '.join(WORLDS)} (perturbed_head.py), or "
-                   "sim:<world> for the simulator's own world (e.g. sim:messy, sim:movers; docs/world.md)")
+    p.add_argument(
+        "--worlds",
+        default=",".join(WORLDS),
+        help=f"comma-separated: {', '.join(WORLDS)} (perturbed_head.py), or "
+        "sim:<world> for the simulator's own world (e.g. sim:messy, sim:movers; docs/world.md)",
+    )
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio of DS1 and the targets [0.6]")
     p.add_argument("--redetect-ratio", type=float, default=0.8, help="Lowe's ratio of the re-detection [0.8]")
     p.add_argument("--seed", type=int, default=0)

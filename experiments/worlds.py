@@ -65,8 +65,10 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
     ratio = args.ratio if args.ratio > 0 else None
     progress = not args.no_progress
     t0 = time.monotonic()
-    specs = {"DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, args.saccades, (0.0, 0.0), ratio, world=world),
-             "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, args.heldout_saccades, (20.0, -10.0), ratio, world=world)}
+    specs = {
+        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, args.saccades, (0.0, 0.0), ratio, world=world),
+        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, args.heldout_saccades, (20.0, -10.0), ratio, world=world),
+    }
     sets = {name: dataset(spec, data, progress=progress) for name, spec in specs.items()}
     scored = {name: true_vectors(s, dataset_truth(specs[name], data, s)) for name, s in sets.items()}
     rejected = sum(r.n_rejected for r in sets["DS1"].records)

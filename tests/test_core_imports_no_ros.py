@@ -8,15 +8,31 @@ import subprocess
 import sys
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src"
-PURE_PACKAGES = ["saccade_core", "saccade_model", "saccade_sim", "saccade_ptu_driver", "saccade_learner", "saccade_controller", "saccade_bag",
-                 "saccade_stereo_camera", "saccade_description"]
+PURE_PACKAGES = [
+    "saccade_core",
+    "saccade_model",
+    "saccade_sim",
+    "saccade_ptu_driver",
+    "saccade_learner",
+    "saccade_controller",
+    "saccade_bag",
+    "saccade_stereo_camera",
+    "saccade_description",
+]
 # ROS adapters: node modules and the bag tools, which by nature talk ROS.
 ADAPTER_SUFFIXES = ("_node", "_ros")
 # saccade_ros is the ROS seam, but its message decoding is duck-typed and pure (the bag tools read rosbags' messages with
 # it), and so are its request-path sandbox, the camera_info calibration files and the parts that let the head use any PTU
 # driver (the step from positions, URDF limits, where the range comes from, settling from positions)
-PURE_SEAM_MODULES = ["saccade_ros.messages", "saccade_ros.sandbox", "saccade_ros.calibration", "saccade_ros.joint_steps",
-                     "saccade_ros.urdf_limits", "saccade_ros.limit_sources", "saccade_ros.position_settling"]
+PURE_SEAM_MODULES = [
+    "saccade_ros.messages",
+    "saccade_ros.sandbox",
+    "saccade_ros.calibration",
+    "saccade_ros.joint_steps",
+    "saccade_ros.urdf_limits",
+    "saccade_ros.limit_sources",
+    "saccade_ros.position_settling",
+]
 
 
 def core_modules() -> list[str]:

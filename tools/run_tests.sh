@@ -5,9 +5,11 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 . tools/env.sh
-# The linter first (pyproject.toml: pyflakes, pycodestyle, bugbear, pyupgrade, import order): seconds;
-# then the type checker over every package (pyproject.toml [tool.mypy]): under a minute from a cold cache.
+# The formatter's check and the linter first (pyproject.toml: pyflakes, pycodestyle, bugbear, pyupgrade, import
+# order): seconds; then the type checker over every package (pyproject.toml [tool.mypy]: every function annotated):
+# under a minute from a cold cache.
 if [ "$#" -eq 0 ]; then
+  ruff format --check --quiet src tests bench experiments tools || { echo "run_tests: ruff format would reformat the files above (run ruff format)" >&2; exit 1; }
   ruff check src tests bench experiments tools || { echo "run_tests: ruff found problems (ruff check --fix fixes most)" >&2; exit 1; }
   mypy || { echo "run_tests: mypy found type errors" >&2; exit 1; }
 fi

@@ -23,6 +23,5 @@ setup(
     maintainer_email="saccade-dev@example.org",
     description="Learning by looking: exploratory saccades, motion vectors collected from them, learning from bags, the learner node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main",
-                                    "learn_from_bag = saccade_learner.bag_learning:main"]},
+    entry_points={"console_scripts": ["learner = saccade_learner.learner_node:main", "learn_from_bag = saccade_learner.bag_learning:main"]},
 )

@@ -38,7 +38,9 @@ def joint_msg(i: int) -> dict[str, Any]:
             "position": [0.01 * i, -0.01 * i], "velocity": [], "effort": []}  # fmt: skip
 
 
-def write_test_bag(path: pathlib.Path, n: int = 30, *, period_s: float = 0.1, width: int = 64, height: int = 48, **writer_args: Any) -> list[tuple[str, int, bytes]]:
+def write_test_bag(
+    path: pathlib.Path, n: int = 30, *, period_s: float = 0.1, width: int = 64, height: int = 48, **writer_args: Any
+) -> list[tuple[str, int, bytes]]:
     """A bag of ``n`` images on ``/cam`` and ``n`` joint states on ``/js``, ``period_s`` apart; returns ``(topic, log_ns, data)``."""
     enc_image, enc_joint = encoder(IMAGE), encoder(JOINTS)
     written = []

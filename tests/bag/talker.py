@@ -83,7 +83,7 @@ def main() -> int:
                         motion_vectors=[MotionVector(left_before_x=float(k), right_after_y=float(i)) for k in range(int(f["n_vectors"]))],  # type: ignore[call-overload]
                     )  # fmt: skip
                 else:  # image k of tick i: expected_image(i + 100000 k), so a stereo pair is two different images
-                    k = int(kind[len("image"):])
+                    k = int(kind[len("image") :])
                     data = expected_image(i + 100_000 * k, args.width, args.height).tobytes()
                     msg = Image(height=args.height, width=args.width, encoding="mono8", step=args.width, data=data)
                 msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec  # type: ignore[attr-defined]

@@ -176,7 +176,19 @@ def test_play_decompresses_the_sample_bag_images(ros_domain_id: int) -> None:
         compressed: list[CompressedImage] = []
         node.create_subscription(Image, "/stereo/left/image_raw", raw.append, 20)
         node.create_subscription(CompressedImage, "/stereo/left/image_raw/compressed", compressed.append, 20)
-        args = [*PLAY, str(SAMPLE_BAG), "--rate", "10", "--decompress", "--topics", "/stereo/left/image_raw/compressed", "--wait-for-subscribers", "20", "--delay", "0.3"]
+        args = [
+            *PLAY,
+            str(SAMPLE_BAG),
+            "--rate",
+            "10",
+            "--decompress",
+            "--topics",
+            "/stereo/left/image_raw/compressed",
+            "--wait-for-subscribers",
+            "20",
+            "--delay",
+            "0.3",
+        ]
         with node_process(args, ros_domain_id) as player:
             assert spin_until(executor, lambda: len(raw) == 7 and len(compressed) == 7, 40.0), (len(raw), len(compressed))
             finish(player)

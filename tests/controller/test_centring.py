@@ -93,9 +93,7 @@ class ScaledMotion:
         return self.gain * self.model.pixels_per_degree
 
 
-def test_eccentric_targets_are_centred_within_the_bounds_against_ground_truth(
-    model: ForwardModel, home_view: tuple[SimulatedHead, StereoFeatures]
-) -> None:
+def test_eccentric_targets_are_centred_within_the_bounds_against_ground_truth(model: ForwardModel, home_view: tuple[SimulatedHead, StereoFeatures]) -> None:
     head, features = home_view
     options = CentringOptions()
     deg_per_px = 1.0 / model.pixels_per_degree

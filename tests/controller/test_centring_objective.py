@@ -65,12 +65,8 @@ def test_linear_model_zero_error_at_the_analytic_centring_state_and_search_finds
     assert res.fun < 0.2  # px: within one PTU step of a zero
 
 
-@pytest.mark.parametrize(
-    ("state", "pixel"), [((0.0, 0.0), (150.0, -90.0)), ((30.0, 20.0), (-200.0, 150.0)), ((-45.0, -30.0), (250.0, 100.0))]
-)
-def test_search_on_an_exact_pinhole_model_agrees_with_the_geometric_baseline(
-    state: tuple[float, float], pixel: tuple[float, float]
-) -> None:
+@pytest.mark.parametrize(("state", "pixel"), [((0.0, 0.0), (150.0, -90.0)), ((30.0, 20.0), (-200.0, 150.0)), ((-45.0, -30.0), (250.0, 100.0))])
+def test_search_on_an_exact_pinhole_model_agrees_with_the_geometric_baseline(state: tuple[float, float], pixel: tuple[float, float]) -> None:
     model = PinholeMotionModel(focal=460.0)
     obj = CentringObjective(model, state, pixel, pixel, image_size=(640, 480))
     res = minimum_search(obj, state, LIMITS, PAPER_RULES)

@@ -69,8 +69,10 @@ def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_de
 
     missed = StereoFeatures(without(seen.left, keep_l), without(seen.right, keep_r), seen.state, images=seen.images)
     images = (pair.left, pair.right)
-    for guess_l, guess_r in ((target.left + [1.5, -1.0], target.right + [1.0, -1.5]),  # a prediction a px or two off
-                             (target.left + [14.0, -9.0], target.right + [14.0, -9.0])):  # a baseline's, some 17 px off
+    for guess_l, guess_r in (
+        (target.left + [1.5, -1.0], target.right + [1.0, -1.5]),  # a prediction a px or two off
+        (target.left + [14.0, -9.0], target.right + [14.0, -9.0]),
+    ):  # a baseline's, some 17 px off
         found = redetect(target, missed, guess_l, guess_r, RedetectionOptions(match_options=match), images=images, extractor=extractor)
         assert found.found and "left found by its appearance" in found.message and "right found by its appearance" in found.message
         assert np.hypot(*(found.left - target.left)) < 0.5 and np.hypot(*(found.right - target.right)) < 0.5

@@ -185,8 +185,14 @@ def test_the_window_rule_accepts_nothing_the_whole_image_rule_refuses(views) -> 
     i, j = (int(v) for v in home.stereo_matches(MATCH).indices[target.index])
     twin = home.left.descriptors[i] + np.random.default_rng(0).normal(0, 2.0, 128).astype(np.float32)
     far = home.left.xy[i] + [0.0, 150.0] if home.left.xy[i][1] < 240 else home.left.xy[i] - [0.0, 150.0]
-    left = Features(np.vstack([home.left.xy, far]), np.vstack([home.left.descriptors, twin]), np.r_[home.left.sizes, 4.0],
-                    np.r_[home.left.angles, 0.0], home.left.image_size, np.r_[home.left.octaves, 0])  # type: ignore[arg-type]
+    left = Features(
+        np.vstack([home.left.xy, far]),
+        np.vstack([home.left.descriptors, twin]),
+        np.r_[home.left.sizes, 4.0],
+        np.r_[home.left.angles, 0.0],
+        home.left.image_size,
+        np.r_[home.left.octaves, 0],
+    )  # type: ignore[arg-type]
     margins = distinctiveness(StereoFeatures(left, home.right, home.state), i, j)
     assert margins.left < 30.0 and margins.right == target.distinctiveness.right  # type: ignore[union-attr]
     expected = [p + 0.5 for p in _truth(head, _point(head, target), seen.state)]

@@ -129,8 +129,13 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
         centre = node.create_client(CenterFeature, "controller/center_feature")
         wanted = {"/stereo/left/image_raw", "/stereo/right/camera_info", "/joint_states", "/learner/debug_image",
                   "/controller/debug_image", "/saccades"}  # fmt: skip
-        ready = lambda: (explore_client.server_is_ready() and centre.service_is_ready() and watcher.parents  # noqa: E731
-                         and watcher.description and wanted <= watcher.subscribed)
+        ready = lambda: (
+            explore_client.server_is_ready()
+            and centre.service_is_ready()
+            and watcher.parents  # noqa: E731
+            and watcher.description
+            and wanted <= watcher.subscribed
+        )
         deadline = time.monotonic() + 90.0
         while not ready() and time.monotonic() < deadline:
             watcher.subscribe_all()

@@ -92,9 +92,9 @@ def test_the_xacro_macro_writes_the_same_model(rig_name: str, tmp_path: Path) ->
         if joint.type == "revolute":
             assert np.allclose(other.axis, joint.axis)
             assert (other.limit.lower, other.limit.upper, other.limit.velocity) == pytest.approx(
-                (joint.limit.lower, joint.limit.upper, joint.limit.velocity), abs=1e-8)
-    visuals = lambda robot: {link.name: [(type(v.geometry).__name__, np.round(v.origin.xyz, 8).tolist()) for v in link.visuals]
-                             for link in robot.links}  # noqa: E731
+                (joint.limit.lower, joint.limit.upper, joint.limit.velocity), abs=1e-8
+            )
+    visuals = lambda robot: {link.name: [(type(v.geometry).__name__, np.round(v.origin.xyz, 8).tolist()) for v in link.visuals] for link in robot.links}  # noqa: E731
     assert visuals(from_xacro) == visuals(ours)
 
 

@@ -38,7 +38,7 @@ def _arguments(path: Path) -> tuple[list[str], set[str], set[str]]:
 def test_each_launch_argument_is_declared_once_and_read_into_the_shared_graph(name: str, graph: str) -> None:
     declared, read, called = _arguments(LAUNCH / name)
     assert len(declared) == len(set(declared)), declared
-    assert set(declared) == read, (set(declared) ^ read)
+    assert set(declared) == read, set(declared) ^ read
     assert {graph, "launch_nodes"} <= called and "namespace" in declared
     assert (INSTALL / "saccade_bringup/share/saccade_bringup/launch" / name).is_file(), "run tools/setup.sh"
 

@@ -140,7 +140,8 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
                 assert r.target_offset_px == pytest.approx(math.hypot(taken[0] - x, taken[1] - y), abs=1e-3)
                 assert r.target_offset_px <= 40.0 and "from the request" in r.message  # pick_radius_px
         assert random_trial.status == CenterFeature.Response.STATUS_REFUSED or (
-            math.isnan(random_trial.target_offset_px) and 0.0 <= random_trial.target_left_pixel.x <= 639.0)
+            math.isnan(random_trial.target_offset_px) and 0.0 <= random_trial.target_left_pixel.x <= 639.0
+        )
         # the closed loop: every saccade listed, each starting where the last one ended; success within 0.60 deg
         for r in learned + geometric:
             if r.saccades:

@@ -100,7 +100,7 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
             assert sorted(p.name for p in links.iterdir()) == ["saccade_ptu-head1", "saccade_ptu-head2"]
             crossings = [c for head in HEADS for c in _crossings(node, f"/{head}")]
             assert crossings == [], crossings
-            topics = {head: {t[len(head) + 1:] for t, _ in node.get_topic_names_and_types() if t.startswith(f"/{head}/")} for head in HEADS}
+            topics = {head: {t[len(head) + 1 :] for t, _ in node.get_topic_names_and_types() if t.startswith(f"/{head}/")} for head in HEADS}
             assert topics["head1"] == topics["head2"] and {"/joint_states", "/ptu/limits", "/stereo/left/image_raw"} <= topics["head1"]
             assert {t for t, _ in node.get_topic_names_and_types()} - GLOBAL <= {f"/{h}{t}" for h in HEADS for t in topics[h]}
             recorder = subprocess.run([sys.executable, "-m", "saccade_bag.record_node", "-o", str(tmp_path / "head1" / "head1.mcap"),

@@ -50,12 +50,10 @@ class EchoServer(Node):
     def on_explore(self, goal_handle):  # type: ignore[no-untyped-def]
         n = goal_handle.request.saccades
         for i in range(n):
-            fb = Explore.Feedback(saccades_done=i + 1, samples=100 * (i + 1), last_saccade_samples=100,
-                                  pan=0.1 * i, tilt=-0.1 * i)
+            fb = Explore.Feedback(saccades_done=i + 1, samples=100 * (i + 1), last_saccade_samples=100, pan=0.1 * i, tilt=-0.1 * i)
             goal_handle.publish_feedback(fb)
         goal_handle.succeed()
-        return Explore.Result(saccades_done=n, samples=100 * n, dataset=goal_handle.request.dataset,
-                              success=True, message="explored")
+        return Explore.Result(saccades_done=n, samples=100 * n, dataset=goal_handle.request.dataset, success=True, message="explored")
 
 
 def main() -> None:

@@ -30,12 +30,8 @@ def samples() -> tuple[FloatArray, FloatArray]:
 def model(request: pytest.FixtureRequest, samples: tuple[FloatArray, FloatArray]) -> ForwardModel:
     inputs, outputs = samples
     if request.param == "geometry":
-        return ForwardModel(n_prototypes=1500, n_neighbours=24, geometry="fit", local_model="average", random_state=0).fit(
-            inputs, outputs
-        )
-    return ForwardModel(n_prototypes=1500, n_neighbours=24, geometry="none", local_model=request.param, random_state=0).fit(
-        inputs, outputs
-    )
+        return ForwardModel(n_prototypes=1500, n_neighbours=24, geometry="fit", local_model="average", random_state=0).fit(inputs, outputs)
+    return ForwardModel(n_prototypes=1500, n_neighbours=24, geometry="none", local_model=request.param, random_state=0).fit(inputs, outputs)
 
 
 def _full_inputs(state: FloatArray, p_left: FloatArray, p_right: FloatArray, states: FloatArray) -> FloatArray:

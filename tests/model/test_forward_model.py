@@ -71,9 +71,7 @@ def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion
 
 @pytest.mark.parametrize("local_model", ["affine", "linear", "average"])
 @pytest.mark.parametrize(("n_neighbours", "standardize", "ridge"), [(40, False, 1e-8), (40, True, 1e-8), (5, True, 1e-6)])
-def test_batched_equals_per_query_loop(
-    motion: dict[str, np.ndarray], local_model: str, n_neighbours: int, standardize: bool, ridge: float
-) -> None:
+def test_batched_equals_per_query_loop(motion: dict[str, np.ndarray], local_model: str, n_neighbours: int, standardize: bool, ridge: float) -> None:
     model = ForwardModel(geometry="none",
         n_prototypes=3000, n_neighbours=n_neighbours, local_model=local_model, standardize=standardize,  # type: ignore[arg-type]
         ridge=ridge, chunk_size=97, random_state=2,

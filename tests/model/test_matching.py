@@ -172,10 +172,7 @@ def test_stereo_pair_to_sample_set(features: dict[str, Features], tmp_path: Path
     scene = mosaic()
     extractor = FeatureExtractor()
     pairs = [
-        StereoPair(
-            view(scene, HOMOGRAPHIES[f"L{t}"], 2.0, rng), view(scene, HOMOGRAPHIES[f"R{t}"], 2.0, rng), float(t), HeadState(3.0 * t, -t)
-        )
-        for t in (0, 1)
+        StereoPair(view(scene, HOMOGRAPHIES[f"L{t}"], 2.0, rng), view(scene, HOMOGRAPHIES[f"R{t}"], 2.0, rng), float(t), HeadState(3.0 * t, -t)) for t in (0, 1)
     ]
     before, after = extractor.stereo(pairs[0]), extractor.stereo(pairs[1])
     mv = match_saccade(before, after)

@@ -34,9 +34,7 @@ def view_homography(dx: float, dy: float, angle_deg: float = 0.0, scale: float =
     return centre @ rot @ shift
 
 
-def view(
-    scene: npt.NDArray[np.uint8], homography: npt.NDArray[np.float64], noise: float, rng: np.random.Generator
-) -> npt.NDArray[np.uint8]:
+def view(scene: npt.NDArray[np.uint8], homography: npt.NDArray[np.float64], noise: float, rng: np.random.Generator) -> npt.NDArray[np.uint8]:
     """Render a 640 x 480 BGR view with sensor noise of ``noise`` grey levels."""
     image = cv2.warpPerspective(scene, homography, (640, 480), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
     noisy = image.astype(np.float64) + rng.normal(0.0, noise, image.shape)

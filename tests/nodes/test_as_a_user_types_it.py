@@ -118,8 +118,11 @@ def test_bad_enumerated_values_are_refused_when_set_and_good_ones_taken(tmp_path
     try:
         with client_node("param_test", ros_domain_id) as (node, executor):
             assert spin_until(executor, lambda: "controller" in node.get_node_names(), 20.0)
-            for name, bad, words in (("lifelong_mode", "banana", "lifelong_mode must be one of off, append, replace; got 'banana'"),
-                                     ("lifelong_mode", True, "quote the value"), ("planner", "banana", "one of learned, geometric")):
+            for name, bad, words in (
+                ("lifelong_mode", "banana", "lifelong_mode must be one of off, append, replace; got 'banana'"),
+                ("lifelong_mode", True, "quote the value"),
+                ("planner", "banana", "one of learned, geometric"),
+            ):
                 result = set_parameters(node, executor, "controller", **{name: bad})[0]
                 assert not result.successful and words in result.reason, result.reason
             for name, good in (("lifelong_mode", "append"), ("lifelong_mode", False), ("planner", "geometric")):
@@ -139,9 +142,11 @@ def test_train_refuses_numbers_without_meaning_and_says_when_it_caps(tmp_path: P
                    "-p", f"model_path:={tmp_path / 'forward.model'}"], ros_domain_id)  # fmt: skip
     try:
         with client_node("train_test", ros_domain_id) as (node, executor):
-            for request, words in ((Train.Request(kernel_scale=-1.0), "kernel_scale must be a positive number"),
-                                   (Train.Request(kernel_scale=float("nan")), "kernel_scale must be a positive number"),
-                                   (Train.Request(neighbours=0), "neighbours must be at least 1")):
+            for request, words in (
+                (Train.Request(kernel_scale=-1.0), "kernel_scale must be a positive number"),
+                (Train.Request(kernel_scale=float("nan")), "kernel_scale must be a positive number"),
+                (Train.Request(neighbours=0), "neighbours must be at least 1"),
+            ):
                 answer = call(node, executor, Train, "learner/train", request, timeout=60.0)
                 assert not answer.success and words in answer.message, answer.message
             # paths from the network stay inside the data directory (here: the dataset's), name regular files,

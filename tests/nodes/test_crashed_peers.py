@@ -78,9 +78,7 @@ def test_a_killed_subscriber_stalls_no_one_and_a_killed_server_is_seen_gone_with
     assert gone < 8.0, f"the SIGKILLed driver's ptu/halt looked ready for {gone:.1f} s (4 s lease expected)"
 
 
-def test_a_server_respawned_at_once_under_a_running_client_answers_from_its_ready_and_a_lost_request_is_sent_again(
-    tmp_path: Path, ros_domain_id: int
-) -> None:
+def test_a_server_respawned_at_once_under_a_running_client_answers_from_its_ready_and_a_lost_request_is_sent_again(tmp_path: Path, ros_domain_id: int) -> None:
     """The controller SIGKILLed and started again at once (a supervisor's respawn) while a client runs, the sim streaming
     its images to it, the driver up: every request the client sends after the new controller's "ready" line is answered
     (it offers its service once the dead one's lease is over; without that wait the requests of the first 1-2.5 s after

@@ -82,8 +82,11 @@ def test_the_range_from_robot_description_and_the_step_from_the_positions(graph:
 def test_without_any_range_the_head_says_what_to_give(graph: tuple[Node, Node, list[Log]]) -> None:
     _, head_node, _ = graph
     head = RosHead(head_node, limits_timeout=0.3)
-    with pytest.raises(ValueError, match="no head limits: the driver publishes no ptu/limits, there is no URDF .* pan_limits_deg "
-                                         "and tilt_limits_deg are not set: give the range in degrees"):
+    with pytest.raises(
+        ValueError,
+        match="no head limits: the driver publishes no ptu/limits, there is no URDF .* pan_limits_deg "
+        "and tilt_limits_deg are not set: give the range in degrees",
+    ):
         head.limits  # noqa: B018
     with pytest.raises(ValueError, match="outside the limits|no head limits"):
         head.move_to(1.0, 1.0)  # nothing is commanded

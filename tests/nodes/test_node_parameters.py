@@ -107,9 +107,7 @@ def test_a_node_in_a_namespace_gets_the_config_file_and_a_users_node_keyed_file(
         ("state_publisher", "urdf_file:=/no/such.urdf", "No such file or directory: '/no/such.urdf'"),
     ],
 )
-def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(
-    name: str, override: str, words: str, ros_domain_id: int
-) -> None:
+def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(name: str, override: str, words: str, ros_domain_id: int) -> None:
     _, module = NODES[name]
     done = run_to_exit(["-m", module, "--ros-args", "-p", override], ros_domain_id)
     output = done.stdout + done.stderr

@@ -30,12 +30,7 @@ def test_clamp_moves_an_out_of_limit_target_onto_the_limit_and_says_so() -> None
 def test_reject_refuses_the_whole_command_naming_value_and_limit() -> None:
     d = decide(PtuCommand(10.0, 40.0), LIMITS, "reject")
     assert d.rejected and d.command is None
-    assert d.messages == (
-        (
-            "tilt target +40.0000 deg (+0.69813 rad) is beyond the unit's maximum +31.0000 deg (+0.54105 rad); "
-            "command rejected, nothing sent"
-        ),
-    )
+    assert d.messages == (("tilt target +40.0000 deg (+0.69813 rad) is beyond the unit's maximum +31.0000 deg (+0.54105 rad); command rejected, nothing sent"),)
 
 
 def test_within_limits_passes_unchanged_and_zero_speed_means_the_units_speed() -> None:

@@ -182,7 +182,6 @@ def test_calibration_yaml_round_trip_in_camera_calibration_format(tmp_path: Path
         (lambda d: d["camera_matrix"]["data"].pop(), "expected 3\\*3 numbers"),
         (lambda d: d["distortion_coefficients"]["data"].__setitem__(0, "x"), r"key 'distortion_coefficients.data\[0\]' must be a number, got 'x'"),
         (lambda d: d.update(image_width=-5), "key 'image_width' must be an integer >= 1, got -5"),
-
         (lambda d: d["distortion_coefficients"].update(cols=4, data=[0.0] * 4), "'plumb_bob' takes 5 coefficients, got 4"),
     ],
 )

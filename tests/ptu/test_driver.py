@@ -83,7 +83,9 @@ def test_is_moving_and_measured_velocity(driver: PtuDriver) -> None:
 
 def test_out_of_limit_targets_raise_before_anything_is_sent(driver: PtuDriver, emulator: PtuEmulator) -> None:
     sent = emulator.commands_received
-    with pytest.raises(PtuLimitError, match=r"pan target \+95\.0000 deg \(7389 positions\) is beyond the unit's maximum \+90\.0000 deg \(7000 positions, PX\)") as info:  # noqa: E501
+    with pytest.raises(
+        PtuLimitError, match=r"pan target \+95\.0000 deg \(7389 positions\) is beyond the unit's maximum \+90\.0000 deg \(7000 positions, PX\)"
+    ) as info:  # noqa: E501
         driver.move_to(95.0, 0.0)
     assert (info.value.axis, info.value.value, info.value.limit) == ("pan", 95.0, pytest.approx(90.0, abs=1e-3))
     with pytest.raises(PtuLimitError, match=r"tilt target -50\.0000 deg .* minimum -46\.99"):
@@ -92,7 +94,9 @@ def test_out_of_limit_targets_raise_before_anything_is_sent(driver: PtuDriver, e
         driver.move_by(0.0, 100.0)
     with pytest.raises(ValueError, match="pan target must be finite, got nan"):
         driver.move_to(math.nan, 0.0)
-    with pytest.raises(PtuLimitError, match=r"pan speed 0 deg/s \(0 positions/s\) is outside the unit's bounds: its minimum is 1\.594 deg/s \(124 positions/s, PL\)"):  # noqa: E501
+    with pytest.raises(
+        PtuLimitError, match=r"pan speed 0 deg/s \(0 positions/s\) is outside the unit's bounds: its minimum is 1\.594 deg/s \(124 positions/s, PL\)"
+    ):  # noqa: E501
         driver.set_speed(0.0, None)
     with pytest.raises(PtuLimitError, match=r"tilt speed 900 deg/s .* maximum is 514\.3 deg/s \(40000 positions/s, TU"):
         driver.move_to(1.0, 1.0, speed=(None, 900.0))

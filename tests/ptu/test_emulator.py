@@ -95,9 +95,7 @@ def test_errors_in_the_units_words(manual: tuple[PtuEmulator, RawPort]) -> None:
     assert port.ask("PO3000 PO200 ", 2) == ["*", "! Maximum allowable Pan position is 3090"]  # offsets add up
 
 
-def test_motion_follows_the_trapezoidal_profile_in_time(
-    manual: tuple[PtuEmulator, RawPort], clock: FakeClock
-) -> None:
+def test_motion_follows_the_trapezoidal_profile_in_time(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
     emu, port = manual
     port.ask("ED FT ", 2)
     t0 = clock.t
@@ -123,9 +121,7 @@ def test_motion_follows_the_trapezoidal_profile_in_time(
     assert emu.state().pan_velocity == pytest.approx(-500 * 185.1428 / 3600)
 
 
-def test_await_blocks_later_commands_until_the_motion_ends(
-    manual: tuple[PtuEmulator, RawPort], clock: FakeClock
-) -> None:
+def test_await_blocks_later_commands_until_the_motion_ends(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
     _, port = manual
     port.ask("ED FT ", 2)
     assert port.ask("PP1000 ") == ["*"]
@@ -162,9 +158,7 @@ def test_halt_decelerates_short_of_the_target(manual: tuple[PtuEmulator, RawPort
     assert port.ask("HP HT ", 2) == ["*", "*"]
 
 
-def test_limits_disabled_runs_into_the_stop_and_reports_it_asynchronously(
-    manual: tuple[PtuEmulator, RawPort], clock: FakeClock
-) -> None:
+def test_limits_disabled_runs_into_the_stop_and_reports_it_asynchronously(manual: tuple[PtuEmulator, RawPort], clock: FakeClock) -> None:
     emu, port = manual
     port.ask("ED FT ", 2)
     assert port.ask("LD L PP5000 ", 3) == ["*", "* Limit bounds are DISABLED (hard limits only: use care)", "*"]

@@ -112,8 +112,10 @@ def test_the_driver_reports_the_units_stop_not_its_sample(paced: tuple[PtuEmulat
         assert watch.stopped_at - 0.002 <= state.arrived <= watch.stopped_at + 0.012, (state.arrived, watch.stopped_at)
         gains.append(state.stamp - state.arrived)
         errors.append(state.arrived - watch.stopped_at)
-        print(f"predicted {predicted - watch.stopped_at:+.4f} s, reported {state.arrived - watch.stopped_at:+.4f} s, "
-              f"sample {state.stamp - watch.stopped_at:+.4f} s from the stop")
+        print(
+            f"predicted {predicted - watch.stopped_at:+.4f} s, reported {state.arrived - watch.stopped_at:+.4f} s, "
+            f"sample {state.stamp - watch.stopped_at:+.4f} s from the stop"
+        )
     # the sample that confirms it is stamped in the middle of a 9600-baud query: the end is known that much sooner
     assert min(gains) >= 0.008, gains
     # each axis from when the unit answered its command (its reply's line time back from its last byte): the profile's

@@ -60,9 +60,7 @@ def test_ok_replies(line: bytes, value: str, number: float | None, prefix: str) 
         ("PP!P * Current Pan position is 7000", (Axis.PAN,), 7000.0),  # between echo and reply
     ],
 )
-def test_asynchronous_events_are_taken_out_wherever_they_stand(
-    line: str, events: tuple[Axis, ...], number: float | None
-) -> None:
+def test_asynchronous_events_are_taken_out_wherever_they_stand(line: str, events: tuple[Axis, ...], number: float | None) -> None:
     reply = parse_line(line)
     assert isinstance(reply, OkReply)
     assert reply.events == events

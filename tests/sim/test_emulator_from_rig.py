@@ -62,9 +62,7 @@ def test_driver_on_the_emulated_rig_unit_reads_the_rigs_limits_and_resolution(ri
 
 def test_cli_serves_the_default_rigs_unit(rig: Rig, tmp_path: Path) -> None:
     link = tmp_path / "cli-ptu"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "saccade_sim.ptu_emulator", "--link", str(link), "--baud", "0"], stdout=subprocess.PIPE, text=True
-    )
+    proc = subprocess.Popen([sys.executable, "-m", "saccade_sim.ptu_emulator", "--link", str(link), "--baud", "0"], stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout is not None
         assert str(link) in proc.stdout.readline()

@@ -52,9 +52,7 @@ class ScanState:
 DAMAGE_ERRORS = (McapError, ValueError, struct.error, RuntimeError, UnicodeDecodeError, zlib.error, EOFError, zstandard.ZstdError)
 
 
-def iter_records(
-    path: Path, state: ScanState, stop_at: int | None = None, strict: bool = False, skip_damaged: bool = False
-) -> Iterator[Any]:
+def iter_records(path: Path, state: ScanState, stop_at: int | None = None, strict: bool = False, skip_damaged: bool = False) -> Iterator[Any]:
     """The records of ``path`` read one by one from the start; chunks are opened (decompressed, CRC-checked).
 
     Stops at the footer, at byte ``stop_at``, or at the first incomplete or damaged record; ``state``
@@ -129,7 +127,7 @@ def has_footer(path: Path) -> bool:
             raise BagError(f"{path}: not an MCAP file (does not start with the MCAP magic)")
         f.seek(size - len(MAGIC) - _FOOTER_RECORD)
         tail = f.read()
-    return tail[-len(MAGIC):] == MAGIC and tail[0] == _OP_FOOTER
+    return tail[-len(MAGIC) :] == MAGIC and tail[0] == _OP_FOOTER
 
 
 def last_complete_record(path: Path) -> int:

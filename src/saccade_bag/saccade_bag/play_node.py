@@ -69,7 +69,6 @@ class PlayOptions:
         optional(positive_number, "clock_hz", self.clock_hz, unit="Hz")
 
 
-
 def parse_remaps(items: Sequence[str]) -> tuple[tuple[str, str], ...]:
     """``["/a:=/b", ...]`` as ``(("/a", "/b"), ...)``; ``ValueError`` quoting a malformed item."""
     pairs = []
@@ -136,7 +135,9 @@ class Player(Node):
             if topic.name in options.exclude:
                 continue
             if topic.message_encoding != "cdr" or topic.schema_encoding not in ("ros2msg", "ros2idl"):
-                self.get_logger().warning(f"skipping {topic.name}: {topic.message_encoding!r} messages with a {topic.schema_encoding!r} schema are not ROS 2 CDR")
+                self.get_logger().warning(
+                    f"skipping {topic.name}: {topic.message_encoding!r} messages with a {topic.schema_encoding!r} schema are not ROS 2 CDR"
+                )
                 continue
             try:
                 cls = message_class(topic.type)

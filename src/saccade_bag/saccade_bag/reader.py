@@ -73,6 +73,7 @@ __all__ = [
     "recover_bag",
 ]
 
+
 @dataclass(frozen=True)
 class TopicInfo:
     """A topic of a bag."""
@@ -378,9 +379,7 @@ class BagReader:
         return tuple(f.report for f in self._files if f.report is not None)
 
     # -- messages ----------------------------------------------------------------------------
-    def messages(
-        self, topics: Iterable[str] | None = None, *, start_ns: int | None = None, end_ns: int | None = None
-    ) -> Iterator[BagMessage]:
+    def messages(self, topics: Iterable[str] | None = None, *, start_ns: int | None = None, end_ns: int | None = None) -> Iterator[BagMessage]:
         """Messages of ``topics`` (all by default) with ``start_ns <= log time < end_ns``, in log-time order per file."""
         wanted = None if topics is None else set(topics)
         for info in self._files:
@@ -449,9 +448,7 @@ class BagReader:
                 raise BagError(f"topic {topic!r}: cannot decode schema {info.schema_encoding!r} / messages {info.message_encoding!r} (need ros2msg / cdr)")
             from mcap_ros2._dynamic import generate_dynamic  # the library's public decoder is bound to reader objects
 
-            schema_name = next(
-                s.name for f in self._files for c in f.channels.values() if c.topic == topic for s in [f.schemas[c.schema_id]]
-            )
+            schema_name = next(s.name for f in self._files for c in f.channels.values() if c.topic == topic for s in [f.schemas[c.schema_id]])
             try:
                 self._decoders[topic] = generate_dynamic(schema_name, info.schema_text)[schema_name]
             except (ValueError, KeyError, TypeError) as err:

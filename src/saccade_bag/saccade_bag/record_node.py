@@ -153,7 +153,9 @@ class RecorderNode(Node):
         publishers = self.get_publishers_info_by_topic(topic)
         profiles = [p.qos_profile for p in publishers]
         try:
-            self.writer.add_topic(topic, msg_type, offered_qos_profiles=qos_to_yaml(profiles), type_description_hash=self._type_hash(topic, msg_type, publishers))
+            self.writer.add_topic(
+                topic, msg_type, offered_qos_profiles=qos_to_yaml(profiles), type_description_hash=self._type_hash(topic, msg_type, publishers)
+            )
         except SchemaError as err:
             self.get_logger().warning(f"skipping {topic}: {err}")
             self._skipped.add(topic)

@@ -47,9 +47,7 @@ __all__ = [
 ]
 
 SEPARATOR = "=" * 80
-PRIMITIVE_TYPES = frozenset(
-    "bool byte char float32 float64 int8 uint8 int16 uint16 int32 uint32 int64 uint64 string wstring".split()
-)
+PRIMITIVE_TYPES = frozenset("bool byte char float32 float64 int8 uint8 int16 uint16 int32 uint32 int64 uint64 string wstring".split())
 _TYPE_RE = re.compile(r"^(?P<pkg>[A-Za-z_][A-Za-z0-9_]*)/(?:(?P<kind>msg)/)?(?P<name>[A-Za-z_][A-Za-z0-9_]*)$")
 
 

@@ -131,9 +131,7 @@ def _duration(ns: int) -> dict[str, int]:
     return {"nanoseconds": int(ns)}
 
 
-def rosbag2_metadata(
-    files: Sequence[tuple[str, Mapping[str, int], int, int]], topics: Mapping[str, TopicSpec], compression: str
-) -> dict[str, object]:
+def rosbag2_metadata(files: Sequence[tuple[str, Mapping[str, int], int, int]], topics: Mapping[str, TopicSpec], compression: str) -> dict[str, object]:
     """rosbag2's ``metadata.yaml`` document (format :data:`METADATA_VERSION`).
 
     ``files`` lists ``(relative path, messages per topic, start_ns, end_ns)`` per file. The MCAP
@@ -280,7 +278,9 @@ class BagWriter:
     def _register(self, state: _FileState, spec: TopicSpec) -> None:
         schema_id = state.mcap.register_schema(spec.type, SchemaEncoding.ROS2, spec.schema_text.encode("utf-8"))
         state.channel_ids[spec.name] = state.mcap.register_channel(
-            spec.name, MessageEncoding.CDR, schema_id,
+            spec.name,
+            MessageEncoding.CDR,
+            schema_id,
             {"offered_qos_profiles": spec.offered_qos_profiles, "topic_type_hash": spec.type_description_hash},
         )
         state.counts.setdefault(spec.name, 0)
@@ -291,9 +291,7 @@ class BagWriter:
         end = state.end_ns or 0
         single = {spec.name: spec for spec in self._topics.values()}
         doc = rosbag2_metadata([(state.path.name, counts, start, end)], single, self.compression)
-        state.mcap.add_metadata(
-            "rosbag2", {"serialized_metadata": yaml.safe_dump(doc["rosbag2_bagfile_information"], sort_keys=False)}
-        )
+        state.mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(doc["rosbag2_bagfile_information"], sort_keys=False)})
         state.mcap.finish()
         self._bytes_done += state.sink.tell()
         state.sink.close(fsync=fsync)

@@ -66,7 +66,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return args
 
 
-
 class _Home:
     """Sends the head to (0, 0) on ``ptu/cmd`` and waits until ``joint_states`` rest there."""
 
@@ -110,6 +109,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     t0 = time.monotonic()
     out: dict[str, Any] = {"explore_started_monotonic": t0}
     with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
+
         def feedback(msg: Any) -> None:
             bar.n = msg.feedback.saccades_done
             bar.set_postfix(vectors=msg.feedback.samples)
@@ -132,7 +132,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     if not trained.success:
         raise RuntimeError(f"training failed: {trained.message}")
     requests: list[dict[str, Any]] = []
-    names = {v: k[len("STATUS_"):] for k, v in vars(CenterFeature.Response).items() if k.startswith("STATUS_")}
+    names = {v: k[len("STATUS_") :] for k, v in vars(CenterFeature.Response).items() if k.startswith("STATUS_")}
     for i in range(args.centre):
         home.go()
         t1 = time.monotonic()
@@ -162,11 +162,13 @@ def summary(requests: list[dict[str, Any]], success_deg: float = 0.6) -> str:
     finite = [d for d in degrees if math.isfinite(d)]
     px = [r["error_px"] for r in requests if math.isfinite(r["error_px"])]
     counts = {s: sum(1 for r in requests if r["status"] == s) for s in sorted({r["status"] for r in requests})}
-    return (f"{within} of {n} random features centred within {success_deg:.2f} deg ({fine} within 0.20 deg), "
-            f"re-detected by the controller; final error median {statistics.median(px) if px else float('nan'):.2f} px = "
-            f"{statistics.median(finite) if finite else float('nan'):.3f} deg; saccades per request mean "
-            f"{statistics.fmean(r['saccades'] for r in requests):.2f}, max {max(r['saccades'] for r in requests)}; "
-            f"outcomes {counts}; median latency {statistics.median(r['latency_s'] for r in requests):.2f} s")
+    return (
+        f"{within} of {n} random features centred within {success_deg:.2f} deg ({fine} within 0.20 deg), "
+        f"re-detected by the controller; final error median {statistics.median(px) if px else float('nan'):.2f} px = "
+        f"{statistics.median(finite) if finite else float('nan'):.3f} deg; saccades per request mean "
+        f"{statistics.fmean(r['saccades'] for r in requests):.2f}, max {max(r['saccades'] for r in requests)}; "
+        f"outcomes {counts}; median latency {statistics.median(r['latency_s'] for r in requests):.2f} s"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -209,7 +209,6 @@ def _verdict(progress: FloatArray, h_max: float, stall_limit: int, resolution: f
 
 
 def _centring_search(model_digest: str) -> Callable[..., int]:  # long: its body is the compiled search loop, which calls the rules above
-
     """:func:`centring_search`, compiled with the forward model's code in its cache key.
 
     numba's cache checks the cached function's own file only; the search compiles

@@ -40,10 +40,7 @@ FloatArray = npt.NDArray[np.float64]
 __all__ = ["GeometricBaseline", "pinhole_target", "pinhole_transfer"]
 
 
-
-def pinhole_target(
-    state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, focal_length_px: float
-) -> tuple[float, float]:
+def pinhole_target(state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, focal_length_px: float) -> tuple[float, float]:
     """Unclipped ``(pan, tilt)`` degrees that centre the feature under the ideal pinhole head.
 
     ``state`` is the current ``(pan, tilt)`` degrees; ``p_left``, ``p_right`` centred px.

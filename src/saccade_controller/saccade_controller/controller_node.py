@@ -131,8 +131,7 @@ class ControllerNode(Node):
         self.extractor = FeatureExtractor()
         self.search = SearchOptions(max_error=float(p("max_error_px").value))
         radius = float(p("redetect_radius_px").value)
-        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options,
-                                              scope=choice(self, "redetect_scope"))  # type: ignore[arg-type]
+        self.redetection = RedetectionOptions(radius=radius if radius > 0 else None, match_options=self.match_options, scope=choice(self, "redetect_scope"))  # type: ignore[arg-type]
         self.rng = np.random.default_rng(int(p("random_seed").value))
         self.model: ForwardModel | None = None
         self._model_mtime: float | None = None

@@ -47,9 +47,7 @@ _SAME_PX = 0.5  # a matched vector within this of the target's own (both images,
 class PrototypeMemory(Protocol):
     """What life-long learning needs of a forward model (``saccade_model.forward_model.ForwardModel``)."""
 
-    def add_prototypes(
-        self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append"
-    ) -> npt.NDArray[np.int64]: ...
+    def add_prototypes(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append") -> npt.NDArray[np.int64]: ...
 
     def predict(self, inputs: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
 
@@ -165,14 +163,10 @@ class LifelongLearner:
         self.n_learned = 0
         self.n_vectors = 0
 
-    def observe(
-        self, result: CentringResult, before: StereoFeatures | None = None, after: StereoFeatures | None = None
-    ) -> npt.NDArray[np.int64]:
+    def observe(self, result: CentringResult, before: StereoFeatures | None = None, after: StereoFeatures | None = None) -> npt.NDArray[np.int64]:
         """Learn from one centring saccade; returns the prototype slots written (empty when nothing was learned)."""
         self.n_observed += 1
-        inputs, outputs = observations(
-            result, before, after, use_all_vectors=self.use_all_vectors, match_options=self.match_options
-        )
+        inputs, outputs = observations(result, before, after, use_all_vectors=self.use_all_vectors, match_options=self.match_options)
         if self.mode == "off" or inputs.shape[0] == 0:
             return np.empty(0, np.int64)
         if self.max_surprise_px is not None:

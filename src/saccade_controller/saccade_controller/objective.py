@@ -40,7 +40,6 @@ def centring_error(p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
     return np.sqrt(np.sum(total * total, axis=-1))
 
 
-
 class CentringObjective:
     """``fun(points (M, 2) deg) -> (M,)`` predicted centring error (px) of a feature, for the search.
 
@@ -135,7 +134,5 @@ class CentringObjective:
     def __repr__(self) -> str:
         s, pl, pr = self.state, self.p_left, self.p_right
         return (
-            f"CentringObjective(state=({s[0]:g}, {s[1]:g}), p_left=({pl[0]:g}, {pl[1]:g}), "
-            f"p_right=({pr[0]:g}, {pr[1]:g}), model={type(self._model).__name__})"
+            f"CentringObjective(state=({s[0]:g}, {s[1]:g}), p_left=({pl[0]:g}, {pl[1]:g}), p_right=({pr[0]:g}, {pr[1]:g}), model={type(self._model).__name__})"
         )
-

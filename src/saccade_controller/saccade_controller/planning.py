@@ -144,8 +144,8 @@ class ModelPlanner:
 
     def warm_up(self) -> float:
         """Plan once for a made-up target, so the compiled search and model are compiled (or loaded from numba's cache)
-        before the first request needs them; returns the seconds it took. A cold cache takes tens of seconds (measured:
-        the first request of a fresh install took 61 s without this, the next ones 1.0-1.5 s)."""
+        before the first request needs them; returns the seconds it took. A cold cache takes tens of seconds (a fresh install's
+        first plan compiles for about a minute; a warm one plans in about a second)."""
         started = time.monotonic()
         limits = HeadLimits(-30.0, 30.0, -30.0, 30.0, 0.01)  # any values: only the code paths are compiled
         zeros = np.zeros(128, dtype=np.float32)

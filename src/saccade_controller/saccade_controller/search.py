@@ -94,6 +94,7 @@ Bounds = HeadLimits | Sequence[tuple[float, float]]
 
 RELATIVE_RESOLUTION = 1e-4  # of the bounds' smaller side: the stop for plain bounds that carry no unit step
 
+
 class SearchStatus(IntEnum):
     """Why the search stopped; only the ``CONVERGED_*`` ones are a success."""
 
@@ -267,10 +268,7 @@ def _result(
             status, why = SearchStatus.OUT_OF_BOUNDS, f"minimum at or beyond the {bound}"
         elif f_best > max_error:
             status, why = SearchStatus.ERROR_TOO_LARGE, f"objective {f_best:.4g} above max_error {max_error:g}"
-    message = (
-        f"{why}; best value {f_best:.4g} at ({x[0]:.4f}, {x[1]:.4f})° "
-        f"after {n} iterations, {9 * n} evaluations, {n_fallback} fallbacks, {n_grow} growths"
-    )
+    message = f"{why}; best value {f_best:.4g} at ({x[0]:.4f}, {x[1]:.4f})° after {n} iterations, {9 * n} evaluations, {n_fallback} fallbacks, {n_grow} growths"
     boxes, points, values, actions = log
     history = SearchHistory(
         centres=boxes[:n, :2].copy(), steps=boxes[:n, 2].copy(), points=points[:n].copy(), values=values[:n].copy(),

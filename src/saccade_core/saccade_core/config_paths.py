@@ -81,12 +81,12 @@ def package_share(package: str) -> Path:
 def resolve_resource(value: str) -> Path:
     """The file a parameter names (see the module docstring); ``ValueError`` quoting a malformed URL."""
     if value.startswith("package://"):
-        package, _, rest = value[len("package://"):].partition("/")
+        package, _, rest = value[len("package://") :].partition("/")
         if not package or not rest:
             raise ValueError(f"a package URL is package://<package>/<path>, got {value!r}")
         return package_share(package) / rest
     if value.startswith("file://"):
-        path = Path(value[len("file://"):])
+        path = Path(value[len("file://") :])
         if not path.is_absolute():
             raise ValueError(f"a file URL names an absolute path (file:///...), got {value!r}")
         return path

@@ -22,7 +22,6 @@ def image_centre(image_size: tuple[int, int]) -> npt.NDArray[np.float64]:
     return np.array([(positive_number("image width", width, unit="px") - 1) / 2.0, (positive_number("image height", height, unit="px") - 1) / 2.0])
 
 
-
 def to_centred(xy: npt.ArrayLike, image_size: tuple[int, int]) -> npt.NDArray[np.float64]:
     """Image coordinates ``(..., 2)`` to centred coordinates."""
     return np.asarray(xy, dtype=np.float64) - image_centre(image_size)

@@ -189,7 +189,6 @@ def _train(sample_set: SampleSet, model_path: str | Path, model_params: dict[str
 
 
 def learn_from_bag(
-
     bag: str | Path | Sequence[str | Path],
     samples_path: str | Path | None = None,
     *,

@@ -139,7 +139,6 @@ def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, c
             yield "command", stamp_seconds(msg.header.stamp) or message.log_time_ns / 1e9, target
 
 
-
 def frame_pixels(frame: Frame) -> npt.NDArray[np.uint8]:
     """The pixels of an image message of the bag (:class:`~saccade_bag.reader.BagError` naming it when they cannot be decoded)."""
     try:

@@ -36,6 +36,7 @@ from saccade_model.samples import SampleSetWriter
 
 __all__ = ["ExplorationResult", "ExplorationStep", "explore"]
 
+
 @dataclass(frozen=True, eq=False)
 class ExplorationStep:
     """What one exploratory saccade produced (given to the ``on_saccade`` callback)."""

@@ -88,9 +88,10 @@ class RosObserver:
         self._subscriptions = [
             node.create_subscription(JointState, "joint_states", self._on_joint_state, reliable, callback_group=group),
             node.create_subscription(JointState, "ptu/cmd", self._on_command, reliable, callback_group=group),
-            *(node.create_subscription(self._cls, topic, functools.partial(self._on_image, side), images,
-                                       callback_group=group, raw=True)  # fmt: skip
-              for side, topic in enumerate((left_topic, right_topic))),
+            *(
+                node.create_subscription(self._cls, topic, functools.partial(self._on_image, side), images, callback_group=group, raw=True)  # fmt: skip
+                for side, topic in enumerate((left_topic, right_topic))
+            ),
         ]
 
     @property
@@ -118,7 +119,6 @@ class RosObserver:
             stamp = stamp_seconds(msg.header.stamp) or self._last_joint_stamp
             if math.isfinite(stamp):
                 self._segmenter.command(stamp, *target)
-
 
     def _on_image(self, side: int, raw: bytes) -> None:
         try:

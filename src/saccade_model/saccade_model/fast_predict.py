@@ -438,7 +438,6 @@ def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callab
             if geometry.shape[0] > 0:
                 geometry_add(geometry, states[i, 0], states[i, 1], out[i])
 
-
     @njit(cache=True)
     def predict_into(states: FloatArray, kernel: Kernel, out: FloatArray) -> None:  # pragma: no cover - compiled
         """:meth:`FeaturePredictor.predict` from compiled code: ``states (M, 2)`` degrees into ``out (M, 4)`` px."""

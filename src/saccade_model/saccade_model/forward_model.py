@@ -288,9 +288,7 @@ class ForwardModel:
         if not hasattr(self, "tree_"):
             raise NotFittedError("this ForwardModel is not fitted yet: call fit(inputs, outputs) or ForwardModel.load(path)")
 
-    def add_prototypes(
-        self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append"
-    ) -> npt.NDArray[np.int64]:
+    def add_prototypes(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, mode: Literal["append", "replace"] = "append") -> npt.NDArray[np.int64]:
         """Life-long learning (paper sec. 7): add observations to the prototype memory; returns the slots written.
 
         ``"append"`` grows the memory. ``"replace"`` overwrites, for each observation in turn, the most

@@ -193,9 +193,7 @@ class FeatureExtractor:
         return StereoFeatures(self(left, "left image"), self(right, "right image"), pair.state, pair.stamp, images=(left, right))
 
 
-def _nearest(
-    queries: npt.NDArray[np.float32], reference: npt.NDArray[np.float32], second: bool
-) -> tuple[IndexArray, FloatArray, FloatArray]:
+def _nearest(queries: npt.NDArray[np.float32], reference: npt.NDArray[np.float32], second: bool) -> tuple[IndexArray, FloatArray, FloatArray]:
     """For each query row: index of the nearest reference row by L2 (first on ties), squared distance, second smallest.
 
     ``argmin |q - r|^2 = argmax (q.r - |r|^2 / 2)``, so one float32 GEMM of ``[q, 1]`` with
@@ -222,9 +220,7 @@ def _nearest(
     return best, np.maximum(q_norm - 2.0 * top, 0.0), np.maximum(q_norm - 2.0 * runner_up, 0.0)
 
 
-def mutual_matches(
-    descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, options: MatchOptions | None = None
-) -> tuple[IndexArray, FloatArray]:
+def mutual_matches(descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, options: MatchOptions | None = None) -> tuple[IndexArray, FloatArray]:
     """Index pairs ``(n, 2)`` ``(i, j)`` where ``b[j]`` is ``a[i]``'s nearest descriptor and ``a[i]`` is ``b[j]``'s; L2 distances ``(n,)``.
 
     Exact nearest neighbours by L2 distance in both directions (ties: the lower index). Optional
@@ -258,9 +254,7 @@ def _passes(first: FloatArray, a_second: FloatArray, b_second: FloatArray, opts:
     return keep
 
 
-def is_mutual_match(
-    descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, i: int, j: int, options: MatchOptions | None = None
-) -> bool:
+def is_mutual_match(descriptors_a: npt.ArrayLike, descriptors_b: npt.ArrayLike, i: int, j: int, options: MatchOptions | None = None) -> bool:
     """Whether ``(i, j)`` is among :func:`mutual_matches` of ``a`` and ``b`` (same rule and filters), from rows ``a[i]``
     and ``b[j]`` alone: two nearest-neighbour queries instead of the whole ``(n, m)`` matching."""
     opts = options if options is not None else MatchOptions()
@@ -326,9 +320,7 @@ class StereoFeatures:
 def match_stereo(left: Features, right: Features, options: MatchOptions | None = None) -> StereoMatches:
     """Stereo correspondences of one pair: mutual best matches left↔right, positions in centred pixels."""
     pairs, distances = mutual_matches(left.descriptors, right.descriptors, options)
-    return StereoMatches(
-        left=left.centred[pairs[:, 0]], right=right.centred[pairs[:, 1]], indices=pairs, distances=distances
-    )
+    return StereoMatches(left=left.centred[pairs[:, 0]], right=right.centred[pairs[:, 1]], indices=pairs, distances=distances)
 
 
 @dataclass(frozen=True, eq=False)
@@ -370,9 +362,7 @@ class MotionVectors:
         return replace(self, left_before=self.left_before[rows], right_before=self.right_before[rows], left_after=self.left_after[rows],
                        right_after=self.right_after[rows], indices=self.indices[rows])  # fmt: skip
 
-    def to_record(
-        self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE, n_rejected: int = 0
-    ) -> SaccadeRecord:
+    def to_record(self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE, n_rejected: int = 0) -> SaccadeRecord:
         """This saccade as a :class:`~saccade_model.samples.SaccadeRecord` (``target`` defaults to the reached state;
         ``n_rejected``: matches left out as not explained by the saccade)."""
         return SaccadeRecord(
@@ -439,6 +429,7 @@ def match_saccade(
     # of the stereo pairs before, kept where its partner has a stereo partner after; the right one for the
     # right features of those. The same quadruples as both whole matchings give, at about half their cost.
     i, j = stereo_before[:, 0], stereo_before[:, 1]
+
     def rows(features: Features) -> npt.NDArray[np.float32]:
         return np.ascontiguousarray(features.descriptors, dtype=np.float32)
 

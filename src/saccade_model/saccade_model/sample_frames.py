@@ -94,7 +94,7 @@ def _frame_at(data: bytes, offset: int) -> Frame:
     if len(head) < FRAME_SIZE:  # the file ends inside a frame head
         if head[: len(RECORD_MARK)] == RECORD_MARK[: len(head)]:
             return Frame(offset, len(data), "torn", 0, reason=f"the file ends {len(head)} bytes into its {FRAME_SIZE}-byte frame head")
-        return Frame(offset, len(data), "damaged", 0, reason=f"bad record marker {head[:len(RECORD_MARK)]!r} (expected {RECORD_MARK!r})")
+        return Frame(offset, len(data), "damaged", 0, reason=f"bad record marker {head[: len(RECORD_MARK)]!r} (expected {RECORD_MARK!r})")
     marker_ok = head[: len(RECORD_MARK)] == RECORD_MARK
     length, crc = _FRAME.unpack_from(head, len(RECORD_MARK))
     start, end = offset + FRAME_SIZE, offset + FRAME_SIZE + length
@@ -111,7 +111,7 @@ def _frame_at(data: bytes, offset: int) -> Frame:
                      reason=f"{len(data) - start} of the {length} payload bytes its frame declares are there, and they fail "
                             "its CRC32 (a write cut short)")  # fmt: skip
     if not marker_ok:
-        reason = f"bad record marker {head[:len(RECORD_MARK)]!r} (expected {RECORD_MARK!r})"
+        reason = f"bad record marker {head[: len(RECORD_MARK)]!r} (expected {RECORD_MARK!r})"
     elif not fits:
         reason = f"its length field ({length} bytes) overruns intact later records"
     else:

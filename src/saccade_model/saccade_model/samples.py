@@ -180,7 +180,7 @@ def _header(path: Path, data: bytes) -> tuple[int, SampleSetMetadata, int]:
     sample set's or damaged."""
     fixed = len(_MAGIC) + _HEADER.size
     if len(data) < len(_MAGIC) or data[: len(_MAGIC)] != _MAGIC:
-        raise SampleSetError(f"{path}: not a sample-set file (starts with {data[:len(_MAGIC)]!r}, expected magic {_MAGIC!r})")
+        raise SampleSetError(f"{path}: not a sample-set file (starts with {data[: len(_MAGIC)]!r}, expected magic {_MAGIC!r})")
     if len(data) < fixed:
         raise SampleSetError(f"{path}: truncated header ({len(data)} bytes, the fixed header has {fixed})")
     version, json_length, json_crc = _HEADER.unpack_from(data, len(_MAGIC))

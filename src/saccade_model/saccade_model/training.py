@@ -102,7 +102,6 @@ def _split_heldout(samples: SampleSet, heldout_fraction: float) -> tuple[SampleS
 
 
 def train_forward_model(
-
     samples: SampleSet,
     *,
     n_prototypes: int = 16000,

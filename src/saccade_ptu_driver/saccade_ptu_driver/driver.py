@@ -196,9 +196,7 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
         self.connect()
 
     # -- exchanges --------------------------------------------------------------------------
-    def _exchange(
-        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
-    ) -> list[OkReply]:
+    def _exchange(self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True) -> list[OkReply]:
         """Connect if needed, then :meth:`PtuLink.exchange`."""
         with self._lock:
             self._ensure_connected()
@@ -367,7 +365,6 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
         """Accelerations in deg/s^2 (``None``: unchanged); the unit applies them from the next move."""
         self._set((pan, tilt), self._apply_accels, self._accel_wish)
 
-
     # -- motion -----------------------------------------------------------------------------
     def _target_positions(self, targets: Pair) -> dict[Axis, int]:
         pairs = zip(_AXES, targets, strict=True)
@@ -476,9 +473,7 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
             bound = max(bound, distance / v + v / a + tracker.settle_time())
         return bound
 
-    def move_by(
-        self, dpan: float = 0.0, dtilt: float = 0.0, *, wait: bool = False, timeout: float | None = None
-    ) -> None:
+    def move_by(self, dpan: float = 0.0, dtilt: float = 0.0, *, wait: bool = False, timeout: float | None = None) -> None:
         """Move by ``(dpan, dtilt)`` degrees from the current target (the position, if none known).
 
         Sent as an absolute move, so the limit check happens before anything moves.
@@ -512,8 +507,7 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
             if time.monotonic() >= deadline:
                 targets = {ax.label: self._trackers[ax].target for ax in _AXES}
                 raise PtuTimeout(
-                    f"motion not done within {limit:.3g} s: at pan {position[0]:+.4f}, tilt {position[1]:+.4f} deg; "
-                    f"targets (positions) {targets}",
+                    f"motion not done within {limit:.3g} s: at pan {position[0]:+.4f}, tilt {position[1]:+.4f} deg; targets (positions) {targets}",
                     command="wait_until_done",
                     timeout=limit,
                 )
@@ -542,4 +536,3 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
             self._initialise()
             for ax in _AXES:
                 self._trackers[ax].commanded(0, time.monotonic())
-

@@ -31,4 +31,3 @@ def command_from_joint_state(msg: JointState, joint_names: Sequence[str]) -> Ptu
     by name, a joint left out keeps its position; ``ValueError`` naming the problem if the message does not fit)."""
     command = command_deg(msg, joint_names)
     return PtuCommand(command.pan, command.tilt, command.pan_speed, command.tilt_speed)
-

@@ -111,9 +111,7 @@ class PtuLink:
         with self.lock:
             self.transport.close()
 
-    def exchange(
-        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
-    ) -> list[OkReply]:
+    def exchange(self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True) -> list[OkReply]:
         """Send ``commands`` on one line and return their replies; the first ``!`` reply raises.
 
         All replies are read before raising, so the line stays in step. ``events=False`` ignores
@@ -129,9 +127,7 @@ class PtuLink:
                 raise error_from_reply(cmd, reply)
         return [r for r in replies if isinstance(r, OkReply)]
 
-    def transact(
-        self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True
-    ) -> list[OkReply | ErrorReply]:
+    def transact(self, commands: Sequence[Command], *, timeout: float | None = None, events: bool = True) -> list[OkReply | ErrorReply]:
         """Send ``commands`` and return one reply each, refusals included (nothing raised for them)."""
         wait = self._timeout if timeout is None else timeout
         with self.lock:
@@ -174,15 +170,13 @@ class PtuLink:
             if raw is None:
                 if unusable:
                     raise PtuProtocolError(
-                        f"no valid reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s; "
-                        f"unusable: {unusable[-3:]!r}",
+                        f"no valid reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s; unusable: {unusable[-3:]!r}",
                         command=cmd.text,
                         line=unusable[-1],
                     )
                 partial = self._reader.pending
                 raise PtuTimeout(
-                    f"no reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s"
-                    + (f" (partial line {partial!r})" if partial else ""),
+                    f"no reply to {cmd.text!r} from {self.description!r} within {timeout:.3g} s" + (f" (partial line {partial!r})" if partial else ""),
                     command=cmd.text,
                     timeout=timeout,
                 )

@@ -245,8 +245,5 @@ def require_number(command: Command, reply: OkReply) -> float:
     """The number ``reply`` carries; :class:`PtuProtocolError` quoting the line if none."""
     value = reply.number
     if value is None:
-        raise PtuProtocolError(
-            f"reply to {command.text!r} carries no number: {reply.raw!r}", command=command.text, line=reply.raw
-        )
+        raise PtuProtocolError(f"reply to {command.text!r} carries no number: {reply.raw!r}", command=command.text, line=reply.raw)
     return value
-

@@ -156,8 +156,13 @@ class PtuDriverNode(Node):
         command_qos = QoSProfile(depth=_COMMAND_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "ptu/cmd", self._on_command, command_qos)
         # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
-        self._servers = RequestServers(self, {"ptu/halt": lambda: self.create_service(Trigger, "ptu/halt", self._on_halt),
-                                              "ptu/reset": lambda: self.create_service(Trigger, "ptu/reset", self._on_reset)})
+        self._servers = RequestServers(
+            self,
+            {
+                "ptu/halt": lambda: self.create_service(Trigger, "ptu/halt", self._on_halt),
+                "ptu/reset": lambda: self.create_service(Trigger, "ptu/reset", self._on_reset),
+            },
+        )
 
         self._moving: bool | None = None
         self._io_faults = 0  # exceptions the supervisor did not handle, each followed by a reconnection

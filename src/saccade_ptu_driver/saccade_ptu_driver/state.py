@@ -41,9 +41,7 @@ class AxisInfo:
         if not self.min_position < self.max_position:
             raise ValueError(f"position limits must satisfy min < max, got {self.min_position}..{self.max_position}")
         if not 0 <= self.min_speed <= self.max_speed or self.max_speed <= 0:
-            raise ValueError(
-                f"speed bounds must satisfy 0 <= min <= max, max > 0, got {self.min_speed}..{self.max_speed}"
-            )
+            raise ValueError(f"speed bounds must satisfy 0 <= min <= max, max > 0, got {self.min_speed}..{self.max_speed}")
         if self.sign not in (1, -1):
             raise ValueError(f"sign must be +1 or -1, got {self.sign!r}")
 

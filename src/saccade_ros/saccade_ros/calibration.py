@@ -75,9 +75,7 @@ class CameraCalibration:
             raise CalibrationError(f"distortion_model must be a name like 'plumb_bob', got {self.distortion_model!r}")
         sizes = _MODELS.get(self.distortion_model)
         if sizes is not None and len(self.d) not in sizes:
-            raise CalibrationError(
-                f"distortion_coefficients: model {self.distortion_model!r} takes {sizes[0]} coefficients, got {len(self.d)}"
-            )
+            raise CalibrationError(f"distortion_coefficients: model {self.distortion_model!r} takes {sizes[0]} coefficients, got {len(self.d)}")
         object.__setattr__(self, "d", _floats("distortion_coefficients", self.d, len(self.d)))
 
     @property

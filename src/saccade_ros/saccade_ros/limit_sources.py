@@ -46,9 +46,7 @@ def _narrowed(pan: Pair, tilt: Pair, origin: str, narrow_pan: Pair | None, narro
     return HeadRange(new_pan, new_tilt, origin)
 
 
-def head_range(
-    unit: HeadLimits | None, urdf: tuple[Pair, Pair] | None, urdf_origin: str, narrow_pan: Pair | None, narrow_tilt: Pair | None
-) -> HeadRange:
+def head_range(unit: HeadLimits | None, urdf: tuple[Pair, Pair] | None, urdf_origin: str, narrow_pan: Pair | None, narrow_tilt: Pair | None) -> HeadRange:
     """The head's range from the first source there is (see the module docstring); ``ValueError`` naming every way to
     give one when there is none, ``ValueError`` when the parameters leave nothing of the unit's or the URDF's range."""
     if unit is not None:

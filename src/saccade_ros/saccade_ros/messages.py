@@ -70,7 +70,6 @@ class JointCommand:
     tilt_speed: float | None = None
 
 
-
 def pan_tilt_deg(pan_tilt_rad: npt.ArrayLike) -> tuple[float, float]:
     """``(pan, tilt)`` radians (messages, REP 103) as degrees (the core)."""
     pan, tilt = np.asarray(pan_tilt_rad, dtype=np.float64).reshape(2).tolist()

@@ -160,8 +160,7 @@ def _mono(raw: bytes, side: str, message_class: type = Image) -> tuple[npt.NDArr
     try:
         msg = deserialize_message(raw, message_class)
     except RMWError as error:  # bytes that are no Image (a hostile or broken publisher)
-        raise HeadError(f"the {side} image does not deserialise as sensor_msgs/{message_class.__name__} ({len(raw)} bytes): "
-                        f"{error}") from error
+        raise HeadError(f"the {side} image does not deserialise as sensor_msgs/{message_class.__name__} ({len(raw)} bytes): {error}") from error
     try:
         image = image_from_message(msg, type_name)
     except ValueError as error:

@@ -157,4 +157,3 @@ def border_pixels(width: int, height: int, margin: float = 0.0, count: int = 64)
     left = np.stack([np.full(count, xs[0]), ys], axis=-1)
     right = np.stack([np.full(count, xs[-1]), ys], axis=-1)
     return np.concatenate([top, bottom, left, right])
-

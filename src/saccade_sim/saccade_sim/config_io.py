@@ -117,7 +117,6 @@ def get_int(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = 
         return integer(f"key {where!r}", value, minimum, floats=False)
 
 
-
 def get_bool(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING) -> bool:
     """``data[key]`` as a bool."""
     value = _fetch(data, key, prefix, default)
@@ -126,9 +125,7 @@ def get_bool(data: Mapping[str, Any], key: str, prefix: str = "", default: Any =
     return value
 
 
-def get_str(
-    data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING, *, choices: tuple[str, ...] | None = None
-) -> str:
+def get_str(data: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING, *, choices: tuple[str, ...] | None = None) -> str:
     """``data[key]`` as a string, one of ``choices`` when given."""
     where = _key(prefix, key)
     value = _fetch(data, key, prefix, default)
@@ -139,9 +136,7 @@ def get_str(
     return value
 
 
-def get_vector(
-    data: Mapping[str, Any], key: str, length: int, prefix: str = "", default: Any = _MISSING, *, positive: bool = False
-) -> tuple[float, ...]:
+def get_vector(data: Mapping[str, Any], key: str, length: int, prefix: str = "", default: Any = _MISSING, *, positive: bool = False) -> tuple[float, ...]:
     """``data[key]`` as a tuple of ``length`` finite floats (all > 0 if ``positive``)."""
     where = _key(prefix, key)
     value = _fetch(data, key, prefix, default)
@@ -150,7 +145,6 @@ def get_vector(
     check = positive_number if positive else finite_number
     with reraised_as(ConfigError):
         return tuple(check(f"key '{where}[{index}]'", item) for index, item in enumerate(value))
-
 
 
 def reject_unknown(data: Mapping[str, Any], allowed: tuple[str, ...], prefix: str = "") -> None:

@@ -50,7 +50,6 @@ class _Segment:
         return self.v0 + self.a * dt
 
 
-
 def _stop_distance(speed: float, accel: float, base: float) -> float:
     """Distance needed to stop from ``speed`` (>= 0): ramp down to ``base``, then stop at once."""
     if speed <= base:

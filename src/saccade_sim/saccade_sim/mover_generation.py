@@ -74,7 +74,9 @@ def _textured(name: str, kind: str, size: list[float], texture: dict[str, object
     return tuple(surface_from_dict(data, f"generated mover {name}", int(rng.integers(0, 2**31)), 0, 250.0, pose=Pose.identity(), name_prefix=MOVER_PREFIX))
 
 
-def _path(room: _Room, rng: np.random.Generator, spec: MoversSpec, height: float, half_width: float, heights: list[float]) -> tuple[FloatArray, FloatArray] | None:
+def _path(
+    room: _Room, rng: np.random.Generator, spec: MoversSpec, height: float, half_width: float, heights: list[float]
+) -> tuple[FloatArray, FloatArray] | None:
     """The two ends of a straight path across the line of sight, clear at ``heights`` (or None)."""
     low, high = spec.distance_m
     direction = room.direction(rng)
@@ -130,8 +132,9 @@ def _door(room: _Room, rng: np.random.Generator, spec: MoversSpec, name: str) ->
         hinge = origin + distance[0] * direction + 0.03 * normal
         closed = degrees(math.atan2(-normal[1], -normal[0]))  # the panel faces the room, flat against the wall
         period = float(rng.uniform(6.0, 12.0))
-        motion = SwingMotion((float(hinge[0]), float(hinge[1]), float(hinge[2])), closed, closed - 80.0, period_s=period,
-                             phase_s=float(rng.uniform(0.0, period)))
+        motion = SwingMotion(
+            (float(hinge[0]), float(hinge[1]), float(hinge[2])), closed, closed - 80.0, period_s=period, phase_s=float(rng.uniform(0.0, period))
+        )
         panel = tuple(face.moved(Pose.from_translation([0.0, -0.45, 0.0])) for face in _textured(name, "rectangle", [0.9, height], _DOOR, rng))
         door = Mover(name, "door", panel, motion)
         if _sweep_is_clear(room, motion, height):

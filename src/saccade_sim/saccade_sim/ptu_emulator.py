@@ -321,8 +321,7 @@ def _positive(text: str) -> float:
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog="python -m saccade_sim.ptu_emulator",
-        description="Serve an emulated PTU-D46 on a pseudo-terminal, built from a rig file (its ptu section); "
-        "the options below override the rig's values.",
+        description="Serve an emulated PTU-D46 on a pseudo-terminal, built from a rig file (its ptu section); the options below override the rig's values.",
     )
     p.add_argument("--link", help="create/replace this symlink to the pty (e.g. /tmp/ptu)")
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig name in config/rigs or a YAML path (default: %(default)s)")

@@ -92,8 +92,7 @@ class EmulatorConfig:
             positive_number(f"{axis}_resolution", getattr(self, f"{axis}_resolution"), unit="arc-seconds per position")
         if not 1 <= self.min_speed <= self.speed <= self.max_speed:
             raise ValueError(
-                "speeds must satisfy 1 <= min_speed <= speed <= max_speed positions/s, got "
-                f"{self.min_speed!r} <= {self.speed!r} <= {self.max_speed!r}"
+                f"speeds must satisfy 1 <= min_speed <= speed <= max_speed positions/s, got {self.min_speed!r} <= {self.speed!r} <= {self.max_speed!r}"
             )
         if not 0 <= self.base_speed <= self.max_speed:
             raise ValueError(f"base_speed must be within 0..{self.max_speed} positions/s, got {self.base_speed!r}")
@@ -262,9 +261,9 @@ class _Reset:
 
 class PtuUnit:  # ~300 lines: the unit's one command interpreter (its replies in ptu_replies, its motion in motion)
     """The emulated unit:
- :meth:`receive` bytes as text, :meth:`poll` as time goes by.
+    :meth:`receive` bytes as text, :meth:`poll` as time goes by.
 
-    Both return the text the unit sends (in order). Not thread-safe: the caller serialises.
+       Both return the text the unit sends (in order). Not thread-safe: the caller serialises.
     """
 
     def __init__(self, config: EmulatorConfig, now: float) -> None:
@@ -567,4 +566,3 @@ class PtuUnit:  # ~300 lines: the unit's one command interpreter (its replies in
         "DR": lambda self, now: self._restore(self._saved, now),
         "DF": lambda self, now: self._factory(now),
     }
-

@@ -85,8 +85,6 @@ def change_scene(scene: Scene, rig: Rig, spec: SceneChangeSpec, rng: np.random.G
         offset = shift * direction
         moves[stem] = Pose.from_translation(centre + offset) @ Pose.from_rotation(rot_z(turn)) @ Pose.from_translation(-centre)
         report.append((stem, (float(offset[0]), float(offset[1])), turn))
-    rectangles = tuple(
-        r.moved(moves[r.name.rpartition(".")[0]]) if r.name.rpartition(".")[0] in moves else r for r in scene.rectangles
-    )
+    rectangles = tuple(r.moved(moves[r.name.rpartition(".")[0]]) if r.name.rpartition(".")[0] in moves else r for r in scene.rectangles)
     light = spec.light_factor if count % 2 == 1 else 1.0
     return dataclasses.replace(scene, rectangles=rectangles), SceneChange(tuple(report), light)

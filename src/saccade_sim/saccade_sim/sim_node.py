@@ -260,9 +260,7 @@ class SimNode(Node):
             return
         pair = self.renderer.render_pair(truth.pan, truth.tilt, seed=self.seed, frame=self.frame, noise=self.noise)
         self.frame += 1
-        for image, calibration, frame_id, camera, info_pub in zip(
-            pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True
-        ):
+        for image, calibration, frame_id, camera, info_pub in zip(pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True):
             camera.publish(image, "mono8", stamp, frame_id)
             info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
 

@@ -143,7 +143,9 @@ def surface_from_dict(
     rectangles = []
     for face_index, (face, (rotation, offset, (wi, hi))) in enumerate(BOX_FACES.items()):
         if face in faces:
-            texture = texture_spec_from_dict(get_mapping(faces, face, f"{prefix}.faces"), f"{prefix}.faces.{face}", derived_seed(seed, index, face_index), density)
+            texture = texture_spec_from_dict(
+                get_mapping(faces, face, f"{prefix}.faces"), f"{prefix}.faces.{face}", derived_seed(seed, index, face_index), density
+            )
         else:  # the shared texture: a different seed on every face, even when the seed is given
             texture = texture_spec_from_dict(texture_data, f"{prefix}.texture", derived_seed(seed, index, face_index), density)
             if "seed" in texture_data:

@@ -91,10 +91,7 @@ def texture_spec_from_dict(data: Mapping[str, Any], prefix: str, default_seed: i
     image = ""
     if kind == "photo":
         image = get_str(data, "image", prefix, choices=PHOTOS)
-    params = tuple(
-        (name, get_float(data, name, prefix, default, minimum=low, maximum=high))
-        for name, (default, low, high) in TEXTURE_KINDS[kind].items()
-    )
+    params = tuple((name, get_float(data, name, prefix, default, minimum=low, maximum=high)) for name, (default, low, high) in TEXTURE_KINDS[kind].items())
     spec = TextureSpec(
         kind=kind,
         seed=get_int(data, "seed", prefix, default_seed, minimum=0),

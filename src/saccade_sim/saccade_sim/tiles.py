@@ -98,7 +98,6 @@ class TileSet:
             np.array(rows["two"], dtype=bool), np.array(rows["rho"]), np.array(rows["tex"], dtype=np.int64), tuple(pyramids),
         )  # fmt: skip
 
-
     def moved(self, pose: Pose) -> TileSet:
         """The same tiles carried by the rigid motion ``pose`` (into a new parent frame), textures shared."""
         rotation, translation = pose.rotation, pose.translation
@@ -141,7 +140,9 @@ def _clip_polygon(points: list[list[float]], planes: list[list[float]]) -> list[
     return points
 
 
-def visible_tiles(tiles: TileSet, frustum: FloatArray, r_cw: FloatArray, t_cw: FloatArray, centre: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
+def visible_tiles(
+    tiles: TileSet, frustum: FloatArray, r_cw: FloatArray, t_cw: FloatArray, centre: FloatArray
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
     """``(corners in the camera frame (T, 4, 3), their frustum distances (T, 5, 4), indices of the tiles not culled)``.
 
     A tile is culled when all its corners lie outside one frustum plane, or when it is one-sided and

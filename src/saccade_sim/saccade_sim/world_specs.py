@@ -55,7 +55,6 @@ def _check_field(item: dataclasses.Field[Any], value: Any, where: str) -> None:
         else:
             number_in_range(f"{where} ({item.metadata['unit']})", number, low, high)
 
-
     if pair and value[0] > value[1]:
         raise ValueError(f"{where} must be a [low, high] pair with low <= high, got {value!r}")
 

@@ -276,8 +276,7 @@ class ImageFolderPair:
         self.right_files = self._list(Path(right_dir))
         if len(self.left_files) != len(self.right_files):
             raise SourceError(
-                f"image folders differ in length: {str(left_dir)!r} has {len(self.left_files)} images, "
-                f"{str(right_dir)!r} has {len(self.right_files)}"
+                f"image folders differ in length: {str(left_dir)!r} has {len(self.left_files)} images, {str(right_dir)!r} has {len(self.right_files)}"
             )
         self._index = 0
 
@@ -433,9 +432,7 @@ class SourceConfig:
             object.__setattr__(self, "kind", SourceKind(self.kind))
             object.__setattr__(self, "mode", ColourMode(self.mode))
         except ValueError as error:
-            raise ValueError(
-                f"{error}; kinds: {[k.value for k in SourceKind]}, colour modes: {[m.value for m in ColourMode]}"
-            ) from error
+            raise ValueError(f"{error}; kinds: {[k.value for k in SourceKind]}, colour modes: {[m.value for m in ColourMode]}") from error
         needed = ("device",) if self.kind is SourceKind.SIDE_BY_SIDE else ("left", "right")
         empty = [name for name in needed if not str(getattr(self, name)).strip()]
         if empty:
@@ -443,7 +440,6 @@ class SourceConfig:
         integer("width (0: the device's)", self.width, minimum=0)
         integer("height (0: the device's)", self.height, minimum=0)
         non_negative_number("fps (0: the device's)", self.fps)
-
 
 
 def open_source(config: SourceConfig, *, clock: Callable[[], float] = time.time) -> StereoSource:

@@ -178,8 +178,7 @@ class StereoCameraNode(Node):
         if (calibration.width, calibration.height) != (width, height) and not self._warned_size:
             self._warned_size = True
             self.get_logger().error(
-                f"calibration {calibration.camera_name!r} is for {calibration.width}x{calibration.height} images, "
-                f"the source delivers {width}x{height}"
+                f"calibration {calibration.camera_name!r} is for {calibration.width}x{calibration.height} images, the source delivers {width}x{height}"
             )
         self._info_pubs[side].publish(camera_info_from_calibration(calibration, stamp, frame_id))
 
