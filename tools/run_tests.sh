@@ -27,17 +27,33 @@ if [ "$#" -gt 0 ]; then
   run_pytest "$@"
   exit $?
 fi
-# The whole suite in two runs. First the tests that compute in this process only (no node processes, no DDS,
-# no pseudo-terminal, nothing timed): on two pytest-xdist workers, each module on one of them (its module fixtures
-# built once; the two quick reports, one module, share their DS1). Then every other folder, one test at a time as
-# before: node processes, DDS, serial lines and timing, which another test's load would disturb. A new folder runs
-# in the second.
+# The whole suite in three runs, each on both cores:
+#  1. the tests that compute in this process only (no node processes, no DDS, no serial line, nothing timed), on two
+#     pytest-xdist workers, each module on one of them (its module fixtures built once; the two quick reports, one
+#     module, share their DS1);
+#  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on two workers, each file on one
+#     of them (each test has a DDS domain of its own: tests/conftest.py);
+#  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
+#     settling and move ends on a serial line), which another test's load would disturb. A new folder runs in run 2.
 COMPUTE_ONLY=(tests/model tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
-              tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py)
+              tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py tests/test_core_units.py
+              tests/test_architecture.py tests/test_node_reference.py tests/bag/test_sqlite_bags.py tests/bag/test_pure_modules.py
+              tests/bag/test_writer_reader.py tests/description/test_urdf.py tests/description/test_learned_frames.py
+              tests/description/test_viewer_configs.py tests/interfaces/test_definitions.py tests/ros/test_ptu_command.py
+              tests/sim/test_sim_geometry.py tests/sim/test_sim_head.py tests/sim/test_sim_render.py tests/sim/test_sim_rig.py
+              tests/sim/test_sim_scene.py tests/sim/test_sim_sift.py tests/sim/test_sim_demo.py tests/sim/test_world_any_scene.py
+              tests/sim/test_world_head_fixed.py tests/sim/test_world_motion.py tests/sim/test_world_movers.py
+              tests/sim/test_world_photometric.py tests/sim/test_world_profile.py tests/sim/test_world_scene_change.py
+              tests/sim/test_world_stream.py)
+TIMED=(tests/graph/test_simulated_graph.py tests/graph/test_soak.py tests/graph/test_two_hosts.py tests/graph/test_bringup_stops.py
+       tests/ptu/test_move_end.py tests/ptu/test_motion.py tests/nodes/test_head_ros_settle.py tests/nodes/test_crashed_peers.py
+       tests/nodes/test_as_a_user_types_it.py)
 ignore=()
-for path in "${COMPUTE_ONLY[@]}"; do ignore+=("--ignore=$path"); done
+for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); done
 run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
-run_pytest tests "${ignore[@]}"
+run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
 second=$?
-[ "$first" -eq 0 ] && [ "$second" -eq 0 ]
+run_pytest "${TIMED[@]}"
+third=$?
+[ "$first" -eq 0 ] && [ "$second" -eq 0 ] && [ "$third" -eq 0 ]

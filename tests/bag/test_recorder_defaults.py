@@ -66,11 +66,16 @@ def _record_head3(tmp_path: pathlib.Path, ros_domain_id: int) -> pathlib.Path:
             limits: list[HeadLimits] = []
             node.create_subscription(HeadLimits, "/head3/ptu/limits", limits.append, LATCHED)
             assert spin_until(executor, lambda: bool(limits), 20.0), "the driver published no limits"
+            talked = ("/head3/stereo/left/image_raw", "/head3/saccades")
+            topics = lambda: {name for name, _ in node.get_topic_names_and_types()}  # noqa: E731
+            assert spin_until(executor, lambda: set(talked) <= topics(), 30.0), "the talkers did not come up"
             with node_process(recorder, ros_domain_id) as rec:
                 joints: list[JointState] = []
                 node.create_subscription(JointState, "/head3/joint_states", joints.append, 10)
                 cmd = node.create_publisher(JointState, "/head3/ptu/cmd", 1)
-                assert spin_until(executor, lambda: len(joints) >= 10, 20.0)  # the recorder has subscribed by now
+                recording = lambda: all(node.count_subscribers(t) >= 1 for t in talked)  # noqa: E731
+                assert spin_until(executor, recording, 30.0), "the recorder did not subscribe"
+                assert spin_until(executor, lambda: len(joints) >= 10, 20.0)
                 cmd.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.2, -0.1]))
                 moved = lambda: bool(joints) and abs(joints[-1].position[0] - 0.2) < 1e-3  # noqa: E731
                 assert spin_until(executor, moved, 20.0), "the head did not move"

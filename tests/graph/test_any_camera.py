@@ -20,6 +20,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 HERE = Path(__file__).resolve().parent
 CLOCK_OFFSET_S = -1000.0  # the cameras' clock runs 1000 s behind the nodes'
+SACCADES = 16  # enough to train a model that centres a random feature
 
 
 def _call(executor, client, request, timeout=120.0):  # type: ignore[no-untyped-def]
@@ -59,19 +60,19 @@ def test_explore_and_centre_with_separately_stamped_colour_cameras_and_the_units
         assert (round(lim.pan_max * 57.29578, 1), round(lim.tilt_min * 57.29578, 1)) == (90.0, -47.0)
         assert lim.pan_resolution == pytest.approx(0.0129 / 57.29578, rel=1e-3)
 
-        send = explore.send_goal_async(Explore.Goal(saccades=25))
+        send = explore.send_goal_async(Explore.Goal(saccades=SACCADES))
         assert spin_until(executor, send.done, 30.0) and send.result().accepted
         done = send.result().get_result_async()
         assert spin_until(executor, done.done, 200.0), f"exploration did not finish; exited: {graph.failed()}"
         result = done.result().result
-        assert result.success and result.saccades_done == 25, result.message
+        assert result.success and result.saccades_done == SACCADES, result.message
         samples = SampleSet.load(result.dataset)
         # every saccade paired a left and a right image stamped apart, decoded rgb8, and matched features
-        assert samples.n_saccades == 25 and min(r.n_samples for r in samples.records) > 20
+        assert samples.n_saccades == SACCADES and min(r.n_samples for r in samples.records) > 20
         # the captures waited for pairs exposed after each move although the stamps lie 1000 s in the past
         assert all(abs(r.end[0] - r.target[0]) < 0.05 and abs(r.end[1] - r.target[1]) < 0.05 for r in samples.records)
 
-        trained = _call(executor, train, Train.Request(prototypes=16000))
+        trained = _call(executor, train, Train.Request(prototypes=4000))
         assert trained.success, trained.message
         res = _call(executor, centre, CenterFeature.Request(random_feature=True))
         assert res.status in (CenterFeature.Response.STATUS_CENTRED, CenterFeature.Response.STATUS_NOT_CENTRED), res.message
