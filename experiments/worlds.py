@@ -49,6 +49,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--requests", type=int, default=200, help="centring requests per world [200]")
     p.add_argument("--prototypes", "-K", type=int, default=16000)
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching [0.6, as the learner node]")
+    p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [1]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/worlds"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache [OUT/../datasets]")
@@ -77,7 +78,7 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
     model, _ = trained_model(sets["DS1"], stem, data / "models", n_prototypes=args.prototypes, seed=args.seed)
     rms = {name: float(np.mean(coordinate_rms(model.predict(s.inputs), s.outputs))) for name, s in scored.items()}
     head = _centring_head(args.rig, args.scene, args.seed + 100, world)
-    options = CentringOptions()
+    options = CentringOptions(relooks=args.relooks)
     run = run_requests(world, head, {"forward model": ModelPlanner(model, SearchOptions())}, args.requests, options=options,
                        redetection=RedetectionOptions(match_options=MatchOptions(ratio=0.8)), match=MatchOptions(ratio=ratio),
                        focal=_focal(head), random_state=args.seed + 200, progress=progress)  # fmt: skip

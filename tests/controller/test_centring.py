@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -16,7 +17,7 @@ from saccade_controller.planning import ModelPlanner
 from saccade_controller.redetection import RedetectionOptions
 from saccade_controller.search import SearchOptions
 from saccade_controller.targets import CentringTarget, nearest_target, random_target
-from saccade_core.head import HeadState
+from saccade_core.head import HeadState, StereoPair
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
 from saccade_model.forward_model import ForwardModel
@@ -288,3 +289,42 @@ def test_bad_inputs_are_rejected_with_the_value() -> None:
         saccade_to(head, target, (float("inf"), 0.0), model=PinholeMotionModel(460.0))
     with pytest.raises(TypeError, match="CentringTarget"):
         centre_feature(head, PinholeMotionModel(460.0), (0.0, 0.0))  # type: ignore[arg-type]
+
+
+class _HiddenForOneLook:
+    """The simulated head, except that the first pair after each move shows nothing (a passer-by in front of both
+    lenses, a frame lost to flicker): blank images."""
+
+    def __init__(self, head: SimulatedHead) -> None:
+        self._head, self._hidden, self.captures = head, False, 0
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._head, name)
+
+    def move_to(self, pan: float, tilt: float) -> HeadState:
+        self._hidden = True
+        return self._head.move_to(pan, tilt)
+
+    def capture(self) -> StereoPair:
+        pair, self.captures = self._head.capture(), self.captures + 1
+        if self._hidden:
+            self._hidden = False
+            return dataclasses.replace(pair, left=np.zeros_like(pair.left), right=np.zeros_like(pair.right))
+        return pair
+
+
+def test_a_target_hidden_for_one_look_is_looked_for_again_and_centred(model: ForwardModel, home_view: tuple[SimulatedHead, StereoFeatures]) -> None:
+    head, features = home_view
+    target = _eccentric(features, 1, 13)[0]
+    hidden = _HiddenForOneLook(head)
+    head.move_to(*HOME)
+    one_look = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=0))  # type: ignore[arg-type]
+    assert one_look.status == CentringStatus.LOST and [s.looks for s in one_look.saccades] == [1], one_look.message
+    head.move_to(*HOME)
+    captures = hidden.captures
+    again = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=1))  # type: ignore[arg-type]
+    assert again.status == CentringStatus.CENTRED, again.message
+    assert again.saccades[0].looks == 2 and hidden.captures - captures == sum(s.looks for s in again.saccades)
+    assert _truth_error(head, target, again.reached) * again.degrees_per_px <= CentringOptions().success_deg  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="relooks must be an integer >= 0, got -1"):
+        CentringOptions(relooks=-1)

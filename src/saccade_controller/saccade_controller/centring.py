@@ -74,12 +74,15 @@ class CentringOptions:
     ``tolerance_deg`` [0.1°]: stop correcting once the error is within it (about 0.8 px of eq. 2 at
     a focal length of 460 px: the head really centres). ``success_deg`` [0.60°, the paper's
     accuracy]: the request succeeds only within it. ``max_saccades`` [3]: the first saccade and up
-    to two corrections.
+    to two corrections. ``relooks`` [1]: when the target is not re-detected after a saccade, look again
+    at this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a
+    passer-by, a flicker, a dropped or blurred frame); 0: one look.
     """
 
     tolerance_deg: float = 0.1
     success_deg: float = 0.6
     max_saccades: int = 3
+    relooks: int = 1
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "success_deg"):
@@ -88,6 +91,8 @@ class CentringOptions:
                 raise ValueError(f"{name} must be a positive number of degrees, got {value!r}")
         if isinstance(self.max_saccades, bool) or not isinstance(self.max_saccades, int) or self.max_saccades < 1:
             raise ValueError(f"max_saccades must be an integer >= 1, got {self.max_saccades!r}")
+        if isinstance(self.relooks, bool) or not isinstance(self.relooks, int) or self.relooks < 0:
+            raise ValueError(f"relooks must be an integer >= 0, got {self.relooks!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +111,7 @@ class SaccadeStep:
     after: StereoFeatures | None = field(default=None, repr=False)  # features of the pair after the move (see windowed)
     windowed: bool = False  # ``after`` holds only the features of the re-detection windows (saccade_controller.windows)
     after_stamp: float = math.nan  # stamp of that pair
+    looks: int = 1  # pairs captured after the move (more than one: the target was looked for again)
     command_stamp: float = math.nan  # when the move was commanded, in the head's clock (NaN: the head does not say)
     search_seconds: float = 0.0  # the minimum search (and the plan around it)
     seconds: float = 0.0  # the whole saccade: search, move, capture, re-detection
@@ -277,11 +283,33 @@ def reachable_random_target(
     return target, len(refused) - (target.index in refused)
 
 
+def _look(
+    head: Head, current: CentringTarget, plan: Plan, extractor: FeatureExtractor, opts: RedetectionOptions,
+    predicted: tuple[FloatArray, FloatArray],
+) -> tuple[StereoPair, float, StereoFeatures, bool, Redetection]:  # fmt: skip
+    """Capture a pair and re-detect the target where the plan expects it: the pair, the seconds its capture took,
+    its features, whether those are the windows' only, and the re-detection."""
+    t0 = time.monotonic()
+    pair = head.capture()
+    capture_seconds = time.monotonic() - t0
+    after, windowed = features_after(extractor, pair, current, predicted, opts, novelty=plan.novelty, scales=plan.scales)
+    images = after.images if after.images is not None else (pair.left, pair.right)
+    pl, pr = predicted
+    found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, windowed=windowed)
+    if windowed and not found.found and opts.window_fallback:  # what the window cannot decide, the whole pair does
+        refused = found.message.removeprefix("not re-detected: ")
+        after, windowed = extractor.stereo(pair), False
+        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps)
+        found = dataclasses.replace(found, message=f"{found.message} in the whole pair (the window's rule: {refused})")
+    return pair, capture_seconds, after, windowed, found
+
+
 def _saccade(
     head: Head, current: CentringTarget, plan: Plan, extractor: FeatureExtractor, redetection: RedetectionOptions | None,
-    verify: bool, search_seconds: float,
+    verify: bool, search_seconds: float, relooks: int = 0,
 ) -> SaccadeStep:  # fmt: skip
-    """Move to the plan's goal; unless only moving, capture and re-detect the target where the plan expects it."""
+    """Move to the plan's goal; unless only moving, capture and re-detect the target where the plan expects it (and,
+    while it is not found, at up to ``relooks`` fresh pairs)."""
     t0 = time.monotonic()
     pan, tilt = head.limits.clip(float(plan.goal[0]), float(plan.goal[1]))
     reached = head.move_to(pan, tilt)
@@ -294,26 +322,25 @@ def _saccade(
                   move_seconds=t_moved - t0)  # fmt: skip
     if not verify:
         return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)  # type: ignore[arg-type]
-    pair = head.capture()
-    t_captured = time.monotonic()
-    windowed = False
+    windowed, looks = False, 1
     if pl is None or pr is None:
+        pair = head.capture()
+        t_captured = time.monotonic()
         after = extractor.stereo(pair)
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
     else:
         opts = redetection if redetection is not None else RedetectionOptions()
-        after, windowed = features_after(extractor, pair, current, (pl, pr), opts, novelty=plan.novelty, scales=plan.scales)
-        images = after.images if after.images is not None else (pair.left, pair.right)
-        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, windowed=windowed)
-        if windowed and not found.found and opts.window_fallback:  # what the window cannot decide, the whole pair does
-            refused = found.message.removeprefix("not re-detected: ")
-            after, windowed = extractor.stereo(pair), False
-            found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps)
-            found = dataclasses.replace(found, message=f"{found.message} in the whole pair (the window's rule: {refused})")
+        pair, capture_seconds, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr))
+        t_captured = t_moved + capture_seconds
+        while not found.found and looks <= relooks:
+            looks += 1
+            pair, _, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr))
+        if looks > 1:
+            found = dataclasses.replace(found, message=f"{found.message} (look {looks} of {1 + relooks})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
     return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, windowed=windowed, after_stamp=pair.stamp,  # type: ignore[arg-type]
-                       seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
+                       looks=looks, seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
                        detect_seconds=t_end - t_captured)  # fmt: skip
 
 
@@ -367,7 +394,7 @@ def centre_feature(
             return CentringResult(target, CentringStatus.PLANNED, f"planned ({plan.goal[0]:.3f}, {plan.goal[1]:.3f})°, "
                                   f"not executed: {plan.message}", (), deg_per_px, first_plan,
                                   time.monotonic() - t_start, plan_seconds)  # fmt: skip
-        step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds)
+        step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds, opts.relooks)
         steps.append(step)
         if not verify:
             assert step.reached is not None
@@ -449,7 +476,8 @@ def saccade_to(
         expected = _no_expectation
 
     plan = Plan(goal=g, predicted_error=predicted, accepted=True, partial=False, message="given goal", expected=expected)
-    step = _saccade(head, target, plan, extractor if extractor is not None else FeatureExtractor(), redetection, verify, 0.0)
+    relooks = options.relooks if options is not None else CentringOptions().relooks
+    step = _saccade(head, target, plan, extractor if extractor is not None else FeatureExtractor(), redetection, verify, 0.0, relooks)
     assert step.reached is not None
     if not verify:
         status, message = CentringStatus.MOVED, f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, not verified"

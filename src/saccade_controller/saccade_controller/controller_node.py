@@ -93,6 +93,8 @@ PARAMETERS: ParameterTable = (
     ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
+    ("relooks", 1, ints("fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
+                        "LOST (a passer-by, a flicker, a dropped frame); 0: one look", 0, 10, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
     ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
                                                                      "at, as rqt_image_view publishes them ('' for none)")),
@@ -267,7 +269,7 @@ class ControllerNode(Node):
         _fill_target(response, target, None if request.random_feature else (pixels, request.has_right_pixel), size)
         p = self.get_parameter
         options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
-                                  max_saccades=int(p("max_saccades").value))  # fmt: skip
+                                  max_saccades=int(p("max_saccades").value), relooks=int(p("relooks").value))  # fmt: skip
         result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
                                 extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
         _fill_response(response, result, request, size)
