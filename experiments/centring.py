@@ -88,7 +88,7 @@ class Profile:
 
 
 FULL = Profile(300, 600, 16000, 500, 200, 200, (25, 50, 100, 150, 200, 300, 600), 80)
-QUICK = Profile(24, 40, 1500, 6, 3, 3, (12, 24), 3)  # DS1 and its model as forward_model.py --quick makes them: shared
+QUICK = Profile(24, 24, 1500, 6, 3, 3, (12, 24), 3)  # DS1 and its model as forward_model.py --quick makes them: shared
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

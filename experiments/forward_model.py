@@ -70,7 +70,7 @@ class Profile:
 
 FULL = Profile(300, 600, 16000, (500, 1000, 2000, 4000, 8000, 16000, 32000, 0), (50, 75, 100, 150, 200, 300, 400, 500, 600),
                tuple(np.round(np.arange(0.2, 2.01, 0.2), 1)), (10, 20, 30, 40, 50, 60))  # fmt: skip
-QUICK = Profile(24, 40, 1500, (250, 1000, 0), (10, 20, 40), (0.6, 1.0, 1.6), (20, 40))
+QUICK = Profile(24, 24, 1500, (250, 0), (12, 24), (0.6, 1.6), (20, 40))
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

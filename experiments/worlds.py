@@ -12,7 +12,7 @@ is trained on DS1 (refused by the learner's held-out check or not); its error is
 vectors the ground truth calls true (:mod:`world_truth`); then ``--requests`` centring requests are made in
 the world after its scene change (random targets that kept still in a second look, as the controller's
 ``random_feature`` picks them), every one counted against the ground truth. Writes ``report.md`` and
-``metrics.json`` to ``--out`` [reports/worlds]; data sets and models are cached in ``--data``.
+``metrics.json`` and ``requests.json`` (every request) to ``--out`` [reports/worlds]; data sets and models are cached in ``--data``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import time
 from typing import Any
 
 import numpy as np
-from centring import _centring_head, _focal, run_requests, summary
+from centring import _centring_head, _focal, _write_requests, run_requests, summary
 from common import DatasetSpec, coordinate_rms, dataset, dataset_truth, trained_model, true_vectors
 from report import Report, markdown_table
 
@@ -49,7 +49,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--requests", type=int, default=200, help="centring requests per world [200]")
     p.add_argument("--prototypes", "-K", type=int, default=16000)
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching [0.6, as the learner node]")
-    p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [1]")
+    p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [0]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/worlds"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache [OUT/../datasets]")
@@ -87,7 +87,7 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
             "left_out_pct": 100.0 * rejected / max(rejected + sets["DS1"].n_samples, 1),
             "kept_false_pct": 100.0 * (1.0 - scored["DS1"].n_samples / max(sets["DS1"].n_samples, 1)),
             "ds1_rms_px": rms["DS1"], "ds2_rms_px": rms["DS2"], "plausible": check.plausible, "train": check.message,
-            "centring": stats, "seconds": time.monotonic() - t0}  # fmt: skip
+            "centring": stats, "seconds": time.monotonic() - t0, "requests": run.requests["forward model"]}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     data = args.data or args.out.parent / "datasets"
     rep = Report(args.out, "The messy world: every phenomenon alone and all together, beside clean")
     results = [one_world(w, args, data) for w in worlds]
+    requests = [row for r in results for row in r.pop("requests")]
     clean = next((r for r in results if r["world"] == "clean"), None)
     rows = []
     for r in results:
@@ -117,6 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                 "counted against the ground truth, lost and diverged included; `centred but > 1.2°`: answered centred, truly "
                 "more than twice the success bound away.")  # fmt: skip
     rep.flush()
+    _write_requests(args.out / "requests.json", requests)  # every request: its world (condition), status, message, errors
     print(f"report: {rep.directory / 'report.md'}")
     for r in results:
         c = r["centring"]

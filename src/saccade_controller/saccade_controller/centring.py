@@ -74,7 +74,7 @@ class CentringOptions:
     ``tolerance_deg`` [0.1°]: stop correcting once the error is within it (about 0.8 px of eq. 2 at
     a focal length of 460 px: the head really centres). ``success_deg`` [0.60°, the paper's
     accuracy]: the request succeeds only within it. ``max_saccades`` [3]: the first saccade and up
-    to two corrections. ``relooks`` [1]: when the target is not re-detected after a saccade, look again
+    to two corrections. ``relooks`` [0]: when the target is not re-detected after a saccade, look again
     at this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a
     passer-by, a flicker, a dropped or blurred frame); 0: one look.
     """
@@ -82,7 +82,7 @@ class CentringOptions:
     tolerance_deg: float = 0.1
     success_deg: float = 0.6
     max_saccades: int = 3
-    relooks: int = 1
+    relooks: int = 0
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "success_deg"):

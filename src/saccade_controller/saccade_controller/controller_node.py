@@ -93,7 +93,7 @@ PARAMETERS: ParameterTable = (
     ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
-    ("relooks", 1, ints("fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
+    ("relooks", 0, ints("fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
                         "LOST (a passer-by, a flicker, a dropped frame); 0: one look", 0, 10, read_only=False)),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
     ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
