@@ -52,10 +52,20 @@ def _generator() -> ModuleType:
 
 def bench_writer(repeats: int, n: int = 300) -> None:
     encode = serialize_dynamic(IMAGE, message_definition(IMAGE))[IMAGE]
-    frames = [encode({"header": {"stamp": {"sec": i, "nanosec": 0}, "frame_id": "left"}, "height": 480, "width": 640,
-                      "encoding": "mono8", "is_bigendian": 0, "step": 640,
-                      "data": np.random.default_rng(i).integers(0, 256, 640 * 480, dtype=np.uint8).tobytes()})
-              for i in range(30)]  # fmt: skip
+    frames = [
+        encode(
+            {
+                "header": {"stamp": {"sec": i, "nanosec": 0}, "frame_id": "left"},
+                "height": 480,
+                "width": 640,
+                "encoding": "mono8",
+                "is_bigendian": 0,
+                "step": 640,
+                "data": np.random.default_rng(i).integers(0, 256, 640 * 480, dtype=np.uint8).tobytes(),
+            }
+        )
+        for i in range(30)
+    ]
     mb = n * len(frames[0]) / 1e6
     print(f"BagWriter, {n} images of 640x480 mono8 ({len(frames[0]) / 1e3:.0f} kB each, noise):")
     for compression in ("zstd", "lz4", "none"):
@@ -93,12 +103,44 @@ def bench_record(seconds: float, rates: list[float]) -> None:
         count = int(seconds * rate)
         with tempfile.TemporaryDirectory() as tmp:
             bag = Path(tmp) / "rec.mcap"
-            recorder = subprocess.Popen([sys.executable, "-m", "saccade_bag.record_node", "-o", str(bag), "--discovery-period", "0.2",
-                                         "/stereo/left/image_raw", "/stereo/right/image_raw", "/joint_states"],
-                                        env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
-            talker = subprocess.run([sys.executable, str(ROOT / "tests" / "bag" / "talker.py"), "--images", "/stereo/left/image_raw",
-                                     "/stereo/right/image_raw", "--saccades", "", "--count", str(count), "--rate", str(rate)],
-                                    env=env, capture_output=True, text=True, timeout=seconds * 3 + 60)  # fmt: skip
+            recorder = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "saccade_bag.record_node",
+                    "-o",
+                    str(bag),
+                    "--discovery-period",
+                    "0.2",
+                    "/stereo/left/image_raw",
+                    "/stereo/right/image_raw",
+                    "/joint_states",
+                ],
+                env=env,
+                start_new_session=True,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+            )
+            talker = subprocess.run(
+                [
+                    sys.executable,
+                    str(ROOT / "tests" / "bag" / "talker.py"),
+                    "--images",
+                    "/stereo/left/image_raw",
+                    "/stereo/right/image_raw",
+                    "--saccades",
+                    "",
+                    "--count",
+                    str(count),
+                    "--rate",
+                    str(rate),
+                ],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=seconds * 3 + 60,
+            )
             cpu = _cpu_seconds(recorder.pid)
             os.killpg(recorder.pid, signal.SIGINT)
             recorder.communicate(timeout=60)
@@ -107,17 +149,22 @@ def bench_record(seconds: float, rates: list[float]) -> None:
             received = reader.message_count
             span = reader.duration_s
             payload = sum(len(m.data) for m in reader.messages())
-            print(f"  {rate:4.0f} Hz: {received}/{3 * count} messages recorded, {payload / 1e6 / span:6.1f} MB/s, "
-                  f"{received / span:6.1f} messages/s, file {bag.stat().st_size / 1e6:.1f} MB, recorder CPU {cpu:.1f} s "
-                  f"in {span:.1f} s of recording (start-up included)")  # fmt: skip
+            print(
+                f"  {rate:4.0f} Hz: {received}/{3 * count} messages recorded, {payload / 1e6 / span:6.1f} MB/s, "
+                f"{received / span:6.1f} messages/s, file {bag.stat().st_size / 1e6:.1f} MB, recorder CPU {cpu:.1f} s "
+                f"in {span:.1f} s of recording (start-up included)"
+            )
 
 
 def bench_sizes() -> None:
     gen = _generator()
     print("bag size per saccade (bags/make_sample_bag.py, 6 saccades, scene 'lab'):")
     with tempfile.TemporaryDirectory() as tmp:
-        rows: list[tuple[str, str, bool]] = [("PNG CompressedImage", "png", False), ("raw mono8, zstd chunks", "raw", False),
-                                             ("raw + frames during moves", "raw", True)]  # fmt: skip
+        rows: list[tuple[str, str, bool]] = [
+            ("PNG CompressedImage", "png", False),
+            ("raw mono8, zstd chunks", "raw", False),
+            ("raw + frames during moves", "raw", True),
+        ]
         for label, image_format, motion_frames in rows:
             info = gen.generate(Path(tmp) / f"{len(label)}.mcap", 6, match=False, image_format=image_format, motion_frames=motion_frames)
             per = info["bytes"] / 6 / 1e6
@@ -125,8 +172,10 @@ def bench_sizes() -> None:
         raw = gen.generate(Path(tmp) / "r.mcap", 6, match=False, image_format="raw")
         per_pair = raw["bytes"] / 7
         seconds = raw["bag_seconds"] / 6
-        print(f"  continuous 30 Hz stereo recording: ~{30 * seconds * per_pair / 1e6:.0f} MB/saccade "
-              f"(estimate: {seconds:.2f} s per saccade x 30 pairs/s x {per_pair / 1e6:.2f} MB per pair)")  # fmt: skip
+        print(
+            f"  continuous 30 Hz stereo recording: ~{30 * seconds * per_pair / 1e6:.0f} MB/saccade "
+            f"(estimate: {seconds:.2f} s per saccade x 30 pairs/s x {per_pair / 1e6:.2f} MB per pair)"
+        )
 
 
 def bench_learn(n_saccades: int, workers: list[int]) -> None:
@@ -134,13 +183,17 @@ def bench_learn(n_saccades: int, workers: list[int]) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "big.mcap"
         info = gen.generate(bag, n_saccades, match=False, image_format="raw")
-        print(f"learn_from_bag, {n_saccades}-saccade bag (raw mono8 + zstd, {info['bytes'] / 1e6:.0f} MB, "
-              f"{info['bag_seconds']:.0f} s of simulated exploration; generated in {info['seconds']:.0f} s):")  # fmt: skip
+        print(
+            f"learn_from_bag, {n_saccades}-saccade bag (raw mono8 + zstd, {info['bytes'] / 1e6:.0f} MB, "
+            f"{info['bag_seconds']:.0f} s of simulated exploration; generated in {info['seconds']:.0f} s):"
+        )
         for k, n in enumerate(workers):
             result = learn_from_bag(bag, Path(tmp) / f"big{k}.samples", segmentation="joint_states", workers=n)
-            print(f"  {n} worker thread(s): {result.seconds:.1f} s in all, {result.seconds / max(1, result.n_saccades):.2f} s per saccade "
-                  f"({result.n_saccades} saccades, {result.n_samples} samples); the bag spans {result.bag_seconds:.0f} s: moves, "
-                  f"settling and a simulated 0.3 s of thinking per saccade")  # fmt: skip
+            print(
+                f"  {n} worker thread(s): {result.seconds:.1f} s in all, {result.seconds / max(1, result.n_saccades):.2f} s per saccade "
+                f"({result.n_saccades} saccades, {result.n_samples} samples); the bag spans {result.bag_seconds:.0f} s: moves, "
+                f"settling and a simulated 0.3 s of thinking per saccade"
+            )
 
 
 def main() -> int:

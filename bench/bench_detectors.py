@@ -47,9 +47,13 @@ def orb(n_features: int) -> Detect:
         keypoints, descriptors = detector.detectAndCompute(image, None)
         n = len(keypoints)
         bits = np.unpackbits(descriptors, axis=1).astype(np.float32) if n else np.empty((0, 256), np.float32)
-        return Features(xy=np.array([k.pt for k in keypoints], dtype=np.float64).reshape(n, 2), descriptors=bits,
-                        sizes=np.array([k.size for k in keypoints], dtype=np.float64), angles=np.array([k.angle for k in keypoints]),
-                        image_size=(int(image.shape[1]), int(image.shape[0])))  # fmt: skip
+        return Features(
+            xy=np.array([k.pt for k in keypoints], dtype=np.float64).reshape(n, 2),
+            descriptors=bits,
+            sizes=np.array([k.size for k in keypoints], dtype=np.float64),
+            angles=np.array([k.angle for k in keypoints]),
+            image_size=(int(image.shape[1]), int(image.shape[0])),
+        )
 
     return detect
 
@@ -100,9 +104,12 @@ def score(head: SimulatedHead, detect: Detect, options: MatchOptions, saccades: 
     e = np.concatenate(errors) if errors else np.empty(0)
     e = e[np.isfinite(e)]
     inliers = e[e <= 2.0]
-    return {"cpu_s_per_image_median": statistics.median(cpu), "vectors_per_saccade": float(np.mean(vectors)),
-            "false_match_pct": 100.0 * float(np.mean(e > 2.0)) if e.size else float("nan"),
-            "inlier_rms_px": float(np.sqrt(np.mean(inliers**2))) if inliers.size else float("nan")}  # fmt: skip
+    return {
+        "cpu_s_per_image_median": statistics.median(cpu),
+        "vectors_per_saccade": float(np.mean(vectors)),
+        "false_match_pct": 100.0 * float(np.mean(e > 2.0)) if e.size else float("nan"),
+        "inlier_rms_px": float(np.sqrt(np.mean(inliers**2))) if inliers.size else float("nan"),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -116,9 +123,11 @@ def main(argv: list[str] | None = None) -> int:
     reference = figures["SIFT (default), ratio 0.6"]
     print(f"{a.saccades} exploratory saccades of the lab scene, OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads")
     for name, f in figures.items():
-        print(f"{name:28s} CPU {1e3 * f['cpu_s_per_image_median']:6.1f} ms an image ({f['cpu_s_per_image_median'] / reference['cpu_s_per_image_median']:.2f}x "
-              f"SIFT's); {f['vectors_per_saccade']:6.0f} motion vectors a saccade ({f['vectors_per_saccade'] / reference['vectors_per_saccade']:.2f}x); "
-              f"false matches {f['false_match_pct']:5.2f} %; RMS of the rest {f['inlier_rms_px']:.3f} px")  # fmt: skip
+        print(
+            f"{name:28s} CPU {1e3 * f['cpu_s_per_image_median']:6.1f} ms an image ({f['cpu_s_per_image_median'] / reference['cpu_s_per_image_median']:.2f}x "
+            f"SIFT's); {f['vectors_per_saccade']:6.0f} motion vectors a saccade ({f['vectors_per_saccade'] / reference['vectors_per_saccade']:.2f}x); "
+            f"false matches {f['false_match_pct']:5.2f} %; RMS of the rest {f['inlier_rms_px']:.3f} px"
+        )
     if a.json is not None:
         a.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 0

@@ -82,11 +82,13 @@ def unit_floor(ptu: PtuSpec, baud: int, start: tuple[float, float], target: tupl
     char = 10.0 / baud if baud else 0.0
     speed, accel, base = ptu.max_speed_deg_s, ptu.acceleration_deg_s2, ptu.base_speed_deg_s
     moves = sorted(
-        ((move_duration(new_deg - old_deg, speed, accel, base), len(encode([axis_command(axis, "P", new)])))
-         for axis, old, new, old_deg, new_deg in zip((Axis.PAN, Axis.TILT), ptu.to_steps(*start), ptu.to_steps(*target),
-                                                     start, target, strict=True) if new != old),
+        (
+            (move_duration(new_deg - old_deg, speed, accel, base), len(encode([axis_command(axis, "P", new)])))
+            for axis, old, new, old_deg, new_deg in zip((Axis.PAN, Axis.TILT), ptu.to_steps(*start), ptu.to_steps(*target), start, target, strict=True)
+            if new != old
+        ),
         reverse=True,
-    )  # fmt: skip
+    )
     sent, end = 0.0, 0.0
     for duration, characters in moves:
         sent += characters * char
@@ -239,8 +241,16 @@ def work_run(setup: Setup, a: argparse.Namespace, work: Path, node: Node) -> dic
         rss = {n: rss_mb(p) for n, p in pids.items()}
         memory = {n: breakdown(p) for n, p in pids.items()}
     samples = SampleSet.load(work / "explore.samples")
-    return {"out": out, "idle": idle, "explore_cpu": explore_cpu, "centre_cpu": centre_cpu, "rss": rss, "memory": memory,
-            "records": samples.records[-a.saccades :], "cold_explore_s": cold_explore}  # fmt: skip
+    return {
+        "out": out,
+        "idle": idle,
+        "explore_cpu": explore_cpu,
+        "centre_cpu": centre_cpu,
+        "rss": rss,
+        "memory": memory,
+        "records": samples.records[-a.saccades :],
+        "cold_explore_s": cold_explore,
+    }
 
 
 def restart_run(setup: Setup, work: Path, node: Node) -> tuple[float, str]:
@@ -264,8 +274,7 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
     parts: dict[str, list[float]] = {"search": [], "move beyond the unit": [], "capture": [], "detection": [], "total": []}
     for st in steps:
         beyond = st["move_s"] - unit_floor(ptu, baud, tuple(st["start_deg"]), tuple(st["target_deg"]))
-        for key, value in (("search", st["search_s"]), ("move beyond the unit", beyond), ("capture", st["capture_s"]),
-                           ("detection", st["detect_s"])):  # fmt: skip
+        for key, value in (("search", st["search_s"]), ("move beyond the unit", beyond), ("capture", st["capture_s"]), ("detection", st["detect_s"])):
             parts[key].append(value)
         parts["total"].append(st["search_s"] + beyond + st["capture_s"] + st["detect_s"])
     lat = [r["latency_s"] for r in out["requests"]]
@@ -281,22 +290,30 @@ def figures(run_out: dict[str, Any], ptu: PtuSpec, baud: int, a: argparse.Namesp
         latency_parts["the view, the pick, the answer"].append(r["latency_s"] - steps_s)
     vectors = [r.n_samples for r in records]
     return {
-        "rig": a.rig, "world": a.world or "clean", "saccades_per_s": rate, "floor_saccades_per_s": 1 / floor,
-        "exploration_fraction_of_floor": rate * floor, "exploration_steady_fraction_of_floor": steady * steady_floor,
+        "rig": a.rig,
+        "world": a.world or "clean",
+        "saccades_per_s": rate,
+        "floor_saccades_per_s": 1 / floor,
+        "exploration_fraction_of_floor": rate * floor,
+        "exploration_steady_fraction_of_floor": steady * steady_floor,
         "exploration_overhead_s_per_saccade": out["explore_seconds"] / max(len(moves), 1) - floor,
         "center_latency_s_median": statistics.median(lat) if lat else None,
         "centring_software_s_median": statistics.median(parts["total"]) if steps else None,
         "centring_software_parts_s_median": {k: statistics.median(v) for k, v in parts.items()} if steps else {},
         "center_latency_parts_s_median": {k: statistics.median(v) for k, v in latency_parts.items()} if lat else {},
-        "centring_saccades": len(steps), "requests": len(lat),
+        "centring_saccades": len(steps),
+        "requests": len(lat),
         "cpu_s_per_saccade": {n: v / a.saccades for n, v in run_out["explore_cpu"].items()},
         "cpu_s_per_request": {n: v / n_requests for n, v in run_out["centre_cpu"].items()},
-        "idle_cpu_fraction": sum(run_out["idle"].values()), "idle_cpu_fraction_by_node": run_out["idle"],
-        "rss_mb_by_node": run_out["rss"], "rss_breakdown_mb_by_node": run_out["memory"],
-        "first_explore_answered_s": run_out["cold_explore_s"], "summary": summary(out["requests"]),
+        "idle_cpu_fraction": sum(run_out["idle"].values()),
+        "idle_cpu_fraction_by_node": run_out["idle"],
+        "rss_mb_by_node": run_out["rss"],
+        "rss_breakdown_mb_by_node": run_out["memory"],
+        "first_explore_answered_s": run_out["cold_explore_s"],
+        "summary": summary(out["requests"]),
         "explore_message": out["explore_message"],
         "motion_vectors_per_saccade_median": statistics.median(vectors) if vectors else None,
-    }  # fmt: skip
+    }
 
 
 def report(label: str, f: dict[str, Any], reference: dict[str, Any] | None) -> None:
@@ -308,21 +325,32 @@ def report(label: str, f: dict[str, Any], reference: dict[str, Any] | None) -> N
         return f" ({f[key] / reference[key]:.2f}x the all-core run's {reference[key]:.3f})"
 
     print(f"\n--- {label} ---")
-    print(f"exploration: {f['saccades_per_s']:.2f} saccades/s = {100 * f['exploration_fraction_of_floor']:.0f} % of the unit's floor "
-          f"{f['floor_saccades_per_s']:.2f}/s end to end, {100 * f['exploration_steady_fraction_of_floor']:.0f} % steady; overhead "
-          f"{f['exploration_overhead_s_per_saccade']:.3f} s a saccade")  # fmt: skip
+    print(
+        f"exploration: {f['saccades_per_s']:.2f} saccades/s = {100 * f['exploration_fraction_of_floor']:.0f} % of the unit's floor "
+        f"{f['floor_saccades_per_s']:.2f}/s end to end, {100 * f['exploration_steady_fraction_of_floor']:.0f} % steady; overhead "
+        f"{f['exploration_overhead_s_per_saccade']:.3f} s a saccade"
+    )
     if f.get("motion_vectors_per_saccade_median") is not None:
         print(f"motion vectors kept per saccade, median {f['motion_vectors_per_saccade_median']:.0f} (world {f['world']})")
-    print("CPU seconds per exploratory saccade: " + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_saccade"].items())
-          + f"; all {sum(f['cpu_s_per_saccade'].values()):.3f}")  # fmt: skip
+    print(
+        "CPU seconds per exploratory saccade: "
+        + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_saccade"].items())
+        + f"; all {sum(f['cpu_s_per_saccade'].values()):.3f}"
+    )
     print("CPU seconds per centring request: " + ", ".join(f"{n} {v:.3f}" for n, v in f["cpu_s_per_request"].items()))
     if f["center_latency_s_median"] is not None:
-        print(f"center_feature latency median {f['center_latency_s_median']:.3f} s{vs('center_latency_s_median')}: "
-              + ", ".join(f"{k} {v:.3f}" for k, v in f["center_latency_parts_s_median"].items()))  # fmt: skip
-        print(f"centring software per saccade, median {f['centring_software_s_median']:.3f} s{vs('centring_software_s_median')} "
-              "[target <= 0.05 s]: " + ", ".join(f"{k} {v:.4f}" for k, v in f["centring_software_parts_s_median"].items()))  # fmt: skip
-    print(f"idle CPU of the resting graph: {100 * f['idle_cpu_fraction']:.1f} % of one core [target <= 10 %]: "
-          + ", ".join(f"{n} {100 * v:.1f} %" for n, v in f["idle_cpu_fraction_by_node"].items()))  # fmt: skip
+        print(
+            f"center_feature latency median {f['center_latency_s_median']:.3f} s{vs('center_latency_s_median')}: "
+            + ", ".join(f"{k} {v:.3f}" for k, v in f["center_latency_parts_s_median"].items())
+        )
+        print(
+            f"centring software per saccade, median {f['centring_software_s_median']:.3f} s{vs('centring_software_s_median')} "
+            "[target <= 0.05 s]: " + ", ".join(f"{k} {v:.4f}" for k, v in f["centring_software_parts_s_median"].items())
+        )
+    print(
+        f"idle CPU of the resting graph: {100 * f['idle_cpu_fraction']:.1f} % of one core [target <= 10 %]: "
+        + ", ".join(f"{n} {100 * v:.1f} %" for n, v in f["idle_cpu_fraction_by_node"].items())
+    )
     print("resident memory after the work, MB [target <= 300 each]: " + ", ".join(f"{n} {v:.0f}" for n, v in f["rss_mb_by_node"].items()))
     for n, parts in f["rss_breakdown_mb_by_node"].items():
         print(f"  {n}: " + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()))
@@ -364,10 +392,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _overrides(a: argparse.Namespace) -> dict[str, dict[str, object]]:
     overrides: dict[str, dict[str, object]] = {"sim": {}, "ptu_driver": {}, "learner": {}, "controller": {}}
-    for node, key, value in (("ptu_driver", "publish_rate_hz", a.joint_rate), ("learner", "settle_time_s", a.settle),
-                             ("learner", "pipeline_depth", a.pipeline_depth), ("sim", "rate_hz", a.camera_rate),
-                             ("sim", "world", a.world),
-                             ("controller", "redetect_scope", a.redetect_scope)):  # fmt: skip
+    for node, key, value in (
+        ("ptu_driver", "publish_rate_hz", a.joint_rate),
+        ("learner", "settle_time_s", a.settle),
+        ("learner", "pipeline_depth", a.pipeline_depth),
+        ("sim", "rate_hz", a.camera_rate),
+        ("sim", "world", a.world),
+        ("controller", "redetect_scope", a.redetect_scope),
+    ):
         if value is not None:
             overrides[node][key] = value
     return overrides
@@ -408,10 +440,15 @@ def main(argv: list[str] | None = None) -> int:
             if pinned and not a.no_cold_start:
                 warm = restart_run(main_setup, root / "main", node)
                 cold = restart_run(dataclasses.replace(main_setup, numba_cache=root / "numba_cold"), root / "main", node)
-                result["cold_start_s"] = {"first_explore_answered": result["first_explore_answered_s"],
-                                          "first_centring_answered_warm_cache": warm[0], "first_centring_answered_cold_cache": cold[0]}  # fmt: skip
-                print(f"cold start, model trained, pinned: first centring answered {warm[0]:.1f} s after the first process "
-                      f"started with a warm numba cache [target <= 10 s], {cold[0]:.1f} s with an empty one [target <= 60 s]")  # fmt: skip
+                result["cold_start_s"] = {
+                    "first_explore_answered": result["first_explore_answered_s"],
+                    "first_centring_answered_warm_cache": warm[0],
+                    "first_centring_answered_cold_cache": cold[0],
+                }
+                print(
+                    f"cold start, model trained, pinned: first centring answered {warm[0]:.1f} s after the first process "
+                    f"started with a warm numba cache [target <= 10 s], {cold[0]:.1f} s with an empty one [target <= 60 s]"
+                )
         finally:
             node.destroy_node()
             rclpy.try_shutdown()

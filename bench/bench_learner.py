@@ -73,8 +73,10 @@ def bench_kmeans(repeats: int, skip_sklearn: bool) -> None:
         return
     ref_seconds, ref = _median_time(lambda: kmeans_prototypes(joint, 16000, method="sklearn", random_state=1), max(1, repeats // 2))
     same = np.array_equal(ref.labels, result.labels)
-    print(f"kmeans sklearn  K=16000 N={len(joint)}: median {ref_seconds:.3f} s ({ref.message}; inertia {ref.inertia:.6g}; "
-          f"identical labels: {same}); kdtree is {ref_seconds / seconds:.1f}x faster")  # fmt: skip
+    print(
+        f"kmeans sklearn  K=16000 N={len(joint)}: median {ref_seconds:.3f} s ({ref.message}; inertia {ref.inertia:.6g}; "
+        f"identical labels: {same}); kdtree is {ref_seconds / seconds:.1f}x faster"
+    )
 
 
 def bench_forward_model(repeats: int) -> None:
@@ -90,15 +92,19 @@ def bench_forward_model(repeats: int) -> None:
             model.n_jobs = n_jobs
             seconds, predicted = _median_time(lambda: model.predict(queries), repeats)
             rms = np.sqrt(np.mean((predicted - truth) ** 2, axis=0))
-            print(f"predict {local_model:7s} n_jobs={n_jobs:2d}: {len(queries) / seconds:9.0f} queries/s "
-                  f"(median of {repeats}, {len(queries)} queries; held-out RMS {np.round(rms, 2)} px)")  # fmt: skip
+            print(
+                f"predict {local_model:7s} n_jobs={n_jobs:2d}: {len(queries) / seconds:9.0f} queries/s "
+                f"(median of {repeats}, {len(queries)} queries; held-out RMS {np.round(rms, 2)} px)"
+            )
         model.n_jobs = -1
-        loop_seconds, loop = _median_time(lambda: model._predict_reference(subset), 1)
+        loop_seconds, loop = _median_time(lambda: model._predict_reference(subset), 1)  # noqa: SLF001
         batched = model.predict(subset)
         batched_rate = len(queries) / _median_time(lambda: model.predict(queries), repeats)[0]
         loop_rate = len(subset) / loop_seconds
-        print(f"  per-query loop reference: {loop_rate:9.0f} queries/s; batched/loop speed ratio {batched_rate / loop_rate:.1f}x; "
-              f"max |batched - loop| {np.abs(batched - loop).max():.2e} px")  # fmt: skip
+        print(
+            f"  per-query loop reference: {loop_rate:9.0f} queries/s; batched/loop speed ratio {batched_rate / loop_rate:.1f}x; "
+            f"max |batched - loop| {np.abs(batched - loop).max():.2e} px"
+        )
     no_motion = np.sqrt(np.mean((queries[:, 4:] - truth) ** 2, axis=0))
     print(f"  'no motion' predictor RMS {np.round(no_motion, 2)} px")
     model.local_model = "affine"
@@ -111,18 +117,22 @@ def bench_geometry(repeats: int) -> None:
     inputs, outputs, _, _ = synthetic_samples(40, per_saccade=100, random_state=3)
     fit_seconds, geometry = _median_time(lambda: HeadGeometry(random_state=0).fit(inputs, outputs), 1)
     result = geometry.fit_result_
-    print(f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} least-squares fits, {result.nfev} "
-          f"residual evaluations besides the Jacobians; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)")  # fmt: skip
+    print(
+        f"head geometry fit on {len(inputs)} motion vectors: {fit_seconds:.2f} s ({result.nit} least-squares fits, {result.nfev} "
+        f"residual evaluations besides the Jacobians; RMS {result.rms_px:.3f} px on {result.n_inliers} inliers)"
+    )
     batch = inputs[:4000]
     ours_s, ours = _median_time(lambda: geometry._predict(geometry.params_, batch), 10 * repeats)  # noqa: SLF001
     numpy_s, reference = _median_time(lambda: reference_predict(geometry, geometry.params_, batch), 10 * repeats)
-    print(f"  one evaluation on {len(batch)} vectors: compiled {ours_s * 1e3:.2f} ms, numpy reference {numpy_s * 1e3:.2f} ms "
-          f"({numpy_s / ours_s:.1f}x); max |compiled - numpy| {np.abs(ours - reference).max():.1e} px")  # fmt: skip
+    print(
+        f"  one evaluation on {len(batch)} vectors: compiled {ours_s * 1e3:.2f} ms, numpy reference {numpy_s * 1e3:.2f} ms "
+        f"({numpy_s / ours_s:.1f}x); max |compiled - numpy| {np.abs(ours - reference).max():.1e} px"
+    )
 
 
 def _stereo_pairs() -> tuple[list[StereoPair], str]:
     try:
-        from saccade_sim.head import SimulatedHead
+        from saccade_sim.head import SimulatedHead  # noqa: PLC0415
     except ImportError:
         SimulatedHead = None  # noqa: N806
     if SimulatedHead is not None:
@@ -132,7 +142,7 @@ def _stereo_pairs() -> tuple[list[StereoPair], str]:
             head.move_to(*target)
             pairs.append(head.capture())
         return pairs, "SimulatedHead 'lab' scene"
-    from warped_views import mosaic, view, view_homography
+    from warped_views import mosaic, view, view_homography  # noqa: PLC0415
 
     rng = np.random.default_rng(0)
     scene = mosaic()
@@ -163,8 +173,10 @@ def bench_matching(repeats: int) -> None:
             match_saccade(extractor.stereo(previous), extractor.stereo(pair))  # 4 SIFT + 4 matchings
             cold.append(time.perf_counter() - start)
             before = after
-    print(f"SIFT + matching per saccade (2 new images + 3 matchings; the before pair is reused): "
-          f"median {statistics.median(steady) * 1e3:.1f} ms; median {statistics.median(counts):.0f} motion vectors")  # fmt: skip
+    print(
+        f"SIFT + matching per saccade (2 new images + 3 matchings; the before pair is reused): "
+        f"median {statistics.median(steady) * 1e3:.1f} ms; median {statistics.median(counts):.0f} motion vectors"
+    )
     print(f"SIFT + matching per saccade, nothing reused (4 images + 4 matchings): median {statistics.median(cold) * 1e3:.1f} ms")
 
 
@@ -178,8 +190,7 @@ def synthetic_sample_set(n_saccades: int, per_saccade: int, random_state: int) -
     records = []
     for k in range(n_saccades):
         rows = slice(starts[k], starts[k + 1])
-        records.append(SaccadeRecord(start=states[k], end=states[k + 1], points=np.hstack([inputs[rows, 4:], outputs[rows]]),
-                                     stamp=float(k)))  # fmt: skip
+        records.append(SaccadeRecord(start=states[k], end=states[k + 1], points=np.hstack([inputs[rows, 4:], outputs[rows]]), stamp=float(k)))
     return SampleSet(records)
 
 
@@ -196,16 +207,22 @@ def scale_one(n_saccades: int, per_saccade: int) -> dict[str, float]:
     start = time.perf_counter()
     result = train_forward_model(samples, n_prototypes=16000, n_neighbours=40, random_state=1)
     seconds = time.perf_counter() - start
-    return {"saccades": n_saccades, "motion_vectors": samples.n_samples, "train_s": seconds, "samples_s": made,
-            "peak_rss_mb": _peak_rss_mb(), "rss_before_train_mb": rss_before, "heldout_rms_px": result.heldout_rms,
-            "prototypes": result.model.n_prototypes_}  # fmt: skip
+    return {
+        "saccades": n_saccades,
+        "motion_vectors": samples.n_samples,
+        "train_s": seconds,
+        "samples_s": made,
+        "peak_rss_mb": _peak_rss_mb(),
+        "rss_before_train_mb": rss_before,
+        "heldout_rms_px": result.heldout_rms,
+        "prototypes": result.model.n_prototypes_,
+    }
 
 
 def bench_scale(sizes: list[int], per_saccade: int, json_path: Path | None) -> None:
     rows = []
     for n in sizes:
-        out = subprocess.run([sys.executable, __file__, "--scale-one", str(n), "--per-saccade", str(per_saccade)],
-                             check=True, capture_output=True, text=True)  # fmt: skip
+        out = subprocess.run([sys.executable, __file__, "--scale-one", str(n), "--per-saccade", str(per_saccade)], check=True, capture_output=True, text=True)
         rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
     print("training the forward model (train service: K = 16 000, D = 40, 10 % held out), one process per size")
     print(f"{'saccades':>9} {'vectors':>10} {'train s':>8} {'peak RSS MB':>12} {'held-out RMS px':>16}")
@@ -214,10 +231,12 @@ def bench_scale(sizes: list[int], per_saccade: int, json_path: Path | None) -> N
     last = rows[-1]
     print(f"largest: {last['train_s']:.1f} s [target <= 60 s], {last['peak_rss_mb'] / 1024:.2f} GB peak [target <= 4 GB]")
     if json_path is not None:
-        figures = {"train_s_by_saccades": {str(r["saccades"]): r["train_s"] for r in rows},
-                   "peak_rss_mb_by_saccades": {str(r["saccades"]): r["peak_rss_mb"] for r in rows},
-                   "motion_vectors_by_saccades": {str(r["saccades"]): r["motion_vectors"] for r in rows},
-                   "heldout_rms_px_by_saccades": {str(r["saccades"]): r["heldout_rms_px"] for r in rows}}  # fmt: skip
+        figures = {
+            "train_s_by_saccades": {str(r["saccades"]): r["train_s"] for r in rows},
+            "peak_rss_mb_by_saccades": {str(r["saccades"]): r["peak_rss_mb"] for r in rows},
+            "motion_vectors_by_saccades": {str(r["saccades"]): r["motion_vectors"] for r in rows},
+            "heldout_rms_px_by_saccades": {str(r["saccades"]): r["heldout_rms_px"] for r in rows},
+        }
         json_path.write_text(json.dumps(figures, indent=2) + "\n")
         print(f"figures written to {json_path}")
 

@@ -46,7 +46,7 @@ def imports_of(module: str) -> list[str]:
     """The ``LIBRARIES`` that importing ``module`` brings, in a fresh interpreter."""
     code = f"import sys, {module}; print(repr([m for m in {LIBRARIES!r} if m in sys.modules]))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return list(eval(out.stdout.strip().splitlines()[-1]))  # noqa: S307 (our own child's repr of a list of str)
+    return list(eval(out.stdout.strip().splitlines()[-1]))  # noqa: S307
 
 
 def probe(module: str) -> list[tuple[str, float]]:

@@ -30,23 +30,36 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from netns import Unavailable, dds_env, two_hosts  # noqa: E402
+from netns import Unavailable, dds_env, two_hosts
 
-from saccade_bringup.graph import IMAGE_LINKS, Graph, NodeSpec, simulated_graph  # noqa: E402
+from saccade_bringup.graph import IMAGE_LINKS, Graph, NodeSpec, simulated_graph
 
 ON_ROBOT = ("sim", "ptu_driver")
 
 
-def run_once(rate: str | None, saccades: int, centre: int, domain: int, image_link: str = "raw",
-             profile: Path | None = None) -> dict[str, object]:  # fmt: skip
+def run_once(rate: str | None, saccades: int, centre: int, domain: int, image_link: str = "raw", profile: Path | None = None) -> dict[str, object]:
     """One graph (two hosts over a ``rate`` link, or one host when ``rate`` is None) explored and centred by the demo;
     ``profile``: a Fast DDS XML profile for the two-host graph's processes (``config/fastdds/slow_link.xml``)."""
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
         out = work / "demo.json"
-        demo = [sys.executable, "-m", "saccade_bringup.demo", "--no-graph", "--saccades", str(saccades), "--centre", str(centre),
-                "--workdir", str(work), "--timeout", "90", "--json", str(out)]  # fmt: skip
+        demo = [
+            sys.executable,
+            "-m",
+            "saccade_bringup.demo",
+            "--no-graph",
+            "--saccades",
+            str(saccades),
+            "--centre",
+            str(centre),
+            "--workdir",
+            str(work),
+            "--timeout",
+            "90",
+            "--json",
+            str(out),
+        ]
         if rate is None:
             env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
             with Graph(simulated_graph(work, image_link=image_link), env=env, log_dir=work / "logs"):
@@ -56,9 +69,10 @@ def run_once(rate: str | None, saccades: int, centre: int, domain: int, image_li
             if profile is not None:
                 env.update(FASTRTPS_DEFAULT_PROFILES_FILE=str(profile.resolve()), RMW_FASTRTPS_PUBLICATION_MODE="ASYNCHRONOUS")
             with two_hosts(rate, tag=domain) as hosts:
-                nodes = [NodeSpec(s.name, s.module, s.params_file, s.overrides, s.remaps,
-                                  hosts.prefix("robot" if s.name in ON_ROBOT else "workstation"))
-                         for s in simulated_graph(work, image_link=image_link)]  # fmt: skip
+                nodes = [
+                    NodeSpec(s.name, s.module, s.params_file, s.overrides, s.remaps, hosts.prefix("robot" if s.name in ON_ROBOT else "workstation"))
+                    for s in simulated_graph(work, image_link=image_link)
+                ]
                 with Graph(nodes, env=env, log_dir=work / "logs"):
                     proc = subprocess.run([*hosts.prefix("workstation"), *demo], env=env, capture_output=True, text=True, timeout=1800)
         if proc.returncode != 0 or not out.exists():
@@ -68,14 +82,20 @@ def run_once(rate: str | None, saccades: int, centre: int, domain: int, image_li
     counts = re.search(r"in (\d+) pairs, (\d+) stream frames missing, (\d+) captures asked again", str(result["explore_message"]))
     requests = result["requests"]
     return {
-        "link": rate or "one host", "images": image_link, "profile": profile.name if profile else "", "ok": True, "saccades_per_s": result["saccades_per_second"],
+        "link": rate or "one host",
+        "images": image_link,
+        "profile": profile.name if profile else "",
+        "ok": True,
+        "saccades_per_s": result["saccades_per_second"],
         "capture_s_per_saccade": float(capture.group(1)) if capture else None,
-        "pairs_received": int(counts.group(1)) if counts else None, "stream_frames_missing": int(counts.group(2)) if counts else None,
+        "pairs_received": int(counts.group(1)) if counts else None,
+        "stream_frames_missing": int(counts.group(2)) if counts else None,
         "captures_asked_again": int(counts.group(3)) if counts else None,
         "centre_latency_median_s": statistics.median(r["latency_s"] for r in requests) if requests else None,
-        "centred": sum(r["status"] == "CENTRED" for r in requests), "requests": len(requests),
+        "centred": sum(r["status"] == "CENTRED" for r in requests),
+        "requests": len(requests),
         "explore_message": result["explore_message"],
-    }  # fmt: skip
+    }
 
 
 def main() -> int:
@@ -102,23 +122,26 @@ def main() -> int:
     for k, rate in enumerate(a.rates):
         for j, image_link in enumerate(a.image_links):
             try:
-                rows.append(run_once(rate, a.saccades, a.centre, 91 + (k * len(a.image_links) + j) % 40, image_link,
-                                     a.fastdds_profile))  # fmt: skip
+                rows.append(run_once(rate, a.saccades, a.centre, 91 + (k * len(a.image_links) + j) % 40, image_link, a.fastdds_profile))
             except Unavailable as why:
                 print(f"two hosts cannot be made here: {why}", file=sys.stderr)
                 return 2
             print(f"{rate} {image_link}: {rows[-1].get('saccades_per_s', 'failed')}", file=sys.stderr, flush=True)
     base = rows[0].get("saccades_per_s") if rows[0].get("ok") else None
-    print(f"{'link':>10} {'images':>15} {'saccades/s':>11} {'vs one host':>12} {'capture s':>10} {'centre s':>9} {'centred':>8} "
-          f"{'pairs':>6} {'missing':>8} {'re-asked':>9}")  # fmt: skip
+    print(
+        f"{'link':>10} {'images':>15} {'saccades/s':>11} {'vs one host':>12} {'capture s':>10} {'centre s':>9} {'centred':>8} "
+        f"{'pairs':>6} {'missing':>8} {'re-asked':>9}"
+    )
     for r in rows:
         if not r["ok"]:
             print(f"{r['link']:>10} {r['images']:>15}  failed: {r['error']!r}")
             continue
         ratio = f"{100 * r['saccades_per_s'] / base:.0f} %" if base else "-"
-        print(f"{r['link']:>10} {r['images']:>15} {r['saccades_per_s']:11.2f} {ratio:>12} {r['capture_s_per_saccade'] or float('nan'):10.3f} "
-              f"{r['centre_latency_median_s'] or float('nan'):9.2f} {r['centred']:>4}/{r['requests']} {r['pairs_received']!s:>6} "
-              f"{r['stream_frames_missing']!s:>8} {r['captures_asked_again']!s:>9}")  # fmt: skip
+        print(
+            f"{r['link']:>10} {r['images']:>15} {r['saccades_per_s']:11.2f} {ratio:>12} {r['capture_s_per_saccade'] or float('nan'):10.3f} "
+            f"{r['centre_latency_median_s'] or float('nan'):9.2f} {r['centred']:>4}/{r['requests']} {r['pairs_received']!s:>6} "
+            f"{r['stream_frames_missing']!s:>8} {r['captures_asked_again']!s:>9}"
+        )
     if a.json is not None:
         a.json.write_text(json.dumps(rows, indent=2) + "\n")
         print(f"figures written to {a.json}")

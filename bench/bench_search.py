@@ -92,8 +92,10 @@ def main() -> None:
     t0 = time.perf_counter()
     model = ForwardModel(n_prototypes=args.prototypes, n_neighbours=args.neighbours, random_state=args.seed).fit(inputs, outputs)
     geometry = "with" if model.geometry_ is not None else "without"
-    print(f"forward model: K={model.n_prototypes_}, D={args.neighbours}, local model {model.local_model_!r} {geometry} head "
-          f"geometry (fit {time.perf_counter() - t0:.1f} s)")  # fmt: skip
+    print(
+        f"forward model: K={model.n_prototypes_}, D={args.neighbours}, local model {model.local_model_!r} {geometry} head "
+        f"geometry (fit {time.perf_counter() - t0:.1f} s)"
+    )
     rng = np.random.default_rng(args.seed)
     requests = _requests(inputs, args.trials, rng)
 
@@ -111,8 +113,7 @@ def main() -> None:
     ours_sub_ms, ours_sub = _timed(lambda r: minimum_search(by_request[id(r)], r[0], LIMITS, PAPER_RULES), subset)
     batched_ms, batched = _timed(lambda r: minimum_search(slow[id(r)], r[0], LIMITS, PAPER_RULES, compiled=False), subset)
     loop_ms, loop = _timed(lambda r: minimum_search_loop(slow[id(r)], r[0], LIMITS, PAPER_RULES), subset)
-    identical = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status and a.nit == b.nit
-                    for a, b in zip(ours_sub, batched, strict=True))  # fmt: skip
+    identical = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status and a.nit == b.nit for a, b in zip(ours_sub, batched, strict=True))
     identical_loop = sum(np.allclose(a.x, b.x, atol=1e-9, rtol=0) and a.status == b.status for a, b in zip(ours_sub, loop, strict=True))
 
     window = (40.0, 30.0)
@@ -124,12 +125,16 @@ def main() -> None:
     nits = np.array([r.nit for r in ours])
     print(f"searches: {len(ours)}; statuses {statuses}; median {np.median(nits):.0f} iterations ({9 * np.median(nits):.0f} evaluations)")
     print(f"ours (compiled search and model):   median {ours_ms:.3f} ms per search  [target <= 1.0 ms, goal 0.5 ms; paper (Matlab) 500 ms]")
-    print(f"batched (before: Python rules, numpy predict per grid): median {batched_ms:.3f} ms over {n_ref} requests; "
-          f"ratio {batched_ms / ours_sub_ms:.1f}x (ours there {ours_sub_ms:.3f} ms)")  # fmt: skip
+    print(
+        f"batched (before: Python rules, numpy predict per grid): median {batched_ms:.3f} ms over {n_ref} requests; "
+        f"ratio {batched_ms / ours_sub_ms:.1f}x (ours there {ours_sub_ms:.3f} ms)"
+    )
     print(f"loop (reference: one predict per point): median {loop_ms:.3f} ms; ratio {loop_ms / ours_sub_ms:.1f}x")
     print(f"identical to the batched search (x to 1e-9 deg, status, iterations): {identical}/{n_ref}; to the loop: {identical_loop}/{n_ref}")
-    print(f"outside the search, once per request: building the compiled feature {setup_ms:.3f} ms; "
-          f"the controller's plan (feature + 13x13 coarse look + search) median {plan_ms:.3f} ms")  # fmt: skip
+    print(
+        f"outside the search, once per request: building the compiled feature {setup_ms:.3f} ms; "
+        f"the controller's plan (feature + 13x13 coarse look + search) median {plan_ms:.3f} ms"
+    )
 
     by_k: dict[str, float] = {str(model.n_prototypes_): ours_ms}
     if not args.no_growth:
@@ -138,20 +143,34 @@ def main() -> None:
                 print(f"K={k}: skipped (only {inputs.shape[0]} samples)")
                 continue
             t0 = time.perf_counter()
-            other = ForwardModel(n_prototypes=k, n_neighbours=args.neighbours, local_model=model.local_model_,
-                                 geometry="fit" if model.geometry_ is not None else "none", random_state=args.seed).fit(inputs, outputs)  # fmt: skip
+            other = ForwardModel(
+                n_prototypes=k,
+                n_neighbours=args.neighbours,
+                local_model=model.local_model_,
+                geometry="fit" if model.geometry_ is not None else "none",
+                random_state=args.seed,
+            ).fit(inputs, outputs)
             fit_s = time.perf_counter() - t0
             by_k[str(k)] = _search_ms(other, requests)
             print(f"K={k}: median {by_k[str(k)]:.3f} ms per search (fit {fit_s:.1f} s)")
         if "64000" in by_k:
             print(f"growth 16000 -> 64000: {by_k['64000'] / by_k[str(model.n_prototypes_)]:.2f}x  [target <= 1.5x]")
     figures = {
-        "search_median_ms": ours_ms, "batched_median_ms": batched_ms, "loop_median_ms": loop_ms,
-        "ratio_batched": batched_ms / ours_sub_ms, "ratio_loop": loop_ms / ours_sub_ms,
-        "identical": identical, "reference_trials": n_ref, "setup_median_ms": setup_ms, "plan_median_ms": plan_ms,
-        "search_ms_by_K": dict(sorted(by_k.items(), key=lambda kv: int(kv[0]))), "median_iterations": float(np.median(nits)),
-        "statuses": statuses, "local_model": model.local_model_, "geometry": model.geometry_ is not None,
-    }  # fmt: skip
+        "search_median_ms": ours_ms,
+        "batched_median_ms": batched_ms,
+        "loop_median_ms": loop_ms,
+        "ratio_batched": batched_ms / ours_sub_ms,
+        "ratio_loop": loop_ms / ours_sub_ms,
+        "identical": identical,
+        "reference_trials": n_ref,
+        "setup_median_ms": setup_ms,
+        "plan_median_ms": plan_ms,
+        "search_ms_by_K": dict(sorted(by_k.items(), key=lambda kv: int(kv[0]))),
+        "median_iterations": float(np.median(nits)),
+        "statuses": statuses,
+        "local_model": model.local_model_,
+        "geometry": model.geometry_ is not None,
+    }
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(figures, indent=2) + "\n")

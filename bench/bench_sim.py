@@ -62,7 +62,7 @@ def bench_fresh(renderer: Renderer, poses: list[tuple[float, float]]) -> list[tu
     """Clean pairs drawn anew at every pose (the resting head's kept image forgotten first)."""
     samples = []
     for frame, (pan, tilt) in enumerate(poses):
-        renderer._still.clear()  # noqa: SLF001  (the benchmark measures the drawing, not the cache)
+        renderer._still.clear()  # noqa: SLF001
         samples.append(_timed(lambda p=pan, t=tilt, f=frame: renderer.render_pair(p, t, frame=f)))
     return samples
 
@@ -142,18 +142,21 @@ def bench_scene(scene_name: str, states: int, saccades: int, repeats: int, world
             match_counts[label].append(len(vectors))
             outliers[label].append(outlier_rate(truth, vectors))
     print(f"scene {scene_name}: {len(scene.rectangles)} rectangles, {renderer.tile_count} tiles, set-up {setup_s:.2f} s (textures, maps)")
-    print(f"  render_pair_ms median={_median_ms(parallel_times):.1f} (parallel cameras)  "
-          f"render_pair_serial_ms median={_median_ms(serial_times):.1f}  over {len(parallel_times)} renders, {states} states")  # fmt: skip
+    print(
+        f"  render_pair_ms median={_median_ms(parallel_times):.1f} (parallel cameras)  "
+        f"render_pair_serial_ms median={_median_ms(serial_times):.1f}  over {len(parallel_times)} renders, {states} states"
+    )
     print(f"  fresh_pair (every pair drawn anew, parallel cameras) {_medians(fresh)} over {len(fresh)} states")
     if world is not None:
         bench_world(renderer, world, poses, repeats)
-    print(f"  sift_ms_per_image median={_median_ms(sift_times):.1f}  features per image min={min(counts)} "
-          f"median={int(np.median(counts))} max={max(counts)}")  # fmt: skip
+    print(f"  sift_ms_per_image median={_median_ms(sift_times):.1f}  features per image min={min(counts)} median={int(np.median(counts))} max={max(counts)}")
     for label, _ in MATCH_OPTIONS:
         matched, rates = match_counts[label], outliers[label]
-        print(f"  [{label}] mutual_matches_20deg min={min(matched)} median={int(np.median(matched))} max={max(matched)} "
-              f"over {saccades} saccades; matching_ms median={_median_ms(match_times[label]):.0f} (4 mutual pairings); "
-              f"outlier_rate (> {OUTLIER_PX:g} px) median={np.nanmedian(rates):.2%} max={np.nanmax(rates):.2%}")  # fmt: skip
+        print(
+            f"  [{label}] mutual_matches_20deg min={min(matched)} median={int(np.median(matched))} max={max(matched)} "
+            f"over {saccades} saccades; matching_ms median={_median_ms(match_times[label]):.0f} (4 mutual pairings); "
+            f"outlier_rate (> {OUTLIER_PX:g} px) median={np.nanmedian(rates):.2%} max={np.nanmax(rates):.2%}"
+        )
 
 
 def main() -> None:

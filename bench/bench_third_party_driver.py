@@ -94,8 +94,13 @@ def one(kind: str, saccades: int, invert_pan: bool) -> dict[str, float]:
     floors = [unit_floor(ptu, emulator_baud({}), tuple(r.start), tuple(r.target)) for r in records]  # type: ignore[arg-type]
     t0 = out["explore_started_monotonic"]
     settle, after = timeline.phases(t0, t0 + out["explore_seconds"], floors)
-    return {"end_to_end_per_s": out["saccades_per_second"], "steady_per_s": (len(stamps) - 1) / (stamps[-1] - stamps[0]),
-            "settle_beyond_move_s": settle, "capture_to_next_command_s": after, "floor_s": statistics.fmean(floors)}  # fmt: skip
+    return {
+        "end_to_end_per_s": out["saccades_per_second"],
+        "steady_per_s": (len(stamps) - 1) / (stamps[-1] - stamps[0]),
+        "settle_beyond_move_s": settle,
+        "capture_to_next_command_s": after,
+        "floor_s": statistics.fmean(floors),
+    }
 
 
 def main() -> None:
@@ -117,12 +122,16 @@ def main() -> None:
     finally:
         rclpy.try_shutdown()
     med = {k: {f: statistics.median(r[f] for r in v) for f in v[0]} for k, v in results.items()}
-    print(f"\n--- bench_third_party_driver ({a.saccades} saccades x {a.rounds} round(s), {RIG}, pan "
-          f"{'inverted' if a.invert_pan else 'as the unit'}; measured on a shared machine) ---")  # fmt: skip
+    print(
+        f"\n--- bench_third_party_driver ({a.saccades} saccades x {a.rounds} round(s), {RIG}, pan "
+        f"{'inverted' if a.invert_pan else 'as the unit'}; measured on a shared machine) ---"
+    )
     for kind, m in med.items():
-        print(f"{kind:13s} end to end {m['end_to_end_per_s']:.2f}/s, steady {m['steady_per_s']:.2f}/s; median settle beyond "
-              f"the unit's move {m['settle_beyond_move_s']:.3f} s, capture request to next command "
-              f"{m['capture_to_next_command_s']:.3f} s (unit's move {m['floor_s']:.3f} s)")  # fmt: skip
+        print(
+            f"{kind:13s} end to end {m['end_to_end_per_s']:.2f}/s, steady {m['steady_per_s']:.2f}/s; median settle beyond "
+            f"the unit's move {m['settle_beyond_move_s']:.3f} s, capture request to next command "
+            f"{m['capture_to_next_command_s']:.3f} s (unit's move {m['floor_s']:.3f} s)"
+        )
     for f in ("end_to_end_per_s", "steady_per_s"):
         print(f"ratio flir_standin / ours, {f}: {med['flir_standin'][f] / med['ours'][f]:.2f} [target >= 0.80]")
     if a.json is not None:

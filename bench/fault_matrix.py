@@ -75,8 +75,9 @@ class Live:
 
     def ready(self, timeout: float = 60.0) -> bool:
         try:
-            self.requests.wait_for(lambda: self.explore.server_is_ready() and self.train.service_is_ready()
-                                   and self.centre.service_is_ready(), timeout, "the servers")  # fmt: skip
+            self.requests.wait_for(
+                lambda: self.explore.server_is_ready() and self.train.service_is_ready() and self.centre.service_is_ready(), timeout, "the servers"
+            )
         except TimeoutError:
             return False
         return True
@@ -143,9 +144,13 @@ def _garbage_images(live: Live, seconds: float) -> int:
     """Publish broken stereo pairs (0x0, undecodable bytes, mismatched sizes, uniform) for ``seconds``."""
     pubs = [live.node.create_publisher(Image, f"stereo/{side}/image_raw", RELIABLE) for side in ("left", "right")]
     live.spin(0.5)
-    kinds = [((0, 0, b""), (0, 0, b"")), ((480, 640, b"\x01\x02"), (480, 640, b"\x01\x02")),
-             ((480, 640, bytes(640 * 480)), (240, 320, bytes(320 * 240))), ((2, 2, bytes(4)), (2, 2, bytes(4))),
-             ((480, 640, bytes([128]) * (640 * 480)), (480, 640, bytes([128]) * (640 * 480)))]  # fmt: skip
+    kinds = [
+        ((0, 0, b""), (0, 0, b"")),
+        ((480, 640, b"\x01\x02"), (480, 640, b"\x01\x02")),
+        ((480, 640, bytes(640 * 480)), (240, 320, bytes(320 * 240))),
+        ((2, 2, bytes(4)), (2, 2, bytes(4))),
+        ((480, 640, bytes([128]) * (640 * 480)), (480, 640, bytes([128]) * (640 * 480))),
+    ]
     sent, deadline = 0, time.monotonic() + seconds
     while time.monotonic() < deadline:
         stamp = live.node.get_clock().now().to_msg()
@@ -215,8 +220,7 @@ def _foreign_model(live: Live) -> tuple[str, bool]:
     after = live.call(live.centre, CenterFeature.Request(random_feature=True))
     refused = fresh.status == CenterFeature.Response.STATUS_REFUSED
     ok = bool(served.message) and refused and logged and live.alive("controller") and after.status != CenterFeature.Response.STATUS_REFUSED
-    return (f"while loaded: {served.message[:30]!r}; at start: {fresh.message[:50]!r}; logged {logged}; "
-            f"restored: {after.message[:30]!r}"), ok  # fmt: skip
+    return (f"while loaded: {served.message[:30]!r}; at start: {fresh.message[:50]!r}; logged {logged}; restored: {after.message[:30]!r}"), ok
 
 
 @case("request paths outside the data directory, new directories, the model file, /etc/passwd, /dev/zero, a FIFO")
@@ -229,8 +233,7 @@ def _paths(live: Live) -> tuple[str, bool]:
     answers.append(("explore outside", not explore.success and not outside.exists(), explore.message))
     for name, dataset in (("explore new dirs", "new/deeper/x.samples"), ("explore onto the model", "forward.model")):
         refused = live.run_explore(1, dataset=dataset, timeout=30.0)
-        answers.append((name, not refused.success and refused.message.startswith("refused") and not (live.work / "new").exists(),
-                        refused.message))  # fmt: skip
+        answers.append((name, not refused.success and refused.message.startswith("refused") and not (live.work / "new").exists(), refused.message))
     for name, path in (("passwd", "/etc/passwd"), ("zero", "/dev/zero"), ("fifo", str(fifo))):
         t0 = time.monotonic()
         res = live.call(live.train, Train.Request(prototypes=100, dataset=path), timeout=30.0)
@@ -262,8 +265,10 @@ def _killed_server(live: Live, name: str, client: Any, ask: Callable[[], tuple[b
         return f"dead server seen for {ghost:.1f} s; the {name} did not come back within 60 s", False
     t0 = time.monotonic()
     ok, message = ask()
-    return (f"dead server seen ready for {ghost:.1f} s; the first request after the restart answered in "
-            f"{time.monotonic() - t0:.1f} s: {message[:40] if ok else message[-150:]!r}"), ok and ghost < 8.0  # fmt: skip
+    return (
+        f"dead server seen ready for {ghost:.1f} s; the first request after the restart answered in "
+        f"{time.monotonic() - t0:.1f} s: {message[:40] if ok else message[-150:]!r}"
+    ), ok and ghost < 8.0
 
 
 @case("learner SIGKILLed: the dead server is seen gone, and the restarted one answers the first goal")
@@ -310,9 +315,11 @@ def _old_client(live: Live, name: str, raw: Callable[[], tuple[bool, str]], reme
     remedy_ok, remedy_message = remedy()
     took = time.monotonic() - t0
     why = "; ".join(line.split(": ", 1)[-1][:45] for line in live.resent)
-    return (f"ready {ready_s:.1f} s after the kill; a plain request then: {'answered' if raw_ok else 'LOST'} "
-            f"({raw_message[:40]!r}); one sent at once: {'answered' if remedy_ok else 'LOST'} in {took:.1f} s after "
-            f"{len(live.resent)} resend(s) ({why})"), raw_ok and remedy_ok  # fmt: skip
+    return (
+        f"ready {ready_s:.1f} s after the kill; a plain request then: {'answered' if raw_ok else 'LOST'} "
+        f"({raw_message[:40]!r}); one sent at once: {'answered' if remedy_ok else 'LOST'} in {took:.1f} s after "
+        f"{len(live.resent)} resend(s) ({why})"
+    ), raw_ok and remedy_ok
 
 
 @case("learner SIGKILLed and respawned at once under an old client: the first goal after 'ready' and one sent at once")
@@ -360,8 +367,7 @@ def _last_record(live: Live) -> tuple[str, bool]:
     after = SampleSet.load(path, strict=True)  # mended on resume: it reads clean
     kept = after.n_saccades == before.n_saccades + 1 and after.records[before.n_saccades - 1].n_samples == before.records[-1].n_samples
     said = "length field is damaged" in result.message and "rewritten" in result.message
-    return (f"{before.n_saccades} -> {after.n_saccades} saccades; the answer says so: {said}; "
-            f"{result.message[:50]!r}"), result.success and kept and said  # fmt: skip
+    return (f"{before.n_saccades} -> {after.n_saccades} saccades; the answer says so: {said}; {result.message[:50]!r}"), result.success and kept and said
 
 
 def _blank_images(live: Live, seconds: float) -> int:
@@ -392,10 +398,17 @@ def _textureless(live: Live) -> tuple[str, bool]:
     samples = SampleSet.load(live.work / "explore.samples")
     new = samples.records[before:]
     empty_stored = sum(1 for r in new if r.n_samples == 0)
-    ok = (live.alive("learner") and result.saccades_empty >= 1 and empty_stored == 0 and len(new) == result.saccades_done
-          and "no motion vectors" in result.message)  # fmt: skip
-    return (f"{sent} blank pairs; {result.saccades_done} saccades recorded, {result.saccades_empty} without motion vectors "
-            f"(reported, {empty_stored} stored); {result.message[:60]!r}"), ok  # fmt: skip
+    ok = (
+        live.alive("learner")
+        and result.saccades_empty >= 1
+        and empty_stored == 0
+        and len(new) == result.saccades_done
+        and "no motion vectors" in result.message
+    )
+    return (
+        f"{sent} blank pairs; {result.saccades_done} saccades recorded, {result.saccades_empty} without motion vectors "
+        f"(reported, {empty_stored} stored); {result.message[:60]!r}"
+    ), ok
 
 
 @case("a bag with a damaged chunk in the middle: play and bag_learning read past it")
@@ -419,8 +432,14 @@ def _damaged_bag(live: Live) -> tuple[str, bool]:
 def _bringup_sigterm(live: Live) -> tuple[str, bool]:
     work = live.work / "bringup"
     env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50))
-    proc = subprocess.Popen([sys.executable, "-m", "saccade_bringup.bringup", "--workdir", str(work)], env=env,
-                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "saccade_bringup.bringup", "--workdir", str(work)],
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
     def nodes() -> list[int]:
         found = []
@@ -434,8 +453,9 @@ def _bringup_sigterm(live: Live) -> tuple[str, bool]:
 
     try:
         deadline = time.monotonic() + 60.0
-        while not all((work / "logs" / f"{n}.log").is_file() and "ready" in (work / "logs" / f"{n}.log").read_text(errors="replace")
-                      for n in ("learner", "controller")):  # fmt: skip
+        while not all(
+            (work / "logs" / f"{n}.log").is_file() and "ready" in (work / "logs" / f"{n}.log").read_text(errors="replace") for n in ("learner", "controller")
+        ):
             if time.monotonic() > deadline:
                 return f"bringup's nodes did not come up; {nodes()}", False
             time.sleep(0.2)
@@ -476,8 +496,9 @@ def _sim_restart(live: Live) -> tuple[str, bool]:
 
 
 def _exit(args: list[str], timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout,
-                          env=dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50)))  # fmt: skip
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, timeout=timeout, env=dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50))
+    )
 
 
 @case("sim pty_link naming a regular file")
@@ -584,8 +605,14 @@ def main() -> int:
         rclpy.init()
         node = rclpy.create_node("fault_matrix")
         node.create_subscription(JointState, "joint_states", lambda m: live.states.append(m), 50)
-        live = Live(graph, node, work, ActionClient(node, Explore, "learner/explore"), node.create_client(Train, "learner/train"),
-                    node.create_client(CenterFeature, "controller/center_feature"))  # fmt: skip
+        live = Live(
+            graph,
+            node,
+            work,
+            ActionClient(node, Explore, "learner/explore"),
+            node.create_client(Train, "learner/train"),
+            node.create_client(CenterFeature, "controller/center_feature"),
+        )
         try:
             with graph:
                 if not live.ready():
@@ -598,7 +625,7 @@ def main() -> int:
                     t0 = time.monotonic()
                     try:
                         outcome, ok = fn(live)
-                    except Exception as error:  # noqa: BLE001 (a case that raises is a failed case, shown with its cause)
+                    except Exception as error:  # noqa: BLE001
                         outcome, ok = f"raised {type(error).__name__}: {error}", False
                         traceback.print_exc()
                     rows.append({"case": name, "outcome": outcome, "passed": ok, "seconds": round(time.monotonic() - t0, 1)})

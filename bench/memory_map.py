@@ -25,10 +25,25 @@ __all__ = ["CATEGORIES", "breakdown", "category", "totals"]
 
 CATEGORIES = ("llvm", "opencv", "numpy", "scipy", "sklearn", "ros", "python", "other libraries", "heap", "anonymous", "stack")
 _HEADER = re.compile(r"^[0-9a-f]+-[0-9a-f]+ ")
-_PACKAGES = (("llvmlite", "llvm"), ("numba", "llvm"), ("cv2", "opencv"), ("opencv_python", "opencv"), ("numpy", "numpy"),
-             ("scipy", "scipy"), ("sklearn", "sklearn"), ("scikit_learn", "sklearn"), ("rclpy", "ros"), ("ros_", "ros"),
-             ("rosidl", "ros"), ("rmw", "ros"), ("rcl", "ros"), ("fastrtps", "ros"), ("fastcdr", "ros"),
-             ("_msgs", "ros"), ("saccade_interfaces", "ros"))  # fmt: skip
+_PACKAGES = (
+    ("llvmlite", "llvm"),
+    ("numba", "llvm"),
+    ("cv2", "opencv"),
+    ("opencv_python", "opencv"),
+    ("numpy", "numpy"),
+    ("scipy", "scipy"),
+    ("sklearn", "sklearn"),
+    ("scikit_learn", "sklearn"),
+    ("rclpy", "ros"),
+    ("ros_", "ros"),
+    ("rosidl", "ros"),
+    ("rmw", "ros"),
+    ("rcl", "ros"),
+    ("fastrtps", "ros"),
+    ("fastcdr", "ros"),
+    ("_msgs", "ros"),
+    ("saccade_interfaces", "ros"),
+)
 
 
 def category(path: str) -> str:
@@ -73,5 +88,10 @@ def totals(pid: int | str) -> dict[str, float]:
         key, value = line.split(":", 1)
         fields[key] = int(value.split()[0])
     mb = {k: v / 1024.0 for k, v in fields.items()}
-    return {"rss": mb["Rss"], "pss": mb["Pss"], "private": mb["Private_Clean"] + mb["Private_Dirty"],
-            "anonymous": mb["Anonymous"], "file": mb["Rss"] - mb["Anonymous"]}  # fmt: skip
+    return {
+        "rss": mb["Rss"],
+        "pss": mb["Pss"],
+        "private": mb["Private_Clean"] + mb["Private_Dirty"],
+        "anonymous": mb["Anonymous"],
+        "file": mb["Rss"] - mb["Anonymous"],
+    }

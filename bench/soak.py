@@ -141,9 +141,10 @@ def main() -> int:
     bag = work / "soak.mcap"
     deadline = time.monotonic() + 60.0 * a.minutes
     graph = Graph(simulated_graph(work, rig=a.rig), log_dir=work / "logs")
-    recorder_log = open(work / "recorder.log", "wb")  # noqa: SIM115 (owned by the process)
-    recorder = subprocess.Popen([sys.executable, "-m", "saccade_bag.record_node", "-o", str(bag)], start_new_session=True,
-                                stdout=recorder_log, stderr=subprocess.STDOUT)  # fmt: skip
+    recorder_log = open(work / "recorder.log", "wb")  # noqa: SIM115
+    recorder = subprocess.Popen(
+        [sys.executable, "-m", "saccade_bag.record_node", "-o", str(bag)], start_new_session=True, stdout=recorder_log, stderr=subprocess.STDOUT
+    )
     rclpy.init()
     node = rclpy.create_node("soak")
     figures: dict[str, Any] = {"rig": a.rig, "minutes_budget": a.minutes}
@@ -176,13 +177,15 @@ def main() -> int:
     learnt = learn_from_bag(bag, segmentation="saccades")
     from_bag = [r for r in learnt.samples.records if r.kind == KIND_EXPLORE]
     same = len(from_bag) == len(explored) and all(
-        a_.n_samples == b_.n_samples and np.allclose(a_.start, b_.start) and np.allclose(a_.end, b_.end)
-        and np.allclose(a_.points, b_.points) for a_, b_ in zip(from_bag, explored, strict=False)
-    )  # fmt: skip
+        a_.n_samples == b_.n_samples and np.allclose(a_.start, b_.start) and np.allclose(a_.end, b_.end) and np.allclose(a_.points, b_.points)
+        for a_, b_ in zip(from_bag, explored, strict=False)
+    )
     if not same:
-        differ = [(k, a_.n_samples, b_.n_samples, round(a_.stamp, 3), round(b_.stamp, 3))
-                  for k, (a_, b_) in enumerate(zip(explored, from_bag, strict=False))
-                  if not (a_.n_samples == b_.n_samples and np.allclose(a_.points, b_.points))]  # fmt: skip
+        differ = [
+            (k, a_.n_samples, b_.n_samples, round(a_.stamp, 3), round(b_.stamp, 3))
+            for k, (a_, b_) in enumerate(zip(explored, from_bag, strict=False))
+            if not (a_.n_samples == b_.n_samples and np.allclose(a_.points, b_.points))
+        ]
         print(
             f"soak: {len(explored)} live and {len(from_bag)} bag saccades; differing (index, live vectors, bag vectors, "
             f"live stamp, bag stamp): {differ[:10]}; skipped by the bag: {learnt.skipped[:5] if hasattr(learnt, 'skipped') else '?'}"
@@ -203,7 +206,8 @@ def main() -> int:
     for phase, (lo, hi) in windows.items():
         if hi - lo >= level_s + 2 * a.sample_every and all(np.isfinite(g) for g in grown[phase].values()):
             checks[f"no process grows by more than {GROWTH_LIMIT_MB:g} MB in the {phase} after its warm-up"] = all(
-                g <= GROWTH_LIMIT_MB for g in grown[phase].values())  # fmt: skip
+                g <= GROWTH_LIMIT_MB for g in grown[phase].values()
+            )
         else:
             print(f"soak: memory in the {phase} not judged: {max(hi - lo, 0.0):.0f} s after its warm-up, too short")
     checks |= {
@@ -213,24 +217,40 @@ def main() -> int:
         "the bag teaches the live run's exploratory saccades": same,
     }
     figures.update(
-        saccades=saccades, centres=centres, saccades_per_s=out["saccades_per_second"], pace_first_third=first, pace_last_third=last,
-        rss_growth_mb=grown, phase_windows_s=windows, peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
+        saccades=saccades,
+        centres=centres,
+        saccades_per_s=out["saccades_per_second"],
+        pace_first_third=first,
+        pace_last_third=last,
+        rss_growth_mb=grown,
+        phase_windows_s=windows,
+        peak_rss_mb={n: max(r[n][0] for r in sampler.samples if n in r) for n in names},
         cpu_s={n: max(r[n][1] for r in sampler.samples if n in r) for n in names},
-        malloc_heaps={n: max(r[n][2] for r in sampler.samples if n in r) for n in names}, bag_bytes=bag.stat().st_size,
-        bag_saccade_records=bag_saccades, centring_saccades=centring_saccades, bag_learnt_saccades=len(from_bag),
+        malloc_heaps={n: max(r[n][2] for r in sampler.samples if n in r) for n in names},
+        bag_bytes=bag.stat().st_size,
+        bag_saccade_records=bag_saccades,
+        centring_saccades=centring_saccades,
+        bag_learnt_saccades=len(from_bag),
         centred_within_0_6_deg=sum(1 for r in out["requests"] if r["success"] and r["error_deg"] <= 0.6),
         centre_latency_median_s=statistics.median(r["latency_s"] for r in out["requests"]) if out["requests"] else None,
-        checks=checks, samples=sampler.samples,
-    )  # fmt: skip
+        checks=checks,
+        samples=sampler.samples,
+    )
     print("\n--- soak ---")
-    print(f"{saccades} exploratory saccades at {out['saccades_per_second']:.2f}/s (first third {first:.2f}/s, last {last:.2f}/s); "
-          f"{centres} requests: {summary(out['requests'])}")  # fmt: skip
+    print(
+        f"{saccades} exploratory saccades at {out['saccades_per_second']:.2f}/s (first third {first:.2f}/s, last {last:.2f}/s); "
+        f"{centres} requests: {summary(out['requests'])}"
+    )
     for n in names:
-        print(f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB; growth after the warm-up: exploration "
-              f"{grown['exploration'][n]:+6.1f} MB, centring {grown['centring'][n]:+6.1f} MB; CPU {figures['cpu_s'][n]:7.1f} s; "
-              f"{figures['malloc_heaps'][n]} malloc thread heaps at most")  # fmt: skip
-    print(f"bag {bag.stat().st_size / 1e6:.0f} MB: {bag_saccades} Saccade records ({saccades} exploratory + {centring_saccades} "
-          f"centring); learnt from it: {len(from_bag)} exploratory saccades")  # fmt: skip
+        print(
+            f"{n:11s} peak {figures['peak_rss_mb'][n]:7.1f} MB; growth after the warm-up: exploration "
+            f"{grown['exploration'][n]:+6.1f} MB, centring {grown['centring'][n]:+6.1f} MB; CPU {figures['cpu_s'][n]:7.1f} s; "
+            f"{figures['malloc_heaps'][n]} malloc thread heaps at most"
+        )
+    print(
+        f"bag {bag.stat().st_size / 1e6:.0f} MB: {bag_saccades} Saccade records ({saccades} exploratory + {centring_saccades} "
+        f"centring); learnt from it: {len(from_bag)} exploratory saccades"
+    )
     for what, ok in checks.items():
         print(f"{'ok  ' if ok else 'FAIL'} {what}")
     if a.json is not None:

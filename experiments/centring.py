@@ -67,11 +67,29 @@ from saccade_sim.head import SimulatedHead
 
 FloatArray = npt.NDArray[np.float64]
 
-PAPER = {"peak_px": 5.5, "peak_deg": 0.60, "append_peak_px": 4.5, "append_peak_deg": 0.49, "lost_pct": 100 * 57 / 557,
-         "diverged_pct": 100 * 70 / 627, "search_s": 0.5}  # fmt: skip
+PAPER = {
+    "peak_px": 5.5,
+    "peak_deg": 0.60,
+    "append_peak_px": 4.5,
+    "append_peak_deg": 0.49,
+    "lost_pct": 100 * 57 / 557,
+    "diverged_pct": 100 * 70 / 627,
+    "search_s": 0.5,
+}
 HOME = (0.0, 0.0)
-SUMMARY_KEYS = ("requests", "success_pct", "success_02_pct", "first_success_pct", "final_truth_median_deg",
-                "final_sift_median_px", "lost_pct", "diverged_pct", "saccades_mean", "saccades_max", "search_median_ms")  # fmt: skip
+SUMMARY_KEYS = (
+    "requests",
+    "success_pct",
+    "success_02_pct",
+    "first_success_pct",
+    "final_truth_median_deg",
+    "final_sift_median_px",
+    "lost_pct",
+    "diverged_pct",
+    "saccades_mean",
+    "saccades_max",
+    "search_median_ms",
+)
 SECOND_RIG = "bumblebee_ptu_d46_17"
 
 
@@ -170,8 +188,9 @@ def true_goal(head: SimulatedHead, point: FloatArray, start: FloatArray, guess: 
         value = float(centring_error(left, right))
         return value if math.isfinite(value) else 1e9
 
-    best = min((minimize(error, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})
-                for x0 in (start, guess)), key=lambda r: r.fun)  # fmt: skip
+    best = min(
+        (minimize(error, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000}) for x0 in (start, guess)), key=lambda r: r.fun
+    )
     return np.asarray(best.x, dtype=np.float64), float(best.fun)
 
 
@@ -180,8 +199,7 @@ def _truth_at(head: SimulatedHead, point: FloatArray, state: tuple[float, float]
     return float(centring_error(left, right))
 
 
-def _record(condition: str, name: str, index: int, head: SimulatedHead, tracked: TrackedPoint, result: CentringResult,
-            goal: FloatArray) -> Request:  # fmt: skip
+def _record(condition: str, name: str, index: int, head: SimulatedHead, tracked: TrackedPoint, result: CentringResult, goal: FloatArray) -> Request:
     """One request's row; the truth of a target on a mover is where that point of the mover is at the final capture."""
     point = tracked.at(_now(head))
     t = result.target
@@ -196,19 +214,28 @@ def _record(condition: str, name: str, index: int, head: SimulatedHead, tracked:
     limits = head.limits
     first_plan = result.first_plan
     return Request(
-        condition=condition, controller=name, request=index, target_left=tuple(t.left.tolist()),  # type: ignore[arg-type]
-        target_right=tuple(t.right.tolist()), status=result.status.name, saccades=len(result.saccades),  # type: ignore[arg-type]
+        condition=condition,
+        controller=name,
+        request=index,
+        target_left=tuple(t.left.tolist()),  # type: ignore[arg-type]
+        target_right=tuple(t.right.tolist()),
+        status=result.status.name,
+        saccades=len(result.saccades),  # type: ignore[arg-type]
         predicted_px=float(result.predicted_error),
         first_truth_px=_truth_at(head, point, (first.reached.pan, first.reached.tilt)) if first and first.reached else math.nan,
-        final_truth_px=_truth_at(head, point, final_state), final_sift_px=float(result.achieved_error),
-        first_sift_px=float(first.achieved_error) if first else math.nan, redetection_offset_px=offset,
+        final_truth_px=_truth_at(head, point, final_state),
+        final_sift_px=float(result.achieved_error),
+        first_sift_px=float(first.achieved_error) if first else math.nan,
+        redetection_offset_px=offset,
         reachable=bool(limits.contains(float(goal[0]), float(goal[1]))) and not tracked.head_fixed,
         true_shift_deg=(float(goal[0] - start[0]), float(goal[1] - start[1])),
         novelty=float(first_plan.novelty) if first_plan is not None else math.nan,
         search_ms=1e3 * (result.saccades[0].search_seconds if result.saccades else result.plan_seconds),
-        search_ms_total=1e3 * result.search_seconds, seconds=result.total_seconds, message=result.message,
+        search_ms_total=1e3 * result.search_seconds,
+        seconds=result.total_seconds,
+        message=result.message,
         target_kind=tracked.kind.name,
-    )  # fmt: skip
+    )
 
 
 @dataclass
@@ -219,9 +246,19 @@ class RunOutput:
     seconds: float
 
 
-def run_requests(condition: str, head: SimulatedHead, controllers: dict[str, Planner], n: int, *, options: CentringOptions,
-                 redetection: RedetectionOptions, match: MatchOptions, focal: float, random_state: int,
-                 progress: bool) -> RunOutput:  # fmt: skip
+def run_requests(
+    condition: str,
+    head: SimulatedHead,
+    controllers: dict[str, Planner],
+    n: int,
+    *,
+    options: CentringOptions,
+    redetection: RedetectionOptions,
+    match: MatchOptions,
+    focal: float,
+    random_state: int,
+    progress: bool,
+) -> RunOutput:
     """``n`` requests from home; every controller gets the same targets."""
     extractor = FeatureExtractor()
     rng = np.random.default_rng(random_state)
@@ -261,8 +298,7 @@ def run_requests(condition: str, head: SimulatedHead, controllers: dict[str, Pla
             bar.update(1)
             done = [r.final_truth_px for r in rows[first]]
             bar.set_postfix(median_px=f"{np.nanmedian(done):.2f}")
-    return RunOutput(rows, np.vstack(obs_in) if obs_in else np.empty((0, 8)), np.vstack(obs_out) if obs_out else np.empty((0, 4)),
-                     time.monotonic() - t0)  # fmt: skip
+    return RunOutput(rows, np.vstack(obs_in) if obs_in else np.empty((0, 8)), np.vstack(obs_out) if obs_out else np.empty((0, 4)), time.monotonic() - t0)
 
 
 # --- statistics -------------------------------------------------------------------------------
@@ -342,8 +378,9 @@ def fig_errors(rows: list[Request], deg_per_px: float) -> Any:
     bins = np.linspace(0, top, 40)
     for values, label, style in ((final, "final, ground truth", "-"), (first, "first saccade, re-detected (the paper's)", "--")):
         if values.size:
-            a.hist(values[np.isfinite(values)], bins=bins, histtype="step", density=True, ls=style, lw=1.5,
-                   label=f"{label} (median {np.nanmedian(values):.2f} px)")  # fmt: skip
+            a.hist(
+                values[np.isfinite(values)], bins=bins, histtype="step", density=True, ls=style, lw=1.5, label=f"{label} (median {np.nanmedian(values):.2f} px)"
+            )
     a.axvline(PAPER["peak_px"], color="k", lw=0.8, ls=":", label="paper's peak 5.5 px")
     a.set_xlabel("centring error ||p_l + p_r|| [px]")
     a.set_ylabel("density")
@@ -369,8 +406,7 @@ def fig_lifelong(before: list[Request], after: dict[str, list[Request]]) -> Any:
         top = max(float(np.nanpercentile(both, 97)) if np.isfinite(both).any() else 5.0, 2.0)
         bins = np.linspace(0, top, 35)
         ax.hist(e[np.isfinite(e)], bins=bins, histtype="step", density=True, lw=1.5, label=f"{name} (median {np.nanmedian(e):.2f} px)")
-        ax.hist(base[np.isfinite(base)], bins=bins, histtype="step", density=True, ls="--", color="gray",
-                label=f"before (median {np.nanmedian(base):.2f} px)")  # fmt: skip
+        ax.hist(base[np.isfinite(base)], bins=bins, histtype="step", density=True, ls="--", color="gray", label=f"before (median {np.nanmedian(base):.2f} px)")
         ax.set_xlabel("first-saccade error (re-detected) [px]")
         ax.legend(fontsize=8)
     return fig
@@ -419,20 +455,52 @@ def _focal(head: SimulatedHead) -> float:
 
 
 def _summary_table(stats: dict[str, dict[str, Any]]) -> str:
-    rows = [[name, s["requests"], s["success_pct"], s["success_02_pct"], s["first_success_pct"], s["final_truth_median_deg"],
-             s["final_truth_median_px"], s["final_sift_median_px"], s["lost_pct"], s["diverged_pct"], s["saccades_mean"],
-             s["saccades_max"], s["search_median_ms"]] for name, s in stats.items()]  # fmt: skip
-    return markdown_table(["controller", "requests", "≤ 0.60° %", "≤ 0.20° %", "first saccade ≤ 0.60° %", "final median [deg]",
-                           "final median [px]", "re-detected median [px]", "lost %", "diverged %", "saccades mean", "max",
-                           "search median [ms]"], rows)  # fmt: skip
+    rows = [
+        [
+            name,
+            s["requests"],
+            s["success_pct"],
+            s["success_02_pct"],
+            s["first_success_pct"],
+            s["final_truth_median_deg"],
+            s["final_truth_median_px"],
+            s["final_sift_median_px"],
+            s["lost_pct"],
+            s["diverged_pct"],
+            s["saccades_mean"],
+            s["saccades_max"],
+            s["search_median_ms"],
+        ]
+        for name, s in stats.items()
+    ]
+    return markdown_table(
+        [
+            "controller",
+            "requests",
+            "≤ 0.60° %",
+            "≤ 0.20° %",
+            "first saccade ≤ 0.60° %",
+            "final median [deg]",
+            "final median [px]",
+            "re-detected median [px]",
+            "lost %",
+            "diverged %",
+            "saccades mean",
+            "max",
+            "search median [ms]",
+        ],
+        rows,
+    )
 
 
 def _failures(stats: dict[str, Any]) -> str:
     f = stats["failures"]
     parts = [f"{k.lower().replace('_', ' ')} {v}" for k, v in sorted(f.items())] or ["none"]
-    return (f"failures: {', '.join(parts)}; diverged although reachable (ground truth): {stats['diverged_reachable']}; "
-            f"targets out of reach: {stats['not_reachable']}; wrong re-detections (> 3 px from the truth): "
-            f"{stats['wrong_redetections']}")  # fmt: skip
+    return (
+        f"failures: {', '.join(parts)}; diverged although reachable (ground truth): {stats['diverged_reachable']}; "
+        f"targets out of reach: {stats['not_reachable']}; wrong re-detections (> 3 px from the truth): "
+        f"{stats['wrong_redetections']}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -455,12 +523,12 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.monotonic()
 
     def model_for(rig: str, n_saccades: int, extended: int | None = None) -> tuple[ForwardModel, Any, float]:
-        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio,
-                           world=args.world)  # fmt: skip
+        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio, world=args.world)
         ds1_ext = dataset(spec, data_dir, progress=progress)
         train = ds1_ext.subset(slice(0, n_saccades))
-        model, seconds = trained_model(train, f"ds1_{pathlib.Path(rig).stem}_{pathlib.Path(args.scene).stem}_{n_saccades}", data_dir / "models",
-                                       n_prototypes=k_main, seed=args.seed)  # fmt: skip
+        model, seconds = trained_model(
+            train, f"ds1_{pathlib.Path(rig).stem}_{pathlib.Path(args.scene).stem}_{n_saccades}", data_dir / "models", n_prototypes=k_main, seed=args.seed
+        )
         return model, ds1_ext, seconds
 
     def controllers(model: ForwardModel, head: SimulatedHead, ds1: Any) -> dict[str, Planner]:
@@ -472,18 +540,34 @@ def main(argv: list[str] | None = None) -> int:
 
     model, ds1_ext, fit_seconds = model_for(args.rig, prof.saccades, prof.extended)
     ds1 = ds1_ext.subset(slice(0, prof.saccades))
-    rep.metrics["model"] = {"saccades": ds1.n_saccades, "samples": ds1.n_samples, "K": model.n_prototypes_,
-                            "geometry": model.geometry_ is not None, "local_model": model.local_model_,
-                            "selection_px": model.selection_, "pixels_per_degree": model.pixels_per_degree,
-                            "fit_seconds": fit_seconds}  # fmt: skip
-    rep.section("Forward model", (
-        f"Trained on DS1: {ds1.n_saccades} saccades, {ds1.n_samples} motion vectors (scene `{args.scene}`, rig "
-        f"`{pathlib.Path(args.rig).stem}`); K = {model.n_prototypes_}, D = 40, r = 1, head geometry "
-        f"{'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}` (chosen on held-out DS1 "
-        "saccades: " + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + "). The same model file as the "
-        f"forward-model report's Table 1. Learned image motion at the centre: {model.pixels_per_degree:.3f} px/deg."))  # fmt: skip
-    rep.metrics["setup"] = {"options": asdict(options), "search": asdict(search), "requests": n_main,
-                            "condition_requests": n_cond, "lifelong_requests": n_life, "start": HOME}  # fmt: skip
+    rep.metrics["model"] = {
+        "saccades": ds1.n_saccades,
+        "samples": ds1.n_samples,
+        "K": model.n_prototypes_,
+        "geometry": model.geometry_ is not None,
+        "local_model": model.local_model_,
+        "selection_px": model.selection_,
+        "pixels_per_degree": model.pixels_per_degree,
+        "fit_seconds": fit_seconds,
+    }
+    rep.section(
+        "Forward model",
+        (
+            f"Trained on DS1: {ds1.n_saccades} saccades, {ds1.n_samples} motion vectors (scene `{args.scene}`, rig "
+            f"`{pathlib.Path(args.rig).stem}`); K = {model.n_prototypes_}, D = 40, r = 1, head geometry "
+            f"{'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}` (chosen on held-out DS1 "
+            "saccades: " + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + "). The same model file as the "
+            f"forward-model report's Table 1. Learned image motion at the centre: {model.pixels_per_degree:.3f} px/deg."
+        ),
+    )
+    rep.metrics["setup"] = {
+        "options": asdict(options),
+        "search": asdict(search),
+        "requests": n_main,
+        "condition_requests": n_cond,
+        "lifelong_requests": n_life,
+        "start": HOME,
+    }
 
     conditions: dict[str, dict[str, Any]] = {}
     all_rows: list[Request] = []
@@ -491,58 +575,103 @@ def main(argv: list[str] | None = None) -> int:
     head = _centring_head(args.rig, args.scene, args.seed + 100, args.world)
     deg_per_px = math.degrees(1.0 / _focal(head))
     if "main" in wanted:
-        main_run = run_requests("main", head, controllers(model, head, ds1), n_main, options=options, redetection=redetection,
-                                match=match, focal=_focal(head), random_state=args.seed + 200, progress=progress)  # fmt: skip
+        main_run = run_requests(
+            "main",
+            head,
+            controllers(model, head, ds1),
+            n_main,
+            options=options,
+            redetection=redetection,
+            match=match,
+            focal=_focal(head),
+            random_state=args.seed + 200,
+            progress=progress,
+        )
         stats = {name: summary(rows, deg_per_px, options.success_deg) for name, rows in main_run.requests.items()}
         conditions["main"] = stats["forward model"]
         rep.metrics["main"] = {"controllers": stats, "seconds": main_run.seconds, "observations": int(main_run.inputs.shape[0])}
         for rows in main_run.requests.values():
             all_rows.extend(rows)
         fm = stats["forward model"]
-        rep.section(f"Requests from home after {ds1.n_saccades} exploratory saccades (scene `{args.scene}`)", (
-            _summary_table(stats) + "\n\n" + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items())
-            + f"\n\nEvery request counts, lost and diverged included, against the ground truth; degrees: eq. 2 in px x "
-            f"{deg_per_px:.4f} (1/f at the image centre, f = {_focal(head):.1f} px). `≤ 0.60° %` is the share of requests whose "
-            f"final state truly centres the target within the bound whatever the answer; the share answered `CENTRED` and "
-            f"truly within 0.60° is {fm['answered_success_pct']:.1f} %. The paper's single-saccade measures: first-saccade "
-            f"re-detected peak {fm['first_sift_peak_px']:.2f} px = {fm['first_sift_peak_deg']:.3f}° (paper 5.5 px = 0.60°), "
-            f"median {fm['first_sift_median_px']:.2f} px. Closed loop: tolerance {options.tolerance_deg:g}°, success "
-            f"{options.success_deg:g}°, at most {options.max_saccades} saccades. The baselines run the same loop and "
-            "re-detect the target where they themselves expect it."))  # fmt: skip
-        rep.section("Fig. 9: centring errors per request", rep.figure(fig_errors(main_run.requests["forward model"], deg_per_px),
-                    "fig9_centring", "final (ground truth) and first-saccade (re-detected) errors; gaze shifts the targets need"))  # fmt: skip
+        rep.section(
+            f"Requests from home after {ds1.n_saccades} exploratory saccades (scene `{args.scene}`)",
+            (
+                _summary_table(stats)
+                + "\n\n"
+                + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items())
+                + f"\n\nEvery request counts, lost and diverged included, against the ground truth; degrees: eq. 2 in px x "
+                f"{deg_per_px:.4f} (1/f at the image centre, f = {_focal(head):.1f} px). `≤ 0.60° %` is the share of requests whose "
+                f"final state truly centres the target within the bound whatever the answer; the share answered `CENTRED` and "
+                f"truly within 0.60° is {fm['answered_success_pct']:.1f} %. The paper's single-saccade measures: first-saccade "
+                f"re-detected peak {fm['first_sift_peak_px']:.2f} px = {fm['first_sift_peak_deg']:.3f}° (paper 5.5 px = 0.60°), "
+                f"median {fm['first_sift_median_px']:.2f} px. Closed loop: tolerance {options.tolerance_deg:g}°, success "
+                f"{options.success_deg:g}°, at most {options.max_saccades} saccades. The baselines run the same loop and "
+                "re-detect the target where they themselves expect it."
+            ),
+        )
+        rep.section(
+            "Fig. 9: centring errors per request",
+            rep.figure(
+                fig_errors(main_run.requests["forward model"], deg_per_px),
+                "fig9_centring",
+                "final (ground truth) and first-saccade (re-detected) errors; gaze shifts the targets need",
+            ),
+        )
         if len(main_run.requests) > 1:
-            rep.section("Baselines on the same requests", rep.figure(fig_baselines(main_run.requests), "baselines",
-                        "final ground-truth error of every controller, same targets, same closed loop"))  # fmt: skip
+            rep.section(
+                "Baselines on the same requests",
+                rep.figure(fig_baselines(main_run.requests), "baselines", "final ground-truth error of every controller, same targets, same closed loop"),
+            )
 
     if "near" in wanted:
         near_head = _centring_head(args.rig, args.near_scene, args.seed + 110, args.world)
-        run = run_requests("lab_near", near_head, controllers(model, near_head, ds1), n_cond, options=options, redetection=redetection,
-                           match=match, focal=_focal(near_head), random_state=args.seed + 210, progress=progress)  # fmt: skip
+        run = run_requests(
+            "lab_near",
+            near_head,
+            controllers(model, near_head, ds1),
+            n_cond,
+            options=options,
+            redetection=redetection,
+            match=match,
+            focal=_focal(near_head),
+            random_state=args.seed + 210,
+            progress=progress,
+        )
         stats = {name: summary(rows, deg_per_px, options.success_deg) for name, rows in run.requests.items()}
         conditions[pathlib.Path(args.near_scene).stem] = stats["forward model"]
         for rows in run.requests.values():
             all_rows.extend(rows)
         rep.metrics["near"] = {"controllers": stats, "seconds": run.seconds}
-        rep.section(f"Scene `{args.near_scene}`: nearer objects, the main model unchanged", _summary_table(stats) + "\n\n"
-                    + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()))  # fmt: skip
+        rep.section(
+            f"Scene `{args.near_scene}`: nearer objects, the main model unchanged",
+            _summary_table(stats) + "\n\n" + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()),
+        )
 
     if "rig" in wanted:
         rig_model, rig_ds1_ext, _ = model_for(args.second_rig, prof.saccades)
         rig_head = _centring_head(args.second_rig, args.scene, args.seed + 120, args.world)
         rig_deg = math.degrees(1.0 / _focal(rig_head))
-        run = run_requests(pathlib.Path(args.second_rig).stem, rig_head,
-                           controllers(rig_model, rig_head, rig_ds1_ext.subset(slice(0, prof.saccades))), n_cond,
-                           options=options, redetection=redetection, match=match, focal=_focal(rig_head),
-                           random_state=args.seed + 220, progress=progress)  # fmt: skip
+        run = run_requests(
+            pathlib.Path(args.second_rig).stem,
+            rig_head,
+            controllers(rig_model, rig_head, rig_ds1_ext.subset(slice(0, prof.saccades))),
+            n_cond,
+            options=options,
+            redetection=redetection,
+            match=match,
+            focal=_focal(rig_head),
+            random_state=args.seed + 220,
+            progress=progress,
+        )
         stats = {name: summary(rows, rig_deg, options.success_deg) for name, rows in run.requests.items()}
         conditions[pathlib.Path(args.second_rig).stem] = stats["forward model"]
         for rows in run.requests.values():
             all_rows.extend(rows)
         rep.metrics["rig"] = {"controllers": stats, "seconds": run.seconds, "resolution_deg": rig_head.limits.resolution}
-        rep.section(f"Rig `{pathlib.Path(args.second_rig).stem}` (its own {prof.saccades}-saccade DS1; PTU step "
-                    f"{rig_head.limits.resolution:g}°)", _summary_table(stats) + "\n\n"
-                    + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()))  # fmt: skip
+        rep.section(
+            f"Rig `{pathlib.Path(args.second_rig).stem}` (its own {prof.saccades}-saccade DS1; PTU step {rig_head.limits.resolution:g}°)",
+            _summary_table(stats) + "\n\n" + "\n\n".join(f"`{name}`: {_failures(s)}." for name, s in stats.items()),
+        )
 
     rep.metrics["conditions"] = {name: {k: s[k] for k in SUMMARY_KEYS} for name, s in conditions.items()}
     if "main" in conditions:
@@ -556,25 +685,55 @@ def main(argv: list[str] | None = None) -> int:
             m = copy.deepcopy(model)
             if main_run.inputs.shape[0]:
                 m.add_prototypes(main_run.inputs, main_run.outputs, mode=mode)  # type: ignore[arg-type]
-            run = run_requests(mode, _centring_head(args.rig, args.scene, args.seed + 300, args.world), {mode: ModelPlanner(m, search)},
-                               n_life, options=options, redetection=redetection, match=match, focal=_focal(head),
-                               random_state=args.seed + 400, progress=progress)  # fmt: skip
+            run = run_requests(
+                mode,
+                _centring_head(args.rig, args.scene, args.seed + 300, args.world),
+                {mode: ModelPlanner(m, search)},
+                n_life,
+                options=options,
+                redetection=redetection,
+                match=match,
+                focal=_focal(head),
+                random_state=args.seed + 400,
+                progress=progress,
+            )
             life[mode] = run.requests[mode]
             all_rows.extend(run.requests[mode])
             life_stats[mode] = summary(run.requests[mode], deg_per_px, options.success_deg) | {
-                "observations": int(main_run.inputs.shape[0]), "prototypes": m.n_prototypes_}  # fmt: skip
+                "observations": int(main_run.inputs.shape[0]),
+                "prototypes": m.n_prototypes_,
+            }
         rep.metrics["lifelong"] = life_stats
         fm = summary(main_run.requests["forward model"], deg_per_px, options.success_deg)
-        rows = [["before (main run)", model.n_prototypes_, fm["first_sift_peak_px"], fm["first_sift_median_px"],
-                 fm["final_truth_median_px"], fm["success_pct"], fm["saccades_mean"]]]  # fmt: skip
-        rows += [[name, s["prototypes"], s["first_sift_peak_px"], s["first_sift_median_px"], s["final_truth_median_px"],
-                  s["success_pct"], s["saccades_mean"]] for name, s in life_stats.items()]  # fmt: skip
-        rep.section("Fig. 10: life-long learning", rep.figure(fig_lifelong(main_run.requests["forward model"], life), "fig10_lifelong",
-                    f"first-saccade errors after adding the {main_run.inputs.shape[0]} observations of the main run; dashed: before")
-                    + "\n\n" + markdown_table(["model", "prototypes", "first-saccade peak [px]", "first-saccade median [px]",
-                                               "final truth median [px]", "≤ 0.60° %", "saccades mean"], rows)
-                    + "\n\nObservations: the target's own motion vector of every re-detected saccade of the main run "
-                    "(corrections included). Paper: peak 4.5 px = 0.49° after appending 500 observations.")  # fmt: skip
+        rows = [
+            [
+                "before (main run)",
+                model.n_prototypes_,
+                fm["first_sift_peak_px"],
+                fm["first_sift_median_px"],
+                fm["final_truth_median_px"],
+                fm["success_pct"],
+                fm["saccades_mean"],
+            ]
+        ]
+        rows += [
+            [name, s["prototypes"], s["first_sift_peak_px"], s["first_sift_median_px"], s["final_truth_median_px"], s["success_pct"], s["saccades_mean"]]
+            for name, s in life_stats.items()
+        ]
+        rep.section(
+            "Fig. 10: life-long learning",
+            rep.figure(
+                fig_lifelong(main_run.requests["forward model"], life),
+                "fig10_lifelong",
+                f"first-saccade errors after adding the {main_run.inputs.shape[0]} observations of the main run; dashed: before",
+            )
+            + "\n\n"
+            + markdown_table(
+                ["model", "prototypes", "first-saccade peak [px]", "first-saccade median [px]", "final truth median [px]", "≤ 0.60° %", "saccades mean"], rows
+            )
+            + "\n\nObservations: the target's own motion vector of every re-detected saccade of the main run "
+            "(corrections included). Paper: peak 4.5 px = 0.49° after appending 500 observations.",
+        )
 
     # Final error vs number of exploratory saccades.
     if not args.no_sweep and "main" in wanted:
@@ -582,22 +741,42 @@ def main(argv: list[str] | None = None) -> int:
         sweep_stats = []
         for n in ns:
             m, _, _ = model_for(args.rig, n, prof.extended)
-            run = run_requests(f"{n} saccades", _centring_head(args.rig, args.scene, args.seed + 500, args.world), {"forward model": ModelPlanner(m, search)},
-                               n_sweep, options=options, redetection=redetection, match=match, focal=_focal(head),
-                               random_state=args.seed + 600, progress=progress)  # fmt: skip
+            run = run_requests(
+                f"{n} saccades",
+                _centring_head(args.rig, args.scene, args.seed + 500, args.world),
+                {"forward model": ModelPlanner(m, search)},
+                n_sweep,
+                options=options,
+                redetection=redetection,
+                match=match,
+                focal=_focal(head),
+                random_state=args.seed + 600,
+                progress=progress,
+            )
             sweep_stats.append(summary(run.requests["forward model"], deg_per_px, options.success_deg) | {"prototypes": m.n_prototypes_})
         reach = next((n for n, s in zip(ns, sweep_stats) if s["final_truth_median_deg"] <= options.success_deg), None)
         reach_peak = next((n for n, s in zip(ns, sweep_stats) if s["first_sift_peak_px"] <= PAPER["peak_px"]), None)
-        rep.metrics["sweep"] = {"saccades": ns, "stats": sweep_stats, "requests": n_sweep,
-                                "saccades_to_paper_accuracy": reach, "saccades_to_paper_peak": reach_peak}  # fmt: skip
-        rows = [[n, s["prototypes"], s["success_pct"], s["final_truth_median_deg"], s["first_sift_peak_px"], s["lost_pct"],
-                 s["diverged_pct"], s["saccades_mean"]] for n, s in zip(ns, sweep_stats)]  # fmt: skip
-        rep.section("Final error vs number of exploratory saccades", rep.figure(fig_sweep(ns, sweep_stats, options.success_deg), "sweep",
-                    f"{n_sweep} requests per point") + "\n\n" + markdown_table(
-                    ["saccades", "K", "≤ 0.60° %", "final truth median [deg]", "first-saccade peak [px]", "lost %", "diverged %",
-                     "saccades mean"], rows)
-                    + f"\n\nThe paper's 0.60° is reached by the final median after **{reach if reach is not None else 'more than ' + str(ns[-1])}** "
-                    f"exploratory saccades (by the first saccade's re-detected peak, the paper's measure: {reach_peak}; the paper: 300).")  # fmt: skip
+        rep.metrics["sweep"] = {
+            "saccades": ns,
+            "stats": sweep_stats,
+            "requests": n_sweep,
+            "saccades_to_paper_accuracy": reach,
+            "saccades_to_paper_peak": reach_peak,
+        }
+        rows = [
+            [n, s["prototypes"], s["success_pct"], s["final_truth_median_deg"], s["first_sift_peak_px"], s["lost_pct"], s["diverged_pct"], s["saccades_mean"]]
+            for n, s in zip(ns, sweep_stats)
+        ]
+        rep.section(
+            "Final error vs number of exploratory saccades",
+            rep.figure(fig_sweep(ns, sweep_stats, options.success_deg), "sweep", f"{n_sweep} requests per point")
+            + "\n\n"
+            + markdown_table(
+                ["saccades", "K", "≤ 0.60° %", "final truth median [deg]", "first-saccade peak [px]", "lost %", "diverged %", "saccades mean"], rows
+            )
+            + f"\n\nThe paper's 0.60° is reached by the final median after **{reach if reach is not None else 'more than ' + str(ns[-1])}** "
+            f"exploratory saccades (by the first saccade's re-detected peak, the paper's measure: {reach_peak}; the paper: 300).",
+        )
 
     if "main" in conditions:
         fm = conditions["main"]
@@ -614,7 +793,7 @@ def main(argv: list[str] | None = None) -> int:
             ["saccades per request (mean / max)", f"{fm['saccades_mean']:.2f} / {fm['saccades_max']}", "1 (no correction)"],
             ["search time, first plan (median)", f"{fm['search_median_ms']:.1f} ms", "0.5 s (Matlab)"],
             ["exploratory saccades to 0.60° (final median)", str(rep.metrics.get("sweep", {}).get("saccades_to_paper_accuracy", "n/a")), "300"],
-        ]  # fmt: skip
+        ]
         for name, s in conditions.items():
             if name != "main":
                 rows.append([f"`{name}`: within 0.60° / 0.20°", f"{s['success_pct']:.1f} % / {s['success_02_pct']:.1f} %", "-"])

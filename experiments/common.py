@@ -58,10 +58,20 @@ class DatasetSpec:
         # The models' contents, not only their names, key the cache: an edited scene file makes new data.
         digest = hashlib.sha256(repr((head.rig, head.scene, head.world)).encode()).hexdigest()[:16]
         return SampleSetMetadata(
-            rig=self.rig, scene=self.scene, seed=self.seed, image_size=head.image_size,
-            extra={"name": self.name, "start": list(self.start), "ratio": self.ratio, "box_side": self.box_side,
-                   "world": self.world, "models_sha256": digest, "generator": "experiments.common.dataset"},
-        )  # fmt: skip
+            rig=self.rig,
+            scene=self.scene,
+            seed=self.seed,
+            image_size=head.image_size,
+            extra={
+                "name": self.name,
+                "start": list(self.start),
+                "ratio": self.ratio,
+                "box_side": self.box_side,
+                "world": self.world,
+                "models_sha256": digest,
+                "generator": "experiments.common.dataset",
+            },
+        )
 
 
 def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True) -> SampleSet:
@@ -85,8 +95,7 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
             existing = SampleSet.load(path)
         known = np.load(truth_path) if truth_path.exists() else np.zeros(0, bool)
         if existing.metadata.to_json() != metadata.to_json() or known.shape[0] != existing.n_samples:
-            warnings.warn(f"{path} was made with other settings or models ({existing.metadata}), or its truth is missing; "
-                          "making it anew", stacklevel=2)  # fmt: skip
+            warnings.warn(f"{path} was made with other settings or models ({existing.metadata}), or its truth is missing; making it anew", stacklevel=2)
             path.unlink()
             truth_path.unlink(missing_ok=True)
             return dataset(spec, directory, progress=progress)
@@ -108,8 +117,7 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
     if visited is not None:  # a resumed run: the box follows the motion already seen
         planner.observe(existing.inputs, existing.outputs, head.image_size)
     todo = spec.n_saccades - writer.n_saccades
-    with writer, tqdm(total=todo, desc=f"{spec.name} ({pathlib.Path(spec.scene).stem}, {spec.world})", unit="saccade",
-                      disable=not progress) as bar:  # fmt: skip
+    with writer, tqdm(total=todo, desc=f"{spec.name} ({pathlib.Path(spec.scene).stem}, {spec.world})", unit="saccade", disable=not progress) as bar:
 
         def step(s: ExplorationStep) -> None:
             truth.append(static_truth(log, s.record, s.before.stamp, s.after.stamp))
@@ -182,16 +190,20 @@ def matching_comparison(rig: str, scene: str, ratio: float | None, n_saccades: i
         head = SimulatedHead(rig, scene, seed=seed)
         planner = ExplorationPlanner(head.limits, random_state=seed)
         records = []
-        explore(head, n_saccades, planner, match_options=MatchOptions(ratio=r), on_saccade=lambda s: records.append(s.record))  # noqa: B023 (used within this iteration)
+        explore(head, n_saccades, planner, match_options=MatchOptions(ratio=r), on_saccade=lambda s: records.append(s.record))  # noqa: B023
         errors = ground_truth_errors(SampleSet(records, SampleSetMetadata()), rig, scene)
         errors = errors[np.isfinite(errors)]
-        out[label] = {"vectors_per_saccade": len(errors) / max(n_saccades, 1), "outlier_rate": float(np.mean(errors > 10)),
-                      "rms_px": float(np.sqrt(np.mean(errors**2)))}  # fmt: skip
+        out[label] = {
+            "vectors_per_saccade": len(errors) / max(n_saccades, 1),
+            "outlier_rate": float(np.mean(errors > 10)),
+            "rms_px": float(np.sqrt(np.mean(errors**2))),
+        }
     return out
 
 
-def trained_model(train: SampleSet, name: str, directory: pathlib.Path, *, n_prototypes: int = 16000, seed: int = 0,
-                  **params: object) -> tuple[ForwardModel, float]:  # fmt: skip
+def trained_model(
+    train: SampleSet, name: str, directory: pathlib.Path, *, n_prototypes: int = 16000, seed: int = 0, **params: object
+) -> tuple[ForwardModel, float]:
     """The forward model of ``train`` with ``params`` (the defaults: the model every user gets), cached in
     ``directory`` by a digest of the data and the settings, so the forward-model and centring reports
     evaluate the very same model. Returns the model and its fit time in seconds (0 when loaded).

@@ -68,8 +68,15 @@ class Profile:
     d_values: tuple[int, ...]
 
 
-FULL = Profile(300, 600, 16000, (500, 1000, 2000, 4000, 8000, 16000, 32000, 0), (50, 75, 100, 150, 200, 300, 400, 500, 600),
-               tuple(np.round(np.arange(0.2, 2.01, 0.2), 1)), (10, 20, 30, 40, 50, 60))  # fmt: skip
+FULL = Profile(
+    300,
+    600,
+    16000,
+    (500, 1000, 2000, 4000, 8000, 16000, 32000, 0),
+    (50, 75, 100, 150, 200, 300, 400, 500, 600),
+    tuple(np.round(np.arange(0.2, 2.01, 0.2), 1)),
+    (10, 20, 30, 40, 50, 60),
+)
 QUICK = Profile(24, 24, 1500, (250, 0), (12, 24), (0.6, 1.6), (20, 40))
 
 
@@ -166,8 +173,7 @@ def fig_states(ds1_ext: SampleSet, counts: list[int], half_box: FloatArray, limi
         ax.set_xlabel("pan [deg]")
     np.atleast_1d(axes)[0].set_ylabel("tilt [deg]")
     c = states[min(counts[0], len(states) - 1)]
-    np.atleast_1d(axes)[0].add_patch(plt.Rectangle((c[0] - half_box[0], c[1] - half_box[1]), 2 * half_box[0], 2 * half_box[1],
-                                                   fill=False, ls="--", color="k"))  # fmt: skip
+    np.atleast_1d(axes)[0].add_patch(plt.Rectangle((c[0] - half_box[0], c[1] - half_box[1]), 2 * half_box[0], 2 * half_box[1], fill=False, ls="--", color="k"))
     return fig
 
 
@@ -220,9 +226,12 @@ def coverage(ds1_ext: SampleSet, needed: FloatArray) -> dict[str, Any]:
     reach = np.percentile(d, 99, axis=0) if d.size else np.zeros(2)
     need = np.abs(needed)
     inside = np.all(need <= reach, axis=1) if need.size else np.zeros(0, bool)
-    return {"explored_p99_deg": reach, "needed_max_deg": need.max(axis=0) if need.size else np.zeros(2),
-            "needed_p99_deg": np.percentile(need, 99, axis=0) if need.size else np.zeros(2),
-            "covered_pct": 100.0 * float(inside.mean()) if inside.size else float("nan")}  # fmt: skip
+    return {
+        "explored_p99_deg": reach,
+        "needed_max_deg": need.max(axis=0) if need.size else np.zeros(2),
+        "needed_p99_deg": np.percentile(need, 99, axis=0) if need.size else np.zeros(2),
+        "covered_pct": 100.0 * float(inside.mean()) if inside.size else float("nan"),
+    }
 
 
 def fig_k_sweep(k_labels: list[str], per_set: dict[str, list[FloatArray]]) -> Any:
@@ -246,7 +255,7 @@ def fig_k_sweep(k_labels: list[str], per_set: dict[str, list[FloatArray]]) -> An
 
 def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene: str, seed: int) -> tuple[Any, dict[str, Any]]:
     """Fig. 6: a DS2 saccade near the paper's (pan +14, tilt +24 deg); actual vs predicted vectors."""
-    from saccade_sim.head import SimulatedHead  # noqa: PLC0415 (only this figure renders)
+    from saccade_sim.head import SimulatedHead  # noqa: PLC0415
 
     ds = sets["DS2"]
     moves = ds.end_states - ds.start_states
@@ -273,8 +282,9 @@ def fig_vectors(sets: dict[str, SampleSet], model: ForwardModel, rig: str, scene
         ax.plot(p0[:, 0], p0[:, 1], "o", ms=2.5, color="yellow")
         ax.set_title(("left", "right")[side])
         ax.axis("off")
-    fig.suptitle(f"DS2 saccade {t}: pan {moves[t, 0]:+.1f} deg, tilt {moves[t, 1]:+.1f} deg, {len(pred)} of {one.n_samples} vectors "
-                 "(yellow: actual, blue: predicted)")  # fmt: skip
+    fig.suptitle(
+        f"DS2 saccade {t}: pan {moves[t, 0]:+.1f} deg, tilt {moves[t, 1]:+.1f} deg, {len(pred)} of {one.n_samples} vectors (yellow: actual, blue: predicted)"
+    )
     rms = coordinate_rms(model.predict(one.inputs), one.outputs)
     return fig, {"saccade": t, "pan_change": moves[t, 0], "tilt_change": moves[t, 1], "vectors": len(pred), "rms": rms}
 
@@ -288,8 +298,14 @@ def error_by_novelty(model: ForwardModel, sets: dict[str, SampleSet], bins: int 
         error = np.sqrt(np.sum((model.predict(s.inputs) - s.outputs) ** 2, axis=1) / 4)
         edges = np.percentile(novelty, np.linspace(0, 100, bins + 1))
         which = np.clip(np.searchsorted(edges, novelty, side="right") - 1, 0, bins - 1)
-        rows[name] = [{"novelty": f"{edges[b]:.2f}-{edges[b + 1]:.2f}", "median": float(np.median(error[which == b])),
-                       "rms": float(np.sqrt(np.mean(error[which == b] ** 2)))} for b in range(bins)]  # fmt: skip
+        rows[name] = [
+            {
+                "novelty": f"{edges[b]:.2f}-{edges[b + 1]:.2f}",
+                "median": float(np.median(error[which == b])),
+                "rms": float(np.sqrt(np.mean(error[which == b] ** 2))),
+            }
+            for b in range(bins)
+        ]
     return rows
 
 
@@ -312,74 +328,116 @@ def main(argv: list[str] | None = None) -> int:
     }
     t0 = time.monotonic()
     ds1_ext = dataset(specs["DS1"], data_dir, progress=progress)
-    sets = {"DS1": ds1_ext.subset(slice(0, n_sacc)),
-            "DS2": dataset(specs["DS2"], data_dir, progress=progress),
-            "DS3": dataset(specs["DS3"], data_dir, progress=progress)}  # fmt: skip
+    sets = {
+        "DS1": ds1_ext.subset(slice(0, n_sacc)),
+        "DS2": dataset(specs["DS2"], data_dir, progress=progress),
+        "DS3": dataset(specs["DS3"], data_dir, progress=progress),
+    }
     gen_seconds = time.monotonic() - t0
     truths = {n: dataset_truth(specs[n], data_dir, s) for n, s in sets.items()}
     scored = {n: true_vectors(s, truths[n]) for n, s in sets.items()}  # the vectors the ground truth calls true
     rejected = {n: sum(r.n_rejected for r in s.records) for n, s in sets.items()}
-    rows = [[n, s.n_saccades, s.n_samples, s.n_samples / max(s.n_saccades, 1), f"{rejected[n] / max(rejected[n] + s.n_samples, 1):.1%}",
-             f"{1 - truths[n].mean():.2%}", specs[n].scene] for n, s in sets.items()]  # fmt: skip
+    rows = [
+        [
+            n,
+            s.n_saccades,
+            s.n_samples,
+            s.n_samples / max(s.n_saccades, 1),
+            f"{rejected[n] / max(rejected[n] + s.n_samples, 1):.1%}",
+            f"{1 - truths[n].mean():.2%}",
+            specs[n].scene,
+        ]
+        for n, s in sets.items()
+    ]
     rep.metrics["world"] = args.world
-    rep.metrics["datasets"] = {n: {"saccades": s.n_saccades, "samples": s.n_samples, "scene": specs[n].scene, "seed": specs[n].seed,
-                                   "rejected": rejected[n], "kept_false": int(np.sum(~truths[n]))} for n, s in sets.items()}  # fmt: skip
-    rep.section(f"Data sets (world `{args.world}`)",
-                markdown_table(["set", "saccades", "motion vectors", "per saccade", "matches not explained (left out)",
-                                "kept but false (ground truth)", "scene"], rows, ".1f")
-                + "\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each. Exploration box: "
-                "the field of view, learned from the motion vectors (`ExplorationPlanner(box_side=\"auto\")`)."
-                f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir.name}`).")  # fmt: skip
+    rep.metrics["datasets"] = {
+        n: {
+            "saccades": s.n_saccades,
+            "samples": s.n_samples,
+            "scene": specs[n].scene,
+            "seed": specs[n].seed,
+            "rejected": rejected[n],
+            "kept_false": int(np.sum(~truths[n])),
+        }
+        for n, s in sets.items()
+    }
+    rep.section(
+        f"Data sets (world `{args.world}`)",
+        markdown_table(
+            ["set", "saccades", "motion vectors", "per saccade", "matches not explained (left out)", "kept but false (ground truth)", "scene"], rows, ".1f"
+        )
+        + "\n\nPaper: DS1 31 715, DS2 29 525, DS3 20 448 motion vectors from 300 saccades each. Exploration box: "
+        'the field of view, learned from the motion vectors (`ExplorationPlanner(box_side="auto")`).'
+        f"\nGenerated or loaded in {gen_seconds:.0f} s (cache: `{data_dir.name}`).",
+    )
 
     # Matching quality against the simulator's ground truth (evaluation only).
     truth = {n: ground_truth_errors(s, specs[n].rig, specs[n].scene) for n, s in sets.items()}
     compare = matching_comparison(args.rig, args.scene, ratio or 0.8, 6 if args.quick else 12, args.seed + 7)
-    rep.metrics["matching"] = {"datasets": {n: {"outlier_rate": float(np.nanmean(e > 10)),
-                                                "median_error_px": float(np.nanmedian(e))} for n, e in truth.items()},
-                               "comparison": compare}  # fmt: skip
-    rep.section("Motion vectors against the simulator's ground truth",
-                markdown_table(["set", "outliers (> 10 px)", "median error [px]"],
-                               [[n, f"{100 * np.nanmean(e > 10):.3f} %", float(np.nanmedian(e))] for n, e in truth.items()])
-                + "\n\nSame trajectory start, matched two ways:\n\n"
-                + markdown_table(["matching", "vectors per saccade", "outliers (> 10 px)", "RMS error [px]"],
-                                 [[k, v["vectors_per_saccade"], f"{100 * v['outlier_rate']:.2f} %", v["rms_px"]]
-                                  for k, v in compare.items()], ".1f")
-                + "\n\nThe paper's forward-backward mutual checks alone let features that left the view pair up with "
-                "look-alikes that entered it; every such false vector is hundreds of pixels off and dominates an RMS. "
-                f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks). "
-                "The false matches left in DS2 and DS3 are in every RMS below; the medians are free of them.")  # fmt: skip
+    rep.metrics["matching"] = {
+        "datasets": {n: {"outlier_rate": float(np.nanmean(e > 10)), "median_error_px": float(np.nanmedian(e))} for n, e in truth.items()},
+        "comparison": compare,
+    }
+    rep.section(
+        "Motion vectors against the simulator's ground truth",
+        markdown_table(
+            ["set", "outliers (> 10 px)", "median error [px]"], [[n, f"{100 * np.nanmean(e > 10):.3f} %", float(np.nanmedian(e))] for n, e in truth.items()]
+        )
+        + "\n\nSame trajectory start, matched two ways:\n\n"
+        + markdown_table(
+            ["matching", "vectors per saccade", "outliers (> 10 px)", "RMS error [px]"],
+            [[k, v["vectors_per_saccade"], f"{100 * v['outlier_rate']:.2f} %", v["rms_px"]] for k, v in compare.items()],
+            ".1f",
+        )
+        + "\n\nThe paper's forward-backward mutual checks alone let features that left the view pair up with "
+        "look-alikes that entered it; every such false vector is hundreds of pixels off and dominates an RMS. "
+        f"Our data sets add Lowe's ratio test ({ratio if ratio else 'off'}; `--ratio 0` restores the paper's checks). "
+        "The false matches left in DS2 and DS3 are in every RMS below; the medians are free of them.",
+    )
 
     # Table 1: the model every user gets (the same file as the centring report's).
-    params = {"n_neighbours": args.neighbours, "kernel_scale": args.kernel_scale, "local_model": args.local_model,
-              "geometry": args.geometry}  # fmt: skip
+    params = {"n_neighbours": args.neighbours, "kernel_scale": args.kernel_scale, "local_model": args.local_model, "geometry": args.geometry}
     defaults = params == {"n_neighbours": 40, "kernel_scale": 1.0, "local_model": "auto", "geometry": "auto"}
     name = f"ds1_{pathlib.Path(args.rig).stem}_{pathlib.Path(args.scene).stem}_{n_sacc}"
-    model, fit_seconds = trained_model(sets["DS1"], name, data_dir / "models", n_prototypes=k_main, seed=args.seed,
-                                       **({} if defaults else params))  # fmt: skip
+    model, fit_seconds = trained_model(sets["DS1"], name, data_dir / "models", n_prototypes=k_main, seed=args.seed, **({} if defaults else params))
     rms, med = evaluate(model, sets), medians(model, sets)
     true_rms, true_med = evaluate(model, scored), medians(model, scored)
     model.save(args.out / "ds1.model")
-    rep.metrics["table1"] = {"ours": rms, "median": med, "true_vectors": {"rms": true_rms, "median": true_med},
-                             "paper": PAPER_TABLE1, "K": model.n_prototypes_, "D": args.neighbours,
-                             "r": args.kernel_scale, "geometry": model.geometry_ is not None, "local_model": model.local_model_,
-                             "selection_px": model.selection_, "fit_seconds": fit_seconds}  # fmt: skip
+    rep.metrics["table1"] = {
+        "ours": rms,
+        "median": med,
+        "true_vectors": {"rms": true_rms, "median": true_med},
+        "paper": PAPER_TABLE1,
+        "K": model.n_prototypes_,
+        "D": args.neighbours,
+        "r": args.kernel_scale,
+        "geometry": model.geometry_ is not None,
+        "local_model": model.local_model_,
+        "selection_px": model.selection_,
+        "fit_seconds": fit_seconds,
+    }
     geometry_note = ""
     if model.geometry_ is not None:
         g = model.geometry_.parameters()
-        geometry_note = (f" The fitted head geometry (no calibration, from the DS1 motion vectors alone): focal lengths "
-                         f"{g['left_fx']:.1f}/{g['left_fy']:.1f} px (left), {g['right_fx']:.1f}/{g['right_fy']:.1f} px (right), "
-                         f"radial distortion k1 {g['left_k1']:.3f}/{g['right_k1']:.3f}, left camera "
-                         f"{np.hypot(g['mount_x'], np.hypot(g['mount_y'], g['mount_z'])):.2f} baselines from the tilt axis.")  # fmt: skip
-    rep.section("Table 1: prediction error after training on DS1 [px]",
-                table1(rms, med) + f"\n\nK = {model.n_prototypes_}, D = {args.neighbours}, r = {args.kernel_scale}; head "
-                f"geometry {'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}`, chosen "
-                "on held-out DS1 saccades (a random fifth, then refitted on all of DS1): "
-                + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items()) + " (trimmed RMS, the 99 % best-predicted "
-                f"vectors). Fit {fit_seconds:.1f} s (0: loaded from the cache). DS1 is the training set, as in the paper. "
-                "`median` is the median absolute error over the four coordinates." + geometry_note
-                + "\n\nOn the motion vectors the ground truth calls true (both images move as the static world makes them "
-                "move, to 3 px: no false match, nothing that moved on its own; `experiments/world_truth.py`):\n\n"
-                + table1(true_rms, true_med))  # fmt: skip
+        geometry_note = (
+            f" The fitted head geometry (no calibration, from the DS1 motion vectors alone): focal lengths "
+            f"{g['left_fx']:.1f}/{g['left_fy']:.1f} px (left), {g['right_fx']:.1f}/{g['right_fy']:.1f} px (right), "
+            f"radial distortion k1 {g['left_k1']:.3f}/{g['right_k1']:.3f}, left camera "
+            f"{np.hypot(g['mount_x'], np.hypot(g['mount_y'], g['mount_z'])):.2f} baselines from the tilt axis."
+        )
+    rep.section(
+        "Table 1: prediction error after training on DS1 [px]",
+        table1(rms, med) + f"\n\nK = {model.n_prototypes_}, D = {args.neighbours}, r = {args.kernel_scale}; head "
+        f"geometry {'fitted' if model.geometry_ is not None else 'none'}, local model `{model.local_model_}`, chosen "
+        "on held-out DS1 saccades (a random fifth, then refitted on all of DS1): "
+        + ", ".join(f"{k} {v:.3f} px" for k, v in model.selection_.items())
+        + " (trimmed RMS, the 99 % best-predicted "
+        f"vectors). Fit {fit_seconds:.1f} s (0: loaded from the cache). DS1 is the training set, as in the paper. "
+        "`median` is the median absolute error over the four coordinates."
+        + geometry_note
+        + "\n\nOn the motion vectors the ground truth calls true (both images move as the static world makes them "
+        "move, to 3 px: no false match, nothing that moved on its own; `experiments/world_truth.py`):\n\n" + table1(true_rms, true_med),
+    )
 
     # What was tried: the paper's model, our earlier default, the geometry with and without prototypes on its residuals.
     tried: dict[str, tuple[str, dict[str, Any]]] = {
@@ -404,19 +462,19 @@ def main(argv: list[str] | None = None) -> int:
     r, md = evaluate(geo_only, sets), medians(geo_only, sets)
     tried_metrics["geometry alone"] = {"rms": r, "median": md}
     rows.append(["geometry alone (no prototypes)", *[f"{np.mean(r[n]):.2f} / {np.mean(md[n]):.2f}" for n in sets]])
-    rows.insert(0, ["no motion, p(t+1) = p(t)", *[f"{np.mean(coordinate_rms(no_motion_prediction(s.inputs), s.outputs)):.2f}"
-                                                  for s in sets.values()]])  # fmt: skip
+    rows.insert(0, ["no motion, p(t+1) = p(t)", *[f"{np.mean(coordinate_rms(no_motion_prediction(s.inputs), s.outputs)):.2f}" for s in sets.values()]])
     rep.metrics["tried"] = tried_metrics
-    rep.section("What was tried to make the model generalise (mean RMS / mean median over the four coordinates) [px]",
-                markdown_table(["model", *sets], rows)
-                + "\n\nThe paper's model interpolates between prototypes; DS3's nearer objects bring disparities, and with them "
-                "parallax, that DS1 never showed, so every local model extrapolates there and misses by tens of pixels. "
-                "Reweighting the metric (disparity weight), standardising or changing the local model does not fix it. The "
-                "physics does: a global model of the head (two pinhole cameras with lens distortion on the tilt platform, "
-                "the tilt and pan axes, `saccade_model.head_geometry`) fitted to the motion vectors themselves, with each "
-                "feature's depth triangulated from its stereo pair, predicts how near points move from how far ones do. "
-                "The prototypes then learn only what the geometry leaves (noise here: the simulator's head is such a "
-                "head; a real one departs from it). The default `ForwardModel` picks among these by held-out DS1 saccades.")  # fmt: skip
+    rep.section(
+        "What was tried to make the model generalise (mean RMS / mean median over the four coordinates) [px]",
+        markdown_table(["model", *sets], rows) + "\n\nThe paper's model interpolates between prototypes; DS3's nearer objects bring disparities, and with them "
+        "parallax, that DS1 never showed, so every local model extrapolates there and misses by tens of pixels. "
+        "Reweighting the metric (disparity weight), standardising or changing the local model does not fix it. The "
+        "physics does: a global model of the head (two pinhole cameras with lens distortion on the tilt platform, "
+        "the tilt and pan axes, `saccade_model.head_geometry`) fitted to the motion vectors themselves, with each "
+        "feature's depth triangulated from its stereo pair, predicts how near points move from how far ones do. "
+        "The prototypes then learn only what the geometry leaves (noise here: the simulator's head is such a "
+        "head; a real one departs from it). The default `ForwardModel` picks among these by held-out DS1 saccades.",
+    )
 
     # The model's own confidence.
     by_novelty = error_by_novelty(model, sets)
@@ -427,14 +485,16 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("DS2", "DS3"):
         for i, (a, b) in enumerate(zip(paper_novelty[name], by_novelty[name])):
             rows.append([name, f"{i + 1}", a["novelty"], a["median"], a["rms"], b["novelty"], b["median"], b["rms"]])
-    rep.section("Error against the model's confidence (novelty quintiles) [px]",
-                markdown_table(["set", "quintile", "novelty (no geometry)", "median", "RMS", "novelty (model)", "median", "RMS"], rows)
-                + "\n\n`ForwardModel.novelty`: mean distance of a query to its D/2 nearest prototypes over the 95th percentile "
-                "of that for the training samples (above 1: beyond what the model saw). Without the geometry the error grows "
-                "with it, so it flags the tail where the prototypes extrapolate; with the geometry the error stays flat: "
-                "its physics carries the prediction beyond the data. The controller reports the novelty of each planned "
-                "saccade and, for a model without geometry, confines its search to the gaze shifts explored (a partial "
-                "saccade, then a correction).")  # fmt: skip
+    rep.section(
+        "Error against the model's confidence (novelty quintiles) [px]",
+        markdown_table(["set", "quintile", "novelty (no geometry)", "median", "RMS", "novelty (model)", "median", "RMS"], rows)
+        + "\n\n`ForwardModel.novelty`: mean distance of a query to its D/2 nearest prototypes over the 95th percentile "
+        "of that for the training samples (above 1: beyond what the model saw). Without the geometry the error grows "
+        "with it, so it flags the tail where the prototypes extrapolate; with the geometry the error stays flat: "
+        "its physics carries the prediction beyond the data. The controller reports the novelty of each planned "
+        "saccade and, for a model without geometry, confines its search to the gaze shifts explored (a partial "
+        "saccade, then a correction).",
+    )
 
     # Figs. 3 and 4: the states and displacements exploration produced, against what centring needs.
     from saccade_learner.exploration import ExplorationPlanner  # noqa: PLC0415
@@ -445,26 +505,39 @@ def main(argv: list[str] | None = None) -> int:
     planner = ExplorationPlanner(limits)
     planner.observe(sets["DS1"].inputs, sets["DS1"].outputs, rig_model.image_size)
     counts = [c for c in (75, 150, 300, 600) if c <= ds1_ext.n_saccades] or [ds1_ext.n_saccades]
-    rep.section("Fig. 3: visited states", rep.figure(fig_states(ds1_ext, counts, planner.half_box, limits), "fig3_states",
-                f"pan-tilt states after {counts} saccades; dashed: the learned candidate box "
-                f"(±{planner.half_box[0]:.1f}°, ±{planner.half_box[1]:.1f}°)"))  # fmt: skip
+    rep.section(
+        "Fig. 3: visited states",
+        rep.figure(
+            fig_states(ds1_ext, counts, planner.half_box, limits),
+            "fig3_states",
+            f"pan-tilt states after {counts} saccades; dashed: the learned candidate box (±{planner.half_box[0]:.1f}°, ±{planner.half_box[1]:.1f}°)",
+        ),
+    )
     needed = needed_shifts(args.rig, args.scene, 60 if args.quick else 400, args.seed + 9)
     cov = coverage(ds1_ext, needed)
     rep.metrics["coverage"] = cov
-    rep.section("Fig. 4: gaze displacements against what centring needs", rep.figure(fig_displacements(ds1_ext, needed),
-                "fig4_displacements", "exploratory displacements of the extended DS1, and those that centre random visible features")
-                + f"\n\nExplored |d| (99th percentile): pan {cov['explored_p99_deg'][0]:.1f}°, tilt {cov['explored_p99_deg'][1]:.1f}°. "
-                f"Centring a random visible feature from home needs up to pan {cov['needed_max_deg'][0]:.1f}°, tilt "
-                f"{cov['needed_max_deg'][1]:.1f}° (99th percentile {cov['needed_p99_deg'][0]:.1f}°, {cov['needed_p99_deg'][1]:.1f}°); "
-                f"**{cov['covered_pct']:.1f} %** of the needed shifts lie within the explored range on both axes. The paper's fixed "
-                f"50° box reaches 25° per axis, less than the {planner.half_box[0]:.0f}° x {planner.half_box[1]:.0f}° half field of "
-                "view of this rig that the learned box spans.")  # fmt: skip
+    rep.section(
+        "Fig. 4: gaze displacements against what centring needs",
+        rep.figure(
+            fig_displacements(ds1_ext, needed),
+            "fig4_displacements",
+            "exploratory displacements of the extended DS1, and those that centre random visible features",
+        )
+        + f"\n\nExplored |d| (99th percentile): pan {cov['explored_p99_deg'][0]:.1f}°, tilt {cov['explored_p99_deg'][1]:.1f}°. "
+        f"Centring a random visible feature from home needs up to pan {cov['needed_max_deg'][0]:.1f}°, tilt "
+        f"{cov['needed_max_deg'][1]:.1f}° (99th percentile {cov['needed_p99_deg'][0]:.1f}°, {cov['needed_p99_deg'][1]:.1f}°); "
+        f"**{cov['covered_pct']:.1f} %** of the needed shifts lie within the explored range on both axes. The paper's fixed "
+        f"50° box reaches 25° per axis, less than the {planner.half_box[0]:.0f}° x {planner.half_box[1]:.0f}° half field of "
+        "view of this rig that the learned box spans.",
+    )
 
     # Fig. 6.
     fig, info = fig_vectors(sets, model, args.rig, args.scene, specs["DS2"].seed)
     rep.metrics["fig6"] = info
-    rep.section("Fig. 6: predicted and actual motion vectors", rep.figure(fig, "fig6_vectors",
-                f"DS2 saccade {info['saccade']}: RMS {np.mean(info['rms']):.2f} px over {info['vectors']} vectors"))  # fmt: skip
+    rep.section(
+        "Fig. 6: predicted and actual motion vectors",
+        rep.figure(fig, "fig6_vectors", f"DS2 saccade {info['saccade']}: RMS {np.mean(info['rms']):.2f} px over {info['vectors']} vectors"),
+    )
 
     common = dict(n_neighbours=args.neighbours, kernel_scale=args.kernel_scale, local_model=args.local_model, geometry=args.geometry)
     # Figs. 7 and 8 left: RMS vs K.
@@ -481,13 +554,17 @@ def main(argv: list[str] | None = None) -> int:
         gen_mean = np.mean([[np.mean(v) for v in per_set[n]] for n in ("DS2", "DS3")], axis=0)
         best = int(np.argmin(gen_mean))
         rep.metrics["k_sweep"] = {"K": labels, "rms": per_set, "ds2_ds3_mean": gen_mean, "best_K": labels[best]}
-        rep.section("Figs. 7 and 8 (left): RMS vs number of prototypes",
-                    rep.figure(fig_k_sweep(labels, per_set), "fig7_8_rms_vs_k", "RMS per coordinate vs K (DS1 o, DS2 x, DS3 s)")
-                    + "\n\n" + markdown_table(["K", *[f"{n} mean" for n in sets], "DS2+DS3 mean"],
-                                              [[lab, *[float(np.mean(per_set[n][i])) for n in sets], gen_mean[i]]
-                                               for i, lab in enumerate(labels)])
-                    + f"\n\nLowest on DS2+DS3: K = {labels[best]} ({gen_mean[best]:.2f} px), for information only: the model "
-                    "keeps K = 16 000 (the paper's), chosen without the test sets. Paper: minimum near K = 16 000.")  # fmt: skip
+        rep.section(
+            "Figs. 7 and 8 (left): RMS vs number of prototypes",
+            rep.figure(fig_k_sweep(labels, per_set), "fig7_8_rms_vs_k", "RMS per coordinate vs K (DS1 o, DS2 x, DS3 s)")
+            + "\n\n"
+            + markdown_table(
+                ["K", *[f"{n} mean" for n in sets], "DS2+DS3 mean"],
+                [[lab, *[float(np.mean(per_set[n][i])) for n in sets], gen_mean[i]] for i, lab in enumerate(labels)],
+            )
+            + f"\n\nLowest on DS2+DS3: K = {labels[best]} ({gen_mean[best]:.2f} px), for information only: the model "
+            "keeps K = 16 000 (the paper's), chosen without the test sets. Paper: minimum near K = 16 000.",
+        )
 
     # Fig. 8 right: RMS vs number of saccades.
     if not args.no_saccade_sweep:
@@ -508,13 +585,22 @@ def main(argv: list[str] | None = None) -> int:
         ax.legend()
         paper_level = float(np.mean([np.mean(PAPER_TABLE1["DS2"]), np.mean(PAPER_TABLE1["DS3"])]))
         reach = next((n for n, v in zip(ns, mean) if v <= paper_level), None)
-        rep.metrics["saccade_sweep"] = {"saccades": ns, "ds2": arr[:, 0], "ds3": arr[:, 1], "mean": mean,
-                                        "paper_level_px": paper_level, "saccades_to_paper_level": reach}  # fmt: skip
-        rep.section("Fig. 8 (right): RMS vs number of exploratory saccades",
-                    rep.figure(fig, "fig8_rms_vs_saccades", "mean RMS on DS2 and DS3 vs training saccades")
-                    + "\n\n" + markdown_table(["saccades", "DS2", "DS3", "mean"], [[n, *a, m] for n, a, m in zip(ns, arr, mean)])
-                    + f"\n\nThe paper's DS2+DS3 level after 300 saccades ({paper_level:.2f} px) is reached after "
-                    f"**{reach if reach is not None else 'more than ' + str(ns[-1])}** saccades here.")  # fmt: skip
+        rep.metrics["saccade_sweep"] = {
+            "saccades": ns,
+            "ds2": arr[:, 0],
+            "ds3": arr[:, 1],
+            "mean": mean,
+            "paper_level_px": paper_level,
+            "saccades_to_paper_level": reach,
+        }
+        rep.section(
+            "Fig. 8 (right): RMS vs number of exploratory saccades",
+            rep.figure(fig, "fig8_rms_vs_saccades", "mean RMS on DS2 and DS3 vs training saccades")
+            + "\n\n"
+            + markdown_table(["saccades", "DS2", "DS3", "mean"], [[n, *a, m] for n, a, m in zip(ns, arr, mean)])
+            + f"\n\nThe paper's DS2+DS3 level after 300 saccades ({paper_level:.2f} px) is reached after "
+            f"**{reach if reach is not None else 'more than ' + str(ns[-1])}** saccades here.",
+        )
 
     # The paper's r and D sweeps.
     for flag, name, values in ((args.sweep_r, "r", prof.r_values), (args.sweep_d, "D", prof.d_values)):
@@ -534,8 +620,11 @@ def main(argv: list[str] | None = None) -> int:
     rep.flush()
     print(f"report: {args.out / 'report.md'}  ({rep.metrics['seconds']:.0f} s)")
     for name, values in rms.items():
-        print(f"{name}: RMS " + " ".join(f"{c}={v:.2f}" for c, v in zip(COORDINATES, values))
-              + f"  mean={np.mean(values):.2f} px, median {np.mean(med[name]):.3f} px")  # fmt: skip
+        print(
+            f"{name}: RMS "
+            + " ".join(f"{c}={v:.2f}" for c, v in zip(COORDINATES, values))
+            + f"  mean={np.mean(values):.2f} px, median {np.mean(med[name]):.3f} px"
+        )
     return 0
 
 

@@ -63,22 +63,41 @@ def main(argv: list[str] | None = None) -> int:
     rows, cameras = [], {}
     for side, pose, camera in zip(("left", "right"), (poses.left, poses.right), rig.cameras):
         rotation_deg, position_m = pose_errors(pose, camera.mount_pose())
-        cameras[side] = {"rotation_error_deg": rotation_deg, "position_error_cm": 100.0 * position_m,
-                         "learned_position_m": pose.translation, "true_position_m": camera.position_m}  # fmt: skip
+        cameras[side] = {
+            "rotation_error_deg": rotation_deg,
+            "position_error_cm": 100.0 * position_m,
+            "learned_position_m": pose.translation,
+            "true_position_m": camera.position_m,
+        }
         rows.append([side, rotation_deg, 100.0 * position_m, np.round(pose.translation, 4).tolist(), list(camera.position_m)])
     offset_error_cm = 100.0 * abs(poses.tilt_axis_offset_m - rig.tilt_axis_m[0])
     rep = Report(args.out, "Learned camera frames against the rig's true ones")
-    rep.metrics = {"rig": rig.name, "scene": args.scene, "saccades": train.n_saccades, "motion_vectors": train.n_samples,
-                   "prototypes": model.n_prototypes_, "baseline_m": poses.baseline_m, "cameras": cameras,
-                   "tilt_axis": {"learned_offset_m": poses.tilt_axis_offset_m, "true_offset_m": rig.tilt_axis_m[0],
-                                 "offset_error_cm": offset_error_cm, "learned_angle_deg": poses.tilt_axis_angle_deg},
-                   "fit_seconds": fit_seconds, "seconds": time.monotonic() - t0}  # fmt: skip
+    rep.metrics = {
+        "rig": rig.name,
+        "scene": args.scene,
+        "saccades": train.n_saccades,
+        "motion_vectors": train.n_samples,
+        "prototypes": model.n_prototypes_,
+        "baseline_m": poses.baseline_m,
+        "cameras": cameras,
+        "tilt_axis": {
+            "learned_offset_m": poses.tilt_axis_offset_m,
+            "true_offset_m": rig.tilt_axis_m[0],
+            "offset_error_cm": offset_error_cm,
+            "learned_angle_deg": poses.tilt_axis_angle_deg,
+        },
+        "fit_seconds": fit_seconds,
+        "seconds": time.monotonic() - t0,
+    }
     table = markdown_table(["camera", "rotation error [deg]", "position error [cm]", "learned position [m]", "true position [m]"], rows, ".3f")
-    rep.section("Optical frames in the tilt link",
-                f"{train.n_saccades} saccades of DS1 ({train.n_samples} motion vectors, K = {model.n_prototypes_}) on rig `{rig.name}`, scene `{args.scene}`; scaled by the rig's baseline "
-                f"{poses.baseline_m:.4f} m.\n\n{table}\n\nTilt axis: learned {100 * poses.tilt_axis_offset_m:.2f} cm in front of the "
-                f"pan axis (true {100 * rig.tilt_axis_m[0]:.2f} cm), {poses.tilt_axis_angle_deg:.3f} deg out of the plane "
-                "perpendicular to the pan axis (true 0).")  # fmt: skip
+    rep.section(
+        "Optical frames in the tilt link",
+        f"{train.n_saccades} saccades of DS1 ({train.n_samples} motion vectors, K = {model.n_prototypes_}) "
+        f"on rig `{rig.name}`, scene `{args.scene}`; scaled by the rig's baseline "
+        f"{poses.baseline_m:.4f} m.\n\n{table}\n\nTilt axis: learned {100 * poses.tilt_axis_offset_m:.2f} cm in front of the "
+        f"pan axis (true {100 * rig.tilt_axis_m[0]:.2f} cm), {poses.tilt_axis_angle_deg:.3f} deg out of the plane "
+        "perpendicular to the pan axis (true 0).",
+    )
     print(table)
     print(f"tilt axis offset error {offset_error_cm:.3f} cm, angle {poses.tilt_axis_angle_deg:.3f} deg; report: {args.out / 'report.md'}")
     return 0

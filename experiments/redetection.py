@@ -178,10 +178,10 @@ def outside_over_bound(result: CentringResult, options: RedetectionOptions) -> l
         return []
     out = []
     margins = (target.distinctiveness.left, target.distinctiveness.right)
-    for k, (features, expected, query) in enumerate(((step.after.left, step.predicted_left, target.left_descriptor),
-                                                     (step.after.right, step.predicted_right, target.right_descriptor))):  # fmt: skip
-        x0, y0, x1, y1 = window_bounds(expected, options.radius_for(features.image_size), target.keypoints[k][0] * step.plan.scales[k],
-                                       features.image_size)  # fmt: skip
+    for k, (features, expected, query) in enumerate(
+        ((step.after.left, step.predicted_left, target.left_descriptor), (step.after.right, step.predicted_right, target.right_descriptor))
+    ):
+        x0, y0, x1, y1 = window_bounds(expected, options.radius_for(features.image_size), target.keypoints[k][0] * step.plan.scales[k], features.image_size)
         xy = features.xy
         inside = (xy[:, 0] >= x0 + EDGE_PX) & (xy[:, 0] <= x1 - 1 - EDGE_PX) & (xy[:, 1] >= y0 + EDGE_PX) & (xy[:, 1] <= y1 - 1 - EDGE_PX)
         if (~inside).any():
@@ -196,8 +196,18 @@ def _nearest_over_bound(result: CentringResult) -> list[float]:
     return [d / m for d, m in zip(first.found.distances, (margins.left, margins.right), strict=True) if math.isfinite(d)]
 
 
-def _row(world: str, rule: str, index: int, head: _MarkedHead, point: FloatArray, result: CentringResult, hidden: bool,
-         cpu: list[float], focal: float, options: RedetectionOptions) -> Row:  # fmt: skip
+def _row(
+    world: str,
+    rule: str,
+    index: int,
+    head: _MarkedHead,
+    point: FloatArray,
+    result: CentringResult,
+    hidden: bool,
+    cpu: list[float],
+    focal: float,
+    options: RedetectionOptions,
+) -> Row:
     false, offsets = 0, []
     for step in result.saccades:
         if step.found is None or not step.found.found or step.reached is None:
@@ -211,11 +221,23 @@ def _row(world: str, rule: str, index: int, head: _MarkedHead, point: FloatArray
     final = (last.reached.pan, last.reached.tilt) if last is not None and last.reached is not None else start
     tl, tr = _truth(head, point, final)
     first = result.saccades[0] if result.saccades else None
-    return Row(world, rule, index, result.status.name, len(result.saccades), math.degrees(float(centring_error(tl, tr)) / focal),
-               false, bool(first is not None and first.found is not None and first.found.found),
-               [s.windowed for s in result.saccades], cpu, [s.detect_seconds for s in result.saccades],
-               [s.found.message if s.found is not None else "" for s in result.saccades], offsets,
-               outside_over_bound(result, options), _nearest_over_bound(result))  # fmt: skip
+    return Row(
+        world,
+        rule,
+        index,
+        result.status.name,
+        len(result.saccades),
+        math.degrees(float(centring_error(tl, tr)) / focal),
+        false,
+        bool(first is not None and first.found is not None and first.found.found),
+        [s.windowed for s in result.saccades],
+        cpu,
+        [s.detect_seconds for s in result.saccades],
+        [s.found.message if s.found is not None else "" for s in result.saccades],
+        offsets,
+        outside_over_bound(result, options),
+        _nearest_over_bound(result),
+    )
 
 
 def run_world(world: str, model: Any, args: argparse.Namespace, n: int, world_index: int) -> list[Row]:
@@ -302,8 +324,7 @@ def main(argv: list[str] | None = None) -> int:
     ratio = args.ratio if args.ratio > 0 else None
     spec = DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, n_saccades, HOME, ratio)
     train = dataset(spec, data, progress=not args.no_progress)
-    model, _ = trained_model(train, f"ds1_{pathlib.Path(args.rig).stem}_{args.scene}_{n_saccades}", data / "models",
-                             n_prototypes=k, seed=args.seed)  # fmt: skip
+    model, _ = trained_model(train, f"ds1_{pathlib.Path(args.rig).stem}_{args.scene}_{n_saccades}", data / "models", n_prototypes=k, seed=args.seed)
     rep = Report(args.out, "Re-detection after a centring saccade: the whole image and the window, against the ground truth")
     success = CentringOptions().success_deg
     t0 = time.monotonic()
@@ -315,25 +336,69 @@ def main(argv: list[str] | None = None) -> int:
         metrics[world]["rows"] = [asdict(r) for r in rows]
         for rule in RULES:
             s = metrics[world][rule]
-            table.append([world, rule, s["requests"], s["truth_within_060_pct"], s["truth_within_020_pct"], s["lost_pct"],
-                          f"{s['false_accepts']} / {s['accepted_saccades']}", s["false_centred"], s["detect_cpu_ms_median"],
-                          s["detect_wall_ms_median"], s["windowed_pct"], s["outside_over_bound_below_1_pct"]])  # fmt: skip
+            table.append(
+                [
+                    world,
+                    rule,
+                    s["requests"],
+                    s["truth_within_060_pct"],
+                    s["truth_within_020_pct"],
+                    s["lost_pct"],
+                    f"{s['false_accepts']} / {s['accepted_saccades']}",
+                    s["false_centred"],
+                    s["detect_cpu_ms_median"],
+                    s["detect_wall_ms_median"],
+                    s["windowed_pct"],
+                    s["outside_over_bound_below_1_pct"],
+                ]
+            )
         rep.metrics["worlds"] = {k2: {k3: v3 for k3, v3 in v2.items() if k3 != "rows"} for k2, v2 in metrics.items()}
         rep.metrics["rows"] = {k2: v2["rows"] for k2, v2 in metrics.items()}
-        print(world, {rule: {k3: metrics[world][rule][k3] for k3 in ("truth_within_060_pct", "lost_pct", "false_accepts",
-                                                                       "false_centred", "detect_cpu_ms_median")} for rule in RULES},
-              metrics[world]["paired_first_saccade"], flush=True)  # fmt: skip
-    rep.metrics["setup"] = {"saccades": n_saccades, "K": model.n_prototypes_, "requests_per_world": n, "seconds": time.monotonic() - t0,
-                            "redetect_ratio": args.redetect_ratio, "false_px": FALSE_PX}  # fmt: skip
+        print(
+            world,
+            {
+                rule: {k3: metrics[world][rule][k3] for k3 in ("truth_within_060_pct", "lost_pct", "false_accepts", "false_centred", "detect_cpu_ms_median")}
+                for rule in RULES
+            },
+            metrics[world]["paired_first_saccade"],
+            flush=True,
+        )
+    rep.metrics["setup"] = {
+        "saccades": n_saccades,
+        "K": model.n_prototypes_,
+        "requests_per_world": n,
+        "seconds": time.monotonic() - t0,
+        "redetect_ratio": args.redetect_ratio,
+        "false_px": FALSE_PX,
+    }
     pairs = "; ".join(f"{w}: {metrics[w]['paired_first_saccade']}" for w in metrics)
-    rep.section("Both rules on the same requests", (
-        markdown_table(["world", "rule", "requests", "truth ≤ 0.60° %", "truth ≤ 0.20° %", "lost %", "false accepts / accepted saccades",
-                        "answered centred, truth > 0.60°", "detection CPU ms / saccade", "detection wall ms / saccade",
-                        "saccades decided in the window %", "bound crossed outside the window %"], table, ".1f")
-        + f"\n\nDS1 {n_saccades} saccades, K = {model.n_prototypes_}; {n} requests per world from home, each under both rules. "
-        f"First saccades paired (same target, same images): {pairs}. A false accept is a re-detection more than {FALSE_PX:g} px "
-        "from the truth in either image, or any re-detection while the occluder covers the target. CPU: process time of SIFT "
-        "and description (OpenCV's threads included); wall clock on a shared machine."))  # fmt: skip
+    rep.section(
+        "Both rules on the same requests",
+        (
+            markdown_table(
+                [
+                    "world",
+                    "rule",
+                    "requests",
+                    "truth ≤ 0.60° %",
+                    "truth ≤ 0.20° %",
+                    "lost %",
+                    "false accepts / accepted saccades",
+                    "answered centred, truth > 0.60°",
+                    "detection CPU ms / saccade",
+                    "detection wall ms / saccade",
+                    "saccades decided in the window %",
+                    "bound crossed outside the window %",
+                ],
+                table,
+                ".1f",
+            )
+            + f"\n\nDS1 {n_saccades} saccades, K = {model.n_prototypes_}; {n} requests per world from home, each under both rules. "
+            f"First saccades paired (same target, same images): {pairs}. A false accept is a re-detection more than {FALSE_PX:g} px "
+            "from the truth in either image, or any re-detection while the occluder covers the target. CPU: process time of SIFT "
+            "and description (OpenCV's threads included); wall clock on a shared machine."
+        ),
+    )
     print(f"report: {args.out / 'report.md'}")
     return 0
 

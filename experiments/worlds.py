@@ -79,15 +79,32 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
     rms = {name: float(np.mean(coordinate_rms(model.predict(s.inputs), s.outputs))) for name, s in scored.items()}
     head = _centring_head(args.rig, args.scene, args.seed + 100, world)
     options = CentringOptions(relooks=args.relooks)
-    run = run_requests(world, head, {"forward model": ModelPlanner(model, SearchOptions())}, args.requests, options=options,
-                       redetection=RedetectionOptions(match_options=MatchOptions(ratio=0.8)), match=MatchOptions(ratio=ratio),
-                       focal=_focal(head), random_state=args.seed + 200, progress=progress)  # fmt: skip
+    run = run_requests(
+        world,
+        head,
+        {"forward model": ModelPlanner(model, SearchOptions())},
+        args.requests,
+        options=options,
+        redetection=RedetectionOptions(match_options=MatchOptions(ratio=0.8)),
+        match=MatchOptions(ratio=ratio),
+        focal=_focal(head),
+        random_state=args.seed + 200,
+        progress=progress,
+    )
     stats = summary(run.requests["forward model"], math.degrees(1.0 / _focal(head)), options.success_deg)
-    return {"world": world, "vectors_per_saccade": sets["DS1"].n_samples / max(sets["DS1"].n_saccades, 1),
-            "left_out_pct": 100.0 * rejected / max(rejected + sets["DS1"].n_samples, 1),
-            "kept_false_pct": 100.0 * (1.0 - scored["DS1"].n_samples / max(sets["DS1"].n_samples, 1)),
-            "ds1_rms_px": rms["DS1"], "ds2_rms_px": rms["DS2"], "plausible": check.plausible, "train": check.message,
-            "centring": stats, "seconds": time.monotonic() - t0, "requests": run.requests["forward model"]}  # fmt: skip
+    return {
+        "world": world,
+        "vectors_per_saccade": sets["DS1"].n_samples / max(sets["DS1"].n_saccades, 1),
+        "left_out_pct": 100.0 * rejected / max(rejected + sets["DS1"].n_samples, 1),
+        "kept_false_pct": 100.0 * (1.0 - scored["DS1"].n_samples / max(sets["DS1"].n_samples, 1)),
+        "ds1_rms_px": rms["DS1"],
+        "ds2_rms_px": rms["DS2"],
+        "plausible": check.plausible,
+        "train": check.message,
+        "centring": stats,
+        "seconds": time.monotonic() - t0,
+        "requests": run.requests["forward model"],
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -102,29 +119,65 @@ def main(argv: list[str] | None = None) -> int:
     for r in results:
         c = r["centring"]
         ratio = f"{100 * r['vectors_per_saccade'] / clean['vectors_per_saccade']:.0f} %" if clean else "-"
-        rows.append([r["world"], r["vectors_per_saccade"], ratio, f"{r['left_out_pct']:.1f} %", f"{r['kept_false_pct']:.2f} %",
-                     r["ds1_rms_px"], r["ds2_rms_px"], "yes" if r["plausible"] else "REFUSED", c["success_pct"], c["success_02_pct"],
-                     c["lost_pct"], c["diverged_pct"], c["centred_but_off"], c["final_truth_median_deg"]])  # fmt: skip
+        rows.append(
+            [
+                r["world"],
+                r["vectors_per_saccade"],
+                ratio,
+                f"{r['left_out_pct']:.1f} %",
+                f"{r['kept_false_pct']:.2f} %",
+                r["ds1_rms_px"],
+                r["ds2_rms_px"],
+                "yes" if r["plausible"] else "REFUSED",
+                c["success_pct"],
+                c["success_02_pct"],
+                c["lost_pct"],
+                c["diverged_pct"],
+                c["centred_but_off"],
+                c["final_truth_median_deg"],
+            ]
+        )
     rep.metrics["setup"] = {k: (str(v) if isinstance(v, pathlib.Path) else v) for k, v in vars(args).items()}
     rep.metrics["worlds"] = results
-    rep.section(f"{args.saccades} exploratory saccades, {args.requests} centring requests per world (rig `{pathlib.Path(args.rig).stem}`, "
-                f"scene `{pathlib.Path(args.scene).stem}`)",
-                markdown_table(["world", "vectors per saccade", "vs clean", "left out", "kept, false", "DS1 RMS [px]", "DS2 RMS [px]",
-                                "train", "≤ 0.60° %", "≤ 0.20° %", "lost %", "diverged %", "centred but > 1.2°", "median [°]"], rows)
-                + "\n\nVectors per saccade: DS1's, after the consensus left out what its saccades do not explain (`left out`); "
-                "`kept, false`: of the kept vectors, those the ground truth calls false (a mover that rested through its saccade "
-                "moves as the static world does and is kept rightly). RMS: mean over the four coordinates of the vectors the ground "
-                "truth calls true, DS2 a held-out trajectory. `train`: the learner's held-out check. Centring: every request "
-                "counted against the ground truth, lost and diverged included; `centred but > 1.2°`: answered centred, truly "
-                "more than twice the success bound away.")  # fmt: skip
+    rep.section(
+        f"{args.saccades} exploratory saccades, {args.requests} centring requests per world (rig `{pathlib.Path(args.rig).stem}`, "
+        f"scene `{pathlib.Path(args.scene).stem}`)",
+        markdown_table(
+            [
+                "world",
+                "vectors per saccade",
+                "vs clean",
+                "left out",
+                "kept, false",
+                "DS1 RMS [px]",
+                "DS2 RMS [px]",
+                "train",
+                "≤ 0.60° %",
+                "≤ 0.20° %",
+                "lost %",
+                "diverged %",
+                "centred but > 1.2°",
+                "median [°]",
+            ],
+            rows,
+        )
+        + "\n\nVectors per saccade: DS1's, after the consensus left out what its saccades do not explain (`left out`); "
+        "`kept, false`: of the kept vectors, those the ground truth calls false (a mover that rested through its saccade "
+        "moves as the static world does and is kept rightly). RMS: mean over the four coordinates of the vectors the ground "
+        "truth calls true, DS2 a held-out trajectory. `train`: the learner's held-out check. Centring: every request "
+        "counted against the ground truth, lost and diverged included; `centred but > 1.2°`: answered centred, truly "
+        "more than twice the success bound away.",
+    )
     rep.flush()
     _write_requests(args.out / "requests.json", requests)  # every request: its world (condition), status, message, errors
     print(f"report: {rep.directory / 'report.md'}")
     for r in results:
         c = r["centring"]
-        print(f"{r['world']}: {r['vectors_per_saccade']:.0f} vectors/saccade, RMS {r['ds1_rms_px']:.2f}/{r['ds2_rms_px']:.2f} px, "
-              f"within 0.6 {c['success_pct']:.1f} %, 0.2 {c['success_02_pct']:.1f} %, lost {c['lost_pct']:.1f} %, "
-              f"centred but off {c['centred_but_off']}")  # fmt: skip
+        print(
+            f"{r['world']}: {r['vectors_per_saccade']:.0f} vectors/saccade, RMS {r['ds1_rms_px']:.2f}/{r['ds2_rms_px']:.2f} px, "
+            f"within 0.6 {c['success_pct']:.1f} %, 0.2 {c['success_02_pct']:.1f} %, lost {c['lost_pct']:.1f} %, "
+            f"centred but off {c['centred_but_off']}"
+        )
     return 0
 
 

@@ -75,8 +75,12 @@ def two_hosts(rate: str | None = None, *, tag: int | None = None) -> Iterator[Ho
             _ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)  # DDS discovery is multicast
         if rate is not None:
             for ns, dev in ((hosts.robot, robot_if), (hosts.workstation, ws_if)):
-                shaped = subprocess.run(["ip", "netns", "exec", ns, "tc", "qdisc", "add", "dev", dev, "root", "tbf", "rate", rate,
-                                         "burst", "256kbit", "latency", "50ms"], capture_output=True, text=True, check=False)  # fmt: skip
+                shaped = subprocess.run(
+                    ["ip", "netns", "exec", ns, "tc", "qdisc", "add", "dev", dev, "root", "tbf", "rate", rate, "burst", "256kbit", "latency", "50ms"],
+                    capture_output=True,
+                    text=True,
+                    check=False,
+                )
                 if shaped.returncode != 0:
                     raise Unavailable(f"`tc qdisc add ... tbf rate {rate}` refused: {shaped.stderr.strip()}")
         yield hosts

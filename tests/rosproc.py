@@ -22,8 +22,7 @@ def ros_env(domain_id: int) -> dict[str, str]:
 
 
 @contextmanager
-def node_process(args: Sequence[str], domain_id: int, *, timeout: float = 10.0, cwd: str | os.PathLike[str] | None = None
-                 ) -> Iterator[subprocess.Popen[str]]:  # fmt: skip
+def node_process(args: Sequence[str], domain_id: int, *, timeout: float = 10.0, cwd: str | os.PathLike[str] | None = None) -> Iterator[subprocess.Popen[str]]:
     """Run ``python args...`` (in ``cwd``) as a node process; on exit send SIGINT to its group and reap it."""
     proc = subprocess.Popen(
         [sys.executable, *args],

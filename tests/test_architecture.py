@@ -72,8 +72,7 @@ def test_every_package_has_a_row() -> None:
 
 @pytest.mark.parametrize("package", [p for p in OURS if p != "saccade_interfaces"])
 def test_a_package_imports_only_what_it_may(package: str) -> None:
-    bad = [f"{f}:{line}: {mod}" for f, line, mod, _ in _imports(package)
-           if mod.split(".")[0] != package and mod.split(".")[0] not in MAY_IMPORT[package]]  # fmt: skip
+    bad = [f"{f}:{line}: {mod}" for f, line, mod, _ in _imports(package) if mod.split(".")[0] != package and mod.split(".")[0] not in MAY_IMPORT[package]]
     assert bad == [], f"{package} may import only {sorted(MAY_IMPORT[package])}:\n" + "\n".join(bad)
 
 

@@ -27,8 +27,15 @@ def test_conversions_round_trip_for_scalars_and_arrays() -> None:
 
 def test_no_module_converts_angles_on_its_own() -> None:
     pattern = re.compile(r"\b(?:math|np|numpy)\.(?:radians|degrees|deg2rad|rad2deg)\(|pi\s*/\s*180|180(?:\.0)?\s*/\s*(?:math\.)?pi")
-    allowed = {SRC / "saccade_core" / "saccade_core" / "units.py",
-               SRC / "saccade_model" / "saccade_model" / "geometry_kernel.py"}  # numba's compiled code cannot call units  # fmt: skip
-    bad = [f"{p.relative_to(SRC)}:{n}" for p in SRC.rglob("*.py") if p not in allowed
-           for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if pattern.search(line)]  # fmt: skip
+    allowed = {
+        SRC / "saccade_core" / "saccade_core" / "units.py",
+        SRC / "saccade_model" / "saccade_model" / "geometry_kernel.py",
+    }  # numba's compiled code cannot call units
+    bad = [
+        f"{p.relative_to(SRC)}:{n}"
+        for p in SRC.rglob("*.py")
+        if p not in allowed
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+        if pattern.search(line)
+    ]
     assert bad == [], "convert with saccade_core.units:\n" + "\n".join(bad)

@@ -21,13 +21,16 @@ from saccade_core.validation import (
 )
 
 
-@pytest.mark.parametrize(("value", "error", "message"), [
-    (math.nan, ValueError, "speed must be finite, got nan"),
-    (-math.inf, ValueError, "speed must be finite, got -inf"),
-    ("3", TypeError, "speed must be a number, got '3'"),
-    (True, TypeError, "speed must be a number, got True"),
-    (None, TypeError, "speed must be a number, got None"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("value", "error", "message"),
+    [
+        (math.nan, ValueError, "speed must be finite, got nan"),
+        (-math.inf, ValueError, "speed must be finite, got -inf"),
+        ("3", TypeError, "speed must be a number, got '3'"),
+        (True, TypeError, "speed must be a number, got True"),
+        (None, TypeError, "speed must be a number, got None"),
+    ],
+)
 def test_finite_number_refuses_with_the_value(value: object, error: type[Exception], message: str) -> None:
     with pytest.raises(error, match=message):
         finite_number("speed", value)  # type: ignore[arg-type]

@@ -13,9 +13,18 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file() and (p / p.name).is_dir())
 # Python import -> its rosdep key; libraries without one must be pinned in requirements.txt instead
-ROSDEP = {"cv2": "python3-opencv", "numpy": "python3-numpy", "scipy": "python3-scipy", "sklearn": "python3-sklearn",
-          "numba": "python3-numba", "yaml": "python3-yaml", "serial": "python3-serial", "skimage": "python3-skimage",
-          "tqdm": "python3-tqdm", "zstandard": "python3-zstandard"}  # fmt: skip
+ROSDEP = {
+    "cv2": "python3-opencv",
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "sklearn": "python3-sklearn",
+    "numba": "python3-numba",
+    "yaml": "python3-yaml",
+    "serial": "python3-serial",
+    "skimage": "python3-skimage",
+    "tqdm": "python3-tqdm",
+    "zstandard": "python3-zstandard",
+}
 PIP_ONLY = {"mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "rosbags": "rosbags"}
 
 

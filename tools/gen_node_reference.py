@@ -101,17 +101,21 @@ def _summary(module: Any) -> str:
 
 
 def _endpoint_rows(rows: Sequence[Endpoint], kinds: Sequence[str]) -> list[str]:
-    return [f"| `{e.name}` | {e.kind} | `{e.type}` | {_cell(e.qos)} | {_cell(e.when) or 'always'} | {_cell(e.description)} |"
-            for e in rows if e.kind in kinds]  # fmt: skip
+    return [f"| `{e.name}` | {e.kind} | `{e.type}` | {_cell(e.qos)} | {_cell(e.when) or 'always'} | {_cell(e.description)} |" for e in rows if e.kind in kinds]
 
 
 def render_node(executable: str, package: str, module_name: str) -> str:
     """The section of one node."""
     module = importlib.import_module(module_name)
     endpoints: Sequence[Endpoint] = module.ENDPOINTS
-    out = [f"## `{executable}` ({package})", "", _summary(module), "",
-           f"Run: `ros2 run {package} {executable} --ros-args --params-file config/{executable}.yaml`, or in the venv "
-           f"`python -m {module_name} --ros-args ...`.", ""]  # fmt: skip
+    out = [
+        f"## `{executable}` ({package})",
+        "",
+        _summary(module),
+        "",
+        f"Run: `ros2 run {package} {executable} --ros-args --params-file config/{executable}.yaml`, or in the venv `python -m {module_name} --ros-args ...`.",
+        "",
+    ]
     topics = _endpoint_rows(endpoints, ("publishes", "subscribes"))
     if topics:
         out += ["### Topics", "", "| topic | direction | type | QoS | exists | what |", "|---|---|---|---|---|---|", *topics, ""]
@@ -121,8 +125,7 @@ def render_node(executable: str, package: str, module_name: str) -> str:
     out += ["### Parameters", "", "| name | type | default | range or values | run time | description |", "|---|---|---|---|---|---|"]
     for name, default, spec in module.PARAMETERS:
         settable = "no" if spec.read_only else "yes"
-        out.append(f"| `{name}` | {_type(default)} | {_cell(_default(default))} | {_cell(_range(spec))} | {settable} | "
-                   f"{_cell(_description(spec))} |")  # fmt: skip
+        out.append(f"| `{name}` | {_type(default)} | {_cell(_default(default))} | {_cell(_range(spec))} | {settable} | {_cell(_description(spec))} |")
     return "\n".join(out) + "\n"
 
 

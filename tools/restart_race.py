@@ -71,8 +71,9 @@ class Server:
     """The server process and the lines it printed."""
 
     def __init__(self, env: dict[str, str], delay: float) -> None:
-        self.proc = subprocess.Popen([sys.executable, "-c", SERVER, str(delay)], env=env, start_new_session=True,
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", SERVER, str(delay)], env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
         self.lines: list[str] = []
         threading.Thread(target=self._read, daemon=True).start()
 
@@ -118,8 +119,10 @@ def trial(node: Node, client: Client, env: dict[str, str], server: Server, args:
         if not future.done():
             client.remove_pending_request(future)
     pattern = " ".join(f"{t:.1f}{'+' if f.done() else '-'}" for t, f in calls)
-    line = (f"READY {ready:.1f} s after the kill; {len(lost)} of {len(calls)} calls lost (the server took "
-            f"{fresh.saw('TOOK')}); calls at s after the kill: {pattern}")  # fmt: skip
+    line = (
+        f"READY {ready:.1f} s after the kill; {len(lost)} of {len(calls)} calls lost (the server took "
+        f"{fresh.saw('TOOK')}); calls at s after the kill: {pattern}"
+    )
     return fresh, len(lost), len(calls), line
 
 
@@ -128,8 +131,7 @@ def main() -> int:
     p.add_argument("--trials", type=int, default=3)
     p.add_argument("--seconds", type=float, default=5.0, help="how long to call after the new server's READY, s")
     p.add_argument("--wait-gone", action="store_true", help="start the new server only once the client saw the dead one gone")
-    p.add_argument("--service-delay", type=float, default=0.0, help="the new server creates its service this long after "
-                   "its participant, s")  # fmt: skip
+    p.add_argument("--service-delay", type=float, default=0.0, help="the new server creates its service this long after its participant, s")
     p.add_argument("--stream-kb", type=int, default=300, help="the client streams a message of this size to the server [300]")
     p.add_argument("--stream-hz", type=float, default=30.0)
     p.add_argument("--lease", type=int, default=4, help="DDS lease of both participants, s [4]")
@@ -139,8 +141,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         profile = Path(tmp) / "lease.xml"
         profile.write_text(PROFILE.format(lease=args.lease))
-        os.environ.update(ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                          FASTRTPS_DEFAULT_PROFILES_FILE=str(profile))  # fmt: skip
+        os.environ.update(ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", FASTRTPS_DEFAULT_PROFILES_FILE=str(profile))
         env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS=args.server_transport) if args.server_transport else dict(os.environ)
         rclpy.init()
         node = rclpy.create_node("race_client")
@@ -166,9 +167,11 @@ def main() -> int:
             server.kill()
             node.destroy_node()
             rclpy.try_shutdown()
-    print(f"{lost} of {made} calls sent after the new server's READY lost, in {trials_lost} of {args.trials} restarts "
-          f"({'after the dead server was seen gone' if args.wait_gone else 'respawned at once'}; service delay "
-          f"{args.service_delay:g} s; stream {args.stream_kb} kB at {args.stream_hz:g} Hz; lease {args.lease} s)")  # fmt: skip
+    print(
+        f"{lost} of {made} calls sent after the new server's READY lost, in {trials_lost} of {args.trials} restarts "
+        f"({'after the dead server was seen gone' if args.wait_gone else 'respawned at once'}; service delay "
+        f"{args.service_delay:g} s; stream {args.stream_kb} kB at {args.stream_hz:g} Hz; lease {args.lease} s)"
+    )
     return 0
 
 

@@ -18,6 +18,8 @@ setup(
     zip_safe=True,
     maintainer="saccade developers",
     maintainer_email="saccade-dev@example.org",
-    description="What every saccade package shares, without ROS: the Head seam (states, limits, stereo pairs, errors), the pixel conventions, atomic file writes.",
+    description=(
+        "What every saccade package shares, without ROS: the Head seam (states, limits, stereo pairs, errors), the pixel conventions, atomic file writes."
+    ),
     license="Apache-2.0",
 )

@@ -28,14 +28,26 @@ def encoder(type_name: str) -> Callable[[Any], bytes]:
 def image_msg(i: int, width: int = 64, height: int = 48) -> dict[str, Any]:
     """Image ``i``: seeded noise, stamp ``(100 + i) s``."""
     data = np.random.default_rng(i).integers(0, 256, (height, width), dtype=np.uint8).tobytes()
-    return {"header": {"stamp": {"sec": 100 + i, "nanosec": i}, "frame_id": "cam"}, "height": height, "width": width,
-            "encoding": "mono8", "is_bigendian": 0, "step": width, "data": data}  # fmt: skip
+    return {
+        "header": {"stamp": {"sec": 100 + i, "nanosec": i}, "frame_id": "cam"},
+        "height": height,
+        "width": width,
+        "encoding": "mono8",
+        "is_bigendian": 0,
+        "step": width,
+        "data": data,
+    }
 
 
 def joint_msg(i: int) -> dict[str, Any]:
     """Joint state ``i``."""
-    return {"header": {"stamp": {"sec": 100 + i, "nanosec": i}, "frame_id": ""}, "name": ["ptu_pan", "ptu_tilt"],
-            "position": [0.01 * i, -0.01 * i], "velocity": [], "effort": []}  # fmt: skip
+    return {
+        "header": {"stamp": {"sec": 100 + i, "nanosec": i}, "frame_id": ""},
+        "name": ["ptu_pan", "ptu_tilt"],
+        "position": [0.01 * i, -0.01 * i],
+        "velocity": [],
+        "effort": [],
+    }
 
 
 def write_test_bag(

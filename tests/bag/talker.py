@@ -79,9 +79,11 @@ def main() -> int:
                 elif kind == "saccades":
                     f = expected_saccade_fields(i)
                     msg = Saccade(
-                        start_pan=float(f["start_pan"]), target_tilt=float(f["target_tilt"]), message=str(f["message"]),  # type: ignore[arg-type]
+                        start_pan=float(f["start_pan"]),
+                        target_tilt=float(f["target_tilt"]),
+                        message=str(f["message"]),  # type: ignore[arg-type]
                         motion_vectors=[MotionVector(left_before_x=float(k), right_after_y=float(i)) for k in range(int(f["n_vectors"]))],  # type: ignore[call-overload]
-                    )  # fmt: skip
+                    )
                 else:  # image k of tick i: expected_image(i + 100000 k), so a stereo pair is two different images
                     k = int(kind[len("image") :])
                     data = expected_image(i + 100_000 * k, args.width, args.height).tobytes()

@@ -28,11 +28,15 @@ def saccade_records(path: pathlib.Path) -> list[dict[str, np.ndarray]]:
     for message in reader.messages(["/saccades"]):
         msg = reader.decode(message)
         image_xy = np.array([[getattr(v, f"{f}_{a}") for f in FIELDS for a in "xy"] for v in msg.motion_vectors]).reshape(-1, 4, 2)
-        out.append({
-            "start": np.degrees([msg.start_pan, msg.start_tilt]), "end": np.degrees([msg.reached_pan, msg.reached_tilt]),
-            "target": np.degrees([msg.target_pan, msg.target_tilt]), "points": to_centred(image_xy, (640, 480)).reshape(-1, 8),
-            "stamp": np.array(msg.end_stamp.sec + 1e-9 * msg.end_stamp.nanosec),
-        })  # fmt: skip
+        out.append(
+            {
+                "start": np.degrees([msg.start_pan, msg.start_tilt]),
+                "end": np.degrees([msg.reached_pan, msg.reached_tilt]),
+                "target": np.degrees([msg.target_pan, msg.target_tilt]),
+                "points": to_centred(image_xy, (640, 480)).reshape(-1, 8),
+                "stamp": np.array(msg.end_stamp.sec + 1e-9 * msg.end_stamp.nanosec),
+            }
+        )
     return out
 
 
@@ -132,8 +136,13 @@ def test_a_damaged_chunk_in_the_middle_of_the_bag_costs_only_its_saccades(tmp_pa
     damaged.write_bytes(bytes(data))
     for extra in ([], ["--recover"]):
         out = tmp_path / f"learned{len(extra)}.samples"
-        done = subprocess.run([sys.executable, "-m", "saccade_learner.bag_learning", str(damaged), "-o", str(out), *extra],
-                              capture_output=True, text=True, check=False, timeout=120)  # fmt: skip
+        done = subprocess.run(
+            [sys.executable, "-m", "saccade_learner.bag_learning", str(damaged), "-o", str(out), *extra],
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=120,
+        )
         assert done.returncode == 0, done.stdout + done.stderr
         assert "passed over 1 damaged stretch(es) of the bag" in done.stdout and "damaged chunk: crc validation failed" in done.stdout
         kept = SampleSet.load(out)

@@ -20,8 +20,19 @@ from saccade_model.samples import SampleSet
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-LEARNER = ["-m", "saccade_learner.learner_node", "--ros-args", "-p", "observe:=true", "-p", "ratio:=0.6",
-           "-p", "observe_left_topic:=/stereo/left/image_raw/compressed", "-p", "observe_right_topic:=/stereo/right/image_raw/compressed"]  # fmt: skip
+LEARNER = [
+    "-m",
+    "saccade_learner.learner_node",
+    "--ros-args",
+    "-p",
+    "observe:=true",
+    "-p",
+    "ratio:=0.6",
+    "-p",
+    "observe_left_topic:=/stereo/left/image_raw/compressed",
+    "-p",
+    "observe_right_topic:=/stereo/right/image_raw/compressed",
+]
 PLAY = ["-m", "saccade_bag.play_node", str(SAMPLE_BAG), "--wait-for-subscribers", "4", "--delay", "1.0"]
 
 

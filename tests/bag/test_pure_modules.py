@@ -56,9 +56,9 @@ def test_a_saccade_record_takes_the_pair_nearest_its_stamp_not_the_first_within_
     stamps = [10.0 - 0.5 * tol, 10.0, 11.0 + 0.4 * tol, 11.0, 12.0, 12.0 + 0.9 * tol, 12.7]  # the bag's order
     events = iter([("pair", s, s) for s in stamps])
     out, skipped = Out(), []  # type: ignore[var-annotated]
-    bag_learning._by_records(events, records, SettleCriteria(), out, skipped)  # type: ignore[arg-type]  # noqa: SLF001
+    bag_learning._by_records(events, records, SettleCriteria(), out, skipped)  # type: ignore[arg-type]
     assert out.saccades == [(10.0, 11.0), (11.0, 12.0)] and skipped == []
     out, skipped = Out(), []
     unstamped = dataclasses.replace(record(20.0, (0.0, 0.0), (1.0, 1.0)), start_stamp=math.nan)  # a zero start stamp in the bag
-    bag_learning._by_records(iter([("pair", s, s) for s in stamps]), [*records, unstamped], SettleCriteria(), out, skipped)  # type: ignore[arg-type]  # noqa: SLF001
+    bag_learning._by_records(iter([("pair", s, s) for s in stamps]), [*records, unstamped], SettleCriteria(), out, skipped)  # type: ignore[arg-type]
     assert out.saccades == [(10.0, 11.0), (11.0, 12.0)] and skipped == ["1 saccade records without a start or end stamp"]

@@ -56,7 +56,10 @@ def test_record_round_trip_read_by_rosbags_and_mcap_ros2(tmp_path: pathlib.Path,
 
     ours = BagReader(bag)
     assert {t.name: (t.type, t.message_count) for t in ours.topics.values()} == {
-        "/stereo/left/image_raw": (IMAGE, 20), "/joint_states": (JOINTS, 20), "/saccades": ("saccade_interfaces/msg/Saccade", 20)}  # fmt: skip
+        "/stereo/left/image_raw": (IMAGE, 20),
+        "/joint_states": (JOINTS, 20),
+        "/saccades": ("saccade_interfaces/msg/Saccade", 20),
+    }
     qos = yaml.safe_load(ours.topics["/joint_states"].offered_qos_profiles)
     assert (qos[0]["reliability"], qos[0]["durability"]) == ("reliable", "volatile")  # the talker's reliable, volatile publisher (discovery carries no depth)
 
@@ -136,8 +139,9 @@ def test_play_with_rate_clock_remap_and_an_unknown_type(tmp_path: pathlib.Path, 
         clock: list[int] = []
         node.create_subscription(JointState, "/js_played", lambda m: joints.append((time.monotonic(), m)), 50)
         node.create_subscription(Image, "/cam", images.append, 50)
-        node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
-                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))  # fmt: skip
+        node.create_subscription(
+            Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec), QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        )
         args = [*PLAY, str(bag), "--rate", "2", "--clock", "50", "--remap", "/js:=/js_played", "--wait-for-subscribers", "20", "--delay", "0.3"]
         with node_process(args, ros_domain_id) as player:
             assert spin_until(executor, lambda: len(joints) == 15 and len(images) == 15, 40.0), (len(joints), len(images))

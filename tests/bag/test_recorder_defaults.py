@@ -57,27 +57,43 @@ def _record_head3(tmp_path: pathlib.Path, ros_domain_id: int) -> pathlib.Path:
     unit.start()
     driver = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "-r", "__ns:=/head3", "-p", f"port:={link}"]
     recorder = ["-m", "saccade_bag.record_node", "-o", str(bag), "--rosbag2", "--discovery-period", "0.2", "--ros-args", "-r", "__ns:=/head3"]
-    head3 = [TALKER, "--count", "0", "--rate", "10", "--no-wait", "--images", "/head3/stereo/left/image_raw",
-             "--joint-states", "", "--saccades", "/head3/saccades"]  # fmt: skip
+    head3 = [
+        TALKER,
+        "--count",
+        "0",
+        "--rate",
+        "10",
+        "--no-wait",
+        "--images",
+        "/head3/stereo/left/image_raw",
+        "--joint-states",
+        "",
+        "--saccades",
+        "/head3/saccades",
+    ]
     root = [TALKER, "--count", "0", "--rate", "10", "--no-wait", "--images", "/stereo/left/image_raw", "--saccades", "/saccades"]
     try:
-        with node_process(driver, ros_domain_id), node_process(head3, ros_domain_id), node_process(root, ros_domain_id), \
-                client_node("recorder_defaults_test", ros_domain_id) as (node, executor):  # fmt: skip
+        with (
+            node_process(driver, ros_domain_id),
+            node_process(head3, ros_domain_id),
+            node_process(root, ros_domain_id),
+            client_node("recorder_defaults_test", ros_domain_id) as (node, executor),
+        ):
             limits: list[HeadLimits] = []
             node.create_subscription(HeadLimits, "/head3/ptu/limits", limits.append, LATCHED)
             assert spin_until(executor, lambda: bool(limits), 20.0), "the driver published no limits"
             talked = ("/head3/stereo/left/image_raw", "/head3/saccades")
-            topics = lambda: {name for name, _ in node.get_topic_names_and_types()}  # noqa: E731
+            topics = lambda: {name for name, _ in node.get_topic_names_and_types()}
             assert spin_until(executor, lambda: set(talked) <= topics(), 30.0), "the talkers did not come up"
             with node_process(recorder, ros_domain_id) as rec:
                 joints: list[JointState] = []
                 node.create_subscription(JointState, "/head3/joint_states", joints.append, 10)
                 cmd = node.create_publisher(JointState, "/head3/ptu/cmd", 1)
-                recording = lambda: all(node.count_subscribers(t) >= 1 for t in talked)  # noqa: E731
+                recording = lambda: all(node.count_subscribers(t) >= 1 for t in talked)
                 assert spin_until(executor, recording, 30.0), "the recorder did not subscribe"
                 assert spin_until(executor, lambda: len(joints) >= 10, 20.0)
                 cmd.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.2, -0.1]))
-                moved = lambda: bool(joints) and abs(joints[-1].position[0] - 0.2) < 1e-3  # noqa: E731
+                moved = lambda: bool(joints) and abs(joints[-1].position[0] - 0.2) < 1e-3
                 assert spin_until(executor, moved, 20.0), "the head did not move"
                 n = len(joints)
                 spin_until(executor, lambda: len(joints) >= n + 20, 10.0)  # joint states after the move's end
@@ -93,8 +109,15 @@ def test_default_topics_are_the_namespace_s_with_latched_qos_and_type_hashes(tmp
     bag = _record_head3(tmp_path, ros_domain_id)
     recorded = {t.name: t for t in BagReader(bag).topics.values()}
     # the head's topics that had publishers, none of the root namespace's
-    assert set(recorded) == {"/head3/joint_states", "/head3/ptu/cmd", "/head3/ptu/limits", "/head3/ptu/moving", "/head3/ptu/arrived",
-                             "/head3/stereo/left/image_raw", "/head3/saccades"}, sorted(recorded)  # fmt: skip
+    assert set(recorded) == {
+        "/head3/joint_states",
+        "/head3/ptu/cmd",
+        "/head3/ptu/limits",
+        "/head3/ptu/moving",
+        "/head3/ptu/arrived",
+        "/head3/stereo/left/image_raw",
+        "/head3/saccades",
+    }, sorted(recorded)
     with AnyReader([bag]) as reader:  # rosbags takes the hashes from metadata.yaml, rebuilds each from the schema, refuses a mismatch
         digests = {c.topic: (c.msgtype, c.digest) for c in reader.connections}
         durability = {c.topic: {q.durability for q in c.ext.offered_qos_profiles} for c in reader.connections}
@@ -128,9 +151,10 @@ def test_default_topics_are_the_namespace_s_with_latched_qos_and_type_hashes(tmp
         node.create_subscription(JointState, "/head3/joint_states", played.append, 50)
         reader = BagReader(bag)
         mark = reader.decode(later[0]).header.stamp
-        with node_process(["-m", "saccade_bag.play_node", str(bag), "--delay", "1.0",
-                           "--topics", "/head3/joint_states", "/head3/ptu/limits"], ros_domain_id) as player:  # fmt: skip
-            past = lambda: any((m.header.stamp.sec, m.header.stamp.nanosec) >= (mark.sec, mark.nanosec) for m in played)  # noqa: E731
+        with node_process(
+            ["-m", "saccade_bag.play_node", str(bag), "--delay", "1.0", "--topics", "/head3/joint_states", "/head3/ptu/limits"], ros_domain_id
+        ) as player:
+            past = lambda: any((m.header.stamp.sec, m.header.stamp.nanosec) >= (mark.sec, mark.nanosec) for m in played)
             assert spin_until(executor, past, 30.0), "the replay did not get past the limits"
             late: list[HeadLimits] = []
             node.create_subscription(HeadLimits, "/head3/ptu/limits", late.append, LATCHED)

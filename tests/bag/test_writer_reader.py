@@ -207,8 +207,9 @@ def test_a_damaged_chunk_in_the_middle_is_passed_over_by_every_reader(finished_b
     assert [s.offset for s in partial.skipped] == [stretch.offset]
     # recovery passes over the damaged chunk and keeps every other one; the exit status says the copy is partial
     fixed = tmp_path / "fixed.mcap"
-    done = subprocess.run([sys.executable, "-m", "saccade_bag.reader", "recover", str(broken), str(fixed)],
-                          capture_output=True, text=True, check=False, timeout=60)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "saccade_bag.reader", "recover", str(broken), str(fixed)], capture_output=True, text=True, check=False, timeout=60
+    )
     assert done.returncode == 3, done.stdout + done.stderr
     assert "bytes lost (damaged record at byte" in done.stdout
     kept = [(m.topic, m.log_time_ns, m.data) for m in BagReader(fixed).messages()]
@@ -216,6 +217,11 @@ def test_a_damaged_chunk_in_the_middle_is_passed_over_by_every_reader(finished_b
     assert len(kept) >= len(written) - 10  # one 50 kB chunk: 3 images and their joint states
     assert any(w not in kept for w in written[: len(written) // 2 + 10])  # what is lost lies where the damage is
     assert kept[-1] == written[-1] and rosbags_messages([fixed]) == kept  # the chunks after it are kept, readable by others
-    whole = subprocess.run([sys.executable, "-m", "saccade_bag.reader", "recover", str(path), str(tmp_path / "whole.mcap")],
-                           capture_output=True, text=True, check=False, timeout=60)  # fmt: skip
+    whole = subprocess.run(
+        [sys.executable, "-m", "saccade_bag.reader", "recover", str(path), str(tmp_path / "whole.mcap")],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=60,
+    )
     assert whole.returncode == 0 and "0 bytes lost (complete)" in whole.stdout, whole.stdout + whole.stderr

@@ -236,8 +236,15 @@ def test_plan_only_and_move_without_verification() -> None:
 def test_a_target_that_is_not_there_is_lost_after_the_move() -> None:
     head = SimulatedHead(scene="lab", seed=8)
     rng = np.random.default_rng(0)
-    target = CentringTarget(head.state(), (120.0, 40.0), (108.0, 40.0), rng.uniform(0, 100, 128), rng.uniform(0, 100, 128),
-                            image_size=(640, 480), keypoints=((4.0, 30.0, 0), (4.0, 30.0, 0)))  # fmt: skip
+    target = CentringTarget(
+        head.state(),
+        (120.0, 40.0),
+        (108.0, 40.0),
+        rng.uniform(0, 100, 128),
+        rng.uniform(0, 100, 128),
+        image_size=(640, 480),
+        keypoints=((4.0, 30.0, 0), (4.0, 30.0, 0)),
+    )
     result = centre_feature(head, PinholeMotionModel(460.0), target)
     assert result.status == CentringStatus.LOST and result.moved and "lost after saccade 1" in result.message
     assert len(result.saccades) == 1 and math.isnan(result.achieved_error)

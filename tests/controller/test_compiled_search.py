@@ -18,12 +18,12 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
 
-from motion_model import synthetic_samples  # noqa: E402
+from motion_model import synthetic_samples
 
-from saccade_controller.objective import CentringObjective  # noqa: E402
-from saccade_controller.search import PAPER_RULES, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop  # noqa: E402
-from saccade_core.head import HeadLimits  # noqa: E402
-from saccade_model.forward_model import ForwardModel  # noqa: E402
+from saccade_controller.objective import CentringObjective
+from saccade_controller.search import PAPER_RULES, SearchOptions, coarse_to_fine, minimum_search, minimum_search_loop
+from saccade_core.head import HeadLimits
+from saccade_model.forward_model import ForwardModel
 
 FloatArray = npt.NDArray[np.float64]
 LIMITS = HeadLimits(-90.0, 90.0, -47.0, 31.0, 0.0129)
@@ -52,15 +52,16 @@ def test_compiled_search_equals_the_python_search_on_numpy_predictions(model: Fo
         now_objective = CentringObjective(model, state, p_left, p_right)
         assert now_objective.kernel is not None
         now = minimum_search(now_objective, state, LIMITS, replace(PAPER_RULES, xtol=0.01))
-        before = minimum_search(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, replace(PAPER_RULES, xtol=0.01), compiled=False)  # fmt: skip
+        before = minimum_search(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, replace(PAPER_RULES, xtol=0.01), compiled=False)
         np.testing.assert_allclose(now.x, before.x, atol=1e-9, rtol=0)
         assert (now.status, now.nit, now.n_fallback, now.n_grow) == (before.status, before.nit, before.n_fallback, before.n_grow)
         assert now.fun == pytest.approx(before.fun, abs=1e-9)
         np.testing.assert_allclose(now.history.values, before.history.values, atol=1e-7, rtol=0)
         assert now.message == before.message
         points = now.history.points
-        repeats += sum(any((points[n, i] == q).all() for q in [*points[n, :i], *(points[n - 1] if n else [])])
-                       for n in range(points.shape[0]) for i in range(9))  # fmt: skip
+        repeats += sum(
+            any((points[n, i] == q).all() for q in [*points[n, :i], *(points[n - 1] if n else [])]) for n in range(points.shape[0]) for i in range(9)
+        )
     assert repeats > 0, "no repeated grid point: the reuse of earlier values went untested"
 
 
@@ -68,12 +69,12 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
     """numba checks a cached function's own file only; the search compiles the model's code (``fast_predict``, and the
     head geometry's ``geometry_kernel`` that it compiles in turn) into itself, so their digest is part of its cache key,
     and the geometry kernel's is part of the model's: a changed model or geometry recompiles, never runs stale."""
-    import hashlib  # noqa: PLC0415
+    import hashlib
 
-    from numba.core.registry import cpu_target  # noqa: PLC0415
+    from numba.core.registry import cpu_target
 
-    from saccade_controller import _grid_rules  # noqa: PLC0415
-    from saccade_model import fast_predict, geometry_kernel  # noqa: PLC0415
+    from saccade_controller import _grid_rules
+    from saccade_model import fast_predict, geometry_kernel
 
     def digest(*paths: str | None) -> str:
         return hashlib.sha256(b"".join(Path(str(p)).read_bytes() for p in paths)).hexdigest()
@@ -81,14 +82,13 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
     both = digest(fast_predict.__file__, geometry_kernel.__file__)
     cells = [c.cell_contents for c in _grid_rules.centring_search.py_func.__closure__ or ()]
     assert cells == [both]
-    for compiled in (fast_predict.predict_into, fast_predict._predict):  # noqa: SLF001
-        assert [c.cell_contents for c in compiled.py_func.__closure__ or () if isinstance(c.cell_contents, str)] \
-            == [digest(geometry_kernel.__file__)]  # fmt: skip
+    for compiled in (fast_predict.predict_into, fast_predict._predict):
+        assert [c.cell_contents for c in compiled.py_func.__closure__ or () if isinstance(c.cell_contents, str)] == [digest(geometry_kernel.__file__)]
     codegen = cpu_target.target_context.codegen()
     sig = (object,)
-    keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (both, "another model")}  # noqa: SLF001
+    keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (both, "another model")}
     assert len(keys) == 2
-    keys = {fast_predict._compiled_predict(d)[1]._cache._index_key(sig, codegen) for d in (both, "another geometry")}  # noqa: SLF001
+    keys = {fast_predict._compiled_predict(d)[1]._cache._index_key(sig, codegen) for d in (both, "another geometry")}
     assert len(keys) == 2
 
 
@@ -99,16 +99,15 @@ def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model:
         np.testing.assert_allclose(now.x, loop.x, atol=1e-9, rtol=0)
         assert now.status == loop.status and now.nit == loop.nit
         coarse_now = coarse_to_fine(CentringObjective(model, state, p_left, p_right), state, LIMITS, (40.0, 30.0), SearchOptions())
-        coarse_before = coarse_to_fine(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS,
-                                       (40.0, 30.0), SearchOptions())  # fmt: skip
+        coarse_before = coarse_to_fine(CentringObjective(model, state, p_left, p_right, fast=False), state, LIMITS, (40.0, 30.0), SearchOptions())
         np.testing.assert_allclose(coarse_now.x, coarse_before.x, atol=1e-9, rtol=0)
         assert coarse_now.status == coarse_before.status and coarse_now.nfev == coarse_before.nfev
 
 
 def test_warming_up_the_planner_changes_no_plan(model: ForwardModel) -> None:
-    from saccade_controller.planning import ModelPlanner  # noqa: PLC0415
-    from saccade_controller.targets import CentringTarget  # noqa: PLC0415
-    from saccade_core.head import HeadState  # noqa: PLC0415
+    from saccade_controller.planning import ModelPlanner
+    from saccade_controller.targets import CentringTarget
+    from saccade_core.head import HeadState
 
     state, left, right = _requests(1)[0]
     zeros = np.zeros(128, dtype=np.float32)

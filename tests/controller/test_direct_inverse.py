@@ -34,14 +34,18 @@ def _pinhole_saccades(n: int, seed: int, per_saccade: int = 60) -> SampleSet:
 
 
 def test_one_sample_per_saccade_the_best_centred_vector() -> None:
-    points = np.array([
-        [10.0, 5.0, 0.0, 5.0, 30.0, 2.0, -20.0, 2.0],  # after: (30, 2) + (-20, 2) -> ||(10, 4)||
-        [50.0, 5.0, 40.0, 5.0, 3.0, 1.0, -2.0, -2.0],  # after: ||(1, -1)||: the best-centred one
-        [-9.0, 7.0, -19.0, 7.0, 90.0, 9.0, 80.0, 9.0],
-    ])  # fmt: skip
-    records = [SaccadeRecord(start=(1.0, 2.0), end=(4.0, -1.0), points=points),
-               SaccadeRecord(start=(4.0, -1.0), end=(0.0, 0.0), points=np.empty((0, 8))),  # nothing matched
-               SaccadeRecord(start=(0.0, 0.0), end=(-3.0, 5.0), points=points[:1])]  # fmt: skip
+    points = np.array(
+        [
+            [10.0, 5.0, 0.0, 5.0, 30.0, 2.0, -20.0, 2.0],  # after: (30, 2) + (-20, 2) -> ||(10, 4)||
+            [50.0, 5.0, 40.0, 5.0, 3.0, 1.0, -2.0, -2.0],  # after: ||(1, -1)||: the best-centred one
+            [-9.0, 7.0, -19.0, 7.0, 90.0, 9.0, 80.0, 9.0],
+        ]
+    )
+    records = [
+        SaccadeRecord(start=(1.0, 2.0), end=(4.0, -1.0), points=points),
+        SaccadeRecord(start=(4.0, -1.0), end=(0.0, 0.0), points=np.empty((0, 8))),  # nothing matched
+        SaccadeRecord(start=(0.0, 0.0), end=(-3.0, 5.0), points=points[:1]),
+    ]
     inputs, targets, residual = inverse_samples(SampleSet(records))
     np.testing.assert_array_equal(inputs, [[1.0, 2.0, 50.0, 5.0, 40.0, 5.0], [0.0, 0.0, 10.0, 5.0, 0.0, 5.0]])
     np.testing.assert_array_equal(targets, [[4.0, -1.0], [-3.0, 5.0]])

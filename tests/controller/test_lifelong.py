@@ -49,14 +49,18 @@ def _result(status: CentringStatus, query: FloatArray, outcome: FloatArray, step
     target = CentringTarget(HeadState(*query[0:2]), query[4:6], query[6:8], np.ones(128), np.ones(128), image_size=SIZE)
     moved = status in (CentringStatus.CENTRED, CentringStatus.LOST, CentringStatus.NOT_CENTRED)
     found = status != CentringStatus.LOST
-    plan = Plan(goal=query[2:4], predicted_error=0.0, accepted=moved, partial=False, message="",
-                expected=lambda s: np.tile(outcome, (len(s), 1)))  # fmt: skip
+    plan = Plan(goal=query[2:4], predicted_error=0.0, accepted=moved, partial=False, message="", expected=lambda s: np.tile(outcome, (len(s), 1)))
     saccade = SaccadeStep(
-        start=target.state, left=target.left, right=target.right, plan=plan, reached=HeadState(*query[2:4]),
-        predicted_left=outcome[0:2], predicted_right=outcome[2:4],
+        start=target.state,
+        left=target.left,
+        right=target.right,
+        plan=plan,
+        reached=HeadState(*query[2:4]),
+        predicted_left=outcome[0:2],
+        predicted_right=outcome[2:4],
         found=Redetection(found, outcome[0:2] if found else None, outcome[2:4] if found else None, None, (0.0, 0.0), status.name),
         achieved_error=float(np.hypot(*(outcome[0:2] + outcome[2:4]))) if found else math.nan,
-    )  # fmt: skip
+    )
     return CentringResult(target, status, status.name, (saccade,) * steps if moved else (), 1.0 / 8.0, plan)
 
 
@@ -139,8 +143,7 @@ def test_all_vectors_of_the_saccade_with_the_target_once(biased_model: ForwardMo
     perm = rng.permutation(n)  # feature order differs after the saccade
     s0, s1 = HeadState(5.0, -3.0), HeadState(8.0, -4.5)
     before = StereoFeatures(_features(left0, descriptors), _features(left0 - [9.0, 0.0], descriptors), s0)
-    after = StereoFeatures(_features((left0 + shift)[perm], descriptors[perm]),
-                           _features((left0 - [9.0, 0.0] + shift)[perm], descriptors[perm]), s1)  # fmt: skip
+    after = StereoFeatures(_features((left0 + shift)[perm], descriptors[perm]), _features((left0 - [9.0, 0.0] + shift)[perm], descriptors[perm]), s1)
     centre = np.array([(SIZE[0] - 1) / 2, (SIZE[1] - 1) / 2])
     query = np.r_[s0.as_array(), s1.as_array(), left0[4] - centre, left0[4] - [9.0, 0.0] - centre]
     outcome = np.r_[query[4:6] + shift, query[6:8] + shift]

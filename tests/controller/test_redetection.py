@@ -16,8 +16,7 @@ SIZE = (640, 480)
 
 def _features(xy: np.ndarray, descriptors: np.ndarray) -> Features:
     n = xy.shape[0]
-    return Features(xy=xy.astype(np.float64), descriptors=descriptors.astype(np.float32), sizes=np.full(n, 3.0),
-                    angles=np.zeros(n), image_size=SIZE)  # fmt: skip
+    return Features(xy=xy.astype(np.float64), descriptors=descriptors.astype(np.float32), sizes=np.full(n, 3.0), angles=np.zeros(n), image_size=SIZE)
 
 
 def _scene(rng: np.random.Generator):  # type: ignore[no-untyped-def]
@@ -87,8 +86,11 @@ def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_de
     # another feature is not the target: neither its look nor its descriptor is found near the prediction
     k = (target.index + 7) % len(seen.stereo_matches(match))
     other_l, other_r = seen.stereo_matches(match).left[k], seen.stereo_matches(match).right[k]
-    other = dataclasses.replace(target, left_descriptor=seen.left.descriptors[(i + 7) % len(seen.left)],
-                                right_descriptor=seen.right.descriptors[(j + 7) % len(seen.right)],
-                                patches=patches_of(seen, other_l, other_r))  # fmt: skip
+    other = dataclasses.replace(
+        target,
+        left_descriptor=seen.left.descriptors[(i + 7) % len(seen.left)],
+        right_descriptor=seen.right.descriptors[(j + 7) % len(seen.right)],
+        patches=patches_of(seen, other_l, other_r),
+    )
     lost = redetect(other, missed, guess_l, guess_r, RedetectionOptions(match_options=match), images=images, extractor=extractor)
     assert not lost.found and "not described near the prediction either" in lost.message

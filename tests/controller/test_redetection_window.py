@@ -26,7 +26,7 @@ from saccade_model.matching import FeatureExtractor, Features, MatchOptions, Ste
 from saccade_sim.head import SimulatedHead
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "experiments"))
-from perturbed_head import WORLDS, PerturbedHead  # noqa: E402
+from perturbed_head import WORLDS, PerturbedHead
 
 MATCH = MatchOptions(ratio=0.6)
 REDETECT = MatchOptions(ratio=0.8)
@@ -143,8 +143,7 @@ def test_distinctiveness_bounds_the_other_features_of_the_images_seen_after(view
         nearest = float(np.linalg.norm(home.left.descriptors[others] - home.left.descriptors[i], axis=1).min())
         assert 0.5 * nearest < d.left < nearest and d.right > 0 and d.stereo > 0  # below the nearest seen, not far
         expected = _truth(head, _point(head, target), seen.state)
-        for k, (features, query, bound) in enumerate(((seen.left, target.left_descriptor, d.left),
-                                                      (seen.right, target.right_descriptor, d.right))):  # fmt: skip
+        for k, (features, query, bound) in enumerate(((seen.left, target.left_descriptor, d.left), (seen.right, target.right_descriptor, d.right))):
             x0, y0, x1, y1 = window_bounds(expected[k], 32.0, target.keypoints[k][0], features.image_size)  # type: ignore[index]
             xy = features.xy
             outside = ~((xy[:, 0] >= x0) & (xy[:, 0] < x1) & (xy[:, 1] >= y0) & (xy[:, 1] < y1))
@@ -198,11 +197,13 @@ def test_the_window_rule_accepts_nothing_the_whole_image_rule_refuses(views) -> 
     expected = [p + 0.5 for p in _truth(head, _point(head, target), seen.state)]
     window = windowed_pair(extractor, _pair(seen), expected, 32.0, (target.keypoints[0][0], target.keypoints[1][0]))  # type: ignore[index]
     assert window is not None
-    assert redetect(target, window, *expected, dataclasses.replace(options, match_appearance=False), images=window.images,
-                    extractor=extractor, windowed=True).found  # fmt: skip
+    assert redetect(
+        target, window, *expected, dataclasses.replace(options, match_appearance=False), images=window.images, extractor=extractor, windowed=True
+    ).found
     no_appearance = dataclasses.replace(options, match_appearance=False)
-    refused = redetect(dataclasses.replace(target, distinctiveness=margins), window, *expected, no_appearance, images=window.images,
-                       extractor=extractor, windowed=True)  # fmt: skip
+    refused = redetect(
+        dataclasses.replace(target, distinctiveness=margins), window, *expected, no_appearance, images=window.images, extractor=extractor, windowed=True
+    )
     assert not refused.found and "not nearer than the bound on the features the window does not see" in refused.message
 
 

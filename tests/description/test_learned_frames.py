@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
-from truth_vectors import rig_parameters, truth_vectors  # noqa: E402
+from truth_vectors import rig_parameters, truth_vectors
 
-from saccade_description.frames import LEARNED_OPTICAL_FRAMES  # noqa: E402
-from saccade_description.learned_frames import learned_camera_poses, learned_frames_in_tree, model_baseline, pose_errors  # noqa: E402
-from saccade_description.robot_tree import RobotTree  # noqa: E402
-from saccade_description.urdf import head_urdf  # noqa: E402
-from saccade_model.head_geometry import HeadGeometry  # noqa: E402
-from saccade_sim.rig import load_rig  # noqa: E402
+from saccade_description.frames import LEARNED_OPTICAL_FRAMES
+from saccade_description.learned_frames import learned_camera_poses, learned_frames_in_tree, model_baseline, pose_errors
+from saccade_description.robot_tree import RobotTree
+from saccade_description.urdf import head_urdf
+from saccade_model.head_geometry import HeadGeometry
+from saccade_sim.rig import load_rig
 
 WIDE = str(Path(__file__).resolve().parents[1] / "data" / "rigs" / "wide_baseline_752.yaml")
 

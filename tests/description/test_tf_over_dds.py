@@ -58,8 +58,7 @@ def _small_model(path: Path) -> None:
     """A forward model of a short offline exploration of the same head (K = 300: seconds to fit)."""
     head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=3)
     records = []
-    explore(head, 6, ExplorationPlanner(head.limits, random_state=3), match_options=MatchOptions(ratio=0.6),
-            on_saccade=lambda s: records.append(s.record))  # fmt: skip
+    explore(head, 6, ExplorationPlanner(head.limits, random_state=3), match_options=MatchOptions(ratio=0.6), on_saccade=lambda s: records.append(s.record))
     samples = SampleSet(records, SampleSetMetadata())
     ForwardModel(n_prototypes=300, random_state=0).fit(samples.inputs, samples.outputs).save(path)
 
@@ -87,8 +86,12 @@ class _Watcher:
             qos = LATCHED if latched else VOLATILE
             cls = _message_class(types[0])
             if cls is TFMessage:
-                self.node.create_subscription(TFMessage, topic, lambda m, t=topic: self._on_tf(t, m), QoSProfile(
-                    depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=qos.durability))  # fmt: skip
+                self.node.create_subscription(
+                    TFMessage,
+                    topic,
+                    lambda m, t=topic: self._on_tf(t, m),
+                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=qos.durability),
+                )
             elif cls is String and topic == "/robot_description":
                 self.node.create_subscription(String, topic, lambda m: self.description.append(m.data), qos)
             elif list(cls.get_fields_and_field_types().items())[:1] == [("header", "std_msgs/Header")]:
@@ -120,21 +123,15 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
     model_file = tmp_path / "forward.model"
     staged = tmp_path / "staged.model"
     _small_model(staged)
-    nodes = simulated_graph(tmp_path, pan_limits_deg=(-40.0, 40.0), tilt_limits_deg=(-20.0, 20.0),
-                            overrides={"controller": {"pick_radius_px": 80.0}})  # fmt: skip
+    nodes = simulated_graph(tmp_path, pan_limits_deg=(-40.0, 40.0), tilt_limits_deg=(-20.0, 20.0), overrides={"controller": {"pick_radius_px": 80.0}})
     graph = Graph(nodes, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs")
     with graph, client_node("tf_test", ros_domain_id) as (node, executor):
         watcher = _Watcher(node)
         explore_client = ActionClient(node, Explore, "learner/explore")
         centre = node.create_client(CenterFeature, "controller/center_feature")
-        wanted = {"/stereo/left/image_raw", "/stereo/right/camera_info", "/joint_states", "/learner/debug_image",
-                  "/controller/debug_image", "/saccades"}  # fmt: skip
+        wanted = {"/stereo/left/image_raw", "/stereo/right/camera_info", "/joint_states", "/learner/debug_image", "/controller/debug_image", "/saccades"}
         ready = lambda: (
-            explore_client.server_is_ready()
-            and centre.service_is_ready()
-            and watcher.parents  # noqa: E731
-            and watcher.description
-            and wanted <= watcher.subscribed
+            explore_client.server_is_ready() and centre.service_is_ready() and watcher.parents and watcher.description and wanted <= watcher.subscribed
         )
         deadline = time.monotonic() + 90.0
         while not ready() and time.monotonic() < deadline:
@@ -180,9 +177,15 @@ def test_every_frame_id_resolves_and_the_learned_frames_follow_the_model(tmp_pat
         for frame in frames - {""}:
             assert watcher.root_of(frame) == root, (topic, frame, watcher.parents)
     # and the messages that place something in space name their frame
-    expected = {"/stereo/left/image_raw": {OPTICAL_FRAMES[0]}, "/stereo/right/image_raw": {OPTICAL_FRAMES[1]},
-                "/stereo/left/camera_info": {OPTICAL_FRAMES[0]}, "/stereo/right/camera_info": {OPTICAL_FRAMES[1]},
-                "/saccades": {"base_link"}, "/learner/debug_image": {OPTICAL_FRAMES[0]}, "/controller/debug_image": {OPTICAL_FRAMES[0]}}  # fmt: skip
+    expected = {
+        "/stereo/left/image_raw": {OPTICAL_FRAMES[0]},
+        "/stereo/right/image_raw": {OPTICAL_FRAMES[1]},
+        "/stereo/left/camera_info": {OPTICAL_FRAMES[0]},
+        "/stereo/right/camera_info": {OPTICAL_FRAMES[1]},
+        "/saccades": {"base_link"},
+        "/learner/debug_image": {OPTICAL_FRAMES[0]},
+        "/controller/debug_image": {OPTICAL_FRAMES[0]},
+    }
     for topic, frames in expected.items():
         assert seen.get(topic) == frames, (topic, seen.get(topic))
     assert {"/joint_states", "/tf_static", "/robot_description"} <= watcher.subscribed
@@ -214,9 +217,13 @@ def test_tf_is_upstreams_type_on_the_wire(tmp_path: Path, ros_domain_id: int) ->
     and tf2 listeners of a full install match them), with tf2's QoS; robot_description is latched."""
     from rosproc import node_process
 
-    with node_process(["-m", "saccade_description.state_publisher_node", "--ros-args", "-p", "frame_prefix:=left_head/",
-                       "-p", f"model_path:={tmp_path / 'none.model'}"], ros_domain_id) as proc, \
-            client_node("wire_test", ros_domain_id) as (node, executor):  # fmt: skip
+    with (
+        node_process(
+            ["-m", "saccade_description.state_publisher_node", "--ros-args", "-p", "frame_prefix:=left_head/", "-p", f"model_path:={tmp_path / 'none.model'}"],
+            ros_domain_id,
+        ) as proc,
+        client_node("wire_test", ros_domain_id) as (node, executor),
+    ):
         static: list[TFMessage] = []
         node.create_subscription(TFMessage, "/tf_static", static.append, LATCHED)
         assert spin_until(executor, lambda: static and node.get_publishers_info_by_topic("/tf"), 30.0), proc.poll()

@@ -68,7 +68,7 @@ def test_the_generated_model_loads_in_the_urdf_parser_with_the_rigs_kinematics(r
 def test_positive_joint_positions_turn_the_cameras_left_and_up() -> None:
     """REP 103 as joint_states report it: positive pan turns the optical axis left (+y), positive tilt up (+z)."""
     tree = RobotTree.from_urdf(head_urdf(load_rig("bumblebee_ptu_d46")))
-    axis = lambda pan, tilt: tree.pose(OPTICAL_FRAMES[0], {"ptu_pan": pan, "ptu_tilt": tilt})[:3, 2]  # noqa: E731
+    axis = lambda pan, tilt: tree.pose(OPTICAL_FRAMES[0], {"ptu_pan": pan, "ptu_tilt": tilt})[:3, 2]
     assert axis(0.0, 0.0) == pytest.approx([1.0, 0.0, 0.0], abs=1e-6)
     assert axis(0.3, 0.0)[1] > 0.25 and axis(0.0, 0.3)[2] > 0.25
 
@@ -78,8 +78,10 @@ def test_the_xacro_macro_writes_the_same_model(rig_name: str, tmp_path: Path) ->
     rig = load_rig(rig_name)
     rig_file = ROOT / "config" / "rigs" / f"{rig_name}.yaml" if not rig_name.endswith(".yaml") else Path(rig_name)
     top = tmp_path / "head.urdf.xacro"
-    top.write_text(f'<robot name="{rig.name}" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:include filename="{XACRO}"/>'
-                   f'<xacro:saccade_head rig_file="{rig_file}" prefix="h/"/></robot>')  # fmt: skip
+    top.write_text(
+        f'<robot name="{rig.name}" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:include filename="{XACRO}"/>'
+        f'<xacro:saccade_head rig_file="{rig_file}" prefix="h/"/></robot>'
+    )
     from_xacro = URDF.from_xml_string(xacro.process_file(str(top)).toxml())
     ours = URDF.from_xml_string(head_urdf(rig, prefix="h/"))
     assert sorted(link.name for link in from_xacro.links) == sorted(link.name for link in ours.links)
@@ -94,7 +96,7 @@ def test_the_xacro_macro_writes_the_same_model(rig_name: str, tmp_path: Path) ->
             assert (other.limit.lower, other.limit.upper, other.limit.velocity) == pytest.approx(
                 (joint.limit.lower, joint.limit.upper, joint.limit.velocity), abs=1e-8
             )
-    visuals = lambda robot: {link.name: [(type(v.geometry).__name__, np.round(v.origin.xyz, 8).tolist()) for v in link.visuals] for link in robot.links}  # noqa: E731
+    visuals = lambda robot: {link.name: [(type(v.geometry).__name__, np.round(v.origin.xyz, 8).tolist()) for v in link.visuals] for link in robot.links}
     assert visuals(from_xacro) == visuals(ours)
 
 
@@ -111,16 +113,24 @@ def test_our_reading_of_a_urdf_agrees_with_the_parsers() -> None:
     assert all(abs(np.linalg.norm(t.quaternion) - 1.0) < 1e-12 and t.quaternion[3] >= 0 for t in fixed + moving)
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>",
-     "'floating' is not supported"),
-    ("<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='c'/></joint></robot>", "link 'c'"),
-    ("<robot name='r'><link name='a'/><link name='b'/></robot>", "exactly one root link"),
-    ("<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/>"
-     "<axis xyz='0 0 nan'/></joint></robot>", "xyz='0 0 nan'"),
-    ("<robt/>", "root element must be <robot>"),
-    ("<robot", "not valid XML"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/><child link='b'/></joint></robot>",
+            "'floating' is not supported",
+        ),
+        ("<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='c'/></joint></robot>", "link 'c'"),
+        ("<robot name='r'><link name='a'/><link name='b'/></robot>", "exactly one root link"),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/>"
+            "<axis xyz='0 0 nan'/></joint></robot>",
+            "xyz='0 0 nan'",
+        ),
+        ("<robt/>", "root element must be <robot>"),
+        ("<robot", "not valid XML"),
+    ],
+)
 def test_a_urdf_we_cannot_use_is_refused_by_name(text: str, message: str) -> None:
     with pytest.raises(UrdfError, match=message):
         RobotTree.from_urdf(text)
@@ -128,10 +138,14 @@ def test_a_urdf_we_cannot_use_is_refused_by_name(text: str, message: str) -> Non
 
 def test_the_command_writes_a_model_and_refuses_a_bad_prefix(tmp_path: Path) -> None:
     out = tmp_path / "head.urdf"
-    done = subprocess.run([sys.executable, "-m", "saccade_description.urdf", WIDE, "--prefix", "right_head/", "-o", str(out)],
-                          capture_output=True, text=True, timeout=60, check=False)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "saccade_description.urdf", WIDE, "--prefix", "right_head/", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     assert URDF.from_xml_string(out.read_text()).get_root() == "right_head/base_link"
-    bad = subprocess.run([sys.executable, "-m", "saccade_description.urdf", "--prefix", "/abs"], capture_output=True, text=True,
-                         timeout=60, check=False)  # fmt: skip
+    bad = subprocess.run([sys.executable, "-m", "saccade_description.urdf", "--prefix", "/abs"], capture_output=True, text=True, timeout=60, check=False)
     assert bad.returncode == 2 and "'/abs'" in bad.stderr

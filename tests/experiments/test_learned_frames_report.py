@@ -18,9 +18,26 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 @pytest.mark.slow
 def test_learned_frames_of_a_short_exploration_lie_near_the_rigs(tmp_path: pathlib.Path) -> None:
     out = tmp_path / "learned_frames"
-    proc = subprocess.run([sys.executable, str(ROOT / "experiments" / "learned_frames.py"), "--saccades", "12", "-K", "500",
-                           "--out", str(out), "--data", str(tmp_path / "data"), "--no-progress"],
-                          capture_output=True, text=True, timeout=240, cwd=ROOT, check=False)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "learned_frames.py"),
+            "--saccades",
+            "12",
+            "-K",
+            "500",
+            "--out",
+            str(out),
+            "--data",
+            str(tmp_path / "data"),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        cwd=ROOT,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["saccades"] == 12 and metrics["baseline_m"] == pytest.approx(0.12, abs=1e-3)

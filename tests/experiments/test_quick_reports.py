@@ -14,8 +14,19 @@ import numpy as np
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SUMMARY_KEYS = {"requests", "success_pct", "success_02_pct", "first_success_pct", "final_truth_median_deg", "final_sift_median_px",
-                "lost_pct", "diverged_pct", "saccades_mean", "saccades_max", "search_median_ms"}  # fmt: skip
+SUMMARY_KEYS = {
+    "requests",
+    "success_pct",
+    "success_02_pct",
+    "first_success_pct",
+    "final_truth_median_deg",
+    "final_sift_median_px",
+    "lost_pct",
+    "diverged_pct",
+    "saccades_mean",
+    "saccades_max",
+    "search_median_ms",
+}
 
 
 @pytest.fixture(scope="module")
@@ -28,13 +39,23 @@ def experiment_data(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
 def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "report"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / "forward_model.py"), "--quick", "--out", str(out), "--no-progress",
-         "--data", str(experiment_data)],
-        capture_output=True, text=True, timeout=280, cwd=ROOT,
-    )  # fmt: skip
+        [sys.executable, str(ROOT / "experiments" / "forward_model.py"), "--quick", "--out", str(out), "--no-progress", "--data", str(experiment_data)],
+        capture_output=True,
+        text=True,
+        timeout=280,
+        cwd=ROOT,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
-    for name in ("report.md", "metrics.json", "fig3_states.png", "fig4_displacements.png", "fig6_vectors.png",
-                 "fig7_8_rms_vs_k.png", "fig8_rms_vs_saccades.png", "ds1.model"):  # fmt: skip
+    for name in (
+        "report.md",
+        "metrics.json",
+        "fig3_states.png",
+        "fig4_displacements.png",
+        "fig6_vectors.png",
+        "fig7_8_rms_vs_k.png",
+        "fig8_rms_vs_saccades.png",
+        "ds1.model",
+    ):
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "metrics.json").read_text())
     table = metrics["table1"]
@@ -57,10 +78,24 @@ def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pat
 def test_quick_centring_report(tmp_path: pathlib.Path, experiment_data: pathlib.Path) -> None:
     out = tmp_path / "centring"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / "centring.py"), "--quick", "--no-progress", "--out", str(out),
-         "--data", str(experiment_data), "--conditions", "main,near"],
-        cwd=ROOT, capture_output=True, text=True, timeout=280, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "centring.py"),
+            "--quick",
+            "--no-progress",
+            "--out",
+            str(out),
+            "--data",
+            str(experiment_data),
+            "--conditions",
+            "main,near",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=280,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     for name in ("report.md", "metrics.json", "requests.json", "fig9_centring.png", "fig10_lifelong.png", "baselines.png", "sweep.png"):
         assert (out / name).stat().st_size > 0, name
@@ -90,10 +125,26 @@ def test_quick_redetection_report(tmp_path: pathlib.Path, experiment_data: pathl
     target is lost under both, and the window costs a fraction of the whole pair's SIFT."""
     out = tmp_path / "redetection"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / "redetection.py"), "--quick", "--requests", "5", "--no-progress",
-         "--out", str(out), "--data", str(experiment_data), "--worlds", "exposure+jpeg,occluded"],
-        cwd=ROOT, capture_output=True, text=True, timeout=280, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(ROOT / "experiments" / "redetection.py"),
+            "--quick",
+            "--requests",
+            "5",
+            "--no-progress",
+            "--out",
+            str(out),
+            "--data",
+            str(experiment_data),
+            "--worlds",
+            "exposure+jpeg,occluded",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=280,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     worlds = json.loads((out / "metrics.json").read_text())["worlds"]
     assert set(worlds) == {"exposure+jpeg", "occluded"}

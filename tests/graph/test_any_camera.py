@@ -34,12 +34,12 @@ def test_explore_and_centre_with_separately_stamped_colour_cameras_and_the_units
     # the stand-ins are free-running cameras: the sim streams (and answers the nodes' triggers at once)
     for spec in simulated_graph(tmp_path, overrides={"controller": {"pick_radius_px": 40.0}}, image_link="stream_triggered"):
         if spec.name == "sim":  # the simulator's cameras go to the stand-ins, not to the learner
-            spec = NodeSpec(spec.name, spec.module, spec.params_file, spec.overrides,
-                            {f"stereo/{s}/image_raw": f"sim/{s}/image_raw" for s in ("left", "right")})  # fmt: skip
+            spec = NodeSpec(
+                spec.name, spec.module, spec.params_file, spec.overrides, {f"stereo/{s}/image_raw": f"sim/{s}/image_raw" for s in ("left", "right")}
+            )
         nodes.append(spec)
     for side in ("left", "right"):
-        nodes.append(NodeSpec(f"camera_{side}", "camera_standin", None, {"side": side, "clock_offset_s": CLOCK_OFFSET_S},
-                              {"__node": f"camera_{side}"}))  # fmt: skip
+        nodes.append(NodeSpec(f"camera_{side}", "camera_standin", None, {"side": side, "clock_offset_s": CLOCK_OFFSET_S}, {"__node": f"camera_{side}"}))
     env = ros_env(ros_domain_id)
     env["PYTHONPATH"] = f"{HERE}{os.pathsep}{env.get('PYTHONPATH', '')}"
     graph = Graph(nodes, env=env, log_dir=tmp_path / "logs")
@@ -53,7 +53,7 @@ def test_explore_and_centre_with_separately_stamped_colour_cameras_and_the_units
         explore = ActionClient(node, Explore, "learner/explore")
         train = node.create_client(Train, "learner/train")
         centre = node.create_client(CenterFeature, "controller/center_feature")
-        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready() and limits  # noqa: E731
+        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready() and limits
         assert spin_until(executor, ready, 60.0), f"graph did not come up; exited: {graph.failed()}"
         # the driver's latched limits are the unit's (the rig's PTU-D46-17.5: +-90 pan, -47..31 tilt, 0.0129 deg steps)
         lim = limits[-1]

@@ -60,8 +60,9 @@ def _all_ready(workdir: Path) -> bool:
 
 
 def _start(args: list[str], domain_id: int) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", *args], env=ros_env(domain_id), start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", *args], env=ros_env(domain_id), start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
 
 
 @pytest.mark.parametrize("how", ["SIGINT", "SIGTERM", "SIGHUP", "SIGKILL", "error"])
@@ -95,8 +96,11 @@ def test_demo_stopped_by_sigterm_stops_its_graph(tmp_path: Path, ros_domain_id: 
     proc = _start(["saccade_bringup.demo", "--workdir", str(workdir), "--saccades", "500", "--centre", "0"], ros_domain_id)
     try:
         _wait_for(lambda: _all_ready(workdir), 90.0, "the learner and the controller ready")
-        _wait_for(lambda: "appending" in (workdir / "logs" / "learner.log").read_text(errors="replace")
-                  or (workdir / "explore.samples").exists(), 60.0, "the exploration under way")  # fmt: skip
+        _wait_for(
+            lambda: "appending" in (workdir / "logs" / "learner.log").read_text(errors="replace") or (workdir / "explore.samples").exists(),
+            60.0,
+            "the exploration under way",
+        )
         os.kill(proc.pid, signal.SIGTERM)
         out, _ = proc.communicate(timeout=60)
     finally:

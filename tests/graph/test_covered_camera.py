@@ -28,12 +28,14 @@ def test_blank_frames_are_no_saccades_and_a_run_of_them_stops_the_exploration(tm
         if spec.name == "controller":
             continue
         if spec.name == "sim":  # the simulator's cameras go to the stand-ins
-            spec = NodeSpec(spec.name, spec.module, spec.params_file, spec.overrides,
-                            {f"stereo/{s}/image_raw": f"sim/{s}/image_raw" for s in ("left", "right")})  # fmt: skip
+            spec = NodeSpec(
+                spec.name, spec.module, spec.params_file, spec.overrides, {f"stereo/{s}/image_raw": f"sim/{s}/image_raw" for s in ("left", "right")}
+            )
         nodes.append(spec)
     for side, encoding in (("left", "mono8"), ("right", "yuv422")):
-        nodes.append(NodeSpec(f"camera_{side}", "camera_standin", None, {"side": side, "cover_file": str(cap), "cover_encoding": encoding},
-                              {"__node": f"camera_{side}"}))  # fmt: skip
+        nodes.append(
+            NodeSpec(f"camera_{side}", "camera_standin", None, {"side": side, "cover_file": str(cap), "cover_encoding": encoding}, {"__node": f"camera_{side}"})
+        )
     env = ros_env(ros_domain_id)
     env["PYTHONPATH"] = f"{HERE}{os.pathsep}{env.get('PYTHONPATH', '')}"
     with Graph(nodes, env=env, log_dir=tmp_path / "logs") as graph, client_node("covered_test", ros_domain_id) as (node, executor):

@@ -67,14 +67,12 @@ def test_the_head_graph_rows_are_installed_nodes_with_declared_parameters(tmp_pa
     # the camera frames and the model's frames carry the namespace's prefix: two heads share one TF tree
     assert rows["stereo_camera"].overrides["left_frame_id"] == "head1/left_camera_optical_frame"
     assert rows["learner"].overrides["base_frame_id"] == rows["controller"].overrides["base_frame_id"] == "head1/base_link"
-    assert rows["state_publisher"].overrides == {"rig": "bumblebee_ptu_d46", "frame_prefix": "head1/",
-                                                 "model_path": str(tmp_path / "forward.model")}  # fmt: skip
+    assert rows["state_publisher"].overrides == {"rig": "bumblebee_ptu_d46", "frame_prefix": "head1/", "model_path": str(tmp_path / "forward.model")}
     assert rows["learner"].overrides["dataset"] == str(tmp_path / "explore.samples")
 
 
 def test_an_external_camera_driver_is_remapped_into_the_learner_and_the_controller(tmp_path: Path) -> None:
-    specs = head_graph(tmp_path, camera="external", left_image_topic="/cam/left/image_color", right_image_topic="cam_r/image",
-                       description=False)  # fmt: skip
+    specs = head_graph(tmp_path, camera="external", left_image_topic="/cam/left/image_color", right_image_topic="cam_r/image", description=False)
     assert [s.name for s in specs] == ["ptu_driver", "learner", "controller"]
     for spec in specs[1:]:
         assert spec.remaps == {"stereo/left/image_raw": "/cam/left/image_color", "stereo/right/image_raw": "cam_r/image"}

@@ -58,7 +58,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         explore = ActionClient(node, Explore, "learner/explore")
         train = node.create_client(Train, "learner/train")
         centre = node.create_client(CenterFeature, "controller/center_feature")
-        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready()  # noqa: E731
+        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready()
         assert spin_until(executor, ready, 60.0), f"graph did not come up; exited: {graph.failed()}"
 
         # bad requests first: no model yet -> a clear refusal, and the node keeps running
@@ -78,7 +78,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         assert SampleSet.load(result.dataset).n_saccades == SEEDED + 30  # resumed: every saccade on disk
         assert spin_until(executor, lambda: len(records) >= 30, 10.0)
         assert all(r.kind == Saccade.KIND_EXPLORE and len(r.motion_vectors) > 20 for r in records[:30])
-        ns = lambda t: t.sec * 1_000_000_000 + t.nanosec  # noqa: E731
+        ns = lambda t: t.sec * 1_000_000_000 + t.nanosec
         # header.stamp is when the move was commanded: after the pair before it, before the pair after it
         assert all(ns(r.start_stamp) <= ns(r.header.stamp) < ns(r.end_stamp) for r in records[:30])
 
@@ -99,14 +99,24 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
 
         def go_home() -> None:
             home.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.0, 0.0]))
-            settled = lambda: bool(states) and max(abs(v) for v in states[-1].position) < 1e-3 and states.clear() is None  # noqa: E731
+            settled = lambda: bool(states) and max(abs(v) for v in states[-1].position) < 1e-3 and states.clear() is None
             assert spin_until(executor, settled, 20.0), "the head did not return home"
             spin_until(executor, lambda: len(states) >= 3, 2.0)  # a few samples: it stays there
 
         # the same features for both planners: pixels 130-220 px off the centre, seen from home, where the
         # lens distortion and the offset principal points make an ideal pinhole's saccade miss by 10-20 px
-        pixels = [(500.0, 150.0), (490.0, 330.0), (130.0, 240.0), (510.0, 240.0), (200.0, 120.0), (440.0, 370.0),
-                  (180.0, 360.0), (460.0, 110.0), (160.0, 180.0), (480.0, 290.0)]  # fmt: skip
+        pixels = [
+            (500.0, 150.0),
+            (490.0, 330.0),
+            (130.0, 240.0),
+            (510.0, 240.0),
+            (200.0, 120.0),
+            (440.0, 370.0),
+            (180.0, 360.0),
+            (460.0, 110.0),
+            (160.0, 180.0),
+            (480.0, 290.0),
+        ]
 
         messages: list[str] = []
 
@@ -131,8 +141,12 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
         geometric = trials(5)  # enough to show the parameter took effect and the pinhole misses
-        print(f"graph centring of {len(pixels)} off-centre features: learned {[first(r) for r in learned]} first, "
-              f"geometric {[first(r) for r in geometric]} first", *messages, sep="\n")  # fmt: skip
+        print(
+            f"graph centring of {len(pixels)} off-centre features: learned {[first(r) for r in learned]} first, "
+            f"geometric {[first(r) for r in geometric]} first",
+            *messages,
+            sep="\n",
+        )
         # the response says which correspondence it took for the pixel named, and how far from it that lies
         for (x, y), r in zip(pixels, learned):
             if r.status != CenterFeature.Response.STATUS_REFUSED:

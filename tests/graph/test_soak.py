@@ -18,10 +18,28 @@ def test_a_short_soak_drops_nothing_and_its_bag_teaches_the_same_samples(tmp_pat
     figures = tmp_path / "soak.json"
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id))
     done = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "soak.py"), "--minutes", "2", "--saccades", "30", "--centres", "5",
-         "--sample-every", "10", "--workdir", str(tmp_path / "work"), "--json", str(figures)],
-        capture_output=True, text=True, timeout=400, env=env, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(ROOT / "bench" / "soak.py"),
+            "--minutes",
+            "2",
+            "--saccades",
+            "30",
+            "--centres",
+            "5",
+            "--sample-every",
+            "10",
+            "--workdir",
+            str(tmp_path / "work"),
+            "--json",
+            str(figures),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+        env=env,
+        check=False,
+    )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     out = json.loads(figures.read_text())
     assert out["saccades"] == 30 and out["bag_learnt_saccades"] == 30, out["checks"]

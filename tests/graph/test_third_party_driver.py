@@ -41,7 +41,8 @@ def _urdf(path: Path, pan: tuple[float, float], tilt: tuple[float, float]) -> Pa
     joints = "".join(
         f'<joint name="ptu_{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/>'
         f'<limit lower="{math.radians(lo)}" upper="{math.radians(hi)}" velocity="1.0" effort="30"/></joint>'
-        for name, parent, child, (lo, hi) in (("pan", "base", "pan_link", pan), ("tilt", "pan_link", "tilt_link", tilt)))  # fmt: skip
+        for name, parent, child, (lo, hi) in (("pan", "base", "pan_link", pan), ("tilt", "pan_link", "tilt_link", tilt))
+    )
     path.write_text(f'<robot name="head"><link name="base"/><link name="pan_link"/><link name="tilt_link"/>{joints}</robot>')
     return path
 
@@ -55,13 +56,14 @@ def _call(executor, client, request, timeout=300.0):  # type: ignore[no-untyped-
 # The driver's pan counts against the unit's (a mirrored mounting): every step a driver that publishes only
 # joint_states takes (no ptu/limits, no move reports, 10 Hz), and the learner must learn the pan's sign besides.
 @pytest.mark.parametrize("invert_pan", [True], ids=["pan inverted"])
-def test_explore_and_centre_through_a_driver_that_publishes_only_joint_states(tmp_path: Path, ros_domain_id: int,
-                                                                               invert_pan: bool) -> None:  # fmt: skip
+def test_explore_and_centre_through_a_driver_that_publishes_only_joint_states(tmp_path: Path, ros_domain_id: int, invert_pan: bool) -> None:
     ptu = load_rig("bumblebee_ptu_d46").ptu
     pan, tilt = (ptu.pan_min_deg, ptu.pan_max_deg), (ptu.tilt_min_deg, ptu.tilt_max_deg)
-    overrides = {"sim": {"publish_ground_truth": True},
-                 "learner": {"pan_limits_deg": list(pan), "tilt_limits_deg": list(tilt)},
-                 "controller": {"urdf_path": str(_urdf(tmp_path / "head.urdf", pan, tilt)), "pick_radius_px": 40.0}}  # fmt: skip
+    overrides = {
+        "sim": {"publish_ground_truth": True},
+        "learner": {"pan_limits_deg": list(pan), "tilt_limits_deg": list(tilt)},
+        "controller": {"urdf_path": str(_urdf(tmp_path / "head.urdf", pan, tilt)), "pick_radius_px": 40.0},
+    }
     env = ros_env(ros_domain_id)
     env["PYTHONPATH"] = f"{NODES}{os.pathsep}{env.get('PYTHONPATH', '')}"
     graph = Graph(standin_graph(tmp_path, invert_pan=invert_pan, overrides=overrides), env=env, log_dir=tmp_path / "logs")
@@ -73,7 +75,7 @@ def test_explore_and_centre_through_a_driver_that_publishes_only_joint_states(tm
         cmd = node.create_publisher(JointState, "ptu/cmd", 1)
         explore = ActionClient(node, Explore, "learner/explore")
         train, centre = node.create_client(Train, "learner/train"), node.create_client(CenterFeature, "controller/center_feature")
-        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready() and states  # noqa: E731
+        ready = lambda: explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready() and states
         assert spin_until(executor, ready, 60.0), f"graph did not come up; exited: {graph.failed()}"
         for topic in ("ptu/limits", "ptu/moving", "ptu/arrived"):  # the driver's shape: none of ours
             assert node.get_publishers_info_by_topic(topic) == [], topic
@@ -98,7 +100,7 @@ def test_explore_and_centre_through_a_driver_that_publishes_only_joint_states(tm
         errors = []
         for _ in range(TRIALS):
             cmd.publish(joint_state_command(0.0, 0.0))  # from home, as the paper's trials
-            home = lambda: states and max(abs(v) for v in states[-1].position) < 1e-3  # noqa: E731
+            home = lambda: states and max(abs(v) for v in states[-1].position) < 1e-3
             assert spin_until(executor, home, 20.0), states[-1].position
             time.sleep(0.3)
             res = _call(executor, centre, CenterFeature.Request(random_feature=True))
@@ -107,8 +109,10 @@ def test_explore_and_centre_through_a_driver_that_publishes_only_joint_states(tm
         assert within >= TRIALS - 1, errors
 
     logs = {name: (tmp_path / "logs" / f"{name}.log").read_text() for name in ("learner", "controller")}
-    for name, origin in (("learner", "from the parameters pan_limits_deg/tilt_limits_deg"),
-                         ("controller", f"from the URDF's joint limits (urdf_path {tmp_path / 'head.urdf'})")):  # fmt: skip
+    for name, origin in (
+        ("learner", "from the parameters pan_limits_deg/tilt_limits_deg"),
+        ("controller", f"from the URDF's joint limits (urdf_path {tmp_path / 'head.urdf'})"),
+    ):
         lines = [line for line in logs[name].splitlines() if ASSUMED in line]
         assert len(lines) == 1, (name, lines)
         assert f"using pan [{pan[0]:g}, {pan[1]:g}] deg, tilt [{tilt[0]:g}, {tilt[1]:g}] deg {origin}" in lines[0], lines[0]

@@ -59,12 +59,13 @@ def _crossings(node, namespace: str) -> list[str]:  # type: ignore[no-untyped-de
     for name, ns in node.get_node_names_and_namespaces():
         if ns != namespace:
             continue
-        for kind, query in (("publishes", node.get_publisher_names_and_types_by_node),
-                            ("subscribes", node.get_subscriber_names_and_types_by_node),
-                            ("serves", node.get_service_names_and_types_by_node),
-                            ("calls", node.get_client_names_and_types_by_node)):  # fmt: skip
-            found += [f"{ns}/{name} {kind} {topic}" for topic, _ in query(name, ns)
-                      if topic not in GLOBAL and not topic.startswith(f"{namespace}/")]  # fmt: skip
+        for kind, query in (
+            ("publishes", node.get_publisher_names_and_types_by_node),
+            ("subscribes", node.get_subscriber_names_and_types_by_node),
+            ("serves", node.get_service_names_and_types_by_node),
+            ("calls", node.get_client_names_and_types_by_node),
+        ):
+            found += [f"{ns}/{name} {kind} {topic}" for topic, _ in query(name, ns) if topic not in GLOBAL and not topic.startswith(f"{namespace}/")]
     return found
 
 
@@ -78,8 +79,15 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
     with ExitStack() as stack, client_node("two_heads_test", ros_domain_id) as (node, executor):
         graphs = {}
         for k, head in enumerate(HEADS):
-            nodes = simulated_graph(tmp_path / head, namespace=head, pty_link="auto", image_link="triggered",
-                                    pan_limits_deg=PAN, tilt_limits_deg=TILT, overrides={"sim": {"seed": k}})  # fmt: skip
+            nodes = simulated_graph(
+                tmp_path / head,
+                namespace=head,
+                pty_link="auto",
+                image_link="triggered",
+                pan_limits_deg=PAN,
+                tilt_limits_deg=TILT,
+                overrides={"sim": {"seed": k}},
+            )
             graphs[head] = stack.enter_context(Graph(nodes, env=env, log_dir=tmp_path / "logs" / head))
         records: dict[str, list[Saccade]] = {head: [] for head in HEADS}
         for head in HEADS:
@@ -88,13 +96,36 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
         tf_qos = {"/tf": QoSProfile(depth=100), "/tf_static": QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)}
         for topic, qos in tf_qos.items():
             node.create_subscription(TFMessage, topic, lambda m: frames.update((t.header.frame_id, t.child_frame_id) for t in m.transforms), qos)
-        demos = {head: subprocess.Popen([sys.executable, "-m", "saccade_bringup.demo", "--no-graph", "--namespace", head,
-                                         "--saccades", str(SACCADES), "--centre", str(REQUESTS), "--workdir", str(tmp_path / head),
-                                         "--timeout", "90", "--json", str(tmp_path / f"{head}.json")],
-                                        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
-                 for head in HEADS}  # fmt: skip
+        demos = {
+            head: subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "saccade_bringup.demo",
+                    "--no-graph",
+                    "--namespace",
+                    head,
+                    "--saccades",
+                    str(SACCADES),
+                    "--centre",
+                    str(REQUESTS),
+                    "--workdir",
+                    str(tmp_path / head),
+                    "--timeout",
+                    "90",
+                    "--json",
+                    str(tmp_path / f"{head}.json"),
+                ],
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+                start_new_session=True,
+            )
+            for head in HEADS
+        }
         try:
-            exploring = lambda: all(len(r) >= 2 for r in records.values())  # noqa: E731
+            exploring = lambda: all(len(r) >= 2 for r in records.values())
             assert spin_until(executor, exploring, 120.0), f"the heads did not start exploring; exited: {[g.failed() for g in graphs.values()]}"
             # each namespace's sim and driver met on its own link, and no head used the root namespace's
             assert sorted(p.name for p in links.iterdir()) == ["saccade_ptu-head1", "saccade_ptu-head2"]
@@ -103,9 +134,26 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
             topics = {head: {t[len(head) + 1 :] for t, _ in node.get_topic_names_and_types() if t.startswith(f"/{head}/")} for head in HEADS}
             assert topics["head1"] == topics["head2"] and {"/joint_states", "/ptu/limits", "/stereo/left/image_raw"} <= topics["head1"]
             assert {t for t, _ in node.get_topic_names_and_types()} - GLOBAL <= {f"/{h}{t}" for h in HEADS for t in topics[h]}
-            recorder = subprocess.run([sys.executable, "-m", "saccade_bag.record_node", "-o", str(tmp_path / "head1" / "head1.mcap"),
-                                       "--duration", "4", "--discovery-period", "0.2", "--ros-args", "-r", "__ns:=/head1"],
-                                      env=env, capture_output=True, text=True, timeout=60)  # fmt: skip
+            recorder = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "saccade_bag.record_node",
+                    "-o",
+                    str(tmp_path / "head1" / "head1.mcap"),
+                    "--duration",
+                    "4",
+                    "--discovery-period",
+                    "0.2",
+                    "--ros-args",
+                    "-r",
+                    "__ns:=/head1",
+                ],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
             assert recorder.returncode == 0, recorder.stdout + recorder.stderr
             outputs = {}
             for head, demo in demos.items():
@@ -128,8 +176,10 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
     for head in HEADS:
         result = json.loads((tmp_path / f"{head}.json").read_text())
         within = [r for r in result["requests"] if r["success"] and r["error_deg"] <= 0.6]
-        print(f"{head}: {result['saccades_per_second']:.2f} saccades/s; {len(within)} of {len(result['requests'])} within 0.60 deg; "
-              f"{[round(r['error_deg'], 3) for r in result['requests']]}")  # fmt: skip
+        print(
+            f"{head}: {result['saccades_per_second']:.2f} saccades/s; {len(within)} of {len(result['requests'])} within 0.60 deg; "
+            f"{[round(r['error_deg'], 3) for r in result['requests']]}"
+        )
         assert len(result["requests"]) == REQUESTS and len(within) >= 0.9 * REQUESTS, result["requests"]
         kinds = [r.kind for r in records[head]]
         assert kinds.count(Saccade.KIND_EXPLORE) == SACCADES, kinds  # this head's saccades, not the other's

@@ -29,15 +29,36 @@ def test_explore_train_centre_across_a_100_mbit_link(tmp_path: Path, ros_domain_
             hosts = stack.enter_context(two_hosts("100mbit"))  # removed again when the test ends, also on failure
         except Unavailable as why:
             pytest.skip(f"two hosts cannot be made here: {why}")
-        nodes = [NodeSpec(s.name, s.module, s.params_file, s.overrides, s.remaps,
-                          hosts.prefix("robot" if s.name in ON_ROBOT else "workstation"))
-                 for s in simulated_graph(tmp_path)]  # fmt: skip
+        nodes = [
+            NodeSpec(s.name, s.module, s.params_file, s.overrides, s.remaps, hosts.prefix("robot" if s.name in ON_ROBOT else "workstation"))
+            for s in simulated_graph(tmp_path)
+        ]
         env = dds_env(ros_env(ros_domain_id))
         with Graph(nodes, env=env, log_dir=tmp_path / "logs") as graph:
             out = tmp_path / "demo.json"
-            demo = subprocess.run([*hosts.prefix("workstation"), sys.executable, "-m", "saccade_bringup.demo", "--no-graph",
-                                   "--saccades", "25", "--centre", "3", "--workdir", str(tmp_path), "--timeout", "60",
-                                   "--json", str(out)], env=env, capture_output=True, text=True, timeout=400)  # fmt: skip
+            demo = subprocess.run(
+                [
+                    *hosts.prefix("workstation"),
+                    sys.executable,
+                    "-m",
+                    "saccade_bringup.demo",
+                    "--no-graph",
+                    "--saccades",
+                    "25",
+                    "--centre",
+                    "3",
+                    "--workdir",
+                    str(tmp_path),
+                    "--timeout",
+                    "60",
+                    "--json",
+                    str(out),
+                ],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=400,
+            )
             assert demo.returncode == 0, f"{demo.stdout[-2000:]}\n{demo.stderr[-2000:]}\nexited: {graph.failed()}"
             assert not graph.failed(), graph.failed()
     result = json.loads(out.read_text())

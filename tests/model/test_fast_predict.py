@@ -62,8 +62,9 @@ def test_predictions_equal_the_models_for_grids_near_and_far(model: ForwardModel
 def test_the_factory_and_the_class_agree(model: ForwardModel) -> None:
     state, p_left, p_right = np.array([5.0, -3.0]), np.array([120.0, -40.0]), np.array([100.0, -41.0])
     states = np.array([[7.0, -1.0], [-10.0, 4.0]])
-    np.testing.assert_array_equal(model.feature_predictor(state, p_left, p_right).predict(states),
-                                  FeaturePredictor(model, state, p_left, p_right).predict(states))  # fmt: skip
+    np.testing.assert_array_equal(
+        model.feature_predictor(state, p_left, p_right).predict(states), FeaturePredictor(model, state, p_left, p_right).predict(states)
+    )
 
 
 def test_bad_arguments_are_refused_with_the_value(model: ForwardModel) -> None:

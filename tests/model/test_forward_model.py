@@ -40,13 +40,24 @@ def test_affine_model_reproduces_an_affine_map_exactly(standardize: bool, input_
     a = _inputs(3000, rng)
     u = a @ c.T + b
     # K-means centres of samples of an affine map lie on the map, so the fit is exact up to the ridge bias
-    model = ForwardModel(geometry="none", n_prototypes=800, standardize=standardize, ridge=1e-12, input_space=input_space,  # type: ignore[arg-type]
-                         random_state=1).fit(a, u)  # fmt: skip
+    model = ForwardModel(
+        geometry="none",
+        n_prototypes=800,
+        standardize=standardize,
+        ridge=1e-12,
+        input_space=input_space,  # type: ignore[arg-type]
+        random_state=1,
+    ).fit(a, u)
     queries = _inputs(500, rng) * 0.8  # inside the data
     np.testing.assert_allclose(model.predict(queries), queries @ c.T + b, rtol=0, atol=1e-6)
     # the default ridge biases the fit by a negligible amount (well below the 0.01 px step of interest)
-    default_ridge = ForwardModel(geometry="none", n_prototypes=800, standardize=standardize, input_space=input_space,  # type: ignore[arg-type]
-                                 random_state=1).fit(a, u)  # fmt: skip
+    default_ridge = ForwardModel(
+        geometry="none",
+        n_prototypes=800,
+        standardize=standardize,
+        input_space=input_space,  # type: ignore[arg-type]
+        random_state=1,
+    ).fit(a, u)
     np.testing.assert_allclose(default_ridge.predict(queries), queries @ c.T + b, rtol=0, atol=1e-2)
     # the paper's offset-free linear model reproduces a linear map; the weighted average does not
     linear = ForwardModel(geometry="none", n_prototypes=0, local_model="linear", ridge=1e-12, input_space=input_space).fit(a, a @ c.T)  # type: ignore[arg-type]
@@ -72,10 +83,16 @@ def test_beats_weighted_average_and_no_motion_on_a_nonlinear_motion_field(motion
 @pytest.mark.parametrize("local_model", ["affine", "linear", "average"])
 @pytest.mark.parametrize(("n_neighbours", "standardize", "ridge"), [(40, False, 1e-8), (40, True, 1e-8), (5, True, 1e-6)])
 def test_batched_equals_per_query_loop(motion: dict[str, np.ndarray], local_model: str, n_neighbours: int, standardize: bool, ridge: float) -> None:
-    model = ForwardModel(geometry="none",
-        n_prototypes=3000, n_neighbours=n_neighbours, local_model=local_model, standardize=standardize,  # type: ignore[arg-type]
-        ridge=ridge, chunk_size=97, random_state=2,
-    ).fit(motion["a"], motion["u"])  # fmt: skip
+    model = ForwardModel(
+        geometry="none",
+        n_prototypes=3000,
+        n_neighbours=n_neighbours,
+        local_model=local_model,
+        standardize=standardize,  # type: ignore[arg-type]
+        ridge=ridge,
+        chunk_size=97,
+        random_state=2,
+    ).fit(motion["a"], motion["u"])
     queries = motion["aq"][:600]
     batched, loop = model.predict(queries), model._predict_reference(queries)
     # agreement to 1e-9 relative to the output scale (~300 px). Neighbourhoods whose states barely vary, and

@@ -23,9 +23,20 @@ def _odd_geometry(rng: np.random.Generator, base: np.ndarray) -> HeadGeometry:
     for side in ("left", "right"):
         for name, scale in (("k1", 0.4), ("k2", 0.2), ("k3", 0.1), ("p1", 0.01), ("p2", 0.01), ("cx", 20.0), ("cy", 20.0)):
             p[PARAMETER_NAMES.index(f"{side}_{name}")] = rng.normal(0.0, scale)
-    for name, scale in (("mount_rx", 0.05), ("mount_ry", 0.05), ("mount_rz", 0.05), ("mount_x", 0.5), ("mount_y", 0.5),
-                        ("mount_z", 0.5), ("stereo_rx", 0.02), ("stereo_ry", 0.02), ("stereo_rz", 0.02),
-                        ("baseline_elevation", 0.05), ("tilt_axis_angle", 0.05), ("tilt_axis_offset", 1.0)):  # fmt: skip
+    for name, scale in (
+        ("mount_rx", 0.05),
+        ("mount_ry", 0.05),
+        ("mount_rz", 0.05),
+        ("mount_x", 0.5),
+        ("mount_y", 0.5),
+        ("mount_z", 0.5),
+        ("stereo_rx", 0.02),
+        ("stereo_ry", 0.02),
+        ("stereo_rz", 0.02),
+        ("baseline_elevation", 0.05),
+        ("tilt_axis_angle", 0.05),
+        ("tilt_axis_offset", 1.0),
+    ):
         p[PARAMETER_NAMES.index(name)] += rng.normal(0.0, scale)
     signs = rng.choice([-1.0, 1.0], 2)
     return HeadGeometry.from_params(p, float(signs[0]), float(signs[1]), r2_max=rng.uniform(0.05, 0.5, 2))
@@ -43,7 +54,7 @@ def test_the_compiled_prediction_equals_the_numpy_formulas(rig: str, scene: str)
     for model in models:
         for inputs in (a, wild):
             for parallax in (True, False):
-                ours = model._predict(model.params_, inputs, parallax)  # noqa: SLF001
+                ours = model._predict(model.params_, inputs, parallax)
                 reference = reference_predict(model, model.params_, inputs, parallax)
                 # round-off: 1e-13 px on the rigs; up to 1e-8 relative on the strongest random lens far outside the view
                 # (thousands of px), whose undistortion Newton stops on each ray's own step where numpy's stopped on
@@ -57,7 +68,7 @@ def test_the_compiled_rays_and_projection_equal_the_numpy_formulas() -> None:
     base = rig_parameters(load_rig("bumblebee_ptu_d46"))
     for _ in range(8):
         model = _odd_geometry(rng, base)
-        g = model._packed(model.params_)  # noqa: SLF001
+        g = model._packed(model.params_)
         pixels = rng.uniform(-400.0, 400.0, (500, 2))
         for cam in range(2):
             camera = reference_camera(model, cam)

@@ -30,7 +30,7 @@ def test_the_model_family_contains_the_simulated_head_exactly() -> None:
         assert a.shape[0] > 500
         assert np.max(np.abs(geometry.predict(a) - u)) < 1e-6, rig
         # the parallax is real: at infinity (no depth) the same model misses by pixels
-        far = geometry._predict(geometry.params_, a, parallax=False)  # noqa: SLF001
+        far = geometry._predict(geometry.params_, a, parallax=False)
         assert np.sqrt(np.mean((far - u) ** 2)) > 1.0
 
 
@@ -70,7 +70,7 @@ def test_far_outside_the_data_the_lens_never_folds_a_ray_back_into_the_image() -
     params = rig_parameters(load_rig("bumblebee_ptu_d46"))
     params[PARAMETER_NAMES.index("left_k1")] = -0.6  # a polynomial that folds over at about 45 deg
     geometry = HeadGeometry.from_params(params, -1.0, 1.0, r2_max=[0.5, 0.5])
-    g = geometry._packed(geometry.params_)  # noqa: SLF001
+    g = geometry._packed(geometry.params_)
     angles = np.radians(np.linspace(0.0, 85.0, 200))
     pixels = np.array([kernel.project(g, 0, math.tan(angle), 0.0, 1.0) for angle in angles])
     radius = np.hypot(*(pixels - geometry.params_[[PARAMETER_NAMES.index("left_cx"), PARAMETER_NAMES.index("left_cy")]]).T)

@@ -17,8 +17,7 @@ N_SACCADES = 6
 
 def _records() -> list[SaccadeRecord]:
     rng = np.random.default_rng(5)
-    return [SaccadeRecord(start=(float(k), 1.0), end=(float(k + 1), -1.0), points=rng.normal(0, 100, (20 + k, 8)), stamp=k + 0.5)
-            for k in range(N_SACCADES)]  # fmt: skip
+    return [SaccadeRecord(start=(float(k), 1.0), end=(float(k + 1), -1.0), points=rng.normal(0, 100, (20 + k, 8)), stamp=k + 0.5) for k in range(N_SACCADES)]
 
 
 @pytest.fixture

@@ -25,8 +25,9 @@ __all__ = ["rig_parameters", "truth_vectors"]
 FloatArray = npt.NDArray[np.float64]
 
 
-def truth_vectors(rig: str, scene: str, n_saccades: int, per_saccade: int = 40, *, max_shift: float = 25.0,
-                  noise_px: float = 0.0, seed: int = 0) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+def truth_vectors(
+    rig: str, scene: str, n_saccades: int, per_saccade: int = 40, *, max_shift: float = 25.0, noise_px: float = 0.0, seed: int = 0
+) -> tuple[FloatArray, FloatArray]:
     """``inputs (N, 8)``, ``outputs (N, 4)`` of exact motion vectors (plus Gaussian pixel noise ``noise_px``)."""
     model = load_rig(rig)
     truth = GroundTruth(model, load_scene(scene))
@@ -75,8 +76,7 @@ def rig_parameters(rig: Rig) -> FloatArray:
     for side, camera in zip(("left", "right"), rig.cameras, strict=True):
         c = camera.intrinsics
         k1, k2, p1, p2, k3 = c.distortion
-        values = {"fx": c.fx, "fy": c.fy, "cx": c.cx - (w - 1) / 2, "cy": c.cy - (h - 1) / 2, "k1": k1, "k2": k2, "k3": k3,
-                  "p1": p1, "p2": p2}  # fmt: skip
+        values = {"fx": c.fx, "fy": c.fy, "cx": c.cx - (w - 1) / 2, "cy": c.cy - (h - 1) / 2, "k1": k1, "k2": k2, "k3": k3, "p1": p1, "p2": p2}
         for name, value in values.items():
             p[index[f"{side}_{name}"]] = value
     left, right = rig.cameras[0].mount_pose(), rig.cameras[1].mount_pose()

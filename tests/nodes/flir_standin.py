@@ -112,8 +112,9 @@ class FlirStandIn(Node):
             self._send(f"{axis}s{count} ")
 
 
-def standin_graph(workdir: Path, *, invert_pan: bool = False, hz: int = 10, rig: str = "bumblebee_ptu_d46",
-                  overrides: Mapping[str, Mapping[str, object]] | None = None) -> list[NodeSpec]:  # fmt: skip
+def standin_graph(
+    workdir: Path, *, invert_pan: bool = False, hz: int = 10, rig: str = "bumblebee_ptu_d46", overrides: Mapping[str, Mapping[str, object]] | None = None
+) -> list[NodeSpec]:
     """:func:`saccade_bringup.graph.simulated_graph` with this stand-in in place of our ``ptu_driver``, running the unit at
     the rig's top speed as ours does there (the module must be importable: put this folder on ``PYTHONPATH``), and
     without our robot model's publisher (a lab with flir_ptu publishes its own robot model, or none)."""
@@ -123,8 +124,7 @@ def standin_graph(workdir: Path, *, invert_pan: bool = False, hz: int = 10, rig:
         if spec.name == "state_publisher":
             continue
         if spec.name == "ptu_driver":
-            spec = NodeSpec("ptu_driver", "flir_standin", None, {"port": str(workdir / "ptu"), "hz": hz, "invert_pan": invert_pan,
-                                                                 "default_velocity": speed})  # fmt: skip
+            spec = NodeSpec("ptu_driver", "flir_standin", None, {"port": str(workdir / "ptu"), "hz": hz, "invert_pan": invert_pan, "default_velocity": speed})
         out.append(spec)
     return out
 

@@ -69,8 +69,7 @@ def wait_for_path(path: Path, timeout: float = 10.0) -> None:
         time.sleep(0.02)
 
 
-def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str, request: Any, timeout: float = 15.0,
-         attempts: int = 1) -> Any:  # fmt: skip
+def call(node: Node, executor: SingleThreadedExecutor, srv_type: Any, name: str, request: Any, timeout: float = 15.0, attempts: int = 1) -> Any:
     """One service call (:func:`rosclient.requests`: sent again when the server it went to is gone). ``attempts > 1``
     also re-sends a request unanswered for ``timeout / attempts`` s (for idempotent services only)."""
     client = node.create_client(srv_type, name)
@@ -106,10 +105,12 @@ def get_parameters(node: Node, executor: SingleThreadedExecutor, target: str, na
     out: dict[str, object] = {}
     for name, value in zip(names, response.values, strict=True):
         out[name] = {
-            ParameterType.PARAMETER_BOOL: value.bool_value, ParameterType.PARAMETER_INTEGER: value.integer_value,
-            ParameterType.PARAMETER_DOUBLE: value.double_value, ParameterType.PARAMETER_STRING: value.string_value,
+            ParameterType.PARAMETER_BOOL: value.bool_value,
+            ParameterType.PARAMETER_INTEGER: value.integer_value,
+            ParameterType.PARAMETER_DOUBLE: value.double_value,
+            ParameterType.PARAMETER_STRING: value.string_value,
             ParameterType.PARAMETER_STRING_ARRAY: list(value.string_array_value),
-        }.get(value.type)  # fmt: skip
+        }.get(value.type)
     return out
 
 

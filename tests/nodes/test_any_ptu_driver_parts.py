@@ -98,14 +98,17 @@ def test_urdf_joint_limits_in_degrees() -> None:
     assert pan.velocity == pytest.approx(60.0, abs=1e-3)
 
 
-@pytest.mark.parametrize(("text", "names", "quoted"), [
-    (URDF, ("pan", "ptu_tilt"), "no joint 'pan'"),
-    (URDF, ("ptu_pan", "spin"), "joint 'spin' (continuous) has no <limit"),
-    (URDF.replace('lower="-1.5707963"', 'lower="left"'), ("ptu_pan", "ptu_tilt"), "must be numbers"),
-    (URDF.replace('upper="1.5707963"', 'upper="-2"'), ("ptu_pan", "ptu_tilt"), "must be below upper"),
-    ("<robot", ("ptu_pan", "ptu_tilt"), "not valid XML"),
-    ("<sdf/>", ("ptu_pan", "ptu_tilt"), "must be <robot>, got <sdf>"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("text", "names", "quoted"),
+    [
+        (URDF, ("pan", "ptu_tilt"), "no joint 'pan'"),
+        (URDF, ("ptu_pan", "spin"), "joint 'spin' (continuous) has no <limit"),
+        (URDF.replace('lower="-1.5707963"', 'lower="left"'), ("ptu_pan", "ptu_tilt"), "must be numbers"),
+        (URDF.replace('upper="1.5707963"', 'upper="-2"'), ("ptu_pan", "ptu_tilt"), "must be below upper"),
+        ("<robot", ("ptu_pan", "ptu_tilt"), "not valid XML"),
+        ("<sdf/>", ("ptu_pan", "ptu_tilt"), "must be <robot>, got <sdf>"),
+    ],
+)
 def test_urdf_errors_name_the_joint(text: str, names: tuple[str, str], quoted: str) -> None:
     with pytest.raises(ValueError, match=quoted.replace("(", r"\(").replace(")", r"\)")):
         joint_limits_deg(text, names)
@@ -130,9 +133,11 @@ def test_the_range_comes_from_the_unit_then_the_urdf_then_the_parameters() -> No
 def test_the_one_line_names_what_is_missing_and_what_is_assumed() -> None:
     r = head_range(None, None, "", (-90.0, 90.0), (-47.0, 31.0))
     line = assumption_line(5.0, r, "learned from the joint_states positions (0.0129 deg)", motion_reports=False)
-    assert line == ("no ptu/limits from the PTU driver within 5 s of its first joint_states: using pan [-90, 90] deg, tilt "
-                    "[-47, 31] deg from the parameters pan_limits_deg/tilt_limits_deg; step: learned from the joint_states "
-                    "positions (0.0129 deg); settling judged from joint_states alone (no ptu/moving, ptu/arrived)")  # fmt: skip
+    assert line == (
+        "no ptu/limits from the PTU driver within 5 s of its first joint_states: using pan [-90, 90] deg, tilt "
+        "[-47, 31] deg from the parameters pan_limits_deg/tilt_limits_deg; step: learned from the joint_states "
+        "positions (0.0129 deg); settling judged from joint_states alone (no ptu/moving, ptu/arrived)"
+    )
 
 
 STEP = ARCSEC / 3600.0

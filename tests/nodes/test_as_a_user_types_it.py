@@ -34,8 +34,13 @@ from saccade_stereo_camera import stereo_camera_node
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parents[2]
-TABLES = {"controller": controller_node.PARAMETERS, "learner": learner_node.PARAMETERS, "ptu_driver": ptu_driver_node.PARAMETERS,
-          "sim": sim_node.PARAMETERS, "stereo_camera": stereo_camera_node.PARAMETERS}  # fmt: skip
+TABLES = {
+    "controller": controller_node.PARAMETERS,
+    "learner": learner_node.PARAMETERS,
+    "ptu_driver": ptu_driver_node.PARAMETERS,
+    "sim": sim_node.PARAMETERS,
+    "stereo_camera": stereo_camera_node.PARAMETERS,
+}
 
 
 def _launch_arguments() -> dict[str, dict[str, str]]:
@@ -94,8 +99,7 @@ def _pinhole_saccades(n: int, per: int = 60, focal: float = 460.0) -> list[Sacca
 
 
 def _start(args: list[str], domain_id: int) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, *args], env=ros_env(domain_id), start_new_session=True, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    return subprocess.Popen([sys.executable, *args], env=ros_env(domain_id), start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _stop_like_a_terminal(proc: subprocess.Popen[str], timeout: float = 15.0) -> tuple[int, str]:
@@ -113,8 +117,7 @@ def _stop_like_a_terminal(proc: subprocess.Popen[str], timeout: float = 15.0) ->
 
 
 def test_bad_enumerated_values_are_refused_when_set_and_good_ones_taken(tmp_path: Path, ros_domain_id: int) -> None:
-    proc = _start(["-m", "saccade_controller.controller_node", "--ros-args", "-p", f"model_path:={tmp_path / 'none.model'}"],
-                  ros_domain_id)  # fmt: skip
+    proc = _start(["-m", "saccade_controller.controller_node", "--ros-args", "-p", f"model_path:={tmp_path / 'none.model'}"], ros_domain_id)
     try:
         with client_node("param_test", ros_domain_id) as (node, executor):
             assert spin_until(executor, lambda: "controller" in node.get_node_names(), 20.0)
@@ -138,8 +141,9 @@ def test_train_refuses_numbers_without_meaning_and_says_when_it_caps(tmp_path: P
     with SampleSetWriter(dataset, SampleSetMetadata()) as writer:
         for record in _pinhole_saccades(12):
             writer.append(record)
-    proc = _start(["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={dataset}",
-                   "-p", f"model_path:={tmp_path / 'forward.model'}"], ros_domain_id)  # fmt: skip
+    proc = _start(
+        ["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={dataset}", "-p", f"model_path:={tmp_path / 'forward.model'}"], ros_domain_id
+    )
     try:
         with client_node("train_test", ros_domain_id) as (node, executor):
             for request, words in (
@@ -152,9 +156,13 @@ def test_train_refuses_numbers_without_meaning_and_says_when_it_caps(tmp_path: P
             # paths from the network stay inside the data directory (here: the dataset's), name regular files,
             # and no answer quotes a file's contents
             os.mkfifo(tmp_path / "pipe.samples")
-            for path, words in (("/etc/passwd", "lies outside the data directory"), ("/proc/self/environ", "outside the data"),
-                                ("../escape.samples", "outside the data directory"), ("pipe.samples", "not a regular file"),
-                                ("missing.samples", "no sample set 'missing.samples' in the data directory")):  # fmt: skip
+            for path, words in (
+                ("/etc/passwd", "lies outside the data directory"),
+                ("/proc/self/environ", "outside the data"),
+                ("../escape.samples", "outside the data directory"),
+                ("pipe.samples", "not a regular file"),
+                ("missing.samples", "no sample set 'missing.samples' in the data directory"),
+            ):
                 answer = call(node, executor, Train, "learner/train", Train.Request(dataset=path), timeout=20.0)
                 assert not answer.success and words in answer.message, answer.message
                 assert "root:x" not in answer.message and "ROS_DOMA" not in answer.message
@@ -185,9 +193,18 @@ def test_ctrl_c_twice_on_the_process_group_stops_cleanly(name: str, tmp_path: Pa
         "ptu_driver": ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "-p", f"port:={link}"],
         "learner": ["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={tmp_path / 'x.samples'}"],
         "controller": ["-m", "saccade_controller.controller_node", "--ros-args", "-p", f"model_path:={tmp_path / 'x.model'}"],
-        "stereo_camera": ["-m", "saccade_stereo_camera.stereo_camera_node", "--ros-args", "-p", "source:=image_folders",
-                          "-p", f"left:={tmp_path}", "-p", f"right:={tmp_path}"],
-    }[name]  # fmt: skip
+        "stereo_camera": [
+            "-m",
+            "saccade_stereo_camera.stereo_camera_node",
+            "--ros-args",
+            "-p",
+            "source:=image_folders",
+            "-p",
+            f"left:={tmp_path}",
+            "-p",
+            f"right:={tmp_path}",
+        ],
+    }[name]
     unit = None
     if name == "ptu_driver":
         link.parent.mkdir()

@@ -33,8 +33,19 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 @pytest.mark.ros
 @pytest.mark.slow
 def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_path, ros_domain_id: int) -> None:  # type: ignore[no-untyped-def]
-    sim = ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={tmp_path / 'ptu'}", "-p", "capture_mode:=on_request",
-           "-p", "compressed_format:=png", "-p", "rate_hz:=10.0"]  # fmt: skip
+    sim = [
+        "-m",
+        "saccade_sim.sim_node",
+        "--ros-args",
+        "-p",
+        f"pty_link:={tmp_path / 'ptu'}",
+        "-p",
+        "capture_mode:=on_request",
+        "-p",
+        "compressed_format:=png",
+        "-p",
+        "rate_hz:=10.0",
+    ]
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
     executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
@@ -96,8 +107,19 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
 def test_streaming_a_triggered_pair_takes_the_place_of_the_streams_next_one(tmp_path, ros_domain_id: int) -> None:  # type: ignore[no-untyped-def]
     """``stream_and_request``: the stream goes on one frame period after a triggered pair, never a frame right after it."""
     period = 0.5
-    sim = ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={tmp_path / 'ptu'}", "-p", "capture_mode:=stream_and_request",
-           "-p", f"rate_hz:={1.0 / period}", "-p", "noise:=false"]  # fmt: skip
+    sim = [
+        "-m",
+        "saccade_sim.sim_node",
+        "--ros-args",
+        "-p",
+        f"pty_link:={tmp_path / 'ptu'}",
+        "-p",
+        "capture_mode:=stream_and_request",
+        "-p",
+        f"rate_hz:={1.0 / period}",
+        "-p",
+        "noise:=false",
+    ]
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
     executor = QueuedTaskAwareExecutor(num_threads=2, context=context)

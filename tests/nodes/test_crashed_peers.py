@@ -50,8 +50,7 @@ def test_a_killed_subscriber_stalls_no_one_and_a_killed_server_is_seen_gone_with
     sim = ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={link}", "-p", "rate_hz:=15.0"]
     driver = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "-p", f"port:={link}"]
     env = {k: v for k, v in ros_env(ros_domain_id).items() if k != "FASTDDS_BUILTIN_TRANSPORTS"}
-    with node_process(sim, ros_domain_id), node_process(driver, ros_domain_id) as driver_proc, \
-            client_node("crash_probe", ros_domain_id) as (node, executor):  # fmt: skip
+    with node_process(sim, ros_domain_id), node_process(driver, ros_domain_id) as driver_proc, client_node("crash_probe", ros_domain_id) as (node, executor):
         images = Collector()
         node.create_subscription(Image, "stereo/left/image_raw", images, RELIABLE)
         halt = node.create_client(Trigger, "ptu/halt")
@@ -86,8 +85,7 @@ def test_a_server_respawned_at_once_under_a_running_client_answers_from_its_read
     saccade_ros.requests_ros."""
     specs = [s for s in simulated_graph(tmp_path) if s.name in ("sim", "ptu_driver", "controller")]
     log = tmp_path / "logs" / "controller.log"
-    with Graph(specs, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, \
-            client_node("respawn_probe", ros_domain_id) as (node, executor):  # fmt: skip
+    with Graph(specs, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, client_node("respawn_probe", ros_domain_id) as (node, executor):
         centre = node.create_client(CenterFeature, "controller/center_feature")
         ask = requests(node, executor)
         first = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=30.0)

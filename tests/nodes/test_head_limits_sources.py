@@ -24,10 +24,12 @@ from saccade_ros.node import QueuedTaskAwareExecutor
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
 STEP = 0.0514  # deg: the unit's half step, only the stand-in knows it
-URDF = ('<robot name="h"><link name="a"/><link name="b"/><link name="c"/>'
-        '<joint name="ptu_pan" type="revolute"><parent link="a"/><child link="b"/><limit lower="-2.0" upper="2.5" velocity="1"/></joint>'
-        '<joint name="ptu_tilt" type="revolute"><parent link="b"/><child link="c"/><limit lower="-0.7" upper="0.4" velocity="1"/></joint>'
-        '</robot>')  # fmt: skip
+URDF = (
+    '<robot name="h"><link name="a"/><link name="b"/><link name="c"/>'
+    '<joint name="ptu_pan" type="revolute"><parent link="a"/><child link="b"/><limit lower="-2.0" upper="2.5" velocity="1"/></joint>'
+    '<joint name="ptu_tilt" type="revolute"><parent link="b"/><child link="c"/><limit lower="-0.7" upper="0.4" velocity="1"/></joint>'
+    "</robot>"
+)
 
 
 @pytest.fixture

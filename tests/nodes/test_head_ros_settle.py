@@ -47,9 +47,18 @@ class StandInDriver:
         self.joints = node.create_publisher(JointState, "joint_states", 10)
         self.arrived = node.create_publisher(Header, "ptu/arrived", LATCHED)
         node.create_publisher(Bool, "ptu/moving", LATCHED).publish(Bool(data=False))
-        node.create_publisher(HeadLimits, "ptu/limits", LATCHED).publish(HeadLimits(
-            pan_min=-1.5, pan_max=1.5, tilt_min=-0.5, tilt_max=0.5, pan_resolution=math.radians(0.0129),
-            tilt_resolution=math.radians(0.0129), pan_speed_max=1.0, tilt_speed_max=1.0))  # fmt: skip
+        node.create_publisher(HeadLimits, "ptu/limits", LATCHED).publish(
+            HeadLimits(
+                pan_min=-1.5,
+                pan_max=1.5,
+                tilt_min=-0.5,
+                tilt_max=0.5,
+                pan_resolution=math.radians(0.0129),
+                tilt_resolution=math.radians(0.0129),
+                pan_speed_max=1.0,
+                tilt_speed_max=1.0,
+            )
+        )
         node.create_subscription(JointState, "ptu/cmd", self._on_command, 1)
         node.create_timer(0.02, self._tick)
 
@@ -75,9 +84,11 @@ class StandInDriver:
             self.arrived.publish(Header(stamp=(self.node.get_clock().now() + Duration(seconds=self.skew - AGE - EARLY)).to_msg()))
 
 
-@pytest.mark.parametrize(("skew", "ends"), [(0.0, "none"), (0.5, "none"), (0.0, "every"), (0.5, "every"), (0.0, "first")],
-                         ids=["same clock", "driver clock 0.5 s ahead", "move ends reported", "move ends, clock ahead",
-                              "an earlier move's end"])  # fmt: skip
+@pytest.mark.parametrize(
+    ("skew", "ends"),
+    [(0.0, "none"), (0.5, "none"), (0.0, "every"), (0.5, "every"), (0.0, "first")],
+    ids=["same clock", "driver clock 0.5 s ahead", "move ends reported", "move ends, clock ahead", "an earlier move's end"],
+)
 def test_settling_counts_from_the_measurement_and_never_before_it(skew: float, ends: str, ros_domain_id: int) -> None:
     context = Context()
     rclpy.init(context=context, domain_id=ros_domain_id)

@@ -30,14 +30,22 @@ def test_explore_goals_name_only_sample_sets_of_their_own_in_the_data_directory(
     data.mkdir()
     (data / "forward.model").write_bytes(b"a model")
     (data / "notes.samples").write_text("root:x:0:0:root:/root:/bin/bash\n")
-    args = ["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={data / 'explore.samples'}",
-            "-p", f"model_path:={data / 'forward.model'}"]  # fmt: skip
-    refusals = [("new/deeper/run.samples", "a request creates no directories"), ("forward.model", "one of the node's own files"),
-                ("forward.model.previous", "one of the node's own files"), ("run.txt", "must end with '.samples'"),
-                (".hidden.samples", "not start with a dot"), ("notes.samples", "not a sample-set file"),
-                ("busy.samples", "another writer is appending"), ("../outside.samples", "outside the data directory")]  # fmt: skip
-    with SampleSetWriter(data / "busy.samples", SampleSetMetadata()), node_process(args, ros_domain_id), \
-            client_node("explore_paths", ros_domain_id) as (node, executor):  # fmt: skip
+    args = ["-m", "saccade_learner.learner_node", "--ros-args", "-p", f"dataset:={data / 'explore.samples'}", "-p", f"model_path:={data / 'forward.model'}"]
+    refusals = [
+        ("new/deeper/run.samples", "a request creates no directories"),
+        ("forward.model", "one of the node's own files"),
+        ("forward.model.previous", "one of the node's own files"),
+        ("run.txt", "must end with '.samples'"),
+        (".hidden.samples", "not start with a dot"),
+        ("notes.samples", "not a sample-set file"),
+        ("busy.samples", "another writer is appending"),
+        ("../outside.samples", "outside the data directory"),
+    ]
+    with (
+        SampleSetWriter(data / "busy.samples", SampleSetMetadata()),
+        node_process(args, ros_domain_id),
+        client_node("explore_paths", ros_domain_id) as (node, executor),
+    ):
         explore = ActionClient(node, Explore, "learner/explore")
         assert spin_until(executor, explore.server_is_ready, 60.0), "learner/explore did not come up"
         for dataset, words in refusals:

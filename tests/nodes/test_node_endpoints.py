@@ -22,15 +22,25 @@ from saccade_bringup.graph import Graph, NodeSpec, config_dir, simulated_graph
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 BUILT_IN_TOPICS = {"/rosout", "/parameter_events"}
-PARAMETER_SERVICES = ("describe_parameters", "get_parameters", "get_parameter_types", "list_parameters", "set_parameters",
-                      "set_parameters_atomically", "get_type_description")  # fmt: skip
+PARAMETER_SERVICES = (
+    "describe_parameters",
+    "get_parameters",
+    "get_parameter_types",
+    "list_parameters",
+    "set_parameters",
+    "set_parameters_atomically",
+    "get_type_description",
+)
 
 
 def _observed(node, name: str) -> set[tuple[str, str, str]]:  # type: ignore[no-untyped-def]
     """(kind, name, type) of what the graph says node ``/name`` has; action parts folded into the action."""
     found: set[tuple[str, str, str]] = set()
-    for kind, query in (("publishes", node.get_publisher_names_and_types_by_node), ("subscribes", node.get_subscriber_names_and_types_by_node),
-                        ("service", node.get_service_names_and_types_by_node)):  # fmt: skip
+    for kind, query in (
+        ("publishes", node.get_publisher_names_and_types_by_node),
+        ("subscribes", node.get_subscriber_names_and_types_by_node),
+        ("service", node.get_service_names_and_types_by_node),
+    ):
         for topic, types in query(name, "/"):
             if topic in BUILT_IN_TOPICS or (kind == "service" and topic.rsplit("/", 1)[-1] in PARAMETER_SERVICES):
                 continue
@@ -45,13 +55,22 @@ def _observed(node, name: str) -> set[tuple[str, str, str]]:  # type: ignore[no-
 
 def test_the_tables_are_what_the_running_nodes_have(tmp_path: Path, ros_domain_id: int) -> None:
     left, right = write_folders(tmp_path, 2)
-    camera = NodeSpec("stereo_camera", "saccade_stereo_camera.stereo_camera_node", config_dir() / "stereo_camera.yaml",
-                      {"source": "image_folders", "left": str(left), "right": str(right), "loop": True},
-                      {"stereo/left/image_raw": "camera/left/image_raw", "stereo/right/image_raw": "camera/right/image_raw",
-                       "stereo/left/image_raw/compressed": "camera/left/image_raw/compressed",
-                       "stereo/right/image_raw/compressed": "camera/right/image_raw/compressed",
-                       "stereo/left/camera_info": "camera/left/camera_info", "stereo/right/camera_info": "camera/right/camera_info",
-                       "stereo/trigger": "camera/trigger"}, namespace="")  # fmt: skip  # apart from the sim's stereo topics
+    camera = NodeSpec(
+        "stereo_camera",
+        "saccade_stereo_camera.stereo_camera_node",
+        config_dir() / "stereo_camera.yaml",
+        {"source": "image_folders", "left": str(left), "right": str(right), "loop": True},
+        {
+            "stereo/left/image_raw": "camera/left/image_raw",
+            "stereo/right/image_raw": "camera/right/image_raw",
+            "stereo/left/image_raw/compressed": "camera/left/image_raw/compressed",
+            "stereo/right/image_raw/compressed": "camera/right/image_raw/compressed",
+            "stereo/left/camera_info": "camera/left/camera_info",
+            "stereo/right/camera_info": "camera/right/camera_info",
+            "stereo/trigger": "camera/trigger",
+        },
+        namespace="",
+    )  # apart from the sim's stereo topics
     specs = [*simulated_graph(tmp_path), camera]
     with Graph(specs, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, client_node("endpoints_test", ros_domain_id) as (node, executor):
         for spec in specs:

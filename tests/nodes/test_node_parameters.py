@@ -50,8 +50,19 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
     # keyed like config/*.yaml: rcl merges a node's sections in the order their keys first appear, and ``-p`` values
     # join the ``/**`` section, so a section keyed by the node's own name would win over them
     own.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"joint_names": ["head_pan", "head_tilt"], "publish_rate_hz": 2.0}}}))
-    args = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "--params-file", str(REPO / "config" / "ptu_driver.yaml"),
-            "--params-file", str(own), "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0"]  # fmt: skip
+    args = [
+        "-m",
+        "saccade_ptu_driver.ptu_driver_node",
+        "--ros-args",
+        "--params-file",
+        str(REPO / "config" / "ptu_driver.yaml"),
+        "--params-file",
+        str(own),
+        "-p",
+        f"port:={link}",
+        "-p",
+        "publish_rate_hz:=20.0",
+    ]
     unit = PtuEmulator(EmulatorConfig(baudrate=None), link_path=link)
     unit.start()
     try:
@@ -65,8 +76,7 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
             assert 12.0 <= rate <= 24.0, f"{rate} Hz: the -p override of 20 Hz did not win over the files' 2 Hz"
             assert list(joints.last.name) == ["head_pan", "head_tilt"]  # from the second file
             values = get_parameters(node, executor, "ptu_driver", ["limits_mode", "default_speed_deg_s", "port", "joint_names"])
-            assert values == {"limits_mode": "clamp", "default_speed_deg_s": 30.0, "port": str(link),
-                              "joint_names": ["head_pan", "head_tilt"]}  # fmt: skip
+            assert values == {"limits_mode": "clamp", "default_speed_deg_s": 30.0, "port": str(link), "joint_names": ["head_pan", "head_tilt"]}
     finally:
         unit.stop()
 
@@ -76,13 +86,26 @@ def test_a_node_in_a_namespace_gets_the_config_file_and_a_users_node_keyed_file(
     (its file's values that differ from the node's defaults), and a user's ``/**/controller`` section reaches it while
     the same file's ``/**/learner`` section does not."""
     own = tmp_path / "head7.yaml"
-    own.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": {"tolerance_deg": 0.3, "max_saccades": 2}},
-                                   "/**/learner": {"ros__parameters": {"n_candidates": 7}}}))  # fmt: skip
-    args = ["-m", "saccade_controller.controller_node", "--ros-args", "-r", "__ns:=/head7", "--params-file",
-            str(REPO / "config" / "controller.yaml"), "--params-file", str(own), "-p", f"model_path:={tmp_path / 'none.model'}"]  # fmt: skip
+    own.write_text(
+        yaml.safe_dump(
+            {"/**/controller": {"ros__parameters": {"tolerance_deg": 0.3, "max_saccades": 2}}, "/**/learner": {"ros__parameters": {"n_candidates": 7}}}
+        )
+    )
+    args = [
+        "-m",
+        "saccade_controller.controller_node",
+        "--ros-args",
+        "-r",
+        "__ns:=/head7",
+        "--params-file",
+        str(REPO / "config" / "controller.yaml"),
+        "--params-file",
+        str(own),
+        "-p",
+        f"model_path:={tmp_path / 'none.model'}",
+    ]
     with node_process(args, ros_domain_id), client_node("namespace_params_test", ros_domain_id) as (node, executor):
-        values = get_parameters(node, executor, "head7/controller", ["redetect_radius_px", "nominal_focal_length_px", "tolerance_deg",
-                                                                     "max_saccades"])  # fmt: skip
+        values = get_parameters(node, executor, "head7/controller", ["redetect_radius_px", "nominal_focal_length_px", "tolerance_deg", "max_saccades"])
     from saccade_controller.controller_node import PARAMETERS
 
     defaults = {name: default for name, default, _ in PARAMETERS}
@@ -115,13 +138,17 @@ def test_bad_values_stop_the_node_with_the_range_or_choices_in_the_message(name:
     assert f"{name}: bad parameter:" in output and words in output, output
 
 
-@pytest.mark.parametrize(("package", "executable"), [("saccade_ptu_driver", "ptu_driver"), ("saccade_sim", "sim"),
-                                                     ("saccade_stereo_camera", "stereo_camera")])  # fmt: skip
+@pytest.mark.parametrize(("package", "executable"), [("saccade_ptu_driver", "ptu_driver"), ("saccade_sim", "sim"), ("saccade_stereo_camera", "stereo_camera")])
 def test_installed_executables_are_where_ros2_run_looks(package: str, executable: str, ros_domain_id: int) -> None:
     """``ros2 run PKG EXE`` runs ``<prefix>/lib/PKG/EXE``: it must exist there and be the node."""
     path = REPO / "install" / package / "lib" / package / executable
     assert path.is_file() and os.access(path, os.X_OK), f"{path} missing: run tools/setup.sh"
-    done = subprocess.run([str(path), "--ros-args", "-p", "no_such_parameter:=1", "-r", "__node:=renamed", "-p", "rate_hz:=-1.0",
-                           "-p", "publish_rate_hz:=-1.0"], env=ros_env(ros_domain_id), capture_output=True, text=True, timeout=30,
-                          check=False)  # fmt: skip
+    done = subprocess.run(
+        [str(path), "--ros-args", "-p", "no_such_parameter:=1", "-r", "__node:=renamed", "-p", "rate_hz:=-1.0", "-p", "publish_rate_hz:=-1.0"],
+        env=ros_env(ros_domain_id),
+        capture_output=True,
+        text=True,
+        timeout=30,
+        check=False,
+    )
     assert done.returncode == 2 and f"{executable}: bad parameter:" in done.stderr and "out of range" in done.stderr, done.stderr

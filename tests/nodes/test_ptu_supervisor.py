@@ -61,8 +61,9 @@ def test_supervisor_moves_clamps_survives_an_unplug_and_goes_on(tmp_path: Path) 
     emulator = PtuEmulator(FAST, link_path=link)
     emulator.start()
     reports: list[tuple[int, str]] = []
-    supervisor = PtuSupervisor(PtuDriver(str(link), timeout=0.5, connect=False), reconnect_interval=0.1,
-                               report=lambda level, text: reports.append((level, text)))  # fmt: skip
+    supervisor = PtuSupervisor(
+        PtuDriver(str(link), timeout=0.5, connect=False), reconnect_interval=0.1, report=lambda level, text: reports.append((level, text))
+    )
     try:
         s = _steps_until(supervisor, lambda s: s.connected and s.state is not None and not s.state.moving)
         assert s.limits is not None and s.limits.pan_max == pytest.approx(90.0, abs=0.02)

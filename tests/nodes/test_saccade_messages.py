@@ -27,8 +27,9 @@ def _through_cdr(msg: Saccade) -> Saccade:
 def test_record_survives_message_and_back(kind: int) -> None:
     points = RNG.uniform(-300, 300, (25, 8)).round(2)  # float32 in the message: two decimals survive exactly enough
     record = SaccadeRecord(start=[12.5, -3.25], end=[20.01, 4.5], target=[20.0, 4.5], points=points, stamp=105.25, kind=kind)
-    msg = saccade_msg(record, SIZE, start_stamp=104.5, command_stamp=104.75, predicted_error=1.5, achieved_error=2.25,
-                      success=False, message="lost", frame_id="base")  # fmt: skip
+    msg = saccade_msg(
+        record, SIZE, start_stamp=104.5, command_stamp=104.75, predicted_error=1.5, achieved_error=2.25, success=False, message="lost", frame_id="base"
+    )
     got = saccade_from_message(_through_cdr(msg), SIZE)
     r = got.record
     assert r.kind == kind and r.n_samples == 25 and got.n_vectors == 25

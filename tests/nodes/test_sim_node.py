@@ -28,8 +28,21 @@ RELIABLE_IMAGES = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 
 def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_driver(tmp_path: Path, ros_domain_id: int) -> None:
     link = tmp_path / "ptu"
-    sim = ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={link}", "-p", f"scene:={SCENE}",
-           "-p", "rate_hz:=10.0", "-p", "noise:=false", "-p", "publish_ground_truth:=true"]  # fmt: skip
+    sim = [
+        "-m",
+        "saccade_sim.sim_node",
+        "--ros-args",
+        "-p",
+        f"pty_link:={link}",
+        "-p",
+        f"scene:={SCENE}",
+        "-p",
+        "rate_hz:=10.0",
+        "-p",
+        "noise:=false",
+        "-p",
+        "publish_ground_truth:=true",
+    ]
     driver = ["-m", "saccade_ptu_driver.ptu_driver_node", "--ros-args", "-p", f"port:={link}", "-p", "default_speed_deg_s:=60.0"]
     rig = load_rig("bumblebee_ptu_d46")
     received: dict[str, list[Image]] = {}

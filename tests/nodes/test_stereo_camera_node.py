@@ -27,8 +27,7 @@ CALIBRATION = [REPO / "config" / "camera_info" / f"bumblebee_ptu_d46_{side}.yaml
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def collect_pairs(args: list[str], domain_id: int, pairs: int = 8, cwd: Path | None = None
-                  ) -> tuple[dict[str, list[Image]], dict[str, list[CameraInfo]]]:  # fmt: skip
+def collect_pairs(args: list[str], domain_id: int, pairs: int = 8, cwd: Path | None = None) -> tuple[dict[str, list[Image]], dict[str, list[CameraInfo]]]:
     with node_process([*CAMERA, *args], domain_id, cwd=cwd), client_node("camera_test", domain_id) as (node, executor):
         images = {side: Collector() for side in ("left", "right")}
         infos = {side: Collector() for side in ("left", "right")}
@@ -47,11 +46,26 @@ def by_stamp(messages: list[Image]) -> dict[int, Image]:
 def test_image_folders_give_pairs_with_one_stamp_and_the_calibration(tmp_path: Path, ros_domain_id: int) -> None:
     left_dir, right_dir = write_folders(tmp_path, 4)
     images, infos = collect_pairs(
-        ["-p", "source:=image_folders", "-p", f"left:={left_dir}", "-p", f"right:={right_dir}", "-p", "loop:=true",
-         "-p", "rate_hz:=20.0", "-p", f"left_calibration:={CALIBRATION[0]}", "-p", f"right_calibration:={CALIBRATION[1]}",
-         "-p", "left_frame_id:=cam_l"],
+        [
+            "-p",
+            "source:=image_folders",
+            "-p",
+            f"left:={left_dir}",
+            "-p",
+            f"right:={right_dir}",
+            "-p",
+            "loop:=true",
+            "-p",
+            "rate_hz:=20.0",
+            "-p",
+            f"left_calibration:={CALIBRATION[0]}",
+            "-p",
+            f"right_calibration:={CALIBRATION[1]}",
+            "-p",
+            "left_frame_id:=cam_l",
+        ],
         ros_domain_id,
-    )  # fmt: skip
+    )
     left, right = by_stamp(images["left"]), by_stamp(images["right"])
     common = sorted(set(left) & set(right))
     assert len(common) >= 6 and len(set(left) ^ set(right)) <= 2
@@ -76,22 +90,52 @@ def test_the_config_files_calibrations_are_found_through_the_package_share_from_
     left_dir, right_dir = write_folders(tmp_path, 2)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    _, infos = collect_pairs(["--params-file", str(REPO / "config" / "stereo_camera.yaml"), "-p", "source:=image_folders",
-                              "-p", f"left:={left_dir}", "-p", f"right:={right_dir}", "-p", "loop:=true", "-p", "rate_hz:=20.0"],
-                             ros_domain_id, pairs=2, cwd=elsewhere)  # fmt: skip
+    _, infos = collect_pairs(
+        [
+            "--params-file",
+            str(REPO / "config" / "stereo_camera.yaml"),
+            "-p",
+            "source:=image_folders",
+            "-p",
+            f"left:={left_dir}",
+            "-p",
+            f"right:={right_dir}",
+            "-p",
+            "loop:=true",
+            "-p",
+            "rate_hz:=20.0",
+        ],
+        ros_domain_id,
+        pairs=2,
+        cwd=elsewhere,
+    )
     for side, path in zip(("left", "right"), CALIBRATION, strict=True):
         assert list(infos[side][-1].k) == list(load_calibration(path).k) and infos[side][-1].k[0] > 0
 
 
 def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:
-    frames = {side: [np.dstack([pattern(i, s), np.full((48, 64), 100, np.uint8), np.full((48, 64), 200, np.uint8)]) for i in range(5)]
-              for s, side in enumerate(("left", "right"))}  # fmt: skip  # BGR: blue tells index and side
+    frames = {
+        side: [np.dstack([pattern(i, s), np.full((48, 64), 100, np.uint8), np.full((48, 64), 200, np.uint8)]) for i in range(5)]
+        for s, side in enumerate(("left", "right"))
+    }  # BGR: blue tells index and side
     videos = {side: write_video(tmp_path / f"{side}.avi", frames[side]) for side in frames}
     images, infos = collect_pairs(
-        ["-p", "source:=video_files", "-p", f"left:={videos['left']}", "-p", f"right:={videos['right']}",
-         "-p", "loop:=true", "-p", "rate_hz:=20.0", "-p", "encoding:=rgb8"],
+        [
+            "-p",
+            "source:=video_files",
+            "-p",
+            f"left:={videos['left']}",
+            "-p",
+            f"right:={videos['right']}",
+            "-p",
+            "loop:=true",
+            "-p",
+            "rate_hz:=20.0",
+            "-p",
+            "encoding:=rgb8",
+        ],
         ros_domain_id,
-    )  # fmt: skip
+    )
     left, right = by_stamp(images["left"]), by_stamp(images["right"])
     common = sorted(set(left) & set(right))
     assert len(common) >= 6
@@ -108,8 +152,22 @@ def test_video_files_in_rgb8(tmp_path: Path, ros_domain_id: int) -> None:
 
 def test_on_request_a_pair_is_published_only_when_asked_and_compressed_too(tmp_path: Path, ros_domain_id: int) -> None:
     left_dir, right_dir = write_folders(tmp_path, 4)
-    args = ["-p", "source:=image_folders", "-p", f"left:={left_dir}", "-p", f"right:={right_dir}", "-p", "loop:=true",
-            "-p", "rate_hz:=20.0", "-p", "capture_mode:=on_request", "-p", "compressed_format:=png"]  # fmt: skip
+    args = [
+        "-p",
+        "source:=image_folders",
+        "-p",
+        f"left:={left_dir}",
+        "-p",
+        f"right:={right_dir}",
+        "-p",
+        "loop:=true",
+        "-p",
+        "rate_hz:=20.0",
+        "-p",
+        "capture_mode:=on_request",
+        "-p",
+        "compressed_format:=png",
+    ]
     with node_process([*CAMERA, *args], ros_domain_id), client_node("camera_test", ros_domain_id) as (node, executor):
         raw, packed = Collector(), Collector()
         node.create_subscription(Image, "stereo/left/image_raw", raw, RELIABLE)

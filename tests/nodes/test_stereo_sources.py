@@ -158,12 +158,19 @@ def test_reopening_source_counts_drops_and_backs_off_exponentially() -> None:
 
 
 def test_calibration_yaml_round_trip_in_camera_calibration_format(tmp_path: Path) -> None:
-    cal = CameraCalibration.from_pinhole(640, 480, 461.8, 460.9, 322.7, 236.1, (-0.28, 0.08, 0.0006, -0.0004, 0.0),
-                                         camera_name="left", tx=-55.4)  # fmt: skip
+    cal = CameraCalibration.from_pinhole(640, 480, 461.8, 460.9, 322.7, 236.1, (-0.28, 0.08, 0.0006, -0.0004, 0.0), camera_name="left", tx=-55.4)
     path = save_calibration(cal, tmp_path / "left.yaml")
     data = yaml.safe_load(path.read_text())
-    assert list(data) == ["image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
-                          "distortion_coefficients", "rectification_matrix", "projection_matrix"]  # fmt: skip
+    assert list(data) == [
+        "image_width",
+        "image_height",
+        "camera_name",
+        "camera_matrix",
+        "distortion_model",
+        "distortion_coefficients",
+        "rectification_matrix",
+        "projection_matrix",
+    ]
     assert data["camera_matrix"] == {"rows": 3, "cols": 3, "data": [461.8, 0.0, 322.7, 0.0, 460.9, 236.1, 0.0, 0.0, 1.0]}
     assert data["projection_matrix"]["data"][3] == -55.4
     assert load_calibration(path) == cal

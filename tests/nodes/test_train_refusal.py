@@ -33,8 +33,9 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 def _explored(n_saccades: int) -> SampleSet:
     head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=21)
     records: list[SaccadeRecord] = []
-    explore(head, n_saccades, ExplorationPlanner(head.limits, random_state=21), match_options=MatchOptions(ratio=0.6),
-            on_saccade=lambda s: records.append(s.record))  # fmt: skip
+    explore(
+        head, n_saccades, ExplorationPlanner(head.limits, random_state=21), match_options=MatchOptions(ratio=0.6), on_saccade=lambda s: records.append(s.record)
+    )
     return SampleSet(records, SampleSetMetadata(image_size=head.image_size))
 
 
@@ -73,10 +74,10 @@ def test_the_train_service_refuses_a_corrupted_set_and_keeps_the_model(samples: 
     _write(samples, tmp_path / "explore.samples")
     _write(_shuffled(samples, 2), tmp_path / "corrupted.samples")
     model = tmp_path / "forward.model"
-    learner = NodeSpec("learner", "saccade_learner.learner_node", config_dir() / "learner.yaml",
-                       {"dataset": str(tmp_path / "explore.samples"), "model_path": str(model)})  # fmt: skip
-    with Graph([learner], env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, \
-            client_node("train_test", ros_domain_id) as (node, executor):  # fmt: skip
+    learner = NodeSpec(
+        "learner", "saccade_learner.learner_node", config_dir() / "learner.yaml", {"dataset": str(tmp_path / "explore.samples"), "model_path": str(model)}
+    )
+    with Graph([learner], env=ros_env(ros_domain_id), log_dir=tmp_path / "logs") as graph, client_node("train_test", ros_domain_id) as (node, executor):
         train = node.create_client(Train, "learner/train")
         assert spin_until(executor, train.service_is_ready, 60.0), f"no learner; exited: {graph.failed()}"
 

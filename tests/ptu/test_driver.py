@@ -21,9 +21,17 @@ DEG = FAST.pan_resolution / 3600  # degrees per position of the FAST unit
 def test_connect_reads_limits_and_resolution_from_the_unit(link: str) -> None:
     # an unusual unit (half-step, the manual's limits): nothing may be hard-coded
     config = dataclasses.replace(
-        FAST, pan_min=-3090, pan_max=3090, tilt_min=-907, tilt_max=604,
-        pan_resolution=185.1428, tilt_resolution=92.5714, max_speed=2902, min_speed=31, speed=1000,
-    )  # fmt: skip
+        FAST,
+        pan_min=-3090,
+        pan_max=3090,
+        tilt_min=-907,
+        tilt_max=604,
+        pan_resolution=185.1428,
+        tilt_resolution=92.5714,
+        max_speed=2902,
+        min_speed=31,
+        speed=1000,
+    )
     with PtuEmulator(config, link_path=link) as emu, PtuDriver(emu.port, timeout=0.5) as drv:
         res = drv.resolution
         assert (res.pan_arcsec, res.tilt_arcsec) == (185.1428, 92.5714)
@@ -85,7 +93,7 @@ def test_out_of_limit_targets_raise_before_anything_is_sent(driver: PtuDriver, e
     sent = emulator.commands_received
     with pytest.raises(
         PtuLimitError, match=r"pan target \+95\.0000 deg \(7389 positions\) is beyond the unit's maximum \+90\.0000 deg \(7000 positions, PX\)"
-    ) as info:  # noqa: E501
+    ) as info:
         driver.move_to(95.0, 0.0)
     assert (info.value.axis, info.value.value, info.value.limit) == ("pan", 95.0, pytest.approx(90.0, abs=1e-3))
     with pytest.raises(PtuLimitError, match=r"tilt target -50\.0000 deg .* minimum -46\.99"):
@@ -96,7 +104,7 @@ def test_out_of_limit_targets_raise_before_anything_is_sent(driver: PtuDriver, e
         driver.move_to(math.nan, 0.0)
     with pytest.raises(
         PtuLimitError, match=r"pan speed 0 deg/s \(0 positions/s\) is outside the unit's bounds: its minimum is 1\.594 deg/s \(124 positions/s, PL\)"
-    ):  # noqa: E501
+    ):
         driver.set_speed(0.0, None)
     with pytest.raises(PtuLimitError, match=r"tilt speed 900 deg/s .* maximum is 514\.3 deg/s \(40000 positions/s, TU"):
         driver.move_to(1.0, 1.0, speed=(None, 900.0))

@@ -19,9 +19,20 @@ from saccade_sim.ptu_emulator import EmulatorConfig, PtuEmulator
 
 # The manual's example unit (half-step): limits -3090..3090 / -907..604, max speed 2902, min 31.
 MANUAL = EmulatorConfig(
-    pan_min=-3090, pan_max=3090, tilt_min=-907, tilt_max=604, pan_resolution=185.1428, tilt_resolution=185.1428,
-    max_speed=2902, min_speed=31, speed=1000, base_speed=100, accel=2000, baudrate=None, reset_duration=0.3,
-)  # fmt: skip
+    pan_min=-3090,
+    pan_max=3090,
+    tilt_min=-907,
+    tilt_max=604,
+    pan_resolution=185.1428,
+    tilt_resolution=185.1428,
+    max_speed=2902,
+    min_speed=31,
+    speed=1000,
+    base_speed=100,
+    accel=2000,
+    baudrate=None,
+    reset_duration=0.3,
+)
 
 
 @pytest.fixture
@@ -46,8 +57,12 @@ def test_power_up_echo_and_verbose_then_terse(manual: tuple[PtuEmulator, RawPort
     assert port.ask("PN PX TN TX PR TR ", 6) == ["* -3090", "* 3090", "* -907", "* 604", "* 185.1428", "* 185.1428"]
     assert port.ask("PU PL PS PA PB PO ", 6) == ["* 2902", "* 31", "* 1000", "* 2000", "* 100", "* 0"]
     # the mode queries answer their sentence in terse feedback too (the manual: F * ASCII terse mode)
-    assert port.ask("E F L C ", 4) == ["* Echoing OFF", "* ASCII terse mode", "* Limit bounds are ENABLED (soft limits enabled)",
-                                       "* independent (default) speed control mode"]  # fmt: skip
+    assert port.ask("E F L C ", 4) == [
+        "* Echoing OFF",
+        "* ASCII terse mode",
+        "* Limit bounds are ENABLED (soft limits enabled)",
+        "* independent (default) speed control mode",
+    ]
     assert port.ask("pp\rtP\r", 2) == ["* 0", "* 0"]  # case-insensitive, CR ends a command too
     assert port.ask("V ") == ["* Pan-Tilt Controller v2.14.0, (C)2006 Directed Perception, Inc., All Rights Reserved"]
     assert port.ask("EE PP ", 2) == ["*", "PP * 0"]  # EE itself is typed with echo still off
@@ -58,21 +73,28 @@ def test_verbose_replies_are_the_units_sentences(manual: tuple[PtuEmulator, RawP
     _, port = manual
     assert port.ask("PR ") == ["PR * 185.1428 seconds arc per position"]  # ARIA and MRPT read the number first
     assert port.ask("TR E F L C ", 5) == [
-        "TR * 185.1428 seconds arc per position", "E * Echoing ON", "F * ASCII verbose mode",
-        "L * Limit bounds are ENABLED (soft limits enabled)", "C * independent (default) speed control mode",
-    ]  # fmt: skip
-    assert port.ask("PN PX TN TX ", 4) == ["PN * Minimum Pan position is -3090", "PX * Maximum Pan position is 3090",
-                                          "TN * Minimum Tilt position is -907", "TX * Maximum Tilt position is 604"]  # fmt: skip
+        "TR * 185.1428 seconds arc per position",
+        "E * Echoing ON",
+        "F * ASCII verbose mode",
+        "L * Limit bounds are ENABLED (soft limits enabled)",
+        "C * independent (default) speed control mode",
+    ]
+    assert port.ask("PN PX TN TX ", 4) == [
+        "PN * Minimum Pan position is -3090",
+        "PX * Maximum Pan position is 3090",
+        "TN * Minimum Tilt position is -907",
+        "TX * Maximum Tilt position is 604",
+    ]
     assert port.ask("PU PL TS TA PB ", 5) == [
-        "PU * Maximum Pan speed is 2902 positions/sec", "PL * Minimum Pan speed is 31 positions/sec",
-        "TS * Target Tilt speed is 1000 positions/sec", "TA * Tilt acceleration is 2000 positions/sec^2",
+        "PU * Maximum Pan speed is 2902 positions/sec",
+        "PL * Minimum Pan speed is 31 positions/sec",
+        "TS * Target Tilt speed is 1000 positions/sec",
+        "TA * Tilt acceleration is 2000 positions/sec^2",
         "PB * Current Pan base speed is 100 positions/sec",
-    ]  # fmt: skip
+    ]
     # PO answers where the axis is going, PP where it is
-    assert port.ask("PP500 PO TO PP ", 4) == ["PP500 *", "PO * Target Pan position is 500", "TO * Target Tilt position is 0",
-                                             "PP * Current Pan position is 0"]  # fmt: skip
-    assert port.ask("LD L ED E ", 4) == ["LD *", "L * Limit bounds are DISABLED (hard limits only: use care)", "ED *",
-                                        "* Echoing OFF"]  # fmt: skip
+    assert port.ask("PP500 PO TO PP ", 4) == ["PP500 *", "PO * Target Pan position is 500", "TO * Target Tilt position is 0", "PP * Current Pan position is 0"]
+    assert port.ask("LD L ED E ", 4) == ["LD *", "L * Limit bounds are DISABLED (hard limits only: use care)", "ED *", "* Echoing OFF"]
 
 
 def test_errors_in_the_units_words(manual: tuple[PtuEmulator, RawPort]) -> None:
@@ -90,8 +112,12 @@ def test_errors_in_the_units_words(manual: tuple[PtuEmulator, RawPort]) -> None:
         "! Motor speed cannot be less than 31 pos/sec",
     ]
     assert port.ask("POS XYZ PP1.5 PR5 W ", 5) == [
-        "! Illegal argument", "! Illegal Command", "! Illegal argument", "! Illegal argument", "! Illegal Command",
-    ]  # fmt: skip
+        "! Illegal argument",
+        "! Illegal Command",
+        "! Illegal argument",
+        "! Illegal argument",
+        "! Illegal Command",
+    ]
     assert port.ask("PO3000 PO200 ", 2) == ["*", "! Maximum allowable Pan position is 3090"]  # offsets add up
 
 
@@ -186,8 +212,15 @@ def test_defaults_save_restore_factory(manual: tuple[PtuEmulator, RawPort]) -> N
     _, port = manual
     port.ask("ED FT ", 2)
     assert port.ask("PS2000 DS PS700 PS DR PS DF PS ", 8) == [
-        "*", "*", "*", "* 700", "*", "* 2000", "*", "PS * Target Pan speed is 1000 positions/sec",
-    ]  # fmt: skip
+        "*",
+        "*",
+        "*",
+        "* 700",
+        "*",
+        "* 2000",
+        "*",
+        "PS * Target Pan speed is 1000 positions/sec",
+    ]
     # factory defaults bring echo and verbose feedback back
     assert port.ask("PP ") == ["PP * Current Pan position is 0"]
 
@@ -203,8 +236,12 @@ def test_reset_runs_to_the_limits_and_back_in_real_time() -> None:
         extremes = [0.0, 0.0, 0.0, 0.0]
         while not port.serial.in_waiting and time.monotonic() - t0 < 3.0:
             s = emu.state()
-            extremes = [min(extremes[0], s.pan_positions), max(extremes[1], s.pan_positions),
-                        min(extremes[2], s.tilt_positions), max(extremes[3], s.tilt_positions)]  # fmt: skip
+            extremes = [
+                min(extremes[0], s.pan_positions),
+                max(extremes[1], s.pan_positions),
+                min(extremes[2], s.tilt_positions),
+                max(extremes[3], s.tilt_positions),
+            ]
             time.sleep(0.002)
         assert port.lines(2) == ["!T!T!P!P*", "* 0"]
         elapsed = time.monotonic() - t0

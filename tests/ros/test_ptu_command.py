@@ -28,18 +28,21 @@ def test_by_order_by_name_and_with_speeds_in_degrees() -> None:
     assert command_deg(built, NAMES) == JointCommand(pytest.approx(math.degrees(0.1)), None, pytest.approx(math.degrees(0.2)), None)
 
 
-@pytest.mark.parametrize(("msg", "words"), [
-    (JointState(position=[0.1]), r"without joint names position must be \[pan, tilt\] \(2 values\), got 1"),
-    (JointState(position=[0.1, 0.2, 0.3]), r"\(2 values\), got 3"),
-    (JointState(name=["elbow"], position=[0.1]), "'elbow'"),
-    (JointState(name=["ptu_pan", "elbow"], position=[0.1, 0.2]), "'elbow'"),  # another group: refused, not half-read
-    (JointState(name=["ptu_pan", "ptu_pan"], position=[0.1, 0.2]), "distinct"),
-    (JointState(name=["ptu_pan"], position=[0.1, 0.2]), "1 joint names but 2 positions"),
-    (JointState(position=[0.1, 0.2], velocity=[1.0]), "one value per position"),
-    (JointState(position=[math.nan, 0.2]), r"ptu_pan position \(rad\) must be finite, got nan"),
-    (JointState(name=["ptu_tilt"], position=[math.inf]), r"ptu_tilt position \(rad\) must be finite, got inf"),
-    (JointState(position=[0.1, 0.2], velocity=[0.0, -math.inf]), r"ptu_tilt velocity \(rad/s\) must be finite, got -inf"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("msg", "words"),
+    [
+        (JointState(position=[0.1]), r"without joint names position must be \[pan, tilt\] \(2 values\), got 1"),
+        (JointState(position=[0.1, 0.2, 0.3]), r"\(2 values\), got 3"),
+        (JointState(name=["elbow"], position=[0.1]), "'elbow'"),
+        (JointState(name=["ptu_pan", "elbow"], position=[0.1, 0.2]), "'elbow'"),  # another group: refused, not half-read
+        (JointState(name=["ptu_pan", "ptu_pan"], position=[0.1, 0.2]), "distinct"),
+        (JointState(name=["ptu_pan"], position=[0.1, 0.2]), "1 joint names but 2 positions"),
+        (JointState(position=[0.1, 0.2], velocity=[1.0]), "one value per position"),
+        (JointState(position=[math.nan, 0.2]), r"ptu_pan position \(rad\) must be finite, got nan"),
+        (JointState(name=["ptu_tilt"], position=[math.inf]), r"ptu_tilt position \(rad\) must be finite, got inf"),
+        (JointState(position=[0.1, 0.2], velocity=[0.0, -math.inf]), r"ptu_tilt velocity \(rad/s\) must be finite, got -inf"),
+    ],
+)
 def test_a_message_that_does_not_fit_is_refused_naming_the_problem(msg: JointState, words: str) -> None:
     with pytest.raises(ValueError, match=words):
         command_deg(msg, NAMES)

@@ -55,10 +55,15 @@ def test_a_file_to_write_lies_in_an_existing_directory_ends_in_the_suffix_and_is
     reserved = (model, data / "forward.model.previous", data / "mine.samples")
     assert writable_path(data, "run2.samples", suffix=".samples", reserved=reserved) == (data / "run2.samples").resolve()
     assert writable_path(data, str(data / "runs" / "a.samples"), suffix=".samples") == (data / "runs" / "a.samples").resolve()
-    for bad, words in (("new/deeper/x.samples", "a request creates no directories"), ("notes.txt", "must end with '.samples'"),
-                       (".hidden.samples", "not start with a dot"), (".samples", "must end with"),
-                       ("forward.model", "one of the node.s own files"), ("mine.samples", "one of the node.s own files"),
-                       ("../x.samples", "outside the data directory")):  # fmt: skip
+    for bad, words in (
+        ("new/deeper/x.samples", "a request creates no directories"),
+        ("notes.txt", "must end with '.samples'"),
+        (".hidden.samples", "not start with a dot"),
+        (".samples", "must end with"),
+        ("forward.model", "one of the node.s own files"),
+        ("mine.samples", "one of the node.s own files"),
+        ("../x.samples", "outside the data directory"),
+    ):
         with pytest.raises(PathRefused, match=words):
             writable_path(data, bad, suffix=".samples", reserved=reserved)
     assert not (data / "new").exists()

@@ -40,8 +40,21 @@ def _centroid(image: np.ndarray, near: np.ndarray, radius: int = 9) -> np.ndarra
 
 @pytest.mark.parametrize("state", [(0.0, 0.0), (7.3, -4.1)])
 def test_rendered_dots_appear_where_the_ground_truth_projects_them(rig: Rig, state: tuple[float, float]) -> None:
-    pixels = np.array([[320.0, 240.0], [40.0, 35.0], [600.0, 40.0], [35.0, 445.0], [605.0, 440.0], [320.0, 25.0], [20.0, 240.0],
-                       [100.0, 80.0], [540.0, 80.0], [100.0, 400.0], [540.0, 400.0]])  # fmt: skip
+    pixels = np.array(
+        [
+            [320.0, 240.0],
+            [40.0, 35.0],
+            [600.0, 40.0],
+            [35.0, 445.0],
+            [605.0, 440.0],
+            [320.0, 25.0],
+            [20.0, 240.0],
+            [100.0, 80.0],
+            [540.0, 80.0],
+            [100.0, 400.0],
+            [540.0, 400.0],
+        ]
+    )
     scene, centres = _dot_scene(rig, pixels, state)
     renderer, truth = Renderer(rig, scene), GroundTruth(rig, scene)
     for camera in (0, 1):

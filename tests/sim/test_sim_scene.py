@@ -31,11 +31,29 @@ def test_both_scenes_load(lab: Scene, lab_near: Scene) -> None:
 
 
 def test_rectangle_frame_conventions() -> None:
-    scene = Scene.from_dict(_scene([
-        WALL,
-        {"name": "left", "type": "rectangle", "position_m": [0.0, 3.0, 0.0], "rotation_deg": {"yaw": 90}, "size_m": [1, 1], "texture": {"type": "noise"}},
-        {"name": "floor", "type": "rectangle", "position_m": [0.0, 0.0, -1.0], "rotation_deg": {"pitch": 90}, "size_m": [1, 1], "texture": {"type": "noise"}},
-    ]))  # fmt: skip
+    scene = Scene.from_dict(
+        _scene(
+            [
+                WALL,
+                {
+                    "name": "left",
+                    "type": "rectangle",
+                    "position_m": [0.0, 3.0, 0.0],
+                    "rotation_deg": {"yaw": 90},
+                    "size_m": [1, 1],
+                    "texture": {"type": "noise"},
+                },
+                {
+                    "name": "floor",
+                    "type": "rectangle",
+                    "position_m": [0.0, 0.0, -1.0],
+                    "rotation_deg": {"pitch": 90},
+                    "size_m": [1, 1],
+                    "texture": {"type": "noise"},
+                },
+            ]
+        )
+    )
     wall, left, floor = scene.rectangles
     np.testing.assert_allclose(wall.normal, [-1.0, 0.0, 0.0], atol=1e-12)  # faces a viewer at the origin
     np.testing.assert_allclose(wall.u_axis, [0.0, -1.0, 0.0], atol=1e-12)  # texture columns to the viewer's right
@@ -47,8 +65,21 @@ def test_rectangle_frame_conventions() -> None:
 
 def test_box_is_six_outward_one_sided_faces() -> None:
     size = [0.4, 0.6, 0.8]
-    scene = Scene.from_dict(_scene([{"name": "b", "type": "box", "position_m": [1.0, 2.0, 3.0], "rotation_deg": {"yaw": 30, "pitch": 10},
-                                     "size_m": size, "texture": {"type": "clutter", "seed": 5}, "faces": {"top": {"type": "photo", "image": "coins"}}}]))  # fmt: skip
+    scene = Scene.from_dict(
+        _scene(
+            [
+                {
+                    "name": "b",
+                    "type": "box",
+                    "position_m": [1.0, 2.0, 3.0],
+                    "rotation_deg": {"yaw": 30, "pitch": 10},
+                    "size_m": size,
+                    "texture": {"type": "clutter", "seed": 5},
+                    "faces": {"top": {"type": "photo", "image": "coins"}},
+                }
+            ]
+        )
+    )
     faces = scene.rectangles
     assert [f.name for f in faces] == [f"b.{name}" for name in BOX_FACES]
     centre = np.array([1.0, 2.0, 3.0])

@@ -51,11 +51,13 @@ def test_a_20_degree_saccade_gives_at_least_50_consistent_mutual_matches(request
         points = truth.backproject(0, vectors.left_before, start, centred=True)
         left_after, right_after = truth.project(points, end, centred=True)
         right_before = truth.project_camera(1, points, start, centred=True)
-        errors = np.stack([
-            np.linalg.norm(left_after - vectors.left_after, axis=1),
-            np.linalg.norm(right_after - vectors.right_after, axis=1),
-            np.linalg.norm(right_before - vectors.right_before, axis=1),
-        ])  # fmt: skip
+        errors = np.stack(
+            [
+                np.linalg.norm(left_after - vectors.left_after, axis=1),
+                np.linalg.norm(right_after - vectors.right_after, axis=1),
+                np.linalg.norm(right_before - vectors.right_before, axis=1),
+            ]
+        )
         good = np.all(errors < 2.0, axis=0)
         assert good.mean() > 0.85, (scene_name, start, good.mean())
         assert np.median(errors[:, good]) < 0.5

@@ -73,6 +73,7 @@ def test_true_matches_are_static_points_where_they_project(tmp_path: Path) -> No
     assert verdict.mean() > 0.6 and not verdict[kinds == Seen.HEAD_FIXED].any() and (kinds == Seen.HEAD_FIXED).any()
     moved = truth.true_matches(0, pixels, after + [4.0, 0.0], before_state, after_state, time_before=time_before, time_after=time_after)
     assert not moved.any()  # 4 px off the true projection: a false match
-    centred = truth.true_matches(0, pixels - [319.5, 239.5], after - [319.5, 239.5], before_state, after_state,
-                                 time_before=time_before, time_after=time_after, centred=True)  # fmt: skip
+    centred = truth.true_matches(
+        0, pixels - [319.5, 239.5], after - [319.5, 239.5], before_state, after_state, time_before=time_before, time_after=time_after, centred=True
+    )
     assert np.array_equal(centred, verdict)

@@ -58,8 +58,9 @@ def test_generated_parts_cover_a_modest_part_of_the_view(rig: Rig, lab: Scene, l
 def test_a_rig_file_may_list_its_own_parts(tmp_path: Path, lab: Scene) -> None:
     data = yaml.safe_load((REPO / "config" / "rigs" / "bumblebee_ptu_d46.yaml").read_text())
     data["name"] = "with_cable"
-    data["head_fixed"] = [{"name": "strap", "type": "rectangle", "position_m": [0.12, 0.03, 0.061], "size_m": [0.01, 0.2],
-                           "texture": {"type": "uniform", "level": 20}}]  # fmt: skip
+    data["head_fixed"] = [
+        {"name": "strap", "type": "rectangle", "position_m": [0.12, 0.03, 0.061], "size_m": [0.01, 0.2], "texture": {"type": "uniform", "level": 20}}
+    ]
     path = tmp_path / "rig.yaml"
     path.write_text(yaml.safe_dump(data))
     rig = load_rig(path)

@@ -47,8 +47,13 @@ def _edge_columns(image: np.ndarray, rows: slice) -> float:
 
 def test_rolling_shutter_skews_a_vertical_edge_during_a_pan(rig: Rig) -> None:
     # a dark panel whose right edge is a vertical line straight ahead of the left camera, on a bright wall
-    panel = {"name": "panel", "type": "rectangle", "position_m": [2.99, 0.06 + 1.0, 0.06], "size_m": [2.0, 4.0],
-             "texture": {"type": "uniform", "level": 40, "texels_per_m": 5}}  # fmt: skip
+    panel = {
+        "name": "panel",
+        "type": "rectangle",
+        "position_m": [2.99, 0.06 + 1.0, 0.06],
+        "size_m": [2.0, 4.0],
+        "texture": {"type": "uniform", "level": 40, "texels_per_m": 5},
+    }
     renderer = Renderer(rig, wall_scene(level=200.0, extra=[panel]))
     world = load_world("rolling_shutter")
     readout = world.rolling_shutter.readout_s  # type: ignore[union-attr]

@@ -27,8 +27,15 @@ GRID = np.stack(np.meshgrid(np.arange(4, 640, 8), np.arange(4, 480, 8)), axis=-1
 def test_a_path_goes_back_and_forth_facing_its_way() -> None:
     motion = PathMotion(((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 1.0, 0.0)), speed_m_s=1.0, pause_s=0.5)
     assert motion.length_m == pytest.approx(3.0) and motion.period_s == pytest.approx(7.0)
-    for t, where, yaw in ((0.5, (0.5, 0.0), 0.0), (2.5, (2.0, 0.5), 90.0), (3.2, (2.0, 1.0), 90.0), (4.0, (2.0, 0.5), -90.0),
-                          (5.5, (1.0, 0.0), 180.0), (6.8, (0.0, 0.0), 180.0), (7.5, (0.5, 0.0), 0.0)):  # fmt: skip
+    for t, where, yaw in (
+        (0.5, (0.5, 0.0), 0.0),
+        (2.5, (2.0, 0.5), 90.0),
+        (3.2, (2.0, 1.0), 90.0),
+        (4.0, (2.0, 0.5), -90.0),
+        (5.5, (1.0, 0.0), 180.0),
+        (6.8, (0.0, 0.0), 180.0),
+        (7.5, (0.5, 0.0), 0.0),
+    ):
         pose = motion.pose(t)
         assert pose.translation[:2] == pytest.approx(where, abs=1e-9), t
         heading = math.degrees(math.atan2(pose.rotation[1, 0], pose.rotation[0, 0]))
@@ -47,15 +54,32 @@ def test_a_door_dwells_closed_and_open() -> None:
     assert door.pose(6.0).rotation[:, 0] == pytest.approx([math.cos(math.radians(-170)), math.sin(math.radians(-170)), 0.0])
 
 
-WALKER = {"name": "walker", "kind": "person", "type": "box", "size_m": [0.3, 0.5, 1.7], "texture": {"type": "collage"},
-          "path": {"waypoints_m": [[2.0, -1.5, -0.25], [2.0, 1.5, -0.25]], "speed_m_s": 1.2}}  # fmt: skip
-DOOR = {"name": "exit", "kind": "door", "type": "rectangle", "size_m": [0.9, 2.0], "texture": {"type": "noise"},
-        "hinge": {"position_m": [3.0, -0.5, -0.1], "yaw_deg": [0.0, -80.0], "period_s": 6.0}}  # fmt: skip
+WALKER = {
+    "name": "walker",
+    "kind": "person",
+    "type": "box",
+    "size_m": [0.3, 0.5, 1.7],
+    "texture": {"type": "collage"},
+    "path": {"waypoints_m": [[2.0, -1.5, -0.25], [2.0, 1.5, -0.25]], "speed_m_s": 1.2},
+}
+DOOR = {
+    "name": "exit",
+    "kind": "door",
+    "type": "rectangle",
+    "size_m": [0.9, 2.0],
+    "texture": {"type": "noise"},
+    "hinge": {"position_m": [3.0, -0.5, -0.1], "yaw_deg": [0.0, -80.0], "period_s": 6.0},
+}
 
 
 def test_scene_files_define_movers() -> None:
-    scene = Scene.from_dict({"name": "s", "surfaces": [{"name": "w", "type": "rectangle", "position_m": [4, 0, 0], "size_m": [8, 4],
-                                                         "texture": {"type": "noise"}}], "movers": [WALKER, DOOR]})  # fmt: skip
+    scene = Scene.from_dict(
+        {
+            "name": "s",
+            "surfaces": [{"name": "w", "type": "rectangle", "position_m": [4, 0, 0], "size_m": [8, 4], "texture": {"type": "noise"}}],
+            "movers": [WALKER, DOOR],
+        }
+    )
     walker, door = scene.movers
     assert isinstance(walker, Mover) and walker.kind == "person" and len(walker.surfaces) == 6
     assert walker.rectangles(0.0)[0].name == "mover:walker.front"

@@ -33,8 +33,20 @@ def _ns(msg: Any) -> int:
 
 
 def _sim(link: Path, *extra: str) -> list[str]:
-    return ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={link}", "-p", "publish_ground_truth:=true",
-            "-p", f"world:={WORLD}", "-p", "world_overrides:='{frame_drops: {probability: 0.3}}'", *extra]  # fmt: skip
+    return [
+        "-m",
+        "saccade_sim.sim_node",
+        "--ros-args",
+        "-p",
+        f"pty_link:={link}",
+        "-p",
+        "publish_ground_truth:=true",
+        "-p",
+        f"world:={WORLD}",
+        "-p",
+        "world_overrides:='{frame_drops: {probability: 0.3}}'",
+        *extra,
+    ]
 
 
 @pytest.mark.ros

@@ -65,8 +65,7 @@ def test_auto_exposure_runs_each_camera_on_its_own(rig: Rig, lab: Scene, lab_ren
 
 
 def test_auto_exposure_follows_a_light_switch_with_its_lag(rig: Rig, lab: Scene, lab_renderer: Renderer) -> None:
-    world = override_world(load_world("auto_exposure,scene_change"), {"scene_change": {"fraction": 0.0, "light_factor": 0.5},
-                                                                      "auto_exposure": {"drift": 0.0}})  # fmt: skip
+    world = override_world(load_world("auto_exposure,scene_change"), {"scene_change": {"fraction": 0.0, "light_factor": 0.5}, "auto_exposure": {"drift": 0.0}})
     head = SimulatedHead(rig, lab, seed=3, world=world, renderer=lab_renderer)
     head.move_to(-20.0, 0.0)
     head.clock += 5.0

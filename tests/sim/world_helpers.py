@@ -11,8 +11,13 @@ from saccade_sim.scene import Scene
 
 def wall_scene(level: float = 128.0, distance: float = 3.0, extra: list[dict[str, Any]] | None = None) -> Scene:
     """A uniform grey wall filling the view ``distance`` m ahead (and ``extra`` surfaces)."""
-    wall = {"name": "wall", "type": "rectangle", "position_m": [distance, 0.0, 0.0], "size_m": [14.0, 10.0],
-            "texture": {"type": "uniform", "level": level, "texels_per_m": 5}}  # fmt: skip
+    wall = {
+        "name": "wall",
+        "type": "rectangle",
+        "position_m": [distance, 0.0, 0.0],
+        "size_m": [14.0, 10.0],
+        "texture": {"type": "uniform", "level": level, "texels_per_m": 5},
+    }
     return Scene.from_dict({"name": "wall", "surfaces": [wall, *(extra or [])]})
 
 

@@ -165,8 +165,7 @@ def indexed_messages(
     """The messages of the indexed chunks of ``f`` on ``channels`` (all: ``None``) with ``start_ns <= log time < end_ns``,
     in log-time order across chunks (file order within equal times). A chunk that fails its CRC or does not decompress
     goes to ``damaged(chunk_index, reason)`` and the reading goes on."""
-    chunks = sorted((c for c in chunk_indexes if _chunk_wanted(c, channels, start_ns, end_ns)),
-                    key=lambda c: (c.message_start_time, c.chunk_start_offset))  # fmt: skip
+    chunks = sorted((c for c in chunk_indexes if _chunk_wanted(c, channels, start_ns, end_ns)), key=lambda c: (c.message_start_time, c.chunk_start_offset))
     pending: list[tuple[int, int, int, Message]] = []  # (log time, chunk offset, index in chunk, message)
     opened = 0
     while opened < len(chunks) or pending:

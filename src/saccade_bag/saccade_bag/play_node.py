@@ -256,11 +256,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(ours[1:])
     try:
         options = PlayOptions(
-            rate=args.rate, start_offset=args.start_offset, loop=args.loop,
+            rate=args.rate,
+            start_offset=args.start_offset,
+            loop=args.loop,
             topics=None if args.topics is None else tuple(t if t.startswith("/") else f"/{t}" for t in args.topics),
-            exclude=tuple(t if t.startswith("/") else f"/{t}" for t in args.exclude), remaps=parse_remaps(args.remap),
-            clock_hz=args.clock, delay=args.delay, wait_for_subscribers=args.wait_for_subscribers, decompress=args.decompress,
-        )  # fmt: skip
+            exclude=tuple(t if t.startswith("/") else f"/{t}" for t in args.exclude),
+            remaps=parse_remaps(args.remap),
+            clock_hz=args.clock,
+            delay=args.delay,
+            wait_for_subscribers=args.wait_for_subscribers,
+            decompress=args.decompress,
+        )
         with warnings.catch_warnings():
             warnings.simplefilter("always", TruncatedBagWarning)
             warnings.showwarning = _show_warning

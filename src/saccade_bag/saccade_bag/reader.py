@@ -395,9 +395,13 @@ class BagReader:
         if channel is None:
             return None
         return BagMessage(
-            topic=channel.topic, type=self._topics[channel.topic].type, log_time_ns=record.log_time,
-            publish_time_ns=record.publish_time, data=record.data, sequence=record.sequence,
-        )  # fmt: skip
+            topic=channel.topic,
+            type=self._topics[channel.topic].type,
+            log_time_ns=record.log_time,
+            publish_time_ns=record.publish_time,
+            data=record.data,
+            sequence=record.sequence,
+        )
 
     def _indexed_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
         with open(info.path, "rb") as f:
@@ -414,7 +418,7 @@ class BagReader:
                     yield message
 
     def _sqlite_messages(self, info: _FileInfo, wanted: set[str] | None, start_ns: int | None, end_ns: int | None) -> Iterator[BagMessage]:
-        from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it
+        from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it  # noqa: PLC0415
 
         try:
             with Reader(info.path) as reader:
@@ -422,8 +426,14 @@ class BagReader:
                 if not connections:
                     return
                 for sequence, (connection, stamp, data) in enumerate(reader.messages(connections, start=start_ns, stop=end_ns)):
-                    yield BagMessage(topic=connection.topic, type=self._topics[connection.topic].type, log_time_ns=int(stamp),
-                                     publish_time_ns=int(stamp), data=bytes(data), sequence=sequence)  # fmt: skip
+                    yield BagMessage(
+                        topic=connection.topic,
+                        type=self._topics[connection.topic].type,
+                        log_time_ns=int(stamp),
+                        publish_time_ns=int(stamp),
+                        data=bytes(data),
+                        sequence=sequence,
+                    )
         except ReaderError as err:
             raise BagError(f"{info.path}: unreadable sqlite3 bag: {err}") from err
 
@@ -446,7 +456,7 @@ class BagReader:
                 raise KeyError(f"no topic {topic!r} in the bag (topics: {sorted(self._topics)})")
             if info.schema_encoding != "ros2msg" or info.message_encoding != "cdr":
                 raise BagError(f"topic {topic!r}: cannot decode schema {info.schema_encoding!r} / messages {info.message_encoding!r} (need ros2msg / cdr)")
-            from mcap_ros2._dynamic import generate_dynamic  # the library's public decoder is bound to reader objects
+            from mcap_ros2._dynamic import generate_dynamic  # the library's public decoder is bound to reader objects  # noqa: PLC0415
 
             schema_name = next(s.name for f in self._files for c in f.channels.values() if c.topic == topic for s in [f.schemas[c.schema_id]])
             try:
@@ -465,10 +475,10 @@ class BagReader:
 
 def _open_sqlite(path: Path) -> _FileInfo:
     """Topics, counts and times of a rosbag2 sqlite3 bag directory (see the module documentation)."""
-    from rosbags.interfaces import MessageDefinitionFormat
-    from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it
+    from rosbags.interfaces import MessageDefinitionFormat  # noqa: PLC0415
+    from rosbags.rosbag2 import Reader, ReaderError  # imported here: only sqlite3 bags need it  # noqa: PLC0415
 
-    from saccade_bag.schemas import SchemaError, message_definition
+    from saccade_bag.schemas import SchemaError, message_definition  # noqa: PLC0415
 
     info = _FileInfo(path=path, finished=True, indexed=False, sqlite=True)
     try:
@@ -484,9 +494,13 @@ def _open_sqlite(path: Path) -> _FileInfo:
                         text = ""  # decoding this topic will say so; reading its raw messages works
                 info.schemas[n] = Schema(id=n, name=msg_type, encoding="ros2msg", data=text.encode("utf-8"))
                 qos = getattr(connection.ext, "offered_qos_profiles", "")
-                info.channels[n] = Channel(id=n, schema_id=n, topic=connection.topic, message_encoding="cdr",
-                                           metadata={"offered_qos_profiles": qos if isinstance(qos, str) else "",
-                                                     "topic_type_hash": str(getattr(connection, "digest", "") or "")})  # fmt: skip
+                info.channels[n] = Channel(
+                    id=n,
+                    schema_id=n,
+                    topic=connection.topic,
+                    message_encoding="cdr",
+                    metadata={"offered_qos_profiles": qos if isinstance(qos, str) else "", "topic_type_hash": str(getattr(connection, "digest", "") or "")},
+                )
                 info.counts[n] = int(connection.msgcount)
             if reader.message_count:
                 info.start_ns, info.end_ns = int(reader.start_time), int(reader.end_time) - 1
@@ -503,13 +517,12 @@ def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[s
     goes on; it stops at the footer or where the file was cut. The report says what was kept and lost
     (:attr:`RecoveryReport.complete`: nothing).
     """
-    from saccade_bag.writer import BagWriter
+    from saccade_bag.writer import BagWriter  # noqa: PLC0415
 
     src = Path(source)
     # the metadata records first (rosbag2 writes them last): the writer puts them at the start of its file;
     # "rosbag2" is the writer's own, describing what it writes
-    metadata = {r.name: dict(r.metadata) for r in iter_records(src, ScanState(), skip_damaged=True)
-                if isinstance(r, Metadata) and r.name != "rosbag2"}  # fmt: skip
+    metadata = {r.name: dict(r.metadata) for r in iter_records(src, ScanState(), skip_damaged=True) if isinstance(r, Metadata) and r.name != "rosbag2"}
     state = ScanState()
     schemas: dict[int, Schema] = {}
     topics: dict[int, str] = {}
@@ -526,8 +539,13 @@ def recover_bag(source: str | os.PathLike[str], destination: str | os.PathLike[s
                     msg_type = normalise_type(name)
                 except LookupError as err:
                     raise BagError(f"{src}: topic {record.topic!r} has type {name!r}, not a ROS 2 message type") from err
-                writer.add_topic(record.topic, msg_type, schema.data.decode("utf-8", "replace") if schema is not None else None,
-                                 record.metadata.get("offered_qos_profiles", ""), record.metadata.get("topic_type_hash", ""))  # fmt: skip
+                writer.add_topic(
+                    record.topic,
+                    msg_type,
+                    schema.data.decode("utf-8", "replace") if schema is not None else None,
+                    record.metadata.get("offered_qos_profiles", ""),
+                    record.metadata.get("topic_type_hash", ""),
+                )
                 topics[record.id] = record.topic
             elif isinstance(record, Message) and record.channel_id in topics:
                 writer.write(topics[record.channel_id], record.data, record.log_time, record.publish_time, record.sequence)

@@ -130,8 +130,10 @@ class RecorderNode(Node):
         announced = hashes.pop()
         installed = installed_type_hash(msg_type)
         if installed and installed != announced:
-            self.get_logger().warning(f"{topic}: the publishers' {msg_type} ({announced}) is not the installed one ({installed}) "
-                                      "whose definition the bag stores: readers that check hashes will refuse it")  # fmt: skip
+            self.get_logger().warning(
+                f"{topic}: the publishers' {msg_type} ({announced}) is not the installed one ({installed}) "
+                "whose definition the bag stores: readers that check hashes will refuse it"
+            )
         return announced
 
     def _subscribe(self, topic: str, types: Sequence[str]) -> None:

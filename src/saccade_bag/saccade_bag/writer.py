@@ -309,9 +309,13 @@ class BagWriter:
         return self._bytes_done + (self._file.sink.tell() if self._file is not None else 0)
 
     def add_topic(
-        self, topic: str, msg_type: str, schema_text: str | None = None, offered_qos_profiles: str = "",
+        self,
+        topic: str,
+        msg_type: str,
+        schema_text: str | None = None,
+        offered_qos_profiles: str = "",
         type_description_hash: str | None = None,
-    ) -> TopicSpec:  # fmt: skip
+    ) -> TopicSpec:
         """Declare a topic of type ``msg_type`` (schema from the installed ``.msg`` files unless given; type hash from the
         installed type description unless given, ``""`` where there is none).
 

@@ -23,12 +23,15 @@ ARGUMENTS = (
     ("namespace", "", "ROS namespace of the head's nodes and topics, e.g. head1 ('': the root)"),
     ("port", "/dev/ttyUSB0", "the PTU's serial device or a pyserial URL (socket://host:4000)"),
     ("baud", "9600", "the PTU's baud rate"),
-    ("camera", "stereo_camera", "stereo_camera: our node (devices in config/stereo_camera.yaml or params_file); "
-                                "external: another driver's topics, left_image_topic and right_image_topic"),
+    (
+        "camera",
+        "stereo_camera",
+        "stereo_camera: our node (devices in config/stereo_camera.yaml or params_file); "
+        "external: another driver's topics, left_image_topic and right_image_topic",
+    ),
     ("left_image_topic", "", "camera:=external: the left images (sensor_msgs/Image), relative names in the namespace"),
     ("right_image_topic", "", "camera:=external: the right images"),
-    ("rig", "bumblebee_ptu_d46", "the head's rig file (a name in config/rigs or a path): the PTU's speed and settling "
-                                 "time, the robot model"),
+    ("rig", "bumblebee_ptu_d46", "the head's rig file (a name in config/rigs or a path): the PTU's speed and settling time, the robot model"),
     ("description", "true", "publish robot_description, /tf and /tf_static (saccade_description's state_publisher)"),
     ("frame_prefix", "auto", "before every TF frame of this head; auto: '<namespace>/' ('' in the root namespace)"),
     ("workdir", "", "sample set and model files; '': data/<namespace> (data in the root namespace)"),
@@ -36,7 +39,7 @@ ARGUMENTS = (
     ("respawn_delay", "2.0", "seconds before a node is started again"),
     ("lifelong_mode", "off", "controller's life-long learning: off, append, replace"),
     ("params_file", "", "a parameter file given to every node last; its /**/<node>: sections win"),
-)  # fmt: skip
+)
 
 
 def _nodes(context):  # type: ignore[no-untyped-def]

@@ -27,7 +27,7 @@ ARGUMENTS = (
     ("params_file", "", "a parameter file given to every node last; its /**/<node>: sections win"),
     ("respawn", "false", "start a node again when it exits"),
     ("respawn_delay", "2.0", "seconds before a node is started again"),
-)  # fmt: skip
+)
 
 
 def _nodes(context):  # type: ignore[no-untyped-def]
@@ -36,8 +36,14 @@ def _nodes(context):  # type: ignore[no-untyped-def]
     user = argument(context, "params_file")
     data = Path(workdir).absolute() if workdir else default_workdir(namespace).absolute()
     data.mkdir(parents=True, exist_ok=True)
-    specs = simulated_graph(data, namespace=namespace, scene=argument(context, "scene"), rig=argument(context, "rig"),
-                            lifelong_mode=argument(context, "lifelong_mode"), user_params_file=Path(user).absolute() if user else None)  # fmt: skip
+    specs = simulated_graph(
+        data,
+        namespace=namespace,
+        scene=argument(context, "scene"),
+        rig=argument(context, "rig"),
+        lifelong_mode=argument(context, "lifelong_mode"),
+        user_params_file=Path(user).absolute() if user else None,
+    )
     return launch_nodes(specs, respawn=flag(context, "respawn"), respawn_delay=float(argument(context, "respawn_delay")))
 
 

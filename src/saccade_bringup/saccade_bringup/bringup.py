@@ -49,13 +49,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     # the simulated graph is for this machine: no discovery beyond it unless the user asked for it
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     user = None if args.params_file is None else args.params_file.absolute()
-    graph = Graph(simulated_graph(workdir, scene=args.scene, rig=args.rig, ptu_speed_deg_s=args.ptu_speed, lifelong_mode=args.lifelong,
-                                  namespace=args.namespace, user_params_file=user), env=env, log_dir=workdir / "logs")  # fmt: skip
+    graph = Graph(
+        simulated_graph(
+            workdir,
+            scene=args.scene,
+            rig=args.rig,
+            ptu_speed_deg_s=args.ptu_speed,
+            lifelong_mode=args.lifelong,
+            namespace=args.namespace,
+            user_params_file=user,
+        ),
+        env=env,
+        log_dir=workdir / "logs",
+    )
     with signals_stop():
         try:
             graph.start()
-            print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them",
-                  flush=True)  # fmt: skip
+            print(f"bringup: {', '.join(n.name for n in graph.nodes)} running; logs in {workdir / 'logs'}; Ctrl-C stops them", flush=True)
             while not graph.failed():
                 time.sleep(0.5)
             print(f"bringup: a node exited: {graph.failed()}; stopping the others", file=sys.stderr, flush=True)

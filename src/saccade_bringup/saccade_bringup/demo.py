@@ -122,8 +122,7 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
     out["explore_seconds"] = time.monotonic() - t0
     out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
     out["explore_message"] = result.message
-    print(f"explored {result.saccades_done} saccades in {out['explore_seconds']:.0f} s "
-          f"({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)  # fmt: skip
+    print(f"explored {result.saccades_done} saccades in {out['explore_seconds']:.0f} s ({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)
     if not result.success:
         raise RuntimeError(result.message)
     trained = ask.call(train, Train.Request(prototypes=args.prototypes), timeout=600)
@@ -138,15 +137,34 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         t1 = time.monotonic()
         res = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=120)
         latency = time.monotonic() - t1
-        requests.append({"status": names.get(res.status, str(res.status)), "success": res.success, "error_px": res.achieved_error,
-                         "error_deg": res.achieved_error_deg, "saccades": len(res.saccades), "latency_s": latency,
-                         "done_monotonic": time.monotonic(),
-                         "steps": [{"start_deg": saccade_states_deg(m)[0], "target_deg": saccade_states_deg(m)[1],
-                                    "search_s": m.search_s, "move_s": m.move_s, "capture_s": m.capture_s,
-                                    "detect_s": m.detect_s} for m in res.saccades]})  # fmt: skip
-        print(f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "
-              f"{res.achieved_error_deg:5.3f} deg after {len(res.saccades)} saccade{'s' if len(res.saccades) != 1 else ''} "
-              f"({latency:.2f} s): {res.message}", flush=True)  # fmt: skip
+        requests.append(
+            {
+                "status": names.get(res.status, str(res.status)),
+                "success": res.success,
+                "error_px": res.achieved_error,
+                "error_deg": res.achieved_error_deg,
+                "saccades": len(res.saccades),
+                "latency_s": latency,
+                "done_monotonic": time.monotonic(),
+                "steps": [
+                    {
+                        "start_deg": saccade_states_deg(m)[0],
+                        "target_deg": saccade_states_deg(m)[1],
+                        "search_s": m.search_s,
+                        "move_s": m.move_s,
+                        "capture_s": m.capture_s,
+                        "detect_s": m.detect_s,
+                    }
+                    for m in res.saccades
+                ],
+            }
+        )
+        print(
+            f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "
+            f"{res.achieved_error_deg:5.3f} deg after {len(res.saccades)} saccade{'s' if len(res.saccades) != 1 else ''} "
+            f"({latency:.2f} s): {res.message}",
+            flush=True,
+        )
     out.update(dataset=result.dataset, model=trained.model_path, requests=requests, train=trained.message)
     return out
 

@@ -178,11 +178,9 @@ IMAGE_LINKS: dict[str, dict[str, dict[str, object]]] = {
     "raw": {"sim": {"capture_mode": "stream"}, "head": {"capture_trigger": False}},
     "stream_triggered": {"sim": {"capture_mode": "stream_and_request"}, "head": {"capture_trigger": True}},
     "triggered": {},  # the parameter files' defaults: sim on_request, learner/controller capture_trigger
-    "triggered_png": {"sim": {"capture_mode": "on_request", "compressed_format": "png"},
-                      "head": {"capture_trigger": True, "image_transport": "compressed"}},
-    "triggered_jpeg": {"sim": {"capture_mode": "on_request", "compressed_format": "jpeg"},
-                       "head": {"capture_trigger": True, "image_transport": "compressed"}},
-}  # fmt: skip
+    "triggered_png": {"sim": {"capture_mode": "on_request", "compressed_format": "png"}, "head": {"capture_trigger": True, "image_transport": "compressed"}},
+    "triggered_jpeg": {"sim": {"capture_mode": "on_request", "compressed_format": "jpeg"}, "head": {"capture_trigger": True, "image_transport": "compressed"}},
+}
 """How the images reach the learner and controller (``simulated_graph(image_link=...)``): one pair per capture asked
 on ``stereo/trigger`` (``triggered``, the parameter files' and the default: the graph's own nodes ask for every pair
 they use, and a resting graph renders and sends nothing: 2 % of a core for the sim instead of 7 %, 2 % each for the
@@ -220,15 +218,13 @@ def _head_params(
     return derived
 
 
-def _finish(nodes: list[NodeSpec], overrides: Mapping[str, Mapping[str, object]] | None, namespace: str,
-            user_params_file: Path | None) -> list[NodeSpec]:  # fmt: skip
+def _finish(nodes: list[NodeSpec], overrides: Mapping[str, Mapping[str, object]] | None, namespace: str, user_params_file: Path | None) -> list[NodeSpec]:
     extra = overrides or {}
     unknown = set(extra) - {n.name for n in nodes}
     if unknown:
         raise ValueError(f"overrides name unknown nodes {sorted(unknown)}; the nodes are {[n.name for n in nodes]}")
     ns = normalise_namespace(namespace)
-    return [dataclasses.replace(n, overrides={**n.overrides, **extra.get(n.name, {})}, namespace=ns, user_params_file=user_params_file)
-            for n in nodes]  # fmt: skip
+    return [dataclasses.replace(n, overrides={**n.overrides, **extra.get(n.name, {})}, namespace=ns, user_params_file=user_params_file) for n in nodes]
 
 
 def simulated_graph(
@@ -275,13 +271,12 @@ def simulated_graph(
     frames = _frame_ids("saccade_sim.sim_node", prefix)
     head.update(_frame_ids("saccade_learner.learner_node", prefix))  # the saccades' base frame
     nodes = [
-        NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": link, "scene": scene, "rig": rig,
-                                                                  **frames, **link_params.get("sim", {})}),
+        NodeSpec("sim", "saccade_sim.sim_node", cfg / "sim.yaml", {"pty_link": link, "scene": scene, "rig": rig, **frames, **link_params.get("sim", {})}),
         NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml", {"port": link, **params["ptu_driver"]}),
         NodeSpec("learner", "saccade_learner.learner_node", cfg / "learner.yaml", {**params["learner"], **head, "scene": scene, "rig": rig}),
         NodeSpec("controller", "saccade_controller.controller_node", cfg / "controller.yaml", {**params["controller"], **head}),
         _description(cfg, rig, prefix, params["controller"]["model_path"]),
-    ]  # fmt: skip
+    ]
     return _finish(nodes, overrides, namespace, user_params_file)
 
 
@@ -328,8 +323,7 @@ def head_graph(
     cfg = config_dir()
     params = _head_params(workdir, rig, ptu_speed_deg_s=ptu_speed_deg_s, lifelong_mode=lifelong_mode, joint_state_rate_hz=None)
     remaps = {f"stereo/{side}/image_raw": topic for side, topic in images.items()}
-    nodes = [NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml",
-                      {"port": port, "baud": int(baud), **params["ptu_driver"]})]  # fmt: skip
+    nodes = [NodeSpec("ptu_driver", "saccade_ptu_driver.ptu_driver_node", cfg / "ptu_driver.yaml", {"port": port, "baud": int(baud), **params["ptu_driver"]})]
     if camera == "stereo_camera":
         module = "saccade_stereo_camera.stereo_camera_node"
         nodes.append(NodeSpec("stereo_camera", module, cfg / "stereo_camera.yaml", _frame_ids(module, prefix)))
@@ -346,8 +340,7 @@ def head_graph(
 def _description(cfg: Path, rig: str, prefix: str, model_path: object) -> NodeSpec:
     """The robot model's publisher of a head (:data:`DESCRIPTION`): its rig, frame prefix and the controller's model file
     (for the learned camera frames)."""
-    return NodeSpec("state_publisher", DESCRIPTION, cfg / "state_publisher.yaml", {"rig": rig, "frame_prefix": prefix,
-                                                                                   "model_path": model_path})  # fmt: skip
+    return NodeSpec("state_publisher", DESCRIPTION, cfg / "state_publisher.yaml", {"rig": rig, "frame_prefix": prefix, "model_path": model_path})
 
 
 class Graph:
@@ -374,11 +367,10 @@ class Graph:
         out = None
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
-            out = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115 (owned by the process)
+            out = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115
         env = {**self.env, PARENT_VARIABLE: str(os.getpid())}  # the node stops when this process ends, however it ends
         try:
-            self.processes[spec.name] = subprocess.Popen(spec.command(), env=env, start_new_session=True,
-                                                         stdout=out, stderr=subprocess.STDOUT if out else None)  # fmt: skip
+            self.processes[spec.name] = subprocess.Popen(spec.command(), env=env, start_new_session=True, stdout=out, stderr=subprocess.STDOUT if out else None)
         finally:
             if out is not None:
                 out.close()  # the child has its own descriptor

@@ -59,16 +59,28 @@ def launch_nodes(
     for spec in specs:
         package, executable = spec.package_executable
         if spec.module is None and available(package, executable) is None:
-            actions.append(LogInfo(msg=f"saccade_bringup: {package}/{executable} is not installed: no {spec.name} "
-                                       f"(set description:=false, or start robot_state_publisher with the URDF)"))  # fmt: skip
+            actions.append(
+                LogInfo(
+                    msg=f"saccade_bringup: {package}/{executable} is not installed: no {spec.name} "
+                    f"(set description:=false, or start robot_state_publisher with the URDF)"
+                )
+            )
             continue
         files: list[Path] = [spec.params_file] if spec.params_file is not None else []
         user = [str(spec.user_params_file)] if spec.user_params_file is not None else []
         # a string stays a string, as the process bring-up passes it (launch_ros would read "off" as YAML: False)
         overrides = {k: ParameterValue(v, value_type=str) if isinstance(v, str) else v for k, v in spec.overrides.items()}
-        actions.append(Node(
-            package=package, executable=executable, name=spec.name, namespace=spec.namespace.lstrip("/") or None,
-            output="screen", parameters=[*(str(f) for f in files), overrides, *user],
-            remappings=list(spec.remaps.items()), respawn=respawn, respawn_delay=float(respawn_delay),
-        ))  # fmt: skip
+        actions.append(
+            Node(
+                package=package,
+                executable=executable,
+                name=spec.name,
+                namespace=spec.namespace.lstrip("/") or None,
+                output="screen",
+                parameters=[*(str(f) for f in files), overrides, *user],
+                remappings=list(spec.remaps.items()),
+                respawn=respawn,
+                respawn_delay=float(respawn_delay),
+            )
+        )
     return actions

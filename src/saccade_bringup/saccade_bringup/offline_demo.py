@@ -82,11 +82,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     started = time.perf_counter()
     head = SimulatedHead(args.rig, args.scene, seed=args.seed, speed_limited=True)
-    print(f"rig {head.rig.name!r}: baseline {head.rig.baseline_m * 100:.1f} cm, image {head.image_size[0]}x{head.image_size[1]}, "
-          f"limits pan [{head.limits.pan_min}, {head.limits.pan_max}] tilt [{head.limits.tilt_min}, {head.limits.tilt_max}] deg, "
-          f"step {head.limits.resolution} deg")  # fmt: skip
-    print(f"scene {head.scene.name!r}: {len(head.scene.rectangles)} rectangles, {head.renderer.tile_count} tiles; "
-          f"set-up {time.perf_counter() - started:.2f} s")  # fmt: skip
+    print(
+        f"rig {head.rig.name!r}: baseline {head.rig.baseline_m * 100:.1f} cm, image {head.image_size[0]}x{head.image_size[1]}, "
+        f"limits pan [{head.limits.pan_min}, {head.limits.pan_max}] tilt [{head.limits.tilt_min}, {head.limits.tilt_max}] deg, "
+        f"step {head.limits.resolution} deg"
+    )
+    print(f"scene {head.scene.name!r}: {len(head.scene.rectangles)} rectangles, {head.renderer.tile_count} tiles; set-up {time.perf_counter() - started:.2f} s")
     args.out.mkdir(parents=True, exist_ok=True)
     extractor = FeatureExtractor()
     pairs, features = [], []
@@ -101,8 +102,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sift_ms = (time.perf_counter() - tic) * 500.0
         features.append(stereo)
         depth = head.ground_truth.depth(0, [[0.0, 0.0]], state, centred=True)[0]
-        print(f"state {index}: pan {state.pan:+8.4f} tilt {state.tilt:+8.4f} deg (steps {head.steps}), stamp {pair.stamp:6.3f} s, "
-              f"SIFT features L {len(stereo.left)} R {len(stereo.right)} ({sift_ms:.0f} ms/image), centre depth {depth:.2f} m")  # fmt: skip
+        print(
+            f"state {index}: pan {state.pan:+8.4f} tilt {state.tilt:+8.4f} deg (steps {head.steps}), stamp {pair.stamp:6.3f} s, "
+            f"SIFT features L {len(stereo.left)} R {len(stereo.right)} ({sift_ms:.0f} ms/image), centre depth {depth:.2f} m"
+        )
     matched: list[MotionVectors] = []
     for label, options in MATCH_OPTIONS:
         tic = time.perf_counter()
@@ -110,9 +113,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         match_ms = (time.perf_counter() - tic) * 1e3
         errors = left_after_errors(head.ground_truth, vectors)
         median = float(np.nanmedian(errors)) if np.any(np.isfinite(errors)) else math.nan
-        print(f"saccade {DEMO_STATES[0]} -> {DEMO_STATES[1]} [{label}]: {len(vectors)} mutual matches (L0-R0, L1-R1, L0-L1, R0-R1) "
-              f"in {match_ms:.0f} ms; outlier rate {outlier_rate(head.ground_truth, vectors):.2%} (left after > {OUTLIER_PX:g} px "
-              f"from the ground truth), median error {median:.2f} px")  # fmt: skip
+        print(
+            f"saccade {DEMO_STATES[0]} -> {DEMO_STATES[1]} [{label}]: {len(vectors)} mutual matches (L0-R0, L1-R1, L0-L1, R0-R1) "
+            f"in {match_ms:.0f} ms; outlier rate {outlier_rate(head.ground_truth, vectors):.2%} (left after > {OUTLIER_PX:g} px "
+            f"from the ground truth), median error {median:.2f} px"
+        )
         matched.append(vectors)
     cv2.imwrite(str(args.out / "saccade_matches.png"), _draw_matches(pairs[1].left, matched[0]))  # the paper's matches
     times = []

@@ -124,8 +124,18 @@ def _fit(uv: FloatArray, values: FloatArray, regular: bool, coef: FloatArray) ->
 
 
 @njit(cache=True)
-def _advance(progress: FloatArray, points: FloatArray, values: FloatArray, uv: FloatArray, kind: int,
-             lo: FloatArray, hi: FloatArray, shrink: float, grow: float, max_move: float) -> int:  # pragma: no cover  # fmt: skip
+def _advance(
+    progress: FloatArray,
+    points: FloatArray,
+    values: FloatArray,
+    uv: FloatArray,
+    kind: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    shrink: float,
+    grow: float,
+    max_move: float,
+) -> int:  # pragma: no cover
     """One iteration after its grid was evaluated: keep the best point, fit, and move, grow or fall back
     (see :mod:`saccade_controller.search`); updates ``progress`` and returns the action (``SearchStep``)."""
     c0, c1, h = progress[P_CENTRE], progress[P_CENTRE + 1], progress[P_STEP]
@@ -217,8 +227,17 @@ def _centring_search(model_digest: str) -> Callable[..., int]:  # long: its body
     cached code."""
 
     @njit(cache=True)
-    def centring_search(kernel: Kernel, progress: FloatArray, lo: FloatArray, hi: FloatArray, settings: FloatArray,
-                        boxes: FloatArray, points: FloatArray, values: FloatArray, actions: IntArray) -> int:  # pragma: no cover  # fmt: skip
+    def centring_search(
+        kernel: Kernel,
+        progress: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        settings: FloatArray,
+        boxes: FloatArray,
+        points: FloatArray,
+        values: FloatArray,
+        actions: IntArray,
+    ) -> int:  # pragma: no cover
         """The whole search on a compiled centring objective: the forward model ``kernel`` of one feature
         (:func:`saccade_model.fast_predict.predict_into`) scored by the centring error ``||p_l + p_r||``.
         The same loop as ``search._search``, the same rules; ``settings`` = (shrink, grow, max_move, iters,
@@ -294,8 +313,19 @@ class _GridRule(Protocol):
 
 
 class _AdvanceRule(Protocol):
-    def __call__(self, progress: FloatArray, points: FloatArray, values: FloatArray, uv: FloatArray, kind: int,
-                 lo: FloatArray, hi: FloatArray, shrink: float, grow: float, max_move: float) -> int: ...  # fmt: skip
+    def __call__(
+        self,
+        progress: FloatArray,
+        points: FloatArray,
+        values: FloatArray,
+        uv: FloatArray,
+        kind: int,
+        lo: FloatArray,
+        hi: FloatArray,
+        shrink: float,
+        grow: float,
+        max_move: float,
+    ) -> int: ...
 
 
 class _BudgetRule(Protocol):

@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -49,9 +50,14 @@ from saccade_core.validation import integer
 from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
-    "CentringOptions", "CentringResult", "CentringStatus", "SaccadeStep", "centre_feature", "reachable_random_target",
+    "CentringOptions",
+    "CentringResult",
+    "CentringStatus",
+    "SaccadeStep",
+    "centre_feature",
+    "reachable_random_target",
     "saccade_to",
-]  # fmt: skip
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -274,8 +280,7 @@ def reachable_random_target(
     n_matches = len(features.stereo_matches(match_options))
     refused: set[int] = set()
     target = random_target(features, rng, match_options=match_options)
-    while not (planner.plan(target, limits, features.left.image_size, correction=False).accepted
-               and (again is None or kept_still(look, target, again))):  # fmt: skip
+    while not (planner.plan(target, limits, features.left.image_size, correction=False).accepted and (again is None or kept_still(look, target, again))):
         refused.add(target.index)
         if len(refused) >= max_picks or len(refused) >= n_matches:
             break
@@ -284,9 +289,13 @@ def reachable_random_target(
 
 
 def _look(
-    head: Head, current: CentringTarget, plan: Plan, extractor: FeatureExtractor, opts: RedetectionOptions,
+    head: Head,
+    current: CentringTarget,
+    plan: Plan,
+    extractor: FeatureExtractor,
+    opts: RedetectionOptions,
     predicted: tuple[FloatArray, FloatArray],
-) -> tuple[StereoPair, float, StereoFeatures, bool, Redetection]:  # fmt: skip
+) -> tuple[StereoPair, float, StereoFeatures, bool, Redetection]:
     """Capture a pair and re-detect the target where the plan expects it: the pair, the seconds its capture took,
     its features, whether those are the windows' only, and the re-detection."""
     t0 = time.monotonic()
@@ -305,9 +314,15 @@ def _look(
 
 
 def _saccade(
-    head: Head, current: CentringTarget, plan: Plan, extractor: FeatureExtractor, redetection: RedetectionOptions | None,
-    verify: bool, search_seconds: float, relooks: int = 0,
-) -> SaccadeStep:  # fmt: skip
+    head: Head,
+    current: CentringTarget,
+    plan: Plan,
+    extractor: FeatureExtractor,
+    redetection: RedetectionOptions | None,
+    verify: bool,
+    search_seconds: float,
+    relooks: int = 0,
+) -> SaccadeStep:
     """Move to the plan's goal; unless only moving, capture and re-detect the target where the plan expects it (and,
     while it is not found, at up to ``relooks`` fresh pairs)."""
     t0 = time.monotonic()
@@ -317,11 +332,20 @@ def _saccade(
     command_stamp = float(getattr(head, "last_command_stamp", math.nan))
     expected = np.asarray(plan.expected(reached.as_array()[None, :]), dtype=np.float64).reshape(-1)
     pl, pr = (expected[0:2], expected[2:4]) if expected.size == 4 and np.all(np.isfinite(expected)) else (None, None)
-    common = dict(start=current.state, left=current.left, right=current.right, plan=plan, reached=reached,
-                  predicted_left=pl, predicted_right=pr, search_seconds=search_seconds, command_stamp=command_stamp,
-                  move_seconds=t_moved - t0)  # fmt: skip
+    common: dict[str, Any] = dict(
+        start=current.state,
+        left=current.left,
+        right=current.right,
+        plan=plan,
+        reached=reached,
+        predicted_left=pl,
+        predicted_right=pr,
+        search_seconds=search_seconds,
+        command_stamp=command_stamp,
+        move_seconds=t_moved - t0,
+    )
     if not verify:
-        return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)  # type: ignore[arg-type]
+        return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)
     windowed, looks = False, 1
     if pl is None or pr is None:
         pair = head.capture()
@@ -339,9 +363,18 @@ def _saccade(
             found = dataclasses.replace(found, message=f"{found.message} (look {looks} of {1 + relooks})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
-    return SaccadeStep(**common, found=found, achieved_error=achieved, after=after, windowed=windowed, after_stamp=pair.stamp,  # type: ignore[arg-type]
-                       looks=looks, seconds=t_end - t0 + search_seconds, capture_seconds=t_captured - t_moved,
-                       detect_seconds=t_end - t_captured)  # fmt: skip
+    return SaccadeStep(
+        **common,
+        found=found,
+        achieved_error=achieved,
+        after=after,
+        windowed=windowed,
+        after_stamp=pair.stamp,
+        looks=looks,
+        seconds=t_end - t0 + search_seconds,
+        capture_seconds=t_captured - t_moved,
+        detect_seconds=t_end - t_captured,
+    )
 
 
 def centre_feature(
@@ -385,21 +418,43 @@ def centre_feature(
             first_plan = plan
         if not plan.accepted:
             if k == 0:
-                return CentringResult(target, CentringStatus.DIVERGED, f"diverged, head not moved: {plan.message}", (),
-                                      deg_per_px, first_plan, time.monotonic() - t_start, plan_seconds)  # fmt: skip
+                return CentringResult(
+                    target,
+                    CentringStatus.DIVERGED,
+                    f"diverged, head not moved: {plan.message}",
+                    (),
+                    deg_per_px,
+                    first_plan,
+                    time.monotonic() - t_start,
+                    plan_seconds,
+                )
             message = f"; correction {k} not planned: {plan.message}"
             extra_plan_seconds += plan_seconds
             break
         if not execute:
-            return CentringResult(target, CentringStatus.PLANNED, f"planned ({plan.goal[0]:.3f}, {plan.goal[1]:.3f})°, "
-                                  f"not executed: {plan.message}", (), deg_per_px, first_plan,
-                                  time.monotonic() - t_start, plan_seconds)  # fmt: skip
+            return CentringResult(
+                target,
+                CentringStatus.PLANNED,
+                f"planned ({plan.goal[0]:.3f}, {plan.goal[1]:.3f})°, not executed: {plan.message}",
+                (),
+                deg_per_px,
+                first_plan,
+                time.monotonic() - t_start,
+                plan_seconds,
+            )
         step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds, opts.relooks)
         steps.append(step)
         if not verify:
             assert step.reached is not None
-            return CentringResult(target, CentringStatus.MOVED, f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, "
-                                  "not verified", tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start)  # fmt: skip
+            return CentringResult(
+                target,
+                CentringStatus.MOVED,
+                f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, not verified",
+                tuple(steps),
+                deg_per_px,
+                first_plan,
+                time.monotonic() - t_start,
+            )
         assert step.found is not None and step.reached is not None
         if not step.found.found:
             status, message = CentringStatus.LOST, f"lost after saccade {k + 1}: {step.found.message}"
@@ -409,8 +464,7 @@ def centre_feature(
         current = retarget(current, step.found, step.reached, step.after)
     if status != CentringStatus.LOST:
         status, message = _verdict(steps, deg_per_px, opts.success_deg, message)
-    return CentringResult(target, status, message, tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start,
-                          extra_plan_seconds)  # fmt: skip
+    return CentringResult(target, status, message, tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start, extra_plan_seconds)
 
 
 def _verdict(steps: list[SaccadeStep], deg_per_px: float, success_deg: float, note: str) -> tuple[CentringStatus, str]:
@@ -419,8 +473,9 @@ def _verdict(steps: list[SaccadeStep], deg_per_px: float, success_deg: float, no
     error_deg = last.achieved_error * deg_per_px
     n = len(steps)
     predicted = steps[0].predicted_error
-    summary = (f"{n} saccade{'s' if n > 1 else ''}, achieved error {last.achieved_error:.2f} px = {error_deg:.3f}°"
-               + (f" (first predicted {predicted:.2f} px)" if math.isfinite(predicted) else ""))  # fmt: skip
+    summary = f"{n} saccade{'s' if n > 1 else ''}, achieved error {last.achieved_error:.2f} px = {error_deg:.3f}°" + (
+        f" (first predicted {predicted:.2f} px)" if math.isfinite(predicted) else ""
+    )
     if error_deg <= success_deg:
         return CentringStatus.CENTRED, f"centred: {summary}{note}"
     return CentringStatus.NOT_CENTRED, f"not centred: {summary}, above the success bound {success_deg:g}°{note}"

@@ -75,49 +75,99 @@ PARAMETERS: ParameterTable = (
     *HEAD_PARAMETERS,
     *MATCH_PARAMETERS,
     ("model_path", "data/forward.model", text("forward-model file (written by learner/train); reloaded when it changes")),
-    ("lifelong_mode", "off", Choice("life-long learning from the re-detected centring saccades", ("off", "append", "replace"),
-                                    aliases={False: "off"}, read_only=False)),  # a shell's `off` is YAML for false
-    ("lifelong_all_vectors", False, text("learn from every motion vector of a centring saccade, not only the target's",
-                                         read_only=False)),  # fmt: skip
+    (
+        "lifelong_mode",
+        "off",
+        Choice("life-long learning from the re-detected centring saccades", ("off", "append", "replace"), aliases={False: "off"}, read_only=False),
+    ),  # a shell's `off` is YAML for false
+    ("lifelong_all_vectors", False, text("learn from every motion vector of a centring saccade, not only the target's", read_only=False)),
     ("save_every", 10, ints("save the model file after this many learned saccades (0: never)", 0, 100000, read_only=False)),
     ("pick_radius_px", 10.0, floats("a requested pixel must lie this close to a stereo correspondence, px", 0.5, 200.0)),
-    ("random_still_check", True, text("random_feature: look twice from the same state and pick only a correspondence that "
-                                      "kept still (not on something moving on its own)", read_only=False)),
-    ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth "
-                                       "of the image width", 0.0, 1000.0)),
-    ("redetect_scope", "window", Choice("'window': SIFT of a window around each expected position, judged against the "
-                                        "target's distinctiveness before the saccade (the whole pair where the model is "
-                                        "unsure); 'image': SIFT of the whole pair, the nearest descriptor of the whole image; "
-                                        "'radius': the nearest among the features within the radius", ("window", "image", "radius"))),
+    (
+        "random_still_check",
+        True,
+        text(
+            "random_feature: look twice from the same state and pick only a correspondence that kept still (not on something moving on its own)",
+            read_only=False,
+        ),
+    ),
+    ("redetect_radius_px", 0.0, floats("re-detection searches this far from the expected positions, px; 0: a twentieth of the image width", 0.0, 1000.0)),
+    (
+        "redetect_scope",
+        "window",
+        Choice(
+            "'window': SIFT of a window around each expected position, judged against the "
+            "target's distinctiveness before the saccade (the whole pair where the model is "
+            "unsure); 'image': SIFT of the whole pair, the nearest descriptor of the whole image; "
+            "'radius': the nearest among the features within the radius",
+            ("window", "image", "radius"),
+        ),
+    ),
     ("max_error_px", 5.0, floats("a search whose predicted centring error stays above this has diverged, px", 0.1, 1000.0)),
     ("tolerance_deg", 0.1, floats("stop correcting once the re-detected error is within this, deg", 0.001, 10.0, read_only=False)),
     ("success_deg", 0.6, floats("a request succeeds only when its final error is within this, deg", 0.001, 30.0, read_only=False)),
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
-    ("relooks", 0, ints("fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
-                        "LOST (a passer-by, a flicker, a dropped frame); 0: one look", 0, 10, read_only=False)),
+    (
+        "relooks",
+        0,
+        ints(
+            "fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
+            "LOST (a passer-by, a flicker, a dropped frame); 0: one look",
+            0,
+            10,
+            read_only=False,
+        ),
+    ),
     ("random_seed", 0, ints("seed for the choice of random features", 0, 2**31 - 1)),
-    ("look_at_click_topic", "stereo/left/image_raw_mouse_left", text("geometry_msgs/Point clicks on the left image to look "
-                                                                     "at, as rqt_image_view publishes them ('' for none)")),
-    ("planner", "learned", Choice("'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
-                                  "baseline with nominal_focal_length_px and the axis directions the model learned (for "
-                                  "comparison)", ("learned", "geometric"), read_only=False)),
-    ("nominal_focal_length_px", 0.0, floats("focal length the geometric baseline assumes, px; 0: the model's learned "
-                                            "pixels per degree", 0.0, 100000.0, read_only=False)),
-)  # fmt: skip
+    (
+        "look_at_click_topic",
+        "stereo/left/image_raw_mouse_left",
+        text("geometry_msgs/Point clicks on the left image to look at, as rqt_image_view publishes them ('' for none)"),
+    ),
+    (
+        "planner",
+        "learned",
+        Choice(
+            "'learned': search the forward model (the paper); 'geometric': the no-learning pinhole "
+            "baseline with nominal_focal_length_px and the axis directions the model learned (for "
+            "comparison)",
+            ("learned", "geometric"),
+            read_only=False,
+        ),
+    ),
+    (
+        "nominal_focal_length_px",
+        0.0,
+        floats("focal length the geometric baseline assumes, px; 0: the model's learned pixels per degree", 0.0, 100000.0, read_only=False),
+    ),
+)
 
 ENDPOINTS: EndpointTable = (
     *HEAD_ENDPOINTS,
-    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every centring saccade, with its "
-              "target, predicted and achieved errors"),
-    publishes("controller/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the target before and after the "
-              "latest request, drawn on the left image"),
-    service("controller/center_feature", "saccade_interfaces/srv/CenterFeature", "centre a feature (a left pixel, optionally "
-            "the right one, or a random visible one) closed-loop; every saccade in the response"),
-    subscribes("look_at", "geometry_msgs/msg/PointStamped", RELIABLE.format(depth=1), "a pixel of the left image to centre "
-               "(x, y in image pixels: a click in an image view)"),
-    subscribes("stereo/left/image_raw_mouse_left", "geometry_msgs/msg/Point", RELIABLE.format(depth=1), "rqt_image_view's "
-               "clicks on the left image: look there (the topic is the look_at_click_topic parameter)"),
-)  # fmt: skip
+    publishes(
+        "saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every centring saccade, with its target, predicted and achieved errors"
+    ),
+    publishes(
+        "controller/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the target before and after the latest request, drawn on the left image"
+    ),
+    service(
+        "controller/center_feature",
+        "saccade_interfaces/srv/CenterFeature",
+        "centre a feature (a left pixel, optionally the right one, or a random visible one) closed-loop; every saccade in the response",
+    ),
+    subscribes(
+        "look_at",
+        "geometry_msgs/msg/PointStamped",
+        RELIABLE.format(depth=1),
+        "a pixel of the left image to centre (x, y in image pixels: a click in an image view)",
+    ),
+    subscribes(
+        "stereo/left/image_raw_mouse_left",
+        "geometry_msgs/msg/Point",
+        RELIABLE.format(depth=1),
+        "rqt_image_view's clicks on the left image: look there (the topic is the look_at_click_topic parameter)",
+    ),
+)
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
@@ -151,10 +201,13 @@ class ControllerNode(Node):
         # a model trained (or replaced) while idle is loaded and its search compiled before the next request
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed, callback_group=group)
         # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
-        self._servers = RequestServers(self, {
-            "controller/center_feature": lambda: self.create_service(CenterFeature, "controller/center_feature", self._on_center,
-                                                                     callback_group=group),
-        }, on_ready=lambda: self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})"))  # fmt: skip
+        self._servers = RequestServers(
+            self,
+            {
+                "controller/center_feature": lambda: self.create_service(CenterFeature, "controller/center_feature", self._on_center, callback_group=group),
+            },
+            on_ready=lambda: self.get_logger().info(f"ready: model {self._model_path()} ({'loaded' if self.model else 'not found yet'})"),
+        )
 
     # --- the model ------------------------------------------------------------------------------
 
@@ -247,8 +300,10 @@ class ControllerNode(Node):
         assert self.model is not None
         pixels = [request.left_pixel.x, request.left_pixel.y, request.right_pixel.x, request.right_pixel.y]
         if not request.random_feature and not all(math.isfinite(v) for v in pixels[: 4 if request.has_right_pixel else 2]):
-            raise ValueError(f"pixel coordinates must be finite, got left ({pixels[0]}, {pixels[1]})"
-                             + (f", right ({pixels[2]}, {pixels[3]})" if request.has_right_pixel else ""))  # fmt: skip
+            raise ValueError(
+                f"pixel coordinates must be finite, got left ({pixels[0]}, {pixels[1]})"
+                + (f", right ({pixels[2]}, {pixels[3]})" if request.has_right_pixel else "")
+            )
         pair = self.head.capture()
         size = pair.image_size
         before = self.extractor.stereo(pair)
@@ -256,26 +311,46 @@ class ControllerNode(Node):
         if request.random_feature:  # one the head can reach: a pick whose centring lies beyond its limits is drawn again
             # and one that keeps still: a second look from the same state leaves out what moves on its own
             again = self.head.capture() if self.get_parameter("random_still_check").value else None
-            target, refused = reachable_random_target(before, self._planner(), self.head.limits, random_state=self.rng,
-                                                      match_options=self.match_options, again=again, extractor=self.extractor)  # fmt: skip
+            target, refused = reachable_random_target(
+                before, self._planner(), self.head.limits, random_state=self.rng, match_options=self.match_options, again=again, extractor=self.extractor
+            )
         else:
             for name, (x, y) in (("left", pixels[:2]), ("right", pixels[2:])):
                 if (name == "left" or request.has_right_pixel) and not (0 <= x <= size[0] - 1 and 0 <= y <= size[1] - 1):
                     raise ValueError(f"{name} pixel ({x}, {y}) lies outside the {size[0]}x{size[1]} image")
-            target = nearest_target(before, to_centred(pixels[:2], size),
-                                    to_centred(pixels[2:], size) if request.has_right_pixel else None,
-                                    radius=float(self.get_parameter("pick_radius_px").value),
-                                    match_options=self.match_options, image_coordinates=True)  # fmt: skip
+            target = nearest_target(
+                before,
+                to_centred(pixels[:2], size),
+                to_centred(pixels[2:], size) if request.has_right_pixel else None,
+                radius=float(self.get_parameter("pick_radius_px").value),
+                match_options=self.match_options,
+                image_coordinates=True,
+            )
         _fill_target(response, target, None if request.random_feature else (pixels, request.has_right_pixel), size)
         p = self.get_parameter
-        options = CentringOptions(tolerance_deg=float(p("tolerance_deg").value), success_deg=float(p("success_deg").value),
-                                  max_saccades=int(p("max_saccades").value), relooks=int(p("relooks").value))  # fmt: skip
-        result = centre_feature(self.head, self._planner(), target, search=self.search, redetection=self.redetection,
-                                extractor=self.extractor, options=options, verify=request.verify, execute=request.execute)  # fmt: skip
+        options = CentringOptions(
+            tolerance_deg=float(p("tolerance_deg").value),
+            success_deg=float(p("success_deg").value),
+            max_saccades=int(p("max_saccades").value),
+            relooks=int(p("relooks").value),
+        )
+        result = centre_feature(
+            self.head,
+            self._planner(),
+            target,
+            search=self.search,
+            redetection=self.redetection,
+            extractor=self.extractor,
+            options=options,
+            verify=request.verify,
+            execute=request.execute,
+        )
         _fill_response(response, result, request, size)
         if not request.random_feature:
-            response.message += (f" (target: the correspondence at left ({response.target_left_pixel.x:.1f}, "
-                                 f"{response.target_left_pixel.y:.1f}) px, {response.target_offset_px:.1f} px from the request)")  # fmt: skip
+            response.message += (
+                f" (target: the correspondence at left ({response.target_left_pixel.x:.1f}, "
+                f"{response.target_left_pixel.y:.1f}) px, {response.target_offset_px:.1f} px from the request)"
+            )
         if refused:
             response.message += f" (random feature: {refused} earlier pick{'s' * (refused > 1)} out of reach or not still, drawn again)"
         self._publish(result, size, pair.stamp, before)
@@ -304,13 +379,23 @@ class ControllerNode(Node):
             found = step.found is not None and step.found.found
             after = np.concatenate([step.found.left, step.found.right]) if found else np.full(4, np.nan)  # type: ignore[union-attr]
             points = np.concatenate([step.left, step.right, after])[None, :]
-            record = SaccadeRecord(start=step.start.as_array(), end=step.reached.as_array(), target=step.goal,
-                                   points=points if found else np.empty((0, 8)), kind=KIND_CENTER)  # fmt: skip
-            self._saccades.publish(saccade_msg(record, size, start_stamp=start_stamp, end_stamp=step.after_stamp,
-                                               command_stamp=step.command_stamp, predicted_error=step.predicted_error,
-                                               achieved_error=step.achieved_error, success=found,
-                                               message=step.found.message if step.found is not None else "not verified",
-                                               frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
+            record = SaccadeRecord(
+                start=step.start.as_array(), end=step.reached.as_array(), target=step.goal, points=points if found else np.empty((0, 8)), kind=KIND_CENTER
+            )
+            self._saccades.publish(
+                saccade_msg(
+                    record,
+                    size,
+                    start_stamp=start_stamp,
+                    end_stamp=step.after_stamp,
+                    command_stamp=step.command_stamp,
+                    predicted_error=step.predicted_error,
+                    achieved_error=step.achieved_error,
+                    success=found,
+                    message=step.found.message if step.found is not None else "not verified",
+                    frame_id=str(self.get_parameter("base_frame_id").value),
+                )
+            )
             start_stamp = step.after_stamp
         last = result.last
         if self._debug.get_subscription_count() > 0 and last is not None and last.after is not None and last.predicted_left is not None:
@@ -319,8 +404,7 @@ class ControllerNode(Node):
             self._debug.publish(pair_image_msg(picture, "bgr8", pair))  # the shown image's stamp and camera frame
 
 
-def _fill_target(response: CenterFeature.Response, target: CentringTarget, requested: tuple[list[float], bool] | None,
-                 size: tuple[int, int]) -> None:  # fmt: skip
+def _fill_target(response: CenterFeature.Response, target: CentringTarget, requested: tuple[list[float], bool] | None, size: tuple[int, int]) -> None:
     """The target taken (image pixels) and, for a named pixel, how far it lies from the request (px)."""
     left, right = to_image(target.left, size), to_image(target.right, size)
     response.target_left_pixel.x, response.target_left_pixel.y = float(left[0]), float(left[1])
@@ -335,8 +419,7 @@ def _fill_target(response: CenterFeature.Response, target: CentringTarget, reque
     response.target_offset_px = float(offset)
 
 
-def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request,
-                   size: tuple[int, int]) -> None:  # fmt: skip
+def _fill_response(response: CenterFeature.Response, result: CentringResult, request: CenterFeature.Request, size: tuple[int, int]) -> None:
     """The service response of a centring result (degrees to radians here)."""
     plans = [s.plan for s in result.saccades] or ([result.first_plan] if result.first_plan is not None else [])
     searches = [pl.search for pl in plans if pl.search is not None]

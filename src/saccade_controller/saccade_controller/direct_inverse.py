@@ -138,7 +138,7 @@ class DirectInverseLearner:
             self._tree = cKDTree(z)
             self._z = z
         elif self.method == "knn":
-            from sklearn.neighbors import KNeighborsRegressor  # noqa: PLC0415 (scikit-learn only for this method)
+            from sklearn.neighbors import KNeighborsRegressor  # noqa: PLC0415
 
             self._sk = KNeighborsRegressor(n_neighbors=min(self.n_neighbours, self.n_samples_), weights="distance").fit(z, self.displacements_)
         else:

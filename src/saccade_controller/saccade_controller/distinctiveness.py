@@ -75,11 +75,9 @@ class Distinctiveness:
 
     def moved_by(self, left: float, right: float) -> Distinctiveness:
         """The bounds for descriptors that lie ``left``/``right`` from the ones measured (triangle inequality)."""
-        return Distinctiveness(max(self.left - left, 0.0), max(self.right - right, 0.0),
-                               max(self.stereo - max(left, right), 0.0))  # fmt: skip
+        return Distinctiveness(max(self.left - left, 0.0), max(self.right - right, 0.0), max(self.stereo - max(left, right), 0.0))
 
-    def within(self, after: StereoFeatures, left: npt.ArrayLike, right: npt.ArrayLike,
-               descriptors: tuple[npt.ArrayLike, npt.ArrayLike]) -> Distinctiveness:  # fmt: skip
+    def within(self, after: StereoFeatures, left: npt.ArrayLike, right: npt.ArrayLike, descriptors: tuple[npt.ArrayLike, npt.ArrayLike]) -> Distinctiveness:
         """These bounds, tightened by the other features of ``after`` (e.g. a window) around the target found at
         ``left``/``right`` (centred px) with ``descriptors``."""
         own = _others(after.left, left, descriptors[0]), _others(after.right, right, descriptors[1])
@@ -132,5 +130,6 @@ def distinctiveness(features: StereoFeatures, left: int, right: int, probability
     def bound(f: Features, at: npt.ArrayLike, q: npt.ArrayLike) -> float:
         return unseen_bound(_distances(f, at, q), probability)
 
-    return Distinctiveness(left=bound(features.left, pl, ql), right=bound(features.right, pr, qr),
-                           stereo=min(bound(features.right, pr, ql), bound(features.left, pl, qr)))  # fmt: skip
+    return Distinctiveness(
+        left=bound(features.left, pl, ql), right=bound(features.right, pr, qr), stereo=min(bound(features.right, pr, ql), bound(features.left, pl, qr))
+    )

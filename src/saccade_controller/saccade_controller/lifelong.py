@@ -183,5 +183,7 @@ class LifelongLearner:
         return slots
 
     def __repr__(self) -> str:
-        return (f"LifelongLearner(mode={self.mode!r}, use_all_vectors={self.use_all_vectors}, "
-                f"observed={self.n_observed}, learned={self.n_learned}, vectors={self.n_vectors}, surprising={self.n_surprising})")  # fmt: skip
+        return (
+            f"LifelongLearner(mode={self.mode!r}, use_all_vectors={self.use_all_vectors}, "
+            f"observed={self.n_observed}, learned={self.n_learned}, vectors={self.n_vectors}, surprising={self.n_surprising})"
+        )

@@ -184,9 +184,17 @@ class ModelPlanner:
         if callable(novelty_of):
             inputs = np.concatenate([state, goal, target.left, target.right])[None, :]
             novelty = float(np.asarray(novelty_of(inputs)).reshape(-1)[0])
-        return Plan(goal=goal, predicted_error=float(result.fun), accepted=accepted, partial=partial,
-                    message=why or result.message, expected=objective.predict_pixels, search=result, novelty=novelty,
-                    warps=local_warps(self.model, objective, goal) if accepted else None)  # fmt: skip
+        return Plan(
+            goal=goal,
+            predicted_error=float(result.fun),
+            accepted=accepted,
+            partial=partial,
+            message=why or result.message,
+            expected=objective.predict_pixels,
+            search=result,
+            novelty=novelty,
+            warps=local_warps(self.model, objective, goal) if accepted else None,
+        )
 
 
 def local_warps(model: ForwardPredictor, objective: CentringObjective, goal: FloatArray) -> tuple[FloatArray, FloatArray] | None:
@@ -240,8 +248,14 @@ class PolicyPlanner:
         state = target.state.as_array()
         goal = np.asarray(self.policy(state, target.left, target.right), dtype=np.float64).reshape(-1)
         if goal.shape != (2,) or not np.all(np.isfinite(goal)):
-            return Plan(goal=state, predicted_error=math.nan, accepted=False, partial=False,
-                        message=f"the policy gave no finite goal: {goal!r}", expected=lambda s: np.full((len(s), 4), np.nan))  # fmt: skip
+            return Plan(
+                goal=state,
+                predicted_error=math.nan,
+                accepted=False,
+                partial=False,
+                message=f"the policy gave no finite goal: {goal!r}",
+                expected=lambda s: np.full((len(s), 4), np.nan),
+            )
         clipped = np.array(limits.clip(float(goal[0]), float(goal[1])))
         inside = bool(np.allclose(clipped, goal))
         left, right = target.left.copy(), target.right.copy()
@@ -256,5 +270,4 @@ class PolicyPlanner:
 def _on_limit(x: FloatArray, limits: HeadLimits) -> bool:
     """Whether ``x`` lies within two steps of a head limit."""
     tol = 2.0 * limits.resolution
-    return bool(x[0] - limits.pan_min <= tol or limits.pan_max - x[0] <= tol
-                or x[1] - limits.tilt_min <= tol or limits.tilt_max - x[1] <= tol)  # fmt: skip
+    return bool(x[0] - limits.pan_min <= tol or limits.pan_max - x[0] <= tol or x[1] - limits.tilt_min <= tol or limits.tilt_max - x[1] <= tol)

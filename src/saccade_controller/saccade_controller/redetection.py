@@ -115,8 +115,9 @@ class RedetectionOptions:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value!r}")
-        if self.radius is not None and (isinstance(self.radius, bool) or not isinstance(self.radius, (int, float))
-                                        or not (math.isfinite(self.radius) and self.radius > 0)):  # fmt: skip
+        if self.radius is not None and (
+            isinstance(self.radius, bool) or not isinstance(self.radius, (int, float)) or not (math.isfinite(self.radius) and self.radius > 0)
+        ):
             raise ValueError(f"radius must be a positive number of px (or None), got {self.radius!r}")
 
     def radius_for(self, image_size: tuple[int, int]) -> float:
@@ -155,9 +156,14 @@ def _nearest_descriptor(
 
 
 def _described(
-    image: npt.NDArray[np.uint8], size: tuple[int, int], keypoint: tuple[float, float, int], query: npt.NDArray[np.float32],
-    guess: FloatArray, opts: RedetectionOptions, extractor: FeatureExtractor,
-) -> tuple[FloatArray | None, float, npt.NDArray[np.float32] | None]:  # fmt: skip
+    image: npt.NDArray[np.uint8],
+    size: tuple[int, int],
+    keypoint: tuple[float, float, int],
+    query: npt.NDArray[np.float32],
+    guess: FloatArray,
+    opts: RedetectionOptions,
+    extractor: FeatureExtractor,
+) -> tuple[FloatArray | None, float, npt.NDArray[np.float32] | None]:
     """The position near ``guess`` (centred px) whose SIFT description with ``keypoint`` best matches ``query``,
     its descriptor distance and its descriptor."""
     g = int(opts.describe_window)
@@ -236,8 +242,22 @@ def redetect(
         image = None if images is None else mono(images[k])
         patch = target.patches[k] if (target.patches is not None and opts.match_appearance) else None
         margin = None if margins is None else (margins.left, margins.right)[k]
-        found.append(_find(side, features, query, predicted[k], radius, opts, image, keypoint,
-                           extractor if extractor is not None else FeatureExtractor(), patch, warp, margin))  # fmt: skip
+        found.append(
+            _find(
+                side,
+                features,
+                query,
+                predicted[k],
+                radius,
+                opts,
+                image,
+                keypoint,
+                extractor if extractor is not None else FeatureExtractor(),
+                patch,
+                warp,
+                margin,
+            )
+        )
     distances = (found[0].distance, found[1].distance)
     problems = [f.problem for f in found if f.problem]
     if not problems:
@@ -250,8 +270,10 @@ def redetect(
             ratio = opts.match_options.ratio if opts.match_options is not None and opts.match_options.ratio is not None else 1.0
             stereo = bool(np.linalg.norm(found[0].descriptor - found[1].descriptor) < ratio * margins.stereo)  # type: ignore[operator]
         if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
-            problems.append(f"left and right re-detections are neither a stereo match nor where the planner expects them "
-                            f"(their offset differs from the expected one by {drift:.1f} px)")  # fmt: skip
+            problems.append(
+                f"left and right re-detections are neither a stereo match nor where the planner expects them "
+                f"(their offset differs from the expected one by {drift:.1f} px)"
+            )
     if problems:
         return Redetection(False, None, None, None, distances, "not re-detected: " + "; ".join(problems))
     how = [f"{f.side} {f.how}" for f in found if f.how != "nearest descriptor"]
@@ -276,8 +298,9 @@ class _Side:
     problem: str = ""
 
 
-def _by_appearance(image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32], warp: FloatArray | None, guess: FloatArray,
-                   radius: float, opts: RedetectionOptions) -> tuple[FloatArray | None, float, float]:  # fmt: skip
+def _by_appearance(
+    image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32], warp: FloatArray | None, guess: FloatArray, radius: float, opts: RedetectionOptions
+) -> tuple[FloatArray | None, float, float]:
     """Normalised cross-correlation of the target's warped patch within ``radius`` of ``guess``: position (centred
     px, sub-pixel), peak score, and the best score outside ``appearance_exclusion_px`` of the peak."""
     t = int(opts.template_half)
@@ -318,10 +341,20 @@ def _by_appearance(image: npt.NDArray[np.uint8], patch: npt.NDArray[np.float32],
     return to_centred(xy, size), best, second
 
 
-def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: FloatArray, radius: float,
-          opts: RedetectionOptions, image: npt.NDArray[np.uint8] | None, keypoint: tuple[float, float, int] | None,
-          extractor: FeatureExtractor, patch: npt.NDArray[np.float32] | None = None,
-          warp: FloatArray | None = None, margin: float | None = None) -> _Side:  # fmt: skip
+def _find(
+    side: str,
+    features: Features,
+    query: npt.NDArray[np.float32],
+    guess: FloatArray,
+    radius: float,
+    opts: RedetectionOptions,
+    image: npt.NDArray[np.uint8] | None,
+    keypoint: tuple[float, float, int] | None,
+    extractor: FeatureExtractor,
+    patch: npt.NDArray[np.float32] | None = None,
+    warp: FloatArray | None = None,
+    margin: float | None = None,
+) -> _Side:
     """One image: the nearest descriptor of the whole image if it passes; else the target's appearance (its warped
     patch) within the radius; else the best of the keypoints near the prediction and of the image described around
     it (see :class:`RedetectionOptions`). ``margin`` (the window rule): the target's distinctiveness on this side,
@@ -341,8 +374,10 @@ def _find(side: str, features: Features, query: npt.NDArray[np.float32], guess: 
     elif offsets[index] > radius:
         problem = f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {radius:g})"
     elif margin is not None and not distance < margin:
-        problem = (f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the bound on the features "
-                   f"the window does not see ({margin:.0f}, from the view before the saccade)")  # fmt: skip
+        problem = (
+            f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the bound on the features "
+            f"the window does not see ({margin:.0f}, from the view before the saccade)"
+        )
     elif match.ratio is not None and not distance < match.ratio * (second if margin is None else min(second, margin)):
         problem = f"{side}: ratio test failed ({distance:.0f} vs second {min(second, margin if margin is not None else math.inf):.0f})"
     elif match.max_distance is not None and distance > match.max_distance:
@@ -386,11 +421,21 @@ def retarget(target: CentringTarget, found: Redetection, state: HeadState, after
     patches = patches_of(after, found.left, found.right) if after is not None else None
     margins = target.distinctiveness
     if margins is not None:  # bounds for the descriptors found (triangle inequality), and the features seen around them
-        moved = [float(np.linalg.norm(np.asarray(new, np.float32) - old)) for new, old in
-                 zip(descriptors, (target.left_descriptor, target.right_descriptor), strict=True)]  # fmt: skip
+        moved = [
+            float(np.linalg.norm(np.asarray(new, np.float32) - old))
+            for new, old in zip(descriptors, (target.left_descriptor, target.right_descriptor), strict=True)
+        ]
         margins = margins.moved_by(*moved)
         if after is not None:
             margins = margins.within(after, found.left, found.right, descriptors)
-    return replace(target, state=state, left=found.left, right=found.right, left_descriptor=descriptors[0],
-                   right_descriptor=descriptors[1], keypoints=keypoints,
-                   patches=patches if patches is not None else target.patches, distinctiveness=margins)  # fmt: skip
+    return replace(
+        target,
+        state=state,
+        left=found.left,
+        right=found.right,
+        left_descriptor=descriptors[0],
+        right_descriptor=descriptors[1],
+        keypoints=keypoints,
+        patches=patches if patches is not None else target.patches,
+        distinctiveness=margins,
+    )

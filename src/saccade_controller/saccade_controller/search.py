@@ -190,8 +190,7 @@ def _search(fun: GridObjective, per_point: bool, compiled: bool, x0: npt.ArrayLi
 
     first = np.clip(start, lo, hi)
     progress = np.zeros(N_PROGRESS)
-    progress[[P_CENTRE, P_CENTRE + 1, P_STEP, P_BEST, P_BEST + 1, P_FBEST, P_REF_STEP]] = (
-        first[0], first[1], h0, first[0], first[1], math.inf, h0)  # fmt: skip
+    progress[[P_CENTRE, P_CENTRE + 1, P_STEP, P_BEST, P_BEST + 1, P_FBEST, P_REF_STEP]] = (first[0], first[1], h0, first[0], first[1], math.inf, h0)
     rows = min(iters, fevs // 9)  # at most this many iterations run
     boxes, points, values = np.empty((rows, 3)), np.empty((rows, 9, 2)), np.empty((rows, 9))
     actions = np.empty(rows, dtype=np.int64)
@@ -220,12 +219,10 @@ def _search(fun: GridObjective, per_point: bool, compiled: bool, x0: npt.ArrayLi
             status_code = rules.verdict(progress, h_max, stall, resolution, xtol)
             if status_code >= 0:
                 break
-    return _result(SearchStatus(status_code), progress, lo, hi, h0, h_max, resolution, xtol, iters, fevs, max_error,
-                   (boxes, points, values, actions))  # fmt: skip
+    return _result(SearchStatus(status_code), progress, lo, hi, h0, h_max, resolution, xtol, iters, fevs, max_error, (boxes, points, values, actions))
 
 
-def _why(status: SearchStatus, n: int, step: float, stall: int, h0: float, h_max: float, resolution: float, xtol: float,
-         iters: int, fevs: int) -> str:  # fmt: skip
+def _why(status: SearchStatus, n: int, step: float, stall: int, h0: float, h_max: float, resolution: float, xtol: float, iters: int, fevs: int) -> str:
     """Why the search stopped, in words."""
     if status == SearchStatus.MAXITER:
         return f"iteration budget maxiter={iters} spent"
@@ -234,8 +231,7 @@ def _why(status: SearchStatus, n: int, step: float, stall: int, h0: float, h_max
     if status == SearchStatus.DIVERGED_GROWTH:
         return f"diverged: box grew to step {step:.4g}° > max_step {h_max:g}°"
     if status == SearchStatus.NO_DECREASE:
-        hint = ("the objective is not smooth at this scale: set xtol to the model's accuracy" if step < h0
-                else "the fitted minimum keeps lying outside the box")  # fmt: skip
+        hint = "the objective is not smooth at this scale: set xtol to the model's accuracy" if step < h0 else "the fitted minimum keeps lying outside the box"
         return f"no decrease: {stall} iterations without a lower value or a smaller box (grid step {step:.3g}°); {hint}"
     if status == SearchStatus.CONVERGED_RESOLUTION:
         return f"converged: grid step {step:.3g}° below the resolution {resolution:g}°"
@@ -271,9 +267,12 @@ def _result(
     message = f"{why}; best value {f_best:.4g} at ({x[0]:.4f}, {x[1]:.4f})° after {n} iterations, {9 * n} evaluations, {n_fallback} fallbacks, {n_grow} growths"
     boxes, points, values, actions = log
     history = SearchHistory(
-        centres=boxes[:n, :2].copy(), steps=boxes[:n, 2].copy(), points=points[:n].copy(), values=values[:n].copy(),
+        centres=boxes[:n, :2].copy(),
+        steps=boxes[:n, 2].copy(),
+        points=points[:n].copy(),
+        values=values[:n].copy(),
         actions=actions[:n].copy(),
-    )  # fmt: skip
+    )
     for arr in (history.centres, history.steps, history.points, history.values, history.actions, x, centre):
         arr.flags.writeable = False
     return MinimumSearchResult(
@@ -416,8 +415,7 @@ class SearchOptions:
         """Whether ``result`` is good enough to move: converged, or stalled at the map's accuracy (see above)."""
         if result.success:
             return True
-        return (result.status == SearchStatus.NO_DECREASE and result.step < self.accept_stall_below
-                and result.fun <= self.max_error)  # fmt: skip
+        return result.status == SearchStatus.NO_DECREASE and result.step < self.accept_stall_below and result.fun <= self.max_error
 
     def run(self, fun: GridObjective, x0: npt.ArrayLike, bounds: Bounds, *, initial_step: float | None = None) -> MinimumSearchResult:
         """The local search alone: :func:`minimum_search` from ``x0`` with these options (another first step if given)."""
@@ -460,5 +458,9 @@ def coarse_to_fine(
     local = opts.run(fun, points[best], bounds, initial_step=step)
     if float(values[best]) < local.fun:  # the local search never returns worse than where it started; keep it exact
         local = replace(local, x=points[best].copy(), fun=float(values[best]))
-    return replace(local, nfev=local.nfev + points.shape[0], n_coarse=int(points.shape[0]),
-                   message=f"coarse look {n}x{n} over ±({half[0]:.3g}, {half[1]:.3g})°, then {local.message}")  # fmt: skip
+    return replace(
+        local,
+        nfev=local.nfev + points.shape[0],
+        n_coarse=int(points.shape[0]),
+        message=f"coarse look {n}x{n} over ±({half[0]:.3g}, {half[1]:.3g})°, then {local.message}",
+    )

@@ -128,11 +128,17 @@ def _target_from_match(features: StereoFeatures, row: int, options: MatchOptions
     matches = features.stereo_matches(options)
     i, j = (int(v) for v in matches.indices[row])
     return CentringTarget(
-        state=features.state, left=matches.left[row], right=matches.right[row],
-        left_descriptor=features.left.descriptors[i], right_descriptor=features.right.descriptors[j],
-        image_size=features.left.image_size, index=int(row), keypoints=_keypoints(features, i, j),
-        patches=patches_of(features, matches.left[row], matches.right[row]), distinctiveness=distinctiveness(features, i, j),
-    )  # fmt: skip
+        state=features.state,
+        left=matches.left[row],
+        right=matches.right[row],
+        left_descriptor=features.left.descriptors[i],
+        right_descriptor=features.right.descriptors[j],
+        image_size=features.left.image_size,
+        index=int(row),
+        keypoints=_keypoints(features, i, j),
+        patches=patches_of(features, matches.left[row], matches.right[row]),
+        distinctiveness=distinctiveness(features, i, j),
+    )
 
 
 def _keypoints(features: StereoFeatures, i: int, j: int) -> tuple[tuple[float, float, int], tuple[float, float, int]] | None:
@@ -191,7 +197,7 @@ def nearest_target(
         distance = np.maximum(distance, np.hypot(*(matches.right - pr).T))
     row = int(np.argmin(distance))
     if distance[row] > radius:
-        shown = (lambda p: to_image(p, size)) if image_coordinates else (lambda p: p)  # noqa: E731
+        shown = (lambda p: to_image(p, size)) if image_coordinates else (lambda p: p)
         where = f"left {tuple(np.round(shown(pl), 2).tolist())}" + ("" if pr is None else f", right {tuple(np.round(shown(pr), 2).tolist())}")
         frame = "image coordinates, origin top-left" if image_coordinates else "centred"
         raise ValueError(f"no stereo correspondence within {radius:g} px of {where} px ({frame}; nearest {distance[row]:.1f} px)")

@@ -34,8 +34,7 @@ if TYPE_CHECKING:
     from saccade_controller.redetection import RedetectionOptions
     from saccade_controller.targets import CentringTarget
 
-__all__ = ["ALIGN_PX", "EDGE_PX", "SUPPORT_DIAMETERS", "features_after", "kept_still", "mono", "window_bounds", "window_features",
-           "windowed_pair"]  # fmt: skip
+__all__ = ["ALIGN_PX", "EDGE_PX", "SUPPORT_DIAMETERS", "features_after", "kept_still", "mono", "window_bounds", "window_features", "windowed_pair"]
 
 FloatArray = npt.NDArray[np.float64]
 ALIGN_PX = 32  # window origins on this grid (SIFT's octaves halve the sampling up to 2^5 = 32 px)
@@ -83,8 +82,14 @@ def window_features(extractor: FeatureExtractor, image: npt.NDArray[np.uint8], b
     if y1 < height:
         keep &= y1 - 1 - xy[:, 1] >= EDGE_PX
     octaves = inner.octaves[keep] if inner.octaves is not None else None
-    return Features(xy=xy[keep], descriptors=inner.descriptors[keep], sizes=inner.sizes[keep], angles=inner.angles[keep],
-                    image_size=(int(width), int(height)), octaves=octaves)  # fmt: skip
+    return Features(
+        xy=xy[keep],
+        descriptors=inner.descriptors[keep],
+        sizes=inner.sizes[keep],
+        angles=inner.angles[keep],
+        image_size=(int(width), int(height)),
+        octaves=octaves,
+    )
 
 
 def windowed_pair(

@@ -9,7 +9,8 @@
 * :mod:`saccade_core.config_paths`: where the workspace's ``config/`` is, and the files parameters name (``package://``);
 * :mod:`saccade_core.pty_links`: the default PTU pty link of each ROS namespace (a simulated head's sim and driver meet there);
 * :mod:`saccade_core.units`: degrees <-> radians and focal length <-> pixels per degree, the one place angles change units;
-* :mod:`saccade_core.saccade_record`: one executed saccade (:class:`~saccade_core.saccade_record.SaccadeRecord`), as sample sets store it and ``Saccade`` messages carry it.
+* :mod:`saccade_core.saccade_record`: one executed saccade (:class:`~saccade_core.saccade_record.SaccadeRecord`), as
+  sample sets store it and ``Saccade`` messages carry it.
 * :mod:`saccade_core.urdf`: the root of a URDF text, read once for the robot description and the joint limits.
 
 Every other package imports these from here; this one imports none of them.

@@ -15,8 +15,7 @@ from typing import overload
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["DEG_PER_RAD", "RAD_PER_DEG", "degrees", "degrees_per_pixel", "focal_from_pixels_per_degree", "pixels_per_degree",
-           "radians"]  # fmt: skip
+__all__ = ["DEG_PER_RAD", "RAD_PER_DEG", "degrees", "degrees_per_pixel", "focal_from_pixels_per_degree", "pixels_per_degree", "radians"]
 
 FloatArray = npt.NDArray[np.float64]
 RAD_PER_DEG = math.pi / 180.0

@@ -102,9 +102,15 @@ def integer(name: str, value: object, minimum: int | None = None, maximum: int |
 
 
 def number_in_range(
-    name: str, value: SupportsFloat, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False,
-    high_open: bool = False, allow_inf: bool = False,
-) -> float:  # fmt: skip
+    name: str,
+    value: SupportsFloat,
+    low: float = -math.inf,
+    high: float = math.inf,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    allow_inf: bool = False,
+) -> float:
     """``value`` as a finite float within ``low .. high`` (bounds closed unless ``low_open`` / ``high_open``; with
     ``allow_inf``, ``inf`` is taken where ``high`` is ``inf``); the error names the value and the interval."""
     if allow_inf and high == math.inf and not isinstance(value, (bool, str, bytes)) and float(value) == math.inf:

@@ -18,8 +18,18 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["BASE_LINK", "CAMERA_LINKS", "CAMERA_MOUNT", "DEFAULT_JOINT_NAMES", "LEARNED_OPTICAL_FRAMES", "OPTICAL_FRAMES",
-           "PAN_LINK", "TILT_LINK", "check_prefix", "prefixed"]  # fmt: skip
+__all__ = [
+    "BASE_LINK",
+    "CAMERA_LINKS",
+    "CAMERA_MOUNT",
+    "DEFAULT_JOINT_NAMES",
+    "LEARNED_OPTICAL_FRAMES",
+    "OPTICAL_FRAMES",
+    "PAN_LINK",
+    "TILT_LINK",
+    "check_prefix",
+    "prefixed",
+]
 
 BASE_LINK = "base_link"
 PAN_LINK = "pan_link"
@@ -37,8 +47,9 @@ def check_prefix(prefix: str) -> str:
     """``prefix`` if it can begin a tf2 frame id (empty, or letters, digits, ``_ . / -`` not starting with ``/``, ``.`` or
     ``-``; ``left_head/`` reads best); ``ValueError`` quoting it otherwise."""
     if not isinstance(prefix, str) or not _PREFIX.match(prefix):
-        raise ValueError(f"frame prefix must be empty or letters, digits, '_', '.', '/', '-' not starting with '/', '.' "
-                         f"or '-' (e.g. 'left_head/'), got {prefix!r}")  # fmt: skip
+        raise ValueError(
+            f"frame prefix must be empty or letters, digits, '_', '.', '/', '-' not starting with '/', '.' or '-' (e.g. 'left_head/'), got {prefix!r}"
+        )
     return prefix
 
 

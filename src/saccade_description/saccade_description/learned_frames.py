@@ -36,8 +36,7 @@ from saccade_description.robot_tree import RobotTree, Transform
 from saccade_model.head_geometry import HeadGeometry
 from saccade_sim.transforms import FLU_FROM_OPENCV, Pose
 
-__all__ = ["LearnedCameraPoses", "learned_camera_poses", "learned_frames_in_tree", "learned_transforms", "model_baseline", "pose_errors",
-           "tilt_axis_origin"]  # fmt: skip
+__all__ = ["LearnedCameraPoses", "learned_camera_poses", "learned_frames_in_tree", "learned_transforms", "model_baseline", "pose_errors", "tilt_axis_origin"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -96,8 +95,7 @@ def learned_transforms(poses: LearnedCameraPoses, parent: str = TILT_LINK, child
         if w < 0:
             x, y, z, w = -x, -y, -z, -w
         t = pose.translation
-        out.append(Transform(parent, prefixed(child_prefix, frame), (float(t[0]), float(t[1]), float(t[2])),
-                             (float(x), float(y), float(z), float(w))))  # fmt: skip
+        out.append(Transform(parent, prefixed(child_prefix, frame), (float(t[0]), float(t[1]), float(t[2])), (float(x), float(y), float(z), float(w))))
     return out
 
 
@@ -113,8 +111,9 @@ def model_baseline(tree: RobotTree) -> float:
     return float(np.linalg.norm(found[0] - found[1]))
 
 
-def learned_frames_in_tree(tree: RobotTree, geometry: HeadGeometry, pan_joint: str, tilt_joint: str,
-                           baseline_m: float = 0.0) -> tuple[LearnedCameraPoses, list[Transform]]:  # fmt: skip
+def learned_frames_in_tree(
+    tree: RobotTree, geometry: HeadGeometry, pan_joint: str, tilt_joint: str, baseline_m: float = 0.0
+) -> tuple[LearnedCameraPoses, list[Transform]]:
     """The learned camera poses in the tilt link of ``tree`` (the child of ``tilt_joint``) and their transforms, scaled by
     ``baseline_m`` (0: :func:`model_baseline`); the learned frames take the tilt link's prefix (``left_head/tilt_link``
     -> ``left_head/learned/left_camera_optical_frame``)."""

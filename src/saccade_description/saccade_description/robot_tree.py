@@ -108,8 +108,7 @@ def _joint(element: ET.Element) -> Joint:
     name, kind = element.get("name", ""), element.get("type", "")
     where = f"joint {name!r}"
     if kind not in ("fixed", *_MOVING):
-        raise UrdfError(f"{where}: type {kind!r} is not supported (fixed, revolute, continuous, prismatic); "
-                        "use robot_state_publisher for this model")  # fmt: skip
+        raise UrdfError(f"{where}: type {kind!r} is not supported (fixed, revolute, continuous, prismatic); use robot_state_publisher for this model")
     if element.find("mimic") is not None:
         raise UrdfError(f"{where}: mimic joints are not supported; use robot_state_publisher for this model")
     parent, child = element.find("parent"), element.find("child")
@@ -128,8 +127,7 @@ def _joint(element: ET.Element) -> Joint:
     limit = element.find("limit")
     lower = _limit(limit, "lower", -math.inf if kind != "revolute" else 0.0, where)
     upper = _limit(limit, "upper", math.inf if kind != "revolute" else 0.0, where)
-    return Joint(name, kind, str(parent.get("link")), str(child.get("link")), origin, axis, lower, upper,
-                 _limit(limit, "velocity", math.inf, where))  # fmt: skip
+    return Joint(name, kind, str(parent.get("link")), str(child.get("link")), origin, axis, lower, upper, _limit(limit, "velocity", math.inf, where))
 
 
 class RobotTree:

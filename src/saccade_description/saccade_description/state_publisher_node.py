@@ -47,24 +47,34 @@ PARAMETERS: ParameterTable = (
     ("rig", "bumblebee_ptu_d46", text("rig file (config/rigs name or path) the robot model is generated from")),
     ("urdf_file", "", text("a URDF file to publish instead of the one generated from rig (e.g. xacro's output)")),
     ("frame_prefix", "", text("put before every frame id, e.g. 'left_head/' (as robot_state_publisher's frame_prefix)")),
-    ("joint_names", ["ptu_pan", "ptu_tilt"], text("the pan and tilt joints, as joint_states names them: the generated "
-                                                  "model's joint names, and the joints the learned frames are placed by")),
-    ("publish_robot", True, text("publish robot_description and the model's TF; false: only the learned frames "
-                                 "(beside robot_state_publisher)")),
-    ("model_path", "data/forward.model", text("forward-model file whose head geometry gives the learned camera frames "
-                                              "(the controller's; '' for none); reloaded when it changes")),
-    ("baseline_m", 0.0, floats("the known length that scales the learned frames to metres; 0: the robot model's "
-                               "baseline (for a camera_info: -P[3] / P[0] of the right camera)", 0.0, 10.0)),
-)  # fmt: skip
+    (
+        "joint_names",
+        ["ptu_pan", "ptu_tilt"],
+        text("the pan and tilt joints, as joint_states names them: the generated model's joint names, and the joints the learned frames are placed by"),
+    ),
+    ("publish_robot", True, text("publish robot_description and the model's TF; false: only the learned frames (beside robot_state_publisher)")),
+    (
+        "model_path",
+        "data/forward.model",
+        text("forward-model file whose head geometry gives the learned camera frames (the controller's; '' for none); reloaded when it changes"),
+    ),
+    (
+        "baseline_m",
+        0.0,
+        floats(
+            "the known length that scales the learned frames to metres; 0: the robot model's baseline (for a camera_info: -P[3] / P[0] of the right camera)",
+            0.0,
+            10.0,
+        ),
+    ),
+)
 
 ENDPOINTS: EndpointTable = (
     publishes("/tf_static", "tf2_msgs/msg/TFMessage", LATCHED, "the fixed joints, and the learned camera frames under the tilt link"),
     publishes("robot_description", "std_msgs/msg/String", LATCHED, "the URDF generated from the rig", "publish_robot true"),
-    publishes("/tf", "tf2_msgs/msg/TFMessage", RELIABLE.format(depth=100), "the pan and tilt joints, stamped as their joint_states",
-              "publish_robot true"),
-    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "the head's measured joints, rad",
-               "publish_robot true"),
-)  # fmt: skip
+    publishes("/tf", "tf2_msgs/msg/TFMessage", RELIABLE.format(depth=100), "the pan and tilt joints, stamped as their joint_states", "publish_robot true"),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "the head's measured joints, rad", "publish_robot true"),
+)
 
 
 class StatePublisherNode(Node):
@@ -80,8 +90,7 @@ class StatePublisherNode(Node):
             raise ValueError(f"joint_names must name the pan and the tilt joint, got {names!r}")
         self.joint_names = (names[0], names[1])
         urdf_file = str(p("urdf_file").value)
-        description = Path(os.path.expanduser(urdf_file)).read_text() if urdf_file else head_urdf(load_rig(str(p("rig").value)),
-                                                                                                   joint_names=self.joint_names)  # fmt: skip
+        description = Path(os.path.expanduser(urdf_file)).read_text() if urdf_file else head_urdf(load_rig(str(p("rig").value)), joint_names=self.joint_names)
         self.tree = RobotTree.from_urdf(description)
         for name in self.joint_names:
             self.tree.joint(name)  # KeyError naming the joints the model has
@@ -99,8 +108,10 @@ class StatePublisherNode(Node):
         self._publish_static()
         self.create_timer(_MODEL_POLL_S, self._load_model_if_changed)
         moving = [j.name for j in self.tree.moving_joints]
-        self.get_logger().info(f"ready: robot {self.tree.name!r}, root {self.prefix}{self.tree.root}, moving joints {moving}"
-                               f"{'' if self.publish_robot else ' (learned frames only)'}")  # fmt: skip
+        self.get_logger().info(
+            f"ready: robot {self.tree.name!r}, root {self.prefix}{self.tree.root}, moving joints {moving}"
+            f"{'' if self.publish_robot else ' (learned frames only)'}"
+        )
 
     def _publish_static(self) -> None:
         fixed = self.tree.fixed_transforms() if self.publish_robot else []
@@ -137,14 +148,15 @@ class StatePublisherNode(Node):
             self.get_logger().warning(f"{path} holds no head geometry (trained without one): no learned frames")
             return
         try:
-            poses, self._learned = learned_frames_in_tree(self.tree, geometry, *self.joint_names,
-                                                          float(self.get_parameter("baseline_m").value))  # fmt: skip
+            poses, self._learned = learned_frames_in_tree(self.tree, geometry, *self.joint_names, float(self.get_parameter("baseline_m").value))
         except ValueError as error:
             self.get_logger().error(f"cannot place the learned frames: {error}")
             return
         self._publish_static()
-        self.get_logger().info(f"learned frames from {path}: baseline {poses.baseline_m:.4f} m, left camera at "
-                               f"{[round(float(v), 4) for v in poses.left.translation]} m in the tilt link")  # fmt: skip
+        self.get_logger().info(
+            f"learned frames from {path}: baseline {poses.baseline_m:.4f} m, left camera at "
+            f"{[round(float(v), 4) for v in poses.left.translation]} m in the tilt link"
+        )
 
 
 def main(args: Sequence[str] | None = None) -> int:

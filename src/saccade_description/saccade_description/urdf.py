@@ -29,8 +29,7 @@ from saccade_sim.rig import Rig, load_rig
 __all__ = ["OPTICAL_RPY", "camera_link_rpy", "head_urdf", "main"]
 
 OPTICAL_RPY = (-math.pi / 2.0, 0.0, -math.pi / 2.0)  # camera link (x forward) -> optical frame (z forward, x right, y down)
-_COLOURS = {"body": (0.15, 0.15, 0.17, 1.0), "moving": (0.35, 0.35, 0.38, 1.0), "camera": (0.75, 0.6, 0.2, 1.0),
-            "lens": (0.05, 0.05, 0.05, 1.0)}  # fmt: skip
+_COLOURS = {"body": (0.15, 0.15, 0.17, 1.0), "moving": (0.35, 0.35, 0.38, 1.0), "camera": (0.75, 0.6, 0.2, 1.0), "lens": (0.05, 0.05, 0.05, 1.0)}
 
 
 def camera_link_rpy(roll_deg: float, pitch_deg: float, yaw_deg: float) -> tuple[float, float, float]:
@@ -70,8 +69,17 @@ class _Builder:
                 ET.SubElement(geometry, "cylinder", radius=_num(size[0]), length=_num(size[1]))
             ET.SubElement(visual, "material", name=self.prefix + colour)
 
-    def joint(self, name: str, kind: str, parent: str, child: str, xyz: Sequence[float], rpy: Sequence[float] = (0.0, 0.0, 0.0),
-              axis: Sequence[float] | None = None, limits: tuple[float, float, float] | None = None) -> None:  # fmt: skip
+    def joint(
+        self,
+        name: str,
+        kind: str,
+        parent: str,
+        child: str,
+        xyz: Sequence[float],
+        rpy: Sequence[float] = (0.0, 0.0, 0.0),
+        axis: Sequence[float] | None = None,
+        limits: tuple[float, float, float] | None = None,
+    ) -> None:
         """A joint; ``limits`` ``(lower, upper, velocity)`` in radians and rad/s for a revolute one."""
         joint = ET.SubElement(self.robot, "joint", name=name, type=kind)
         ET.SubElement(joint, "parent", link=self.prefix + parent)
@@ -103,8 +111,11 @@ def head_urdf(rig: Rig, *, prefix: str = "", joint_names: Sequence[str] = DEFAUL
     b = _Builder(robot_name or rig.name, prefix)
     b.link(BASE_LINK, ("cylinder", (0.035, 0.6 * height), (0.0, 0.0, 0.3 * height), (0.0, 0.0, 0.0), "body"))
     b.link(PAN_LINK, ("box", (0.06, 0.06, 0.35 * height), (0.0, 0.0, 0.6 * height + 0.175 * height), (0.0, 0.0, 0.0), "moving"))
-    b.link(TILT_LINK, ("cylinder", (0.012, 0.08), (0.0, 0.0, 0.0), (math.pi / 2.0, 0.0, 0.0), "moving"),
-           ("box", (0.03, 0.03, max(mid[2] - 0.02, 0.005)), (0.0, 0.0, max(mid[2] - 0.02, 0.005) / 2.0), (0.0, 0.0, 0.0), "moving"))  # fmt: skip
+    b.link(
+        TILT_LINK,
+        ("cylinder", (0.012, 0.08), (0.0, 0.0, 0.0), (math.pi / 2.0, 0.0, 0.0), "moving"),
+        ("box", (0.03, 0.03, max(mid[2] - 0.02, 0.005)), (0.0, 0.0, max(mid[2] - 0.02, 0.005) / 2.0), (0.0, 0.0, 0.0), "moving"),
+    )
     b.link(CAMERA_MOUNT, ("box", (0.035, baseline + 0.05, 0.035), (-0.01, 0.0, 0.0), (0.0, 0.0, 0.0), "camera"))
     pan_limits = (radians(ptu.pan_min_deg), radians(ptu.pan_max_deg), radians(ptu.max_speed_deg_s))
     tilt_limits = (radians(ptu.tilt_min_deg), radians(ptu.tilt_max_deg), radians(ptu.max_speed_deg_s))
@@ -125,8 +136,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m saccade_description.urdf", description="Write the head's URDF from a rig file.")
     parser.add_argument("rig", nargs="?", default="bumblebee_ptu_d46", help="rig name (config/rigs) or YAML path [bumblebee_ptu_d46]")
     parser.add_argument("--prefix", default="", help="frame prefix, e.g. left_head/ (two heads in one graph) ['']")
-    parser.add_argument("--joint-names", nargs=2, default=list(DEFAULT_JOINT_NAMES), metavar=("PAN", "TILT"),
-                        help="the joints' names in joint_states [ptu_pan ptu_tilt]")  # fmt: skip
+    parser.add_argument(
+        "--joint-names", nargs=2, default=list(DEFAULT_JOINT_NAMES), metavar=("PAN", "TILT"), help="the joints' names in joint_states [ptu_pan ptu_tilt]"
+    )
     parser.add_argument("-o", "--output", type=Path, default=None, help="write here instead of standard output")
     args = parser.parse_args(argv)
     try:

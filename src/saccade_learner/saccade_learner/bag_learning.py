@@ -88,8 +88,9 @@ def _pixels(frames: tuple[Frame, Frame]) -> tuple[npt.NDArray[np.uint8], npt.NDA
     return frame_pixels(frames[0]), frame_pixels(frames[1])
 
 
-def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, out: SaccadeCollector,
-                     skipped: list[str]) -> SaccadeSegmenter[tuple[Frame, Frame]]:  # fmt: skip
+def _by_joint_states(
+    events: Iterator[tuple[str, float, Any]], criteria: SettleCriteria, out: SaccadeCollector, skipped: list[str]
+) -> SaccadeSegmenter[tuple[Frame, Frame]]:
     segmenter: SaccadeSegmenter[tuple[Frame, Frame]] = SaccadeSegmenter(criteria)
 
     def take(saccades: list[ObservedSaccade[tuple[Frame, Frame]]]) -> None:
@@ -115,8 +116,9 @@ def _by_joint_states(events: Iterator[tuple[str, float, Any]], criteria: SettleC
 _SETTLE_AFTER_S = 0.5  # pairs this far past a record's stamp window end its search for a nearer pair
 
 
-def _by_records(events: Iterator[tuple[str, float, Any]], all_records: list[SaccadeMessage], criteria: SettleCriteria,
-                out: SaccadeCollector, skipped: list[str]) -> None:  # fmt: skip
+def _by_records(
+    events: Iterator[tuple[str, float, Any]], all_records: list[SaccadeMessage], criteria: SettleCriteria, out: SaccadeCollector, skipped: list[str]
+) -> None:
     tolerance = criteria.pair_tolerance_s
     records = [r for r in all_records if math.isfinite(r.start_stamp) and math.isfinite(r.end_stamp)]
     if len(records) < len(all_records):
@@ -181,7 +183,7 @@ def _segmentation(reader: BagReader, topics: BagTopics, segmentation: str) -> st
 
 def _train(sample_set: SampleSet, model_path: str | Path, model_params: dict[str, Any] | None) -> Path:
     """A forward model fitted on ``sample_set`` with ``model_params`` (``n_prototypes`` capped at its samples), saved."""
-    from saccade_model.forward_model import ForwardModel
+    from saccade_model.forward_model import ForwardModel  # noqa: PLC0415
 
     params = dict(model_params or {})
     params["n_prototypes"] = min(int(params.get("n_prototypes", 16000)), sample_set.n_samples)
@@ -226,8 +228,7 @@ def learn_from_bag(
         meta = metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
         return SampleSetWriter(samples_path, meta)
 
-    out = SaccadeCollector(extractor, match_options, open_writer=open_writer if samples_path is not None else None,
-                           on_saccade=on_saccade, workers=workers)  # fmt: skip
+    out = SaccadeCollector(extractor, match_options, open_writer=open_writer if samples_path is not None else None, on_saccade=on_saccade, workers=workers)
     skipped: list[str] = []
     try:
         if mode == "saccades":
@@ -253,13 +254,22 @@ def learn_from_bag(
     trained = _train(sample_set, model_path, model_params) if model_path is not None and sample_set.n_samples else None
     ok = bool(records)
     return BagLearningResult(
-        samples=sample_set, n_saccades=len(records), n_samples=sample_set.n_samples, n_views=n_views, n_images=counter[0],
-        segmentation=mode, skipped=tuple(skipped), seconds=time.monotonic() - started, bag_seconds=reader.duration_s,
-        samples_path=None if samples_path is None else Path(samples_path), model_path=trained, success=ok,
+        samples=sample_set,
+        n_saccades=len(records),
+        n_samples=sample_set.n_samples,
+        n_views=n_views,
+        n_images=counter[0],
+        segmentation=mode,
+        skipped=tuple(skipped),
+        seconds=time.monotonic() - started,
+        bag_seconds=reader.duration_s,
+        samples_path=None if samples_path is None else Path(samples_path),
+        model_path=trained,
+        success=ok,
         message=(f"{len(records)} saccades, {sample_set.n_samples} samples from {n_views} settled views" if ok else "no saccade found in the bag")
-                + (f"; {out.n_empty} saccade(s) without motion vectors not recorded" if out.n_empty else "")
-                + (f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag: {reader.skipped[0]}" if reader.skipped else ""),
-    )  # fmt: skip
+        + (f"; {out.n_empty} saccade(s) without motion vectors not recorded" if out.n_empty else "")
+        + (f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag: {reader.skipped[0]}" if reader.skipped else ""),
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -285,18 +295,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     topics = BagTopics(args.left, args.right, args.joint_states, args.command, args.saccades_topic, (args.joint_names[0], args.joint_names[1]))
     try:
         result = learn_from_bag(
-            args.bag, args.output, topics=topics, segmentation=args.segmentation, recover=args.recover,
+            args.bag,
+            args.output,
+            topics=topics,
+            segmentation=args.segmentation,
+            recover=args.recover,
             criteria=SettleCriteria(tolerance_deg=args.tolerance, settle_s=args.settle),
             match_options=MatchOptions(ratio=args.ratio) if args.ratio > 0 else MatchOptions(),
-            model_path=args.model, model_params={"n_prototypes": args.prototypes}, workers=args.workers,
-            on_saccade=lambda k, r: print(f"saccade {k}: {r.n_samples} motion vectors" if k >= 0 else
-                                          "a saccade without motion vectors: not recorded", flush=True),
-        )  # fmt: skip
+            model_path=args.model,
+            model_params={"n_prototypes": args.prototypes},
+            workers=args.workers,
+            on_saccade=lambda k, r: print(
+                f"saccade {k}: {r.n_samples} motion vectors" if k >= 0 else "a saccade without motion vectors: not recorded", flush=True
+            ),
+        )
     except (BagError, OSError, ValueError) as err:
         print(f"learn_from_bag: {err}", file=sys.stderr)
         return 2
-    print(f"learn_from_bag: {result.message} ({result.segmentation}) in {result.seconds:.1f} s "
-          f"for {result.bag_seconds:.1f} s of bag -> {args.output}{' and ' + str(result.model_path) if result.model_path else ''}")  # fmt: skip
+    print(
+        f"learn_from_bag: {result.message} ({result.segmentation}) in {result.seconds:.1f} s "
+        f"for {result.bag_seconds:.1f} s of bag -> {args.output}{' and ' + str(result.model_path) if result.model_path else ''}"
+    )
     return 0 if result.success else 1
 
 

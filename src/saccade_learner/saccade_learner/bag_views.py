@@ -100,8 +100,7 @@ class Frame:
     topic: str
 
 
-def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, counter: list[int],
-                       states: bool = True) -> Iterator[tuple[str, float, Any]]:  # fmt: skip
+def exploration_stream(reader: BagReader, topics: BagTopics, tolerance: float, counter: list[int], states: bool = True) -> Iterator[tuple[str, float, Any]]:
     """The bag in log-time order as ``(kind, stamp, value)`` events for a segmenter.
 
     Kinds: ``"joint_state"`` (value ``(pan, tilt)`` deg), ``"command"`` (``(pan, tilt)`` deg, NaN

@@ -1,7 +1,8 @@
 """Sample sets from saccades: SIFT of the views and matching on worker threads, records appended in order.
 
 The one ordered, pipelined matching of the project: exploration (:func:`saccade_learner.explorer.explore`,
-one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag (:func:`saccade_learner.bag_learning.learn_from_bag`) and the learner node observing
+one worker, so SIFT and matching of a saccade run while the head makes the next move), learning from a bag
+(:func:`saccade_learner.bag_learning.learn_from_bag`) and the learner node observing
 a live graph (its ``observe`` mode) both get settled stereo pairs and the saccades between them
 (from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the

@@ -87,9 +87,8 @@ class ExplorationPlanner:
         self.limits = limits
         self.n_candidates = integer("n_candidates", n_candidates, minimum=1)
         self.box_side: float | str = (
-            str(one_of("box_side", box_side, ("auto",))) if isinstance(box_side, str)
-            else positive_number("box_side (or 'auto')", box_side, unit="deg")
-        )  # fmt: skip
+            str(one_of("box_side", box_side, ("auto",))) if isinstance(box_side, str) else positive_number("box_side (or 'auto')", box_side, unit="deg")
+        )
         self.initial_box_side = positive_number("initial_box_side", initial_box_side, unit="deg")
         self.bandwidth = positive_number("bandwidth", bandwidth, unit="deg")
         self._rng = np.random.default_rng(random_state)

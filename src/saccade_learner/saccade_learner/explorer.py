@@ -5,7 +5,8 @@ previous saccade), let the :class:`~saccade_learner.exploration.ExplorationPlann
 ``s(t+1)``, move there and wait until settled, take the pair at ``s(t+1)``, match SIFT features across
 the move (:func:`~saccade_model.matching.match_saccade`) and append the motion vectors durably to a
 sample set. The planner needs only the measured states, so the features of a saccade are extracted
-and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
+and matched on a worker thread while the head already makes the next move (``pipeline=True``): the ordered, pipelined
+matching is :class:`~saccade_learner.collector.SaccadeCollector`'s,
 the same that learns from bags and observed streams. The offline experiments drive it with the direct
 simulated head; the learner node drives it with the live ROS head. There is no second copy of this loop.
 
@@ -124,10 +125,16 @@ def explore(
         pipeline hides SIFT behind more moves where one move is shorter than SIFT of a pair.
     """
     n_saccades = integer("n_saccades", n_saccades, minimum=0)
-    run = _ExplorationRun(head, planner, SaccadeCollector(extractor if extractor is not None else FeatureExtractor(), match_options,
-                                                          writer=writer, workers=1, keep_records=False),
-                          match_options, on_saccade, integer("depth", depth, minimum=1), integer("max_empty", max_empty, minimum=1),
-                          visited)  # fmt: skip
+    run = _ExplorationRun(
+        head,
+        planner,
+        SaccadeCollector(extractor if extractor is not None else FeatureExtractor(), match_options, writer=writer, workers=1, keep_records=False),
+        match_options,
+        on_saccade,
+        integer("depth", depth, minimum=1),
+        integer("max_empty", max_empty, minimum=1),
+        visited,
+    )
     message = f"completed {n_saccades} saccades"
     try:
         before = run.first_view()
@@ -160,13 +167,21 @@ class _ExplorationRun:
     """
 
     def __init__(
-        self, head: Head, planner: ExplorationPlanner, collector: SaccadeCollector, match_options: MatchOptions | None,
-        on_saccade: Callable[[ExplorationStep], None] | None, depth: int, max_empty: int, visited: npt.ArrayLike | None,
-    ) -> None:  # fmt: skip
+        self,
+        head: Head,
+        planner: ExplorationPlanner,
+        collector: SaccadeCollector,
+        match_options: MatchOptions | None,
+        on_saccade: Callable[[ExplorationStep], None] | None,
+        depth: int,
+        max_empty: int,
+        visited: npt.ArrayLike | None,
+    ) -> None:
         self.head, self.planner, self.collector, self.match_options = head, planner, collector, match_options
         self.on_saccade, self.depth, self.max_empty = on_saccade, depth, max_empty
-        self.history: list[tuple[float, float]] = [] if visited is None else [
-            (float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]  # fmt: skip
+        self.history: list[tuple[float, float]] = (
+            [] if visited is None else [(float(s[0]), float(s[1])) for s in np.asarray(visited, dtype=np.float64).reshape(-1, 2)]
+        )
         self.states: list[tuple[float, float]] = []  # visited in this call
         self.matched: deque[MotionVectors] = deque()  # matched, not yet shown to the planner (then dropped: memory stays flat)
         self.fed = 0  # saccades shown to the planner
@@ -211,22 +226,51 @@ class _ExplorationRun:
         self._visit(pair.state)
         return after
 
-    def _matched(self, target: HeadState, pair: StereoPair, before: ViewFeatures, after: ViewFeatures, started: float,
-                 command_stamp: float, index: int, record: SaccadeRecord, motion: MotionVectors) -> None:  # fmt: skip
+    def _matched(
+        self,
+        target: HeadState,
+        pair: StereoPair,
+        before: ViewFeatures,
+        after: ViewFeatures,
+        started: float,
+        command_stamp: float,
+        index: int,
+        record: SaccadeRecord,
+        motion: MotionVectors,
+    ) -> None:
         """The collector's callback once a saccade is matched (and appended when it yielded motion vectors)."""
         self.matched.append(motion)
         self.n_samples += len(motion)
-        why = "" if index >= 0 else (
-            f"{record.n_rejected} matches, none of them moving as the saccade moves the view (a moving scene?)"
-            if record.n_rejected else why_no_motion(before.result(), after.result(), self.match_options))  # fmt: skip
+        why = (
+            ""
+            if index >= 0
+            else (
+                f"{record.n_rejected} matches, none of them moving as the saccade moves the view (a moving scene?)"
+                if record.n_rejected
+                else why_no_motion(before.result(), after.result(), self.match_options)
+            )
+        )
         self.empty_in_a_row = 0 if index >= 0 else self.empty_in_a_row + 1
         if self.empty_in_a_row >= self.max_empty and not self.stop_reason:
-            self.stop_reason = (f"the last {self.empty_in_a_row} saccades yielded no motion vectors ({why}): is the "
-                                "camera covered or blind, or facing a surface without texture?")  # fmt: skip
+            self.stop_reason = (
+                f"the last {self.empty_in_a_row} saccades yielded no motion vectors ({why}): is the "
+                "camera covered or blind, or facing a surface without texture?"
+            )
         if self.on_saccade is not None:
-            self.on_saccade(ExplorationStep(index=index, target=target, motion=motion, record=record, before=before.result(),
-                                            after=after.result(), after_pair=pair, seconds=time.monotonic() - started,
-                                            command_stamp=command_stamp, empty_reason=why))  # fmt: skip
+            self.on_saccade(
+                ExplorationStep(
+                    index=index,
+                    target=target,
+                    motion=motion,
+                    record=record,
+                    before=before.result(),
+                    after=after.result(),
+                    after_pair=pair,
+                    seconds=time.monotonic() - started,
+                    command_stamp=command_stamp,
+                    empty_reason=why,
+                )
+            )
 
     def result(self, n_saccades: int, message: str) -> ExplorationResult:
         """The outcome, ``message`` completed with the empty saccades, why the run stopped and the time per saccade."""
@@ -237,12 +281,21 @@ class _ExplorationRun:
             message += f"; {self.stop_reason}"
         wait = self.collector.wait_seconds
         if done:
-            message += (f" in {time.monotonic() - self.start_time:.1f} s; per saccade: plan, move and settle {self.move_seconds / done:.3f} s "
-                        f"(plan {self.plan_seconds / done:.4f} s), "
-                        f"capture {self.capture_seconds / done:.3f} s, waiting for matching {wait / done:.3f} s")  # fmt: skip
+            message += (
+                f" in {time.monotonic() - self.start_time:.1f} s; per saccade: plan, move and settle {self.move_seconds / done:.3f} s "
+                f"(plan {self.plan_seconds / done:.4f} s), "
+                f"capture {self.capture_seconds / done:.3f} s, waiting for matching {wait / done:.3f} s"
+            )
         return ExplorationResult(
-            n_saccades=done, n_samples=self.n_samples, states=np.array(self.states, dtype=np.float64),
-            success=done + empty == n_saccades and not self.stop_reason, message=message,
-            seconds=time.monotonic() - self.start_time, move_seconds=self.move_seconds, plan_seconds=self.plan_seconds,
-            capture_seconds=self.capture_seconds, wait_seconds=wait, n_empty=empty,
-        )  # fmt: skip
+            n_saccades=done,
+            n_samples=self.n_samples,
+            states=np.array(self.states, dtype=np.float64),
+            success=done + empty == n_saccades and not self.stop_reason,
+            message=message,
+            seconds=time.monotonic() - self.start_time,
+            move_seconds=self.move_seconds,
+            plan_seconds=self.plan_seconds,
+            capture_seconds=self.capture_seconds,
+            wait_seconds=wait,
+            n_empty=empty,
+        )

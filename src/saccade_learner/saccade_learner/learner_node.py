@@ -85,54 +85,95 @@ PARAMETERS: ParameterTable = (
     *MATCH_PARAMETERS,
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
-    ("data_dir", "", text("the only directory an explore goal's or a train request's dataset may name (files inside it; an "
-                          "explore goal: a '.samples' file in it or in a directory that exists in it, not the model's "
-                          "files, not one another writer appends to); empty: the directory of 'dataset'", read_only=True)),
+    (
+        "data_dir",
+        "",
+        text(
+            "the only directory an explore goal's or a train request's dataset may name (files inside it; an "
+            "explore goal: a '.samples' file in it or in a directory that exists in it, not the model's "
+            "files, not one another writer appends to); empty: the directory of 'dataset'",
+            read_only=True,
+        ),
+    ),
     ("max_dataset_mb", 4096.0, floats("largest sample set a train request may name, MB", 1.0, 1e6)),
     ("rig", "", text("rig name recorded in the sample set's metadata")),
     ("scene", "", text("scene name recorded in the sample set's metadata")),
     ("n_candidates", 50, ints("exploration: random candidate states per saccade (eq. 5)", 1, 10000)),
-    ("box_side_deg", 0.0, floats("exploration: side of the candidate box around the current state, deg; 0: the field of "
-                                 "view, learned from the motion vectors (the paper: 50)", 0.0, 360.0)),
+    (
+        "box_side_deg",
+        0.0,
+        floats(
+            "exploration: side of the candidate box around the current state, deg; 0: the field of view, learned from the motion vectors (the paper: 50)",
+            0.0,
+            360.0,
+        ),
+    ),
     ("bandwidth_deg", 1.0, floats("exploration: kernel width of the visited-state density (eq. 4), deg", 0.01, 90.0)),
     ("random_seed", 0, ints("seed of the exploration planner and of K-means", 0, 2**31 - 1)),
-    ("max_empty_saccades", 5, ints("exploration: this many saccades in a row that yield no motion vector (views without "
-                                   "features: a covered or blind camera, a surface without texture) stop the run; none "
-                                   "of them is recorded", 1, 100000)),
-    ("pipeline_depth", 1, ints("exploration: saccades whose SIFT and matching may still run while the head makes the next "
-                               "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
-                               "SIFT behind moves shorter than it (a fast unit on a busy computer)", 1, 8)),
+    (
+        "max_empty_saccades",
+        5,
+        ints(
+            "exploration: this many saccades in a row that yield no motion vector (views without "
+            "features: a covered or blind camera, a surface without texture) stop the run; none "
+            "of them is recorded",
+            1,
+            100000,
+        ),
+    ),
+    (
+        "pipeline_depth",
+        1,
+        ints(
+            "exploration: saccades whose SIFT and matching may still run while the head makes the next "
+            "move (the planner sees a saccade's motion vectors depth + 1 saccades later); 2 hides "
+            "SIFT behind moves shorter than it (a fast unit on a busy computer)",
+            1,
+            8,
+        ),
+    ),
     ("heldout_fraction", 0.1, floats("train: fraction of the last saccades held out for the RMS check", 0.0, 0.9)),
-    ("max_heldout_median_deg", 0.2, floats("train: a model whose median held-out error exceeds this is refused (the previous "
-                                           "one kept), deg", 0.001, 30.0, read_only=False)),
-    ("max_heldout_p90_deg", 1.8, floats("train: a model whose 90th-percentile held-out error exceeds this is refused, deg",
-                                        0.001, 90.0, read_only=False)),
-    ("observe", False, text("learn from saccades someone else makes (a played bag, another node): segment joint_states, "
-                            "ptu/cmd and the observe_*_topic images into saccades and append them to dataset", read_only=False)),
+    (
+        "max_heldout_median_deg",
+        0.2,
+        floats("train: a model whose median held-out error exceeds this is refused (the previous one kept), deg", 0.001, 30.0, read_only=False),
+    ),
+    ("max_heldout_p90_deg", 1.8, floats("train: a model whose 90th-percentile held-out error exceeds this is refused, deg", 0.001, 90.0, read_only=False)),
+    (
+        "observe",
+        False,
+        text(
+            "learn from saccades someone else makes (a played bag, another node): segment joint_states, "
+            "ptu/cmd and the observe_*_topic images into saccades and append them to dataset",
+            read_only=False,
+        ),
+    ),
     ("observe_left_topic", "stereo/left/image_raw", text("observe: left images (sensor_msgs/Image; .../compressed: CompressedImage)")),
     ("observe_right_topic", "stereo/right/image_raw", text("observe: right images (same type as the left ones)")),
     ("observe_settle_s", 0.1, floats("observe: the joints must rest this long before a stereo pair is a view, s", 0.0, 10.0)),
     ("observe_tolerance_deg", 1e-3, floats("observe: joint states within this of a run's first one count as resting, deg", 0.0, 10.0)),
-)  # fmt: skip
+)
 
 ENDPOINTS: EndpointTable = (
     *HEAD_ENDPOINTS,
-    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every exploratory (or observed) saccade, "
-              "its motion vectors included"),
-    publishes("learner/debug_image", "sensor_msgs/msg/Image", RELIABLE.format(depth=1), "the matched motion vectors of the "
-              "latest saccade drawn on its left image (the paper's Fig. 2)"),
+    publishes("saccades", "saccade_interfaces/msg/Saccade", RELIABLE.format(depth=10), "every exploratory (or observed) saccade, its motion vectors included"),
+    publishes(
+        "learner/debug_image",
+        "sensor_msgs/msg/Image",
+        RELIABLE.format(depth=1),
+        "the matched motion vectors of the latest saccade drawn on its left image (the paper's Fig. 2)",
+    ),
     action("learner/explore", "saccade_interfaces/action/Explore", "explore N saccades, appending to dataset; feedback per saccade"),
-    service("learner/train", "saccade_interfaces/srv/Train", "prototypes and the forward model from the sample set, written to "
-            "model_path; held-out and training RMS"),
-    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the states to segment",
-               "observe true"),
-    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the targets someone else commands",
-               "observe true"),
-    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_left_topic",
-               "observe true"),
-    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_right_topic",
-               "observe true"),
-)  # fmt: skip
+    service(
+        "learner/train",
+        "saccade_interfaces/srv/Train",
+        "prototypes and the forward model from the sample set, written to model_path; held-out and training RMS",
+    ),
+    subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the states to segment", "observe true"),
+    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=50), "observe: the targets someone else commands", "observe true"),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_left_topic", "observe true"),
+    subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", RELIABLE.format(depth=20), "observe: observe_right_topic", "observe true"),
+)
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
@@ -156,14 +197,24 @@ class LearnerNode(Node):
         if p("observe").value:
             self._start_observing()
         # offered once no client can still hold a crashed predecessor's endpoints (saccade_ros.request_servers_ros)
-        self._servers = RequestServers(self, {
-            "learner/explore": lambda: ActionServer(self, Explore, "learner/explore", self._execute, goal_callback=self._on_goal,
-                                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
-                                                    callback_group=MutuallyExclusiveCallbackGroup()),
-            "learner/train": lambda: self.create_service(Train, "learner/train", self._on_train,
-                                                         callback_group=MutuallyExclusiveCallbackGroup()),
-        }, on_ready=lambda: self.get_logger().info(
-            f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes {self._path('model_path')}"))  # fmt: skip
+        self._servers = RequestServers(
+            self,
+            {
+                "learner/explore": lambda: ActionServer(
+                    self,
+                    Explore,
+                    "learner/explore",
+                    self._execute,
+                    goal_callback=self._on_goal,
+                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                    callback_group=MutuallyExclusiveCallbackGroup(),
+                ),
+                "learner/train": lambda: self.create_service(Train, "learner/train", self._on_train, callback_group=MutuallyExclusiveCallbackGroup()),
+            },
+            on_ready=lambda: self.get_logger().info(
+                f"ready: learner/explore appends to {self._path('dataset')}, learner/train writes {self._path('model_path')}"
+            ),
+        )
 
     def _path(self, name: str, override: str = "", *, read: bool = False) -> Path:
         """The parameter's path, or ``override`` from a request: then only inside ``data_dir`` (:class:`PathRefused`)."""
@@ -181,8 +232,11 @@ class LearnerNode(Node):
         directory that exists in it) whose name ends in ``.samples``, not the model's files, not one another writer is
         appending to (:class:`PathRefused` naming the rule)."""
         model = self._path("model_path")
-        path = writable_path(self._data_dir(), requested, suffix=".samples",
-                             reserved=(model, model.with_name(model.name + ".previous"))) if requested else self._path("dataset")  # fmt: skip
+        path = (
+            writable_path(self._data_dir(), requested, suffix=".samples", reserved=(model, model.with_name(model.name + ".previous")))
+            if requested
+            else self._path("dataset")
+        )
         try:
             SampleSetWriter.check_appendable(path)
         except SampleSetError as error:
@@ -226,11 +280,16 @@ class LearnerNode(Node):
         result.saccades_done, result.saccades_empty, result.samples = run.n_saccades, run.n_empty, progress.samples
         result.rejected = progress.rejected
         counts = self.head.image_counts
-        images = (f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
-                  f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again")  # fmt: skip
+        images = (
+            f"images since start: {counts['left']} left + {counts['right']} right in {counts['pairs']} pairs, "
+            f"{counts['missing']} stream frames missing, {counts['asked_again']} captures asked again"
+        )
         matched = progress.samples - progress.before + progress.rejected
-        share = (f" ({progress.rejected} of the {matched} matches of this run not explained by their saccade, "
-                 f"{progress.rejected / matched:.1%}: not kept)" if matched else "")  # fmt: skip
+        share = (
+            f" ({progress.rejected} of the {matched} matches of this run not explained by their saccade, {progress.rejected / matched:.1%}: not kept)"
+            if matched
+            else ""
+        )
         result.success, result.message = run.success, f"{run.message}; {progress.samples} motion vectors in {path}{share}; {images}"
         result.message += "".join(f"; {note}" for note in progress.notes)
         log_outcome(self.get_logger(), run.success, f"explore: {run.message}", "warning")
@@ -257,9 +316,17 @@ class LearnerNode(Node):
         def report(step: ExplorationStep, done: int, empty: int, samples: int) -> None:
             self._publish_saccade(step)
             pan, tilt = pan_tilt_rad(step.motion.state_after.as_array())
-            goal_handle.publish_feedback(Explore.Feedback(saccades_done=done, saccades_empty=empty, samples=samples,
-                                                          last_saccade_samples=len(step.motion),
-                                                          last_saccade_rejected=step.record.n_rejected, pan=pan, tilt=tilt))  # fmt: skip
+            goal_handle.publish_feedback(
+                Explore.Feedback(
+                    saccades_done=done,
+                    saccades_empty=empty,
+                    samples=samples,
+                    last_saccade_samples=len(step.motion),
+                    last_saccade_rejected=step.record.n_rejected,
+                    pan=pan,
+                    tilt=tilt,
+                )
+            )
 
         def on_saccade(step: ExplorationStep) -> None:
             # the messages are built and sent on their own thread, in order, while the head makes the next
@@ -269,17 +336,26 @@ class LearnerNode(Node):
             progress.done += step.recorded
             progress.empty += not step.recorded
             if not step.recorded:
-                self.get_logger().warning(f"explore: a saccade to ({step.target.pan:.2f}, {step.target.tilt:.2f}) deg yielded no "
-                                          f"motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
+                self.get_logger().warning(
+                    f"explore: a saccade to ({step.target.pan:.2f}, {step.target.tilt:.2f}) deg yielded no motion vectors, not recorded: {step.empty_reason}"
+                )
             reporter.submit(report, step, progress.done, progress.empty, progress.samples).add_done_callback(self._report_failed)
 
         with _file_notes(self.get_logger(), progress.notes):
             writer = SampleSetWriter(path, None if resume else metadata, resume=resume)
         with writer, ThreadPoolExecutor(1, thread_name_prefix="learner_report") as reporter:
-            return explore(self.head, int(goal_handle.request.saccades), self.planner, writer=writer, match_options=self.match_options,
-                           visited=visited, on_saccade=on_saccade, depth=int(p("pipeline_depth").value),
-                           max_empty=int(p("max_empty_saccades").value),
-                           should_stop=lambda: goal_handle.is_cancel_requested or self._stopping)  # fmt: skip
+            return explore(
+                self.head,
+                int(goal_handle.request.saccades),
+                self.planner,
+                writer=writer,
+                match_options=self.match_options,
+                visited=visited,
+                on_saccade=on_saccade,
+                depth=int(p("pipeline_depth").value),
+                max_empty=int(p("max_empty_saccades").value),
+                should_stop=lambda: goal_handle.is_cancel_requested or self._stopping,
+            )
 
     def _report_failed(self, future: Future[None]) -> None:
         """Log a saccade's report that failed (its record is in the sample set all the same)."""
@@ -289,11 +365,23 @@ class LearnerNode(Node):
 
     def _publish_saccade(self, step: ExplorationStep) -> None:
         size = step.motion.image_size
-        message = (f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)" if step.recorded
-                   else f"no motion vectors, not recorded: {step.empty_reason}")  # fmt: skip
-        self._saccades.publish(saccade_msg(step.record, size, start_stamp=step.before.stamp, end_stamp=step.after.stamp,
-                                           command_stamp=step.command_stamp, success=step.recorded, message=message,
-                                           frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
+        message = (
+            f"{len(step.motion)} motion vectors ({step.record.n_rejected} not explained)"
+            if step.recorded
+            else f"no motion vectors, not recorded: {step.empty_reason}"
+        )
+        self._saccades.publish(
+            saccade_msg(
+                step.record,
+                size,
+                start_stamp=step.before.stamp,
+                end_stamp=step.after.stamp,
+                command_stamp=step.command_stamp,
+                success=step.recorded,
+                message=message,
+                frame_id=str(self.get_parameter("base_frame_id").value),
+            )
+        )
         if self._debug.get_subscription_count() > 0:
             picture = draw_vectors(step.after_pair.left, step.motion.left_before, step.motion.left_after)
             self._debug.publish(pair_image_msg(picture, "bgr8", step.after_pair))  # the after image's stamp and frame
@@ -321,9 +409,13 @@ class LearnerNode(Node):
         """The exploration planner within the head's limits (waits for the driver's ``ptu/limits`` once)."""
         if self._planner is None:
             p = self.get_parameter
-            self._planner = ExplorationPlanner(self.head.limits, n_candidates=p("n_candidates").value,
-                                               box_side=float(p("box_side_deg").value) or "auto", bandwidth=p("bandwidth_deg").value,
-                                               random_state=p("random_seed").value)  # fmt: skip
+            self._planner = ExplorationPlanner(
+                self.head.limits,
+                n_candidates=p("n_candidates").value,
+                box_side=float(p("box_side_deg").value) or "auto",
+                bandwidth=p("bandwidth_deg").value,
+                random_state=p("random_seed").value,
+            )
         return self._planner
 
     def _start_observing(self) -> None:
@@ -334,16 +426,16 @@ class LearnerNode(Node):
         if resume:
             with _file_notes(self.get_logger(), []):
                 SampleSet.load(path)  # refuse a broken sample set now, not at the first saccade
-        metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value),
-                                     extra={"source": "observed"})  # fmt: skip
+        metadata = SampleSetMetadata(rig=str(p("rig").value), scene=str(p("scene").value), seed=int(p("random_seed").value), extra={"source": "observed"})
 
         def open_writer(size: tuple[int, int] | None) -> SampleSetWriter:
             return SampleSetWriter(path, None if resume else replace(metadata, image_size=size), resume=resume)
 
         criteria = SettleCriteria(tolerance_deg=float(p("observe_tolerance_deg").value), settle_s=float(p("observe_settle_s").value))
         self._observing = _Observation(self, path, criteria, open_writer, self._publish_observed)
-        self.get_logger().info(f"observing: saccades seen on joint_states, ptu/cmd, {p('observe_left_topic').value} and "
-                               f"{p('observe_right_topic').value} are appended to {path}")  # fmt: skip
+        self.get_logger().info(
+            f"observing: saccades seen on joint_states, ptu/cmd, {p('observe_left_topic').value} and {p('observe_right_topic').value} are appended to {path}"
+        )
 
     def _stop_observing(self) -> None:
         observation, self._observing = self._observing, None
@@ -352,9 +444,11 @@ class LearnerNode(Node):
         n = observation.close()
         seen = observation.observer.segmenter
         empty = observation.collector.n_empty
-        self.get_logger().info(f"observing stopped: {n} saccades appended to {observation.path} ({seen.n_joint_states} joint states, "
-                               f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen"
-                               f"{f'; {empty} saccades without motion vectors not recorded' if empty else ''})")  # fmt: skip
+        self.get_logger().info(
+            f"observing stopped: {n} saccades appended to {observation.path} ({seen.n_joint_states} joint states, "
+            f"{seen.n_pairs} stereo pairs and {seen.n_views} settled views seen"
+            f"{f'; {empty} saccades without motion vectors not recorded' if empty else ''})"
+        )
 
     def _append_observed(self) -> None:
         observation = self._observing
@@ -364,8 +458,17 @@ class LearnerNode(Node):
     def _publish_observed(self, record: SaccadeRecord, start_stamp: float, image_size: tuple[int, int]) -> None:
         recorded = record.n_samples > 0  # one without motion vectors is not recorded
         message = f"observed: {record.n_samples} motion vectors" if recorded else "observed: no motion vectors, not recorded"
-        self._saccades.publish(saccade_msg(record, image_size, start_stamp=start_stamp, end_stamp=record.stamp,
-                                           success=recorded, message=message, frame_id=str(self.get_parameter("base_frame_id").value)))  # fmt: skip
+        self._saccades.publish(
+            saccade_msg(
+                record,
+                image_size,
+                start_stamp=start_stamp,
+                end_stamp=record.stamp,
+                success=recorded,
+                message=message,
+                frame_id=str(self.get_parameter("base_frame_id").value),
+            )
+        )
 
     def close(self) -> None:
         """When the node stops: end an exploration in progress (every saccade made is kept) and an observation."""
@@ -395,13 +498,17 @@ class LearnerNode(Node):
             with _file_notes(self.get_logger(), notes):
                 samples = SampleSet.load(dataset)
             trained = train_forward_model(
-                samples, n_prototypes=int(request.prototypes), n_neighbours=int(request.neighbours),
+                samples,
+                n_prototypes=int(request.prototypes),
+                n_neighbours=int(request.neighbours),
                 kernel_scale=float(request.kernel_scale),
                 heldout_fraction=float(self.get_parameter("heldout_fraction").value),
                 random_state=int(self.get_parameter("random_seed").value),
-                plausibility=Plausibility(max_median_error_deg=float(self.get_parameter("max_heldout_median_deg").value),
-                                          max_p90_error_deg=float(self.get_parameter("max_heldout_p90_deg").value)),
-            )  # fmt: skip
+                plausibility=Plausibility(
+                    max_median_error_deg=float(self.get_parameter("max_heldout_median_deg").value),
+                    max_p90_error_deg=float(self.get_parameter("max_heldout_p90_deg").value),
+                ),
+            )
             response.samples, response.rejected_fraction = trained.n_samples, trained.rejected_fraction
             response.train_rms, response.heldout_rms = trained.train_rms, trained.heldout_rms
             if not trained.plausible:  # a model that cannot centre is never written: the controller keeps the one it has
@@ -444,17 +551,27 @@ class _Refused(Exception):
 class _Observation:
     """One observe run: the observer feeding the collector, views' features shared between consecutive saccades."""
 
-    def __init__(self, node: LearnerNode, path: Path, criteria: SettleCriteria,
-                 open_writer: Callable[[tuple[int, int] | None], SampleSetWriter],
-                 publish: Callable[[SaccadeRecord, float, tuple[int, int]], None]) -> None:  # fmt: skip
+    def __init__(
+        self,
+        node: LearnerNode,
+        path: Path,
+        criteria: SettleCriteria,
+        open_writer: Callable[[tuple[int, int] | None], SampleSetWriter],
+        publish: Callable[[SaccadeRecord, float, tuple[int, int]], None],
+    ) -> None:
         p = node.get_parameter
         self.path, self._publish = path, publish
-        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended,
-                                          keep_records=False)  # fmt: skip
+        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended, keep_records=False)
         self._starts: deque[float] = deque()  # start stamps of the saccades handed to the collector, in order
         self._logger = node.get_logger()
-        self.observer = RosObserver(node, self._on_saccade, criteria=criteria, joint_names=list(p("joint_names").value),
-                                    left_topic=str(p("observe_left_topic").value), right_topic=str(p("observe_right_topic").value))  # fmt: skip
+        self.observer = RosObserver(
+            node,
+            self._on_saccade,
+            criteria=criteria,
+            joint_names=list(p("joint_names").value),
+            left_topic=str(p("observe_left_topic").value),
+            right_topic=str(p("observe_right_topic").value),
+        )
 
     def _appended(self, index: int, record: SaccadeRecord) -> None:
         assert self.collector.image_size is not None  # set by the views of this record
@@ -508,8 +625,7 @@ def _check_train_request(request: Train.Request) -> None:
     if int(request.neighbours) < 1:
         raise ValueError(f"neighbours must be at least 1 (D, the prototypes each prediction is made from), got {request.neighbours}")
     if not (math.isfinite(request.kernel_scale) and request.kernel_scale > 0):
-        raise ValueError(f"kernel_scale must be a positive number (r of eq. 8, relative to the neighbours' distances), "
-                         f"got {request.kernel_scale}")  # fmt: skip
+        raise ValueError(f"kernel_scale must be a positive number (r of eq. 8, relative to the neighbours' distances), got {request.kernel_scale}")
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -47,8 +47,7 @@ class RawPair:
     def decode(self) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]:
         """``(left, right)`` pixels; ``ValueError`` naming what cannot be decoded."""
         name = _TYPES[self.cls]
-        return (image_from_message(deserialize_message(self.left, self.cls), name),
-                image_from_message(deserialize_message(self.right, self.cls), name))  # fmt: skip
+        return (image_from_message(deserialize_message(self.left, self.cls), name), image_from_message(deserialize_message(self.right, self.cls), name))
 
 
 class RosObserver:
@@ -89,7 +88,7 @@ class RosObserver:
             node.create_subscription(JointState, "joint_states", self._on_joint_state, reliable, callback_group=group),
             node.create_subscription(JointState, "ptu/cmd", self._on_command, reliable, callback_group=group),
             *(
-                node.create_subscription(self._cls, topic, functools.partial(self._on_image, side), images, callback_group=group, raw=True)  # fmt: skip
+                node.create_subscription(self._cls, topic, functools.partial(self._on_image, side), images, callback_group=group, raw=True)
                 for side, topic in enumerate((left_topic, right_topic))
             ),
         ]

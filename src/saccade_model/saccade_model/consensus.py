@@ -292,7 +292,9 @@ def saccade_consensus(
         residual[moving], sigma, degree, parallax = best
     limit = max(opts.outlier_factor * sigma, opts.min_residual_px)
     inliers = residual <= limit
-    message = (f"{n - int(inliers.sum())} of {n} motion vectors not explained by the saccade ({int(stationary.sum())} "
-               f"kept still while the view moved {median_motion:.0f} px; degree-{degree} map{' with parallax' if parallax else ''}, "
-               f"residual scale {sigma:.2f} px, limit {limit:.2f} px)")  # fmt: skip
+    message = (
+        f"{n - int(inliers.sum())} of {n} motion vectors not explained by the saccade ({int(stationary.sum())} "
+        f"kept still while the view moved {median_motion:.0f} px; degree-{degree} map{' with parallax' if parallax else ''}, "
+        f"residual scale {sigma:.2f} px, limit {limit:.2f} px)"
+    )
     return ConsensusResult(inliers, residual, sigma, degree, int(stationary.sum()), message)

@@ -173,8 +173,19 @@ def _gap(boxes: FloatArray, node: int, x: float, y: float) -> float:  # pragma: 
 
 
 @njit(cache=True)
-def _search_tree(x: float, y: float, cand: FloatArray, boxes: FloatArray, links: IntArray, cand_index: IntArray,
-                 bound: float, heap: FloatArray, index: IntArray, stack: IntArray, gaps: FloatArray) -> int:  # pragma: no cover - compiled  # fmt: skip
+def _search_tree(
+    x: float,
+    y: float,
+    cand: FloatArray,
+    boxes: FloatArray,
+    links: IntArray,
+    cand_index: IntArray,
+    bound: float,
+    heap: FloatArray,
+    index: IntArray,
+    stack: IntArray,
+    gaps: FloatArray,
+) -> int:  # pragma: no cover - compiled
     """Branch and bound over the candidates' tree: the candidates ``cand (n, 3) = (fx, fy, base)`` (leaf order)
     within ``bound`` (squared) and among the ``len(heap)`` nearest go into the max-heap; returns its size."""
     d = heap.shape[0]
@@ -225,8 +236,18 @@ _Index = tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray,
 
 
 @njit(cache=True)
-def _nearest(x: float, y: float, index_: _Index, base: FloatArray, free_xy: FloatArray, seed: IntArray,
-             best: FloatArray, index: IntArray, stack: IntArray, gaps: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+def _nearest(
+    x: float,
+    y: float,
+    index_: _Index,
+    base: FloatArray,
+    free_xy: FloatArray,
+    seed: IntArray,
+    best: FloatArray,
+    index: IntArray,
+    stack: IntArray,
+    gaps: FloatArray,
+) -> None:  # pragma: no cover - compiled
     """The ``len(best)`` prototypes nearest to the query ``(x, y)`` (free coordinates), exactly, into ``best``
     (squared distances, ascending) and ``index``.
 
@@ -262,8 +283,9 @@ def _nearest(x: float, y: float, index_: _Index, base: FloatArray, free_xy: Floa
 
 
 @njit(cache=True)
-def _weighted_least_squares(x: FloatArray, w: FloatArray, outputs: FloatArray, idx: IntArray, u_offset: FloatArray,
-                            ridge: float, gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover - compiled  # fmt: skip
+def _weighted_least_squares(
+    x: FloatArray, w: FloatArray, outputs: FloatArray, idx: IntArray, u_offset: FloatArray, ridge: float, gram: FloatArray, rhs: FloatArray
+) -> FloatArray:  # pragma: no cover - compiled
     """``C`` of the weighted ridge regression ``outputs[idx] - u_offset ~ x C`` (weights ``w``): the normal equations
     accumulated into the zeroed ``gram (p, p)`` and ``rhs (p, 4)``, then solved."""
     d, n_in = x.shape
@@ -316,8 +338,8 @@ def _solve(gram: FloatArray, rhs: FloatArray) -> FloatArray:  # pragma: no cover
 
 @njit(cache=True)  # one compiled loop over the neighbours per local model: its length is the three models' maths side by side
 def _local_model(
-z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: FloatArray, outputs: FloatArray,
-                 kernel_scale: float, model: int, ridge: float, out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+    z: FloatArray, d2s: FloatArray, idx: IntArray, prototypes: FloatArray, outputs: FloatArray, kernel_scale: float, model: int, ridge: float, out: FloatArray
+) -> None:  # pragma: no cover - compiled
     """ForwardModel._predict_chunk for one query ``z`` (scaled metric coordinates) with its ``d`` neighbours
     (ascending squared distances, rows of ``prototypes``/``outputs``) into ``out (4,)``; ``model``: 0 average,
     1 affine, 2 linear."""
@@ -408,9 +430,18 @@ def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callab
     themselves (the digest is a closure variable: part of numba's cache key)."""
 
     @njit(cache=True)
-    def _predict(states: FloatArray, settings: FloatArray, index_: _Index, base: FloatArray,
-                 free_xy: FloatArray, prototypes: FloatArray, outputs: FloatArray, geometry: FloatArray, seed: IntArray,
-                 out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+    def _predict(
+        states: FloatArray,
+        settings: FloatArray,
+        index_: _Index,
+        base: FloatArray,
+        free_xy: FloatArray,
+        prototypes: FloatArray,
+        outputs: FloatArray,
+        geometry: FloatArray,
+        seed: IntArray,
+        out: FloatArray,
+    ) -> None:  # pragma: no cover - compiled
         """The forward model of one feature at ``states (M, 2)`` into ``out (M, 4)``; ``seed (d,)``: the neighbours of
         the last query (-1: none), updated.
 
@@ -463,7 +494,7 @@ _TIERS = 24  # the prototypes left out of the candidates, by base: [limit 2^t, l
 
 
 @njit(cache=True)
-def _prepare(prototypes: FloatArray, z0: FloatArray, f0: int, f1: int, n_candidates: int) -> tuple[FloatArray, FloatArray, _Index]:  # pragma: no cover  # fmt: skip
+def _prepare(prototypes: FloatArray, z0: FloatArray, f0: int, f1: int, n_candidates: int) -> tuple[FloatArray, FloatArray, _Index]:  # pragma: no cover
     """Per feature: ``base (K,)`` (squared distance over the fixed coordinates), ``free_xy (K, 2)`` and the
     neighbour index: the tree over the ``n_candidates`` prototypes of smallest base (candidates
     ``(fx, fy, base)`` in leaf order, boxes ``(lo fx, lo fy, lo base, hi ...)``, links, their prototype
@@ -531,8 +562,7 @@ class FeaturePredictor:
     could miss one [``max(2048, 64 D, K / 4)``: a fixed share of ``K`` keeps the scans as rare as ``K`` grows].
     """
 
-    def __init__(self, model: ForwardModel, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike,
-                 n_candidates: int | None = None) -> None:  # fmt: skip
+    def __init__(self, model: ForwardModel, state: npt.ArrayLike, p_left: npt.ArrayLike, p_right: npt.ArrayLike, n_candidates: int | None = None) -> None:
         s0 = np.asarray(state, dtype=np.float64).reshape(2)
         pl = np.asarray(p_left, dtype=np.float64).reshape(2)
         pr = np.asarray(p_right, dtype=np.float64).reshape(2)
@@ -546,7 +576,7 @@ class FeaturePredictor:
             raise ValueError(f"the candidate state must move two metric coordinates, it moves {free.size}")
         d = min(int(model.n_neighbours), model.n_prototypes_)
         wanted = max(2048, 64 * d, model.n_prototypes_ // 4) if n_candidates is None else integer("n_candidates", n_candidates, minimum=d)
-        prototypes = np.ascontiguousarray(model._scaled_inputs)  # noqa: SLF001 (the model's own metric-space prototypes)
+        prototypes = np.ascontiguousarray(model._scaled_inputs)  # noqa: SLF001
         if prototypes.shape[1] != z0.shape[0]:
             raise ValueError(f"prototypes have {prototypes.shape[1]} metric coordinates, the metric gives {z0.shape[0]}")
         self._base, self._free_xy, self._index = _prepare(prototypes, z0, int(free[0]), int(free[1]), wanted)
@@ -576,5 +606,4 @@ class FeaturePredictor:
     @property
     def kernel(self) -> Kernel:
         """The arrays :func:`predict_into` evaluates (compiled callers, e.g. the centring search)."""
-        return (self._settings, self._index, self._base, self._free_xy, self._prototypes, self._outputs,
-                self._geometry, self._seed)  # fmt: skip
+        return (self._settings, self._index, self._base, self._free_xy, self._prototypes, self._outputs, self._geometry, self._seed)

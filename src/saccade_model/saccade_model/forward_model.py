@@ -177,9 +177,26 @@ class ForwardModel:
 
     def get_params(self) -> dict[str, Any]:
         """Hyper-parameters (the constructor's arguments)."""
-        names = ("n_prototypes", "n_neighbours", "kernel_scale", "local_model", "standardize", "ridge", "input_space",
-                 "disparity_weight", "geometry", "validation_fraction", "max_iter",
-                 "tol", "max_samples", "kmeans_method", "leafsize", "chunk_size", "n_jobs", "random_state")  # fmt: skip
+        names = (
+            "n_prototypes",
+            "n_neighbours",
+            "kernel_scale",
+            "local_model",
+            "standardize",
+            "ridge",
+            "input_space",
+            "disparity_weight",
+            "geometry",
+            "validation_fraction",
+            "max_iter",
+            "tol",
+            "max_samples",
+            "kmeans_method",
+            "leafsize",
+            "chunk_size",
+            "n_jobs",
+            "random_state",
+        )
         return {name: getattr(self, name) for name in names}
 
     def _validate_params(self) -> None:
@@ -248,9 +265,13 @@ class ForwardModel:
         scale = np.where(scale > 0, scale, 1.0)
         k = min(int(self.n_prototypes), a.shape[0])
         result = kmeans_prototypes(
-            joint / scale, k, max_iter=int(self.max_iter), tol=float(self.tol),
-            method=self.kmeans_method, random_state=self.random_state,
-        )  # fmt: skip
+            joint / scale,
+            k,
+            max_iter=int(self.max_iter),
+            tol=float(self.tol),
+            method=self.kmeans_method,
+            random_state=self.random_state,
+        )
         prototypes = result.prototypes * scale
         self.scale_ = scale
         self.kmeans_: PrototypeResult | None = result
@@ -360,7 +381,7 @@ class ForwardModel:
         function of the candidate state alone, compiled (:class:`~saccade_model.fast_predict.FeaturePredictor`):
         what a centring search evaluates; equal to :meth:`predict` to round-off."""
         self._check_fitted()
-        from saccade_model.fast_predict import FeaturePredictor  # noqa: PLC0415 (numba compiles on first use)
+        from saccade_model.fast_predict import FeaturePredictor  # noqa: PLC0415
 
         return FeaturePredictor(self, state, p_left, p_right)
 
@@ -375,17 +396,32 @@ class ForwardModel:
 
     def _predict_chunk(self, queries: FloatArray) -> FloatArray:
         """Batched eqs. 6-10 for scaled ``queries (m, 8)`` (:func:`saccade_model.local_regression.predict_local`)."""
-        return predict_local(self.tree_, self._scaled_inputs, self.prototype_outputs_, queries, min(int(self.n_neighbours), self.n_prototypes_),
-                             float(self.kernel_scale), float(self.ridge), str(self.local_model_))  # fmt: skip
+        return predict_local(
+            self.tree_,
+            self._scaled_inputs,
+            self.prototype_outputs_,
+            queries,
+            min(int(self.n_neighbours), self.n_prototypes_),
+            float(self.kernel_scale),
+            float(self.ridge),
+            str(self.local_model_),
+        )
 
     def _predict_reference(self, inputs: npt.ArrayLike) -> FloatArray:
         """The same maths as :meth:`predict`, one query at a time in plain form, solved by SVD (tests and benchmarks
         only: :func:`saccade_model.local_regression.predict_local_reference`)."""
         self._check_fitted()
         a = finite_array("inputs", inputs, N_INPUTS)
-        out = predict_local_reference(self.tree_, self._scaled_inputs, self.prototype_outputs_, self._to_metric(a),
-                                      min(int(self.n_neighbours), self.n_prototypes_), float(self.kernel_scale), float(self.ridge),
-                                      str(self.local_model_))  # fmt: skip
+        out = predict_local_reference(
+            self.tree_,
+            self._scaled_inputs,
+            self.prototype_outputs_,
+            self._to_metric(a),
+            min(int(self.n_neighbours), self.n_prototypes_),
+            float(self.kernel_scale),
+            float(self.ridge),
+            str(self.local_model_),
+        )
         if self.geometry_ is not None:
             out += self.geometry_.predict(a)
         return out
@@ -407,5 +443,7 @@ class ForwardModel:
         fitted = f", n_prototypes_={self.n_prototypes_}" if hasattr(self, "tree_") else ""
         if hasattr(self, "tree_"):
             fitted += f", local_model_={self.local_model_!r}, geometry_={'fitted' if self.geometry_ is not None else None}"
-        return f"ForwardModel(n_prototypes={self.n_prototypes}, n_neighbours={self.n_neighbours}, " \
-               f"kernel_scale={self.kernel_scale}, local_model={self.local_model!r}, geometry={self.geometry!r}{fitted})"  # fmt: skip
+        return (
+            f"ForwardModel(n_prototypes={self.n_prototypes}, n_neighbours={self.n_neighbours}, "
+            f"kernel_scale={self.kernel_scale}, local_model={self.local_model!r}, geometry={self.geometry!r}{fitted})"
+        )

@@ -24,9 +24,31 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-__all__ = ["G_AXIS", "G_CAMS", "G_MOUNT_R", "G_MOUNT_T", "G_OFFSET", "G_QA", "G_QB", "G_R2", "G_RHO", "G_RHO_MAX", "G_RHO_R",
-           "G_RS", "G_SIGNS", "G_TS", "MIN_DEPTH", "N_GEOMETRY", "fold_start", "geometry_add", "inverse_depths", "predict_rows",
-           "project", "radial", "rays_into"]  # fmt: skip
+__all__ = [
+    "G_AXIS",
+    "G_CAMS",
+    "G_MOUNT_R",
+    "G_MOUNT_T",
+    "G_OFFSET",
+    "G_QA",
+    "G_QB",
+    "G_R2",
+    "G_RHO",
+    "G_RHO_MAX",
+    "G_RHO_R",
+    "G_RS",
+    "G_SIGNS",
+    "G_TS",
+    "MIN_DEPTH",
+    "N_GEOMETRY",
+    "fold_start",
+    "geometry_add",
+    "inverse_depths",
+    "predict_rows",
+    "project",
+    "radial",
+    "rays_into",
+]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -130,20 +152,20 @@ def rays_into(g: FloatArray, cam: int, pixels: FloatArray, out: FloatArray) -> N
 
 
 @njit(cache=True)
-def _tilt(g: FloatArray, ct: float, st: float, w0: float, w1: float, w2: float) -> tuple[float, float, float]:  # pragma: no cover  # fmt: skip
+def _tilt(g: FloatArray, ct: float, st: float, w0: float, w1: float, w2: float) -> tuple[float, float, float]:  # pragma: no cover
     """``T w``: the rotation about the tilt axis by the angle of cosine ``ct``, sine ``st`` (Rodrigues)."""
     ax, ay, az = g[G_AXIS], g[G_AXIS + 1], g[G_AXIS + 2]
     dot = ax * w0 + ay * w1 + az * w2
     c0 = ay * w2 - az * w1
     c1 = az * w0 - ax * w2
     c2 = ax * w1 - ay * w0
-    return (w0 * ct + c0 * st + ax * dot * (1.0 - ct), w1 * ct + c1 * st + ay * dot * (1.0 - ct),
-            w2 * ct + c2 * st + az * dot * (1.0 - ct))  # fmt: skip
+    return (w0 * ct + c0 * st + ax * dot * (1.0 - ct), w1 * ct + c1 * st + ay * dot * (1.0 - ct), w2 * ct + c2 * st + az * dot * (1.0 - ct))
 
 
 @njit(cache=True)
-def fold_start(g: FloatArray, pan_deg: float, tilt_deg: float, l0: float, l1: float, r0: float, r1: float,
-               parallax: bool) -> None:  # pragma: no cover - compiled  # fmt: skip
+def fold_start(
+    g: FloatArray, pan_deg: float, tilt_deg: float, l0: float, l1: float, r0: float, r1: float, parallax: bool
+) -> None:  # pragma: no cover - compiled
     """Writes one feature's slots of ``g``: its left ray ``(l0, l1, 1)`` and right ray ``(r0, r1, 1)`` at the state
     ``(pan_deg, tilt_deg)``, triangulated (inverse depths ``rho`` along the left ray, ``rho_r`` along the right; zero
     without ``parallax``: every feature at infinity) and carried into the base frame with the start pose:
@@ -231,16 +253,18 @@ def geometry_add(g: FloatArray, pan_deg: float, tilt_deg: float, out: FloatArray
             y1 -= rho * g[G_TS + 1]
             y2 -= rho * g[G_TS + 2]
             r = G_RS
-            y0, y1, y2 = (g[r] * y0 + g[r + 3] * y1 + g[r + 6] * y2, g[r + 1] * y0 + g[r + 4] * y1 + g[r + 7] * y2,
-                          g[r + 2] * y0 + g[r + 5] * y1 + g[r + 8] * y2)  # fmt: skip
+            y0, y1, y2 = (
+                g[r] * y0 + g[r + 3] * y1 + g[r + 6] * y2,
+                g[r + 1] * y0 + g[r + 4] * y1 + g[r + 7] * y2,
+                g[r + 2] * y0 + g[r + 5] * y1 + g[r + 8] * y2,
+            )
         px, py = project(g, side, y0, y1, y2)
         out[2 * side] += px
         out[2 * side + 1] += py
 
 
 @njit(cache=True)
-def inverse_depths(g: FloatArray, states: FloatArray, rays_left: FloatArray, rays_right: FloatArray,
-                   out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+def inverse_depths(g: FloatArray, states: FloatArray, rays_left: FloatArray, rays_right: FloatArray, out: FloatArray) -> None:  # pragma: no cover - compiled
     """Each motion vector's triangulated inverse depth ``rho`` (in baselines^-1, within ``[0, g[G_RHO_MAX]]``) into
     ``out (n,)``, from the same inputs as :func:`predict_rows`. ``g`` is used as scratch for each feature's slots."""
     for i in range(states.shape[0]):
@@ -249,13 +273,13 @@ def inverse_depths(g: FloatArray, states: FloatArray, rays_left: FloatArray, ray
 
 
 @njit(cache=True)
-def predict_rows(g: FloatArray, states: FloatArray, rays_left: FloatArray, rays_right: FloatArray, parallax: bool,
-                 out: FloatArray) -> None:  # pragma: no cover - compiled  # fmt: skip
+def predict_rows(
+    g: FloatArray, states: FloatArray, rays_left: FloatArray, rays_right: FloatArray, parallax: bool, out: FloatArray
+) -> None:  # pragma: no cover - compiled
     """The head geometry's prediction for each motion vector: ``states (n, 4)`` (``s(t)``, ``s(t+1)`` degrees), the
     feature's rays at ``s(t)`` (``rays_left``, ``rays_right (n, 2)``, :func:`rays_into`) into ``out (n, 4)`` centred
     px ``(p_l(t+1), p_r(t+1))``. ``g`` is used as scratch for each feature's slots."""
     for i in range(states.shape[0]):
-        fold_start(g, states[i, 0], states[i, 1], rays_left[i, 0], rays_left[i, 1], rays_right[i, 0], rays_right[i, 1],
-                   parallax)  # fmt: skip
+        fold_start(g, states[i, 0], states[i, 1], rays_left[i, 0], rays_left[i, 1], rays_right[i, 0], rays_right[i, 1], parallax)
         out[i, 0] = out[i, 1] = out[i, 2] = out[i, 3] = 0.0
         geometry_add(g, states[i, 2], states[i, 3], out[i])

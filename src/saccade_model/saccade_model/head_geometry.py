@@ -47,17 +47,23 @@ _CAMERA = ("fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2")
 PARAMETER_NAMES: tuple[str, ...] = (
     *(f"left_{n}" for n in _CAMERA),
     *(f"right_{n}" for n in _CAMERA),
-    "mount_rx", "mount_ry", "mount_rz",  # left camera orientation on the tilt platform (rotation vector, rad)
-    "mount_x", "mount_y", "mount_z",  # left camera position in the tilt frame (baselines)
-    "stereo_rx", "stereo_ry", "stereo_rz",  # right camera orientation in the left camera frame (rotation vector, rad)
-    "baseline_azimuth", "baseline_elevation",  # direction of the right camera from the left (rad)
+    "mount_rx",
+    "mount_ry",
+    "mount_rz",  # left camera orientation on the tilt platform (rotation vector, rad)
+    "mount_x",
+    "mount_y",
+    "mount_z",  # left camera position in the tilt frame (baselines)
+    "stereo_rx",
+    "stereo_ry",
+    "stereo_rz",  # right camera orientation in the left camera frame (rotation vector, rad)
+    "baseline_azimuth",
+    "baseline_elevation",  # direction of the right camera from the left (rad)
     "tilt_axis_angle",  # angle of the tilt axis out of the plane perpendicular to the pan axis (rad)
     "tilt_axis_offset",  # tilt axis offset from the pan axis along the optical axis (baselines)
-)  # fmt: skip
+)
 _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 _N = len(PARAMETER_NAMES)
-_TRANSLATION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z", "baseline_azimuth", "baseline_elevation",
-                                    "tilt_axis_offset")]  # fmt: skip
+_TRANSLATION = [_INDEX[n] for n in ("mount_x", "mount_y", "mount_z", "baseline_azimuth", "baseline_elevation", "tilt_axis_offset")]
 _LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k1", "k2", "k3", "p1", "p2")]
 _HIGHER_LENS = [_INDEX[f"{side}_{n}"] for side in ("left", "right") for n in ("k2", "k3", "p1", "p2")]
 # The fit releases the parameters in stages, each from where the last one ended, so that no stage starts
@@ -115,7 +121,7 @@ class _Evaluator:
         return rays
 
     def predict(self, p: FloatArray, parallax: bool = True) -> FloatArray:
-        g = self.model._packed(p)
+        g = self.model._packed(p)  # noqa: SLF001
         out = np.empty((self.states.shape[0], 4))
         kernel.predict_rows(g, self.states, self._cached_rays(0, g), self._cached_rays(1, g), parallax, out)
         return out
@@ -187,8 +193,7 @@ class HeadGeometry:
     # --- parameters -----------------------------------------------------------------------------
 
     @classmethod
-    def from_params(cls, params: npt.ArrayLike, pan_sign: float, tilt_sign: float, r2_max: npt.ArrayLike,
-                    rho_max: float = math.inf) -> HeadGeometry:  # fmt: skip
+    def from_params(cls, params: npt.ArrayLike, pan_sign: float, tilt_sign: float, r2_max: npt.ArrayLike, rho_max: float = math.inf) -> HeadGeometry:
         """A fitted model from stored parameters (see :meth:`state_arrays`); raises ``ValueError`` on bad values."""
         p = np.asarray(params, dtype=np.float64)
         r2 = np.asarray(r2_max, dtype=np.float64)
@@ -361,8 +366,10 @@ class HeadGeometry:
         p = self._initial(a, u)
         # the distortion polynomial is trusted out to the largest radius the data reach, with a margin
         focal = p[_INDEX["left_fx"]]
-        r2 = np.array([np.max(np.sum(np.vstack([a[:, 4:6], u[:, 0:2]]) ** 2, axis=1)),
-                       np.max(np.sum(np.vstack([a[:, 6:8], u[:, 2:4]]) ** 2, axis=1))]) / focal**2  # fmt: skip
+        r2 = (
+            np.array([np.max(np.sum(np.vstack([a[:, 4:6], u[:, 0:2]]) ** 2, axis=1)), np.max(np.sum(np.vstack([a[:, 6:8], u[:, 2:4]]) ** 2, axis=1))])
+            / focal**2
+        )
         self.r2_max_ = 1.5 * r2
         self.rho_max_ = math.inf  # set from the fitted model's depths at the end
         counts = {"nit": 0, "nfev": 0}
@@ -393,17 +400,34 @@ class HeadGeometry:
         error = _Evaluator(self, a).predict(p) - u
         good = error[inliers]
         self.fit_result_ = GeometryFitResult(
-            x=p.copy(), fun=float(0.5 * np.sum(good**2)), nit=counts["nit"], nfev=counts["nfev"], success=success,
-            message=messages[-1], rms_px=float(np.sqrt(np.mean(good**2))),
-            median_px=float(np.median(np.abs(good))), n_samples=int(a.shape[0]), n_inliers=int(inliers.sum()),
-        )  # fmt: skip
+            x=p.copy(),
+            fun=float(0.5 * np.sum(good**2)),
+            nit=counts["nit"],
+            nfev=counts["nfev"],
+            success=success,
+            message=messages[-1],
+            rms_px=float(np.sqrt(np.mean(good**2))),
+            median_px=float(np.median(np.abs(good))),
+            n_samples=int(a.shape[0]),
+            n_inliers=int(inliers.sum()),
+        )
         return self
 
-    def _fit_free(self, p: FloatArray, a: FloatArray, u: FloatArray, mask: npt.NDArray[np.bool_], parallax: bool, robust: bool,
-                  f_scale: float, counts: dict[str, int], messages: list[str]) -> tuple[FloatArray, bool]:  # fmt: skip
+    def _fit_free(
+        self,
+        p: FloatArray,
+        a: FloatArray,
+        u: FloatArray,
+        mask: npt.NDArray[np.bool_],
+        parallax: bool,
+        robust: bool,
+        f_scale: float,
+        counts: dict[str, int],
+        messages: list[str],
+    ) -> tuple[FloatArray, bool]:
         """One least-squares fit of the parameters ``mask`` frees, the rest as in ``p``; returns the new parameters
         and scipy's success flag (``counts`` and ``messages`` collect what the fit result reports)."""
-        from scipy.optimize import least_squares  # noqa: PLC0415 (only a fit needs it: a controller only predicts, 11 MB less)
+        from scipy.optimize import least_squares  # noqa: PLC0415
 
         evaluator = _Evaluator(self, a)
         target = u.ravel()
@@ -434,8 +458,7 @@ class HeadGeometry:
             for name in ("fx", "fy"):
                 value = p[_INDEX[f"{side}_{name}"]]
                 if not 0.5 * focal <= value <= 2.0 * focal:
-                    raise ValueError(f"the head geometry fit diverged: {side}_{name} {value:.1f} px, the motion per degree "
-                                     f"shows {focal:.1f} px")  # fmt: skip
+                    raise ValueError(f"the head geometry fit diverged: {side}_{name} {value:.1f} px, the motion per degree shows {focal:.1f} px")
         if inliers.mean() < 0.5:
             raise ValueError(f"the head geometry explains only {inliers.mean():.0%} of the motion vectors: no head fits them")
 

@@ -71,9 +71,15 @@ def _weighted_solve(system: FloatArray, w: FloatArray, p: int, ridge: float) -> 
 
 
 def predict_local(
-    tree: cKDTree, inputs: FloatArray, outputs: FloatArray, queries: FloatArray, n_neighbours: int, kernel_scale: float,
-    ridge: float, local_model: str,
-) -> FloatArray:  # fmt: skip
+    tree: cKDTree,
+    inputs: FloatArray,
+    outputs: FloatArray,
+    queries: FloatArray,
+    n_neighbours: int,
+    kernel_scale: float,
+    ridge: float,
+    local_model: str,
+) -> FloatArray:
     """Batched eqs. 6-10 for ``queries (m, 8)`` in the metric of the prototypes' ``inputs (K, 8)`` (indexed by ``tree``)
     with ``outputs (K, 4)``; ``n_neighbours`` at most ``K``."""
     d = n_neighbours
@@ -111,9 +117,15 @@ def predict_local(
 
 
 def predict_local_reference(
-    tree: cKDTree, inputs: FloatArray, outputs: FloatArray, queries: FloatArray, n_neighbours: int, kernel_scale: float,
-    ridge: float, local_model: str,
-) -> FloatArray:  # fmt: skip
+    tree: cKDTree,
+    inputs: FloatArray,
+    outputs: FloatArray,
+    queries: FloatArray,
+    n_neighbours: int,
+    kernel_scale: float,
+    ridge: float,
+    local_model: str,
+) -> FloatArray:
     """:func:`predict_local` one query at a time in plain form (tests and benchmarks only).
 
     Unnormalised weights of eq. 7 and, for the regressions, the weighted least-squares problem with

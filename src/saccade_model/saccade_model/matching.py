@@ -72,9 +72,12 @@ class SiftParameters:
     def create(self) -> Any:
         """A new ``cv2.SIFT`` detector with these parameters."""
         return cv2.SIFT_create(  # type: ignore[attr-defined]
-            nfeatures=self.n_features, nOctaveLayers=self.n_octave_layers, contrastThreshold=self.contrast_threshold,
-            edgeThreshold=self.edge_threshold, sigma=self.sigma,
-        )  # fmt: skip
+            nfeatures=self.n_features,
+            nOctaveLayers=self.n_octave_layers,
+            contrastThreshold=self.contrast_threshold,
+            edgeThreshold=self.edge_threshold,
+            sigma=self.sigma,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -359,16 +362,27 @@ class MotionVectors:
     def subset(self, keep: npt.ArrayLike) -> MotionVectors:
         """The motion vectors selected by ``keep`` (a boolean mask or indices), same states and image size."""
         rows = np.asarray(keep)
-        return replace(self, left_before=self.left_before[rows], right_before=self.right_before[rows], left_after=self.left_after[rows],
-                       right_after=self.right_after[rows], indices=self.indices[rows])  # fmt: skip
+        return replace(
+            self,
+            left_before=self.left_before[rows],
+            right_before=self.right_before[rows],
+            left_after=self.left_after[rows],
+            right_after=self.right_after[rows],
+            indices=self.indices[rows],
+        )
 
     def to_record(self, target: npt.ArrayLike | None = None, stamp: float = float("nan"), kind: int = KIND_EXPLORE, n_rejected: int = 0) -> SaccadeRecord:
         """This saccade as a :class:`~saccade_model.samples.SaccadeRecord` (``target`` defaults to the reached state;
         ``n_rejected``: matches left out as not explained by the saccade)."""
         return SaccadeRecord(
-            start=self.state_before.as_array(), end=self.state_after.as_array(), points=self.points,
-            target=None if target is None else np.asarray(target, dtype=np.float64), stamp=stamp, kind=kind, n_rejected=n_rejected,
-        )  # fmt: skip
+            start=self.state_before.as_array(),
+            end=self.state_after.as_array(),
+            points=self.points,
+            target=None if target is None else np.asarray(target, dtype=np.float64),
+            stamp=stamp,
+            kind=kind,
+            n_rejected=n_rejected,
+        )
 
 
 def _lookup(pairs: IndexArray, size: int) -> IndexArray:
@@ -378,8 +392,13 @@ def _lookup(pairs: IndexArray, size: int) -> IndexArray:
     return table
 
 
-def _mutual_rows(a: npt.NDArray[np.float32], b: npt.NDArray[np.float32], rows: IndexArray, opts: MatchOptions,
-                 partner_ok: Callable[[IndexArray], npt.NDArray[np.bool_]] | None = None) -> IndexArray:  # fmt: skip
+def _mutual_rows(
+    a: npt.NDArray[np.float32],
+    b: npt.NDArray[np.float32],
+    rows: IndexArray,
+    opts: MatchOptions,
+    partner_ok: Callable[[IndexArray], npt.NDArray[np.bool_]] | None = None,
+) -> IndexArray:
     """``table[i]`` of :func:`mutual_matches` of ``a`` and ``b`` for the rows ``rows`` of ``a`` only: ``b``'s row or -1.
 
     Queries only ``a[rows]`` and then the rows of ``b`` they chose (one GEMM row per query, as in the
@@ -436,8 +455,7 @@ def match_saccade(
     k = _mutual_rows(rows(before.left), rows(after.left), i, opts, partner_ok=lambda chosen: stereo_after[chosen] >= 0)
     closing = np.flatnonzero(k >= 0)
     m = np.full(i.shape[0], -1, np.int64)
-    m[closing] = _mutual_rows(rows(before.right), rows(after.right), j[closing], opts,
-                              partner_ok=lambda chosen: chosen == stereo_after[k[closing]])  # fmt: skip
+    m[closing] = _mutual_rows(rows(before.right), rows(after.right), j[closing], opts, partner_ok=lambda chosen: chosen == stereo_after[k[closing]])
     consistent = m >= 0
     quad = np.column_stack([i, j, k, m])[consistent]
     return MotionVectors(
@@ -459,8 +477,7 @@ def why_no_motion(before: StereoFeatures, after: StereoFeatures, options: MatchO
     opts = options if options is not None else MatchOptions()
     for name, view in (("before", before), ("after", after)):
         if not len(view.left) or not len(view.right):
-            return (f"no image features in the view {name} the move ({len(view.left)} left, {len(view.right)} right: "
-                    "a textureless, blank or dark image)")  # fmt: skip
+            return f"no image features in the view {name} the move ({len(view.left)} left, {len(view.right)} right: a textureless, blank or dark image)"
     pairs = (len(before.stereo_matches(opts)), len(after.stereo_matches(opts)))
     if not all(pairs):
         return f"no stereo correspondences in the view {'before' if not pairs[0] else 'after'} the move"

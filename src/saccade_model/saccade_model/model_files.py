@@ -128,8 +128,7 @@ def _version(contents: _Contents) -> int:
     version = contents.arrays["format_version"]
     if version.shape != () or version.dtype.kind not in "iu" or int(version) not in _READABLE_VERSIONS:
         shown = version.item() if version.shape == () else version.tolist()
-        raise ModelFileError(f"forward-model format version {shown!r}, this reader supports "
-                             f"{' and '.join(str(v) for v in _READABLE_VERSIONS)}")  # fmt: skip
+        raise ModelFileError(f"forward-model format version {shown!r}, this reader supports {' and '.join(str(v) for v in _READABLE_VERSIONS)}")
     return int(version)
 
 

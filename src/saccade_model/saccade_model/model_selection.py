@@ -93,7 +93,7 @@ def select(
         if trial is None:
             trial = type(model)(**(model.get_params() | {"geometry": "fit" if use_geometry else "none", "local_model": local_model}))
             trial.n_prototypes = min(int(model.n_prototypes), int(train.sum()))
-            trial._fit_core(a[train], u[train], geometry if use_geometry else None, local_model)
+            trial._fit_core(a[train], u[train], geometry if use_geometry else None, local_model)  # noqa: SLF001
             trials[use_geometry] = trial
         trial.local_model_ = local_model
         scores[f"{'geometry + ' if use_geometry else ''}{local_model}"] = trimmed_rms(trial.predict(a[val]), u[val])
@@ -112,7 +112,6 @@ def refit_geometry(model: ForwardModel, a: FloatArray, u: FloatArray, validated:
             raise ValueError(f"cannot fit the head geometry: {error}") from error
         problems.append(f"geometry on all the data: {error}")
     if validated is not None and (geometry is None or trimmed_rms(geometry.predict(a), u) > 1.5 * trimmed_rms(validated.predict(a), u)):
-        problems.append("the geometry refitted on all the data predicts them worse than the one fitted on the "
-                        "training part: kept that one")  # fmt: skip
+        problems.append("the geometry refitted on all the data predicts them worse than the one fitted on the training part: kept that one")
         geometry = validated
     return geometry

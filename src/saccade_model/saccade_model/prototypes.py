@@ -93,7 +93,7 @@ def _lloyd_kdtree(
 def _lloyd_sklearn(
     samples: FloatArray, centres: FloatArray, max_iter: int, tol: float, rng: np.random.Generator
 ) -> tuple[FloatArray, npt.NDArray[np.int64], FloatArray, int, bool]:
-    from sklearn.cluster import KMeans  # imported here: heavy, and only this method needs it
+    from sklearn.cluster import KMeans  # imported here: heavy, and only this method needs it  # noqa: PLC0415
 
     km = KMeans(
         n_clusters=centres.shape[0],
@@ -142,9 +142,16 @@ def kmeans_prototypes(
     if k in (0, n):
         every = np.arange(n, dtype=np.int64)
         return PrototypeResult(
-            prototypes=x.copy(), labels=every, counts=np.ones(n, np.int64), init_indices=every, n_iter=0,
-            inertia=0.0, converged=True, n_empty=0, message=f"K = {k} with N = {n}: every sample is a prototype",
-        )  # fmt: skip
+            prototypes=x.copy(),
+            labels=every,
+            counts=np.ones(n, np.int64),
+            init_indices=every,
+            n_iter=0,
+            inertia=0.0,
+            converged=True,
+            n_empty=0,
+            message=f"K = {k} with N = {n}: every sample is a prototype",
+        )
     rng = np.random.default_rng(random_state)
     init = _initial_indices(x, k, rng)
     if method == "kdtree":
@@ -157,10 +164,16 @@ def kmeans_prototypes(
     state = f"converged after {n_iter} iterations" if converged else f"did not converge in {n_iter} iterations"
     empties = f"; {n_empty} prototypes have no sample" if n_empty else ""
     return PrototypeResult(
-        prototypes=centres, labels=labels, counts=counts, init_indices=init, n_iter=n_iter,
-        inertia=float(np.sum(distances**2)), converged=converged, n_empty=n_empty,
+        prototypes=centres,
+        labels=labels,
+        counts=counts,
+        init_indices=init,
+        n_iter=n_iter,
+        inertia=float(np.sum(distances**2)),
+        converged=converged,
+        n_empty=n_empty,
         message=f"K-means ({method}) with K = {k}, N = {n}: {state}{empties}",
-    )  # fmt: skip
+    )
 
 
 _REPLACE_BLOCK = 256  # observations placed per kd-tree over the memory

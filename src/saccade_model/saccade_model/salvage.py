@@ -63,8 +63,9 @@ class SalvageResult:
             return f"{self.source}: {'intact' if not self.repaired else 'nothing lost; ' + mended}; {kept}"
         where = ", ".join(f"{length} bytes at byte {offset}" for offset, length in self.damaged[:5])
         more = f" and {len(self.damaged) - 5} more" if len(self.damaged) > 5 else ""
-        return (f"{self.source}: {len(self.damaged)} damaged stretch(es) dropped ({where}{more}; {self.lost_bytes} bytes)"
-                f"{'; ' + mended if mended else ''}; {kept}")  # fmt: skip
+        return (
+            f"{self.source}: {len(self.damaged)} damaged stretch(es) dropped ({where}{more}; {self.lost_bytes} bytes){'; ' + mended if mended else ''}; {kept}"
+        )
 
 
 def _decoded(payload: bytes, where: str, version: int) -> SaccadeRecord | None:
@@ -103,8 +104,9 @@ def salvage(source: str | os.PathLike[str], destination: str | os.PathLike[str])
         if frame.status == "repaired":
             repaired.append(frame)
     SampleSet(records, metadata).save(dst)
-    return SalvageResult(file, dst, len(records), sum(r.n_samples for r in records), tuple(damaged), len(data),
-                         tuple((f.offset, f.describe()) for f in repaired))  # fmt: skip
+    return SalvageResult(
+        file, dst, len(records), sum(r.n_samples for r in records), tuple(damaged), len(data), tuple((f.offset, f.describe()) for f in repaired)
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

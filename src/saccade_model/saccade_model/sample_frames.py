@@ -55,11 +55,12 @@ class Frame:
     def describe(self) -> str:
         """What is wrong with the record, for a person (empty for an intact one)."""
         if self.status == "repaired" and self.field == "marker":
-            return (f"its marker field is damaged; its length ({self.length} bytes) and CRC32 hold, so the payload "
-                    "is intact")  # fmt: skip
+            return f"its marker field is damaged; its length ({self.length} bytes) and CRC32 hold, so the payload is intact"
         if self.status == "repaired":
-            return (f"its length field is damaged (it declares {self.declared} bytes); the {self.length} bytes up to "
-                    f"byte {self.end} pass its CRC32, so the payload is intact")  # fmt: skip
+            return (
+                f"its length field is damaged (it declares {self.declared} bytes); the {self.length} bytes up to "
+                f"byte {self.end} pass its CRC32, so the payload is intact"
+            )
         return self.reason
 
 
@@ -107,9 +108,13 @@ def _frame_at(data: bytes, offset: int) -> Frame:
     if marker_ok and following - start != length and zlib.crc32(data[start:following]) == crc:
         return Frame(offset, following, "repaired", length, following - start, field="length")
     if marker_ok and not fits and following == len(data):
-        return Frame(offset, len(data), "torn", length,
-                     reason=f"{len(data) - start} of the {length} payload bytes its frame declares are there, and they fail "
-                            "its CRC32 (a write cut short)")  # fmt: skip
+        return Frame(
+            offset,
+            len(data),
+            "torn",
+            length,
+            reason=f"{len(data) - start} of the {length} payload bytes its frame declares are there, and they fail its CRC32 (a write cut short)",
+        )
     if not marker_ok:
         reason = f"bad record marker {head[: len(RECORD_MARK)]!r} (expected {RECORD_MARK!r})"
     elif not fits:

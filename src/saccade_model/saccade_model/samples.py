@@ -159,8 +159,7 @@ def _decode_payload(payload: bytes, expected_index: int, where: str, version: in
     points = np.frombuffer(payload, dtype="<f8", offset=_PAYLOAD_HEAD.size).reshape(n, 8)
     try:
         values = np.array(states, dtype=np.float64)
-        return SaccadeRecord(start=values[0:2], target=values[2:4], end=values[4:6], points=points, stamp=stamp, kind=kind,
-                             n_rejected=rejected)  # fmt: skip
+        return SaccadeRecord(start=values[0:2], target=values[2:4], end=values[4:6], points=points, stamp=stamp, kind=kind, n_rejected=rejected)
     except ValueError as err:
         raise SampleSetError(f"{where}: invalid contents: {err}") from err
 
@@ -185,8 +184,7 @@ def _header(path: Path, data: bytes) -> tuple[int, SampleSetMetadata, int]:
         raise SampleSetError(f"{path}: truncated header ({len(data)} bytes, the fixed header has {fixed})")
     version, json_length, json_crc = _HEADER.unpack_from(data, len(_MAGIC))
     if version not in _READABLE_VERSIONS:
-        raise SampleSetError(f"{path}: sample-set format version {version}, this reader supports versions "
-                             f"{', '.join(map(str, _READABLE_VERSIONS))}")  # fmt: skip
+        raise SampleSetError(f"{path}: sample-set format version {version}, this reader supports versions {', '.join(map(str, _READABLE_VERSIONS))}")
     text = data[fixed : fixed + json_length]
     if len(text) != json_length:
         raise SampleSetError(f"{path}: truncated header (metadata of {json_length} bytes, {len(text)} present)")
@@ -206,8 +204,7 @@ def _parse(path: Path, data: bytes) -> _Parsed:
     for frame in scan_frames(data, offset):
         where = f"{path}: record {len(records)} at byte {frame.offset}"
         if frame.status == "damaged":
-            raise SampleSetError(f"{where}: {frame.reason}: corrupt file; python -m saccade_model.salvage {path} "
-                                 "OUT.samples copies every intact saccade")  # fmt: skip
+            raise SampleSetError(f"{where}: {frame.reason}: corrupt file; python -m saccade_model.salvage {path} OUT.samples copies every intact saccade")
         if frame.status == "torn":
             return _Parsed(version, metadata, tuple(records), offset, frame, tuple(repaired))
         if frame.status == "repaired":
@@ -220,8 +217,7 @@ def _parse(path: Path, data: bytes) -> _Parsed:
 def _torn_message(path: Path, parsed: _Parsed) -> str:
     assert parsed.torn is not None
     torn = parsed.torn
-    return (f"{path}: last record (saccade {len(parsed.records)}) at byte {torn.offset} is torn, {torn.end - torn.offset} "
-            f"bytes: {torn.reason}")  # fmt: skip
+    return f"{path}: last record (saccade {len(parsed.records)}) at byte {torn.offset} is torn, {torn.end - torn.offset} bytes: {torn.reason}"
 
 
 def _repair_message(path: Path, index: int, frame: Frame) -> str:
@@ -405,8 +401,9 @@ class SampleSetWriter:
                 os.fsync(fd)
             finally:
                 os.close(fd)
-            warnings.warn(f"{_repair_message(self.path, index, frame)}: the {frame.field} field is rewritten before resuming",
-                          RepairedRecordWarning, stacklevel=3)  # fmt: skip
+            warnings.warn(
+                f"{_repair_message(self.path, index, frame)}: the {frame.field} field is rewritten before resuming", RepairedRecordWarning, stacklevel=3
+            )
         if parsed.torn is not None:
             os.truncate(self.path, parsed.valid_end)
             warnings.warn(f"{_torn_message(self.path, parsed)}: cut off before resuming", TornRecordWarning, stacklevel=3)
@@ -429,8 +426,9 @@ class SampleSetWriter:
             try:
                 fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)  # taken only while no writer holds its exclusive lock
             except OSError as err:
-                raise SampleSetError(f"{file}: another writer is appending to this sample set (an exploration, an "
-                                     "observation or bag_learning); name another file") from err  # fmt: skip
+                raise SampleSetError(
+                    f"{file}: another writer is appending to this sample set (an exploration, an observation or bag_learning); name another file"
+                ) from err
         finally:
             os.close(fd)
 

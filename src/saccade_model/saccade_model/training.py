@@ -82,8 +82,10 @@ def _verdict(errors: npt.NDArray[np.float64], px_per_deg: float, bounds: Plausib
     median, p90 = float(np.median(errors)), float(np.percentile(errors, 90))
     for name, value, bound in (("median", median, bounds.max_median_error_deg), ("90th-percentile", p90, bounds.max_p90_error_deg)):
         if value > bound * px_per_deg:
-            return (f"its {name} error on the {where} is {value:.2f} px = {value / px_per_deg:.2f} deg, above the plausible "
-                    f"{bound:g} deg ({bound * px_per_deg:.2f} px at its {px_per_deg:.2f} px/deg): a model that cannot centre")  # fmt: skip
+            return (
+                f"its {name} error on the {where} is {value:.2f} px = {value / px_per_deg:.2f} deg, above the plausible "
+                f"{bound:g} deg ({bound * px_per_deg:.2f} px at its {px_per_deg:.2f} px/deg): a model that cannot centre"
+            )
     return ""
 
 
@@ -147,11 +149,12 @@ def train_forward_model(
     train_rms, heldout_rms = rms(train_pred, train_true), rms(held_pred, held_true) if held.n_samples else float("nan")
     chosen = f"head geometry {'fitted' if model.geometry_ is not None else 'none'}, local model {model.local_model_}"
     thinned = "" if model.n_samples_used_ == train.n_samples else f" (a random {model.n_samples_used_} of them fitted)"
-    message = (f"K = {model.n_prototypes_} prototypes{capped} from {train.n_samples} motion vectors{thinned} of {train.n_saccades} "
-               f"saccades ({chosen}); RMS {train_rms:.2f} px on training, {heldout_rms:.2f} px on {held.n_saccades} "
-               f"held-out saccades (median {median:.2f} px, 90th percentile {p90:.2f} px on the {checked[2]}); "
-               f"{rejected:.1%} of the matches not explained by their saccade, left out")  # fmt: skip
+    message = (
+        f"K = {model.n_prototypes_} prototypes{capped} from {train.n_samples} motion vectors{thinned} of {train.n_saccades} "
+        f"saccades ({chosen}); RMS {train_rms:.2f} px on training, {heldout_rms:.2f} px on {held.n_saccades} "
+        f"held-out saccades (median {median:.2f} px, 90th percentile {p90:.2f} px on the {checked[2]}); "
+        f"{rejected:.1%} of the matches not explained by their saccade, left out"
+    )
     if refusal:
         message = f"refused: {refusal}. {message}"
-    return TrainingResult(model, train_rms, heldout_rms, train.n_samples, held.n_samples, message, median, p90, rejected,
-                          not refusal, refusal)  # fmt: skip
+    return TrainingResult(model, train_rms, heldout_rms, train.n_samples, held.n_samples, message, median, p90, rejected, not refusal, refusal)

@@ -52,7 +52,8 @@ def draw_centring(image: npt.NDArray[np.uint8], target: npt.ArrayLike, predicted
     if achieved is not None:
         a = np.rint(to_image(after, size)).astype(np.int32)[0]
         cv2.circle(canvas, (int(a[0]), int(a[1])), 8, (0, 255, 255), 2, cv2.LINE_AA)
-    for row, (text, colour) in enumerate((("+ image centre (goal)", (255, 255, 255)), ("x predicted", (255, 80, 0)),
-                                          ("o achieved" if achieved is not None else "target lost", (0, 255, 255)))):  # fmt: skip
+    for row, (text, colour) in enumerate(
+        (("+ image centre (goal)", (255, 255, 255)), ("x predicted", (255, 80, 0)), ("o achieved" if achieved is not None else "target lost", (0, 255, 255)))
+    ):
         cv2.putText(canvas, text, (8, 18 + 16 * row), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
     return np.asarray(canvas, dtype=np.uint8)

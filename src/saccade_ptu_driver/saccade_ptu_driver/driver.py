@@ -221,10 +221,15 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
         """Angle limits (deg) and speed bounds (deg/s) the unit reported (connects if needed)."""
         p, t = self._axis(Axis.PAN), self._axis(Axis.TILT)
         return PtuLimits(
-            p.min_degrees, p.max_degrees, t.min_degrees, t.max_degrees,
-            p.speed_to_degrees(p.min_speed), p.speed_to_degrees(p.max_speed),
-            t.speed_to_degrees(t.min_speed), t.speed_to_degrees(t.max_speed),
-        )  # fmt: skip
+            p.min_degrees,
+            p.max_degrees,
+            t.min_degrees,
+            t.max_degrees,
+            p.speed_to_degrees(p.min_speed),
+            p.speed_to_degrees(p.max_speed),
+            t.speed_to_degrees(t.min_speed),
+            t.speed_to_degrees(t.max_speed),
+        )
 
     @property
     def resolution(self) -> PtuResolution:
@@ -277,8 +282,10 @@ class PtuDriver:  # one class past ~300 lines: every call shares one link under 
             for ax, n in zip(_AXES, steps, strict=True):
                 info = self._info[ax]
                 if not info.min_position - _POSITION_SLACK <= n <= info.max_position + _POSITION_SLACK:
-                    raise PtuProtocolError(f"the unit reported {ax.label} position {n}, outside its limits {info.min_position}.."
-                                           f"{info.max_position} ({info.to_degrees(n):+.2f} deg): a garbled reply, not a state")  # fmt: skip
+                    raise PtuProtocolError(
+                        f"the unit reported {ax.label} position {n}, outside its limits {info.min_position}.."
+                        f"{info.max_position} ({info.to_degrees(n):+.2f} deg): a garbled reply, not a state"
+                    )
             now = time.monotonic()
             moving = [self._trackers[ax].observe(s, now) for ax, s in zip(_AXES, steps, strict=True)]
             deg = (self._info[Axis.PAN].to_degrees(steps[0]), self._info[Axis.TILT].to_degrees(steps[1]))

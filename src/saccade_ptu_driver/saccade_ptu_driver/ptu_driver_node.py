@@ -60,39 +60,64 @@ NODE_NAME = "ptu_driver"
 # Every parameter of the node, in one place: (name, default, descriptor). Read-only ones take
 # effect at start-up; the others may also be changed while it runs.
 PARAMETERS: ParameterTable = (
-    ("port", AUTO, text("serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, socket://host:4000); 'auto': the "
-                        "simulator's pty link in this namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1)")),
+    (
+        "port",
+        AUTO,
+        text(
+            "serial device, pty path or pyserial URL (e.g. /dev/ttyUSB0, socket://host:4000); 'auto': the "
+            "simulator's pty link in this namespace (/tmp/saccade_ptu, /tmp/saccade_ptu-head1 in /head1)"
+        ),
+    ),
     ("baud", 9600, ints("serial baud rate (the PTU-D46's default is 9600)", 300, 115200)),
     ("timeout_s", 1.0, floats("longest wait for one reply, s", 0.05, 30.0)),
     ("reset_timeout_s", 30.0, floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("names of the pan and tilt joints in joint_states and ptu/cmd")),
     ("publish_rate_hz", 10.0, floats("rate of joint_states (each sample is one position query)", 0.5, 50.0, read_only=False)),
-    ("default_speed_deg_s", 30.0, floats(
-        "speed set at every connection, deg/s (0: keep the unit's); must lie within the unit's bounds", 0.0, 1000.0)),
-    ("limits_mode", "clamp", Choice("out-of-limit targets/speeds: 'clamp' onto the limit or 'reject' the whole command",
-                                    tuple(m.value for m in LimitMode), read_only=False)),
+    ("default_speed_deg_s", 30.0, floats("speed set at every connection, deg/s (0: keep the unit's); must lie within the unit's bounds", 0.0, 1000.0)),
+    (
+        "limits_mode",
+        "clamp",
+        Choice("out-of-limit targets/speeds: 'clamp' onto the limit or 'reject' the whole command", tuple(m.value for m in LimitMode), read_only=False),
+    ),
     ("invert_pan", False, text("the unit's pan direction is opposite to ours (REP 103)")),
     ("invert_tilt", False, text("the unit's tilt direction is opposite to ours")),
     ("settle_s", 0.1, floats("an axis reporting the same position this long counts as stopped, s", 0.01, 5.0)),
     ("reconnect_interval_s", 1.0, floats("pause between attempts to reopen a lost port, s", 0.1, 60.0, read_only=False)),
     ("diagnostics_period_s", 1.0, floats("period of /diagnostics, s", 0.1, 60.0, read_only=False)),
-    ("error_warn_s", 10.0, floats("after a link error or fault, /diagnostics reads WARN this long; a link that has worked "
-                                  "since then reads OK, with the count of past faults, s", 0.0, 86400.0, read_only=False)),
-)  # fmt: skip
+    (
+        "error_warn_s",
+        10.0,
+        floats(
+            "after a link error or fault, /diagnostics reads WARN this long; a link that has worked since then reads OK, with the count of past faults, s",
+            0.0,
+            86400.0,
+            read_only=False,
+        ),
+    ),
+)
 
 ENDPOINTS: EndpointTable = (
-    publishes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "pan and tilt, rad (REP 103), velocity "
-              "from measured positions; stamped when measured; at publish_rate_hz"),
+    publishes(
+        "joint_states",
+        "sensor_msgs/msg/JointState",
+        RELIABLE.format(depth=10),
+        "pan and tilt, rad (REP 103), velocity from measured positions; stamped when measured; at publish_rate_hz",
+    ),
     publishes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "whether the unit moves (false: motion done), on each change"),
     publishes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "stamped when the latest move ended"),
     publishes("ptu/limits", "saccade_interfaces/msg/HeadLimits", LATCHED, "the unit's limits and step, read from it (PN/PX/TN/TX, PR/TR)"),
-    publishes("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", RELIABLE.format(depth=10),
-              "connection, error counters, limits; every diagnostics_period_s"),
-    subscribes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "targets [pan, tilt] rad (or by joint name), "
-               "optional velocity rad/s; the newest valid command wins"),
+    publishes(
+        "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", RELIABLE.format(depth=10), "connection, error counters, limits; every diagnostics_period_s"
+    ),
+    subscribes(
+        "ptu/cmd",
+        "sensor_msgs/msg/JointState",
+        RELIABLE.format(depth=10),
+        "targets [pan, tilt] rad (or by joint name), optional velocity rad/s; the newest valid command wins",
+    ),
     service("ptu/halt", "std_srvs/srv/Trigger", "stop both axes now"),
     service("ptu/reset", "std_srvs/srv/Trigger", "reset (recalibrate) the unit"),
-)  # fmt: skip
+)
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
@@ -143,8 +168,7 @@ class PtuDriverNode(Node):
         self._diag_period = float(get("diagnostics_period_s"))  # type: ignore[arg-type]
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
 
-        latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+        latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
         self._moving_pub = self.create_publisher(Bool, "ptu/moving", latched)
         self._arrived_pub = self.create_publisher(Header, "ptu/arrived", latched)
@@ -265,7 +289,7 @@ class PtuDriverNode(Node):
         traceback, counted in the diagnostics, the port is closed, and the next steps reconnect."""
         try:
             return self.supervisor.step()
-        except Exception as error:  # noqa: BLE001 - reported with its traceback and counted, then recovered from
+        except Exception as error:  # noqa: BLE001
             self._io_faults += 1
             self._last_fault, self._last_fault_at = f"{type(error).__name__}: {error}", time.monotonic()
             self.get_logger().error(f"PTU I/O fault {self._io_faults} (reconnecting): {self._last_fault}\n{traceback.format_exc()}")
@@ -279,8 +303,13 @@ class PtuDriverNode(Node):
         """The unit's limits, step and speed bounds (read from it at connection) in radians."""
         assert s.limits is not None
         lim, res = s.limits, self.supervisor.driver.resolution
-        return limits_message((lim.pan_min, lim.pan_max), (lim.tilt_min, lim.tilt_max), (res.pan, res.tilt),
-                              (lim.pan_speed_max, lim.tilt_speed_max), self.get_clock().now().to_msg())  # fmt: skip
+        return limits_message(
+            (lim.pan_min, lim.pan_max),
+            (lim.tilt_min, lim.tilt_max),
+            (res.pan, res.tilt),
+            (lim.pan_speed_max, lim.tilt_speed_max),
+            self.get_clock().now().to_msg(),
+        )
 
     def _diagnostics(self, s: SupervisorSnapshot) -> DiagnosticArray:
         status = DiagnosticStatus(name=f"{self.get_name()}: PTU-D46", hardware_id=s.port)
@@ -300,14 +329,32 @@ class PtuDriverNode(Node):
             "last_error_age_s": f"{time.monotonic() - s.last_error_at:.1f}" if math.isfinite(s.last_error_at) else "",
             "error_count": s.stats.error_count,
             "communication_errors": s.stats.communication_errors,
-            **{k: getattr(s.stats, k) for k in ("exchanges", "unit_errors", "timeouts", "protocol_errors",
-                                                "connection_errors", "reconnects", "ignored_lines", "stale_lines",
-                                                "limit_events_pan", "limit_events_tilt")},
-        }  # fmt: skip
+            **{
+                k: getattr(s.stats, k)
+                for k in (
+                    "exchanges",
+                    "unit_errors",
+                    "timeouts",
+                    "protocol_errors",
+                    "connection_errors",
+                    "reconnects",
+                    "ignored_lines",
+                    "stale_lines",
+                    "limit_events_pan",
+                    "limit_events_tilt",
+                )
+            },
+        }
         if s.limits is not None:
             lim = s.limits
-            values.update(pan_min_deg=lim.pan_min, pan_max_deg=lim.pan_max, tilt_min_deg=lim.tilt_min, tilt_max_deg=lim.tilt_max,
-                          pan_speed_max_deg_s=lim.pan_speed_max, tilt_speed_max_deg_s=lim.tilt_speed_max)  # fmt: skip
+            values.update(
+                pan_min_deg=lim.pan_min,
+                pan_max_deg=lim.pan_max,
+                tilt_min_deg=lim.tilt_min,
+                tilt_max_deg=lim.tilt_max,
+                pan_speed_max_deg_s=lim.pan_speed_max,
+                tilt_speed_max_deg_s=lim.tilt_speed_max,
+            )
         if s.state is not None:
             values.update(pan_deg=s.state.pan, tilt_deg=s.state.tilt, moving=s.state.moving)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -325,8 +372,7 @@ class PtuDriverNode(Node):
         error_at, error = max((s.last_error_at, s.last_error), (self._last_fault_at, self._last_fault))
         if s.failures_in_a_row or now - error_at < warn_s:
             return DiagnosticStatus.WARN, f"connected; last error {now - error_at:.1f} s ago: {error}"
-        past = {"link error": s.stats.communication_errors, "reconnection": s.disconnects, "I/O fault": self._io_faults,
-                "refused command": s.commands_failed}  # fmt: skip
+        past = {"link error": s.stats.communication_errors, "reconnection": s.disconnects, "I/O fault": self._io_faults, "refused command": s.commands_failed}
         if not any(past.values()):
             return DiagnosticStatus.OK, "connected"
         counts = ", ".join(f"{n} {what}{'s' * (n != 1)}" for what, n in past.items() if n)

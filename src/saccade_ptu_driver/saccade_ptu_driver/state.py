@@ -80,8 +80,10 @@ class AxisInfo:
         raise PtuLimitError(
             f"{label} target {value:+.4f} deg ({n} positions) is beyond the unit's {word} "
             f"{self.to_degrees(bound):+.4f} deg ({bound} positions, {key}); nothing was sent",
-            axis=label, value=value, limit=self.to_degrees(bound),
-        )  # fmt: skip
+            axis=label,
+            value=value,
+            limit=self.to_degrees(bound),
+        )
 
     def checked_speed(self, degrees_per_s: float) -> int:
         """Positions/s for a speed in deg/s, within ``PL``..``PU`` (so never 0); else :class:`PtuLimitError`."""
@@ -95,8 +97,10 @@ class AxisInfo:
         raise PtuLimitError(
             f"{label} speed {value:g} deg/s ({n} positions/s) is outside the unit's bounds: its {word} is "
             f"{self.speed_to_degrees(bound):.4g} deg/s ({bound} positions/s, {self.axis.value}{key})",
-            axis=label, value=value, limit=self.speed_to_degrees(bound),
-        )  # fmt: skip
+            axis=label,
+            value=value,
+            limit=self.speed_to_degrees(bound),
+        )
 
     def checked_accel(self, degrees_per_s2: float) -> int:
         """Positions/s^2 for an acceleration in deg/s^2 (at least 1); else :class:`PtuLimitError`."""
@@ -106,10 +110,11 @@ class AxisInfo:
         if value > 0 and n >= 1:
             return n
         raise PtuLimitError(
-            f"{label} acceleration must be at least one position/s^2 "
-            f"({self.degrees_per_position:.4g} deg/s^2), got {value!r} deg/s^2",
-            axis=label, value=value, limit=self.degrees_per_position,
-        )  # fmt: skip
+            f"{label} acceleration must be at least one position/s^2 ({self.degrees_per_position:.4g} deg/s^2), got {value!r} deg/s^2",
+            axis=label,
+            value=value,
+            limit=self.degrees_per_position,
+        )
 
     @property
     def min_degrees(self) -> float:

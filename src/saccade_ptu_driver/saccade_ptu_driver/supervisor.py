@@ -214,10 +214,20 @@ class PtuSupervisor:
         """The current view (no I/O)."""
         connected = self.driver.connected
         return SupervisorSnapshot(
-            self.driver.description, connected, self._state if connected else None, self._limits,
-            self.driver.stats, self._sent, self._clamped, self._rejected, self._failed, self._disconnects,
-            self._last_error, self._last_error_at, self._failures,
-        )  # fmt: skip
+            self.driver.description,
+            connected,
+            self._state if connected else None,
+            self._limits,
+            self.driver.stats,
+            self._sent,
+            self._clamped,
+            self._rejected,
+            self._failed,
+            self._disconnects,
+            self._last_error,
+            self._last_error_at,
+            self._failures,
+        )
 
     def halt(self) -> tuple[bool, str]:
         """Drop the pending command and stop both axes; ``(success, message)``."""

@@ -34,9 +34,15 @@ __all__ = ["CalibrationError", "CameraCalibration", "load_calibration", "save_ca
 _IDENTITY3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 _MODELS = {"plumb_bob": (5,), "rational_polynomial": (8,), "equidistant": (4,)}
 _KEYS = (
-    "image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
-    "distortion_coefficients", "rectification_matrix", "projection_matrix",
-)  # fmt: skip
+    "image_width",
+    "image_height",
+    "camera_name",
+    "camera_matrix",
+    "distortion_model",
+    "distortion_coefficients",
+    "rectification_matrix",
+    "projection_matrix",
+)
 
 
 class CalibrationError(ValueError):

@@ -38,6 +38,12 @@ def uncalibrated_camera_info(width: int, height: int, stamp: Time | None = None,
 def calibration_from_camera_info(msg: CameraInfo, camera_name: str = "camera") -> CameraCalibration:
     """A :class:`CameraCalibration` from a message (``ValueError`` subclass if it is not calibrated)."""
     return CameraCalibration(
-        int(msg.width), int(msg.height), camera_name, tuple(float(v) for v in msg.k), tuple(float(v) for v in msg.d),
-        tuple(float(v) for v in msg.r), tuple(float(v) for v in msg.p), msg.distortion_model or "plumb_bob",
-    )  # fmt: skip
+        int(msg.width),
+        int(msg.height),
+        camera_name,
+        tuple(float(v) for v in msg.k),
+        tuple(float(v) for v in msg.d),
+        tuple(float(v) for v in msg.r),
+        tuple(float(v) for v in msg.p),
+        msg.distortion_model or "plumb_bob",
+    )

@@ -82,11 +82,22 @@ def camera_endpoints(trigger_when: str) -> tuple[Endpoint, ...]:
     for side in ("left", "right"):
         rows += [
             publishes(f"stereo/{side}/image_raw", "sensor_msgs/msg/Image", SENSOR, f"the {side} image of each pair (both with one stamp)"),
-            publishes(f"stereo/{side}/image_raw/compressed", "sensor_msgs/msg/CompressedImage", SENSOR,
-                      f"the {side} image, PNG or JPEG (compressed_format), encoded only while subscribed"),
-            publishes(f"stereo/{side}/camera_info", "sensor_msgs/msg/CameraInfo", RELIABLE.format(depth=10),
-                      f"the {side} camera's calibration, with each image's stamp"),
-        ]  # fmt: skip
-    rows.append(subscribes("stereo/trigger", "std_msgs/msg/Header", RELIABLE.format(depth=1),
-                           "a request for one pair, exposed at or after the request's stamp", trigger_when))  # fmt: skip
+            publishes(
+                f"stereo/{side}/image_raw/compressed",
+                "sensor_msgs/msg/CompressedImage",
+                SENSOR,
+                f"the {side} image, PNG or JPEG (compressed_format), encoded only while subscribed",
+            ),
+            publishes(
+                f"stereo/{side}/camera_info",
+                "sensor_msgs/msg/CameraInfo",
+                RELIABLE.format(depth=10),
+                f"the {side} camera's calibration, with each image's stamp",
+            ),
+        ]
+    rows.append(
+        subscribes(
+            "stereo/trigger", "std_msgs/msg/Header", RELIABLE.format(depth=1), "a request for one pair, exposed at or after the request's stamp", trigger_when
+        )
+    )
     return tuple(rows)

@@ -40,10 +40,18 @@ class HeadLimitsSource:
     ``resolution`` [deg]: the step given (``None``: the unit's or learned)."""
 
     def __init__(
-        self, node: Node, cond: threading.Condition, *, narrow_pan: Pair | None, narrow_tilt: Pair | None,
-        resolution: float | None, joint_names: Sequence[str], urdf_path: str = "", limits_timeout: float = 5.0,
+        self,
+        node: Node,
+        cond: threading.Condition,
+        *,
+        narrow_pan: Pair | None,
+        narrow_tilt: Pair | None,
+        resolution: float | None,
+        joint_names: Sequence[str],
+        urdf_path: str = "",
+        limits_timeout: float = 5.0,
         callback_group: CallbackGroup | None = None,
-    ) -> None:  # fmt: skip
+    ) -> None:
         self._node, self._cond = node, cond
         self._narrow = (narrow_pan, narrow_tilt)
         self._resolution = resolution
@@ -101,11 +109,17 @@ class HeadLimitsSource:
             estimator.add(value)
         if not self._grid_warned and self._given_step() is None and not all(e.quantised for e in self._steps):
             self._grid_warned = True
-            self._node.get_logger().warning("the joint_states positions lie on no grid of PTU steps (an interpolating or "
-                                            "noisy driver): the step cannot be learned from them; give resolution_deg")  # fmt: skip
+            self._node.get_logger().warning(
+                "the joint_states positions lie on no grid of PTU steps (an interpolating or "
+                "noisy driver): the step cannot be learned from them; give resolution_deg"
+            )
         learned = self.learned_step
-        if (self._range is not None and self._given_step() is None and learned is not None
-                and not (self._logged_step is not None and math.isclose(learned, self._logged_step, rel_tol=1e-6))):  # fmt: skip
+        if (
+            self._range is not None
+            and self._given_step() is None
+            and learned is not None
+            and not (self._logged_step is not None and math.isclose(learned, self._logged_step, rel_tol=1e-6))
+        ):
             again = "" if self._logged_step is None else f" (revised from {self._logged_step:.6g} deg)"
             self._logged_step = learned
             axes = ", ".join(f"{n} {e.step:.6g} deg" for n, e in zip(("pan", "tilt"), self._steps, strict=True) if e.step)
@@ -156,5 +170,7 @@ class HeadLimitsSource:
         if learned is not None:
             return f"learned from the joint_states positions ({learned:.6g} deg)"
         assert self._range is not None
-        return (f"to be learned from the joint_states positions once the head has moved ({provisional_step(self._range):.3g} "
-                "deg until then; give resolution_deg if the driver's positions are not whole steps)")  # fmt: skip
+        return (
+            f"to be learned from the joint_states positions once the head has moved ({provisional_step(self._range):.3g} "
+            "deg until then; give resolution_deg if the driver's positions are not whole steps)"
+        )

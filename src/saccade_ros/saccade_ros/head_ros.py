@@ -63,22 +63,21 @@ _IMAGE_READER = "keep last 5, volatile; reliable (image_reliability: best_effort
 
 HEAD_ENDPOINTS: EndpointTable = (
     publishes("ptu/cmd", "sensor_msgs/msg/JointState", RELIABLE.format(depth=1), "each move's target [pan, tilt], rad (REP 103)"),
-    publishes(TRIGGER_TOPIC, "std_msgs/msg/Header", RELIABLE.format(depth=1), "asks the camera for the pair to capture",
-              "capture_trigger true"),
+    publishes(TRIGGER_TOPIC, "std_msgs/msg/Header", RELIABLE.format(depth=1), "asks the camera for the pair to capture", "capture_trigger true"),
     subscribes("joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10), "the head's measured state, rad"),
     subscribes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "the driver's motion flag (false: motion done)"),
     subscribes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "when the latest move ended (the driver's clock)"),
     subscribes("ptu/limits", "saccade_interfaces/msg/HeadLimits", LATCHED, "the unit's limits and step, read from it by the driver"),
-    subscribes("robot_description", "std_msgs/msg/String", LATCHED, "a URDF whose joint limits are the range when the driver "
-               "publishes no ptu/limits (urdf_path empty)"),
-    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", _IMAGE_READER, "left images, paired with the right by stamp",
-               "image_transport raw"),
+    subscribes(
+        "robot_description", "std_msgs/msg/String", LATCHED, "a URDF whose joint limits are the range when the driver publishes no ptu/limits (urdf_path empty)"
+    ),
+    subscribes("stereo/left/image_raw", "sensor_msgs/msg/Image", _IMAGE_READER, "left images, paired with the right by stamp", "image_transport raw"),
     subscribes("stereo/right/image_raw", "sensor_msgs/msg/Image", _IMAGE_READER, "right images", "image_transport raw"),
-    subscribes("stereo/left/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "left images, PNG or JPEG",
-               "image_transport compressed"),
-    subscribes("stereo/right/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "right images, PNG or JPEG",
-               "image_transport compressed"),
-)  # fmt: skip
+    subscribes("stereo/left/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "left images, PNG or JPEG", "image_transport compressed"),
+    subscribes(
+        "stereo/right/image_raw/compressed", "sensor_msgs/msg/CompressedImage", _IMAGE_READER, "right images, PNG or JPEG", "image_transport compressed"
+    ),
+)
 """The endpoints of :class:`RosHead`, shared by the learner and the controller (``saccade_ros.endpoints``)."""
 _STARTUP_S = 15.0  # a node just started may wait this long (from its creation) for the driver's and camera's first data
 _EXACT_DEG = 1e-6  # positions this close are the same (the step unknown yet): a stepper reports whole steps
@@ -170,17 +169,33 @@ class RosHead:
         self._closed = False
         self._settling: PositionSettling | None = None  # the move in progress, judged from positions (no motion reports)
         group = ReentrantCallbackGroup()
-        self._source = HeadLimitsSource(node, self._cond, narrow_pan=narrow_pan, narrow_tilt=narrow_tilt, resolution=resolution,
-                                        joint_names=self._names, urdf_path=urdf_path, limits_timeout=limits_timeout,
-                                        callback_group=group)  # fmt: skip
+        self._source = HeadLimitsSource(
+            node,
+            self._cond,
+            narrow_pan=narrow_pan,
+            narrow_tilt=narrow_tilt,
+            resolution=resolution,
+            joint_names=self._names,
+            urdf_path=urdf_path,
+            limits_timeout=limits_timeout,
+            callback_group=group,
+        )
         self._cmd = node.create_publisher(JointState, "ptu/cmd", 1)
         self._joints = JointStateTracker(node, self._cond, self._names, self._source, self._on_sample, group)
         self._settler = MoveSettler(self._cond, self._joints, self._cmd, node.get_logger(), self._check_open, settle_time, move_timeout)
         if limits is None:  # settle the limits (and log where they came from) as soon as they can be, not at the first request
             self._limits_timer = node.create_timer(0.5, self._settle_limits_early, callback_group=group)
-        self._stereo = StereoCapture(node, self._cond, lambda: self._closed, stereo_tolerance=stereo_tolerance,
-                                     image_reliability=image_reliability, image_transport=image_transport, trigger=trigger,
-                                     frame_timeout=self._frame_timeout, callback_group=group)  # fmt: skip
+        self._stereo = StereoCapture(
+            node,
+            self._cond,
+            lambda: self._closed,
+            stereo_tolerance=stereo_tolerance,
+            image_reliability=image_reliability,
+            image_transport=image_transport,
+            trigger=trigger,
+            frame_timeout=self._frame_timeout,
+            callback_group=group,
+        )
         self.image_topics = self._stereo.image_topics
 
     # --- callbacks ----------------------------------------------------------------------------
@@ -212,10 +227,10 @@ class RosHead:
             self._cond.wait_for(lambda: self._joints.state is not None or self._closed, timeout=self._patience())
             self._check_open()
             if self._joints.state is None:
-                raise HeadTimeout(f"no joint_states with joints {list(self._names)} from the PTU driver within "
-                                  f"{self._frame_timeout} s: cannot tell its limits")  # fmt: skip
-            self._cond.wait_for(lambda: self._source.ready(time.monotonic()) or self._closed,
-                                timeout=max(self._source.deadline() - time.monotonic(), 0.0) + 0.05)  # fmt: skip
+                raise HeadTimeout(f"no joint_states with joints {list(self._names)} from the PTU driver within {self._frame_timeout} s: cannot tell its limits")
+            self._cond.wait_for(
+                lambda: self._source.ready(time.monotonic()) or self._closed, timeout=max(self._source.deadline() - time.monotonic(), 0.0) + 0.05
+            )
             self._check_open()
             return self._source.limits()
 
@@ -290,8 +305,13 @@ class RosHead:
             commanded_at = time.monotonic()
             if not self._source.motion_reports or self._tolerance is None:  # motion reports, no step: not ours
                 step = self._source.step if self._limits is None else self._limits.resolution
-                self._settling = PositionSettling(None if origin is None else (origin.pan, origin.tilt), (pan, tilt), commanded_at,
-                                                  self._tolerance, 0.5 * step if step is not None else _EXACT_DEG)  # fmt: skip
+                self._settling = PositionSettling(
+                    None if origin is None else (origin.pan, origin.tilt),
+                    (pan, tilt),
+                    commanded_at,
+                    self._tolerance,
+                    0.5 * step if step is not None else _EXACT_DEG,
+                )
         self._cmd.publish(command)
         self.last_command_stamp = commanded.nanoseconds * 1e-9
         with self._cond:

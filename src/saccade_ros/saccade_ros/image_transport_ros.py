@@ -70,8 +70,7 @@ class CameraPublisher:
     ``always``: publish the raw topic even without subscribers (a node rendering for its own sake).
     """
 
-    def __init__(self, node: Node, topic: str, qos: QoSProfile, *, compressed_format: str = "png", jpeg_quality: int = 90,
-                 always: bool = False) -> None:  # fmt: skip
+    def __init__(self, node: Node, topic: str, qos: QoSProfile, *, compressed_format: str = "png", jpeg_quality: int = 90, always: bool = False) -> None:
         compress(np.zeros((2, 2), np.uint8), "mono8", compressed_format, jpeg_quality)  # validates both, naming the value
         self.topic = topic
         self.compressed_format = compressed_format

@@ -19,9 +19,11 @@ __all__ = ["joint_state_command", "joint_state_message"]
 
 
 def joint_state_message(
-    joint_names: Sequence[str], position_deg: Sequence[float], velocity_deg: Sequence[float] | None = None,
+    joint_names: Sequence[str],
+    position_deg: Sequence[float],
+    velocity_deg: Sequence[float] | None = None,
     stamp: Time | None = None,
-) -> JointState:  # fmt: skip
+) -> JointState:
     """``JointState`` of a measured state: ``position_deg`` (pan, tilt) degrees and ``velocity_deg`` deg/s, in radians."""
     msg = JointState()
     if stamp is not None:
@@ -34,9 +36,13 @@ def joint_state_message(
 
 
 def joint_state_command(
-    pan: float | None, tilt: float | None, joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
-    *, pan_speed: float | None = None, tilt_speed: float | None = None,
-) -> JointState:  # fmt: skip
+    pan: float | None,
+    tilt: float | None,
+    joint_names: Sequence[str] = ("ptu_pan", "ptu_tilt"),
+    *,
+    pan_speed: float | None = None,
+    tilt_speed: float | None = None,
+) -> JointState:
     """A ``ptu/cmd`` message: targets in radians, optional speeds in rad/s (``None``: axis left out)."""
     msg = JointState()
     for name, target, speed in zip(joint_names, (pan, tilt), (pan_speed, tilt_speed), strict=True):

@@ -92,7 +92,6 @@ class StepEstimator:
     @property
     def step(self) -> float | None:
         """The step [deg] once the positions pin it down, else ``None`` (too few, or not :attr:`quantised`)."""
-        if (self._distinct < self.MIN_POSITIONS or self._unchanged < self.CONFIRMATIONS or self._rests < self.MIN_RESTS
-                or not self.quantised):  # fmt: skip
+        if self._distinct < self.MIN_POSITIONS or self._unchanged < self.CONFIRMATIONS or self._rests < self.MIN_RESTS or not self.quantised:
             return None
         return self._gcd

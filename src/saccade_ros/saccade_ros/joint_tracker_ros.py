@@ -36,9 +36,14 @@ class JointStateTracker:
     is called with each state, the lock held)."""
 
     def __init__(
-        self, node: Node, cond: threading.Condition, joint_names: Sequence[str], source: HeadLimitsSource,
-        on_sample: Callable[[float, tuple[float, float]], None], callback_group: CallbackGroup,
-    ) -> None:  # fmt: skip
+        self,
+        node: Node,
+        cond: threading.Condition,
+        joint_names: Sequence[str],
+        source: HeadLimitsSource,
+        on_sample: Callable[[float, tuple[float, float]], None],
+        callback_group: CallbackGroup,
+    ) -> None:
         self._node, self._cond, self._names, self._source, self._on_sample = node, cond, tuple(joint_names), source, on_sample
         self.state: HeadState | None = None
         self.state_time = 0.0  # monotonic time of the latest joint state

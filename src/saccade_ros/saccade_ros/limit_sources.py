@@ -39,8 +39,10 @@ def _narrowed(pan: Pair, tilt: Pair, origin: str, narrow_pan: Pair | None, narro
     new_pan = (max(pan[0], narrow_pan[0]), min(pan[1], narrow_pan[1])) if narrow_pan else pan
     new_tilt = (max(tilt[0], narrow_tilt[0]), min(tilt[1], narrow_tilt[1])) if narrow_tilt else tilt
     if not (new_pan[0] < new_pan[1] and new_tilt[0] < new_tilt[1]):
-        raise ValueError(f"the narrowing pan {narrow_pan}, tilt {narrow_tilt} deg leaves nothing of {origin}: "
-                         f"pan [{pan[0]:.3f}, {pan[1]:.3f}], tilt [{tilt[0]:.3f}, {tilt[1]:.3f}] deg")  # fmt: skip
+        raise ValueError(
+            f"the narrowing pan {narrow_pan}, tilt {narrow_tilt} deg leaves nothing of {origin}: "
+            f"pan [{pan[0]:.3f}, {pan[1]:.3f}], tilt [{tilt[0]:.3f}, {tilt[1]:.3f}] deg"
+        )
     if narrow_pan or narrow_tilt:
         origin += " narrowed by the parameters pan_limits_deg/tilt_limits_deg"
     return HeadRange(new_pan, new_tilt, origin)
@@ -55,9 +57,11 @@ def head_range(unit: HeadLimits | None, urdf: tuple[Pair, Pair] | None, urdf_ori
         return _narrowed(urdf[0], urdf[1], f"the URDF's joint limits ({urdf_origin})", narrow_pan, narrow_tilt)
     if narrow_pan is None or narrow_tilt is None:
         missing = " and ".join(n for n, v in (("pan_limits_deg", narrow_pan), ("tilt_limits_deg", narrow_tilt)) if v is None)
-        raise ValueError(f"no head limits: the driver publishes no ptu/limits, there is no URDF (parameter urdf_path or topic "
-                          f"robot_description) and {missing} {'is' if ' and ' not in missing else 'are'} not set: give the "
-                          "range in degrees, e.g. pan_limits_deg:=[-90.0,90.0] tilt_limits_deg:=[-47.0,31.0]")  # fmt: skip
+        raise ValueError(
+            f"no head limits: the driver publishes no ptu/limits, there is no URDF (parameter urdf_path or topic "
+            f"robot_description) and {missing} {'is' if ' and ' not in missing else 'are'} not set: give the "
+            "range in degrees, e.g. pan_limits_deg:=[-90.0,90.0] tilt_limits_deg:=[-47.0,31.0]"
+        )
     return HeadRange(narrow_pan, narrow_tilt, "the parameters pan_limits_deg/tilt_limits_deg")
 
 
@@ -69,6 +73,8 @@ def provisional_step(span: HeadRange) -> float:
 def assumption_line(waited_s: float, span: HeadRange, step: str, motion_reports: bool) -> str:
     """The one line a node logs when the driver publishes no ``ptu/limits``: what is missing and what it assumes."""
     settle = "" if motion_reports else "; settling judged from joint_states alone (no ptu/moving, ptu/arrived)"
-    return (f"no ptu/limits from the PTU driver within {waited_s:g} s of its first joint_states: using pan "
-            f"[{span.pan[0]:g}, {span.pan[1]:g}] deg, tilt [{span.tilt[0]:g}, {span.tilt[1]:g}] deg from {span.origin}; "
-            f"step: {step}{settle}")  # fmt: skip
+    return (
+        f"no ptu/limits from the PTU driver within {waited_s:g} s of its first joint_states: using pan "
+        f"[{span.pan[0]:g}, {span.pan[1]:g}] deg, tilt [{span.tilt[0]:g}, {span.tilt[1]:g}] deg from {span.origin}; "
+        f"step: {step}{settle}"
+    )

@@ -9,9 +9,7 @@ from saccade_ros.parameters import ParameterTable, floats
 __all__ = ["MATCH_PARAMETERS", "match_ratio"]
 
 
-MATCH_PARAMETERS: ParameterTable = (
-    ("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),
-)  # fmt: skip
+MATCH_PARAMETERS: ParameterTable = (("ratio", 0.6, floats("matching: Lowe's ratio test on top of the mutual checks; 0 = the paper's checks alone", 0.0, 1.0)),)
 
 
 def match_ratio(node: Node) -> float | None:

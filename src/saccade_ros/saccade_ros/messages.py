@@ -49,13 +49,25 @@ __all__ = [
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 # encoding -> (bytes per sample, samples per pixel, OpenCV conversion to mono or BGR); the Bayer names follow
 # cv_bridge (ROS' bayer_rggb8 is OpenCV's BayerBG layout)
-_RAW = {"mono8": (1, 1, None), "8UC1": (1, 1, None), "bgr8": (1, 3, None), "rgb8": (1, 3, cv2.COLOR_RGB2BGR),
-        "bgra8": (1, 4, cv2.COLOR_BGRA2BGR), "rgba8": (1, 4, cv2.COLOR_RGBA2BGR), "8UC3": (1, 3, None),
-        "mono16": (2, 1, None), "16UC1": (2, 1, None),
-        "yuv422": (1, 2, cv2.COLOR_YUV2BGR_UYVY), "uyvy": (1, 2, cv2.COLOR_YUV2BGR_UYVY),
-        "yuv422_yuy2": (1, 2, cv2.COLOR_YUV2BGR_YUY2), "yuyv": (1, 2, cv2.COLOR_YUV2BGR_YUY2),
-        "bayer_rggb8": (1, 1, cv2.COLOR_BayerBG2BGR), "bayer_bggr8": (1, 1, cv2.COLOR_BayerRG2BGR),
-        "bayer_gbrg8": (1, 1, cv2.COLOR_BayerGR2BGR), "bayer_grbg8": (1, 1, cv2.COLOR_BayerGB2BGR)}  # fmt: skip
+_RAW = {
+    "mono8": (1, 1, None),
+    "8UC1": (1, 1, None),
+    "bgr8": (1, 3, None),
+    "rgb8": (1, 3, cv2.COLOR_RGB2BGR),
+    "bgra8": (1, 4, cv2.COLOR_BGRA2BGR),
+    "rgba8": (1, 4, cv2.COLOR_RGBA2BGR),
+    "8UC3": (1, 3, None),
+    "mono16": (2, 1, None),
+    "16UC1": (2, 1, None),
+    "yuv422": (1, 2, cv2.COLOR_YUV2BGR_UYVY),
+    "uyvy": (1, 2, cv2.COLOR_YUV2BGR_UYVY),
+    "yuv422_yuy2": (1, 2, cv2.COLOR_YUV2BGR_YUY2),
+    "yuyv": (1, 2, cv2.COLOR_YUV2BGR_YUY2),
+    "bayer_rggb8": (1, 1, cv2.COLOR_BayerBG2BGR),
+    "bayer_bggr8": (1, 1, cv2.COLOR_BayerRG2BGR),
+    "bayer_gbrg8": (1, 1, cv2.COLOR_BayerGR2BGR),
+    "bayer_grbg8": (1, 1, cv2.COLOR_BayerGB2BGR),
+}
 IMAGE_ENCODINGS = tuple(sorted(_RAW))
 
 
@@ -198,8 +210,7 @@ def cdr_header_stamp(raw: bytes) -> tuple[int, int]:
     return int(sec), int(nanosec)
 
 
-_VECTOR_FIELDS = ("left_before_x", "left_before_y", "right_before_x", "right_before_y",
-                  "left_after_x", "left_after_y", "right_after_x", "right_after_y")  # fmt: skip
+_VECTOR_FIELDS = ("left_before_x", "left_before_y", "right_before_x", "right_before_y", "left_after_x", "left_after_y", "right_after_x", "right_after_y")
 
 
 @dataclass(frozen=True)
@@ -230,8 +241,7 @@ def _known_stamp(stamp: Any) -> float:
 
 def saccade_states_deg(msg: Any) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
     """``(start, target, reached)`` ``(pan, tilt)`` degrees of a ``Saccade`` or ``CentringSaccade`` message (radians)."""
-    return (pan_tilt_deg((msg.start_pan, msg.start_tilt)), pan_tilt_deg((msg.target_pan, msg.target_tilt)),
-            pan_tilt_deg((msg.reached_pan, msg.reached_tilt)))  # fmt: skip
+    return (pan_tilt_deg((msg.start_pan, msg.start_tilt)), pan_tilt_deg((msg.target_pan, msg.target_tilt)), pan_tilt_deg((msg.reached_pan, msg.reached_tilt)))
 
 
 def saccade_from_message(msg: Any, image_size: tuple[int, int] | None = None) -> SaccadeMessage:
@@ -253,9 +263,18 @@ def saccade_from_message(msg: Any, image_size: tuple[int, int] | None = None) ->
         points = to_centred(raw.reshape(-1, 4, 2), image_size).reshape(-1, 8)
     end_stamp = _known_stamp(msg.end_stamp)
     rejected = int(getattr(msg, "rejected_vectors", 0))  # absent in bags recorded before the field existed
-    record = SaccadeRecord(start=np.array(start), end=np.array(reached), target=np.array(target), points=points, stamp=end_stamp,
-                           kind=kind, n_rejected=rejected)  # fmt: skip
-    return SaccadeMessage(record=record, start_stamp=_known_stamp(msg.start_stamp), end_stamp=end_stamp,
-                          command_stamp=_known_stamp(msg.header.stamp), predicted_error=float(msg.predicted_error),
-                          achieved_error=float(msg.achieved_error), success=bool(msg.success), message=str(msg.message),
-                          n_vectors=len(vectors), frame_id=str(msg.header.frame_id))  # fmt: skip
+    record = SaccadeRecord(
+        start=np.array(start), end=np.array(reached), target=np.array(target), points=points, stamp=end_stamp, kind=kind, n_rejected=rejected
+    )
+    return SaccadeMessage(
+        record=record,
+        start_stamp=_known_stamp(msg.start_stamp),
+        end_stamp=end_stamp,
+        command_stamp=_known_stamp(msg.header.stamp),
+        predicted_error=float(msg.predicted_error),
+        achieved_error=float(msg.achieved_error),
+        success=bool(msg.success),
+        message=str(msg.message),
+        n_vectors=len(vectors),
+        frame_id=str(msg.header.frame_id),
+    )

@@ -34,9 +34,15 @@ class MoveSettler:
     """The settling of one head's moves: ``settle`` [s] at the target within ``move_timeout`` [s]."""
 
     def __init__(
-        self, cond: threading.Condition, tracker: JointStateTracker, publisher: Publisher, logger: RcutilsLogger,
-        check_open: Callable[[], None], settle: float, move_timeout: float,
-    ) -> None:  # fmt: skip
+        self,
+        cond: threading.Condition,
+        tracker: JointStateTracker,
+        publisher: Publisher,
+        logger: RcutilsLogger,
+        check_open: Callable[[], None],
+        settle: float,
+        move_timeout: float,
+    ) -> None:
         self._cond, self._tracker, self._publisher, self._logger = cond, tracker, publisher, logger
         self._check_open, self.settle, self.move_timeout = check_open, float(settle), float(move_timeout)
 
@@ -48,15 +54,21 @@ class MoveSettler:
             return sent_at, resent
         resent += 1
         pan, tilt = (degrees(v) for v in command.position)
-        self._logger.warning(f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, "
-                             f"tilt {tilt:.4f}) deg: sending it again ({resent}/{MAX_RESENDS})")  # fmt: skip
+        self._logger.warning(
+            f"no motion {now - sent_at:.1f} s after the command to (pan {pan:.4f}, tilt {tilt:.4f}) deg: sending it again ({resent}/{MAX_RESENDS})"
+        )
         self._publisher.publish(command)
         return now, resent
 
     def by_reports(
-        self, target: tuple[float, float], tolerance: float, command: JointState, origin: HeadState | None, origin_stamp: float,
+        self,
+        target: tuple[float, float],
+        tolerance: float,
+        command: JointState,
+        origin: HeadState | None,
+        origin_stamp: float,
         commanded_at: float,
-    ) -> HeadState:  # fmt: skip
+    ) -> HeadState:
         """Wait (the cond held) until the head is within ``tolerance`` [deg] of ``target`` and the driver reports no
         motion, a settle time long; counted from when the driver measured it there (or says the move ended)."""
         pan, tilt = target
@@ -80,8 +92,9 @@ class MoveSettler:
                 assert s is not None
                 return s
             if now >= deadline:
-                raise HeadTimeout(f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within "
-                                  f"{self.move_timeout} s; last state {s}, moving={tracker.moving}")  # fmt: skip
+                raise HeadTimeout(
+                    f"PTU did not settle at (pan {pan:.4f}, tilt {tilt:.4f}) deg within {self.move_timeout} s; last state {s}, moving={tracker.moving}"
+                )
             wake = since + self.settle if since is not None else now + 0.02  # to the end of the settling, exactly
             self._cond.wait(timeout=max(min(wake, deadline) - now, 0.0))
 
@@ -100,9 +113,11 @@ class MoveSettler:
                 return tracker.state
             sent_at, resent = self._resend(command, sent_at, resent, settling.moved, since is not None)
             if now >= deadline:
-                raise HeadTimeout(f"PTU did not settle at (pan {settling.target[0]:.4f}, tilt {settling.target[1]:.4f}) deg "
-                                  f"within {self.move_timeout} s; last state {tracker.state}, judged from joint_states alone "
-                                  "(the driver publishes no ptu/moving)")  # fmt: skip
+                raise HeadTimeout(
+                    f"PTU did not settle at (pan {settling.target[0]:.4f}, tilt {settling.target[1]:.4f}) deg "
+                    f"within {self.move_timeout} s; last state {tracker.state}, judged from joint_states alone "
+                    "(the driver publishes no ptu/moving)"
+                )
             period = tracker.period
             # the next sample wakes the wait at once; without it, wake a quarter period after it was due
             wake = since + self.settle if since is not None else max(tracker.state_time + 1.25 * period, now + 0.25 * period)

@@ -252,7 +252,7 @@ class QueuedTaskAwareExecutor(MultiThreadedExecutor):
             if future.done():
                 try:
                     future.result()
-                except Exception:  # noqa: BLE001  # the node is stopping: a callback cut short is expected, not a fault
+                except Exception:  # the node is stopping: a callback cut short is expected, not a fault  # noqa: BLE001
                     pass
         pool = getattr(self, "_executor", None)
         if pool is not None:
@@ -274,11 +274,11 @@ _BUILT_IN = ("use_sim_time", "start_type_description_service")  # rclpy's own pa
 def _refuse_unknown_parameters(node: Node) -> None:
     """A parameter given for this node (file or ``-p``) that it does not declare is a typo, not a setting to ignore."""
     given = set(getattr(node, "_parameter_overrides", {}))
-    unknown = sorted(n for n in given if n not in node._parameters and n not in _BUILT_IN and not n.startswith("qos_overrides."))
+    unknown = sorted(n for n in given if n not in node._parameters and n not in _BUILT_IN and not n.startswith("qos_overrides."))  # noqa: SLF001
     if unknown:
-        close = {n: difflib.get_close_matches(n, list(node._parameters), n=1) for n in unknown}
+        close = {n: difflib.get_close_matches(n, list(node._parameters), n=1) for n in unknown}  # noqa: SLF001
         hints = ", ".join(f"{n!r}" + (f" (did you mean {c[0]!r}?)" if c else "") for n, c in close.items())
-        raise ValueError(f"unknown parameter(s) for {node.get_name()}: {hints}; it declares {sorted(node._parameters)}")
+        raise ValueError(f"unknown parameter(s) for {node.get_name()}: {hints}; it declares {sorted(node._parameters)}")  # noqa: SLF001
 
 
 def spin_node(

@@ -29,14 +29,12 @@ __all__ = ["Choice", "ParameterTable", "choice", "declare", "floats", "ints", "t
 
 def floats(description: str, low: float, high: float, *, read_only: bool = True) -> ParameterDescriptor:
     """A floating-point parameter within ``[low, high]``."""
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])  # fmt: skip
+    return ParameterDescriptor(description=description, read_only=read_only, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])
 
 
 def ints(description: str, low: int, high: int, *, read_only: bool = True) -> ParameterDescriptor:
     """An integer parameter within ``[low, high]``."""
-    return ParameterDescriptor(description=description, read_only=read_only,
-                               integer_range=[IntegerRange(from_value=low, to_value=high)])  # fmt: skip
+    return ParameterDescriptor(description=description, read_only=read_only, integer_range=[IntegerRange(from_value=low, to_value=high)])
 
 
 def text(description: str, *, read_only: bool = True) -> ParameterDescriptor:
@@ -62,9 +60,12 @@ class Choice:
             raise ValueError(f"aliases must map to allowed values {self.allowed}, got {bad}")
 
     def descriptor(self) -> ParameterDescriptor:
-        return ParameterDescriptor(description=f"{self.description} (one of: {', '.join(self.allowed)})",
-                                   read_only=self.read_only, dynamic_typing=bool(self.aliases),
-                                   additional_constraints=f"one of: {', '.join(self.allowed)}")  # fmt: skip
+        return ParameterDescriptor(
+            description=f"{self.description} (one of: {', '.join(self.allowed)})",
+            read_only=self.read_only,
+            dynamic_typing=bool(self.aliases),
+            additional_constraints=f"one of: {', '.join(self.allowed)}",
+        )
 
     def resolve(self, name: str, value: Any) -> str:
         """The allowed value ``value`` stands for; ``ValueError`` naming the allowed values otherwise."""
@@ -85,8 +86,7 @@ ParameterTable = Sequence[tuple[str, object, ParameterDescriptor | Choice]]
 def declare(node: Node, table: ParameterTable) -> None:
     """Declare every parameter of ``table`` on ``node`` and refuse bad enumerated values at start and when set."""
     choices = {name: spec for name, _, spec in table if isinstance(spec, Choice)}
-    node.declare_parameters("", [(name, default, spec.descriptor() if isinstance(spec, Choice) else spec)
-                                 for name, default, spec in table])  # fmt: skip
+    node.declare_parameters("", [(name, default, spec.descriptor() if isinstance(spec, Choice) else spec) for name, default, spec in table])
     for name, spec in choices.items():
         value = node.get_parameter(name).value
         resolved = spec.resolve(name, value)  # a bad value at start-up: ValueError, exit 2
@@ -119,7 +119,7 @@ def declare(node: Node, table: ParameterTable) -> None:
 
     node.add_pre_set_parameters_callback(normalise)
     node.add_on_set_parameters_callback(check)
-    node._saccade_choices = choices  # type: ignore[attr-defined]  # read back by choice()
+    node._saccade_choices = choices  # type: ignore[attr-defined]  # read back by choice()  # noqa: SLF001
 
 
 def choice(node: Node, name: str) -> str:

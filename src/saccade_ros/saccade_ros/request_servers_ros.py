@@ -52,16 +52,18 @@ class RequestServers:
     ``on_ready`` runs once they exist (the node's "ready" line). :attr:`servers` holds what the makers returned.
     """
 
-    def __init__(self, node: Node, makers: Mapping[str, Callable[[], object]], *, on_ready: Callable[[], None] | None = None,
-                 lease_s: float | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, node: Node, makers: Mapping[str, Callable[[], object]], *, on_ready: Callable[[], None] | None = None, lease_s: float | None = None
+    ) -> None:
         self.node, self._makers, self._on_ready = node, dict(makers), on_ready
         self.servers: dict[str, object] = {}
         wait = (lease_duration_s() if lease_s is None else lease_s) + LEASE_MARGIN_S - process_age_s()
         if wait <= 0:
             self._create()
             return
-        node.get_logger().info(f"offering {', '.join(self._makers)} in {wait:.1f} s, when the DDS lease of a predecessor "
-                               "(after a crash) has surely run out on every client")  # fmt: skip
+        node.get_logger().info(
+            f"offering {', '.join(self._makers)} in {wait:.1f} s, when the DDS lease of a predecessor (after a crash) has surely run out on every client"
+        )
         self._timer = node.create_timer(wait, self._create)
 
     @property

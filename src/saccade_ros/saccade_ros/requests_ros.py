@@ -80,8 +80,18 @@ class Requests:
         topic = f"rq{self.node.resolve_service_name(service)}Request"
         return {bytes(info.endpoint_gid) for info in self.node.get_subscriptions_info_by_topic(topic, no_mangle=True)}
 
-    def _answer(self, send: Callable[[], Future], service: str, ready: Callable[[], bool], *, timeout: float, attempts: int,
-                forget: Callable[[Future], None], ready_timeout: float, resend: bool = True) -> Any:  # fmt: skip
+    def _answer(
+        self,
+        send: Callable[[], Future],
+        service: str,
+        ready: Callable[[], bool],
+        *,
+        timeout: float,
+        attempts: int,
+        forget: Callable[[Future], None],
+        ready_timeout: float,
+        resend: bool = True,
+    ) -> Any:
         """Send until one of the requests is answered (see the module docstring); the answer. ``resend=False``: within
         ``timeout`` only when the server is gone (an action result, which may take long)."""
         pending: list[Future] = []
@@ -123,24 +133,53 @@ class Requests:
     def call(self, client: Client, request: Any, *, timeout: float, attempts: int = 3, ready_timeout: float = 60.0) -> Any:
         """``client``'s answer to ``request``: sent again when lost (see the module docstring); ``TimeoutError``
         when none of ``attempts`` requests is answered within ``timeout`` s. For requests that may be served twice."""
-        return self._answer(lambda: client.call_async(request), client.srv_name, client.service_is_ready, timeout=timeout,
-                            attempts=attempts, forget=client.remove_pending_request, ready_timeout=ready_timeout)  # fmt: skip
+        return self._answer(
+            lambda: client.call_async(request),
+            client.srv_name,
+            client.service_is_ready,
+            timeout=timeout,
+            attempts=attempts,
+            forget=client.remove_pending_request,
+            ready_timeout=ready_timeout,
+        )
 
-    def send_goal(self, action: ActionClient, goal: Any, *, feedback_callback: Callable[[Any], None] | None = None,
-                  timeout: float = 15.0, attempts: int = 3, ready_timeout: float = 60.0) -> ClientGoalHandle:  # fmt: skip
+    def send_goal(
+        self,
+        action: ActionClient,
+        goal: Any,
+        *,
+        feedback_callback: Callable[[Any], None] | None = None,
+        timeout: float = 15.0,
+        attempts: int = 3,
+        ready_timeout: float = 60.0,
+    ) -> ClientGoalHandle:
         """The goal handle of ``goal`` sent to ``action`` (accepted or not), sent again with the same goal id when lost."""
-        goal_id = action._generate_random_uuid()
+        goal_id = action._generate_random_uuid()  # noqa: SLF001
 
         def send() -> Future:
             return action.send_goal_async(goal, feedback_callback=feedback_callback, goal_uuid=goal_id)
 
-        return self._answer(send, f"{action._action_name}/_action/send_goal", action.server_is_ready, timeout=timeout,
-                            attempts=attempts, forget=action._remove_pending_goal_request, ready_timeout=ready_timeout)  # fmt: skip
+        return self._answer(
+            send,
+            f"{action._action_name}/_action/send_goal",  # noqa: SLF001
+            action.server_is_ready,
+            timeout=timeout,
+            attempts=attempts,
+            forget=action._remove_pending_goal_request,  # noqa: SLF001
+            ready_timeout=ready_timeout,
+        )
 
     def result(self, handle: ClientGoalHandle, *, timeout: float) -> Any:
         """The result response (``status``, ``result``) of an accepted goal within ``timeout`` s, asked for again when
         the server is gone (a restarted one answers ``STATUS_UNKNOWN``: the goal died with its server)."""
-        action = handle._action_client
-        return self._answer(handle.get_result_async, f"{action._action_name}/_action/get_result", action.server_is_ready,
-                            timeout=timeout, attempts=3, forget=action._remove_pending_result_request, ready_timeout=timeout,
-                            resend=False)  # fmt: skip
+        action = handle._action_client  # noqa: SLF001
+        return self._answer(
+            handle.get_result_async,
+            f"{action._action_name}/_action/get_result",  # noqa: SLF001
+            action.server_is_ready,
+            timeout=timeout,
+            attempts=3,
+            forget=action._remove_pending_result_request,  # noqa: SLF001
+            ready_timeout=timeout,
+            resend=False,
+        )

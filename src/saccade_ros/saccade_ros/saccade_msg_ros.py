@@ -75,10 +75,18 @@ def saccade_msg(
     set_states_deg(msg, record.start, record.target, record.end)
     points = to_image(record.points.reshape(-1, 4, 2), image_size).reshape(-1, 8)
     msg.motion_vectors = [
-        MotionVector(left_before_x=p[0], left_before_y=p[1], right_before_x=p[2], right_before_y=p[3],
-                     left_after_x=p[4], left_after_y=p[5], right_after_x=p[6], right_after_y=p[7])
+        MotionVector(
+            left_before_x=p[0],
+            left_before_y=p[1],
+            right_before_x=p[2],
+            right_before_y=p[3],
+            left_after_x=p[4],
+            left_after_y=p[5],
+            right_after_x=p[6],
+            right_after_y=p[7],
+        )
         for p in points.tolist()
-    ]  # fmt: skip
+    ]
     msg.rejected_vectors = int(record.n_rejected)
     msg.predicted_error, msg.achieved_error = float(predicted_error), float(achieved_error)
     msg.success, msg.message = bool(success), message

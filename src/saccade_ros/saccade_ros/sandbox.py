@@ -54,8 +54,7 @@ def request_path(root: str | os.PathLike[str], requested: str, *, read: bool, ma
     return path
 
 
-def writable_path(root: str | os.PathLike[str], requested: str, *, suffix: str,
-                  reserved: Iterable[str | os.PathLike[str]] = ()) -> Path:  # fmt: skip
+def writable_path(root: str | os.PathLike[str], requested: str, *, suffix: str, reserved: Iterable[str | os.PathLike[str]] = ()) -> Path:
     """The absolute path of a file a request may create or append to inside the data directory ``root``.
 
     :func:`request_path` (``read=False``), and: its directory exists (``root`` or one inside it), its
@@ -65,8 +64,10 @@ def writable_path(root: str | os.PathLike[str], requested: str, *, suffix: str,
     path = request_path(root, requested, read=False)
     text = str(requested)
     if not path.parent.is_dir():
-        raise PathRefused(f"{text!r} names a directory that does not exist inside the data directory; a request creates "
-                          "no directories: name a file in the data directory or in a directory that exists in it")  # fmt: skip
+        raise PathRefused(
+            f"{text!r} names a directory that does not exist inside the data directory; a request creates "
+            "no directories: name a file in the data directory or in a directory that exists in it"
+        )
     if path in {Path(p).expanduser().resolve() for p in reserved}:
         raise PathRefused(f"{text!r} is one of the node's own files ({path.name}); name another file")
     if not path.name.endswith(suffix) or path.name.startswith(".") or path.name == suffix:

@@ -47,9 +47,18 @@ class StereoCapture:
     raises :class:`HeadTimeout` at once)."""
 
     def __init__(
-        self, node: Node, cond: threading.Condition, closed: Callable[[], bool], *, stereo_tolerance: float | None,
-        image_reliability: str, image_transport: str, trigger: bool, frame_timeout: float, callback_group: CallbackGroup,
-    ) -> None:  # fmt: skip
+        self,
+        node: Node,
+        cond: threading.Condition,
+        closed: Callable[[], bool],
+        *,
+        stereo_tolerance: float | None,
+        image_reliability: str,
+        image_transport: str,
+        trigger: bool,
+        frame_timeout: float,
+        callback_group: CallbackGroup,
+    ) -> None:
         if image_transport not in IMAGE_TRANSPORTS:
             raise ValueError(f"image_transport must be one of {sorted(IMAGE_TRANSPORTS)}, got {image_transport!r}")
         optional(non_negative_number, "stereo_tolerance", stereo_tolerance, unit="s")
@@ -67,8 +76,14 @@ class StereoCapture:
         suffix, self._image_class = IMAGE_TRANSPORTS[image_transport]
         self.image_topics = (f"stereo/left/image_raw{suffix}", f"stereo/right/image_raw{suffix}")
         for side, topic in enumerate(self.image_topics):
-            node.create_subscription(self._image_class, topic, functools.partial(self._on_image, side=side),
-                                     image_publisher_qos(image_reliability), callback_group=callback_group, raw=True)  # fmt: skip
+            node.create_subscription(
+                self._image_class,
+                topic,
+                functools.partial(self._on_image, side=side),
+                image_publisher_qos(image_reliability),
+                callback_group=callback_group,
+                raw=True,
+            )
 
     @property
     def counts(self) -> dict[str, int]:
@@ -137,18 +152,15 @@ class StereoCapture:
                     self._trigger.publish(Header(stamp=self._node.get_clock().now().to_msg()))
             if not ok:
                 asked = f" (asked on {TRIGGER_TOPIC})" if self._trigger is not None else ""
-                raise HeadTimeout(f"no stereo pair with matching stamps on {' | '.join(self.image_topics)}{asked} "
-                                  f"within {self._frame_timeout} s")  # fmt: skip
+                raise HeadTimeout(f"no stereo pair with matching stamps on {' | '.join(self.image_topics)}{asked} within {self._frame_timeout} s")
             assert self._pair is not None
             left_raw, right_raw, stamp = self._pair
             state = latest_state()
         if state is None:
             state = wait_state()
-        (left, left_header), (right, right_header) = (_mono(raw, side, self._image_class)
-                                                      for raw, side in ((left_raw, "left"), (right_raw, "right")))  # fmt: skip
+        (left, left_header), (right, right_header) = (_mono(raw, side, self._image_class) for raw, side in ((left_raw, "left"), (right_raw, "right")))
         if left.shape != right.shape:
-            raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right "
-                            f"{right.shape[1]}x{right.shape[0]} px")  # fmt: skip
+            raise HeadError(f"the stereo pair's images differ in size: left {left.shape[1]}x{left.shape[0]}, right {right.shape[1]}x{right.shape[0]} px")
         self.image_size = (int(left.shape[1]), int(left.shape[0]))
         return StereoPair(left, right, stamp, state, (left_header, right_header))
 

@@ -26,11 +26,25 @@ def _default_config_dir() -> str:
 def generate_launch_description() -> LaunchDescription:
     config_dir = LaunchConfiguration("config_dir")
     pty_link = LaunchConfiguration("pty_link")
-    return LaunchDescription([
-        DeclareLaunchArgument("config_dir", default_value=_default_config_dir(), description="folder of sim.yaml and ptu_driver.yaml"),
-        DeclareLaunchArgument("pty_link", default_value="auto", description="the emulated PTU's port (a symlink); auto: one per namespace (saccade_core.pty_links)"),
-        Node(package="saccade_sim", executable="sim", name="sim", output="screen",
-             parameters=[PathJoinSubstitution([config_dir, "sim.yaml"]), {"pty_link": pty_link}]),
-        Node(package="saccade_ptu_driver", executable="ptu_driver", name="ptu_driver", output="screen",
-             parameters=[PathJoinSubstitution([config_dir, "ptu_driver.yaml"]), {"port": pty_link}]),
-    ])  # fmt: skip
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("config_dir", default_value=_default_config_dir(), description="folder of sim.yaml and ptu_driver.yaml"),
+            DeclareLaunchArgument(
+                "pty_link", default_value="auto", description="the emulated PTU's port (a symlink); auto: one per namespace (saccade_core.pty_links)"
+            ),
+            Node(
+                package="saccade_sim",
+                executable="sim",
+                name="sim",
+                output="screen",
+                parameters=[PathJoinSubstitution([config_dir, "sim.yaml"]), {"pty_link": pty_link}],
+            ),
+            Node(
+                package="saccade_ptu_driver",
+                executable="ptu_driver",
+                name="ptu_driver",
+                output="screen",
+                parameters=[PathJoinSubstitution([config_dir, "ptu_driver.yaml"]), {"port": pty_link}],
+            ),
+        ]
+    )

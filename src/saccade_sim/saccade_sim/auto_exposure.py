@@ -51,9 +51,12 @@ class AutoExposure:
     """The loops of both cameras (state: each camera's exposure, its last metering and when it was)."""
 
     def __init__(
-        self, spec: AutoExposureSpec, nominal_exposure_s: float, cameras: tuple[np.random.Generator, np.random.Generator],
+        self,
+        spec: AutoExposureSpec,
+        nominal_exposure_s: float,
+        cameras: tuple[np.random.Generator, np.random.Generator],
         drifts: tuple[np.random.Generator, np.random.Generator],
-    ) -> None:  # fmt: skip
+    ) -> None:
         """``cameras``: each camera's own stream (its loop's lag), ``drifts``: the streams of their metering drifts."""
         self.spec = spec
         self.nominal_exposure_s = float(nominal_exposure_s)

@@ -98,16 +98,31 @@ class WorldRenderer:
         self.light_factor = 1.0  # the scene's light switch (scene changes)
         self.scene_changes = 0
         rig = renderer.rig
-        self._patterns = tuple(camera_pattern(renderer.canvases[c], rig.image_size, stream(world.seed, "camera_pattern", c),
-                                              vignetting=world.vignetting, defects=world.sensor_defects, compression=world.compression)
-                               for c in (0, 1))  # fmt: skip
+        self._patterns = tuple(
+            camera_pattern(
+                renderer.canvases[c],
+                rig.image_size,
+                stream(world.seed, "camera_pattern", c),
+                vignetting=world.vignetting,
+                defects=world.sensor_defects,
+                compression=world.compression,
+            )
+            for c in (0, 1)
+        )
         self._metering = tuple(_thumbnail(p.gain_map) if p.gain_map is not None else None for p in self._patterns)
         self._auto = None  # each camera's loop lag is the camera's (world seed), its metering drift happens (head seed)
         if world.auto_exposure is not None:
-            self._auto = AutoExposure(world.auto_exposure, world.exposure_s, (stream(world.seed, "auto_exposure", 0), stream(world.seed, "auto_exposure", 1)),
-                                      (stream(self.seed, "auto_exposure", 0, 1), stream(self.seed, "auto_exposure", 1, 1)))  # fmt: skip
-        self._light = SlowDrift(world.illumination.drift, world.illumination.drift_period_s, stream(self.seed, "illumination")) \
-            if world.illumination is not None else None  # fmt: skip
+            self._auto = AutoExposure(
+                world.auto_exposure,
+                world.exposure_s,
+                (stream(world.seed, "auto_exposure", 0), stream(world.seed, "auto_exposure", 1)),
+                (stream(self.seed, "auto_exposure", 0, 1), stream(self.seed, "auto_exposure", 1, 1)),
+            )
+        self._light = (
+            SlowDrift(world.illumination.drift, world.illumination.drift_period_s, stream(self.seed, "illumination"))
+            if world.illumination is not None
+            else None
+        )
         self._flicker_phase = float(stream(self.seed, "flicker").uniform(0.0, 2.0 * math.pi))
         self._movers = tuple(world.movers.movers or ()) if world.movers is not None else ()
         self._mover_local = tuple(TileSet.of(mover.surfaces, renderer.max_tile_m) for mover in self._movers)  # in each mover's frame
@@ -206,8 +221,11 @@ class WorldRenderer:
     def _movers_in_view(self, camera: int, trajectory: Trajectory, start: float, span: float) -> list[int]:
         """Indices of the movers camera ``camera`` sees at the start, middle or end of the frame's span."""
         instants = [start] if span <= 0.0 else [start, start + 0.5 * span, start + span]
-        return [i for i, mover in enumerate(self._movers)
-                if any(self.renderer.in_view(camera, *trajectory(t), self._mover_local[i].moved(mover.pose(t))) for t in instants)]  # fmt: skip
+        return [
+            i
+            for i, mover in enumerate(self._movers)
+            if any(self.renderer.in_view(camera, *trajectory(t), self._mover_local[i].moved(mover.pose(t))) for t in instants)
+        ]
 
     def _sample_count(self, camera: int, trajectory: Trajectory, start: float, span: float, shown: list[int]) -> int:
         """Instants to draw so that the image moves at most ``max_step_px`` between two (the head, the movers in view)."""

@@ -80,19 +80,30 @@ class _Surfaces:
     def of(rectangles: Sequence[Rectangle], kind: Seen) -> _Surfaces:
         count = len(rectangles)
         return _Surfaces(
-            np.array([r.origin for r in rectangles]).reshape(count, 3), np.array([r.u_axis for r in rectangles]).reshape(count, 3),
-            np.array([r.v_axis for r in rectangles]).reshape(count, 3), np.array([r.normal for r in rectangles]).reshape(count, 3),
-            np.array([[r.width_m, r.height_m] for r in rectangles]).reshape(count, 2), np.array([r.two_sided for r in rectangles], dtype=bool),
-            np.full(count, int(kind), np.int8), tuple(r.name for r in rectangles),
-        )  # fmt: skip
+            np.array([r.origin for r in rectangles]).reshape(count, 3),
+            np.array([r.u_axis for r in rectangles]).reshape(count, 3),
+            np.array([r.v_axis for r in rectangles]).reshape(count, 3),
+            np.array([r.normal for r in rectangles]).reshape(count, 3),
+            np.array([[r.width_m, r.height_m] for r in rectangles]).reshape(count, 2),
+            np.array([r.two_sided for r in rectangles], dtype=bool),
+            np.full(count, int(kind), np.int8),
+            tuple(r.name for r in rectangles),
+        )
 
     def __add__(self, other: _Surfaces) -> _Surfaces:
         if len(other.names) == 0:
             return self
         join = np.concatenate
-        return _Surfaces(join([self.origin, other.origin]), join([self.u, other.u]), join([self.v, other.v]), join([self.normal, other.normal]),
-                         join([self.size, other.size]), join([self.two_sided, other.two_sided]), join([self.kind, other.kind]),
-                         self.names + other.names)  # fmt: skip
+        return _Surfaces(
+            join([self.origin, other.origin]),
+            join([self.u, other.u]),
+            join([self.v, other.v]),
+            join([self.normal, other.normal]),
+            join([self.size, other.size]),
+            join([self.two_sided, other.two_sided]),
+            join([self.kind, other.kind]),
+            self.names + other.names,
+        )
 
 
 class GroundTruth:
@@ -269,9 +280,19 @@ class GroundTruth:
         return np.where(finite, kind.max(axis=-1), int(Seen.NOTHING)).astype(np.int8)
 
     def true_matches(
-        self, camera: int, before: npt.ArrayLike, after: npt.ArrayLike, state_before: StateLike, state_after: StateLike, *,
-        time_before: TimeLike = None, time_after: TimeLike = None, tolerance_px: float = 3.0, centred: bool = False, margin_px: float = 0.0,
-    ) -> npt.NDArray[np.bool_]:  # fmt: skip
+        self,
+        camera: int,
+        before: npt.ArrayLike,
+        after: npt.ArrayLike,
+        state_before: StateLike,
+        state_after: StateLike,
+        *,
+        time_before: TimeLike = None,
+        time_after: TimeLike = None,
+        tolerance_px: float = 3.0,
+        centred: bool = False,
+        margin_px: float = 0.0,
+    ) -> npt.NDArray[np.bool_]:
         """For motion vectors ``before -> after`` ``(N, 2)`` of one camera: both ends lie in the image and see the static
         scene, the point seen before is visible after, and ``after`` lies within ``tolerance_px`` of where it projects
         then. ``time_before``/``time_after``: when each end was exposed (a float, or one per vector, e.g. from

@@ -82,8 +82,9 @@ def generate_head_fixed(rig: Rig, seed: int = 0) -> tuple[Rectangle, ...]:
     top, bottom = _ray(rig, 0, 0.75, 0.0), _ray(rig, 0, 0.75, 1.0)
     length = 1.3 * (bottom[1] - top[1]) * depth
     thickness = 0.04 * width / fx * depth
-    rubber = texture_spec_from_dict({"type": "noise", "min_scale_m": 0.0005, "max_scale_m": 0.004, "std": 10, "brightness": -95},
-                                    "head_fixed.cable", seed * 2 + 1, HEAD_FIXED_DENSITY)  # fmt: skip
+    rubber = texture_spec_from_dict(
+        {"type": "noise", "min_scale_m": 0.0005, "max_scale_m": 0.004, "std": 10, "brightness": -95}, "head_fixed.cable", seed * 2 + 1, HEAD_FIXED_DENSITY
+    )
     cable = Rectangle(f"{HEAD_FIXED_PREFIX}cable", Pose(rot_z(12.0) @ _CAMERA_FROM_RECTANGLE, centre), thickness, length, rubber)
     fx_right = rig.cameras[1].intrinsics.fx
     near = 0.16

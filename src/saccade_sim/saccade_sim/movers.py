@@ -182,10 +182,11 @@ def _hinge_from_dict(data: dict[str, Any], prefix: str) -> SwingMotion:
     closed, opened = get_vector(data, "yaw_deg", 2, prefix)
     return SwingMotion(
         get_vector(data, "position_m", 3, prefix),  # type: ignore[arg-type]
-        closed, opened,
+        closed,
+        opened,
         period_s=get_float(data, "period_s", prefix, 8.0, minimum=0.5, maximum=3600.0),
         phase_s=get_float(data, "phase_s", prefix, 0.0),
-    )  # fmt: skip
+    )
 
 
 def _mover_from_dict(data: dict[str, Any], index: int, seed: int, density: float) -> Mover:
@@ -200,8 +201,9 @@ def _mover_from_dict(data: dict[str, Any], index: int, seed: int, density: float
     if "position_m" in data:
         raise ConfigError(f"key '{where}.position_m': a mover's position comes from its path or hinge; remove it")
     hinged = "hinge" in data
-    motion: PathMotion | SwingMotion = _hinge_from_dict(get_mapping(data, "hinge", where), f"{where}.hinge") if hinged \
-        else _path_from_dict(get_mapping(data, "path", where), f"{where}.path")  # fmt: skip
+    motion: PathMotion | SwingMotion = (
+        _hinge_from_dict(get_mapping(data, "hinge", where), f"{where}.hinge") if hinged else _path_from_dict(get_mapping(data, "path", where), f"{where}.path")
+    )
     fixed = pose_from_dict(data, where, position_default=[0.0, 0.0, 0.0])
     if hinged:  # the surface's edge on the hinge: it extends along -y from the origin
         box = get_str(data, "type", where, choices=("rectangle", "box")) == "box"

@@ -77,9 +77,14 @@ class CameraPattern:
 
 
 def camera_pattern(
-    canvas: Canvas, image_size: tuple[int, int], rng: np.random.Generator, *, vignetting: VignettingSpec | None,
-    defects: SensorDefectsSpec | None, compression: CompressionSpec | None,
-) -> CameraPattern:  # fmt: skip
+    canvas: Canvas,
+    image_size: tuple[int, int],
+    rng: np.random.Generator,
+    *,
+    vignetting: VignettingSpec | None,
+    defects: SensorDefectsSpec | None,
+    compression: CompressionSpec | None,
+) -> CameraPattern:
     """One camera's fixed pattern, drawn from ``rng`` (the camera's own stream: each camera differs)."""
     width, height = image_size
     gain: Float32Image | None = None

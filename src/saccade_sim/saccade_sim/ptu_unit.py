@@ -388,8 +388,18 @@ class PtuUnit:  # ~300 lines: the unit's one command interpreter (its replies in
         s = ax.settings
         speed = ax.velocity_mode_speed if self._unit.mode is _Mode.VELOCITY else s.speed
         target = ax.pending if ax.pending is not None else round(ax.motion.target)
-        values = {"P": round(ax.motion.position(now)), "O": target, "S": speed, "A": s.accel, "B": s.base, "U": s.upper,
-                  "L": s.lower, "R": f"{ax.resolution:.4f}", "N": ax.lo, "X": ax.hi}  # fmt: skip
+        values = {
+            "P": round(ax.motion.position(now)),
+            "O": target,
+            "S": speed,
+            "A": s.accel,
+            "B": s.base,
+            "U": s.upper,
+            "L": s.lower,
+            "R": f"{ax.resolution:.4f}",
+            "N": ax.lo,
+            "X": ax.hi,
+        }
         value = str(values[op])
         return self._ok(value, words.AXIS_SENTENCES[op].format(axis=ax.word, value=value))
 

@@ -13,11 +13,21 @@ __all__ = ["STREAM_TAGS", "stream"]
 
 STREAM_TAGS: dict[str, int] = {
     name: 7_340_000 + index
-    for index, name in enumerate((
-        "auto_exposure", "illumination", "flicker", "stereo_desync", "frame_drops", "stamp_jitter", "scene_change",
-        "camera_pattern", "movers", "head_fixed",
-    ))
-}  # fmt: skip
+    for index, name in enumerate(
+        (
+            "auto_exposure",
+            "illumination",
+            "flicker",
+            "stereo_desync",
+            "frame_drops",
+            "stamp_jitter",
+            "scene_change",
+            "camera_pattern",
+            "movers",
+            "head_fixed",
+        )
+    )
+}
 
 
 def stream(seed: int, phenomenon: str, *keys: int) -> np.random.Generator:

@@ -83,8 +83,18 @@ class Canvas:
         fx, fy = intrinsics.fx, intrinsics.fy
         if not intrinsics.has_distortion:
             empty = np.zeros((0, 0), np.float32)
-            return Canvas(intrinsics.width, intrinsics.height, fx, fy, intrinsics.cx, intrinsics.cy, empty, empty,
-                          frustum_planes(intrinsics.width, intrinsics.height, fx, fy, intrinsics.cx, intrinsics.cy), False)  # fmt: skip
+            return Canvas(
+                intrinsics.width,
+                intrinsics.height,
+                fx,
+                fy,
+                intrinsics.cx,
+                intrinsics.cy,
+                empty,
+                empty,
+                frustum_planes(intrinsics.width, intrinsics.height, fx, fy, intrinsics.cx, intrinsics.cy),
+                False,
+            )
         ideal = intrinsics.undistort(intrinsics.pixels_to_normalised(border_pixels(intrinsics.width, intrinsics.height, 0.0, 256)))
         x_min, y_min = ideal.min(axis=0) - margin_px / np.array([fx, fy])
         x_max, y_max = ideal.max(axis=0) + margin_px / np.array([fx, fy])
@@ -151,9 +161,17 @@ class Renderer:
         return len(self._tiles)
 
     def render(
-        self, camera: int, pan: float, tilt: float, *, seed: int = 0, frame: int = 0,
-        distortion: bool = True, blur: bool = True, noise: bool = True,
-    ) -> UInt8Image:  # fmt: skip
+        self,
+        camera: int,
+        pan: float,
+        tilt: float,
+        *,
+        seed: int = 0,
+        frame: int = 0,
+        distortion: bool = True,
+        blur: bool = True,
+        noise: bool = True,
+    ) -> UInt8Image:
         """The 8-bit ``(height, width)`` image of camera ``camera`` (0 left, 1 right) at ``(pan, tilt)`` degrees.
 
         ``distortion``, ``blur`` and ``noise`` switch the lens distortion, the optics' blur and the
@@ -213,8 +231,9 @@ class Renderer:
             self._static[camera] = kept
         image, zbuffer = kept[1].copy(), kept[2].copy()
         if dynamic is not None:
-            draw_tiles(image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)],
-                       dynamic, r_cw, t_cw, pose.translation)  # fmt: skip
+            draw_tiles(
+                image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)], dynamic, r_cw, t_cw, pose.translation
+            )
         return self._resample(canvas, image, region)
 
     def image_region(self, camera: int, pan: float, tilt: float, tiles: TileSet, pad_px: int = 3) -> Region | None:
@@ -260,8 +279,9 @@ class Renderer:
         image = np.zeros((canvas.height, canvas.width), np.uint8)
         zbuffer = np.zeros((canvas.height, canvas.width), np.float32)
         tiles = TileSet.of(rectangles, self.max_tile_m)
-        draw_tiles(image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)],
-                   tiles, np.eye(3), np.zeros(3), np.zeros(3))  # fmt: skip
+        draw_tiles(
+            image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)], tiles, np.eye(3), np.zeros(3), np.zeros(3)
+        )
         covered = (zbuffer > 0.0).astype(np.float32)
         if canvas.resample:
             image_f = np.asarray(cv2.remap(image.astype(np.float32), canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), np.float32)
@@ -282,8 +302,9 @@ class Renderer:
             x0, y0, x1, y1 = region
             if not canvas.resample:
                 return image[y0:y1, x0:x1]
-            return np.asarray(cv2.remap(image, canvas.map_x[y0:y1, x0:x1], canvas.map_y[y0:y1, x0:x1], cv2.INTER_LINEAR,
-                                        borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)  # fmt: skip
+            return np.asarray(
+                cv2.remap(image, canvas.map_x[y0:y1, x0:x1], canvas.map_y[y0:y1, x0:x1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8
+            )
         if not canvas.resample:
             return image
         return np.asarray(cv2.remap(image, canvas.map_x, canvas.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), dtype=np.uint8)
@@ -293,8 +314,7 @@ class Renderer:
         world-to-camera rotation ``r_cw``, translation ``t_cw``; ``centre``: its optical centre in the world."""
         image = np.full((canvas.height, canvas.width), round(self.rig.imaging.background_dn), np.uint8)
         zbuffer = np.zeros((canvas.height, canvas.width), np.float32)  # inverse depth, 0 = infinitely far
-        draw_tiles(image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)],
-                   self._tiles, r_cw, t_cw, centre)  # fmt: skip
+        draw_tiles(image, zbuffer, canvas.camera_matrix(), canvas.frustum, self._grids[(canvas.width, canvas.height)], self._tiles, r_cw, t_cw, centre)
         return image, zbuffer
 
     def _optics(self, image: UInt8Image, blur: bool) -> npt.NDArray[np.float32] | UInt8Image:

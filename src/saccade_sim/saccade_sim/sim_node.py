@@ -3,7 +3,8 @@
 Runs the PTU-D46 emulator (:class:`~saccade_sim.ptu_emulator.PtuEmulator`, built from the rig's
 ``ptu`` section) on a pseudo-terminal that ``ptu_driver`` opens like the unit's serial port
 (``pty_link`` makes a stable symlink to it, by default one per namespace:
-:mod:`saccade_core.pty_links`; the path is printed and published latched on ``sim/ptu_port``). At ``rate_hz`` it renders the stereo pair for the emulated PTU's *actual*
+:mod:`saccade_core.pty_links`; the path is printed and published latched on ``sim/ptu_port``). At ``rate_hz`` it renders
+the stereo pair for the emulated PTU's *actual*
 position at that instant (mid-move too) and publishes ``stereo/left/image_raw``,
 ``stereo/right/image_raw`` (mono8; sensor-data QoS, but from a reliable writer by default:
 see ``image_reliability``; also PNG or JPEG on ``.../image_raw/compressed`` while subscribed, see
@@ -56,7 +57,7 @@ from saccade_ros.image_transport_ros import (
     CAPTURE_MODES,
     COMPRESSED_FORMATS,
     TRIGGER_QOS,
-    TRIGGER_TOPIC,  # fmt: skip
+    TRIGGER_TOPIC,
     CameraPublisher,
 )
 from saccade_ros.images_ros import IMAGE_RELIABILITY_HELP, image_publisher_qos
@@ -85,33 +86,48 @@ PARAMETERS: ParameterTable = (
     ("rate_hz", 15.0, floats("rate of the stereo pairs, Hz", 0.1, 60.0, read_only=False)),
     ("seed", 0, ints("sensor noise seed; frame f uses (seed, f)", 0, 2**31 - 1)),
     ("noise", True, text("add the rig's sensor noise")),
-    ("pty_link", AUTO, text("symlink created to the emulated PTU's pty; 'auto': one per namespace (/tmp/saccade_ptu, "
-                            "/tmp/saccade_ptu-head1 in /head1), what ptu_driver's port 'auto' opens; '': none, use sim/ptu_port")),
+    (
+        "pty_link",
+        AUTO,
+        text(
+            "symlink created to the emulated PTU's pty; 'auto': one per namespace (/tmp/saccade_ptu, "
+            "/tmp/saccade_ptu-head1 in /head1), what ptu_driver's port 'auto' opens; '': none, use sim/ptu_port"
+        ),
+    ),
     ("emulator_baud", 9600, ints("pace the emulator's line both ways like a serial line of this baud rate (0: unpaced)", 0, 115200)),
     ("reset_duration_s", 3.0, floats("how long the emulated unit's reset (R) takes, s", 0.1, 60.0)),
-    ("left_frame_id", "left_camera_optical_frame", text("frame id of the left images and camera_info (the robot model's "
-                                                           "left optical frame, saccade_description)")),
+    (
+        "left_frame_id",
+        "left_camera_optical_frame",
+        text("frame id of the left images and camera_info (the robot model's left optical frame, saccade_description)"),
+    ),
     ("right_frame_id", "right_camera_optical_frame", text("frame id of the right images and camera_info")),
     ("publish_ground_truth", False, text("publish the emulated PTU's true position on sim/ground_truth_joint_states")),
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("joint names of the ground-truth joint states [pan, tilt]")),
     ("image_reliability", "reliable", text(IMAGE_RELIABILITY_HELP)),
     ("render_unsubscribed", False, text("render and publish frames also while nobody subscribes to the images", read_only=False)),
     ("capture_mode", "stream_and_request", Choice(CAPTURE_MODE_HELP, CAPTURE_MODES)),
-    ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: about 4x smaller)",
-                                        COMPRESSED_FORMATS)),
+    ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: about 4x smaller)", COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
-    ("world", "clean", text(f"what real cameras and rooms add: one of {', '.join(WORLD_NAMES)}, a comma-separated "
-                            "combination, a name in config/worlds or a world YAML path")),
-    ("world_overrides", "", text("settings over the world, a YAML mapping as a string, e.g. "
-                                 "'{compression: {quality: 60}, frame_drops: null}' ('': none)")),
-)  # fmt: skip
+    (
+        "world",
+        "clean",
+        text(f"what real cameras and rooms add: one of {', '.join(WORLD_NAMES)}, a comma-separated combination, a name in config/worlds or a world YAML path"),
+    ),
+    ("world_overrides", "", text("settings over the world, a YAML mapping as a string, e.g. '{compression: {quality: 60}, frame_drops: null}' ('': none)")),
+)
 
 ENDPOINTS: EndpointTable = (
     *camera_endpoints("capture_mode on_request or stream_and_request"),
     publishes("sim/ptu_port", "std_msgs/msg/String", LATCHED, "the emulated PTU's pty path (what ptu_driver's port opens)"),
-    publishes("sim/ground_truth_joint_states", "sensor_msgs/msg/JointState", RELIABLE.format(depth=10),
-              "the emulated PTU's true position at each frame, rad (evaluation only)", "publish_ground_truth true"),
-)  # fmt: skip
+    publishes(
+        "sim/ground_truth_joint_states",
+        "sensor_msgs/msg/JointState",
+        RELIABLE.format(depth=10),
+        "the emulated PTU's true position at each frame, rad (evaluation only)",
+        "publish_ground_truth true",
+    ),
+)
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
@@ -138,8 +154,7 @@ def rig_calibrations(rig: Rig) -> tuple[CameraCalibration, CameraCalibration]:
     for index, camera in enumerate(rig.cameras):
         k = camera.intrinsics
         tx = -k.fx * rig.baseline_m if index == 1 else 0.0
-        out.append(CameraCalibration.from_pinhole(k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.distortion,
-                                                  camera_name=f"{rig.name}_{camera.name}", tx=tx))  # fmt: skip
+        out.append(CameraCalibration.from_pinhole(k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.distortion, camera_name=f"{rig.name}_{camera.name}", tx=tx))
     return out[0], out[1]
 
 
@@ -174,9 +189,17 @@ class SimNode(Node):
         image_qos = image_publisher_qos(str(get("image_reliability")))
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._port_pub = self.create_publisher(String, "sim/ptu_port", latched)
-        self._cameras = tuple(CameraPublisher(self, f"stereo/{side}/image_raw", image_qos, compressed_format=choice(self, "compressed_format"),
-                                              jpeg_quality=int(get("jpeg_quality")), always=self._render_unsubscribed)  # type: ignore[call-overload]
-                              for side in ("left", "right"))  # fmt: skip
+        self._cameras = tuple(
+            CameraPublisher(
+                self,
+                f"stereo/{side}/image_raw",
+                image_qos,
+                compressed_format=choice(self, "compressed_format"),
+                jpeg_quality=int(get("jpeg_quality")),  # type: ignore[call-overload]
+                always=self._render_unsubscribed,
+            )
+            for side in ("left", "right")
+        )
         mode = choice(self, "capture_mode")
         self._stream = mode in ("stream", "stream_and_request")
         if mode != "stream":
@@ -254,8 +277,7 @@ class SimNode(Node):
         truth = self.emulator.state()
         stamp = self.get_clock().now().to_msg()
         if self._truth_pub is not None:
-            self._truth_pub.publish(joint_state_message(self.joint_names, (truth.pan, truth.tilt),
-                                                        (truth.pan_velocity, truth.tilt_velocity), stamp))  # fmt: skip
+            self._truth_pub.publish(joint_state_message(self.joint_names, (truth.pan, truth.tilt), (truth.pan_velocity, truth.tilt_velocity), stamp))
         if not (images and self._wanted()):
             return
         pair = self.renderer.render_pair(truth.pan, truth.tilt, seed=self.seed, frame=self.frame, noise=self.noise)
@@ -270,8 +292,9 @@ class SimNode(Node):
         start = self.emulator.now() - self._epoch_s - self._lead_s  # world time
         truth = self.emulator.state_at(self._epoch_s + start)
         if self._truth_pub is not None:
-            self._truth_pub.publish(joint_state_message(self.joint_names, (truth.pan, truth.tilt), (truth.pan_velocity, truth.tilt_velocity),
-                                                        self._ros_stamp(start)))  # fmt: skip
+            self._truth_pub.publish(
+                joint_state_message(self.joint_names, (truth.pan, truth.tilt), (truth.pan_velocity, truth.tilt_velocity), self._ros_stamp(start))
+            )
         if not (images and self._wanted()):
             return
         frame = self.frame
@@ -288,9 +311,9 @@ class SimNode(Node):
             return state.pan, state.tilt
 
         pair, exposure = self._exposer.render_pair(trajectory, start, frame, noise=self.noise)
-        for index, (image, calibration, frame_id, camera, info_pub) in enumerate(zip(
-            pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True
-        )):  # fmt: skip
+        for index, (image, calibration, frame_id, camera, info_pub) in enumerate(
+            zip(pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True)
+        ):
             if lost[index]:
                 continue
             stamp = self._ros_stamp(self._frames.stamp(exposure.cameras[index].start_s, frame, index))

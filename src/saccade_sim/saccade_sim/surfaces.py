@@ -115,9 +115,16 @@ def _check_texture_size(texture: TextureSpec, size_m: tuple[float, float], where
 
 
 def surface_from_dict(
-    data: dict[str, Any], prefix: str, seed: int, index: int, density: float, *, extra_keys: tuple[str, ...] = (),
-    pose: Pose | None = None, name_prefix: str = "",
-) -> list[Rectangle]:  # fmt: skip
+    data: dict[str, Any],
+    prefix: str,
+    seed: int,
+    index: int,
+    density: float,
+    *,
+    extra_keys: tuple[str, ...] = (),
+    pose: Pose | None = None,
+    name_prefix: str = "",
+) -> list[Rectangle]:
     """The rectangles of one ``rectangle`` or ``box`` mapping (``prefix`` names it in errors).
 
     ``seed`` and ``index`` derive the texture seeds, ``density`` is the default texels per metre;

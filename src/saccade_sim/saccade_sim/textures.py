@@ -44,13 +44,47 @@ UInt8Image = npt.NDArray[np.uint8]
 
 # The skimage.data images that ship with scikit-image (the others are downloaded on first use).
 PHOTOS: tuple[str, ...] = (
-    "astronaut", "brick", "camera", "cat", "chelsea", "clock", "coffee", "coins", "colorwheel", "grass",
-    "gravel", "horse", "hubble_deep_field", "immunohistochemistry", "moon", "page", "rocket", "text",
-    "retina", "cell", "shepp_logan_phantom",
-)  # fmt: skip
+    "astronaut",
+    "brick",
+    "camera",
+    "cat",
+    "chelsea",
+    "clock",
+    "coffee",
+    "coins",
+    "colorwheel",
+    "grass",
+    "gravel",
+    "horse",
+    "hubble_deep_field",
+    "immunohistochemistry",
+    "moon",
+    "page",
+    "rocket",
+    "text",
+    "retina",
+    "cell",
+    "shepp_logan_phantom",
+)
 # Photographs with rich, non-repetitive detail, used by the collage generator.
-_COLLAGE_PHOTOS = ("astronaut", "camera", "cat", "coffee", "rocket", "hubble_deep_field", "immunohistochemistry",
-                   "chelsea", "coins", "clock", "moon", "retina", "cell", "page", "text", "gravel")  # fmt: skip
+_COLLAGE_PHOTOS = (
+    "astronaut",
+    "camera",
+    "cat",
+    "coffee",
+    "rocket",
+    "hubble_deep_field",
+    "immunohistochemistry",
+    "chelsea",
+    "coins",
+    "clock",
+    "moon",
+    "retina",
+    "cell",
+    "page",
+    "text",
+    "gravel",
+)
 
 # kind -> {parameter: (default, minimum, maximum)}
 TEXTURE_KINDS: dict[str, dict[str, tuple[float, float, float]]] = {
@@ -112,7 +146,7 @@ def photo(name: str) -> UInt8Image:
     """A shipped ``skimage.data`` photograph as 8-bit grey (read-only array)."""
     if name not in PHOTOS:
         raise ValueError(f"unknown photo {name!r}; available offline: {list(PHOTOS)}")
-    import skimage.data  # deferred: importing scikit-image is slow
+    import skimage.data  # deferred: importing scikit-image is slow  # noqa: PLC0415
 
     image = np.asarray(getattr(skimage.data, name)())
     if image.dtype == np.bool_:

@@ -94,15 +94,31 @@ class TileSet:
             empty = np.zeros((0, 3))
             return TileSet(np.zeros((0, 4, 3)), empty, empty, empty, empty, np.zeros(0, bool), np.zeros((0, 2)), np.zeros(0, np.int64), ())
         return TileSet(
-            np.array(rows["corners"]), np.array(rows["origin"]), np.array(rows["u"]), np.array(rows["v"]), np.array(rows["n"]),
-            np.array(rows["two"], dtype=bool), np.array(rows["rho"]), np.array(rows["tex"], dtype=np.int64), tuple(pyramids),
-        )  # fmt: skip
+            np.array(rows["corners"]),
+            np.array(rows["origin"]),
+            np.array(rows["u"]),
+            np.array(rows["v"]),
+            np.array(rows["n"]),
+            np.array(rows["two"], dtype=bool),
+            np.array(rows["rho"]),
+            np.array(rows["tex"], dtype=np.int64),
+            tuple(pyramids),
+        )
 
     def moved(self, pose: Pose) -> TileSet:
         """The same tiles carried by the rigid motion ``pose`` (into a new parent frame), textures shared."""
         rotation, translation = pose.rotation, pose.translation
-        return TileSet(self.corners @ rotation.T + translation, self.origin @ rotation.T + translation, self.u_axis @ rotation.T,
-                       self.v_axis @ rotation.T, self.normal @ rotation.T, self.two_sided, self.texels_per_m, self.texture, self.pyramids)  # fmt: skip
+        return TileSet(
+            self.corners @ rotation.T + translation,
+            self.origin @ rotation.T + translation,
+            self.u_axis @ rotation.T,
+            self.v_axis @ rotation.T,
+            self.normal @ rotation.T,
+            self.two_sided,
+            self.texels_per_m,
+            self.texture,
+            self.pyramids,
+        )
 
     @staticmethod
     def joined(sets: Sequence[TileSet]) -> TileSet:
@@ -111,11 +127,16 @@ class TileSet:
             return sets[0]
         offsets = np.cumsum([0] + [len(s.pyramids) for s in sets[:-1]])
         return TileSet(
-            np.concatenate([s.corners for s in sets]), np.concatenate([s.origin for s in sets]), np.concatenate([s.u_axis for s in sets]),
-            np.concatenate([s.v_axis for s in sets]), np.concatenate([s.normal for s in sets]), np.concatenate([s.two_sided for s in sets]),
-            np.concatenate([s.texels_per_m for s in sets]), np.concatenate([s.texture + o for s, o in zip(sets, offsets, strict=True)]),
+            np.concatenate([s.corners for s in sets]),
+            np.concatenate([s.origin for s in sets]),
+            np.concatenate([s.u_axis for s in sets]),
+            np.concatenate([s.v_axis for s in sets]),
+            np.concatenate([s.normal for s in sets]),
+            np.concatenate([s.two_sided for s in sets]),
+            np.concatenate([s.texels_per_m for s in sets]),
+            np.concatenate([s.texture + o for s, o in zip(sets, offsets, strict=True)]),
             tuple(p for s in sets for p in s.pyramids),
-        )  # fmt: skip
+        )
 
 
 def _clip_polygon(points: list[list[float]], planes: list[list[float]]) -> list[list[float]]:
@@ -156,9 +177,16 @@ def visible_tiles(
 
 
 def draw_tiles(
-    image: UInt8Image, zbuffer: npt.NDArray[np.float32], camera_matrix: FloatArray, frustum: FloatArray, grid: Grid,
-    tiles: TileSet, r_cw: FloatArray, t_cw: FloatArray, centre: FloatArray,
-) -> None:  # fmt: skip
+    image: UInt8Image,
+    zbuffer: npt.NDArray[np.float32],
+    camera_matrix: FloatArray,
+    frustum: FloatArray,
+    grid: Grid,
+    tiles: TileSet,
+    r_cw: FloatArray,
+    t_cw: FloatArray,
+    centre: FloatArray,
+) -> None:
     """Draw ``tiles`` into ``image`` where they beat ``zbuffer`` (inverse depth, 0 = infinitely far); both updated in place.
 
     One function on purpose: the culling, clipping, projection and homographies are computed for all

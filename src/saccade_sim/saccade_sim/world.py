@@ -149,14 +149,16 @@ class WorldProfile:
         """This world with its movers and head-fixed parts filled in for ``rig`` and ``scene``; checks the timing
         against the rig's frame period (``ValueError`` naming the value)."""
         period = 1.0 / rig.imaging.frame_rate_hz
-        for what, value in (("exposure_s", self.exposure_s),
-                            ("auto_exposure.max_exposure_s", self.auto_exposure.max_exposure_s if self.auto_exposure else 0.0),
-                            ("rolling_shutter.readout_s", self.rolling_shutter.readout_s if self.rolling_shutter else 0.0)):  # fmt: skip
+        for what, value in (
+            ("exposure_s", self.exposure_s),
+            ("auto_exposure.max_exposure_s", self.auto_exposure.max_exposure_s if self.auto_exposure else 0.0),
+            ("rolling_shutter.readout_s", self.rolling_shutter.readout_s if self.rolling_shutter else 0.0),
+        ):
             if value >= period:
                 raise ValueError(f"world {self.name!r}: {what} {value!r} s must be shorter than the frame period {period:.4g} s of rig {rig.name!r}")
         world = self
         if self.movers is not None and self.movers.movers is None:
-            from .mover_generation import generate_movers  # noqa: PLC0415  (needs the ground truth, which needs the world)
+            from .mover_generation import generate_movers  # noqa: PLC0415
 
             movers = scene.movers or generate_movers(scene, rig, self.movers, self.seed)
             world = dataclasses.replace(world, movers=dataclasses.replace(self.movers, movers=tuple(movers)))
@@ -276,6 +278,7 @@ def override_world(world: WorldProfile, overrides: dict[str, Any]) -> WorldProfi
     if not isinstance(overrides, dict):
         raise ConfigError(f"world overrides must be a mapping, got {overrides!r}")
     messy = _messy()
-    start = dataclasses.replace(world, **{name: getattr(messy, name) for name in PHENOMENA
-                                          if getattr(world, name) is None and overrides.get(name) not in (None, False)})  # fmt: skip
+    start = dataclasses.replace(
+        world, **{name: getattr(messy, name) for name in PHENOMENA if getattr(world, name) is None and overrides.get(name) not in (None, False)}
+    )
     return _apply(start, overrides, world.name)

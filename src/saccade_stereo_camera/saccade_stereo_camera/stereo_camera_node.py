@@ -64,15 +64,24 @@ PARAMETERS: ParameterTable = (
     ("capture_mode", "stream", Choice(CAPTURE_MODE_HELP, CAPTURE_MODES)),
     ("compressed_format", "png", Choice("format on the .../compressed image topics (png: lossless; jpeg: smaller)", COMPRESSED_FORMATS)),
     ("jpeg_quality", 90, ints("JPEG quality of the compressed topics", 1, 100)),
-    ("left_calibration", "", text("camera_calibration YAML of the left camera: package://<pkg>/<path> (in its share), "
-                                  "file:///<path>, an absolute path or one relative to config/ ('' : uncalibrated)")),
+    (
+        "left_calibration",
+        "",
+        text(
+            "camera_calibration YAML of the left camera: package://<pkg>/<path> (in its share), "
+            "file:///<path>, an absolute path or one relative to config/ ('' : uncalibrated)"
+        ),
+    ),
     ("right_calibration", "", text("camera_calibration YAML of the right camera (as left_calibration)")),
-    ("left_frame_id", "left_camera_optical_frame", text("frame id of the left images and camera_info (the robot model's "
-                                                           "left optical frame, saccade_description)")),
+    (
+        "left_frame_id",
+        "left_camera_optical_frame",
+        text("frame id of the left images and camera_info (the robot model's left optical frame, saccade_description)"),
+    ),
     ("right_frame_id", "right_camera_optical_frame", text("frame id of the right images and camera_info")),
     ("reopen_backoff_s", 0.5, floats("first wait before reopening a failed source, s (doubles up to max_backoff_s)", 0.01, 60.0)),
     ("max_backoff_s", 10.0, floats("longest wait between reopen attempts, s", 0.01, 600.0)),
-)  # fmt: skip
+)
 
 ENDPOINTS: EndpointTable = camera_endpoints("capture_mode on_request or stream_and_request")
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
@@ -96,11 +105,15 @@ class StereoCameraNode(Node):
             raise ValueError(f"encoding must be one of {sorted(ENCODINGS)}, got {self.encoding!r}")
         config = SourceConfig(
             kind=str(get("source")),  # type: ignore[arg-type]
-            left=str(get("left")), right=str(get("right")), device=str(get("device")),
+            left=str(get("left")),
+            right=str(get("right")),
+            device=str(get("device")),
             mode=ColourMode.MONO if self.encoding == "mono8" else ColourMode.BGR,
-            width=int(get("width")), height=int(get("height")), fps=float(get("fps")),  # type: ignore[call-overload, arg-type]
+            width=int(get("width")),  # type: ignore[call-overload]
+            height=int(get("height")),  # type: ignore[call-overload]
+            fps=float(get("fps")),  # type: ignore[arg-type]
             loop=bool(get("loop")),
-        )  # fmt: skip
+        )
         if float(get("max_backoff_s")) < float(get("reopen_backoff_s")):  # type: ignore[arg-type]
             raise ValueError(f"max_backoff_s ({get('max_backoff_s')}) must be >= reopen_backoff_s ({get('reopen_backoff_s')})")
         self.calibrations: tuple[CameraCalibration | None, CameraCalibration | None] = (
@@ -115,8 +128,16 @@ class StereoCameraNode(Node):
             on_error=lambda message: self.get_logger().warning(message),
         )
         image_qos = image_publisher_qos(str(get("image_reliability")))
-        self._cameras = tuple(CameraPublisher(self, f"stereo/{s}/image_raw", image_qos, compressed_format=choice(self, "compressed_format"),
-                                              jpeg_quality=int(get("jpeg_quality"))) for s in ("left", "right"))  # type: ignore[call-overload]  # fmt: skip
+        self._cameras = tuple(
+            CameraPublisher(
+                self,
+                f"stereo/{s}/image_raw",
+                image_qos,
+                compressed_format=choice(self, "compressed_format"),
+                jpeg_quality=int(get("jpeg_quality")),  # type: ignore[call-overload]
+            )
+            for s in ("left", "right")
+        )
         self._on_request = choice(self, "capture_mode") == "on_request"
         self._requested_at: float | None = None  # the oldest unanswered request's stamp, s
         if choice(self, "capture_mode") != "stream":
