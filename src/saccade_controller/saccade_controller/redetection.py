@@ -43,10 +43,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from saccade_controller.targets import CentringTarget, _pixel, patches_of
+from saccade_controller.targets import CentringTarget, patches_of
 from saccade_controller.windows import mono, window_bounds
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_centred, to_image
+from saccade_core.validation import centred_pixel
 from saccade_model.matching import FeatureExtractor, Features, MatchOptions, StereoFeatures
 
 __all__ = ["Redetection", "RedetectionOptions", "redetect", "retarget"]
@@ -227,7 +228,7 @@ def redetect(
     if windowed and margins is None:
         raise ValueError("a windowed re-detection needs the target's distinctiveness (CentringTarget.distinctiveness)")
     radius = opts.radius_for(after.left.image_size)
-    predicted = (_pixel("predicted_left", predicted_left, None), _pixel("predicted_right", predicted_right, None))
+    predicted = (centred_pixel("predicted_left", predicted_left, None), centred_pixel("predicted_right", predicted_right, None))
     dense = opts.describe_prediction and images is not None and target.keypoints is not None
     sides = (("left", after.left, target.left_descriptor), ("right", after.right, target.right_descriptor))
     found: list[_Side] = []

@@ -19,30 +19,13 @@ from saccade_controller.distinctiveness import Distinctiveness, distinctiveness
 from saccade_controller.objective import centring_error
 from saccade_core.head import HeadState
 from saccade_core.pixels import to_image
+from saccade_core.validation import centred_pixel
 from saccade_model.matching import MatchOptions, StereoFeatures
 
 __all__ = ["PATCH_HALF", "CentringTarget", "image_patch", "nearest_target", "patches_of", "random_target"]
 
 FloatArray = npt.NDArray[np.float64]
 PATCH_HALF = 15  # px: the image kept around a target (31 x 31), to find it again by its appearance
-
-
-def _pixel(name: str, value: npt.ArrayLike, image_size: tuple[int, int] | None) -> FloatArray:
-    try:
-        arr = np.array(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}") from exc
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite centred pixel (x, y) in px, got {value!r}")
-    if image_size is not None:
-        half = 0.5 * (np.asarray(image_size, dtype=np.float64) - 1.0)
-        if np.any(np.abs(arr) > half + 1e-9):
-            raise ValueError(
-                f"{name} {tuple(arr.tolist())} px lies outside the {image_size[0]}x{image_size[1]} image "
-                f"(centred x in [-{half[0]:g}, {half[0]:g}], y in [-{half[1]:g}, {half[1]:g}])"
-            )
-    arr.setflags(write=False)
-    return arr
 
 
 def _descriptor(name: str, value: npt.ArrayLike) -> npt.NDArray[np.float32]:
@@ -88,8 +71,8 @@ class CentringTarget:
             if len(size) != 2 or any(isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s <= 0 for s in size):
                 raise ValueError(f"image_size must be positive integers (width, height), got {self.image_size!r}")
             object.__setattr__(self, "image_size", (int(size[0]), int(size[1])))
-        object.__setattr__(self, "left", _pixel("left pixel", self.left, self.image_size))
-        object.__setattr__(self, "right", _pixel("right pixel", self.right, self.image_size))
+        object.__setattr__(self, "left", centred_pixel("left pixel", self.left, self.image_size))
+        object.__setattr__(self, "right", centred_pixel("right pixel", self.right, self.image_size))
         left_d = _descriptor("left_descriptor", self.left_descriptor)
         right_d = _descriptor("right_descriptor", self.right_descriptor)
         if left_d.shape != right_d.shape:
@@ -185,8 +168,8 @@ def nearest_target(
     ``image_coordinates`` the message quotes the pixels as the user gave them (origin top-left).
     """
     size = features.left.image_size
-    pl = _pixel("p_left", p_left, size)
-    pr = None if p_right is None else _pixel("p_right", p_right, features.right.image_size)
+    pl = centred_pixel("p_left", p_left, size)
+    pr = None if p_right is None else centred_pixel("p_right", p_right, features.right.image_size)
     if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be a positive number of px, got {radius!r}")
     matches = features.stereo_matches(match_options)
