@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 . tools/env.sh
 # The formatter's check and the linter first (pyproject.toml: pyflakes, pycodestyle, bugbear, pyupgrade, import
-# order): seconds; then the type checker over every package (pyproject.toml [tool.mypy]: every function annotated):
+# order): seconds; then the type checker over every package (pyproject.toml [tool.mypy]: strict):
 # under a minute from a cold cache.
 if [ "$#" -eq 0 ]; then
   ruff format --check --quiet src tests bench experiments tools || { echo "run_tests: ruff format would reformat the files above (run ruff format)" >&2; exit 1; }

@@ -87,7 +87,7 @@ def pinhole_transfer(state: npt.ArrayLike, pixels: npt.ArrayLike, states: npt.Ar
     to_camera = _rot_x(-s1[:, 1]) @ _rot_y(s1[:, 0])  # (M, 3, 3)
     cam = np.einsum("mij,nj->mni", to_camera, base)
     z = np.where(cam[..., 2] > 1e-9, cam[..., 2], np.nan)
-    return f * cam[..., 0:2] / z[..., None]
+    return np.asarray(f * cam[..., 0:2] / z[..., None], dtype=np.float64)
 
 
 class GeometricBaseline:

@@ -91,7 +91,7 @@ def _distances(features: Features, at: npt.ArrayLike, descriptor: npt.ArrayLike)
         return np.empty(0)
     elsewhere = np.hypot(*(features.centred - np.asarray(at, dtype=np.float64)).T) > SAME_PLACE_PX
     diff = features.descriptors[elsewhere] - np.asarray(descriptor, dtype=np.float32)
-    return np.sqrt(np.einsum("ij,ij->i", diff, diff).astype(np.float64))
+    return np.asarray(np.sqrt(np.einsum("ij,ij->i", diff, diff).astype(np.float64)), dtype=np.float64)
 
 
 def _others(features: Features, at: npt.ArrayLike, descriptor: npt.ArrayLike) -> float:

@@ -37,7 +37,7 @@ class ForwardPredictor(Protocol):
 def centring_error(p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
     """Eq. 2: ``||p_l + p_r||`` (px) for centred pixels ``(..., 2)``."""
     total = np.asarray(p_left, dtype=np.float64) + np.asarray(p_right, dtype=np.float64)
-    return np.sqrt(np.sum(total * total, axis=-1))
+    return np.asarray(np.sqrt(np.sum(total * total, axis=-1)), dtype=np.float64)
 
 
 class CentringObjective:
@@ -113,8 +113,9 @@ class CentringObjective:
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"points must have shape (M, 2) (pan, tilt degrees), got {pts.shape}")
+        out: FloatArray
         if self._feature is not None:
-            out = self._feature.predict(pts)
+            out = np.asarray(self._feature.predict(pts), dtype=np.float64)
         else:
             inputs = np.empty((pts.shape[0], 8))
             inputs[:] = self._prefix

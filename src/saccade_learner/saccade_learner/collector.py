@@ -36,7 +36,7 @@ from saccade_model.samples import SampleSetWriter
 
 __all__ = ["Matched", "Pixels", "SaccadeCollector", "ViewFeatures"]
 
-ViewFeatures = Future  # the SIFT features of a view, being extracted (``Future[StereoFeatures]``)
+ViewFeatures = Future[StereoFeatures]  # the SIFT features of a view, being extracted
 P = TypeVar("P")
 Pixels = tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 Matched = Callable[[int, SaccadeRecord, MotionVectors], None]  # called with (index, record, motion) once appended

@@ -162,7 +162,7 @@ class _View:
             system, target = design * root, self.points[:, cols] * root
             coef = self._fit(system, target, parallax, sigma)
             residual[:, out] = design @ coef - self.points[:, cols]
-        return np.abs(residual).max(axis=1)
+        return np.asarray(np.abs(residual).max(axis=1), dtype=np.float64)
 
     def _fit(self, system: FloatArray, target: FloatArray, parallax: bool, sigma: float) -> FloatArray:
         """Least squares with the parallax prior as extra rows (``sigma / prior_sd`` on each parallax coefficient, target
@@ -200,7 +200,7 @@ class _View:
             residual = np.maximum(residual, np.abs(predicted - self.points[None, :, cols]).max(axis=2))
         if not usable.any():
             return np.zeros(n)
-        return residual[int(np.argmin(np.where(usable, np.median(residual, axis=1), np.inf)))]
+        return np.asarray(residual[int(np.argmin(np.where(usable, np.median(residual, axis=1), np.inf)))], dtype=np.float64)
 
     def huber_start(self, opts: ConsensusOptions) -> FloatArray:
         """Residuals ``(n,)`` of the richest map the vectors support, fitted to all of them by Huber reweighting."""

@@ -169,7 +169,7 @@ def _gap(boxes: FloatArray, node: int, x: float, y: float) -> float:  # pragma: 
     distance to its box in the free coordinates plus its smallest base."""
     dx = max(boxes[node, 0] - x, 0.0, x - boxes[node, 3])
     dy = max(boxes[node, 1] - y, 0.0, y - boxes[node, 4])
-    return dx * dx + dy * dy + boxes[node, 2]
+    return float(dx * dx + dy * dy + boxes[node, 2])
 
 
 @njit(cache=True)

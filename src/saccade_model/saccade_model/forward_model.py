@@ -286,7 +286,7 @@ class ForwardModel:
         """Mean distance of each query to its ``D/2`` nearest prototypes in the neighbour metric (eq. 8 without ``r``)."""
         half = max(1, min(int(self.n_neighbours), self.n_prototypes_) // 2)
         dist = self.tree_.query(self._to_metric(a), k=half)[0]
-        return np.asarray(dist, dtype=np.float64).reshape(a.shape[0], half).mean(axis=1)
+        return np.asarray(np.asarray(dist, dtype=np.float64).reshape(a.shape[0], half).mean(axis=1), dtype=np.float64)
 
     def _to_metric(self, inputs: FloatArray) -> FloatArray:
         """Inputs ``(n, 8)`` in the neighbour metric: ``z = M a``, divided by ``scale_``."""

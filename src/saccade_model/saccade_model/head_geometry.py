@@ -88,7 +88,7 @@ def _rotvec(v: FloatArray) -> FloatArray:
         return np.eye(3)
     a = v / angle
     k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    return np.asarray(np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k), dtype=np.float64)
 
 
 class _Evaluator:

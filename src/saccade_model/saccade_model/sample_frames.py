@@ -76,7 +76,7 @@ def _intact_at(data: bytes, offset: int) -> bool:
         return False
     length, crc = _FRAME.unpack_from(data, offset + len(RECORD_MARK))
     end = offset + FRAME_SIZE + length
-    return end <= len(data) and zlib.crc32(data[offset + FRAME_SIZE : end]) == crc
+    return bool(end <= len(data) and zlib.crc32(data[offset + FRAME_SIZE : end]) == crc)
 
 
 def _next_intact(data: bytes, offset: int) -> int:

@@ -157,9 +157,10 @@ class Requests:
         goal_id = action._generate_random_uuid()  # noqa: SLF001
 
         def send() -> Future:
-            return action.send_goal_async(goal, feedback_callback=feedback_callback, goal_uuid=goal_id)
+            sent: Future = action.send_goal_async(goal, feedback_callback=feedback_callback, goal_uuid=goal_id)
+            return sent
 
-        return self._answer(
+        handle: ClientGoalHandle = self._answer(
             send,
             f"{action._action_name}/_action/send_goal",  # noqa: SLF001
             action.server_is_ready,
@@ -168,6 +169,7 @@ class Requests:
             forget=action._remove_pending_goal_request,  # noqa: SLF001
             ready_timeout=ready_timeout,
         )
+        return handle
 
     def result(self, handle: ClientGoalHandle, *, timeout: float) -> Any:
         """The result response (``status``, ``result``) of an accepted goal within ``timeout`` s, asked for again when

@@ -328,7 +328,7 @@ class GroundTruth:
         times = None if time is None else np.broadcast_to(np.asarray(time, dtype=np.float64), span.shape).reshape(-1)
         distance = self._cast_at(origin, directions.reshape(-1, 3), state, times)[0].reshape(span.shape)
         with np.errstate(invalid="ignore"):
-            return inside & finite & (distance >= span - (tolerance_m + 1e-3 * span))
+            return np.asarray(inside & finite & (distance >= span - (tolerance_m + 1e-3 * span)), dtype=bool)
 
     def visible(self, points_world: npt.ArrayLike, state: StateLike, *, tolerance_m: float = 1e-3, time: TimeLike = None) -> npt.NDArray[np.bool_]:
         """``(..., 2)`` booleans: is each world point inside the image and unoccluded, in (left, right)?

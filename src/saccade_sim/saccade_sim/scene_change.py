@@ -54,7 +54,7 @@ def movable_boxes(scene: Scene, max_size_m: float) -> list[str]:
 
 
 def _box_centre(scene: Scene, stem: str) -> np.ndarray:
-    return np.mean([scene.rectangle(f"{stem}.{face}").pose.translation for face in BOX_FACES], axis=0)
+    return np.asarray(np.mean([scene.rectangle(f"{stem}.{face}").pose.translation for face in BOX_FACES], axis=0))
 
 
 def change_scene(scene: Scene, rig: Rig, spec: SceneChangeSpec, rng: np.random.Generator, count: int) -> tuple[Scene, SceneChange]:

@@ -45,7 +45,7 @@ def row_weights(rows_s: FloatArray, window_s: float, times_s: FloatArray, *, int
         low = np.maximum(rows_s[:, None], edges[None, :-1])
         high = np.minimum(rows_s[:, None] + window_s, edges[None, 1:])
         overlap = np.clip(high - low, 0.0, None)
-        return (overlap / np.maximum(overlap.sum(axis=1, keepdims=True), 1e-15)).astype(np.float32)
+        return np.asarray(overlap / np.maximum(overlap.sum(axis=1, keepdims=True), 1e-15), dtype=np.float32)
     weights = np.zeros((len(rows_s), count))
     position = np.interp(rows_s, times_s, np.arange(count, dtype=np.float64))
     lower = np.clip(np.floor(position).astype(np.int64), 0, count - 1)
