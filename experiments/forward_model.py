@@ -539,7 +539,11 @@ def main(argv: list[str] | None = None) -> int:
         rep.figure(fig, "fig6_vectors", f"DS2 saccade {info['saccade']}: RMS {np.mean(info['rms']):.2f} px over {info['vectors']} vectors"),
     )
 
-    common = dict(n_neighbours=args.neighbours, kernel_scale=args.kernel_scale, local_model=args.local_model, geometry=args.geometry)
+    # The sweeps vary one setting of the model chosen above: its geometry and local model, chosen once on held-out DS1
+    # saccades (with "auto"), are kept, so that a sweep point does not choose again.
+    chosen_geometry = args.geometry if args.geometry != "auto" else ("fit" if model.geometry_ is not None else "none")
+    chosen_local = args.local_model if args.local_model != "auto" else model.local_model_
+    common = dict(n_neighbours=args.neighbours, kernel_scale=args.kernel_scale, local_model=chosen_local, geometry=chosen_geometry)
     # Figs. 7 and 8 left: RMS vs K.
     if not args.no_k_sweep:
         per_set: dict[str, list[FloatArray]] = {n: [] for n in sets}
