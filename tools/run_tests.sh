@@ -27,14 +27,15 @@ if [ "$#" -gt 0 ]; then
   run_pytest "$@"
   exit $?
 fi
-# The whole suite in three runs, each on both cores:
+# The whole suite in three runs:
 #  1. the tests that compute in this process only (no node processes, no DDS, no serial line, nothing timed), on two
 #     pytest-xdist workers, each module on one of them (its module fixtures built once; the two quick reports, one
 #     module, share their DS1);
 #  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on two workers, each file on one
 #     of them (each test has a DDS domain of its own: tests/conftest.py);
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
-#     settling and move ends on a serial line, a DDS lease's end), which another test's load would disturb. A new folder runs in run 2.
+#     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
+#     which another test's load would disturb. A new folder runs in run 2.
 COMPUTE_ONLY=(tests/model tests/learner tests/controller tests/experiments tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py tests/test_core_units.py
               tests/test_architecture.py tests/test_node_reference.py tests/bag/test_sqlite_bags.py tests/bag/test_pure_modules.py
@@ -45,8 +46,8 @@ COMPUTE_ONLY=(tests/model tests/learner tests/controller tests/experiments tests
               tests/sim/test_world_head_fixed.py tests/sim/test_world_motion.py tests/sim/test_world_movers.py
               tests/sim/test_world_photometric.py tests/sim/test_world_profile.py tests/sim/test_world_scene_change.py
               tests/sim/test_world_stream.py)
-TIMED=(tests/graph/test_simulated_graph.py tests/graph/test_soak.py tests/graph/test_two_hosts.py tests/ptu/test_move_end.py
-       tests/ptu/test_motion.py tests/nodes/test_head_ros_settle.py tests/nodes/test_crashed_peers.py)
+TIMED=(tests/graph/test_simulated_graph.py tests/graph/test_soak.py tests/graph/test_two_hosts.py tests/graph/test_covered_camera.py
+       tests/ptu/test_move_end.py tests/ptu/test_motion.py tests/nodes/test_head_ros_settle.py tests/nodes/test_crashed_peers.py)
 ignore=()
 for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); done
 run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
