@@ -96,7 +96,7 @@ class GeometricBaseline:
     Parameters
     ----------
     focal_length_px
-        Nominal focal length, px (e.g. 460 for the simulated 640x480 rig, 320 for the paper's).
+        Nominal focal length, px (the lens's data sheet value over the pixel pitch, or the model's learned px per degree).
     limits
         Reachable states; targets are clipped into them.
     axis_signs

@@ -77,8 +77,8 @@ class CentringStatus(IntEnum):
 class CentringOptions:
     """The closed loop of a request.
 
-    ``tolerance_deg`` [0.1°]: stop correcting once the error is within it (about 0.8 px of eq. 2 at
-    a focal length of 460 px: the head really centres). ``success_deg`` [0.60°, the paper's
+    ``tolerance_deg`` [0.1°]: stop correcting once the error is within it (under a pixel of eq. 2 at
+    the focal lengths of ordinary stereo cameras: the head really centres). ``success_deg`` [0.60°, the paper's
     accuracy]: the request succeeds only within it. ``max_saccades`` [3]: the first saccade and up
     to two corrections. ``relooks`` [0]: when the target is not re-detected after a saccade, look again
     at this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a

@@ -68,8 +68,8 @@ class RedetectionOptions:
     lost 20 -> 5, re-detected positions within 0.8 px of the truth (median 0.24 px), none wrong; the
     stereo check applies where both sides are detected keypoints.
 
-    ``radius`` around the expected positions [None: a twentieth of the image width, 32 px at 640
-    px]: the descriptor identifies the feature, the radius only rules out look-alikes elsewhere in
+    ``radius`` around the expected positions [None: a twentieth of the image width]: the descriptor
+    identifies the feature, the radius only rules out look-alikes elsewhere in
     the image, so it only needs to exceed the planner's error by a margin (the learned model's is
     below a pixel, a no-learning baseline's some tens). ``match_options``: descriptor filters and the
     stereo check's options (``None``: the paper's threshold-free best matches; the experiments use

@@ -2,8 +2,8 @@
 
 The format is the one ``camera_calibration`` writes and ``camera_info_manager`` reads::
 
-    image_width: 640
-    image_height: 480
+    image_width: <width px>
+    image_height: <height px>
     camera_name: left
     camera_matrix: {rows: 3, cols: 3, data: [fx, 0, cx, 0, fy, cy, 0, 0, 1]}
     distortion_model: plumb_bob
