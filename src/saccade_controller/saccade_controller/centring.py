@@ -97,8 +97,7 @@ class CentringOptions:
                 raise ValueError(f"{name} must be a positive number of degrees, got {value!r}")
         if isinstance(self.max_saccades, bool) or not isinstance(self.max_saccades, int) or self.max_saccades < 1:
             raise ValueError(f"max_saccades must be an integer >= 1, got {self.max_saccades!r}")
-        if isinstance(self.relooks, bool) or not isinstance(self.relooks, int) or self.relooks < 0:
-            raise ValueError(f"relooks must be an integer >= 0, got {self.relooks!r}")
+        integer("relooks", self.relooks, 0, floats=False)
 
 
 @dataclass(frozen=True, eq=False)
