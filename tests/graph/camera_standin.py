@@ -5,7 +5,8 @@
 Republishes ``sim/SIDE/image_raw`` (the simulator's mono8 images) on ``stereo/SIDE/image_raw`` as
 ``rgb8``, stamped with this process' own clock when the frame arrives plus ``clock_offset_s`` (a
 camera's hardware clock): left and right stamps then differ by the two processes' delivery jitter,
-as with two USB cameras, and lie in another clock than the nodes' when an offset is given.
+as with two USB cameras, and lie in another clock than the nodes' when an offset is given. With
+``restamp`` false each frame keeps the simulator's stamp (the pair's halves then pair exactly).
 While the file ``cover_file`` exists (parameter; empty: never) the lens is capped: each frame goes out
 blank instead, in ``cover_encoding``: ``mono8`` uniform grey, or ``yuv422`` all zeros.
 """
@@ -30,6 +31,7 @@ def main() -> None:
     offset = float(node.declare_parameter("clock_offset_s", 0.0).value)
     cover_file = str(node.declare_parameter("cover_file", "").value)
     cover_encoding = str(node.declare_parameter("cover_encoding", "mono8").value)
+    restamp = bool(node.declare_parameter("restamp", True).value)
     reliable = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)  # what the learner subscribes by default
     pub = node.create_publisher(Image, f"stereo/{side}/image_raw", reliable)
 
@@ -42,7 +44,7 @@ def main() -> None:
             out.encoding, out.step = cover_encoding, blank[0] * msg.width
             out.data = bytes([blank[1]]) * (out.step * msg.height)
         out.header.frame_id = f"{side}_camera"
-        out.header.stamp = (node.get_clock().now() + Duration(seconds=offset)).to_msg()
+        out.header.stamp = (node.get_clock().now() + Duration(seconds=offset)).to_msg() if restamp else msg.header.stamp
         pub.publish(out)
 
     node.create_subscription(Image, f"sim/{side}/image_raw", relay, qos_profile_sensor_data)

@@ -1,5 +1,7 @@
 """A camera that goes blank during an exploration (a lens cap: uniform grey mono8 on one side, all-zero yuv422 on the
-other), over real DDS: the saccades that yield nothing are reported, not recorded, and a run of them stops the run."""
+other), over real DDS: the saccades that yield nothing are reported, not recorded, and a run of them stops the run.
+The stand-in cameras keep the simulator's stamps: this test is about blank frames, not the pairing of restamped
+halves (``test_any_camera``)."""
 
 from __future__ import annotations
 
@@ -34,7 +36,13 @@ def test_blank_frames_are_no_saccades_and_a_run_of_them_stops_the_exploration(tm
         nodes.append(spec)
     for side, encoding in (("left", "mono8"), ("right", "yuv422")):
         nodes.append(
-            NodeSpec(f"camera_{side}", "camera_standin", None, {"side": side, "cover_file": str(cap), "cover_encoding": encoding}, {"__node": f"camera_{side}"})
+            NodeSpec(
+                f"camera_{side}",
+                "camera_standin",
+                None,
+                {"side": side, "cover_file": str(cap), "cover_encoding": encoding, "restamp": False},
+                {"__node": f"camera_{side}"},
+            )
         )
     env = ros_env(ros_domain_id)
     env["PYTHONPATH"] = f"{HERE}{os.pathsep}{env.get('PYTHONPATH', '')}"
