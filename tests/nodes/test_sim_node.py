@@ -66,6 +66,7 @@ def test_sim_publishes_stereo_pairs_that_follow_the_ptu_commanded_through_the_dr
 
         assert spin_until(executor, lambda: len(images["left"].messages) >= 3 and at_rest(), 40.0), "no images or driver"
         assert spin_until(executor, lambda: len(sensor_data.messages) >= 1, 5.0), "no image for a sensor-data subscriber"
+        assert spin_until(executor, lambda: port.last is not None, 10.0), "sim/ptu_port never latched"  # its own match
         assert port.last.data == str(link)
         before = images["left"].last
         rest_pose = tuple(joints.last.position)
