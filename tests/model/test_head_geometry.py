@@ -51,6 +51,21 @@ def test_fitted_from_noisy_vectors_it_extrapolates_to_a_near_scene(rig: str) -> 
     assert (geometry.pan_sign_, geometry.tilt_sign_) == (-1.0, 1.0)  # positive pan moves features right (REP 103)
 
 
+@pytest.mark.parametrize("rig", ["bumblebee_ptu_d46", WIDE])
+def test_vectors_no_head_explains_stop_the_fit_after_its_first_stage(rig: str) -> None:
+    """After-positions shuffled among the vectors (a matcher's garbage): refused by the first stage, which a head's
+    own vectors pass with a median error of a few percent of the focal length, near scene and far."""
+    a, u = truth_vectors(rig, "lab_near", 30, noise_px=0.3, seed=6)
+    shuffled = u[np.random.default_rng(7).permutation(u.shape[0])]
+    geometry = HeadGeometry(max_samples=2000, random_state=0)
+    with pytest.raises(ValueError, match=r"no head geometry explains the motion vectors: the first stage's fit leaves a median error of [0-9.]+ px"):
+        geometry.fit(a, shuffled)
+    assert not hasattr(geometry, "params_")
+    assert geometry.fit(a, u).fit_result_.success  # the same vectors in their order: fitted
+    with pytest.raises(ValueError, match=r"max_first_stage_error must be > 0, got -0.1"):
+        HeadGeometry(max_first_stage_error=-0.1)
+
+
 def test_false_matches_do_not_pull_the_fit_and_are_flagged() -> None:
     a, u = truth_vectors("bumblebee_ptu_d46", "lab", 100, noise_px=0.2, seed=4)
     rng = np.random.default_rng(5)

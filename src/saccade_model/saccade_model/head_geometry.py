@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from saccade_core.units import radians
+from saccade_core.validation import integer, positive_number
 from saccade_model import geometry_kernel as kernel
 
 __all__ = ["GeometryFitResult", "HeadGeometry", "PARAMETER_NAMES"]
@@ -149,7 +150,7 @@ class HeadGeometry:
     Parameters
     ----------
     max_samples:
-        Motion vectors used by the fit [6000], drawn evenly at random (the fit needs few: 31 parameters).
+        Motion vectors used by the fit [4000], drawn evenly at random (the fit needs few: 31 parameters).
     outlier_factor, min_outlier_px:
         After each fit, vectors whose largest coordinate error exceeds ``outlier_factor`` robust
         standard deviations (1.4826 x median) [5], and at least ``min_outlier_px`` [2 px], are left
@@ -158,6 +159,12 @@ class HeadGeometry:
         Refits after trimming, per stage [2].
     max_nfev:
         Iteration budget of each least-squares fit [40]: at most ``max_nfev`` Jacobians and steps.
+    max_first_stage_error:
+        The largest median error of the first stage's fit (rotations and focal lengths, an ideal lens, every
+        feature at infinity), as a fraction of the focal length [0.2]: a head leaves a few percent (the lens and
+        the parallax it ignores), vectors that no head explains (a matcher's garbage, a view full of things
+        moving) a third or more. Beyond it the fit stops at once with ``ValueError`` instead of spending the
+        later stages' budgets on them.
     random_state:
         Seed or ``numpy.random.Generator`` for the choice of samples.
 
@@ -175,19 +182,15 @@ class HeadGeometry:
         min_outlier_px: float = 2.0,
         trim_rounds: int = 2,
         max_nfev: int = 40,
+        max_first_stage_error: float = 0.2,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
-        for name, value, minimum in (("max_samples", max_samples, 50), ("trim_rounds", trim_rounds, 0), ("max_nfev", max_nfev, 1)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-        for name, number in (("outlier_factor", outlier_factor), ("min_outlier_px", min_outlier_px)):
-            if not (isinstance(number, (int, float)) and math.isfinite(number) and number > 0):
-                raise ValueError(f"{name} must be a positive number, got {number!r}")
-        self.max_samples = int(max_samples)
-        self.outlier_factor = float(outlier_factor)
-        self.min_outlier_px = float(min_outlier_px)
-        self.trim_rounds = int(trim_rounds)
-        self.max_nfev = int(max_nfev)
+        self.max_samples = integer("max_samples", max_samples, 50, floats=False)
+        self.outlier_factor = positive_number("outlier_factor", outlier_factor)
+        self.min_outlier_px = positive_number("min_outlier_px", min_outlier_px, unit="px")
+        self.trim_rounds = integer("trim_rounds", trim_rounds, 0, floats=False)
+        self.max_nfev = integer("max_nfev", max_nfev, 1, floats=False)
+        self.max_first_stage_error = positive_number("max_first_stage_error", max_first_stage_error)
         self.random_state = random_state
 
     # --- parameters -----------------------------------------------------------------------------
@@ -392,6 +395,8 @@ class HeadGeometry:
                 if np.array_equal(keep, inliers) or keep.sum() < 50:
                     break
                 inliers = keep
+            if stage == 0:
+                self._check_first_stage(float(np.median(error[inliers])), p[_INDEX["left_fx"]])
         self._check_result(p, focal, inliers)
         self.params_ = p
         # no stereo match spans more than the image: a disparity of its whole width (as the data show it) bounds rho
@@ -448,6 +453,15 @@ class HeadGeometry:
         counts["nfev"] += int(result.nfev)
         messages.append(str(result.message))
         return out, bool(result.success)
+
+    def _check_first_stage(self, median_px: float, focal: float) -> None:
+        """``ValueError`` when the first stage left a median error beyond ``max_first_stage_error`` focal lengths."""
+        if not median_px <= self.max_first_stage_error * abs(focal):
+            raise ValueError(
+                f"no head geometry explains the motion vectors: the first stage's fit leaves a median error of {median_px:.1f} px, "
+                f"{median_px / abs(focal):.0%} of its focal length {abs(focal):.1f} px (a head leaves a few percent; max_first_stage_error "
+                f"{self.max_first_stage_error:g})"
+            )
 
     def _check_result(self, p: FloatArray, focal: float, inliers: npt.NDArray[np.bool_]) -> None:
         """Refuse a fit that cannot describe a head (``ValueError`` saying why): non-finite parameters, a focal length
