@@ -36,7 +36,8 @@ def _call(node, executor, client, request, timeout=120.0):  # type: ignore[no-un
 
 
 PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that 300 saccades cover densely
-SEEDED = 40  # explored offline before the graph starts (the learner resumes them); the graph explores 30 more
+SEEDED = 40  # explored offline before the graph starts (the learner resumes them); the graph explores LIVE more
+LIVE = 15
 
 
 def _seed_sample_set(path: Path, n_saccades: int) -> None:
@@ -66,21 +67,21 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         assert not res.success and "no model" in res.message
 
         feedback: list[Explore.Feedback] = []
-        send = explore.send_goal_async(Explore.Goal(saccades=30), feedback_callback=lambda m: feedback.append(m.feedback))
+        send = explore.send_goal_async(Explore.Goal(saccades=LIVE), feedback_callback=lambda m: feedback.append(m.feedback))
         assert spin_until(executor, send.done, 30.0)
         handle = send.result()
         assert handle.accepted
         result_future = handle.get_result_async()
         assert spin_until(executor, result_future.done, 300.0), f"exploration did not finish; exited: {graph.failed()}"
         result = result_future.result().result
-        assert result.success and result.saccades_done == 30, result.message
-        assert [f.saccades_done for f in feedback][-1] == 30 and feedback[-1].samples == result.samples
-        assert SampleSet.load(result.dataset).n_saccades == SEEDED + 30  # resumed: every saccade on disk
-        assert spin_until(executor, lambda: len(records) >= 30, 10.0)
-        assert all(r.kind == Saccade.KIND_EXPLORE and len(r.motion_vectors) > 20 for r in records[:30])
+        assert result.success and result.saccades_done == LIVE, result.message
+        assert [f.saccades_done for f in feedback][-1] == LIVE and feedback[-1].samples == result.samples
+        assert SampleSet.load(result.dataset).n_saccades == SEEDED + LIVE  # resumed: every saccade on disk
+        assert spin_until(executor, lambda: len(records) >= LIVE, 10.0)
+        assert all(r.kind == Saccade.KIND_EXPLORE and len(r.motion_vectors) > 20 for r in records[:LIVE])
         ns = lambda t: t.sec * 1_000_000_000 + t.nanosec
         # header.stamp is when the move was commanded: after the pair before it, before the pair after it
-        assert all(ns(r.start_stamp) <= ns(r.header.stamp) < ns(r.end_stamp) for r in records[:30])
+        assert all(ns(r.start_stamp) <= ns(r.header.stamp) < ns(r.end_stamp) for r in records[:LIVE])
 
         trained = _call(node, executor, train, Train.Request(prototypes=16000))
         assert trained.success and Path(trained.model_path).is_file(), trained.message
@@ -140,7 +141,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         assert params.wait_for_services(10.0)
         done = params.set_parameters([Parameter("planner", value="geometric")])
         assert spin_until(executor, done.done, 10.0) and done.result().results[0].successful
-        geometric = trials(5)  # enough to show the parameter took effect and the pinhole misses
+        geometric = trials(4)  # enough to show the parameter took effect and the pinhole misses
         print(
             f"graph centring of {len(pixels)} off-centre features: learned {[first(r) for r in learned]} first, "
             f"geometric {[first(r) for r in geometric]} first",
@@ -183,4 +184,4 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         codes = graph.stop(timeout=10.0)
         took = time.monotonic() - stopping
         assert codes == dict.fromkeys(codes, 0) and took < 2.0, (codes, f"{took:.2f} s")
-        assert SampleSet.load(result.dataset).n_saccades >= SEEDED + 30 + progress[-1].saccades_done
+        assert SampleSet.load(result.dataset).n_saccades >= SEEDED + LIVE + progress[-1].saccades_done

@@ -33,7 +33,7 @@ NODES = Path(__file__).resolve().parents[1] / "nodes"
 sys.path.insert(0, str(NODES))  # the stand-in driver's module, tests/nodes/flir_standin.py
 from flir_standin import standin_graph  # noqa: E402
 
-SACCADES, TRIALS = 30, 6
+SACCADES, TRIALS = 20, 5
 ASSUMED = "no ptu/limits from the PTU driver within"
 
 

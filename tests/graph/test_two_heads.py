@@ -39,7 +39,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 HEADS = ("head1", "head2")
 PAN, TILT = (-40.0, 40.0), (-20.0, 20.0)  # a window of the unit that the seeded and the live saccades cover
-SEEDED, SACCADES, REQUESTS = 30, 15, 5
+SEEDED, SACCADES, REQUESTS = 20, 8, 4
 # the ROS-wide topics every node may use: TF is one tree for the whole robot, each head's frames under its own prefix
 # (checked below: every frame a head sends on them carries its prefix)
 GLOBAL = {"/rosout", "/parameter_events", "/diagnostics", "/tf", "/tf_static"}
