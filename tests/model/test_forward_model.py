@@ -12,6 +12,7 @@ from motion_model import synthetic_samples
 
 from saccade_model import model_selection
 from saccade_model.forward_model import FORMAT_VERSION, ForwardModel, ModelFileError, NotFittedError
+from saccade_model.head_geometry import HeadGeometry
 
 
 def _inputs(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -303,8 +304,9 @@ def test_a_geometry_refit_that_goes_astray_is_not_kept(motion: dict[str, np.ndar
     fits: list[object] = []
     real = model_selection.fit_geometry
 
-    def second_goes_astray(self: ForwardModel, a: np.ndarray, u: np.ndarray) -> object:
-        geometry = real(self, a, u)
+    def second_goes_astray(self: ForwardModel, a: np.ndarray, u: np.ndarray, start: HeadGeometry | None = None) -> object:
+        assert start is (fits[0] if fits else None)  # the refit starts from the validated geometry
+        geometry = real(self, a, u, start)
         fits.append(geometry)
         if len(fits) == 2:
             geometry.params_ = geometry.params_.copy()

@@ -66,6 +66,18 @@ def test_vectors_no_head_explains_stop_the_fit_after_its_first_stage(rig: str) -
         HeadGeometry(max_first_stage_error=-0.1)
 
 
+def test_a_fit_started_from_a_fitted_geometry_runs_the_last_stage_only_and_lands_where_the_full_fit_does() -> None:
+    a, u = truth_vectors("bumblebee_ptu_d46", "lab_near", 60, noise_px=0.3, seed=8)
+    part = HeadGeometry(max_samples=2000, random_state=0).fit(a[: a.shape[0] // 2], u[: u.shape[0] // 2])
+    full = HeadGeometry(max_samples=2000, random_state=0).fit(a, u)
+    started = HeadGeometry(max_samples=2000, random_state=0).fit(a, u, start=part)
+    assert started.fit_result_.success and started.fit_result_.nit <= started.trim_rounds + 1 < full.fit_result_.nit
+    assert started.fit_result_.nfev < full.fit_result_.nfev and (started.pan_sign_, started.tilt_sign_) == (part.pan_sign_, part.tilt_sign_)
+    assert np.sqrt(np.mean((started.predict(a) - full.predict(a)) ** 2)) < 0.05  # px: the same minimum
+    with pytest.raises(ValueError, match="start must be a fitted HeadGeometry"):
+        HeadGeometry().fit(a, u, start=HeadGeometry())
+
+
 def test_false_matches_do_not_pull_the_fit_and_are_flagged() -> None:
     a, u = truth_vectors("bumblebee_ptu_d46", "lab", 100, noise_px=0.2, seed=4)
     rng = np.random.default_rng(5)

@@ -175,6 +175,10 @@ class HeadGeometry:
     exceed), ``fit_result_``.
     """
 
+    params_: FloatArray
+    pan_sign_: float
+    tilt_sign_: float
+
     def __init__(
         self,
         max_samples: int = 4000,
@@ -342,7 +346,7 @@ class HeadGeometry:
         p[_INDEX["baseline_azimuth"]] = 0.0 if disparity >= 0 else math.pi  # right camera to the right (+x)
         return p
 
-    def fit(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike) -> HeadGeometry:
+    def fit(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, *, start: HeadGeometry | None = None) -> HeadGeometry:
         """Fit the parameters to motion vectors ``inputs (N, 8)`` -> ``outputs (N, 4)`` (see the module docstring).
 
         Stages (``_STAGES``): (1) rotations and focal lengths, every feature at infinity, an ideal
@@ -352,6 +356,9 @@ class HeadGeometry:
         instead of 0.21). Each stage is a Levenberg-Marquardt fit repeated after trimming the
         vectors whose error exceeds ``outlier_factor`` robust standard deviations (false matches,
         features on moving or occluding edges), so they do not pull the fit.
+
+        ``start``, a fitted geometry of the same head (e.g. fitted on part of these vectors), is the
+        start instead: its parameters and axis signs, and only the last stage runs.
         """
 
         a = np.asarray(inputs, dtype=np.float64)
@@ -366,7 +373,13 @@ class HeadGeometry:
         if a.shape[0] > self.max_samples:
             pick = np.sort(rng.choice(a.shape[0], self.max_samples, replace=False))
             a, u = a[pick], u[pick]
-        p = self._initial(a, u)
+        if start is None:
+            p, stages = self._initial(a, u), _STAGES
+        else:
+            if not hasattr(start, "params_"):
+                raise ValueError("start must be a fitted HeadGeometry")
+            p, stages = np.array(start.params_, dtype=np.float64), _STAGES[-1:]
+            self.pan_sign_, self.tilt_sign_ = start.pan_sign_, start.tilt_sign_
         # the distortion polynomial is trusted out to the largest radius the data reach, with a margin
         focal = p[_INDEX["left_fx"]]
         r2 = (
@@ -379,7 +392,7 @@ class HeadGeometry:
         messages: list[str] = []
         inliers = np.ones(a.shape[0], dtype=bool)
         success = False
-        for stage, (free_index, parallax) in enumerate(_STAGES):
+        for stage, (free_index, parallax) in enumerate(stages, start=len(_STAGES) - len(stages)):
             mask = np.zeros(_N, dtype=bool)
             mask[free_index] = True
             for round_ in range(self.trim_rounds + 1):

@@ -48,9 +48,9 @@ def _saccade_groups(inputs: FloatArray) -> npt.NDArray[np.int64]:
     return np.asarray(groups, dtype=np.int64).reshape(-1)
 
 
-def fit_geometry(model: ForwardModel, a: FloatArray, u: FloatArray) -> HeadGeometry:
-    """The head geometry fitted to ``(a, u)`` with the model's seed."""
-    return HeadGeometry(random_state=derived_seed(model.random_state, 1)).fit(a, u)
+def fit_geometry(model: ForwardModel, a: FloatArray, u: FloatArray, start: HeadGeometry | None = None) -> HeadGeometry:
+    """The head geometry fitted to ``(a, u)`` with the model's seed (from ``start``, a fitted geometry, if given)."""
+    return HeadGeometry(random_state=derived_seed(model.random_state, 1)).fit(a, u, start=start)
 
 
 def candidates(geometry: str, local_model: str) -> list[Candidate]:
@@ -102,11 +102,12 @@ def select(
 
 
 def refit_geometry(model: ForwardModel, a: FloatArray, u: FloatArray, validated: HeadGeometry | None, problems: list[str]) -> HeadGeometry | None:
-    """The chosen geometry fitted on all of ``(a, u)``; ``validated`` (the one fitted on the training part, if any)
-    where the refit fails or predicts the data 1.5 times worse. Appends what went wrong to ``problems``."""
+    """The chosen geometry fitted on all of ``(a, u)``, starting from ``validated`` (the one fitted on the training part,
+    if any: only the fit's last stage runs again); ``validated`` where the refit fails or predicts the data 1.5 times
+    worse. Appends what went wrong to ``problems``."""
     geometry = None
     try:
-        geometry = fit_geometry(model, a, u)
+        geometry = fit_geometry(model, a, u, start=validated)
     except ValueError as error:
         if model.geometry == "fit" and validated is None:
             raise ValueError(f"cannot fit the head geometry: {error}") from error
