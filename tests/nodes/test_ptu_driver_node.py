@@ -182,3 +182,30 @@ def test_reject_mode_and_run_time_parameter_checks(tmp_path: Path, ros_domain_id
         after = time.monotonic()
         g.until(lambda: len(g.joints.since(after)) >= 2, 5.0, "joint_states after the reset")
         assert g.position() == pytest.approx((0.0, 0.0), abs=STEP_RAD)
+
+
+def test_a_resting_unit_is_sampled_at_the_rest_rate_and_a_command_is_taken_at_once(tmp_path: Path, ros_domain_id: int) -> None:
+    """``rest_rate_hz`` 1: joint_states at 20 Hz while the unit moves and for a second after, then at 1 Hz; a command
+    sent at rest is acted on at once (the unit moves within a fraction of the rest period), and rest_rate_hz 0 brings
+    the full rate back at rest."""
+    link = tmp_path / "ptu"
+    args = [*DRIVER, "-p", f"port:={link}", "-p", "publish_rate_hz:=20.0", "-p", "rest_rate_hz:=1.0"]
+    with emulator(link, ros_domain_id), node_process(args, ros_domain_id), client_node("rest_test", ros_domain_id) as (node, executor):
+        g = Graph(node, executor)
+        moved = g.move(0.1, 0.05)  # from rest; its samples come at the full rate
+        gaps = [b - a for (a, _), (b, _) in zip(g.joints.items[-len(moved) :], g.joints.items[-len(moved) + 1 :])]
+        assert len(moved) >= 5 and sorted(gaps)[len(gaps) // 2] < 0.1, gaps
+        stopped = time.monotonic()
+        g.until(lambda: time.monotonic() > stopped + 4.5, 6.0, "a rest")
+        resting = [t for t, _ in g.joints.items if t > stopped + 1.5]  # the full rate's second after the stop is over
+        assert 2 <= len(resting) <= 4, resting  # 1 Hz over 3 s
+        sent = time.monotonic()
+        g.cmd.publish(joint_state_command(-0.1, 0.0))
+        g.until(lambda: any(m.data for m in g.moving.since(sent)), 5.0, "ptu/moving true")
+        woke = next(t for t, m in g.moving.items if t >= sent and m.data) - sent
+        assert woke < 0.5, f"the command was taken {woke:.2f} s after it was sent"
+        g.until(lambda: g.moving.last is not None and not g.moving.last.data, 10.0, "ptu/moving false again")
+        assert set_parameters(node, executor, "ptu_driver", rest_rate_hz=0.0)[0].successful
+        again = time.monotonic()
+        g.until(lambda: time.monotonic() > again + 3.0, 4.0, "a rest at the full rate")
+        assert len([t for t, _ in g.joints.items if t > again + 1.5]) >= 20

@@ -9,6 +9,7 @@
     reset_timeout_s: 30.0
     joint_names: [ptu_pan, ptu_tilt]
     publish_rate_hz: 10.0           # joint_states; each sample is one position query (PP TP)
+    rest_rate_hz: 2.0               # joint_states once the unit has rested 1 s (a command wakes it at once); 0: publish_rate_hz always
     default_speed_deg_s: 30.0       # set at every (re)connection; 0 keeps the unit's speed
     limits_mode: clamp              # clamp | reject out-of-limit targets and speeds
     invert_pan: false

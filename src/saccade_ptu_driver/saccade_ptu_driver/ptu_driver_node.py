@@ -2,8 +2,8 @@
 
 Publishes ``joint_states`` (sensor_msgs/JointState, radians, velocity from measured positions;
 stamped when the position was measured: the middle of the query's exchange) at
-``publish_rate_hz``, ``ptu/moving`` (std_msgs/Bool, latched: transient local; ``False`` = motion
-done) whenever it changes, ``ptu/arrived`` (std_msgs/Header, latched: stamped when the latest move
+``publish_rate_hz`` (``rest_rate_hz``, if set, once the unit has rested for a second), ``ptu/moving``
+(std_msgs/Bool, latched: transient local; ``False`` = motion done) whenever it changes, ``ptu/arrived`` (std_msgs/Header, latched: stamped when the latest move
 ended, sent when it is found done: the end the unit's motion profile predicts when the sample after
 it finds every axis at its target, else that sample's time) and ``/diagnostics`` (connection, error
 counters, limits; ERROR while disconnected, WARN while exchanges fail and for ``error_warn_s`` after
@@ -54,6 +54,7 @@ from .supervisor import LimitMode, PtuSupervisor, SupervisorSnapshot
 __all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "PtuDriverNode", "main"]
 
 _COMMAND_DEPTH = 10  # ptu/cmd messages queued between callbacks (see where it is used)
+_REST_AFTER_S = 1.0  # the unit counts as resting (rest_rate_hz) this long after it was last seen moving
 NODE_NAME = "ptu_driver"
 
 
@@ -73,6 +74,18 @@ PARAMETERS: ParameterTable = (
     ("reset_timeout_s", 30.0, floats("longest wait for a reset (R) to finish, s", 1.0, 120.0)),
     ("joint_names", ["ptu_pan", "ptu_tilt"], text("names of the pan and tilt joints in joint_states and ptu/cmd")),
     ("publish_rate_hz", 10.0, floats("rate of joint_states (each sample is one position query)", 0.5, 50.0, read_only=False)),
+    (
+        "rest_rate_hz",
+        0.0,
+        floats(
+            "rate of joint_states once the unit has rested for 1 s (a command wakes the driver at once); 0: publish_rate_hz "
+            "always. Lower, it saves every joint_states subscriber's CPU on a resting head; a TF lookup at a newer stamp "
+            "waits up to one rest period",
+            0.0,
+            50.0,
+            read_only=False,
+        ),
+    ),
     ("default_speed_deg_s", 30.0, floats("speed set at every connection, deg/s (0: keep the unit's); must lie within the unit's bounds", 0.0, 1000.0)),
     (
         "limits_mode",
@@ -101,7 +114,7 @@ ENDPOINTS: EndpointTable = (
         "joint_states",
         "sensor_msgs/msg/JointState",
         RELIABLE.format(depth=10),
-        "pan and tilt, rad (REP 103), velocity from measured positions; stamped when measured; at publish_rate_hz",
+        "pan and tilt, rad (REP 103), velocity from measured positions; stamped when measured; at publish_rate_hz (rest_rate_hz at rest, if set)",
     ),
     publishes("ptu/moving", "std_msgs/msg/Bool", LATCHED, "whether the unit moves (false: motion done), on each change"),
     publishes("ptu/arrived", "std_msgs/msg/Header", LATCHED, "stamped when the latest move ended"),
@@ -119,6 +132,11 @@ ENDPOINTS: EndpointTable = (
     service("ptu/reset", "std_srvs/srv/Trigger", "reset (recalibrate) the unit"),
 )
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
+
+
+def _rest_period(rate_hz: float) -> float | None:
+    """The period of ``rest_rate_hz`` (None for 0: no rest rate)."""
+    return 1.0 / rate_hz if rate_hz > 0 else None
 
 
 def _limits_mode(value: object) -> LimitMode:
@@ -165,6 +183,8 @@ class PtuDriverNode(Node):
             report=self._report,
         )
         self._period = 1.0 / float(get("publish_rate_hz"))  # type: ignore[arg-type]
+        self._rest_period = _rest_period(float(get("rest_rate_hz")))  # type: ignore[arg-type]
+        self._active_until = -math.inf  # time.monotonic() until which the unit counts as active (moving, or just stopped)
         self._diag_period = float(get("diagnostics_period_s"))  # type: ignore[arg-type]
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
 
@@ -211,6 +231,9 @@ class PtuDriverNode(Node):
                 self.supervisor.mode = _limits_mode(p.value)
             elif p.name == "publish_rate_hz":
                 self._period = 1.0 / float(p.value)
+            elif p.name == "rest_rate_hz":
+                self._rest_period = _rest_period(float(p.value))
+                self.supervisor.wake.set()  # the new rate from now, not after the old period
             elif p.name == "reconnect_interval_s":
                 self.supervisor.reconnect_interval = float(p.value)
             elif p.name == "diagnostics_period_s":
@@ -260,8 +283,18 @@ class PtuDriverNode(Node):
                 raise
             if started >= next_diagnostics:
                 next_diagnostics = started + self._diag_period
-            self.supervisor.wake.wait(max(self.supervisor.next_due(started, self._period) - time.monotonic(), 0.0))
+            period = self._loop_period(snapshot, started)
+            self.supervisor.wake.wait(max(self.supervisor.next_due(started, period) - time.monotonic(), 0.0))
             self.supervisor.wake.clear()
+
+    def _loop_period(self, snapshot: SupervisorSnapshot, now: float) -> float:
+        """The I/O loop's period: ``publish_rate_hz``'s while the unit moves, is not connected or stopped less than
+        ``_REST_AFTER_S`` ago; ``rest_rate_hz``'s (if set and slower) after that."""
+        if not snapshot.connected or snapshot.state is None or snapshot.state.moving:
+            self._active_until = now + _REST_AFTER_S
+        if self._rest_period is None or now < self._active_until:
+            return self._period
+        return max(self._period, self._rest_period)
 
     def _publish(self, snapshot: SupervisorSnapshot, *, diagnostics: bool) -> None:
         if snapshot.connected and snapshot.limits is not None and snapshot.limits is not self._published_limits:

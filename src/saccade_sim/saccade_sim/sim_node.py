@@ -211,6 +211,9 @@ class SimNode(Node):
         if not self.world.is_clean:
             self._start_world(latched)
         self._timer = self.create_timer(1.0 / float(get("rate_hz")), self._tick)  # type: ignore[arg-type]
+        self._ticking = self._stream or self._truth_pub is not None  # else a frame period has nothing to publish
+        if not self._ticking:
+            self._timer.cancel()
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
         print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
         self.get_logger().info(
@@ -239,7 +242,8 @@ class SimNode(Node):
         for p in parameters:
             if p.name == "rate_hz":
                 self._timer.timer_period_ns = int(1e9 / float(p.value))
-                self._timer.reset()
+                if self._ticking:
+                    self._timer.reset()
             elif p.name == "render_unsubscribed":
                 self._render_unsubscribed = bool(p.value)
                 for camera in self._cameras:
