@@ -15,7 +15,7 @@ import yaml
 from bagutil import IMAGE, JOINTS, SAMPLE_BAG, encoder, image_msg, joint_msg
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -232,3 +232,23 @@ def test_play_passes_over_a_damaged_chunk_in_the_middle(tmp_path: pathlib.Path, 
     assert 40 <= len(got) < 60 and got == sorted(got) and got[0] == 0 and got[-1] == 59, got  # before and after the damage
     missing = sorted(set(range(60)) - set(got))
     assert missing == list(range(missing[0], missing[-1] + 1)), missing  # one stretch, where the damage is
+
+
+def test_a_topic_that_has_only_a_subscriber_is_recorded_once_its_publisher_comes_with_the_publishers_qos(tmp_path: pathlib.Path, ros_domain_id: int) -> None:
+    """The recorder sees a topic someone subscribes to before anyone publishes it: it waits for the publisher, then
+    subscribes with that publisher's QoS (latched here), so the latched message is recorded with its durability."""
+    bag = tmp_path / "late.mcap"
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    with client_node("late_publisher", ros_domain_id) as (node, executor):
+        node.create_subscription(String, "/late", lambda _m: None, latched)  # the topic exists, with no publisher
+        with node_process([*RECORD, "-o", str(bag), "/late"], ros_domain_id) as recorder:
+            spin_until(executor, lambda: False, 3.0)  # discovery periods with the subscriber alone
+            pub = node.create_publisher(String, "/late", latched)
+            pub.publish(String(data="set before the recorder subscribed"))
+            assert spin_until(executor, lambda: node.count_subscribers("/late") >= 2, 20.0), "the recorder did not subscribe"
+            spin_until(executor, lambda: False, 1.0)
+            output = finish(recorder)
+    assert recorder.returncode == 0, output
+    topic = BagReader(bag).topics["/late"]
+    qos = yaml.safe_load(topic.offered_qos_profiles)
+    assert topic.message_count == 1 and [q["durability"] for q in qos] == ["transient_local"], (topic.message_count, qos)

@@ -62,6 +62,8 @@ def test_params_file_and_overrides_take_effect(tmp_path: Path, ros_domain_id: in
         f"port:={link}",
         "-p",
         "publish_rate_hz:=20.0",
+        "-p",
+        "rest_rate_hz:=0.0",  # the rate at rest too
     ]
     unit = PtuEmulator(EmulatorConfig(baudrate=None), link_path=link)
     unit.start()

@@ -153,6 +153,8 @@ class RecorderNode(Node):
             self._skipped.add(topic)
             return
         publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:  # a topic only subscribed to (so far, or as far as discovery has got): asked again next time
+            return
         profiles = [p.qos_profile for p in publishers]
         try:
             self.writer.add_topic(
