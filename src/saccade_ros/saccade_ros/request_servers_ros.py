@@ -15,11 +15,19 @@ surely run out: :func:`~saccade_ros.node.lease_duration_s` plus :data:`LEASE_MAR
 process started (a predecessor died before it did), 5.5 s with our profile; a node whose start-up
 takes longer than that offers them at once. A request a client sends *before* that, to the ghost, is
 still lost: clients must time out and send again (:mod:`saccade_ros.requests_ros`).
+
+Only a predecessor that died without a goodbye leaves ghosts (one that exits cleanly tells every peer
+that it is gone). So each node leaves a presence file (:func:`presence_path`: per DDS domain and fully
+qualified node name, under the temporary directory) while it runs and removes it when its process
+exits normally; a node that finds no such file at its start had no crashed predecessor on this host
+and offers its servers at once. A file left behind (SIGKILL, a power cut) means the wait above.
 """
 
 from __future__ import annotations
 
+import atexit
 import os
+import tempfile
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -28,7 +36,7 @@ from rclpy.node import Node
 
 from saccade_ros.node import lease_duration_s
 
-__all__ = ["LEASE_MARGIN_S", "RequestServers", "process_age_s"]
+__all__ = ["LEASE_MARGIN_S", "RequestServers", "presence_path", "process_age_s"]
 
 LEASE_MARGIN_S = 1.5
 """Added to the lease: a peer checks its leases on a timer, late on a busy machine (ghosts measured gone 3.3-4.0 s after
@@ -45,9 +53,40 @@ def process_age_s() -> float:
         return 0.0
 
 
+def presence_path(fully_qualified_name: str, domain_id: str | None = None) -> Path:
+    """The presence file of the node ``fully_qualified_name`` (e.g. ``/head1/controller``) in DDS domain ``domain_id``
+    (default: ``ROS_DOMAIN_ID``, 0 when unset) on this host."""
+    domain = (os.environ.get("ROS_DOMAIN_ID", "") if domain_id is None else domain_id) or "0"
+    name = fully_qualified_name.strip("/").replace("/", "~")
+    return Path(tempfile.gettempdir()) / "saccade_servers" / f"domain{domain}~{name}.pid"
+
+
+def _arrive(path: Path) -> bool:
+    """Leave this process' presence file at ``path``; whether a predecessor's was there (it did not exit cleanly, or
+    it still runs). A file that cannot be written or read counts as a predecessor's (the safe side)."""
+    try:
+        found = path.exists()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(f"{os.getpid()}\n")
+    except OSError:
+        return True
+    atexit.register(_leave, path, os.getpid())
+    return found
+
+
+def _leave(path: Path, pid: int) -> None:
+    """Remove the presence file at process exit, if it is still this process' (a same-named successor's stays)."""
+    try:
+        if path.read_text().strip() == str(pid):
+            path.unlink()
+    except OSError:
+        pass  # gone already, or not ours to remove
+
+
 class RequestServers:
     """Creates ``makers`` (name -> a function creating that service or action server on ``node``) when it is safe:
-    at once when this process started one lease (plus :data:`LEASE_MARGIN_S`) ago, else from a timer then.
+    at once when no predecessor of the node died without a goodbye (module docstring) or this process started one
+    lease (plus :data:`LEASE_MARGIN_S`) ago, else from a timer then.
 
     ``on_ready`` runs once they exist (the node's "ready" line). :attr:`servers` holds what the makers returned.
     """
@@ -57,12 +96,15 @@ class RequestServers:
     ) -> None:
         self.node, self._makers, self._on_ready = node, dict(makers), on_ready
         self.servers: dict[str, object] = {}
+        self.presence = presence_path(node.get_fully_qualified_name())
+        crashed = _arrive(self.presence)
         wait = (lease_duration_s() if lease_s is None else lease_s) + LEASE_MARGIN_S - process_age_s()
-        if wait <= 0:
+        if not crashed or wait <= 0:
             self._create()
             return
         node.get_logger().info(
-            f"offering {', '.join(self._makers)} in {wait:.1f} s, when the DDS lease of a predecessor (after a crash) has surely run out on every client"
+            f"offering {', '.join(self._makers)} in {wait:.1f} s, when the DDS lease of a predecessor that did not exit cleanly "
+            f"({self.presence} was left behind) has surely run out on every client"
         )
         self._timer = node.create_timer(wait, self._create)
 
