@@ -88,8 +88,29 @@ def test_the_compiled_search_is_cached_with_the_models_code_in_its_key() -> None
     sig = (object,)
     keys = {_grid_rules._centring_search(d)._cache._index_key(sig, codegen) for d in (both, "another model")}
     assert len(keys) == 2
-    keys = {fast_predict._compiled_predict(d)[1]._cache._index_key(sig, codegen) for d in (both, "another geometry")}
+    keys = {fast_predict._compiled_predict_into(d)._cache._index_key(sig, codegen) for d in (both, "another geometry")}
     assert len(keys) == 2
+
+
+KEYS = """
+import hashlib
+from numba.core.registry import cpu_target
+from saccade_controller import _grid_rules
+from saccade_model import fast_predict
+codegen = cpu_target.target_context.codegen()
+for compiled in (fast_predict._predict, fast_predict.predict_into, _grid_rules.centring_search):
+    print(hashlib.sha256(repr(compiled._cache._index_key((object,), codegen)).encode()).hexdigest())
+"""
+
+
+def test_the_compiled_codes_cache_keys_are_the_same_in_every_process() -> None:
+    """A cache key that holds something of one process only (a compiled function in a closure pickles with its
+    per-process id) misses the cache at every start: the controller compiled ``predict_into`` again at each model
+    load (2-3 s) and its cache grew by an entry each time. Two processes must key the cache alike."""
+    import subprocess
+
+    keys = [subprocess.run([sys.executable, "-c", KEYS], capture_output=True, text=True, check=True, timeout=120).stdout.split() for _ in range(2)]
+    assert len(keys[0]) == 3 and keys[0] == keys[1], keys
 
 
 def test_per_point_reference_and_the_controllers_coarse_to_fine_agree_too(model: ForwardModel) -> None:

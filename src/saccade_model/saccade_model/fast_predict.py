@@ -424,10 +424,10 @@ Kernel = tuple[FloatArray, _Index, FloatArray, FloatArray, FloatArray, FloatArra
 """A feature's compiled forward model (:attr:`FeaturePredictor.kernel`), for :func:`predict_into`."""
 
 
-def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callable[..., None]]:
-    """``_predict`` and :func:`predict_into`, compiled with the head geometry kernel's code in their cache key: numba's
-    cache checks a cached function's own file only, and these compile :func:`geometry_kernel.geometry_add` into
-    themselves (the digest is a closure variable: part of numba's cache key)."""
+def _compiled_predict(geometry_digest: str) -> Callable[..., None]:
+    """``_predict``, compiled with the head geometry kernel's code in its cache key: numba's cache checks a cached
+    function's own file only, and this compiles :func:`geometry_kernel.geometry_add` into itself (the digest is a
+    closure variable: part of numba's cache key)."""
 
     @njit(cache=True)
     def _predict(
@@ -469,6 +469,14 @@ def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callab
             if geometry.shape[0] > 0:
                 geometry_add(geometry, states[i, 0], states[i, 1], out[i])
 
+    return _predict
+
+
+def _compiled_predict_into(geometry_digest: str) -> Callable[..., None]:
+    """:func:`predict_into`, compiled with the geometry kernel's code in its cache key (as ``_predict``). It calls the
+    module's ``_predict`` as a global, which numba takes as a constant: a closure variable holding a compiled function
+    would key the cache with that function's per-process identity, a cache miss and a new entry at every start."""
+
     @njit(cache=True)
     def predict_into(states: FloatArray, kernel: Kernel, out: FloatArray) -> None:  # pragma: no cover - compiled
         """:meth:`FeaturePredictor.predict` from compiled code: ``states (M, 2)`` degrees into ``out (M, 4)`` px."""
@@ -477,14 +485,15 @@ def _compiled_predict(geometry_digest: str) -> tuple[Callable[..., None], Callab
         settings, index_, base, free_xy, prototypes, outputs, geometry, seed = kernel
         _predict(states, settings, index_, base, free_xy, prototypes, outputs, geometry, seed, out)
 
-    return _predict, predict_into
+    return predict_into
 
 
 def _digest(*modules: ModuleType) -> str:
     return hashlib.sha256(b"".join(Path(str(m.__file__)).read_bytes() for m in modules)).hexdigest()
 
 
-_predict, predict_into = _compiled_predict(_digest(geometry_kernel))
+_predict = _compiled_predict(_digest(geometry_kernel))
+predict_into = _compiled_predict_into(_digest(geometry_kernel))
 SOURCES_DIGEST = _digest(sys.modules[__name__], geometry_kernel)
 """The digest of this module's and the geometry kernel's code: the cache key of compiled code that compiles
 :func:`predict_into` into itself (the centring search)."""
