@@ -128,7 +128,9 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
             exploring = lambda: all(len(r) >= 2 for r in records.values())
             assert spin_until(executor, exploring, 120.0), f"the heads did not start exploring; exited: {[g.failed() for g in graphs.values()]}"
             # each namespace's sim and driver met on its own link, and no head used the root namespace's
-            assert sorted(p.name for p in links.iterdir()) == ["saccade_ptu-head1", "saccade_ptu-head2"]
+            assert sorted(p.name for p in links.iterdir() if p.name.startswith("saccade_ptu")) == ["saccade_ptu-head1", "saccade_ptu-head2"]
+            presence = sorted(p.name for p in (links / "saccade_servers").iterdir())  # one per node with request servers
+            assert presence == sorted(f"domain{ros_domain_id}~{h}~{n}.pid" for h in HEADS for n in ("controller", "learner", "ptu_driver")), presence
             crossings = [c for head in HEADS for c in _crossings(node, f"/{head}")]
             assert crossings == [], crossings
             topics = {head: {t[len(head) + 1 :] for t, _ in node.get_topic_names_and_types() if t.startswith(f"/{head}/")} for head in HEADS}
@@ -187,7 +189,8 @@ def test_two_heads_in_one_graph_explore_train_and_centre_and_nothing_crosses(tmp
     # the recorder's default topics resolved in its namespace: /head1 only, the latched driver topics included
     recorded = set(BagReader(tmp_path / "head1" / "head1.mcap").topics)
     assert recorded and all(t.startswith("/head1/") for t in recorded) and "/head1/ptu/limits" in recorded, recorded
-    # each head's files in its own work directory, nothing else there, and no pty link left behind
+    # each head's files in its own work directory, nothing else there
     assert sorted(p.name for p in (tmp_path / "head1").iterdir()) == ["explore.samples", "forward.model", "head1.mcap"]
     assert sorted(p.name for p in (tmp_path / "head2").iterdir()) == ["explore.samples", "forward.model"]
-    assert list(links.iterdir()) == []
+    # no pty link left behind, and every node took its presence file with it when it stopped
+    assert [p.name for p in links.iterdir()] == ["saccade_servers"] and list((links / "saccade_servers").iterdir()) == []
