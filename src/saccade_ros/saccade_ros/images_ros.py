@@ -30,7 +30,7 @@ __all__ = [
 IMAGE_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 IMAGE_RELIABILITY_HELP = (
     "QoS reliability of the image publishers: 'reliable' (default: serves best-effort sensor-data subscribers "
-    "too, and a reliable subscriber gets every pair) or 'best_effort' (fragmented 640x480 images from a "
+    "too, and a reliable subscriber gets every pair) or 'best_effort' (images larger than a UDP datagram, fragmented, from a "
     "best-effort writer were lost in a third of the pairs under load)"
 )
 
