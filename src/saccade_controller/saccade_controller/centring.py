@@ -46,7 +46,7 @@ from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget, random_target
 from saccade_controller.windows import features_after, kept_still
 from saccade_core.head import Head, HeadLimits, HeadState, StereoPair
-from saccade_core.validation import integer
+from saccade_core.validation import integer, positive_number
 from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
@@ -92,11 +92,8 @@ class CentringOptions:
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "success_deg"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number of degrees, got {value!r}")
-        if isinstance(self.max_saccades, bool) or not isinstance(self.max_saccades, int) or self.max_saccades < 1:
-            raise ValueError(f"max_saccades must be an integer >= 1, got {self.max_saccades!r}")
+            positive_number(name, getattr(self, name), unit="deg")
+        integer("max_saccades", self.max_saccades, 1, floats=False)
         integer("relooks", self.relooks, 0, floats=False)
 
 
