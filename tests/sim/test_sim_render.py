@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 from typing import Any
 
 import numpy as np
@@ -150,3 +151,17 @@ def test_a_head_at_rest_reuses_its_optical_image_and_gets_fresh_noise(rig: Rig, 
     moved = warm.render(0, 20.5, 3.0, seed=2, frame=1)  # another pose is drawn anew
     assert np.array_equal(moved, Renderer(rig, lab).render(0, 20.5, 3.0, seed=2, frame=1))
     assert not np.array_equal(warm.render(0, 20.5, 3.0, seed=2, frame=2), moved)  # noise of another frame
+
+
+def test_a_pose_prepared_ahead_renders_the_same_pair_and_a_render_during_the_drawing_waits_for_it(rig: Rig, lab: Scene) -> None:
+    """:meth:`Renderer.prepare` draws the pose's noiseless images ahead; the pair rendered there is a fresh renderer's."""
+    ahead = Renderer(rig, lab)
+    ahead.render_pair(0.0, 0.0, seed=5, frame=0)
+    drawing = threading.Thread(target=ahead.prepare, args=(14.0, -6.0))
+    drawing.start()
+    during = ahead.render_pair(14.0, -6.0, seed=5, frame=1)  # while the drawing ahead may still run
+    drawing.join()
+    after = ahead.render_pair(14.0, -6.0, seed=5, frame=2)
+    fresh = Renderer(rig, lab)
+    assert all(np.array_equal(a, b) for a, b in zip(during, fresh.render_pair(14.0, -6.0, seed=5, frame=1), strict=True))
+    assert all(np.array_equal(a, b) for a, b in zip(after, fresh.render_pair(14.0, -6.0, seed=5, frame=2), strict=True))

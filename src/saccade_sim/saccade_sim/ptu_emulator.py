@@ -75,7 +75,8 @@ class PtuEmulator:
     ``link_path``: a symlink created (or replaced) at :meth:`start` pointing at the pty, and
     removed at :meth:`stop`, so a driver can reopen "the same device" after a restart.
     ``clock``: monotonic seconds (injectable for tests of the motion; the serving thread waits in
-    real time).
+    real time). ``on_command``: called on the serving thread after the unit took up commands (keep it
+    short: the line waits for it).
     """
 
     def __init__(
@@ -84,8 +85,10 @@ class PtuEmulator:
         *,
         link_path: str | os.PathLike[str] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        on_command: Callable[[], None] | None = None,
     ) -> None:
         self.config = config or EmulatorConfig()
+        self._on_command = on_command
         self._link = Path(link_path) if link_path is not None else None
         self._clock = clock
         self._lock = threading.RLock()
@@ -301,9 +304,13 @@ class PtuEmulator:
                     self._arrive(data, time.monotonic())
                 text = self._arrived(time.monotonic())
                 now = self._clock()
+                taken = self.unit.commands_received
                 out = self.unit.receive(text, now) if text else self.unit.poll(now)
+                taken = self.unit.commands_received - taken
             for reply in out:
                 replies.put(reply.encode("latin-1"))
+            if taken and self._on_command is not None:
+                self._on_command()
 
 
 def _positive(text: str) -> float:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -142,6 +143,7 @@ class Renderer:
         # per camera: the noiseless (drawn, distorted, blurred) image of the last pose rendered, so a head at
         # rest (most of the time) costs only fresh sensor noise per frame; the result is the same either way
         self._still: dict[int, tuple[tuple[float, float, bool, bool], npt.NDArray[np.float32] | UInt8Image]] = {}
+        self._still_locks = (threading.Lock(), threading.Lock())  # one drawing of a camera's pose at a time (prepare)
         # per camera: the static canvas and its z-buffer at the last pose drawn with moving things in front
         self._static: dict[int, tuple[tuple[float, float, bool], UInt8Image, npt.NDArray[np.float32]]] = {}
 
@@ -186,15 +188,21 @@ class Renderer:
         Kept per camera for the last pose: do not write into it.
         """
         key = (float(pan), float(tilt), bool(distortion), bool(blur))
-        still = self._still.get(camera)
-        if still is not None and still[0] == key:
-            return still[1]
-        pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
-        canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
-        image, _ = self._draw(canvas, *_world_to_camera(pose.rotation, pose.translation), pose.translation)
-        optical = self._optics(self._resample(canvas, image), blur)
-        self._still[camera] = (key, optical)
-        return optical
+        with self._still_locks[camera]:  # a pose being prepared is waited for, not drawn twice
+            still = self._still.get(camera)
+            if still is not None and still[0] == key:
+                return still[1]
+            pose = self.rig.camera_pose(camera, pan, tilt, self.scene.head_pose)
+            canvas = self.canvases[camera] if distortion else self._ideal_canvases[camera]
+            image, _ = self._draw(canvas, *_world_to_camera(pose.rotation, pose.translation), pose.translation)
+            optical = self._optics(self._resample(canvas, image), blur)
+            self._still[camera] = (key, optical)
+            return optical
+
+    def prepare(self, pan: float, tilt: float) -> None:
+        """Draw both cameras' noiseless images at ``(pan, tilt)`` degrees now and keep them (:meth:`optical`), e.g. while
+        the head moves there: the first :meth:`render` there then adds only the sensor noise. Changes no image."""
+        self.on_cameras(lambda camera: self.optical(camera, pan, tilt))
 
     def render_pair(self, pan: float, tilt: float, *, seed: int = 0, frame: int = 0, **options: bool) -> tuple[UInt8Image, UInt8Image]:
         """``(left, right)`` images at ``(pan, tilt)`` degrees (see :meth:`render`), drawn in parallel."""

@@ -15,7 +15,9 @@ when asked on ``stereo/trigger`` (exposed at once, at the PTU's position then), 
 one: the stream goes on one frame period after it); optionally the true position on
 ``sim/ground_truth_joint_states`` (radians). The noise of frame ``f`` is drawn from
 ``(seed, f)``. With ``render_unsubscribed`` false (the default) no frame is rendered while
-nobody subscribes to either image topic, so an idle simulator costs little CPU.
+nobody subscribes to either image topic, so an idle simulator costs little CPU. While the unit moves,
+the view where its move ends is drawn ahead (:mod:`saccade_sim.rest_prepare`): the first pair
+exposed there then costs only its sensor noise, and its pixels are the same.
 
 ``world`` (default ``clean``: the images above) adds what real cameras and rooms do
 (:mod:`saccade_sim.world`: ``messy``, a phenomenon, a combination, a YAML path; ``world_overrides``
@@ -70,6 +72,7 @@ from .exposure import WorldRenderer
 from .ptu_emulator import PtuEmulator
 from .ptu_unit import EmulatorConfig
 from .render import Renderer
+from .rest_prepare import RestPosePreparer
 from .rig import Rig, load_rig
 from .scene import Scene, load_scene
 from .stream import FrameStream
@@ -78,6 +81,7 @@ from .world import WORLD_NAMES, WorldProfile, load_world, override_world
 __all__ = ["ENDPOINTS", "NODE_NAME", "PARAMETERS", "SimNode", "emulator_config", "main", "rig_calibrations", "world_from_parameters"]
 
 NODE_NAME = "sim"
+_PLAN_HORIZON_S = 3600.0  # a plan that still moves this far ahead (a velocity command) rests nowhere to draw ahead
 
 
 PARAMETERS: ParameterTable = (
@@ -180,7 +184,9 @@ class SimNode(Node):
         self.renderer = Renderer(self.rig, scene)  # seconds: builds the scene's textures
         self.world = world_from_parameters(str(get("world")), str(get("world_overrides")), self.rig, scene)
         config = emulator_config(self.rig, baudrate=baud or None, reset_duration=float(get("reset_duration_s")))  # type: ignore[arg-type]
-        self.emulator = PtuEmulator(config, link_path=Path(link) if link else None)
+        self._started = False  # the rest pose is drawn ahead once the publishers exist
+        self._preparer = RestPosePreparer(self._rest_pose, self._prepare)  # draws where a move ends while it moves
+        self.emulator = PtuEmulator(config, link_path=Path(link) if link else None, on_command=self._preparer.notify)
         pty = self.emulator.start()
         self.port = self.emulator.port
         self.frame = 0
@@ -215,6 +221,7 @@ class SimNode(Node):
         if not self._ticking:
             self._timer.cancel()
         self.add_post_set_parameters_callback(self._on_parameters_set)  # after every check passed
+        self._started = True
         print(f"sim: emulated PTU-D46 on {pty}" + (f" (linked from {link})" if link else ""), flush=True)
         self.get_logger().info(
             f"rig {self.rig.name!r}, scene {str(get('scene'))!r}, {self.rig.image_size[0]}x{self.rig.image_size[1]} "
@@ -251,6 +258,17 @@ class SimNode(Node):
 
     def _wanted(self) -> bool:
         return any(camera.wanted for camera in self._cameras)
+
+    def _rest_pose(self) -> tuple[float, float] | None:
+        """Where the unit's current plan comes to rest (degrees), if it does and someone wants images."""
+        if not (self._started and self._wanted()):
+            return None
+        rest = self.emulator.state_at(self.emulator.now() + _PLAN_HORIZON_S)
+        return None if rest.moving or rest.resetting else (rest.pan, rest.tilt)
+
+    def _prepare(self, pan: float, tilt: float) -> None:
+        """Draw the view at ``(pan, tilt)`` ahead of its first exposure (:mod:`saccade_sim.rest_prepare`)."""
+        (self._exposer.renderer if self._exposer is not None else self.renderer).prepare(pan, tilt)
 
     def _on_trigger(self, _request: Header) -> None:
         """A pair asked for on ``stereo/trigger``: exposed now. Streaming, it takes the place of the stream's next
@@ -341,8 +359,9 @@ class SimNode(Node):
         return Time(nanoseconds=self._epoch_ns + round(world_s * 1e9)).to_msg()
 
     def close(self) -> None:
-        """Stop the emulator (its pty vanishes, the symlink is removed)."""
+        """Stop the emulator (its pty vanishes, the symlink is removed) and the drawing ahead."""
         self.emulator.stop()
+        self._preparer.stop()
 
 
 def main(args: Sequence[str] | None = None) -> int:
