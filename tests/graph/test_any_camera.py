@@ -20,7 +20,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 HERE = Path(__file__).resolve().parent
 CLOCK_OFFSET_S = -1000.0  # the cameras' clock runs 1000 s behind the nodes'
-SACCADES = 16  # enough to train a model that centres a random feature
+SACCADES = 24  # enough to train a model across the unit's whole range that centres a random feature
 
 
 def _call(executor, client, request, timeout=120.0):  # type: ignore[no-untyped-def]
