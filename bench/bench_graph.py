@@ -141,7 +141,7 @@ class Setup:
     rig: str
     overrides: dict[str, dict[str, object]]
     image_link: str
-    cpus: str | None  # taskset's list for the node processes; None: not pinned
+    cpus: str | None  # taskset's list for the node processes; None: this process's own
     numba_cache: Path
 
     def graph(self, work: Path) -> Graph:
@@ -426,7 +426,9 @@ def main(argv: list[str] | None = None) -> int:
         try:
             reference = None
             if pinned and not a.no_reference:
-                ref = work_run(Setup(a.rig, _overrides(a), a.image_link, None, warm_cache), a, root / "reference", node)
+                # on every core: this process is pinned off the nodes' cores, and its children would inherit that
+                every = f"0-{all_cores - 1}"
+                ref = work_run(Setup(a.rig, _overrides(a), a.image_link, every, warm_cache), a, root / "reference", node)
                 reference = figures(ref, ptu, baud, a)
                 report(f"reference: all {all_cores} cores", reference, None)
             main_setup = Setup(a.rig, _overrides(a), a.image_link, cpus, warm_cache)
