@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import statistics
 import time
@@ -41,15 +42,19 @@ LIVE = 15
 
 
 def _seed_sample_set(path: Path, n_saccades: int) -> None:
-    """An earlier exploration of the same head, made offline (the learner resumes it, as after a restart)."""
+    """An earlier exploration of the same head, made offline (the learner resumes it, as after a restart); written
+    beside ``path`` and moved there when complete."""
     head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=11)
     limits = HeadLimits(PAN[0], PAN[1], TILT[0], TILT[1], head.limits.resolution)
-    with SampleSetWriter(path, SampleSetMetadata(rig="bumblebee_ptu_d46", scene="lab", seed=0)) as writer:
+    partial = path.with_name(f".{path.name}.partial")
+    with SampleSetWriter(partial, SampleSetMetadata(rig="bumblebee_ptu_d46", scene="lab", seed=0)) as writer:
         explore(head, n_saccades, ExplorationPlanner(limits, random_state=11), writer=writer, match_options=MatchOptions(ratio=0.6))
+    partial.replace(path)
 
 
 def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> None:
-    _seed_sample_set(tmp_path / "explore.samples", SEEDED)
+    # the earlier exploration is made while the nodes start (the learner reads the set when a goal comes)
+    seeding = concurrent.futures.ThreadPoolExecutor(1).submit(_seed_sample_set, tmp_path / "explore.samples", SEEDED)
     # the test names pixels, not features: accept the stereo correspondence nearest to each
     nodes = simulated_graph(tmp_path, pan_limits_deg=PAN, tilt_limits_deg=TILT, overrides={"controller": {"pick_radius_px": 40.0}})
     graph = Graph(nodes, env=ros_env(ros_domain_id), log_dir=tmp_path / "logs")
@@ -66,6 +71,7 @@ def test_explore_train_centre_over_dds(tmp_path: Path, ros_domain_id: int) -> No
         res = _call(node, executor, centre, CenterFeature.Request(random_feature=True))
         assert not res.success and "no model" in res.message
 
+        seeding.result(timeout=120.0)
         feedback: list[Explore.Feedback] = []
         send = explore.send_goal_async(Explore.Goal(saccades=LIVE), feedback_callback=lambda m: feedback.append(m.feedback))
         assert spin_until(executor, send.done, 30.0)
