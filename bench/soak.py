@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from rclpy.node import Node
 
 from saccade_bag.reader import BagReader
 from saccade_bringup.demo import run, summary
@@ -52,6 +53,22 @@ from saccade_ros.node import malloc_thread_heaps
 TICKS = os.sysconf("SC_CLK_TCK")
 GROWTH_LIMIT_MB = 50.0
 WARMUP_S = 300.0  # the exploration's first 5 minutes
+RECORDED = ("/joint_states", "/ptu/cmd", "/saccades", "/stereo/left/image_raw", "/stereo/right/image_raw")  # the bag's checks need these
+
+
+def wait_for_recorder(node: Node, topics: tuple[str, ...], recorder: subprocess.Popen[bytes], timeout: float = 60.0) -> None:
+    """Until the recorder subscribes to every one of ``topics`` (it does once it sees their publishers), so that the
+    bag holds the run from its first pair; RuntimeError naming the topics it lacks after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        missing = [t for t in topics if not any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(t))]
+        if not missing:
+            return
+        if recorder.poll() is not None or time.monotonic() > deadline:
+            raise RuntimeError(f"the recorder does not record {missing} after {timeout:g} s (exit status {recorder.poll()})")
+        time.sleep(0.1)
+
+
 LEVEL_SAMPLES = 3  # samples after a warm-up whose largest is the working level (see growth)
 WARMUP_REQUESTS = 10  # the centring's first requests (with a cold numba cache the first one compiles the search)
 PACE_LIMIT = 0.9
@@ -159,6 +176,7 @@ def main() -> int:
             if (saccades, centres) != (a.saccades, a.centres):
                 print(f"soak: the {a.minutes:g}-minute budget allows {saccades} saccades and {centres} requests", flush=True)
             args = argparse.Namespace(saccades=saccades, centre=centres, prototypes=16000, timeout=120.0, workdir=work)
+            wait_for_recorder(node, RECORDED, recorder)
             out = run(node, args, graph)
             sampler.stop()
             figures["run_s"] = sampler.samples[-1]["t_s"]

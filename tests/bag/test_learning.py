@@ -103,6 +103,30 @@ def test_live_exploration_and_its_bag_give_the_same_sample_set(tmp_path: pathlib
     assert_same_saccades(result.samples.records, live.records)
 
 
+def test_a_saccade_record_whose_pair_is_not_in_the_bag_costs_that_record_alone(tmp_path: pathlib.Path) -> None:
+    """A recording that began after the first pair, and a pair lost in the middle: the other records are learnt."""
+    bag, live_path = tmp_path / "live.mcap", tmp_path / "live.samples"
+    load_generator().generate(bag, 5, seed=4, image_format="raw", samples_path=live_path)
+    live = SampleSet.load(live_path)
+    reader = BagReader(bag)
+    records = [reader.decode(m) for m in reader.messages() if m.topic == "/saccades"]
+    ns = lambda t: t.sec * 1_000_000_000 + t.nanosec
+    gone = {ns(records[0].start_stamp), ns(records[2].end_stamp)}  # the first pair; the pair between records 2 and 3
+    holed = tmp_path / "holed.mcap"
+    with BagWriter(holed) as writer:
+        for topic in reader.topics.values():
+            writer.add_topic(topic.name, topic.type, topic.schema_text)
+        for message in reader.messages():
+            if "image" in message.topic and ns(reader.decode(message).header.stamp) in gone:
+                continue
+            writer.write(message.topic, message.data, message.log_time_ns)
+    with pytest.warns(UserWarning) as caught:
+        result = learn_from_bag(holed, segmentation="saccades")
+    said = " ".join(str(w.message) for w in caught)
+    assert all(f"saccade record {k} " in said for k in (0, 2, 3)) and "saccade record 1 " not in said and "record 4 " not in said, said
+    assert_same_saccades(result.samples.records, (live.records[1], live.records[4]))
+
+
 def test_stationary_runs_and_settle_criteria() -> None:
     t = np.arange(10) * 0.1
     q = np.array([[0, 0]] * 4 + [[1, 0], [2, 0]] + [[3, 1]] * 4, dtype=float)

@@ -130,11 +130,25 @@ def _by_records(
     keys = sorted(needed)
     found: dict[int, dict[str, ViewFeatures]] = {}
     nearest: dict[float, tuple[float, float, Any]] = {}  # a record stamp -> (distance, stamp, frames) of its nearest pair so far
+    lost: set[int] = set()  # records a pair of which can no longer come (the bag has gone past its stamp without one)
     done = 0
+    passed = 0  # keys[:passed] are behind the pairs read so far
+
+    def advance() -> None:
+        """Hand the records, in order, to the collector as far as each is complete or lost."""
+        nonlocal done
+        while done < len(records) and (done in lost or len(found.get(done, {})) == 2):
+            s, pair = records[done], found.pop(done, {})
+            if done in lost:
+                skipped.append(f"saccade record {done} (start {s.start_stamp:.3f} s): its stereo pairs are not in the bag")
+            else:
+                r = s.record
+                target = (float(r.target[0]), float(r.target[1])) if r.target is not None else (math.nan, math.nan)
+                out.saccade(pair["start"], pair["end"], target, s.end_stamp, r.kind, (HeadState(*r.start), HeadState(*r.end)))
+            done += 1
 
     def settle(key: float) -> None:
         """The pair nearest to ``key`` is final (no later pair can be nearer): describe it, give it to its records."""
-        nonlocal done
         _, stamp, value = nearest.pop(key)
         try:
             left, right = _pixels(value)
@@ -146,19 +160,23 @@ def _by_records(
         for k in needed.pop(key):
             if view is not None:
                 found.setdefault(k, {})["start" if abs(records[k].start_stamp - key) <= tolerance else "end"] = view
-        while done < len(records) and len(found.get(done, {})) == 2:
-            s, pair = records[done], found.pop(done)
-            r = s.record
-            target = (float(r.target[0]), float(r.target[1])) if r.target is not None else (math.nan, math.nan)
-            out.saccade(pair["start"], pair["end"], target, s.end_stamp, r.kind, (HeadState(*r.start), HeadState(*r.end)))
-            done += 1
+            else:
+                lost.add(k)
+        advance()
 
     # Pairs come in the bag's order, nearly that of their stamps: a record's pair is the one nearest to its stamp
     # (a stream frame and a pair exposed on request may lie within the tolerance of each other), final once
-    # the pairs have gone _SETTLE_AFTER_S past its window.
+    # the pairs have gone _SETTLE_AFTER_S past its window; a record stamp they pass with no pair near it has none
+    # in the bag (a recording that began after it, a lost image), and that record alone is lost.
     for _, stamp, value in events:  # pairs only
         while nearest and min(nearest) + tolerance + _SETTLE_AFTER_S < stamp:
             settle(min(nearest))
+        while passed < len(keys) and keys[passed] + tolerance + _SETTLE_AFTER_S < stamp:
+            key = keys[passed]
+            passed += 1
+            if key in needed and key not in nearest:
+                lost.update(needed.pop(key))
+                advance()
         at = bisect.bisect_left(keys, stamp - tolerance)
         near = [key for key in keys[at : at + 2] if abs(key - stamp) <= tolerance and key in needed]
         if not near:
