@@ -23,10 +23,3 @@ def ros_domain_id() -> int:
     share = 91 // max(workers, 1)
     index = int(worker) if worker.isdigit() else 0
     return 10 + index * share + next(_NEXT_DOMAIN) % share
-
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The modules that hold a ``slow`` test run first (their own order, and that of the rest, kept): on the two
-    workers of a run, a long module that starts last leaves the other worker idle until it ends."""
-    slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
-    items.sort(key=lambda item: item.path not in slow)
