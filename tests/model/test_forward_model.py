@@ -270,7 +270,7 @@ def test_the_model_chooses_the_geometry_on_held_out_saccades_when_the_data_come_
 
 def test_without_head_motion_there_is_no_geometry_to_choose() -> None:
     rng = np.random.default_rng(8)
-    a, u = _inputs(3000, rng), rng.normal(0, 50, (3000, 4))  # outputs unrelated to the inputs
+    a, u = _inputs(1000, rng), rng.normal(0, 50, (1000, 4))  # outputs unrelated to the inputs
     model = ForwardModel(n_prototypes=0, random_state=0).fit(a, u)
     assert model.geometry_ is None or model.selection_["affine"] <= min(model.selection_.values())
     with pytest.raises(ValueError, match="cannot fit the head geometry"):
