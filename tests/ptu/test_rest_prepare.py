@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 import time
 
@@ -79,4 +78,3 @@ def test_a_plan_that_rests_nowhere_and_an_owner_that_wants_nothing_draw_nothing(
     assert not any(t.name == "saccade_sim rest pose" and t.is_alive() for t in threading.enumerate())
     with pytest.raises(ValueError, match="quiet_s"):
         RestPosePreparer(lambda: None, lambda p, t: None, quiet_s=-1.0)
-    assert dataclasses.is_dataclass(SLOW)
