@@ -38,8 +38,7 @@ def test_the_pose_a_move_ends_at_is_drawn_once_while_the_head_moves_and_is_exact
     port = RawPort(emulator.start())
     try:
         port.ask("ED ")  # terse replies
-        port.send("PP3000 ")
-        port.send("TP-600 ")  # the tilt of the same move a moment later: one pose to draw, not two
+        port.send("PP3000 TP-600 ")  # both axes of one move in one exchange, as the driver sends them: one pose to draw
         port.lines(2)
         deadline = time.monotonic() + 1.0
         while not drawn and time.monotonic() < deadline:
