@@ -120,6 +120,11 @@ def test_driver_moves_clamps_halts_and_survives_the_emulator_being_killed(tmp_pa
         # The emulator dies (SIGKILL: its symlink dangles) -> diagnostics say disconnected, the node lives on.
         os.killpg(emu.pid, signal.SIGKILL)
         emu.wait()
+        # the dead pty's number may go to another test's new pty at once, where a real port's device node stays gone:
+        # the link keeps dangling at a pty name the kernel never hands out
+        gone = link.with_name(f".{link.name}.gone")
+        gone.symlink_to("/dev/pts/gone")
+        os.replace(gone, link)
         killed = time.monotonic()
         g.until(lambda: any(m.status[0].values[0].value == "False" for m in g.diagnostics.since(killed)), 10.0, "disconnected")
         assert g.diagnostic()["_level"] == "2" and "disconnected" in g.diagnostic()["_message"]
