@@ -9,9 +9,13 @@ cd "$(dirname "$0")/.."
 # order): seconds; then the type checker over every package (pyproject.toml [tool.mypy]: strict):
 # under a minute from a cold cache.
 if [ "$#" -eq 0 ]; then
+  # numba's cache filled once, beside the linters, for every process of the runs below (tools/warm_kernels.py)
+  python tools/warm_kernels.py &
+  warm=$!
   ruff format --check --quiet src tests bench experiments tools || { echo "run_tests: ruff format would reformat the files above (run ruff format)" >&2; exit 1; }
   ruff check src tests bench experiments tools || { echo "run_tests: ruff found problems (ruff check --fix fixes most)" >&2; exit 1; }
   mypy || { echo "run_tests: mypy found type errors" >&2; exit 1; }
+  wait "$warm" || { echo "run_tests: tools/warm_kernels.py failed: the compiled kernels do not build" >&2; exit 1; }
 fi
 run_pytest() {
   python -m pytest "$@"
@@ -31,8 +35,9 @@ fi
 #  1. the tests that compute in this process only (no node processes, no DDS, no serial line, nothing timed), on two
 #     pytest-xdist workers, each module on one of them (its module fixtures built once; the two quick reports, one
 #     module, share their DS1);
-#  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on two workers, each file on one
-#     of them (each test has a DDS domain of its own: tests/conftest.py);
+#  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on three workers (they
+#     wait on processes and the network more than they compute), each file on one of them (each test has a DDS domain
+#     of its own: tests/conftest.py);
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
 #     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
 #     which another test's load would disturb. A new folder runs in run 2.
@@ -52,7 +57,7 @@ ignore=()
 for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); done
 run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
-run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
+run_pytest -n 3 --dist loadfile tests "${ignore[@]}"
 second=$?
 run_pytest "${TIMED[@]}"
 third=$?
