@@ -35,9 +35,8 @@ fi
 #  1. the tests that compute in this process only (no node processes, no DDS, no serial line, nothing timed), on two
 #     pytest-xdist workers, each module on one of them (its module fixtures built once; the two quick reports, one
 #     module, share their DS1);
-#  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on three workers (they
-#     wait on processes and the network more than they compute), each file on one of them (each test has a DDS domain
-#     of its own: tests/conftest.py);
+#  2. the tests of node processes, DDS and serial lines whose deadlines are generous, on two workers, each file on
+#     one of them (each test has a DDS domain of its own: tests/conftest.py);
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
 #     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
 #     which another test's load would disturb. A new folder runs in run 2.
@@ -57,7 +56,7 @@ ignore=()
 for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); done
 run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
-run_pytest -n 3 --dist loadfile tests "${ignore[@]}"
+run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
 second=$?
 run_pytest "${TIMED[@]}"
 third=$?
