@@ -138,6 +138,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--success-deg", type=float, default=CentringOptions().success_deg)
     p.add_argument("--max-saccades", type=int, default=CentringOptions().max_saccades)
     p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection")
+    p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks, s")
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching (DS1, targets) [0.6, as the forward-model experiment]")
     p.add_argument("--redetect-ratio", type=float, default=0.8, help="Lowe's ratio when re-detecting the target [0.8]; 0: off")
     p.add_argument("--seed", type=int, default=0, help="base seed (DS1 uses seed+1, as the forward-model experiment)")
@@ -515,7 +516,13 @@ def main(argv: list[str] | None = None) -> int:
     progress = not args.no_progress
     ratio = args.ratio if args.ratio > 0 else None
     match = MatchOptions(ratio=ratio)
-    options = CentringOptions(tolerance_deg=args.tolerance_deg, success_deg=args.success_deg, max_saccades=args.max_saccades, relooks=args.relooks)
+    options = CentringOptions(
+        tolerance_deg=args.tolerance_deg,
+        success_deg=args.success_deg,
+        max_saccades=args.max_saccades,
+        relooks=args.relooks,
+        relook_after_s=args.relook_after_s,
+    )
     redetection = RedetectionOptions(match_options=MatchOptions(ratio=args.redetect_ratio if args.redetect_ratio > 0 else None))
     search = SearchOptions()
     wanted = set(args.conditions.split(","))

@@ -49,7 +49,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--requests", type=int, default=200, help="centring requests per world [200]")
     p.add_argument("--prototypes", "-K", type=int, default=16000)
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching [0.6, as the learner node]")
-    p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [0]")
+    p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [4]")
+    p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks [0.25 s]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/worlds"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache [OUT/../datasets]")
@@ -78,7 +79,7 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
     model, _ = trained_model(sets["DS1"], stem, data / "models", n_prototypes=args.prototypes, seed=args.seed)
     rms = {name: float(np.mean(coordinate_rms(model.predict(s.inputs), s.outputs))) for name, s in scored.items()}
     head = _centring_head(args.rig, args.scene, args.seed + 100, world)
-    options = CentringOptions(relooks=args.relooks)
+    options = CentringOptions(relooks=args.relooks, relook_after_s=args.relook_after_s)
     run = run_requests(
         world,
         head,

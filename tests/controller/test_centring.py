@@ -298,40 +298,51 @@ def test_bad_inputs_are_rejected_with_the_value() -> None:
         centre_feature(head, PinholeMotionModel(460.0), (0.0, 0.0))  # type: ignore[arg-type]
 
 
-class _HiddenForOneLook:
-    """The simulated head, except that the first pair after each move shows nothing (a passer-by in front of both
-    lenses, a frame lost to flicker): blank images."""
+class _HiddenAfterEachMove:
+    """The simulated head, except that for ``hidden_s`` after each move (from the stamp of the first pair captured
+    there) its pairs show nothing (a passer-by in front of both lenses): blank images."""
 
-    def __init__(self, head: SimulatedHead) -> None:
-        self._head, self._hidden, self.captures = head, False, 0
+    def __init__(self, head: SimulatedHead, hidden_s: float) -> None:
+        self._head, self._hidden_s, self.captures = head, hidden_s, 0
+        self._until: float | None = None
+        self.first_stamps: list[float] = []
 
     def __getattr__(self, name: str) -> object:
         return getattr(self._head, name)
 
     def move_to(self, pan: float, tilt: float) -> HeadState:
-        self._hidden = True
+        self._until = None
         return self._head.move_to(pan, tilt)
 
     def capture(self) -> StereoPair:
         pair, self.captures = self._head.capture(), self.captures + 1
-        if self._hidden:
-            self._hidden = False
+        if self._until is None:
+            self._until = pair.stamp + self._hidden_s
+            self.first_stamps.append(pair.stamp)
+        if pair.stamp < self._until:
             return dataclasses.replace(pair, left=np.zeros_like(pair.left), right=np.zeros_like(pair.right))
         return pair
 
 
-def test_a_target_hidden_for_one_look_is_looked_for_again_and_centred(model: ForwardModel, home_view: tuple[SimulatedHead, StereoFeatures]) -> None:
+def test_a_target_hidden_for_a_moment_is_looked_for_again_later_and_centred(model: ForwardModel, home_view: tuple[SimulatedHead, StereoFeatures]) -> None:
     head, features = home_view
     target = _eccentric(features, 1, 13)[0]
-    hidden = _HiddenForOneLook(head)
+    hidden = _HiddenAfterEachMove(head, 0.2)  # some frames at the head's 30 Hz
     head.move_to(*HOME)
     one_look = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=0))  # type: ignore[arg-type]
     assert one_look.status == CentringStatus.LOST and [s.looks for s in one_look.saccades] == [1], one_look.message
     head.move_to(*HOME)
+    next_pair = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=1, relook_after_s=0.0))  # type: ignore[arg-type]
+    assert next_pair.status == CentringStatus.LOST and [s.looks for s in next_pair.saccades] == [2], next_pair.message
+    head.move_to(*HOME)
     captures = hidden.captures
-    again = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=1))  # type: ignore[arg-type]
-    assert again.status == CentringStatus.CENTRED, again.message
-    assert again.saccades[0].looks == 2 and hidden.captures - captures == sum(s.looks for s in again.saccades)
-    assert _truth_error(head, target, again.reached) * again.degrees_per_px <= CentringOptions().success_deg  # type: ignore[arg-type]
+    later = centre_feature(hidden, model, target, redetection=REDETECT, options=CentringOptions(relooks=1))  # type: ignore[arg-type]
+    assert later.status == CentringStatus.CENTRED, later.message
+    first = later.saccades[0]
+    assert first.looks == 2 and first.after_stamp >= hidden.first_stamps[-len(later.saccades)] + CentringOptions().relook_after_s
+    assert hidden.captures - captures > sum(s.looks for s in later.saccades)  # the pairs between the looks were not looked at
+    assert _truth_error(head, target, later.reached) * later.degrees_per_px <= CentringOptions().success_deg  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="relooks must be an integer >= 0, got -1"):
         CentringOptions(relooks=-1)
+    with pytest.raises(ValueError, match="relook_after_s must be .*-0.5"):
+        CentringOptions(relook_after_s=-0.5)

@@ -14,7 +14,7 @@ import numpy.typing as npt
 import pytest
 from scipy.optimize import minimize
 
-from saccade_controller.centring import CentringStatus, centre_feature
+from saccade_controller.centring import CentringOptions, CentringStatus, centre_feature
 from saccade_controller.distinctiveness import SAME_PLACE_PX, Distinctiveness, distinctiveness, unseen_bound
 from saccade_controller.objective import centring_error
 from saccade_controller.planning import PolicyPlanner
@@ -217,7 +217,8 @@ def _pair(seen: StereoFeatures):  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("world", ["exposure+jpeg", "occluded+exposure+jpeg"])
 def test_centring_survives_exposure_and_jpeg_and_loses_a_covered_target(world: str) -> None:
     """Each camera's gain and offset drawn afresh for every pair, JPEG at quality 70-85: re-detected within 1.5 px
-    of the truth and centred. A textured square over the target after the move: lost, never taken for the target."""
+    of the truth and centred. A textured square over the target after the move: lost, never taken for the target (a
+    second look a moment later sees the square again)."""
     sim = SimulatedHead(scene="lab", seed=6)
     head = PerturbedHead(sim, WORLDS[world], random_state=7)
     planner = truth_planner(sim)
@@ -230,7 +231,9 @@ def test_centring_survives_exposure_and_jpeg_and_loses_a_covered_target(world: s
         target = random_target(home, rng, match_options=MATCH)
         point = _point(sim, target)
         head.hide(point)
-        result = centre_feature(head, planner, target, redetection=RedetectionOptions(match_options=REDETECT), extractor=extractor)
+        result = centre_feature(
+            head, planner, target, redetection=RedetectionOptions(match_options=REDETECT), extractor=extractor, options=CentringOptions(relooks=1)
+        )
         head.hide(None)
         statuses.append(result.status)
         first = result.saccades[0]

@@ -46,7 +46,7 @@ from saccade_controller.search import MinimumSearchResult, SearchOptions
 from saccade_controller.targets import CentringTarget, random_target
 from saccade_controller.windows import features_after, kept_still
 from saccade_core.head import Head, HeadLimits, HeadState, StereoPair
-from saccade_core.validation import integer, positive_number
+from saccade_core.validation import integer, non_negative_number, positive_number
 from saccade_model.matching import FeatureExtractor, MatchOptions, StereoFeatures
 
 __all__ = [
@@ -58,6 +58,8 @@ __all__ = [
     "reachable_random_target",
     "saccade_to",
 ]
+
+_MAX_SKIPPED = 1000  # pairs captured at most while waiting for a later look (a second at 1 kHz)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -80,21 +82,27 @@ class CentringOptions:
     ``tolerance_deg`` [0.1°]: stop correcting once the error is within it (under a pixel of eq. 2 at
     the focal lengths of ordinary stereo cameras: the head really centres). ``success_deg`` [0.60°, the paper's
     accuracy]: the request succeeds only within it. ``max_saccades`` [3]: the first saccade and up
-    to two corrections. ``relooks`` [0]: when the target is not re-detected after a saccade, look again
-    at this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a
-    passer-by, a flicker, a dropped or blurred frame); 0: one look.
+    to two corrections. ``relooks`` [4]: when the target is not re-detected after a saccade, look again
+    at up to this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a
+    passer-by, a flicker, a dropped or blurred frame); 0: one look. ``relook_after_s`` [0.25 s]: each
+    further look is at the first pair stamped at least this long after the look before it (on the
+    head's clock; the pairs between are captured and not looked at), so that the looks span what
+    hides a target for longer than a frame: someone walking past covers a point for some tenths of a
+    second. 0: the next pair.
     """
 
     tolerance_deg: float = 0.1
     success_deg: float = 0.6
     max_saccades: int = 3
-    relooks: int = 0
+    relooks: int = 4
+    relook_after_s: float = 0.25
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "success_deg"):
             positive_number(name, getattr(self, name), unit="deg")
         integer("max_saccades", self.max_saccades, 1, floats=False)
         integer("relooks", self.relooks, 0, floats=False)
+        non_negative_number("relook_after_s", self.relook_after_s, unit="s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,11 +299,17 @@ def _look(
     extractor: FeatureExtractor,
     opts: RedetectionOptions,
     predicted: tuple[FloatArray, FloatArray],
+    not_before: float = -math.inf,
 ) -> tuple[StereoPair, float, StereoFeatures, bool, Redetection]:
-    """Capture a pair and re-detect the target where the plan expects it: the pair, the seconds its capture took,
-    its features, whether those are the windows' only, and the re-detection."""
+    """Capture a pair (the first stamped at ``not_before`` or later) and re-detect the target where the plan expects
+    it: the pair, the seconds its capture took, its features, whether those are the windows' only, and the
+    re-detection."""
     t0 = time.monotonic()
     pair = head.capture()
+    for _ in range(_MAX_SKIPPED):
+        if not pair.stamp < not_before:
+            break
+        pair = head.capture()
     capture_seconds = time.monotonic() - t0
     after, windowed = features_after(extractor, pair, current, predicted, opts, novelty=plan.novelty, scales=plan.scales)
     images = after.images if after.images is not None else (pair.left, pair.right)
@@ -318,9 +332,10 @@ def _saccade(
     verify: bool,
     search_seconds: float,
     relooks: int = 0,
+    relook_after_s: float = 0.0,
 ) -> SaccadeStep:
     """Move to the plan's goal; unless only moving, capture and re-detect the target where the plan expects it (and,
-    while it is not found, at up to ``relooks`` fresh pairs)."""
+    while it is not found, at up to ``relooks`` fresh pairs, each ``relook_after_s`` after the one before)."""
     t0 = time.monotonic()
     pan, tilt = head.limits.clip(float(plan.goal[0]), float(plan.goal[1]))
     reached = head.move_to(pan, tilt)
@@ -354,7 +369,7 @@ def _saccade(
         t_captured = t_moved + capture_seconds
         while not found.found and looks <= relooks:
             looks += 1
-            pair, _, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr))
+            pair, _, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr), pair.stamp + relook_after_s)
         if looks > 1:
             found = dataclasses.replace(found, message=f"{found.message} (look {looks} of {1 + relooks})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
@@ -438,7 +453,7 @@ def centre_feature(
                 time.monotonic() - t_start,
                 plan_seconds,
             )
-        step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds, opts.relooks)
+        step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds, opts.relooks, opts.relook_after_s)
         steps.append(step)
         if not verify:
             assert step.reached is not None
@@ -527,8 +542,8 @@ def saccade_to(
         expected = _no_expectation
 
     plan = Plan(goal=g, predicted_error=predicted, accepted=True, partial=False, message="given goal", expected=expected)
-    relooks = options.relooks if options is not None else CentringOptions().relooks
-    step = _saccade(head, target, plan, extractor if extractor is not None else FeatureExtractor(), redetection, verify, 0.0, relooks)
+    opts = options if options is not None else CentringOptions()
+    step = _saccade(head, target, plan, extractor if extractor is not None else FeatureExtractor(), redetection, verify, 0.0, opts.relooks, opts.relook_after_s)
     assert step.reached is not None
     if not verify:
         status, message = CentringStatus.MOVED, f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, not verified"

@@ -109,12 +109,23 @@ PARAMETERS: ParameterTable = (
     ("max_saccades", 3, ints("saccades per request: the first one and the corrections", 1, 20, read_only=False)),
     (
         "relooks",
-        0,
+        4,
         ints(
             "fresh pairs looked at after a saccade whose target was not re-detected, before the request is "
             "LOST (a passer-by, a flicker, a dropped frame); 0: one look",
             0,
             10,
+            read_only=False,
+        ),
+    ),
+    (
+        "relook_after_s",
+        0.25,
+        floats(
+            "each further look is at the first pair stamped at least this long after the look before it, s "
+            "(someone walking past hides a point for some tenths of a second); 0: the next pair",
+            0.0,
+            5.0,
             read_only=False,
         ),
     ),
@@ -333,6 +344,7 @@ class ControllerNode(Node):
             success_deg=float(p("success_deg").value),
             max_saccades=int(p("max_saccades").value),
             relooks=int(p("relooks").value),
+            relook_after_s=float(p("relook_after_s").value),
         )
         result = centre_feature(
             self.head,
