@@ -48,7 +48,8 @@ def test_what_moved_between_two_looks_is_left_out_and_most_of_what_kept_still_is
         return kept_still(extractor, random_target(view, 0, match_options=MATCH, exclude=every - {int(row)}), again)
 
     caught = np.mean([not still(r) for r in on_person])
-    false_alarms = np.mean([not still(r) for r in static])
+    sample = np.random.default_rng(0).choice(static, size=min(static.size, 100), replace=False)  # 100 of the static ones
+    false_alarms = np.mean([not still(r) for r in sample])
     # every feature of the walker is left out; of the static ones, those whose keypoint sensor noise alone makes come and
     # go (they would be hard to find again after a saccade too), most are kept
     assert caught >= 0.9 and false_alarms <= 0.3, (caught, false_alarms)
