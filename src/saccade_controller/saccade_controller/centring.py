@@ -421,6 +421,10 @@ def centre_feature(
     current, first_plan = target, None
     status, message = CentringStatus.CENTRED, ""
     extra_plan_seconds = 0.0
+
+    def result(status: CentringStatus, message: str, plan_seconds: float = 0.0) -> CentringResult:
+        return CentringResult(target, status, message, tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start, plan_seconds)
+
     for k in range(opts.max_saccades):
         t_plan = time.monotonic()
         plan = planner.plan(current, head.limits, size, correction=k > 0)
@@ -429,43 +433,17 @@ def centre_feature(
             first_plan = plan
         if not plan.accepted:
             if k == 0:
-                return CentringResult(
-                    target,
-                    CentringStatus.DIVERGED,
-                    f"diverged, head not moved: {plan.message}",
-                    (),
-                    deg_per_px,
-                    first_plan,
-                    time.monotonic() - t_start,
-                    plan_seconds,
-                )
+                return result(CentringStatus.DIVERGED, f"diverged, head not moved: {plan.message}", plan_seconds)
             message = f"; correction {k} not planned: {plan.message}"
             extra_plan_seconds += plan_seconds
             break
         if not execute:
-            return CentringResult(
-                target,
-                CentringStatus.PLANNED,
-                f"planned ({plan.goal[0]:.3f}, {plan.goal[1]:.3f})°, not executed: {plan.message}",
-                (),
-                deg_per_px,
-                first_plan,
-                time.monotonic() - t_start,
-                plan_seconds,
-            )
+            return result(CentringStatus.PLANNED, f"planned ({plan.goal[0]:.3f}, {plan.goal[1]:.3f})°, not executed: {plan.message}", plan_seconds)
         step = _saccade(head, current, plan, extractor, redetection, verify, plan_seconds, opts.relooks, opts.relook_after_s)
         steps.append(step)
         if not verify:
             assert step.reached is not None
-            return CentringResult(
-                target,
-                CentringStatus.MOVED,
-                f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, not verified",
-                tuple(steps),
-                deg_per_px,
-                first_plan,
-                time.monotonic() - t_start,
-            )
+            return result(CentringStatus.MOVED, f"moved to ({step.reached.pan:.3f}, {step.reached.tilt:.3f})°, not verified")
         assert step.found is not None and step.reached is not None
         if not step.found.found:
             status, message = CentringStatus.LOST, f"lost after saccade {k + 1}: {step.found.message}"
@@ -475,7 +453,7 @@ def centre_feature(
         current = retarget(current, step.found, step.reached, step.after)
     if status != CentringStatus.LOST:
         status, message = _verdict(steps, deg_per_px, opts.success_deg, message)
-    return CentringResult(target, status, message, tuple(steps), deg_per_px, first_plan, time.monotonic() - t_start, extra_plan_seconds)
+    return result(status, message, extra_plan_seconds)
 
 
 def _verdict(steps: list[SaccadeStep], deg_per_px: float, success_deg: float, note: str) -> tuple[CentringStatus, str]:
