@@ -32,7 +32,7 @@ def _ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
-def _sim(link: Path, *extra: str) -> list[str]:
+def _sim(link: Path, *extra: str, overrides: str = "{frame_drops: {probability: 0.3}}") -> list[str]:
     return [
         "-m",
         "saccade_sim.sim_node",
@@ -44,7 +44,7 @@ def _sim(link: Path, *extra: str) -> list[str]:
         "-p",
         f"world:={WORLD}",
         "-p",
-        "world_overrides:='{frame_drops: {probability: 0.3}}'",
+        f"world_overrides:='{overrides}'",
         *extra,
     ]
 
@@ -83,8 +83,12 @@ def test_the_stream_loses_images_and_stamps_them_off_the_truth(tmp_path: Path, r
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_a_triggered_pair_is_exposed_again_until_it_arrives(tmp_path: Path, ros_domain_id: int) -> None:
-    args = _sim(tmp_path / "ptu", "-p", "capture_mode:=on_request", "-p", "rate_hz:=5.0")
+def test_a_triggered_pair_is_exposed_again_until_it_arrives_and_exposed_after_it_was_asked_for(tmp_path: Path, ros_domain_id: int) -> None:
+    # a 20 ms exposure and stamps within 0.5 ms of the true exposure start: a pair exposed over a window that ended
+    # when the trigger arrived would be stamped about 20 ms before it was asked for
+    overrides = "{frame_drops: {probability: 0.3}, exposure_s: 0.02, stamp_jitter: {std_s: 0.0005, offset_s: 0.0}}"
+    args = _sim(tmp_path / "ptu", "-p", "capture_mode:=on_request", "-p", "rate_hz:=5.0", overrides=overrides)
+    asked: list[int] = []
     with node_process(args, ros_domain_id), client_node("trigger_test", ros_domain_id) as (node, executor):
         got: dict[str, list[Any]] = {"left": [], "right": []}
         for side in ("left", "right"):
@@ -93,10 +97,14 @@ def test_a_triggered_pair_is_exposed_again_until_it_arrives(tmp_path: Path, ros_
         assert spin_until(executor, lambda: trigger.get_subscription_count() > 0 and node.count_publishers("stereo/left/image_raw") > 0, 40.0)
         time.sleep(1.0)  # the image subscriptions matched
         for count in range(1, 9):
+            asked.append(node.get_clock().now().nanoseconds)
             trigger.publish(Header())
             assert spin_until(executor, lambda c=count: len(got["left"]) >= c and len(got["right"]) >= c, 10.0), f"pair {count} never came"
             spin_until(executor, lambda: False, 0.15)
     assert len(got["left"]) == len(got["right"]) == 8  # every request answered by one whole pair, lost images exposed again
+    for side in ("left", "right"):
+        early = [(_ns(m) - sent) * 1e-9 for m, sent in zip(got[side], asked, strict=True)]
+        assert min(early) > -0.002, (side, early)  # exposed after it was asked for, as a triggered camera exposes
 
 
 def test_the_emulators_motion_profile_is_known_through_the_window() -> None:

@@ -22,7 +22,8 @@ exposed there then costs only its sensor noise, and its pixels are the same.
 ``world`` (default ``clean``: the images above) adds what real cameras and rooms do
 (:mod:`saccade_sim.world`: ``messy``, a phenomenon, a combination, a YAML path; ``world_overrides``
 changes settings, e.g. ``"{compression: {quality: 60}, frame_drops: null}"``). A frame is then
-exposed over a window ending at the tick (``exposure_s`` plus the rolling shutter's readout), the
+exposed over a window ending at the tick (``exposure_s`` plus the rolling shutter's readout; a pair
+asked for on the trigger over the window starting when it is asked, published when it ends), the
 rendering following the emulated PTU's motion profile through it and the movers moving; its
 images carry the camera's stamp (the true exposure start plus the stamp jitter), a lost image is
 not published (a pair asked for on the trigger is exposed again a frame period later, as a camera
@@ -272,8 +273,12 @@ class SimNode(Node):
 
     def _on_trigger(self, _request: Header) -> None:
         """A pair asked for on ``stereo/trigger``: exposed now. Streaming, it takes the place of the stream's next
-        pair, which follows one frame period after it (a sensor exposes one frame at a time)."""
-        self._expose(triggered=True)
+        pair, which follows one frame period after it (a sensor exposes one frame at a time). In a world, the
+        exposure starts now and the pair is published once its window (exposure and readout) has passed."""
+        if self._exposer is not None and self._lead_s > 0.0:
+            self._retry(self._lead_s)
+        else:
+            self._expose(triggered=True)
         if self._stream:
             self._timer.reset()
 
