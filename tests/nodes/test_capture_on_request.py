@@ -174,3 +174,62 @@ def test_compress_png_round_trips_and_jpeg_is_smaller_and_close() -> None:
         compress(image, "mono8", "webp")
     with pytest.raises(ValueError, match="101"):
         compress(image, "mono8", "jpeg", 101)
+
+
+def _jittered_sim(link: str, offset_s: float, std_s: float) -> list[str]:
+    overrides = f"{{stamp_jitter: {{offset_s: {offset_s}, std_s: {std_s}}}}}"
+    return ["-m", "saccade_sim.sim_node", "--ros-args", "-p", f"pty_link:={link}", "-p", "capture_mode:=on_request", "-p", "world:=stamp_jitter"] + [
+        "-p",
+        f"world_overrides:='{overrides}'",
+    ]
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_triggered_pair_stamped_before_its_request_is_asked_for_again_at_once(tmp_path, ros_domain_id: int) -> None:  # type: ignore[no-untyped-def]
+    """A camera whose stamps jitter around its exposure start answers some requests with a pair stamped a few ms before
+    the request: never taken (it could be a pair exposed before the call), asked for again at once, not after the
+    second a lost request waits; so is one whose every stamp precedes its exposures, until a pair's stamp follows the call."""
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_domain_id)
+    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
+    client = rclpy.create_node("client", context=context)
+    head_node = rclpy.create_node("head", context=context)
+    for n in (client, head_node):
+        executor.add_node(n)
+    joints = client.create_publisher(JointState, "joint_states", 10)
+    client.create_timer(0.05, lambda: joints.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.0, 0.0])))
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        # stamps 3 ms before the true exposure start, +-1.5 ms: most pairs are stamped before their request
+        with node_process(_jittered_sim(str(tmp_path / "ptu"), -0.003, 0.0015), ros_domain_id):
+            head = RosHead(head_node, trigger=True, frame_timeout=20.0)
+            for _ in range(4):  # discovery done, and the pairing's tolerance learned from the frame intervals
+                head.capture()
+            before = head.image_counts["asked_again"]
+            asked, took, pairs = [], [], []
+            for _ in range(6):
+                asked.append(head_node.get_clock().now().nanoseconds * 1e-9)
+                pairs.append(head.capture())
+                took.append(head_node.get_clock().now().nanoseconds * 1e-9 - asked[-1])
+            again = head.image_counts["asked_again"] - before
+        with node_process(_jittered_sim(str(tmp_path / "ptu2"), -0.05, 0.0), ros_domain_id):  # every stamp 50 ms early
+            late_node = rclpy.create_node("late_head", context=context)
+            executor.add_node(late_node)
+            late_head = RosHead(late_node, trigger=True, frame_timeout=20.0)
+            for _ in range(4):
+                late_head.capture()
+            late_asked = late_node.get_clock().now().nanoseconds * 1e-9
+            late = late_head.capture()
+            late_took = late_node.get_clock().now().nanoseconds * 1e-9 - late_asked
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    assert again >= 2, "no pair was stamped before its request: the test's jitter does not test the rule"
+    for pair, t in zip(pairs, asked, strict=True):
+        assert pair.stamp >= t  # the rule stands: nothing stamped before the call
+    assert max(took) < 1.0, took  # asked again at once (waiting for a lost request takes a second)
+    # every pair stamped 50 ms before its exposure: asked for again until one is stamped after the call (exposed 50 ms
+    # after it), in a fraction of a second
+    assert late.stamp >= late_asked and late_took < 1.0, (late.stamp - late_asked, late_took)

@@ -125,11 +125,15 @@ class StereoCapture:
 
         A pair exposed before the call (e.g. during the last move) is never returned: its later stamp,
         moved into the node's clock by the learned offset, must not precede the node clock's time of the call.
+        With the trigger, a pair that completes after the request but is stamped before the call (a camera's
+        stamp jitter) is asked for again at once; a request that brings no pair at all, after a second.
         """
         now = self._node.get_clock().now()
         start = now.nanoseconds * 1e-9
         if self._trigger is not None:
             self._trigger.publish(Header(stamp=now.to_msg()))
+        pairs_when_asked = self._counts["pairs"]
+        early: list[float] = []  # how long before the call the pairs that answered were stamped [s]
 
         def fresh() -> bool:
             if self._pair is None:
@@ -139,20 +143,32 @@ class StereoCapture:
                 offset = 0.0
             return self._pair[2] + offset >= start
 
+        def answered_early() -> bool:
+            return self._trigger is not None and self._counts["pairs"] > pairs_when_asked and not fresh()
+
         deadline = time.monotonic() + patience
         with self._cond:
             while True:
-                ok = self._cond.wait_for(lambda: fresh() or self._closed(), timeout=min(deadline - time.monotonic(), _RETRIGGER_S))
+                ok = self._cond.wait_for(lambda: fresh() or answered_early() or self._closed(), timeout=min(deadline - time.monotonic(), _RETRIGGER_S))
                 if self._closed():
                     raise HeadTimeout("the node is stopping")
+                ok = fresh()
                 if ok or time.monotonic() >= deadline:
                     break
-                if self._trigger is not None:  # the request or its pair was lost: ask again
+                if self._trigger is not None:  # the request or its pair was lost, or the pair stamped before the call: ask again
+                    if answered_early():
+                        assert self._pair is not None
+                        early.append(start - self._pair[2])
                     self._counts["asked_again"] += 1
+                    pairs_when_asked = self._counts["pairs"]
                     self._trigger.publish(Header(stamp=self._node.get_clock().now().to_msg()))
             if not ok:
                 asked = f" (asked on {TRIGGER_TOPIC})" if self._trigger is not None else ""
-                raise HeadTimeout(f"no stereo pair with matching stamps on {' | '.join(self.image_topics)}{asked} within {self._frame_timeout} s")
+                stamped = ""
+                if early:
+                    span = f"{1e3 * min(early):.1f}-{1e3 * max(early):.1f} ms"
+                    stamped = f"; {len(early)} pairs came stamped {span} before the request (do the camera's stamps precede its exposures?)"
+                raise HeadTimeout(f"no stereo pair with matching stamps on {' | '.join(self.image_topics)}{asked} within {self._frame_timeout} s{stamped}")
             assert self._pair is not None
             left_raw, right_raw, stamp = self._pair
             state = latest_state()
