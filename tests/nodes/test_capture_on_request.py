@@ -202,11 +202,14 @@ def test_a_triggered_pair_stamped_before_its_request_is_asked_for_again_at_once(
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
-        # stamps 3 ms before the true exposure start, +-1.5 ms: most pairs are stamped before their request
-        with node_process(_jittered_sim(str(tmp_path / "ptu"), -0.003, 0.0015), ros_domain_id):
+        # stamps 6 ms before the true exposure start, +-1.5 ms: most pairs are stamped before their request
+        with node_process(_jittered_sim(str(tmp_path / "ptu"), -0.006, 0.0015), ros_domain_id):
             head = RosHead(head_node, trigger=True, frame_timeout=20.0)
+            warm_up = []
             for _ in range(4):  # discovery done, and the pairing's tolerance learned from the frame intervals
+                warm_up.append(time.monotonic())
                 head.capture()
+                warm_up[-1] = time.monotonic() - warm_up[-1]
             before = head.image_counts["asked_again"]
             asked, took, pairs = [], [], []
             for _ in range(6):
@@ -230,6 +233,8 @@ def test_a_triggered_pair_stamped_before_its_request_is_asked_for_again_at_once(
     for pair, t in zip(pairs, asked, strict=True):
         assert pair.stamp >= t  # the rule stands: nothing stamped before the call
     assert max(took) < 1.0, took  # asked again at once (waiting for a lost request takes a second)
+    # before the frame interval is known, images stamped on their own (jitter) pair within 0.1 s, not 1 ms
+    assert max(warm_up[1:]) < 1.0, warm_up
     # every pair stamped 50 ms before its exposure: asked for again until one is stamped after the call (exposed 50 ms
     # after it), in a fraction of a second
     assert late.stamp >= late_asked and late_took < 1.0, (late.stamp - late_asked, late_took)

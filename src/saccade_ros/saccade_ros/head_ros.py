@@ -10,7 +10,7 @@ subscribed raw (serialised CDR bytes): pairing reads only the header stamps, and
 
 Any camera driver: left and right may be stamped separately (two USB cameras, each stamping its own
 frames): a pair is the two images whose stamps lie within ``stereo_tolerance`` s, by default half
-the frame interval measured on the stream. Stamps may come from another clock (hardware time
+the frame interval measured on the stream (0.1 s for triggered pairs until it is measured). Stamps may come from another clock (hardware time
 stamps): the offset of the camera's clock from the node's is learned from the arrivals (the
 smallest arrival-minus-stamp of recent images), and a capture takes the first pair exposed after
 the call in the node's clock.
@@ -18,7 +18,8 @@ the call in the node's clock.
 Slow links: ``image_transport="compressed"`` subscribes ``.../image_raw/compressed`` (PNG or JPEG,
 ``sensor_msgs/CompressedImage``) instead of the raw images, and ``trigger=True`` makes each capture
 ask the camera for a pair on ``stereo/trigger`` (``std_msgs/Header``, stamped when asked; sent again
-every ``_RETRIGGER_S`` while none comes) for a camera node in ``capture_mode`` ``on_request`` (one
+every ``_RETRIGGER_S`` while none comes, and at once when the pair that comes is stamped before the
+capture began: a camera's stamp jitter) for a camera node in ``capture_mode`` ``on_request`` (one
 pair crosses the link per capture) or ``stream_and_request`` (no wait for the stream's next frame).
 
 Limits: our driver publishes what the unit reported (``saccade_interfaces/HeadLimits``, latched);
@@ -106,7 +107,7 @@ class RosHead:
         or the parameters' range is used [s].
     stereo_tolerance:
         Largest stamp difference of a left and a right image that make a pair [s]; ``None``: half
-        the frame interval measured on the stream (1 ms until measured).
+        the frame interval measured on the stream (until measured, 1 ms, and 0.1 s for triggered pairs).
     joint_names:
         ``(pan, tilt)`` joint names in ``joint_states`` and ``ptu/cmd``.
     settle_time:

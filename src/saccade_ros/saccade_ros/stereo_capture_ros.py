@@ -40,6 +40,9 @@ IMAGE_TRANSPORTS = {"raw": ("", Image), "compressed": ("/compressed", Compressed
 _SAME_CLOCK_S = 1.0  # a smaller offset of camera stamps from the node clock is transport latency: the same clock
 _MIN_IMAGE_SIDE = 16  # px: SIFT finds nothing in less
 _RETRIGGER_S = 1.0  # a capture asked for on stereo/trigger that brings no pair this long is asked for again
+# the pairing tolerance of triggered pairs while the frame interval is not known yet (three images): one pair answers a
+# request, so two cameras exposed on their own clocks pair at once, not after the frames of three requests
+_TRIGGERED_TOLERANCE_S = 0.1
 
 
 class StereoCapture:
@@ -113,6 +116,8 @@ class StereoCapture:
                 self._pairer.tolerance = self._stereo_tolerance
             elif len(self._intervals) >= 3:
                 self._pairer.tolerance = 0.5 * sorted(self._intervals)[len(self._intervals) // 2] * 0.99
+            elif self._trigger is not None:
+                self._pairer.tolerance = _TRIGGERED_TOLERANCE_S
             pair = self._pairer.add(side, stamp, raw)
             if pair is not None:
                 self._counts["pairs"] += 1
