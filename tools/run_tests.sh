@@ -54,9 +54,13 @@ TIMED=(tests/graph/test_simulated_graph.py tests/graph/test_soak.py tests/graph/
        tests/ptu/test_move_end.py tests/ptu/test_motion.py tests/nodes/test_head_ros_settle.py tests/nodes/test_crashed_peers.py)
 ignore=()
 for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); done
-run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
+# Runs 1 and 2 have a worker per core: OpenBLAS and OpenCV in each worker (and the node processes it starts) compute on
+# one thread, where each would start a thread per core and the two workers' threads would contend for the two cores
+# (run 1 on this project's 2-core machine: 233 s against 255 s).
+one_thread() { (export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1; "$@"); }
+one_thread run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
-run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
+one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
 second=$?
 run_pytest "${TIMED[@]}"
 third=$?

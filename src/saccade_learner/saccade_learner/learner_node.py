@@ -178,7 +178,10 @@ ENDPOINTS: EndpointTable = (
 
 
 class LearnerNode(Node):
-    """See the module docstring."""
+    """See the module docstring. A thin adapter with one short method per ROS callback (the explore goal and its
+    execution, ``learner/train``, parameter changes, observing on and off): the exploration is
+    :func:`~saccade_learner.explorer.explore`, the training :func:`saccade_model.training.train_forward_model`, the observing
+    :class:`_Observation`; what stays here is their wiring to topics, services and files."""
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
