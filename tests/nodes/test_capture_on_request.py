@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import cv2
 import numpy as np
@@ -16,6 +18,7 @@ import pytest
 import rclpy
 from node_helpers import Collector, stamp_ns
 from rclpy.context import Context
+from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosproc import node_process
 from sensor_msgs.msg import CompressedImage, Image, JointState
@@ -28,6 +31,27 @@ from saccade_ros.node import QueuedTaskAwareExecutor
 from saccade_sim.rig import load_rig
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@contextmanager
+def _head_graph(ros_domain_id: int) -> Iterator[tuple[Context, QueuedTaskAwareExecutor, Node, Node]]:
+    """A context spun on its own thread with a ``client`` node that publishes the head's joint states (no driver here)
+    and a ``head`` node for a :class:`RosHead`; shut down at the end."""
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_domain_id)
+    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
+    client = rclpy.create_node("client", context=context)
+    head_node = rclpy.create_node("head", context=context)
+    for n in (client, head_node):
+        executor.add_node(n)
+    joints = client.create_publisher(JointState, "joint_states", 10)
+    client.create_timer(0.05, lambda: joints.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.0, 0.0])))
+    threading.Thread(target=executor.spin, daemon=True).start()
+    try:
+        yield context, executor, client, head_node
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.ros
@@ -46,22 +70,11 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
         "-p",
         "rate_hz:=10.0",
     ]
-    context = Context()
-    rclpy.init(context=context, domain_id=ros_domain_id)
-    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
-    client = rclpy.create_node("client", context=context)
-    head_node = rclpy.create_node("head", context=context)
-    for n in (client, head_node):
-        executor.add_node(n)
-    raw, compressed = Collector(), {side: Collector() for side in ("left", "right")}
-    client.create_subscription(Image, "stereo/left/image_raw", raw, RELIABLE)
-    for side in ("left", "right"):
-        client.create_subscription(CompressedImage, f"stereo/{side}/image_raw/compressed", compressed[side], RELIABLE)
-    joints = client.create_publisher(JointState, "joint_states", 10)  # the head needs a state; no driver here
-    client.create_timer(0.05, lambda: joints.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.0, 0.0])))
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    try:
+    with _head_graph(ros_domain_id) as (_, _, client, head_node):
+        raw, compressed = Collector(), {side: Collector() for side in ("left", "right")}
+        client.create_subscription(Image, "stereo/left/image_raw", raw, RELIABLE)
+        for side in ("left", "right"):
+            client.create_subscription(CompressedImage, f"stereo/{side}/image_raw/compressed", compressed[side], RELIABLE)
         with node_process(sim, ros_domain_id) as proc:
             head = RosHead(head_node, trigger=True, image_transport="compressed", frame_timeout=20.0)
             deadline = time.monotonic() + 40.0
@@ -77,9 +90,6 @@ def test_on_request_the_sim_sends_one_pair_per_capture_and_png_is_lossless(tmp_p
                 pairs.append(head.capture())
             time.sleep(1.0)
             counts = head.image_counts
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
 
     # One exposure per capture (a re-sent request after a second without a pair may add one), each after its request.
     n = len(raw.messages)
@@ -190,18 +200,7 @@ def test_a_triggered_pair_stamped_before_its_request_is_asked_for_again_at_once(
     """A camera whose stamps jitter around its exposure start answers some requests with a pair stamped a few ms before
     the request: never taken (it could be a pair exposed before the call), asked for again at once, not after the
     second a lost request waits; so is one whose every stamp precedes its exposures, until a pair's stamp follows the call."""
-    context = Context()
-    rclpy.init(context=context, domain_id=ros_domain_id)
-    executor = QueuedTaskAwareExecutor(num_threads=4, context=context)
-    client = rclpy.create_node("client", context=context)
-    head_node = rclpy.create_node("head", context=context)
-    for n in (client, head_node):
-        executor.add_node(n)
-    joints = client.create_publisher(JointState, "joint_states", 10)
-    client.create_timer(0.05, lambda: joints.publish(JointState(name=["ptu_pan", "ptu_tilt"], position=[0.0, 0.0])))
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    try:
+    with _head_graph(ros_domain_id) as (context, executor, _, head_node):
         # stamps 6 ms before the true exposure start, +-1.5 ms: most pairs are stamped before their request
         with node_process(_jittered_sim(str(tmp_path / "ptu"), -0.006, 0.0015), ros_domain_id):
             head = RosHead(head_node, trigger=True, frame_timeout=20.0)
@@ -226,9 +225,6 @@ def test_a_triggered_pair_stamped_before_its_request_is_asked_for_again_at_once(
             late_asked = late_node.get_clock().now().nanoseconds * 1e-9
             late = late_head.capture()
             late_took = late_node.get_clock().now().nanoseconds * 1e-9 - late_asked
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
     assert again >= 2, "no pair was stamped before its request: the test's jitter does not test the rule"
     for pair, t in zip(pairs, asked, strict=True):
         assert pair.stamp >= t  # the rule stands: nothing stamped before the call
