@@ -91,8 +91,14 @@ def test_a_triggered_pair_is_exposed_again_until_it_arrives_and_exposed_after_it
     asked: list[int] = []
     with node_process(args, ros_domain_id), client_node("trigger_test", ros_domain_id) as (node, executor):
         got: dict[str, list[Any]] = {"left": [], "right": []}
-        for side in ("left", "right"):
-            node.create_subscription(Image, f"stereo/{side}/image_raw", got[side].append, RELIABLE)
+        arrived: list[int] = []  # when each left image came
+
+        def on_left(msg: Any) -> None:
+            arrived.append(node.get_clock().now().nanoseconds)
+            got["left"].append(msg)
+
+        node.create_subscription(Image, "stereo/left/image_raw", on_left, RELIABLE)
+        node.create_subscription(Image, "stereo/right/image_raw", got["right"].append, RELIABLE)
         trigger = node.create_publisher(Header, "stereo/trigger", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         assert spin_until(executor, lambda: trigger.get_subscription_count() > 0 and node.count_publishers("stereo/left/image_raw") > 0, 40.0)
         time.sleep(1.0)  # the image subscriptions matched
@@ -105,6 +111,9 @@ def test_a_triggered_pair_is_exposed_again_until_it_arrives_and_exposed_after_it
     for side in ("left", "right"):
         early = [(_ns(m) - sent) * 1e-9 for m, sent in zip(got[side], asked, strict=True)]
         assert min(early) > -0.002, (side, early)  # exposed after it was asked for, as a triggered camera exposes
+    # and delivered once its 20 ms exposure has passed, as a camera delivers a frame once it is read out
+    delivered = [(a - sent) * 1e-9 for a, sent in zip(arrived, asked, strict=True)]
+    assert min(delivered) >= 0.019, delivered
 
 
 def test_the_emulators_motion_profile_is_known_through_the_window() -> None:

@@ -37,7 +37,7 @@ Run: ``ros2 run saccade_sim sim --ros-args --params-file config/sim.yaml``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import cv2
@@ -237,7 +237,7 @@ class SimNode(Node):
         self._epoch_ns = self.get_clock().now().nanoseconds  # and on the ROS clock
         readout = self.world.rolling_shutter.readout_s if self.world.rolling_shutter is not None else 0.0
         self._lead_s = self.world.exposure_s + readout  # a frame is complete when published
-        self._retries: list[Timer] = []
+        self._one_shots: list[Timer] = []  # pending one-shot timers (a triggered pair exposed again, or published)
         epoch = self.create_publisher(Header, "sim/world_epoch", latched)
         epoch.publish(Header(stamp=Time(nanoseconds=self._epoch_ns).to_msg(), frame_id=self.world.name))
         self.create_service(Trigger, "sim/change_scene", self._on_change_scene)
@@ -275,10 +275,7 @@ class SimNode(Node):
         """A pair asked for on ``stereo/trigger``: exposed now. Streaming, it takes the place of the stream's next
         pair, which follows one frame period after it (a sensor exposes one frame at a time). In a world, the
         exposure starts now and the pair is published once its window (exposure and readout) has passed."""
-        if self._exposer is not None and self._lead_s > 0.0:
-            self._retry(self._lead_s)
-        else:
-            self._expose(triggered=True)
+        self._expose(triggered=True)
         if self._stream:
             self._timer.reset()
 
@@ -316,7 +313,8 @@ class SimNode(Node):
     def _expose_world(self, images: bool, triggered: bool) -> None:
         """A frame of the world exposed over the window ending now (see the module docstring)."""
         assert self._exposer is not None
-        start = self.emulator.now() - self._epoch_s - self._lead_s  # world time
+        now = self.emulator.now()
+        start = now - self._epoch_s - (0.0 if triggered else self._lead_s)  # world time: a triggered window begins now
         truth = self.emulator.state_at(self._epoch_s + start)
         if self._truth_pub is not None:
             self._truth_pub.publish(
@@ -337,27 +335,39 @@ class SimNode(Node):
             state = self.emulator.state_at(self._epoch_s + when)
             return state.pan, state.tilt
 
-        pair, exposure = self._exposer.render_pair(trajectory, start, frame, noise=self.noise)
-        for index, (image, calibration, frame_id, camera, info_pub) in enumerate(
-            zip(pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True)
-        ):
-            if lost[index]:
-                continue
-            stamp = self._ros_stamp(self._frames.stamp(exposure.cameras[index].start_s, frame, index))
-            camera.publish(image, "mono8", stamp, frame_id)
-            info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
+        pair, exposure = self._exposer.render_pair(trajectory, start, frame, noise=self.noise)  # the motion plan is known ahead
+
+        def publish() -> None:
+            for index, (image, calibration, frame_id, camera, info_pub) in enumerate(
+                zip(pair, self.calibrations, self.frame_ids, self._cameras, self._info_pubs, strict=True)
+            ):
+                if lost[index]:
+                    continue
+                stamp = self._ros_stamp(self._frames.stamp(exposure.cameras[index].start_s, frame, index))
+                camera.publish(image, "mono8", stamp, frame_id)
+                info_pub.publish(camera_info_from_calibration(calibration, stamp, frame_id))
+
+        wait = now + self._lead_s - self.emulator.now() if triggered else 0.0
+        if wait > 0.0:  # drawn before the window has passed: a camera delivers a frame once it is read out
+            self._after(wait, publish)
+        else:
+            publish()
 
     def _retry(self, delay_s: float) -> None:
-        """Expose a triggered pair again after ``delay_s`` (a one-shot timer)."""
+        """Expose a triggered pair again after ``delay_s``."""
+        self._after(delay_s, lambda: self._expose(triggered=True))
+
+    def _after(self, delay_s: float, action: Callable[[], None]) -> None:
+        """Run ``action`` once, ``delay_s`` from now (a one-shot timer)."""
 
         def fire() -> None:
             timer.cancel()
             self.destroy_timer(timer)
-            self._retries.remove(timer)
-            self._expose(triggered=True)
+            self._one_shots.remove(timer)
+            action()
 
         timer = self.create_timer(delay_s, fire)
-        self._retries.append(timer)
+        self._one_shots.append(timer)
 
     def _ros_stamp(self, world_s: float) -> object:
         """The ROS time (message) of world time ``world_s``."""
