@@ -43,6 +43,7 @@ _RETRIGGER_S = 1.0  # a capture asked for on stereo/trigger that brings no pair 
 # the pairing tolerance of triggered pairs while the frame interval is not known yet (three images): one pair answers a
 # request, so two cameras exposed on their own clocks pair at once, not after the frames of three requests
 _TRIGGERED_TOLERANCE_S = 0.1
+_STREAM_WINDOW_S = 2.0  # pairs that came unasked this recently say the camera streams (see StereoCapture._streams)
 
 
 class StereoCapture:
@@ -73,6 +74,8 @@ class StereoCapture:
         self._intervals: deque[float] = deque(maxlen=32)
         self._offsets: deque[float] = deque(maxlen=64)  # node clock at arrival minus stamp [s]
         self._pair: tuple[bytes, bytes, float] | None = None  # latest complete pair (serialised), its later stamp [s]
+        self._capturing = 0  # captures waiting for a pair
+        self._unasked: deque[float] = deque(maxlen=8)  # when pairs came while no capture waited (monotonic) [s]
         self._counts = {"left": 0, "right": 0, "pairs": 0, "missing": 0, "asked_again": 0}  # see counts
         self.image_size: tuple[int, int] | None = None  # (width, height) of the last captured pair, px
         self._trigger = node.create_publisher(Header, TRIGGER_TOPIC, TRIGGER_QOS) if trigger else None
@@ -121,8 +124,16 @@ class StereoCapture:
             pair = self._pairer.add(side, stamp, raw)
             if pair is not None:
                 self._counts["pairs"] += 1
+                if self._capturing == 0:
+                    self._unasked.append(time.monotonic())
                 self._pair = (pair[1], pair[2], pair[0])  # the pair's own stamp, not the other side's latest image's
                 self._cond.notify_all()
+
+    def _streams(self) -> bool:
+        """Whether the camera streams besides answering requests: two pairs or more came while no capture waited in the
+        last ``_STREAM_WINDOW_S`` (one such pair is a late answer to a request asked again). Call with the cond held."""
+        now = time.monotonic()
+        return sum(1 for t in self._unasked if now - t < _STREAM_WINDOW_S) >= 2
 
     def capture(self, patience: float, latest_state: Callable[[], HeadState | None], wait_state: Callable[[], HeadState]) -> StereoPair:
         """The first stereo pair exposed at or after this call, waiting up to ``patience`` s, with the head's state
@@ -130,8 +141,11 @@ class StereoCapture:
 
         A pair exposed before the call (e.g. during the last move) is never returned: its later stamp,
         moved into the node's clock by the learned offset, must not precede the node clock's time of the call.
-        With the trigger, a pair that completes after the request but is stamped before the call (a camera's
-        stamp jitter) is asked for again at once; a request that brings no pair at all, after a second.
+        With the trigger and a camera that sends pairs only when asked, a pair that completes after the request
+        but is stamped before the call (a camera's stamp jitter) is asked for again at once; a streaming camera's
+        such pair is the stream's, exposed before the call, and the next one follows without asking (asked at
+        once, each of a loaded machine's late stream pairs would add an exposure). A request that brings no pair
+        at all is asked for again after a second.
         """
         now = self._node.get_clock().now()
         start = now.nanoseconds * 1e-9
@@ -149,24 +163,28 @@ class StereoCapture:
             return self._pair[2] + offset >= start
 
         def answered_early() -> bool:
-            return self._trigger is not None and self._counts["pairs"] > pairs_when_asked and not fresh()
+            return self._trigger is not None and not self._streams() and self._counts["pairs"] > pairs_when_asked and not fresh()
 
         deadline = time.monotonic() + patience
         with self._cond:
-            while True:
-                ok = self._cond.wait_for(lambda: fresh() or answered_early() or self._closed(), timeout=min(deadline - time.monotonic(), _RETRIGGER_S))
-                if self._closed():
-                    raise HeadTimeout("the node is stopping")
-                ok = fresh()
-                if ok or time.monotonic() >= deadline:
-                    break
-                if self._trigger is not None:  # the request or its pair was lost, or the pair stamped before the call: ask again
-                    if answered_early():
-                        assert self._pair is not None
-                        early.append(start - self._pair[2])
-                    self._counts["asked_again"] += 1
-                    pairs_when_asked = self._counts["pairs"]
-                    self._trigger.publish(Header(stamp=self._node.get_clock().now().to_msg()))
+            self._capturing += 1
+            try:
+                while True:
+                    ok = self._cond.wait_for(lambda: fresh() or answered_early() or self._closed(), timeout=min(deadline - time.monotonic(), _RETRIGGER_S))
+                    if self._closed():
+                        raise HeadTimeout("the node is stopping")
+                    ok = fresh()
+                    if ok or time.monotonic() >= deadline:
+                        break
+                    if self._trigger is not None:  # the request or its pair was lost, or the pair stamped before the call: ask again
+                        if answered_early():
+                            assert self._pair is not None
+                            early.append(start - self._pair[2])
+                        self._counts["asked_again"] += 1
+                        pairs_when_asked = self._counts["pairs"]
+                        self._trigger.publish(Header(stamp=self._node.get_clock().now().to_msg()))
+            finally:
+                self._capturing -= 1
             if not ok:
                 asked = f" (asked on {TRIGGER_TOPIC})" if self._trigger is not None else ""
                 stamped = ""
