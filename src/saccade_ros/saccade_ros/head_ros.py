@@ -18,8 +18,8 @@ the call in the node's clock.
 Slow links: ``image_transport="compressed"`` subscribes ``.../image_raw/compressed`` (PNG or JPEG,
 ``sensor_msgs/CompressedImage``) instead of the raw images, and ``trigger=True`` makes each capture
 ask the camera for a pair on ``stereo/trigger`` (``std_msgs/Header``, stamped when asked; sent again
-every ``_RETRIGGER_S`` while none comes, and at once when the pair that comes is stamped before the
-capture began: a camera's stamp jitter) for a camera node in ``capture_mode`` ``on_request`` (one
+every ``_RETRIGGER_S`` while none comes, and at once when a camera that sends pairs only when asked
+answers with one stamped before the capture began: its stamp jitter) for a camera node in ``capture_mode`` ``on_request`` (one
 pair crosses the link per capture) or ``stream_and_request`` (no wait for the stream's next frame).
 
 Limits: our driver publishes what the unit reported (``saccade_interfaces/HeadLimits``, latched);
