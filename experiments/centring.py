@@ -140,6 +140,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection")
     p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks, s")
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching (DS1, targets) [0.6, as the forward-model experiment]")
+    p.add_argument("--no-guided", action="store_true", help="the learner's unique matches alone, without the guided second look at each saccade")
     p.add_argument("--redetect-ratio", type=float, default=0.8, help="Lowe's ratio when re-detecting the target [0.8]; 0: off")
     p.add_argument("--seed", type=int, default=0, help="base seed (DS1 uses seed+1, as the forward-model experiment)")
     p.add_argument("--no-progress", action="store_true")
@@ -530,7 +531,9 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.monotonic()
 
     def model_for(rig: str, n_saccades: int, extended: int | None = None) -> tuple[ForwardModel, Any, float]:
-        spec = DatasetSpec("DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio, world=args.world)
+        spec = DatasetSpec(
+            "DS1", rig, args.scene, args.seed + 1, max(extended or n_saccades, n_saccades), (0.0, 0.0), ratio, world=args.world, guided=not args.no_guided
+        )
         ds1_ext = dataset(spec, data_dir, progress=progress)
         train = ds1_ext.subset(slice(0, n_saccades))
         model, seconds = trained_model(

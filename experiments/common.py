@@ -16,6 +16,7 @@ from world_truth import ExposureLog, static_truth
 from saccade_core.saccade_record import SaccadeRecord
 from saccade_learner.exploration import ExplorationPlanner
 from saccade_learner.explorer import ExplorationStep, explore
+from saccade_model.guided import DEFAULT_GUIDED
 from saccade_model.matching import MatchOptions
 from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter, TornRecordWarning
 from saccade_sim.head import SimulatedHead
@@ -41,6 +42,7 @@ class DatasetSpec:
     ratio: float | None = None  # Lowe's ratio test in matching; None: the paper's threshold-free mutual checks
     box_side: float | str = "auto"  # exploration candidate box: "auto" (the field of view, learned) or the side in degrees
     world: str = "clean"  # what real cameras and rooms add (saccade_sim.world: clean, messy, a phenomenon, a,b, a path)
+    guided: bool = True  # the learner's guided second look at each saccade (saccade_model.guided); False: unique matches alone
 
     def head(self) -> SimulatedHead:
         """The simulated head this data set is explored with, at its start."""
@@ -49,7 +51,7 @@ class DatasetSpec:
     def stem(self) -> str:
         """The cache file's name: rig, scene, world and settings (paths by their file names), so that data sets of other
         rigs, scenes, worlds or settings never replace each other."""
-        tag = "mutual" if self.ratio is None else f"ratio{self.ratio:g}"
+        tag = ("mutual" if self.ratio is None else f"ratio{self.ratio:g}") + ("_guided" if self.guided else "")
         box = "autobox" if self.box_side == "auto" else f"box{float(self.box_side):g}"
         world = "" if self.world == "clean" else "_" + "+".join(pathlib.Path(w).stem for w in self.world.split(","))
         return f"{self.name.lower()}_{pathlib.Path(self.rig).stem}_{pathlib.Path(self.scene).stem}{world}_seed{self.seed}_{tag}_{box}"
@@ -68,6 +70,7 @@ class DatasetSpec:
                 "ratio": self.ratio,
                 "box_side": self.box_side,
                 "world": self.world,
+                "guided": self.guided,
                 "models_sha256": digest,
                 "generator": "experiments.common.dataset",
             },
@@ -125,7 +128,16 @@ def dataset(spec: DatasetSpec, directory: pathlib.Path, *, progress: bool = True
             bar.update(1)
             bar.set_postfix(vectors=len(s.motion))
 
-        result = explore(log, todo, planner, writer=writer, visited=visited, on_saccade=step, match_options=MatchOptions(ratio=spec.ratio))
+        result = explore(
+            log,
+            todo,
+            planner,
+            writer=writer,
+            visited=visited,
+            on_saccade=step,
+            match_options=MatchOptions(ratio=spec.ratio),
+            guided=DEFAULT_GUIDED if spec.guided else None,
+        )
     if not result.success:
         raise RuntimeError(f"{spec.name}: exploration stopped early: {result.message}")
     return SampleSet.load(path).subset(slice(0, spec.n_saccades))

@@ -112,6 +112,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--no-k-sweep", action="store_true")
     p.add_argument("--no-saccade-sweep", action="store_true")
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio test on top of the paper's mutual checks [0.6]; 0: the paper's checks alone")
+    p.add_argument("--no-guided", action="store_true", help="the learner's unique matches alone, without the guided second look at each saccade")
     p.add_argument("--seed", type=int, default=0, help="base seed: DS1/DS2/DS3 use seed+1, +2, +3")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
@@ -322,9 +323,9 @@ def main(argv: list[str] | None = None) -> int:
 
     ratio = args.ratio if args.ratio > 0 else None
     specs = {
-        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, n_ext, (0.0, 0.0), ratio, world=args.world),
-        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, n_sacc, (20.0, -10.0), ratio, world=args.world),
-        "DS3": DatasetSpec("DS3", args.rig, args.near_scene, args.seed + 3, n_sacc, (0.0, 0.0), ratio, world=args.world),
+        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, n_ext, (0.0, 0.0), ratio, world=args.world, guided=not args.no_guided),
+        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, n_sacc, (20.0, -10.0), ratio, world=args.world, guided=not args.no_guided),
+        "DS3": DatasetSpec("DS3", args.rig, args.near_scene, args.seed + 3, n_sacc, (0.0, 0.0), ratio, world=args.world, guided=not args.no_guided),
     }
     t0 = time.monotonic()
     ds1_ext = dataset(specs["DS1"], data_dir, progress=progress)

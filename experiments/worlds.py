@@ -49,6 +49,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--requests", type=int, default=200, help="centring requests per world [200]")
     p.add_argument("--prototypes", "-K", type=int, default=16000)
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching [0.6, as the learner node]")
+    p.add_argument("--no-guided", action="store_true", help="the learner's unique matches alone, without the guided second look at each saccade")
     p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [4]")
     p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks [0.25 s]")
     p.add_argument("--seed", type=int, default=0)
@@ -68,8 +69,8 @@ def one_world(world: str, args: argparse.Namespace, data: pathlib.Path) -> dict[
     progress = not args.no_progress
     t0 = time.monotonic()
     specs = {
-        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, args.saccades, (0.0, 0.0), ratio, world=world),
-        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, args.heldout_saccades, (20.0, -10.0), ratio, world=world),
+        "DS1": DatasetSpec("DS1", args.rig, args.scene, args.seed + 1, args.saccades, (0.0, 0.0), ratio, world=world, guided=not args.no_guided),
+        "DS2": DatasetSpec("DS2", args.rig, args.scene, args.seed + 2, args.heldout_saccades, (20.0, -10.0), ratio, world=world, guided=not args.no_guided),
     }
     sets = {name: dataset(spec, data, progress=progress) for name, spec in specs.items()}
     scored = {name: true_vectors(s, dataset_truth(specs[name], data, s)) for name, s in sets.items()}

@@ -11,49 +11,23 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 import pytest
+from world_saccades import MATCH, Truth, explored
 
-from saccade_learner.exploration import ExplorationPlanner
-from saccade_learner.explorer import ExplorationStep, explore
+from saccade_learner.explorer import ExplorationStep
 from saccade_model.consensus import ConsensusOptions, saccade_consensus
-from saccade_model.matching import MatchOptions, match_saccade
-from saccade_sim.head import SimulatedHead
-
-MATCH = MatchOptions(ratio=0.6)
+from saccade_model.matching import match_saccade
 
 
 def _saccades(world: str, n: int, seed: int) -> list[tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_], float]]:
     """``(points, true, gaze shift)`` of every match (before any consensus) of ``n`` exploratory saccades."""
-    head = SimulatedHead("bumblebee_ptu_d46", "lab", seed=seed, world=world)
-    times: dict[float, tuple[float, float, float, float] | None] = {}
-    capture = head.capture
-
-    def timed_capture():  # type: ignore[no-untyped-def]
-        pair = capture()
-        if head.world.is_clean:
-            times[pair.stamp] = None
-        else:
-            cams = head.exposure_of(pair).cameras
-            times[pair.stamp] = tuple(v for c in cams for v in (c.start_s + 0.5 * c.exposure_s, c.readout_s / head.image_size[1]))  # type: ignore[assignment]
-        return pair
-
-    head.capture = timed_capture  # type: ignore[method-assign]
     out = []
-    height = head.image_size[1]
 
-    def keep(step: ExplorationStep) -> None:
+    def keep(step: ExplorationStep, truth: Truth) -> None:
         motion = match_saccade(step.before, step.after, options=MATCH)
-        p = motion.points
-        true = np.ones(len(p), bool)
-        shot = times[step.before.stamp]
-        for camera, (c0, c1) in enumerate(((0, 4), (2, 6))):
-            when = None if shot is None else shot[2 * camera] + (p[:, c0 + 1] + (height - 1) / 2) * shot[2 * camera + 1]
-            world = head.ground_truth.backproject(camera, p[:, c0 : c0 + 2], motion.state_before, centred=True, time=when)
-            seen = head.ground_truth.project(world, motion.state_after, centred=True)[camera]
-            true &= np.all(np.isfinite(seen), axis=1) & (np.hypot(*(seen - p[:, c1 : c1 + 2]).T) <= 3.0)
         shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
-        out.append((p, true, shift))
+        out.append((motion.points, truth(motion, step.before.stamp), shift))
 
-    explore(head, n, ExplorationPlanner(head.limits, random_state=seed), match_options=MATCH, on_saccade=keep, pipeline=False)
+    explored(world, n, seed, keep)
     return out
 
 

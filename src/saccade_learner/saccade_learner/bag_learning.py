@@ -47,6 +47,7 @@ from saccade_learner.bag_views import (
 )
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.segmentation import ObservedSaccade, SaccadeSegmenter
+from saccade_model.guided import DEFAULT_GUIDED, GuidedOptions
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_model.samples import SampleSet, SampleSetMetadata, SampleSetWriter
 from saccade_ros.messages import SaccadeMessage
@@ -216,6 +217,7 @@ def learn_from_bag(
     criteria: SettleCriteria | None = None,
     segmentation: str = "auto",
     match_options: MatchOptions | None = DEFAULT_MATCH_OPTIONS,
+    guided: GuidedOptions | None = DEFAULT_GUIDED,
     extractor: FeatureExtractor | None = None,
     metadata: SampleSetMetadata | None = None,
     model_path: str | Path | None = None,
@@ -226,7 +228,8 @@ def learn_from_bag(
 ) -> BagLearningResult:
     """Build the sample set of the exploration recorded in ``bag`` (and train a model if ``model_path``).
 
-    ``samples_path``: a new sample-set file, appended saccade by saccade (None: in memory only).
+    ``samples_path``: a new sample-set file, appended saccade by saccade (None: in memory only). ``guided``: the
+    guided second look of the matching (:class:`~saccade_learner.collector.SaccadeCollector`; None: unique matches alone).
     ``model_params``: :class:`~saccade_model.forward_model.ForwardModel` arguments; ``n_prototypes``
     is capped at the number of samples. ``workers``: threads for SIFT and matching [1]; the records
     do not depend on it (on a loaded 2-core machine 2 threads gained nothing; idle cores may). With ``segmentation="auto"``, a bag whose Saccade records
@@ -246,7 +249,9 @@ def learn_from_bag(
         meta = metadata if metadata is not None else SampleSetMetadata(image_size=size, extra={"bag": [str(p) for p in reader.paths], "segmentation": mode})
         return SampleSetWriter(samples_path, meta)
 
-    out = SaccadeCollector(extractor, match_options, open_writer=open_writer if samples_path is not None else None, on_saccade=on_saccade, workers=workers)
+    out = SaccadeCollector(
+        extractor, match_options, open_writer=open_writer if samples_path is not None else None, on_saccade=on_saccade, workers=workers, guided=guided
+    )
     skipped: list[str] = []
     try:
         if mode == "saccades":
@@ -299,6 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--prototypes", type=int, default=16000, help="K-means prototypes K of the model [16000, capped at the samples]")
     p.add_argument("--segmentation", choices=["auto", "saccades", "joint_states"], default="auto")
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio for the matches [0.6]; 0: mutual checks only (the paper)")
+    p.add_argument("--no-guided", action="store_true", help="keep the unique matches alone (no guided second look of each saccade)")
     p.add_argument("--left", default=BagTopics.left)
     p.add_argument("--right", default=BagTopics.right)
     p.add_argument("--joint-states", default=BagTopics.joint_states)
@@ -320,6 +326,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             recover=args.recover,
             criteria=SettleCriteria(tolerance_deg=args.tolerance, settle_s=args.settle),
             match_options=MatchOptions(ratio=args.ratio) if args.ratio > 0 else MatchOptions(),
+            guided=None if args.no_guided else DEFAULT_GUIDED,
             model_path=args.model,
             model_params={"n_prototypes": args.prototypes},
             workers=args.workers,

@@ -7,7 +7,8 @@ a live graph (its ``observe`` mode) both get settled stereo pairs and the saccad
 (from :class:`~saccade_learner.segmentation.SaccadeSegmenter` or from recorded Saccade records).
 :class:`SaccadeCollector` extracts each view's SIFT features once (the view after one saccade is the
 view before the next), matches each saccade with the project's matching
-(:func:`~saccade_model.matching.match_saccade`) and appends the records to a sample set in
+(:func:`~saccade_model.matching.match_saccade`, the consensus, and the guided second look of
+:mod:`saccade_model.guided`) and appends the records to a sample set in
 saccade order, each fsynced, whatever order the threads finish in. A saccade that yields no motion
 vector (views without features: a covered or blind camera, a surface without texture) is not
 recorded: it is counted (:attr:`SaccadeCollector.n_empty`) and reported to the callbacks with index -1. OpenCV's SIFT and numpy release
@@ -31,6 +32,7 @@ from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_core.validation import integer
 from saccade_learner.segmentation import ObservedSaccade, SettledView
 from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, saccade_consensus
+from saccade_model.guided import DEFAULT_GUIDED, GuidedOptions, guided_saccade
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_model.samples import SampleSetWriter
 
@@ -65,6 +67,11 @@ class SaccadeCollector:
     consensus:
         Which matches a saccade explains (:func:`~saccade_model.consensus.saccade_consensus`): only those
         reach the records, the rest are counted in ``SaccadeRecord.n_rejected``. ``None`` keeps every match.
+    guided:
+        Match each saccade a second time where its geometry says the partners are
+        (:func:`~saccade_model.guided.guided_saccade`: on each view's stereo curve, at the position the
+        consensus' map predicts), adding the vectors that a whole-image uniqueness test lost; ``None``: the
+        unique matches the consensus explained alone. Needs ``consensus``.
 
     Attributes: :attr:`records`, :attr:`n_records`, :attr:`n_empty` (saccades without motion vectors, not
     recorded), :attr:`n_views`, :attr:`image_size`, and :attr:`wait_seconds`, the time the caller spent
@@ -82,8 +89,12 @@ class SaccadeCollector:
         writer: SampleSetWriter | None = None,
         keep_records: bool = True,
         consensus: ConsensusOptions | None = DEFAULT_CONSENSUS,
+        guided: GuidedOptions | None = DEFAULT_GUIDED,
     ) -> None:
         integer("workers", workers, minimum=1)
+        if guided is not None and consensus is None:
+            raise ValueError("guided matching needs the consensus' map: give consensus options or guided=None")
+        self.guided = guided
         self.extractor = extractor if extractor is not None else FeatureExtractor()
         self.match_options, self.open_writer, self.on_saccade = match_options, open_writer, on_saccade
         self.consensus = consensus
@@ -143,7 +154,10 @@ class SaccadeCollector:
                 return motion.to_record(target=target, stamp=stamp, kind=kind), motion
             shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
             explained = saccade_consensus(motion.points, motion.image_size[0], shift, self.consensus)
-            kept = motion.subset(explained.inliers)
+            if self.guided is None:
+                kept = motion.subset(explained.inliers)
+            else:
+                kept = guided_saccade(before.result(), after.result(), explained, motion, self.match_options or MatchOptions(), self.guided)
             return kept.to_record(target=target, stamp=stamp, kind=kind, n_rejected=explained.n_rejected), kept
 
         with self._lock:

@@ -32,6 +32,7 @@ from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_core.validation import integer
 from saccade_learner.collector import SaccadeCollector, ViewFeatures
 from saccade_learner.exploration import ExplorationPlanner
+from saccade_model.guided import DEFAULT_GUIDED, GuidedOptions
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, why_no_motion
 from saccade_model.samples import SampleSetWriter
 
@@ -84,6 +85,7 @@ def explore(
     writer: SampleSetWriter | None = None,
     extractor: FeatureExtractor | None = None,
     match_options: MatchOptions | None = None,
+    guided: GuidedOptions | None = DEFAULT_GUIDED,
     visited: npt.ArrayLike | None = None,
     on_saccade: Callable[[ExplorationStep], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
@@ -106,6 +108,9 @@ def explore(
         mid-way keeps every completed saccade.
     extractor, match_options:
         SIFT parameters and matching options (defaults: OpenCV SIFT defaults, no thresholds).
+    guided:
+        The guided second look of each saccade's matching (:class:`~saccade_learner.collector.SaccadeCollector`);
+        ``None``: the unique matches alone.
     visited:
         ``(K, 2)`` states visited before this call [deg] (e.g. from a resumed sample set), so the
         planner keeps covering the state space where an earlier run stopped.
@@ -128,7 +133,9 @@ def explore(
     run = _ExplorationRun(
         head,
         planner,
-        SaccadeCollector(extractor if extractor is not None else FeatureExtractor(), match_options, writer=writer, workers=1, keep_records=False),
+        SaccadeCollector(
+            extractor if extractor is not None else FeatureExtractor(), match_options, writer=writer, workers=1, keep_records=False, guided=guided
+        ),
         match_options,
         on_saccade,
         integer("depth", depth, minimum=1),

@@ -53,6 +53,7 @@ from saccade_learner.explorer import ExplorationResult, ExplorationStep, explore
 from saccade_learner.observer_ros import RawPair, RosObserver
 from saccade_learner.segmentation import ObservedSaccade, SettleCriteria
 from saccade_model.forward_model import ModelFileError
+from saccade_model.guided import DEFAULT_GUIDED
 from saccade_model.matching import FeatureExtractor, MatchOptions
 from saccade_model.samples import (
     RepairedRecordWarning,
@@ -83,6 +84,15 @@ NODE_NAME = "learner"
 PARAMETERS: ParameterTable = (
     *HEAD_PARAMETERS,
     *MATCH_PARAMETERS,
+    (
+        "guided_matching",
+        True,
+        text(
+            "matching: look at each saccade a second time where its own geometry says the partners are (on each "
+            "pair's stereo curve, where the saccade's fitted map predicts), unique among those candidates by "
+            "Lowe's 0.8; false: the whole-image unique matches alone"
+        ),
+    ),
     ("dataset", "data/explore.samples", text("sample set the explore action appends to (relative: to the working directory)")),
     ("model_path", "data/forward.model", text("where learner/train writes the model file")),
     (
@@ -189,6 +199,7 @@ class LearnerNode(Node):
         p = self.get_parameter
         self.head = ros_head(self)
         self.match_options = MatchOptions(ratio=match_ratio(self))
+        self.guided = DEFAULT_GUIDED if bool(self.get_parameter("guided_matching").value) else None
         self._planner: ExplorationPlanner | None = None  # made at the first goal: the unit's limits are known then
         self._busy = threading.Lock()
         self._stopping = False  # set by close(): an exploration in progress ends
@@ -353,6 +364,7 @@ class LearnerNode(Node):
                 self.planner,
                 writer=writer,
                 match_options=self.match_options,
+                guided=self.guided,
                 visited=visited,
                 on_saccade=on_saccade,
                 depth=int(p("pipeline_depth").value),
@@ -564,7 +576,9 @@ class _Observation:
     ) -> None:
         p = node.get_parameter
         self.path, self._publish = path, publish
-        self.collector = SaccadeCollector(FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended, keep_records=False)
+        self.collector = SaccadeCollector(
+            FeatureExtractor(), node.match_options, open_writer=open_writer, on_saccade=self._appended, keep_records=False, guided=node.guided
+        )
         self._starts: deque[float] = deque()  # start stamps of the saccades handed to the collector, in order
         self._logger = node.get_logger()
         self.observer = RosObserver(

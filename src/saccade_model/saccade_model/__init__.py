@@ -4,7 +4,8 @@ Public modules, imported on demand (so ``import saccade_model`` stays light):
 
 * :mod:`~saccade_model.matching`: SIFT features and the mutual-best motion vectors of a saccade;
 * :mod:`~saccade_model.consensus`: which motion vectors a saccade explains (moving things, parts fixed to the
-  head and false matches are not);
+  head and false matches are not), and :mod:`~saccade_model.guided`, the second look for the rest where each
+  saccade's geometry says the partners are;
 * :mod:`~saccade_model.samples`: crash-safe sample sets (append-only, CRC-framed) and
   :mod:`~saccade_model.salvage`, which copies every intact saccade of a damaged one;
 * :mod:`~saccade_model.gain`: image motion per degree of gaze, from the motion vectors;
@@ -26,6 +27,7 @@ __all__: list[str] = [
     "forward_model",
     "gain",
     "geometry_kernel",
+    "guided",
     "head_geometry",
     "local_regression",
     "matching",

@@ -45,7 +45,7 @@ import numpy.typing as npt
 from saccade_core.units import radians
 from saccade_core.validation import finite_array, integer, number_in_range
 
-__all__ = ["DEFAULT_CONSENSUS", "ConsensusOptions", "ConsensusResult", "saccade_consensus"]
+__all__ = ["DEFAULT_CONSENSUS", "ConsensusOptions", "ConsensusResult", "SaccadeMap", "saccade_consensus"]
 
 FloatArray = npt.NDArray[np.float64]
 _TUKEY = 4.685  # biweight constant for 95 % efficiency under Gaussian noise
@@ -98,6 +98,32 @@ DEFAULT_CONSENSUS = ConsensusOptions()
 
 
 @dataclass(frozen=True, eq=False)
+class SaccadeMap:
+    """One saccade's fitted map of each camera (module docstring): where a static feature seen at ``p_l(t), p_r(t)``
+    is after the saccade."""
+
+    degree: int
+    parallax: bool
+    scale: float  # half the image width [px]: positions and disparity are normalised by it
+    left: FloatArray  # (m, 2) coefficients of the left camera's map
+    right: FloatArray  # (m, 2) the right camera's
+
+    def predict(self, before: npt.ArrayLike) -> FloatArray:
+        """``(n, 4)`` predicted ``p_l(t+1), p_r(t+1)`` of the static features seen at ``before (n, 4)``
+        (``p_l(t), p_r(t)``, centred px)."""
+        p = finite_array("before", before, 4, what="(p_l(t), p_r(t))")
+        disparity = (p[:, 0] - p[:, 2]) / self.scale
+        out = np.empty((p.shape[0], 4))
+        for cam, coef in ((0, self.left), (2, self.right)):
+            x, y = p[:, cam] / self.scale, p[:, cam + 1] / self.scale
+            columns = _monomials(x, y, self.degree)
+            if self.parallax:
+                columns += [disparity, disparity * x, disparity * y]
+            out[:, cam : cam + 2] = np.column_stack(columns) @ coef
+        return out
+
+
+@dataclass(frozen=True, eq=False)
 class ConsensusResult:
     """Which vectors one saccade explains (``inliers``), and how well its map fits them."""
 
@@ -107,6 +133,8 @@ class ConsensusResult:
     degree: int  # polynomial degree of the map used (0: nothing judged)
     n_stationary: int  # vectors set aside as fixed to the head
     message: str
+    map: SaccadeMap | None = None  # the fitted map (None: nothing judged)
+    limit_px: float = math.inf  # the largest residual of an explained vector
 
     @property
     def n_vectors(self) -> int:
@@ -156,13 +184,19 @@ class _View:
     def residuals(self, degree: int, parallax: bool, weights: FloatArray, sigma: float) -> FloatArray:
         """Largest absolute residual ``(n,)`` [px] of each vector under the map fitted by weighted least squares, the
         parallax coefficients shrunk by their prior (residual noise ``sigma`` px) and held within their bound."""
+        return self.fitted(degree, parallax, weights, sigma)[0]
+
+    def fitted(self, degree: int, parallax: bool, weights: FloatArray, sigma: float) -> tuple[FloatArray, SaccadeMap]:
+        """:meth:`residuals` and the map they are residuals of."""
         root = np.sqrt(weights)[:, None]
         residual = np.empty((self.points.shape[0], 4))
+        coefs = []
         for design, cols, out in zip(self.designs(degree, parallax), (slice(4, 6), slice(6, 8)), (slice(0, 2), slice(2, 4))):
             system, target = design * root, self.points[:, cols] * root
             coef = self._fit(system, target, parallax, sigma)
+            coefs.append(coef)
             residual[:, out] = design @ coef - self.points[:, cols]
-        return np.asarray(np.abs(residual).max(axis=1), dtype=np.float64)
+        return np.asarray(np.abs(residual).max(axis=1), dtype=np.float64), SaccadeMap(degree, parallax, self.scale, coefs[0], coefs[1])
 
     def _fit(self, system: FloatArray, target: FloatArray, parallax: bool, sigma: float) -> FloatArray:
         """Least squares with the parallax prior as extra rows (``sigma / prior_sd`` on each parallax coefficient, target
@@ -213,22 +247,21 @@ class _View:
             residual = self.residuals(degree, parallax, weights, sigma)
         return residual
 
-    def refine(self, residual: FloatArray, opts: ConsensusOptions) -> tuple[FloatArray, float, int, bool]:
+    def refine(self, residual: FloatArray, opts: ConsensusOptions) -> tuple[FloatArray, float, SaccadeMap | None]:
         """Tukey-biweight reweighted fits from ``residual``, the scale shrinking by at most half a round (so vectors the
         start explained badly, another depth layer or the lens' edge, stay in while the richer maps learn them;
-        outliers get no weight). Returns the final residuals, scale, degree and whether the parallax terms were used."""
+        outliers get no weight). Returns the final residuals, scale and map (None: too few vectors to fit one)."""
         floor = opts.min_residual_px / opts.outlier_factor  # the smallest scale worth resolving
         sigma = max(_MAD * float(np.median(residual)), floor)
-        degree, parallax = 1, False
+        fitted: SaccadeMap | None = None
         for _ in range(opts.iterations):
             weights = np.clip(1.0 - (residual / (_TUKEY * sigma)) ** 2, 0.0, None) ** 2
             support = int(np.count_nonzero(weights > 0))
             if support < 3:
                 break
-            degree, parallax = _degree_for(support, opts.max_degree)
-            residual = self.residuals(degree, parallax, weights, sigma)
+            residual, fitted = self.fitted(*_degree_for(support, opts.max_degree), weights, sigma)
             sigma = max(_MAD * float(np.median(residual[weights > 0])), 0.5 * sigma, floor)
-        return residual, sigma, degree, parallax
+        return residual, sigma, fitted
 
 
 def _solve(gram: FloatArray, moment: FloatArray) -> FloatArray:
@@ -280,7 +313,7 @@ def saccade_consensus(
     stationary, median_motion = _stationary(p, opts)
     moving = ~stationary
     residual = np.full(n, np.inf)
-    sigma, degree, parallax = 0.0, 0, False
+    sigma, fitted = 0.0, None
     if np.count_nonzero(moving) >= opts.min_vectors:
         view = _View(p[moving], scale, max(opts.parallax_prior * theta * scale, 1e-9), max(opts.parallax_bound * theta * scale, 1e-9))
         rng = np.random.default_rng(random_state)
@@ -289,12 +322,13 @@ def saccade_consensus(
         # explains it loosely, and the static scene too: it explains fewer vectors within the tighter limit)
         common = max(opts.outlier_factor * min(f[1] for f in fits), opts.min_residual_px)
         best = max(fits, key=lambda f: (int(np.count_nonzero(f[0] <= common)), -f[1]))
-        residual[moving], sigma, degree, parallax = best
+        residual[moving], sigma, fitted = best
     limit = max(opts.outlier_factor * sigma, opts.min_residual_px)
     inliers = residual <= limit
+    degree, parallax = (fitted.degree, fitted.parallax) if fitted is not None else (0, False)
     message = (
         f"{n - int(inliers.sum())} of {n} motion vectors not explained by the saccade ({int(stationary.sum())} "
         f"kept still while the view moved {median_motion:.0f} px; degree-{degree} map{' with parallax' if parallax else ''}, "
         f"residual scale {sigma:.2f} px, limit {limit:.2f} px)"
     )
-    return ConsensusResult(inliers, residual, sigma, degree, int(stationary.sum()), message)
+    return ConsensusResult(inliers, residual, sigma, degree, int(stationary.sum()), message, fitted, limit)

@@ -15,7 +15,7 @@ pixel); :class:`MotionVectors` and :class:`StereoMatches` give **centred** pixel
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -302,6 +302,7 @@ class StereoFeatures:
     stamp: float = float("nan")
     _stereo_cache: dict[MatchOptions, StereoMatches] = field(default_factory=dict, repr=False)
     images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = field(default=None, repr=False)  # the mono images
+    memo: dict[Hashable, Any] = field(default_factory=dict, repr=False)  # what other modules derive from these features, by their key
 
     def stereo_matches(self, options: MatchOptions | None = None) -> StereoMatches:
         """Mutual left↔right matches (cached per options)."""
