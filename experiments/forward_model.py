@@ -23,6 +23,7 @@ import argparse
 import copy
 import hashlib
 import pathlib
+import pickle
 import sys
 import time
 from dataclasses import dataclass
@@ -127,11 +128,14 @@ class _SharedGeometryModel(ForwardModel):
     """
 
     _fitted: ClassVar[dict[tuple[str, str], HeadGeometry]] = {}
+    requested: ClassVar[int] = 0  # geometry fits the variants asked for (len(_fitted) of them ran)
 
-    def _fit_geometry(self, a: FloatArray, u: FloatArray) -> HeadGeometry:
-        key = (hashlib.sha256(a.tobytes() + u.tobytes()).hexdigest(), repr(self.random_state))
+    def _fit_geometry(self, a: FloatArray, u: FloatArray, start: HeadGeometry | None = None) -> HeadGeometry:
+        _SharedGeometryModel.requested += 1
+        begun = "" if start is None else hashlib.sha256(pickle.dumps(start)).hexdigest()
+        key = (hashlib.sha256(a.tobytes() + u.tobytes()).hexdigest() + begun, repr(self.random_state))
         if key not in self._fitted:
-            self._fitted[key] = super()._fit_geometry(a, u)
+            self._fitted[key] = super()._fit_geometry(a, u, start)
         return copy.deepcopy(self._fitted[key])
 
 
@@ -622,6 +626,7 @@ def main(argv: list[str] | None = None) -> int:
         rep.section(f"Sweep of {name}", markdown_table([name, *sets], rows))
 
     rep.metrics["seconds"] = time.monotonic() - t_start
+    rep.metrics["geometry_fits"] = {"requested": _SharedGeometryModel.requested, "run": len(_SharedGeometryModel._fitted)}  # noqa: SLF001
     rep.flush()
     print(f"report: {args.out / 'report.md'}  ({rep.metrics['seconds']:.0f} s)")
     for name, values in rms.items():

@@ -30,8 +30,7 @@ from scipy.spatial import cKDTree
 from tqdm import tqdm
 from world_truth import ExposureLog, static_truth
 
-from saccade_model.consensus import saccade_consensus
-from saccade_model.guided import guided_saccade
+from saccade_model.guided import explained_vectors
 from saccade_model.matching import FeatureExtractor, Features, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_sim.head import SimulatedHead
 from saccade_sim.world import PHENOMENA
@@ -85,10 +84,8 @@ def one_world(world: str, args: argparse.Namespace) -> dict[str, Any]:
         log.move_to(*map(float, target))
         after = extractor.stereo(log.capture())
         motion = match_saccade(before, after, options=options)
-        shift = float(np.hypot(*(motion.state_after.as_array() - start)))
-        explained = saccade_consensus(motion.points, motion.image_size[0], shift)
-        unique = motion.subset(explained.inliers)
-        guided = guided_saccade(before, after, explained, motion, options)
+        unique, _ = explained_vectors(before, after, motion, options=options, guided=None)
+        guided, _ = explained_vectors(before, after, motion, options=options)
         counts = (
             len(before.left),
             _possible(log, before, after),

@@ -58,6 +58,8 @@ def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pat
     ):
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "metrics.json").read_text())
+    fits = metrics["geometry_fits"]  # the variants on one DS1 share each distinct geometry fit
+    assert fits["run"] < fits["requested"] / 2, fits
     table = metrics["table1"]
     ours, medians = table["ours"], table["median"]
     # the default model chose the geometry on held-out DS1 saccades, and it generalises to DS3's nearer scene

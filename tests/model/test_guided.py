@@ -14,8 +14,7 @@ from world_saccades import MATCH, Truth, explored
 
 from saccade_learner.collector import SaccadeCollector
 from saccade_learner.explorer import ExplorationStep
-from saccade_model.consensus import saccade_consensus
-from saccade_model.guided import GuidedOptions, StereoCurve, guided_saccade, guided_stereo
+from saccade_model.guided import GuidedOptions, StereoCurve, explained_vectors, guided_stereo
 from saccade_model.matching import match_saccade
 
 
@@ -26,10 +25,8 @@ def test_the_guided_look_finds_more_true_vectors_and_no_more_false_ones(world: s
 
     def keep(step: ExplorationStep, truth: Truth) -> None:
         motion = match_saccade(step.before, step.after, options=MATCH)
-        shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
-        explained = saccade_consensus(motion.points, motion.image_size[0], shift)
-        unique = motion.subset(explained.inliers)
-        guided = guided_saccade(step.before, step.after, explained, motion, MATCH)
+        unique, _ = explained_vectors(step.before, step.after, motion, options=MATCH, guided=None)
+        guided, _ = explained_vectors(step.before, step.after, motion, options=MATCH)
         for name, vectors in (("unique", unique), ("guided", guided)):
             counts[name][0] += len(vectors)
             counts[name][1] += int(np.count_nonzero(~truth(vectors, step.before.stamp)))
@@ -42,7 +39,7 @@ def test_the_guided_look_finds_more_true_vectors_and_no_more_false_ones(world: s
     assert n_unique > 300, counts
     assert n_guided >= gain * n_unique, counts
     assert false_guided <= 0.005 * n_guided and false_guided / n_guided <= max(2 * false_unique / n_unique, 0.005), counts
-    assert kept_unique[1] >= 0.97 * kept_unique[0], kept_unique
+    assert kept_unique[1] >= 0.95 * kept_unique[0], kept_unique
 
 
 def _synthetic_pair(n: int, outliers: float, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -31,8 +31,8 @@ from saccade_core.head import HeadState, StereoPair
 from saccade_core.saccade_record import KIND_EXPLORE, SaccadeRecord
 from saccade_core.validation import integer
 from saccade_learner.segmentation import ObservedSaccade, SettledView
-from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, saccade_consensus
-from saccade_model.guided import DEFAULT_GUIDED, GuidedOptions, guided_saccade
+from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions
+from saccade_model.guided import DEFAULT_GUIDED, GuidedOptions, explained_vectors
 from saccade_model.matching import FeatureExtractor, MatchOptions, MotionVectors, StereoFeatures, match_saccade
 from saccade_model.samples import SampleSetWriter
 
@@ -152,13 +152,8 @@ class SaccadeCollector:
             motion = match_saccade(before.result(), after.result(), start, end, options=self.match_options)
             if self.consensus is None:
                 return motion.to_record(target=target, stamp=stamp, kind=kind), motion
-            shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
-            explained = saccade_consensus(motion.points, motion.image_size[0], shift, self.consensus)
-            if self.guided is None:
-                kept = motion.subset(explained.inliers)
-            else:
-                kept = guided_saccade(before.result(), after.result(), explained, motion, self.match_options or MatchOptions(), self.guided)
-            return kept.to_record(target=target, stamp=stamp, kind=kind, n_rejected=explained.n_rejected), kept
+            kept, n_rejected = explained_vectors(before.result(), after.result(), motion, self.consensus, self.match_options, self.guided)
+            return kept.to_record(target=target, stamp=stamp, kind=kind, n_rejected=n_rejected), kept
 
         with self._lock:
             self._pending.append((self._pool.submit(match), then))

@@ -248,6 +248,11 @@ class ForwardModel:
         self._fit_core(a, u, geometry, local_model)
         return self
 
+    def _fit_geometry(self, a: FloatArray, u: FloatArray, start: HeadGeometry | None = None) -> HeadGeometry:
+        """The head geometry fitted to ``(a, u)`` with the model's seed (from ``start``, a fitted geometry, if given).
+        Deterministic in its arguments; a subclass may share fits between models of the same samples."""
+        return HeadGeometry(random_state=derived_seed(self.random_state, 1)).fit(a, u, start=start)
+
     def _fit_core(self, a: FloatArray, u: FloatArray, geometry: HeadGeometry | None, local_model: str) -> None:
         """Set every fitted attribute from ``(a, u)`` with the given geometry and local model."""
         self.gain_ = estimate_gain(a, u) if self.input_space == "motion" else 1.0

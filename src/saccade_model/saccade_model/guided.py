@@ -18,7 +18,8 @@ a repeated texture across the room then wins the comparison. Yet where the partn
 nearest possible descriptor, unique among the **possible** ones by ``ratio`` (Lowe's 0.8, the value his
 paper recommends for unconstrained matching, here applied among far fewer candidates) and mutual. A
 thing that moves on its own does not move as the map says, so its features find no partner where the
-map looks; the consensus then judges the result as it judges every saccade's vectors.
+map looks; the consensus then judges the result as it judges every saccade's vectors
+(:func:`explained_vectors`: the learner's whole matching of a saccade after the unique matches).
 
 Units: centred pixels. Pure: numpy and scipy.
 """
@@ -33,10 +34,10 @@ import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from saccade_core.validation import integer, number_in_range
-from saccade_model.consensus import ConsensusResult
+from saccade_model.consensus import DEFAULT_CONSENSUS, ConsensusOptions, ConsensusResult, saccade_consensus
 from saccade_model.matching import Features, MatchOptions, MotionVectors, StereoFeatures
 
-__all__ = ["DEFAULT_GUIDED", "GuidedOptions", "StereoCurve", "guided_saccade", "guided_stereo"]
+__all__ = ["DEFAULT_GUIDED", "GuidedOptions", "StereoCurve", "explained_vectors", "guided_saccade", "guided_stereo"]
 
 FloatArray = npt.NDArray[np.float64]
 IndexArray = npt.NDArray[np.int64]
@@ -228,6 +229,27 @@ def guided_saccade(
         indices=quad.reshape(-1, 4).astype(np.int64),
         image_size=motion.image_size,
     )
+
+
+def explained_vectors(
+    before: StereoFeatures,
+    after: StereoFeatures,
+    motion: MotionVectors,
+    consensus: ConsensusOptions = DEFAULT_CONSENSUS,
+    options: MatchOptions | None = None,
+    guided: GuidedOptions | None = DEFAULT_GUIDED,
+) -> tuple[MotionVectors, int]:
+    """The motion vectors of one saccade that it explains, and how many matches were left out: the consensus over the
+    unique matches ``motion`` (of ``before`` and ``after`` under ``options``), then, unless ``guided`` is None, the
+    guided look (:func:`guided_saccade`) and the consensus again over what it gives (with several times the vectors,
+    its map is tighter, and a group that moved on its own stands out of it)."""
+    shift = float(np.hypot(*(motion.state_after.as_array() - motion.state_before.as_array())))
+    explained = saccade_consensus(motion.points, motion.image_size[0], shift, consensus)
+    if guided is None:
+        return motion.subset(explained.inliers), explained.n_rejected
+    found = guided_saccade(before, after, explained, motion, options if options is not None else MatchOptions(), guided)
+    again = saccade_consensus(found.points, found.image_size[0], shift, consensus)
+    return found.subset(again.inliers), explained.n_rejected + again.n_rejected
 
 
 def _ball_pairs(tree: cKDTree, centres: FloatArray, radius: float | FloatArray, k: int = 32) -> tuple[IndexArray, IndexArray]:

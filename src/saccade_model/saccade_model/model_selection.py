@@ -49,8 +49,9 @@ def _saccade_groups(inputs: FloatArray) -> npt.NDArray[np.int64]:
 
 
 def fit_geometry(model: ForwardModel, a: FloatArray, u: FloatArray, start: HeadGeometry | None = None) -> HeadGeometry:
-    """The head geometry fitted to ``(a, u)`` with the model's seed (from ``start``, a fitted geometry, if given)."""
-    return HeadGeometry(random_state=derived_seed(model.random_state, 1)).fit(a, u, start=start)
+    """The head geometry fitted to ``(a, u)`` by the model's :meth:`~saccade_model.forward_model.ForwardModel._fit_geometry`
+    (from ``start``, a fitted geometry, if given): every geometry fit of a model goes through that one method."""
+    return model._fit_geometry(a, u, start)  # noqa: SLF001
 
 
 def candidates(geometry: str, local_model: str) -> list[Candidate]:
