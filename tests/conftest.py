@@ -23,3 +23,9 @@ def ros_domain_id() -> int:
     share = 91 // max(workers, 1)
     index = int(worker) if worker.isdigit() else 0
     return 10 + index * share + next(_NEXT_DOMAIN) % share
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The graphs' tests first (stable otherwise): they are the longest files, and pytest-xdist hands files out in
+    collection order, so that the two workers of a run end together instead of one waiting on the other's last graph."""
+    items.sort(key=lambda item: 0 if item.path.parent.name == "graph" else 1)
