@@ -48,6 +48,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio of the unique matching [0.6, the learner's]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/vector_budget"))
+    p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
 
 
@@ -78,7 +79,7 @@ def one_world(world: str, args: argparse.Namespace) -> dict[str, Any]:
     limits = log.limits
     before = extractor.stereo(log.capture())
     totals = dict.fromkeys(COLUMNS, 0)
-    for _ in tqdm(range(args.saccades), desc=world, unit="saccade"):
+    for _ in tqdm(range(args.saccades), desc=world, unit="saccade", disable=args.no_progress):
         start = before.state.as_array()
         target = np.clip(start + rng.uniform(-args.max_shift, args.max_shift, 2), [limits.pan_min, limits.tilt_min], [limits.pan_max, limits.tilt_max])
         log.move_to(*map(float, target))
