@@ -10,7 +10,9 @@ Prints medians of repeated runs, all measured in this one process:
   compiled (``geometry_kernel``) and in the vectorised numpy reference of the same formulas
   (``tests/learner/geometry_reference.py``), their ratio and largest difference, and one whole fit;
 * SIFT per 640x480 image and SIFT + matching per saccade (target <= 250 ms), on simulator images
-  when ``saccade_sim`` is available, else on warped ``skimage.data`` photographs.
+  when ``saccade_sim`` is available, else on warped ``skimage.data`` photographs; and the learner's
+  matching of a saccade after SIFT (Lowe's 0.6 and the consensus), without and with the guided look
+  (:func:`saccade_model.guided.explained_vectors`), its time and vectors.
 
 Samples for the forward model come from the synthetic rig of ``tests/learner/motion_model.py``
 (pinhole + barrel distortion, cameras off the rotation axes, 1.5-6 m points).
@@ -48,8 +50,9 @@ from motion_model import synthetic_samples
 
 from saccade_core.head import HeadState, StereoPair
 from saccade_model.forward_model import ForwardModel
+from saccade_model.guided import DEFAULT_GUIDED, explained_vectors
 from saccade_model.head_geometry import HeadGeometry
-from saccade_model.matching import FeatureExtractor, match_saccade
+from saccade_model.matching import FeatureExtractor, MatchOptions, match_saccade
 from saccade_model.prototypes import kmeans_prototypes
 from saccade_model.samples import SaccadeRecord, SampleSet
 from saccade_model.training import train_forward_model
@@ -178,6 +181,19 @@ def bench_matching(repeats: int) -> None:
         f"median {statistics.median(steady) * 1e3:.1f} ms; median {statistics.median(counts):.0f} motion vectors"
     )
     print(f"SIFT + matching per saccade, nothing reused (4 images + 4 matchings): median {statistics.median(cold) * 1e3:.1f} ms")
+    learner = MatchOptions(ratio=0.6)  # the learner's matching, then its consensus, alone and with the guided look
+    views = [extractor.stereo(pair) for pair in pairs]
+    for name, guided in (("unique matches + consensus", None), ("+ guided look + consensus again (the learner's default)", DEFAULT_GUIDED)):
+        seconds, vectors = [], []
+        for _ in range(repeats):
+            for before, after in itertools.pairwise(views):
+                before.memo.clear()
+                after.memo.clear()
+                start = time.perf_counter()
+                kept, _ = explained_vectors(before, after, match_saccade(before, after, options=learner), options=learner, guided=guided)
+                seconds.append(time.perf_counter() - start)
+                vectors.append(len(kept))
+        print(f"the learner's matching of a saccade, {name}: median {statistics.median(seconds) * 1e3:.1f} ms, {statistics.median(vectors):.0f} vectors")
 
 
 def synthetic_sample_set(n_saccades: int, per_saccade: int, random_state: int) -> SampleSet:
