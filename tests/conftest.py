@@ -24,8 +24,3 @@ def ros_domain_id() -> int:
     index = int(worker) if worker.isdigit() else 0
     return 10 + index * share + next(_NEXT_DOMAIN) % share
 
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The graphs' tests first (stable otherwise): they are the longest files, and pytest-xdist hands files out in
-    collection order, so that the two workers of a run end together instead of one waiting on the other's last graph."""
-    items.sort(key=lambda item: 0 if item.path.parent.name == "graph" else 1)

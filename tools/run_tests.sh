@@ -40,7 +40,7 @@ fi
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
 #     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
 #     which another test's load would disturb. A new folder runs in run 2.
-# The longest modules first in each run, so that the two workers end together (xdist hands out the scopes in order).
+# The longest modules first, so that the two workers end together (xdist hands out the scopes in order).
 COMPUTE_ONLY=(tests/experiments tests/controller tests/model tests/learner tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py tests/test_core_units.py
               tests/test_architecture.py tests/test_node_reference.py tests/bag/test_sqlite_bags.py tests/bag/test_pure_modules.py
@@ -61,7 +61,7 @@ for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); d
 one_thread() { (export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1; "$@"); }
 one_thread run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
 first=$?
-one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"  # tests/graph first: tests/conftest.py
+one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
 second=$?
 run_pytest "${TIMED[@]}"
 third=$?
