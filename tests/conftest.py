@@ -23,4 +23,3 @@ def ros_domain_id() -> int:
     share = 91 // max(workers, 1)
     index = int(worker) if worker.isdigit() else 0
     return 10 + index * share + next(_NEXT_DOMAIN) % share
-

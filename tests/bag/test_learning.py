@@ -72,6 +72,20 @@ def test_sample_bag_gives_the_motion_vectors_of_its_live_run(tmp_path: pathlib.P
     assert_same_saccades(SampleSet.load(out).records, result.samples.records)
 
 
+def test_without_the_guided_look_a_bag_teaches_the_unique_matches_alone(tmp_path: pathlib.Path) -> None:
+    """``guided=None`` / ``--no-guided``: fewer vectors (the guided look's are gone), every one of them among the default's."""
+    guided = learn_from_bag(SAMPLE_BAG, segmentation="saccades")
+    unique = learn_from_bag(SAMPLE_BAG, segmentation="saccades", guided=None)
+    assert unique.n_saccades == guided.n_saccades == 6
+    assert 0 < unique.n_samples < 0.9 * guided.n_samples, (unique.n_samples, guided.n_samples)
+    for few, many in zip(unique.samples.records, guided.samples.records, strict=True):
+        rows = {tuple(np.round(p, 2)) for p in many.points}
+        assert sum(tuple(np.round(p, 2)) in rows for p in few.points) >= 0.95 * len(few.points)
+    out = tmp_path / "unique.samples"
+    assert main([str(SAMPLE_BAG), "-o", str(out), "--segmentation", "saccades", "--no-guided"]) == 0
+    assert SampleSet.load(out).n_samples == unique.n_samples
+
+
 def test_live_exploration_and_its_bag_give_the_same_sample_set(tmp_path: pathlib.Path) -> None:
     """A fresh run: explore() writes its sample set while the recording head writes the bag (with frames seen during moves)."""
     bag, live_path = tmp_path / "live.mcap", tmp_path / "live.samples"
