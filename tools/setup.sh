@@ -21,10 +21,8 @@ want=$(cat requirements.txt requirements.lock | sha256sum | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "setup: installing pinned requirements (about a minute on a fresh machine)"
   python -m pip install -q --disable-pip-version-check --upgrade pip 'setuptools==79.0.1' wheel
-  # --no-compile: Python compiles a module's bytecode when it is first imported, so only what is used is compiled
-  # (pip compiling every installed module took half of this step's minute)
-  python -m pip install -q --no-compile --disable-pip-version-check -r requirements.txt -c requirements.lock
-  python -m pip install -q --no-compile --disable-pip-version-check -r requirements.lock
+  python -m pip install -q --disable-pip-version-check -r requirements.txt -c requirements.lock
+  python -m pip install -q --disable-pip-version-check -r requirements.lock
   python tools/mend_ros_wheels.py
   echo "$want" > "$stamp"
 fi
