@@ -112,15 +112,8 @@ class SaccadeMap:
         """``(n, 4)`` predicted ``p_l(t+1), p_r(t+1)`` of the static features seen at ``before (n, 4)``
         (``p_l(t), p_r(t)``, centred px)."""
         p = finite_array("before", before, 4, what="(p_l(t), p_r(t))")
-        disparity = (p[:, 0] - p[:, 2]) / self.scale
-        out = np.empty((p.shape[0], 4))
-        for cam, coef in ((0, self.left), (2, self.right)):
-            x, y = p[:, cam] / self.scale, p[:, cam + 1] / self.scale
-            columns = _monomials(x, y, self.degree)
-            if self.parallax:
-                columns += [disparity, disparity * x, disparity * y]
-            out[:, cam : cam + 2] = np.column_stack(columns) @ coef
-        return out
+        left, right = _designs(p, self.scale, self.degree, self.parallax)
+        return np.hstack([left @ self.left, right @ self.right])
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,13 +146,26 @@ def _monomials(x: FloatArray, y: FloatArray, degree: int) -> list[FloatArray]:
     return [x**i * y ** (d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
 
 
+def _designs(points: FloatArray, scale: float, degree: int, parallax: bool) -> tuple[FloatArray, FloatArray]:
+    """Design matrices ``(n, m)`` of the left and the right camera's map at the positions before, ``points[:, :4]``
+    (the monomials of each camera's normalised position, then the parallax columns: the disparity times ``(1, x, y)``)."""
+    disparity = (points[:, 0] - points[:, 2]) / scale
+    out = []
+    for cam in (0, 2):
+        x, y = points[:, cam] / scale, points[:, cam + 1] / scale
+        columns = _monomials(x, y, degree)
+        if parallax:
+            columns += [disparity, disparity * x, disparity * y]
+        out.append(np.column_stack(columns))
+    return out[0], out[1]
+
+
 class _View:
     """One saccade's vectors, normalised, with the map's design and its weighted fit."""
 
     def __init__(self, points: FloatArray, scale: float, parallax_sd_px: float, parallax_bound_px: float) -> None:
         self.points = points
         self.scale = scale
-        self.disparity = (points[:, 0] - points[:, 2]) / scale
         self.parallax_sd_px = parallax_sd_px  # prior standard deviation of each parallax coefficient [px]
         self.parallax_bound_px = parallax_bound_px  # the most parallax per normalised disparity anywhere in view [px]
         self._designs: dict[tuple[int, bool], tuple[FloatArray, FloatArray]] = {}
@@ -172,14 +178,7 @@ class _View:
         return self._designs[key]
 
     def _make_designs(self, degree: int, parallax: bool) -> tuple[FloatArray, FloatArray]:
-        out = []
-        for cam in (0, 2):
-            x, y = self.points[:, cam] / self.scale, self.points[:, cam + 1] / self.scale
-            columns = _monomials(x, y, degree)
-            if parallax:
-                columns += [self.disparity, self.disparity * x, self.disparity * y]
-            out.append(np.column_stack(columns))
-        return out[0], out[1]
+        return _designs(self.points, self.scale, degree, parallax)
 
     def residuals(self, degree: int, parallax: bool, weights: FloatArray, sigma: float) -> FloatArray:
         """Largest absolute residual ``(n,)`` [px] of each vector under the map fitted by weighted least squares, the
