@@ -33,7 +33,7 @@ def _run_copy(tmp_path: Path, prefixes: list[Path]) -> subprocess.CompletedProce
     shutil.copy(config_paths.__file__, module)
     env = {k: v for k, v in os.environ.items() if k != CONFIG_ENV} | {"AMENT_PREFIX_PATH": os.pathsep.join(map(str, prefixes))}
     code = "import sys; sys.path.insert(0, sys.argv[1]); import config_paths; print(config_paths.config_root())"
-    return subprocess.run([sys.executable, "-c", code, str(module.parent)], env=env, capture_output=True, text=True, timeout=30)
+    return subprocess.run([sys.executable, "-c", code, str(module.parent)], env=env, capture_output=True, text=True, timeout=120)
 
 
 def test_the_installed_share_is_found_and_a_miss_names_the_places(tmp_path: Path) -> None:

@@ -40,6 +40,9 @@ fi
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
 #     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
 #     which another test's load would disturb. A new folder runs in run 2.
+# Run 3 keeps about one core of two busy, so run 1 runs beside it at the lowest priority: in a session of its own (the
+# scheduler's autogroup of that session at nice 19, its processes at nice 19), it takes only the time run 3 leaves
+# idle, and has the machine to itself once run 3 ends; its output follows run 3's. Run 2 comes last.
 # The longest modules first, so that the two workers end together (xdist hands out the scopes in order).
 COMPUTE_ONLY=(tests/experiments tests/controller tests/model tests/learner tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py tests/test_core_units.py
@@ -59,10 +62,22 @@ for path in "${COMPUTE_ONLY[@]}" "${TIMED[@]}"; do ignore+=("--ignore=$path"); d
 # one thread, where each would start a thread per core and the two workers' threads would contend for the two cores
 # (run 1 on this project's 2-core machine: 233 s against 255 s).
 one_thread() { (export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1; "$@"); }
-one_thread run_pytest -n 2 --dist loadscope "${COMPUTE_ONLY[@]}"
-first=$?
-one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
-second=$?
+log1=$(mktemp "${TMPDIR:-/tmp}/run_tests_1.XXXXXX")
+# Run 1 is this script again with arguments (one pytest run, exit 5 a failure), its per-test limit allowing for the wait.
+# The subshell becomes the new session's leader (setsid forks only for a process-group leader), so $run1 names its group.
+(
+  export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1
+  exec setsid -w bash -c 'echo 19 > /proc/self/autogroup 2>/dev/null; exec nice -n 19 bash "$@"' run_1 \
+    "$0" -n 2 --dist loadscope --timeout 1200 "${COMPUTE_ONLY[@]}"
+) >"$log1" 2>&1 &
+run1=$!
+trap 'kill -- -"$run1" 2>/dev/null; rm -f "$log1"' EXIT
 run_pytest "${TIMED[@]}"
 third=$?
+echo "run_tests: run 3 done; run 1 (compute only, beside it at the lowest priority):"
+wait "$run1"
+first=$?
+cat "$log1"
+one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
+second=$?
 [ "$first" -eq 0 ] && [ "$second" -eq 0 ] && [ "$third" -eq 0 ]

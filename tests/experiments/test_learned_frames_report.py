@@ -34,7 +34,7 @@ def test_learned_frames_of_a_short_exploration_lie_near_the_rigs(tmp_path: pathl
         ],
         capture_output=True,
         text=True,
-        timeout=240,
+        timeout=900,
         cwd=ROOT,
         check=False,
     )

@@ -42,7 +42,7 @@ def test_quick_forward_model_report(tmp_path: pathlib.Path, experiment_data: pat
         [sys.executable, str(ROOT / "experiments" / "forward_model.py"), "--quick", "--out", str(out), "--no-progress", "--data", str(experiment_data)],
         capture_output=True,
         text=True,
-        timeout=280,
+        timeout=900,
         cwd=ROOT,
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
@@ -95,7 +95,7 @@ def test_quick_centring_report(tmp_path: pathlib.Path, experiment_data: pathlib.
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=280,
+        timeout=900,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -144,7 +144,7 @@ def test_quick_redetection_report(tmp_path: pathlib.Path, experiment_data: pathl
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=280,
+        timeout=900,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]

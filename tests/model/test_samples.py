@@ -249,7 +249,7 @@ def test_sigkill_during_appends_keeps_every_completed_saccade(tmp_path: Path) ->
     assert process.stdout is not None
     reported = [int(process.stdout.readline()) for _ in range(25)]
     process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
+    process.wait(timeout=120)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TornRecordWarning)  # the kill may or may not land inside a write
         loaded = SampleSet.load(path)
