@@ -40,9 +40,10 @@ fi
 #  3. one at a time, the tests that time what they see (a stop within 2 s, a soak that drops nothing, a shaped link,
 #     settling and move ends on a serial line, a DDS lease's end, stand-in cameras paired within the capture's 5 s),
 #     which another test's load would disturb. A new folder runs in run 2.
-# Run 3 keeps about one core of two busy, so run 1 runs beside it at the lowest priority: in a session of its own (the
-# scheduler's autogroup of that session at nice 19, its processes at nice 19), it takes only the time run 3 leaves
-# idle, and has the machine to itself once run 3 ends; its output follows run 3's. Run 2 comes last.
+# Runs 3 and 2 leave much of the two cores idle (run 3 about 0.8 of a core, run 2 0.4-0.6: their processes wait on DDS,
+# serial lines and timers), so run 1 runs beside them at the lowest priority: in a session of its own (the scheduler's
+# autogroup of that session at nice 19, its processes at nice 19) it takes only the time the others leave idle. Run 3
+# first, then run 2, then what is left of run 1; run 1's output follows run 2's.
 # The longest modules first, so that the two workers end together (xdist hands out the scopes in order).
 COMPUTE_ONLY=(tests/experiments tests/controller tests/model tests/learner tests/test_core_config_paths.py tests/test_core_head.py
               tests/test_core_imports_no_ros.py tests/test_core_validation.py tests/test_manifests.py tests/test_core_units.py
@@ -74,10 +75,10 @@ run1=$!
 trap 'kill -- -"$run1" 2>/dev/null; rm -f "$log1"' EXIT
 run_pytest "${TIMED[@]}"
 third=$?
-echo "run_tests: run 3 done; run 1 (compute only, beside it at the lowest priority):"
+one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
+second=$?
+echo "run_tests: run 1 (compute only, beside runs 3 and 2 at the lowest priority):"
 wait "$run1"
 first=$?
 cat "$log1"
-one_thread run_pytest -n 2 --dist loadfile tests "${ignore[@]}"
-second=$?
 [ "$first" -eq 0 ] && [ "$second" -eq 0 ] && [ "$third" -eq 0 ]
