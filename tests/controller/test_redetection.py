@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from saccade_controller.redetection import RedetectionOptions, redetect
 from saccade_controller.targets import CentringTarget, patches_of, random_target
@@ -94,3 +95,38 @@ def test_a_target_sift_did_not_detect_again_is_found_by_its_appearance_or_its_de
     )
     lost = redetect(other, missed, guess_l, guess_r, RedetectionOptions(match_options=match), images=images, extractor=extractor)
     assert not lost.found and "not described near the prediction either" in lost.message
+
+
+def test_after_the_window_a_look_alike_no_nearer_than_the_targets_distinctiveness_counts_only_where_the_position_confirms_it() -> None:
+    """The whole pair looked at after the window rule refused: the target itself was not detected again, and the
+    image's nearest descriptor is a look-alike 8 px from the prediction, no more like the target than the features
+    the view had not seen would be (its distance above the target's distinctiveness): the image rule alone takes it,
+    the fallback refuses it; the same descriptor where the prediction is, or one nearer than the bound, is taken."""
+    from saccade_controller.distinctiveness import Distinctiveness
+
+    rng = np.random.default_rng(4)
+    descriptors, after = _scene(rng)
+    bound = Distinctiveness(60.0, 60.0, 60.0)
+    target = CentringTarget(HeadState(0.0, 0.0), (150.0, 20.0), (134.0, 20.0), descriptors[0], descriptors[0], distinctiveness=bound)
+    unlike = descriptors[0] + 170.0 / np.sqrt(128.0)  # 170 from the target's descriptor, the rest farther still
+    assert np.linalg.norm(descriptors[1:] - descriptors[0], axis=1).min() > 300.0
+
+    def moved_to(offset: tuple[float, float], descriptor: np.ndarray) -> StereoFeatures:
+        left, right = after.left.xy.copy(), after.right.xy.copy()
+        left[0] += offset
+        right[0] += offset
+        d_left, d_right = after.left.descriptors.copy(), after.right.descriptors.copy()
+        d_left[0] = d_right[0] = descriptor
+        return StereoFeatures(_features(left, d_left), _features(right, d_right), after.state)
+
+    options = RedetectionOptions(match_options=MatchOptions(ratio=0.8), describe_prediction=False, match_appearance=False)
+    guess_l, guess_r = after.left.centred[0], after.right.centred[0]
+    far = moved_to((0.0, 8.0), unlike)
+    assert redetect(target, far, guess_l, guess_r, options).found  # the image rule: nearest in the image, ratio passed
+    refused = redetect(target, far, guess_l, guess_r, options, fallback=True)
+    assert not refused.found and "not nearer than the bound" in refused.message and "8.0 px from the prediction (more than 2)" in refused.message
+    assert redetect(target, moved_to((0.0, 1.0), unlike), guess_l, guess_r, options, fallback=True).found  # the position confirms it
+    near = redetect(target, moved_to((0.0, 8.0), descriptors[0] + 1.0), guess_l, guess_r, options, fallback=True)
+    assert near.found and near.distances[0] < bound.left  # nearer than the bound: a baseline's 8 px are no reason to refuse it
+    with pytest.raises(ValueError, match="not both"):
+        redetect(target, far, guess_l, guess_r, options, windowed=True, fallback=True)

@@ -318,7 +318,7 @@ def _look(
     if windowed and not found.found and opts.window_fallback:  # what the window cannot decide, the whole pair does
         refused = found.message.removeprefix("not re-detected: ")
         after, windowed = extractor.stereo(pair), False
-        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps)
+        found = redetect(current, after, pl, pr, opts, images=images, extractor=extractor, warps=plan.warps, fallback=True)
         found = dataclasses.replace(found, message=f"{found.message} in the whole pair (the window's rule: {refused})")
     return pair, capture_seconds, after, windowed, found
 

@@ -27,7 +27,10 @@ test counts the bound as a second nearest, the stereo check adds its own bound, 
 ``window_max_novelty``), the target has no distinctiveness, or the windows would cover most of the
 pair, the whole pair is extracted and the image rule applies; and with ``window_fallback`` (default)
 a target the window rule refuses is looked for in the whole pair by the image rule before it counts
-as lost (so the window rule loses no target the image rule finds; it only decides sooner what it can).
+as lost. There, a descriptor that is not nearer than the target's distinctiveness is no more like the
+target than a feature of the scene the view had not seen would be: it counts only where its position
+confirms it (within ``confirm_px`` of the prediction), not anywhere in the radius, where a look-alike of
+a repeated texture or a part fixed before the lens passes the image rule as readily as the target.
 
 The expected position comes from whoever planned the saccade: the forward model's prediction for
 the learned controller, each baseline's own expectation for the baselines. Units: pixels centred.
@@ -209,12 +212,16 @@ def redetect(
     extractor: FeatureExtractor | None = None,
     warps: tuple[FloatArray, FloatArray] | None = None,
     windowed: bool = False,
+    fallback: bool = False,
 ) -> Redetection:
     """Find ``target`` in the pair ``after`` near the predicted centred pixels (px), by the module's rule.
 
     ``windowed``: ``after`` holds only the features of a window around each prediction
     (:func:`saccade_controller.windows.windowed_pair`); the window rule then applies, with the target's
-    ``distinctiveness`` (required) standing in for the rest of the image.
+    ``distinctiveness`` (required) standing in for the rest of the image. ``fallback``: ``after`` is the whole pair,
+    looked at after the window rule refused the target; the image rule applies, and a descriptor that is not nearer
+    than the target's distinctiveness (no more like the target than a feature the view has not seen would be) counts
+    only where its position confirms it, within ``confirm_px`` of the prediction.
 
     With ``options.describe_prediction``, the pair's ``images`` and the target's ``keypoints``, a side
     whose nearest descriptor fails is looked for by its appearance: its patch (the target's ``patches``)
@@ -224,57 +231,34 @@ def redetect(
     same map (lens distortion shrinks and shears features towards the edges of the image).
     """
     opts = options if options is not None else RedetectionOptions()
-    margins = target.distinctiveness if windowed else None
+    if windowed and fallback:
+        raise ValueError("a re-detection is either in the windows (windowed) or in the whole pair after them (fallback), not both")
+    margins = target.distinctiveness if (windowed or fallback) else None
     if windowed and margins is None:
         raise ValueError("a windowed re-detection needs the target's distinctiveness (CentringTarget.distinctiveness)")
     radius = opts.radius_for(after.left.image_size)
     predicted = (centred_pixel("predicted_left", predicted_left, None), centred_pixel("predicted_right", predicted_right, None))
-    dense = opts.describe_prediction and images is not None and target.keypoints is not None
+    look = extractor if extractor is not None else FeatureExtractor()
     sides = (("left", after.left, target.left_descriptor), ("right", after.right, target.right_descriptor))
-    found: list[_Side] = []
-    for k, (side, features, query) in enumerate(sides):
-        warp = None if warps is None else np.asarray(warps[k], dtype=np.float64)
-        keypoint = None
-        if dense:
-            assert target.keypoints is not None
-            size, angle, octave = target.keypoints[k]
-            scale = 1.0 if warp is None else float(np.sqrt(abs(np.linalg.det(warp))))
-            keypoint = (size * scale, angle, octave)
-        image = None if images is None else mono(images[k])
-        patch = target.patches[k] if (target.patches is not None and opts.match_appearance) else None
-        margin = None if margins is None else (margins.left, margins.right)[k]
-        found.append(
-            _find(
-                side,
-                features,
-                query,
-                predicted[k],
-                radius,
-                opts,
-                image,
-                keypoint,
-                extractor if extractor is not None else FeatureExtractor(),
-                patch,
-                warp,
-                margin,
-            )
-        )
+    found = [
+        _Search(
+            side,
+            features,
+            query,
+            predicted[k],
+            radius,
+            opts,
+            look,
+            *_appearance(target, k, opts, images, warps),
+            margin=None if margins is None else (margins.left, margins.right)[k],
+            confirmed_only=fallback,
+        ).find()
+        for k, (side, features, query) in enumerate(sides)
+    ]
     distances = (found[0].distance, found[1].distance)
     problems = [f.problem for f in found if f.problem]
     if not problems:
-        left, right = found[0].position, found[1].position
-        assert left is not None and right is not None
-        confirmed = all(float(np.hypot(*(f.position - g))) <= opts.confirm_px for f, g in zip(found, predicted, strict=True))  # type: ignore[operator]
-        drift = float(np.hypot(*((left - right) - (predicted[0] - predicted[1]))))
-        stereo = found[0].index is not None and found[1].index is not None and after.is_stereo_match(found[0].index, found[1].index, opts.match_options)
-        if stereo and margins is not None:  # the rest of the other image: nothing there nearer than the target's stereo margin
-            ratio = opts.match_options.ratio if opts.match_options is not None and opts.match_options.ratio is not None else 1.0
-            stereo = bool(np.linalg.norm(found[0].descriptor - found[1].descriptor) < ratio * margins.stereo)  # type: ignore[operator]
-        if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
-            problems.append(
-                f"left and right re-detections are neither a stereo match nor where the planner expects them "
-                f"(their offset differs from the expected one by {drift:.1f} px)"
-            )
+        problems = _stereo_problems(found, predicted, after, opts, margins.stereo if (windowed and margins is not None) else None)
     if problems:
         return Redetection(False, None, None, None, distances, "not re-detected: " + "; ".join(problems))
     how = [f"{f.side} {f.how}" for f in found if f.how != "nearest descriptor"]
@@ -283,6 +267,47 @@ def redetect(
     keypoints = None if found[0].keypoint is None or found[1].keypoint is None else (found[0].keypoint, found[1].keypoint)
     message = "re-detected" + (f" ({', '.join(how)})" if how else "")
     return Redetection(True, found[0].position, found[1].position, both, distances, message, descriptors, keypoints)  # type: ignore[arg-type]
+
+
+def _appearance(
+    target: CentringTarget,
+    k: int,
+    opts: RedetectionOptions,
+    images: tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None,
+    warps: tuple[FloatArray, FloatArray] | None,
+) -> tuple[npt.NDArray[np.uint8] | None, tuple[float, float, int] | None, npt.NDArray[np.float32] | None, FloatArray | None]:
+    """What side ``k`` (0 left, 1 right) is looked for by beyond its descriptor: the image (grey), the target's keypoint
+    scaled by the planner's local map, its patch, and that map."""
+    warp = None if warps is None else np.asarray(warps[k], dtype=np.float64)
+    keypoint = None
+    if opts.describe_prediction and images is not None and target.keypoints is not None:
+        size, angle, octave = target.keypoints[k]
+        scale = 1.0 if warp is None else float(np.sqrt(abs(np.linalg.det(warp))))
+        keypoint = (size * scale, angle, octave)
+    image = None if images is None else mono(images[k])
+    patch = target.patches[k] if (target.patches is not None and opts.match_appearance) else None
+    return image, keypoint, patch, warp
+
+
+def _stereo_problems(
+    found: list[_Side], predicted: tuple[FloatArray, FloatArray], after: StereoFeatures, opts: RedetectionOptions, stereo_margin: float | None
+) -> list[str]:
+    """Whether the two re-detections are one feature: a stereo match of the pair (and, in windows, nearer than the
+    target's ``stereo_margin``), or both where the planner expects them, or their offset the expected one."""
+    left, right = found[0].position, found[1].position
+    assert left is not None and right is not None
+    confirmed = all(float(np.hypot(*(f.position - g))) <= opts.confirm_px for f, g in zip(found, predicted, strict=True))  # type: ignore[operator]
+    drift = float(np.hypot(*((left - right) - (predicted[0] - predicted[1]))))
+    stereo = found[0].index is not None and found[1].index is not None and after.is_stereo_match(found[0].index, found[1].index, opts.match_options)
+    if stereo and stereo_margin is not None:  # the rest of the other image: nothing there nearer than the target's stereo margin
+        ratio = opts.match_options.ratio if opts.match_options is not None and opts.match_options.ratio is not None else 1.0
+        stereo = bool(np.linalg.norm(found[0].descriptor - found[1].descriptor) < ratio * stereo_margin)  # type: ignore[operator]
+    if opts.require_stereo and not (confirmed or stereo or drift <= opts.disparity_px):
+        return [
+            f"left and right re-detections are neither a stereo match nor where the planner expects them "
+            f"(their offset differs from the expected one by {drift:.1f} px)"
+        ]
+    return []
 
 
 @dataclass(frozen=True, eq=False)
@@ -342,74 +367,98 @@ def _by_appearance(
     return to_centred(xy, size), best, second
 
 
-def _find(
-    side: str,
-    features: Features,
-    query: npt.NDArray[np.float32],
-    guess: FloatArray,
-    radius: float,
-    opts: RedetectionOptions,
-    image: npt.NDArray[np.uint8] | None,
-    keypoint: tuple[float, float, int] | None,
-    extractor: FeatureExtractor,
-    patch: npt.NDArray[np.float32] | None = None,
-    warp: FloatArray | None = None,
-    margin: float | None = None,
-) -> _Side:
-    """One image: the nearest descriptor of the whole image if it passes; else the target's appearance (its warped
-    patch) within the radius; else the best of the keypoints near the prediction and of the image described around
-    it (see :class:`RedetectionOptions`). ``margin`` (the window rule): the target's distinctiveness on this side,
-    which every descriptor taken as the target must beat, and which counts as a second nearest."""
-    match = opts.match_options if opts.match_options is not None else MatchOptions()
-    centred = features.centred
-    offsets = np.hypot(*(centred - guess).T) if len(features) else np.empty(0)
-    near = offsets <= radius if opts.scope == "radius" else None
-    index, distance, second = _nearest_descriptor(features.descriptors, query, near)
+@dataclass(frozen=True)
+class _Search:
+    """The target looked for in one image: the nearest descriptor of the whole image if it passes; else the target's
+    appearance (its warped patch) within the radius; else the best of the keypoints near the prediction and of the
+    image described around it (see :class:`RedetectionOptions`). ``margin`` (the window rule): the target's
+    distinctiveness on this side, which every descriptor taken as the target must beat, and which counts as a second
+    nearest. ``confirmed_only`` (the whole pair after the window rule): ``margin`` binds only descriptors farther than
+    ``confirm_px`` from ``guess``, and the image's own second nearest is the ratio test's."""
 
-    def detected(i: int, how: str, d: float) -> _Side:
-        kp = (float(features.sizes[i]), float(features.angles[i]), int(features.octaves[i])) if features.octaves is not None else None
-        return _Side(side, centred[i], i, features.descriptors[i], kp, d, how)
+    side: str
+    features: Features
+    query: npt.NDArray[np.float32]
+    guess: FloatArray  # centred px
+    radius: float
+    opts: RedetectionOptions
+    extractor: FeatureExtractor
+    image: npt.NDArray[np.uint8] | None
+    keypoint: tuple[float, float, int] | None
+    patch: npt.NDArray[np.float32] | None
+    warp: FloatArray | None
+    margin: float | None = None
+    confirmed_only: bool = False
 
-    if index < 0:
-        problem = f"no features {'within the radius ' if near is not None else ''}in the {side} image"
-    elif offsets[index] > radius:
-        problem = f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {radius:g})"
-    elif margin is not None and not distance < margin:
-        problem = (
-            f"{side}: the window's nearest descriptor ({distance:.0f}) is not nearer than the bound on the features "
-            f"the window does not see ({margin:.0f}, from the view before the saccade)"
-        )
-    elif match.ratio is not None and not distance < match.ratio * (second if margin is None else min(second, margin)):
-        problem = f"{side}: ratio test failed ({distance:.0f} vs second {min(second, margin if margin is not None else math.inf):.0f})"
-    elif match.max_distance is not None and distance > match.max_distance:
-        problem = f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}"
-    else:
-        return detected(index, "nearest descriptor", distance)
-    if image is not None and patch is not None:
-        where, score, second = _by_appearance(image, patch, warp, guess, radius, opts)
-        if where is not None and score >= opts.appearance_min_ncc and score - second >= opts.appearance_margin:
-            return _Side(side, where, None, query, keypoint, distance, f"found by its appearance (correlation {score:.2f})")
-        if where is not None:
-            problem += f"; appearance correlation {score:.2f} (next {second:.2f})"
-    candidates: list[_Side] = []
-    local = np.flatnonzero(offsets <= radius)
-    if local.size:  # a keypoint near the prediction that looks like the target (duplicates defeat the ratio test)
-        d = np.linalg.norm(features.descriptors[local] - query, axis=1)
-        best = int(np.argmin(d))
-        bound = opts.confirmed_max_distance if offsets[local[best]] <= opts.confirm_px else opts.describe_max_distance
-        if d[best] <= bound and (margin is None or d[best] < margin):
-            candidates.append(detected(int(local[best]), "keypoint near the prediction", float(d[best])))
-    described_distance = math.nan
-    if image is not None and keypoint is not None:
-        where, described_distance, descriptor = _described(image, features.image_size, keypoint, query, guess, opts, extractor)
-        if where is not None and (margin is None or described_distance < margin):
-            candidates.append(_Side(side, where, None, descriptor, keypoint, described_distance, "described at the prediction"))
-    if candidates:
-        return min(candidates, key=lambda c: c.distance)
-    if image is not None and keypoint is not None:
-        problem += f"; not described near the prediction either (best distance {described_distance:.0f}"
-        problem += ")" if margin is None else f", the bound on the features the window does not see {margin:.0f})"
-    return _Side(side, None, None, None, None, distance, "", problem)
+    def find(self) -> _Side:
+        offsets = np.hypot(*(self.features.centred - self.guess).T) if len(self.features) else np.empty(0)
+        found = self._nearest(offsets)
+        if isinstance(found, _Side):
+            return found
+        problem, distance = found
+        if self.image is not None and self.patch is not None:
+            where, score, second = _by_appearance(self.image, self.patch, self.warp, self.guess, self.radius, self.opts)
+            if where is not None and score >= self.opts.appearance_min_ncc and score - second >= self.opts.appearance_margin:
+                return _Side(self.side, where, None, self.query, self.keypoint, distance, f"found by its appearance (correlation {score:.2f})")
+            if where is not None:
+                problem += f"; appearance correlation {score:.2f} (next {second:.2f})"
+        return self._near_prediction(offsets, problem, distance)
+
+    def _distinct(self, d: float, offset: float) -> bool:
+        """Nearer than the bound on the features not seen, or (``confirmed_only``) where the position confirms it."""
+        return self.margin is None or d < self.margin or (self.confirmed_only and offset <= self.opts.confirm_px)
+
+    def _detected(self, i: int, how: str, d: float) -> _Side:
+        f = self.features
+        kp = (float(f.sizes[i]), float(f.angles[i]), int(f.octaves[i])) if f.octaves is not None else None
+        return _Side(self.side, f.centred[i], i, f.descriptors[i], kp, d, how)
+
+    def _nearest(self, offsets: FloatArray) -> _Side | tuple[str, float]:
+        """The image's nearest descriptor to the target's, if it passes; else why not, and its distance."""
+        side, opts, margin = self.side, self.opts, self.margin
+        match = opts.match_options if opts.match_options is not None else MatchOptions()
+        near = offsets <= self.radius if opts.scope == "radius" else None
+        index, distance, second = _nearest_descriptor(self.features.descriptors, self.query, near)
+        ratio_margin = math.inf if (margin is None or self.confirmed_only) else margin
+        if index < 0:
+            return f"no features {'within the radius ' if near is not None else ''}in the {side} image", distance
+        if offsets[index] > self.radius:
+            return f"{side}: nearest descriptor {offsets[index]:.1f} px from the prediction (radius {self.radius:g})", distance
+        if not self._distinct(distance, float(offsets[index])):
+            return (
+                f"{side}: the {'image' if self.confirmed_only else 'window'}'s nearest descriptor ({distance:.0f}) is not nearer than "
+                f"the bound on the features the window does not see ({margin:.0f}, from the view before the saccade)"
+                + (f" and {offsets[index]:.1f} px from the prediction (more than {opts.confirm_px:g})" if self.confirmed_only else "")
+            ), distance
+        if match.ratio is not None and not distance < match.ratio * min(second, ratio_margin):
+            return f"{side}: ratio test failed ({distance:.0f} vs second {min(second, ratio_margin):.0f})", distance
+        if match.max_distance is not None and distance > match.max_distance:
+            return f"{side}: descriptor distance {distance:.0f} > {match.max_distance:g}", distance
+        return self._detected(index, "nearest descriptor", distance)
+
+    def _near_prediction(self, offsets: FloatArray, problem: str, distance: float) -> _Side:
+        """The best of a keypoint near the prediction that looks like the target (SIFT's duplicate keypoints defeat the
+        ratio test) and of the image described around the prediction with the target's keypoint; else lost."""
+        opts, features = self.opts, self.features
+        candidates: list[_Side] = []
+        local = np.flatnonzero(offsets <= self.radius)
+        if local.size:
+            d = np.linalg.norm(features.descriptors[local] - self.query, axis=1)
+            best = int(np.argmin(d))
+            bound = opts.confirmed_max_distance if offsets[local[best]] <= opts.confirm_px else opts.describe_max_distance
+            if d[best] <= bound and self._distinct(float(d[best]), float(offsets[local[best]])):
+                candidates.append(self._detected(int(local[best]), "keypoint near the prediction", float(d[best])))
+        described = math.nan
+        if self.image is not None and self.keypoint is not None:
+            where, described, descriptor = _described(self.image, features.image_size, self.keypoint, self.query, self.guess, opts, self.extractor)
+            if where is not None and self._distinct(described, float(np.hypot(*(where - self.guess)))):
+                candidates.append(_Side(self.side, where, None, descriptor, self.keypoint, described, "described at the prediction"))
+        if candidates:
+            return min(candidates, key=lambda c: c.distance)
+        if self.image is not None and self.keypoint is not None:
+            problem += f"; not described near the prediction either (best distance {described:.0f}"
+            problem += ")" if self.margin is None else f", the bound on the features the window does not see {self.margin:.0f})"
+        return _Side(self.side, None, None, None, None, distance, "", problem)
 
 
 def retarget(target: CentringTarget, found: Redetection, state: HeadState, after: StereoFeatures | None = None) -> CentringTarget:
