@@ -323,6 +323,29 @@ def _look(
     return pair, capture_seconds, after, windowed, found
 
 
+def _looks(
+    head: Head,
+    current: CentringTarget,
+    plan: Plan,
+    extractor: FeatureExtractor,
+    opts: RedetectionOptions,
+    predicted: tuple[FloatArray, FloatArray],
+    relooks: int,
+    relook_after_s: float,
+) -> tuple[StereoPair, float, StereoFeatures, bool, Redetection, int]:
+    """:func:`_look`, and while the target is not found, again at up to ``relooks`` fresh pairs, each ``relook_after_s``
+    after the one before: the last look's pair, the first capture's seconds, the last features, whether those are
+    windows only, the re-detection, and the number of looks."""
+    pair, capture_seconds, after, windowed, found = _look(head, current, plan, extractor, opts, predicted)
+    looks = 1
+    while not found.found and looks <= relooks:
+        looks += 1
+        pair, _, after, windowed, found = _look(head, current, plan, extractor, opts, predicted, pair.stamp + relook_after_s)
+    if looks > 1:
+        found = dataclasses.replace(found, message=f"{found.message} (look {looks} of {1 + relooks})")
+    return pair, capture_seconds, after, windowed, found, looks
+
+
 def _saccade(
     head: Head,
     current: CentringTarget,
@@ -357,21 +380,15 @@ def _saccade(
     )
     if not verify:
         return SaccadeStep(**common, found=None, achieved_error=math.nan, seconds=time.monotonic() - t0 + search_seconds)
-    windowed, looks = False, 1
     if pl is None or pr is None:
         pair = head.capture()
-        t_captured = time.monotonic()
+        t_captured, windowed, looks = time.monotonic(), False, 1
         after = extractor.stereo(pair)
         found = Redetection(False, None, None, None, (math.nan, math.nan), "not re-detected: the planner expects no position")
     else:
         opts = redetection if redetection is not None else RedetectionOptions()
-        pair, capture_seconds, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr))
+        pair, capture_seconds, after, windowed, found, looks = _looks(head, current, plan, extractor, opts, (pl, pr), relooks, relook_after_s)
         t_captured = t_moved + capture_seconds
-        while not found.found and looks <= relooks:
-            looks += 1
-            pair, _, after, windowed, found = _look(head, current, plan, extractor, opts, (pl, pr), pair.stamp + relook_after_s)
-        if looks > 1:
-            found = dataclasses.replace(found, message=f"{found.message} (look {looks} of {1 + relooks})")
     achieved = float(centring_error(found.left, found.right)) if found.found and found.left is not None and found.right is not None else math.nan
     t_end = time.monotonic()
     return SaccadeStep(

@@ -120,75 +120,89 @@ _SETTLE_AFTER_S = 0.5  # pairs this far past a record's stamp window end its sea
 def _by_records(
     events: Iterator[tuple[str, float, Any]], all_records: list[SaccadeMessage], criteria: SettleCriteria, out: SaccadeCollector, skipped: list[str]
 ) -> None:
-    tolerance = criteria.pair_tolerance_s
+    """Give ``out`` each Saccade record's start and end views, the bag's pairs nearest to its stamps, in order."""
     records = [r for r in all_records if math.isfinite(r.start_stamp) and math.isfinite(r.end_stamp)]
     if len(records) < len(all_records):
         skipped.append(f"{len(all_records) - len(records)} saccade records without a start or end stamp")
-    needed: dict[float, list[int]] = {}
-    for k, s in enumerate(records):
-        needed.setdefault(s.start_stamp, []).append(k)
-        needed.setdefault(s.end_stamp, []).append(k)
-    keys = sorted(needed)
-    found: dict[int, dict[str, ViewFeatures]] = {}
-    nearest: dict[float, tuple[float, float, Any]] = {}  # a record stamp -> (distance, stamp, frames) of its nearest pair so far
-    lost: set[int] = set()  # records a pair of which can no longer come (the bag has gone past its stamp without one)
-    done = 0
-    passed = 0  # keys[:passed] are behind the pairs read so far
+    pairing = _RecordPairing(records, criteria.pair_tolerance_s, out, skipped)
+    for _, stamp, value in events:  # pairs only
+        pairing.pair(stamp, value)
+    pairing.end()
 
-    def advance() -> None:
-        """Hand the records, in order, to the collector as far as each is complete or lost."""
-        nonlocal done
-        while done < len(records) and (done in lost or len(found.get(done, {})) == 2):
-            s, pair = records[done], found.pop(done, {})
-            if done in lost:
-                skipped.append(f"saccade record {done} (start {s.start_stamp:.3f} s): its stereo pairs are not in the bag")
-            else:
-                r = s.record
-                target = (float(r.target[0]), float(r.target[1])) if r.target is not None else (math.nan, math.nan)
-                out.saccade(pair["start"], pair["end"], target, s.end_stamp, r.kind, (HeadState(*r.start), HeadState(*r.end)))
-            done += 1
 
-    def settle(key: float) -> None:
+class _RecordPairing:
+    """Pairs come in the bag's order, nearly that of their stamps: a record's pair is the one nearest to its stamp
+    (a stream frame and a pair exposed on request may lie within the tolerance of each other), final once the pairs
+    have gone ``_SETTLE_AFTER_S`` past its window; a record stamp they pass with no pair near it has none in the bag
+    (a recording that began after it, a lost image), and that record alone is lost. Records go to the collector in
+    their order, each as soon as it is complete or lost."""
+
+    def __init__(self, records: list[SaccadeMessage], tolerance: float, out: SaccadeCollector, skipped: list[str]) -> None:
+        self.records, self.tolerance, self.out, self.skipped = records, tolerance, out, skipped
+        self.needed: dict[float, list[int]] = {}  # a record stamp -> the records that need a pair there
+        for k, s in enumerate(records):
+            self.needed.setdefault(s.start_stamp, []).append(k)
+            self.needed.setdefault(s.end_stamp, []).append(k)
+        self.keys = sorted(self.needed)
+        self.found: dict[int, dict[str, ViewFeatures]] = {}
+        self.nearest: dict[float, tuple[float, float, Any]] = {}  # a record stamp -> (distance, stamp, frames) of its nearest pair so far
+        self.lost: set[int] = set()  # records a pair of which can no longer come (the bag has gone past its stamp without one)
+        self.done = 0  # records handed on
+        self.passed = 0  # keys[:passed] are behind the pairs read so far
+
+    def pair(self, stamp: float, value: Any) -> None:
+        """The bag's next pair: settle what it is past, and keep it if it is the nearest yet to a record stamp."""
+        while self.nearest and min(self.nearest) + self.tolerance + _SETTLE_AFTER_S < stamp:
+            self._settle(min(self.nearest))
+        while self.passed < len(self.keys) and self.keys[self.passed] + self.tolerance + _SETTLE_AFTER_S < stamp:
+            key = self.keys[self.passed]
+            self.passed += 1
+            if key in self.needed and key not in self.nearest:
+                self.lost.update(self.needed.pop(key))
+                self._advance()
+        at = bisect.bisect_left(self.keys, stamp - self.tolerance)
+        near = [key for key in self.keys[at : at + 2] if abs(key - stamp) <= self.tolerance and key in self.needed]
+        if not near:
+            return
+        key = min(near, key=lambda candidate: abs(candidate - stamp))
+        if key not in self.nearest or abs(key - stamp) < self.nearest[key][0]:
+            self.nearest[key] = (abs(key - stamp), stamp, value)
+
+    def end(self) -> None:
+        """The bag is over: settle every pair kept; the records still incomplete are lost."""
+        for key in sorted(self.nearest):
+            self._settle(key)
+        for k in range(self.done, len(self.records)):
+            self.skipped.append(f"saccade record {k} (start {self.records[k].start_stamp:.3f} s): its stereo pairs are not in the bag")
+
+    def _settle(self, key: float) -> None:
         """The pair nearest to ``key`` is final (no later pair can be nearer): describe it, give it to its records."""
-        _, stamp, value = nearest.pop(key)
+        _, stamp, value = self.nearest.pop(key)
         try:
             left, right = _pixels(value)
         except BagError as err:
-            skipped.append(f"view skipped: {err}")
+            self.skipped.append(f"view skipped: {err}")
             view = None
         else:
-            view = out.view(StereoPair(left, right, stamp, HeadState(math.nan, math.nan)))
-        for k in needed.pop(key):
+            view = self.out.view(StereoPair(left, right, stamp, HeadState(math.nan, math.nan)))
+        for k in self.needed.pop(key):
             if view is not None:
-                found.setdefault(k, {})["start" if abs(records[k].start_stamp - key) <= tolerance else "end"] = view
+                self.found.setdefault(k, {})["start" if abs(self.records[k].start_stamp - key) <= self.tolerance else "end"] = view
             else:
-                lost.add(k)
-        advance()
+                self.lost.add(k)
+        self._advance()
 
-    # Pairs come in the bag's order, nearly that of their stamps: a record's pair is the one nearest to its stamp
-    # (a stream frame and a pair exposed on request may lie within the tolerance of each other), final once
-    # the pairs have gone _SETTLE_AFTER_S past its window; a record stamp they pass with no pair near it has none
-    # in the bag (a recording that began after it, a lost image), and that record alone is lost.
-    for _, stamp, value in events:  # pairs only
-        while nearest and min(nearest) + tolerance + _SETTLE_AFTER_S < stamp:
-            settle(min(nearest))
-        while passed < len(keys) and keys[passed] + tolerance + _SETTLE_AFTER_S < stamp:
-            key = keys[passed]
-            passed += 1
-            if key in needed and key not in nearest:
-                lost.update(needed.pop(key))
-                advance()
-        at = bisect.bisect_left(keys, stamp - tolerance)
-        near = [key for key in keys[at : at + 2] if abs(key - stamp) <= tolerance and key in needed]
-        if not near:
-            continue
-        key = min(near, key=lambda candidate: abs(candidate - stamp))
-        if key not in nearest or abs(key - stamp) < nearest[key][0]:
-            nearest[key] = (abs(key - stamp), stamp, value)
-    for key in sorted(nearest):
-        settle(key)
-    for k in range(done, len(records)):
-        skipped.append(f"saccade record {k} (start {records[k].start_stamp:.3f} s): its stereo pairs are not in the bag")
+    def _advance(self) -> None:
+        """Hand the records, in order, to the collector as far as each is complete or lost."""
+        while self.done < len(self.records) and (self.done in self.lost or len(self.found.get(self.done, {})) == 2):
+            s, pair = self.records[self.done], self.found.pop(self.done, {})
+            if self.done in self.lost:
+                self.skipped.append(f"saccade record {self.done} (start {s.start_stamp:.3f} s): its stereo pairs are not in the bag")
+            else:
+                r = s.record
+                target = (float(r.target[0]), float(r.target[1])) if r.target is not None else (math.nan, math.nan)
+                self.out.saccade(pair["start"], pair["end"], target, s.end_stamp, r.kind, (HeadState(*r.start), HeadState(*r.end)))
+            self.done += 1
 
 
 def _segmentation(reader: BagReader, topics: BagTopics, segmentation: str) -> str:
@@ -254,18 +268,7 @@ def learn_from_bag(
     )
     skipped: list[str] = []
     try:
-        if mode == "saccades":
-            saccade_records = read_saccade_records(reader, topics)
-            _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter, states=False), saccade_records, criteria, out, skipped)
-            out.finish()
-            if not out.records and segmentation == "auto":
-                skipped[:] = [f"none of the {len(saccade_records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
-                mode, counter[0], out.n_views = "joint_states", 0, 0
-        if mode == "joint_states":
-            segmenter = _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)
-            if segmenter.n_joint_states == 0:
-                raise BagError(f"{topics.joint_states}: no joint states of joints {list(topics.joint_names)} in the bag")
-        out.finish()
+        mode = _collect(reader, topics, criteria, mode, segmentation == "auto", out, skipped, counter)
     finally:
         out.close()
     records, size, n_views = out.records, out.image_size, out.n_views
@@ -293,6 +296,34 @@ def learn_from_bag(
         + (f"; {out.n_empty} saccade(s) without motion vectors not recorded" if out.n_empty else "")
         + (f"; passed over {len(reader.skipped)} damaged stretch(es) of the bag: {reader.skipped[0]}" if reader.skipped else ""),
     )
+
+
+def _collect(
+    reader: BagReader,
+    topics: BagTopics,
+    criteria: SettleCriteria,
+    mode: str,
+    fall_back: bool,
+    out: SaccadeCollector,
+    skipped: list[str],
+    counter: list[int],
+) -> str:
+    """Feed the bag's saccades to ``out``, segmented by ``mode`` (``"saccades"``: the Saccade records; ``"joint_states"``),
+    and finish it; returns the segmentation used. ``fall_back``: a bag whose Saccade records name none of its stereo
+    pairs is segmented by its joint states instead."""
+    if mode == "saccades":
+        saccade_records = read_saccade_records(reader, topics)
+        _by_records(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter, states=False), saccade_records, criteria, out, skipped)
+        out.finish()
+        if not out.records and fall_back:
+            skipped[:] = [f"none of the {len(saccade_records)} Saccade records names a stereo pair of the bag: segmented by the joint states instead"]
+            mode, counter[0], out.n_views = "joint_states", 0, 0
+    if mode == "joint_states":
+        segmenter = _by_joint_states(exploration_stream(reader, topics, criteria.pair_tolerance_s, counter), criteria, out, skipped)
+        if segmenter.n_joint_states == 0:
+            raise BagError(f"{topics.joint_states}: no joint states of joints {list(topics.joint_names)} in the bag")
+    out.finish()
+    return mode
 
 
 def main(argv: Sequence[str] | None = None) -> int:
