@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 # order): seconds; then the type checker over every package (pyproject.toml [tool.mypy]: strict):
 # under a minute from a cold cache.
 if [ "$#" -eq 0 ]; then
-  # numba's cache filled once, beside the linters, for every process of the runs below (tools/warm_kernels.py)
+  # numba's cache, filled by the set-up, brought up to date beside the linters for every process of the runs below
+  # (tools/warm_kernels.py: seconds when it is, a kernel compiled where its source changed since)
   python tools/warm_kernels.py &
   warm=$!
   ruff format --check --quiet src tests bench experiments tools || { echo "run_tests: ruff format would reformat the files above (run ruff format)" >&2; exit 1; }

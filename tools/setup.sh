@@ -2,7 +2,8 @@
 # One idempotent set-up step for a fresh machine (and a fast no-op when nothing changed):
 #   1. a virtual environment in .venv with the pinned requirements (requirements.lock),
 #   2. the mend of the ROS wheels' exported CMake paths (tools/mend_ros_wheels.py),
-#   3. colcon build --symlink-install of every package in src/ (and fallback/tf2_msgs where no tf2_msgs is installed).
+#   3. colcon build --symlink-install of every package in src/ (and fallback/tf2_msgs where no tf2_msgs is installed),
+#      and numba's cache of the compiled kernels filled beside it.
 # Afterwards: `source tools/env.sh` puts the workspace on the paths of the current shell.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -50,10 +51,18 @@ have=$({ find src fallback -type f -not -name '*.pyc' -not -path '*/__pycache__/
          -not \( -name '*.py' -not -name setup.py -not -path '*/launch/*' \) -print0 | sort -z \
          | xargs -0 stat -c '%n %s %Y'; echo "tf2_msgs from ${system_tf2_msgs:-fallback}"; } | sha256sum | cut -d' ' -f1)
 if [ ! -d install ] || [ ! -f "$bstamp" ] || [ "$(cat "$bstamp")" != "$have" ]; then
-  echo "setup: colcon build --symlink-install"
+  echo "setup: colcon build --symlink-install, numba's kernel cache filled beside it"
+  # The build's longest part (the interfaces' code generation) keeps one core busy: the compiled kernels, which need
+  # no ROS, are cached from the source tree meanwhile (tools/warm_kernels.py; the cache lies beside the sources,
+  # where the installed symlinks lead, so every later process loads them).
+  src_paths=$(printf '%s:' "$ROOT"/src/saccade_core "$ROOT"/src/saccade_model "$ROOT"/src/saccade_controller)
+  PYTHONPATH=${src_paths%:} python tools/warm_kernels.py >/tmp/warm_kernels_$$.log 2>&1 &
+  warm=$!
   colcon --log-base log build --base-paths "${base_paths[@]}" --symlink-install --event-handlers console_direct- \
     --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" >/tmp/colcon_build_$$.log 2>&1 \
     || { cat /tmp/colcon_build_$$.log; echo "setup: colcon build failed" >&2; exit 1; }
+  wait "$warm" || { cat /tmp/warm_kernels_$$.log; echo "setup: tools/warm_kernels.py failed: the compiled kernels do not build" >&2; exit 1; }
+  rm -f /tmp/colcon_build_$$.log /tmp/warm_kernels_$$.log
   mkdir -p build && echo "$have" > "$bstamp"
 fi
 echo "setup: ready (source tools/env.sh to use the workspace in this shell)"

@@ -2,9 +2,11 @@
 """Fill numba's on-disk cache with every compiled kernel the tests run, in one process.
 
 A fresh clone has no cache: each pytest worker and each node or experiment process that is first
-to need a kernel compiles it (tens of seconds each, the same work several times over). The test
-runner (``tools/run_tests.sh``) starts this script beside the linters and waits for it before the
-first pytest run, so every later process loads the kernels from the cache (about a second).
+to need a kernel compiles it (tens of seconds each, the same work several times over). The set-up
+(``tools/setup.sh``) runs this script from the source tree beside the colcon build, and the test
+runner (``tools/run_tests.sh``) again beside the linters (seconds when the cache is up to date) and
+waits for it before the first pytest run, so every later process loads the kernels from the cache
+(about a second).
 
 Each model kind (the paper's prototypes with every local model, with and without a head geometry)
 is fitted on a small synthetic head's motion vectors, predicted for a grid of candidate states and
