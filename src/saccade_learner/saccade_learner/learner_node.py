@@ -187,7 +187,8 @@ ENDPOINTS: EndpointTable = (
 """Topics, services and actions (``saccade_ros.endpoints``; docs/nodes.md is made from this and :data:`PARAMETERS`)."""
 
 
-class LearnerNode(Node):
+class LearnerNode(Node):  # one class past ~300 lines: a method per callback of one node's many topics, services and parameters,
+    # each short; the work itself is in the modules it calls
     """See the module docstring. A thin adapter with one short method per ROS callback (the explore goal and its
     execution, ``learner/train``, parameter changes, observing on and off): the exploration is
     :func:`~saccade_learner.explorer.explore`, the training :func:`saccade_model.training.train_forward_model`, the observing

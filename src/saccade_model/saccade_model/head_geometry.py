@@ -351,9 +351,9 @@ class HeadGeometry:
 
         Stages (``_STAGES``): (1) rotations and focal lengths, every feature at infinity, an ideal
         lens; (2) with the radial ``k1``; (3) with the whole lens; (4) every parameter, depths
-        triangulated. Each starts where the last ended, so none starts far from its basin (a live
-        exploration's first, small saccades once led a one-step fit astray: held-out RMS 6.8 px
-        instead of 0.21). Each stage is a Levenberg-Marquardt fit repeated after trimming the
+        triangulated. Each starts where the last ended, so none starts far from its basin (from a live
+        exploration's first, small saccades a one-step fit can end in another basin: held-out RMS 6.8 px
+        against 0.21 px staged, tests/model/test_head_geometry.py). Each stage is a Levenberg-Marquardt fit repeated after trimming the
         vectors whose error exceeds ``outlier_factor`` robust standard deviations (false matches,
         features on moving or occluding edges), so they do not pull the fit.
 
