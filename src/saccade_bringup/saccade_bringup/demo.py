@@ -27,6 +27,7 @@ from typing import Any
 
 import rclpy
 from rclpy.action import ActionClient
+from rclpy.client import Client
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
@@ -106,67 +107,80 @@ def run(node: Node, args: argparse.Namespace, graph: Graph | None = None) -> dic
         return bool(explore.server_is_ready() and train.service_is_ready() and centre.service_is_ready())
 
     ask.wait_for(up, args.timeout, "learner/explore, learner/train and controller/center_feature")
+    out = _explore(ask, explore, args.saccades)
+    trained = ask.call(train, Train.Request(prototypes=args.prototypes), timeout=600)
+    out["trained_monotonic"] = time.monotonic()
+    print(f"trained: {trained.message}", flush=True)
+    if not trained.success:
+        raise RuntimeError(f"training failed: {trained.message}")
+    requests = []
+    for i in range(args.centre):
+        home.go()
+        requests.append(_centre_random(ask, centre))
+        r = requests[-1]
+        print(
+            f"centre {i + 1:2d}/{args.centre}: {r['status']:11s} {r['error_px']:6.2f} px = {r['error_deg']:5.3f} deg after "
+            f"{r['saccades']} saccade{'s' if r['saccades'] != 1 else ''} ({r['latency_s']:.2f} s): {r['message']}",
+            flush=True,
+        )
+    out.update(model=trained.model_path, requests=requests, train=trained.message)
+    return out
+
+
+def _explore(ask: Requests, explore: ActionClient, saccades: int) -> dict[str, Any]:
+    """One explore goal of ``saccades``, its progress on a bar; its outcome (raises when it failed)."""
     t0 = time.monotonic()
     out: dict[str, Any] = {"explore_started_monotonic": t0}
-    with tqdm(total=args.saccades, desc="explore", unit="saccade") as bar:
+    with tqdm(total=saccades, desc="explore", unit="saccade") as bar:
 
         def feedback(msg: Any) -> None:
             bar.n = msg.feedback.saccades_done
             bar.set_postfix(vectors=msg.feedback.samples)
             bar.refresh()
 
-        handle = ask.send_goal(explore, Explore.Goal(saccades=args.saccades), feedback_callback=feedback)
+        handle = ask.send_goal(explore, Explore.Goal(saccades=saccades), feedback_callback=feedback)
         if not handle.accepted:
             raise RuntimeError("learner/explore refused the goal")
-        result = ask.result(handle, timeout=60 + 30 * args.saccades).result
+        result = ask.result(handle, timeout=60 + 30 * saccades).result
     out["explore_seconds"] = time.monotonic() - t0
     out["saccades_per_second"] = result.saccades_done / max(out["explore_seconds"], 1e-9)
     out["explore_message"] = result.message
+    out["dataset"] = result.dataset
     print(f"explored {result.saccades_done} saccades in {out['explore_seconds']:.0f} s ({out['saccades_per_second']:.2f}/s): {result.message}", flush=True)
     if not result.success:
         raise RuntimeError(result.message)
-    trained = ask.call(train, Train.Request(prototypes=args.prototypes), timeout=600)
-    out["trained_monotonic"] = time.monotonic()
-    print(f"trained: {trained.message}", flush=True)
-    if not trained.success:
-        raise RuntimeError(f"training failed: {trained.message}")
-    requests: list[dict[str, Any]] = []
-    names = {v: k[len("STATUS_") :] for k, v in vars(CenterFeature.Response).items() if k.startswith("STATUS_")}
-    for i in range(args.centre):
-        home.go()
-        t1 = time.monotonic()
-        res = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=120)
-        latency = time.monotonic() - t1
-        requests.append(
-            {
-                "status": names.get(res.status, str(res.status)),
-                "success": res.success,
-                "error_px": res.achieved_error,
-                "error_deg": res.achieved_error_deg,
-                "saccades": len(res.saccades),
-                "latency_s": latency,
-                "done_monotonic": time.monotonic(),
-                "steps": [
-                    {
-                        "start_deg": saccade_states_deg(m)[0],
-                        "target_deg": saccade_states_deg(m)[1],
-                        "search_s": m.search_s,
-                        "move_s": m.move_s,
-                        "capture_s": m.capture_s,
-                        "detect_s": m.detect_s,
-                    }
-                    for m in res.saccades
-                ],
-            }
-        )
-        print(
-            f"centre {i + 1:2d}/{args.centre}: {names.get(res.status, '?'):11s} {res.achieved_error:6.2f} px = "
-            f"{res.achieved_error_deg:5.3f} deg after {len(res.saccades)} saccade{'s' if len(res.saccades) != 1 else ''} "
-            f"({latency:.2f} s): {res.message}",
-            flush=True,
-        )
-    out.update(dataset=result.dataset, model=trained.model_path, requests=requests, train=trained.message)
     return out
+
+
+_STATUS_NAMES = {v: k[len("STATUS_") :] for k, v in vars(CenterFeature.Response).items() if k.startswith("STATUS_")}
+
+
+def _centre_random(ask: Requests, centre: Client) -> dict[str, Any]:
+    """One ``random_feature`` centring request: its answer and timing as the outcome's record."""
+    t1 = time.monotonic()
+    res = ask.call(centre, CenterFeature.Request(random_feature=True), timeout=120)
+    latency = time.monotonic() - t1
+    return {
+        "status": _STATUS_NAMES.get(res.status, str(res.status)),
+        "success": res.success,
+        "error_px": res.achieved_error,
+        "error_deg": res.achieved_error_deg,
+        "saccades": len(res.saccades),
+        "latency_s": latency,
+        "done_monotonic": time.monotonic(),
+        "message": res.message,
+        "steps": [
+            {
+                "start_deg": saccade_states_deg(m)[0],
+                "target_deg": saccade_states_deg(m)[1],
+                "search_s": m.search_s,
+                "move_s": m.move_s,
+                "capture_s": m.capture_s,
+                "detect_s": m.detect_s,
+            }
+            for m in res.saccades
+        ],
+    }
 
 
 def summary(requests: list[dict[str, Any]], success_deg: float = 0.6) -> str:
