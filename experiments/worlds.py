@@ -51,7 +51,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--ratio", type=float, default=0.6, help="Lowe's ratio in matching [0.6, as the learner node]")
     p.add_argument("--no-guided", action="store_true", help="the learner's unique matches alone, without the guided second look at each saccade")
     p.add_argument("--relooks", type=int, default=CentringOptions().relooks, help="fresh pairs looked at after a lost re-detection [4]")
-    p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks [0.25 s]")
+    p.add_argument("--relook-after-s", type=float, default=CentringOptions().relook_after_s, help="head-clock time between those looks [0.75 s]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("reports/worlds"))
     p.add_argument("--data", type=pathlib.Path, default=None, help="data-set and model cache [OUT/../datasets]")

@@ -84,18 +84,19 @@ class CentringOptions:
     accuracy]: the request succeeds only within it. ``max_saccades`` [3]: the first saccade and up
     to two corrections. ``relooks`` [4]: when the target is not re-detected after a saccade, look again
     at up to this many fresh pairs before the request is ``LOST`` (what hides a target for a moment: a
-    passer-by, a flicker, a dropped or blurred frame); 0: one look. ``relook_after_s`` [0.25 s]: each
+    passer-by, a flicker, a dropped or blurred frame); 0: one look. ``relook_after_s`` [0.75 s]: each
     further look is at the first pair stamped at least this long after the look before it (on the
     head's clock; the pairs between are captured and not looked at), so that the looks span what
-    hides a target for longer than a frame: someone walking past covers a point for some tenths of a
-    second. 0: the next pair.
+    hides a target for longer than a frame: someone walking past or pausing in front of it covers a
+    point for up to a few seconds, and the defaults wait 3 s at the cost of five looks (docs/results.md
+    measures them). 0: the next pair.
     """
 
     tolerance_deg: float = 0.1
     success_deg: float = 0.6
     max_saccades: int = 3
     relooks: int = 4
-    relook_after_s: float = 0.25
+    relook_after_s: float = 0.75
 
     def __post_init__(self) -> None:
         for name in ("tolerance_deg", "success_deg"):

@@ -120,10 +120,10 @@ PARAMETERS: ParameterTable = (
     ),
     (
         "relook_after_s",
-        0.25,
+        0.75,
         floats(
             "each further look is at the first pair stamped at least this long after the look before it, s "
-            "(someone walking past hides a point for some tenths of a second); 0: the next pair",
+            "(someone walking past or pausing in front hides a point for up to a few seconds); 0: the next pair",
             0.0,
             5.0,
             read_only=False,
