@@ -11,7 +11,9 @@ through the learner/explore action, trains, then times controller/center_feature
 each node's resident memory (``VmRSS``, and where it goes: ``memory_map.py``).
 
 ``--cores N``: every node process runs pinned to the first N cores (``taskset -c 0-(N-1)``, the
-benchmark's own client on the others where there are any), as on a small robot computer, and the
+benchmark's own client on the others where there are any), as on a small robot computer
+(``--sim-off-cores``: all but the sim, which stands in for the unit and the cameras and runs on the
+other cores, as their own hardware would; its rendering is then not charged to the robot), and the
 same work runs first on all cores as the reference (``--no-reference`` skips it): its figures are
 printed beside the pinned ones, with the ratios. Then the graph starts twice more, pinned, with the
 model already trained (a robot switched on again): the time from the first process start to the
@@ -143,11 +145,14 @@ class Setup:
     image_link: str
     cpus: str | None  # taskset's list for the node processes; None: this process's own
     numba_cache: Path
+    sim_cpus: str | None = None  # the sim's own list (it stands in for the unit and the cameras); None: ``cpus``
 
     def graph(self, work: Path) -> Graph:
         specs = simulated_graph(work, rig=self.rig, overrides=self.overrides, image_link=self.image_link)
         if self.cpus is not None:
-            specs = [dataclasses.replace(s, prefix=("taskset", "-c", self.cpus)) for s in specs]
+            specs = [
+                dataclasses.replace(s, prefix=("taskset", "-c", self.sim_cpus if s.name == "sim" and self.sim_cpus is not None else self.cpus)) for s in specs
+            ]
         env = {**os.environ, "NUMBA_CACHE_DIR": str(self.numba_cache)}
         return Graph(specs, env=env, log_dir=work / "logs")
 
@@ -366,6 +371,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--rig", default="bumblebee_ptu_d46", help="rig (config/rigs): bumblebee_ptu_d46_17 has a 300 deg/s unit")
     p.add_argument("--cores", type=int, default=None, help="pin the nodes to this many cores (the robot-computer profile)")
     p.add_argument("--no-reference", action="store_true", help="with --cores: skip the reference run on all cores")
+    p.add_argument(
+        "--sim-off-cores",
+        action="store_true",
+        help="with --cores: the sim (the unit and the cameras it stands in for) on the other cores, so the pinned cores run only what a robot computer runs",
+    )
     p.add_argument("--no-cold-start", action="store_true", help="with --cores: skip the two restarts with a trained model")
     p.add_argument("--joint-rate", type=float, help="ptu_driver publish_rate_hz (default: the simulated graph's)")
     p.add_argument("--settle", type=float, help="learner settle_time_s (default: the simulated graph's)")
@@ -387,6 +397,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     cores = os.cpu_count() or 1
     if a.cores is not None and not 1 <= a.cores <= cores:
         p.error(f"--cores must be within 1..{cores} (this machine's cores), got {a.cores}")
+    if a.sim_off_cores and (a.cores is None or a.cores >= cores):
+        p.error(f"--sim-off-cores needs --cores below this machine's {cores} cores, got --cores {a.cores}")
     return a
 
 
@@ -431,14 +443,17 @@ def main(argv: list[str] | None = None) -> int:
                 ref = work_run(Setup(a.rig, _overrides(a), a.image_link, every, warm_cache), a, root / "reference", node)
                 reference = figures(ref, ptu, baud, a)
                 report(f"reference: all {all_cores} cores", reference, None)
-            main_setup = Setup(a.rig, _overrides(a), a.image_link, cpus, warm_cache)
+            sim_cpus = f"{a.cores}-{all_cores - 1}" if a.sim_off_cores else None
+            main_setup = Setup(a.rig, _overrides(a), a.image_link, cpus, warm_cache, sim_cpus)
             result = figures(work_run(main_setup, a, root / "main", node), ptu, baud, a)
             result["cores"] = a.cores if pinned else all_cores
             if reference is not None:
                 result["reference"] = reference
                 lat, ref_lat = result["center_latency_s_median"], reference["center_latency_s_median"]
                 result["center_latency_ratio_to_reference"] = lat / ref_lat if lat and ref_lat else None
-            report(f"{'pinned to ' + str(a.cores) + ' core(s)' if pinned else 'all cores'} (rig {a.rig})", result, reference)
+            result["sim_off_cores"] = bool(a.sim_off_cores)
+            where = f"pinned to {a.cores} core(s){', the sim on the others' if a.sim_off_cores else ''}" if pinned else "all cores"
+            report(f"{where} (rig {a.rig})", result, reference)
             if pinned and not a.no_cold_start:
                 warm = restart_run(main_setup, root / "main", node)
                 cold = restart_run(dataclasses.replace(main_setup, numba_cache=root / "numba_cold"), root / "main", node)
