@@ -346,7 +346,9 @@ class HeadGeometry:
         p[_INDEX["baseline_azimuth"]] = 0.0 if disparity >= 0 else math.pi  # right camera to the right (+x)
         return p
 
-    def fit(self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, *, start: HeadGeometry | None = None) -> HeadGeometry:
+    def fit(  # one function: the stages share the vectors, the trimmed inliers and the counts; each fit is _fit_free
+        self, inputs: npt.ArrayLike, outputs: npt.ArrayLike, *, start: HeadGeometry | None = None
+    ) -> HeadGeometry:
         """Fit the parameters to motion vectors ``inputs (N, 8)`` -> ``outputs (N, 4)`` (see the module docstring).
 
         Stages (``_STAGES``): (1) rotations and focal lengths, every feature at infinity, an ideal

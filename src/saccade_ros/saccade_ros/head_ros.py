@@ -133,7 +133,7 @@ class RosHead:
         Ask the camera for each captured pair on ``stereo/trigger`` (see the module docstring).
     """
 
-    def __init__(
+    def __init__(  # long only by the keywords it hands on: it wires the limits source, joint tracker, settler and stereo capture
         self,
         node: Node,
         limits: HeadLimits | None = None,
