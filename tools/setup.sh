@@ -60,7 +60,7 @@ if [ ! -d install ] || [ ! -f "$bstamp" ] || [ "$(cat "$bstamp")" != "$have" ]; 
   warm=$!
   colcon --log-base log build --base-paths "${base_paths[@]}" --symlink-install --event-handlers console_direct- \
     --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" >/tmp/colcon_build_$$.log 2>&1 \
-    || { cat /tmp/colcon_build_$$.log; echo "setup: colcon build failed" >&2; exit 1; }
+    || { cat /tmp/colcon_build_$$.log; kill "$warm" 2>/dev/null; echo "setup: colcon build failed" >&2; exit 1; }
   wait "$warm" || { cat /tmp/warm_kernels_$$.log; echo "setup: tools/warm_kernels.py failed: the compiled kernels do not build" >&2; exit 1; }
   rm -f /tmp/colcon_build_$$.log /tmp/warm_kernels_$$.log
   mkdir -p build && echo "$have" > "$bstamp"

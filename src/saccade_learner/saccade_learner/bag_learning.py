@@ -169,11 +169,11 @@ class _RecordPairing:
             self.nearest[key] = (abs(key - stamp), stamp, value)
 
     def end(self) -> None:
-        """The bag is over: settle every pair kept; the records still incomplete are lost."""
+        """The bag is over: settle every pair kept; the records still incomplete are lost, the complete ones handed on."""
         for key in sorted(self.nearest):
             self._settle(key)
-        for k in range(self.done, len(self.records)):
-            self.skipped.append(f"saccade record {k} (start {self.records[k].start_stamp:.3f} s): its stereo pairs are not in the bag")
+        self.lost.update(k for k in range(self.done, len(self.records)) if len(self.found.get(k, {})) < 2)
+        self._advance()
 
     def _settle(self, key: float) -> None:
         """The pair nearest to ``key`` is final (no later pair can be nearer): describe it, give it to its records."""
